@@ -1,0 +1,10 @@
+add_executable(glint
+  main.cpp
+  cmd_check.cpp
+  cmd_simulate.cpp
+  cmd_mesh.cpp
+  common.cpp)
+target_compile_definitions(glint PRIVATE GLINT_VERSION="${PROJECT_VERSION}")
+target_link_libraries(glint PRIVATE
+  glint::raytrace glint::scenes glint::localizer glint::render glint::optics
+  CLI11::CLI11 nlohmann_json::nlohmann_json OpenSSL::Crypto glint_warnings)

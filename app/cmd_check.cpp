@@ -1,0 +1,68 @@
+// glint check SCENE: validate a scene (and its mesh) and print a summary.
+#include <cstdio>
+#include <iostream>
+
+#include "commands.h"
+#include "common.h"
+#include "glint/scenes/build.h"
+
+namespace glint::app {
+
+namespace {
+std::string vecStr(const Vec3& v) {
+  char b[160];
+  std::snprintf(b, sizeof b, "(%.6g, %.6g, %.6g)", v.x(), v.y(), v.z());
+  return b;
+}
+}  // namespace
+
+Action addCheck(CLI::App& app) {
+  auto* cmd = app.add_subcommand("check", "Validate a scene file and print a summary");
+  auto args = std::make_shared<SceneArgs>();
+  args->add(*cmd);
+  return [args]() {
+    const scenes::SceneDesc d = args->load();
+    const scenes::ObjectGeometry g = scenes::buildObject(d);
+    printWarnings(g.warnings);
+    std::printf("scene: %s (units %s)\n", d.path.c_str(), scenes::unitName(d.units));
+    std::printf("sensors: %zu\n", d.sensors.size());
+    for (const auto& s : d.sensors) {
+      std::printf("  %-8s emitter %s m (I0 %.6g W/sr, m %.6g, cutoff %.6g deg)  receiver %s m (A %.6g m2, n %.6g)\n",
+                  s.name.c_str(), vecStr(s.emitterPosition()).c_str(), s.emitter.intensity_W_sr(), s.emitter.exponent(),
+                  radToDeg(s.emitter.cutoff_rad()), vecStr(s.receiverPosition()).c_str(), s.receiver.area_m2(),
+                  s.receiver.exponent());
+    }
+    const auto& o = d.object;
+    std::printf("object: %s", scenes::shapeName(o.shape));
+    if (o.shape == scenes::ShapeKind::Mesh) std::printf(" \"%s\" (%s)", o.mesh.c_str(), o.meshPath.c_str());
+    else std::printf(" radius %.6g m", o.radius_m);
+    std::printf(", anchor %s, rotation %s deg\n", scenes::anchorName(o.anchor), vecStr(o.rotation_deg).c_str());
+    std::printf("material: %s, reflectance %.6g", scenes::materialName(d.material.model), d.material.reflectance);
+    if (d.material.model == scenes::MaterialModel::Phong) std::printf(", exponent %.6g", d.material.exponent);
+    if (d.material.model == scenes::MaterialModel::Cone)
+      std::printf(", half-angle %.6g deg%s", d.material.halfAngle_deg, d.material.halfAngleAuto ? " (auto)" : "");
+    std::printf("\n");
+    std::printf("triangles: %zu%s\n", g.mesh.triangles.size(),
+                o.shape == scenes::ShapeKind::Sphere ? " (tessellation, level 4; the ray tracer uses the analytic sphere)" : "");
+    const Vec3 p0 = d.positions.at(0);
+    const scenes::TriangleMesh placed = g.placed(p0);
+    std::printf("bounding box at position 0: min %s m, max %s m, size %s m\n", vecStr(placed.bboxMin()).c_str(),
+                vecStr(placed.bboxMax()).c_str(), vecStr(placed.bboxMax() - placed.bboxMin()).c_str());
+    if (d.positions.isGrid()) {
+      const auto& st = d.positions.gridSteps();
+      std::printf("positions: %zu (grid %lld x %lld x %lld from %s to %s m)\n", d.positions.size(),
+                  static_cast<long long>(st[0]), static_cast<long long>(st[1]), static_cast<long long>(st[2]),
+                  vecStr(d.positions.gridMin_m()).c_str(), vecStr(d.positions.gridMax_m()).c_str());
+    } else {
+      std::printf("positions: %zu (list; first %s m)\n", d.positions.size(), vecStr(p0).c_str());
+    }
+    std::printf("simulation: %s, gain %.6g, samples %lld, max_bounces %lld, seed %llu\n",
+                scenes::simulationModelName(d.simulation.model), d.simulation.gain,
+                static_cast<long long>(d.simulation.samples), static_cast<long long>(d.simulation.maxBounces),
+                static_cast<unsigned long long>(d.simulation.seed));
+    std::printf("ok\n");
+    return kExitOk;
+  };
+}
+
+}  // namespace glint::app

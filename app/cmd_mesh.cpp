@@ -1,0 +1,55 @@
+// glint mesh SHAPE --out FILE: export a built-in shape (or convert a mesh file) through
+// assimp's exporter; the format follows the extension of FILE (obj, stl, ply, glb, gltf).
+#include <iostream>
+
+#include "commands.h"
+#include "common.h"
+#include "glint/optics/error.h"
+#include "glint/scenes/build.h"
+#include "glint/scenes/mesh_io.h"
+#include "glint/scenes/shapes.h"
+
+namespace glint::app {
+
+Action addMesh(CLI::App& app) {
+  auto* cmd = app.add_subcommand("mesh", "Export a built-in shape or convert a mesh file (format from --out's extension)");
+  struct Opts {
+    std::string shape, out;
+    double radius = 1.0;
+    int level = 4;
+  };
+  auto o = std::make_shared<Opts>();
+  cmd->add_option("SHAPE", o->shape,
+                  "sphere | disc | trapezoidal-icositetrahedron | pentagonal-icositetrahedron | hand:left | hand:right | "
+                  "a mesh file")
+      ->required();
+  cmd->add_option("--out", o->out, "Output file: .obj, .stl, .ply, .glb or .gltf")->required();
+  cmd->add_option("--radius", o->radius, "Radius (circumradius for the polyhedra), in the output's unit")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--level", o->level, "Icosphere subdivision level of the sphere")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 8));
+  return [o]() {
+    scenes::TriangleMesh m;
+    using scenes::ShapeKind;
+    if (o->shape == "sphere") m = scenes::builtinShapeMesh(ShapeKind::Sphere, o->radius, o->level);
+    else if (o->shape == "disc") m = scenes::builtinShapeMesh(ShapeKind::Disc, o->radius);
+    else if (o->shape == "trapezoidal-icositetrahedron")
+      m = scenes::builtinShapeMesh(ShapeKind::TrapezoidalIcositetrahedron, o->radius);
+    else if (o->shape == "pentagonal-icositetrahedron")
+      m = scenes::builtinShapeMesh(ShapeKind::PentagonalIcositetrahedron, o->radius);
+    else if (o->shape == "hand:left" || o->shape == "hand:right") {
+      const std::string path = scenes::builtinHandPath(o->shape.substr(5));
+      m = scenes::loadMesh(path, "SHAPE " + o->shape);
+    } else {
+      m = scenes::loadMesh(o->shape, "SHAPE " + o->shape);
+    }
+    scenes::exportMesh(m, o->out);
+    std::cout << "mesh: " << o->shape << ": " << m.vertices.size() << " vertices, " << m.triangles.size()
+              << " triangles -> " << o->out << "\n";
+    return kExitOk;
+  };
+}
+
+}  // namespace glint::app

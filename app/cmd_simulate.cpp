@@ -1,0 +1,70 @@
+// glint simulate SCENE [--out DIR] [--model M] [--set KEY=VALUE ...]
+// Writes DIR/measurements.csv (docs/measurements.md) and DIR/meta.json.
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "common.h"
+#include "glint/optics/error.h"
+#include "glint/raytrace/sweep.h"
+#include "glint/scenes/build.h"
+
+namespace glint::app {
+
+Action addSimulate(CLI::App& app) {
+  auto* cmd = app.add_subcommand("simulate", "Simulate the measurements of every sweep position");
+  struct Opts {
+    SceneArgs scene;
+    std::string out = "out";
+    std::string model;
+  };
+  auto o = std::make_shared<Opts>();
+  o->scene.add(*cmd);
+  cmd->add_option("--out", o->out, "Output folder (created if missing)")->capture_default_str();
+  cmd->add_option("--model", o->model, "Override simulation.model: ideal-sum | ideal-product | raytrace")
+      ->check(CLI::IsMember({"ideal-sum", "ideal-product", "raytrace"}));
+  return [o]() {
+    scenes::SceneDesc d = o->scene.load();
+    if (!o->model.empty()) d.simulation.model = *scenes::parseSimulationModel(o->model);
+    // Building the object validates the mesh even though the ideal models ignore it.
+    const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
+    printWarnings(g.warnings);
+    if (d.simulation.model == scenes::SimulationModel::Raytrace) {
+      throw std::runtime_error("simulation.model = \"raytrace\" is not available in this build yet (the ray tracer "
+                               "is issue 4); use ideal-sum or ideal-product");
+    }
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::create_directories(o->out, ec);
+    if (ec) throw InputError("--out " + o->out + ": cannot create folder (" + ec.message() + ")");
+
+    const std::string csv = (fs::path(o->out) / "measurements.csv").string();
+    std::size_t rows = 0;
+    writeFileAtomically(csv, [&](std::FILE* f) { rows = raytrace::writeIdealMeasurements(d, d.simulation.model, f); });
+
+    nlohmann::ordered_json meta;
+    meta["scene"] = d.path;
+    meta["scene_sha256"] = sha256File(d.path);
+    meta["overrides"] = d.overrides;
+    meta["model"] = scenes::simulationModelName(d.simulation.model);
+    meta["gain"] = d.simulation.gain;
+    meta["seed"] = d.simulation.seed;
+    meta["positions"] = d.positions.size();
+    meta["sensors"] = d.sensors.size();
+    meta["rows"] = rows;
+    meta["glint_version"] = glintVersion();
+    meta["date"] = utcNowIso8601();
+    const std::string metaPath = (fs::path(o->out) / "meta.json").string();
+    const std::string text = meta.dump(2) + "\n";
+    writeFileAtomically(metaPath, [&](std::FILE* f) { std::fputs(text.c_str(), f); });
+
+    std::cout << "simulate: " << scenes::simulationModelName(d.simulation.model) << ", " << d.positions.size()
+              << " positions x " << d.sensors.size() * d.sensors.size() << " pairs = " << rows << " rows -> " << csv
+              << "\n";
+    return kExitOk;
+  };
+}
+
+}  // namespace glint::app

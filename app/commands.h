@@ -1,0 +1,14 @@
+#pragma once
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace glint::app {
+
+// Each command registers itself and returns the action to run when it was chosen; the
+// action returns the exit code (or throws: InputError -> 2, anything else -> 1).
+using Action = std::function<int()>;
+Action addCheck(CLI::App& app);
+Action addSimulate(CLI::App& app);
+Action addMesh(CLI::App& app);
+
+}  // namespace glint::app

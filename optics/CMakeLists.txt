@@ -1,0 +1,11 @@
+# glint::optics — the leaf: emitter/receiver characteristics, BRDFs with sampling,
+# the ideal models of 000 eq. 1/2, RNG and sampling helpers. Depends on Eigen only.
+add_library(glint_optics
+  src/emitter.cpp
+  src/receiver.cpp
+  src/brdf.cpp
+  src/error.cpp)
+add_library(glint::optics ALIAS glint_optics)
+target_include_directories(glint_optics PUBLIC include)
+target_include_directories(glint_optics SYSTEM PUBLIC ${PCG_INCLUDE_DIR})
+target_link_libraries(glint_optics PUBLIC Eigen3::Eigen PRIVATE glint_warnings)

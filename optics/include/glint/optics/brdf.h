@@ -1,0 +1,82 @@
+#pragma once
+// Reflection models: a closed set, std::variant of value types (../shared/STYLE.md,
+// "Hot paths"). All directions are in the local frame (normal +z), unit, pointing away from
+// the surface: wi towards the light, wo towards the viewer. A BRDF f has units 1/sr.
+//
+//   Lambert: f = rho / pi.                          Energy  = rho, reciprocal.
+//   Mirror:  f = rho delta(wo - R(wi)), R(w) = (-x, -y, z). Energy = rho, reciprocal.
+//   Phong:   the normalised ("modified") Phong lobe of Lafortune & Willems (1994):
+//            f = rho (k + 2) / (2 pi) cos^k(alpha),  alpha = angle(wo, R(wi)), cos alpha > 0.
+//            Energy = rho at normal incidence, < rho otherwise; reciprocal.
+//   Cone:    the reflector of ../shared/papers/000, Section X.B, Fig. 13: the reflected light
+//            spread uniformly (uniform radiant intensity, i.e. uniformly distributed ray
+//            directions) over the cone of half-angle a around the mirror direction:
+//            f cos(theta_o) = rho / Omega inside the cone, Omega = 2 pi (1 - cos a).
+//            Energy = rho times the fraction of the cone above the horizon (= rho whenever
+//            the whole cone is above it). Not reciprocal, by construction of "uniform
+//            intensity" (f carries 1/cos(theta_o)).
+//
+// sample(wi, u1, u2) draws wo with the density pdf(wi, wo) (solid angle) and returns
+// weight = f cos(theta_o) / pdf; directions the lobe sends below the horizon are absorbed
+// (std::nullopt). The mirror is a delta: its sample is exact, pdf() and eval() are 0.
+#include <optional>
+#include <string>
+#include <variant>
+
+#include "glint/optics/vec.h"
+
+namespace glint::optics {
+
+struct BrdfSample {
+  Vec3 wo;
+  double pdf;      // solid-angle density (0 for a delta lobe)
+  double weight;   // f cos(theta_o) / pdf; rho for a delta lobe
+  bool delta;
+};
+
+struct LambertBrdf {
+  double reflectance = 0.5;
+  double eval(const Vec3& wi, const Vec3& wo) const;
+  double pdf(const Vec3& wi, const Vec3& wo) const;
+  std::optional<BrdfSample> sample(const Vec3& wi, double u1, double u2) const;
+};
+
+struct MirrorBrdf {
+  double reflectance = 1.0;
+  double eval(const Vec3&, const Vec3&) const { return 0.0; }
+  double pdf(const Vec3&, const Vec3&) const { return 0.0; }
+  std::optional<BrdfSample> sample(const Vec3& wi, double u1, double u2) const;
+};
+
+struct PhongBrdf {
+  double reflectance = 0.9;
+  double exponent = 50.0;  // k >= 0
+  double eval(const Vec3& wi, const Vec3& wo) const;
+  double pdf(const Vec3& wi, const Vec3& wo) const;
+  std::optional<BrdfSample> sample(const Vec3& wi, double u1, double u2) const;
+};
+
+struct ConeBrdf {
+  double reflectance = 0.9;
+  double halfAngle_rad = 0.17453292519943295;  // a in (0, pi/2)
+  double eval(const Vec3& wi, const Vec3& wo) const;
+  double pdf(const Vec3& wi, const Vec3& wo) const;
+  std::optional<BrdfSample> sample(const Vec3& wi, double u1, double u2) const;
+};
+
+using Brdf = std::variant<LambertBrdf, MirrorBrdf, PhongBrdf, ConeBrdf>;
+
+inline double eval(const Brdf& b, const Vec3& wi, const Vec3& wo) {
+  return std::visit([&](const auto& m) { return m.eval(wi, wo); }, b);
+}
+inline double pdf(const Brdf& b, const Vec3& wi, const Vec3& wo) {
+  return std::visit([&](const auto& m) { return m.pdf(wi, wo); }, b);
+}
+inline std::optional<BrdfSample> sample(const Brdf& b, const Vec3& wi, double u1, double u2) {
+  return std::visit([&](const auto& m) { return m.sample(wi, u1, u2); }, b);
+}
+double reflectance(const Brdf& b);
+bool isDelta(const Brdf& b);
+std::string toString(const Brdf& b);
+
+}  // namespace glint::optics

@@ -1,0 +1,63 @@
+#pragma once
+// LED emitter model (the "cos^m cone" of ../shared/papers/000, Section X.A, Fig. 11).
+//
+// Radiant intensity in the emitter's frame (axis +z):
+//     I(theta) = I0 cos^m(theta)   for theta <= theta_c,   0 beyond the cutoff theta_c.
+// Units: I0 in W/sr, theta in radians, radius in metres. theta_c is in (0, pi/2].
+// A half-angle spec (I(theta_1/2) = I0/2) gives m = -ln 2 / ln cos(theta_1/2).
+// Total flux: Phi = 2 pi I0 (1 - cos^(m+1) theta_c) / (m + 1).
+// A non-zero radius makes the source a Lambertian-in-position disc: every point of the
+// disc (uniform over its area) emits with the same normalised pattern, so the total
+// intensity pattern is unchanged in the far field.
+#include <optional>
+#include <string>
+
+#include "glint/optics/vec.h"
+
+namespace glint::optics {
+
+struct EmitterDirectionSample {
+  Vec3 direction;      // local frame, unit, z = cos(theta) >= cos(theta_c)
+  double pdf;          // solid-angle density of `direction`
+};
+
+class EmitterModel {
+public:
+  EmitterModel() = default;
+  EmitterModel(double intensity_W_sr, double exponent, double cutoff_rad, double radius_m);
+
+  // m = -ln 2 / ln cos(halfAngle): the exponent whose intensity halves at halfAngle.
+  static double exponentFromHalfAngle(double halfAngle_rad);
+
+  double intensity_W_sr() const { return m_intensity; }
+  double exponent() const { return m_exponent; }
+  double cutoff_rad() const { return m_cutoff; }
+  double cosCutoff() const { return m_cosCutoff; }
+  double radius_m() const { return m_radius; }
+
+  // I(theta) in W/sr for a direction with cos(theta) = cosTheta to the axis.
+  double intensity(double cosTheta) const;
+  // Phi in W, closed form above.
+  double totalFlux_W() const;
+  // Fraction of the flux inside the cone cos(theta) >= cosLimit (clamped to the cutoff).
+  double fluxFractionWithin(double cosLimit) const;
+
+  // Direction distributed proportional to I(theta) inside the cutoff:
+  // pdf(w) = (m+1) cos^m theta / (2 pi (1 - cos^(m+1) theta_c)).
+  EmitterDirectionSample sampleDirection(double u1, double u2) const;
+  double pdfDirection(double cosTheta) const;
+  // Point on the emitting disc (local frame, z = 0), uniform over its area.
+  Vec2 samplePoint(double u1, double u2) const;
+
+  std::string toString() const;
+
+private:
+  double m_intensity = 1.0;
+  double m_exponent = 1.0;
+  double m_cutoff = kPi / 2;
+  double m_cosCutoff = 0.0;
+  double m_radius = 0.0;
+  double m_norm = 0.0;  // 1 - cos^(m+1) theta_c
+};
+
+}  // namespace glint::optics

@@ -1,0 +1,37 @@
+#pragma once
+// The two error channels of glint (../shared/STYLE.md, "Two error channels").
+//
+// InputError: bad input (scene file, measurement file, command line). The message names
+// where it came from ("scene.toml:12:5: object.radius must be > 0 (got -1)"). Only app/
+// turns it into a message and exit code 2; no library calls exit().
+//
+// GLINT_CHECK: a broken invariant of the code itself, with the values printed; it throws
+// InternalError (exit code 1 in app/).
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace glint {
+
+class InputError : public std::runtime_error {
+public:
+  explicit InputError(const std::string& message) : std::runtime_error(message) {}
+};
+
+class InternalError : public std::logic_error {
+public:
+  explicit InternalError(const std::string& message) : std::logic_error(message) {}
+};
+
+[[noreturn]] void checkFailed(const char* expr, const char* file, int line, const std::string& detail);
+
+}  // namespace glint
+
+#define GLINT_CHECK(cond, detail)                                                   \
+  do {                                                                              \
+    if (!(cond)) {                                                                  \
+      std::ostringstream glint_check_os_;                                           \
+      glint_check_os_ << detail;                                                    \
+      ::glint::checkFailed(#cond, __FILE__, __LINE__, glint_check_os_.str());       \
+    }                                                                               \
+  } while (false)

@@ -1,0 +1,44 @@
+#pragma once
+// Photodiode receiver model.
+//
+// A receiver of aperture area A (m^2) with axis +z in its frame reports, for a beam of
+// irradiance E_normal (W/m^2, measured on a plane normal to the beam) arriving at angle phi
+// to its axis,
+//     P = responsivity * A * E_normal * cos^n(phi)    for phi <= phi_c,   0 beyond.
+// n = 1 is a flat photodiode (projected area); responsivity is in A/W, and 1 reports the
+// optical power in W. phi_c is in (0, pi/2].
+#include <string>
+
+namespace glint::optics {
+
+class ReceiverModel {
+public:
+  ReceiverModel() = default;
+  ReceiverModel(double area_m2, double exponent, double cutoff_rad, double responsivity_A_W);
+
+  double area_m2() const { return m_area; }
+  double exponent() const { return m_exponent; }
+  double cutoff_rad() const { return m_cutoff; }
+  double cosCutoff() const { return m_cosCutoff; }
+  double responsivity_A_W() const { return m_responsivity; }
+  // Radius of the disc of area A.
+  double radius_m() const;
+
+  // Angular response cos^n(phi) (0 beyond the cutoff), dimensionless.
+  double response(double cosPhi) const;
+  // Reported power for a beam of normal irradiance E at cos(phi) = cosPhi.
+  double power(double irradianceNormal_W_m2, double cosPhi) const {
+    return m_responsivity * m_area * irradianceNormal_W_m2 * response(cosPhi);
+  }
+
+  std::string toString() const;
+
+private:
+  double m_area = 1e-6;
+  double m_exponent = 1.0;
+  double m_cutoff = 1.5707963267948966;
+  double m_cosCutoff = 0.0;
+  double m_responsivity = 1.0;
+};
+
+}  // namespace glint::optics

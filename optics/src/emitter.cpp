@@ -1,0 +1,69 @@
+#include "glint/optics/emitter.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "glint/optics/error.h"
+#include "glint/optics/sampling.h"
+
+namespace glint {
+
+std::string toString(const Vec3& v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
+  return os.str();
+}
+
+namespace optics {
+
+EmitterModel::EmitterModel(double intensity_W_sr, double exponent, double cutoff_rad, double radius_m)
+    : m_intensity(intensity_W_sr), m_exponent(exponent), m_cutoff(cutoff_rad), m_radius(radius_m) {
+  GLINT_CHECK(exponent >= 0.0 && cutoff_rad > 0.0 && cutoff_rad <= kPi / 2 + 1e-12 && radius_m >= 0.0,
+              toString());
+  m_cosCutoff = std::max(0.0, std::cos(cutoff_rad));
+  m_norm = 1.0 - std::pow(m_cosCutoff, m_exponent + 1.0);
+}
+
+double EmitterModel::exponentFromHalfAngle(double halfAngle_rad) {
+  return -std::log(2.0) / std::log(std::cos(halfAngle_rad));
+}
+
+double EmitterModel::intensity(double cosTheta) const {
+  if (cosTheta < m_cosCutoff || cosTheta <= 0.0) return 0.0;
+  return m_intensity * std::pow(cosTheta, m_exponent);
+}
+
+double EmitterModel::totalFlux_W() const { return 2.0 * kPi * m_intensity * m_norm / (m_exponent + 1.0); }
+
+double EmitterModel::fluxFractionWithin(double cosLimit) const {
+  const double c = std::max(cosLimit, m_cosCutoff);
+  if (c >= 1.0) return 0.0;
+  return (1.0 - std::pow(c, m_exponent + 1.0)) / m_norm;
+}
+
+EmitterDirectionSample EmitterModel::sampleDirection(double u1, double u2) const {
+  // Invert the CDF of cos(theta): F(c) = (1 - c^(m+1)) / (1 - cos^(m+1) theta_c).
+  const double cosTheta = std::pow(1.0 - u1 * m_norm, 1.0 / (m_exponent + 1.0));
+  const Vec3 d = sphericalDirection(cosTheta, 2.0 * kPi * u2);
+  return {d, pdfDirection(d.z())};
+}
+
+double EmitterModel::pdfDirection(double cosTheta) const {
+  if (cosTheta < m_cosCutoff || cosTheta <= 0.0) return 0.0;
+  return (m_exponent + 1.0) * std::pow(cosTheta, m_exponent) / (2.0 * kPi * m_norm);
+}
+
+Vec2 EmitterModel::samplePoint(double u1, double u2) const {
+  return m_radius * sampleUniformDiscConcentric(u1, u2);
+}
+
+std::string EmitterModel::toString() const {
+  std::ostringstream os;
+  os << "Emitter{I0=" << m_intensity << " W/sr, m=" << m_exponent << ", cutoff=" << radToDeg(m_cutoff)
+     << " deg, radius=" << m_radius << " m}";
+  return os.str();
+}
+
+}  // namespace optics
+}  // namespace glint

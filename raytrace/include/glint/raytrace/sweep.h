@@ -1,0 +1,36 @@
+#pragma once
+// Sweeps over the scene's positions and the measurement file (docs/measurements.md).
+//
+// measurements.csv, long format, header exactly
+//     position,x,y,z,emitter,receiver,power,stderr
+// one row per (position, emitter, receiver), emitters outer and receivers inner, both in
+// the scene's sensor order, every ordered pair including self pairs (N^2 rows a position).
+// x, y, z: the object's reference point in metres (%.15g); power in W times the receiver's
+// responsivity (%.14e: 15 significant digits); stderr: the standard error of power (0 for
+// the ideal models).
+#include <cstdio>
+#include <string>
+
+#include "glint/scenes/scene_desc.h"
+
+namespace glint::raytrace {
+
+inline constexpr const char* kMeasurementHeader = "position,x,y,z,emitter,receiver,power,stderr";
+
+// Streams the rows of one model to `out` (constant memory in the number of positions).
+// Only the ideal models are handled here; raytrace comes with the transport module.
+// Returns the number of rows written.
+std::size_t writeIdealMeasurements(const scenes::SceneDesc& scene, scenes::SimulationModel model, std::FILE* out);
+
+// One formatted row (no newline), as written to the file.
+std::string formatMeasurementRow(std::size_t position, const Vec3& p, const std::string& emitter,
+                                 const std::string& receiver, double power, double stderr_W);
+
+// Ideal-model power of one pair (000 eq. 1 or eq. 2) with the scene's gain.
+double idealPower(const scenes::SceneDesc& scene, scenes::SimulationModel model, const Vec3& p,
+                  std::size_t emitter, std::size_t receiver);
+
+// Embree's version string, as linked.
+std::string embreeVersion();
+
+}  // namespace glint::raytrace

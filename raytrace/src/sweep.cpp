@@ -1,0 +1,58 @@
+#include "glint/raytrace/sweep.h"
+
+#include <cinttypes>
+#include <cmath>
+
+#include "glint/optics/error.h"
+#include "glint/optics/ideal.h"
+
+namespace glint::raytrace {
+
+double idealPower(const scenes::SceneDesc& scene, scenes::SimulationModel model, const Vec3& p,
+                  std::size_t emitter, std::size_t receiver) {
+  const Vec3 e = scene.sensors[emitter].emitterPosition();
+  const Vec3 r = scene.sensors[receiver].receiverPosition();
+  switch (model) {
+    case scenes::SimulationModel::IdealSum: return optics::idealSumPower(p, e, r, scene.simulation.gain);
+    case scenes::SimulationModel::IdealProduct: return optics::idealProductPower(p, e, r, scene.simulation.gain);
+    case scenes::SimulationModel::Raytrace: break;
+  }
+  GLINT_CHECK(false, "idealPower called with model raytrace");
+  return 0.0;
+}
+
+std::string formatMeasurementRow(std::size_t position, const Vec3& p, const std::string& emitter,
+                                 const std::string& receiver, double power, double stderr_W) {
+  char buf[512];
+  char se[64];
+  if (stderr_W == 0.0) std::snprintf(se, sizeof se, "0");
+  else std::snprintf(se, sizeof se, "%.14e", stderr_W);
+  std::snprintf(buf, sizeof buf, "%zu,%.15g,%.15g,%.15g,%s,%s,%.14e,%s", position, p.x(), p.y(), p.z(), emitter.c_str(),
+                receiver.c_str(), power, se);
+  return buf;
+}
+
+std::size_t writeIdealMeasurements(const scenes::SceneDesc& scene, scenes::SimulationModel model, std::FILE* out) {
+  std::fprintf(out, "%s\n", kMeasurementHeader);
+  std::size_t rows = 0;
+  const std::size_t n = scene.sensors.size();
+  for (std::size_t i = 0; i < scene.positions.size(); ++i) {
+    const Vec3 p = scene.positions.at(i);
+    for (std::size_t e = 0; e < n; ++e)
+      for (std::size_t r = 0; r < n; ++r) {
+        const double power = idealPower(scene, model, p, e, r);
+        // A position on top of a sensor makes the model singular: not a number to write.
+        if (!std::isfinite(power)) {
+          throw InputError(scene.path + ": position " + std::to_string(i) + " " + toString(p) +
+                           " coincides with a sensor: the ideal model is singular there");
+        }
+        const std::string row = formatMeasurementRow(i, p, scene.sensors[e].name, scene.sensors[r].name, power, 0.0);
+        std::fputs(row.c_str(), out);
+        std::fputc('\n', out);
+        ++rows;
+      }
+  }
+  return rows;
+}
+
+}  // namespace glint::raytrace

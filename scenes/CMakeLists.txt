@@ -1,0 +1,14 @@
+# glint::scenes — scene files (toml++), shapes, mesh import/export (assimp stays here).
+add_library(glint_scenes
+  src/scene_desc.cpp
+  src/scene_parser.cpp
+  src/shapes.cpp
+  src/polyhedra.cpp
+  src/mesh_io.cpp
+  src/build.cpp)
+add_library(glint::scenes ALIAS glint_scenes)
+target_include_directories(glint_scenes PUBLIC include)
+target_compile_definitions(glint_scenes PRIVATE GLINT_ASSET_DIR="${GLINT_ASSET_DIR}")
+target_link_libraries(glint_scenes
+  PUBLIC glint::optics
+  PRIVATE tomlplusplus::tomlplusplus assimp::assimp glint_warnings)

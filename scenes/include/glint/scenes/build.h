@@ -1,0 +1,40 @@
+#pragma once
+// Building a scene from its description: meshes loaded and scaled, the reference point
+// fixed, the pose of each sweep position computed. All lengths in metres.
+//
+// Placement contract (docs/scene-format.md): a point v of the object's local geometry (in
+// metres, scale applied) goes to
+//     world = position + R (v - anchor),   R = Rx(rx) Ry(ry) Rz(rz)
+// (intrinsic rotations: first about X, then about the new Y, then the new Z), where anchor
+// is the reference point (centroid of the surface, the mesh origin, or the bounding-box
+// centre) and position is object.position or the sweep position.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "glint/scenes/mesh.h"
+#include "glint/scenes/scene_desc.h"
+
+namespace glint::scenes {
+
+Eigen::Matrix3d rotationFromIntrinsicXYZ(const Vec3& angles_deg);
+
+struct ObjectGeometry {
+  ShapeKind shape = ShapeKind::Sphere;
+  double radius_m = 0.0;     // analytic radius (sphere, disc), circumradius (polyhedra)
+  TriangleMesh mesh;         // local frame, metres, anchor at the origin
+  Vec3 anchorLocal_m = Vec3::Zero();  // the anchor in the shape's own frame (before the shift)
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  std::vector<std::string> warnings;
+
+  // Mesh placed with its reference point at `position`.
+  TriangleMesh placed(const Vec3& position) const;
+};
+
+// `sphereLevel`: icosphere subdivision of the sphere's tessellation (analytic users ignore it).
+ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel = 4);
+
+// Tessellation of a built-in shape with unit-free `radius` (for `glint mesh`).
+TriangleMesh builtinShapeMesh(ShapeKind kind, double radius, int sphereLevel = 4);
+
+}  // namespace glint::scenes

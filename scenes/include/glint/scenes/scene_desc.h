@@ -1,0 +1,116 @@
+#pragma once
+// The plain description of a scene, as parsed from a scene file (docs/scene-format.md).
+// Parsing is not building (../shared/STYLE.md): this holds numbers in SI units, already
+// validated; meshes are loaded and transforms applied by build.h.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "glint/optics/brdf.h"
+#include "glint/optics/emitter.h"
+#include "glint/optics/receiver.h"
+#include "glint/optics/vec.h"
+
+namespace glint::scenes {
+
+enum class LengthUnit { Metre, Centimetre, Millimetre };
+// Metres per unit, and the exact conversion value_in_unit -> metres (a division by 100 or
+// 1000, which is correctly rounded, so "5 cm" becomes exactly the double nearest 0.05).
+double toMetres(double value, LengthUnit unit);
+const char* unitName(LengthUnit unit);
+
+struct SensorDesc {
+  std::string name;
+  Vec3 position_m = Vec3::Zero();
+  Vec3 normal = Vec3::UnitZ();          // unit; the common axis of emitter and receiver
+  Vec3 emitterOffset_m = Vec3::Zero();  // world frame
+  Vec3 receiverOffset_m = Vec3::Zero(); // world frame
+  optics::EmitterModel emitter;
+  optics::ReceiverModel receiver;
+  int line = 0;  // where the [[sensors]] table starts in the scene file
+
+  Vec3 emitterPosition() const { return position_m + emitterOffset_m; }
+  Vec3 receiverPosition() const { return position_m + receiverOffset_m; }
+};
+
+enum class ShapeKind { Sphere, Disc, TrapezoidalIcositetrahedron, PentagonalIcositetrahedron, Mesh };
+const char* shapeName(ShapeKind kind);
+
+enum class Anchor { Centroid, Origin, BBoxCenter };
+const char* anchorName(Anchor a);
+
+struct ObjectDesc {
+  ShapeKind shape = ShapeKind::Sphere;
+  double radius_m = 0.0;            // sphere/disc radius or the polyhedra's circumradius (scale applied)
+  std::string mesh;                 // as written in the file ("hand:left" or a path)
+  std::string meshPath;             // resolved file path (relative paths against the scene's folder)
+  std::string meshWhere;            // "scene.toml:L:C: object.mesh", for errors found when loading
+  double meshUnit_m = 1.0;          // metres per mesh-file unit
+  double scale = 1.0;
+  Vec3 position_m = Vec3::Zero();   // object.position
+  Vec3 rotation_deg = Vec3::Zero(); // intrinsic X, then Y, then Z
+  Anchor anchor = Anchor::Centroid;
+};
+
+enum class MaterialModel { Lambert, Mirror, Phong, Cone };
+const char* materialName(MaterialModel m);
+
+struct MaterialDesc {
+  MaterialModel model = MaterialModel::Mirror;
+  double reflectance = 1.0;
+  double exponent = 50.0;       // phong
+  double halfAngle_deg = 0.0;   // cone (resolved when "auto")
+  bool halfAngleAuto = false;
+  optics::Brdf brdf() const;
+};
+
+enum class SimulationModel { IdealSum, IdealProduct, Raytrace };
+const char* simulationModelName(SimulationModel m);
+std::optional<SimulationModel> parseSimulationModel(const std::string& s);
+
+struct SimulationDesc {
+  SimulationModel model = SimulationModel::IdealSum;
+  double gain = 1.0;  // W m^2 (ideal-sum), W m^4 (ideal-product)
+  std::int64_t samples = 100000;
+  std::int64_t maxBounces = 4;
+  std::uint64_t seed = 1;
+};
+
+// The sweep: a list, or a grid with x varying fastest, then y, then z
+// (index = ix + nx (iy + ny iz)). A step count of 1 on an axis places that axis at min.
+class PositionSet {
+public:
+  static PositionSet fromList(std::vector<Vec3> list);
+  // min and max in the scene file's unit; at() returns metres.
+  static PositionSet fromGrid(const Vec3& min, const Vec3& max, const std::array<std::int64_t, 3>& steps,
+                              LengthUnit unit);
+  std::size_t size() const;
+  Vec3 at(std::size_t i) const;
+  bool isGrid() const { return m_isGrid; }
+  Vec3 gridMin_m() const;
+  Vec3 gridMax_m() const;
+  const std::array<std::int64_t, 3>& gridSteps() const { return m_steps; }
+
+private:
+  bool m_isGrid = false;
+  std::vector<Vec3> m_list;
+  Vec3 m_min = Vec3::Zero(), m_max = Vec3::Zero();
+  std::array<std::int64_t, 3> m_steps{1, 1, 1};
+  LengthUnit m_unit = LengthUnit::Metre;
+};
+
+struct SceneDesc {
+  std::string path;                   // the scene file as given
+  LengthUnit units = LengthUnit::Metre;
+  std::vector<SensorDesc> sensors;
+  ObjectDesc object;
+  MaterialDesc material;
+  PositionSet positions;
+  SimulationDesc simulation;
+  std::vector<std::string> overrides;  // the --set arguments applied, in order
+  std::vector<std::string> warnings;   // non-fatal findings, each naming file and key
+};
+
+}  // namespace glint::scenes

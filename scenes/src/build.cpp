@@ -1,0 +1,71 @@
+#include "glint/scenes/build.h"
+
+#include <Eigen/Geometry>
+
+#include "glint/optics/error.h"
+#include "glint/scenes/mesh_io.h"
+#include "glint/scenes/polyhedra.h"
+#include "glint/scenes/shapes.h"
+
+namespace glint::scenes {
+
+Eigen::Matrix3d rotationFromIntrinsicXYZ(const Vec3& a) {
+  using Eigen::AngleAxisd;
+  return (AngleAxisd(degToRad(a.x()), Vec3::UnitX()) * AngleAxisd(degToRad(a.y()), Vec3::UnitY()) *
+          AngleAxisd(degToRad(a.z()), Vec3::UnitZ()))
+      .toRotationMatrix();
+}
+
+TriangleMesh builtinShapeMesh(ShapeKind kind, double radius, int sphereLevel) {
+  switch (kind) {
+    case ShapeKind::Sphere: return icosphere(radius, sphereLevel);
+    case ShapeKind::Disc: return discMesh(radius);
+    case ShapeKind::TrapezoidalIcositetrahedron: return polyhedronMesh(Polyhedron::TrapezoidalIcositetrahedron, radius);
+    case ShapeKind::PentagonalIcositetrahedron: return polyhedronMesh(Polyhedron::PentagonalIcositetrahedron, radius);
+    case ShapeKind::Mesh: break;
+  }
+  GLINT_CHECK(false, "builtinShapeMesh(mesh)");
+  return {};
+}
+
+ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
+  const ObjectDesc& o = scene.object;
+  ObjectGeometry g;
+  g.shape = o.shape;
+  g.radius_m = o.radius_m;
+  g.rotation = rotationFromIntrinsicXYZ(o.rotation_deg);
+  if (o.shape == ShapeKind::Mesh) {
+    MeshLoadReport rep;
+    g.mesh = loadMesh(o.meshPath, o.meshWhere, &rep);
+    const double s = o.meshUnit_m * o.scale;
+    for (auto& v : g.mesh.vertices) v *= s;
+    if (rep.droppedDegenerate > 0) {
+      g.warnings.push_back(o.meshWhere + ": dropped " + std::to_string(rep.droppedDegenerate) +
+                           " degenerate (zero-area) triangles of \"" + o.meshPath + "\"");
+    }
+    if (rep.droppedNonTriangles > 0) {
+      g.warnings.push_back(o.meshWhere + ": ignored " + std::to_string(rep.droppedNonTriangles) +
+                           " points/lines of \"" + o.meshPath + "\"");
+    }
+  } else {
+    g.mesh = builtinShapeMesh(o.shape, o.radius_m, sphereLevel);
+  }
+  switch (o.anchor) {
+    case Anchor::Centroid: g.anchorLocal_m = g.mesh.surfaceCentroid(); break;
+    case Anchor::Origin: g.anchorLocal_m = Vec3::Zero(); break;
+    case Anchor::BBoxCenter: g.anchorLocal_m = 0.5 * (g.mesh.bboxMin() + g.mesh.bboxMax()); break;
+  }
+  // Analytic shapes are centred by construction: snap the anchor to the exact centre.
+  if (o.shape != ShapeKind::Mesh) g.anchorLocal_m = Vec3::Zero();
+  for (auto& v : g.mesh.vertices) v -= g.anchorLocal_m;
+  return g;
+}
+
+TriangleMesh ObjectGeometry::placed(const Vec3& position) const {
+  TriangleMesh m = mesh;
+  for (auto& v : m.vertices) v = position + rotation * v;
+  for (auto& n : m.normals) n = rotation * n;
+  return m;
+}
+
+}  // namespace glint::scenes

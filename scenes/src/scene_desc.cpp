@@ -1,0 +1,124 @@
+#include "glint/scenes/scene_desc.h"
+
+#include "glint/optics/error.h"
+
+namespace glint::scenes {
+
+double toMetres(double value, LengthUnit unit) {
+  switch (unit) {
+    case LengthUnit::Metre: return value;
+    case LengthUnit::Centimetre: return value / 100.0;
+    case LengthUnit::Millimetre: return value / 1000.0;
+  }
+  return value;
+}
+
+const char* unitName(LengthUnit unit) {
+  switch (unit) {
+    case LengthUnit::Metre: return "m";
+    case LengthUnit::Centimetre: return "cm";
+    case LengthUnit::Millimetre: return "mm";
+  }
+  return "?";
+}
+
+const char* shapeName(ShapeKind kind) {
+  switch (kind) {
+    case ShapeKind::Sphere: return "sphere";
+    case ShapeKind::Disc: return "disc";
+    case ShapeKind::TrapezoidalIcositetrahedron: return "trapezoidal-icositetrahedron";
+    case ShapeKind::PentagonalIcositetrahedron: return "pentagonal-icositetrahedron";
+    case ShapeKind::Mesh: return "mesh";
+  }
+  return "?";
+}
+
+const char* anchorName(Anchor a) {
+  switch (a) {
+    case Anchor::Centroid: return "centroid";
+    case Anchor::Origin: return "origin";
+    case Anchor::BBoxCenter: return "bbox-center";
+  }
+  return "?";
+}
+
+const char* materialName(MaterialModel m) {
+  switch (m) {
+    case MaterialModel::Lambert: return "lambert";
+    case MaterialModel::Mirror: return "mirror";
+    case MaterialModel::Phong: return "phong";
+    case MaterialModel::Cone: return "cone";
+  }
+  return "?";
+}
+
+const char* simulationModelName(SimulationModel m) {
+  switch (m) {
+    case SimulationModel::IdealSum: return "ideal-sum";
+    case SimulationModel::IdealProduct: return "ideal-product";
+    case SimulationModel::Raytrace: return "raytrace";
+  }
+  return "?";
+}
+
+std::optional<SimulationModel> parseSimulationModel(const std::string& s) {
+  if (s == "ideal-sum") return SimulationModel::IdealSum;
+  if (s == "ideal-product") return SimulationModel::IdealProduct;
+  if (s == "raytrace") return SimulationModel::Raytrace;
+  return std::nullopt;
+}
+
+optics::Brdf MaterialDesc::brdf() const {
+  switch (model) {
+    case MaterialModel::Lambert: return optics::LambertBrdf{reflectance};
+    case MaterialModel::Mirror: return optics::MirrorBrdf{reflectance};
+    case MaterialModel::Phong: return optics::PhongBrdf{reflectance, exponent};
+    case MaterialModel::Cone: return optics::ConeBrdf{reflectance, degToRad(halfAngle_deg)};
+  }
+  return optics::MirrorBrdf{reflectance};
+}
+
+PositionSet PositionSet::fromList(std::vector<Vec3> list) {
+  PositionSet p;
+  p.m_list = std::move(list);
+  return p;
+}
+
+PositionSet PositionSet::fromGrid(const Vec3& min, const Vec3& max, const std::array<std::int64_t, 3>& steps,
+                                  LengthUnit unit) {
+  GLINT_CHECK(steps[0] >= 1 && steps[1] >= 1 && steps[2] >= 1, "grid steps");
+  PositionSet p;
+  p.m_isGrid = true;
+  p.m_min = min;
+  p.m_max = max;
+  p.m_steps = steps;
+  p.m_unit = unit;
+  return p;
+}
+
+Vec3 PositionSet::gridMin_m() const { return Vec3(toMetres(m_min.x(), m_unit), toMetres(m_min.y(), m_unit), toMetres(m_min.z(), m_unit)); }
+Vec3 PositionSet::gridMax_m() const { return Vec3(toMetres(m_max.x(), m_unit), toMetres(m_max.y(), m_unit), toMetres(m_max.z(), m_unit)); }
+
+std::size_t PositionSet::size() const {
+  if (!m_isGrid) return m_list.size();
+  return static_cast<std::size_t>(m_steps[0] * m_steps[1] * m_steps[2]);
+}
+
+Vec3 PositionSet::at(std::size_t i) const {
+  GLINT_CHECK(i < size(), "position " << i << " of " << size());
+  if (!m_isGrid) return m_list[i];
+  const auto nx = static_cast<std::size_t>(m_steps[0]), ny = static_cast<std::size_t>(m_steps[1]);
+  const std::size_t idx[3] = {i % nx, (i / nx) % ny, i / (nx * ny)};
+  Vec3 p;
+  for (int a = 0; a < 3; ++a) {
+    const auto n = m_steps[static_cast<std::size_t>(a)];
+    // (min (n-1-k) + max k) / (n-1) in the file's unit, then to metres: exact for
+    // integer-valued grids, and both ends are exact.
+    const double k = static_cast<double>(idx[a]), d = static_cast<double>(n - 1);
+    const double v = n > 1 ? (m_min[a] * (d - k) + m_max[a] * k) / d : m_min[a];
+    p[a] = toMetres(v, m_unit);
+  }
+  return p;
+}
+
+}  // namespace glint::scenes

@@ -1,0 +1,685 @@
+#include "glint/scenes/scene_parser.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#define TOML_EXCEPTIONS 1
+#include <toml++/toml.h>
+
+#include "glint/optics/error.h"
+#include "glint/scenes/polyhedra.h"
+#include "glint/scenes/shapes.h"
+
+namespace glint::scenes {
+
+std::size_t editDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+namespace {
+
+std::string fmtNum(double v) {
+  std::ostringstream os;
+  os.precision(15);
+  os << v;
+  return os.str();
+}
+
+const char* typeName(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table: return "table";
+    case toml::node_type::array: return "array";
+    case toml::node_type::string: return "string";
+    case toml::node_type::integer: return "integer";
+    case toml::node_type::floating_point: return "float";
+    case toml::node_type::boolean: return "boolean";
+    case toml::node_type::date: return "date";
+    case toml::node_type::time: return "time";
+    case toml::node_type::date_time: return "date-time";
+    default: return "nothing";
+  }
+}
+
+std::string whereOf(const toml::source_region& src, const std::string& fallbackFile) {
+  const std::string path = src.path ? *src.path : fallbackFile;
+  if (path.rfind("--set ", 0) == 0) return path + ": ";
+  if (src.begin.line == 0) return path + ": ";
+  return path + ":" + std::to_string(src.begin.line) + ":" + std::to_string(src.begin.column) + ": ";
+}
+
+// Reads one TOML table: every key it may hold is declared up front, so unknown keys are
+// caught with a suggestion (STYLE.md: report every key nobody read).
+class TableReader {
+public:
+  TableReader(const toml::table& table, std::string prefix, std::string file,
+              std::initializer_list<const char*> allowed)
+      : m_table(table), m_prefix(std::move(prefix)), m_file(std::move(file)) {
+    for (const char* k : allowed) m_allowed.emplace_back(k);
+    for (auto&& [key, node] : m_table) {
+      (void)node;
+      const std::string k(key.str());
+      if (std::find(m_allowed.begin(), m_allowed.end(), k) != m_allowed.end()) continue;
+      std::string best;
+      std::size_t bestD = 1000;
+      for (const auto& a : m_allowed) {
+        const std::size_t d = editDistance(k, a);
+        if (d < bestD) bestD = d, best = a;
+      }
+      std::string msg = whereOf(key.source(), m_file) + "unknown key " + name(k);
+      if (!best.empty() && bestD <= std::max<std::size_t>(2, k.size() / 3)) {
+        msg += " (did you mean " + name(best) + "?)";
+      } else {
+        msg += " (valid keys here:";
+        for (const auto& a : m_allowed) msg += " " + a;
+        msg += ")";
+      }
+      throw InputError(msg);
+    }
+  }
+
+  std::string name(const std::string& key) const { return m_prefix.empty() ? key : m_prefix + "." + key; }
+  const std::string& prefix() const { return m_prefix; }
+  const std::string& file() const { return m_file; }
+  const toml::table& table() const { return m_table; }
+  std::string whereTable() const { return whereOf(m_table.source(), m_file); }
+  std::string where(const toml::node& n) const { return whereOf(n.source(), m_file); }
+
+  const toml::node* get(const std::string& key) const { return m_table.get(key); }
+  bool has(const std::string& key) const { return get(key) != nullptr; }
+
+  [[noreturn]] void fail(const toml::node& n, const std::string& key, const std::string& what) const {
+    throw InputError(where(n) + name(key) + " " + what);
+  }
+  [[noreturn]] void missing(const std::string& key, const std::string& why = "") const {
+    throw InputError(whereTable() + name(key) + " is required" + (why.empty() ? "" : " (" + why + ")"));
+  }
+
+  const toml::node& require(const std::string& key, const std::string& why = "") const {
+    const toml::node* n = get(key);
+    if (!n) missing(key, why);
+    return *n;
+  }
+
+  double number(const toml::node& n, const std::string& key) const {
+    if (auto v = n.as_floating_point()) {
+      if (!std::isfinite(v->get())) fail(n, key, "must be finite (got " + fmtNum(v->get()) + ")");
+      return v->get();
+    }
+    if (auto v = n.as_integer()) return static_cast<double>(v->get());
+    fail(n, key, std::string("must be a number (got ") + typeName(n) + ")");
+  }
+  double number(const std::string& key, double def) const {
+    const toml::node* n = get(key);
+    return n ? number(*n, key) : def;
+  }
+  std::int64_t integer(const toml::node& n, const std::string& key) const {
+    if (auto v = n.as_integer()) return v->get();
+    fail(n, key, std::string("must be an integer (got ") + typeName(n) + ")");
+  }
+  std::string string(const toml::node& n, const std::string& key) const {
+    if (auto v = n.as_string()) return v->get();
+    fail(n, key, std::string("must be a string (got ") + typeName(n) + ")");
+  }
+  const toml::table& subtable(const toml::node& n, const std::string& key) const {
+    if (auto t = n.as_table()) return *t;
+    fail(n, key, std::string("must be a table (got ") + typeName(n) + ")");
+  }
+  Vec3 vec3(const toml::node& n, const std::string& key) const {
+    const toml::array* a = n.as_array();
+    if (!a) fail(n, key, std::string("must be an array of 3 numbers (got ") + typeName(n) + ")");
+    if (a->size() != 3) fail(n, key, "must have 3 components (got " + std::to_string(a->size()) + ")");
+    Vec3 v;
+    for (int i = 0; i < 3; ++i) v[i] = number(*a->get(static_cast<std::size_t>(i)), key + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+  // Range checks: "object.radius must be > 0 (got -1)".
+  void positive(const toml::node& n, const std::string& key, double v) const {
+    if (!(v > 0.0)) fail(n, key, "must be > 0 (got " + fmtNum(v) + ")");
+  }
+  void nonNegative(const toml::node& n, const std::string& key, double v) const {
+    if (!(v >= 0.0)) fail(n, key, "must be >= 0 (got " + fmtNum(v) + ")");
+  }
+  void inRange(const toml::node& n, const std::string& key, double v, double lo, bool loOpen, double hi,
+               bool hiOpen) const {
+    const bool ok = (loOpen ? v > lo : v >= lo) && (hiOpen ? v < hi : v <= hi);
+    if (!ok) {
+      fail(n, key, std::string("must be in ") + (loOpen ? "(" : "[") + fmtNum(lo) + ", " + fmtNum(hi) +
+                       (hiOpen ? ")" : "]") + " (got " + fmtNum(v) + ")");
+    }
+  }
+
+private:
+  const toml::table& m_table;
+  std::string m_prefix, m_file;
+  std::vector<std::string> m_allowed;
+};
+
+double unitFactor(LengthUnit u) {
+  switch (u) {
+    case LengthUnit::Metre: return 1.0;
+    case LengthUnit::Centimetre: return 100.0;
+    case LengthUnit::Millimetre: return 1000.0;
+  }
+  return 1.0;
+}
+
+std::optional<LengthUnit> parseUnit(const std::string& s) {
+  if (s == "m") return LengthUnit::Metre;
+  if (s == "cm") return LengthUnit::Centimetre;
+  if (s == "mm") return LengthUnit::Millimetre;
+  return std::nullopt;
+}
+
+struct Parser {
+  std::string file;
+  LengthUnit units = LengthUnit::Metre;
+  SceneDesc out;
+
+  double len(double v) const { return toMetres(v, units); }
+  Vec3 len(const Vec3& v) const { return Vec3(len(v.x()), len(v.y()), len(v.z())); }
+  double area(double v) const {
+    const double f = unitFactor(units);
+    return v / (f * f);
+  }
+
+  // Emitter: the sensor's own table (if any) overrides the [emitter] defaults key by key.
+  optics::EmitterModel emitter(const TableReader* own, const TableReader& defaults) {
+    auto pick = [&](const char* key) -> std::pair<const TableReader*, const toml::node*> {
+      if (own && own->has(key)) return {own, own->get(key)};
+      if (defaults.has(key)) return {&defaults, defaults.get(key)};
+      return {nullptr, nullptr};
+    };
+    for (const TableReader* t : {own, &defaults}) {
+      if (t && t->has("exponent") && t->has("half_angle_deg")) {
+        t->fail(*t->get("half_angle_deg"), "half_angle_deg", "cannot be given together with " + t->name("exponent"));
+      }
+    }
+    // The angular spec comes as a whole from the most specific table that gives one.
+    const TableReader* spec = (own && (own->has("exponent") || own->has("half_angle_deg"))) ? own : &defaults;
+    double m = 1.0;
+    if (spec->has("exponent")) {
+      const toml::node& n = *spec->get("exponent");
+      m = spec->number(n, "exponent");
+      spec->nonNegative(n, "exponent", m);
+    } else if (spec->has("half_angle_deg")) {
+      const toml::node& n = *spec->get("half_angle_deg");
+      const double h = spec->number(n, "half_angle_deg");
+      spec->inRange(n, "half_angle_deg", h, 0.0, true, 90.0, true);
+      m = optics::EmitterModel::exponentFromHalfAngle(degToRad(h));
+    }
+    double i0 = 1.0, cutoff = 90.0, radius = 0.0;
+    if (auto [t, n] = pick("intensity"); n) {
+      i0 = t->number(*n, "intensity");
+      t->positive(*n, "intensity", i0);
+    }
+    if (auto [t, n] = pick("cutoff_deg"); n) {
+      cutoff = t->number(*n, "cutoff_deg");
+      t->inRange(*n, "cutoff_deg", cutoff, 0.0, true, 90.0, false);
+    }
+    if (auto [t, n] = pick("radius"); n) {
+      radius = t->number(*n, "radius");
+      t->nonNegative(*n, "radius", radius);
+    }
+    return optics::EmitterModel(i0, m, degToRad(cutoff), len(radius));
+  }
+
+  optics::ReceiverModel receiver(const TableReader* own, const TableReader& defaults) {
+    auto pick = [&](const char* key) -> std::pair<const TableReader*, const toml::node*> {
+      if (own && own->has(key)) return {own, own->get(key)};
+      if (defaults.has(key)) return {&defaults, defaults.get(key)};
+      return {nullptr, nullptr};
+    };
+    double a = 0.0, n = 1.0, cutoff = 90.0, resp = 1.0;
+    bool haveArea = false;
+    if (auto [t, node] = pick("area"); node) {
+      a = t->number(*node, "area");
+      t->positive(*node, "area", a);
+      a = area(a);
+      haveArea = true;
+    }
+    if (!haveArea) a = 1e-6;  // default aperture: 1 mm^2
+    if (auto [t, node] = pick("exponent"); node) {
+      n = t->number(*node, "exponent");
+      t->nonNegative(*node, "exponent", n);
+    }
+    if (auto [t, node] = pick("cutoff_deg"); node) {
+      cutoff = t->number(*node, "cutoff_deg");
+      t->inRange(*node, "cutoff_deg", cutoff, 0.0, true, 90.0, false);
+    }
+    if (auto [t, node] = pick("responsivity"); node) {
+      resp = t->number(*node, "responsivity");
+      t->positive(*node, "responsivity", resp);
+    }
+    return optics::ReceiverModel(a, n, degToRad(cutoff), resp);
+  }
+
+  void parse(const toml::table& root) {
+    TableReader top(root, "", file,
+                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation"});
+    if (auto n = top.get("units")) {
+      const std::string u = top.string(*n, "units");
+      auto pu = parseUnit(u);
+      if (!pu) top.fail(*n, "units", "must be \"m\", \"cm\" or \"mm\" (got \"" + u + "\")");
+      units = *pu;
+    }
+    out.units = units;
+
+    static const toml::table kEmpty;
+    const toml::table& emT = top.has("emitter") ? top.subtable(*top.get("emitter"), "emitter") : kEmpty;
+    const toml::table& reT = top.has("receiver") ? top.subtable(*top.get("receiver"), "receiver") : kEmpty;
+    TableReader emDefaults(emT, "emitter", file, {"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius"});
+    TableReader reDefaults(reT, "receiver", file, {"area", "exponent", "cutoff_deg", "responsivity"});
+    // Validate the defaults even when every sensor overrides them.
+    emitter(nullptr, emDefaults);
+    receiver(nullptr, reDefaults);
+
+    parseSensors(top, emDefaults, reDefaults);
+    parseObject(top);
+    parseMaterial(top);
+    parsePositions(top);
+    parseSimulation(top);
+  }
+
+  void parseSensors(const TableReader& top, const TableReader& emDefaults, const TableReader& reDefaults) {
+    const toml::node* sn = top.get("sensors");
+    if (!sn) throw InputError(file + ": sensors is required (at least three [[sensors]] tables)");
+    const toml::array* arr = sn->as_array();
+    if (!arr || !arr->is_array_of_tables()) top.fail(*sn, "sensors", "must be an array of tables ([[sensors]])");
+    std::map<std::string, std::size_t> names;
+    for (std::size_t i = 0; i < arr->size(); ++i) {
+      const toml::table& t = *arr->get(i)->as_table();
+      const std::string prefix = "sensors[" + std::to_string(i) + "]";
+      TableReader r(t, prefix, file,
+                    {"name", "position", "normal", "emitter_offset", "receiver_offset", "emitter", "receiver"});
+      SensorDesc s;
+      s.line = static_cast<int>(t.source().begin.line);
+      const toml::node& nameNode = r.require("name");
+      s.name = r.string(nameNode, "name");
+      if (s.name.empty()) r.fail(nameNode, "name", "must not be empty");
+      if (s.name.find_first_of(",\"\n\r") != std::string::npos) {
+        r.fail(nameNode, "name", "must not contain commas, quotes or line breaks (got \"" + s.name + "\")");
+      }
+      if (auto it = names.find(s.name); it != names.end()) {
+        r.fail(nameNode, "name", "duplicates the name of sensors[" + std::to_string(it->second) + "] (\"" + s.name + "\")");
+      }
+      names[s.name] = i;
+      s.position_m = len(r.vec3(r.require("position"), "position"));
+      if (auto n = r.get("normal")) {
+        const Vec3 v = r.vec3(*n, "normal");
+        if (!(v.norm() > 0.0)) r.fail(*n, "normal", "must not be the zero vector");
+        s.normal = v.normalized();
+      }
+      if (auto n = r.get("emitter_offset")) s.emitterOffset_m = len(r.vec3(*n, "emitter_offset"));
+      if (auto n = r.get("receiver_offset")) s.receiverOffset_m = len(r.vec3(*n, "receiver_offset"));
+      std::optional<TableReader> ownEm, ownRe;
+      if (auto n = r.get("emitter")) {
+        ownEm.emplace(r.subtable(*n, "emitter"), prefix + ".emitter", file,
+                      std::initializer_list<const char*>{"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius"});
+      }
+      if (auto n = r.get("receiver")) {
+        ownRe.emplace(r.subtable(*n, "receiver"), prefix + ".receiver", file,
+                      std::initializer_list<const char*>{"area", "exponent", "cutoff_deg", "responsivity"});
+      }
+      s.emitter = emitter(ownEm ? &*ownEm : nullptr, emDefaults);
+      s.receiver = receiver(ownRe ? &*ownRe : nullptr, reDefaults);
+      for (std::size_t j = 0; j < out.sensors.size(); ++j) {
+        if (out.sensors[j].position_m == s.position_m) {
+          r.fail(r.require("position"), "position",
+                 "coincides with the position of sensors[" + std::to_string(j) + "] (\"" + out.sensors[j].name + "\")");
+        }
+      }
+      out.sensors.push_back(std::move(s));
+    }
+    if (out.sensors.size() < 3) {
+      throw InputError(whereOf(sn->source(), file) + "sensors: at least three sensors are needed (got " +
+                       std::to_string(out.sensors.size()) + ")");
+    }
+    checkPlanarity();
+  }
+
+  void checkPlanarity() {
+    std::vector<Vec3> pts;
+    for (const auto& s : out.sensors) {
+      pts.push_back(s.emitterPosition());
+      pts.push_back(s.receiverPosition());
+    }
+    double diam = 0.0;
+    for (const auto& a : pts)
+      for (const auto& b : pts) diam = std::max(diam, (a - b).norm());
+    // Plane through the first point and the pair that spans the largest triangle.
+    Vec3 normal = Vec3::Zero();
+    for (std::size_t i = 1; i < pts.size(); ++i)
+      for (std::size_t j = i + 1; j < pts.size(); ++j) {
+        const Vec3 c = (pts[i] - pts[0]).cross(pts[j] - pts[0]);
+        if (c.norm() > normal.norm()) normal = c;
+      }
+    if (normal.norm() <= 1e-12 * diam * diam) {
+      out.warnings.push_back(file + ": sensors: all emitters and receivers lie on one line; the localisers need a planar, non-collinear array");
+      return;
+    }
+    normal.normalize();
+    double worst = 0.0;
+    std::string worstName;
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      const double d = std::abs((pts[k] - pts[0]).dot(normal));
+      if (d > worst) worst = d, worstName = out.sensors[k / 2].name;
+    }
+    if (worst > 1e-9 * diam) {
+      out.warnings.push_back(file + ": sensors: emitters and receivers are not all in one plane (" + worstName + " is " +
+                             fmtNum(worst) + " m off the plane); the localisers assume a planar array");
+    }
+  }
+
+  void parseObject(const TableReader& top) {
+    const toml::node* on = top.get("object");
+    if (!on) throw InputError(file + ": object is required (an [object] table)");
+    TableReader r(top.subtable(*on, "object"), "object", file,
+                  {"shape", "radius", "mesh", "mesh_units", "scale", "position", "rotation_deg", "anchor"});
+    ObjectDesc& o = out.object;
+    const toml::node& shapeNode = r.require("shape");
+    const std::string shape = r.string(shapeNode, "shape");
+    if (shape == "sphere") o.shape = ShapeKind::Sphere;
+    else if (shape == "disc") o.shape = ShapeKind::Disc;
+    else if (shape == "trapezoidal-icositetrahedron") o.shape = ShapeKind::TrapezoidalIcositetrahedron;
+    else if (shape == "pentagonal-icositetrahedron") o.shape = ShapeKind::PentagonalIcositetrahedron;
+    else if (shape == "mesh") o.shape = ShapeKind::Mesh;
+    else {
+      r.fail(shapeNode, "shape",
+             "must be one of sphere, disc, trapezoidal-icositetrahedron, pentagonal-icositetrahedron, mesh (got \"" +
+                 shape + "\")");
+    }
+    if (auto n = r.get("scale")) {
+      o.scale = r.number(*n, "scale");
+      r.positive(*n, "scale", o.scale);
+    }
+    if (o.shape != ShapeKind::Mesh) {
+      const toml::node& rn = r.require("radius", "shape = \"" + shape + "\"");
+      const double rad = r.number(rn, "radius");
+      r.positive(rn, "radius", rad);
+      o.radius_m = len(rad) * o.scale;
+      for (const char* k : {"mesh", "mesh_units"}) {
+        if (r.has(k)) out.warnings.push_back(r.where(*r.get(k)) + r.name(k) + " is ignored for shape = \"" + shape + "\"");
+      }
+    } else {
+      const toml::node& mn = r.require("mesh", "shape = \"mesh\"");
+      o.mesh = r.string(mn, "mesh");
+      o.meshWhere = r.where(mn) + "object.mesh";
+      resolveMesh(r, mn);
+      if (auto n = r.get("mesh_units")) {
+        const std::string u = r.string(*n, "mesh_units");
+        auto pu = parseUnit(u);
+        if (!pu) r.fail(*n, "mesh_units", "must be \"m\", \"cm\" or \"mm\" (got \"" + u + "\")");
+        o.meshUnit_m = 1.0 / unitFactor(*pu);
+      }
+      if (r.has("radius")) out.warnings.push_back(r.where(*r.get("radius")) + "object.radius is ignored for shape = \"mesh\"");
+    }
+    if (auto n = r.get("position")) {
+      o.position_m = len(r.vec3(*n, "position"));
+      m_havePosition = true;
+    }
+    if (auto n = r.get("rotation_deg")) o.rotation_deg = r.vec3(*n, "rotation_deg");
+    if (auto n = r.get("anchor")) {
+      const std::string a = r.string(*n, "anchor");
+      if (a == "centroid") o.anchor = Anchor::Centroid;
+      else if (a == "origin") o.anchor = Anchor::Origin;
+      else if (a == "bbox-center") o.anchor = Anchor::BBoxCenter;
+      else r.fail(*n, "anchor", "must be one of centroid, origin, bbox-center (got \"" + a + "\")");
+    }
+    m_objectWhere = r.whereTable();
+  }
+
+  void resolveMesh(const TableReader& r, const toml::node& mn) {
+    ObjectDesc& o = out.object;
+    if (o.mesh.rfind("hand:", 0) == 0) {
+      const std::string side = o.mesh.substr(5);
+      if (side != "left" && side != "right") {
+        r.fail(mn, "mesh", "names an unknown built-in asset \"" + o.mesh + "\" (built-ins: hand:left, hand:right)");
+      }
+      o.meshPath = builtinHandPath(side);
+      if (!std::filesystem::exists(o.meshPath)) {
+        r.fail(mn, "mesh", "built-in asset \"" + o.mesh + "\" is missing (" + o.meshPath +
+                               "); run scripts/fetch-assets.sh or set GLINT_ASSETS");
+      }
+      return;
+    }
+    std::filesystem::path p(o.mesh);
+    if (p.is_relative()) p = std::filesystem::path(file).parent_path() / p;
+    o.meshPath = p.lexically_normal().string();
+    std::ifstream probe(o.meshPath, std::ios::binary);
+    if (!probe) r.fail(mn, "mesh", "cannot open mesh file \"" + o.meshPath + "\"");
+  }
+
+  void parseMaterial(const TableReader& top) {
+    MaterialDesc& m = out.material;
+    static const toml::table kEmpty;
+    const toml::node* mn = top.get("material");
+    TableReader r(mn ? top.subtable(*mn, "material") : kEmpty, "material", file,
+                  {"model", "reflectance", "exponent", "half_angle_deg"});
+    std::string model = "mirror";
+    if (auto n = r.get("model")) {
+      model = r.string(*n, "model");
+      if (model == "lambert") m.model = MaterialModel::Lambert;
+      else if (model == "mirror") m.model = MaterialModel::Mirror;
+      else if (model == "phong") m.model = MaterialModel::Phong;
+      else if (model == "cone") m.model = MaterialModel::Cone;
+      else r.fail(*n, "model", "must be one of lambert, mirror, phong, cone (got \"" + model + "\")");
+    }
+    if (auto n = r.get("reflectance")) {
+      m.reflectance = r.number(*n, "reflectance");
+      r.inRange(*n, "reflectance", m.reflectance, 0.0, false, 1.0, false);
+    }
+    if (m.model == MaterialModel::Phong) {
+      const toml::node& n = r.require("exponent", "model = \"phong\"");
+      m.exponent = r.number(n, "exponent");
+      r.nonNegative(n, "exponent", m.exponent);
+    } else if (r.has("exponent")) {
+      out.warnings.push_back(r.where(*r.get("exponent")) + "material.exponent is ignored for model = \"" + model + "\"");
+    }
+    if (m.model == MaterialModel::Cone) {
+      const toml::node& n = r.require("half_angle_deg", "model = \"cone\"");
+      if (n.is_string()) {
+        const std::string s = r.string(n, "half_angle_deg");
+        if (s != "auto") r.fail(n, "half_angle_deg", "must be a number of degrees or \"auto\" (got \"" + s + "\")");
+        const ShapeKind k = out.object.shape;
+        if (k != ShapeKind::TrapezoidalIcositetrahedron && k != ShapeKind::PentagonalIcositetrahedron) {
+          r.fail(n, "half_angle_deg",
+                 std::string("= \"auto\" needs an icositetrahedron object (got shape = \"") + shapeName(k) + "\")");
+        }
+        m.halfAngleAuto = true;
+        m.halfAngle_deg = radToDeg(adjacentFaceNormalAngle(k == ShapeKind::TrapezoidalIcositetrahedron
+                                                               ? Polyhedron::TrapezoidalIcositetrahedron
+                                                               : Polyhedron::PentagonalIcositetrahedron));
+      } else {
+        m.halfAngle_deg = r.number(n, "half_angle_deg");
+        r.inRange(n, "half_angle_deg", m.halfAngle_deg, 0.0, true, 90.0, true);
+      }
+    } else if (r.has("half_angle_deg")) {
+      out.warnings.push_back(r.where(*r.get("half_angle_deg")) + "material.half_angle_deg is ignored for model = \"" +
+                             model + "\"");
+    }
+  }
+
+  void parsePositions(const TableReader& top) {
+    const toml::node* pn = top.get("positions");
+    if (!pn) {
+      if (!m_havePosition) {
+        throw InputError(m_objectWhere + "object.position is required when there is no [positions] table");
+      }
+      out.positions = PositionSet::fromList({out.object.position_m});
+      return;
+    }
+    TableReader r(top.subtable(*pn, "positions"), "positions", file, {"list", "grid"});
+    if (r.has("list") && r.has("grid")) r.fail(*r.get("grid"), "grid", "cannot be given together with positions.list");
+    if (auto n = r.get("list")) {
+      const toml::array* a = n->as_array();
+      if (!a) r.fail(*n, "list", std::string("must be an array of [x, y, z] (got ") + typeName(*n) + ")");
+      if (a->empty()) r.fail(*n, "list", "must not be empty");
+      std::vector<Vec3> v;
+      v.reserve(a->size());
+      for (std::size_t i = 0; i < a->size(); ++i) v.push_back(len(r.vec3(*a->get(i), "list[" + std::to_string(i) + "]")));
+      out.positions = PositionSet::fromList(std::move(v));
+    } else if (auto g = r.get("grid")) {
+      TableReader gr(r.subtable(*g, "grid"), "positions.grid", file, {"min", "max", "steps"});
+      const Vec3 mn = gr.vec3(gr.require("min"), "min");
+      const toml::node& maxNode = gr.require("max");
+      const Vec3 mx = gr.vec3(maxNode, "max");
+      const toml::node& sn = gr.require("steps");
+      const toml::array* sa = sn.as_array();
+      if (!sa || sa->size() != 3) gr.fail(sn, "steps", "must be an array of 3 integers");
+      std::array<std::int64_t, 3> steps{};
+      for (std::size_t i = 0; i < 3; ++i) {
+        const std::string key = "steps[" + std::to_string(i) + "]";
+        steps[i] = gr.integer(*sa->get(i), key);
+        if (steps[i] < 1) gr.fail(*sa->get(i), key, "must be >= 1: the grid is empty (got " + std::to_string(steps[i]) + ")");
+      }
+      for (int i = 0; i < 3; ++i) {
+        if (mx[i] < mn[i]) {
+          gr.fail(maxNode, "max", "must be >= positions.grid.min on every axis (axis " + std::to_string(i) + ": " +
+                                      fmtNum(mx[i]) + " < " + fmtNum(mn[i]) + ")");
+        }
+      }
+      const double total = static_cast<double>(steps[0]) * static_cast<double>(steps[1]) * static_cast<double>(steps[2]);
+      if (total > 1e10) gr.fail(sn, "steps", "gives " + fmtNum(total) + " positions (at most 1e10)");
+      out.positions = PositionSet::fromGrid(mn, mx, steps, units);
+    } else {
+      throw InputError(r.whereTable() + "positions needs positions.list or positions.grid");
+    }
+  }
+
+  void parseSimulation(const TableReader& top) {
+    static const toml::table kEmpty;
+    const toml::node* sn = top.get("simulation");
+    TableReader r(sn ? top.subtable(*sn, "simulation") : kEmpty, "simulation", file,
+                  {"model", "gain", "samples", "max_bounces", "seed"});
+    SimulationDesc& s = out.simulation;
+    if (auto n = r.get("model")) {
+      const std::string m = r.string(*n, "model");
+      auto pm = parseSimulationModel(m);
+      if (!pm) r.fail(*n, "model", "must be one of ideal-sum, ideal-product, raytrace (got \"" + m + "\")");
+      s.model = *pm;
+    }
+    if (auto n = r.get("gain")) {
+      s.gain = r.number(*n, "gain");
+      r.positive(*n, "gain", s.gain);
+    }
+    if (auto n = r.get("samples")) {
+      s.samples = r.integer(*n, "samples");
+      if (s.samples < 1) r.fail(*n, "samples", "must be >= 1 (got " + std::to_string(s.samples) + ")");
+    }
+    if (auto n = r.get("max_bounces")) {
+      s.maxBounces = r.integer(*n, "max_bounces");
+      if (s.maxBounces < 0) r.fail(*n, "max_bounces", "must be >= 0 (got " + std::to_string(s.maxBounces) + ")");
+    }
+    if (auto n = r.get("seed")) {
+      const std::int64_t seed = r.integer(*n, "seed");
+      if (seed < 0) r.fail(*n, "seed", "must be >= 0 (got " + std::to_string(seed) + ")");
+      s.seed = static_cast<std::uint64_t>(seed);
+    }
+  }
+
+  bool m_havePosition = false;
+  std::string m_objectWhere;
+};
+
+// --set KEY=VALUE: VALUE is a TOML value; a bare word that is not valid TOML is taken as a
+// string (so --set simulation.model=raytrace works without quotes).
+void applyOverride(toml::table& root, const std::string& arg) {
+  const std::string where = "--set " + arg;
+  const auto eq = arg.find('=');
+  if (eq == std::string::npos || eq == 0) throw InputError(where + ": expected KEY=VALUE");
+  const std::string key = arg.substr(0, eq);
+  const std::string value = arg.substr(eq + 1);
+  toml::table snippet;
+  try {
+    snippet = toml::parse("v = " + value, where);
+  } catch (const toml::parse_error& e) {
+    const bool bare = !value.empty() && value.find_first_of("[]{}\"'=#\n") == std::string::npos;
+    if (!bare) throw InputError(where + ": the value is not a TOML value (" + std::string(e.description()) + ")");
+    snippet = toml::parse("v = \"" + value + "\"", where);
+  }
+  // Walk the dotted key; "sensors[1].name" indexes an array of tables.
+  std::vector<std::string> parts;
+  std::stringstream ss(key);
+  for (std::string p; std::getline(ss, p, '.');) {
+    if (p.empty()) throw InputError(where + ": empty component in key \"" + key + "\"");
+    parts.push_back(p);
+  }
+  toml::table* t = &root;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    std::string p = parts[i];
+    std::optional<std::size_t> index;
+    if (auto lb = p.find('['); lb != std::string::npos && p.back() == ']') {
+      try {
+        index = std::stoul(p.substr(lb + 1, p.size() - lb - 2));
+      } catch (const std::exception&) {
+        throw InputError(where + ": bad index in \"" + p + "\"");
+      }
+      p = p.substr(0, lb);
+    }
+    toml::node* n = t->get(p);
+    if (index) {
+      toml::array* a = n ? n->as_array() : nullptr;
+      if (!a || *index >= a->size() || !a->get(*index)->is_table()) {
+        throw InputError(where + ": " + p + "[" + std::to_string(*index) + "] is not a table of the scene");
+      }
+      t = a->get(*index)->as_table();
+      continue;
+    }
+    if (!n) {
+      t->insert(p, toml::table{});
+      n = t->get(p);
+    }
+    if (!n->is_table()) throw InputError(where + ": " + p + " is not a table");
+    t = n->as_table();
+  }
+  toml::node* v = snippet.get("v");
+  v->visit([&](auto& val) { t->insert_or_assign(parts.back(), std::move(val)); });
+}
+
+SceneDesc parseTable(toml::table& root, const std::string& path, const std::vector<std::string>& overrides) {
+  for (const auto& o : overrides) applyOverride(root, o);
+  Parser p;
+  p.file = path;
+  p.parse(root);
+  p.out.path = path;
+  p.out.overrides = overrides;
+  return std::move(p.out);
+}
+
+}  // namespace
+
+SceneDesc parseSceneString(const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(whereOf(e.source(), path) + "syntax error: " + std::string(e.description()));
+  }
+  return parseTable(root, path, overrides);
+}
+
+SceneDesc parseSceneFile(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open scene file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parseSceneString(text.str(), path, overrides);
+}
+
+}  // namespace glint::scenes

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The main job: set up (packages, assets), build Release into build/, check the default
+# scene and run the ideal-model simulation, then print a short summary.
+# Works unchanged on a fresh Debian 12 machine; a second run is fast (nothing reinstalled,
+# incremental build).
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
+
+jobs=$(nproc 2>/dev/null || echo 2)
+cmake -S "$GLINT_ROOT" -B "$GLINT_ROOT/build" -DCMAKE_BUILD_TYPE=Release -DGLINT_BUILD_TESTS=ON >/dev/null
+cmake --build "$GLINT_ROOT/build" -j "$jobs"
+
+glint="$GLINT_ROOT/build/app/glint"
+scene="$GLINT_ROOT/scenes/mouse4.toml"
+out="$GLINT_ROOT/out/demo"
+echo
+echo "== glint check $scene"
+"$glint" check "$scene"
+echo
+echo "== glint simulate $scene --model ideal-sum --out $out"
+"$glint" simulate "$scene" --model ideal-sum --out "$out"
+echo
+echo "== summary: P^(-1/2) (the range sum in metres, gain 1) for each sensor pair, cf. 000 Table II"
+awk -F, 'NR > 1 && $5 < $6 { printf "  %s%s  %.5g m\n", $5, $6, 1 / sqrt($7) }' "$out/measurements.csv"

@@ -1,0 +1,4 @@
+include(GoogleTest)
+add_subdirectory(optics)
+add_subdirectory(scenes)
+add_subdirectory(app)
