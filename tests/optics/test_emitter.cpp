@@ -1,0 +1,102 @@
+// Emitter and receiver models: closed forms against quadrature, sampler against pdf (chi2).
+#include <gtest/gtest.h>
+
+#include "glint/optics/emitter.h"
+#include "glint/optics/receiver.h"
+#include "glint/optics/rng.h"
+#include "test_util.h"
+
+using namespace glint;
+using namespace glint::optics;
+
+namespace {
+// Composite Simpson of f over [a, b] with n (even) intervals.
+double simpson(const std::function<double(double)>& f, double a, double b, int n) {
+  const double h = (b - a) / n;
+  double s = f(a) + f(b);
+  for (int i = 1; i < n; ++i) s += f(a + i * h) * (i % 2 ? 4 : 2);
+  return s * h / 3;
+}
+}  // namespace
+
+TEST(Emitter, TotalFluxMatchesQuadrature) {
+  for (double m : {0.0, 1.0, 2.5, 20.0, 120.0})
+    for (double cutoffDeg : {90.0, 60.0, 15.0}) {
+      const EmitterModel e(0.7, m, degToRad(cutoffDeg), 0.0);
+      // Phi = int I dOmega = 2 pi int_0^theta_c I0 cos^m(theta) sin(theta) dtheta
+      const double q = 2 * kPi * simpson([&](double t) { return e.intensity(std::cos(t)) * std::sin(t); }, 0.0,
+                                          degToRad(cutoffDeg) * (1 - 1e-15), 20000);
+      EXPECT_TRUE(test::relNear(e.totalFlux_W(), q, 1e-8)) << "m=" << m << " cutoff=" << cutoffDeg;
+    }
+}
+
+TEST(Emitter, HalfAngleGivesHalfIntensity) {
+  for (double h : {5.0, 20.0, 45.0, 60.0, 85.0}) {
+    const double m = EmitterModel::exponentFromHalfAngle(degToRad(h));
+    const EmitterModel e(2.0, m, kPi / 2, 0.0);
+    EXPECT_TRUE(test::relNear(e.intensity(std::cos(degToRad(h))), 1.0, 1e-12)) << "half angle " << h;
+  }
+  // 60 degrees: cos = 1/2, so m = 1 exactly (a Lambertian LED).
+  EXPECT_NEAR(EmitterModel::exponentFromHalfAngle(degToRad(60.0)), 1.0, 1e-12);
+}
+
+TEST(Emitter, NothingBeyondCutoff) {
+  const EmitterModel e(1.0, 3.0, degToRad(30.0), 0.0);
+  EXPECT_EQ(e.intensity(std::cos(degToRad(30.1))), 0.0);
+  EXPECT_GT(e.intensity(std::cos(degToRad(29.9))), 0.0);
+  EXPECT_EQ(e.pdfDirection(std::cos(degToRad(31.0))), 0.0);
+}
+
+TEST(Emitter, SamplerChi2AgainstPdf) {
+  const std::uint64_t seed = test::testSeed();
+  int idx = 0;
+  for (auto [m, cutoffDeg] : std::vector<std::pair<double, double>>{{0, 90}, {1, 90}, {4, 60}, {30, 90}, {2, 20}}) {
+    const EmitterModel e(1.0, m, degToRad(cutoffDeg), 0.0);
+    const double alphaMax = std::min(degToRad(cutoffDeg), std::acos(std::pow(1e-4, 1.0 / std::max(m, 1e-9))) + 0.2);
+    test::DirectionBins bins{30, 24, std::min(alphaMax, kPi / 2), [](const Vec3& w) { return w; },
+                             [](const Vec3& w) { return w; }};
+    const int n = 400000;
+    std::vector<double> obs(30 * 24, 0.0);
+    Rng rng(seed, 0, static_cast<std::uint64_t>(idx++));
+    for (int i = 0; i < n; ++i) {
+      const auto s = e.sampleDirection(rng.uniform(), rng.uniform());
+      ASSERT_NEAR(s.direction.norm(), 1.0, 1e-12);
+      ASSERT_GT(s.pdf, 0.0);
+      ASSERT_NEAR(s.pdf, e.pdfDirection(s.direction.z()), 1e-9 * s.pdf);
+      const int b = bins.binOf(s.direction);
+      if (b >= 0) obs[static_cast<std::size_t>(b)] += 1;
+    }
+    const auto exp = bins.expected([&](const Vec3& w) { return e.pdfDirection(w.z()); }, n, 8);
+    const auto r = test::chi2Test(obs, exp, n);
+    std::cout << "emitter m=" << m << " cutoff=" << cutoffDeg << ": " << r.summary() << "\n";
+    EXPECT_GT(r.pValue, 0.01 / 5) << r.summary();
+  }
+}
+
+TEST(Emitter, DiscPointsUniformChi2) {
+  const EmitterModel e(1.0, 1.0, kPi / 2, 0.002);
+  Rng rng(test::testSeed(), 1, 0);
+  const int nr = 10, np = 16, n = 200000;
+  std::vector<double> obs(nr * np, 0.0), exp(nr * np, static_cast<double>(n) / (nr * np));
+  for (int i = 0; i < n; ++i) {
+    const Vec2 p = e.samplePoint(rng.uniform(), rng.uniform());
+    const double r2 = p.squaredNorm() / (0.002 * 0.002);
+    ASSERT_LE(r2, 1.0 + 1e-12);
+    double phi = std::atan2(p.y(), p.x());
+    if (phi < 0) phi += 2 * kPi;
+    const int ir = std::min(nr - 1, static_cast<int>(r2 * nr)), ip = std::min(np - 1, static_cast<int>(phi / (2 * kPi) * np));
+    obs[static_cast<std::size_t>(ir * np + ip)] += 1;
+  }
+  const auto r = test::chi2Test(obs, exp, n);
+  EXPECT_GT(r.pValue, 0.01) << r.summary();
+}
+
+TEST(Receiver, ResponseAndPower) {
+  const ReceiverModel r(2e-6, 2.0, degToRad(50.0), 0.5);
+  EXPECT_DOUBLE_EQ(r.response(1.0), 1.0);
+  EXPECT_NEAR(r.response(std::cos(degToRad(40.0))), std::pow(std::cos(degToRad(40.0)), 2.0), 1e-15);
+  EXPECT_EQ(r.response(std::cos(degToRad(51.0))), 0.0);
+  // P = responsivity * A * E * cos^n(phi)
+  EXPECT_NEAR(r.power(3.0, 0.8), 0.5 * 2e-6 * 3.0 * 0.64, 1e-18);
+  EXPECT_NEAR(r.radius_m(), std::sqrt(2e-6 / kPi), 1e-15);
+}
