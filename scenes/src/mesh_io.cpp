@@ -19,11 +19,24 @@ TriangleMesh loadMesh(const std::string& path, const std::string& where, MeshLoa
   Assimp::Importer importer;
   // Keep points and lines out of the triangle lists; do not let assimp drop degenerates
   // silently (we count them).
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_PreTransformVertices | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
+  const aiScene* scene = importer.ReadFile(path, 0);
   if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
     throw InputError(prefix + ": cannot read mesh \"" + path + "\" (" + importer.GetErrorString() + ")");
   }
+  // Check the raw vertices before post-processing, which drops NaN triangles silently.
+  for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
+    const aiMesh* m = scene->mMeshes[mi];
+    for (unsigned v = 0; v < m->mNumVertices; ++v) {
+      const aiVector3D& p = m->mVertices[v];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+        throw InputError(prefix + ": mesh \"" + path + "\" has a non-finite vertex (mesh " + std::to_string(mi) +
+                         ", vertex " + std::to_string(v) + ")");
+      }
+    }
+  }
+  scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_PreTransformVertices |
+                                       aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
+  if (!scene) throw InputError(prefix + ": cannot process mesh \"" + path + "\" (" + importer.GetErrorString() + ")");
   TriangleMesh out;
   MeshLoadReport rep;
   bool allNormals = true;

@@ -71,7 +71,6 @@ public:
       : m_table(table), m_prefix(std::move(prefix)), m_file(std::move(file)) {
     for (const char* k : allowed) m_allowed.emplace_back(k);
     for (auto&& [key, node] : m_table) {
-      (void)node;
       const std::string k(key.str());
       if (std::find(m_allowed.begin(), m_allowed.end(), k) != m_allowed.end()) continue;
       std::string best;
@@ -80,7 +79,9 @@ public:
         const std::size_t d = editDistance(k, a);
         if (d < bestD) bestD = d, best = a;
       }
-      std::string msg = whereOf(key.source(), m_file) + "unknown key " + name(k);
+      // A key inserted by --set has no source of its own: use its value's.
+      const auto& src = key.source().path ? key.source() : node.source();
+      std::string msg = whereOf(src, m_file) + "unknown key " + name(k);
       if (!best.empty() && bestD <= std::max<std::size_t>(2, k.size() / 3)) {
         msg += " (did you mean " + name(best) + "?)";
       } else {

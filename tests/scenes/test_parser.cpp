@@ -1,0 +1,227 @@
+// The scene contract: values, units, defaults, overrides, and one test per input error
+// (the message names file, line, column and key).
+#include <gtest/gtest.h>
+
+#include "glint/optics/error.h"
+#include "glint/scenes/scene_parser.h"
+#include "test_util.h"
+
+using namespace glint;
+using namespace glint::scenes;
+
+namespace {
+
+const char* kBase = R"(units = "cm"
+[[sensors]]
+name = "F1"
+position = [3.0, 2.0, 0.0]
+[[sensors]]
+name = "F2"
+position = [9.0, 5.0, 0.0]
+[[sensors]]
+name = "F3"
+position = [6.0, 10.0, 0.0]
+[[sensors]]
+name = "F4"
+position = [2.0, 9.0, 0.0]
+[object]
+shape = "sphere"
+radius = 0.5
+position = [5.0, 4.0, 3.0]
+)";
+
+std::string errorOf(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  try {
+    parseSceneString(text, "bad.toml", overrides);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
+
+#define EXPECT_CONTAINS(hay, needle) EXPECT_NE(std::string(hay).find(needle), std::string::npos) << (hay)
+
+}  // namespace
+
+TEST(Parser, UnitsAndDefaults) {
+  const SceneDesc d = parseSceneString(kBase, "ok.toml");
+  ASSERT_EQ(d.sensors.size(), 4u);
+  EXPECT_EQ(d.sensors[1].position_m, Vec3(0.09, 0.05, 0.0));
+  EXPECT_EQ(d.object.position_m, Vec3(0.05, 0.04, 0.03));
+  EXPECT_DOUBLE_EQ(d.object.radius_m, 0.005);
+  EXPECT_EQ(d.sensors[0].normal, Vec3::UnitZ());
+  EXPECT_DOUBLE_EQ(d.sensors[0].emitter.intensity_W_sr(), 1.0);
+  EXPECT_DOUBLE_EQ(d.sensors[0].emitter.exponent(), 1.0);
+  EXPECT_DOUBLE_EQ(d.sensors[0].receiver.area_m2(), 1e-6);
+  EXPECT_EQ(d.positions.size(), 1u);
+  EXPECT_EQ(d.simulation.model, SimulationModel::IdealSum);
+  EXPECT_EQ(d.simulation.seed, 1u);
+  EXPECT_TRUE(d.warnings.empty());
+}
+
+TEST(Parser, AreaInSquareUnitsAndPerSensorOverrides) {
+  const std::string text = std::string(kBase) + R"(
+[emitter]
+half_angle_deg = 60.0
+cutoff_deg = 80.0
+[receiver]
+area = 0.04
+)" + R"(
+)";
+  // Per-sensor override: F2's emitter gets its own exponent; the cutoff stays the default.
+  std::string t2 = text;
+  t2.replace(t2.find("name = \"F2\""), 11, "name = \"F2\"\nemitter = { exponent = 4.0, radius = 0.1 }");
+  const SceneDesc d = parseSceneString(t2, "ok.toml");
+  EXPECT_NEAR(d.sensors[0].emitter.exponent(), 1.0, 1e-12);  // half angle 60 -> m = 1
+  EXPECT_DOUBLE_EQ(d.sensors[1].emitter.exponent(), 4.0);
+  EXPECT_NEAR(radToDeg(d.sensors[1].emitter.cutoff_rad()), 80.0, 1e-12);
+  EXPECT_DOUBLE_EQ(d.sensors[1].emitter.radius_m(), 0.001);
+  EXPECT_DOUBLE_EQ(d.sensors[0].receiver.area_m2(), 4e-6);  // 0.04 cm^2
+}
+
+TEST(Parser, GridOrderXFastest) {
+  const std::string text = std::string(kBase) + R"(
+[positions]
+grid = { min = [0.0, 0.0, 1.0], max = [10.0, 10.0, 5.0], steps = [11, 3, 2] }
+)";
+  const SceneDesc d = parseSceneString(text, "ok.toml");
+  ASSERT_EQ(d.positions.size(), 66u);
+  EXPECT_EQ(d.positions.at(0), Vec3(0.0, 0.0, 0.01));
+  EXPECT_EQ(d.positions.at(1), Vec3(0.01, 0.0, 0.01));
+  EXPECT_EQ(d.positions.at(3), Vec3(0.03, 0.0, 0.01));   // exactly the double nearest 0.03
+  EXPECT_EQ(d.positions.at(11), Vec3(0.0, 0.05, 0.01));
+  EXPECT_EQ(d.positions.at(33), Vec3(0.0, 0.0, 0.05));
+  EXPECT_EQ(d.positions.at(65), Vec3(0.1, 0.1, 0.05));
+}
+
+TEST(Parser, ListAndOverrides) {
+  const std::string text = std::string(kBase) + R"(
+[positions]
+list = [[5.0, 4.0, 3.0], [4.0, 3.5, 2.0]]
+)";
+  const SceneDesc d = parseSceneString(text, "ok.toml",
+                                       {"object.radius=0.3", "object.position=[7.0,8.0,4.0]", "simulation.model=raytrace",
+                                        "sensors[2].name=\"G3\"", "simulation.seed=42"});
+  EXPECT_DOUBLE_EQ(d.object.radius_m, 0.003);
+  EXPECT_EQ(d.object.position_m, Vec3(0.07, 0.08, 0.04));
+  EXPECT_EQ(d.simulation.model, SimulationModel::Raytrace);
+  EXPECT_EQ(d.sensors[2].name, "G3");
+  EXPECT_EQ(d.simulation.seed, 42u);
+  EXPECT_EQ(d.positions.size(), 2u);
+  EXPECT_EQ(d.positions.at(1), Vec3(0.04, 0.035, 0.02));
+}
+
+TEST(Parser, TheIssueExampleParses) {
+  // The documented example (docs/scene-format.md) parses: irrelevant keys only warn.
+  const SceneDesc d = parseSceneFile(std::string(GLINT_SOURCE_DIR) + "/scenes/reference.toml");
+  EXPECT_EQ(d.sensors.size(), 1u + 3u);
+  EXPECT_EQ(d.material.model, MaterialModel::Mirror);
+  EXPECT_FALSE(d.warnings.empty());
+}
+
+TEST(ParserErrors, Syntax) {
+  const auto e = errorOf("units = \"cm\"\n[object\nshape = 1\n");
+  EXPECT_CONTAINS(e, "bad.toml:2:");
+  EXPECT_CONTAINS(e, "syntax error");
+}
+
+TEST(ParserErrors, UnknownKeySuggestsNearest) {
+  std::string t = kBase;
+  t.replace(t.find("radius = 0.5"), 12, "radiuss = 0.5\nradius = 0.5");
+  const auto e = errorOf(t);
+  EXPECT_CONTAINS(e, "bad.toml:16:1: unknown key object.radiuss (did you mean object.radius?)");
+}
+
+TEST(ParserErrors, UnknownTopLevelTable) {
+  const auto e = errorOf(std::string(kBase) + "[simulaton]\nseed = 1\n");
+  EXPECT_CONTAINS(e, "unknown key simulaton (did you mean simulation?)");
+}
+
+TEST(ParserErrors, RangeNamesLineColumnAndKey) {
+  std::string t = kBase;
+  t.replace(t.find("radius = 0.5"), 12, "radius = -1");
+  EXPECT_CONTAINS(errorOf(t), "bad.toml:16:10: object.radius must be > 0 (got -1)");
+}
+
+TEST(ParserErrors, WrongType) {
+  std::string t = kBase;
+  t.replace(t.find("radius = 0.5"), 12, "radius = \"big\"");
+  EXPECT_CONTAINS(errorOf(t), "bad.toml:16:10: object.radius must be a number (got string)");
+}
+
+TEST(ParserErrors, MissingRequiredKey) {
+  std::string t = kBase;
+  t.replace(t.find("shape = \"sphere\"\n"), 17, "");
+  EXPECT_CONTAINS(errorOf(t), "bad.toml:14:1: object.shape is required");
+  std::string t2 = kBase;
+  t2.replace(t2.find("radius = 0.5\n"), 13, "");
+  EXPECT_CONTAINS(errorOf(t2), "object.radius is required");
+}
+
+TEST(ParserErrors, ZeroNormal) {
+  std::string t = kBase;
+  t.replace(t.find("position = [9.0, 5.0, 0.0]"), 26, "position = [9.0, 5.0, 0.0]\nnormal = [0, 0, 0]");
+  EXPECT_CONTAINS(errorOf(t), "bad.toml:8:10: sensors[1].normal must not be the zero vector");
+}
+
+TEST(ParserErrors, DuplicateSensorName) {
+  std::string t = kBase;
+  t.replace(t.find("name = \"F3\""), 11, "name = \"F1\"");
+  EXPECT_CONTAINS(errorOf(t), "bad.toml:9:8: sensors[2].name duplicates the name of sensors[0] (\"F1\")");
+}
+
+TEST(ParserErrors, FewerThanThreeSensors) {
+  const std::string t = "[[sensors]]\nname = \"A\"\nposition = [0, 0, 0]\n[[sensors]]\nname = \"B\"\nposition = [1, 0, 0]\n"
+                        "[object]\nshape = \"sphere\"\nradius = 0.1\nposition = [0, 0, 1]\n";
+  EXPECT_CONTAINS(errorOf(t), "at least three sensors are needed (got 2)");
+}
+
+TEST(ParserErrors, NonPlanarSensorsWarn) {
+  std::string t = kBase;
+  t.replace(t.find("position = [2.0, 9.0, 0.0]"), 26, "position = [2.0, 9.0, 0.5]");
+  const SceneDesc d = parseSceneString(t, "warn.toml");
+  ASSERT_EQ(d.warnings.size(), 1u);
+  EXPECT_CONTAINS(d.warnings[0], "not all in one plane");
+}
+
+TEST(ParserErrors, EmptyGrid) {
+  const auto e = errorOf(std::string(kBase) +
+                         "[positions]\ngrid = { min = [0.0, 0.0, 1.0], max = [1.0, 1.0, 2.0], steps = [2, 0, 2] }\n");
+  EXPECT_CONTAINS(e, "bad.toml:19:");
+  EXPECT_CONTAINS(e, "positions.grid.steps[1] must be >= 1: the grid is empty (got 0)");
+}
+
+TEST(ParserErrors, ExponentAndHalfAngle) {
+  const auto e = errorOf(std::string(kBase) + "[emitter]\nexponent = 2.0\nhalf_angle_deg = 30.0\n");
+  EXPECT_CONTAINS(e, "bad.toml:20:18: emitter.half_angle_deg cannot be given together with emitter.exponent");
+}
+
+TEST(ParserErrors, OverrideErrorsNameTheFlag) {
+  EXPECT_CONTAINS(errorOf(kBase, {"object.radius=-1"}), "--set object.radius=-1: object.radius must be > 0 (got -1)");
+  EXPECT_CONTAINS(errorOf(kBase, {"object.radiuss=1"}), "--set object.radiuss=1: unknown key object.radiuss");
+  EXPECT_CONTAINS(errorOf(kBase, {"object.radius"}), "--set object.radius: expected KEY=VALUE");
+  EXPECT_CONTAINS(errorOf(kBase, {"object.position=[1,2"}), "--set object.position=[1,2: the value is not a TOML value");
+}
+
+TEST(ParserErrors, MissingMeshFile) {
+  std::string t = kBase;
+  t.replace(t.find("shape = \"sphere\""), 16, "shape = \"mesh\"\nmesh = \"nowhere.obj\"");
+  EXPECT_CONTAINS(errorOf(t), "bad.toml:16:8: object.mesh cannot open mesh file");
+}
+
+TEST(ParserErrors, BadUnitsAndEnums) {
+  EXPECT_CONTAINS(errorOf(std::string("units = \"in\"\n") + (kBase + 13)), "bad.toml:1:9: units must be \"m\", \"cm\" or \"mm\"");
+  std::string t = kBase;
+  t.replace(t.find("\"sphere\""), 8, "\"cube\"");
+  EXPECT_CONTAINS(errorOf(t), "object.shape must be one of");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[material]\nmodel = \"cone\"\nhalf_angle_deg = \"auto\"\n"),
+                  "material.half_angle_deg = \"auto\" needs an icositetrahedron object");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[material]\nreflectance = 1.5\n"),
+                  "material.reflectance must be in [0, 1] (got 1.5)");
+}
+
+TEST(Parser, EditDistance) {
+  EXPECT_EQ(editDistance("radius", "radiuss"), 1u);
+  EXPECT_EQ(editDistance("", "abc"), 3u);
+  EXPECT_EQ(editDistance("kitten", "sitting"), 3u);
+}
