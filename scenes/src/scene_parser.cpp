@@ -294,7 +294,36 @@ struct Parser {
     parseObject(top);
     parseMaterial(top);
     parsePositions(top);
+    checkPositionsAvoidSensors();
     parseSimulation(top);
+  }
+
+  // The ideal models are singular where the reference point sits on an emitter or a
+  // receiver; such a sweep is bad input. Grids are checked by the nearest node.
+  void checkPositionsAvoidSensors() {
+    const PositionSet& ps = out.positions;
+    auto fail = [&](std::size_t i, const SensorDesc& s) {
+      throw InputError(m_positionsWhere + "position " + std::to_string(i) + " " + toString(ps.at(i)) +
+                       " m coincides with a sensor (" + s.name + "): the models are singular there");
+    };
+    for (const auto& s : out.sensors)
+      for (const Vec3& q : {s.emitterPosition(), s.receiverPosition()}) {
+        if (!ps.isGrid()) {
+          for (std::size_t i = 0; i < ps.size(); ++i)
+            if ((ps.at(i) - q).norm() <= 1e-12) fail(i, s);
+          continue;
+        }
+        const auto& st = ps.gridSteps();
+        const Vec3 lo = ps.gridMin_m(), hi = ps.gridMax_m();
+        std::size_t idx[3];
+        for (int a = 0; a < 3; ++a) {
+          const auto n = st[static_cast<std::size_t>(a)];
+          const double t = (n > 1 && hi[a] > lo[a]) ? (q[a] - lo[a]) / (hi[a] - lo[a]) * static_cast<double>(n - 1) : 0.0;
+          idx[a] = static_cast<std::size_t>(std::clamp(std::llround(t), 0LL, static_cast<long long>(n - 1)));
+        }
+        const std::size_t i = idx[0] + static_cast<std::size_t>(st[0]) * (idx[1] + static_cast<std::size_t>(st[1]) * idx[2]);
+        if ((ps.at(i) - q).norm() <= 1e-12) fail(i, s);
+      }
   }
 
   void parseSensors(const TableReader& top, const TableReader& emDefaults, const TableReader& reDefaults) {
@@ -518,6 +547,7 @@ struct Parser {
 
   void parsePositions(const TableReader& top) {
     const toml::node* pn = top.get("positions");
+    m_positionsWhere = pn ? whereOf(pn->source(), file) : m_objectWhere;
     if (!pn) {
       if (!m_havePosition) {
         throw InputError(m_objectWhere + "object.position is required when there is no [positions] table");
@@ -595,7 +625,7 @@ struct Parser {
   }
 
   bool m_havePosition = false;
-  std::string m_objectWhere;
+  std::string m_objectWhere, m_positionsWhere;
 };
 
 // --set KEY=VALUE: VALUE is a TOML value; a bare word that is not valid TOML is taken as a

@@ -1,0 +1,336 @@
+// The command line contract: exit codes, messages naming file/line/key, the measurement
+// file format, 000's Table II through `glint simulate`, and nothing written on bad input.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+fs::path scratch() {
+  static const fs::path d = [] {
+    const fs::path p = fs::temp_directory_path() / ("glint_test_cli_" + std::to_string(::getpid()));
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p;
+  }();
+  return d;
+}
+
+std::string shellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+Result glint(const std::vector<std::string>& args) {
+  static int counter = 0;
+  const fs::path o = scratch() / ("run" + std::to_string(counter) + ".out");
+  const fs::path e = scratch() / ("run" + std::to_string(counter++) + ".err");
+  // (Appends one piece at a time: GCC 12 warns falsely on "literal" + std::string&&.)
+  std::string cmd = shellQuote(GLINT_EXE);
+  for (const auto& a : args) cmd.append(" ").append(shellQuote(a));
+  cmd.append(" >").append(shellQuote(o.string())).append(" 2>").append(shellQuote(e.string()));
+  const int st = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.out = slurp(o);
+  r.err = slurp(e);
+  return r;
+}
+
+std::string src(const std::string& rel) { return std::string(GLINT_SOURCE_DIR) + "/" + rel; }
+
+fs::path writeScene(const std::string& name, const std::string& text) {
+  const fs::path p = scratch() / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+std::vector<std::vector<std::string>> readCsv(const fs::path& p) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(p);
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    rows.push_back(f);
+  }
+  return rows;
+}
+
+const char* kBase = R"(units = "cm"
+[[sensors]]
+name = "F1"
+position = [3.0, 2.0, 0.0]
+[[sensors]]
+name = "F2"
+position = [9.0, 5.0, 0.0]
+[[sensors]]
+name = "F3"
+position = [6.0, 10.0, 0.0]
+[[sensors]]
+name = "F4"
+position = [2.0, 9.0, 0.0]
+[object]
+shape = "sphere"
+radius = 0.5
+position = [5.0, 4.0, 3.0]
+)";
+
+#define EXPECT_CONTAINS(hay, needle) EXPECT_NE(std::string(hay).find(needle), std::string::npos) << (hay)
+
+}  // namespace
+
+TEST(Cli, VersionHelpAndUsage) {
+  const Result v = glint({"--version"});
+  EXPECT_EQ(v.code, 0);
+  EXPECT_CONTAINS(v.out, "glint 0.1.0");
+  EXPECT_EQ(glint({"--help"}).code, 0);
+  for (const char* cmd : {"check", "simulate", "mesh"}) {
+    const Result h = glint({cmd, "--help"});
+    EXPECT_EQ(h.code, 0) << cmd;
+    EXPECT_CONTAINS(h.out, cmd);
+  }
+  EXPECT_EQ(glint({}).code, 2);
+  EXPECT_EQ(glint({"frobnicate"}).code, 2);
+  EXPECT_EQ(glint({"simulate"}).code, 2);
+  EXPECT_EQ(glint({"simulate", src("scenes/mouse4.toml"), "--model", "magic"}).code, 2);
+  const Result missing = glint({"check", "no/such/scene.toml"});
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_CONTAINS(missing.err, "no/such/scene.toml: cannot open scene file");
+}
+
+TEST(Cli, SimulateReproducesTableII) {
+  // 000 Table II: with gain 1, P^(-1/2) is the range sum in metres: F1F2 0.092221 ...
+  const fs::path out = scratch() / "table2";
+  const Result r = glint({"simulate", src("scenes/mouse4.toml"), "--model", "ideal-sum", "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = readCsv(out / "measurements.csv");
+  ASSERT_EQ(rows.size(), 1u + 16u);
+  EXPECT_EQ(slurp(out / "measurements.csv").substr(0, 44), "position,x,y,z,emitter,receiver,power,stderr");
+  std::map<std::pair<std::string, std::string>, double> w;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    ASSERT_EQ(rows[i].size(), 8u);
+    EXPECT_EQ(rows[i][0], "0");
+    EXPECT_EQ(rows[i][1], "0.05");
+    EXPECT_EQ(rows[i][2], "0.04");
+    EXPECT_EQ(rows[i][3], "0.03");
+    EXPECT_EQ(rows[i][7], "0");
+    // 15 significant digits: d.dddddddddddddde+XX
+    EXPECT_EQ(rows[i][6].size(), std::string("1.23456789012345e-02").size()) << rows[i][6];
+    w[{rows[i][4], rows[i][5]}] = 1.0 / std::sqrt(std::stod(rows[i][6]));
+  }
+  const struct { const char *a, *b; double printed; } table2[] = {
+      {"F1", "F2", 0.092221}, {"F1", "F3", 0.10905}, {"F1", "F4", 0.10681},
+      {"F2", "F3", 0.11881},  {"F2", "F4", 0.11656}, {"F3", "F4", 0.13340}};
+  for (const auto& t : table2) {
+    for (auto key : {std::make_pair(std::string(t.a), std::string(t.b)), std::make_pair(std::string(t.b), std::string(t.a))}) {
+      ASSERT_TRUE(w.count(key));
+      // 5 significant digits
+      const double scale = std::pow(10.0, std::floor(std::log10(t.printed)) - 4);
+      EXPECT_NEAR(w[key], t.printed, 0.5 * scale) << key.first << key.second;
+    }
+  }
+  // Self pairs: the range sum is twice the distance to the sensor: F1 is sqrt(17) cm away.
+  const double self11 = w[{"F1", "F1"}];
+  EXPECT_NEAR(self11, 2 * std::sqrt(17.0) / 100, 1e-14);
+  // Row order: emitters outer, receivers inner, both in scene order.
+  EXPECT_EQ(rows[2][4] + rows[2][5], "F1F2");
+  EXPECT_EQ(rows[5][4] + rows[5][5], "F2F1");
+  const auto meta = nlohmann::json::parse(slurp(out / "meta.json"));
+  EXPECT_EQ(meta["model"], "ideal-sum");
+  EXPECT_EQ(meta["seed"], 1);
+  EXPECT_EQ(meta["scene_sha256"].get<std::string>().size(), 64u);
+  EXPECT_TRUE(meta.contains("glint_version"));
+  EXPECT_TRUE(meta.contains("date"));
+  EXPECT_TRUE(meta.contains("scene"));
+}
+
+TEST(Cli, ProductModelAndGain) {
+  const fs::path out = scratch() / "product";
+  const Result r = glint({"simulate", src("scenes/mouse4.toml"), "--model", "ideal-product", "--set", "simulation.gain=2.5",
+                       "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = readCsv(out / "measurements.csv");
+  // F1F2: |p-e| = sqrt(17) cm, |p-r| = sqrt(26) cm.
+  const double want = 2.5 / (17e-4 * 26e-4);
+  EXPECT_NEAR(std::stod(rows[2][6]) / want - 1, 0.0, 1e-13);
+}
+
+TEST(Cli, SetOverridesAndGridSweep) {
+  const fs::path out = scratch() / "grid";
+  const Result r = glint({"simulate", src("scenes/mouse4.toml"), "--set",
+                       "positions.grid={ min = [1.0, 1.0, 1.0], max = [3.0, 2.0, 4.0], steps = [3, 2, 2] }", "--set",
+                       "object.radius=0.3", "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = readCsv(out / "measurements.csv");
+  ASSERT_EQ(rows.size(), 1u + 12u * 16u);
+  // Position 1 is the second x step; position 3 the second y row; 6 the second z layer.
+  EXPECT_EQ(rows[1 + 16 * 1][1], "0.02");
+  EXPECT_EQ(rows[1 + 16 * 3][2], "0.02");
+  EXPECT_EQ(rows[1 + 16 * 6][3], "0.04");
+  EXPECT_EQ(rows[1 + 16 * 11][0], "11");
+  const Result p = glint({"simulate", src("scenes/mouse4.toml"), "--set", "object.position=[7.0,8.0,4.0]", "--out",
+                       (scratch() / "moved").string()});
+  ASSERT_EQ(p.code, 0) << p.err;
+  EXPECT_EQ(readCsv(scratch() / "moved" / "measurements.csv")[1][1], "0.07");
+}
+
+TEST(Cli, CheckSummary) {
+  const Result r = glint({"check", src("scenes/mouse4.toml")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_CONTAINS(r.out, "sensors: 4");
+  EXPECT_CONTAINS(r.out, "object: sphere radius 0.005 m");
+  EXPECT_CONTAINS(r.out, "triangles: 5120");
+  EXPECT_CONTAINS(r.out, "bounding box at position 0: min (0.045, 0.035, 0.025) m, max (0.055, 0.045, 0.035) m");
+  EXPECT_CONTAINS(r.out, "positions: 1");
+}
+
+TEST(Cli, ShippedScenesLoadAndSimulate) {
+  for (const char* s : {"mouse4.toml", "sphere.toml", "trapezoidal-icositetrahedron.toml",
+                        "pentagonal-icositetrahedron.toml", "hand-left.toml", "reference.toml"}) {
+    const Result c = glint({"check", src(std::string("scenes/") + s)});
+    EXPECT_EQ(c.code, 0) << s << "\n" << c.err;
+    const fs::path out = scratch() / (std::string("shipped_") + s);
+    const Result r = glint({"simulate", src(std::string("scenes/") + s), "--out", out.string()});
+    EXPECT_EQ(r.code, 0) << s << "\n" << r.err;
+    EXPECT_TRUE(fs::exists(out / "measurements.csv")) << s;
+  }
+  const Result h = glint({"check", src("scenes/hand-left.toml")});
+  EXPECT_CONTAINS(h.out, "triangles: 2314");
+}
+
+TEST(Cli, RaytraceNotYetAvailableIsARuntimeFailure) {
+  const fs::path out = scratch() / "rt";
+  const Result r = glint({"simulate", src("scenes/mouse4.toml"), "--model", "raytrace", "--out", out.string()});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_CONTAINS(r.err, "raytrace");
+  EXPECT_FALSE(fs::exists(out / "measurements.csv"));
+}
+
+TEST(Cli, MeshExportEveryShape) {
+  for (const char* shape : {"sphere", "disc", "trapezoidal-icositetrahedron", "pentagonal-icositetrahedron", "hand:left",
+                            "hand:right"})
+    for (const char* ext : {"obj", "stl", "ply"}) {
+      std::string name = std::string(shape) + "." + ext;
+      std::replace(name.begin(), name.end(), ':', '_');
+      const fs::path out = scratch() / name;
+      const Result r = glint({"mesh", shape, "--out", out.string()});
+      EXPECT_EQ(r.code, 0) << shape << " " << ext << ": " << r.err;
+      EXPECT_GT(fs::file_size(out), 100u);
+      // Converting the file back through assimp keeps the triangle count.
+      const Result back = glint({"mesh", out.string(), "--out", (scratch() / ("back_" + name + ".obj")).string()});
+      EXPECT_EQ(back.code, 0) << back.err;
+      const auto tri = [](const std::string& s) { return s.substr(s.find("vertices, ") + 10, s.find(" triangles") - s.find("vertices, ") - 10); };
+      EXPECT_EQ(tri(back.out), tri(r.out)) << name;
+    }
+  const Result h = glint({"mesh", "hand:left", "--out", (scratch() / "hand.obj").string()});
+  EXPECT_CONTAINS(h.out, "2314 triangles");
+  const Result bad = glint({"mesh", "sphere", "--out", (scratch() / "sphere.xyz").string()});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_CONTAINS(bad.err, "unknown mesh format");
+  EXPECT_EQ(glint({"mesh", "cube", "--out", (scratch() / "c.obj").string()}).code, 2);
+}
+
+// One case per input error of the scene contract: the exit code is 2, the message names
+// the file, line, column and key, and `simulate` writes nothing.
+struct BadCase {
+  const char* name;
+  std::string text;
+  std::vector<std::string> extra;  // extra CLI arguments (--set ...)
+  std::string message;
+};
+
+class CliBadInput : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(CliBadInput, ExitCodeAndMessage) {
+  const BadCase& c = GetParam();
+  const fs::path scene = writeScene(std::string(c.name) + ".toml", c.text);
+  std::string msg = c.message;
+  const std::string token = "FILE";
+  if (auto pos = msg.find(token); pos != std::string::npos) msg.replace(pos, token.size(), scene.string());
+  std::vector<std::string> args = {"check", scene.string()};
+  args.insert(args.end(), c.extra.begin(), c.extra.end());
+  const Result chk = glint(args);
+  EXPECT_EQ(chk.code, 2) << chk.err;
+  EXPECT_CONTAINS(chk.err, msg);
+  const fs::path out = scratch() / (std::string("bad_") + c.name);
+  args = {"simulate", scene.string(), "--out", out.string()};
+  args.insert(args.end(), c.extra.begin(), c.extra.end());
+  const Result sim = glint(args);
+  EXPECT_EQ(sim.code, 2) << sim.err;
+  EXPECT_CONTAINS(sim.err, msg);
+  EXPECT_FALSE(fs::exists(out / "measurements.csv"));
+  EXPECT_FALSE(fs::exists(out / "meta.json"));
+}
+
+std::string with(const std::string& from, const std::string& to) {
+  std::string t = kBase;
+  t.replace(t.find(from), from.size(), to);
+  return t;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Catalogue, CliBadInput,
+    ::testing::Values(
+        BadCase{"syntax", "units = \"cm\"\n[object\n", {}, "FILE:2:"},
+        BadCase{"unknown_key", with("radius = 0.5", "radius = 0.5\nradiuss = 1"), {},
+                "FILE:17:1: unknown key object.radiuss (did you mean object.radius?)"},
+        BadCase{"range", with("radius = 0.5", "radius = -1"), {}, "FILE:16:10: object.radius must be > 0 (got -1)"},
+        BadCase{"wrong_type", with("radius = 0.5", "radius = [1]"), {}, "FILE:16:10: object.radius must be a number (got array)"},
+        BadCase{"missing_key", with("shape = \"sphere\"\n", ""), {}, "FILE:14:1: object.shape is required"},
+        BadCase{"missing_object", std::string(kBase).substr(0, std::string(kBase).find("[object]")), {}, "object is required"},
+        BadCase{"zero_normal", with("position = [6.0, 10.0, 0.0]", "position = [6.0, 10.0, 0.0]\nnormal = [0.0, 0.0, 0.0]"),
+                {}, "FILE:11:10: sensors[2].normal must not be the zero vector"},
+        BadCase{"duplicate_name", with("name = \"F4\"", "name = \"F2\""), {},
+                "FILE:12:8: sensors[3].name duplicates the name of sensors[1] (\"F2\")"},
+        BadCase{"two_sensors", std::string(kBase).substr(std::string(kBase).find("[[sensors]]\nname = \"F3\"")), {},
+                "at least three sensors are needed (got 2)"},
+        BadCase{"empty_grid",
+                std::string(kBase) + "[positions]\ngrid = { min = [0.0, 0.0, 1.0], max = [1.0, 1.0, 2.0], steps = [0, 1, 1] }\n",
+                {}, "positions.grid.steps[0] must be >= 1: the grid is empty (got 0)"},
+        BadCase{"exponent_and_half_angle", std::string(kBase) + "[emitter]\nhalf_angle_deg = 30.0\nexponent = 2.0\n", {},
+                "FILE:19:18: emitter.half_angle_deg cannot be given together with emitter.exponent"},
+        BadCase{"sensor_exponent_and_half_angle",
+                with("name = \"F1\"", "name = \"F1\"\nreceiver = { area = -0.5 }"), {},
+                "FILE:4:21: sensors[0].receiver.area must be > 0 (got -0.5)"},
+        BadCase{"bad_unit", "units = \"inch\"\n" + std::string(kBase).substr(13), {},
+                "FILE:1:9: units must be \"m\", \"cm\" or \"mm\" (got \"inch\")"},
+        BadCase{"missing_mesh", with("shape = \"sphere\"", "shape = \"mesh\"\nmesh = \"missing.obj\""), {},
+                "FILE:16:8: object.mesh cannot open mesh file"},
+        BadCase{"set_range", kBase, {"--set", "object.radius=-1"}, "--set object.radius=-1: object.radius must be > 0 (got -1)"},
+        BadCase{"set_unknown", kBase, {"--set", "object.colour=\"red\""}, "--set object.colour=\"red\": unknown key object.colour"},
+        BadCase{"set_syntax", kBase, {"--set", "object.position=[1,2"}, "--set object.position=[1,2: the value is not a TOML value"},
+        BadCase{"sensor_on_sweep", with("position = [5.0, 4.0, 3.0]", "position = [3.0, 2.0, 0.0]"), {},
+                "coincides with a sensor"}),
+    [](const ::testing::TestParamInfo<BadCase>& i) { return std::string(i.param.name); });
+
+TEST(Cli, BadMeshFileFailsCleanly) {
+  std::ofstream(scratch() / "garbage.obj") << "not a mesh at all\n";
+  const fs::path scene = writeScene("garbage_mesh.toml", with("shape = \"sphere\"", "shape = \"mesh\"\nmesh = \"garbage.obj\""));
+  const Result r = glint({"check", scene.string()});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_CONTAINS(r.err, scene.string() + ":16:8: object.mesh: ");
+}
