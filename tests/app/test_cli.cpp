@@ -336,3 +336,32 @@ TEST(Cli, BadMeshFileFailsCleanly) {
   EXPECT_EQ(r.code, 2);
   EXPECT_CONTAINS(r.err, scene.string() + ":16:8: object.mesh: ");
 }
+
+TEST(Cli, WarningsKeepExitCodeZero) {
+  // Sensors not all in one plane: a warning naming the file, not an error.
+  const fs::path scene = writeScene("nonplanar.toml", with("position = [2.0, 9.0, 0.0]", "position = [2.0, 9.0, 0.4]"));
+  const Result r = glint({"check", scene.string()});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_CONTAINS(r.err, "warning: " + scene.string() + ": sensors: emitters and receivers are not all in one plane");
+  // Degenerate triangles are dropped with a count.
+  std::ofstream(scratch() / "degenerate.obj") << "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n";
+  const fs::path s2 = writeScene("degenerate_mesh.toml", with("shape = \"sphere\"", "shape = \"mesh\"\nmesh = \"degenerate.obj\"\nmesh_units = \"cm\""));
+  const Result d = glint({"check", s2.string()});
+  EXPECT_EQ(d.code, 0) << d.err;
+  EXPECT_CONTAINS(d.err, s2.string() + ":16:8: object.mesh: dropped 1 degenerate (zero-area) triangles");
+  EXPECT_CONTAINS(d.out, "triangles: 1");
+}
+
+TEST(Cli, EmptyAndNonFiniteMeshesAreInputErrors) {
+  std::ofstream(scratch() / "empty.obj") << "# no faces\nv 0 0 0\n";
+  std::ofstream(scratch() / "inf.obj") << "v 0 0 0\nv 1 0 0\nv 1e999 1 0\nf 1 2 3\n";
+  for (const char* mesh : {"empty.obj", "inf.obj"}) {
+    const fs::path s = writeScene(std::string("mesh_") + mesh + ".toml",
+                                  with("shape = \"sphere\"", std::string("shape = \"mesh\"\nmesh = \"") + mesh + "\""));
+    const fs::path out = scratch() / (std::string("out_") + mesh);
+    const Result r = glint({"simulate", s.string(), "--out", out.string()});
+    EXPECT_EQ(r.code, 2) << mesh;
+    EXPECT_CONTAINS(r.err, s.string() + ":16:8: object.mesh: ");
+    EXPECT_FALSE(fs::exists(out / "measurements.csv"));
+  }
+}
