@@ -1,6 +1,14 @@
 # glint::localizer — the localisers of the papers (issue 3). Depends on optics (and Eigen)
 # only: never on scenes, raytrace or render, so it runs on a real sensor's measurements.
-add_library(glint_localizer src/localizer.cpp)
+add_library(glint_localizer
+  src/types.cpp
+  src/triangle.cpp
+  src/spheroid.cpp
+  src/trilateration.cpp
+  src/hanebeck.cpp
+  src/ml.cpp
+  src/crlb.cpp
+  src/measurement_file.cpp)
 add_library(glint::localizer ALIAS glint_localizer)
 target_include_directories(glint_localizer PUBLIC include)
 target_link_libraries(glint_localizer PUBLIC glint::optics PRIVATE glint_warnings)

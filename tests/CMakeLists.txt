@@ -11,4 +11,5 @@ endfunction()
 
 add_subdirectory(optics)
 add_subdirectory(scenes)
+add_subdirectory(localizer)
 add_subdirectory(app)

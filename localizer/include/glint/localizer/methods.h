@@ -1,0 +1,50 @@
+#pragma once
+// The localisers (issue 3). Every method takes the array, one position's measurements and
+// the options, and returns an Estimate; none throws on bad numbers (a status says why).
+//
+// Conventions shared by all methods:
+// - w = P^(-1/2). Under the sum model (000 eq. 1) w is proportional to the range sum:
+//   s = c w with c = sqrt(g). A pair read in both directions is combined by averaging its
+//   two powers (inverse-variance weighted when both have a standard error).
+// - The closed forms (spheroid, sphere, hanebeck, trilateration) assume the sum model and a
+//   planar array; they work in the array's plane frame (origin at the centroid, normal
+//   towards world +z) and return the solution on the +z side. spheroid, sphere and
+//   trilateration treat each sensor as one point, the midpoint of its emitter and receiver
+//   (000's "sensor"); hanebeck and ml use the emitter and receiver positions as they are.
+// - status: ok, inadmissible (no real intersection: 000 Lemma 4 / Theorem 7, or z^2 < 0),
+//   degenerate (collinear sensors, coincident circumcentres, a rank-deficient system),
+//   insufficient (too few usable pairs), failed (no convergence).
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "glint/localizer/types.h"
+
+namespace glint::localizer {
+
+// 000 Sections V-VIII on the cross pairs (eq. 9, 14). residual: RMS distance (m) of the
+// triangles' points from their mean at the chosen gain (0 for a single triangle).
+Estimate locateSpheroid(const Array& a, const Measurements& m, const Options& o);
+// The same on the self pairs (eq. 13, 15).
+Estimate locateSphere(const Array& a, const Measurements& m, const Options& o);
+// 002 eqs. 0.5-0.11: linearised range least squares on the self pairs (range = s/2), with
+// the gain as a linear unknown (c^2) when it is not known. residual: RMS range misfit (m).
+Estimate locateTrilateration(const Array& a, const Measurements& m, const Options& o);
+// 001 eqs. 1-7 generalised to many emitters and adapted to a planar array (header of
+// hanebeck.cpp). residual: RMS range-sum misfit (m).
+Estimate locateHanebeck(const Array& a, const Measurements& m, const Options& o);
+// Maximum likelihood: Levenberg-Marquardt on the powers under o.model, started from the best
+// closed form plus restarts. residual: RMS of the normalised power residuals.
+Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Options& o);
+
+struct Method {
+  std::string name;
+  std::function<Estimate(const Array&, const Measurements&, const Options&)> run;
+};
+// Every method, in the order `all` runs them.
+const std::vector<Method>& methods();
+
+// Forward models, for tests and for ml: power of pair (e, r) at p.
+double modelPower(ForwardModel model, const Vec3& p, const Vec3& e, const Vec3& r, double gain);
+
+}  // namespace glint::localizer

@@ -1,0 +1,72 @@
+#pragma once
+// Plain inputs and outputs of the localisers. localizer/ depends on optics and Eigen only:
+// it takes positions and a measurement matrix, never a scene or a ray tracer, so it runs on
+// measurements from a real sensor.
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "glint/optics/vec.h"
+
+namespace glint::localizer {
+
+// The sensor array: sensor i has emitter emitters[i] and receiver receivers[i] (metres).
+struct Array {
+  std::vector<std::string> names;
+  std::vector<Vec3> emitters;
+  std::vector<Vec3> receivers;
+  std::size_t size() const { return names.size(); }
+  // The "sensor" position of 000 (emitter and receiver side by side): their midpoint.
+  Vec3 sensor(std::size_t i) const { return 0.5 * (emitters[i] + receivers[i]); }
+  int indexOf(const std::string& name) const;
+  double diameter() const;  // largest distance between any two emitter/receiver positions
+};
+
+// One position's readings: power(e, r) is what receiver r reported for emitter e (W, or any
+// unit proportional to it); NaN marks a missing or unusable reading. stderr(e, r) is its
+// standard error (0 or NaN: unknown).
+struct Measurements {
+  Eigen::MatrixXd power;
+  Eigen::MatrixXd stderr_;
+  std::optional<Vec3> truth;  // the true reference point, when the file carries it
+  explicit Measurements(std::size_t n = 0)
+      : power(Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n), std::nan(""))),
+        stderr_(Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n))) {}
+  bool usable(std::size_t e, std::size_t r) const;
+};
+
+// 000 eq. 1 (sum): P = g (|p-e| + |p-r|)^-2;  eq. 2 (product): P = g (|p-e| |p-r|)^-2.
+enum class ForwardModel { Sum, Product };
+
+// Noise on the powers, for weights and bounds: sigma = rel * P or sigma = abs.
+struct NoiseModel {
+  double rel = 0.0;
+  double abs = 0.0;
+  double sigma(double power) const { return rel > 0.0 ? rel * power : abs; }
+};
+
+struct Options {
+  ForwardModel model = ForwardModel::Sum;
+  std::optional<double> gain;      // known gain g (W m^2 for sum); unknown when empty
+  std::optional<NoiseModel> noise; // overrides the per-reading stderr for weights
+};
+
+enum class Status { Ok, Inadmissible, Degenerate, Insufficient, Failed };
+const char* statusName(Status s);
+
+struct Estimate {
+  Status status = Status::Failed;
+  Vec3 position = Vec3::Zero();  // metres, valid when status == Ok
+  double scale = 0.0;            // the estimated (or known) gain g
+  double residual = 0.0;         // the method's own misfit (documented per method)
+  std::string note;              // why a non-ok status was given
+  static Estimate fail(Status s, std::string why) {
+    Estimate e;
+    e.status = s;
+    e.note = std::move(why);
+    return e;
+  }
+};
+
+}  // namespace glint::localizer

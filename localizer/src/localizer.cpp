@@ -1,7 +1,0 @@
-#include "glint/localizer/localizer.h"
-
-namespace glint::localizer {
-
-std::string implementedMethods() { return ""; }
-
-}  // namespace glint::localizer

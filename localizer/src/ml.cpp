@@ -1,0 +1,203 @@
+// Maximum likelihood on the powers (not on w): Gaussian readings P_er ~ N(g f_er(p), sigma_er^2)
+// with f from 000 eq. 1 (sum) or eq. 2 (product). Levenberg-Marquardt over (p, log g) (log g
+// only when the gain is unknown), residuals (P - g f) / sigma. sigma: the --noise model if
+// given, else the reading's standard error, else 1 % of the reading (the point estimate
+// does not depend on a common factor of sigma). Started from every closed-form estimate that
+// is ok plus deterministic restarts around the best of them; the lowest cost wins. A planar
+// array cannot tell p from its mirror image: the solution is reflected to the +z side.
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+
+#include "glint/localizer/frame.h"
+#include "glint/localizer/methods.h"
+
+namespace glint::localizer {
+
+double modelPower(ForwardModel model, const Vec3& p, const Vec3& e, const Vec3& r, double gain) {
+  const double de = (p - e).norm(), dr = (p - r).norm();
+  const double q = model == ForwardModel::Sum ? de + dr : de * dr;
+  return gain / (q * q);
+}
+
+namespace {
+
+struct Obs {
+  Vec3 e, r;
+  double power, sigma;
+};
+
+struct Problem {
+  std::vector<Obs> obs;
+  ForwardModel model;
+  bool gainUnknown;
+  double knownGain;
+  int dim() const { return gainUnknown ? 4 : 3; }
+  double gainOf(const Eigen::Vector4d& x) const { return gainUnknown ? std::exp(x(3)) : knownGain; }
+
+  // Residual vector and Jacobian at x = (p, log g).
+  void eval(const Eigen::Vector4d& x, Eigen::VectorXd& res, Eigen::MatrixXd& J) const {
+    const Vec3 p = x.head<3>();
+    const double g = gainOf(x);
+    res.resize(Eigen::Index(obs.size()));
+    J.resize(Eigen::Index(obs.size()), dim());
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      const Obs& o = obs[i];
+      const Vec3 ve = p - o.e, vr = p - o.r;
+      const double de = ve.norm(), dr = vr.norm();
+      double f;
+      Vec3 df;
+      if (model == ForwardModel::Sum) {
+        const double s = de + dr;
+        f = 1.0 / (s * s);
+        df = -2.0 / (s * s * s) * (ve / de + vr / dr);
+      } else {
+        const double q = de * dr;
+        f = 1.0 / (q * q);
+        df = -2.0 * f * (ve / (de * de) + vr / (dr * dr));
+      }
+      const auto ri = Eigen::Index(i);
+      res(ri) = (o.power - g * f) / o.sigma;
+      J.block<1, 3>(ri, 0) = (-g / o.sigma) * df.transpose();
+      if (gainUnknown) J(ri, 3) = -g * f / o.sigma;
+    }
+  }
+
+  double cost(const Eigen::Vector4d& x) const {
+    Eigen::VectorXd r;
+    Eigen::MatrixXd J;
+    eval(x, r, J);
+    return r.squaredNorm();
+  }
+
+  // Closed-form best gain for a given p (linear least squares in g).
+  double bestGain(const Vec3& p) const {
+    double num = 0, den = 0;
+    for (const auto& o : obs) {
+      const double f = modelPower(model, p, o.e, o.r, 1.0);
+      num += o.power * f / (o.sigma * o.sigma);
+      den += f * f / (o.sigma * o.sigma);
+    }
+    return den > 0 ? num / den : 1.0;
+  }
+};
+
+struct LmResult {
+  Eigen::Vector4d x;
+  double cost;
+  bool converged;
+};
+
+LmResult levenbergMarquardt(const Problem& pr, Eigen::Vector4d x, double lengthScale) {
+  const int d = pr.dim();
+  Eigen::VectorXd r;
+  Eigen::MatrixXd J;
+  pr.eval(x, r, J);
+  double cost = r.squaredNorm(), lambda = 1e-3;
+  for (int it = 0; it < 500; ++it) {
+    const Eigen::MatrixXd JtJ = J.transpose() * J;
+    const Eigen::VectorXd g = J.transpose() * r;
+    if (g.lpNorm<Eigen::Infinity>() <= 1e-300) return {x, cost, true};
+    bool improved = false;
+    for (int tries = 0; tries < 30; ++tries) {
+      Eigen::MatrixXd A = JtJ;
+      for (int k = 0; k < d; ++k) A(k, k) += lambda * std::max(JtJ(k, k), 1e-300);
+      const Eigen::VectorXd step = A.ldlt().solve(-g);
+      if (!step.allFinite()) {
+        lambda *= 10;
+        continue;
+      }
+      Eigen::Vector4d xn = x;
+      xn.head(d) += step;
+      Eigen::VectorXd rn;
+      Eigen::MatrixXd Jn;
+      pr.eval(xn, rn, Jn);
+      const double cn = rn.allFinite() ? rn.squaredNorm() : std::numeric_limits<double>::infinity();
+      if (cn < cost) {
+        const double dp = step.head<3>().norm(), rel = (cost - cn) / std::max(cost, 1e-300);
+        x = xn, r = rn, J = Jn;
+        cost = cn;
+        lambda = std::max(lambda / 10, 1e-15);
+        improved = true;
+        if (dp <= 1e-15 * lengthScale || rel <= 1e-28 || cost <= 1e-300) return {x, cost, true};
+        break;
+      }
+      lambda *= 10;
+    }
+    if (!improved) return {x, cost, true};  // no descent step exists: a (numerical) minimum
+  }
+  return {x, cost, false};
+}
+
+}  // namespace
+
+Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Options& o) {
+  Problem pr;
+  pr.model = o.model;
+  pr.gainUnknown = !o.gain.has_value();
+  pr.knownGain = o.gain.value_or(1.0);
+  const auto n = Eigen::Index(a.size());
+  for (Eigen::Index e = 0; e < n; ++e)
+    for (Eigen::Index r = 0; r < n; ++r) {
+      if (!m.usable(std::size_t(e), std::size_t(r))) continue;
+      const double p = m.power(e, r);
+      double s = 0.01 * p;
+      if (o.noise) s = o.noise->sigma(p);
+      else if (std::isfinite(m.stderr_(e, r)) && m.stderr_(e, r) > 0) s = m.stderr_(e, r);
+      if (!(s > 0)) s = 0.01 * p;
+      pr.obs.push_back({a.emitters[std::size_t(e)], a.receivers[std::size_t(r)], p, s});
+    }
+  if (int(pr.obs.size()) < pr.dim() + 1) return Estimate::fail(Status::Insufficient, "too few usable pairs for ml");
+  const PlaneFrame frame = PlaneFrame::of(a);
+  const double diam = a.diameter();
+
+  // Starting points: the closed forms that succeed, else a point above the array.
+  std::vector<Vec3> starts;
+  Options so = o;
+  so.model = ForwardModel::Sum;
+  for (auto* f : {&locateHanebeck, &locateTrilateration, &locateSpheroid, &locateSphere}) {
+    const Estimate e = f(a, m, so);
+    if (e.status == Status::Ok && e.position.allFinite()) starts.push_back(e.position);
+  }
+  if (starts.empty()) starts.push_back(frame.toWorld(Vec3(0, 0, diam)));
+  auto start = [&](const Vec3& p) {
+    Eigen::Vector4d x;
+    x.head<3>() = p;
+    x(3) = pr.gainUnknown ? std::log(std::max(pr.bestGain(p), 1e-300)) : 0.0;
+    return x;
+  };
+  LmResult best{Eigen::Vector4d::Zero(), std::numeric_limits<double>::infinity(), false};
+  auto consider = [&](const Vec3& p) {
+    if (!p.allFinite()) return;
+    LmResult r = levenbergMarquardt(pr, start(p), diam);
+    if (r.x.allFinite() && r.cost < best.cost) best = r;
+  };
+  for (const auto& s : starts) consider(s);
+  // Restarts around the best so far, on the +z side of the plane.
+  const Vec3 b0 = best.x.head<3>().allFinite() && std::isfinite(best.cost) ? Vec3(best.x.head<3>()) : starts.front();
+  const Vec3 offsets[] = {{0.3, 0, 0.2}, {-0.3, 0, 0.2}, {0, 0.3, -0.1}, {0, -0.3, 0.4}};
+  for (const auto& off : offsets) {
+    Vec3 local = frame.toLocal(b0) + diam * off;
+    local.z() = std::max(std::abs(local.z()), 0.1 * diam);
+    consider(frame.toWorld(local));
+  }
+  if (!std::isfinite(best.cost)) return Estimate::fail(Status::Failed, "Levenberg-Marquardt found no finite solution");
+  if (!best.converged) return Estimate::fail(Status::Failed, "Levenberg-Marquardt did not converge in 500 iterations");
+  Vec3 local = frame.toLocal(best.x.head<3>());
+  if (frame.planar) local.z() = std::abs(local.z());
+  Estimate e;
+  e.status = Status::Ok;
+  e.position = frame.toWorld(local);
+  e.scale = pr.gainOf(best.x);
+  e.residual = std::sqrt(best.cost / static_cast<double>(pr.obs.size()));
+  return e;
+}
+
+const std::vector<Method>& methods() {
+  static const std::vector<Method> m = {{"spheroid", locateSpheroid},           {"sphere", locateSphere},
+                                        {"hanebeck", locateHanebeck},           {"trilateration", locateTrilateration},
+                                        {"ml", locateMaximumLikelihood}};
+  return m;
+}
+
+}  // namespace glint::localizer

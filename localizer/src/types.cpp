@@ -1,0 +1,108 @@
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+#include "glint/localizer/frame.h"
+#include "glint/localizer/types.h"
+
+namespace glint::localizer {
+
+const char* statusName(Status s) {
+  switch (s) {
+    case Status::Ok: return "ok";
+    case Status::Inadmissible: return "inadmissible";
+    case Status::Degenerate: return "degenerate";
+    case Status::Insufficient: return "insufficient";
+    case Status::Failed: return "failed";
+  }
+  return "failed";
+}
+
+int Array::indexOf(const std::string& name) const {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+double Array::diameter() const {
+  std::vector<Vec3> pts(emitters);
+  pts.insert(pts.end(), receivers.begin(), receivers.end());
+  double d = 0;
+  for (const auto& a : pts)
+    for (const auto& b : pts) d = std::max(d, (a - b).norm());
+  return d;
+}
+
+bool Measurements::usable(std::size_t e, std::size_t r) const {
+  const double p = power(static_cast<Eigen::Index>(e), static_cast<Eigen::Index>(r));
+  return std::isfinite(p) && p > 0;
+}
+
+PlaneFrame PlaneFrame::of(const Array& a) {
+  PlaneFrame f;
+  std::vector<Vec3> pts(a.emitters);
+  pts.insert(pts.end(), a.receivers.begin(), a.receivers.end());
+  Vec3 c = Vec3::Zero();
+  for (const auto& p : pts) c += p;
+  c /= static_cast<double>(pts.size());
+  f.origin = c;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : pts) cov += (p - c) * (p - c).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  // Eigenvalues ascending: the smallest is the plane normal.
+  Vec3 n = es.eigenvectors().col(0);
+  Vec3 u = es.eigenvectors().col(2);
+  const double diam = a.diameter();
+  if (n.z() < -1e-12 || (std::abs(n.z()) <= 1e-12 && (n.x() < 0 || (n.x() == 0 && n.y() < 0)))) n = -n;
+  // Prefer the world x axis projected into the plane as local x, for readable frames.
+  Vec3 ex = Vec3::UnitX() - Vec3::UnitX().dot(n) * n;
+  if (ex.norm() < 1e-6) ex = u;
+  ex.normalize();
+  const Vec3 ey = n.cross(ex);
+  f.R.row(0) = ex;
+  f.R.row(1) = ey;
+  f.R.row(2) = n;
+  double worst = 0;
+  for (const auto& p : pts) worst = std::max(worst, std::abs((p - c).dot(n)));
+  f.planar = worst <= 1e-9 * std::max(diam, 1e-300);
+  f.collinear = es.eigenvalues()(1) <= 1e-18 * std::max(es.eigenvalues()(2), 1e-300);
+  return f;
+}
+
+PairW PairW::of(const Measurements& m, const std::optional<NoiseModel>& noise) {
+  const auto n = m.power.rows();
+  PairW w;
+  w.directed = Eigen::MatrixXd::Constant(n, n, std::nan(""));
+  w.combined = Eigen::MatrixXd::Constant(n, n, std::nan(""));
+  w.sigmaPower = Eigen::MatrixXd::Constant(n, n, std::nan(""));
+  for (Eigen::Index e = 0; e < n; ++e)
+    for (Eigen::Index r = 0; r < n; ++r) {
+      if (!m.usable(static_cast<std::size_t>(e), static_cast<std::size_t>(r))) continue;
+      const double p = m.power(e, r);
+      w.directed(e, r) = 1.0 / std::sqrt(p);
+      double s = std::nan("");
+      if (noise) s = noise->sigma(p);
+      else if (std::isfinite(m.stderr_(e, r)) && m.stderr_(e, r) > 0) s = m.stderr_(e, r);
+      w.sigmaPower(e, r) = s;
+    }
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = i; j < n; ++j) {
+      const bool a = std::isfinite(w.directed(i, j)), b = std::isfinite(w.directed(j, i));
+      if (!a && !b) continue;
+      double p;
+      if (a && b && i != j) {
+        const double si = w.sigmaPower(i, j), sj = w.sigmaPower(j, i);
+        if (std::isfinite(si) && std::isfinite(sj) && si > 0 && sj > 0) {
+          const double wi = 1 / (si * si), wj = 1 / (sj * sj);
+          p = (wi * m.power(i, j) + wj * m.power(j, i)) / (wi + wj);
+        } else {
+          p = 0.5 * (m.power(i, j) + m.power(j, i));
+        }
+      } else {
+        p = a ? m.power(i, j) : m.power(j, i);
+      }
+      w.combined(i, j) = w.combined(j, i) = 1.0 / std::sqrt(p);
+    }
+  return w;
+}
+
+}  // namespace glint::localizer

@@ -1,0 +1,3 @@
+glint_add_test(test_localizer
+  SOURCES test_triangle.cpp test_methods.cpp test_measurement_file.cpp
+  LIBS glint::localizer)

@@ -1,0 +1,204 @@
+// The localisers on ideal data (noise-free recovery), degenerate and inadmissible input,
+// and maximum likelihood against the Cramer-Rao bound.
+#include <gtest/gtest.h>
+
+#include "common.h"
+#include "glint/localizer/crlb.h"
+
+using namespace glint;
+using namespace glint::localizer;
+
+namespace {
+
+double gaussian(optics::Rng& rng) {
+  // Box-Muller on our own uniforms.
+  const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
+  return std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
+}
+
+// A random planar layout of n sensors in a 10 cm square, at least 1.5 cm apart, no three
+// nearly collinear.
+Array randomLayout(optics::Rng& rng, int n) {
+  for (;;) {
+    std::vector<Vec3> pts;
+    while (int(pts.size()) < n) {
+      const Vec3 p(0.1 * rng.uniform(), 0.1 * rng.uniform(), 0.0);
+      bool ok = true;
+      for (const auto& q : pts) ok = ok && (p - q).norm() > 0.015;
+      if (ok) pts.push_back(p);
+    }
+    bool good = true;
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j)
+        for (int k = j + 1; k < n; ++k) {
+          const Vec3 u = pts[std::size_t(j)] - pts[std::size_t(i)], v = pts[std::size_t(k)] - pts[std::size_t(i)];
+          if (u.cross(v).norm() < 0.05 * std::max(u.squaredNorm(), v.squaredNorm())) good = false;
+        }
+    if (good) return test::colocated(pts);
+  }
+}
+
+}  // namespace
+
+TEST(Methods, NoiseFreeRecoveryUnknownGain) {
+  optics::Rng rng(test::testSeed(), 200, 0);
+  double worst[5] = {};
+  for (int trial = 0; trial < 60; ++trial) {
+    const int n = 4 + trial % 5;
+    const Array a = randomLayout(rng, n);
+    const Vec3 p(-0.02 + 0.14 * rng.uniform(), -0.02 + 0.14 * rng.uniform(), 0.01 + 0.07 * rng.uniform());
+    const double gain = std::exp(std::log(1e-3) + std::log(1e6) * rng.uniform());
+    const Measurements m = test::idealMeasurements(a, p, gain);
+    const double diam = a.diameter();
+    for (std::size_t k = 0; k < methods().size(); ++k) {
+      const auto& meth = methods()[k];
+      const Estimate e = meth.run(a, m, Options{});
+      ASSERT_EQ(e.status, Status::Ok) << meth.name << " trial " << trial << " n=" << n << " p=" << toString(p) << ": " << e.note;
+      const double err = (e.position - p).norm() / diam;
+      worst[k] = std::max(worst[k], err);
+      EXPECT_LT(err, meth.name == "ml" ? 1e-9 : 1e-6) << meth.name << " trial " << trial << " p=" << toString(p);
+      EXPECT_TRUE(test::relNear(e.scale, gain, meth.name == "ml" ? 1e-8 : 1e-5)) << meth.name;
+    }
+  }
+  for (std::size_t k = 0; k < methods().size(); ++k)
+    std::cout << methods()[k].name << ": worst relative error " << worst[k] << "\n";
+}
+
+TEST(Methods, NoiseFreeProductModelMlOnly) {
+  optics::Rng rng(test::testSeed(), 201, 0);
+  for (int trial = 0; trial < 30; ++trial) {
+    const Array a = randomLayout(rng, 4 + trial % 5);
+    const Vec3 p(0.1 * rng.uniform(), 0.1 * rng.uniform(), 0.01 + 0.07 * rng.uniform());
+    const double gain = std::exp(std::log(1e-6) + std::log(1e3) * rng.uniform());
+    const Measurements m = test::idealMeasurements(a, p, gain, ForwardModel::Product);
+    Options o;
+    o.model = ForwardModel::Product;
+    const Estimate e = locateMaximumLikelihood(a, m, o);
+    ASSERT_EQ(e.status, Status::Ok) << e.note;
+    EXPECT_LT((e.position - p).norm() / a.diameter(), 1e-9) << "trial " << trial;
+  }
+}
+
+TEST(Methods, KnownGainThreeSensors) {
+  const Array a = test::colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}});
+  const Vec3 p(0.05, 0.04, 0.03);
+  const Measurements m = test::idealMeasurements(a, p, 2.0);
+  Options o;
+  o.gain = 2.0;
+  for (auto f : {&locateSpheroid, &locateSphere, &locateHanebeck, &locateTrilateration, &locateMaximumLikelihood}) {
+    const Estimate e = f(a, m, o);
+    ASSERT_EQ(e.status, Status::Ok) << e.note;
+    EXPECT_LT((e.position - p).norm(), 1e-12);
+  }
+  // Without the gain three sensors cannot fix it (000 Section VIII).
+  EXPECT_EQ(locateSpheroid(a, m, Options{}).status, Status::Insufficient);
+  EXPECT_EQ(locateSphere(a, m, Options{}).status, Status::Insufficient);
+  EXPECT_EQ(locateTrilateration(a, m, Options{}).status, Status::Insufficient);
+  EXPECT_EQ(locateHanebeck(a, m, Options{}).status, Status::Insufficient);
+}
+
+TEST(Methods, DegenerateGeometry) {
+  const Vec3 p(0.05, 0.05, 0.03);
+  // Collinear sensors.
+  const Array line = test::colocated({{0, 0, 0}, {0.03, 0, 0}, {0.06, 0, 0}, {0.1, 0, 0}});
+  for (const auto& meth : methods()) {
+    const Estimate e = meth.run(line, test::idealMeasurements(line, p, 1.0), Options{});
+    if (meth.name == "ml") continue;  // ml has no closed-form start; it may still fit the mirror-symmetric family
+    EXPECT_EQ(e.status, Status::Degenerate) << meth.name << ": " << e.note;
+    EXPECT_TRUE(std::isfinite(e.position.norm()));
+  }
+  // An exact square: all four circumcentres coincide (000 Section IX.A).
+  const Array square = test::colocated({{0, 0, 0}, {0.1, 0, 0}, {0.1, 0.1, 0}, {0, 0.1, 0}});
+  const Measurements ms = test::idealMeasurements(square, p + Vec3(0.01, -0.02, 0), 1.0);
+  EXPECT_EQ(locateSpheroid(square, ms, Options{}).status, Status::Degenerate);
+  EXPECT_EQ(locateSphere(square, ms, Options{}).status, Status::Degenerate);
+}
+
+TEST(Methods, InadmissibleMeasurements) {
+  // Readings no point can produce. Cross pairs: F1F2 and F3F4 three times longer than the
+  // others, so every triangle breaks the triangle inequality (a_k < 0) for any gain. Self
+  // pairs: F4's range 100 times the others', so at most one triangle is real at any gain.
+  const Array a = test::mouse4();
+  Measurements m(4);
+  for (int e = 0; e < 4; ++e)
+    for (int r = 0; r < 4; ++r) {
+      double w = 1.0;
+      if ((e == 0 && r == 1) || (e == 1 && r == 0) || (e == 2 && r == 3) || (e == 3 && r == 2)) w = 3.0;
+      if (e == r) w = (e == 3) ? 100.0 : 1.0;
+      m.power(e, r) = 1.0 / (w * w);
+    }
+  Options known;
+  known.gain = 1.0;
+  for (auto f : {&locateSpheroid, &locateSphere}) {
+    const Estimate u = f(a, m, Options{});
+    EXPECT_EQ(u.status, Status::Inadmissible) << u.note;
+    const Estimate k = f(a, m, known);
+    EXPECT_EQ(k.status, Status::Inadmissible) << k.note;
+    EXPECT_TRUE(std::isfinite(u.position.norm()) && std::isfinite(k.position.norm()));
+  }
+  // Known gain 1 with ranges of 0.5 m against sensors 1e-1 m apart: the self-pair spheres of
+  // radius 0.5 m and 50 m cannot meet.
+  EXPECT_EQ(locateTrilateration(a, m, known).status, Status::Inadmissible);
+}
+
+TEST(Methods, MissingReadingsGiveInsufficient) {
+  const Array a = test::mouse4();
+  Measurements m(4);  // all NaN
+  for (const auto& meth : methods()) {
+    const Estimate e = meth.run(a, m, Options{});
+    EXPECT_EQ(e.status, Status::Insufficient) << meth.name << ": " << statusName(e.status) << " " << e.note;
+  }
+}
+
+TEST(Methods, MaximumLikelihoodAttainsTheCramerRaoBound) {
+  // 500 trials at 0.1 % relative noise on the powers, unknown gain: the RMS position error of
+  // ml is within 10 % of sqrt(trace(CRLB)).
+  struct Case { Array a; Vec3 p; } cases[] = {
+      {test::colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}}), {0.05, 0.04, 0.03}},
+      {test::colocated({{0.0, 0.0, 0}, {0.08, 0.01, 0}, {0.1, 0.07, 0}, {0.05, 0.11, 0}, {-0.01, 0.07, 0}}), {0.04, 0.05, 0.05}},
+      {test::colocated({{0.0, 0.0, 0}, {0.05, -0.01, 0}, {0.1, 0.01, 0}, {0.11, 0.06, 0}, {0.04, 0.08, 0}, {-0.02, 0.05, 0}}),
+       {0.06, 0.03, 0.04}}};
+  const double rel = 1e-3, gain = 3.0;
+  int c = 0;
+  for (const auto& cs : cases) {
+    optics::Rng rng(test::testSeed(), 300, std::uint64_t(c++));
+    const Measurements clean = test::idealMeasurements(cs.a, cs.p, gain);
+    NoiseModel nm;
+    nm.rel = rel;
+    const Crlb bound = cramerRao(cs.a, cs.p, ForwardModel::Sum, gain, nm, true);
+    ASSERT_TRUE(bound.ok);
+    Options o;
+    o.noise = nm;
+    double sse = 0;
+    const int trials = 500;
+    for (int t = 0; t < trials; ++t) {
+      Measurements m = clean;
+      for (Eigen::Index e = 0; e < m.power.rows(); ++e)
+        for (Eigen::Index r = 0; r < m.power.cols(); ++r) m.power(e, r) *= 1 + rel * gaussian(rng);
+      const Estimate est = locateMaximumLikelihood(cs.a, m, o);
+      ASSERT_EQ(est.status, Status::Ok) << est.note;
+      sse += (est.position - cs.p).squaredNorm();
+    }
+    const double rms = std::sqrt(sse / trials);
+    std::cout << "layout " << c << ": ml RMS error " << rms << " m, CRLB sqrt(trace) " << bound.sqrtTrace
+              << " m, ratio " << rms / bound.sqrtTrace << ", GDOP " << bound.gdop << "\n";
+    EXPECT_NEAR(rms / bound.sqrtTrace, 1.0, 0.10);
+  }
+}
+
+TEST(Crlb, KnownGainIsTighterAndSchurComplementHolds) {
+  const Array a = test::mouse4();
+  const Vec3 p(5, 4, 3);
+  NoiseModel nm;
+  nm.rel = 0.01;
+  const Crlb unknown = cramerRao(a, p, ForwardModel::Sum, 1.0, nm, true);
+  const Crlb known = cramerRao(a, p, ForwardModel::Sum, 1.0, nm, false);
+  ASSERT_TRUE(unknown.ok && known.ok);
+  EXPECT_LT(known.sqrtTrace, unknown.sqrtTrace);
+  // Absolute noise scales the bound linearly.
+  NoiseModel a1, a2;
+  a1.abs = 1e-6;
+  a2.abs = 2e-6;
+  EXPECT_TRUE(test::relNear(cramerRao(a, p, ForwardModel::Sum, 1.0, a2, true).sqrtTrace,
+                            2 * cramerRao(a, p, ForwardModel::Sum, 1.0, a1, true).sqrtTrace, 1e-10));
+}
