@@ -3,6 +3,9 @@ add_executable(glint
   cmd_check.cpp
   cmd_simulate.cpp
   cmd_mesh.cpp
+  cmd_localize.cpp
+  cmd_paper.cpp
+  npy.cpp
   common.cpp)
 target_compile_definitions(glint PRIVATE GLINT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(glint PRIVATE

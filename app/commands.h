@@ -10,5 +10,8 @@ using Action = std::function<int()>;
 Action addCheck(CLI::App& app);
 Action addSimulate(CLI::App& app);
 Action addMesh(CLI::App& app);
+Action addLocalize(CLI::App& app);
+Action addCrlb(CLI::App& app);
+Action addPaper(CLI::App& app);
 
 }  // namespace glint::app

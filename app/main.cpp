@@ -22,6 +22,9 @@ int main(int argc, char** argv) {
   reg(addCheck);
   reg(addSimulate);
   reg(addMesh);
+  reg(addLocalize);
+  reg(addCrlb);
+  reg(addPaper);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -365,3 +365,104 @@ TEST(Cli, EmptyAndNonFiniteMeshesAreInputErrors) {
     EXPECT_FALSE(fs::exists(out / "measurements.csv"));
   }
 }
+
+TEST(CliLocalize, RecoversTheTruthFromIdealMeasurements) {
+  // simulate a grid, then localize it: every method lands on the truth; estimates.csv's
+  // header and layout are the contract of issue 3.
+  const fs::path out = scratch() / "loc";
+  const Result s = glint({"simulate", src("scenes/mouse4.toml"), "--set", "simulation.gain=0.37", "--set",
+                          "positions.grid={ min = [2.0, 2.0, 1.5], max = [8.0, 8.0, 6.0], steps = [3, 3, 2] }", "--out",
+                          out.string()});
+  ASSERT_EQ(s.code, 0) << s.err;
+  const Result l = glint({"localize", src("scenes/mouse4.toml"), "--measurements", (out / "measurements.csv").string()});
+  ASSERT_EQ(l.code, 0) << l.err;
+  const auto rows = readCsv(out / "estimates.csv");
+  EXPECT_EQ(slurp(out / "estimates.csv").substr(0, 72),
+            "position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error\n");
+  ASSERT_EQ(rows.size(), 1u + 18u * 5u);
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    ASSERT_EQ(rows[i].size(), 12u) << i;
+    EXPECT_EQ(rows[i][2], "ok") << rows[i][1] << " position " << rows[i][0];
+    EXPECT_LT(std::stod(rows[i][11]), 1e-6 * 0.11) << rows[i][1];
+    EXPECT_NEAR(std::stod(rows[i][6]), 0.37, 1e-6) << rows[i][1];
+  }
+  // Known gain, one method, explicit output.
+  const Result k = glint({"localize", src("scenes/mouse4.toml"), "--measurements", (out / "measurements.csv").string(),
+                          "--method", "spheroid,ml", "--gain", "0.37", "--out", (scratch() / "est2.csv").string()});
+  ASSERT_EQ(k.code, 0) << k.err;
+  EXPECT_EQ(readCsv(scratch() / "est2.csv").size(), 1u + 18u * 2u);
+}
+
+TEST(CliLocalize, BadMeasurementFilesExit2AndWriteNothing) {
+  const fs::path dir = scratch() / "badmeas";
+  fs::create_directories(dir);
+  const std::string header = "position,x,y,z,emitter,receiver,power,stderr\n";
+  const struct { const char* name; std::string text; std::string msg; } cases[] = {
+      {"header.csv", "position,x,y,z,emitter,receiver,power\n", "header.csv:1: wrong header"},
+      {"sensor.csv", header + "0,0.05,0.04,0.03,F1,F9,1.0,0\n", "sensor.csv:2: receiver \"F9\" is not a sensor"},
+      {"number.csv", header + "0,0.05,0.04,0.03,F1,F2,one,0\n", "number.csv:2: power \"one\" is not a number"},
+      {"short.csv", header + "0,0.05,0.04,0.03,F1,F2\n", "short.csv:2: short row"},
+      {"dup.csv", header + "0,0.05,0.04,0.03,F1,F2,1,0\n0,0.05,0.04,0.03,F1,F2,1,0\n", "dup.csv:3: duplicate row"}};
+  for (const auto& c : cases) {
+    std::ofstream(dir / c.name) << c.text;
+    const fs::path est = dir / (std::string(c.name) + ".est.csv");
+    const Result r = glint({"localize", src("scenes/mouse4.toml"), "--measurements", (dir / c.name).string(), "--out", est.string()});
+    EXPECT_EQ(r.code, 2) << c.name;
+    EXPECT_CONTAINS(r.err, c.msg);
+    EXPECT_FALSE(fs::exists(est)) << c.name;
+  }
+  // Bad powers are reported with their row and left out: insufficient, not an error.
+  std::ofstream(dir / "nan.csv") << header << "0,0.05,0.04,0.03,F1,F1,nan,0\n0,0.05,0.04,0.03,F1,F2,-1,0\n";
+  const Result r = glint({"localize", src("scenes/mouse4.toml"), "--measurements", (dir / "nan.csv").string(), "--out",
+                          (dir / "nan.est.csv").string()});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_CONTAINS(r.err, "nan.csv:2: left out");
+  EXPECT_CONTAINS(r.err, "nan.csv:3: left out");
+  const auto rows = readCsv(dir / "nan.est.csv");
+  for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_EQ(rows[i][2], "insufficient");
+  EXPECT_EQ(glint({"localize", src("scenes/mouse4.toml"), "--measurements", (dir / "nan.csv").string(), "--method", "magic"}).code, 2);
+  EXPECT_EQ(glint({"localize", src("scenes/mouse4.toml"), "--measurements", (dir / "nan.csv").string(), "--gain", "-3"}).code, 2);
+}
+
+TEST(CliCrlb, WritesTheBound) {
+  const fs::path out = scratch() / "crlb.csv";
+  const Result r = glint({"crlb", src("scenes/mouse4.toml"), "--noise", "rel=0.01", "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = readCsv(out);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].size(), 12u);
+  EXPECT_GT(std::stod(rows[1][10]), 0.0);
+  const Result k = glint({"crlb", src("scenes/mouse4.toml"), "--noise", "rel=0.01", "--gain", "known", "--out",
+                          (scratch() / "crlb_known.csv").string()});
+  ASSERT_EQ(k.code, 0);
+  EXPECT_LT(std::stod(readCsv(scratch() / "crlb_known.csv")[1][10]), std::stod(rows[1][10]));
+  EXPECT_EQ(glint({"crlb", src("scenes/mouse4.toml"), "--noise", "loud"}).code, 2);
+}
+
+TEST(CliPaper, TableIFig5Fig8) {
+  const Result t = glint({"paper", "table1"});
+  ASSERT_EQ(t.code, 0);
+  EXPECT_CONTAINS(t.out, "F2F3F4 d2: computed 1.04348, printed 0.75  <-- differs from the print");
+  EXPECT_CONTAINS(t.out, "1 value(s) differ from the print.");
+  const Result f = glint({"paper", "fig5"});
+  ASSERT_EQ(f.code, 0);
+  EXPECT_CONTAINS(f.out, "F5' = F5 in the restricted frame = (1.517, -0.6897, 1.768)");
+  EXPECT_CONTAINS(f.out, "w2 +0.0: r in [0.236; 0.854]");
+  EXPECT_CONTAINS(f.out, "w1 -1.5: r in [0.233; 2.140]");
+  EXPECT_CONTAINS(f.out, "w1 +1.2: r in [0.242; 0.560]");
+  const fs::path out = scratch() / "fig8";
+  const Result e = glint({"paper", "fig8", "--out", out.string()});
+  ASSERT_EQ(e.code, 0) << e.err;
+  // The grid count is the paper's exactly (on its printed measurement).
+  EXPECT_CONTAINS(e.out, "311405 admissible (printed 311,405)");
+  const auto pos = e.out.find("per component (seed 1): ");
+  ASSERT_NE(pos, std::string::npos);
+  const long normal = std::stol(e.out.substr(pos + 24));
+  // Binomial standard deviation of the count is about 660: the paper's 832,509 within 4 sigma.
+  EXPECT_NEAR(static_cast<double>(normal), 832509.0, 4 * 660.0);
+  for (const char* name : {"fig8_grid.npy", "fig8_normal.npy", "fig8.json"}) EXPECT_TRUE(fs::exists(out / name)) << name;
+  const std::string npy = slurp(out / "fig8_grid.npy");
+  EXPECT_EQ(npy.substr(1, 5), "NUMPY");
+  EXPECT_EQ(npy.size() % 8, 0u);
+  EXPECT_EQ(npy.size(), 128u + 100u * 100u * 8u);
+}

@@ -1,0 +1,184 @@
+// glint localize SCENE --measurements FILE [--method M,...] [--model sum|product]
+//                      [--gain unknown|VALUE] [--column power|measured] [--noise rel=X|abs=X]
+//                      [--out FILE]
+// and glint crlb SCENE [--noise rel=X|abs=X] [--gain unknown|known] [--model sum|product] [--out FILE]
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "commands.h"
+#include "common.h"
+#include "glint/localizer/crlb.h"
+#include "glint/localizer/measurement_file.h"
+#include "glint/localizer/methods.h"
+#include "glint/optics/error.h"
+
+namespace glint::app {
+
+localizer::Array arrayOf(const scenes::SceneDesc& d) {
+  localizer::Array a;
+  for (const auto& s : d.sensors) {
+    a.names.push_back(s.name);
+    a.emitters.push_back(s.emitterPosition());
+    a.receivers.push_back(s.receiverPosition());
+  }
+  return a;
+}
+
+localizer::NoiseModel parseNoise(const std::string& flag, const std::string& text) {
+  localizer::NoiseModel n;
+  const auto eq = text.find('=');
+  const std::string kind = text.substr(0, eq == std::string::npos ? 0 : eq);
+  double v = 0;
+  try {
+    std::size_t used = 0;
+    v = std::stod(text.substr(eq + 1), &used);
+    if (used != text.size() - eq - 1) throw std::invalid_argument("trailing");
+  } catch (const std::exception&) {
+    throw InputError(flag + " " + text + ": expected rel=NUMBER or abs=NUMBER");
+  }
+  if (!(v > 0) || !std::isfinite(v)) throw InputError(flag + " " + text + ": the noise level must be > 0");
+  if (kind == "rel") n.rel = v;
+  else if (kind == "abs") n.abs = v;
+  else throw InputError(flag + " " + text + ": expected rel=NUMBER or abs=NUMBER");
+  return n;
+}
+
+localizer::ForwardModel parseModel(const std::string& s) {
+  if (s == "sum") return localizer::ForwardModel::Sum;
+  if (s == "product") return localizer::ForwardModel::Product;
+  throw InputError("--model " + s + ": expected sum or product");
+}
+
+namespace {
+std::string num(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.15g", v);
+  return b;
+}
+}  // namespace
+
+Action addLocalize(CLI::App& app) {
+  auto* cmd = app.add_subcommand("localize", "Run the localisers on a measurement file; write estimates.csv");
+  struct Opts {
+    SceneArgs scene;
+    std::string measurements, methods = "all", model = "sum", gain = "unknown", column = "power", out, noise;
+  };
+  auto o = std::make_shared<Opts>();
+  o->scene.add(*cmd);
+  cmd->add_option("--measurements", o->measurements, "Measurement file (docs/measurements.md)")->required();
+  cmd->add_option("--method", o->methods, "Comma list of spheroid, sphere, hanebeck, trilateration, ml; or all")
+      ->capture_default_str();
+  cmd->add_option("--model", o->model, "Forward model assumed: sum (000 eq. 1) or product (eq. 2)")->capture_default_str();
+  cmd->add_option("--gain", o->gain, "unknown, or the known gain VALUE (W m^2 for sum)")->capture_default_str();
+  cmd->add_option("--column", o->column, "Which reading to use: power or measured")->capture_default_str();
+  cmd->add_option("--noise", o->noise, "Noise model for the weights: rel=X or abs=X (default: the stderr column)");
+  cmd->add_option("--out", o->out, "Output file (default: estimates.csv beside the measurement file)");
+  return [o]() {
+    const scenes::SceneDesc d = o->scene.load();
+    const localizer::Array array = arrayOf(d);
+    localizer::Options opt;
+    opt.model = parseModel(o->model);
+    if (o->gain != "unknown") {
+      try {
+        std::size_t used = 0;
+        const double g = std::stod(o->gain, &used);
+        if (used != o->gain.size() || !(g > 0) || !std::isfinite(g)) throw std::invalid_argument("bad");
+        opt.gain = g;
+      } catch (const std::exception&) {
+        throw InputError("--gain " + o->gain + ": expected unknown or a positive number");
+      }
+    }
+    if (!o->noise.empty()) opt.noise = parseNoise("--noise", o->noise);
+    if (o->column != "power" && o->column != "measured") throw InputError("--column " + o->column + ": expected power or measured");
+    std::vector<localizer::Method> chosen;
+    {
+      std::stringstream ss(o->methods);
+      for (std::string name; std::getline(ss, name, ',');) {
+        if (name == "all") {
+          chosen = localizer::methods();
+          continue;
+        }
+        bool found = false;
+        for (const auto& m : localizer::methods())
+          if (m.name == name) chosen.push_back(m), found = true;
+        if (!found) throw InputError("--method " + o->methods + ": unknown method \"" + name + "\"");
+      }
+      if (chosen.empty()) throw InputError("--method: no method given");
+    }
+    const localizer::MeasurementSet set = localizer::readMeasurementFile(o->measurements, array, o->column);
+    for (const auto& n : set.notes) std::cerr << "warning: " << n << "\n";
+    const std::string out =
+        o->out.empty() ? (std::filesystem::path(o->measurements).parent_path() / "estimates.csv").string() : o->out;
+    std::size_t okCount = 0, rows = 0;
+    std::ostringstream text;
+    text << "position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error\n";
+    for (std::size_t i = 0; i < set.positions.size(); ++i) {
+      const auto& m = set.data[i];
+      for (const auto& meth : chosen) {
+        const localizer::Estimate e = meth.run(array, m, opt);
+        const bool ok = e.status == localizer::Status::Ok;
+        okCount += ok;
+        ++rows;
+        text << set.positions[i] << "," << meth.name << "," << localizer::statusName(e.status) << ",";
+        if (ok) text << num(e.position.x()) << "," << num(e.position.y()) << "," << num(e.position.z()) << ","
+                     << num(e.scale) << "," << num(e.residual) << ",";
+        else text << ",,,,,";
+        if (m.truth) {
+          text << num(m.truth->x()) << "," << num(m.truth->y()) << "," << num(m.truth->z()) << ",";
+          if (ok) text << num((e.position - *m.truth).norm());
+        } else {
+          text << ",,,";
+        }
+        text << "\n";
+      }
+    }
+    const std::string s = text.str();
+    writeFileAtomically(out, [&](std::FILE* f) { std::fputs(s.c_str(), f); });
+    std::cout << "localize: " << set.positions.size() << " positions x " << chosen.size() << " methods, " << okCount
+              << " of " << rows << " ok -> " << out << "\n";
+    return kExitOk;
+  };
+}
+
+Action addCrlb(CLI::App& app) {
+  auto* cmd = app.add_subcommand("crlb", "Cramer-Rao bound of the position at every sweep position");
+  struct Opts {
+    SceneArgs scene;
+    std::string noise = "rel=0.01", gain = "unknown", model = "sum", out = "crlb.csv";
+  };
+  auto o = std::make_shared<Opts>();
+  o->scene.add(*cmd);
+  cmd->add_option("--noise", o->noise, "Gaussian noise on the powers: rel=X (sigma = X P) or abs=X (W)")->capture_default_str();
+  cmd->add_option("--gain", o->gain, "unknown (Schur complement) or known")->capture_default_str();
+  cmd->add_option("--model", o->model, "sum or product")->capture_default_str();
+  cmd->add_option("--out", o->out, "Output CSV")->capture_default_str();
+  return [o]() {
+    const scenes::SceneDesc d = o->scene.load();
+    const localizer::Array array = arrayOf(d);
+    const localizer::NoiseModel noise = parseNoise("--noise", o->noise);
+    if (o->gain != "unknown" && o->gain != "known") throw InputError("--gain " + o->gain + ": expected unknown or known");
+    const auto model = parseModel(o->model);
+    std::ostringstream text;
+    text << "position,x,y,z,crlb_xx,crlb_xy,crlb_xz,crlb_yy,crlb_yz,crlb_zz,sqrt_trace,gdop\n";
+    for (std::size_t i = 0; i < d.positions.size(); ++i) {
+      const Vec3 p = d.positions.at(i);
+      const auto c = localizer::cramerRao(array, p, model, d.simulation.gain, noise, o->gain == "unknown");
+      text << i << "," << num(p.x()) << "," << num(p.y()) << "," << num(p.z());
+      if (c.ok) {
+        text << "," << num(c.cov(0, 0)) << "," << num(c.cov(0, 1)) << "," << num(c.cov(0, 2)) << "," << num(c.cov(1, 1))
+             << "," << num(c.cov(1, 2)) << "," << num(c.cov(2, 2)) << "," << num(c.sqrtTrace) << "," << num(c.gdop) << "\n";
+      } else {
+        text << ",,,,,,,,\n";
+      }
+    }
+    const std::string s = text.str();
+    writeFileAtomically(o->out, [&](std::FILE* f) { std::fputs(s.c_str(), f); });
+    std::cout << "crlb: " << d.positions.size() << " positions -> " << o->out << "\n";
+    return kExitOk;
+  };
+}
+
+}  // namespace glint::app
