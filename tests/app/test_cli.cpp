@@ -377,7 +377,7 @@ TEST(CliLocalize, RecoversTheTruthFromIdealMeasurements) {
   const Result l = glint({"localize", src("scenes/mouse4.toml"), "--measurements", (out / "measurements.csv").string()});
   ASSERT_EQ(l.code, 0) << l.err;
   const auto rows = readCsv(out / "estimates.csv");
-  EXPECT_EQ(slurp(out / "estimates.csv").substr(0, 72),
+  EXPECT_EQ(slurp(out / "estimates.csv").substr(0, 71),
             "position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error\n");
   ASSERT_EQ(rows.size(), 1u + 18u * 5u);
   for (std::size_t i = 1; i < rows.size(); ++i) {
