@@ -9,6 +9,7 @@
 
 #include "commands.h"
 #include "common.h"
+#include "glint/localizer/hanebeck_classic.h"
 #include "glint/localizer/triangle.h"
 #include "glint/optics/rng.h"
 #include "npy.h"
@@ -180,6 +181,54 @@ int fig8(const std::string& outDir, std::uint64_t seed, bool printedTruth) {
   return kExitOk;
 }
 
+// 001 Section 4: five receivers, a point reflector at [500, 3000, 0], the source at the origin,
+// S = k diag(100, 5, 5, 500, 5), errors uniform inside the ellipsoid Sigma^T S^-1 Sigma <= 1.
+int hanebeckSection4(int trials, std::uint64_t seed) {
+  Eigen::MatrixXd C(5, 2);
+  C << -300, 300, -150, 200, 0, 300, 150, 200, 300, 300;
+  const Eigen::Vector2d psi(500, 3000);
+  Eigen::VectorXd R(5);
+  for (int i = 0; i < 5; ++i) R(i) = psi.norm() + (psi - C.row(i).transpose()).norm();
+  std::printf("001 Section 4: receivers C1..C5 = (-300,300) (-150,200) (0,300) (150,200) (300,300), reflector (500, 3000),\n"
+              "%d trials per k, errors uniform in the ellipsoid S = k diag(100, 5, 5, 500, 5) (seed %llu)\n",
+              trials, static_cast<unsigned long long>(seed));
+  std::printf("%6s %16s %16s %14s %14s\n", "k", "unweighted RMS", "weighted RMS", "inside Omega", "d_point ok");
+  for (double k : {0.5, 2.0, 10.0, 50.0}) {
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(5, 5);
+    const double diag[5] = {100, 5, 5, 500, 5};
+    for (int i = 0; i < 5; ++i) S(i, i) = k * diag[i];
+    // Omega for perfect observations: centred on the truth, d_point = 1.
+    const auto perfect = localizer::hanebeckPoint(C, R, S, true);
+    const Eigen::Matrix2d SpsiInv = Eigen::Matrix2d(perfect.Spsi).inverse();
+    optics::Rng rng(seed, static_cast<std::uint64_t>(k * 10), 0);
+    auto gauss = [&]() {
+      const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
+      return std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
+    };
+    double sseU = 0, sseW = 0;
+    int inside = 0, valid = 0, n = 0;
+    for (int t = 0; t < trials; ++t) {
+      Eigen::VectorXd x(5);
+      for (int i = 0; i < 5; ++i) x(i) = gauss();
+      x *= std::pow(rng.uniform(), 1.0 / 5) / x.norm();
+      Eigen::VectorXd Rn = R;
+      for (int i = 0; i < 5; ++i) Rn(i) += std::sqrt(S(i, i)) * x(i);
+      const auto u = localizer::hanebeckPoint(C, Rn, S, false);
+      const auto w = localizer::hanebeckPoint(C, Rn, S, true);
+      if (!u.ok || !w.ok) continue;
+      ++n;
+      sseU += (Eigen::Vector2d(u.psi) - psi).squaredNorm();
+      sseW += (Eigen::Vector2d(w.psi) - psi).squaredNorm();
+      const Eigen::Vector2d dpsi = Eigen::Vector2d(w.psi) - psi;
+      inside += dpsi.dot(SpsiInv * dpsi) <= 1.0;
+      valid += w.d > 0 && w.d <= 1;
+    }
+    std::printf("%6.1f %16.4g %16.4g %13.2f%% %13.2f%%\n", k, std::sqrt(sseU / n), std::sqrt(sseW / n),
+                100.0 * inside / n, 100.0 * valid / n);
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 Action addPaper(CLI::App& app) {
@@ -192,10 +241,15 @@ Action addPaper(CLI::App& app) {
   auto seed = std::make_shared<std::uint64_t>(1);
   f8->add_option("--out", *out, "Folder for fig8_grid.npy, fig8_normal.npy, fig8.json");
   f8->add_option("--seed", *seed, "Seed of the normal draws")->capture_default_str();
+  auto* hb = cmd->add_subcommand("hanebeck", "001 Section 4: unweighted vs weighted RMS error and the fraction inside Omega");
+  auto trials = std::make_shared<int>(10000);
+  hb->add_option("--trials", *trials, "Trials per noise level")->capture_default_str()->check(CLI::PositiveNumber);
+  hb->add_option("--seed", *seed, "Seed")->capture_default_str();
   auto exact = std::make_shared<bool>(false);
   f8->add_flag("--exact", *exact,
                "Centre on the exact range sums of F5 instead of the printed (13.340, 10.681, 10.905)");
-  return [t1, f5, f8, out, seed, exact]() {
+  return [t1, f5, f8, hb, trials, out, seed, exact]() {
+    if (hb->parsed()) return hanebeckSection4(*trials, *seed);
     if (t1->parsed()) return table1();
     if (f5->parsed()) return fig5();
     if (f8->parsed()) return fig8(*out, *seed, !*exact);

@@ -6,6 +6,7 @@ add_library(glint_localizer
   src/spheroid.cpp
   src/trilateration.cpp
   src/hanebeck.cpp
+  src/hanebeck_classic.cpp
   src/ml.cpp
   src/crlb.cpp
   src/measurement_file.cpp)

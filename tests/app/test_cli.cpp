@@ -466,3 +466,20 @@ TEST(CliPaper, TableIFig5Fig8) {
   EXPECT_EQ(npy.size() % 8, 0u);
   EXPECT_EQ(npy.size(), 128u + 100u * 100u * 8u);
 }
+
+TEST(CliPaper, Hanebeck) {
+  const Result r = glint({"paper", "hanebeck", "--trials", "1000"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_CONTAINS(r.out, "unweighted RMS");
+  // Four rows k = 0.5, 2, 10, 50: weighted RMS below unweighted in each.
+  std::stringstream ss(r.out);
+  int rows = 0;
+  for (std::string line; std::getline(ss, line);) {
+    double k, u, w;
+    if (std::sscanf(line.c_str(), "%lf %lf %lf", &k, &u, &w) == 3) {
+      ++rows;
+      EXPECT_LT(w, u) << line;
+    }
+  }
+  EXPECT_EQ(rows, 4);
+}
