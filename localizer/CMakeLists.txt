@@ -8,6 +8,7 @@ add_library(glint_localizer
   src/hanebeck.cpp
   src/hanebeck_classic.cpp
   src/ml.cpp
+  src/selig.cpp
   src/crlb.cpp
   src/measurement_file.cpp)
 add_library(glint::localizer ALIAS glint_localizer)

@@ -196,7 +196,7 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
 const std::vector<Method>& methods() {
   static const std::vector<Method> m = {{"spheroid", locateSpheroid},           {"sphere", locateSphere},
                                         {"hanebeck", locateHanebeck},           {"trilateration", locateTrilateration},
-                                        {"ml", locateMaximumLikelihood}};
+                                        {"selig", locateSelig},                 {"ml", locateMaximumLikelihood}};
   return m;
 }
 

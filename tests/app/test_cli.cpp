@@ -379,7 +379,7 @@ TEST(CliLocalize, RecoversTheTruthFromIdealMeasurements) {
   const auto rows = readCsv(out / "estimates.csv");
   EXPECT_EQ(slurp(out / "estimates.csv").substr(0, 71),
             "position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error\n");
-  ASSERT_EQ(rows.size(), 1u + 18u * 5u);
+  ASSERT_EQ(rows.size(), 1u + 18u * 6u);
   for (std::size_t i = 1; i < rows.size(); ++i) {
     ASSERT_EQ(rows[i].size(), 12u) << i;
     EXPECT_EQ(rows[i][2], "ok") << rows[i][1] << " position " << rows[i][0];

@@ -6,7 +6,7 @@
 // - w = P^(-1/2). Under the sum model (000 eq. 1) w is proportional to the range sum:
 //   s = c w with c = sqrt(g). A pair read in both directions is combined by averaging its
 //   two powers (inverse-variance weighted when both have a standard error).
-// - The closed forms (spheroid, sphere, hanebeck, trilateration) assume the sum model and a
+// - The closed forms (spheroid, sphere, hanebeck, trilateration, selig) assume the sum model and a
 //   planar array; they work in the array's plane frame (origin at the centroid, normal
 //   towards world +z) and return the solution on the +z side. spheroid, sphere and
 //   trilateration treat each sensor as one point, the midpoint of its emitter and receiver
@@ -33,6 +33,9 @@ Estimate locateTrilateration(const Array& a, const Measurements& m, const Option
 // 001 eqs. 1-7 generalised to many emitters and adapted to a planar array (header of
 // hanebeck.cpp). residual: RMS range-sum misfit (m).
 Estimate locateHanebeck(const Array& a, const Measurements& m, const Options& o);
+// 003 Section 2.4 in pentaspherical form on the self-pair spheres (selig.h, selig.cpp).
+// residual: sqrt(Phi), Phi the mean squared residual r_i = rho_i^2 - |p - c_i|^2 (m^2).
+Estimate locateSelig(const Array& a, const Measurements& m, const Options& o);
 // Maximum likelihood: Levenberg-Marquardt on the powers under o.model, started from the best
 // closed form plus restarts. residual: RMS of the normalised power residuals.
 Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Options& o);
