@@ -11,6 +11,7 @@
 #include "commands.h"
 #include "common.h"
 #include "glint/localizer/crlb.h"
+#include "glint/localizer/hanebeck_set.h"
 #include "glint/localizer/measurement_file.h"
 #include "glint/localizer/methods.h"
 #include "glint/optics/error.h"
@@ -64,7 +65,8 @@ Action addLocalize(CLI::App& app) {
   auto* cmd = app.add_subcommand("localize", "Run the localisers on a measurement file; write estimates.csv");
   struct Opts {
     SceneArgs scene;
-    std::string measurements, methods = "all", model = "sum", gain = "unknown", column = "power", out, noise;
+    std::string measurements, methods = "all", model = "sum", gain = "unknown", column = "power", out, noise, ellipsoids;
+    double bound = 3.0;
   };
   auto o = std::make_shared<Opts>();
   o->scene.add(*cmd);
@@ -76,6 +78,11 @@ Action addLocalize(CLI::App& app) {
   cmd->add_option("--column", o->column, "Which reading to use: power or measured")->capture_default_str();
   cmd->add_option("--noise", o->noise, "Noise model for the weights: rel=X or abs=X (default: the stderr column)");
   cmd->add_option("--out", o->out, "Output file (default: estimates.csv beside the measurement file)");
+  cmd->add_option("--ellipsoids", o->ellipsoids,
+                  "Also write Hanebeck's error set Omega, d_point, d_plane and the point/plane hypothesis (001 eqs. 14-19)");
+  cmd->add_option("--bound", o->bound, "Error bound of --ellipsoids, in standard errors (S = K^2 diag(sigma_R^2))")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   return [o]() {
     const scenes::SceneDesc d = o->scene.load();
     const localizer::Array array = arrayOf(d);
@@ -135,8 +142,37 @@ Action addLocalize(CLI::App& app) {
         text << "\n";
       }
     }
+    std::string ell;
+    if (!o->ellipsoids.empty()) {
+      std::ostringstream et;
+      et << "position,x,y,z,s_xx,s_xy,s_xz,s_yy,s_yz,s_zz,d_point,d_plane,hypothesis\n";
+      for (std::size_t i = 0; i < set.positions.size(); ++i) {
+        const auto& m = set.data[i];
+        const localizer::Estimate e = localizer::locateHanebeck(array, m, opt);
+        const localizer::HanebeckSet hs = localizer::hanebeckErrorSet(array, m, opt, e, o->bound);
+        et << set.positions[i] << ",";
+        if (e.status == localizer::Status::Ok)
+          et << num(e.position.x()) << "," << num(e.position.y()) << "," << num(e.position.z()) << ",";
+        else et << ",,,";
+        if (hs.ok) {
+          const auto& S = hs.Spsi;
+          et << num(S(0, 0)) << "," << num(S(0, 1)) << "," << num(S(0, 2)) << "," << num(S(1, 1)) << "," << num(S(1, 2))
+             << "," << num(S(2, 2)) << ",";
+        } else {
+          et << ",,,,,,";
+        }
+        const bool have = hs.note.empty() || hs.note == "the point model has no estimate" ||
+                          hs.note == "the estimator is not differentiable here";
+        if (have) et << (std::isfinite(hs.dPoint) ? num(hs.dPoint) : "") << "," << num(hs.dPlane) << "," << hs.hypothesis;
+        else et << ",,";
+        et << "\n";
+        if (!have && i == 0) std::cerr << "warning: --ellipsoids: " << hs.note << "\n";
+      }
+      ell = et.str();
+    }
     const std::string s = text.str();
     writeFileAtomically(out, [&](std::FILE* f) { std::fputs(s.c_str(), f); });
+    if (!o->ellipsoids.empty()) writeFileAtomically(o->ellipsoids, [&](std::FILE* f) { std::fputs(ell.c_str(), f); });
     std::cout << "localize: " << set.positions.size() << " positions x " << chosen.size() << " methods, " << okCount
               << " of " << rows << " ok -> " << out << "\n";
     return kExitOk;

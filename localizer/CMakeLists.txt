@@ -7,6 +7,7 @@ add_library(glint_localizer
   src/trilateration.cpp
   src/hanebeck.cpp
   src/hanebeck_classic.cpp
+  src/hanebeck_set.cpp
   src/ml.cpp
   src/selig.cpp
   src/crlb.cpp

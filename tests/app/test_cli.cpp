@@ -483,3 +483,18 @@ TEST(CliPaper, Hanebeck) {
   }
   EXPECT_EQ(rows, 4);
 }
+
+TEST(CliLocalize, Ellipsoids) {
+  const fs::path out = scratch() / "ell";
+  ASSERT_EQ(glint({"simulate", src("scenes/mouse4.toml"), "--out", out.string()}).code, 0);
+  const Result r = glint({"localize", src("scenes/mouse4.toml"), "--measurements", (out / "measurements.csv").string(),
+                          "--method", "hanebeck", "--noise", "rel=0.01", "--ellipsoids", (out / "ellipsoids.csv").string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = readCsv(out / "ellipsoids.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  ASSERT_EQ(rows[0].size(), 13u);
+  EXPECT_EQ(rows[0][12], "hypothesis");
+  EXPECT_EQ(rows[1][12], "point");
+  EXPECT_NEAR(std::stod(rows[1][10]), 1.0, 1e-6);
+  EXPECT_GT(std::stod(rows[1][4]), 0.0);
+}
