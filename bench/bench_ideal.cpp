@@ -36,4 +36,3 @@ grid = { min = [0.0, 0.0, 1.0], max = [10.0, 10.0, 5.0], steps = [50, 50, 20] }
 }
 BENCHMARK(BM_IdealSweep)->Unit(benchmark::kMillisecond);
 
-BENCHMARK_MAIN();

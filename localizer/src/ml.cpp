@@ -193,6 +193,20 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
   return e;
 }
 
+std::vector<Estimate> locateBatch(const std::function<Estimate(const Array&, const Measurements&, const Options&)>& method,
+                                  const Array& a, const Eigen::MatrixXd& powers, const Options& o) {
+  const auto n = Eigen::Index(a.size());
+  std::vector<Estimate> out;
+  out.reserve(std::size_t(powers.rows()));
+  Measurements m(a.size());
+  for (Eigen::Index i = 0; i < powers.rows(); ++i) {
+    for (Eigen::Index e = 0; e < n; ++e)
+      for (Eigen::Index r = 0; r < n; ++r) m.power(e, r) = powers(i, e * n + r);
+    out.push_back(method(a, m, o));
+  }
+  return out;
+}
+
 const std::vector<Method>& methods() {
   static const std::vector<Method> m = {{"spheroid", locateSpheroid},           {"sphere", locateSphere},
                                         {"hanebeck", locateHanebeck},           {"trilateration", locateTrilateration},

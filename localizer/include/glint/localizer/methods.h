@@ -40,6 +40,11 @@ Estimate locateSelig(const Array& a, const Measurements& m, const Options& o);
 // closed form plus restarts. residual: RMS of the normalised power residuals.
 Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Options& o);
 
+// Batch form: powers is (positions x N^2), row-major over (emitter, receiver); one Estimate
+// per row. (Each solve still allocates its small work arrays; see the closing note of issue 3.)
+std::vector<Estimate> locateBatch(const std::function<Estimate(const Array&, const Measurements&, const Options&)>& method,
+                                  const Array& a, const Eigen::MatrixXd& powers, const Options& o);
+
 struct Method {
   std::string name;
   std::function<Estimate(const Array&, const Measurements&, const Options&)> run;
