@@ -190,6 +190,18 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
   e.position = frame.toWorld(local);
   e.scale = pr.gainOf(best.x);
   e.residual = std::sqrt(best.cost / static_cast<double>(pr.obs.size()));
+  // Covariance from the Fisher matrix J^T J of the normalised residuals (the gain, when
+  // unknown, is marginalised by taking the position block of the inverse).
+  {
+    Eigen::VectorXd r;
+    Eigen::MatrixXd J;
+    pr.eval(best.x, r, J);
+    Eigen::FullPivLU<Eigen::MatrixXd> lu(J.transpose() * J);
+    if (lu.isInvertible()) {
+      const Eigen::Matrix3d cov = lu.inverse().topLeftCorner<3, 3>();
+      if (cov.allFinite()) e.covariance = cov;
+    }
+  }
   return e;
 }
 

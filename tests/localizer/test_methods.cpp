@@ -186,6 +186,21 @@ TEST(Methods, MaximumLikelihoodAttainsTheCramerRaoBound) {
   }
 }
 
+TEST(Methods, MlCovarianceIsTheFisherBound) {
+  // On noise-free data the ml covariance is the CRLB at the truth (same Fisher matrix).
+  const Array a = test::mouse4();
+  const Vec3 p(5, 4, 3);
+  NoiseModel nm;
+  nm.rel = 0.01;
+  Options o;
+  o.noise = nm;
+  const Estimate e = locateMaximumLikelihood(a, test::idealMeasurements(a, p, 1.0), o);
+  ASSERT_EQ(e.status, Status::Ok);
+  ASSERT_TRUE(e.covariance.has_value());
+  const Crlb c = cramerRao(a, p, ForwardModel::Sum, 1.0, nm, true);
+  EXPECT_LT((*e.covariance - c.cov).norm(), 1e-6 * c.cov.norm());
+}
+
 TEST(Crlb, KnownGainIsTighterAndSchurComplementHolds) {
   const Array a = test::mouse4();
   const Vec3 p(5, 4, 3);

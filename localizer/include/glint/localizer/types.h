@@ -61,6 +61,7 @@ struct Estimate {
   double scale = 0.0;            // the estimated (or known) gain g
   double residual = 0.0;         // the method's own misfit (documented per method)
   std::string note;              // why a non-ok status was given
+  std::optional<Eigen::Matrix3d> covariance;  // ml: position block of the inverse Fisher matrix (m^2)
   static Estimate fail(Status s, std::string why) {
     Estimate e;
     e.status = s;
