@@ -1,5 +1,6 @@
 // glint simulate SCENE [--out DIR] [--model M] [--set KEY=VALUE ...]
 // Writes DIR/measurements.csv (docs/measurements.md) and DIR/meta.json.
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -9,6 +10,7 @@
 #include "common.h"
 #include "glint/optics/error.h"
 #include "glint/raytrace/sweep.h"
+#include "glint/raytrace/transport.h"
 #include "glint/scenes/build.h"
 
 namespace glint::app {
@@ -19,22 +21,22 @@ Action addSimulate(CLI::App& app) {
     SceneArgs scene;
     std::string out = "out";
     std::string model;
+    int threads = 0;
   };
   auto o = std::make_shared<Opts>();
   o->scene.add(*cmd);
   cmd->add_option("--out", o->out, "Output folder (created if missing)")->capture_default_str();
   cmd->add_option("--model", o->model, "Override simulation.model: ideal-sum | ideal-product | raytrace")
       ->check(CLI::IsMember({"ideal-sum", "ideal-product", "raytrace"}));
+  cmd->add_option("--threads", o->threads, "Threads for the ray tracer (0: all); the output does not depend on it")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   return [o]() {
     scenes::SceneDesc d = o->scene.load();
     if (!o->model.empty()) d.simulation.model = *scenes::parseSimulationModel(o->model);
     // Building the object validates the mesh even though the ideal models ignore it.
     const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
     printWarnings(g.warnings);
-    if (d.simulation.model == scenes::SimulationModel::Raytrace) {
-      throw std::runtime_error("simulation.model = \"raytrace\" is not available in this build yet (the ray tracer "
-                               "is issue 4); use ideal-sum or ideal-product");
-    }
     namespace fs = std::filesystem;
     std::error_code ec;
     fs::create_directories(o->out, ec);
@@ -42,7 +44,17 @@ Action addSimulate(CLI::App& app) {
 
     const std::string csv = (fs::path(o->out) / "measurements.csv").string();
     std::size_t rows = 0;
-    writeFileAtomically(csv, [&](std::FILE* f) { rows = raytrace::writeIdealMeasurements(d, d.simulation.model, f); });
+    const bool rt = d.simulation.model == scenes::SimulationModel::Raytrace;
+    raytrace::TraceOptions topt;
+    topt.samples = d.simulation.samples;
+    topt.maxBounces = int(d.simulation.maxBounces);
+    topt.seed = d.simulation.seed;
+    topt.threads = o->threads;
+    const auto t0 = std::chrono::steady_clock::now();
+    writeFileAtomically(csv, [&](std::FILE* f) {
+      rows = rt ? raytrace::writeRaytraceMeasurements(d, topt, f) : raytrace::writeIdealMeasurements(d, d.simulation.model, f);
+    });
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     nlohmann::ordered_json meta;
     meta["scene"] = d.path;
@@ -51,6 +63,10 @@ Action addSimulate(CLI::App& app) {
     meta["model"] = scenes::simulationModelName(d.simulation.model);
     meta["gain"] = d.simulation.gain;
     meta["seed"] = d.simulation.seed;
+    if (rt) {
+      meta["samples"] = d.simulation.samples;
+      meta["max_bounces"] = d.simulation.maxBounces;
+    }
     meta["positions"] = d.positions.size();
     meta["sensors"] = d.sensors.size();
     meta["rows"] = rows;
@@ -63,6 +79,7 @@ Action addSimulate(CLI::App& app) {
     std::cout << "simulate: " << scenes::simulationModelName(d.simulation.model) << ", " << d.positions.size()
               << " positions x " << d.sensors.size() * d.sensors.size() << " pairs = " << rows << " rows -> " << csv
               << "\n";
+    if (rt) std::cout << "simulate: " << secs << " s, " << double(d.positions.size()) / secs << " positions/s\n";
     return kExitOk;
   };
 }

@@ -2,9 +2,11 @@
 # measurement file writer. Only this module links Embree.
 add_library(glint_raytrace
   src/sweep.cpp
-  src/embree_info.cpp)
+  src/embree_info.cpp
+  src/embree.cpp
+  src/transport.cpp)
 add_library(glint::raytrace ALIAS glint_raytrace)
 target_include_directories(glint_raytrace PUBLIC include)
 target_link_libraries(glint_raytrace
   PUBLIC glint::scenes glint::optics
-  PRIVATE embree glint_warnings)
+  PRIVATE embree TBB::tbb glint_warnings)

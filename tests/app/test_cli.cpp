@@ -222,12 +222,21 @@ TEST(Cli, ShippedScenesLoadAndSimulate) {
   EXPECT_CONTAINS(h.out, "triangles: 2314");
 }
 
-TEST(Cli, RaytraceNotYetAvailableIsARuntimeFailure) {
-  const fs::path out = scratch() / "rt";
-  const Result r = glint({"simulate", src("scenes/mouse4.toml"), "--model", "raytrace", "--out", out.string()});
-  EXPECT_EQ(r.code, 1);
-  EXPECT_CONTAINS(r.err, "raytrace");
-  EXPECT_FALSE(fs::exists(out / "measurements.csv"));
+TEST(Cli, RaytraceThreadsGiveIdenticalBytes) {
+  // The random stream is a pure function of (seed, position, emitter): 1 and 2 threads agree.
+  for (const char* material : {"lambert", "mirror"}) {
+    std::string outs[2];
+    for (int t = 1; t <= 2; ++t) {
+      const fs::path out = scratch() / (std::string("rt_") + material + std::to_string(t));
+      const Result r = glint({"simulate", src("scenes/mouse4.toml"), "--model", "raytrace", "--threads", std::to_string(t),
+                              "--set", std::string("material.model=\"") + material + "\"", "--set", "simulation.samples=2000",
+                              "--set", "emitter.radius=0.05", "--out", out.string()});
+      ASSERT_EQ(r.code, 0) << r.err;
+      outs[t - 1] = slurp(out / "measurements.csv");
+    }
+    EXPECT_EQ(outs[0], outs[1]) << material;
+    EXPECT_NE(outs[0].find(",F1,F2,"), std::string::npos);
+  }
 }
 
 TEST(Cli, MeshExportEveryShape) {

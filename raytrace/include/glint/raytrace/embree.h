@@ -1,0 +1,82 @@
+#pragma once
+// Move-only RAII wrappers for Embree 3 (STYLE.md: "Embree's C handles live in move-only RAII
+// types; the device's error callback records, the wrapper throws after the call returns").
+//
+// Geometry: triangle meshes (glint::scenes::TriangleMesh, metres) and analytic spheres (a
+// user geometry). Queries take and return double precision: Embree finds the primitive in
+// float, then the hit distance and point are recomputed in double on the exact primitive
+// (the sphere's exact normal; the triangle's plane), so analytic tests hold to ~1e-12.
+#include <embree3/rtcore.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "glint/optics/vec.h"
+#include "glint/scenes/mesh.h"
+
+namespace glint::raytrace {
+
+class Device {
+public:
+  Device();
+  ~Device();
+  Device(Device&& o) noexcept;
+  Device& operator=(Device&& o) noexcept;
+  Device(const Device&) = delete;
+  Device& operator=(const Device&) = delete;
+
+  RTCDevice get() const { return m_device; }
+  // Throws std::runtime_error naming `what` if the error callback recorded an error since the
+  // last check.
+  void check(const char* what) const;
+
+private:
+  static void onError(void* user, RTCError code, const char* message);
+  RTCDevice m_device = nullptr;
+  std::unique_ptr<std::string> m_error;  // stable address for the callback
+};
+
+struct Hit {
+  double t;
+  Vec3 point;
+  Vec3 normal;   // unit geometric normal, facing the side the ray came from is NOT applied
+  unsigned geomID, primID;
+};
+
+class Scene {
+public:
+  explicit Scene(const Device& device);
+  ~Scene();
+  Scene(Scene&& o) noexcept;
+  Scene& operator=(Scene&& o) noexcept;
+  Scene(const Scene&) = delete;
+  Scene& operator=(const Scene&) = delete;
+
+  unsigned addMesh(const scenes::TriangleMesh& mesh);  // geometry id
+  unsigned addSphere(const Vec3& centre, double radius);
+  void commit();
+
+  std::optional<Hit> intersect(const Vec3& origin, const Vec3& dir, double tmin, double tmax) const;
+  bool occluded(const Vec3& origin, const Vec3& dir, double tmin, double tmax) const;
+
+  // Raw single-ray query (for the bare-throughput benchmark): true on a hit.
+  bool intersectRaw(RTCRayHit& rh) const;
+
+  struct SphereData {
+    Vec3 centre;
+    double radius;
+  };
+  bool isSphere(unsigned geomID) const;
+  const SphereData& sphere(unsigned geomID) const;
+
+private:
+  const Device* m_device;
+  RTCScene m_scene = nullptr;
+  std::vector<scenes::TriangleMesh> m_meshes;        // by mesh index
+  std::vector<std::unique_ptr<SphereData>> m_spheres;
+  std::vector<int> m_kind;                           // per geomID: mesh index >= 0, sphere -(index+1)
+};
+
+}  // namespace glint::raytrace

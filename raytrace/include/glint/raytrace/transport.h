@@ -1,0 +1,78 @@
+#pragma once
+// Monte Carlo light transport from the emitters' cos^m cones to the receivers (issue 4).
+//
+// Power reported by receiver j for emitter k, with the object at one sweep position:
+//   P_kj = direct_kj + specular_kj + diffuse_kj
+// - direct: the straight line from emitter to receiver, I_k(theta) resp_j A_j cos^n(phi) / d^2,
+//   when the object does not block it (deterministic).
+// - specular (material mirror): deterministic connections.
+//     analytic sphere: the glint point g (where the reflection law holds in the plane of
+//     centre, emitter and receiver; found by bracketed root finding), with the astigmatic
+//     ray-tube spreading of a convex mirror:
+//       E_n = rho I(theta_e) / d1^2 * d_t d_s / ((d_t + d2)(d_s + d2)),
+//       1/d_t = 1/d1 + 2/(R cos i),  1/d_s = 1/d1 + 2 cos i / R,
+//     P = resp A E_n cos^n(phi);
+//     planar facets (disc, polyhedra, mesh triangles): the image-source construction,
+//       P = rho I(theta_e) resp A cos^n(phi) / |y - e'|^2, e' the emitter mirrored in the facet,
+//       when the reflection point lies inside the facet and both legs are unoccluded.
+// - diffuse (lambert, phong, cone): emitter samples drawn uniformly over the cone that holds
+//   the object's bounding sphere (flux weight I(omega)/pdf; directions outside miss the object
+//   and carry nothing when nothing else is in the scene), traced with Embree; at every bounce
+//   a next-event connection to each receiver, f cos(theta_o) resp A cos^n(phi) / d^2 with a
+//   shadow ray; paths continue by BRDF sampling; Russian roulette with survival 1/2 after
+//   max_bounces (unbiased). Receivers are points with an aperture A for the connections.
+// Emitter discs (radius > 0) are sampled uniformly over their area in the diffuse and glint
+// estimators; the direct and image-source terms use the emitter centre.
+// Standard errors: the sample standard deviation of the per-sample contributions / sqrt(N);
+// deterministic terms have none.
+// Randomness: one PCG stream per (seed, position, emitter): the result does not depend on
+// the thread count.
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "glint/scenes/build.h"
+#include "glint/scenes/scene_desc.h"
+
+namespace glint::raytrace {
+
+struct TraceOptions {
+  std::int64_t samples = 100000;
+  int maxBounces = 4;
+  std::uint64_t seed = 1;
+  int threads = 0;  // 0: all hardware threads
+};
+
+struct PairPower {
+  double power = 0, stderr_W = 0;
+};
+
+// N x N pairs of one position, row-major (emitter, receiver).
+struct PositionPowers {
+  std::vector<PairPower> pairs;
+};
+
+class Transport {
+public:
+  Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry& geometry, TraceOptions options);
+  ~Transport();
+  Transport(const Transport&) = delete;
+  Transport& operator=(const Transport&) = delete;
+
+  PositionPowers simulate(std::size_t positionIndex, const Vec3& position) const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
+
+// The glint point on a sphere (centre c, radius R) for a source at e and an observer at y,
+// both outside: the point g with the reflection law at g. nullopt when it does not exist.
+std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, const Vec3& y);
+
+// Writes the ray-traced measurement file (header of sweep.h), streaming position by position.
+std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out);
+
+}  // namespace glint::raytrace

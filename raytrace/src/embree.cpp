@@ -1,0 +1,239 @@
+#include "glint/raytrace/embree.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace glint::raytrace {
+
+Device::Device() : m_error(std::make_unique<std::string>()) {
+  m_device = rtcNewDevice(nullptr);
+  if (!m_device) throw std::runtime_error("Embree: cannot create a device (" + std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  rtcSetDeviceErrorFunction(m_device, &Device::onError, m_error.get());
+}
+
+Device::~Device() {
+  if (m_device) rtcReleaseDevice(m_device);
+}
+
+Device::Device(Device&& o) noexcept : m_device(o.m_device), m_error(std::move(o.m_error)) { o.m_device = nullptr; }
+
+Device& Device::operator=(Device&& o) noexcept {
+  if (this != &o) {
+    if (m_device) rtcReleaseDevice(m_device);
+    m_device = o.m_device;
+    m_error = std::move(o.m_error);
+    o.m_device = nullptr;
+  }
+  return *this;
+}
+
+void Device::onError(void* user, RTCError code, const char* message) {
+  auto* s = static_cast<std::string*>(user);
+  if (s->empty()) *s = "Embree error " + std::to_string(int(code)) + ": " + (message ? message : "");
+}
+
+void Device::check(const char* what) const {
+  if (m_error && !m_error->empty()) {
+    const std::string msg = std::string(what) + ": " + *m_error;
+    m_error->clear();
+    throw std::runtime_error(msg);
+  }
+}
+
+namespace {
+
+// Ray-sphere in double: the smallest t in (tmin, tmax), or NaN.
+double sphereHit(const Vec3& c, double r, const Vec3& o, const Vec3& d, double tmin, double tmax) {
+  const Vec3 oc = o - c;
+  const double b = oc.dot(d), cc = oc.squaredNorm() - r * r, a = d.squaredNorm();
+  const double disc = b * b - a * cc;
+  if (disc < 0) return std::nan("");
+  const double sq = std::sqrt(disc);
+  // Numerically stable pair of roots.
+  const double q = -(b + std::copysign(sq, b));
+  double t0 = q / a, t1 = cc / q;
+  if (t0 > t1) std::swap(t0, t1);
+  if (t0 > tmin && t0 < tmax) return t0;
+  if (t1 > tmin && t1 < tmax) return t1;
+  return std::nan("");
+}
+
+void sphereBounds(const RTCBoundsFunctionArguments* args) {
+  const auto* s = static_cast<const Scene::SphereData*>(args->geometryUserPtr);
+  const float pad = static_cast<float>(s->radius * 1e-6);
+  args->bounds_o->lower_x = float(s->centre.x() - s->radius) - pad;
+  args->bounds_o->lower_y = float(s->centre.y() - s->radius) - pad;
+  args->bounds_o->lower_z = float(s->centre.z() - s->radius) - pad;
+  args->bounds_o->upper_x = float(s->centre.x() + s->radius) + pad;
+  args->bounds_o->upper_y = float(s->centre.y() + s->radius) + pad;
+  args->bounds_o->upper_z = float(s->centre.z() + s->radius) + pad;
+}
+
+void sphereIntersect(const RTCIntersectFunctionNArguments* args) {
+  if (!args->valid[0]) return;
+  const auto* s = static_cast<const Scene::SphereData*>(args->geometryUserPtr);
+  RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
+  const Vec3 o(rh->ray.org_x, rh->ray.org_y, rh->ray.org_z), d(rh->ray.dir_x, rh->ray.dir_y, rh->ray.dir_z);
+  const double t = sphereHit(s->centre, s->radius, o, d, rh->ray.tnear, rh->ray.tfar);
+  if (!std::isfinite(t)) return;
+  const Vec3 n = (o + t * d - s->centre) / s->radius;
+  rh->ray.tfar = float(t);
+  rh->hit.Ng_x = float(n.x());
+  rh->hit.Ng_y = float(n.y());
+  rh->hit.Ng_z = float(n.z());
+  rh->hit.u = rh->hit.v = 0;
+  rh->hit.primID = args->primID;
+  rh->hit.geomID = args->geomID;
+  rh->hit.instID[0] = args->context->instID[0];
+}
+
+void sphereOccluded(const RTCOccludedFunctionNArguments* args) {
+  if (!args->valid[0]) return;
+  const auto* s = static_cast<const Scene::SphereData*>(args->geometryUserPtr);
+  RTCRay* ray = reinterpret_cast<RTCRay*>(args->ray);
+  const Vec3 o(ray->org_x, ray->org_y, ray->org_z), d(ray->dir_x, ray->dir_y, ray->dir_z);
+  if (std::isfinite(sphereHit(s->centre, s->radius, o, d, ray->tnear, ray->tfar))) ray->tfar = -std::numeric_limits<float>::infinity();
+}
+
+RTCRay makeRay(const Vec3& o, const Vec3& d, double tmin, double tmax) {
+  RTCRay r{};
+  r.org_x = float(o.x());
+  r.org_y = float(o.y());
+  r.org_z = float(o.z());
+  r.dir_x = float(d.x());
+  r.dir_y = float(d.y());
+  r.dir_z = float(d.z());
+  r.tnear = float(tmin);
+  r.tfar = std::isfinite(tmax) ? float(tmax) : std::numeric_limits<float>::infinity();
+  r.mask = 0xffffffffu;
+  r.flags = 0;
+  r.time = 0;
+  return r;
+}
+
+}  // namespace
+
+Scene::Scene(const Device& device) : m_device(&device) {
+  m_scene = rtcNewScene(device.get());
+  device.check("rtcNewScene");
+  rtcSetSceneBuildQuality(m_scene, RTC_BUILD_QUALITY_HIGH);
+}
+
+Scene::~Scene() {
+  if (m_scene) rtcReleaseScene(m_scene);
+}
+
+Scene::Scene(Scene&& o) noexcept
+    : m_device(o.m_device), m_scene(o.m_scene), m_meshes(std::move(o.m_meshes)), m_spheres(std::move(o.m_spheres)),
+      m_kind(std::move(o.m_kind)) {
+  o.m_scene = nullptr;
+}
+
+Scene& Scene::operator=(Scene&& o) noexcept {
+  if (this != &o) {
+    if (m_scene) rtcReleaseScene(m_scene);
+    m_device = o.m_device;
+    m_scene = o.m_scene;
+    m_meshes = std::move(o.m_meshes);
+    m_spheres = std::move(o.m_spheres);
+    m_kind = std::move(o.m_kind);
+    o.m_scene = nullptr;
+  }
+  return *this;
+}
+
+unsigned Scene::addMesh(const scenes::TriangleMesh& mesh) {
+  RTCGeometry g = rtcNewGeometry(m_device->get(), RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* v = static_cast<float*>(
+      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertices.size()));
+  auto* idx = static_cast<unsigned*>(
+      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.triangles.size()));
+  m_device->check("rtcSetNewGeometryBuffer");
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+    for (int k = 0; k < 3; ++k) v[3 * i + std::size_t(k)] = float(mesh.vertices[i][k]);
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i)
+    for (int k = 0; k < 3; ++k) idx[3 * i + std::size_t(k)] = mesh.triangles[i][std::size_t(k)];
+  rtcCommitGeometry(g);
+  const unsigned id = rtcAttachGeometry(m_scene, g);
+  rtcReleaseGeometry(g);
+  m_device->check("rtcAttachGeometry");
+  if (m_kind.size() <= id) m_kind.resize(id + 1, 0);
+  m_kind[id] = int(m_meshes.size());
+  m_meshes.push_back(mesh);
+  return id;
+}
+
+unsigned Scene::addSphere(const Vec3& centre, double radius) {
+  m_spheres.push_back(std::make_unique<SphereData>(SphereData{centre, radius}));
+  RTCGeometry g = rtcNewGeometry(m_device->get(), RTC_GEOMETRY_TYPE_USER);
+  rtcSetGeometryUserPrimitiveCount(g, 1);
+  rtcSetGeometryUserData(g, m_spheres.back().get());
+  rtcSetGeometryBoundsFunction(g, &sphereBounds, nullptr);
+  rtcSetGeometryIntersectFunction(g, &sphereIntersect);
+  rtcSetGeometryOccludedFunction(g, &sphereOccluded);
+  rtcCommitGeometry(g);
+  const unsigned id = rtcAttachGeometry(m_scene, g);
+  rtcReleaseGeometry(g);
+  m_device->check("rtcAttachGeometry(sphere)");
+  if (m_kind.size() <= id) m_kind.resize(id + 1, 0);
+  m_kind[id] = -int(m_spheres.size());
+  return id;
+}
+
+void Scene::commit() {
+  rtcCommitScene(m_scene);
+  m_device->check("rtcCommitScene");
+}
+
+bool Scene::isSphere(unsigned geomID) const { return m_kind[geomID] < 0; }
+const Scene::SphereData& Scene::sphere(unsigned geomID) const { return *m_spheres[std::size_t(-m_kind[geomID] - 1)]; }
+
+bool Scene::intersectRaw(RTCRayHit& rh) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  rtcIntersect1(m_scene, &ctx, &rh);
+  return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+}
+
+std::optional<Hit> Scene::intersect(const Vec3& o, const Vec3& d, double tmin, double tmax) const {
+  RTCRayHit rh{};
+  rh.ray = makeRay(o, d, tmin, tmax);
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  if (!intersectRaw(rh)) return std::nullopt;
+  Hit h;
+  h.geomID = rh.hit.geomID;
+  h.primID = rh.hit.primID;
+  if (isSphere(h.geomID)) {
+    const SphereData& s = sphere(h.geomID);
+    // Recompute in double; accept a float-boundary miss by falling back to Embree's t.
+    double t = sphereHit(s.centre, s.radius, o, d, tmin * 0.5, std::isfinite(tmax) ? tmax * (1 + 1e-6) : tmax);
+    if (!std::isfinite(t)) t = rh.ray.tfar;
+    h.t = t;
+    h.point = o + t * d;
+    h.normal = (h.point - s.centre).normalized();
+    h.point = s.centre + s.radius * h.normal;  // exactly on the sphere
+  } else {
+    const scenes::TriangleMesh& m = m_meshes[std::size_t(m_kind[h.geomID])];
+    const auto& tri = m.triangles[h.primID];
+    const Vec3 &a = m.vertices[tri[0]], &b = m.vertices[tri[1]], &c = m.vertices[tri[2]];
+    const Vec3 n = (b - a).cross(c - a).normalized();
+    const double den = n.dot(d);
+    const double t = std::abs(den) > 0 ? n.dot(a - o) / den : double(rh.ray.tfar);
+    h.t = std::isfinite(t) ? t : double(rh.ray.tfar);
+    h.point = o + h.t * d;
+    h.normal = n;
+  }
+  return h;
+}
+
+bool Scene::occluded(const Vec3& o, const Vec3& d, double tmin, double tmax) const {
+  RTCRay r = makeRay(o, d, tmin, tmax);
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  rtcOccluded1(m_scene, &ctx, &r);
+  return r.tfar < 0;
+}
+
+}  // namespace glint::raytrace

@@ -1,0 +1,340 @@
+#include "glint/raytrace/transport.h"
+
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <cstdio>
+#include <memory>
+
+#include "glint/optics/brdf.h"
+#include "glint/optics/rng.h"
+#include "glint/optics/sampling.h"
+#include "glint/raytrace/embree.h"
+#include "glint/raytrace/sweep.h"
+
+namespace glint::raytrace {
+
+using optics::Frame;
+
+std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, const Vec3& y) {
+  const Vec3 ae = e - c, ay = y - c;
+  if (ae.norm() <= R || ay.norm() <= R) return std::nullopt;
+  // Work in the plane through c spanned by e and y (any plane through c, e when collinear).
+  const Vec3 a = ae.normalized();
+  Vec3 b = ay - ay.dot(a) * a;
+  if (b.norm() < 1e-14 * ay.norm()) {
+    // e, c, y collinear: the glint is on the line towards them (if both on the same side).
+    if (ay.dot(a) <= 0) return std::nullopt;
+    return c + R * a;
+  }
+  b.normalize();
+  const double phiY = std::atan2(ay.dot(b), ay.dot(a));  // in (0, pi)
+  auto F = [&](double phi) {
+    const Vec3 n = std::cos(phi) * a + std::sin(phi) * b;
+    const Vec3 g = c + R * n, t = -std::sin(phi) * a + std::cos(phi) * b;
+    // The bisector of the directions to e and y has no tangential component at the glint.
+    return (e - g).normalized().dot(t) + (y - g).normalized().dot(t);
+  };
+  double lo = 0, hi = phiY, flo = F(lo);
+  for (int it = 0; it < 200 && hi - lo > 1e-16; ++it) {
+    const double mid = 0.5 * (lo + hi), fm = F(mid);
+    if ((fm > 0) == (flo > 0)) lo = mid, flo = fm;
+    else hi = mid;
+  }
+  const double phi = 0.5 * (lo + hi);
+  const Vec3 n = std::cos(phi) * a + std::sin(phi) * b;
+  const Vec3 g = c + R * n;
+  if ((e - g).dot(n) <= 0 || (y - g).dot(n) <= 0) return std::nullopt;
+  return g;
+}
+
+struct Transport::Impl {
+  const scenes::SceneDesc& desc;
+  const scenes::ObjectGeometry& geom;
+  TraceOptions opt;
+  optics::Brdf brdf;
+  Device device;
+};
+
+Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry& geometry, TraceOptions options)
+    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, desc.material.brdf(), Device()})) {}
+
+Transport::~Transport() = default;
+
+namespace {
+
+struct Placed {
+  Scene scene;
+  Vec3 centre;         // bounding sphere
+  double radius;
+  bool analyticSphere;
+  bool disc;
+  Vec3 discCentre, discNormal;  // disc faces discNormal (-z rotated)
+  double discRadius;
+  scenes::TriangleMesh mesh;    // placed mesh (for image sources)
+};
+
+Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos) {
+  Placed p{Scene(dev), pos, g.radius_m, g.shape == scenes::ShapeKind::Sphere, g.shape == scenes::ShapeKind::Disc,
+           pos, g.rotation * Vec3(0, 0, -1), g.radius_m, g.placed(pos)};
+  if (p.analyticSphere) {
+    p.scene.addSphere(pos, g.radius_m);
+  } else {
+    p.scene.addMesh(p.mesh);
+    double r = 0;
+    for (const auto& v : p.mesh.vertices) r = std::max(r, (v - pos).norm());
+    p.radius = r;
+  }
+  p.scene.commit();
+  return p;
+}
+
+// Power of the connection from point x (outgoing direction towards y) into receiver j,
+// excluding the source term: resp A cos^n(phi) / d^2.
+double receiverFactor(const scenes::SensorDesc& s, const Vec3& x) {
+  const Vec3 y = s.receiverPosition();
+  const Vec3 v = x - y;
+  const double d2 = v.squaredNorm();
+  const double cosPhi = s.normal.dot(v) / std::sqrt(d2);
+  return s.receiver.responsivity_A_W() * s.receiver.area_m2() * s.receiver.response(cosPhi) / d2;
+}
+
+double emitterIntensity(const scenes::SensorDesc& s, const Vec3& dirFromEmitter) {
+  return s.emitter.intensity(s.normal.dot(dirFromEmitter));
+}
+
+}  // namespace
+
+PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& position) const {
+  const Impl& I = *m_impl;
+  const auto& sensors = I.desc.sensors;
+  const std::size_t n = sensors.size();
+  const Placed pl = place(I.device, I.geom, position);
+  PositionPowers out;
+  out.pairs.assign(n * n, PairPower{});
+  const bool mirror = std::holds_alternative<optics::MirrorBrdf>(I.brdf);
+  const double rho = optics::reflectance(I.brdf);
+  // Ray offsets: Embree works in float (relative precision 6e-8 of the coordinates), so
+  // secondary rays start 1e-5 of the object's size (or 1e-7 m) off the surface.
+  const double scale = std::max({pl.radius, pl.centre.norm(), 1e-3});
+  const double eps = std::max(1e-5 * pl.radius, 2e-7 * scale);
+
+  auto task = [&](std::size_t k) {
+    const scenes::SensorDesc& em = sensors[k];
+    const Vec3 e0 = em.emitterPosition();
+    const Frame emFrame(em.normal);
+    std::vector<double> sum(n, 0.0), sum2(n, 0.0), det(n, 0.0);
+    // Direct line of sight.
+    for (std::size_t j = 0; j < n; ++j) {
+      const Vec3 y = sensors[j].receiverPosition();
+      const Vec3 v = y - e0;
+      const double d = v.norm();
+      if (d <= 0) continue;
+      const double I0 = emitterIntensity(em, v / d);
+      if (I0 <= 0) continue;
+      const double f = receiverFactor(sensors[j], e0);
+      if (f <= 0) continue;
+      if (pl.scene.occluded(e0, v / d, eps, d * (1 - 1e-9))) continue;
+      det[j] += I0 * f;
+    }
+    optics::Rng rng(I.opt.seed, positionIndex, k);
+    const std::int64_t N = std::max<std::int64_t>(1, I.opt.samples);
+    if (mirror) {
+      if (pl.analyticSphere) {
+        // Deterministic glint; an emitter disc is averaged over N sampled points.
+        const bool disc = em.emitter.radius_m() > 0;
+        const std::int64_t ns = disc ? N : 1;
+        for (std::int64_t s = 0; s < ns; ++s) {
+          Vec3 e = e0;
+          if (disc) {
+            const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
+            e = e0 + emFrame.toWorld(Vec3(q.x(), q.y(), 0));
+          }
+          for (std::size_t j = 0; j < n; ++j) {
+            const Vec3 y = sensors[j].receiverPosition();
+            const auto g = sphereGlintPoint(pl.centre, pl.radius, e, y);
+            double c = 0;
+            if (g) {
+              const double d1 = (*g - e).norm(), d2 = (y - *g).norm();
+              const Vec3 nrm = (*g - pl.centre) / pl.radius;
+              const double cosi = std::clamp(nrm.dot((e - *g) / d1), 0.0, 1.0);
+              const double I0 = emitterIntensity(em, (*g - e) / d1);
+              if (I0 > 0 && cosi > 0) {
+                const double dt = 1.0 / (1.0 / d1 + 2.0 / (pl.radius * cosi));
+                const double ds = 1.0 / (1.0 / d1 + 2.0 * cosi / pl.radius);
+                const double En = rho * I0 / (d1 * d1) * dt * ds / ((dt + d2) * (ds + d2));
+                const Vec3 v = *g - y;
+                const double cosPhi = sensors[j].normal.dot(v / v.norm());
+                c = sensors[j].receiver.responsivity_A_W() * sensors[j].receiver.area_m2() * En *
+                    sensors[j].receiver.response(cosPhi);
+              }
+            }
+            if (disc) {
+              sum[j] += c;
+              sum2[j] += c * c;
+            } else {
+              det[j] += c;
+            }
+          }
+        }
+        if (!disc) std::fill(sum.begin(), sum.end(), 0.0);
+        for (std::size_t j = 0; j < n; ++j) {
+          PairPower& pp = out.pairs[k * n + j];
+          if (disc) {
+            const double mean = sum[j] / double(N);
+            const double var = std::max(0.0, sum2[j] / double(N) - mean * mean);
+            pp.power = det[j] + mean;
+            pp.stderr_W = N > 1 ? std::sqrt(var * double(N) / double(N - 1) / double(N)) : 0.0;
+          } else {
+            pp.power = det[j];
+          }
+        }
+        return;
+      }
+      // Planar facets: image sources (disc analytic; meshes per triangle).
+      for (std::size_t j = 0; j < n; ++j) {
+        const Vec3 y = sensors[j].receiverPosition();
+        auto facet = [&](const Vec3& nrm, const Vec3& a, const std::function<bool(const Vec3&)>& inside) {
+          const double he = (e0 - a).dot(nrm), hy = (y - a).dot(nrm);
+          if (he <= 0 || hy <= 0) return;
+          const Vec3 ei = e0 - 2 * he * nrm;
+          const double s = (a - ei).dot(nrm) / (y - ei).dot(nrm);
+          const Vec3 g = ei + s * (y - ei);
+          if (!inside(g)) return;
+          const double d1 = (g - e0).norm(), d2 = (y - g).norm();
+          const double I0 = emitterIntensity(em, (g - e0) / d1);
+          if (I0 <= 0) return;
+          const double f = receiverFactor(sensors[j], g) * (y - g).squaredNorm() / (y - ei).squaredNorm();
+          if (f <= 0) return;
+          if (!pl.disc) {
+            if (pl.scene.occluded(e0, (g - e0) / d1, eps, d1 * (1 - 1e-7))) return;
+            if (pl.scene.occluded(y, (g - y) / d2, eps, d2 * (1 - 1e-7))) return;
+          }
+          det[j] += rho * I0 * f;
+        };
+        if (pl.disc) {
+          facet(pl.discNormal, pl.discCentre, [&](const Vec3& g) { return (g - pl.discCentre).norm() <= pl.discRadius; });
+        } else {
+          const auto& m = pl.mesh;
+          for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+            const Vec3 &A = m.vertices[m.triangles[t][0]], &B = m.vertices[m.triangles[t][1]],
+                       &C = m.vertices[m.triangles[t][2]];
+            const Vec3 nrm = (B - A).cross(C - A).normalized();
+            facet(nrm, A, [&](const Vec3& g) {
+              // Barycentric inside test (edges inclusive).
+              const Vec3 n0 = (B - A).cross(g - A), n1 = (C - B).cross(g - B), n2 = (A - C).cross(g - C);
+              return n0.dot(nrm) >= 0 && n1.dot(nrm) >= 0 && n2.dot(nrm) >= 0;
+            });
+          }
+        }
+      }
+      for (std::size_t j = 0; j < n; ++j) out.pairs[k * n + j].power = det[j];
+      return;
+    }
+
+    // Diffuse lobes: Monte Carlo with next-event connections.
+    std::vector<double> contrib(n);
+    for (std::int64_t s = 0; s < N; ++s) {
+      std::fill(contrib.begin(), contrib.end(), 0.0);
+      Vec3 e = e0;
+      if (em.emitter.radius_m() > 0) {
+        const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
+        e = e0 + emFrame.toWorld(Vec3(q.x(), q.y(), 0));
+      }
+      const Vec3 toC = pl.centre - e;
+      const double dc = toC.norm();
+      Vec3 w;
+      double beta;
+      const double u1 = rng.uniform(), u2 = rng.uniform();
+      if (dc > pl.radius * (1 + 1e-12)) {
+        const double cosMax = std::sqrt(std::max(0.0, 1.0 - (pl.radius / dc) * (pl.radius / dc)));
+        w = Frame(toC / dc).toWorld(optics::sampleUniformCone(u1, u2, cosMax));
+        beta = emitterIntensity(em, w) / optics::uniformConePdf(cosMax);
+      } else {
+        const auto ds = em.emitter.sampleDirection(u1, u2);
+        w = emFrame.toWorld(ds.direction);
+        beta = em.emitter.totalFlux_W();
+      }
+      Vec3 o = e;
+      for (int bounce = 0; beta > 0; ++bounce) {
+        const auto hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
+        if (!hit) break;
+        Vec3 nrm = hit->normal;
+        if (nrm.dot(w) > 0) {
+          if (pl.disc) break;  // the disc is one-sided
+          nrm = -nrm;
+        }
+        const Frame f(nrm);
+        const Vec3 wi = f.toLocal(-w);
+        const Vec3 x = hit->point + eps * nrm;
+        for (std::size_t j = 0; j < n; ++j) {
+          const Vec3 y = sensors[j].receiverPosition();
+          const Vec3 v = y - x;
+          const double d = v.norm();
+          const Vec3 wo = v / d;
+          if (wo.dot(nrm) <= 0) continue;
+          const double fr = optics::eval(I.brdf, wi, f.toLocal(wo));
+          if (fr <= 0) continue;
+          const double rf = receiverFactor(sensors[j], x);
+          if (rf <= 0) continue;
+          if (pl.scene.occluded(x, wo, eps, d * (1 - 1e-9))) continue;
+          contrib[j] += beta * fr * wo.dot(nrm) * rf;
+        }
+        const double v1 = rng.uniform(), v2 = rng.uniform();
+        const auto smp = optics::sample(I.brdf, wi, v1, v2);
+        if (!smp) break;
+        beta *= smp->weight;
+        w = f.toWorld(smp->wo);
+        o = x;
+        if (bounce + 1 >= I.opt.maxBounces) {
+          if (rng.uniform() >= 0.5) break;
+          beta *= 2.0;
+        }
+      }
+      for (std::size_t j = 0; j < n; ++j) {
+        sum[j] += contrib[j];
+        sum2[j] += contrib[j] * contrib[j];
+      }
+    }
+    for (std::size_t j = 0; j < n; ++j) {
+      const double mean = sum[j] / double(N);
+      const double var = std::max(0.0, sum2[j] / double(N) - mean * mean);
+      PairPower& pp = out.pairs[k * n + j];
+      pp.power = det[j] + mean;
+      pp.stderr_W = N > 1 ? std::sqrt(var / double(N - 1)) : 0.0;
+    }
+  };
+
+  const int threads = I.opt.threads > 0 ? I.opt.threads : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(threads);
+  arena.execute([&] { tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { task(k); }); });
+  return out;
+}
+
+std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out) {
+  const scenes::ObjectGeometry g = scenes::buildObject(scene, 0);
+  const Transport t(scene, g, options);
+  std::fprintf(out, "%s\n", kMeasurementHeader);
+  std::size_t rows = 0;
+  const std::size_t n = scene.sensors.size();
+  for (std::size_t i = 0; i < scene.positions.size(); ++i) {
+    const Vec3 p = scene.positions.at(i);
+    const PositionPowers pp = t.simulate(i, p);
+    for (std::size_t e = 0; e < n; ++e)
+      for (std::size_t r = 0; r < n; ++r) {
+        const PairPower& q = pp.pairs[e * n + r];
+        const std::string row = formatMeasurementRow(i, p, scene.sensors[e].name, scene.sensors[r].name, q.power, q.stderr_W);
+        std::fputs(row.c_str(), out);
+        std::fputc('\n', out);
+        ++rows;
+      }
+  }
+  return rows;
+}
+
+}  // namespace glint::raytrace

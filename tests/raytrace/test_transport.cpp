@@ -1,0 +1,311 @@
+// The transport against analytic references written in the tests.
+#include <gtest/gtest.h>
+
+#include "glint/raytrace/transport.h"
+#include "glint/scenes/scene_parser.h"
+#include "test_util.h"
+
+using namespace glint;
+using namespace glint::raytrace;
+
+namespace {
+
+std::string fmt(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+std::string vec(const Vec3& v) { return "[" + fmt(v.x()) + ", " + fmt(v.y()) + ", " + fmt(v.z()) + "]"; }
+
+struct Traced {
+  scenes::SceneDesc desc;
+  PositionPowers p;
+};
+
+Traced run(const std::string& text, std::int64_t samples = 100000, std::uint64_t seed = 7, int threads = 0) {
+  Traced r{scenes::parseSceneString(text, "test.toml"), {}};
+  const scenes::ObjectGeometry g = scenes::buildObject(r.desc, 0);
+  TraceOptions o;
+  o.samples = samples;
+  o.seed = seed;
+  o.maxBounces = 4;
+  o.threads = threads;
+  const Transport t(r.desc, g, o);
+  r.p = t.simulate(0, r.desc.positions.at(0));
+  return r;
+}
+
+// max(3 sigma, 0.2 %) agreement.
+::testing::AssertionResult agrees(const PairPower& p, double ref) {
+  const double tol = std::max(3 * p.stderr_W, 2e-3 * std::abs(ref));
+  if (std::abs(p.power - ref) <= tol) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "power " << p.power << " +- " << p.stderr_W << " vs reference " << ref
+                                       << " (relative " << (p.power - ref) / ref << ", tolerance " << tol << ")";
+}
+
+const char* kFourSensors = R"(
+[[sensors]]
+name = "A"
+position = [0.0, 0.0, 0.0]
+[[sensors]]
+name = "B"
+position = [0.06, 0.01, 0.0]
+[[sensors]]
+name = "C"
+position = [0.03, 0.07, 0.0]
+[[sensors]]
+name = "D"
+position = [-0.02, 0.05, 0.0]
+)";
+
+}  // namespace
+
+TEST(Transport, DirectLink) {
+  // An emitter facing a receiver across a gap, the object out of the way:
+  // P = I0 cos^m(theta) A cos^n(phi) / d^2 (deterministic, 1e-6).
+  const Vec3 e(0, 0, 0), y(0.1, 0.02, 0.03);
+  const Vec3 ne = Vec3(1, 0.3, 0.1).normalized(), ny = Vec3(-1, 0.1, -0.5).normalized();
+  const std::string text = std::string(R"(
+[[sensors]]
+name = "E"
+position = [0.0, 0.0, 0.0]
+normal = )") + vec(ne) + R"(
+emitter = { intensity = 0.7, exponent = 3.0 }
+receiver = { area = 2e-6, exponent = 2.0 }
+[[sensors]]
+name = "R"
+position = )" + vec(y) + R"(
+normal = )" + vec(ny) + R"(
+receiver = { area = 2e-6, exponent = 2.0 }
+[[sensors]]
+name = "S"
+position = [0.0, 0.2, 0.0]
+[object]
+shape = "sphere"
+radius = 0.001
+position = [0.0, -0.5, 0.5]
+[material]
+model = "lambert"
+)";
+  const Traced r = run(text, 1000);
+  const Vec3 v = y - e;
+  const double d = v.norm(), cosT = ne.dot(v / d), cosP = ny.dot(-v / d);
+  const double ref = 0.7 * std::pow(cosT, 3.0) * 2e-6 * std::pow(cosP, 2.0) / (d * d);
+  // The sphere also reflects a little: compare the direct part alone by moving it out of
+  // every cone... its contribution is below 1e-9 relative here.
+  EXPECT_TRUE(test::relNear(r.p.pairs[0 * 3 + 1].power, ref, 1e-6));
+}
+
+TEST(Transport, PlaneMirrorImageSource) {
+  // A large mirror disc 4 cm above the sensors: eq. 1 of 000 with the cosine factors,
+  // P = rho I0 cos^m(theta_e) A cos^n(phi) / |y - e'|^2, e' the emitter mirrored in the plane.
+  const double h = 0.04, rho = 0.8;
+  const std::string text = std::string(kFourSensors) + R"(
+[emitter]
+exponent = 2.0
+[receiver]
+area = 1e-6
+[object]
+shape = "disc"
+radius = 1.0
+position = [0.02, 0.03, 0.04]
+[material]
+model = "mirror"
+reflectance = 0.8
+)";
+  const Traced r = run(text);
+  const auto& s = r.desc.sensors;
+  for (std::size_t k = 0; k < 4; ++k)
+    for (std::size_t j = 0; j < 4; ++j) {
+      const Vec3 e = s[k].position_m, y = s[j].position_m;
+      const Vec3 ei(e.x(), e.y(), 2 * h - e.z());
+      const Vec3 v = y - ei;
+      const double L = v.norm();
+      const double cosT = std::abs(v.z()) / L;  // the ray leaves e upwards at the same angle
+      const double ref = rho * std::pow(cosT, 2.0) * 1e-6 * cosT / (L * L);
+      EXPECT_TRUE(agrees(r.p.pairs[k * 4 + j], ref)) << k << j;
+    }
+}
+
+namespace {
+// Independent reference for the mirror sphere: Fermat's principle for the glint (the point of
+// the sphere with the shortest path e -> g -> y among the visible ones, by nested golden
+// sections in spherical angles, then the spreading from numerically differentiating the
+// reflected-ray map: E = rho I / |det d(position on the receiver's normal plane)/d(omega)|.
+struct MirrorRef {
+  double En;    // normal irradiance at y
+  Vec3 g;
+};
+
+Vec3 reflectRay(const Vec3& c, double R, const Vec3& e, const Vec3& w, Vec3* hitOut) {
+  const Vec3 oc = e - c;
+  const double b = oc.dot(w), cc = oc.squaredNorm() - R * R;
+  const double t = -b - std::sqrt(b * b - cc);
+  const Vec3 x = e + t * w;
+  const Vec3 n = (x - c) / R;
+  if (hitOut) *hitOut = x;
+  return w - 2 * w.dot(n) * n;
+}
+
+MirrorRef mirrorReference(const Vec3& c, double R, const Vec3& e, const Vec3& y, double rho, double I) {
+  // Fermat: minimise |e - g| + |g - y| over the sphere near the bisector.
+  auto path = [&](const Vec3& n) {
+    const Vec3 g = c + R * n;
+    return (g - e).norm() + (y - g).norm();
+  };
+  // Newton on the tangent-plane angles (a, b) with a finite-difference gradient and Hessian.
+  Vec3 n = ((e - c).normalized() + (y - c).normalized()).normalized();
+  for (int it = 0; it < 20; ++it) {
+    const optics::Frame f(n);
+    auto F = [&](double a, double b) { return path(f.toWorld(Vec3(a, b, 1)).normalized()); };
+    const double h = 1e-5;
+    const double f0 = F(0, 0);
+    const double ga = (F(h, 0) - F(-h, 0)) / (2 * h), gb = (F(0, h) - F(0, -h)) / (2 * h);
+    const double haa = (F(h, 0) - 2 * f0 + F(-h, 0)) / (h * h), hbb = (F(0, h) - 2 * f0 + F(0, -h)) / (h * h);
+    const double hab = (F(h, h) - F(h, -h) - F(-h, h) + F(-h, -h)) / (4 * h * h);
+    const double det = haa * hbb - hab * hab;
+    const double da = -(hbb * ga - hab * gb) / det, db = -(haa * gb - hab * ga) / det;
+    n = f.toWorld(Vec3(da, db, 1)).normalized();
+    if (std::hypot(da, db) < 1e-14) break;
+  }
+  const Vec3 g = c + R * n;
+  // The central ray from e towards g and the plane through y normal to its reflection.
+  const Vec3 w0 = (g - e).normalized();
+  const Vec3 r0 = reflectRay(c, R, e, w0, nullptr);
+  const optics::Frame fw(w0), fr(r0);
+  auto landing = [&](double a, double b) {
+    const Vec3 w = fw.toWorld(Vec3(a, b, 1)).normalized();
+    Vec3 x;
+    const Vec3 rr = reflectRay(c, R, e, w, &x);
+    const double t = (y - x).dot(r0) / rr.dot(r0);
+    const Vec3 q = x + t * rr - y;
+    return Vec2(q.dot(fr.toWorld(Vec3(1, 0, 0))), q.dot(fr.toWorld(Vec3(0, 1, 0))));
+  };
+  const double h = 1e-6;
+  const Vec2 da = (landing(h, 0) - landing(-h, 0)) / (2 * h), db = (landing(0, h) - landing(0, -h)) / (2 * h);
+  const double detJ = std::abs(da.x() * db.y() - da.y() * db.x());  // m^2 per sr (a, b are tangent-plane angles)
+  return {rho * I / detJ, g};
+}
+}  // namespace
+
+TEST(Transport, MirrorSphereGlint) {
+  for (double R : {0.002, 0.005, 0.012})
+    for (const Vec3& pos : {Vec3(0.02, 0.03, 0.03), Vec3(0.05, -0.01, 0.06), Vec3(-0.01, 0.06, 0.025)}) {
+      const std::string text = std::string(kFourSensors) + R"(
+[emitter]
+exponent = 1.5
+[object]
+shape = "sphere"
+radius = )" + fmt(R) + R"(
+position = )" + vec(pos) + R"(
+[material]
+model = "mirror"
+reflectance = 0.9
+)";
+      const Traced r = run(text);
+      const auto& s = r.desc.sensors;
+      for (std::size_t k = 0; k < 4; ++k)
+        for (std::size_t j = 0; j < 4; ++j) {
+          const Vec3 e = s[k].position_m, y = s[j].position_m;
+          const auto g = sphereGlintPoint(pos, R, e, y);
+          ASSERT_TRUE(g);
+          const double I = std::pow(Vec3::UnitZ().dot((*g - e).normalized()), 1.5);
+          const MirrorRef ref = mirrorReference(pos, R, e, y, 0.9, I);
+          EXPECT_LT((ref.g - *g).norm(), 1e-7 * R) << "glint point";
+          // The astigmatic formula, written here independently of the transport code.
+          const double d1 = (*g - e).norm(), d2 = (y - *g).norm();
+          const double cosi = ((*g - pos) / R).dot((e - *g) / d1);
+          const double dt = 1 / (1 / d1 + 2 / (R * cosi)), ds = 1 / (1 / d1 + 2 * cosi / R);
+          const double En = 0.9 * I / (d1 * d1) * dt * ds / ((dt + d2) * (ds + d2));
+          EXPECT_TRUE(test::relNear(En, ref.En, 1e-4)) << "ray tube vs numerical differentiation, R=" << R;
+          const double cosPhi = Vec3::UnitZ().dot((*g - y).normalized());
+          const double P = 1e-6 * En * cosPhi;
+          EXPECT_TRUE(agrees(r.p.pairs[k * 4 + j], P)) << "R=" << R << " pair " << k << j;
+        }
+    }
+}
+
+TEST(Transport, LambertSphereQuadrature) {
+  // P = int over the sphere of (rho/pi) I(theta_e) cos(i) / d1^2 * cos(o) * A cos^n(phi) / d2^2 dA
+  // (a convex Lambert sphere: single scattering), by midpoint quadrature in (theta, phi).
+  const Vec3 c(0.025, 0.03, 0.035);
+  const double R = 0.008, rho = 0.7;
+  const std::string text = std::string(kFourSensors) + R"(
+[emitter]
+exponent = 1.0
+[receiver]
+exponent = 1.0
+area = 1e-6
+[object]
+shape = "sphere"
+radius = 0.008
+position = )" + vec(c) + R"(
+[material]
+model = "lambert"
+reflectance = 0.7
+)";
+  const Traced r = run(text, 200000);
+  const auto& s = r.desc.sensors;
+  const int nt = 600, np = 1200;
+  for (std::size_t k = 0; k < 4; ++k)
+    for (std::size_t j : {std::size_t(0), std::size_t(2)}) {
+      const Vec3 e = s[k].position_m, y = s[j].position_m;
+      double P = 0;
+      for (int a = 0; a < nt; ++a)
+        for (int b = 0; b < np; ++b) {
+          const double th = (a + 0.5) * kPi / nt, ph = (b + 0.5) * 2 * kPi / np;
+          const Vec3 n(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+          const Vec3 x = c + R * n;
+          const Vec3 v1 = e - x, v2 = y - x;
+          const double d1 = v1.norm(), d2 = v2.norm();
+          const double ci = n.dot(v1) / d1, co = n.dot(v2) / d2;
+          if (ci <= 0 || co <= 0) continue;
+          const double ct = Vec3::UnitZ().dot(-v1 / d1), cp = Vec3::UnitZ().dot(-v2 / d2);
+          if (ct <= 0 || cp <= 0) continue;
+          const double dA = R * R * std::sin(th) * (kPi / nt) * (2 * kPi / np);
+          P += rho / kPi * ct * ci / (d1 * d1) * co * 1e-6 * cp / (d2 * d2) * dA;
+        }
+      EXPECT_TRUE(agrees(r.p.pairs[k * 4 + j], P)) << "pair " << k << j;
+    }
+}
+
+TEST(Transport, StandardErrorsAreHonest) {
+  // Over 100 seeds x 16 pairs, the 95 % interval (1.96 sigma) covers the quadrature reference
+  // 93-97 % of the time (1600 intervals: the binomial spread is 0.5 %).
+  const Vec3 c(0.025, 0.03, 0.035);
+  const std::string text = std::string(kFourSensors) + R"(
+[object]
+shape = "sphere"
+radius = 0.008
+position = )" + vec(c) + R"(
+[material]
+model = "lambert"
+reflectance = 0.7
+)";
+  // Reference: a long run (the quadrature test checks the estimator's mean).
+  const Traced ref = run(text, 4000000, 999);
+  int covered = 0, total = 0;
+  for (std::uint64_t seed = 1; seed <= 100; ++seed) {
+    const Traced r = run(text, 2000, seed);
+    for (std::size_t i = 0; i < 16; ++i) {
+      const double ci = 1.96 * std::sqrt(r.p.pairs[i].stderr_W * r.p.pairs[i].stderr_W +
+                                         ref.p.pairs[i].stderr_W * ref.p.pairs[i].stderr_W);
+      covered += std::abs(r.p.pairs[i].power - ref.p.pairs[i].power) <= ci;
+      ++total;
+    }
+  }
+  const double frac = double(covered) / total;
+  std::cout << "95 % intervals covering the reference: " << 100 * frac << " %\n";
+  EXPECT_GE(frac, 0.93);
+  EXPECT_LE(frac, 0.97);
+}
+
+TEST(Transport, GlintPointObeysTheReflectionLaw) {
+  const Vec3 c(0, 0, 0.05);
+  const auto g = sphereGlintPoint(c, 0.01, Vec3(0, 0, 0), Vec3(0.04, 0.01, 0));
+  ASSERT_TRUE(g);
+  const Vec3 n = (*g - c).normalized();
+  const Vec3 a = (Vec3(0, 0, 0) - *g).normalized(), b = (Vec3(0.04, 0.01, 0) - *g).normalized();
+  EXPECT_NEAR(n.dot(a), n.dot(b), 1e-12);
+  EXPECT_NEAR((a + b).normalized().cross(n).norm(), 0.0, 1e-10);
+}
