@@ -65,13 +65,15 @@ Action addLocalize(CLI::App& app) {
   auto* cmd = app.add_subcommand("localize", "Run the localisers on a measurement file; write estimates.csv");
   struct Opts {
     SceneArgs scene;
-    std::string measurements, methods = "all", model = "sum", gain = "unknown", column = "power", out, noise, ellipsoids;
+    std::vector<std::string> methods{"all"};
+    std::string measurements, model = "sum", gain = "unknown", column = "power", out, noise, ellipsoids;
     double bound = 3.0;
   };
   auto o = std::make_shared<Opts>();
   o->scene.add(*cmd);
   cmd->add_option("--measurements", o->measurements, "Measurement file (docs/measurements.md)")->required();
-  cmd->add_option("--method", o->methods, "Comma list of spheroid, sphere, hanebeck, trilateration, ml; or all")
+  cmd->add_option("--method", o->methods, "Comma list of spheroid, sphere, hanebeck, trilateration, selig, ml; or all")
+      ->delimiter(',')
       ->capture_default_str();
   cmd->add_option("--model", o->model, "Forward model assumed: sum (000 eq. 1) or product (eq. 2)")->capture_default_str();
   cmd->add_option("--gain", o->gain, "unknown, or the known gain VALUE (W m^2 for sum)")->capture_default_str();
@@ -102,8 +104,7 @@ Action addLocalize(CLI::App& app) {
     if (o->column != "power" && o->column != "measured") throw InputError("--column " + o->column + ": expected power or measured");
     std::vector<localizer::Method> chosen;
     {
-      std::stringstream ss(o->methods);
-      for (std::string name; std::getline(ss, name, ',');) {
+      for (const std::string& name : o->methods) {
         if (name == "all") {
           chosen = localizer::methods();
           continue;
@@ -111,7 +112,7 @@ Action addLocalize(CLI::App& app) {
         bool found = false;
         for (const auto& m : localizer::methods())
           if (m.name == name) chosen.push_back(m), found = true;
-        if (!found) throw InputError("--method " + o->methods + ": unknown method \"" + name + "\"");
+        if (!found) throw InputError("--method: unknown method \"" + name + "\" (methods: spheroid, sphere, hanebeck, trilateration, selig, ml, all)");
       }
       if (chosen.empty()) throw InputError("--method: no method given");
     }
