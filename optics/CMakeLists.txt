@@ -4,7 +4,8 @@ add_library(glint_optics
   src/emitter.cpp
   src/receiver.cpp
   src/brdf.cpp
-  src/error.cpp)
+  src/error.cpp
+  src/noise.cpp)
 add_library(glint::optics ALIAS glint_optics)
 target_include_directories(glint_optics PUBLIC include)
 target_include_directories(glint_optics SYSTEM PUBLIC ${PCG_INCLUDE_DIR})

@@ -5,6 +5,7 @@
 
 #include "glint/optics/error.h"
 #include "glint/optics/ideal.h"
+#include "glint/optics/rng.h"
 
 namespace glint::raytrace {
 
@@ -32,8 +33,28 @@ std::string formatMeasurementRow(std::size_t position, const Vec3& p, const std:
   return buf;
 }
 
+std::string measurementHeader(const scenes::SceneDesc& scene) {
+  return std::string(kMeasurementHeader) + (scene.noise ? ",measured" : "");
+}
+
+void writeRow(std::FILE* out, const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e,
+              std::size_t r, double power, double stderr_W) {
+  std::string row = formatMeasurementRow(position, p, scene.sensors[e].name, scene.sensors[r].name, power, stderr_W);
+  if (scene.noise) {
+    // Its own stream per reading: (seed, position, emitter, 2^40 + receiver).
+    optics::Rng rng(scene.simulation.seed, position, e, (1ull << 40) + r);
+    const auto& rec = scene.sensors[r].receiver;
+    const double m = scene.noise->measure(rng, power, rec.area_m2(), rec.responsivity_A_W());
+    char b[64];
+    std::snprintf(b, sizeof b, ",%.14e", m);
+    row += b;
+  }
+  std::fputs(row.c_str(), out);
+  std::fputc('\n', out);
+}
+
 std::size_t writeIdealMeasurements(const scenes::SceneDesc& scene, scenes::SimulationModel model, std::FILE* out) {
-  std::fprintf(out, "%s\n", kMeasurementHeader);
+  std::fprintf(out, "%s\n", measurementHeader(scene).c_str());
   std::size_t rows = 0;
   const std::size_t n = scene.sensors.size();
   for (std::size_t i = 0; i < scene.positions.size(); ++i) {
@@ -46,9 +67,7 @@ std::size_t writeIdealMeasurements(const scenes::SceneDesc& scene, scenes::Simul
           throw InputError(scene.path + ": position " + std::to_string(i) + " " + toString(p) +
                            " coincides with a sensor: the ideal model is singular there");
         }
-        const std::string row = formatMeasurementRow(i, p, scene.sensors[e].name, scene.sensors[r].name, power, 0.0);
-        std::fputs(row.c_str(), out);
-        std::fputc('\n', out);
+        writeRow(out, scene, i, p, e, r, power, 0.0);
         ++rows;
       }
   }

@@ -319,7 +319,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
 std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out) {
   const scenes::ObjectGeometry g = scenes::buildObject(scene, 0);
   const Transport t(scene, g, options);
-  std::fprintf(out, "%s\n", kMeasurementHeader);
+  std::fprintf(out, "%s\n", measurementHeader(scene).c_str());
   std::size_t rows = 0;
   const std::size_t n = scene.sensors.size();
   for (std::size_t i = 0; i < scene.positions.size(); ++i) {
@@ -328,9 +328,7 @@ std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const Trac
     for (std::size_t e = 0; e < n; ++e)
       for (std::size_t r = 0; r < n; ++r) {
         const PairPower& q = pp.pairs[e * n + r];
-        const std::string row = formatMeasurementRow(i, p, scene.sensors[e].name, scene.sensors[r].name, q.power, q.stderr_W);
-        std::fputs(row.c_str(), out);
-        std::fputc('\n', out);
+        writeRow(out, scene, i, p, e, r, q.power, q.stderr_W);
         ++rows;
       }
   }

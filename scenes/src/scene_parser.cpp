@@ -272,7 +272,7 @@ struct Parser {
 
   void parse(const toml::table& root) {
     TableReader top(root, "", file,
-                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation"});
+                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation", "noise"});
     if (auto n = top.get("units")) {
       const std::string u = top.string(*n, "units");
       auto pu = parseUnit(u);
@@ -296,6 +296,48 @@ struct Parser {
     parsePositions(top);
     checkPositionsAvoidSensors();
     parseSimulation(top);
+    parseNoise(top);
+  }
+
+  void parseNoise(const TableReader& top) {
+    const toml::node* nn = top.get("noise");
+    if (!nn) return;
+    TableReader r(top.subtable(*nn, "noise"), "noise", file,
+                  {"integration_time_s", "responsivity", "shot", "ambient_irradiance_W_m2", "dark_current_A",
+                   "read_noise_e", "adc_bits", "adc_full_scale_W"});
+    optics::NoiseModel m;
+    if (auto n = r.get("integration_time_s")) {
+      m.integrationTime_s = r.number(*n, "integration_time_s");
+      r.positive(*n, "integration_time_s", m.integrationTime_s);
+    }
+    if (auto n = r.get("responsivity")) {
+      m.photodiodeResponsivity_A_W = r.number(*n, "responsivity");
+      r.positive(*n, "responsivity", m.photodiodeResponsivity_A_W);
+    }
+    if (auto n = r.get("shot")) {
+      if (!n->is_boolean()) r.fail(*n, "shot", std::string("must be true or false (got ") + typeName(*n) + ")");
+      m.shot = n->as_boolean()->get();
+    }
+    auto nonneg = [&](const char* key, double& v) {
+      if (auto n = r.get(key)) {
+        v = r.number(*n, key);
+        r.nonNegative(*n, key, v);
+      }
+    };
+    nonneg("ambient_irradiance_W_m2", m.ambientIrradiance_W_m2);
+    nonneg("dark_current_A", m.darkCurrent_A);
+    nonneg("read_noise_e", m.readNoise_e);
+    if (auto n = r.get("adc_bits")) {
+      const auto b = r.integer(*n, "adc_bits");
+      if (b < 0 || b > 32) r.fail(*n, "adc_bits", "must be in [0, 32] (got " + std::to_string(b) + ")");
+      m.adcBits = int(b);
+    }
+    if (auto n = r.get("adc_full_scale_W")) {
+      m.adcFullScale_W = r.number(*n, "adc_full_scale_W");
+      r.positive(*n, "adc_full_scale_W", m.adcFullScale_W);
+    }
+    if (m.adcBits > 0 && !(m.adcFullScale_W > 0)) r.missing("adc_full_scale_W", "adc_bits > 0");
+    out.noise = m;
   }
 
   // The ideal models are singular where the reference point sits on an emitter or a

@@ -507,3 +507,28 @@ TEST(CliLocalize, Ellipsoids) {
   EXPECT_NEAR(std::stod(rows[1][10]), 1.0, 1e-6);
   EXPECT_GT(std::stod(rows[1][4]), 0.0);
 }
+
+TEST(CliNoise, MeasuredColumnAndLocalizeOnIt) {
+  const fs::path out = scratch() / "noise";
+  const Result r = glint({"simulate", src("scenes/mouse4.toml"), "--set", "noise={ integration_time_s = 1e-3, read_noise_e = 10 }",
+                          "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = readCsv(out / "measurements.csv");
+  ASSERT_EQ(rows[0].size(), 9u);
+  EXPECT_EQ(rows[0][8], "measured");
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const double p = std::stod(rows[i][6]), m = std::stod(rows[i][8]);
+    EXPECT_NE(p, m);
+    EXPECT_NEAR(m / p, 1.0, 1e-3);  // ~1e11 electrons: shot noise is tiny
+  }
+  const Result l = glint({"localize", src("scenes/mouse4.toml"), "--measurements", (out / "measurements.csv").string(),
+                          "--column", "measured", "--method", "ml"});
+  ASSERT_EQ(l.code, 0) << l.err;
+  const auto est = readCsv(out / "estimates.csv");
+  EXPECT_EQ(est[1][2], "ok");
+  EXPECT_LT(std::stod(est[1][11]), 1e-3);
+  // Bad [noise] values name the key.
+  const Result b = glint({"check", src("scenes/mouse4.toml"), "--set", "noise={ adc_bits = 12 }"});
+  EXPECT_EQ(b.code, 2);
+  EXPECT_CONTAINS(b.err, "noise.adc_full_scale_W is required");
+}

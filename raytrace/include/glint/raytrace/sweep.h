@@ -22,6 +22,12 @@ inline constexpr const char* kMeasurementHeader = "position,x,y,z,emitter,receiv
 // Returns the number of rows written.
 std::size_t writeIdealMeasurements(const scenes::SceneDesc& scene, scenes::SimulationModel model, std::FILE* out);
 
+// The header for this scene: kMeasurementHeader, plus ",measured" when the scene has [noise].
+std::string measurementHeader(const scenes::SceneDesc& scene);
+// Writes one row (and its noisy reading when the scene has [noise]) with a newline.
+void writeRow(std::FILE* out, const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e,
+              std::size_t r, double power, double stderr_W);
+
 // One formatted row (no newline), as written to the file.
 std::string formatMeasurementRow(std::size_t position, const Vec3& p, const std::string& emitter,
                                  const std::string& receiver, double power, double stderr_W);

@@ -10,6 +10,7 @@
 
 #include "glint/optics/brdf.h"
 #include "glint/optics/emitter.h"
+#include "glint/optics/noise.h"
 #include "glint/optics/receiver.h"
 #include "glint/optics/vec.h"
 
@@ -109,6 +110,7 @@ struct SceneDesc {
   MaterialDesc material;
   PositionSet positions;
   SimulationDesc simulation;
+  std::optional<optics::NoiseModel> noise;  // [noise]: adds the measured column
   std::vector<std::string> overrides;  // the --set arguments applied, in order
   std::vector<std::string> warnings;   // non-fatal findings, each naming file and key
 };

@@ -1,0 +1,60 @@
+#include "glint/optics/noise.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "glint/optics/vec.h"
+
+namespace glint::optics {
+
+double sampleStandardNormal(Rng& rng) {
+  const double u1 = 1.0 - rng.uniform();  // (0, 1]
+  const double u2 = rng.uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
+}
+
+double samplePoisson(Rng& rng, double lambda) {
+  if (!(lambda > 0)) return 0.0;
+  if (lambda < 30.0) {
+    const double l = std::exp(-lambda);
+    double k = 0, p = rng.uniform();
+    while (p > l) {
+      p *= rng.uniform();
+      k += 1;
+    }
+    return k;
+  }
+  // PTRS (W. Hörmann, "The transformed rejection method for generating Poisson random
+  // variables", Insurance: Mathematics and Economics 12, 1993).
+  const double slam = std::sqrt(lambda), loglam = std::log(lambda);
+  const double b = 0.931 + 2.53 * slam, a = -0.059 + 0.02483 * b;
+  const double invalpha = 1.1239 + 1.1328 / (b - 3.4), vr = 0.9277 - 3.6224 / (b - 2.0);
+  for (;;) {
+    const double U = rng.uniform() - 0.5, V = rng.uniform();
+    const double us = 0.5 - std::abs(U);
+    const double k = std::floor((2.0 * a / us + b) * U + lambda + 0.43);
+    if (us >= 0.07 && V <= vr) return k;
+    if (k < 0 || (us < 0.013 && V > us)) continue;
+    if (std::log(V) + std::log(invalpha) - std::log(a / (us * us) + b) <= -lambda + k * loglam - std::lgamma(k + 1.0))
+      return k;
+  }
+}
+
+double NoiseModel::measure(Rng& rng, double power, double area_m2, double receiverResponsivity) const {
+  const double q = kElementaryCharge_C, t = integrationTime_s, R = photodiodeResponsivity_A_W;
+  const double optical = power / receiverResponsivity;
+  const double nSig = R * optical * t / q;
+  const double nBg = (R * ambientIrradiance_W_m2 * area_m2 + darkCurrent_A) * t / q;
+  double n = nSig + nBg;
+  if (shot) n = samplePoisson(rng, n);
+  if (readNoise_e > 0) n += readNoise_e * sampleStandardNormal(rng);
+  double measured = (n - nBg) * q / (R * t) * receiverResponsivity;
+  if (adcBits > 0 && adcFullScale_W > 0) {
+    const double levels = std::ldexp(1.0, adcBits) - 1.0;
+    const double x = std::clamp(measured / adcFullScale_W, 0.0, 1.0);
+    measured = std::round(x * levels) / levels * adcFullScale_W;
+  }
+  return measured;
+}
+
+}  // namespace glint::optics

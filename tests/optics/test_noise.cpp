@@ -1,0 +1,80 @@
+// The reading model's samplers against their pmf/pdf (chi-square) and its moments.
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "glint/optics/noise.h"
+#include "test_util.h"
+
+using namespace glint;
+using namespace glint::optics;
+
+TEST(Noise, PoissonChi2) {
+  int stream = 0;
+  for (double lambda : {0.7, 3.0, 25.0, 31.0, 400.0, 1e6}) {
+    Rng rng(test::testSeed(), 700, std::uint64_t(stream++));
+    const int n = 200000;
+    // Bins: every integer within 6 sigma of the mean (merged into ~100 equal-width groups).
+    const double sd = std::sqrt(lambda);
+    const long lo = std::max(0L, long(std::floor(lambda - 6 * sd))), hi = long(std::ceil(lambda + 6 * sd));
+    const long width = std::max(1L, (hi - lo + 1) / 100);
+    const long nb = (hi - lo + 1 + width - 1) / width;
+    std::vector<double> obs(std::size_t(nb), 0.0), exp(std::size_t(nb), 0.0);
+    for (int i = 0; i < n; ++i) {
+      const double k = samplePoisson(rng, lambda);
+      ASSERT_EQ(k, std::floor(k));
+      if (k >= lo && k <= hi) obs[std::size_t((long(k) - lo) / width)] += 1;
+    }
+    for (long k = lo; k <= hi; ++k)
+      exp[std::size_t((k - lo) / width)] += n * std::exp(-lambda + double(k) * std::log(lambda) - std::lgamma(double(k) + 1));
+    const auto r = test::chi2Test(obs, exp, n);
+    std::cout << "poisson lambda=" << lambda << ": " << r.summary() << "\n";
+    EXPECT_GT(r.pValue, 0.01 / 6) << r.summary();
+  }
+}
+
+TEST(Noise, NormalChi2) {
+  Rng rng(test::testSeed(), 701, 0);
+  const int n = 400000, nb = 80;
+  std::vector<double> obs(nb, 0.0), exp(nb, 0.0);
+  auto cdf = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+  for (int i = 0; i < n; ++i) {
+    const double x = sampleStandardNormal(rng);
+    if (x >= -4 && x < 4) obs[std::size_t((x + 4) / 8 * nb)] += 1;
+  }
+  for (int b = 0; b < nb; ++b) exp[std::size_t(b)] = n * (cdf(-4 + 8.0 * (b + 1) / nb) - cdf(-4 + 8.0 * b / nb));
+  const auto r = test::chi2Test(obs, exp, n);
+  EXPECT_GT(r.pValue, 0.01) << r.summary();
+}
+
+TEST(Noise, ReadingMomentsAndAdc) {
+  NoiseModel m;
+  m.integrationTime_s = 1e-4;
+  m.photodiodeResponsivity_A_W = 0.5;
+  m.ambientIrradiance_W_m2 = 2.0;
+  m.readNoise_e = 50;
+  const double P = 1e-9, A = 1e-6;
+  Rng rng(test::testSeed(), 702, 0);
+  const int n = 100000;
+  double s = 0, s2 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = m.measure(rng, P, A, 1.0);
+    s += x;
+    s2 += x * x;
+  }
+  const double mean = s / n, var = s2 / n - mean * mean;
+  // Background-subtracted: unbiased; variance = (N_sig + N_bg + read^2) (q / (R t))^2.
+  const double q = kElementaryCharge_C, k = q / (0.5 * 1e-4);
+  const double Nsig = 0.5 * P * 1e-4 / q, Nbg = 0.5 * 2.0 * A * 1e-4 / q;
+  const double wantVar = (Nsig + Nbg + 50.0 * 50.0) * k * k;
+  EXPECT_NEAR(mean, P, 5 * std::sqrt(wantVar / n));
+  EXPECT_TRUE(test::relNear(var, wantVar, 0.02));
+  // ADC: 8 bits over 4 nW, values clamp at 0 and full scale and fall on the levels.
+  NoiseModel a;
+  a.shot = false;
+  a.adcBits = 8;
+  a.adcFullScale_W = 4e-9;
+  EXPECT_DOUBLE_EQ(a.measure(rng, 1e-9, A, 1.0), std::round(1e-9 / 4e-9 * 255) / 255 * 4e-9);
+  EXPECT_DOUBLE_EQ(a.measure(rng, 9e-9, A, 1.0), 4e-9);
+  EXPECT_DOUBLE_EQ(a.measure(rng, -1e-9, A, 1.0), 0.0);
+}
