@@ -22,6 +22,7 @@ Action addSimulate(CLI::App& app) {
     std::string out = "out";
     std::string model;
     int threads = 0;
+    double targetRelError = 0.0;
   };
   auto o = std::make_shared<Opts>();
   o->scene.add(*cmd);
@@ -30,6 +31,10 @@ Action addSimulate(CLI::App& app) {
       ->check(CLI::IsMember({"ideal-sum", "ideal-product", "raytrace"}));
   cmd->add_option("--threads", o->threads, "Threads for the ray tracer (0: all); the output does not depend on it")
       ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--target-rel-error", o->targetRelError,
+                  "Raytrace: add batches of 4096 samples until every receiver's relative standard error is at most this "
+                  "(or simulation.samples is spent)")
       ->check(CLI::NonNegativeNumber);
   return [o]() {
     scenes::SceneDesc d = o->scene.load();
@@ -50,6 +55,7 @@ Action addSimulate(CLI::App& app) {
     topt.maxBounces = int(d.simulation.maxBounces);
     topt.seed = d.simulation.seed;
     topt.threads = o->threads;
+    topt.targetRelError = o->targetRelError;
     const auto t0 = std::chrono::steady_clock::now();
     writeFileAtomically(csv, [&](std::FILE* f) {
       rows = rt ? raytrace::writeRaytraceMeasurements(d, topt, f) : raytrace::writeIdealMeasurements(d, d.simulation.model, f);
@@ -65,6 +71,7 @@ Action addSimulate(CLI::App& app) {
     meta["seed"] = d.simulation.seed;
     if (rt) {
       meta["samples"] = d.simulation.samples;
+      meta["target_rel_error"] = o->targetRelError;
       meta["max_bounces"] = d.simulation.maxBounces;
     }
     meta["positions"] = d.positions.size();

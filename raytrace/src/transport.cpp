@@ -117,6 +117,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
   const Placed pl = place(I.device, I.geom, position);
   PositionPowers out;
   out.pairs.assign(n * n, PairPower{});
+  out.samplesUsed.assign(n, 0);
   const bool mirror = std::holds_alternative<optics::MirrorBrdf>(I.brdf);
   const double rho = optics::reflectance(I.brdf);
   // Ray offsets: Embree works in float (relative precision 6e-8 of the coordinates), so
@@ -142,19 +143,34 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
       if (pl.scene.occluded(e0, v / d, eps, d * (1 - 1e-9))) continue;
       det[j] += I0 * f;
     }
-    optics::Rng rng(I.opt.seed, positionIndex, k);
-    const std::int64_t N = std::max<std::int64_t>(1, I.opt.samples);
+    const std::int64_t budget = std::max<std::int64_t>(1, I.opt.samples);
+    const std::int64_t B = std::max<std::int64_t>(1, I.opt.batchSize);
+    std::int64_t N = 0;  // samples drawn so far
+    // Runs `one(rng)` for the samples of batch after batch until the budget is spent or the
+    // relative-error target is met; one(rng) adds the sample's contributions into sum/sum2.
+    auto runBatches = [&](const std::function<void(optics::Rng&)>& one) {
+      for (std::uint64_t b = 0; N < budget; ++b) {
+        optics::Rng rng(I.opt.seed, positionIndex, k, b + 1);
+        const std::int64_t m = std::min(B, budget - N);
+        for (std::int64_t s = 0; s < m; ++s) one(rng);
+        N += m;
+        if (I.opt.targetRelError > 0 && N > 1) {
+          bool reached = true;
+          for (std::size_t j = 0; j < n && reached; ++j) {
+            const double mean = sum[j] / double(N), var = std::max(0.0, sum2[j] / double(N) - mean * mean);
+            const double se = std::sqrt(var / double(N - 1));
+            if (mean > 0 && se > I.opt.targetRelError * (mean + det[j])) reached = false;
+          }
+          if (reached) break;
+        }
+      }
+      out.samplesUsed[k] = N;
+    };
     if (mirror) {
       if (pl.analyticSphere) {
         // Deterministic glint; an emitter disc is averaged over N sampled points.
         const bool disc = em.emitter.radius_m() > 0;
-        const std::int64_t ns = disc ? N : 1;
-        for (std::int64_t s = 0; s < ns; ++s) {
-          Vec3 e = e0;
-          if (disc) {
-            const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
-            e = e0 + emFrame.toWorld(Vec3(q.x(), q.y(), 0));
-          }
+        auto glintSample = [&](const Vec3& e, bool accumulate) {
           for (std::size_t j = 0; j < n; ++j) {
             const Vec3 y = sensors[j].receiverPosition();
             const auto g = sphereGlintPoint(pl.centre, pl.radius, e, y);
@@ -174,15 +190,23 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
                     sensors[j].receiver.response(cosPhi);
               }
             }
-            if (disc) {
+            if (accumulate) {
               sum[j] += c;
               sum2[j] += c * c;
             } else {
               det[j] += c;
             }
           }
+        };
+        // Deterministic glint; an emitter disc is averaged over sampled points.
+        if (disc) {
+          runBatches([&](optics::Rng& rng) {
+            const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
+            glintSample(e0 + emFrame.toWorld(Vec3(q.x(), q.y(), 0)), true);
+          });
+        } else {
+          glintSample(e0, false);
         }
-        if (!disc) std::fill(sum.begin(), sum.end(), 0.0);
         for (std::size_t j = 0; j < n; ++j) {
           PairPower& pp = out.pairs[k * n + j];
           if (disc) {
@@ -239,7 +263,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
 
     // Diffuse lobes: Monte Carlo with next-event connections.
     std::vector<double> contrib(n);
-    for (std::int64_t s = 0; s < N; ++s) {
+    runBatches([&](optics::Rng& rng) {
       std::fill(contrib.begin(), contrib.end(), 0.0);
       Vec3 e = e0;
       if (em.emitter.radius_m() > 0) {
@@ -300,7 +324,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
         sum[j] += contrib[j];
         sum2[j] += contrib[j] * contrib[j];
       }
-    }
+    });
     for (std::size_t j = 0; j < n; ++j) {
       const double mean = sum[j] / double(N);
       const double var = std::max(0.0, sum2[j] / double(N) - mean * mean);

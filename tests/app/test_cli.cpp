@@ -532,3 +532,16 @@ TEST(CliNoise, MeasuredColumnAndLocalizeOnIt) {
   EXPECT_EQ(b.code, 2);
   EXPECT_CONTAINS(b.err, "noise.adc_full_scale_W is required");
 }
+
+TEST(CliRaytrace, TargetRelativeErrorIsReached) {
+  const fs::path out = scratch() / "target";
+  const Result r = glint({"simulate", src("scenes/mouse4.toml"), "--model", "raytrace", "--set", "material.model=\"lambert\"",
+                          "--set", "simulation.samples=2000000", "--target-rel-error", "0.01", "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = readCsv(out / "measurements.csv");
+  double worst = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) worst = std::max(worst, std::stod(rows[i][7]) / std::stod(rows[i][6]));
+  std::cout << "worst relative standard error " << worst << "\n";
+  EXPECT_LE(worst, 0.01);
+  EXPECT_GT(worst, 0.002);  // it stopped early: far from the 2e6-sample budget's error
+}

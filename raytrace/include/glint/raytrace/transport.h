@@ -39,7 +39,13 @@
 namespace glint::raytrace {
 
 struct TraceOptions {
-  std::int64_t samples = 100000;
+  std::int64_t samples = 100000;  // the budget per (position, emitter)
+  // > 0: stop adding fixed-size batches once every receiver of the emitter has a relative
+  // standard error at or below this (receivers that see nothing count as reached), or the
+  // budget is spent. Batch b of (position, emitter) draws from its own stream
+  // (seed, position, emitter, b + 1), so the batches do not depend on timing or threads.
+  double targetRelError = 0.0;
+  std::int64_t batchSize = 4096;
   int maxBounces = 4;
   std::uint64_t seed = 1;
   int threads = 0;  // 0: all hardware threads
@@ -52,6 +58,7 @@ struct PairPower {
 // N x N pairs of one position, row-major (emitter, receiver).
 struct PositionPowers {
   std::vector<PairPower> pairs;
+  std::vector<std::int64_t> samplesUsed;  // per emitter (0 for deterministic estimators)
 };
 
 class Transport {
