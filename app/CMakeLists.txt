@@ -5,6 +5,7 @@ add_executable(glint
   cmd_mesh.cpp
   cmd_localize.cpp
   cmd_paper.cpp
+  cmd_bench.cpp
   npy.cpp
   common.cpp)
 target_compile_definitions(glint PRIVATE GLINT_VERSION="${PROJECT_VERSION}")

@@ -13,5 +13,6 @@ Action addMesh(CLI::App& app);
 Action addLocalize(CLI::App& app);
 Action addCrlb(CLI::App& app);
 Action addPaper(CLI::App& app);
+Action addBench(CLI::App& app);
 
 }  // namespace glint::app

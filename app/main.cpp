@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   reg(addLocalize);
   reg(addCrlb);
   reg(addPaper);
+  reg(addBench);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -5,6 +5,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -125,7 +126,9 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
   const double scale = std::max({pl.radius, pl.centre.norm(), 1e-3});
   const double eps = std::max(1e-5 * pl.radius, 2e-7 * scale);
 
+  std::vector<std::int64_t> rays(n, 0);
   auto task = [&](std::size_t k) {
+    std::int64_t& nrays = rays[k];
     const scenes::SensorDesc& em = sensors[k];
     const Vec3 e0 = em.emitterPosition();
     const Frame emFrame(em.normal);
@@ -140,6 +143,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
       if (I0 <= 0) continue;
       const double f = receiverFactor(sensors[j], e0);
       if (f <= 0) continue;
+      ++nrays;
       if (pl.scene.occluded(e0, v / d, eps, d * (1 - 1e-9))) continue;
       det[j] += I0 * f;
     }
@@ -236,6 +240,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
           const double f = receiverFactor(sensors[j], g) * (y - g).squaredNorm() / (y - ei).squaredNorm();
           if (f <= 0) return;
           if (!pl.disc) {
+            nrays += 2;
             if (pl.scene.occluded(e0, (g - e0) / d1, eps, d1 * (1 - 1e-7))) return;
             if (pl.scene.occluded(y, (g - y) / d2, eps, d2 * (1 - 1e-7))) return;
           }
@@ -286,6 +291,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
       }
       Vec3 o = e;
       for (int bounce = 0; beta > 0; ++bounce) {
+        ++nrays;
         const auto hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
         if (!hit) break;
         Vec3 nrm = hit->normal;
@@ -306,6 +312,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
           if (fr <= 0) continue;
           const double rf = receiverFactor(sensors[j], x);
           if (rf <= 0) continue;
+          ++nrays;
           if (pl.scene.occluded(x, wo, eps, d * (1 - 1e-9))) continue;
           contrib[j] += beta * fr * wo.dot(nrm) * rf;
         }
@@ -337,7 +344,72 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
   const int threads = I.opt.threads > 0 ? I.opt.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
   arena.execute([&] { tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { task(k); }); });
+  for (auto r : rays) out.rays += r;
   return out;
+}
+
+TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int threads) {
+  using clock = std::chrono::steady_clock;
+  const scenes::ObjectGeometry g = scenes::buildObject(scene, 0);
+  TraceOptions opt;
+  opt.samples = samples;
+  opt.maxBounces = int(scene.simulation.maxBounces);
+  opt.seed = scene.simulation.seed;
+  TraceBench b;
+  const Vec3 p0 = scene.positions.at(0);
+  auto timeTrace = [&](int th, std::int64_t& rays) {
+    opt.threads = th;
+    const Transport t(scene, g, opt);
+    t.simulate(0, p0);  // warm up (scene build, caches)
+    const auto t0 = clock::now();
+    const PositionPowers pp = t.simulate(0, p0);
+    rays = pp.rays;
+    return std::chrono::duration<double>(clock::now() - t0).count();
+  };
+  std::int64_t rays = 0, rays1 = 0;
+  const double secs = timeTrace(threads, rays);
+  const double secs1 = timeTrace(1, rays1);
+  b.rays = rays;
+  b.traceRaysPerS = double(rays) / secs;
+  b.traceRaysPerS1 = double(rays1) / secs1;
+  // The bare loop: the same number of rays, drawn from the emitters towards the bounding
+  // sphere, through rtcIntersect1 only.
+  const Device dev;
+  const Placed pl = place(dev, g, p0);
+  const std::size_t n = scene.sensors.size();
+  const std::int64_t perEmitter = std::max<std::int64_t>(1, rays / std::int64_t(n));
+  std::vector<std::int64_t> hits(n, 0);
+  auto bare = [&](std::size_t k) {
+    const scenes::SensorDesc& em = scene.sensors[k];
+    const Vec3 e = em.emitterPosition();
+    const Vec3 toC = pl.centre - e;
+    const double dc = toC.norm();
+    const double cosMax = std::sqrt(std::max(0.0, 1.0 - (pl.radius / dc) * (pl.radius / dc)));
+    const Frame f(toC / dc);
+    optics::Rng rng(opt.seed, 0, k, 1);
+    for (std::int64_t s = 0; s < perEmitter; ++s) {
+      const Vec3 w = f.toWorld(optics::sampleUniformCone(rng.uniform(), rng.uniform(), cosMax));
+      RTCRayHit rh{};
+      rh.ray.org_x = float(e.x());
+      rh.ray.org_y = float(e.y());
+      rh.ray.org_z = float(e.z());
+      rh.ray.dir_x = float(w.x());
+      rh.ray.dir_y = float(w.y());
+      rh.ray.dir_z = float(w.z());
+      rh.ray.tnear = 0;
+      rh.ray.tfar = std::numeric_limits<float>::infinity();
+      rh.ray.mask = 0xffffffffu;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      hits[k] += pl.scene.intersectRaw(rh);
+    }
+  };
+  tbb::task_arena arena(threads > 0 ? threads : tbb::this_task_arena::max_concurrency());
+  const auto t0 = clock::now();
+  arena.execute([&] { tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { bare(k); }); });
+  const double bsecs = std::chrono::duration<double>(clock::now() - t0).count();
+  b.rawRaysPerS = double(perEmitter * std::int64_t(n)) / bsecs;
+  b.efficiency = b.rawRaysPerS > 0 ? b.traceRaysPerS / b.rawRaysPerS : 0.0;
+  return b;
 }
 
 std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out) {

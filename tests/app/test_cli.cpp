@@ -545,3 +545,12 @@ TEST(CliRaytrace, TargetRelativeErrorIsReached) {
   EXPECT_LE(worst, 0.01);
   EXPECT_GT(worst, 0.002);  // it stopped early: far from the 2e6-sample budget's error
 }
+
+TEST(CliBench, TracePrintsTheLines) {
+  const Result r = glint({"bench", "trace", src("scenes/mouse4.toml"), "--set", "material.model=\"lambert\"", "--samples", "20000"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* key : {"trace_rays_per_s ", "raw_rays_per_s ", "thread_scaling ", "efficiency "}) EXPECT_CONTAINS(r.out, key);
+  // efficiency comes last.
+  const auto last = r.out.substr(r.out.rfind('\n', r.out.size() - 2) + 1);
+  EXPECT_EQ(last.rfind("efficiency ", 0), 0u) << last;
+}

@@ -59,7 +59,18 @@ struct PairPower {
 struct PositionPowers {
   std::vector<PairPower> pairs;
   std::vector<std::int64_t> samplesUsed;  // per emitter (0 for deterministic estimators)
+  std::int64_t rays = 0;                  // intersection + occlusion queries made
 };
+
+// `glint bench trace`: (a) the simulator's ray throughput on position 0 of the scene and
+// (b) a bare loop of rtcIntersect1 on the same Embree scene with as many rays, drawn the
+// same way (the emitter cones towards the object's bounding sphere), both with `threads`.
+struct TraceBench {
+  std::int64_t rays = 0;
+  double traceRaysPerS = 0, rawRaysPerS = 0, efficiency = 0;
+  double traceRaysPerS1 = 0;  // the simulator with one thread
+};
+TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int threads);
 
 class Transport {
 public:

@@ -1,0 +1,38 @@
+// glint bench trace SCENE [--samples N] [--threads T]: the simulator's ray throughput
+// against a bare rtcIntersect1 loop on the same Embree scene (issue 4, "Performance").
+#include <iostream>
+
+#include "commands.h"
+#include "common.h"
+#include "glint/raytrace/transport.h"
+
+namespace glint::app {
+
+Action addBench(CLI::App& app) {
+  auto* cmd = app.add_subcommand("bench", "Benchmarks");
+  cmd->require_subcommand(1);
+  auto* tr = cmd->add_subcommand("trace", "Ray throughput of the simulator vs a bare Embree loop");
+  struct Opts {
+    SceneArgs scene;
+    std::int64_t samples = 200000;
+    int threads = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  o->scene.add(*tr);
+  tr->add_option("--samples", o->samples, "Emitter samples per emitter")->capture_default_str()->check(CLI::PositiveNumber);
+  tr->add_option("--threads", o->threads, "Threads (0: all)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  return [o, tr]() {
+    if (!tr->parsed()) return kExitInput;
+    const scenes::SceneDesc d = o->scene.load();
+    const raytrace::TraceBench b = raytrace::benchTrace(d, o->samples, o->threads);
+    std::printf("rays %lld\n", static_cast<long long>(b.rays));
+    std::printf("trace_rays_per_s_1_thread %.6g\n", b.traceRaysPerS1);
+    std::printf("thread_scaling %.4g\n", b.traceRaysPerS1 > 0 ? b.traceRaysPerS / b.traceRaysPerS1 : 0.0);
+    std::printf("trace_rays_per_s %.6g\n", b.traceRaysPerS);
+    std::printf("raw_rays_per_s %.6g\n", b.rawRaysPerS);
+    std::printf("efficiency %.4g\n", b.efficiency);
+    return kExitOk;
+  };
+}
+
+}  // namespace glint::app
