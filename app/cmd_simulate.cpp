@@ -56,9 +56,11 @@ Action addSimulate(CLI::App& app) {
     topt.seed = d.simulation.seed;
     topt.threads = o->threads;
     topt.targetRelError = o->targetRelError;
+    raytrace::EnergyBudget budget;
     const auto t0 = std::chrono::steady_clock::now();
     writeFileAtomically(csv, [&](std::FILE* f) {
-      rows = rt ? raytrace::writeRaytraceMeasurements(d, topt, f) : raytrace::writeIdealMeasurements(d, d.simulation.model, f);
+      rows = rt ? raytrace::writeRaytraceMeasurements(d, topt, f, &budget)
+                : raytrace::writeIdealMeasurements(d, d.simulation.model, f);
     });
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
@@ -72,6 +74,16 @@ Action addSimulate(CLI::App& app) {
     if (rt) {
       meta["samples"] = d.simulation.samples;
       meta["target_rel_error"] = o->targetRelError;
+      if (budget.valid) {
+        meta["energy_budget"] = {{"scope", "Monte Carlo paths (diffuse materials), all positions and emitters"},
+                                 {"emitted_W", budget.emitted},
+                                 {"absorbed_W", budget.absorbed},
+                                 {"escaped_W", budget.escaped},
+                                 {"detected_W", budget.detected},
+                                 {"relative_closure", budget.closure()}};
+      } else {
+        meta["energy_budget"] = nullptr;  // deterministic (mirror) estimators
+      }
       meta["max_bounces"] = d.simulation.maxBounces;
     }
     meta["positions"] = d.positions.size();

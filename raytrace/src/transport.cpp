@@ -127,6 +127,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
   const double eps = std::max(1e-5 * pl.radius, 2e-7 * scale);
 
   std::vector<std::int64_t> rays(n, 0);
+  std::vector<EnergyBudget> budgets(n);
   auto task = [&](std::size_t k) {
     std::int64_t& nrays = rays[k];
     const scenes::SensorDesc& em = sensors[k];
@@ -268,6 +269,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
 
     // Diffuse lobes: Monte Carlo with next-event connections.
     std::vector<double> contrib(n);
+    double coneFlux = 0, absorbed = 0, escaped = 0, detected = 0;
     runBatches([&](optics::Rng& rng) {
       std::fill(contrib.begin(), contrib.end(), 0.0);
       Vec3 e = e0;
@@ -290,13 +292,20 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
         beta = em.emitter.totalFlux_W();
       }
       Vec3 o = e;
+      coneFlux += beta;
       for (int bounce = 0; beta > 0; ++bounce) {
         ++nrays;
         const auto hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
-        if (!hit) break;
+        if (!hit) {
+          escaped += beta;
+          break;
+        }
         Vec3 nrm = hit->normal;
         if (nrm.dot(w) > 0) {
-          if (pl.disc) break;  // the disc is one-sided
+          if (pl.disc) {  // the disc is one-sided: its back absorbs
+            absorbed += beta;
+            break;
+          }
           nrm = -nrm;
         }
         const Frame f(nrm);
@@ -318,20 +327,38 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
         }
         const double v1 = rng.uniform(), v2 = rng.uniform();
         const auto smp = optics::sample(I.brdf, wi, v1, v2);
-        if (!smp) break;
+        if (!smp) {
+          absorbed += beta;
+          break;
+        }
+        absorbed += beta * (1.0 - smp->weight);
         beta *= smp->weight;
         w = f.toWorld(smp->wo);
         o = x;
         if (bounce + 1 >= I.opt.maxBounces) {
-          if (rng.uniform() >= 0.5) break;
+          if (rng.uniform() >= 0.5) {
+            absorbed += beta;  // killed by the roulette
+            break;
+          }
+          absorbed -= beta;  // the survivor's doubled weight
           beta *= 2.0;
         }
       }
       for (std::size_t j = 0; j < n; ++j) {
         sum[j] += contrib[j];
         sum2[j] += contrib[j] * contrib[j];
+        detected += contrib[j] / sensors[j].receiver.responsivity_A_W();
       }
     });
+    {
+      EnergyBudget& b = budgets[k];
+      const double Phi = em.emitter.totalFlux_W(), Nn = double(N);
+      b.valid = true;
+      b.emitted = Phi;
+      b.detected = detected / Nn;
+      b.absorbed = absorbed / Nn;
+      b.escaped = escaped / Nn + (Phi - coneFlux / Nn) - b.detected;
+    }
     for (std::size_t j = 0; j < n; ++j) {
       const double mean = sum[j] / double(N);
       const double var = std::max(0.0, sum2[j] / double(N) - mean * mean);
@@ -345,6 +372,14 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
   tbb::task_arena arena(threads);
   arena.execute([&] { tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { task(k); }); });
   for (auto r : rays) out.rays += r;
+  for (const auto& b : budgets) {
+    if (!b.valid) continue;
+    out.budget.valid = true;
+    out.budget.emitted += b.emitted;
+    out.budget.absorbed += b.absorbed;
+    out.budget.escaped += b.escaped;
+    out.budget.detected += b.detected;
+  }
   return out;
 }
 
@@ -412,7 +447,8 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   return b;
 }
 
-std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out) {
+std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out,
+                                      EnergyBudget* budget) {
   const scenes::ObjectGeometry g = scenes::buildObject(scene, 0);
   const Transport t(scene, g, options);
   std::fprintf(out, "%s\n", measurementHeader(scene).c_str());
@@ -421,6 +457,13 @@ std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const Trac
   for (std::size_t i = 0; i < scene.positions.size(); ++i) {
     const Vec3 p = scene.positions.at(i);
     const PositionPowers pp = t.simulate(i, p);
+    if (budget && pp.budget.valid) {
+      budget->valid = true;
+      budget->emitted += pp.budget.emitted;
+      budget->absorbed += pp.budget.absorbed;
+      budget->escaped += pp.budget.escaped;
+      budget->detected += pp.budget.detected;
+    }
     for (std::size_t e = 0; e < n; ++e)
       for (std::size_t r = 0; r < n; ++r) {
         const PairPower& q = pp.pairs[e * n + r];

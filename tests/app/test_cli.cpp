@@ -80,6 +80,8 @@ std::vector<std::vector<std::string>> readCsv(const fs::path& p) {
   return rows;
 }
 
+constexpr double kPiForTest = 3.14159265358979323846;
+
 const char* kBase = R"(units = "cm"
 [[sensors]]
 name = "F1"
@@ -553,4 +555,21 @@ TEST(CliBench, TracePrintsTheLines) {
   // efficiency comes last.
   const auto last = r.out.substr(r.out.rfind('\n', r.out.size() - 2) + 1);
   EXPECT_EQ(last.rfind("efficiency ", 0), 0u) << last;
+}
+
+TEST(CliRaytrace, EnergyBudgetCloses) {
+  const fs::path out = scratch() / "budget";
+  const Result r = glint({"simulate", src("scenes/trapezoidal-icositetrahedron.toml"), "--model", "raytrace", "--set",
+                          "simulation.samples=3000", "--set", "simulation.max_bounces=1", "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto meta = nlohmann::json::parse(slurp(out / "meta.json"));
+  ASSERT_TRUE(meta["energy_budget"].is_object());
+  const auto& b = meta["energy_budget"];
+  EXPECT_LT(b["relative_closure"].get<double>(), 1e-6);
+  const double e = b["emitted_W"], a = b["absorbed_W"], s = b["escaped_W"], d = b["detected_W"];
+  EXPECT_NEAR((a + s + d) / e, 1.0, 1e-6);
+  EXPECT_GT(a, 0.0);
+  EXPECT_GT(d, 0.0);
+  // 48 positions x 4 emitters of 2 pi I0 / (m + 1) = pi W each.
+  EXPECT_NEAR(e, 48 * 4 * kPiForTest, 1e-9 * e);
 }

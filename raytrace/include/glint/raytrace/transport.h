@@ -27,6 +27,7 @@
 // deterministic terms have none.
 // Randomness: one PCG stream per (seed, position, emitter): the result does not depend on
 // the thread count.
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
@@ -55,8 +56,21 @@ struct PairPower {
   double power = 0, stderr_W = 0;
 };
 
+// Energy budget of the Monte Carlo paths (diffuse materials), W, summed over emitters:
+// emitted = absorbed + escaped + detected. emitted is the emitters' total flux Phi; escaped
+// counts what leaves the scene (including the flux outside the sampled cone) less what the
+// receivers detected; absorbed includes the Russian-roulette balance (zero in expectation).
+// The identity holds per sample by construction (a telescoping sum), so `closure` checks the
+// bookkeeping: no path dropped, no NaN.
+struct EnergyBudget {
+  double emitted = 0, absorbed = 0, escaped = 0, detected = 0;
+  bool valid = false;  // false for deterministic (mirror) estimators
+  double closure() const { return emitted > 0 ? std::abs(emitted - absorbed - escaped - detected) / emitted : 0.0; }
+};
+
 // N x N pairs of one position, row-major (emitter, receiver).
 struct PositionPowers {
+  EnergyBudget budget;
   std::vector<PairPower> pairs;
   std::vector<std::int64_t> samplesUsed;  // per emitter (0 for deterministic estimators)
   std::int64_t rays = 0;                  // intersection + occlusion queries made
@@ -91,6 +105,8 @@ private:
 std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, const Vec3& y);
 
 // Writes the ray-traced measurement file (header of sweep.h), streaming position by position.
-std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out);
+// The energy budget of all positions is summed into `budget` when given.
+std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out,
+                                      EnergyBudget* budget = nullptr);
 
 }  // namespace glint::raytrace
