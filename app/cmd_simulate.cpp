@@ -1,6 +1,8 @@
 // glint simulate SCENE [--out DIR] [--model M] [--set KEY=VALUE ...]
 // Writes DIR/measurements.csv (docs/measurements.md) and DIR/meta.json.
 #include <chrono>
+#include <functional>
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -15,6 +17,28 @@
 
 namespace glint::app {
 
+namespace {
+using ProgressFn = std::function<void(std::size_t, std::size_t)>;
+
+// A progress bar on stderr for runs longer than two seconds, only when stderr is a terminal.
+ProgressFn progressBar() {
+  if (!::isatty(STDERR_FILENO)) return {};
+  const auto start = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
+  const auto last = std::make_shared<double>(-1.0);
+  return [start, last](std::size_t done, std::size_t total) {
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - *start).count();
+    if (t < 2.0 || (t - *last < 0.2 && done < total)) return;
+    *last = t;
+    const double rate = double(done) / t, eta = rate > 0 ? double(total - done) / rate : 0.0;
+    const int width = 30, filled = int(width * double(done) / double(total));
+    std::fprintf(stderr, "\r[%s%s] %zu/%zu positions, %.3g positions/s, ETA %.0f s   ", std::string(std::size_t(filled), '#').c_str(),
+                 std::string(std::size_t(width - filled), '.').c_str(), done, total, rate, eta);
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  };
+}
+}  // namespace
+
 Action addSimulate(CLI::App& app) {
   auto* cmd = app.add_subcommand("simulate", "Simulate the measurements of every sweep position");
   struct Opts {
@@ -23,6 +47,7 @@ Action addSimulate(CLI::App& app) {
     std::string model;
     int threads = 0;
     double targetRelError = 0.0;
+    bool quiet = false;
   };
   auto o = std::make_shared<Opts>();
   o->scene.add(*cmd);
@@ -32,6 +57,7 @@ Action addSimulate(CLI::App& app) {
   cmd->add_option("--threads", o->threads, "Threads for the ray tracer (0: all); the output does not depend on it")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--quiet", o->quiet, "No progress bar");
   cmd->add_option("--target-rel-error", o->targetRelError,
                   "Raytrace: add batches of 4096 samples until every receiver's relative standard error is at most this "
                   "(or simulation.samples is spent)")
@@ -59,7 +85,7 @@ Action addSimulate(CLI::App& app) {
     raytrace::EnergyBudget budget;
     const auto t0 = std::chrono::steady_clock::now();
     writeFileAtomically(csv, [&](std::FILE* f) {
-      rows = rt ? raytrace::writeRaytraceMeasurements(d, topt, f, &budget)
+      rows = rt ? raytrace::writeRaytraceMeasurements(d, topt, f, &budget, o->quiet ? ProgressFn{} : progressBar())
                 : raytrace::writeIdealMeasurements(d, d.simulation.model, f);
     });
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -448,7 +448,7 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
 }
 
 std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out,
-                                      EnergyBudget* budget) {
+                                      EnergyBudget* budget, const std::function<void(std::size_t, std::size_t)>& progress) {
   const scenes::ObjectGeometry g = scenes::buildObject(scene, 0);
   const Transport t(scene, g, options);
   std::fprintf(out, "%s\n", measurementHeader(scene).c_str());
@@ -470,6 +470,7 @@ std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const Trac
         writeRow(out, scene, i, p, e, r, q.power, q.stderr_W);
         ++rows;
       }
+    if (progress) progress(i + 1, scene.positions.size());
   }
   return rows;
 }

@@ -30,6 +30,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -106,7 +107,9 @@ std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, con
 
 // Writes the ray-traced measurement file (header of sweep.h), streaming position by position.
 // The energy budget of all positions is summed into `budget` when given.
+// `progress(done, total)` is called after every position when given.
 std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out,
-                                      EnergyBudget* budget = nullptr);
+                                      EnergyBudget* budget = nullptr,
+                                      const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 }  // namespace glint::raytrace
