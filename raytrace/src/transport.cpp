@@ -78,9 +78,13 @@ struct Placed {
   Vec3 discCentre, discNormal;  // disc faces discNormal (-z rotated)
   double discRadius;
   scenes::TriangleMesh mesh;    // placed mesh (for image sources)
+  bool hasBoard = false;
+  unsigned boardID = ~0u;
+  Vec3 boardNormal = Vec3::UnitZ();
 };
 
-Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos) {
+Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos,
+             const std::optional<scenes::BoardDesc>& board = std::nullopt) {
   Placed p{Scene(dev), pos, g.radius_m, g.shape == scenes::ShapeKind::Sphere, g.shape == scenes::ShapeKind::Disc,
            pos, g.rotation * Vec3(0, 0, -1), g.radius_m, g.placed(pos)};
   if (p.analyticSphere) {
@@ -90,6 +94,15 @@ Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos
     double r = 0;
     for (const auto& v : p.mesh.vertices) r = std::max(r, (v - pos).norm());
     p.radius = r;
+  }
+  if (board) {
+    scenes::TriangleMesh b;
+    const auto c = board->corners();
+    b.vertices.assign(c.begin(), c.end());
+    b.triangles = {{0, 1, 2}, {0, 2, 3}};
+    p.hasBoard = true;
+    p.boardID = p.scene.addMesh(b);
+    p.boardNormal = board->normal;
   }
   p.scene.commit();
   return p;
@@ -115,7 +128,8 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
   const Impl& I = *m_impl;
   const auto& sensors = I.desc.sensors;
   const std::size_t n = sensors.size();
-  const Placed pl = place(I.device, I.geom, position);
+  const Placed pl = place(I.device, I.geom, position, I.desc.board);
+  const optics::Brdf boardBrdf = I.desc.board ? I.desc.board->material.brdf() : optics::Brdf(optics::LambertBrdf{0.0});
   PositionPowers out;
   out.pairs.assign(n * n, PairPower{});
   out.samplesUsed.assign(n, 0);
@@ -203,8 +217,9 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
             }
           }
         };
-        // Deterministic glint; an emitter disc is averaged over sampled points.
-        if (disc) {
+        // Deterministic glint; an emitter disc is averaged over sampled points (with a board the
+        // Monte Carlo below needs the samples, and the glint uses the emitter's centre).
+        if (disc && !pl.hasBoard) {
           runBatches([&](optics::Rng& rng) {
             const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
             glintSample(e0 + emFrame.toWorld(Vec3(q.x(), q.y(), 0)), true);
@@ -212,6 +227,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
         } else {
           glintSample(e0, false);
         }
+        if (pl.hasBoard) goto montecarlo;
         for (std::size_t j = 0; j < n; ++j) {
           PairPower& pp = out.pairs[k * n + j];
           if (disc) {
@@ -263,11 +279,15 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
           }
         }
       }
-      for (std::size_t j = 0; j < n; ++j) out.pairs[k * n + j].power = det[j];
-      return;
+      if (!pl.hasBoard) {
+        for (std::size_t j = 0; j < n; ++j) out.pairs[k * n + j].power = det[j];
+        return;
+      }
     }
 
-    // Diffuse lobes: Monte Carlo with next-event connections.
+  montecarlo:
+    // Diffuse lobes (and, with a board, every path with a diffuse vertex): Monte Carlo with
+    // next-event connections at every diffuse vertex.
     std::vector<double> contrib(n);
     double coneFlux = 0, absorbed = 0, escaped = 0, detected = 0;
     runBatches([&](optics::Rng& rng) {
@@ -284,8 +304,19 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
       const double u1 = rng.uniform(), u2 = rng.uniform();
       if (dc > pl.radius * (1 + 1e-12)) {
         const double cosMax = std::sqrt(std::max(0.0, 1.0 - (pl.radius / dc) * (pl.radius / dc)));
-        w = Frame(toC / dc).toWorld(optics::sampleUniformCone(u1, u2, cosMax));
-        beta = emitterIntensity(em, w) / optics::uniformConePdf(cosMax);
+        const Frame cf(toC / dc);
+        if (!pl.hasBoard) {
+          w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
+          beta = emitterIntensity(em, w) / optics::uniformConePdf(cosMax);
+        } else {
+          // Keep the full cone where the board can be reached: the one-sample mixture of the
+          // cone towards the object and the emitter's own distribution (balance heuristic).
+          if (rng.uniform() < 0.5) w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
+          else w = emFrame.toWorld(em.emitter.sampleDirection(u1, u2).direction);
+          const double inCone = cf.toLocal(w).z() >= cosMax ? optics::uniformConePdf(cosMax) : 0.0;
+          const double pdf = 0.5 * inCone + 0.5 * em.emitter.pdfDirection(em.normal.dot(w));
+          beta = pdf > 0 ? emitterIntensity(em, w) / pdf : 0.0;
+        }
       } else {
         const auto ds = em.emitter.sampleDirection(u1, u2);
         w = emFrame.toWorld(ds.direction);
@@ -293,21 +324,44 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
       }
       Vec3 o = e;
       coneFlux += beta;
+      bool hadDiffuse = false, lastSpecular = false;
       for (int bounce = 0; beta > 0; ++bounce) {
         ++nrays;
         const auto hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
+        // Specular chains after a diffuse vertex reach the receivers only by hitting their
+        // apertures (discs of area A): P = resp * flux * cos^(n-1)(phi).
+        if (hadDiffuse && lastSpecular) {
+          const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
+          for (std::size_t j = 0; j < n; ++j) {
+            const auto& rs = sensors[j];
+            const Vec3 y = rs.receiverPosition();
+            const double den = rs.normal.dot(w);
+            if (den >= 0) continue;  // arriving from behind
+            const double t = rs.normal.dot(y - o) / den;
+            if (!(t > eps && t < tmax)) continue;
+            if ((o + t * w - y).squaredNorm() > rs.receiver.area_m2() / kPi) continue;
+            const double cosPhi = -den;
+            contrib[j] += beta * rs.receiver.responsivity_A_W() * rs.receiver.response(cosPhi) / cosPhi;
+          }
+        }
         if (!hit) {
           escaped += beta;
           break;
         }
+        const bool onBoard = pl.hasBoard && hit->geomID == pl.boardID;
+        const optics::Brdf& bsdf = onBoard ? boardBrdf : I.brdf;
         Vec3 nrm = hit->normal;
+        if (onBoard) nrm = pl.boardNormal;
         if (nrm.dot(w) > 0) {
-          if (pl.disc) {  // the disc is one-sided: its back absorbs
+          if (pl.disc || onBoard) {  // the disc and the board are one-sided: their backs absorb
             absorbed += beta;
             break;
           }
           nrm = -nrm;
         }
+        const bool specular = optics::isDelta(bsdf);
+        hadDiffuse = hadDiffuse || !specular;
+        lastSpecular = specular;
         const Frame f(nrm);
         const Vec3 wi = f.toLocal(-w);
         const Vec3 x = hit->point + eps * nrm;
@@ -317,7 +371,8 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
           const double d = v.norm();
           const Vec3 wo = v / d;
           if (wo.dot(nrm) <= 0) continue;
-          const double fr = optics::eval(I.brdf, wi, f.toLocal(wo));
+          if (specular) break;
+          const double fr = optics::eval(bsdf, wi, f.toLocal(wo));
           if (fr <= 0) continue;
           const double rf = receiverFactor(sensors[j], x);
           if (rf <= 0) continue;
@@ -326,7 +381,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
           contrib[j] += beta * fr * wo.dot(nrm) * rf;
         }
         const double v1 = rng.uniform(), v2 = rng.uniform();
-        const auto smp = optics::sample(I.brdf, wi, v1, v2);
+        const auto smp = optics::sample(bsdf, wi, v1, v2);
         if (!smp) {
           absorbed += beta;
           break;

@@ -78,6 +78,13 @@ optics::Brdf MaterialDesc::brdf() const {
   return optics::MirrorBrdf{reflectance};
 }
 
+std::array<Vec3, 4> BoardDesc::corners() const {
+  const optics::Frame f(normal);
+  const Vec3 c = center_m - depth_m * normal;
+  const Vec3 u = f.toWorld(Vec3(0.5 * width_m, 0, 0)), v = f.toWorld(Vec3(0, 0.5 * height_m, 0));
+  return {c - u - v, c + u - v, c + u + v, c - u + v};
+}
+
 PositionSet PositionSet::fromList(std::vector<Vec3> list) {
   PositionSet p;
   p.m_list = std::move(list);

@@ -272,7 +272,7 @@ struct Parser {
 
   void parse(const toml::table& root) {
     TableReader top(root, "", file,
-                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation", "noise"});
+                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation", "noise", "board"});
     if (auto n = top.get("units")) {
       const std::string u = top.string(*n, "units");
       auto pu = parseUnit(u);
@@ -297,6 +297,71 @@ struct Parser {
     checkPositionsAvoidSensors();
     parseSimulation(top);
     parseNoise(top);
+    parseBoard(top);
+  }
+
+  MaterialDesc material(const TableReader& r, MaterialDesc m) {
+    if (auto n = r.get("model")) {
+      const std::string model = r.string(*n, "model");
+      if (model == "lambert") m.model = MaterialModel::Lambert;
+      else if (model == "mirror") m.model = MaterialModel::Mirror;
+      else if (model == "phong") m.model = MaterialModel::Phong;
+      else if (model == "cone") m.model = MaterialModel::Cone;
+      else r.fail(*n, "model", "must be one of lambert, mirror, phong, cone (got \"" + model + "\")");
+    }
+    if (auto n = r.get("reflectance")) {
+      m.reflectance = r.number(*n, "reflectance");
+      r.inRange(*n, "reflectance", m.reflectance, 0.0, false, 1.0, false);
+    }
+    if (auto n = r.get("exponent")) {
+      m.exponent = r.number(*n, "exponent");
+      r.nonNegative(*n, "exponent", m.exponent);
+    }
+    if (auto n = r.get("half_angle_deg")) {
+      m.halfAngle_deg = r.number(*n, "half_angle_deg");
+      r.inRange(*n, "half_angle_deg", m.halfAngle_deg, 0.0, true, 90.0, true);
+    }
+    if (m.model == MaterialModel::Cone && !r.has("half_angle_deg")) r.missing("half_angle_deg", "model = \"cone\"");
+    return m;
+  }
+
+  void parseBoard(const TableReader& top) {
+    const toml::node* bn = top.get("board");
+    if (!bn) return;
+    TableReader r(top.subtable(*bn, "board"), "board", file, {"size", "center", "normal", "depth", "material"});
+    BoardDesc b;
+    const toml::node& sz = r.require("size");
+    const toml::array* a = sz.as_array();
+    if (!a || a->size() != 2) r.fail(sz, "size", "must be [width, height]");
+    const double w = r.number(*a->get(0), "size[0]"), h = r.number(*a->get(1), "size[1]");
+    r.positive(*a->get(0), "size[0]", w);
+    r.positive(*a->get(1), "size[1]", h);
+    b.width_m = len(w);
+    b.height_m = len(h);
+    Vec3 c = Vec3::Zero();
+    for (const auto& s : out.sensors) c += s.position_m;
+    b.center_m = c / double(out.sensors.size());
+    if (auto n = r.get("center")) b.center_m = len(r.vec3(*n, "center"));
+    b.normal = out.sensors.front().normal;
+    if (auto n = r.get("normal")) {
+      const Vec3 v = r.vec3(*n, "normal");
+      if (!(v.norm() > 0)) r.fail(*n, "normal", "must not be the zero vector");
+      b.normal = v.normalized();
+    }
+    if (auto n = r.get("depth")) {
+      const double d = r.number(*n, "depth");
+      r.nonNegative(*n, "depth", d);
+      b.depth_m = len(d);
+    }
+    MaterialDesc m;
+    m.model = MaterialModel::Lambert;
+    m.reflectance = 0.1;
+    if (auto n = r.get("material")) {
+      TableReader mr(r.subtable(*n, "material"), "board.material", file, {"model", "reflectance", "exponent", "half_angle_deg"});
+      m = material(mr, m);
+    }
+    b.material = m;
+    out.board = b;
   }
 
   void parseNoise(const TableReader& top) {

@@ -573,3 +573,19 @@ TEST(CliRaytrace, EnergyBudgetCloses) {
   // 48 positions x 4 emitters of 2 pi I0 / (m + 1) = pi W each.
   EXPECT_NEAR(e, 48 * 4 * kPiForTest, 1e-9 * e);
 }
+
+TEST(CliRaytrace, HandWithBoard) {
+  const fs::path out = scratch() / "hand_rt";
+  const Result r = glint({"simulate", src("scenes/hand-left.toml"), "--model", "raytrace", "--set", "simulation.samples=3000",
+                          "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_CONTAINS(r.out, "positions/s");
+  const auto rows = readCsv(out / "measurements.csv");
+  ASSERT_EQ(rows.size(), 1u + 5u * 16u);
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_GT(std::stod(rows[i][6]), 0.0);
+    EXPECT_LT(std::stod(rows[i][7]), 0.2 * std::stod(rows[i][6]));
+  }
+  const auto meta = nlohmann::json::parse(slurp(out / "meta.json"));
+  EXPECT_LT(meta["energy_budget"]["relative_closure"].get<double>(), 1e-6);
+}

@@ -309,3 +309,72 @@ TEST(Transport, GlintPointObeysTheReflectionLaw) {
   EXPECT_NEAR(n.dot(a), n.dot(b), 1e-12);
   EXPECT_NEAR((a + b).normalized().cross(n).norm(), 0.0, 1e-10);
 }
+
+TEST(Transport, LambertBoardQuadrature) {
+  // Sensors 2 cm above a Lambert plate, facing it; the object far away. The plate's light:
+  // P = int (rho/pi) I0 cos(theta_e) cos(i) / d1^2 * cos(o) * A cos(phi) / d2^2 dA.
+  const std::string text = R"(
+[[sensors]]
+name = "A"
+position = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, -1.0]
+[[sensors]]
+name = "B"
+position = [0.03, 0.01, 0.0]
+normal = [0.0, 0.0, -1.0]
+[[sensors]]
+name = "C"
+position = [0.0, 0.04, 0.0]
+normal = [0.0, 0.0, -1.0]
+[object]
+shape = "sphere"
+radius = 0.001
+position = [5.0, 5.0, 5.0]
+[material]
+model = "lambert"
+[board]
+size = [0.2, 0.16]
+center = [0.01, 0.02, 0.0]
+normal = [0.0, 0.0, 1.0]
+depth = 0.02
+material = { model = "lambert", reflectance = 0.5 }
+)";
+  const Traced r = run(text, 400000);
+  const auto& s = r.desc.sensors;
+  const int nx = 800, ny = 640;
+  for (std::size_t k = 0; k < 3; ++k)
+    for (std::size_t j = 0; j < 3; ++j) {
+      const Vec3 e = s[k].position_m, y = s[j].position_m;
+      double P = 0;
+      const double dx = 0.2 / nx, dy = 0.16 / ny;
+      for (int a = 0; a < nx; ++a)
+        for (int b = 0; b < ny; ++b) {
+          const Vec3 x(0.01 - 0.1 + (a + 0.5) * dx, 0.02 - 0.08 + (b + 0.5) * dy, -0.02);
+          const Vec3 v1 = e - x, v2 = y - x;
+          const double d1 = v1.norm(), d2 = v2.norm();
+          const double ci = v1.z() / d1, co = v2.z() / d2;  // board normal +z; sensors face -z
+          P += 0.5 / kPi * ci * ci / (d1 * d1) * co * 1e-6 * co / (d2 * d2) * dx * dy;
+        }
+      EXPECT_TRUE(agrees(r.p.pairs[k * 3 + j], P)) << "pair " << k << j;
+    }
+}
+
+TEST(Transport, BlackBoardChangesNothing) {
+  // A board of reflectance 0 under 000's layout: the Lambert sphere's powers are unchanged
+  // (the mixture sampling differs; the estimates agree within their errors).
+  const std::string base = std::string(kFourSensors) + R"(
+[object]
+shape = "sphere"
+radius = 0.008
+position = [0.025, 0.03, 0.035]
+[material]
+model = "lambert"
+reflectance = 0.7
+)";
+  const Traced a = run(base, 200000);
+  const Traced b = run(base + "[board]\nsize = [0.3, 0.3]\nmaterial = { model = \"lambert\", reflectance = 0.0 }\n", 400000);
+  for (std::size_t i = 0; i < 16; ++i) {
+    const double se = std::hypot(a.p.pairs[i].stderr_W, b.p.pairs[i].stderr_W);
+    EXPECT_NEAR(a.p.pairs[i].power, b.p.pairs[i].power, 4 * se) << i;
+  }
+}

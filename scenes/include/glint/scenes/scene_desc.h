@@ -67,6 +67,19 @@ struct MaterialDesc {
   optics::Brdf brdf() const;
 };
 
+// [board]: the sensor plane as a finite rectangular plate (issue 4). Its top surface lies
+// `depth` below the sensors' plane (components stand on the board), centred under `center`,
+// facing `normal` (default: the first sensor's normal), with its own material.
+struct BoardDesc {
+  double width_m = 0, height_m = 0;
+  Vec3 center_m = Vec3::Zero();
+  Vec3 normal = Vec3::UnitZ();
+  double depth_m = 1e-4;
+  MaterialDesc material;
+  // The rectangle's four corners, counter-clockwise seen from the side it faces.
+  std::array<Vec3, 4> corners() const;
+};
+
 enum class SimulationModel { IdealSum, IdealProduct, Raytrace };
 const char* simulationModelName(SimulationModel m);
 std::optional<SimulationModel> parseSimulationModel(const std::string& s);
@@ -111,6 +124,7 @@ struct SceneDesc {
   PositionSet positions;
   SimulationDesc simulation;
   std::optional<optics::NoiseModel> noise;  // [noise]: adds the measured column
+  std::optional<BoardDesc> board;           // [board]
   std::vector<std::string> overrides;  // the --set arguments applied, in order
   std::vector<std::string> warnings;   // non-fatal findings, each naming file and key
 };
