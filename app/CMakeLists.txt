@@ -7,8 +7,9 @@ add_executable(glint
   cmd_paper.cpp
   cmd_bench.cpp
   npy.cpp
+  png.cpp
   common.cpp)
 target_compile_definitions(glint PRIVATE GLINT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(glint PRIVATE
   glint::raytrace glint::scenes glint::localizer glint::render glint::optics
-  CLI11::CLI11 nlohmann_json::nlohmann_json OpenSSL::Crypto glint_warnings)
+  CLI11::CLI11 nlohmann_json::nlohmann_json OpenSSL::Crypto PNG::PNG glint_warnings)

@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "npy.h"
+#include "png.h"
 #include "common.h"
 #include "glint/optics/error.h"
 #include "glint/raytrace/sweep.h"
@@ -48,6 +50,7 @@ Action addSimulate(CLI::App& app) {
     int threads = 0;
     double targetRelError = 0.0;
     bool quiet = false;
+    int maps = 0;
   };
   auto o = std::make_shared<Opts>();
   o->scene.add(*cmd);
@@ -58,6 +61,10 @@ Action addSimulate(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--quiet", o->quiet, "No progress bar");
+  cmd->add_option("--maps", o->maps,
+                  "Raytrace: also write the reflected irradiance over the sensor plane, RES x RES per position and "
+                  "emitter, to DIR/maps (NPY float64 W/m^2, JSON sidecar, grey PNG preview)")
+      ->check(CLI::Range(1, 4096));
   cmd->add_option("--target-rel-error", o->targetRelError,
                   "Raytrace: add batches of 4096 samples until every receiver's relative standard error is at most this "
                   "(or simulation.samples is spent)")
@@ -82,10 +89,52 @@ Action addSimulate(CLI::App& app) {
     topt.seed = d.simulation.seed;
     topt.threads = o->threads;
     topt.targetRelError = o->targetRelError;
+    topt.mapResolution = rt ? o->maps : 0;
+    if (o->maps > 0 && !rt) throw InputError("--maps needs --model raytrace (or simulation.model = \"raytrace\")");
+    const raytrace::MapGrid grid = raytrace::MapGrid::of(d, o->maps);
+    const fs::path mapDir = fs::path(o->out) / "maps";
+    if (o->maps > 0) fs::create_directories(mapDir);
+    auto writeMaps = [&](std::size_t pos, const raytrace::PositionPowers& pp) {
+      for (std::size_t e = 0; e < pp.maps.size(); ++e) {
+        const std::string stem = "pos" + std::to_string(pos) + "_" + d.sensors[e].name;
+        const auto& m = pp.maps[e];
+        const std::size_t r = std::size_t(o->maps);
+        writeFileAtomically((mapDir / (stem + ".npy")).string(), [&](std::FILE* f) { writeNpy(f, {r, r}, m.data()); });
+        double mx = 0;
+        for (double v : m) mx = std::max(mx, v);
+        std::vector<std::uint8_t> px(r * r);
+        // Row 0 of the PNG is the top (largest v).
+        for (std::size_t i = 0; i < r; ++i)
+          for (std::size_t j = 0; j < r; ++j)
+            px[(r - 1 - i) * r + j] = std::uint8_t(mx > 0 ? std::lround(255.0 * std::sqrt(m[i * r + j] / mx)) : 0);
+        writeGreyPng((mapDir / (stem + ".png")).string(), int(r), int(r), px);
+        nlohmann::ordered_json j;
+        j["array"] = stem + ".npy";
+        j["quantity"] = "reflected irradiance on the sensor plane";
+        j["units"] = "W/m^2";
+        j["dtype"] = "float64";
+        j["shape"] = {r, r};
+        j["layout"] = "row i along v, column j along u; pixel (i, j) centred at origin + (j + 1/2)/res width u + (i + 1/2)/res height v";
+        j["origin_m"] = {grid.origin.x(), grid.origin.y(), grid.origin.z()};
+        j["u"] = {grid.u.x(), grid.u.y(), grid.u.z()};
+        j["v"] = {grid.v.x(), grid.v.y(), grid.v.z()};
+        j["width_m"] = grid.width;
+        j["height_m"] = grid.height;
+        j["position"] = pos;
+        const Vec3 p = d.positions.at(pos);
+        j["object_position_m"] = {p.x(), p.y(), p.z()};
+        j["emitter"] = d.sensors[e].name;
+        j["png_scale"] = "sqrt(E / max), max = " + std::to_string(mx) + " W/m^2";
+        const std::string js = j.dump(2) + "\n";
+        writeFileAtomically((mapDir / (stem + ".json")).string(), [&](std::FILE* f) { std::fputs(js.c_str(), f); });
+      }
+    };
     raytrace::EnergyBudget budget;
     const auto t0 = std::chrono::steady_clock::now();
     writeFileAtomically(csv, [&](std::FILE* f) {
-      rows = rt ? raytrace::writeRaytraceMeasurements(d, topt, f, &budget, o->quiet ? ProgressFn{} : progressBar())
+      rows = rt ? raytrace::writeRaytraceMeasurements(d, topt, f, &budget, o->quiet ? ProgressFn{} : progressBar(),
+                                                      o->maps > 0 ? std::function<void(std::size_t, const raytrace::PositionPowers&)>(writeMaps)
+                                                                  : std::function<void(std::size_t, const raytrace::PositionPowers&)>{})
                 : raytrace::writeIdealMeasurements(d, d.simulation.model, f);
     });
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -54,6 +54,42 @@ std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, con
   return g;
 }
 
+MapGrid MapGrid::of(const scenes::SceneDesc& scene, int res) {
+  MapGrid g;
+  g.res = res;
+  if (scene.board) {
+    const auto c = scene.board->corners();
+    g.origin = c[0];
+    g.width = (c[1] - c[0]).norm();
+    g.height = (c[3] - c[0]).norm();
+    g.u = (c[1] - c[0]) / g.width;
+    g.v = (c[3] - c[0]) / g.height;
+    g.normal = scene.board->normal;
+    g.origin += scene.board->depth_m * g.normal;  // the sensors' plane
+    return g;
+  }
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  for (const auto& s : scene.sensors) {
+    lo = lo.cwiseMin(s.position_m);
+    hi = hi.cwiseMax(s.position_m);
+  }
+  const Vec3 size = (hi - lo).cwiseMax(Vec3::Constant(0.02));
+  const Vec3 centre = 0.5 * (lo + hi);
+  g.normal = scene.sensors.front().normal;
+  const Frame f(g.normal);
+  g.u = f.toWorld(Vec3(1, 0, 0));
+  g.v = f.toWorld(Vec3(0, 1, 0));
+  // Axis-aligned when the plane is the xy plane.
+  if (std::abs(g.normal.z()) > 0.999) {
+    g.u = Vec3::UnitX();
+    g.v = g.normal.cross(g.u).normalized();
+  }
+  g.width = 2 * std::max(std::abs(size.dot(g.u)), 0.02);
+  g.height = 2 * std::max(std::abs(size.dot(g.v)), 0.02);
+  g.origin = centre - 0.5 * g.width * g.u - 0.5 * g.height * g.v;
+  return g;
+}
+
 struct Transport::Impl {
   const scenes::SceneDesc& desc;
   const scenes::ObjectGeometry& geom;
@@ -142,6 +178,14 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
 
   std::vector<std::int64_t> rays(n, 0);
   std::vector<EnergyBudget> budgets(n);
+  const MapGrid grid = MapGrid::of(I.desc, I.opt.mapResolution);
+  const int res = I.opt.mapResolution;
+  if (res > 0) out.maps.assign(n, std::vector<double>(std::size_t(res) * std::size_t(res), 0.0));
+  const double pixelArea = res > 0 ? grid.width * grid.height / double(res * res) : 1.0;
+  // Pixel centre (i, j) on the sensor plane.
+  auto pixelCentre = [&](int i, int j) {
+    return grid.origin + (j + 0.5) / res * grid.width * grid.u + (i + 0.5) / res * grid.height * grid.v;
+  };
   auto task = [&](std::size_t k) {
     std::int64_t& nrays = rays[k];
     const scenes::SensorDesc& em = sensors[k];
@@ -185,6 +229,41 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
       }
       out.samplesUsed[k] = N;
     };
+    if (res > 0 && mirror) {
+      // Deterministic reflected irradiance on the plane: E = E_n cos(incidence).
+      std::vector<double>& map = out.maps[k];
+      for (int i = 0; i < res; ++i)
+        for (int j = 0; j < res; ++j) {
+          const Vec3 y = pixelCentre(i, j);
+          double E = 0;
+          if (pl.analyticSphere) {
+            if (const auto g = sphereGlintPoint(pl.centre, pl.radius, e0, y)) {
+              const double d1 = (*g - e0).norm(), d2 = (y - *g).norm();
+              const Vec3 nrm = (*g - pl.centre) / pl.radius;
+              const double cosi = std::clamp(nrm.dot((e0 - *g) / d1), 0.0, 1.0);
+              const double I0 = emitterIntensity(em, (*g - e0) / d1);
+              if (I0 > 0 && cosi > 0) {
+                const double dt = 1.0 / (1.0 / d1 + 2.0 / (pl.radius * cosi));
+                const double ds = 1.0 / (1.0 / d1 + 2.0 * cosi / pl.radius);
+                E = rho * I0 / (d1 * d1) * dt * ds / ((dt + d2) * (ds + d2)) * std::max(0.0, grid.normal.dot((*g - y) / d2));
+              }
+            }
+          } else if (pl.disc) {
+            const double he = (e0 - pl.discCentre).dot(pl.discNormal), hy = (y - pl.discCentre).dot(pl.discNormal);
+            if (he > 0 && hy > 0) {
+              const Vec3 ei = e0 - 2 * he * pl.discNormal;
+              const double sp = (pl.discCentre - ei).dot(pl.discNormal) / (y - ei).dot(pl.discNormal);
+              const Vec3 g = ei + sp * (y - ei);
+              if ((g - pl.discCentre).norm() <= pl.discRadius) {
+                const double L = (y - ei).norm();
+                E = rho * emitterIntensity(em, (g - e0).normalized()) / (L * L) * std::max(0.0, grid.normal.dot((ei - y) / L));
+              }
+            }
+          }
+          map[std::size_t(i * res + j)] = E;
+        }
+    }
+
     if (mirror) {
       if (pl.analyticSphere) {
         // Deterministic glint; an emitter disc is averaged over N sampled points.
@@ -344,6 +423,21 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
             contrib[j] += beta * rs.receiver.responsivity_A_W() * rs.receiver.response(cosPhi) / cosPhi;
           }
         }
+        if (res > 0 && bounce > 0 && (!mirror || hadDiffuse)) {
+          // Reflected light crossing the sensor plane before it hits anything: splat it.
+          const double den = grid.normal.dot(w);
+          if (den < 0) {
+            const double t = grid.normal.dot(grid.origin - o) / den;
+            if (t > 0 && (!hit || hit->t >= t - eps)) {
+              const Vec3 q = o + t * w - grid.origin;
+              const double a = q.dot(grid.u) / grid.width, b = q.dot(grid.v) / grid.height;
+              if (a >= 0 && a < 1 && b >= 0 && b < 1) {
+                const std::size_t idx = std::size_t(int(b * res)) * std::size_t(res) + std::size_t(int(a * res));
+                out.maps[k][idx] += beta;  // normalised by N and the pixel area below
+              }
+            }
+          }
+        }
         if (!hit) {
           escaped += beta;
           break;
@@ -405,6 +499,8 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
         detected += contrib[j] / sensors[j].receiver.responsivity_A_W();
       }
     });
+    if (res > 0)
+      for (double& m : out.maps[k]) m /= double(N) * pixelArea;
     {
       EnergyBudget& b = budgets[k];
       const double Phi = em.emitter.totalFlux_W(), Nn = double(N);
@@ -503,7 +599,8 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
 }
 
 std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out,
-                                      EnergyBudget* budget, const std::function<void(std::size_t, std::size_t)>& progress) {
+                                      EnergyBudget* budget, const std::function<void(std::size_t, std::size_t)>& progress,
+                                      const std::function<void(std::size_t, const PositionPowers&)>& onPosition) {
   const scenes::ObjectGeometry g = scenes::buildObject(scene, 0);
   const Transport t(scene, g, options);
   std::fprintf(out, "%s\n", measurementHeader(scene).c_str());
@@ -525,6 +622,7 @@ std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const Trac
         writeRow(out, scene, i, p, e, r, q.power, q.stderr_W);
         ++rows;
       }
+    if (onPosition) onPosition(i, pp);
     if (progress) progress(i + 1, scene.positions.size());
   }
   return rows;

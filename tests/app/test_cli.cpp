@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <cstring>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -588,4 +589,45 @@ TEST(CliRaytrace, HandWithBoard) {
   }
   const auto meta = nlohmann::json::parse(slurp(out / "meta.json"));
   EXPECT_LT(meta["energy_budget"]["relative_closure"].get<double>(), 1e-6);
+}
+
+namespace {
+std::vector<double> readNpy(const fs::path& p) {
+  const std::string s = slurp(p);
+  const std::size_t hl = std::size_t(static_cast<unsigned char>(s[8])) | (std::size_t(static_cast<unsigned char>(s[9])) << 8);
+  std::vector<double> v((s.size() - 10 - hl) / 8);
+  std::memcpy(v.data(), s.data() + 10 + hl, v.size() * 8);
+  return v;
+}
+}  // namespace
+
+TEST(CliRaytrace, IrradianceMaps) {
+  // The mirror sphere's reflected irradiance on the plane at the pixel holding receiver F2
+  // matches F1 -> F2's power / A (a flat photodiode on the plane: P = resp A E_plane).
+  const fs::path out = scratch() / "maps";
+  const Result r = glint({"simulate", src("scenes/mouse4.toml"), "--model", "raytrace", "--maps", "200", "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* ext : {".npy", ".json", ".png"}) EXPECT_TRUE(fs::exists(out / "maps" / (std::string("pos0_F1") + ext))) << ext;
+  const auto meta = nlohmann::json::parse(slurp(out / "maps" / "pos0_F1.json"));
+  const auto m = readNpy(out / "maps" / "pos0_F1.npy");
+  ASSERT_EQ(m.size(), 200u * 200u);
+  const double ox = meta["origin_m"][0], oy = meta["origin_m"][1], w = meta["width_m"], h = meta["height_m"];
+  const int j = int((0.09 - ox) / w * 200), i = int((0.05 - oy) / h * 200);
+  const double E = m[std::size_t(i * 200 + j)];
+  const auto rows = readCsv(out / "measurements.csv");
+  const double P = std::stod(rows[2][6]);  // F1 -> F2
+  EXPECT_NEAR(E * 1e-6 / P, 1.0, 0.03);
+  // A Lambert sphere's Monte Carlo map is finite, non-negative and not blank.
+  const fs::path out2 = scratch() / "maps_lambert";
+  ASSERT_EQ(glint({"simulate", src("scenes/mouse4.toml"), "--model", "raytrace", "--set", "material.model=\"lambert\"",
+                   "--set", "simulation.samples=20000", "--maps", "32", "--out", out2.string()}).code, 0);
+  const auto ml = readNpy(out2 / "maps" / "pos0_F3.npy");
+  double mx = 0;
+  for (double v : ml) {
+    EXPECT_TRUE(std::isfinite(v) && v >= 0);
+    mx = std::max(mx, v);
+  }
+  EXPECT_GT(mx, 0.0);
+  EXPECT_GT(fs::file_size(out2 / "maps" / "pos0_F3.png"), 100u);
+  EXPECT_EQ(glint({"simulate", src("scenes/mouse4.toml"), "--maps", "32", "--out", out2.string()}).code, 2);
 }

@@ -51,6 +51,18 @@ struct TraceOptions {
   int maxBounces = 4;
   std::uint64_t seed = 1;
   int threads = 0;  // 0: all hardware threads
+  int mapResolution = 0;  // > 0: also the sensor-plane irradiance maps (MapGrid)
+};
+
+// The sensor plane's irradiance map grid: the board's rectangle, or without a board the
+// sensors' bounding rectangle with half its size added on every side (at least 2 cm).
+// Pixel (i, j) (row i along v, column j along u) is centred at
+// origin + (j + 1/2) / res * width * u + (i + 1/2) / res * height * v.
+struct MapGrid {
+  int res = 0;
+  Vec3 origin = Vec3::Zero(), u = Vec3::UnitX(), v = Vec3::UnitY(), normal = Vec3::UnitZ();
+  double width = 0, height = 0;
+  static MapGrid of(const scenes::SceneDesc& scene, int res);
 };
 
 struct PairPower {
@@ -75,6 +87,9 @@ struct PositionPowers {
   std::vector<PairPower> pairs;
   std::vector<std::int64_t> samplesUsed;  // per emitter (0 for deterministic estimators)
   std::int64_t rays = 0;                  // intersection + occlusion queries made
+  // With mapResolution > 0: per emitter, res x res reflected irradiance (W/m^2, row-major) on
+  // the sensor plane: light that left the object (or board) after at least one reflection.
+  std::vector<std::vector<double>> maps;
 };
 
 // `glint bench trace`: (a) the simulator's ray throughput on position 0 of the scene and
@@ -110,6 +125,7 @@ std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, con
 // `progress(done, total)` is called after every position when given.
 std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out,
                                       EnergyBudget* budget = nullptr,
-                                      const std::function<void(std::size_t, std::size_t)>& progress = {});
+                                      const std::function<void(std::size_t, std::size_t)>& progress = {},
+                                      const std::function<void(std::size_t, const PositionPowers&)>& onPosition = {});
 
 }  // namespace glint::raytrace
