@@ -203,7 +203,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
       const double f = receiverFactor(sensors[j], e0);
       if (f <= 0) continue;
       ++nrays;
-      if (pl.scene.occluded(e0, v / d, eps, d * (1 - 1e-9))) continue;
+      if (pl.scene.occluded(e0, v / d, eps, d - eps)) continue;
       det[j] += I0 * f;
     }
     const std::int64_t budget = std::max<std::int64_t>(1, I.opt.samples);
@@ -337,8 +337,9 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
           if (f <= 0) return;
           if (!pl.disc) {
             nrays += 2;
-            if (pl.scene.occluded(e0, (g - e0) / d1, eps, d1 * (1 - 1e-7))) return;
-            if (pl.scene.occluded(y, (g - y) / d2, eps, d2 * (1 - 1e-7))) return;
+            // Both legs end on the facet: stop eps short of it (Embree is float).
+            if (pl.scene.occluded(e0, (g - e0) / d1, eps, d1 - eps)) return;
+            if (pl.scene.occluded(y, (g - y) / d2, eps, d2 - eps)) return;
           }
           det[j] += rho * I0 * f;
         };
@@ -358,7 +359,8 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
           }
         }
       }
-      if (!pl.hasBoard) {
+      // Convex shapes (disc, polyhedra) have no two-bounce chains; meshes may.
+      if (!pl.hasBoard && I.geom.shape != scenes::ShapeKind::Mesh) {
         for (std::size_t j = 0; j < n; ++j) out.pairs[k * n + j].power = det[j];
         return;
       }
@@ -404,12 +406,14 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
       Vec3 o = e;
       coneFlux += beta;
       bool hadDiffuse = false, lastSpecular = false;
+      int specularCount = 0;
       for (int bounce = 0; beta > 0; ++bounce) {
         ++nrays;
         const auto hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
         // Specular chains after a diffuse vertex reach the receivers only by hitting their
         // apertures (discs of area A): P = resp * flux * cos^(n-1)(phi).
-        if (hadDiffuse && lastSpecular) {
+        // (Purely specular one-bounce paths are the deterministic terms above.)
+        if (lastSpecular && (hadDiffuse || specularCount >= 2)) {
           const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
           for (std::size_t j = 0; j < n; ++j) {
             const auto& rs = sensors[j];
@@ -456,6 +460,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
         const bool specular = optics::isDelta(bsdf);
         hadDiffuse = hadDiffuse || !specular;
         lastSpecular = specular;
+        specularCount += specular;
         const Frame f(nrm);
         const Vec3 wi = f.toLocal(-w);
         const Vec3 x = hit->point + eps * nrm;
@@ -471,7 +476,7 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
           const double rf = receiverFactor(sensors[j], x);
           if (rf <= 0) continue;
           ++nrays;
-          if (pl.scene.occluded(x, wo, eps, d * (1 - 1e-9))) continue;
+          if (pl.scene.occluded(x, wo, eps, d - eps)) continue;
           contrib[j] += beta * fr * wo.dot(nrm) * rf;
         }
         const double v1 = rng.uniform(), v2 = rng.uniform();

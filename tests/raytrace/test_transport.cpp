@@ -1,6 +1,9 @@
 // The transport against analytic references written in the tests.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include "glint/raytrace/transport.h"
 #include "glint/scenes/scene_parser.h"
 #include "test_util.h"
@@ -377,4 +380,65 @@ reflectance = 0.7
     const double se = std::hypot(a.p.pairs[i].stderr_W, b.p.pairs[i].stderr_W);
     EXPECT_NEAR(a.p.pairs[i].power, b.p.pairs[i].power, 4 * se) << i;
   }
+}
+
+TEST(Transport, CornerReflectorTwoBounceChain) {
+  // A 90-degree dihedral mirror (edge along x at height H, faces opening downwards): the
+  // two-bounce path returns through the edge's point reflection e'' = (x, -y, 2H - z),
+  // P = rho^2 I(theta_0) resp A cos^n(phi) / |y - e''|^2 (hit counting on the 1 cm^2
+  // aperture), on top of the one-bounce image sources of each face.
+  const double H = 0.05, L = 0.05, X = 0.05, rho = 0.9;
+  const std::string obj = (std::filesystem::temp_directory_path() / "glint_dihedral.obj").string();
+  {
+    std::ofstream f(obj);
+    // face 1: (x, s, H - s), s in [0, L]; face 2: (x, -s, H - s). Wound to face the inside.
+    f << "v " << -X << " 0 " << H << "\nv " << X << " 0 " << H << "\nv " << X << " " << L << " " << H - L << "\nv " << -X
+      << " " << L << " " << H - L << "\nv " << X << " " << -L << " " << H - L << "\nv " << -X << " " << -L << " " << H - L
+      << "\n";
+    f << "f 1 4 3\nf 1 3 2\nf 1 2 5\nf 1 5 6\n";
+  }
+  const std::string text = R"(
+[[sensors]]
+name = "E"
+position = [0.0, 0.01, 0.0]
+receiver = { area = 1e-4 }
+[[sensors]]
+name = "R"
+position = [0.0, -0.01, 0.0]
+receiver = { area = 1e-4 }
+[[sensors]]
+name = "S"
+position = [0.08, 0.08, 0.0]
+[object]
+shape = "mesh"
+mesh = ")" + obj + R"("
+anchor = "origin"
+position = [0.0, 0.0, 0.0]
+[material]
+model = "mirror"
+reflectance = 0.9
+)";
+  const Traced r = run(text, 1000000);
+  const Vec3 e(0, 0.01, 0), y(0, -0.01, 0), z = Vec3::UnitZ();
+  // One-bounce image sources of both faces (plane through the edge, inside-facing normals).
+  double single = 0;
+  const Vec3 p0(0, 0, H);
+  for (const Vec3& n : {Vec3(0, -1, -1).normalized(), Vec3(0, 1, -1).normalized()}) {
+    const Vec3 ei = e - 2 * (e - p0).dot(n) * n;
+    const double s = (p0 - ei).dot(n) / (y - ei).dot(n);
+    const Vec3 g = ei + s * (y - ei);
+    const double along = std::abs(g.y());  // distance from the edge along the face, as y = +-s
+    if (std::abs(g.x()) > X || along > L || (g.y() > 0) != (n.y() < 0)) continue;
+    const double Ld = (y - ei).norm();
+    single += rho * z.dot((g - e).normalized()) * 1e-4 * z.dot((g - y).normalized()) / (Ld * Ld);
+  }
+  const Vec3 e2(e.x(), -e.y(), 2 * H - e.z());
+  const double L2 = (y - e2).norm();
+  const Vec3 d0 = Vec3(0, -(y - e2).y(), -(y - e2).z()) / L2;  // the rotation by 180 degrees about the edge
+  const double dbl = rho * rho * z.dot(d0) * 1e-4 * z.dot(-(y - e2) / L2) / (L2 * L2);
+  const PairPower& p = r.p.pairs[0 * 3 + 1];
+  std::cout << "corner reflector: single " << single << ", double " << dbl << ", glint " << p.power << " +- " << p.stderr_W << "\n";
+  EXPECT_GT(p.stderr_W, 0.0);  // the two-bounce part is Monte Carlo
+  // The aperture averages the irradiance over 1 cm^2 at 10 cm: allow 1 % for that.
+  EXPECT_NEAR(p.power, single + dbl, std::max(3 * p.stderr_W, 0.01 * dbl));
 }
