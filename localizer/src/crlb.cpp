@@ -15,17 +15,8 @@ Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, c
     for (std::size_t r = 0; r < a.size(); ++r) {
       const Vec3 ve = p - a.emitters[e], vr = p - a.receivers[r];
       const double de = ve.norm(), dr = vr.norm();
-      double f;
       Vec3 df;
-      if (model == ForwardModel::Sum) {
-        const double s = de + dr;
-        f = 1.0 / (s * s);
-        df = -2.0 / (s * s * s) * (ve / de + vr / dr);
-      } else {
-        const double q = de * dr;
-        f = 1.0 / (q * q);
-        df = -2.0 * f * (ve / (de * de) + vr / (dr * dr));
-      }
+      const double f = modelPowerGradient(model, p, a.emitters[e], a.receivers[r], df);
       const double power = gain * f, sigma = noise.sigma(power);
       Eigen::VectorXd j(d);
       j.head<3>() = gain * df;

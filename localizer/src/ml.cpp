@@ -20,6 +20,19 @@ double modelPower(ForwardModel model, const Vec3& p, const Vec3& e, const Vec3& 
   return gain / (q * q);
 }
 
+double modelPowerGradient(ForwardModel model, const Vec3& p, const Vec3& e, const Vec3& r, Vec3& grad) {
+  const Vec3 ve = p - e, vr = p - r;
+  const double de = ve.norm(), dr = vr.norm();
+  if (model == ForwardModel::Sum) {
+    const double s = de + dr;
+    grad = -2.0 / (s * s * s) * (ve / de + vr / dr);
+    return 1.0 / (s * s);
+  }
+  const double q = de * dr, f = 1.0 / (q * q);
+  grad = -2.0 * f * (ve / (de * de) + vr / (dr * dr));
+  return f;
+}
+
 namespace {
 
 struct Obs {
@@ -43,19 +56,8 @@ struct Problem {
     J.resize(Eigen::Index(obs.size()), dim());
     for (std::size_t i = 0; i < obs.size(); ++i) {
       const Obs& o = obs[i];
-      const Vec3 ve = p - o.e, vr = p - o.r;
-      const double de = ve.norm(), dr = vr.norm();
-      double f;
       Vec3 df;
-      if (model == ForwardModel::Sum) {
-        const double s = de + dr;
-        f = 1.0 / (s * s);
-        df = -2.0 / (s * s * s) * (ve / de + vr / dr);
-      } else {
-        const double q = de * dr;
-        f = 1.0 / (q * q);
-        df = -2.0 * f * (ve / (de * de) + vr / (dr * dr));
-      }
+      const double f = modelPowerGradient(model, p, o.e, o.r, df);
       const auto ri = Eigen::Index(i);
       res(ri) = (o.power - g * f) / o.sigma;
       J.block<1, 3>(ri, 0) = (-g / o.sigma) * df.transpose();

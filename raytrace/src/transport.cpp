@@ -158,6 +158,23 @@ double emitterIntensity(const scenes::SensorDesc& s, const Vec3& dirFromEmitter)
   return s.emitter.intensity(s.normal.dot(dirFromEmitter));
 }
 
+// The glint of a mirror sphere (centre c, radius R) for emitter `em` at e seen from y: the
+// normal irradiance E_n of the astigmatic ray tube (transport.h), 0 when there is none; the
+// glint point in *g.
+double glintIrradiance(const Vec3& c, double R, const scenes::SensorDesc& em, const Vec3& e, const Vec3& y, double rho,
+                       Vec3* gOut) {
+  const auto g = sphereGlintPoint(c, R, e, y);
+  if (!g) return 0.0;
+  const double d1 = (*g - e).norm(), d2 = (y - *g).norm();
+  const double cosi = std::clamp(((*g - c) / R).dot((e - *g) / d1), 0.0, 1.0);
+  const double I0 = emitterIntensity(em, (*g - e) / d1);
+  if (!(I0 > 0) || !(cosi > 0)) return 0.0;
+  const double dt = 1.0 / (1.0 / d1 + 2.0 / (R * cosi));
+  const double ds = 1.0 / (1.0 / d1 + 2.0 * cosi / R);
+  if (gOut) *gOut = *g;
+  return rho * I0 / (d1 * d1) * dt * ds / ((dt + d2) * (ds + d2));
+}
+
 }  // namespace
 
 PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& position) const {
@@ -237,17 +254,9 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
           const Vec3 y = pixelCentre(i, j);
           double E = 0;
           if (pl.analyticSphere) {
-            if (const auto g = sphereGlintPoint(pl.centre, pl.radius, e0, y)) {
-              const double d1 = (*g - e0).norm(), d2 = (y - *g).norm();
-              const Vec3 nrm = (*g - pl.centre) / pl.radius;
-              const double cosi = std::clamp(nrm.dot((e0 - *g) / d1), 0.0, 1.0);
-              const double I0 = emitterIntensity(em, (*g - e0) / d1);
-              if (I0 > 0 && cosi > 0) {
-                const double dt = 1.0 / (1.0 / d1 + 2.0 / (pl.radius * cosi));
-                const double ds = 1.0 / (1.0 / d1 + 2.0 * cosi / pl.radius);
-                E = rho * I0 / (d1 * d1) * dt * ds / ((dt + d2) * (ds + d2)) * std::max(0.0, grid.normal.dot((*g - y) / d2));
-              }
-            }
+            Vec3 g;
+            const double En = glintIrradiance(pl.centre, pl.radius, em, e0, y, rho, &g);
+            if (En > 0) E = En * std::max(0.0, grid.normal.dot((g - y).normalized()));
           } else if (pl.disc) {
             const double he = (e0 - pl.discCentre).dot(pl.discNormal), hy = (y - pl.discCentre).dot(pl.discNormal);
             if (he > 0 && hy > 0) {
@@ -271,22 +280,13 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
         auto glintSample = [&](const Vec3& e, bool accumulate) {
           for (std::size_t j = 0; j < n; ++j) {
             const Vec3 y = sensors[j].receiverPosition();
-            const auto g = sphereGlintPoint(pl.centre, pl.radius, e, y);
+            Vec3 g;
             double c = 0;
-            if (g) {
-              const double d1 = (*g - e).norm(), d2 = (y - *g).norm();
-              const Vec3 nrm = (*g - pl.centre) / pl.radius;
-              const double cosi = std::clamp(nrm.dot((e - *g) / d1), 0.0, 1.0);
-              const double I0 = emitterIntensity(em, (*g - e) / d1);
-              if (I0 > 0 && cosi > 0) {
-                const double dt = 1.0 / (1.0 / d1 + 2.0 / (pl.radius * cosi));
-                const double ds = 1.0 / (1.0 / d1 + 2.0 * cosi / pl.radius);
-                const double En = rho * I0 / (d1 * d1) * dt * ds / ((dt + d2) * (ds + d2));
-                const Vec3 v = *g - y;
-                const double cosPhi = sensors[j].normal.dot(v / v.norm());
-                c = sensors[j].receiver.responsivity_A_W() * sensors[j].receiver.area_m2() * En *
-                    sensors[j].receiver.response(cosPhi);
-              }
+            const double En = glintIrradiance(pl.centre, pl.radius, em, e, y, rho, &g);
+            if (En > 0) {
+              const double cosPhi = sensors[j].normal.dot((g - y).normalized());
+              c = sensors[j].receiver.responsivity_A_W() * sensors[j].receiver.area_m2() * En *
+                  sensors[j].receiver.response(cosPhi);
             }
             if (accumulate) {
               sum[j] += c;

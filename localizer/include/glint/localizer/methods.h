@@ -54,5 +54,7 @@ const std::vector<Method>& methods();
 
 // Forward models, for tests and for ml: power of pair (e, r) at p.
 double modelPower(ForwardModel model, const Vec3& p, const Vec3& e, const Vec3& r, double gain);
+// The unit-gain model f(p) and its gradient in p (ml and the CRLB share it).
+double modelPowerGradient(ForwardModel model, const Vec3& p, const Vec3& e, const Vec3& r, Vec3& grad);
 
 }  // namespace glint::localizer
