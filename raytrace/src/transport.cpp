@@ -204,7 +204,13 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
     return grid.origin + (j + 0.5) / res * grid.width * grid.u + (i + 0.5) / res * grid.height * grid.v;
   };
   auto task = [&](std::size_t k) {
-    std::int64_t& nrays = rays[k];
+    // A local counter, stored once at the end (adjacent rays[k] would share a cache line).
+    std::int64_t nrays = 0;
+    struct Store {
+      std::int64_t& dst;
+      const std::int64_t& src;
+      ~Store() { dst = src; }
+    } store{rays[k], nrays};
     const scenes::SensorDesc& em = sensors[k];
     const Vec3 e0 = em.emitterPosition();
     const Frame emFrame(em.normal);
@@ -600,6 +606,15 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   const double bsecs = std::chrono::duration<double>(clock::now() - t0).count();
   b.rawRaysPerS = double(perEmitter * std::int64_t(n)) / bsecs;
   b.efficiency = b.rawRaysPerS > 0 ? b.traceRaysPerS / b.rawRaysPerS : 0.0;
+  // What rebuilding the Embree scene for a position costs, against the tracing of it.
+  const int builds = 20;
+  const auto tb = clock::now();
+  for (int i = 0; i < builds; ++i) {
+    const Placed q = place(dev, g, p0, scene.board);
+    (void)q;
+  }
+  b.buildSecondsPerPosition = std::chrono::duration<double>(clock::now() - tb).count() / builds;
+  b.traceSecondsPerPosition = secs;
   return b;
 }
 

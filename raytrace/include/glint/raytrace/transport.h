@@ -99,6 +99,8 @@ struct TraceBench {
   std::int64_t rays = 0;
   double traceRaysPerS = 0, rawRaysPerS = 0, efficiency = 0;
   double traceRaysPerS1 = 0;  // the simulator with one thread
+  // Rebuilding the scene per position (what the sweep does) against tracing one position.
+  double buildSecondsPerPosition = 0, traceSecondsPerPosition = 0;
 };
 TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int threads);
 
