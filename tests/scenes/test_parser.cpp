@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include "glint/optics/error.h"
+#include "glint/scenes/build.h"
 #include "glint/scenes/scene_parser.h"
+
+#include <fstream>
 #include "test_util.h"
 
 using namespace glint;
@@ -224,4 +227,27 @@ TEST(Parser, EditDistance) {
   EXPECT_EQ(editDistance("radius", "radiuss"), 1u);
   EXPECT_EQ(editDistance("", "abc"), 3u);
   EXPECT_EQ(editDistance("kitten", "sitting"), 3u);
+}
+
+TEST(Parser, MeshUnitsScaleAnchorAndRotation) {
+  // A 10 x 20 x 30 mm box corner at the origin: mesh_units = "mm", scale = 2 gives a
+  // 2 x 4 x 6 cm box in metres; anchor bbox-center puts its centre at object.position.
+  const std::string dir = ::testing::TempDir();
+  {
+    std::ofstream f(dir + "/box.obj");
+    f << "v 0 0 0\nv 10 0 0\nv 10 20 0\nv 0 20 0\nv 0 0 30\nv 10 0 30\nv 10 20 30\nv 0 20 30\n"
+         "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+  }
+  std::string t = kBase;
+  t.replace(t.find("shape = \"sphere\"\nradius = 0.5"), 29,
+            "shape = \"mesh\"\nmesh = \"box.obj\"\nmesh_units = \"mm\"\nscale = 2.0\nanchor = \"bbox-center\"\nrotation_deg = [0.0, 0.0, 90.0]");
+  const SceneDesc d = parseSceneString(t, dir + "/scene.toml");
+  const ObjectGeometry g = buildObject(d);
+  const TriangleMesh m = g.placed(d.positions.at(0));
+  const Vec3 size = m.bboxMax() - m.bboxMin();
+  // Rotated 90 degrees about z: x and y extents swap.
+  EXPECT_NEAR(size.x(), 0.04, 1e-12);
+  EXPECT_NEAR(size.y(), 0.02, 1e-12);
+  EXPECT_NEAR(size.z(), 0.06, 1e-12);
+  EXPECT_NEAR((0.5 * (m.bboxMin() + m.bboxMax()) - Vec3(0.05, 0.04, 0.03)).norm(), 0.0, 1e-12);
 }
