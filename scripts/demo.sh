@@ -21,4 +21,15 @@ echo "== glint simulate $scene --model ideal-sum --out $out"
 "$glint" simulate "$scene" --model ideal-sum --out "$out"
 echo
 echo "== summary: P^(-1/2) (the range sum in metres, gain 1) for each sensor pair, cf. 000 Table II"
-awk -F, 'NR > 1 && $5 < $6 { printf "  %s%s  %.5g m\n", $5, $6, 1 / sqrt($7) }' "$out/measurements.csv"
+awk -F, 'NR > 1 && $5 < $6 { printf "  %s%s  %#.5g m\n", $5, $6, 1 / sqrt($7) }' "$out/measurements.csv"
+
+echo
+echo "== the localisers on the ideal measurements (every method should land on F5)"
+"$glint" localize "$scene" --measurements "$out/measurements.csv" --out "$out/estimates.csv"
+awk -F, 'NR > 1 { printf "  %-14s %-12s error %s m\n", $2, $3, $12 }' "$out/estimates.csv"
+
+echo
+echo "== the same object as a Lambert sphere, ray-traced, then localised under the ideal model"
+"$glint" simulate "$scene" --model raytrace --set 'material.model="lambert"' --out "$out/raytrace" --quiet
+"$glint" localize "$scene" --measurements "$out/raytrace/measurements.csv" --out "$out/raytrace/estimates.csv"
+awk -F, 'NR > 1 { printf "  %-14s %-12s error %s m\n", $2, $3, $12 }' "$out/raytrace/estimates.csv"
