@@ -99,7 +99,19 @@ struct Transport::Impl {
 };
 
 Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry& geometry, TraceOptions options)
-    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, desc.material.brdf(), Device()})) {}
+    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, desc.material.brdf(), Device()})),
+      m_arena(std::make_unique<tbb::task_arena>(options.threads > 0 ? options.threads
+                                                                     : tbb::this_task_arena::max_concurrency())) {}
+
+std::vector<PositionPowers> Transport::simulateBlock(std::size_t first, const std::vector<Vec3>& positions) const {
+  std::vector<PositionPowers> out(positions.size());
+  // Positions and, inside each, emitters in parallel in this transport's arena; every result
+  // goes to its own slot, so the order of work does not matter.
+  m_arena->execute([&] {
+    tbb::parallel_for(std::size_t(0), positions.size(), [&](std::size_t i) { out[i] = simulateHere(first + i, positions[i]); });
+  });
+  return out;
+}
 
 Transport::~Transport() = default;
 
@@ -178,6 +190,12 @@ double glintIrradiance(const Vec3& c, double R, const scenes::SensorDesc& em, co
 }  // namespace
 
 PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& position) const {
+  PositionPowers out;
+  m_arena->execute([&] { out = simulateHere(positionIndex, position); });
+  return out;
+}
+
+PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& position) const {
   const Impl& I = *m_impl;
   const auto& sensors = I.desc.sensors;
   const std::size_t n = sensors.size();
@@ -530,9 +548,8 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
     }
   };
 
-  const int threads = I.opt.threads > 0 ? I.opt.threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(threads);
-  arena.execute([&] { tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { task(k); }); });
+  // Runs in the current arena (the transport's, entered by simulate or simulateBlock).
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { task(k); });
   for (auto r : rays) out.rays += r;
   for (const auto& b : budgets) {
     if (!b.valid) continue;
@@ -626,9 +643,14 @@ std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const Trac
   std::fprintf(out, "%s\n", measurementHeader(scene).c_str());
   std::size_t rows = 0;
   const std::size_t n = scene.sensors.size();
-  for (std::size_t i = 0; i < scene.positions.size(); ++i) {
-    const Vec3 p = scene.positions.at(i);
-    const PositionPowers pp = t.simulate(i, p);
+  const std::size_t total = scene.positions.size(), block = 16;
+  for (std::size_t b0 = 0; b0 < total; b0 += block) {
+    std::vector<Vec3> ps;
+    for (std::size_t i = b0; i < std::min(total, b0 + block); ++i) ps.push_back(scene.positions.at(i));
+    const std::vector<PositionPowers> results = t.simulateBlock(b0, ps);
+  for (std::size_t i = b0; i < b0 + ps.size(); ++i) {
+    const Vec3 p = ps[i - b0];
+    const PositionPowers& pp = results[i - b0];
     if (budget && pp.budget.valid) {
       budget->valid = true;
       budget->emitted += pp.budget.emitted;
@@ -644,6 +666,7 @@ std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const Trac
       }
     if (onPosition) onPosition(i, pp);
     if (progress) progress(i + 1, scene.positions.size());
+  }
   }
   return rows;
 }

@@ -35,6 +35,8 @@
 #include <optional>
 #include <vector>
 
+#include <tbb/task_arena.h>
+
 #include "glint/scenes/build.h"
 #include "glint/scenes/scene_desc.h"
 
@@ -112,10 +114,15 @@ public:
   Transport& operator=(const Transport&) = delete;
 
   PositionPowers simulate(std::size_t positionIndex, const Vec3& position) const;
+  // Several positions at once (indices first, first + 1, ...), in parallel; the same results
+  // as simulate() one by one.
+  std::vector<PositionPowers> simulateBlock(std::size_t first, const std::vector<Vec3>& positions) const;
 
 private:
+  PositionPowers simulateHere(std::size_t positionIndex, const Vec3& position) const;  // in the current arena
   struct Impl;
   std::unique_ptr<Impl> m_impl;
+  std::unique_ptr<tbb::task_arena> m_arena;  // `threads` wide
 };
 
 // The glint point on a sphere (centre c, radius R) for a source at e and an observer at y,
