@@ -1,6 +1,7 @@
 #include "glint/scenes/build.h"
 
 #include <Eigen/Geometry>
+#include <cmath>
 
 #include "glint/optics/error.h"
 #include "glint/scenes/mesh_io.h"
@@ -49,6 +50,12 @@ ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
     }
   } else {
     g.mesh = builtinShapeMesh(o.shape, o.radius_m, sphereLevel);
+  }
+  const double area = g.mesh.area();
+  if (!(area > 0) || !std::isfinite(area)) {
+    throw InputError((o.shape == ShapeKind::Mesh ? o.meshWhere : scene.path + ": object") +
+                     ": the object's surface area is " + std::to_string(area) +
+                     " m^2 after mesh_units and scale: out of range");
   }
   switch (o.anchor) {
     case Anchor::Centroid: g.anchorLocal_m = g.mesh.surfaceCentroid(); break;

@@ -193,6 +193,20 @@ struct Parser {
   SceneDesc out;
 
   double len(double v) const { return toMetres(v, units); }
+  // Lengths glint can represent meaningfully: |x| <= 1e6 m (and, for sizes, >= 1e-12 m).
+  static constexpr double kMaxLength_m = 1e6, kMinSize_m = 1e-12;
+  Vec3 lenVec(const TableReader& r, const toml::node& n, const std::string& key) const {
+    const Vec3 v = len(r.vec3(n, key));
+    if (!(v.cwiseAbs().maxCoeff() <= kMaxLength_m)) {
+      r.fail(n, key, "is out of range (components must be within 1e6 m, got " + fmtNum(v.cwiseAbs().maxCoeff()) + " m)");
+    }
+    return v;
+  }
+  void sizeRange(const TableReader& r, const toml::node& n, const std::string& key, double metres) const {
+    if (!(metres >= kMinSize_m && metres <= kMaxLength_m)) {
+      r.fail(n, key, "is out of range (" + fmtNum(metres) + " m; sizes must be within 1e-12 m and 1e6 m)");
+    }
+  }
   Vec3 len(const Vec3& v) const { return Vec3(len(v.x()), len(v.y()), len(v.z())); }
   double area(double v) const {
     const double f = unitFactor(units);
@@ -338,10 +352,12 @@ struct Parser {
     r.positive(*a->get(1), "size[1]", h);
     b.width_m = len(w);
     b.height_m = len(h);
+    sizeRange(r, *a->get(0), "size[0]", b.width_m);
+    sizeRange(r, *a->get(1), "size[1]", b.height_m);
     Vec3 c = Vec3::Zero();
     for (const auto& s : out.sensors) c += s.position_m;
     b.center_m = c / double(out.sensors.size());
-    if (auto n = r.get("center")) b.center_m = len(r.vec3(*n, "center"));
+    if (auto n = r.get("center")) b.center_m = lenVec(r, *n, "center");
     b.normal = out.sensors.front().normal;
     if (auto n = r.get("normal")) {
       const Vec3 v = r.vec3(*n, "normal");
@@ -456,14 +472,14 @@ struct Parser {
         r.fail(nameNode, "name", "duplicates the name of sensors[" + std::to_string(it->second) + "] (\"" + s.name + "\")");
       }
       names[s.name] = i;
-      s.position_m = len(r.vec3(r.require("position"), "position"));
+      s.position_m = lenVec(r, r.require("position"), "position");
       if (auto n = r.get("normal")) {
         const Vec3 v = r.vec3(*n, "normal");
         if (!(v.norm() > 0.0)) r.fail(*n, "normal", "must not be the zero vector");
         s.normal = v.normalized();
       }
-      if (auto n = r.get("emitter_offset")) s.emitterOffset_m = len(r.vec3(*n, "emitter_offset"));
-      if (auto n = r.get("receiver_offset")) s.receiverOffset_m = len(r.vec3(*n, "receiver_offset"));
+      if (auto n = r.get("emitter_offset")) s.emitterOffset_m = lenVec(r, *n, "emitter_offset");
+      if (auto n = r.get("receiver_offset")) s.receiverOffset_m = lenVec(r, *n, "receiver_offset");
       std::optional<TableReader> ownEm, ownRe;
       if (auto n = r.get("emitter")) {
         ownEm.emplace(r.subtable(*n, "emitter"), prefix + ".emitter", file,
@@ -544,12 +560,14 @@ struct Parser {
     if (auto n = r.get("scale")) {
       o.scale = r.number(*n, "scale");
       r.positive(*n, "scale", o.scale);
+      if (!(o.scale >= 1e-9 && o.scale <= 1e9)) r.fail(*n, "scale", "must be within 1e-9 and 1e9 (got " + fmtNum(o.scale) + ")");
     }
     if (o.shape != ShapeKind::Mesh) {
       const toml::node& rn = r.require("radius", "shape = \"" + shape + "\"");
       const double rad = r.number(rn, "radius");
       r.positive(rn, "radius", rad);
       o.radius_m = len(rad) * o.scale;
+      sizeRange(r, rn, "radius", o.radius_m);
       for (const char* k : {"mesh", "mesh_units"}) {
         if (r.has(k)) out.warnings.push_back(r.where(*r.get(k)) + r.name(k) + " is ignored for shape = \"" + shape + "\"");
       }
@@ -567,7 +585,7 @@ struct Parser {
       if (r.has("radius")) out.warnings.push_back(r.where(*r.get("radius")) + "object.radius is ignored for shape = \"mesh\"");
     }
     if (auto n = r.get("position")) {
-      o.position_m = len(r.vec3(*n, "position"));
+      o.position_m = lenVec(r, *n, "position");
       m_havePosition = true;
     }
     if (auto n = r.get("rotation_deg")) o.rotation_deg = r.vec3(*n, "rotation_deg");
@@ -670,13 +688,15 @@ struct Parser {
       if (a->empty()) r.fail(*n, "list", "must not be empty");
       std::vector<Vec3> v;
       v.reserve(a->size());
-      for (std::size_t i = 0; i < a->size(); ++i) v.push_back(len(r.vec3(*a->get(i), "list[" + std::to_string(i) + "]")));
+      for (std::size_t i = 0; i < a->size(); ++i) v.push_back(lenVec(r, *a->get(i), "list[" + std::to_string(i) + "]"));
       out.positions = PositionSet::fromList(std::move(v));
     } else if (auto g = r.get("grid")) {
       TableReader gr(r.subtable(*g, "grid"), "positions.grid", file, {"min", "max", "steps"});
       const Vec3 mn = gr.vec3(gr.require("min"), "min");
       const toml::node& maxNode = gr.require("max");
       const Vec3 mx = gr.vec3(maxNode, "max");
+      lenVec(gr, *gr.get("min"), "min");
+      lenVec(gr, maxNode, "max");
       const toml::node& sn = gr.require("steps");
       const toml::array* sa = sn.as_array();
       if (!sa || sa->size() != 3) gr.fail(sn, "steps", "must be an array of 3 integers");

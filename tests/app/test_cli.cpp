@@ -631,3 +631,14 @@ TEST(CliRaytrace, IrradianceMaps) {
   EXPECT_GT(fs::file_size(out2 / "maps" / "pos0_F3.png"), 100u);
   EXPECT_EQ(glint({"simulate", src("scenes/mouse4.toml"), "--maps", "32", "--out", out2.string()}).code, 2);
 }
+
+TEST(Cli, AbsurdMagnitudesAreInputErrors) {
+  // Lengths beyond 1e6 m or sizes below 1e-12 m are input errors naming the key, not crashes.
+  for (const char* set : {"object.radius=1e-300", "object.radius=1e300", "object.position=[1e300,0,0]", "object.scale=1e-320",
+                          "positions.list=[[1e9,0,0]]"}) {
+    const Result r = glint({"simulate", src("scenes/mouse4.toml"), "--set", set, "--out", (scratch() / "absurd").string()});
+    EXPECT_EQ(r.code, 2) << set << ": " << r.err;
+    EXPECT_CONTAINS(r.err, std::string("--set ") + set + ": ");
+  }
+  EXPECT_FALSE(fs::exists(scratch() / "absurd" / "measurements.csv"));
+}
