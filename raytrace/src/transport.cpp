@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "glint/optics/brdf.h"
+#include "glint/optics/fresnel.h"
 #include "glint/optics/rng.h"
 #include "glint/optics/sampling.h"
 #include "glint/raytrace/embree.h"
@@ -21,6 +22,7 @@
 namespace glint::raytrace {
 
 using optics::Frame;
+using optics::refractDirection;
 
 std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, const Vec3& y) {
   const Vec3 ae = e - c, ay = y - c;
@@ -90,6 +92,45 @@ MapGrid MapGrid::of(const scenes::SceneDesc& scene, int res) {
   return g;
 }
 
+SlabPath slabPath(double a, double b, double tg, double D, double n) {
+  SlabPath sp;
+  const double h = a + b;
+  auto Dof = [&](double th) {
+    const double st = std::sin(th) / n;
+    return h * std::tan(th) + tg * st / std::sqrt(1 - st * st);
+  };
+  if (D <= 1e-15 * (h + tg)) {
+    sp.theta = 0;
+    const double L = h + tg / n;  // the apparent distance along the normal
+    sp.g = 1.0 / (L * L);
+    return sp;
+  }
+  auto dDof = [&](double th) {
+    const double c = std::cos(th), st = std::sin(th) / n, ctt = std::sqrt(1 - st * st);
+    return h / (c * c) + tg * c / (n * ctt * ctt * ctt);
+  };
+  // Newton from the paraxial angle, kept inside a bisection bracket (D(theta) is increasing
+  // and convex, so this converges in a few steps).
+  double lo = 0, hi = 0.5 * kPi, th = std::atan2(D, h + tg / n);
+  for (int it = 0; it < 100; ++it) {
+    const double f = Dof(th) - D;
+    (f < 0 ? lo : hi) = th;
+    double next = th - f / dDof(th);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    if (std::abs(next - th) <= 1e-15 * std::max(1.0, th)) {
+      th = next;
+      break;
+    }
+    th = next;
+  }
+  const double ct = std::cos(th);
+  const double st = std::sin(th) / n, ctt = std::sqrt(1 - st * st);
+  const double dD = h / (ct * ct) + tg * ct / (n * ctt * ctt * ctt);
+  sp.theta = th;
+  sp.g = std::sin(th) / (D * dD * ct);
+  return sp;
+}
+
 struct Transport::Impl {
   const scenes::SceneDesc& desc;
   const scenes::ObjectGeometry& geom;
@@ -129,10 +170,21 @@ struct Placed {
   bool hasBoard = false;
   unsigned boardID = ~0u;
   Vec3 boardNormal = Vec3::UnitZ();
+  // The cover: bottom face through coverBottom, top face through coverTop, normal coverN.
+  bool hasCover = false;
+  unsigned coverBottomID = ~0u, coverTopID = ~0u;
+  Vec3 coverN = Vec3::UnitZ(), coverBottom = Vec3::Zero(), coverTop = Vec3::Zero();
+  Vec3 coverU = Vec3::UnitX(), coverV = Vec3::UnitY();
+  double coverHalfW = 0, coverHalfL = 0, coverT = 0, coverIndex = 1;
+  bool insideCover(const Vec3& q) const {
+    const Vec3 d = q - coverBottom;
+    return std::abs(d.dot(coverU)) <= coverHalfW && std::abs(d.dot(coverV)) <= coverHalfL;
+  }
 };
 
 Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos,
-             const std::optional<scenes::BoardDesc>& board = std::nullopt) {
+             const std::optional<scenes::BoardDesc>& board = std::nullopt,
+             const std::optional<scenes::CoverDesc>& cover = std::nullopt) {
   Placed p{Scene(dev), pos, g.radius_m, g.shape == scenes::ShapeKind::Sphere, g.shape == scenes::ShapeKind::Disc,
            pos, g.rotation * Vec3(0, 0, -1), g.radius_m, g.placed(pos)};
   if (p.analyticSphere) {
@@ -151,6 +203,27 @@ Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos
     p.hasBoard = true;
     p.boardID = p.scene.addMesh(b);
     p.boardNormal = board->normal;
+  }
+  if (cover) {
+    const Frame f(cover->normal);
+    p.hasCover = true;
+    p.coverN = cover->normal;
+    p.coverU = f.toWorld(Vec3(1, 0, 0));
+    p.coverV = f.toWorld(Vec3(0, 1, 0));
+    p.coverHalfW = 0.5 * cover->width_m;
+    p.coverHalfL = 0.5 * cover->length_m;
+    p.coverT = cover->thickness_m;
+    p.coverIndex = cover->index;
+    p.coverBottom = cover->center_m + cover->elevation_m * cover->normal;
+    p.coverTop = p.coverBottom + cover->thickness_m * cover->normal;
+    for (int face = 0; face < 2; ++face) {
+      const Vec3 c = face == 0 ? p.coverBottom : p.coverTop;
+      const Vec3 u = p.coverHalfW * p.coverU, v = p.coverHalfL * p.coverV;
+      scenes::TriangleMesh m;
+      m.vertices = {c - u - v, c + u - v, c + u + v, c - u + v};
+      m.triangles = {{0, 1, 2}, {0, 2, 3}};
+      (face == 0 ? p.coverBottomID : p.coverTopID) = p.scene.addMesh(m);
+    }
   }
   p.scene.commit();
   return p;
@@ -199,7 +272,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   const Impl& I = *m_impl;
   const auto& sensors = I.desc.sensors;
   const std::size_t n = sensors.size();
-  const Placed pl = place(I.device, I.geom, position, I.desc.board);
+  const Placed pl = place(I.device, I.geom, position, I.desc.board, I.desc.cover);
   const optics::Brdf boardBrdf = I.desc.board ? I.desc.board->material.brdf() : optics::Brdf(optics::LambertBrdf{0.0});
   PositionPowers out;
   out.pairs.assign(n * n, PairPower{});
@@ -246,6 +319,42 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       ++nrays;
       if (pl.scene.occluded(e0, v / d, eps, d - eps)) continue;
       det[j] += I0 * f;
+    }
+    // The cover's crosstalk: the emitter's light reflected back by the window's bottom face
+    // (an image source with the Fresnel reflectance) and by its top face from inside, with
+    // up to three internal round trips (plane-parallel slab paths, slabPath).
+    if (pl.hasCover) {
+      const double nc = pl.coverIndex;
+      const double he = (pl.coverBottom - e0).dot(pl.coverN);
+      for (std::size_t j = 0; j < n && he > 0; ++j) {
+        const Vec3 y = sensors[j].receiverPosition();
+        const double hy = (pl.coverBottom - y).dot(pl.coverN);
+        if (hy <= 0) continue;
+        const Vec3 ei = e0 + 2 * he * pl.coverN;
+        const Vec3 g = ei + (he / (he + hy)) * (y - ei);
+        const double d1 = (g - e0).norm();
+        if (pl.insideCover(g)) {
+          const double R = optics::fresnelDielectric(he / d1, 1.0, nc);
+          const double I0 = emitterIntensity(em, (g - e0) / d1);
+          const double f = receiverFactor(sensors[j], g) * (y - g).squaredNorm() / (y - ei).squaredNorm();
+          det[j] += R * I0 * f;
+        }
+        Vec3 Dv = (y - e0) - (y - e0).dot(pl.coverN) * pl.coverN;
+        const double D = Dv.norm();
+        const Vec3 Dh = D > 0 ? Vec3(Dv / D) : pl.coverU;
+        for (int k = 0; k < 3; ++k) {
+          const SlabPath sp = slabPath(he, hy, 2.0 * (k + 1) * pl.coverT, D, nc);
+          const double ct = std::cos(sp.theta), st = std::sin(sp.theta);
+          const Vec3 w0 = ct * pl.coverN + st * Dh;
+          if (!pl.insideCover(e0 + (he / ct) * w0)) continue;
+          const double R = optics::fresnelDielectric(ct, 1.0, nc);
+          const double T = (1 - R) * (1 - R) * std::pow(R, 2 * k + 1);
+          const double I0 = emitterIntensity(em, w0);
+          const auto& rs = sensors[j];
+          const double cosPhi = rs.normal.dot(ct * pl.coverN - st * Dh);
+          det[j] += I0 * T * sp.g * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiver.response(cosPhi);
+        }
+      }
     }
     const std::int64_t budget = std::max<std::int64_t>(1, I.opt.samples);
     const std::int64_t B = std::max<std::int64_t>(1, I.opt.batchSize);
@@ -410,7 +519,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       if (dc > pl.radius * (1 + 1e-12)) {
         const double cosMax = std::sqrt(std::max(0.0, 1.0 - (pl.radius / dc) * (pl.radius / dc)));
         const Frame cf(toC / dc);
-        if (!pl.hasBoard) {
+        // (A window bends rays: straight lines in the cone no longer cover the object.)
+        if (!pl.hasBoard && !pl.hasCover) {
           w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
           beta = emitterIntensity(em, w) / optics::uniformConePdf(cosMax);
         } else {
@@ -430,14 +540,16 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       Vec3 o = e;
       coneFlux += beta;
       bool hadDiffuse = false, lastSpecular = false;
-      int specularCount = 0;
+      int specularCount = 0, specSinceDiffuse = 0;  // mirror vertices of the object or board
       for (int bounce = 0; beta > 0; ++bounce) {
         ++nrays;
         const auto hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
         // Specular chains after a diffuse vertex reach the receivers only by hitting their
         // apertures (discs of area A): P = resp * flux * cos^(n-1)(phi).
         // (Purely specular one-bounce paths are the deterministic terms above.)
-        if (lastSpecular && (hadDiffuse || specularCount >= 2)) {
+        // Window-only chains after a diffuse vertex are next-event connections (through or off
+        // the window), so a hit needs a mirror vertex since the last diffuse one.
+        if (lastSpecular && (hadDiffuse ? specSinceDiffuse >= 1 : specularCount >= 2)) {
           const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
           for (std::size_t j = 0; j < n; ++j) {
             const auto& rs = sensors[j];
@@ -470,6 +582,27 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           escaped += beta;
           break;
         }
+        if (pl.hasCover && (hit->geomID == pl.coverBottomID || hit->geomID == pl.coverTopID)) {
+          // A window face: Fresnel reflection or refraction, chosen with probability R (weight 1).
+          const Vec3 nf = hit->geomID == pl.coverTopID ? pl.coverN : Vec3(-pl.coverN);  // outward
+          const bool entering = w.dot(nf) < 0;
+          const double nI = entering ? 1.0 : pl.coverIndex, nT = entering ? pl.coverIndex : 1.0;
+          const double R = optics::fresnelDielectric(w.dot(nf), nI, nT);
+          const auto t = refractDirection(w, nf, nI, nT);
+          if (!t || rng.uniform() < R) w = w - 2 * w.dot(nf) * nf;
+          else w = t->normalized();
+          o = hit->point + eps * (w.dot(nf) > 0 ? nf : Vec3(-nf));
+          lastSpecular = true;
+          if (bounce + 1 >= I.opt.maxBounces + 4) {  // window vertices get four bounces of grace
+            if (rng.uniform() >= 0.5) {
+              absorbed += beta;
+              break;
+            }
+            absorbed -= beta;
+            beta *= 2.0;
+          }
+          continue;
+        }
         const bool onBoard = pl.hasBoard && hit->geomID == pl.boardID;
         const optics::Brdf& bsdf = onBoard ? boardBrdf : I.brdf;
         Vec3 nrm = hit->normal;
@@ -485,23 +618,90 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         hadDiffuse = hadDiffuse || !specular;
         lastSpecular = specular;
         specularCount += specular;
+        specSinceDiffuse = specular ? specSinceDiffuse + 1 : 0;
         const Frame f(nrm);
         const Vec3 wi = f.toLocal(-w);
         const Vec3 x = hit->point + eps * nrm;
-        for (std::size_t j = 0; j < n; ++j) {
-          const Vec3 y = sensors[j].receiverPosition();
+        for (std::size_t j = 0; j < n && !specular; ++j) {
+          const auto& rs = sensors[j];
+          const Vec3 y = rs.receiverPosition();
+          // Through the cover when x is above its top face and y below its bottom face:
+          // the refracted paths with 0, 1, 2 internal round trips.
+          const double a = pl.hasCover ? (x - pl.coverTop).dot(pl.coverN) : -1.0;
+          const double b = pl.hasCover ? (pl.coverBottom - y).dot(pl.coverN) : -1.0;
+          if (a > 0 && b > 0) {
+            const Vec3 Dv = (y - x) - (y - x).dot(pl.coverN) * pl.coverN;
+            const double D = Dv.norm();
+            const Vec3 Dh = D > 0 ? Vec3(Dv / D) : pl.coverU;
+            for (int k = 0; k < 3; ++k) {
+              const SlabPath sp = slabPath(a, b, (2 * k + 1) * pl.coverT, D, pl.coverIndex);
+              const double ct = std::cos(sp.theta), st = std::sin(sp.theta);
+              const Vec3 wo = -ct * pl.coverN + st * Dh;  // from x down to the window
+              if (wo.dot(nrm) <= 0) continue;
+              const Vec3 entry = x + (a / ct) * wo;
+              if (!pl.insideCover(entry)) {
+                if (k == 0) goto straight;  // beside the window: the direct line
+                continue;
+              }
+              const double fr = optics::eval(bsdf, wi, f.toLocal(wo));
+              if (fr <= 0) continue;
+              const double R = optics::fresnelDielectric(ct, 1.0, pl.coverIndex);
+              const double T = (1 - R) * (1 - R) * std::pow(R, 2 * k);
+              const double cosPhi = rs.normal.dot(-wo);
+              const double resp = rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiver.response(cosPhi);
+              if (resp <= 0) continue;
+              const Vec3 exitPt = y - (b / ct) * wo;
+              nrays += 2;
+              if (pl.scene.occluded(x, wo, eps, (entry - x).norm() - eps)) continue;
+              if (pl.scene.occluded(y, -wo, eps, (exitPt - y).norm() - eps)) continue;
+              contrib[j] += beta * fr * wo.dot(nrm) * T * sp.g * resp;
+            }
+            continue;
+          }
+          // Below the window: also its reflections (as for the emitter's crosstalk above).
+          if (pl.hasCover && b > 0) {
+            const double hx = (pl.coverBottom - x).dot(pl.coverN);
+            if (hx > 0) {
+              const Vec3 xi = x + 2 * hx * pl.coverN;
+              const Vec3 g = xi + (hx / (hx + b)) * (y - xi);
+              const Vec3 wo = (g - x).normalized();
+              if (pl.insideCover(g) && wo.dot(nrm) > 0) {
+                const double fr = optics::eval(bsdf, wi, f.toLocal(wo));
+                const double R = optics::fresnelDielectric(wo.dot(pl.coverN), 1.0, pl.coverIndex);
+                const double rf = receiverFactor(rs, g) * (y - g).squaredNorm() / (y - xi).squaredNorm();
+                if (fr > 0 && rf > 0) contrib[j] += beta * fr * wo.dot(nrm) * R * rf;
+              }
+              const Vec3 Dv = (y - x) - (y - x).dot(pl.coverN) * pl.coverN;
+              const double D = Dv.norm();
+              const Vec3 Dh = D > 0 ? Vec3(Dv / D) : pl.coverU;
+              for (int k = 0; k < 3; ++k) {
+                const SlabPath sp = slabPath(hx, b, 2.0 * (k + 1) * pl.coverT, D, pl.coverIndex);
+                const double ct = std::cos(sp.theta), st = std::sin(sp.theta);
+                const Vec3 up = ct * pl.coverN + st * Dh;
+                if (up.dot(nrm) <= 0 || !pl.insideCover(x + (hx / ct) * up)) continue;
+                const double fr = optics::eval(bsdf, wi, f.toLocal(up));
+                if (fr <= 0) continue;
+                const double R = optics::fresnelDielectric(ct, 1.0, pl.coverIndex);
+                const double T = (1 - R) * (1 - R) * std::pow(R, 2 * k + 1);
+                const double cosPhi = rs.normal.dot(ct * pl.coverN - st * Dh);
+                contrib[j] += beta * fr * up.dot(nrm) * T * sp.g * rs.receiver.responsivity_A_W() *
+                              rs.receiver.area_m2() * rs.receiver.response(cosPhi);
+              }
+            }
+          }
+        straight : {
           const Vec3 v = y - x;
           const double d = v.norm();
           const Vec3 wo = v / d;
           if (wo.dot(nrm) <= 0) continue;
-          if (specular) break;
           const double fr = optics::eval(bsdf, wi, f.toLocal(wo));
           if (fr <= 0) continue;
-          const double rf = receiverFactor(sensors[j], x);
+          const double rf = receiverFactor(rs, x);
           if (rf <= 0) continue;
           ++nrays;
           if (pl.scene.occluded(x, wo, eps, d - eps)) continue;
           contrib[j] += beta * fr * wo.dot(nrm) * rf;
+        }
         }
         const double v1 = rng.uniform(), v2 = rng.uniform();
         const auto smp = optics::sample(bsdf, wi, v1, v2);

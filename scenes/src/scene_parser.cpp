@@ -286,7 +286,7 @@ struct Parser {
 
   void parse(const toml::table& root) {
     TableReader top(root, "", file,
-                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation", "noise", "board"});
+                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation", "noise", "board", "cover"});
     if (auto n = top.get("units")) {
       const std::string u = top.string(*n, "units");
       auto pu = parseUnit(u);
@@ -312,6 +312,50 @@ struct Parser {
     parseSimulation(top);
     parseNoise(top);
     parseBoard(top);
+    parseCover(top);
+  }
+
+  void parseCover(const TableReader& top) {
+    const toml::node* cn = top.get("cover");
+    if (!cn) return;
+    TableReader r(top.subtable(*cn, "cover"), "cover", file, {"elevation", "thickness", "index", "size", "center", "normal"});
+    CoverDesc c;
+    const toml::node& en = r.require("elevation");
+    c.elevation_m = len(r.number(en, "elevation"));
+    sizeRange(r, en, "elevation", c.elevation_m);
+    const toml::node& tn = r.require("thickness");
+    c.thickness_m = len(r.number(tn, "thickness"));
+    sizeRange(r, tn, "thickness", c.thickness_m);
+    if (auto n = r.get("index")) {
+      c.index = r.number(*n, "index");
+      r.inRange(*n, "index", c.index, 1.0, false, 10.0, false);
+    }
+    if (auto n = r.get("size")) {
+      const toml::array* a = n->as_array();
+      if (!a || a->size() != 2) r.fail(*n, "size", "must be [width, length]");
+      c.width_m = len(r.number(*a->get(0), "size[0]"));
+      c.length_m = len(r.number(*a->get(1), "size[1]"));
+      sizeRange(r, *a->get(0), "size[0]", c.width_m);
+      sizeRange(r, *a->get(1), "size[1]", c.length_m);
+    } else if (out.board) {
+      c.width_m = out.board->width_m;
+      c.length_m = out.board->height_m;
+    }
+    Vec3 ctr = Vec3::Zero();
+    for (const auto& s : out.sensors) ctr += s.position_m;
+    c.center_m = out.board ? out.board->center_m : ctr / double(out.sensors.size());
+    if (auto n = r.get("center")) c.center_m = lenVec(r, *n, "center");
+    c.normal = out.sensors.front().normal;
+    if (auto n = r.get("normal")) {
+      const Vec3 v = r.vec3(*n, "normal");
+      if (!(v.norm() > 0)) r.fail(*n, "normal", "must not be the zero vector");
+      c.normal = v.normalized();
+    }
+    if (out.material.model == MaterialModel::Mirror) {
+      throw InputError(r.whereTable() + "cover: a mirror object under a cover is not supported yet (its glint through "
+                                        "the window is not modelled); use lambert, phong or cone");
+    }
+    out.cover = c;
   }
 
   MaterialDesc material(const TableReader& r, MaterialDesc m) {

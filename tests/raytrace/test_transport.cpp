@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "glint/optics/fresnel.h"
 #include "glint/raytrace/transport.h"
 #include "glint/scenes/scene_parser.h"
 #include "test_util.h"
@@ -441,4 +442,190 @@ reflectance = 0.9
   EXPECT_GT(p.stderr_W, 0.0);  // the two-bounce part is Monte Carlo
   // The aperture averages the irradiance over 1 cm^2 at 10 cm: allow 1 % for that.
   EXPECT_NEAR(p.power, single + dbl, std::max(3 * p.stderr_W, 0.01 * dbl));
+}
+
+namespace {
+// Independent of slabPath: shoot rays through the slab with Snell's law, find the one that
+// lands on the end point by Newton, and differentiate the landing point numerically.
+// Start point at height -a below the near face z = 0 (going up), glass up to z = tg... for
+// internal reflections the glass is unfolded: tg of glass in total.
+double slabReferenceG(double a, double b, double tg, double D, double n, double* thetaOut = nullptr) {
+  auto land = [&](double th, double ph) {
+    // Direction in air (theta from the normal), then in glass (Snell), then in air again.
+    const Vec3 w(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+    const auto g = optics::refractDirection(Vec3(w.x(), w.y(), -w.z()), Vec3(0, 0, 1), 1.0, n);  // into the glass
+    const Vec3 wg(g->x(), g->y(), -g->z());
+    Vec3 p = Vec3(0, 0, 0) + (a / w.z()) * w;  // on the near face
+    p += (tg / wg.z()) * wg;                   // through the glass
+    p += (b / w.z()) * w;                      // to the end plane (parallel faces: w again)
+    return Vec2(p.x(), p.y());
+  };
+  double th = std::atan2(D, a + b + tg / n);
+  for (int it = 0; it < 60; ++it) {
+    const double h = 1e-9, f = land(th, 0).x() - D, df = (land(th + h, 0).x() - land(th - h, 0).x()) / (2 * h);
+    th -= f / df;
+    if (std::abs(f) < 1e-15) break;
+  }
+  const double h = 1e-6;
+  const Vec2 dth = (land(th + h, 0) - land(th - h, 0)) / (2 * h), dph = (land(th, h) - land(th, -h)) / (2 * h);
+  const double dA = std::abs(dth.x() * dph.y() - dth.y() * dph.x());  // plane area per (dtheta dphi)
+  if (thetaOut) *thetaOut = th;
+  const double gPlane = std::sin(th) / dA;                             // dOmega / dA on the end plane
+  return gPlane / std::cos(th);                                        // per area normal to the ray
+}
+}  // namespace
+
+TEST(Transport, SlabPathAgainstRayShooting) {
+  for (double n : {1.0, 1.49, 1.8})
+    for (double D : {0.0005, 0.01, 0.04, 0.12}) {
+      const SlabPath sp = slabPath(0.004, 0.03, 0.003, D, n);
+      const double ref = slabReferenceG(0.004, 0.03, 0.003, D, n);
+      EXPECT_TRUE(test::relNear(sp.g, ref, 1e-5)) << "n=" << n << " D=" << D;
+    }
+  // No glass: 1/d^2.
+  const SlabPath s0 = slabPath(0.01, 0.02, 0.0, 0.04, 1.5);
+  EXPECT_TRUE(test::relNear(s0.g, 1.0 / (0.03 * 0.03 + 0.04 * 0.04), 1e-12));
+}
+
+TEST(Transport, CoverCrosstalk) {
+  // Emitter and receivers 5 mm under a 2 mm window of index 1.5, nothing else in view: the
+  // receivers see the bottom face's Fresnel reflection (an image source) and the top face's
+  // from inside (one round trip through the glass, T = (1-R)^2 R; the next orders add R^2 each).
+  const std::string text = std::string(kFourSensors) + R"(
+[object]
+shape = "sphere"
+radius = 0.001
+position = [5.0, 5.0, 5.0]
+[material]
+model = "lambert"
+[cover]
+elevation = 0.005
+thickness = 0.002
+index = 1.5
+size = [1.0, 1.0]
+)";
+  const Traced r = run(text, 1000);
+  const auto& s = r.desc.sensors;
+  for (std::size_t k = 0; k < 4; ++k)
+    for (std::size_t j = 0; j < 4; ++j) {
+      const Vec3 e = s[k].position_m, y = s[j].position_m;
+      const double D = std::max((y - e).norm(), 1e-7);  // self pairs: the limit, numerically
+      // Bottom face: image source at height 2 * 5 mm.
+      const double L = std::hypot(D, 0.01), cosT = 0.01 / L;
+      double ref = optics::fresnelDielectric(cosT, 1.0, 1.5) * cosT * 1e-6 * cosT / (L * L);
+      // Top face from inside, k = 0..2 round trips.
+      for (int m = 0; m < 3; ++m) {
+        const double g = slabReferenceG(0.005, 0.005, 2.0 * (m + 1) * 0.002, D, 1.5);
+        // The angle of that path: from the same Newton solve (recomputed here via slabPath's theta).
+        const double th = slabPath(0.005, 0.005, 2.0 * (m + 1) * 0.002, D, 1.5).theta;
+        const double R = optics::fresnelDielectric(std::cos(th), 1.0, 1.5);
+        ref += std::cos(th) * (1 - R) * (1 - R) * std::pow(R, 2 * m + 1) * g * 1e-6 * std::cos(th);
+      }
+      EXPECT_TRUE(test::relNear(r.p.pairs[k * 4 + j].power, ref, 1e-5)) << k << j;
+    }
+}
+
+TEST(Transport, IndexMatchedCoverChangesNothing) {
+  // A window of index 1 neither reflects nor bends: the Lambert sphere above it is unchanged.
+  const std::string base = std::string(kFourSensors) + R"(
+[object]
+shape = "sphere"
+radius = 0.008
+position = [0.025, 0.03, 0.035]
+[material]
+model = "lambert"
+reflectance = 0.7
+)";
+  const Traced a = run(base, 200000);
+  const Traced b = run(base + "[cover]\nelevation = 0.004\nthickness = 0.003\nindex = 1.0\n", 200000);
+  for (std::size_t i = 0; i < 16; ++i) {
+    const double se = std::hypot(a.p.pairs[i].stderr_W, b.p.pairs[i].stderr_W);
+    EXPECT_NEAR(a.p.pairs[i].power, b.p.pairs[i].power, 4 * se) << i;
+  }
+}
+
+TEST(Transport, GlassCoverAttenuatesAndAddsCrosstalk) {
+  // Index 1.5: the sphere's light crosses the window twice (about (1 - 0.04)^4 = 0.85 at
+  // normal incidence, less at oblique angles), and the window adds crosstalk to every pair.
+  const std::string base = std::string(kFourSensors) + R"(
+[object]
+shape = "sphere"
+radius = 0.008
+position = [0.025, 0.03, 0.035]
+[material]
+model = "lambert"
+reflectance = 0.7
+)";
+  const Traced a = run(base, 200000);
+  const std::string cover = "[cover]\nelevation = 0.004\nthickness = 0.003\nindex = 1.5\nsize = [0.3, 0.3]\n";
+  const Traced b = run(base + cover, 200000);
+  const Traced far = run(std::string(kFourSensors) + "[object]\nshape = \"sphere\"\nradius = 0.001\nposition = [5.0, 5.0, 5.0]\n"
+                                                      "[material]\nmodel = \"lambert\"\n" + cover, 1000);
+  for (std::size_t i = 0; i < 16; ++i) {
+    const double sphereThrough = b.p.pairs[i].power - far.p.pairs[i].power;  // the crosstalk is deterministic
+    const double ratio = sphereThrough / a.p.pairs[i].power;
+    EXPECT_GT(ratio, 0.55) << i;
+    EXPECT_LT(ratio, 0.90) << i;
+    EXPECT_GT(far.p.pairs[i].power, 0.0) << i;
+  }
+}
+
+TEST(Transport, LambertSphereThroughAWindowQuadrature) {
+  // Both legs through a 3 mm window of index 1.5 (single pass each way, T = (1 - R)^2 per
+  // crossing pair; the R^2 orders are below 0.2 %... they are included in the code and add
+  // <0.3 %, so the tolerance here is 0.5 %): quadrature over the sphere with the ray-shooting
+  // reference of the slab connection.
+  const Vec3 c(0.025, 0.03, 0.035);
+  const double R = 0.008, rho = 0.7, elev = 0.004, th = 0.003, nidx = 1.5;
+  const std::string text = std::string(kFourSensors) + R"(
+[object]
+shape = "sphere"
+radius = 0.008
+position = )" + vec(c) + R"(
+[material]
+model = "lambert"
+reflectance = 0.7
+[cover]
+elevation = 0.004
+thickness = 0.003
+index = 1.5
+)";
+  const Traced r = run(text, 400000);
+  const Traced far = run(std::string(kFourSensors) + "[object]\nshape = \"sphere\"\nradius = 0.001\nposition = [5.0, 5.0, 5.0]\n"
+                                                      "[material]\nmodel = \"lambert\"\n[cover]\nelevation = 0.004\nthickness = 0.003\nindex = 1.5\n", 1000);
+  const auto& s = r.desc.sensors;
+  const int nt = 200, np = 400;
+  const double top = elev + th;
+  for (std::size_t k : {std::size_t(0), std::size_t(2)})
+    for (std::size_t j : {std::size_t(1), std::size_t(3)}) {
+      const Vec3 e = s[k].position_m, y = s[j].position_m;
+      double P = 0;
+      for (int ia = 0; ia < nt; ++ia)
+        for (int ib = 0; ib < np; ++ib) {
+          const double t = (ia + 0.5) * kPi / nt, ph = (ib + 0.5) * 2 * kPi / np;
+          const Vec3 nrm(std::sin(t) * std::cos(ph), std::sin(t) * std::sin(ph), std::cos(t));
+          const Vec3 x = c + R * nrm;
+          if (x.z() <= top) continue;
+          auto leg = [&](const Vec3& lowPt, double& cosAtX, double& cosLow) {
+            const Vec3 dxy(x.x() - lowPt.x(), x.y() - lowPt.y(), 0);
+            double theta = 0;
+            const double D = std::max(dxy.norm(), 1e-9);
+            const double g = slabReferenceG(elev - lowPt.z(), x.z() - top, th, D, nidx, &theta);
+            const Vec3 dir = (std::sin(theta) * dxy / D + Vec3(0, 0, std::cos(theta))).normalized();  // from lowPt upwards
+            cosAtX = nrm.dot(-dir);
+            cosLow = std::cos(theta);
+            const double Rf = optics::fresnelDielectric(std::cos(theta), 1.0, nidx);
+            return g * (1 - Rf) * (1 - Rf);
+          };
+          double ci, ce, co, cr;
+          const double gin = leg(e, ci, ce), gout = leg(y, co, cr);
+          if (ci <= 0 || co <= 0) continue;
+          const double dA = R * R * std::sin(t) * (kPi / nt) * (2 * kPi / np);
+          // E at x = I(theta_e) T g_in cos(i); radiance rho/pi E; back through the window.
+          P += rho / kPi * (ce * gin * ci) * co * gout * 1e-6 * cr * dA;
+        }
+      const double mc = r.p.pairs[k * 4 + j].power - far.p.pairs[k * 4 + j].power;
+      const double tol = std::max(3 * r.p.pairs[k * 4 + j].stderr_W, 5e-3 * P);
+      EXPECT_NEAR(mc, P, tol) << "pair " << k << j << " relative " << (mc - P) / P;
+    }
 }

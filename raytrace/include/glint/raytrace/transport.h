@@ -129,6 +129,18 @@ private:
 // both outside: the point g with the reflection law at g. nullopt when it does not exist.
 std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, const Vec3& y);
 
+// A point-to-point connection through a plane-parallel slab of index n (Snell at both faces):
+// the start point `a` above the slab's near face, the end point `b` beyond its far face, `tg`
+// of glass in between (for k internal reflections, tg = (2k + 1) thickness), D the distance
+// between the points across the slab normal. theta is the angle of the path in air to the
+// normal, and g the irradiance normal to the arriving ray per unit radiant intensity sent
+// along the path, g = dOmega / dA_perp = sin(theta) / (D dD/dtheta cos(theta)) with
+// D(theta) = (a + b) tan(theta) + tg tan(theta_t): the straight-line 1/d^2 when tg = 0.
+struct SlabPath {
+  double theta = 0, g = 0;
+};
+SlabPath slabPath(double a, double b, double tg, double D, double n);
+
 // Writes the ray-traced measurement file (header of sweep.h), streaming position by position.
 // The energy budget of all positions is summed into `budget` when given.
 // `progress(done, total)` is called after every position when given.

@@ -80,6 +80,16 @@ struct BoardDesc {
   std::array<Vec3, 4> corners() const;
 };
 
+// [cover]: an IR window, a clear plane-parallel slab of refractive index `index`, whose bottom
+// surface lies `elevation` above the sensors' plane, `thickness` thick, a `width` x `length`
+// rectangle centred over `center` (issue 4).
+struct CoverDesc {
+  double elevation_m = 0, thickness_m = 0, index = 1.5;
+  double width_m = 1.0, length_m = 1.0;
+  Vec3 center_m = Vec3::Zero();
+  Vec3 normal = Vec3::UnitZ();
+};
+
 enum class SimulationModel { IdealSum, IdealProduct, Raytrace };
 const char* simulationModelName(SimulationModel m);
 std::optional<SimulationModel> parseSimulationModel(const std::string& s);
@@ -125,6 +135,7 @@ struct SceneDesc {
   SimulationDesc simulation;
   std::optional<optics::NoiseModel> noise;  // [noise]: adds the measured column
   std::optional<BoardDesc> board;           // [board]
+  std::optional<CoverDesc> cover;           // [cover]
   std::vector<std::string> overrides;  // the --set arguments applied, in order
   std::vector<std::string> warnings;   // non-fatal findings, each naming file and key
 };
