@@ -28,7 +28,8 @@ Action addBench(CLI::App& app) {
     std::printf("rays %lld\n", static_cast<long long>(b.rays));
     std::printf("trace_rays_per_s_1_thread %.6g\n", b.traceRaysPerS1);
     std::printf("thread_scaling %.4g\n", b.traceRaysPerS1 > 0 ? b.traceRaysPerS / b.traceRaysPerS1 : 0.0);
-    std::printf("scene_build_s_per_position %.6g\n", b.buildSecondsPerPosition);
+    std::printf("scene_rebuild_s_per_position %.6g\n", b.buildSecondsPerPosition);
+    std::printf("scene_instance_s_per_position %.6g\n", b.instanceSecondsPerPosition);
     std::printf("trace_s_per_position %.6g\n", b.traceSecondsPerPosition);
     std::printf("trace_rays_per_s %.6g\n", b.traceRaysPerS);
     std::printf("raw_rays_per_s %.6g\n", b.rawRaysPerS);

@@ -126,7 +126,7 @@ Scene::~Scene() {
 
 Scene::Scene(Scene&& o) noexcept
     : m_device(o.m_device), m_scene(o.m_scene), m_meshes(std::move(o.m_meshes)), m_spheres(std::move(o.m_spheres)),
-      m_kind(std::move(o.m_kind)) {
+      m_kind(std::move(o.m_kind)), m_instances(std::move(o.m_instances)), m_instanceOf(std::move(o.m_instanceOf)) {
   o.m_scene = nullptr;
 }
 
@@ -138,6 +138,8 @@ Scene& Scene::operator=(Scene&& o) noexcept {
     m_meshes = std::move(o.m_meshes);
     m_spheres = std::move(o.m_spheres);
     m_kind = std::move(o.m_kind);
+    m_instances = std::move(o.m_instances);
+    m_instanceOf = std::move(o.m_instanceOf);
     o.m_scene = nullptr;
   }
   return *this;
@@ -181,6 +183,22 @@ unsigned Scene::addSphere(const Vec3& centre, double radius) {
   return id;
 }
 
+unsigned Scene::addInstance(const Scene& prototype, const Vec3& t) {
+  RTCGeometry g = rtcNewGeometry(m_device->get(), RTC_GEOMETRY_TYPE_INSTANCE);
+  rtcSetGeometryInstancedScene(g, prototype.m_scene);
+  const float xfm[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, float(t.x()), float(t.y()), float(t.z())};
+  rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm);
+  rtcCommitGeometry(g);
+  const unsigned id = rtcAttachGeometry(m_scene, g);
+  rtcReleaseGeometry(g);
+  m_device->check("rtcAttachGeometry(instance)");
+  if (m_kind.size() <= id) m_kind.resize(id + 1, 0);
+  if (m_instanceOf.size() <= id) m_instanceOf.resize(id + 1, -1);
+  m_instanceOf[id] = int(m_instances.size());
+  m_instances.push_back({&prototype, t});
+  return id;
+}
+
 void Scene::commit() {
   rtcCommitScene(m_scene);
   m_device->check("rtcCommitScene");
@@ -205,6 +223,23 @@ std::optional<Hit> Scene::intersect(const Vec3& o, const Vec3& d, double tmin, d
   Hit h;
   h.geomID = rh.hit.geomID;
   h.primID = rh.hit.primID;
+  const unsigned inst = rh.hit.instID[0];
+  if (inst != RTC_INVALID_GEOMETRY_ID && inst < m_instanceOf.size() && m_instanceOf[inst] >= 0) {
+    // A hit in an instance: refine on the prototype's triangle, moved by the translation.
+    const Instance& in = m_instances[std::size_t(m_instanceOf[inst])];
+    const scenes::TriangleMesh& m = in.prototype->m_meshes[std::size_t(in.prototype->m_kind[h.geomID])];
+    const auto& tri = m.triangles[h.primID];
+    const Vec3 a = m.vertices[tri[0]] + in.translation, b = m.vertices[tri[1]] + in.translation,
+               c = m.vertices[tri[2]] + in.translation;
+    const Vec3 n = (b - a).cross(c - a).normalized();
+    const double den = n.dot(d);
+    const double t = std::abs(den) > 0 ? n.dot(a - o) / den : double(rh.ray.tfar);
+    h.t = std::isfinite(t) ? t : double(rh.ray.tfar);
+    h.point = o + h.t * d;
+    h.normal = n;
+    h.geomID = inst;  // report the instance as the hit geometry of this scene
+    return h;
+  }
   if (isSphere(h.geomID)) {
     const SphereData& s = sphere(h.geomID);
     // Recompute in double; accept a float-boundary miss by falling back to Embree's t.

@@ -137,12 +137,23 @@ struct Transport::Impl {
   TraceOptions opt;
   optics::Brdf brdf;
   Device device;
+  // Mesh objects: one prototype (rotated, anchor at the origin) instanced at every position.
+  std::unique_ptr<Scene> prototype;
+  double prototypeRadius = 0;
 };
 
 Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry& geometry, TraceOptions options)
-    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, desc.material.brdf(), Device()})),
+    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, desc.material.brdf(), Device(), nullptr, 0.0})),
       m_arena(std::make_unique<tbb::task_arena>(options.threads > 0 ? options.threads
-                                                                     : tbb::this_task_arena::max_concurrency())) {}
+                                                                     : tbb::this_task_arena::max_concurrency())) {
+  if (geometry.shape != scenes::ShapeKind::Sphere) {
+    m_impl->prototype = std::make_unique<Scene>(m_impl->device);
+    const scenes::TriangleMesh local = geometry.placed(Vec3::Zero());
+    m_impl->prototype->addMesh(local);
+    m_impl->prototype->commit();
+    for (const auto& v : local.vertices) m_impl->prototypeRadius = std::max(m_impl->prototypeRadius, v.norm());
+  }
+}
 
 std::vector<PositionPowers> Transport::simulateBlock(std::size_t first, const std::vector<Vec3>& positions) const {
   std::vector<PositionPowers> out(positions.size());
@@ -182,14 +193,23 @@ struct Placed {
   }
 };
 
+// The scene of one position. A mesh object is an instance of `prototype` when given (its
+// BVH is built once), else rebuilt here; the placed mesh is kept only when `needMesh`
+// (image sources of mirror facets).
 Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos,
              const std::optional<scenes::BoardDesc>& board = std::nullopt,
-             const std::optional<scenes::CoverDesc>& cover = std::nullopt) {
+             const std::optional<scenes::CoverDesc>& cover = std::nullopt, const Scene* prototype = nullptr,
+             double prototypeRadius = 0, bool needMesh = true) {
   Placed p{Scene(dev), pos, g.radius_m, g.shape == scenes::ShapeKind::Sphere, g.shape == scenes::ShapeKind::Disc,
-           pos, g.rotation * Vec3(0, 0, -1), g.radius_m, g.placed(pos)};
+           pos, g.rotation * Vec3(0, 0, -1), g.radius_m, {}};
   if (p.analyticSphere) {
     p.scene.addSphere(pos, g.radius_m);
+  } else if (prototype) {
+    p.scene.addInstance(*prototype, pos);
+    p.radius = prototypeRadius;
+    if (needMesh) p.mesh = g.placed(pos);
   } else {
+    p.mesh = g.placed(pos);
     p.scene.addMesh(p.mesh);
     double r = 0;
     for (const auto& v : p.mesh.vertices) r = std::max(r, (v - pos).norm());
@@ -272,7 +292,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   const Impl& I = *m_impl;
   const auto& sensors = I.desc.sensors;
   const std::size_t n = sensors.size();
-  const Placed pl = place(I.device, I.geom, position, I.desc.board, I.desc.cover);
+  const Placed pl = place(I.device, I.geom, position, I.desc.board, I.desc.cover, I.prototype.get(), I.prototypeRadius,
+                          std::holds_alternative<optics::MirrorBrdf>(I.brdf));
   const optics::Brdf boardBrdf = I.desc.board ? I.desc.board->material.brdf() : optics::Brdf(optics::LambertBrdf{0.0});
   PositionPowers out;
   out.pairs.assign(n * n, PairPower{});
@@ -789,7 +810,7 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   // The bare loop: the same number of rays, drawn from the emitters towards the bounding
   // sphere, through rtcIntersect1 only.
   const Device dev;
-  const Placed pl = place(dev, g, p0);
+  const Placed pl = place(dev, g, p0, scene.board, scene.cover);
   const std::size_t n = scene.sensors.size();
   const std::int64_t perEmitter = std::max<std::int64_t>(1, rays / std::int64_t(n));
   std::vector<std::int64_t> hits(n, 0);
@@ -827,10 +848,26 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   const int builds = 20;
   const auto tb = clock::now();
   for (int i = 0; i < builds; ++i) {
-    const Placed q = place(dev, g, p0, scene.board);
+    const Placed q = place(dev, g, p0, scene.board, scene.cover);
     (void)q;
   }
   b.buildSecondsPerPosition = std::chrono::duration<double>(clock::now() - tb).count() / builds;
+  // The same with the object instanced from a prototype built once (what the sweep does).
+  {
+    Scene proto(dev);
+    const scenes::TriangleMesh local = g.placed(Vec3::Zero());
+    if (g.shape != scenes::ShapeKind::Sphere) {
+      proto.addMesh(local);
+      proto.commit();
+    }
+    const auto ti = clock::now();
+    for (int i = 0; i < builds; ++i) {
+      const Placed q = place(dev, g, p0, scene.board, scene.cover, g.shape != scenes::ShapeKind::Sphere ? &proto : nullptr,
+                             pl.radius, false);
+      (void)q;
+    }
+    b.instanceSecondsPerPosition = std::chrono::duration<double>(clock::now() - ti).count() / builds;
+  }
   b.traceSecondsPerPosition = secs;
   return b;
 }

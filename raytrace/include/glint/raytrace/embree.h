@@ -56,6 +56,10 @@ public:
 
   unsigned addMesh(const scenes::TriangleMesh& mesh);  // geometry id
   unsigned addSphere(const Vec3& centre, double radius);
+  // An instance of a committed `prototype` (triangle meshes only) moved by `translation`:
+  // the prototype's acceleration structure is built once and shared by every position.
+  // \warning the prototype must outlive this scene.
+  unsigned addInstance(const Scene& prototype, const Vec3& translation);
   void commit();
 
   std::optional<Hit> intersect(const Vec3& origin, const Vec3& dir, double tmin, double tmax) const;
@@ -77,6 +81,12 @@ private:
   std::vector<scenes::TriangleMesh> m_meshes;        // by mesh index
   std::vector<std::unique_ptr<SphereData>> m_spheres;
   std::vector<int> m_kind;                           // per geomID: mesh index >= 0, sphere -(index+1)
+  struct Instance {
+    const Scene* prototype;
+    Vec3 translation;
+  };
+  std::vector<Instance> m_instances;                 // by instance geomID (sparse)
+  std::vector<int> m_instanceOf;                     // per geomID: index into m_instances, or -1
 };
 
 }  // namespace glint::raytrace

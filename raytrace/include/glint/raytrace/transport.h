@@ -103,6 +103,7 @@ struct TraceBench {
   double traceRaysPerS1 = 0;  // the simulator with one thread
   // Rebuilding the scene per position (what the sweep does) against tracing one position.
   double buildSecondsPerPosition = 0, traceSecondsPerPosition = 0;
+  double instanceSecondsPerPosition = 0;  // the same scene with the object instanced
 };
 TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int threads);
 
