@@ -31,6 +31,7 @@ Action addBench(CLI::App& app) {
     std::printf("scene_rebuild_s_per_position %.6g\n", b.buildSecondsPerPosition);
     std::printf("scene_instance_s_per_position %.6g\n", b.instanceSecondsPerPosition);
     std::printf("trace_s_per_position %.6g\n", b.traceSecondsPerPosition);
+    std::printf("trace_s_per_position_rebuilt %.6g\n", b.traceSecondsPerPositionRebuilt);
     std::printf("trace_rays_per_s %.6g\n", b.traceRaysPerS);
     std::printf("raw_rays_per_s %.6g\n", b.rawRaysPerS);
     std::printf("efficiency %.4g\n", b.efficiency);

@@ -146,7 +146,7 @@ Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry
     : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, desc.material.brdf(), Device(), nullptr, 0.0})),
       m_arena(std::make_unique<tbb::task_arena>(options.threads > 0 ? options.threads
                                                                      : tbb::this_task_arena::max_concurrency())) {
-  if (geometry.shape != scenes::ShapeKind::Sphere) {
+  if (geometry.shape != scenes::ShapeKind::Sphere && options.useInstancing()) {
     m_impl->prototype = std::make_unique<Scene>(m_impl->device);
     const scenes::TriangleMesh local = geometry.placed(Vec3::Zero());
     m_impl->prototype->addMesh(local);
@@ -801,9 +801,13 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
     rays = pp.rays;
     return std::chrono::duration<double>(clock::now() - t0).count();
   };
-  std::int64_t rays = 0, rays1 = 0;
+  std::int64_t rays = 0, rays1 = 0, raysR = 0;
+  opt.instancing = TraceOptions::Instancing::Off;
+  const double secsRebuilt = timeTrace(threads, raysR);
+  opt.instancing = TraceOptions::Instancing::On;
   const double secs = timeTrace(threads, rays);
   const double secs1 = timeTrace(1, rays1);
+  b.traceSecondsPerPositionRebuilt = secsRebuilt;
   b.rays = rays;
   b.traceRaysPerS = double(rays) / secs;
   b.traceRaysPerS1 = double(rays1) / secs1;

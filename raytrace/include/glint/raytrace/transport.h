@@ -54,6 +54,14 @@ struct TraceOptions {
   std::uint64_t seed = 1;
   int threads = 0;  // 0: all hardware threads
   int mapResolution = 0;  // > 0: also the sensor-plane irradiance maps (MapGrid)
+  // Mesh objects: instance one prototype BVH at every position, or rebuild the scene for each
+  // position. Measured on the hand (2314 triangles, `glint bench trace`): a rebuild costs
+  // 3.8 ms, the instance's two-level traversal about 18 % more tracing time, so instancing
+  // pays below about 15000 samples per emitter. Auto chooses by that crossover.
+  enum class Instancing { Auto, On, Off } instancing = Instancing::Auto;
+  bool useInstancing() const {
+    return instancing == Instancing::On || (instancing == Instancing::Auto && samples < 15000);
+  }
 };
 
 // The sensor plane's irradiance map grid: the board's rectangle, or without a board the
@@ -104,6 +112,7 @@ struct TraceBench {
   // Rebuilding the scene per position (what the sweep does) against tracing one position.
   double buildSecondsPerPosition = 0, traceSecondsPerPosition = 0;
   double instanceSecondsPerPosition = 0;  // the same scene with the object instanced
+  double traceSecondsPerPositionRebuilt = 0;  // tracing a rebuilt (not instanced) scene
 };
 TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int threads);
 
