@@ -629,3 +629,28 @@ index = 1.5
       EXPECT_NEAR(mc, P, tol) << "pair " << k << j << " relative " << (mc - P) / P;
     }
 }
+
+TEST(Transport, InstancingMatchesRebuilding) {
+  // The same rays through an instanced prototype or a rebuilt mesh: the same powers (hits are
+  // refined in double on the same triangles).
+  const std::string text = std::string(kFourSensors) + R"(
+[object]
+shape = "pentagonal-icositetrahedron"
+radius = 0.01
+position = [0.02, 0.03, 0.03]
+rotation_deg = [10.0, 20.0, 30.0]
+[material]
+model = "lambert"
+)";
+  scenes::SceneDesc d = scenes::parseSceneString(text, "t.toml");
+  const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
+  PositionPowers res[2];
+  for (int k = 0; k < 2; ++k) {
+    TraceOptions o;
+    o.samples = 20000;
+    o.instancing = k ? TraceOptions::Instancing::On : TraceOptions::Instancing::Off;
+    const Transport t(d, g, o);
+    res[k] = t.simulate(0, d.positions.at(0));
+  }
+  for (std::size_t i = 0; i < 16; ++i) EXPECT_TRUE(test::relNear(res[1].pairs[i].power, res[0].pairs[i].power, 1e-6)) << i;
+}
