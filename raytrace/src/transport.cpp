@@ -562,6 +562,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       coneFlux += beta;
       bool hadDiffuse = false, lastSpecular = false;
       int specularCount = 0, specSinceDiffuse = 0;  // mirror vertices of the object or board
+      double lastPdf = 0;  // BRDF pdf of the current segment when it left a diffuse vertex
       for (int bounce = 0; beta > 0; ++bounce) {
         ++nrays;
         const auto hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
@@ -582,6 +583,25 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
             if ((o + t * w - y).squaredNorm() > rs.receiver.area_m2() / kPi) continue;
             const double cosPhi = -den;
             contrib[j] += beta * rs.receiver.responsivity_A_W() * rs.receiver.response(cosPhi) / cosPhi;
+          }
+        }
+        if (bounce > 0 && !lastSpecular && lastPdf > 0) {
+          // The BRDF-sampled ray from the diffuse vertex o hits an aperture before anything else:
+          // the MIS partner of the next-event connection, weight pB / (pB + pL).
+          const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
+          for (std::size_t j = 0; j < n; ++j) {
+            const auto& rs = sensors[j];
+            const double den = rs.normal.dot(w);
+            if (den >= 0) continue;
+            const double t = rs.normal.dot(rs.receiverPosition() - o) / den;
+            if (!(t > eps && t < tmax)) continue;
+            if ((o + t * w - rs.receiverPosition()).squaredNorm() > rs.receiver.area_m2() / kPi) continue;
+            if (pl.hasCover && (o - pl.coverTop).dot(pl.coverN) > 0 && (pl.coverBottom - rs.receiverPosition()).dot(pl.coverN) > 0)
+              continue;  // through the window: its connection has no MIS partner
+            const double cosPhi = -den;
+            const double pL = t * t / (rs.receiver.area_m2() * cosPhi);
+            const double wB = lastPdf / (lastPdf + pL);
+            contrib[j] += wB * beta * rs.receiver.responsivity_A_W() * rs.receiver.response(cosPhi) / cosPhi;
           }
         }
         if (res > 0 && bounce > 0 && (!mirror || hadDiffuse)) {
@@ -711,17 +731,27 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
             }
           }
         straight : {
-          const Vec3 v = y - x;
+          // A point drawn uniformly on the receiver's aperture disc (pdf 1/A), weighted against
+          // BRDF sampling by the balance heuristic (multiple importance sampling: the BRDF-sampled
+          // rays that hit the aperture carry the complementary weight, below).
+          const Vec2 q = optics::sampleUniformDiscConcentric(rng.uniform(), rng.uniform()) * rs.receiver.radius_m();
+          const Frame rf(rs.normal);
+          const Vec3 yd = y + rf.toWorld(Vec3(q.x(), q.y(), 0));
+          const Vec3 v = yd - x;
           const double d = v.norm();
           const Vec3 wo = v / d;
           if (wo.dot(nrm) <= 0) continue;
           const double fr = optics::eval(bsdf, wi, f.toLocal(wo));
           if (fr <= 0) continue;
-          const double rf = receiverFactor(rs, x);
-          if (rf <= 0) continue;
+          const double cosPhi = rs.normal.dot(-wo);
+          const double resp = rs.receiver.response(cosPhi);
+          if (resp <= 0) continue;
           ++nrays;
           if (pl.scene.occluded(x, wo, eps, d - eps)) continue;
-          contrib[j] += beta * fr * wo.dot(nrm) * rf;
+          const double pL = d * d / (rs.receiver.area_m2() * cosPhi);
+          const double pB = optics::pdf(bsdf, wi, f.toLocal(wo));
+          const double wL = pL / (pL + pB);
+          contrib[j] += wL * beta * fr * wo.dot(nrm) * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * resp / (d * d);
         }
         }
         const double v1 = rng.uniform(), v2 = rng.uniform();
@@ -734,6 +764,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         beta *= smp->weight;
         w = f.toWorld(smp->wo);
         o = x;
+        lastPdf = smp->pdf;  // 0 for a mirror: no MIS partner
         if (bounce + 1 >= I.opt.maxBounces) {
           if (rng.uniform() >= 0.5) {
             absorbed += beta;  // killed by the roulette

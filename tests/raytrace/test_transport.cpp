@@ -654,3 +654,56 @@ model = "lambert"
   }
   for (std::size_t i = 0; i < 16; ++i) EXPECT_TRUE(test::relNear(res[1].pairs[i].power, res[0].pairs[i].power, 1e-6)) << i;
 }
+
+TEST(Transport, NarrowPhongLobeQuadrature) {
+  // A glossy sphere (Phong k = 1000, lobe ~2.6 degrees): next-event connections to the
+  // aperture and BRDF-sampled hits, combined by MIS, against quadrature over a patch around
+  // each pair's glint (the lobe is negligible outside it).
+  const Vec3 c(0.025, 0.03, 0.035);
+  const double R = 0.008, rho = 0.8, k = 1000;
+  const std::string text = std::string(kFourSensors) + R"(
+[receiver]
+area = 4e-6
+[object]
+shape = "sphere"
+radius = 0.008
+position = )" + vec(c) + R"(
+[material]
+model = "phong"
+reflectance = 0.8
+exponent = 1000.0
+)";
+  const Traced r = run(text, 400000);
+  const auto& s = r.desc.sensors;
+  for (std::size_t ke : {std::size_t(0), std::size_t(1)})
+    for (std::size_t j : {std::size_t(0), std::size_t(2), std::size_t(3)}) {
+      const Vec3 e = s[ke].position_m, y = s[j].position_m;
+      const auto g = sphereGlintPoint(c, R, e, y);
+      ASSERT_TRUE(g);
+      const optics::Frame fg(((*g) - c).normalized());
+      const int m = 500;
+      const double L = 0.12;
+      double P = 0;
+      for (int ia = 0; ia < m; ++ia)
+        for (int ib = 0; ib < m; ++ib) {
+          const double a = -L + (ia + 0.5) * 2 * L / m, b = -L + (ib + 0.5) * 2 * L / m;
+          const Vec3 n = fg.toWorld(Vec3(a, b, 1)).normalized();
+          const double dOmega = (2 * L / m) * (2 * L / m) / std::pow(1 + a * a + b * b, 1.5);
+          const Vec3 x = c + R * n;
+          const Vec3 v1 = e - x, v2 = y - x;
+          const double d1 = v1.norm(), d2 = v2.norm();
+          const Vec3 wi = v1 / d1, wo = v2 / d2;
+          const double ci = n.dot(wi), co = n.dot(wo);
+          if (ci <= 0 || co <= 0) continue;
+          const double ca = wo.dot(2 * ci * n - wi);
+          if (ca <= 0) continue;
+          const double f = rho * (k + 2) / (2 * kPi) * std::pow(ca, k);
+          const double ct = Vec3::UnitZ().dot(-wi), cp = Vec3::UnitZ().dot(-wo);
+          P += f * ct * ci / (d1 * d1) * co * 4e-6 * cp / (d2 * d2) * R * R * dOmega;
+        }
+      const PairPower& p = r.p.pairs[ke * 4 + j];
+      const double tol = std::max(3 * p.stderr_W, 5e-3 * P);
+      std::cout << "phong pair " << ke << j << ": " << p.power << " +- " << p.stderr_W << " vs " << P << "\n";
+      EXPECT_NEAR(p.power, P, tol) << "pair " << ke << j;
+    }
+}

@@ -18,9 +18,10 @@
 // - diffuse (lambert, phong, cone): emitter samples drawn uniformly over the cone that holds
 //   the object's bounding sphere (flux weight I(omega)/pdf; directions outside miss the object
 //   and carry nothing when nothing else is in the scene), traced with Embree; at every bounce
-//   a next-event connection to each receiver, f cos(theta_o) resp A cos^n(phi) / d^2 with a
-//   shadow ray; paths continue by BRDF sampling; Russian roulette with survival 1/2 after
-//   max_bounces (unbiased). Receivers are points with an aperture A for the connections.
+//   a next-event connection to each receiver (a point drawn on its aperture disc),
+//   f cos(theta_o) resp A cos^n(phi) / d^2 with a shadow ray, combined by multiple importance
+//   sampling (balance heuristic) with BRDF-sampled rays that hit the aperture; paths continue
+//   by BRDF sampling; Russian roulette with survival 1/2 after max_bounces (unbiased).
 // Emitter discs (radius > 0) are sampled uniformly over their area in the diffuse and glint
 // estimators; the direct and image-source terms use the emitter centre.
 // Standard errors: the sample standard deviation of the per-sample contributions / sqrt(N);
