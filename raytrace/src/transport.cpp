@@ -400,7 +400,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       }
       out.samplesUsed[k] = N;
     };
-    if (res > 0 && mirror) {
+    if (res > 0 && mirror && !pl.hasCover) {
       // Deterministic reflected irradiance on the plane: E = E_n cos(incidence).
       std::vector<double>& map = out.maps[k];
       for (int i = 0; i < res; ++i)
@@ -427,7 +427,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         }
     }
 
-    if (mirror) {
+    // Under a window a mirror's paths bend: they are all counted on the apertures instead.
+    if (mirror && !pl.hasCover) {
       if (pl.analyticSphere) {
         // Deterministic glint; an emitter disc is averaged over N sampled points.
         const bool disc = em.emitter.radius_m() > 0;
@@ -571,7 +572,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         // (Purely specular one-bounce paths are the deterministic terms above.)
         // Window-only chains after a diffuse vertex are next-event connections (through or off
         // the window), so a hit needs a mirror vertex since the last diffuse one.
-        if (lastSpecular && (hadDiffuse ? specSinceDiffuse >= 1 : specularCount >= 2)) {
+        if (lastSpecular && (hadDiffuse ? specSinceDiffuse >= 1 : specularCount >= (mirror && pl.hasCover ? 1 : 2))) {
           const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
           for (std::size_t j = 0; j < n; ++j) {
             const auto& rs = sensors[j];
@@ -604,7 +605,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
             contrib[j] += wB * beta * rs.receiver.responsivity_A_W() * rs.receiver.response(cosPhi) / cosPhi;
           }
         }
-        if (res > 0 && bounce > 0 && (!mirror || hadDiffuse)) {
+        if (res > 0 && bounce > 0 && (!mirror || hadDiffuse || pl.hasCover)) {
           // Reflected light crossing the sensor plane before it hits anything: splat it.
           const double den = grid.normal.dot(w);
           if (den < 0) {

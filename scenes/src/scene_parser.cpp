@@ -352,8 +352,9 @@ struct Parser {
       c.normal = v.normalized();
     }
     if (out.material.model == MaterialModel::Mirror) {
-      throw InputError(r.whereTable() + "cover: a mirror object under a cover is not supported yet (its glint through "
-                                        "the window is not modelled); use lambert, phong or cone");
+      out.warnings.push_back(r.whereTable() + "cover: a mirror object under a window has no deterministic glint; it is "
+                                              "estimated by counting rays on the receivers' apertures (noisy: raise "
+                                              "simulation.samples or use --target-rel-error)");
     }
     out.cover = c;
   }

@@ -707,3 +707,27 @@ exponent = 1000.0
       EXPECT_NEAR(p.power, P, tol) << "pair " << ke << j;
     }
 }
+
+TEST(Transport, MirrorSphereUnderAWindowByApertureHits) {
+  // Under a window a mirror's light is counted on the apertures. With an index-1 window the
+  // result must be the deterministic glint's (the aperture average differs from its centre
+  // value by about (r/d)^2 ~ 1 % here).
+  const std::string base = std::string(kFourSensors) + R"(
+[receiver]
+area = 1e-4
+[object]
+shape = "sphere"
+radius = 0.01
+position = [0.02, 0.03, 0.04]
+[material]
+model = "mirror"
+reflectance = 0.9
+)";
+  const Traced det = run(base, 1000);
+  const Traced mc = run(base + "[cover]\nelevation = 0.005\nthickness = 0.002\nindex = 1.0\n", 2000000);
+  for (std::size_t i = 0; i < 16; ++i) {
+    const PairPower& p = mc.p.pairs[i];
+    EXPECT_GT(p.stderr_W, 0.0);
+    EXPECT_NEAR(p.power, det.p.pairs[i].power, 3 * p.stderr_W + 0.02 * det.p.pairs[i].power) << i;
+  }
+}
