@@ -96,6 +96,21 @@ void sphereOccluded(const RTCOccludedFunctionNArguments* args) {
   if (std::isfinite(sphereHit(s->centre, s->radius, o, d, ray->tnear, ray->tfar))) ray->tfar = -std::numeric_limits<float>::infinity();
 }
 
+// The hit distance, point and geometric normal recomputed in double on triangle h.primID of
+// mesh m (moved by `offset`): the intersection with the triangle's plane (Embree's float t
+// when the ray is parallel to it).
+void refineOnTriangle(Hit& h, const scenes::TriangleMesh& m, const Vec3& offset, const Vec3& o, const Vec3& d,
+                      float embreeT) {
+  const auto& tri = m.triangles[h.primID];
+  const Vec3 a = m.vertices[tri[0]] + offset, b = m.vertices[tri[1]] + offset, c = m.vertices[tri[2]] + offset;
+  const Vec3 n = (b - a).cross(c - a).normalized();
+  const double den = n.dot(d);
+  const double t = std::abs(den) > 0 ? n.dot(a - o) / den : double(embreeT);
+  h.t = std::isfinite(t) ? t : double(embreeT);
+  h.point = o + h.t * d;
+  h.normal = n;
+}
+
 RTCRay makeRay(const Vec3& o, const Vec3& d, double tmin, double tmax) {
   RTCRay r{};
   r.org_x = float(o.x());
@@ -228,15 +243,7 @@ std::optional<Hit> Scene::intersect(const Vec3& o, const Vec3& d, double tmin, d
     // A hit in an instance: refine on the prototype's triangle, moved by the translation.
     const Instance& in = m_instances[std::size_t(m_instanceOf[inst])];
     const scenes::TriangleMesh& m = in.prototype->m_meshes[std::size_t(in.prototype->m_kind[h.geomID])];
-    const auto& tri = m.triangles[h.primID];
-    const Vec3 a = m.vertices[tri[0]] + in.translation, b = m.vertices[tri[1]] + in.translation,
-               c = m.vertices[tri[2]] + in.translation;
-    const Vec3 n = (b - a).cross(c - a).normalized();
-    const double den = n.dot(d);
-    const double t = std::abs(den) > 0 ? n.dot(a - o) / den : double(rh.ray.tfar);
-    h.t = std::isfinite(t) ? t : double(rh.ray.tfar);
-    h.point = o + h.t * d;
-    h.normal = n;
+    refineOnTriangle(h, m, in.translation, o, d, rh.ray.tfar);
     h.geomID = inst;  // report the instance as the hit geometry of this scene
     return h;
   }
@@ -250,15 +257,7 @@ std::optional<Hit> Scene::intersect(const Vec3& o, const Vec3& d, double tmin, d
     h.normal = (h.point - s.centre).normalized();
     h.point = s.centre + s.radius * h.normal;  // exactly on the sphere
   } else {
-    const scenes::TriangleMesh& m = m_meshes[std::size_t(m_kind[h.geomID])];
-    const auto& tri = m.triangles[h.primID];
-    const Vec3 &a = m.vertices[tri[0]], &b = m.vertices[tri[1]], &c = m.vertices[tri[2]];
-    const Vec3 n = (b - a).cross(c - a).normalized();
-    const double den = n.dot(d);
-    const double t = std::abs(den) > 0 ? n.dot(a - o) / den : double(rh.ray.tfar);
-    h.t = std::isfinite(t) ? t : double(rh.ray.tfar);
-    h.point = o + h.t * d;
-    h.normal = n;
+    refineOnTriangle(h, m_meshes[std::size_t(m_kind[h.geomID])], Vec3::Zero(), o, d, rh.ray.tfar);
   }
   return h;
 }

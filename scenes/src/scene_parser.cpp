@@ -213,13 +213,17 @@ struct Parser {
     return v / (f * f);
   }
 
+  // The value of `key` from the sensor's own table when it has it, else from the defaults.
+  static std::pair<const TableReader*, const toml::node*> pickKey(const TableReader* own, const TableReader& defaults,
+                                                                  const char* key) {
+    if (own && own->has(key)) return {own, own->get(key)};
+    if (defaults.has(key)) return {&defaults, defaults.get(key)};
+    return {nullptr, nullptr};
+  }
+
   // Emitter: the sensor's own table (if any) overrides the [emitter] defaults key by key.
   optics::EmitterModel emitter(const TableReader* own, const TableReader& defaults) {
-    auto pick = [&](const char* key) -> std::pair<const TableReader*, const toml::node*> {
-      if (own && own->has(key)) return {own, own->get(key)};
-      if (defaults.has(key)) return {&defaults, defaults.get(key)};
-      return {nullptr, nullptr};
-    };
+    auto pick = [&](const char* key) { return pickKey(own, defaults, key); };
     for (const TableReader* t : {own, &defaults}) {
       if (t && t->has("exponent") && t->has("half_angle_deg")) {
         t->fail(*t->get("half_angle_deg"), "half_angle_deg", "cannot be given together with " + t->name("exponent"));
@@ -255,11 +259,7 @@ struct Parser {
   }
 
   optics::ReceiverModel receiver(const TableReader* own, const TableReader& defaults) {
-    auto pick = [&](const char* key) -> std::pair<const TableReader*, const toml::node*> {
-      if (own && own->has(key)) return {own, own->get(key)};
-      if (defaults.has(key)) return {&defaults, defaults.get(key)};
-      return {nullptr, nullptr};
-    };
+    auto pick = [&](const char* key) { return pickKey(own, defaults, key); };
     double a = 0.0, n = 1.0, cutoff = 90.0, resp = 1.0;
     bool haveArea = false;
     if (auto [t, node] = pick("area"); node) {

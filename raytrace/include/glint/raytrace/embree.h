@@ -41,7 +41,7 @@ private:
 struct Hit {
   double t;
   Vec3 point;
-  Vec3 normal;   // unit geometric normal, facing the side the ray came from is NOT applied
+  Vec3 normal;   // unit geometric normal as wound (not flipped towards the ray)
   unsigned geomID, primID;
 };
 
