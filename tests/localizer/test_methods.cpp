@@ -5,6 +5,8 @@
 #include "common.h"
 #include "glint/localizer/crlb.h"
 
+#include <Eigen/Geometry>
+
 using namespace glint;
 using namespace glint::localizer;
 
@@ -216,4 +218,26 @@ TEST(Crlb, KnownGainIsTighterAndSchurComplementHolds) {
   a2.abs = 2e-6;
   EXPECT_TRUE(test::relNear(cramerRao(a, p, ForwardModel::Sum, 1.0, a2, true).sqrtTrace,
                             2 * cramerRao(a, p, ForwardModel::Sum, 1.0, a1, true).sqrtTrace, 1e-10));
+}
+
+TEST(Methods, TiltedAndShiftedArray) {
+  // The closed forms work in the array's plane frame: a tilted, shifted array gives the same
+  // recovery (the object on the side the plane's normal points to, here +z of the tilt).
+  optics::Rng rng(test::testSeed(), 202, 0);
+  const Eigen::Matrix3d R =
+      (Eigen::AngleAxisd(0.4, Vec3(1, 2, 0.5).normalized()) * Eigen::AngleAxisd(0.2, Vec3::UnitZ())).toRotationMatrix();
+  const Vec3 shift(0.3, -0.2, 0.15);
+  for (int trial = 0; trial < 10; ++trial) {
+    Array a = randomLayout(rng, 4 + trial % 4);
+    for (auto* v : {&a.emitters, &a.receivers})
+      for (auto& p : *v) p = R * p + shift;
+    const Vec3 pLocal(0.1 * rng.uniform(), 0.1 * rng.uniform(), 0.02 + 0.05 * rng.uniform());
+    const Vec3 p = R * pLocal + shift;
+    const Measurements m = test::idealMeasurements(a, p, 0.5);
+    for (const auto& meth : methods()) {
+      const Estimate e = meth.run(a, m, Options{});
+      ASSERT_EQ(e.status, Status::Ok) << meth.name << ": " << e.note;
+      EXPECT_LT((e.position - p).norm() / a.diameter(), 1e-6) << meth.name << " trial " << trial;
+    }
+  }
 }
