@@ -44,7 +44,7 @@ Array randomLayout(optics::Rng& rng, int n) {
 
 TEST(Methods, NoiseFreeRecoveryUnknownGain) {
   optics::Rng rng(test::testSeed(), 200, 0);
-  double worst[5] = {};
+  std::vector<double> worst(methods().size(), 0.0);
   for (int trial = 0; trial < 60; ++trial) {
     const int n = 4 + trial % 5;
     const Array a = randomLayout(rng, n);
