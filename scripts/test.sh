@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set up (packages, assets) as demo.sh does, build with tests, run the whole suite with
 # ctest in parallel. CI (CI=true) builds with -Werror. Extra arguments go to ctest.
+#   scripts/test.sh --sanitize   builds into build-sanitize with ASan + UBSan (leak detection on)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 
@@ -8,7 +9,17 @@ jobs=$(nproc 2>/dev/null || echo 2)
 werror=OFF
 [ "${CI:-}" = "true" ] && werror=ON
 build="$GLINT_ROOT/build"
-cmake -S "$GLINT_ROOT" -B "$build" -DCMAKE_BUILD_TYPE=Release -DGLINT_BUILD_TESTS=ON -DGLINT_WERROR="$werror" >/dev/null
+extra=()
+if [ "${1:-}" = "--sanitize" ]; then
+  shift
+  build="$GLINT_ROOT/build-sanitize"
+  extra=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DGLINT_BUILD_BENCH=OFF
+         "-DCMAKE_CXX_FLAGS=-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined")
+  export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
+else
+  extra=(-DCMAKE_BUILD_TYPE=Release)
+fi
+cmake -S "$GLINT_ROOT" -B "$build" -DGLINT_BUILD_TESTS=ON -DGLINT_WERROR="$werror" "${extra[@]}" >/dev/null
 cmake --build "$build" -j "$jobs"
 cd "$build"
 ctest --output-on-failure -j "$jobs" "$@"
