@@ -11,6 +11,7 @@
 #include "common.h"
 #include "glint/localizer/hanebeck_classic.h"
 #include "glint/localizer/triangle.h"
+#include "glint/optics/noise.h"
 #include "glint/optics/rng.h"
 #include "npy.h"
 
@@ -141,10 +142,7 @@ int fig8(const std::string& outDir, std::uint64_t seed, bool printedTruth) {
       }
   const double secGrid = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   optics::Rng rng(seed, 0, 0);
-  auto gauss = [&]() {
-    const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
-    return std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
-  };
+  auto gauss = [&]() { return optics::sampleStandardNormal(rng); };
   std::int64_t admNormal = 0;
   const std::int64_t total = std::int64_t(steps) * steps * steps;
   for (std::int64_t k = 0; k < total; ++k) {
@@ -201,10 +199,7 @@ int hanebeckSection4(int trials, std::uint64_t seed) {
     const auto perfect = localizer::hanebeckPoint(C, R, S, true);
     const Eigen::Matrix2d SpsiInv = Eigen::Matrix2d(perfect.Spsi).inverse();
     optics::Rng rng(seed, static_cast<std::uint64_t>(k * 10), 0);
-    auto gauss = [&]() {
-      const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
-      return std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
-    };
+    auto gauss = [&]() { return optics::sampleStandardNormal(rng); };
     double sseU = 0, sseW = 0;
     int inside = 0, valid = 0, n = 0;
     for (int t = 0; t < trials; ++t) {

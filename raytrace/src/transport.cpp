@@ -259,6 +259,18 @@ double receiverFactor(const scenes::SensorDesc& s, const Vec3& x) {
   return s.receiver.responsivity_A_W() * s.receiver.area_m2() * s.receiver.response(cosPhi) / d2;
 }
 
+// Russian roulette with survival 1/2: a survivor's weight doubles. The budget books the killed
+// flux, and the survivor's gain negatively, as absorbed (zero in expectation).
+bool survivesRoulette(optics::Rng& rng, double& beta, double& absorbed) {
+  if (rng.uniform() >= 0.5) {
+    absorbed += beta;
+    return false;
+  }
+  absorbed -= beta;
+  beta *= 2.0;
+  return true;
+}
+
 double emitterIntensity(const scenes::SensorDesc& s, const Vec3& dirFromEmitter) {
   return s.emitter.intensity(s.normal.dot(dirFromEmitter));
 }
@@ -635,14 +647,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           else w = t->normalized();
           o = hit->point + eps * (w.dot(nf) > 0 ? nf : Vec3(-nf));
           lastSpecular = true;
-          if (bounce + 1 >= I.opt.maxBounces + 4) {  // window vertices get four bounces of grace
-            if (rng.uniform() >= 0.5) {
-              absorbed += beta;
-              break;
-            }
-            absorbed -= beta;
-            beta *= 2.0;
-          }
+          // Window vertices get four bounces of grace before the roulette.
+          if (bounce + 1 >= I.opt.maxBounces + 4 && !survivesRoulette(rng, beta, absorbed)) break;
           continue;
         }
         const bool onBoard = pl.hasBoard && hit->geomID == pl.boardID;
@@ -766,14 +772,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         w = f.toWorld(smp->wo);
         o = x;
         lastPdf = smp->pdf;  // 0 for a mirror: no MIS partner
-        if (bounce + 1 >= I.opt.maxBounces) {
-          if (rng.uniform() >= 0.5) {
-            absorbed += beta;  // killed by the roulette
-            break;
-          }
-          absorbed -= beta;  // the survivor's doubled weight
-          beta *= 2.0;
-        }
+        if (bounce + 1 >= I.opt.maxBounces && !survivesRoulette(rng, beta, absorbed)) break;
       }
       for (std::size_t j = 0; j < n; ++j) {
         sum[j] += contrib[j];
