@@ -10,6 +10,8 @@
 
 #include "commands.h"
 #include "common.h"
+#include "study.h"
+#include "glint/localizer/calibrated.h"
 #include "glint/localizer/crlb.h"
 #include "glint/localizer/hanebeck_set.h"
 #include "glint/localizer/measurement_file.h"
@@ -17,16 +19,6 @@
 #include "glint/optics/error.h"
 
 namespace glint::app {
-
-localizer::Array arrayOf(const scenes::SceneDesc& d) {
-  localizer::Array a;
-  for (const auto& s : d.sensors) {
-    a.names.push_back(s.name);
-    a.emitters.push_back(s.emitterPosition());
-    a.receivers.push_back(s.receiverPosition());
-  }
-  return a;
-}
 
 localizer::NoiseModel parseNoise(const std::string& flag, const std::string& text) {
   localizer::NoiseModel n;
@@ -75,7 +67,10 @@ Action addLocalize(CLI::App& app) {
   cmd->add_option("--method", o->methods, "Comma list of spheroid, sphere, hanebeck, trilateration, selig, ml; or all")
       ->delimiter(',')
       ->capture_default_str();
-  cmd->add_option("--model", o->model, "Forward model assumed: sum (000 eq. 1) or product (eq. 2)")->capture_default_str();
+  cmd->add_option("--model", o->model,
+                  "Forward model assumed: sum (000 eq. 1), product (eq. 2), or a calibrated model file (glint calibrate): "
+                  "maximum likelihood against it, written as method \"calibrated\"")
+      ->capture_default_str();
   cmd->add_option("--gain", o->gain, "unknown, or the known gain VALUE (W m^2 for sum)")->capture_default_str();
   cmd->add_option("--column", o->column, "Which reading to use: power or measured")->capture_default_str();
   cmd->add_option("--noise", o->noise, "Noise model for the weights: rel=X or abs=X (default: the stderr column)");
@@ -89,7 +84,14 @@ Action addLocalize(CLI::App& app) {
     const scenes::SceneDesc d = o->scene.load();
     const localizer::Array array = arrayOf(d);
     localizer::Options opt;
-    opt.model = parseModel(o->model);
+    std::optional<localizer::CalibratedModel> cal;
+    if (o->model == "sum" || o->model == "product") {
+      opt.model = parseModel(o->model);
+    } else if (std::filesystem::exists(o->model)) {
+      cal = loadModelFor(o->model, array);
+    } else {
+      throw InputError("--model " + o->model + ": expected sum, product or a calibrated model file (no such file)");
+    }
     if (o->gain != "unknown") {
       try {
         std::size_t used = 0;
@@ -115,6 +117,12 @@ Action addLocalize(CLI::App& app) {
         if (!found) throw InputError("--method: unknown method \"" + name + "\" (methods: spheroid, sphere, hanebeck, trilateration, selig, ml, all)");
       }
       if (chosen.empty()) throw InputError("--method: no method given");
+      if (cal) {
+        const localizer::CalibratedModel* cm = &*cal;
+        chosen = {{"calibrated", [cm](const localizer::Array& a, const localizer::Measurements& m, const localizer::Options& op) {
+                     return localizer::locateCalibrated(*cm, a, m, op);
+                   }}};
+      }
     }
     const localizer::MeasurementSet set = localizer::readMeasurementFile(o->measurements, array, o->column);
     for (const auto& n : set.notes) std::cerr << "warning: " << n << "\n";

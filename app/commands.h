@@ -14,5 +14,7 @@ Action addLocalize(CLI::App& app);
 Action addCrlb(CLI::App& app);
 Action addPaper(CLI::App& app);
 Action addBench(CLI::App& app);
+Action addGap(CLI::App& app);
+Action addCalibrate(CLI::App& app);
 
 }  // namespace glint::app

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <unistd.h>
 
 #include "glint/optics/error.h"
@@ -87,5 +88,24 @@ std::string utcNowIso8601() {
 }
 
 std::string glintVersion() { return GLINT_VERSION; }
+
+
+// A progress bar on stderr for runs longer than two seconds, only when stderr is a terminal.
+ProgressFn progressBar() {
+  if (!::isatty(STDERR_FILENO)) return {};
+  const auto start = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
+  const auto last = std::make_shared<double>(-1.0);
+  return [start, last](std::size_t done, std::size_t total) {
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - *start).count();
+    if (t < 2.0 || (t - *last < 0.2 && done < total)) return;
+    *last = t;
+    const double rate = double(done) / t, eta = rate > 0 ? double(total - done) / rate : 0.0;
+    const int width = 30, filled = int(width * double(done) / double(total));
+    std::fprintf(stderr, "\r[%s%s] %zu/%zu positions, %.3g positions/s, ETA %.0f s   ", std::string(std::size_t(filled), '#').c_str(),
+                 std::string(std::size_t(width - filled), '.').c_str(), done, total, rate, eta);
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  };
+}
 
 }  // namespace glint::app

@@ -29,6 +29,11 @@ void printWarnings(const std::vector<std::string>& warnings);
 // a reader never sees half a file, and a failed body leaves nothing behind.
 void writeFileAtomically(const std::string& path, const std::function<void(std::FILE*)>& body);
 
+// A progress bar on stderr for runs longer than two seconds, only when stderr is a terminal
+// (empty function otherwise).
+using ProgressFn = std::function<void(std::size_t, std::size_t)>;
+ProgressFn progressBar();
+
 std::string sha256File(const std::string& path);
 std::string utcNowIso8601();
 std::string glintVersion();

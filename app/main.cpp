@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   reg(addCrlb);
   reg(addPaper);
   reg(addBench);
+  reg(addGap);
+  reg(addCalibrate);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

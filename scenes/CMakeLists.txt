@@ -5,7 +5,8 @@ add_library(glint_scenes
   src/shapes.cpp
   src/polyhedra.cpp
   src/mesh_io.cpp
-  src/build.cpp)
+  src/build.cpp
+  src/surface.cpp)
 add_library(glint::scenes ALIAS glint_scenes)
 target_include_directories(glint_scenes PUBLIC include)
 target_compile_definitions(glint_scenes PRIVATE GLINT_ASSET_DIR="${GLINT_ASSET_DIR}")

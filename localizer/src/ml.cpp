@@ -161,6 +161,23 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
     const Estimate e = f(a, m, so);
     if (e.status == Status::Ok && e.position.allFinite()) starts.push_back(e.position);
   }
+  // Under the product model (000 eq. 2) a self pair reads g / d^4, so sqrt(P) = sqrt(g) / d^2 is
+  // a sum-model reading of range d: trilateration and the sphere method on sqrt(P) give exact
+  // starts for co-located emitters and receivers.
+  if (o.model == ForwardModel::Product) {
+    Measurements root = m;
+    root.power = m.power.cwiseSqrt();
+    for (Eigen::Index e = 0; e < n; ++e)
+      for (Eigen::Index r = 0; r < n; ++r)
+        root.stderr_(e, r) = m.power(e, r) > 0 ? 0.5 * m.stderr_(e, r) / std::sqrt(m.power(e, r)) : 0.0;
+    Options ro = so;
+    ro.gain.reset();
+    ro.noise.reset();
+    for (auto* f : {&locateTrilateration, &locateSphere}) {
+      const Estimate e = f(a, root, ro);
+      if (e.status == Status::Ok && e.position.allFinite()) starts.push_back(e.position);
+    }
+  }
   if (starts.empty()) starts.push_back(frame.toWorld(Vec3(0, 0, diam)));
   auto start = [&](const Vec3& p) {
     Eigen::Vector4d x;

@@ -37,14 +37,19 @@ std::string measurementHeader(const scenes::SceneDesc& scene) {
   return std::string(kMeasurementHeader) + (scene.noise ? ",measured" : "");
 }
 
+double noisyReading(const scenes::SceneDesc& scene, std::size_t position, std::size_t e, std::size_t r, double power) {
+  GLINT_CHECK(scene.noise.has_value(), "noisyReading without [noise]");
+  // Its own stream per reading: (seed, position, emitter, 2^40 + receiver).
+  optics::Rng rng(scene.simulation.seed, position, e, (1ull << 40) + r);
+  const auto& rec = scene.sensors[r].receiver;
+  return scene.noise->measure(rng, power, rec.area_m2(), rec.responsivity_A_W());
+}
+
 void writeRow(std::FILE* out, const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e,
               std::size_t r, double power, double stderr_W) {
   std::string row = formatMeasurementRow(position, p, scene.sensors[e].name, scene.sensors[r].name, power, stderr_W);
   if (scene.noise) {
-    // Its own stream per reading: (seed, position, emitter, 2^40 + receiver).
-    optics::Rng rng(scene.simulation.seed, position, e, (1ull << 40) + r);
-    const auto& rec = scene.sensors[r].receiver;
-    const double m = scene.noise->measure(rng, power, rec.area_m2(), rec.responsivity_A_W());
+    const double m = noisyReading(scene, position, e, r, power);
     char b[64];
     std::snprintf(b, sizeof b, ",%.14e", m);
     row += b;

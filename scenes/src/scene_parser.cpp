@@ -286,7 +286,7 @@ struct Parser {
 
   void parse(const toml::table& root) {
     TableReader top(root, "", file,
-                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation", "noise", "board", "cover"});
+                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation", "noise", "board", "cover", "gap", "calibration"});
     if (auto n = top.get("units")) {
       const std::string u = top.string(*n, "units");
       auto pu = parseUnit(u);
@@ -309,6 +309,7 @@ struct Parser {
     parseMaterial(top);
     parsePositions(top);
     checkPositionsAvoidSensors();
+    parseStudySweeps(top);
     parseSimulation(top);
     parseNoise(top);
     parseBoard(top);
@@ -468,10 +469,10 @@ struct Parser {
 
   // The ideal models are singular where the reference point sits on an emitter or a
   // receiver; such a sweep is bad input. Grids are checked by the nearest node.
-  void checkPositionsAvoidSensors() {
-    const PositionSet& ps = out.positions;
+  void checkPositionsAvoidSensors() { checkAvoidSensors(out.positions, m_positionsWhere); }
+  void checkAvoidSensors(const PositionSet& ps, const std::string& where) {
     auto fail = [&](std::size_t i, const SensorDesc& s) {
-      throw InputError(m_positionsWhere + "position " + std::to_string(i) + " " + toString(ps.at(i)) +
+      throw InputError(where + "position " + std::to_string(i) + " " + toString(ps.at(i)) +
                        " m coincides with a sensor (" + s.name + "): the models are singular there");
     };
     for (const auto& s : out.sensors)
@@ -726,7 +727,35 @@ struct Parser {
       return;
     }
     TableReader r(top.subtable(*pn, "positions"), "positions", file, {"list", "grid"});
-    if (r.has("list") && r.has("grid")) r.fail(*r.get("grid"), "grid", "cannot be given together with positions.list");
+    out.positions = positionSet(r);
+  }
+
+  // [gap] (the gap study's sweep) and [calibration] (the calibration sweep, and its sample
+  // budget): the same list/grid keys as [positions]; absent means "use [positions]".
+  void parseStudySweeps(const TableReader& top) {
+    if (const toml::node* gn = top.get("gap")) {
+      TableReader r(top.subtable(*gn, "gap"), "gap", file, {"list", "grid"});
+      out.gapPositions = positionSet(r);
+      checkAvoidSensors(*out.gapPositions, whereOf(gn->source(), file));
+    }
+    if (const toml::node* cn = top.get("calibration")) {
+      TableReader r(top.subtable(*cn, "calibration"), "calibration", file, {"list", "grid", "samples"});
+      if (auto n = r.get("samples")) {
+        const std::int64_t v = r.integer(*n, "samples");
+        if (v < 1) r.fail(*n, "samples", "must be >= 1 (got " + std::to_string(v) + ")");
+        out.calibrationSamples = v;
+      }
+      if (r.has("list") || r.has("grid")) {
+        out.calibrationPositions = positionSet(r);
+        checkAvoidSensors(*out.calibrationPositions, whereOf(cn->source(), file));
+      }
+    }
+  }
+
+  // A list or grid sweep from a table that holds "list" or "grid" (prefix names it in errors).
+  PositionSet positionSet(const TableReader& r) {
+    const std::string& pre = r.prefix();
+    if (r.has("list") && r.has("grid")) r.fail(*r.get("grid"), "grid", "cannot be given together with " + pre + ".list");
     if (auto n = r.get("list")) {
       const toml::array* a = n->as_array();
       if (!a) r.fail(*n, "list", std::string("must be an array of [x, y, z] (got ") + typeName(*n) + ")");
@@ -734,9 +763,10 @@ struct Parser {
       std::vector<Vec3> v;
       v.reserve(a->size());
       for (std::size_t i = 0; i < a->size(); ++i) v.push_back(lenVec(r, *a->get(i), "list[" + std::to_string(i) + "]"));
-      out.positions = PositionSet::fromList(std::move(v));
-    } else if (auto g = r.get("grid")) {
-      TableReader gr(r.subtable(*g, "grid"), "positions.grid", file, {"min", "max", "steps"});
+      return PositionSet::fromList(std::move(v));
+    }
+    if (auto g = r.get("grid")) {
+      TableReader gr(r.subtable(*g, "grid"), pre + ".grid", file, {"min", "max", "steps"});
       const Vec3 mn = gr.vec3(gr.require("min"), "min");
       const toml::node& maxNode = gr.require("max");
       const Vec3 mx = gr.vec3(maxNode, "max");
@@ -753,16 +783,15 @@ struct Parser {
       }
       for (int i = 0; i < 3; ++i) {
         if (mx[i] < mn[i]) {
-          gr.fail(maxNode, "max", "must be >= positions.grid.min on every axis (axis " + std::to_string(i) + ": " +
+          gr.fail(maxNode, "max", "must be >= " + pre + ".grid.min on every axis (axis " + std::to_string(i) + ": " +
                                       fmtNum(mx[i]) + " < " + fmtNum(mn[i]) + ")");
         }
       }
       const double total = static_cast<double>(steps[0]) * static_cast<double>(steps[1]) * static_cast<double>(steps[2]);
       if (total > 1e10) gr.fail(sn, "steps", "gives " + fmtNum(total) + " positions (at most 1e10)");
-      out.positions = PositionSet::fromGrid(mn, mx, steps, units);
-    } else {
-      throw InputError(r.whereTable() + "positions needs positions.list or positions.grid");
+      return PositionSet::fromGrid(mn, mx, steps, units);
     }
+    throw InputError(r.whereTable() + pre + " needs " + pre + ".list or " + pre + ".grid");
   }
 
   void parseSimulation(const TableReader& top) {

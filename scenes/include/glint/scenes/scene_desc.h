@@ -136,6 +136,13 @@ struct SceneDesc {
   std::optional<optics::NoiseModel> noise;  // [noise]: adds the measured column
   std::optional<BoardDesc> board;           // [board]
   std::optional<CoverDesc> cover;           // [cover]
+  // [gap] and [calibration] (issue 5): the sweeps of `glint gap` and `glint calibrate`; when
+  // absent both use `positions`. calibrationSamples overrides simulation.samples for calibrate.
+  std::optional<PositionSet> gapPositions;
+  std::optional<PositionSet> calibrationPositions;
+  std::optional<std::int64_t> calibrationSamples;
+  const PositionSet& gapSweep() const { return gapPositions ? *gapPositions : positions; }
+  const PositionSet& calibrationSweep() const { return calibrationPositions ? *calibrationPositions : positions; }
   std::vector<std::string> overrides;  // the --set arguments applied, in order
   std::vector<std::string> warnings;   // non-fatal findings, each naming file and key
 };

@@ -1,0 +1,35 @@
+#pragma once
+// Pieces shared by `glint gap` and `glint calibrate` (issue 5): the sensor array of a scene,
+// and a ray-traced sweep gathered into matrices.
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "common.h"
+#include "glint/localizer/calibrated.h"
+#include "glint/localizer/types.h"
+#include "glint/scenes/scene_desc.h"
+
+namespace glint::app {
+
+localizer::Array arrayOf(const scenes::SceneDesc& d);
+std::vector<Vec3> sensorNormals(const scenes::SceneDesc& d);
+
+// Ray-traced powers of every position of `sweep` (positions x n^2, row-major over (emitter,
+// receiver)). Position i draws from the streams of position index streamOffset + i, so a
+// sweep equal to [positions] with offset 0 reproduces `glint simulate --model raytrace`.
+struct SweepPowers {
+  std::vector<Vec3> positions;
+  Eigen::MatrixXd power, stderr_;
+};
+SweepPowers traceSweep(const scenes::SceneDesc& d, const scenes::PositionSet& sweep, std::uint64_t streamOffset,
+                       std::int64_t samples, int threads, const ProgressFn& progress);
+
+// The stream offset of calibration sweeps: 2^32, far from any gap or simulate position index.
+inline constexpr std::uint64_t kCalibrationStreams = 1ull << 32;
+
+// Loads a calibrated model and checks it belongs to the scene's array (names, order,
+// positions within 1 um): InputError naming the file otherwise.
+localizer::CalibratedModel loadModelFor(const std::string& path, const localizer::Array& a);
+
+}  // namespace glint::app

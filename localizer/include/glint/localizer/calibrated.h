@@ -1,0 +1,76 @@
+#pragma once
+// A calibrated forward model (issue 5): each pair's power over the working volume, learned
+// from a ray-traced calibration sweep, and maximum likelihood against it. It replaces the
+// ideal model of 000 eq. 1 where that model is wrong (cos^m cones, the glint off a finite
+// object, a hand) while keeping the unknown common gain g of 000 Section IV.
+//
+// Two forms, both of L_er(p) = ln P_er(p) (natural log of the calibrated power, W):
+// - table: L on the calibration grid (lo..hi, steps nodes per axis), interpolated by tensor
+//   Catmull-Rom cubics (C1; linear extrapolation ghost nodes at the faces), evaluated inside
+//   the box only (p is clamped to it);
+// - parametric: eq. 1 with the cosine factors and free exponents,
+//     L_er(p) = c_er + aE ln cos(theta_e) + aR ln cos(theta_r) - kSum ln(|p-e| + |p-r|)
+//               - kProd ln(|p-e| |p-r|) + bPhase ln((1 + cos alpha) / 2),
+//   theta_e the angle at the emitter between its normal and p - e (theta_r likewise), alpha
+//   the angle at p between the directions to e and r (a diffuse ball is darker off
+//   retro-reflection: its phase function),
+//   fitted by weighted linear least squares on ln P (eq. 1 is c = ln g, aE = aR = kProd = 0,
+//   kSum = 2; a cos^m emitter and cos^n receiver would add aE = m, aR = n).
+// A pair whose calibration power is zero anywhere (it never sees the object) is unusable.
+#include <array>
+#include <string>
+#include <vector>
+
+#include "glint/localizer/types.h"
+
+namespace glint::localizer {
+
+struct CalibratedModel {
+  enum class Form { Table, Parametric };
+  Form form = Form::Table;
+  std::vector<std::string> names;  // sensor order of the pairs (e * n + r)
+  std::vector<Vec3> emitters, receivers, normals;
+  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();  // the calibrated box (m)
+  std::array<int, 3> steps{1, 1, 1};          // table nodes per axis (x fastest)
+  std::vector<std::vector<double>> table;     // per pair: ln P at the nodes, or empty (unusable)
+  std::vector<double> relError;               // per pair: RMS relative standard error of the calibration powers
+  std::vector<double> constant;               // parametric: c_er (NaN: unusable)
+  double aE = 0, aR = 0, kSum = 2, kProd = 0, bPhase = 0;
+  std::string provenance;                     // free text: scene, seed, samples
+
+  std::size_t size() const { return names.size(); }
+  bool usable(std::size_t pair) const;
+  // L_er(p) = ln P_er(p) and its gradient in p (p clamped into the box first).
+  double logPower(std::size_t pair, const Vec3& p, Vec3* grad = nullptr) const;
+  Vec3 clamp(const Vec3& p) const;
+};
+
+// The data of a calibration sweep: positions (m), powers and standard errors (positions x
+// n^2, row-major over (emitter, receiver)).
+struct CalibrationData {
+  std::vector<Vec3> positions;
+  Eigen::MatrixXd power, stderr_;
+};
+
+// Table form: `data.positions` must be the grid lo..hi with `steps` nodes, x fastest.
+CalibratedModel fitCalibratedTable(const Array& a, const std::vector<Vec3>& normals, const CalibrationData& data,
+                                   const Vec3& lo, const Vec3& hi, const std::array<int, 3>& steps);
+// Parametric form: any set of positions; lo..hi is their bounding box.
+CalibratedModel fitCalibratedParametric(const Array& a, const std::vector<Vec3>& normals, const CalibrationData& data);
+
+// JSON file "glint-calibrated-model" version 1 (docs/gap.md). Loading validates every field
+// and throws InputError "FILE: key: ..." on bad input.
+void saveCalibratedModel(const CalibratedModel& m, const std::string& path);
+CalibratedModel loadCalibratedModel(const std::string& path);
+std::string calibratedModelJson(const CalibratedModel& m);
+
+// Maximum likelihood against the model: readings P_er ~ g P_er(p) with relative errors,
+// least squares on ln P over (p, ln g) (g unknown unless o.gain, which is then the factor
+// relative to the calibration), each residual weighted by 1/(sigma_meas^2 + sigma_cal^2) in
+// relative terms (sigma_meas from o.noise, else the stderr column, else 1 %). Started from
+// the best nodes of a grid over the box, Levenberg-Marquardt kept inside the box.
+// residual: RMS of the normalised log residuals. The array must be the model's (same names,
+// same order).
+Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Measurements& m, const Options& o);
+
+}  // namespace glint::localizer
