@@ -43,10 +43,9 @@ bool CalibratedModel::usable(std::size_t pair) const {
 
 Vec3 CalibratedModel::clamp(const Vec3& p) const { return p.cwiseMax(lo).cwiseMin(hi); }
 
-double CalibratedModel::logPower(std::size_t pair, const Vec3& p0, Vec3* grad) const {
-  const Vec3 p = clamp(p0);
+double CalibratedModel::parametricLogPower(std::size_t pair, const Vec3& p, Vec3* grad) const {
   const std::size_t n = size();
-  if (form == Form::Parametric) {
+  {
     const std::size_t e = pair / n, r = pair % n;
     Vec3 gce, gcr;
     const double ce = cosAt(p, emitters[e], normals[e], grad ? &gce : nullptr);
@@ -67,7 +66,14 @@ double CalibratedModel::logPower(std::size_t pair, const Vec3& p0, Vec3* grad) c
     }
     return L;
   }
-  // Table: tensor Catmull-Rom on the node values, ghost nodes by linear extrapolation.
+}
+
+double CalibratedModel::logPower(std::size_t pair, const Vec3& p0, Vec3* grad) const {
+  const Vec3 p = clamp(p0);
+  if (form == Form::Parametric) return parametricLogPower(pair, p, grad);
+  Vec3 gBase = Vec3::Zero();
+  const double base = parametricLogPower(pair, p, grad ? &gBase : nullptr);
+  // Table: tensor Catmull-Rom on the node residuals, ghost nodes by linear extrapolation.
   const std::vector<double>& f = table[pair];
   int i0[3];
   double w[3][4], dw[3][4], h[3];
@@ -141,8 +147,8 @@ double CalibratedModel::logPower(std::size_t pair, const Vec3& p0, Vec3* grad) c
       }
     }
   }
-  if (grad) *grad = g;
-  return L;
+  if (grad) *grad = g + gBase;
+  return L + base;
 }
 
 namespace {
@@ -173,21 +179,20 @@ std::pair<double, bool> pairQuality(const CalibrationData& d, Eigen::Index col) 
 
 CalibratedModel fitCalibratedTable(const Array& a, const std::vector<Vec3>& normals, const CalibrationData& d,
                                    const Vec3& lo, const Vec3& hi, const std::array<int, 3>& steps) {
-  CalibratedModel m = base(a, normals);
-  m.form = CalibratedModel::Form::Table;
-  m.lo = lo, m.hi = hi, m.steps = steps;
   const std::size_t nodes = std::size_t(steps[0]) * std::size_t(steps[1]) * std::size_t(steps[2]);
   GLINT_CHECK(std::size_t(d.power.rows()) == nodes && d.positions.size() == nodes,
               "table calibration needs the grid's " << nodes << " positions, got " << d.power.rows());
+  // The parametric law carries the steep part of ln P; the table holds the (smooth) rest.
+  CalibratedModel m = fitCalibratedParametric(a, normals, d);
+  m.form = CalibratedModel::Form::Table;
+  m.lo = lo, m.hi = hi, m.steps = steps;
   const std::size_t pairs = a.size() * a.size();
   m.table.assign(pairs, {});
-  m.relError.assign(pairs, 0.0);
   for (std::size_t k = 0; k < pairs; ++k) {
-    const auto [rel, ok] = pairQuality(d, Eigen::Index(k));
-    m.relError[k] = rel;
-    if (!ok) continue;
+    if (!std::isfinite(m.constant[k])) continue;
     m.table[k].resize(nodes);
-    for (std::size_t i = 0; i < nodes; ++i) m.table[k][i] = std::log(d.power(Eigen::Index(i), Eigen::Index(k)));
+    for (std::size_t i = 0; i < nodes; ++i)
+      m.table[k][i] = std::log(d.power(Eigen::Index(i), Eigen::Index(k))) - m.parametricLogPower(k, d.positions[i], nullptr);
   }
   return m;
 }
@@ -262,15 +267,15 @@ std::string calibratedModelJson(const CalibratedModel& m) {
   j["box_min_m"] = v3(m.lo);
   j["box_max_m"] = v3(m.hi);
   if (m.form == CalibratedModel::Form::Table) j["steps"] = {m.steps[0], m.steps[1], m.steps[2]};
-  else j["parametric"] = {{"a_emitter", m.aE}, {"a_receiver", m.aR}, {"k_sum", m.kSum}, {"k_product", m.kProd}, {"b_phase", m.bPhase}};
+  j["parametric"] = {{"a_emitter", m.aE}, {"a_receiver", m.aR}, {"k_sum", m.kSum}, {"k_product", m.kProd}, {"b_phase", m.bPhase}};
   j["pairs"] = ordered_json::array();
   const std::size_t n = m.size();
   for (std::size_t k = 0; k < n * n; ++k) {
     ordered_json p = {{"emitter", m.names[k / n]}, {"receiver", m.names[k % n]}, {"usable", m.usable(k)},
                       {"rel_stderr", m.relError.empty() ? 0.0 : m.relError[k]}};
     if (m.usable(k)) {
-      if (m.form == CalibratedModel::Form::Table) p["log_power"] = m.table[k];
-      else p["constant"] = m.constant[k];
+      p["constant"] = m.constant[k];
+      if (m.form == CalibratedModel::Form::Table) p["log_power_residual"] = m.table[k];
     }
     j["pairs"].push_back(p);
   }
@@ -349,7 +354,8 @@ CalibratedModel loadCalibratedModel(const std::string& path) {
     }
     nodes = std::size_t(m.steps[0]) * std::size_t(m.steps[1]) * std::size_t(m.steps[2]);
     m.table.assign(n * n, {});
-  } else {
+  }
+  {
     const auto& pm = get(j, "parametric");
     m.aE = num(get(pm, "a_emitter"), "parametric.a_emitter");
     m.aR = num(get(pm, "a_receiver"), "parametric.a_receiver");
@@ -372,13 +378,13 @@ CalibratedModel loadCalibratedModel(const std::string& path) {
     if (!u.is_boolean()) fail(key + ".usable", "must be true or false");
     if (!u.get<bool>()) continue;
     ++usable;
+    m.constant[k] = num(get(p, "constant"), key + ".constant");
     if (m.form == CalibratedModel::Form::Table) {
-      const auto& lp = get(p, "log_power");
-      if (!lp.is_array() || lp.size() != nodes) fail(key + ".log_power", "must hold " + std::to_string(nodes) + " numbers");
+      const auto& lp = get(p, "log_power_residual");
+      if (!lp.is_array() || lp.size() != nodes)
+        fail(key + ".log_power_residual", "must hold " + std::to_string(nodes) + " numbers");
       m.table[k].reserve(nodes);
-      for (const auto& v : lp) m.table[k].push_back(num(v, key + ".log_power"));
-    } else {
-      m.constant[k] = num(get(p, "constant"), key + ".constant");
+      for (const auto& v : lp) m.table[k].push_back(num(v, key + ".log_power_residual"));
     }
   }
   if (usable < 4) fail("pairs", "has fewer than 4 usable pairs");

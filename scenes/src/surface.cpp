@@ -106,27 +106,28 @@ Vec3 SurfaceQuery::closestPoint(const Vec3& q) const {
 
 Vec3 SurfaceQuery::glintPoint(const Vec3& e, const Vec3& r) const {
   if (m_sphere) {
-    // On the great circle through the directions of e and r from the centre: the range sum
-    // is unimodal on the shorter arc between them; golden-section on the arc angle.
+    // On the great circle through the directions of e and r from the centre, on the shorter
+    // arc between them, where the range sum is unimodal.
     const Vec3 a = (e - m_centre).normalized(), b = (r - m_centre).normalized();
     const double ang = std::acos(std::clamp(a.dot(b), -1.0, 1.0));
     if (ang < 1e-12) return m_centre + m_radius * a;
     const Vec3 v = (b - a.dot(b) * a).normalized();
     auto at = [&](double t) { return Vec3(m_centre + m_radius * (std::cos(t) * a + std::sin(t) * v)); };
-    const double phi = 0.5 * (std::sqrt(5.0) - 1.0);
+    // The stationarity condition f'(t) = x'(t) . ((x - e)/|x - e| + (x - r)/|x - r|) = 0,
+    // solved by bisection to full precision (f' <= 0 towards e, >= 0 towards r).
+    auto df = [&](double t) {
+      const Vec3 x = at(t), dx = m_radius * (-std::sin(t) * a + std::cos(t) * v);
+      return dx.dot((x - e).normalized() + (x - r).normalized());
+    };
     double lo = 0, hi = ang;
-    double x1 = hi - phi * (hi - lo), x2 = lo + phi * (hi - lo);
-    double f1 = rangeSum(at(x1), e, r), f2 = rangeSum(at(x2), e, r);
-    for (int it = 0; it < 90; ++it) {
-      if (f1 < f2) {
-        hi = x2, x2 = x1, f2 = f1;
-        x1 = hi - phi * (hi - lo);
-        f1 = rangeSum(at(x1), e, r);
-      } else {
-        lo = x1, x1 = x2, f1 = f2;
-        x2 = lo + phi * (hi - lo);
-        f2 = rangeSum(at(x2), e, r);
-      }
+    if (df(lo) > 0 || df(hi) < 0) {
+      // Not bracketed (a point inside the sphere's shadow cone): the better end.
+      return rangeSum(at(lo), e, r) <= rangeSum(at(hi), e, r) ? at(lo) : at(hi);
+    }
+    for (int it = 0; it < 200 && hi - lo > 0; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      if (mid <= lo || mid >= hi) break;
+      (df(mid) > 0 ? hi : lo) = mid;
     }
     return at(0.5 * (lo + hi));
   }

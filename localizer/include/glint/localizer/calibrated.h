@@ -5,9 +5,11 @@
 // object, a hand) while keeping the unknown common gain g of 000 Section IV.
 //
 // Two forms, both of L_er(p) = ln P_er(p) (natural log of the calibrated power, W):
-// - table: L on the calibration grid (lo..hi, steps nodes per axis), interpolated by tensor
-//   Catmull-Rom cubics (C1; linear extrapolation ghost nodes at the faces), evaluated inside
-//   the box only (p is clamped to it);
+// - table: the parametric law below plus a residual field tabulated on the calibration grid
+//   (lo..hi, steps nodes per axis) and interpolated by tensor Catmull-Rom cubics (C1; linear
+//   extrapolation ghost nodes at the faces). The parametric part carries the steep 1/s^k
+//   fall-off, so the tabulated rest is smooth and a 1 cm grid suffices. Evaluated inside the
+//   box only (p is clamped to it);
 // - parametric: eq. 1 with the cosine factors and free exponents,
 //     L_er(p) = c_er + aE ln cos(theta_e) + aR ln cos(theta_r) - kSum ln(|p-e| + |p-r|)
 //               - kProd ln(|p-e| |p-r|) + bPhase ln((1 + cos alpha) / 2),
@@ -32,9 +34,9 @@ struct CalibratedModel {
   std::vector<Vec3> emitters, receivers, normals;
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();  // the calibrated box (m)
   std::array<int, 3> steps{1, 1, 1};          // table nodes per axis (x fastest)
-  std::vector<std::vector<double>> table;     // per pair: ln P at the nodes, or empty (unusable)
+  std::vector<std::vector<double>> table;     // per pair: ln P - parametric at the nodes, or empty (unusable)
   std::vector<double> relError;               // per pair: RMS relative standard error of the calibration powers
-  std::vector<double> constant;               // parametric: c_er (NaN: unusable)
+  std::vector<double> constant;               // c_er of the parametric law (NaN: unusable)
   double aE = 0, aR = 0, kSum = 2, kProd = 0, bPhase = 0;
   std::string provenance;                     // free text: scene, seed, samples
 
@@ -43,6 +45,8 @@ struct CalibratedModel {
   // L_er(p) = ln P_er(p) and its gradient in p (p clamped into the box first).
   double logPower(std::size_t pair, const Vec3& p, Vec3* grad = nullptr) const;
   Vec3 clamp(const Vec3& p) const;
+  // The parametric law alone (both forms have it), at p as given.
+  double parametricLogPower(std::size_t pair, const Vec3& p, Vec3* grad) const;
 };
 
 // The data of a calibration sweep: positions (m), powers and standard errors (positions x

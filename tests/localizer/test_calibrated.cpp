@@ -1,0 +1,190 @@
+// The calibrated forward model (issue 5): interpolation, fitting, the file format and
+// maximum likelihood against it, on data whose answer is known.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <unistd.h>
+#include <filesystem>
+#include <fstream>
+
+#include "common.h"
+#include "glint/localizer/calibrated.h"
+#include "glint/optics/error.h"
+
+using namespace glint;
+using namespace glint::localizer;
+
+namespace {
+
+Array layoutM() {
+  // 000's worked example in metres.
+  return test::colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}});
+}
+std::vector<Vec3> up(std::size_t n) { return std::vector<Vec3>(n, Vec3::UnitZ()); }
+
+struct Grid {
+  Vec3 lo, hi;
+  std::array<int, 3> steps;
+  std::vector<Vec3> nodes() const {
+    std::vector<Vec3> v;
+    for (int k = 0; k < steps[2]; ++k)
+      for (int j = 0; j < steps[1]; ++j)
+        for (int i = 0; i < steps[0]; ++i) {
+          const int id[3] = {i, j, k};
+          Vec3 p;
+          for (int a = 0; a < 3; ++a) p[a] = steps[std::size_t(a)] == 1 ? lo[a] : lo[a] + (hi[a] - lo[a]) * id[a] / (steps[std::size_t(a)] - 1);
+          v.push_back(p);
+        }
+    return v;
+  }
+};
+
+CalibrationData sample(const Array& a, const std::vector<Vec3>& ps, const std::function<double(std::size_t, std::size_t, const Vec3&)>& power) {
+  const std::size_t n = a.size();
+  CalibrationData d;
+  d.positions = ps;
+  d.power.resize(Eigen::Index(ps.size()), Eigen::Index(n * n));
+  d.stderr_ = Eigen::MatrixXd::Zero(Eigen::Index(ps.size()), Eigen::Index(n * n));
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    for (std::size_t k = 0; k < n * n; ++k) d.power(Eigen::Index(i), Eigen::Index(k)) = power(k / n, k % n, ps[i]);
+  return d;
+}
+
+}  // namespace
+
+TEST(Calibrated, TableReproducesNodesAndInterpolatesSmoothlyWithTheRightGradient) {
+  const Array a = layoutM();
+  const Grid g{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {6, 7, 5}};
+  optics::Rng rng(test::testSeed(), 1, 0, 0);
+  // eq. 1 is inside the parametric family: the table's residual is zero and the model exact.
+  auto ideal = [&a](std::size_t e, std::size_t r, const Vec3& p) { return modelPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0); };
+  const CalibratedModel c = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ideal), g.lo, g.hi, g.steps);
+  EXPECT_NEAR(c.kSum + 2 * c.kProd, 2.0, 1e-6);  // (log s and log(de dr) are nearly collinear for co-located sensors)
+  // A field outside the family (a ripple of 30 % over 8 cm): nodes exact, gradient = finite
+  // differences of the interpolant, and the 1 cm grid's interpolation error small.
+  auto ripple = [&](std::size_t e, std::size_t r, const Vec3& p) {
+    return ideal(e, r, p) * (1.0 + 0.3 * std::sin(2 * M_PI * p.x() / 0.08 + double(e)) * std::cos(2 * M_PI * p.y() / 0.10 + double(r)));
+  };
+  const CalibratedModel w = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ripple), g.lo, g.hi, g.steps);
+  for (const Vec3& p : g.nodes()) EXPECT_NEAR(w.logPower(5, p), std::log(ripple(1, 1, p)), 1e-12);
+  double worstIdeal = 0, worstRipple = 0;
+  for (int t = 0; t < 200; ++t) {
+    const Vec3 p = g.lo + Vec3(rng.uniform(), rng.uniform(), rng.uniform()).cwiseProduct(g.hi - g.lo);
+    const std::size_t k = std::size_t(t % 16);
+    worstIdeal = std::max(worstIdeal, std::abs(c.logPower(k, p) - std::log(ideal(k / 4, k % 4, p))));
+    worstRipple = std::max(worstRipple, std::abs(w.logPower(k, p) - std::log(ripple(k / 4, k % 4, p))));
+    Vec3 grad;
+    w.logPower(k, p, &grad);
+    for (int ax = 0; ax < 3; ++ax) {
+      const double h = 1e-7;
+      Vec3 d = Vec3::Zero();
+      d[ax] = h;
+      const double fd = (w.logPower(k, p + d) - w.logPower(k, p - d)) / (2 * h);
+      EXPECT_NEAR(grad[ax], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "axis " << ax;
+    }
+  }
+  std::cout << "worst |ln P error|: eq. 1 " << worstIdeal << ", rippled field " << worstRipple << "\n";
+  EXPECT_LT(worstIdeal, 1e-9);
+  EXPECT_LT(worstRipple, 0.03);
+}
+
+TEST(Calibrated, TableLocalisesOffNodePositions) {
+  // Calibrated on the ideal model with a 5 mm grid, ML against the table finds off-node
+  // positions of ideal data to the interpolation error (gain unknown and different).
+  const Array a = layoutM();
+  const Grid g{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {11, 13, 9}};
+  auto ideal = [&a](std::size_t e, std::size_t r, const Vec3& p) { return modelPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0); };
+  const CalibratedModel c = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ideal), g.lo, g.hi, g.steps);
+  optics::Rng rng(test::testSeed(), 2, 0, 0);
+  double worst = 0;
+  for (int t = 0; t < 40; ++t) {
+    const Vec3 p = g.lo + Vec3(0.1 + 0.8 * rng.uniform(), 0.1 + 0.8 * rng.uniform(), 0.1 + 0.8 * rng.uniform()).cwiseProduct(g.hi - g.lo);
+    const Measurements m = test::idealMeasurements(a, p, 3.7);
+    const Estimate e = locateCalibrated(c, a, m, Options{});
+    ASSERT_EQ(e.status, Status::Ok) << e.note;
+    worst = std::max(worst, (e.position - p).norm());
+    EXPECT_NEAR(e.scale, 3.7, 3.7 * 1e-2);
+  }
+  std::cout << "table (5 mm grid) on ideal data: worst error " << worst * 1e3 << " mm\n";
+  EXPECT_LT(worst, 5e-5);
+}
+
+TEST(Calibrated, ParametricFitRecoversItsOwnLawAndLocalisesExactly) {
+  const Array a = layoutM();
+  CalibratedModel truth;
+  truth.form = CalibratedModel::Form::Parametric;
+  truth.names = a.names, truth.emitters = a.emitters, truth.receivers = a.receivers, truth.normals = up(4);
+  truth.lo = Vec3(0.03, 0.03, 0.02), truth.hi = Vec3(0.08, 0.09, 0.06);
+  truth.aE = 1.3, truth.aR = 0.7, truth.kSum = 1.1, truth.kProd = 1.4, truth.bPhase = 0.6;
+  truth.constant.resize(16);
+  for (std::size_t k = 0; k < 16; ++k) truth.constant[k] = -10.0 + 0.1 * double(k);
+  const Grid g{truth.lo, truth.hi, {4, 4, 3}};
+  const CalibratedModel m = fitCalibratedParametric(
+      a, up(4), sample(a, g.nodes(), [&](std::size_t e, std::size_t r, const Vec3& p) { return std::exp(truth.logPower(e * 4 + r, p)); }));
+  EXPECT_NEAR(m.aE, 1.3, 1e-7);
+  EXPECT_NEAR(m.aR, 0.7, 1e-7);
+  EXPECT_NEAR(m.kSum, 1.1, 1e-7);
+  EXPECT_NEAR(m.kProd, 1.4, 1e-7);
+  EXPECT_NEAR(m.bPhase, 0.6, 1e-7);
+  // ML against the fitted law on readings of the true law: the truth, to rounding.
+  const Vec3 p(0.052, 0.061, 0.037);
+  Measurements meas(4);
+  for (std::size_t k = 0; k < 16; ++k) meas.power(Eigen::Index(k / 4), Eigen::Index(k % 4)) = 2.0 * std::exp(truth.logPower(k, p));
+  const Estimate e = locateCalibrated(m, a, meas, Options{});
+  ASSERT_EQ(e.status, Status::Ok) << e.note;
+  EXPECT_LT((e.position - p).norm(), 1e-8);
+  EXPECT_NEAR(e.scale, 2.0, 1e-6);
+  // Known gain: the same answer.
+  Options known;
+  known.gain = 2.0;
+  EXPECT_LT((locateCalibrated(m, a, meas, known).position - p).norm(), 1e-8);
+}
+
+TEST(Calibrated, FileRoundTripAndBadFiles) {
+  namespace fs = std::filesystem;
+  const Array a = layoutM();
+  const Grid g{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {3, 3, 3}};
+  auto ideal = [&a](std::size_t e, std::size_t r, const Vec3& p) {
+    return e == 0 && r == 3 ? 0.0 : modelPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0);
+  };
+  const CalibratedModel c = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ideal), g.lo, g.hi, g.steps);
+  EXPECT_FALSE(c.usable(3));  // F1 -> F4 never sees light
+  const fs::path dir = fs::temp_directory_path() / ("glint_cal_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string path = (dir / "m.json").string();
+  saveCalibratedModel(c, path);
+  const CalibratedModel l = loadCalibratedModel(path);
+  EXPECT_EQ(l.names, c.names);
+  EXPECT_FALSE(l.usable(3));
+  const Vec3 p(0.051, 0.047, 0.033);
+  for (std::size_t k : {0u, 5u, 15u}) EXPECT_EQ(l.logPower(k, p), c.logPower(k, p)) << "bit-identical after the round trip";
+  const std::string text = calibratedModelJson(c);
+  auto bad = [&](const std::string& from, const std::string& to, const std::string& want) {
+    std::string t = text;
+    const auto at = t.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    t.replace(at, from.size(), to);
+    const std::string bp = (dir / "bad.json").string();
+    std::ofstream(bp) << t;
+    try {
+      loadCalibratedModel(bp);
+      ADD_FAILURE() << "no error for " << want;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+    }
+  };
+  bad("\"glint-calibrated-model\"", "\"other\"", "format");
+  bad("\"form\": \"table\"", "\"form\": \"spline\"", "form");
+  bad("\"steps\"", "\"stepz\"", "steps is required");
+  bad("\"receiver\": \"S1\"", "\"receiver\": \"S9\"", "pairs[1]");
+  bad("\"box_max_m\": [", "\"box_max_m\": [-1,", "box_max_m");
+  try {
+    loadCalibratedModel((dir / "none.json").string());
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot open"), std::string::npos);
+  }
+  fs::remove_all(dir);
+}
