@@ -73,10 +73,14 @@ Estimate locateHanebeck(const Array& a, const Measurements& m, const Options& o)
       if (known) b(ri) -= r.w * r.w * uKnown * sw;
       else A(ri, cols - 1) = r.w * r.w * sw;
     }
+    // Columns equilibrated first: the gain column scales with 1/P, so the rank test must not
+    // depend on the unit of the powers.
+    const Eigen::VectorXd scale = A.colwise().norm().cwiseMax(1e-300).cwiseInverse().transpose();
+    A = A * scale.asDiagonal();
     Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
     qr.setThreshold(1e-10);
     if (qr.rank() < cols) return std::nullopt;
-    return Eigen::VectorXd(qr.solve(b));
+    return Eigen::VectorXd(scale.asDiagonal() * qr.solve(b));
   };
 
   Eigen::VectorXd wts = Eigen::VectorXd::Ones(Eigen::Index(rows.size()));

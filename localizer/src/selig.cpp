@@ -14,6 +14,7 @@
 // in the plane. glint therefore solves the pencil on (k1, k2, k4, k5[, k6]) with the in-plane
 // part of J and recovers z from the constraint: z^2 = k5 - x^2 - y^2 (k4 = 1). On exact data
 // the true K is the null vector of Q (lambda = 0) in both forms.
+#include <algorithm>
 #include "glint/localizer/selig.h"
 
 #include <Eigen/Dense>
@@ -146,12 +147,20 @@ Estimate locateSelig(const Array& a, const Measurements& m, const Options& o) {
   const bool known = o.gain.has_value();
   const std::size_t need = (known ? 3 : 4) + (frame.planar ? 0 : 1);
   if (centres.size() < need) return Estimate::fail(Status::Insufficient, "selig needs " + std::to_string(need) + " self-pair readings");
-  const auto s = seligPentaspherical(centres, beta, o.gain, frame.planar);
+  // range^2 = u beta: beta is rescaled to order one (u by the inverse factor) so that the
+  // eigenproblem does not depend on the unit of the powers.
+  std::vector<double> sorted = beta;
+  std::nth_element(sorted.begin(), sorted.begin() + long(sorted.size() / 2), sorted.end());
+  const double k = sorted[sorted.size() / 2] > 0 ? sorted[sorted.size() / 2] : 1.0;
+  for (double& b : beta) b /= k;
+  std::optional<double> gain;
+  if (o.gain) gain = *o.gain * k;
+  const auto s = seligPentaspherical(centres, beta, gain, frame.planar);
   if (!s) return Estimate::fail(Status::Inadmissible, "no real generalised eigenvector gives a point with a positive gain");
   Estimate e;
   e.status = Status::Ok;
   e.position = frame.toWorld(s->position);
-  e.scale = s->u;
+  e.scale = s->u / k;
   e.residual = std::sqrt(std::max(0.0, s->phi));
   if (!e.position.allFinite()) return Estimate::fail(Status::Failed, "non-finite estimate");
   return e;

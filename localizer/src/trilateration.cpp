@@ -48,10 +48,14 @@ Estimate locateTrilateration(const Array& a, const Measurements& m, const Option
     if (known) b(r) -= k * uKnown;
     else A(r, 2) = k;
   }
+  // Columns equilibrated first: the gain column scales with 1/P, so the rank test must not
+  // depend on the unit of the powers.
+  const Eigen::VectorXd scale = A.colwise().norm().cwiseMax(1e-300).cwiseInverse().transpose();
+  A = A * scale.asDiagonal();
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
   qr.setThreshold(1e-10);
   if (qr.rank() < cols) return Estimate::fail(Status::Degenerate, "the trilateration system is rank deficient");
-  const Eigen::VectorXd x = qr.solve(b);
+  const Eigen::VectorXd x = scale.asDiagonal() * qr.solve(b);
   const double u = known ? uKnown : x(2);
   if (!(u > 0)) return Estimate::fail(Status::Inadmissible, "the estimated gain is not positive");
   const Vec2 pxy(x(0), x(1));

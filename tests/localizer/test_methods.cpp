@@ -241,3 +241,21 @@ TEST(Methods, TiltedAndShiftedArray) {
     }
   }
 }
+
+TEST(Methods, UnknownGainOfAnyMagnitude) {
+  // With the gain unknown the estimate must not depend on the unit of the powers: real
+  // photodiode readings are nanowatts (found by the gap study: the rank tests of hanebeck
+  // and trilateration once saw the gain column's 1/P scale and called the system degenerate).
+  const Array a = test::mouse4();
+  const Vec3 p(5.2, 4.1, 3.3);
+  for (const auto& meth : methods()) {
+    const Estimate ref = meth.run(a, test::idealMeasurements(a, p, 1.0), Options{});
+    ASSERT_EQ(ref.status, Status::Ok) << meth.name;
+    for (double g : {1e-14, 1e-8, 1e6, 1e12}) {
+      const Estimate e = meth.run(a, test::idealMeasurements(a, p, g), Options{});
+      ASSERT_EQ(e.status, Status::Ok) << meth.name << " gain " << g << ": " << e.note;
+      EXPECT_LT((e.position - p).norm(), 1e-8) << meth.name << " gain " << g;
+      EXPECT_NEAR(e.scale / g, 1.0, 1e-8) << meth.name << " gain " << g;
+    }
+  }
+}

@@ -251,3 +251,32 @@ TEST(Parser, MeshUnitsScaleAnchorAndRotation) {
   EXPECT_NEAR(size.z(), 0.06, 1e-12);
   EXPECT_NEAR((0.5 * (m.bboxMin() + m.bboxMax()) - Vec3(0.05, 0.04, 0.03)).norm(), 0.0, 1e-12);
 }
+
+TEST(Parser, GapAndCalibrationSweeps) {
+  // [gap] and [calibration] take [positions]' list/grid keys; absent, both fall back to it.
+  const SceneDesc plain = parseSceneString(kBase, "ok.toml");
+  EXPECT_EQ(&plain.gapSweep(), &plain.positions);
+  EXPECT_EQ(&plain.calibrationSweep(), &plain.positions);
+  EXPECT_FALSE(plain.calibrationSamples.has_value());
+  const std::string text = std::string(kBase) + R"(
+[gap]
+list = [[5.0, 4.0, 3.0], [6.0, 5.0, 4.0]]
+[calibration]
+grid = { min = [3.0, 3.0, 2.0], max = [8.0, 9.0, 6.0], steps = [6, 7, 5] }
+samples = 5000
+)";
+  const SceneDesc d = parseSceneString(text, "ok.toml");
+  EXPECT_EQ(d.positions.size(), 1u);
+  ASSERT_EQ(d.gapSweep().size(), 2u);
+  EXPECT_EQ(d.gapSweep().at(1), Vec3(0.06, 0.05, 0.04));
+  EXPECT_EQ(d.calibrationSweep().size(), 210u);
+  EXPECT_TRUE(d.calibrationSweep().isGrid());
+  EXPECT_EQ(*d.calibrationSamples, 5000);
+  // Errors name the table and key.
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[gap]\nlsit = [[1.0, 1.0, 1.0]]\n"), "unknown key gap.lsit (did you mean gap.list?)");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[gap]\n"), "gap needs gap.list or gap.grid");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[calibration]\ngrid = { min = [0.0, 0.0, 1.0], max = [1.0, 1.0, 1.0], steps = [0, 1, 1] }\n"),
+                  "calibration.grid.steps[0] must be >= 1");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[calibration]\nsamples = 0\n"), "bad.toml:19:11: calibration.samples must be >= 1");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[gap]\nlist = [[3.0, 2.0, 0.0]]\n"), "coincides with a sensor (F1)");
+}
