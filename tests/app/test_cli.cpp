@@ -213,7 +213,7 @@ TEST(Cli, CheckSummary) {
 
 TEST(Cli, ShippedScenesLoadAndSimulate) {
   for (const char* s : {"mouse4.toml", "sphere.toml", "trapezoidal-icositetrahedron.toml",
-                        "pentagonal-icositetrahedron.toml", "hand-left.toml", "reference.toml"}) {
+                        "pentagonal-icositetrahedron.toml", "hand-left.toml", "reference.toml", "mouse4-lambert.toml"}) {
     const Result c = glint({"check", src(std::string("scenes/") + s)});
     EXPECT_EQ(c.code, 0) << s << "\n" << c.err;
     const fs::path out = scratch() / (std::string("shipped_") + s);
@@ -641,4 +641,166 @@ TEST(Cli, AbsurdMagnitudesAreInputErrors) {
     EXPECT_CONTAINS(r.err, std::string("--set ") + set + ": ");
   }
   EXPECT_FALSE(fs::exists(scratch() / "absurd" / "measurements.csv"));
+}
+
+// ---- issue 5: the gap study ----
+
+namespace {
+std::map<std::string, std::size_t> columns(const std::vector<std::string>& header) {
+  std::map<std::string, std::size_t> c;
+  for (std::size_t i = 0; i < header.size(); ++i) c[header[i]] = i;
+  return c;
+}
+}  // namespace
+
+TEST(CliGap, IdealControlRowsLandOnTheTruthAndTheFilesFollowTheContract) {
+  const fs::path out = scratch() / "gap_mouse4";
+  const Result r = glint({"gap", src("scenes/mouse4.toml"), "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"gap.csv", "gap.npy", "pairs.csv", "summary.json", "summary.md"}) EXPECT_TRUE(fs::exists(out / f)) << f;
+  const auto rows = readCsv(out / "gap.csv");
+  EXPECT_EQ(slurp(out / "gap.csv").substr(0, slurp(out / "gap.csv").find('\n')),
+            "position,input,model,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error_x,error_y,error_z,error,"
+            "surface_dx,surface_dy,surface_dz,surface_error,glint_dx,glint_dy,glint_dz,glint_error,glint_nearest_error");
+  // 120 positions x (ideal, raytrace) x (sum: 6 methods, product: 6 rows of which 5 unsupported).
+  ASSERT_EQ(rows.size(), 1u + 120u * 2u * 12u);
+  const auto c = columns(rows[0]);
+  const double diameter = std::sqrt(3.0 * 3.0 + 8.0 * 8.0) / 100;  // the largest distance: F1 (3,2) to F3 (6,10)
+  std::size_t control = 0, unsupported = 0;
+  double worst = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const auto& row = rows[i];
+    if (row[c.at("status")] == "unsupported") {
+      ++unsupported;
+      EXPECT_EQ(row[c.at("model")], "product");
+      continue;
+    }
+    if (row[c.at("input")] != "ideal") continue;
+    ++control;
+    ASSERT_EQ(row[c.at("status")], "ok") << row[c.at("method")] << " position " << row[0];
+    const double e = std::stod(row[c.at("error")]);
+    worst = std::max(worst, e);
+    EXPECT_LT(e, 1e-6 * diameter) << row[c.at("method")] << " (" << row[c.at("model")] << ") position " << row[0];
+    // The error vector is the estimate minus the truth, and its length the error.
+    const double ex = std::stod(row[c.at("x")]) - std::stod(row[c.at("true_x")]);
+    EXPECT_NEAR(std::stod(row[c.at("error_x")]), ex, 1e-15);
+    // The surface of a 5 mm ball is 5 mm from its centre.
+    EXPECT_NEAR(std::stod(row[c.at("surface_error")]), 0.005, 1e-9);
+  }
+  EXPECT_EQ(control, 120u * 7u);
+  EXPECT_EQ(unsupported, 120u * 2u * 5u);
+  std::cout << "ideal-input control: worst error " << worst << " m = " << worst / diameter << " of the layout diameter\n";
+  const auto js = nlohmann::json::parse(slurp(out / "summary.json"));
+  EXPECT_EQ(js["positions"], 120);
+  EXPECT_EQ(js["npy"]["shape"], nlohmann::json::parse("[120, 2, 2, 6, 12]"));
+  bool found = false;
+  for (const auto& e : js["entries"]) {
+    for (const char* k : {"input", "model", "method", "positions", "ok_fraction", "error_m", "bias_m", "surface_error_m", "glint_error_m"})
+      EXPECT_TRUE(e.contains(k)) << k;
+    for (const char* k : {"mean", "median", "rms", "p95", "max"}) EXPECT_TRUE(e["error_m"].contains(k)) << k;
+    if (e["input"] == "ideal" && e["method"] == "selig") {
+      found = true;
+      EXPECT_EQ(e["ok_fraction"], 1.0);
+    }
+  }
+  EXPECT_TRUE(found);
+  // gap.npy: the header and 120*2*2*6*12 float64 values.
+  const std::string npy = slurp(out / "gap.npy");
+  EXPECT_EQ(npy.substr(1, 5), "NUMPY");
+  EXPECT_NE(npy.find("'shape': (120, 2, 2, 6, 12)"), std::string::npos);
+  EXPECT_EQ(npy.size() % 16, (120u * 2 * 2 * 6 * 12 * 8) % 16);
+  EXPECT_EQ(slurp(out / "summary.md").rfind("# Gap study", 0), 0u);
+  // pairs.csv: 120 x 16 rows; the ratio after the best gain has geometric mean 1 at a position.
+  const auto pr = readCsv(out / "pairs.csv");
+  ASSERT_EQ(pr.size(), 1u + 120u * 16u);
+  const auto pc = columns(pr[0]);
+  double lsum = 0;
+  for (std::size_t i = 1; i <= 16; ++i) lsum += std::log(std::stod(pr[i][pc.at("ratio_sum")]));
+  EXPECT_NEAR(lsum, 0.0, 1e-10);
+  // Bad flags are input errors.
+  EXPECT_EQ(glint({"gap", src("scenes/mouse4.toml"), "--models", "cubic", "--out", (scratch() / "gap_bad").string()}).code, 2);
+  EXPECT_EQ(glint({"gap", src("scenes/mouse4.toml"), "--methods", "magic", "--out", (scratch() / "gap_bad").string()}).code, 2);
+  EXPECT_FALSE(fs::exists(scratch() / "gap_bad" / "gap.csv"));
+}
+
+TEST(CliGap, SameSeedSameBytesForAnyThreadCount) {
+  // The Lambert scene has [noise], so all three inputs are in it.
+  std::string files[2][5];
+  const char* names[] = {"gap.csv", "gap.npy", "pairs.csv", "summary.json", "summary.md"};
+  for (int t = 1; t <= 2; ++t) {
+    const fs::path out = scratch() / ("gap_threads" + std::to_string(t));
+    const Result r = glint({"gap", src("scenes/mouse4-lambert.toml"), "--set", "simulation.samples=2000", "--set",
+                            "gap.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 7.0, 4.0], steps = [2, 2, 2] }", "--threads",
+                            std::to_string(t), "--out", out.string()});
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (int f = 0; f < 5; ++f) files[t - 1][f] = slurp(out / names[f]);
+  }
+  for (int f = 0; f < 5; ++f) EXPECT_EQ(files[0][f], files[1][f]) << names[f];
+  EXPECT_NE(files[0][0].find(",noisy,"), std::string::npos);
+}
+
+TEST(CliGap, RaytracedPowersAreThoseOfSimulate) {
+  // Without [gap] the study sweeps [positions] on the same random streams as `simulate`.
+  const std::vector<std::string> sets = {"--set", "material.model=\"lambert\"", "--set", "simulation.samples=3000", "--set",
+                                         "positions.grid={ min = [3.0, 3.0, 2.0], max = [7.0, 8.0, 4.0], steps = [2, 2, 2] }"};
+  std::vector<std::string> a = {"simulate", src("scenes/sphere.toml"), "--model", "raytrace", "--out", (scratch() / "gs_sim").string()};
+  std::vector<std::string> b = {"gap", src("scenes/sphere.toml"), "--out", (scratch() / "gs_gap").string()};
+  a.insert(a.end(), sets.begin(), sets.end());
+  b.insert(b.end(), sets.begin(), sets.end());
+  ASSERT_EQ(glint(a).code, 0);
+  ASSERT_EQ(glint(b).code, 0);
+  const auto m = readCsv(scratch() / "gs_sim" / "measurements.csv");
+  const auto p = readCsv(scratch() / "gs_gap" / "pairs.csv");
+  ASSERT_EQ(m.size(), p.size());
+  const auto pc = columns(p[0]);
+  for (std::size_t i = 1; i < m.size(); ++i) {
+    EXPECT_EQ(m[i][4] + m[i][5], p[i][pc.at("emitter")] + p[i][pc.at("receiver")]);
+    const double x = std::stod(m[i][6]), y = std::stod(p[i][pc.at("raytrace")]);
+    EXPECT_NEAR(y / x, 1.0, 1e-13) << i;
+  }
+}
+
+TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
+  // Acceptance of issue 5: on positions not in the calibration sweep, the calibrated
+  // localiser's RMS error is at least 3x lower than the best ideal-model method's.
+  for (const char* scene : {"scenes/mouse4-lambert.toml", "scenes/hand-left.toml"}) {
+    const fs::path out = scratch() / (std::string("cal_") + fs::path(scene).stem().string());
+    const std::string model = (out / "model.json").string();
+    fs::create_directories(out);
+    const Result c = glint({"calibrate", src(scene), "--out", model});
+    ASSERT_EQ(c.code, 0) << c.err;
+    const Result g = glint({"gap", src(scene), "--calibrated", model, "--out", out.string()});
+    ASSERT_EQ(g.code, 0) << g.err;
+    const auto js = nlohmann::json::parse(slurp(out / "summary.json"));
+    EXPECT_EQ(js["calibrated_model"]["gap_positions_at_calibration_nodes"], 0) << scene;
+    const double ideal = js["best_ideal_raytrace"]["rms_m"], cal = js["calibrated_raytrace"]["rms_m"];
+    std::cout << scene << ": best ideal-model method " << js["best_ideal_raytrace"]["method"] << " RMS " << ideal * 1e3
+              << " mm, calibrated RMS " << cal * 1e3 << " mm (" << ideal / cal << "x)\n";
+    EXPECT_GE(ideal / cal, 3.0) << scene;
+    EXPECT_EQ(js["calibrated_raytrace"]["ok_fraction"], 1.0) << scene;
+    // glint localize --model MODEL runs the same localiser on a measurement file.
+    const fs::path sim = out / "sim";
+    ASSERT_EQ(glint({"simulate", src(scene), "--model", "raytrace", "--out", sim.string(), "--set", "simulation.samples=5000"}).code, 0);
+    const Result l = glint({"localize", src(scene), "--measurements", (sim / "measurements.csv").string(), "--model", model});
+    ASSERT_EQ(l.code, 0) << l.err;
+    const auto est = readCsv(sim / "estimates.csv");
+    ASSERT_GT(est.size(), 1u);
+    for (std::size_t i = 1; i < est.size(); ++i) {
+      EXPECT_EQ(est[i][1], "calibrated");
+      EXPECT_EQ(est[i][2], "ok");
+    }
+  }
+  // A model of another layout, or no model at all, is an input error.
+  const std::string model = (scratch() / "cal_mouse4-lambert" / "model.json").string();
+  const fs::path sim = scratch() / "cal_mouse4-lambert" / "sim";
+  const Result moved = glint({"localize", src("scenes/mouse4-lambert.toml"), "--set", "sensors[0].position=[3.0,2.5,0.0]",
+                              "--measurements", (sim / "measurements.csv").string(), "--model", model, "--out", (scratch() / "x.csv").string()});
+  EXPECT_EQ(moved.code, 2);
+  EXPECT_CONTAINS(moved.err, "sensors[0]: F1 is not where the scene puts it");
+  const Result none = glint({"localize", src("scenes/mouse4-lambert.toml"), "--measurements", (sim / "measurements.csv").string(),
+                             "--model", "no/such/model.json", "--out", (scratch() / "x.csv").string()});
+  EXPECT_EQ(none.code, 2);
+  EXPECT_CONTAINS(none.err, "--model no/such/model.json");
+  EXPECT_FALSE(fs::exists(scratch() / "x.csv"));
+  EXPECT_EQ(glint({"calibrate", src("scenes/mouse4-lambert.toml"), "--form", "spline", "--out", (scratch() / "y.json").string()}).code, 2);
 }
