@@ -2,6 +2,7 @@
 // Traces the scene's calibration sweep ([calibration], else [positions]) and writes the
 // calibrated forward model (localizer/calibrated.h, docs/gap.md).
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 
 #include "commands.h"
@@ -56,6 +57,11 @@ Action addCalibrate(CLI::App& app) {
     if (usable < 4) throw InputError(d.path + ": calibration: only " + std::to_string(usable) +
                                      " pairs see the object everywhere on the calibration sweep (need 4)");
     const std::string text = localizer::calibratedModelJson(m);
+    if (const auto parent = std::filesystem::path(o->out).parent_path(); !parent.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(parent, ec);
+      if (ec) throw InputError("--out " + o->out + ": cannot create folder (" + ec.message() + ")");
+    }
     writeFileAtomically(o->out, [&](std::FILE* f) { std::fputs(text.c_str(), f); });
     // How well the parametric form describes the same data (the table reproduces its nodes).
     const localizer::CalibratedModel par = localizer::fitCalibratedParametric(a, sensorNormals(d), data);
@@ -63,14 +69,14 @@ Action addCalibrate(CLI::App& app) {
     std::size_t cnt = 0;
     for (std::size_t i = 0; i < sp.positions.size(); ++i)
       for (std::size_t k = 0; k < a.size() * a.size(); ++k) {
-        if (!par.usable(k)) continue;
+        if (!par.usable(k) || !(sp.power(Eigen::Index(i), Eigen::Index(k)) > 0)) continue;
         const double r = std::log(sp.power(Eigen::Index(i), Eigen::Index(k))) - par.logPower(k, sp.positions[i]);
         s2 += r * r, ++cnt;
       }
     std::cout << "calibrate: " << o->form << " model of " << usable << " usable pairs from " << sweep.size()
               << " positions x " << samples << " samples -> " << o->out << "\n";
     std::cout << "calibrate: parametric fit aE " << par.aE << ", aR " << par.aR << ", k_sum " << par.kSum << ", k_product "
-              << par.kProd << ", b_phase " << par.bPhase << ", RMS ln-residual " << std::sqrt(s2 / double(std::max<std::size_t>(cnt, 1))) << "\n";
+              << par.kProd << ", b_phase " << par.bPhase << ", RMS ln-residual (positive readings) " << std::sqrt(s2 / double(std::max<std::size_t>(cnt, 1))) << "\n";
     return kExitOk;
   };
 }

@@ -29,7 +29,8 @@ echo "== the localisers on the ideal measurements (every method should land on F
 awk -F, 'NR > 1 { printf "  %-14s %-12s error %s m\n", $2, $3, $12 }' "$out/estimates.csv"
 
 echo
-echo "== the same object as a Lambert sphere, ray-traced, then localised under the ideal model"
-"$glint" simulate "$scene" --model raytrace --set 'material.model="lambert"' --out "$out/raytrace" --quiet
-"$glint" localize "$scene" --measurements "$out/raytrace/measurements.csv" --out "$out/raytrace/estimates.csv"
-awk -F, 'NR > 1 { printf "  %-14s %-12s error %s m\n", $2, $3, $12 }' "$out/raytrace/estimates.csv"
+echo "== the gap study: glint calibrate + glint gap $scene (120 held-out positions)"
+"$glint" calibrate "$scene" --out "$out/gap/model.json" --quiet
+"$glint" gap "$scene" --calibrated "$out/gap/model.json" --out "$out/gap" --quiet
+echo
+cat "$out/gap/summary.md"

@@ -163,16 +163,20 @@ CalibratedModel base(const Array& a, const std::vector<Vec3>& normals) {
   return m;
 }
 
-// RMS relative standard error of a pair's calibration powers, and whether all are > 0.
+// RMS relative standard error of a pair's positive calibration powers, and whether the pair
+// is usable: positive at half the positions or more (a cone-lobe polyhedron leaves some
+// pairs dark at some positions; the table stands those in with a floor, below).
 std::pair<double, bool> pairQuality(const CalibrationData& d, Eigen::Index col) {
   double s2 = 0;
-  bool ok = true;
+  std::size_t pos = 0;
   for (Eigen::Index i = 0; i < d.power.rows(); ++i) {
     const double p = d.power(i, col), s = d.stderr_(i, col);
-    if (!(p > 0) || !std::isfinite(p)) ok = false;
-    else if (std::isfinite(s)) s2 += (s / p) * (s / p);
+    if (!(p > 0) || !std::isfinite(p)) continue;
+    ++pos;
+    if (std::isfinite(s)) s2 += (s / p) * (s / p);
   }
-  return {std::sqrt(s2 / std::max<double>(1, double(d.power.rows()))), ok};
+  const bool ok = pos > 0 && 2 * pos >= std::size_t(d.power.rows());
+  return {std::sqrt(s2 / std::max<double>(1, double(pos))), ok};
 }
 
 }  // namespace
@@ -190,9 +194,19 @@ CalibratedModel fitCalibratedTable(const Array& a, const std::vector<Vec3>& norm
   m.table.assign(pairs, {});
   for (std::size_t k = 0; k < pairs; ++k) {
     if (!std::isfinite(m.constant[k])) continue;
+    // Nodes where the pair saw nothing hold a floor, a tenth of the pair's smallest positive
+    // power, so the model predicts "dark" there and a bright reading pushes the estimate away.
+    double minPositive = INFINITY;
+    for (std::size_t i = 0; i < nodes; ++i) {
+      const double P = d.power(Eigen::Index(i), Eigen::Index(k));
+      if (P > 0 && std::isfinite(P)) minPositive = std::min(minPositive, P);
+    }
+    const double floor = 0.1 * minPositive;
     m.table[k].resize(nodes);
-    for (std::size_t i = 0; i < nodes; ++i)
-      m.table[k][i] = std::log(d.power(Eigen::Index(i), Eigen::Index(k))) - m.parametricLogPower(k, d.positions[i], nullptr);
+    for (std::size_t i = 0; i < nodes; ++i) {
+      const double P = d.power(Eigen::Index(i), Eigen::Index(k));
+      m.table[k][i] = std::log(P > 0 && std::isfinite(P) ? P : floor) - m.parametricLogPower(k, d.positions[i], nullptr);
+    }
   }
   return m;
 }
@@ -226,6 +240,7 @@ CalibratedModel fitCalibratedParametric(const Array& a, const std::vector<Vec3>&
       if (!(ce > 1e-6) || !(cr > 1e-6)) continue;
       const double de = (p - a.emitters[e]).norm(), dr = (p - a.receivers[r]).norm();
       const double P = d.power(Eigen::Index(i), Eigen::Index(k)), s = d.stderr_(Eigen::Index(i), Eigen::Index(k));
+      if (!(P > 0) || !std::isfinite(P)) continue;
       const double rel = std::max(std::isfinite(s) ? s / P : 0.0, 1e-3);
       const double wgt = 1.0 / (rel * rel);
       Eigen::VectorXd row = Eigen::VectorXd::Zero(nu);

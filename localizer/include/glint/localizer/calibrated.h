@@ -18,7 +18,9 @@
 //   retro-reflection: its phase function),
 //   fitted by weighted linear least squares on ln P (eq. 1 is c = ln g, aE = aR = kProd = 0,
 //   kSum = 2; a cos^m emitter and cos^n receiver would add aE = m, aR = n).
-// A pair whose calibration power is zero anywhere (it never sees the object) is unusable.
+// A pair is usable when its calibration power is positive at half the positions or more; the
+// parametric law is fitted to the positive readings, and the table holds a floor (a tenth of
+// the pair's smallest positive power) where the pair saw nothing.
 #include <array>
 #include <string>
 #include <vector>
