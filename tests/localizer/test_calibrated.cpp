@@ -146,10 +146,19 @@ TEST(Calibrated, FileRoundTripAndBadFiles) {
   const Array a = layoutM();
   const Grid g{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {3, 3, 3}};
   auto ideal = [&a](std::size_t e, std::size_t r, const Vec3& p) {
-    return e == 0 && r == 3 ? 0.0 : modelPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0);
+    if (e == 0 && r == 3) return 0.0;                        // F1 -> F4 never sees light
+    if (e == 1 && r == 2 && p.z() < 0.03) return 0.0;        // F2 -> F3 is dark on the lowest layer
+    return modelPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0);
   };
   const CalibratedModel c = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ideal), g.lo, g.hi, g.steps);
-  EXPECT_FALSE(c.usable(3));  // F1 -> F4 never sees light
+  EXPECT_FALSE(c.usable(3));
+  // Dark at a third of the nodes: usable, with the floor (a tenth of its smallest power) there.
+  ASSERT_TRUE(c.usable(6));
+  double minPositive = 1e300;
+  for (const Vec3& q : g.nodes())
+    if (q.z() >= 0.03) minPositive = std::min(minPositive, ideal(1, 2, q));
+  EXPECT_NEAR(c.logPower(6, g.lo), std::log(0.1 * minPositive), 1e-9);
+  EXPECT_NEAR(c.logPower(6, g.hi), std::log(ideal(1, 2, g.hi)), 1e-9);
   const fs::path dir = fs::temp_directory_path() / ("glint_cal_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string path = (dir / "m.json").string();
