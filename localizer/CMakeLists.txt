@@ -12,7 +12,8 @@ add_library(glint_localizer
   src/selig.cpp
   src/crlb.cpp
   src/measurement_file.cpp
-  src/calibrated.cpp)
+  src/calibrated.cpp
+  src/layout.cpp)
 add_library(glint::localizer ALIAS glint_localizer)
 target_include_directories(glint_localizer PUBLIC include)
 target_link_libraries(glint_localizer PUBLIC glint::optics PRIVATE nlohmann_json::nlohmann_json glint_warnings)

@@ -11,7 +11,7 @@ GLINT_PACKAGES=(
   libembree-dev libeigen3-dev libassimp-dev libosmesa6-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libpcg-cpp-dev
-  libtbb-dev libpng-dev libssl-dev
+  libtbb-dev libpng-dev libssl-dev libnlopt-dev
 )
 
 glint_missing_packages() {
