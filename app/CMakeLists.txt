@@ -9,10 +9,12 @@ add_executable(glint
   cmd_gap.cpp
   cmd_calibrate.cpp
   study.cpp
+  layout_opt.cpp
+  cmd_layout.cpp
   npy.cpp
   png.cpp
   common.cpp)
 target_compile_definitions(glint PRIVATE GLINT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(glint PRIVATE
   glint::raytrace glint::scenes glint::localizer glint::render glint::optics
-  CLI11::CLI11 nlohmann_json::nlohmann_json OpenSSL::Crypto PNG::PNG TBB::tbb glint_warnings)
+  CLI11::CLI11 nlohmann_json::nlohmann_json OpenSSL::Crypto PNG::PNG TBB::tbb NLopt::nlopt glint_warnings)

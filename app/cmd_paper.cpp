@@ -1,6 +1,9 @@
 // glint paper table1 | fig5 | fig8: 000's own numbers, recomputed from its equations, with
 // the places where the computation disagrees with the print marked.
+#include <algorithm>
+#include <array>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -9,7 +12,10 @@
 
 #include "commands.h"
 #include "common.h"
+#include "glint/localizer/crlb.h"
 #include "glint/localizer/hanebeck_classic.h"
+#include "glint/localizer/layout.h"
+#include "layout_opt.h"
 #include "glint/localizer/triangle.h"
 #include "glint/optics/noise.h"
 #include "glint/optics/rng.h"
@@ -224,6 +230,124 @@ int hanebeckSection4(int trials, std::uint64_t seed) {
   return kExitOk;
 }
 
+
+// 000 Fig. 10 (Section IX.C): three layouts, their circumcentres, and at the point
+// (4, 3.5, 2) cm the intersection curves' pairwise angles and the CRLB (sum model, gain
+// unknown, 1 % noise). Layout 3 is glint's choice with a larger centre quadrilateral.
+int fig10(const std::string& outDir) {
+  struct Layout {
+    const char* name;
+    std::array<Vec2, 4> s;
+  };
+  const Layout layouts[] = {{"Fig. 3 layout", {Vec2(3, 2), Vec2(9, 5), Vec2(6, 10), Vec2(2, 9)}},
+                            {"F2 moved to (9, 1)", {Vec2(3, 2), Vec2(9, 1), Vec2(6, 10), Vec2(2, 9)}},
+                            {"glint's choice", {Vec2(2, 2), Vec2(10, 1), Vec2(8, 8), Vec2(0, 9)}}};
+  const Vec3 p(0.04, 0.035, 0.02);
+  nlohmann::ordered_json js = nlohmann::ordered_json::array();
+  std::printf("000 Fig. 10 at (4, 3.5, 2) cm: circumcentres of the triangles (n-1, n, n+1), the angles between the four\n"
+              "intersection curves, and the CRLB (sum model, gain unknown, 1 %% noise)\n");
+  for (const auto& L : layouts) {
+    std::array<Vec2, 4> sm;
+    for (int n = 0; n < 4; ++n) sm[std::size_t(n)] = L.s[std::size_t(n)] / 100.0;
+    const auto centres = *localizer::quadrilateralCentres(sm);
+    double area = 0;
+    for (int n = 0; n < 4; ++n) {
+      const Vec2 &a = centres[std::size_t(n)], &b = centres[std::size_t((n + 1) % 4)];
+      area += a.x() * b.y() - b.x() * a.y();
+    }
+    area = std::abs(area) / 2;
+    std::vector<Vec3> tangents;
+    for (int n = 0; n < 4; ++n) {
+      auto at = [&](int k) { const Vec2& v = sm[std::size_t((k + 4) % 4)]; return Vec3(v.x(), v.y(), 0); };
+      tangents.push_back(localizer::curveTangent(at(n - 1), at(n), at(n + 1), p));
+    }
+    std::vector<double> ang;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) ang.push_back(localizer::curveAngle(tangents[std::size_t(i)], tangents[std::size_t(j)]) * 180 / M_PI);
+    localizer::Array a;
+    for (int n = 0; n < 4; ++n) {
+      a.names.push_back("F" + std::to_string(n + 1));
+      a.emitters.emplace_back(sm[std::size_t(n)].x(), sm[std::size_t(n)].y(), 0);
+      a.receivers.push_back(a.emitters.back());
+    }
+    localizer::NoiseModel noise;
+    noise.rel = 0.01;
+    const auto c = localizer::cramerRao(a, p, localizer::ForwardModel::Sum, 1.0, noise, true);
+    const double mn = *std::min_element(ang.begin(), ang.end());
+    double mean = 0;
+    for (double v : ang) mean += v / double(ang.size());
+    std::printf("\n%s: sensors", L.name);
+    for (const auto& v : L.s) std::printf(" (%g, %g)", v.x(), v.y());
+    std::printf("\n  centres (cm):");
+    for (const auto& v : centres) std::printf(" (%.3f, %.3f)", 100 * v.x(), 100 * v.y());
+    std::printf("\n  centre quadrilateral area %.4g cm^2, coincidence %.4g\n", area * 1e4,
+                localizer::centreCoincidence({sm.begin(), sm.end()}));
+    std::printf("  curve angles (deg):");
+    for (double v : ang) std::printf(" %.3f", v);
+    std::printf("\n  smallest %.3f, mean %.3f; CRLB sqrt(trace) %.4g mm (%s)\n", mn, mean, c.ok ? 1e3 * c.sqrtTrace : NAN,
+                c.ok ? "ok" : "singular");
+    js.push_back({{"layout", L.name},
+                  {"sensors_cm", {{L.s[0].x(), L.s[0].y()}, {L.s[1].x(), L.s[1].y()}, {L.s[2].x(), L.s[2].y()}, {L.s[3].x(), L.s[3].y()}}},
+                  {"centre_area_cm2", area * 1e4},
+                  {"curve_angles_deg", ang},
+                  {"min_curve_angle_deg", mn},
+                  {"mean_curve_angle_deg", mean},
+                  {"crlb_sqrt_trace_m", c.ok ? nlohmann::ordered_json(c.sqrtTrace) : nlohmann::ordered_json(nullptr)}});
+  }
+  if (!outDir.empty()) {
+    std::filesystem::create_directories(outDir);
+    const std::string text = js.dump(2) + "\n";
+    writeFileAtomically((std::filesystem::path(outDir) / "fig10.json").string(), [&](std::FILE* f) { std::fputs(text.c_str(), f); });
+  }
+  return kExitOk;
+}
+
+// 004 Section III: three receivers in the triangle V1 V2 V3 minimising the largest
+// uncertainty area S (eq. 6, pairs AB and BC, Delta t = 1) over the triangle's interior, by
+// the layout optimiser; 004 proves the corners optimal.
+int ebrahimian(std::uint64_t seed, int restarts, int N) {
+  const Polygon tri{{Vec2(0, 0), Vec2(10, 0), Vec2(4, 8)}};
+  std::vector<Vec2> pts;
+  // Interior points at barycentric steps of 1/N (the corners and edges themselves excluded).
+  for (int i = 1; i < N; ++i)
+    for (int j = 1; i + j < N; ++j) pts.push_back(tri.v[0] + double(i) / N * (tri.v[1] - tri.v[0]) + double(j) / N * (tri.v[2] - tri.v[0]));
+  const LayoutObjective worstS = [&](const std::vector<Vec2>& s) {
+    double w = 0;
+    for (const auto& x : pts) w = std::max(w, std::min(localizer::tdoaUncertaintyArea(s[0], s[1], s[2], x), 1e12));
+    return w;
+  };
+  // The optimiser sees ln(worst S): the same minimiser, without the spikes of S along the
+  // baseline extensions (where S is unbounded) swamping the steps.
+  const LayoutObjective logWorstS = [&](const std::vector<Vec2>& s) { return std::log(worstS(s)); };
+  OptimizeOptions o;
+  o.seed = seed;
+  o.restarts = restarts;
+  o.maxEvaluations = 2000;
+  o.globalEvaluations = 20000;
+  o.minSpacing = 0.1;
+  // Start: the three points halfway between the centroid and the corners.
+  const Vec2 g = (tri.v[0] + tri.v[1] + tri.v[2]) / 3;
+  const std::vector<Vec2> start = {0.5 * (g + tri.v[0]), 0.5 * (g + tri.v[1]), 0.5 * (g + tri.v[2])};
+  OptimizeResult r = optimizeLayout(start, tri, logWorstS, o);
+  r.objective = std::exp(r.objective), r.initialObjective = std::exp(r.initialObjective);
+  std::vector<Vec2> corners = tri.v;
+  const double atCorners = std::min({worstS({corners[0], corners[1], corners[2]}), worstS({corners[1], corners[0], corners[2]}),
+                                     worstS({corners[0], corners[2], corners[1]})});
+  std::printf("004 Section III: three receivers in the triangle (0, 0), (10, 0), (4, 8); criterion: the largest uncertainty\n"
+              "area S of eq. 6 over %zu interior points (steps of 1/N of the edges); NLopt ISRES, then COBYLA from it, from a central layout\n"
+              "and from %d random ones (seed %llu)\n",
+              pts.size(), restarts, static_cast<unsigned long long>(seed));
+  std::printf("start  worst S %.6g\noptimum worst S %.6g (receivers at the corners: %.6g)\n", r.initialObjective, r.objective, atCorners);
+  for (int k = 0; k < 3; ++k) {
+    double best = 1e300;
+    int which = 0;
+    for (int c = 0; c < 3; ++c)
+      if ((r.best[std::size_t(k)] - corners[std::size_t(c)]).norm() < best) best = (r.best[std::size_t(k)] - corners[std::size_t(c)]).norm(), which = c;
+    std::printf("receiver %c at (%.5f, %.5f): nearest corner V%d at distance %.3g (%.3g grid steps)\n", 'A' + k, r.best[std::size_t(k)].x(),
+                r.best[std::size_t(k)].y(), which + 1, best, best / (10.0 / N));
+  }
+  return kExitOk;
+}
 }  // namespace
 
 Action addPaper(CLI::App& app) {
@@ -243,7 +367,17 @@ Action addPaper(CLI::App& app) {
   auto exact = std::make_shared<bool>(false);
   f8->add_flag("--exact", *exact,
                "Centre on the exact range sums of F5 instead of the printed (13.340, 10.681, 10.905)");
-  return [t1, f5, f8, hb, trials, out, seed, exact]() {
+  auto* f10 = cmd->add_subcommand("fig10", "000 Fig. 10: circumcentres, curve angles and the CRLB of three layouts at (4, 3.5, 2)");
+  f10->add_option("--out", *out, "Folder for fig10.json");
+  auto* eb = cmd->add_subcommand("ebrahimian", "004 Section III: the optimiser places three receivers to minimise the worst uncertainty area");
+  auto restarts = std::make_shared<int>(6);
+  auto grid = std::make_shared<int>(48);
+  eb->add_option("--grid", *grid, "N: interior points at steps of 1/N of the edges")->capture_default_str()->check(CLI::Range(4, 1000));
+  eb->add_option("--seed", *seed, "Seed of the random starts")->capture_default_str();
+  eb->add_option("--restarts", *restarts, "Random starts")->capture_default_str()->check(CLI::NonNegativeNumber);
+  return [t1, f5, f8, hb, f10, eb, trials, out, seed, exact, restarts, grid]() {
+    if (f10->parsed()) return fig10(*out);
+    if (eb->parsed()) return ebrahimian(*seed, *restarts, *grid);
     if (hb->parsed()) return hanebeckSection4(*trials, *seed);
     if (t1->parsed()) return table1();
     if (f5->parsed()) return fig5();

@@ -16,5 +16,6 @@ Action addPaper(CLI::App& app);
 Action addBench(CLI::App& app);
 Action addGap(CLI::App& app);
 Action addCalibrate(CLI::App& app);
+Action addLayout(CLI::App& app);
 
 }  // namespace glint::app

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   reg(addBench);
   reg(addGap);
   reg(addCalibrate);
+  reg(addLayout);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

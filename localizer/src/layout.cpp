@@ -134,15 +134,13 @@ EbrahimianScholtz ebrahimianScholtz(const std::vector<Vec3>& em, const std::vect
   std::vector<double> eps;
   for (const auto& v : g) eps.push_back(1.0 / std::max(v.norm(), 1e-300));
   EbrahimianScholtz r;
-  std::vector<double> sorted = eps;
-  std::sort(sorted.begin(), sorted.end());
-  r.product = sorted.size() >= 3 ? sorted[0] * sorted[1] * sorted[2] : std::numeric_limits<double>::infinity();
-  r.volume = std::numeric_limits<double>::infinity();
+  r.product = r.volume = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < g.size(); ++i)
     for (std::size_t j = i + 1; j < g.size(); ++j)
       for (std::size_t k = j + 1; k < g.size(); ++k) {
         const double det = std::abs(g[i].normalized().dot(g[j].normalized().cross(g[k].normalized())));
-        if (det > 1e-12) r.volume = std::min(r.volume, eps[i] * eps[j] * eps[k] / det);
+        const double prod = eps[i] * eps[j] * eps[k];
+        if (det > 1e-12 && prod / det < r.volume) r.volume = prod / det, r.product = prod;
       }
   return r;
 }

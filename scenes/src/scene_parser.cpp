@@ -914,4 +914,31 @@ SceneDesc parseSceneFile(const std::string& path, const std::vector<std::string>
   return parseSceneString(text.str(), path, overrides);
 }
 
+std::string sceneWithSensorPositions(const SceneDesc& d, const std::vector<Vec3>& positions_m) {
+  std::ifstream in(d.path, std::ios::binary);
+  if (!in) throw InputError(d.path + ": cannot open scene file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  toml::table root;
+  try {
+    root = toml::parse(text.str(), d.path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(whereOf(e.source(), d.path) + "syntax error: " + std::string(e.description()));
+  }
+  for (const auto& o : d.overrides) applyOverride(root, o);
+  toml::array* sensors = root["sensors"].as_array();
+  GLINT_CHECK(sensors && sensors->size() == positions_m.size(), "sensor count");
+  const double unit = toMetres(1.0, d.units);
+  for (std::size_t i = 0; i < positions_m.size(); ++i) {
+    toml::table* t = sensors->get(i)->as_table();
+    const Vec3 v = positions_m[i] / unit;
+    // Rounded to 1e-9 of the unit: the file stays readable and the position exact to 1 nm.
+    auto r = [](double x) { return std::round(x * 1e9) / 1e9; };
+    t->insert_or_assign("position", toml::array{r(v.x()), r(v.y()), r(v.z())});
+  }
+  std::ostringstream out;
+  out << root << "\n";
+  return out.str();
+}
+
 }  // namespace glint::scenes

@@ -63,10 +63,11 @@ double curveAngle(const Vec3& t1, const Vec3& t2);
 
 // 004, adapted to range sums: the position surface of range sum s_i (pair e_i, r_i) has
 // error eps_i = Delta / |grad s_i| (004 eq. 3; |grad s| = 2 cos(angle e p r / 2)), Delta = 1.
-// esProduct: 004 eq. 11, the product of the three smallest eps over the distinct pairs;
-// esVolume: the smallest volume eps_i eps_j eps_k / |det(n_i, n_j, n_k)| of the
-// uncertainty parallelepiped over all triples (n the unit normals; infinite when every triple
-// is coplanar).
+// volume: the smallest volume eps_i eps_j eps_k / |det(n_i, n_j, n_k)| of the uncertainty
+// parallelepiped over all triples of distinct surfaces (n the unit normals); product: 004
+// eq. 11, eps_i eps_j eps_k of that triple (004 leaves the angles out of its criterion).
+// Both infinite when every triple is coplanar. (The three smallest eps alone would always be
+// the self pairs' 1/2: eq. 11 needs the triple that fixes the point.)
 struct EbrahimianScholtz {
   double product = 0, volume = 0;
 };
