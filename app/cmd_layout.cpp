@@ -102,7 +102,7 @@ Action addLayout(CLI::App& app) {
   struct Opts {
     SceneArgs scene, sceneOpt;
     std::string out = "layout", outToml, board, objective = "crlb-worst", method = "selig";
-    int sensors = 0, restarts = 4, maxEval = 400;
+    int sensors = 0, restarts = 4, maxEval = 400, globalEval = -1;
     double minSpacing = 0.5;
     std::uint64_t seed = 1;
   };
@@ -118,6 +118,9 @@ Action addLayout(CLI::App& app) {
   op->add_option("--min-spacing", o->minSpacing, "Minimum distance between sensors, scene unit")->capture_default_str()->check(CLI::NonNegativeNumber);
   op->add_option("--restarts", o->restarts, "Random starts besides the scene's layout")->capture_default_str()->check(CLI::NonNegativeNumber);
   op->add_option("--max-evaluations", o->maxEval, "Objective evaluations per start")->capture_default_str()->check(CLI::PositiveNumber);
+  op->add_option("--global-evaluations", o->globalEval,
+                 "Evaluations of the global ISRES stage (default 3000 for the CRLB objectives, 0 for gap-rms)")
+      ->check(CLI::NonNegativeNumber);
   op->add_option("--seed", o->seed, "Seed of the random starts")->capture_default_str();
   op->add_option("--out", o->outToml, "Write the optimised scene (TOML) here");
   return [o, an, op]() {
@@ -280,6 +283,7 @@ Action addLayout(CLI::App& app) {
     opt.seed = o->seed;
     opt.restarts = o->restarts;
     opt.maxEvaluations = o->maxEval;
+    opt.globalEvaluations = o->globalEval >= 0 ? o->globalEval : (o->objective == "gap-rms" ? 0 : 3000);
     for (const auto& p : initial)
       if (board.signedDistance(p) < 0) std::cerr << "warning: the scene's layout is not inside --board: it only scores the start\n";
     const OptimizeResult r = optimizeLayout(initial, board, f, opt, [](int k, int of, double best) {

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <cstring>
 #include <sstream>
@@ -803,4 +804,111 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
   EXPECT_CONTAINS(none.err, "--model no/such/model.json");
   EXPECT_FALSE(fs::exists(scratch() / "x.csv"));
   EXPECT_EQ(glint({"calibrate", src("scenes/mouse4-lambert.toml"), "--form", "spline", "--out", (scratch() / "y.json").string()}).code, 2);
+}
+
+// ---- issue 7: layout analysis and optimisation ----
+
+TEST(CliLayout, SquareIsDegenerateAndFig3NearlySo) {
+  const fs::path out = scratch() / "layout_square";
+  const Result r = glint({"layout", "analyze", src("scenes/mouse4.toml"), "--set", "sensors[0].position=[2.0,2.0,0.0]", "--set",
+                          "sensors[1].position=[9.0,2.0,0.0]", "--set", "sensors[2].position=[9.0,9.0,0.0]", "--set",
+                          "sensors[3].position=[2.0,9.0,0.0]", "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_CONTAINS(r.err, "DEGENERATE");
+  const auto js = nlohmann::json::parse(slurp(out / "analysis.json"));
+  EXPECT_TRUE(js["degenerate"].get<bool>());
+  EXPECT_TRUE(js["eq20"]["degenerate"].get<bool>());
+  EXPECT_LT(js["centre_coincidence"].get<double>(), 1e-12);
+  EXPECT_TRUE(js["crlb_worst_m"].is_null());  // singular everywhere
+  // 000's Fig. 3 layout: centres nearly coincide (a warning), eq. 20 inverts, 120 positions.
+  const fs::path o2 = scratch() / "layout_fig3";
+  const Result f = glint({"layout", "analyze", src("scenes/mouse4.toml"), "--out", o2.string()});
+  ASSERT_EQ(f.code, 0) << f.err;
+  EXPECT_CONTAINS(f.err, "nearly coincide");
+  const auto j2 = nlohmann::json::parse(slurp(o2 / "analysis.json"));
+  EXPECT_FALSE(j2["degenerate"].get<bool>());
+  EXPECT_EQ(j2["eq20"]["rank"], 8);
+  EXPECT_LT(j2["eq20"]["round_trip_error_m"].get<double>(), 1e-12);
+  EXPECT_EQ(readCsv(o2 / "layout.csv").size(), 121u);
+  EXPECT_EQ(readCsv(o2 / "centres.csv").size(), 5u);
+  EXPECT_EQ(glint({"layout", "analyze", src("scenes/mouse4.toml"), "--set", "sensors[0].position=[2.0,2.0,1.0]", "--out",
+                   (scratch() / "layout_tilted").string()}).code, 2);
+}
+
+TEST(CliLayout, PaperFig10MovedF2IsMoreRobust) {
+  // 000 Section IX.C: moving F2 from (9, 5) to (9, 1) makes the intersection curves at
+  // (4, 3.5, 2) less parallel and the position better determined; glint's third layout,
+  // with a larger centre quadrilateral, more so.
+  const fs::path out = scratch() / "fig10";
+  const Result r = glint({"paper", "fig10", "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::cout << r.out;
+  const auto js = nlohmann::json::parse(slurp(out / "fig10.json"));
+  ASSERT_EQ(js.size(), 3u);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_GT(js[k + 1]["min_curve_angle_deg"].get<double>(), js[k]["min_curve_angle_deg"].get<double>()) << k;
+    EXPECT_GT(js[k + 1]["mean_curve_angle_deg"].get<double>(), js[k]["mean_curve_angle_deg"].get<double>()) << k;
+    EXPECT_LT(js[k + 1]["crlb_sqrt_trace_m"].get<double>(), js[k]["crlb_sqrt_trace_m"].get<double>()) << k;
+    EXPECT_GT(js[k + 1]["centre_area_cm2"].get<double>(), js[k]["centre_area_cm2"].get<double>()) << k;
+  }
+}
+
+TEST(CliLayout, OptimiserPutsEbrahimianScholtzReceiversAtTheCorners) {
+  // 004 Section III: minimising the worst uncertainty area S (eq. 6) over a triangular area
+  // puts the three receivers at its corners. On N interior points the optimum lies within
+  // about one grid step of them (and converges as N grows); its S is no worse than theirs.
+  for (const char* grid : {"48", "96"}) {
+    const Result r = glint({"paper", "ebrahimian", "--grid", grid});
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::cout << r.out;
+    const double step = 10.0 / std::stod(grid);
+    std::set<std::string> corners;
+    std::istringstream in(r.out);
+    double optimum = 0, atCorners = 0;
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("optimum worst S", 0) == 0) std::sscanf(line.c_str(), "optimum worst S %lf (receivers at the corners: %lf)", &optimum, &atCorners);
+      if (line.rfind("receiver ", 0) != 0) continue;
+      const auto at = line.find("nearest corner V");
+      corners.insert(line.substr(at + 15, 2));
+      double dist = 0;
+      std::sscanf(line.c_str() + line.find("at distance") + 12, "%lf", &dist);
+      EXPECT_LT(dist, 1.5 * step) << line;
+    }
+    EXPECT_EQ(corners.size(), 3u) << "each receiver at a different corner";
+    EXPECT_GT(atCorners, 0.0);
+    EXPECT_LE(optimum, atCorners * (1 + 1e-9));
+    EXPECT_GT(optimum, 0.99 * atCorners);
+  }
+}
+
+TEST(CliLayout, OptimizeImprovesTheCrlbAndRunsGapRms) {
+  const fs::path out = scratch() / "opt.toml";
+  const std::vector<std::string> args = {"layout", "optimize", src("scenes/mouse4.toml"), "--board", "1,1;11,1;11,11;1,11",
+                                         "--objective", "crlb-worst", "--out", out.string()};
+  const Result r = glint(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::cout << r.out;
+  double before = 0, after = 0;
+  std::sscanf(r.out.c_str() + r.out.find("| crlb-worst (m) |"), "| crlb-worst (m) | %lf | %lf |", &before, &after);
+  EXPECT_GT(before / after, 10.0);
+  // The written scene is a valid scene whose worst CRLB is the reported one.
+  const fs::path an = scratch() / "opt_analyze";
+  ASSERT_EQ(glint({"layout", "analyze", out.string(), "--out", an.string()}).code, 0);
+  const auto js = nlohmann::json::parse(slurp(an / "analysis.json"));
+  EXPECT_NEAR(js["crlb_worst_m"].get<double>() / after, 1.0, 1e-5);
+  // Deterministic for a seed.
+  const std::string first = slurp(out);
+  ASSERT_EQ(glint(args).code, 0);
+  EXPECT_EQ(slurp(out), first);
+  // gap-rms with the ray-traced mirror ball: runs, and never ends worse than the start.
+  const Result g = glint({"layout", "optimize", src("scenes/mouse4.toml"), "--board", "1,1;11,1;11,11;1,11", "--objective", "gap-rms",
+                          "--restarts", "1", "--max-evaluations", "100"});
+  ASSERT_EQ(g.code, 0) << g.err;
+  std::cout << g.out;
+  double gb = 0, ga = 0;
+  std::sscanf(g.out.c_str() + g.out.find("| gap-rms (m) |"), "| gap-rms (m) | %lf | %lf |", &gb, &ga);
+  EXPECT_LE(ga, gb);
+  // Bad input.
+  EXPECT_EQ(glint({"layout", "optimize", src("scenes/mouse4.toml"), "--board", "1,1;11"}).code, 2);
+  EXPECT_EQ(glint({"layout", "optimize", src("scenes/mouse4.toml"), "--board", "1,1;11,1;11,11", "--objective", "best"}).code, 2);
 }
