@@ -110,7 +110,8 @@ Action addLayout(CLI::App& app) {
   o->scene.add(*an);
   an->add_option("--out", o->out, "Output folder")->capture_default_str();
   o->sceneOpt.add(*op);
-  op->add_option("--sensors", o->sensors, "N: the number of sensors (the scene's first N are moved; default all)");
+  op->add_option("--sensors", o->sensors,
+                 "N: the number of sensors to place (the scene's first N, or all plus copies of the last; default: the scene's)");
   op->add_option("--board", o->board, "The board outline in the scene's unit: \"x1,y1;x2,y2;...\"")->required();
   op->add_option("--objective", o->objective, "crlb-worst | crlb-mean (1 % noise, gain unknown) | gap-rms (ray-traced, --method)")
       ->capture_default_str();
@@ -216,23 +217,40 @@ Action addLayout(CLI::App& app) {
                 << minAngle << " deg over " << sweep.size() << " positions -> " << o->out << "\n";
       return kExitOk;
     }
-    // optimize
-    const scenes::SceneDesc d = o->sceneOpt.load();
-    const double z = sensorPlaneZ(d);
-    const double unit = scenes::toMetres(1.0, d.units);
+    // optimize: the optimised layout has N sensors, the scene's first N, or all of them plus
+    // copies of the last one (named S<k>) started near the board's centroid.
+    const scenes::SceneDesc d0 = o->sceneOpt.load();
+    const double z = sensorPlaneZ(d0);
+    const double unit = scenes::toMetres(1.0, d0.units);
     const Polygon board = parsePolygon(o->board, unit, "--board");
-    const std::size_t n = o->sensors == 0 ? d.sensors.size() : std::size_t(o->sensors);
-    if (o->sensors < 0 || n < 3 || n > d.sensors.size())
-      throw InputError("--sensors " + std::to_string(o->sensors) + ": between 3 and the scene's " + std::to_string(d.sensors.size()) +
-                       " sensors (the first N are placed)");
+    if (o->sensors != 0 && o->sensors < 3)
+      throw InputError("--sensors " + std::to_string(o->sensors) + ": at least 3 sensors");
+    if (o->sensors > 64) throw InputError("--sensors " + std::to_string(o->sensors) + ": at most 64 sensors");
+    const std::size_t n = o->sensors == 0 ? d0.sensors.size() : std::size_t(o->sensors);
     if (o->objective != "crlb-worst" && o->objective != "crlb-mean" && o->objective != "gap-rms")
       throw InputError("--objective " + o->objective + ": expected crlb-worst, crlb-mean or gap-rms");
     const localizer::Method* method = nullptr;
     for (const auto& m : localizer::methods())
       if (m.name == o->method) method = &m;
     if (!method) throw InputError("--method " + o->method + ": unknown method");
+    scenes::SceneDesc d = d0;
+    d.sensors.resize(std::min(n, d0.sensors.size()));
+    Vec2 centroid = Vec2::Zero();
+    for (const auto& v : board.v) centroid += v;
+    centroid /= double(board.v.size());
+    for (std::size_t k = d.sensors.size(); k < n; ++k) {
+      scenes::SensorDesc s = d0.sensors.back();
+      std::string name = "S" + std::to_string(k + 1);
+      for (int suffix = 2; std::any_of(d.sensors.begin(), d.sensors.end(), [&](const auto& x) { return x.name == name; }); ++suffix)
+        name = "S" + std::to_string(k + 1) + "_" + std::to_string(suffix);
+      s.name = name;
+      const double a = 2 * M_PI * double(k) / double(n);
+      const double rad = 0.1 * (board.bboxMax() - board.bboxMin()).norm();
+      s.position_m = Vec3(centroid.x() + rad * std::cos(a), centroid.y() + rad * std::sin(a), z);
+      d.sensors.push_back(s);
+    }
     const std::vector<Vec2> all = sensorXY(d);
-    const std::vector<Vec2> initial(all.begin(), all.begin() + long(n));
+    const std::vector<Vec2> initial = all;
     const scenes::PositionSet& sweep = d.gapSweep();
     auto layoutOf = [&](const std::vector<Vec2>& moved) {
       std::vector<Vec2> xy = all;
@@ -305,8 +323,10 @@ Action addLayout(CLI::App& app) {
       std::vector<Vec3> pos;
       const auto xy = layoutOf(r.best);
       for (const auto& p : xy) pos.emplace_back(p.x(), p.y(), z);
+      std::vector<std::string> names;
+      for (const auto& s : d.sensors) names.push_back(s.name);
       const std::string text = "# Optimised by glint layout optimize --objective " + o->objective + " (" + num(r.initialObjective) +
-                               " -> " + num(r.objective) + " m) from " + d.path + "\n" + scenes::sceneWithSensorPositions(d, pos);
+                               " -> " + num(r.objective) + " m) from " + d.path + "\n" + scenes::sceneWithSensors(d, names, pos);
       writeFileAtomically(o->outToml, [&](std::FILE* fp) { std::fputs(text.c_str(), fp); });
       std::cout << "layout optimize: -> " << o->outToml << "\n";
     }

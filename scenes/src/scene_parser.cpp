@@ -914,7 +914,7 @@ SceneDesc parseSceneFile(const std::string& path, const std::vector<std::string>
   return parseSceneString(text.str(), path, overrides);
 }
 
-std::string sceneWithSensorPositions(const SceneDesc& d, const std::vector<Vec3>& positions_m) {
+std::string sceneWithSensors(const SceneDesc& d, const std::vector<std::string>& names, const std::vector<Vec3>& positions_m) {
   std::ifstream in(d.path, std::ios::binary);
   if (!in) throw InputError(d.path + ": cannot open scene file");
   std::ostringstream text;
@@ -927,7 +927,12 @@ std::string sceneWithSensorPositions(const SceneDesc& d, const std::vector<Vec3>
   }
   for (const auto& o : d.overrides) applyOverride(root, o);
   toml::array* sensors = root["sensors"].as_array();
-  GLINT_CHECK(sensors && sensors->size() == positions_m.size(), "sensor count");
+  GLINT_CHECK(sensors && !sensors->empty() && names.size() == positions_m.size(), "sensor count");
+  while (sensors->size() > names.size()) sensors->erase(sensors->end() - 1);
+  while (sensors->size() < names.size()) {
+    toml::table copy = *sensors->back().as_table();
+    sensors->push_back(std::move(copy));
+  }
   const double unit = toMetres(1.0, d.units);
   for (std::size_t i = 0; i < positions_m.size(); ++i) {
     toml::table* t = sensors->get(i)->as_table();
@@ -935,6 +940,7 @@ std::string sceneWithSensorPositions(const SceneDesc& d, const std::vector<Vec3>
     // Rounded to 1e-9 of the unit: the file stays readable and the position exact to 1 nm.
     auto r = [](double x) { return std::round(x * 1e9) / 1e9; };
     t->insert_or_assign("position", toml::array{r(v.x()), r(v.y()), r(v.z())});
+    t->insert_or_assign("name", names[i]);
   }
   std::ostringstream out;
   out << root << "\n";

@@ -908,7 +908,17 @@ TEST(CliLayout, OptimizeImprovesTheCrlbAndRunsGapRms) {
   double gb = 0, ga = 0;
   std::sscanf(g.out.c_str() + g.out.find("| gap-rms (m) |"), "| gap-rms (m) | %lf | %lf |", &gb, &ga);
   EXPECT_LE(ga, gb);
+  // Five sensors on the four-sensor scene: a copy of F4 named S5 is added and placed too.
+  const fs::path five = scratch() / "opt5.toml";
+  const Result r5 = glint({"layout", "optimize", src("scenes/mouse4.toml"), "--sensors", "5", "--board", "1,1;11,1;11,11;1,11",
+                           "--restarts", "1", "--global-evaluations", "500", "--out", five.string()});
+  ASSERT_EQ(r5.code, 0) << r5.err;
+  const Result c5 = glint({"check", five.string()});
+  ASSERT_EQ(c5.code, 0) << c5.err;
+  EXPECT_CONTAINS(c5.out, "sensors: 5");
+  EXPECT_CONTAINS(slurp(five), "name = 'S5'");
   // Bad input.
+  EXPECT_EQ(glint({"layout", "optimize", src("scenes/mouse4.toml"), "--sensors", "2", "--board", "1,1;11,1;11,11"}).code, 2);
   EXPECT_EQ(glint({"layout", "optimize", src("scenes/mouse4.toml"), "--board", "1,1;11"}).code, 2);
   EXPECT_EQ(glint({"layout", "optimize", src("scenes/mouse4.toml"), "--board", "1,1;11,1;11,11", "--objective", "best"}).code, 2);
 }

@@ -19,10 +19,12 @@ SceneDesc parseSceneFile(const std::string& path, const std::vector<std::string>
 SceneDesc parseSceneString(const std::string& text, const std::string& path,
                            const std::vector<std::string>& overrides = {});
 
-// The scene file of `d` (re-read from d.path, d.overrides applied) with sensor i's
-// `position` set to positions_m[i] (metres, written in the file's unit), as TOML text.
-// Comments are not kept. For `glint layout optimize --out`.
-std::string sceneWithSensorPositions(const SceneDesc& d, const std::vector<Vec3>& positions_m);
+// The scene file of `d` (re-read from d.path, d.overrides applied) with N = names.size()
+// sensors: sensor i's `position` set to positions_m[i] (metres, written in the file's unit);
+// extra sensors beyond the file's are copies of its last [[sensors]] table with the new
+// name, surplus ones are dropped. As TOML text; comments are not kept. For
+// `glint layout optimize --out`.
+std::string sceneWithSensors(const SceneDesc& d, const std::vector<std::string>& names, const std::vector<Vec3>& positions_m);
 
 // Levenshtein distance, used to suggest the nearest valid key.
 std::size_t editDistance(const std::string& a, const std::string& b);
