@@ -10,6 +10,8 @@ add_executable(glint
   cmd_calibrate.cpp
   study.cpp
   layout_opt.cpp
+  parallel.cpp
+  sweep_driver.cpp
   cmd_layout.cpp
   npy.cpp
   png.cpp
@@ -18,3 +20,14 @@ target_compile_definitions(glint PRIVATE GLINT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(glint PRIVATE
   glint::raytrace glint::scenes glint::localizer glint::render glint::optics
   CLI11::CLI11 nlohmann_json::nlohmann_json OpenSSL::Crypto PNG::PNG TBB::tbb NLopt::nlopt glint_warnings)
+
+# MPI (issue 8): `mpirun -np K glint simulate|gap|calibrate` when OpenMPI is found.
+if(GLINT_WITH_MPI)
+  if(MPI_C_FOUND)
+    target_compile_definitions(glint PRIVATE GLINT_HAVE_MPI=1)
+    target_link_libraries(glint PRIVATE MPI::MPI_C)
+    message(STATUS "glint: MPI found (${MPI_C_LIBRARY_VERSION_STRING})")
+  else()
+    message(STATUS "glint: MPI not found; built without it")
+  endif()
+endif()

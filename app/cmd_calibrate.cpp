@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "common.h"
+#include "parallel.h"
 #include "study.h"
 #include "glint/optics/error.h"
 #include "glint/scenes/build.h"
@@ -41,6 +42,7 @@ Action addCalibrate(CLI::App& app) {
     const localizer::Array a = arrayOf(d);
     const SweepPowers sp = traceSweep(d, sweep, kCalibrationStreams, samples, o->threads, o->quiet ? ProgressFn{} : progressBar());
     localizer::CalibrationData data{sp.positions, sp.power, sp.stderr_};
+    if (!isRoot()) return kExitOk;  // MPI: the other ranks only traced
     localizer::CalibratedModel m;
     if (table) {
       const auto& st = sweep.gridSteps();

@@ -15,6 +15,7 @@
 #include "commands.h"
 #include "common.h"
 #include "npy.h"
+#include "parallel.h"
 #include "study.h"
 #include "glint/localizer/calibrated.h"
 #include "glint/localizer/methods.h"
@@ -131,6 +132,7 @@ Action addGap(CLI::App& app) {
     const auto t0 = std::chrono::steady_clock::now();
     const SweepPowers rt = traceSweep(d, sweep, 0, d.simulation.samples, o->threads, o->quiet ? ProgressFn{} : progressBar());
     const double traceSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!isRoot()) return kExitOk;  // MPI: the other ranks only traced
 
     std::vector<std::string> inputs{"ideal", "raytrace"};
     if (d.noise) inputs.push_back("noisy");

@@ -11,6 +11,8 @@
 #include "commands.h"
 #include "npy.h"
 #include "png.h"
+#include "parallel.h"
+#include "sweep_driver.h"
 #include "common.h"
 #include "glint/optics/error.h"
 #include "glint/raytrace/sweep.h"
@@ -28,7 +30,7 @@ Action addSimulate(CLI::App& app) {
     std::string model;
     int threads = 0;
     double targetRelError = 0.0;
-    bool quiet = false;
+    bool quiet = false, resume = false;
     int maps = 0;
   };
   auto o = std::make_shared<Opts>();
@@ -40,6 +42,8 @@ Action addSimulate(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--quiet", o->quiet, "No progress bar");
+  cmd->add_flag("--resume", o->resume,
+                "Continue a killed run from its journal (DIR/measurements.csv.journal); the result is the same bytes");
   cmd->add_option("--maps", o->maps,
                   "Raytrace: also write the reflected irradiance over the sensor plane, RES x RES per position and "
                   "emitter, to DIR/maps (NPY float64 W/m^2, JSON sidecar, grey PNG preview)")
@@ -108,14 +112,38 @@ Action addSimulate(CLI::App& app) {
         writeFileAtomically((mapDir / (stem + ".json")).string(), [&](std::FILE* f) { std::fputs(js.c_str(), f); });
       }
     };
-    raytrace::EnergyBudget budget;
     const auto t0 = std::chrono::steady_clock::now();
-    writeFileAtomically(csv, [&](std::FILE* f) {
-      rows = rt ? raytrace::writeRaytraceMeasurements(d, topt, f, &budget, o->quiet ? ProgressFn{} : progressBar(),
-                                                      o->maps > 0 ? std::function<void(std::size_t, const raytrace::PositionPowers&)>(writeMaps)
-                                                                  : std::function<void(std::size_t, const raytrace::PositionPowers&)>{})
-                : raytrace::writeIdealMeasurements(d, d.simulation.model, f);
-    });
+    // The sweep: journalled blocks, here or on the MPI ranks (sweep_driver.h).
+    SweepFile sf;
+    sf.path = csv;
+    sf.header = raytrace::measurementHeader(d);
+    sf.resume = o->resume;
+    sf.fingerprint = "scene " + sha256File(d.path) + " overrides";
+    for (const auto& ov : d.overrides) sf.fingerprint += " " + ov;
+    sf.fingerprint += " model " + std::string(scenes::simulationModelName(d.simulation.model)) + " samples " +
+                      std::to_string(d.simulation.samples) + " seed " + std::to_string(d.simulation.seed) + " bounces " +
+                      std::to_string(d.simulation.maxBounces) + " target " + std::to_string(o->targetRelError) + " maps " +
+                      std::to_string(o->maps) + " glint " + glintVersion();
+    const std::size_t total = d.positions.size(), n = d.sensors.size();
+    raytrace::EnergyBudget budget;
+    const ProgressFn progress = o->quiet || !isRoot() ? ProgressFn{} : progressBar();
+    if (rt) {
+      const raytrace::Transport t(d, g, topt);
+      const std::function<void(std::size_t, const raytrace::PositionPowers&)> onPos =
+          o->maps > 0 ? std::function<void(std::size_t, const raytrace::PositionPowers&)>(writeMaps)
+                      : std::function<void(std::size_t, const raytrace::PositionPowers&)>{};
+      budget = runSweepToFile(sf, total, raytrace::kRaytraceBlock, [&](std::size_t first, std::size_t count) {
+        BlockRows r;
+        r.text = raytrace::raytraceRows(t, d, first, count, &r.budget, onPos);
+        return r;
+      }, progress);
+    } else {
+      budget = runSweepToFile(sf, total, 4096, [&](std::size_t first, std::size_t count) {
+        return BlockRows{raytrace::idealRows(d, d.simulation.model, first, count), {}};
+      }, progress);
+    }
+    rows = total * n * n;
+    if (!isRoot()) return kExitOk;  // rank 0 writes meta.json and reports
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     nlohmann::ordered_json meta;

@@ -6,9 +6,22 @@
 
 #include "commands.h"
 #include "common.h"
+#include "parallel.h"
 #include "glint/optics/error.h"
 
+namespace {
+int run(int argc, char** argv);
+}
+
 int main(int argc, char** argv) {
+  glint::app::parallelInit(&argc, &argv);
+  const int code = run(argc, argv);
+  glint::app::parallelFinalize();
+  return code;
+}
+
+namespace {
+int run(int argc, char** argv) {
   using namespace glint::app;
   CLI::App app{"glint: a physically based simulator of active infrared position sensors"};
   app.set_version_flag("--version", "glint " + glintVersion());
@@ -40,10 +53,11 @@ int main(int argc, char** argv) {
       if (cmd->parsed()) return action();
     return kExitInput;
   } catch (const glint::InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    if (isRoot()) std::cerr << "error: " << e.what() << "\n";
     return kExitInput;
   } catch (const std::exception& e) {
     std::cerr << "glint: runtime failure: " << e.what() << "\n";
     return kExitRuntime;
   }
 }
+}  // namespace

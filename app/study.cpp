@@ -1,5 +1,9 @@
 #include "study.h"
 
+#include <cstring>
+
+#include "parallel.h"
+
 #include "glint/optics/error.h"
 #include "glint/raytrace/transport.h"
 #include "glint/scenes/build.h"
@@ -31,20 +35,50 @@ SweepPowers traceSweep(const scenes::SceneDesc& d, const scenes::PositionSet& sw
   topt.threads = threads;
   const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
   const raytrace::Transport t(d, g, topt);
-  const std::size_t n = d.sensors.size(), total = sweep.size(), block = 16;
+  const std::size_t n = d.sensors.size(), total = sweep.size(), block = raytrace::kRaytraceBlock;
   SweepPowers out;
   out.power.resize(Eigen::Index(total), Eigen::Index(n * n));
   out.stderr_.resize(Eigen::Index(total), Eigen::Index(n * n));
   for (std::size_t i = 0; i < total; ++i) out.positions.push_back(sweep.at(i));
-  for (std::size_t b0 = 0; b0 < total; b0 += block) {
-    const std::vector<Vec3> ps(out.positions.begin() + long(b0), out.positions.begin() + long(std::min(total, b0 + block)));
-    const auto res = t.simulateBlock(std::size_t(streamOffset + b0), ps);
-    for (std::size_t i = 0; i < ps.size(); ++i)
-      for (std::size_t k = 0; k < n * n; ++k) {
-        out.power(Eigen::Index(b0 + i), Eigen::Index(k)) = res[i].pairs[k].power;
-        out.stderr_(Eigen::Index(b0 + i), Eigen::Index(k)) = res[i].pairs[k].stderr_W;
-      }
-    if (progress) progress(b0 + ps.size(), total);
+  // Blocks of positions on this process or across the MPI ranks (parallel.h); the matrices
+  // are then sent to every rank, so all ranks go on with the same data.
+  const std::size_t blocks = (total + block - 1) / block, cols = n * n;
+  std::size_t done = 0;
+  distributeBlocks(
+      blocks,
+      [&](std::size_t b) {
+        const std::size_t b0 = b * block;
+        const std::vector<Vec3> ps(out.positions.begin() + long(b0), out.positions.begin() + long(std::min(total, b0 + block)));
+        const auto res = t.simulateBlock(std::size_t(streamOffset + b0), ps);
+        std::vector<double> v;
+        for (const auto& r : res)
+          for (std::size_t k = 0; k < cols; ++k) v.push_back(r.pairs[k].power), v.push_back(r.pairs[k].stderr_W);
+        return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
+      },
+      [&](std::size_t b, const std::string& bytes) {
+        const std::size_t b0 = b * block, count = bytes.size() / sizeof(double) / (2 * cols);
+        std::vector<double> v(bytes.size() / sizeof(double));
+        std::memcpy(v.data(), bytes.data(), bytes.size());
+        for (std::size_t i = 0; i < count; ++i)
+          for (std::size_t k = 0; k < cols; ++k) {
+            out.power(Eigen::Index(b0 + i), Eigen::Index(k)) = v[(i * cols + k) * 2];
+            out.stderr_(Eigen::Index(b0 + i), Eigen::Index(k)) = v[(i * cols + k) * 2 + 1];
+          }
+        done += count;
+        if (progress) progress(done, total);
+      });
+  if (worldSize() > 1) {
+    std::string bytes;
+    if (isRoot()) {
+      bytes.resize(std::size_t(out.power.size() + out.stderr_.size()) * sizeof(double));
+      std::memcpy(bytes.data(), out.power.data(), std::size_t(out.power.size()) * sizeof(double));
+      std::memcpy(bytes.data() + std::size_t(out.power.size()) * sizeof(double), out.stderr_.data(),
+                  std::size_t(out.stderr_.size()) * sizeof(double));
+    }
+    broadcastBytes(bytes);
+    std::memcpy(out.power.data(), bytes.data(), std::size_t(out.power.size()) * sizeof(double));
+    std::memcpy(out.stderr_.data(), bytes.data() + std::size_t(out.power.size()) * sizeof(double),
+                std::size_t(out.stderr_.size()) * sizeof(double));
   }
   return out;
 }

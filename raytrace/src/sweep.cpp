@@ -1,5 +1,6 @@
 #include "glint/raytrace/sweep.h"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cmath>
 
@@ -45,8 +46,8 @@ double noisyReading(const scenes::SceneDesc& scene, std::size_t position, std::s
   return scene.noise->measure(rng, power, rec.area_m2(), rec.responsivity_A_W());
 }
 
-void writeRow(std::FILE* out, const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e,
-              std::size_t r, double power, double stderr_W) {
+std::string rowText(const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e, std::size_t r,
+                    double power, double stderr_W) {
   std::string row = formatMeasurementRow(position, p, scene.sensors[e].name, scene.sensors[r].name, power, stderr_W);
   if (scene.noise) {
     const double m = noisyReading(scene, position, e, r, power);
@@ -54,15 +55,19 @@ void writeRow(std::FILE* out, const scenes::SceneDesc& scene, std::size_t positi
     std::snprintf(b, sizeof b, ",%.14e", m);
     row += b;
   }
-  std::fputs(row.c_str(), out);
-  std::fputc('\n', out);
+  row += '\n';
+  return row;
 }
 
-std::size_t writeIdealMeasurements(const scenes::SceneDesc& scene, scenes::SimulationModel model, std::FILE* out) {
-  std::fprintf(out, "%s\n", measurementHeader(scene).c_str());
-  std::size_t rows = 0;
+void writeRow(std::FILE* out, const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e,
+              std::size_t r, double power, double stderr_W) {
+  std::fputs(rowText(scene, position, p, e, r, power, stderr_W).c_str(), out);
+}
+
+std::string idealRows(const scenes::SceneDesc& scene, scenes::SimulationModel model, std::size_t first, std::size_t count) {
+  std::string out;
   const std::size_t n = scene.sensors.size();
-  for (std::size_t i = 0; i < scene.positions.size(); ++i) {
+  for (std::size_t i = first; i < first + count; ++i) {
     const Vec3 p = scene.positions.at(i);
     for (std::size_t e = 0; e < n; ++e)
       for (std::size_t r = 0; r < n; ++r) {
@@ -72,11 +77,17 @@ std::size_t writeIdealMeasurements(const scenes::SceneDesc& scene, scenes::Simul
           throw InputError(scene.path + ": position " + std::to_string(i) + " " + toString(p) +
                            " coincides with a sensor: the ideal model is singular there");
         }
-        writeRow(out, scene, i, p, e, r, power, 0.0);
-        ++rows;
+        out += rowText(scene, i, p, e, r, power, 0.0);
       }
   }
-  return rows;
+  return out;
+}
+
+std::size_t writeIdealMeasurements(const scenes::SceneDesc& scene, scenes::SimulationModel model, std::FILE* out) {
+  std::fprintf(out, "%s\n", measurementHeader(scene).c_str());
+  const std::size_t total = scene.positions.size(), block = 4096;
+  for (std::size_t b = 0; b < total; b += block) std::fputs(idealRows(scene, model, b, std::min(block, total - b)).c_str(), out);
+  return total * scene.sensors.size() * scene.sensors.size();
 }
 
 }  // namespace glint::raytrace

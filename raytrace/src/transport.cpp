@@ -907,22 +907,15 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   return b;
 }
 
-std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out,
-                                      EnergyBudget* budget, const std::function<void(std::size_t, std::size_t)>& progress,
-                                      const std::function<void(std::size_t, const PositionPowers&)>& onPosition) {
-  const scenes::ObjectGeometry g = scenes::buildObject(scene, 0);
-  const Transport t(scene, g, options);
-  std::fprintf(out, "%s\n", measurementHeader(scene).c_str());
-  std::size_t rows = 0;
+std::string raytraceRows(const Transport& t, const scenes::SceneDesc& scene, std::size_t first, std::size_t count,
+                         EnergyBudget* budget, const std::function<void(std::size_t, const PositionPowers&)>& onPosition) {
+  std::vector<Vec3> ps;
+  for (std::size_t i = first; i < first + count; ++i) ps.push_back(scene.positions.at(i));
+  const std::vector<PositionPowers> results = t.simulateBlock(first, ps);
   const std::size_t n = scene.sensors.size();
-  const std::size_t total = scene.positions.size(), block = 16;
-  for (std::size_t b0 = 0; b0 < total; b0 += block) {
-    std::vector<Vec3> ps;
-    for (std::size_t i = b0; i < std::min(total, b0 + block); ++i) ps.push_back(scene.positions.at(i));
-    const std::vector<PositionPowers> results = t.simulateBlock(b0, ps);
-  for (std::size_t i = b0; i < b0 + ps.size(); ++i) {
-    const Vec3 p = ps[i - b0];
-    const PositionPowers& pp = results[i - b0];
+  std::string out;
+  for (std::size_t i = first; i < first + count; ++i) {
+    const PositionPowers& pp = results[i - first];
     if (budget && pp.budget.valid) {
       budget->valid = true;
       budget->emitted += pp.budget.emitted;
@@ -933,14 +926,28 @@ std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const Trac
     for (std::size_t e = 0; e < n; ++e)
       for (std::size_t r = 0; r < n; ++r) {
         const PairPower& q = pp.pairs[e * n + r];
-        writeRow(out, scene, i, p, e, r, q.power, q.stderr_W);
-        ++rows;
+        out += rowText(scene, i, ps[i - first], e, r, q.power, q.stderr_W);
       }
     if (onPosition) onPosition(i, pp);
-    if (progress) progress(i + 1, scene.positions.size());
   }
+  return out;
+}
+
+std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out,
+                                      EnergyBudget* budget, const std::function<void(std::size_t, std::size_t)>& progress,
+                                      const std::function<void(std::size_t, const PositionPowers&)>& onPosition) {
+  const scenes::ObjectGeometry g = scenes::buildObject(scene, 0);
+  const Transport t(scene, g, options);
+  std::fprintf(out, "%s\n", measurementHeader(scene).c_str());
+  const std::size_t total = scene.positions.size(), block = kRaytraceBlock;
+  for (std::size_t b0 = 0; b0 < total; b0 += block) {
+    const std::size_t count = std::min(block, total - b0);
+    EnergyBudget partial;
+    std::fputs(raytraceRows(t, scene, b0, count, &partial, onPosition).c_str(), out);
+    if (budget) budget->add(partial);
+    if (progress) progress(b0 + count, total);
   }
-  return rows;
+  return total * scene.sensors.size() * scene.sensors.size();
 }
 
 }  // namespace glint::raytrace

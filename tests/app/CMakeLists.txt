@@ -3,3 +3,11 @@ glint_add_test(test_cli
   LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cli PRIVATE GLINT_EXE="$<TARGET_FILE:glint>" GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_cli glint)
+
+# Issue 8: the MPI sweeps give the same bytes as one process (needs OpenMPI's mpirun).
+find_program(GLINT_MPIEXEC NAMES mpirun mpiexec)
+if(GLINT_WITH_MPI AND MPI_C_FOUND AND GLINT_MPIEXEC)
+  add_test(NAME Mpi.TwoRanksGiveTheSameBytes
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/app/mpi_same_bytes.sh $<TARGET_FILE:glint> ${GLINT_MPIEXEC} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Mpi.TwoRanksGiveTheSameBytes PROPERTIES TIMEOUT 600)
+endif()

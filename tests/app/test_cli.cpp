@@ -2,6 +2,7 @@
 // file format, 000's Table II through `glint simulate`, and nothing written on bad input.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <csignal>
 #include <unistd.h>
 
 #include <algorithm>
@@ -921,4 +922,63 @@ TEST(CliLayout, OptimizeImprovesTheCrlbAndRunsGapRms) {
   EXPECT_EQ(glint({"layout", "optimize", src("scenes/mouse4.toml"), "--sensors", "2", "--board", "1,1;11,1;11,11"}).code, 2);
   EXPECT_EQ(glint({"layout", "optimize", src("scenes/mouse4.toml"), "--board", "1,1;11"}).code, 2);
   EXPECT_EQ(glint({"layout", "optimize", src("scenes/mouse4.toml"), "--board", "1,1;11,1;11,11", "--objective", "best"}).code, 2);
+}
+
+// ---- issue 8: never lose a result ----
+
+TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
+  const std::string grid = "positions.grid={ min = [3.0, 3.0, 2.0], max = [8.0, 9.0, 6.0], steps = [6, 7, 5] }";
+  std::vector<std::string> args = {"simulate", src("scenes/mouse4-lambert.toml"), "--set", grid, "--set", "simulation.samples=6000",
+                                   "--threads", "1", "--quiet", "--out"};
+  const fs::path full = scratch() / "resume_full", killed = scratch() / "resume_killed";
+  auto with = [&](const fs::path& out, bool resume) {
+    std::vector<std::string> a = args;
+    a.push_back(out.string());
+    if (resume) a.push_back("--resume");
+    return a;
+  };
+  ASSERT_EQ(glint(with(full, false)).code, 0);
+  // Start the same run, and SIGKILL it once two blocks are journalled.
+  const std::vector<std::string> a = with(killed, false);
+  std::vector<char*> argv;
+  std::string exe = GLINT_EXE;
+  argv.push_back(exe.data());
+  std::vector<std::string> store(a.begin(), a.end());
+  for (auto& s : store) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::freopen("/dev/null", "w", stdout);
+    ::execv(exe.c_str(), argv.data());
+    ::_exit(127);
+  }
+  const fs::path journal = killed / "measurements.csv.journal";
+  int lines = 0;
+  for (int t = 0; t < 3000 && lines < 3; ++t) {
+    ::usleep(10000);
+    const std::string j = slurp(journal);
+    lines = int(std::count(j.begin(), j.end(), '\n'));
+  }
+  ::kill(pid, SIGKILL);
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFSIGNALED(st)) << "the sweep finished before it could be killed";
+  EXPECT_GE(lines, 3);
+  EXPECT_FALSE(fs::exists(killed / "measurements.csv")) << "no final file from a killed run";
+  EXPECT_TRUE(fs::exists(killed / "measurements.csv.partial"));
+  const Result r = glint(with(killed, true));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_CONTAINS(r.err, "resume: ");
+  EXPECT_EQ(slurp(killed / "measurements.csv"), slurp(full / "measurements.csv"));
+  auto m1 = nlohmann::json::parse(slurp(full / "meta.json")), m2 = nlohmann::json::parse(slurp(killed / "meta.json"));
+  EXPECT_EQ(m1["energy_budget"], m2["energy_budget"]);
+  EXPECT_FALSE(fs::exists(journal));
+  EXPECT_FALSE(fs::exists(killed / "measurements.csv.partial"));
+  // A journal of another run is refused, naming the file.
+  std::ofstream(killed / "measurements.csv.journal") << "glint-journal 1 something else\n1 100 0 0 0 0 0\n";
+  std::ofstream(killed / "measurements.csv.partial") << "x";
+  const Result bad = glint(with(killed, true));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_CONTAINS(bad.err, "measurements.csv.journal: written by another run");
 }

@@ -24,6 +24,11 @@ std::size_t writeIdealMeasurements(const scenes::SceneDesc& scene, scenes::Simul
 
 // The header for this scene: kMeasurementHeader, plus ",measured" when the scene has [noise].
 std::string measurementHeader(const scenes::SceneDesc& scene);
+// The rows of positions first .. first + count - 1 (constant memory per block), as text.
+std::string idealRows(const scenes::SceneDesc& scene, scenes::SimulationModel model, std::size_t first, std::size_t count);
+// One row (and its noisy reading when the scene has [noise]) with its newline.
+std::string rowText(const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e, std::size_t r,
+                    double power, double stderr_W);
 // Writes one row (and its noisy reading when the scene has [noise]) with a newline.
 void writeRow(std::FILE* out, const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e,
               std::size_t r, double power, double stderr_W);

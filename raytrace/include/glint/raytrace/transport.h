@@ -89,6 +89,11 @@ struct PairPower {
 struct EnergyBudget {
   double emitted = 0, absorbed = 0, escaped = 0, detected = 0;
   bool valid = false;  // false for deterministic (mirror) estimators
+  void add(const EnergyBudget& o) {
+    if (!o.valid) return;
+    valid = true;
+    emitted += o.emitted, absorbed += o.absorbed, escaped += o.escaped, detected += o.detected;
+  }
   double closure() const { return emitted > 0 ? std::abs(emitted - absorbed - escaped - detected) / emitted : 0.0; }
 };
 
@@ -152,7 +157,16 @@ struct SlabPath {
 };
 SlabPath slabPath(double a, double b, double tg, double D, double n);
 
-// Writes the ray-traced measurement file (header of sweep.h), streaming position by position.
+// The rows of positions first .. first + count - 1 of the scene's sweep, as text (rows of
+// sweep.h), their energy budget added to `budget`; onPosition(i, powers) after each.
+// Blocks of kRaytraceBlock positions are the unit of the sweep drivers (journal, MPI); the
+// rows do not depend on the blocking.
+inline constexpr std::size_t kRaytraceBlock = 16;
+std::string raytraceRows(const Transport& t, const scenes::SceneDesc& scene, std::size_t first, std::size_t count,
+                         EnergyBudget* budget = nullptr,
+                         const std::function<void(std::size_t, const PositionPowers&)>& onPosition = {});
+
+// Writes the ray-traced measurement file (header of sweep.h), streaming block by block.
 // The energy budget of all positions is summed into `budget` when given.
 // `progress(done, total)` is called after every position when given.
 std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out,
