@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdlib>
+#include <cstdio>
 #include <cstring>
 #include <iostream>
 #include <map>
@@ -35,6 +36,10 @@ bool mpiBuilt() {
 void parallelInit(int* argc, char*** argv) {
 #ifdef GLINT_HAVE_MPI
   if (!std::getenv("OMPI_COMM_WORLD_SIZE") && !std::getenv("PMI_SIZE")) return;
+  // A block's result (a few kB) above OpenMPI's shared-memory eager limit (4 kB) would wait
+  // for rank 0 to post its receive, which it does only between its own blocks: measured, the
+  // worker then idles 45 % of the time. 64 kB makes the sends eager (unless the user set it).
+  ::setenv("OMPI_MCA_btl_vader_eager_limit", "65536", 0);
   MPI_Init(argc, argv);
   g_mpi = true;
   MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
@@ -113,17 +118,33 @@ void distributeBlocks(std::size_t blocks, const std::function<std::string(std::s
                       const std::function<void(std::size_t, const std::string&)>& consume) {
 #ifdef GLINT_HAVE_MPI
   if (!g_mpi || g_size == 1) return runLocally(blocks, work, consume);
+  const bool debug = std::getenv("GLINT_DEBUG_MPI") != nullptr;
   if (g_rank != 0) {
     // Worker: blocks until told to stop; each result goes back tagged with its block.
+    std::size_t mine = 0;
+    double busy = 0;
+    const double begin = MPI_Wtime();
+    // Results go out with MPI_Isend: a large result waits for rank 0 to receive it (the
+    // rendezvous protocol), and the worker must not idle meanwhile.
+    std::string sending;
+    MPI_Request pending = MPI_REQUEST_NULL;
     for (;;) {
       std::uint64_t b = 0;
       MPI_Recv(&b, 1, MPI_UINT64_T, 0, kTagAssign, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-      if (b == kStop) return;
+      if (b == kStop) {
+        MPI_Wait(&pending, MPI_STATUS_IGNORE);
+        if (debug) std::fprintf(stderr, "rank %d: %zu blocks, busy %.3f of %.3f s\n", g_rank, mine, busy, MPI_Wtime() - begin);
+        return;
+      }
+      const double w0 = MPI_Wtime();
       const std::string r = guarded(work, std::size_t(b));
+      busy += MPI_Wtime() - w0, ++mine;
       std::string msg(sizeof b, '\0');
       std::memcpy(msg.data(), &b, sizeof b);
       msg += r;
-      MPI_Send(msg.data(), int(msg.size()), MPI_BYTE, 0, kTagResult, MPI_COMM_WORLD);
+      MPI_Wait(&pending, MPI_STATUS_IGNORE);
+      sending = std::move(msg);
+      MPI_Isend(sending.data(), int(sending.size()), MPI_BYTE, 0, kTagResult, MPI_COMM_WORLD, &pending);
     }
   }
   // Rank 0: hands out blocks, two in flight per worker, works on blocks itself in between,
@@ -136,10 +157,13 @@ void distributeBlocks(std::size_t blocks, const std::function<std::string(std::s
     if (b != kStop) ++outstanding[std::size_t(w)];
   };
   for (int w = 1; w < g_size; ++w) {
-    for (int k = 0; k < 2 && next < blocks; ++k) assign(w);
+    for (int k = 0; k < 3 && next < blocks; ++k) assign(w);
     if (outstanding[std::size_t(w)] == 0) assign(w);  // nothing to do: stop at once
   }
   std::map<std::size_t, std::string> done;
+  std::size_t mine0 = 0;
+  double busy0 = 0;
+  const double begin0 = MPI_Wtime();
   auto receive = [&](bool wait) {
     for (;;) {
       int flag = 0;
@@ -176,7 +200,9 @@ void distributeBlocks(std::size_t blocks, const std::function<std::string(std::s
       if (consumed >= blocks) break;
       if (next < blocks) {
         const std::size_t b = next++;
+        const double w0 = MPI_Wtime();
         done[b] = guarded(work, b);
+        busy0 += MPI_Wtime() - w0, ++mine0;
       } else {
         receive(true);
       }
@@ -186,6 +212,7 @@ void distributeBlocks(std::size_t blocks, const std::function<std::string(std::s
   } catch (const std::exception& e) {
     abortWith(e, false);
   }
+  if (debug) std::fprintf(stderr, "rank 0: %zu blocks, busy %.3f of %.3f s\n", mine0, busy0, MPI_Wtime() - begin0);
 #else
   runLocally(blocks, work, consume);
 #endif

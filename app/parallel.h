@@ -24,8 +24,8 @@ void broadcast(std::uint64_t& v);
 void broadcastBytes(std::string& bytes);
 
 // Runs work(b) for b in 0 .. blocks-1 across the ranks; on rank 0 calls consume(b, bytes) in
-// block order. Rank 0 works on blocks too, between serving the others (two blocks in flight
-// per worker). An exception in any rank aborts the run with exit code 1 (2 for InputError).
+// block order. Rank 0 works on blocks too, between serving the others (three blocks in
+// flight per worker). An exception in any rank aborts the run with exit code 1 (2 for InputError).
 void distributeBlocks(std::size_t blocks, const std::function<std::string(std::size_t)>& work,
                       const std::function<void(std::size_t, const std::string&)>& consume);
 

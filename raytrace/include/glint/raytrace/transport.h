@@ -161,7 +161,7 @@ SlabPath slabPath(double a, double b, double tg, double D, double n);
 // sweep.h), their energy budget added to `budget`; onPosition(i, powers) after each.
 // Blocks of kRaytraceBlock positions are the unit of the sweep drivers (journal, MPI); the
 // rows do not depend on the blocking.
-inline constexpr std::size_t kRaytraceBlock = 16;
+inline constexpr std::size_t kRaytraceBlock = 4;
 std::string raytraceRows(const Transport& t, const scenes::SceneDesc& scene, std::size_t first, std::size_t count,
                          EnergyBudget* budget = nullptr,
                          const std::function<void(std::size_t, const PositionPowers&)>& onPosition = {});
