@@ -11,6 +11,7 @@ endif()
 option(GLINT_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(GLINT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GLINT_BUILD_BENCH "Build the benchmarks" ON)
+option(GLINT_FUZZ "Build only the libraries the libFuzzer harnesses need, and the harnesses (clang; scripts/fuzz.sh)" OFF)
 
 # Warnings live on an INTERFACE target every glint target links (pbrt's pbrt_warnings).
 add_library(glint_warnings INTERFACE)
@@ -48,8 +49,12 @@ set(GLINT_ASSET_DIR "${PROJECT_SOURCE_DIR}/assets" CACHE PATH "Folder of fetched
 
 add_subdirectory(optics)
 add_subdirectory(scenes)
-add_subdirectory(raytrace)
 add_subdirectory(localizer)
+if(GLINT_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+add_subdirectory(raytrace)
 add_subdirectory(render)
 add_subdirectory(app)
 

@@ -12,11 +12,12 @@ GLINT_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libpcg-cpp-dev
   libtbb-dev libpng-dev libssl-dev libnlopt-dev
+  libopenmpi-dev openmpi-bin
 )
 
 glint_missing_packages() {
   local p
-  for p in "${GLINT_PACKAGES[@]}"; do
+  for p in "$@"; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
       echo "$p"
     fi
@@ -25,7 +26,7 @@ glint_missing_packages() {
 
 glint_install_packages() {
   local missing
-  missing=$(glint_missing_packages)
+  missing=$(glint_missing_packages "$@")
   [ -z "$missing" ] && return 0
   echo "glint setup: installing missing packages:" $missing
   local sudo=""
@@ -42,7 +43,10 @@ glint_install_packages() {
 # npm fetches the hand asset; NodeSource-style installs ship it inside `nodejs`,
 # Debian ships it as its own package: only ask apt for it when there is none.
 command -v npm >/dev/null || GLINT_PACKAGES+=(npm)
-glint_install_packages
+glint_install_packages "${GLINT_PACKAGES[@]}"
+
+# Extra packages for one script (scripts/fuzz.sh: clang and its libFuzzer runtime).
+glint_ensure_packages() { glint_install_packages "$@"; }
 if ! command -v npm >/dev/null; then
   echo "glint setup: npm is missing after install" >&2; exit 1
 fi

@@ -13,9 +13,12 @@ extra=()
 if [ "${1:-}" = "--sanitize" ]; then
   shift
   build="$GLINT_ROOT/build-sanitize"
-  extra=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DGLINT_BUILD_BENCH=OFF
-         "-DCMAKE_CXX_FLAGS=-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined")
-  export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
+  # -O1 with line tables only: a third of RelWithDebInfo's compile time, stack traces keep
+  # their lines.
+  extra=(-DCMAKE_BUILD_TYPE=None -DGLINT_BUILD_BENCH=OFF
+         "-DCMAKE_CXX_FLAGS=-O1 -g1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined")
+  export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  export LSAN_OPTIONS="suppressions=$GLINT_ROOT/tests/lsan.supp:print_suppressions=0"
 else
   extra=(-DCMAKE_BUILD_TYPE=Release)
 fi

@@ -43,6 +43,16 @@ bool parseNumber(const std::string& s, double& out) {
 MeasurementSet readMeasurementFile(const std::string& path, const Array& array, const std::string& column) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open measurement file");
+  return readMeasurementStream(in, path, array, column);
+}
+
+MeasurementSet readMeasurementText(const std::string& text, const std::string& path, const Array& array,
+                                   const std::string& column) {
+  std::istringstream in(text);
+  return readMeasurementStream(in, path, array, column);
+}
+
+MeasurementSet readMeasurementStream(std::istream& in, const std::string& path, const Array& array, const std::string& column) {
   std::string line;
   if (!std::getline(in, line)) throw InputError(path + ":1: empty file (expected the header)");
   const auto header = splitCsv(line);

@@ -11,3 +11,7 @@ if(GLINT_WITH_MPI AND MPI_C_FOUND AND GLINT_MPIEXEC)
            COMMAND ${PROJECT_SOURCE_DIR}/tests/app/mpi_same_bytes.sh $<TARGET_FILE:glint> ${GLINT_MPIEXEC} ${PROJECT_SOURCE_DIR})
   set_tests_properties(Mpi.TwoRanksGiveTheSameBytes PROPERTIES TIMEOUT 600)
 endif()
+
+glint_add_test(test_errors SOURCES test_errors.cpp LIBS)
+target_compile_definitions(test_errors PRIVATE GLINT_EXE="$<TARGET_FILE:glint>" GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_errors glint)

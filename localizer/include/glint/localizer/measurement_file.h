@@ -6,6 +6,7 @@
 // number) and left out. Input errors — a missing or wrong header, an unknown sensor name,
 // a field that is not a number, a short row, a duplicate row, truth that differs within a
 // position — throw InputError "FILE:ROW: ...", ROW the 1-based line number.
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -21,5 +22,10 @@ struct MeasurementSet {
 
 // `column` is "power" or "measured" (the noisy reading).
 MeasurementSet readMeasurementFile(const std::string& path, const Array& array, const std::string& column = "power");
+// The same from text or a stream (`path` names it in messages): for tests and the fuzzer.
+MeasurementSet readMeasurementText(const std::string& text, const std::string& path, const Array& array,
+                                   const std::string& column = "power");
+MeasurementSet readMeasurementStream(std::istream& in, const std::string& path, const Array& array,
+                                     const std::string& column = "power");
 
 }  // namespace glint::localizer

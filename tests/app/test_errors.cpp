@@ -1,0 +1,173 @@
+// The catalogue of input errors (issue 8, docs/errors.md): every error glint detects, run
+// through the command line, with its exit code and message. A test checks that the
+// catalogue in the docs and this table list the same ids.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Case {
+  const char* id;
+  std::vector<std::string> args;  // {S}: scenes/, {D}: the fixture folder
+  int code;
+  const char* message;            // a substring of stderr
+};
+
+const fs::path& dir() {
+  static const fs::path d = [] {
+    const fs::path p = fs::temp_directory_path() / ("glint_errors_" + std::to_string(::getpid()));
+    fs::remove_all(p);
+    fs::create_directories(p);
+    auto put = [&](const char* name, const std::string& text) { std::ofstream(p / name, std::ios::binary) << text; };
+    const std::string H = "position,x,y,z,emitter,receiver,power,stderr\n";
+    put("syntax.toml", "x = [\n");
+    put("two.toml", "units = \"cm\"\n[[sensors]]\nname = \"A\"\nposition = [0.0, 0.0, 0.0]\n[[sensors]]\nname = \"B\"\n"
+                    "position = [1.0, 0.0, 0.0]\n[object]\nshape = \"sphere\"\nradius = 0.5\nposition = [0.0, 0.0, 1.0]\n");
+    put("nosensors.toml", "units = \"cm\"\n[object]\nradius = 0.5\n");
+    put("empty.obj", "v 0 0 0\nv 1 0 0\n");
+    put("nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    put("flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
+    put("garbage.obj", std::string("\x01\x02\xff\xfe garbage \x00\x13", 16));
+    put("badheader.csv", "pos,x\n");
+    put("empty.csv", "");
+    put("unknown.csv", H + "0,0.05,0.04,0.03,F1,G7,1.0,0\n");
+    put("nonnum.csv", H + "0,0.05,0.04,0.03,F1,F1,abc,0\n");
+    put("short.csv", H + "0,0.05,0.04,0.03,F1,F1\n");
+    put("dup.csv", H + "0,0.05,0.04,0.03,F1,F1,1.0,0\n0,0.05,0.04,0.03,F1,F1,1.0,0\n");
+    put("truth.csv", H + "0,0.05,0.04,0.03,F1,F1,1.0,0\n0,0.06,0.04,0.03,F1,F2,1.0,0\n");
+    put("nanneg.csv", H + "0,0.05,0.04,0.03,F1,F1,nan,0\n0,0.05,0.04,0.03,F1,F2,-1,0\n0,0.05,0.04,0.03,F1,F3,0,0\n");
+    put("notjson.json", "x");
+    put("othermodel.json", "{\"format\": \"something else\"}");
+    return p;
+  }();
+  return d;
+}
+
+const std::vector<Case>& cases() {
+  static const std::vector<Case> c = {
+      // Scene file.
+      {"E-SCENE-MISSING", {"check", "{D}/no_such.toml"}, 2, "no_such.toml: cannot open scene file"},
+      {"E-SCENE-SYNTAX", {"check", "{D}/syntax.toml"}, 2, "syntax.toml:1:7: syntax error"},
+      {"E-SCENE-UNKNOWN-KEY", {"check", "{S}/mouse4.toml", "--set", "object.radiuss=1.0"}, 2, "unknown key object.radiuss (did you mean object.radius?)"},
+      {"E-SCENE-TYPE", {"check", "{S}/mouse4.toml", "--set", "object.radius=\"big\""}, 2, "object.radius must be a number (got string)"},
+      {"E-SCENE-RANGE", {"check", "{S}/mouse4.toml", "--set", "object.radius=-1"}, 2, "object.radius must be > 0 (got -1)"},
+      {"E-SCENE-MAGNITUDE", {"check", "{S}/mouse4.toml", "--set", "object.radius=1e300"}, 2, "object.radius is out of range"},
+      {"E-SCENE-REQUIRED", {"check", "{D}/nosensors.toml"}, 2, "sensors is required"},
+      {"E-SCENE-UNITS", {"check", "{S}/mouse4.toml", "--set", "units=\"inch\""}, 2, "units must be \"m\", \"cm\" or \"mm\" (got \"inch\")"},
+      {"E-SCENE-FEW-SENSORS", {"check", "{D}/two.toml"}, 2, "sensors: at least three sensors are needed (got 2)"},
+      {"E-SCENE-DUPLICATE-NAME", {"check", "{S}/mouse4.toml", "--set", "sensors[1].name=\"F1\""}, 2, "sensors[1].name duplicates the name of sensors[0]"},
+      {"E-SCENE-ZERO-NORMAL", {"check", "{S}/mouse4.toml", "--set", "sensors[0].normal=[0.0,0.0,0.0]"}, 2, "sensors[0].normal must not be the zero vector"},
+      {"E-SCENE-EXCLUSIVE", {"check", "{S}/mouse4.toml", "--set", "emitter.half_angle_deg=30.0"}, 2, "emitter.half_angle_deg cannot be given together with emitter.exponent"},
+      {"E-SCENE-EMPTY-GRID", {"check", "{S}/mouse4.toml", "--set", "positions.grid={ min = [0.0, 0.0, 1.0], max = [1.0, 1.0, 1.0], steps = [0, 1, 1] }"}, 2, "positions.grid.steps[0] must be >= 1: the grid is empty"},
+      {"E-SCENE-ON-SENSOR", {"check", "{S}/mouse4.toml", "--set", "positions.list=[[3.0,2.0,0.0]]"}, 2, "coincides with a sensor (F1)"},
+      {"E-SCENE-SET-SYNTAX", {"check", "{S}/mouse4.toml", "--set", "object.radius"}, 2, "--set object.radius: expected KEY=VALUE"},
+      {"E-MESH-MISSING", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/nope.obj\""}, 2, "object.mesh cannot open mesh file"},
+      {"E-MESH-UNREADABLE", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/garbage.obj\""}, 2, "object.mesh: mesh"},
+      {"E-MESH-EMPTY", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/empty.obj\""}, 2, "object.mesh: cannot process mesh"},
+      {"E-MESH-NAN", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/nan.obj\""}, 2, "has a non-finite vertex"},
+      {"E-MESH-DEGENERATE", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/flat.obj\""}, 2, "has no (non-degenerate) triangles"},
+      // Measurement file.
+      {"E-MEAS-MISSING", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/none.csv"}, 2, "none.csv: cannot open measurement file"},
+      {"E-MEAS-EMPTY", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/empty.csv"}, 2, "empty.csv:1: empty file (expected the header)"},
+      {"E-MEAS-HEADER", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/badheader.csv"}, 2, "badheader.csv:1: wrong header"},
+      {"E-MEAS-UNKNOWN-SENSOR", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/unknown.csv"}, 2, "unknown.csv:2: receiver \"G7\" is not a sensor of the scene"},
+      {"E-MEAS-NOT-A-NUMBER", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nonnum.csv"}, 2, "nonnum.csv:2: power \"abc\" is not a number"},
+      {"E-MEAS-SHORT-ROW", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/short.csv"}, 2, "short.csv:2: short row (6 fields, the header has 8)"},
+      {"E-MEAS-DUPLICATE", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/dup.csv"}, 2, "dup.csv:3: duplicate row for position 0, F1 -> F1"},
+      {"E-MEAS-TRUTH", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/truth.csv"}, 2, "truth.csv:3: x, y, z differ from earlier rows of position 0"},
+      {"W-MEAS-BAD-POWER", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--out", "{D}/est.csv"}, 0, "nanneg.csv:3: left out: power = -1"},
+      // Calibrated model.
+      {"E-MODEL-NOT-JSON", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "{D}/notjson.json"}, 2, "notjson.json: not a JSON file"},
+      {"E-MODEL-FORMAT", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "{D}/othermodel.json"}, 2, "othermodel.json: format: not a glint calibrated model"},
+      // Command line.
+      {"E-CLI-NO-SUBCOMMAND", {}, 2, "A subcommand is required"},
+      {"E-CLI-MISSING-ARGUMENT", {"simulate"}, 2, "SCENE is required"},
+      {"E-CLI-RANGE", {"simulate", "{S}/mouse4.toml", "--threads", "-1"}, 2, "--threads: Value -1 not in range"},
+      {"E-CLI-METHOD", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--method", "magic"}, 2, "--method: unknown method \"magic\""},
+      {"E-CLI-MODEL", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "cubic"}, 2, "--model cubic: expected sum, product or a calibrated model file"},
+      {"E-CLI-NOISE", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--noise", "loud"}, 2, "--noise loud: expected rel=NUMBER or abs=NUMBER"},
+      {"E-CLI-GAIN", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--gain", "-3"}, 2, "--gain -3: expected unknown or a positive number"},
+      {"E-CLI-COLUMN", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--column", "other"}, 2, "--column other: expected power or measured"},
+      {"E-CLI-MAPS", {"simulate", "{S}/mouse4.toml", "--maps", "8", "--out", "{D}/maps"}, 2, "--maps needs --model raytrace"},
+      {"E-CLI-MODELS", {"gap", "{S}/mouse4.toml", "--models", "cubic", "--out", "{D}/gap"}, 2, "--models: unknown model \"cubic\""},
+      {"E-CLI-FORM", {"calibrate", "{S}/mouse4.toml", "--out", "{D}/m.json", "--form", "spline"}, 2, "--form spline: expected table or parametric"},
+      {"E-CLI-BOARD", {"layout", "optimize", "{S}/mouse4.toml", "--board", "1,1"}, 2, "--board 1,1: a polygon needs at least 3 vertices"},
+      {"E-CLI-SHAPE", {"mesh", "cube", "--out", "{D}/c.obj"}, 2, "SHAPE cube: cannot read mesh"},
+      {"E-CLI-RESUME-OTHER-RUN", {"simulate", "{S}/mouse4.toml", "--out", "{D}/resume", "--resume"}, 2, "measurements.csv.journal: written by another run"},
+  };
+  return c;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+class ErrorCatalogue : public ::testing::TestWithParam<Case> {};
+
+}  // namespace
+
+TEST_P(ErrorCatalogue, ExitCodeAndMessage) {
+  const Case& c = GetParam();
+  // The resume case needs a journal of another run in its output folder.
+  fs::create_directories(dir() / "resume");
+  std::ofstream(dir() / "resume" / "measurements.csv.journal") << "glint-journal 1 another run\n1 10 0 0 0 0 0\n";
+  std::ofstream(dir() / "resume" / "measurements.csv.partial") << "x";
+  std::string cmd = quote(GLINT_EXE);
+  for (std::string a : c.args) {
+    for (const auto& [k, v] : {std::pair<std::string, std::string>{"{S}", std::string(GLINT_SOURCE_DIR) + "/scenes"},
+                               std::pair<std::string, std::string>{"{D}", dir().string()}})
+      for (auto at = a.find(k); at != std::string::npos; at = a.find(k)) a.replace(at, k.size(), v);
+    cmd += " " + quote(a);
+  }
+  const fs::path err = dir() / (std::string(c.id) + ".err");
+  cmd += " >/dev/null 2>" + quote(err.string());
+  const int st = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(st)) << c.id << ": crashed";
+  const std::string e = slurp(err);
+  EXPECT_EQ(WEXITSTATUS(st), c.code) << c.id << "\n" << e;
+  EXPECT_NE(e.find(c.message), std::string::npos) << c.id << ": expected \"" << c.message << "\" in\n" << e;
+  // Bad input writes nothing: no output files appear for the failing cases with --out.
+  if (c.code == 2) {
+    EXPECT_FALSE(fs::exists(dir() / "maps" / "measurements.csv"));
+    EXPECT_FALSE(fs::exists(dir() / "gap" / "gap.csv"));
+    EXPECT_FALSE(fs::exists(dir() / "m.json"));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Catalogue, ErrorCatalogue, ::testing::ValuesIn(cases()), [](const auto& info) {
+  std::string n = info.param.id;
+  for (char& ch : n)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  return n;
+});
+
+TEST(ErrorCatalogueDocs, EveryIdIsDocumentedAndEveryDocumentedIdIsTested) {
+  const std::string doc = slurp(fs::path(GLINT_SOURCE_DIR) / "docs" / "errors.md");
+  std::set<std::string> documented, tested;
+  const std::regex row(R"(^\| `([EW]-[A-Z0-9-]+)` \|)");
+  std::istringstream in(doc);
+  for (std::string line; std::getline(in, line);) {
+    std::smatch m;
+    if (std::regex_search(line, m, row)) documented.insert(m[1]);
+  }
+  for (const auto& c : cases()) tested.insert(c.id);
+  EXPECT_EQ(documented, tested);
+}
