@@ -86,8 +86,11 @@ std::optional<SeligSolution> seligPentaspherical(const std::vector<Vec3>& centre
     if (idx(c) >= 0) J(idx(c), idx(c)) = 1;
   J(idx(3), idx(4)) = J(idx(4), idx(3)) = -1;
 
-  // (Q + lambda J) K = 0  <=>  Q K = mu J K with mu = -lambda.
+  // (Q + lambda J) K = 0  <=>  Q K = mu J K with mu = -lambda. Non-finite readings make Q
+  // non-finite and the solver fail (found by fuzz_localizers): no solution then.
+  if (!Q.allFinite()) return std::nullopt;
   Eigen::GeneralizedEigenSolver<Eigen::MatrixXd> ges(Q, J);
+  if (ges.info() != Eigen::Success) return std::nullopt;
   std::optional<SeligSolution> best;
   const auto& alphas = ges.alphas();
   const auto& betas = ges.betas();

@@ -259,3 +259,22 @@ TEST(Methods, UnknownGainOfAnyMagnitude) {
     }
   }
 }
+
+TEST(Methods, ExtremeReadingsNeverCrash) {
+  // The input fuzz_localizers found (tests/fuzz/corpus/localizers/crash-selig-eigensolver.bin):
+  // finite readings from 1e-283 to 3e204 overflowed selig's matrix and its generalised
+  // eigensolver failed; every method must answer with a status instead.
+  const Array a = test::colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}});
+  const double v[16] = {147.05882352941174, 117.58122428922513, 84.08411633248214, 87.66237665113759, 117.58122428922512,
+                        96.15384615384619, 3.043856828797679e+179, 9.770966978995976e-283, -3.1947071647212225e+204,
+                        3.043856829850338e+179, 3.1268741225710706e-261, -3.151516834426477e-50, 5.054823113756704e+184,
+                        9.770966978995955e-283, -3.1515168344264756e-50, 3.2307637870456755e-94};
+  Measurements m(4);
+  for (int k = 0; k < 16; ++k) m.power(k / 4, k % 4) = v[k];
+  for (const auto& meth : methods()) {
+    const Estimate e = meth.run(a, m, Options{});
+    if (e.status == Status::Ok) {
+      EXPECT_TRUE(e.position.allFinite()) << meth.name;
+    }
+  }
+}
