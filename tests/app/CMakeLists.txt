@@ -9,7 +9,11 @@ find_program(GLINT_MPIEXEC NAMES mpirun mpiexec)
 if(GLINT_WITH_MPI AND MPI_C_FOUND AND GLINT_MPIEXEC)
   add_test(NAME Mpi.TwoRanksGiveTheSameBytes
            COMMAND ${PROJECT_SOURCE_DIR}/tests/app/mpi_same_bytes.sh $<TARGET_FILE:glint> ${GLINT_MPIEXEC} ${PROJECT_SOURCE_DIR})
-  set_tests_properties(Mpi.TwoRanksGiveTheSameBytes PROPERTIES TIMEOUT 600)
+  # OpenMPI's dlopen'ed components keep allocations until exit that LeakSanitizer cannot
+  # attribute (their modules are unloaded: "<unknown module>"), so the sanitized suite checks
+  # this test for memory errors and undefined behaviour but not for leaks.
+  set_tests_properties(Mpi.TwoRanksGiveTheSameBytes PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:halt_on_error=1")
 endif()
 
 glint_add_test(test_errors SOURCES test_errors.cpp LIBS)

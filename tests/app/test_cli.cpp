@@ -884,8 +884,10 @@ TEST(CliLayout, OptimiserPutsEbrahimianScholtzReceiversAtTheCorners) {
 
 TEST(CliLayout, OptimizeImprovesTheCrlbAndRunsGapRms) {
   const fs::path out = scratch() / "opt.toml";
+  // Small budgets: the sanitized suite runs this too (the note reports the default run).
   const std::vector<std::string> args = {"layout", "optimize", src("scenes/mouse4.toml"), "--board", "1,1;11,1;11,11;1,11",
-                                         "--objective", "crlb-worst", "--out", out.string()};
+                                         "--objective", "crlb-worst", "--restarts", "1", "--global-evaluations", "500",
+                                         "--max-evaluations", "150", "--out", out.string()};
   const Result r = glint(args);
   ASSERT_EQ(r.code, 0) << r.err;
   std::cout << r.out;
@@ -903,7 +905,7 @@ TEST(CliLayout, OptimizeImprovesTheCrlbAndRunsGapRms) {
   EXPECT_EQ(slurp(out), first);
   // gap-rms with the ray-traced mirror ball: runs, and never ends worse than the start.
   const Result g = glint({"layout", "optimize", src("scenes/mouse4.toml"), "--board", "1,1;11,1;11,11;1,11", "--objective", "gap-rms",
-                          "--restarts", "1", "--max-evaluations", "100"});
+                          "--restarts", "0", "--max-evaluations", "20"});
   ASSERT_EQ(g.code, 0) << g.err;
   std::cout << g.out;
   double gb = 0, ga = 0;
@@ -912,7 +914,7 @@ TEST(CliLayout, OptimizeImprovesTheCrlbAndRunsGapRms) {
   // Five sensors on the four-sensor scene: a copy of F4 named S5 is added and placed too.
   const fs::path five = scratch() / "opt5.toml";
   const Result r5 = glint({"layout", "optimize", src("scenes/mouse4.toml"), "--sensors", "5", "--board", "1,1;11,1;11,11;1,11",
-                           "--restarts", "1", "--global-evaluations", "500", "--out", five.string()});
+                           "--restarts", "0", "--global-evaluations", "200", "--max-evaluations", "100", "--out", five.string()});
   ASSERT_EQ(r5.code, 0) << r5.err;
   const Result c5 = glint({"check", five.string()});
   ASSERT_EQ(c5.code, 0) << c5.err;
