@@ -20,7 +20,7 @@ Action addCalibrate(CLI::App& app) {
     SceneArgs scene;
     std::string out, form = "table";
     int threads = 0;
-    bool quiet = false;
+    bool quiet = false, resume = false;
   };
   auto o = std::make_shared<Opts>();
   o->scene.add(*cmd);
@@ -30,6 +30,7 @@ Action addCalibrate(CLI::App& app) {
   cmd->add_option("--threads", o->threads, "Threads for the ray tracer (0: all); the output does not depend on it")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--quiet", o->quiet, "No progress bar");
+  cmd->add_flag("--resume", o->resume, "Continue a killed calibration from MODEL.journal");
   return [o]() {
     const scenes::SceneDesc d = o->scene.load();
     if (o->form != "table" && o->form != "parametric") throw InputError("--form " + o->form + ": expected table or parametric");
@@ -40,7 +41,19 @@ Action addCalibrate(CLI::App& app) {
       throw InputError(d.path + ": calibration: --form table needs a grid sweep ([calibration] grid or [positions] grid)");
     const std::int64_t samples = d.calibrationSamples.value_or(d.simulation.samples);
     const localizer::Array a = arrayOf(d);
-    const SweepPowers sp = traceSweep(d, sweep, kCalibrationStreams, samples, o->threads, o->quiet ? ProgressFn{} : progressBar());
+    SweepJournal journal;
+    journal.path = o->out + ".journal";
+    journal.resume = o->resume;
+    journal.fingerprint = "calibrate " + o->form + " " + sha256File(d.path) + " overrides";
+    for (const auto& ov : d.overrides) journal.fingerprint += " " + ov;
+    journal.fingerprint += " seed " + std::to_string(d.simulation.seed) + " bounces " + std::to_string(d.simulation.maxBounces) +
+                           " glint " + glintVersion();
+    if (const auto parent = std::filesystem::path(o->out).parent_path(); !parent.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(parent, ec);
+    }
+    const SweepPowers sp =
+        traceSweep(d, sweep, kCalibrationStreams, samples, o->threads, o->quiet ? ProgressFn{} : progressBar(), &journal);
     localizer::CalibrationData data{sp.positions, sp.power, sp.stderr_};
     if (!isRoot()) return kExitOk;  // MPI: the other ranks only traced
     localizer::CalibratedModel m;
@@ -65,6 +78,7 @@ Action addCalibrate(CLI::App& app) {
       if (ec) throw InputError("--out " + o->out + ": cannot create folder (" + ec.message() + ")");
     }
     writeFileAtomically(o->out, [&](std::FILE* f) { std::fputs(text.c_str(), f); });
+    std::filesystem::remove(journal.path);
     // How well the parametric form describes the same data (the table reproduces its nodes).
     const localizer::CalibratedModel par = localizer::fitCalibratedParametric(a, sensorNormals(d), data);
     double s2 = 0;

@@ -82,7 +82,7 @@ Action addGap(CLI::App& app) {
     std::string out = "gap", calibrated;
     std::vector<std::string> methods{"all"}, models{"sum", "product"};
     int threads = 0;
-    bool quiet = false;
+    bool quiet = false, resume = false;
   };
   auto o = std::make_shared<Opts>();
   o->scene.add(*cmd);
@@ -96,6 +96,7 @@ Action addGap(CLI::App& app) {
   cmd->add_option("--calibrated", o->calibrated, "Also run the calibrated localiser of this model file (glint calibrate)");
   cmd->add_option("--threads", o->threads, "Threads (0: all); the output does not depend on it")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--quiet", o->quiet, "No progress bar");
+  cmd->add_flag("--resume", o->resume, "Continue a killed study from DIR/gap.journal (the traced blocks are kept)");
   return [o]() {
     namespace fs = std::filesystem;
     const scenes::SceneDesc d = o->scene.load();
@@ -130,7 +131,14 @@ Action addGap(CLI::App& app) {
     const scenes::PositionSet& sweep = d.gapSweep();
     const std::size_t np = sweep.size(), n = d.sensors.size(), pairs = n * n;
     const auto t0 = std::chrono::steady_clock::now();
-    const SweepPowers rt = traceSweep(d, sweep, 0, d.simulation.samples, o->threads, o->quiet ? ProgressFn{} : progressBar());
+    SweepJournal journal;
+    journal.path = (fs::path(o->out) / "gap.journal").string();
+    journal.resume = o->resume;
+    journal.fingerprint = "gap " + sha256File(d.path) + " overrides";
+    for (const auto& ov : d.overrides) journal.fingerprint += " " + ov;
+    journal.fingerprint += " seed " + std::to_string(d.simulation.seed) + " bounces " + std::to_string(d.simulation.maxBounces) +
+                           " glint " + glintVersion();
+    const SweepPowers rt = traceSweep(d, sweep, 0, d.simulation.samples, o->threads, o->quiet ? ProgressFn{} : progressBar(), &journal);
     const double traceSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!isRoot()) return kExitOk;  // MPI: the other ranks only traced
 
@@ -486,6 +494,7 @@ Action addGap(CLI::App& app) {
     writeFileAtomically((dir / "pairs.csv").string(), [&](std::FILE* f) { std::fputs(p.c_str(), f); });
     writeFileAtomically((dir / "summary.json").string(), [&](std::FILE* f) { std::fputs(s.c_str(), f); });
     writeFileAtomically((dir / "summary.md").string(), [&](std::FILE* f) { std::fputs(m.c_str(), f); });
+    fs::remove(journal.path);  // every output is in place
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::cout << "gap: " << np << " positions x " << nI << " inputs x " << nM << " models x " << nK << " methods -> "
               << (dir / "summary.md").string() << " (" << traceSeconds << " s tracing, " << total << " s in all)\n";

@@ -3,6 +3,7 @@
 //                      [--out FILE]
 // and glint crlb SCENE [--noise rel=X|abs=X] [--gain unknown|known] [--model sum|product] [--out FILE]
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>

@@ -1,6 +1,10 @@
 #include "study.h"
 
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
 
 #include "parallel.h"
 
@@ -27,7 +31,7 @@ std::vector<Vec3> sensorNormals(const scenes::SceneDesc& d) {
 }
 
 SweepPowers traceSweep(const scenes::SceneDesc& d, const scenes::PositionSet& sweep, std::uint64_t streamOffset,
-                       std::int64_t samples, int threads, const ProgressFn& progress) {
+                       std::int64_t samples, int threads, const ProgressFn& progress, const SweepJournal* journal) {
   raytrace::TraceOptions topt;
   topt.samples = samples;
   topt.maxBounces = int(d.simulation.maxBounces);
@@ -44,29 +48,84 @@ SweepPowers traceSweep(const scenes::SceneDesc& d, const scenes::PositionSet& sw
   // are then sent to every rank, so all ranks go on with the same data.
   const std::size_t blocks = (total + block - 1) / block, cols = n * n;
   std::size_t done = 0;
+  auto fill = [&](std::size_t b, const double* v, std::size_t values) {
+    const std::size_t b0 = b * block, count = values / (2 * cols);
+    for (std::size_t i = 0; i < count; ++i)
+      for (std::size_t k = 0; k < cols; ++k) {
+        out.power(Eigen::Index(b0 + i), Eigen::Index(k)) = v[(i * cols + k) * 2];
+        out.stderr_(Eigen::Index(b0 + i), Eigen::Index(k)) = v[(i * cols + k) * 2 + 1];
+      }
+    done += count;
+  };
+  // The journal: blocks already traced by an interrupted run, and the file to extend.
+  std::string have(blocks, '\0');
+  std::FILE* jn = nullptr;
+  std::string header;
+  if (journal) {
+    header = "glint-sweep-journal 1 " + journal->fingerprint + " streams " + std::to_string(streamOffset) + " positions " +
+             std::to_string(total) + " samples " + std::to_string(samples);
+    for (char& c : header)
+      if (c == '\n') c = ' ';
+  }
+  if (journal && isRoot()) {
+    bool resumed = false;
+    if (journal->resume && std::filesystem::exists(journal->path)) {
+      std::ifstream in(journal->path, std::ios::binary);
+      std::string line;
+      if (!std::getline(in, line) || line != header)
+        throw InputError(journal->path + ": written by another run (scene, overrides or options differ): delete it or run without --resume");
+      while (std::getline(in, line)) {
+        if (in.eof()) break;  // the last line has no newline: cut by the kill
+        std::istringstream ls(line);
+        std::size_t b = 0;
+        if (!(ls >> b) || b >= blocks) continue;
+        const std::size_t count = std::min(block, total - b * block);
+        std::vector<double> v(count * cols * 2);
+        bool ok = true;
+        for (double& x : v) ok = ok && static_cast<bool>(ls >> x);
+        if (!ok) continue;
+        fill(b, v.data(), v.size());
+        have[b] = 1;
+      }
+      resumed = true;
+      std::size_t n0 = 0;
+      for (char c : have) n0 += c != 0;
+      std::cerr << "resume: " << n0 << " of " << blocks << " blocks from " << journal->path << "\n";
+    }
+    jn = std::fopen(journal->path.c_str(), resumed ? "ab" : "wb");
+    if (!jn) throw InputError(journal->path + ": cannot write the journal");
+    if (!resumed) std::fprintf(jn, "%s\n", header.c_str()), std::fflush(jn);
+  }
+  broadcastBytes(have);
+  std::vector<std::size_t> todo;
+  for (std::size_t b = 0; b < blocks; ++b)
+    if (!have[b]) todo.push_back(b);
   distributeBlocks(
-      blocks,
-      [&](std::size_t b) {
-        const std::size_t b0 = b * block;
+      todo.size(),
+      [&](std::size_t k) {
+        const std::size_t b0 = todo[k] * block;
         const std::vector<Vec3> ps(out.positions.begin() + long(b0), out.positions.begin() + long(std::min(total, b0 + block)));
         const auto res = t.simulateBlock(std::size_t(streamOffset + b0), ps);
         std::vector<double> v;
         for (const auto& r : res)
-          for (std::size_t k = 0; k < cols; ++k) v.push_back(r.pairs[k].power), v.push_back(r.pairs[k].stderr_W);
+          for (std::size_t q = 0; q < cols; ++q) v.push_back(r.pairs[q].power), v.push_back(r.pairs[q].stderr_W);
         return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
       },
-      [&](std::size_t b, const std::string& bytes) {
-        const std::size_t b0 = b * block, count = bytes.size() / sizeof(double) / (2 * cols);
+      [&](std::size_t k, const std::string& bytes) {
         std::vector<double> v(bytes.size() / sizeof(double));
         std::memcpy(v.data(), bytes.data(), bytes.size());
-        for (std::size_t i = 0; i < count; ++i)
-          for (std::size_t k = 0; k < cols; ++k) {
-            out.power(Eigen::Index(b0 + i), Eigen::Index(k)) = v[(i * cols + k) * 2];
-            out.stderr_(Eigen::Index(b0 + i), Eigen::Index(k)) = v[(i * cols + k) * 2 + 1];
-          }
-        done += count;
+        fill(todo[k], v.data(), v.size());
+        if (jn) {
+          std::string line = std::to_string(todo[k]);
+          char buf[32];
+          for (double x : v) std::snprintf(buf, sizeof buf, " %.17g", x), line += buf;
+          line += '\n';
+          std::fputs(line.c_str(), jn);
+          std::fflush(jn);
+        }
         if (progress) progress(done, total);
       });
+  if (jn) std::fclose(jn);
   if (worldSize() > 1) {
     std::string bytes;
     if (isRoot()) {

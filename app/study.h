@@ -3,6 +3,7 @@
 // and a ray-traced sweep gathered into matrices.
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "common.h"
@@ -22,8 +23,16 @@ struct SweepPowers {
   std::vector<Vec3> positions;
   Eigen::MatrixXd power, stderr_;
 };
+// With a journal, every block's powers are appended to journal->path (a line of %.17g
+// numbers, flushed) as they arrive; with journal->resume the blocks found there are not
+// traced again (a journal of another run, by its first line, is an input error). The caller
+// removes the journal once its outputs are written (issue 8: --resume of gap and calibrate).
+struct SweepJournal {
+  std::string path, fingerprint;
+  bool resume = false;
+};
 SweepPowers traceSweep(const scenes::SceneDesc& d, const scenes::PositionSet& sweep, std::uint64_t streamOffset,
-                       std::int64_t samples, int threads, const ProgressFn& progress);
+                       std::int64_t samples, int threads, const ProgressFn& progress, const SweepJournal* journal = nullptr);
 
 // The stream offset of calibration sweeps: 2^32, far from any gap or simulate position index.
 inline constexpr std::uint64_t kCalibrationStreams = 1ull << 32;

@@ -508,9 +508,30 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
     pr.eval(x, r, J);
     double cost = r.squaredNorm(), lambda = 1e-3;
     bool converged = false;
+    double costMark = cost;
     for (int it = 0; it < 300 && !converged; ++it) {
-      const Eigen::MatrixXd JtJ = J.transpose() * J;
-      const Eigen::VectorXd gr = J.transpose() * r;
+      // Stalled (creeping along a face of the box, or a flat valley): relative progress
+      // below 1e-9 over 25 iterations counts as converged.
+      if (it > 0 && it % 25 == 0) {
+        if (costMark - cost <= 1e-9 * std::max(costMark, 1e-300)) converged = true;
+        costMark = cost;
+        if (converged) break;
+      }
+      Eigen::MatrixXd JtJ = J.transpose() * J;
+      Eigen::VectorXd gr = J.transpose() * r;
+      // Active set of the box: a coordinate on a face whose descent direction points out of
+      // the box is held there (a projected step alone creeps along the face for ever).
+      for (int ax = 0; ax < 3; ++ax) {
+        const double tolAx = 1e-12 * scaleLen;
+        const bool atLo = x(ax) <= model.lo[ax] + tolAx && gr(ax) > 0;
+        const bool atHi = x(ax) >= model.hi[ax] - tolAx && gr(ax) < 0;
+        if (atLo || atHi || model.hi[ax] <= model.lo[ax]) {
+          JtJ.row(ax).setZero();
+          JtJ.col(ax).setZero();
+          JtJ(ax, ax) = 1;
+          gr(ax) = 0;
+        }
+      }
       bool improved = false;
       for (int tries = 0; tries < 30; ++tries) {
         Eigen::MatrixXd A = JtJ;

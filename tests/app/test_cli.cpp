@@ -769,7 +769,9 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
     const fs::path out = scratch() / (std::string("cal_") + fs::path(scene).stem().string());
     const std::string model = (out / "model.json").string();
     fs::create_directories(out);
-    const Result c = glint({"calibrate", src(scene), "--out", model});
+    // 20000 calibration samples (the scenes ship 50000; docs/gap.md has their figures): the
+    // sanitized suite runs this too.
+    const Result c = glint({"calibrate", src(scene), "--out", model, "--set", "calibration.samples=20000"});
     ASSERT_EQ(c.code, 0) << c.err;
     const Result g = glint({"gap", src(scene), "--calibrated", model, "--out", out.string()});
     ASSERT_EQ(g.code, 0) << g.err;
@@ -951,7 +953,7 @@ TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    ::freopen("/dev/null", "w", stdout);
+    if (!::freopen("/dev/null", "w", stdout)) ::_exit(126);
     ::execv(exe.c_str(), argv.data());
     ::_exit(127);
   }
@@ -983,4 +985,48 @@ TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
   const Result bad = glint(with(killed, true));
   EXPECT_EQ(bad.code, 2);
   EXPECT_CONTAINS(bad.err, "measurements.csv.journal: written by another run");
+}
+
+TEST(CliRobust, KilledGapStudyResumesToTheSameBytes) {
+  // glint gap journals the traced blocks in DIR/gap.journal; --resume keeps them.
+  const std::vector<std::string> base = {"gap", src("scenes/mouse4-lambert.toml"), "--set", "simulation.samples=8000", "--threads", "1",
+                                         "--quiet", "--out"};
+  const fs::path full = scratch() / "gapresume_full", killed = scratch() / "gapresume_killed";
+  auto with = [&](const fs::path& out, bool resume) {
+    std::vector<std::string> a = base;
+    a.push_back(out.string());
+    if (resume) a.push_back("--resume");
+    return a;
+  };
+  ASSERT_EQ(glint(with(full, false)).code, 0);
+  std::vector<std::string> store = with(killed, false);
+  std::string exe = GLINT_EXE;
+  std::vector<char*> argv{exe.data()};
+  for (auto& s : store) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    if (!::freopen("/dev/null", "w", stdout)) ::_exit(126);
+    ::execv(exe.c_str(), argv.data());
+    ::_exit(127);
+  }
+  const fs::path journal = killed / "gap.journal";
+  int lines = 0;
+  for (int t = 0; t < 6000 && lines < 4; ++t) {
+    ::usleep(10000);
+    const std::string j = slurp(journal);
+    lines = int(std::count(j.begin(), j.end(), '\n'));
+  }
+  ::kill(pid, SIGKILL);
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFSIGNALED(st)) << "the study finished before it could be killed";
+  EXPECT_FALSE(fs::exists(killed / "summary.json"));
+  const Result r = glint(with(killed, true));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_CONTAINS(r.err, "resume: ");
+  for (const char* f : {"gap.csv", "gap.npy", "pairs.csv", "summary.json", "summary.md"})
+    EXPECT_EQ(slurp(killed / f), slurp(full / f)) << f;
+  EXPECT_FALSE(fs::exists(journal));
 }
