@@ -7,7 +7,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -162,11 +161,12 @@ INSTANTIATE_TEST_SUITE_P(Catalogue, ErrorCatalogue, ::testing::ValuesIn(cases())
 TEST(ErrorCatalogueDocs, EveryIdIsDocumentedAndEveryDocumentedIdIsTested) {
   const std::string doc = slurp(fs::path(GLINT_SOURCE_DIR) / "docs" / "errors.md");
   std::set<std::string> documented, tested;
-  const std::regex row(R"(^\| `([EW]-[A-Z0-9-]+)` \|)");
+  // Table rows "| `E-...` |" (no std::regex: GCC 12 warns falsely inside it under ASan).
   std::istringstream in(doc);
   for (std::string line; std::getline(in, line);) {
-    std::smatch m;
-    if (std::regex_search(line, m, row)) documented.insert(m[1]);
+    if (line.rfind("| `E-", 0) != 0 && line.rfind("| `W-", 0) != 0) continue;
+    const auto end = line.find('`', 3);
+    if (end != std::string::npos) documented.insert(line.substr(3, end - 3));
   }
   for (const auto& c : cases()) tested.insert(c.id);
   EXPECT_EQ(documented, tested);
