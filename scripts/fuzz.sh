@@ -22,7 +22,8 @@ for h in scene measurements localizers; do
   mkdir -p "$work/$h"
   cp "$GLINT_ROOT/tests/fuzz/corpus/$h/"* "$work/$h/"
   log="$work/$h.log"
-  if "$build/tests/fuzz/fuzz_$h" "$work/$h" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  # -seed fixes libFuzzer's mutation sequence, so a CI run is reproducible (FUZZ_SEED overrides).
+  if "$build/tests/fuzz/fuzz_$h" "$work/$h" -seed="${FUZZ_SEED:-1}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
       >"$log" 2>&1; then
     runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
     echo "fuzz_$h: ${seconds} s, ${runs} executions, no crash, hang, leak or sanitizer report"

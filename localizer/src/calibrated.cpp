@@ -577,6 +577,7 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
     const Eigen::Matrix3d cov = lu.inverse().topLeftCorner<3, 3>();
     if (cov.allFinite()) e.covariance = cov;
   }
+  if (!e.position.allFinite()) return Estimate::fail(Status::Failed, "non-finite estimate");
   return e;
 }
 

@@ -127,6 +127,8 @@ Estimate locateHanebeck(const Array& a, const Measurements& m, const Options& o)
     rss += (sHat - c * r.w) * (sHat - c * r.w);
   }
   e.residual = std::sqrt(rss / static_cast<double>(rows.size()));
+  // Extreme readings or gains (a denormal known gain, found by fuzz_localizers) can overflow.
+  if (!e.position.allFinite()) return Estimate::fail(Status::Failed, "non-finite estimate");
   return e;
 }
 

@@ -221,6 +221,7 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
       if (cov.allFinite()) e.covariance = cov;
     }
   }
+  if (!e.position.allFinite()) return Estimate::fail(Status::Failed, "non-finite estimate");
   return e;
 }
 

@@ -75,6 +75,8 @@ Estimate locateTrilateration(const Array& a, const Measurements& m, const Option
     rss += d * d;
   }
   e.residual = std::sqrt(rss / static_cast<double>(n));
+  // Extreme readings or gains (a denormal known gain, found by fuzz_localizers) can overflow.
+  if (!e.position.allFinite()) return Estimate::fail(Status::Failed, "non-finite estimate");
   return e;
 }
 

@@ -278,3 +278,17 @@ TEST(Methods, ExtremeReadingsNeverCrash) {
     }
   }
 }
+
+TEST(Methods, DenormalKnownGainIsNotOk) {
+  // fuzz_localizers (tests/fuzz/corpus/localizers/crash-ok-nonfinite.bin): a known gain of
+  // 8e-320 made hanebeck's ranges overflow, and it returned `ok` with a NaN position.
+  const Array a = test::colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}});
+  Options o;
+  o.gain = 8.13281e-320;
+  for (const auto& meth : methods()) {
+    const Estimate e = meth.run(a, test::idealMeasurements(a, Vec3(0.05, 0.04, 0.03), 1.0), o);
+    if (e.status == Status::Ok) {
+      EXPECT_TRUE(e.position.allFinite()) << meth.name;
+    }
+  }
+}
