@@ -843,7 +843,13 @@ void applyOverride(toml::table& root, const std::string& arg) {
   } catch (const toml::parse_error& e) {
     const bool bare = !value.empty() && value.find_first_of("[]{}\"'=#\n") == std::string::npos;
     if (!bare) throw InputError(where + ": the value is not a TOML value (" + std::string(e.description()) + ")");
-    snippet = toml::parse("v = \"" + value + "\"", where);
+    // A bare word with a backslash is not a valid TOML string either (found by fuzz_scene:
+    // the uncaught parse error terminated glint).
+    try {
+      snippet = toml::parse("v = \"" + value + "\"", where);
+    } catch (const toml::parse_error& e2) {
+      throw InputError(where + ": the value is not a TOML value (" + std::string(e2.description()) + ")");
+    }
   }
   // Walk the dotted key; "sensors[1].name" indexes an array of tables.
   std::vector<std::string> parts;
