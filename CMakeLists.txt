@@ -42,6 +42,7 @@ if(GLINT_WITH_MPI)
 endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_path(PCG_INCLUDE_DIR pcg_random.hpp REQUIRED)
 
 # Where the fetched assets live (scripts/fetch-assets.sh); GLINT_ASSETS overrides at run time.

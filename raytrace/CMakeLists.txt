@@ -4,7 +4,8 @@ add_library(glint_raytrace
   src/sweep.cpp
   src/embree_info.cpp
   src/embree.cpp
-  src/transport.cpp)
+  src/transport.cpp
+  src/paths.cpp)
 add_library(glint::raytrace ALIAS glint_raytrace)
 target_include_directories(glint_raytrace PUBLIC include)
 target_link_libraries(glint_raytrace

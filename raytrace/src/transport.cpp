@@ -57,38 +57,10 @@ std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, con
 }
 
 MapGrid MapGrid::of(const scenes::SceneDesc& scene, int res) {
+  const scenes::PlaneRect r = scenes::sensorPlaneRect(scene);
   MapGrid g;
   g.res = res;
-  if (scene.board) {
-    const auto c = scene.board->corners();
-    g.origin = c[0];
-    g.width = (c[1] - c[0]).norm();
-    g.height = (c[3] - c[0]).norm();
-    g.u = (c[1] - c[0]) / g.width;
-    g.v = (c[3] - c[0]) / g.height;
-    g.normal = scene.board->normal;
-    g.origin += scene.board->depth_m * g.normal;  // the sensors' plane
-    return g;
-  }
-  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
-  for (const auto& s : scene.sensors) {
-    lo = lo.cwiseMin(s.position_m);
-    hi = hi.cwiseMax(s.position_m);
-  }
-  const Vec3 size = (hi - lo).cwiseMax(Vec3::Constant(0.02));
-  const Vec3 centre = 0.5 * (lo + hi);
-  g.normal = scene.sensors.front().normal;
-  const Frame f(g.normal);
-  g.u = f.toWorld(Vec3(1, 0, 0));
-  g.v = f.toWorld(Vec3(0, 1, 0));
-  // Axis-aligned when the plane is the xy plane.
-  if (std::abs(g.normal.z()) > 0.999) {
-    g.u = Vec3::UnitX();
-    g.v = g.normal.cross(g.u).normalized();
-  }
-  g.width = 2 * std::max(std::abs(size.dot(g.u)), 0.02);
-  g.height = 2 * std::max(std::abs(size.dot(g.v)), 0.02);
-  g.origin = centre - 0.5 * g.width * g.u - 0.5 * g.height * g.v;
+  g.origin = r.origin, g.u = r.u, g.v = r.v, g.normal = r.normal, g.width = r.width, g.height = r.height;
   return g;
 }
 

@@ -1,4 +1,6 @@
 #include "glint/scenes/scene_desc.h"
+#include <algorithm>
+#include <cmath>
 
 #include "glint/optics/error.h"
 
@@ -83,6 +85,40 @@ std::array<Vec3, 4> BoardDesc::corners() const {
   const Vec3 c = center_m - depth_m * normal;
   const Vec3 u = f.toWorld(Vec3(0.5 * width_m, 0, 0)), v = f.toWorld(Vec3(0, 0.5 * height_m, 0));
   return {c - u - v, c + u - v, c + u + v, c - u + v};
+}
+
+PlaneRect sensorPlaneRect(const SceneDesc& scene) {
+  PlaneRect g;
+  if (scene.board) {
+    const auto c = scene.board->corners();
+    g.origin = c[0];
+    g.width = (c[1] - c[0]).norm();
+    g.height = (c[3] - c[0]).norm();
+    g.u = (c[1] - c[0]) / g.width;
+    g.v = (c[3] - c[0]) / g.height;
+    g.normal = scene.board->normal;
+    g.origin += scene.board->depth_m * g.normal;  // the sensors' plane
+    return g;
+  }
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  for (const auto& s : scene.sensors) {
+    lo = lo.cwiseMin(s.position_m);
+    hi = hi.cwiseMax(s.position_m);
+  }
+  const Vec3 size = (hi - lo).cwiseMax(Vec3::Constant(0.02));
+  const Vec3 centre = 0.5 * (lo + hi);
+  g.normal = scene.sensors.front().normal;
+  const optics::Frame f(g.normal);
+  g.u = f.toWorld(Vec3(1, 0, 0));
+  g.v = f.toWorld(Vec3(0, 1, 0));
+  if (std::abs(g.normal.z()) > 0.999) {
+    g.u = Vec3::UnitX();
+    g.v = g.normal.cross(g.u).normalized();
+  }
+  g.width = 2 * std::max(std::abs(size.dot(g.u)), 0.02);
+  g.height = 2 * std::max(std::abs(size.dot(g.v)), 0.02);
+  g.origin = centre - 0.5 * g.width * g.u - 0.5 * g.height * g.v;
+  return g;
 }
 
 PositionSet PositionSet::fromList(std::vector<Vec3> list) {

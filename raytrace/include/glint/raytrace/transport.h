@@ -65,8 +65,9 @@ struct TraceOptions {
   }
 };
 
-// The sensor plane's irradiance map grid: the board's rectangle, or without a board the
-// sensors' bounding rectangle with half its size added on every side (at least 2 cm).
+// The sensor plane's irradiance map grid over scenes::sensorPlaneRect: the board's rectangle,
+// or without a board the sensors' bounding rectangle with half its size added on every side
+// (at least 2 cm).
 // Pixel (i, j) (row i along v, column j along u) is centred at
 // origin + (j + 1/2) / res * width * u + (i + 1/2) / res * height * v.
 struct MapGrid {

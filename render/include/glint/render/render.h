@@ -1,5 +1,6 @@
 #pragma once
-// Off-screen snapshots and plots (issue 6): not written yet. Only this module links OSMesa.
+// glint::render: off-screen snapshots (snapshot.h), plots (plot.h), images (image.h). Only
+// this module links OSMesa.
 #include <string>
 
 namespace glint::render {

@@ -147,4 +147,14 @@ struct SceneDesc {
   std::vector<std::string> warnings;   // non-fatal findings, each naming file and key
 };
 
+// The rectangle of the sensor plane that maps and pictures show: the board's top face lifted
+// to the sensors' plane, or without a board the sensors' bounding rectangle with half its size
+// added on every side (at least 2 cm across). Axis-aligned (u = x) when the plane is the xy
+// plane. A point is origin + a u + b v with a in [0, width], b in [0, height].
+struct PlaneRect {
+  Vec3 origin = Vec3::Zero(), u = Vec3::UnitX(), v = Vec3::UnitY(), normal = Vec3::UnitZ();
+  double width = 0, height = 0;
+};
+PlaneRect sensorPlaneRect(const SceneDesc& scene);
+
 }  // namespace glint::scenes

@@ -1,0 +1,85 @@
+#include "glint/raytrace/paths.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "glint/optics/brdf.h"
+#include "glint/optics/rng.h"
+#include "glint/optics/sampling.h"
+#include "glint/raytrace/embree.h"
+
+namespace glint::raytrace {
+
+std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes::ObjectGeometry& geometry,
+                                    std::size_t positionIndex, const Vec3& position, int perEmitter, double tail) {
+  std::vector<TracedPath> out;
+  if (perEmitter <= 0) return out;
+  Device device;
+  Scene es(device);
+  Vec3 centre = position;
+  double radius = 0;
+  if (geometry.shape == scenes::ShapeKind::Sphere) {
+    es.addSphere(position, geometry.radius_m);
+    radius = geometry.radius_m;
+  } else {
+    const scenes::TriangleMesh m = geometry.placed(position);
+    es.addMesh(m);
+    const Vec3 lo = m.bboxMin(), hi = m.bboxMax();
+    centre = 0.5 * (lo + hi);
+    radius = 0.5 * (hi - lo).norm();
+  }
+  es.commit();
+  device.check("samplePaths");
+  const optics::Brdf brdf = scene.material.brdf();
+  const scenes::PlaneRect plane = scenes::sensorPlaneRect(scene);
+  const int maxBounces = int(std::max<std::int64_t>(1, scene.simulation.maxBounces));
+  for (std::size_t k = 0; k < scene.sensors.size(); ++k) {
+    const auto& s = scene.sensors[k];
+    const Vec3 e = s.emitterPosition();
+    const Vec3 toC = centre - e;
+    const double dc = toC.norm();
+    if (!(dc > radius)) continue;
+    const double cosMax = std::sqrt(std::max(0.0, 1.0 - (radius / dc) * (radius / dc)));
+    const optics::Frame cf(toC / dc);
+    optics::Rng rng(scene.simulation.seed, positionIndex, k, kPathsBatch);
+    for (int i = 0; i < perEmitter; ++i) {
+      TracedPath p;
+      p.emitter = k;
+      p.points.push_back(e);
+      const Vec3 w0 = cf.toWorld(optics::sampleUniformCone(rng.uniform(), rng.uniform(), cosMax));
+      double beta = s.emitter.intensity(s.normal.dot(w0)) / optics::uniformConePdf(cosMax) / perEmitter;
+      Vec3 o = e, w = w0;
+      bool alive = beta > 0;
+      while (alive) {
+        const auto hit = es.intersect(o, w, 1e-9, 1e30);
+        if (!hit) {
+          // Leaves the object: to the sensor plane when heading down, else a tail.
+          const double dn = w.dot(plane.normal);
+          const double t = dn < -1e-9 ? (plane.origin - o).dot(plane.normal) / dn : tail;
+          p.points.push_back(o + std::min(t, 4 * tail) * w);
+          break;
+        }
+        p.points.push_back(hit->point);
+        if (p.bounces >= maxBounces) break;
+        Vec3 nrm = hit->normal;
+        if (nrm.dot(w) > 0) nrm = -nrm;
+        const optics::Frame f(nrm);
+        const auto bs = optics::sample(brdf, f.toLocal(-w), rng.uniform(), rng.uniform());
+        ++p.bounces;
+        if (!bs || !(bs->weight > 0)) {
+          alive = false;
+          beta = 0;
+          break;
+        }
+        beta *= bs->weight;
+        w = f.toWorld(bs->wo).normalized();
+        o = hit->point + 1e-9 * std::max(1.0, hit->point.norm()) * nrm;
+      }
+      p.power = beta;
+      if (p.points.size() >= 3) out.push_back(std::move(p));  // only paths that met the object
+    }
+  }
+  return out;
+}
+
+}  // namespace glint::raytrace

@@ -1,0 +1,133 @@
+#include "glint/render/image.h"
+
+#include <png.h>
+
+#include <memory>
+#include <stdexcept>
+#include <unordered_set>
+
+namespace glint::render {
+
+Image::Image(int w, int h, Rgba fill) : width(w), height(h), rgba(std::size_t(w) * std::size_t(h) * 4) {
+  if (w < 0 || h < 0) throw std::invalid_argument("Image: negative size");
+  for (std::size_t i = 0; i < rgba.size(); i += 4) {
+    rgba[i] = fill.r, rgba[i + 1] = fill.g, rgba[i + 2] = fill.b, rgba[i + 3] = fill.a;
+  }
+}
+
+Rgba Image::at(int x, int y) const {
+  const std::size_t i = (std::size_t(y) * std::size_t(width) + std::size_t(x)) * 4;
+  return {rgba[i], rgba[i + 1], rgba[i + 2], rgba[i + 3]};
+}
+
+void Image::set(int x, int y, Rgba c) {
+  const std::size_t i = (std::size_t(y) * std::size_t(width) + std::size_t(x)) * 4;
+  rgba[i] = c.r, rgba[i + 1] = c.g, rgba[i + 2] = c.b, rgba[i + 3] = c.a;
+}
+
+bool Image::uniform() const {
+  for (std::size_t i = 4; i < rgba.size(); i += 4)
+    for (int k = 0; k < 4; ++k)
+      if (rgba[i + std::size_t(k)] != rgba[std::size_t(k)]) return false;
+  return true;
+}
+
+std::size_t Image::distinctColours(std::size_t cap) const {
+  std::unordered_set<std::uint32_t> seen;
+  for (std::size_t i = 0; i < rgba.size() && seen.size() < cap; i += 4)
+    seen.insert(std::uint32_t(rgba[i]) | std::uint32_t(rgba[i + 1]) << 8 | std::uint32_t(rgba[i + 2]) << 16 |
+                std::uint32_t(rgba[i + 3]) << 24);
+  return seen.size();
+}
+
+Image downsample(const Image& big, int factor) {
+  if (factor <= 1) return big;
+  if (big.width % factor || big.height % factor) throw std::invalid_argument("downsample: size not a multiple");
+  Image out(big.width / factor, big.height / factor);
+  const unsigned n = unsigned(factor * factor);
+  for (int y = 0; y < out.height; ++y)
+    for (int x = 0; x < out.width; ++x) {
+      unsigned s[4] = {0, 0, 0, 0};
+      for (int j = 0; j < factor; ++j) {
+        const std::uint8_t* row = &big.rgba[(std::size_t(y * factor + j) * std::size_t(big.width) + std::size_t(x * factor)) * 4];
+        for (int i = 0; i < factor * 4; ++i) s[i % 4] += row[i];
+      }
+      out.set(x, y, {std::uint8_t((s[0] + n / 2) / n), std::uint8_t((s[1] + n / 2) / n), std::uint8_t((s[2] + n / 2) / n),
+                     std::uint8_t((s[3] + n / 2) / n)});
+    }
+  return out;
+}
+
+void writePng(std::FILE* f, const Image& img) {
+  bool op = true;
+  for (std::size_t i = 3; i < img.rgba.size() && op; i += 4) op = img.rgba[i] == 255;
+  const volatile bool opaque = op;  // live across setjmp
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  std::vector<std::uint8_t> row(std::size_t(img.width) * 4);
+  if (!png || !info || setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    throw std::runtime_error("PNG write failed");
+  }
+  png_init_io(png, f);
+  png_set_compression_level(png, 6);
+  png_set_IHDR(png, info, png_uint_32(img.width), png_uint_32(img.height), 8,
+               opaque ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  for (int y = 0; y < img.height; ++y) {
+    const std::uint8_t* src = &img.rgba[std::size_t(y) * std::size_t(img.width) * 4];
+    if (opaque) {
+      for (int x = 0; x < img.width; ++x)
+        for (int k = 0; k < 3; ++k) row[std::size_t(x) * 3 + std::size_t(k)] = src[std::size_t(x) * 4 + std::size_t(k)];
+      png_write_row(png, row.data());
+    } else {
+      png_write_row(png, src);
+    }
+  }
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+}
+
+void writePng(const std::string& path, const Image& img) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) throw std::runtime_error(path + ": cannot open for writing");
+  try {
+    writePng(f, img);
+  } catch (...) {
+    std::fclose(f);
+    throw;
+  }
+  if (std::fclose(f) != 0) throw std::runtime_error(path + ": write failed");
+}
+
+Image readPng(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw std::runtime_error(path + ": cannot open");
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  Image img;
+  std::vector<png_bytep> rows;
+  if (!png || !info || setjmp(png_jmpbuf(png))) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    std::fclose(f);
+    throw std::runtime_error(path + ": not a readable PNG");
+  }
+  png_init_io(png, f);
+  png_read_info(png, info);
+  png_set_expand(png);
+  png_set_strip_16(png);
+  png_set_gray_to_rgb(png);
+  png_set_add_alpha(png, 0xff, PNG_FILLER_AFTER);
+  png_read_update_info(png, info);
+  img = Image(int(png_get_image_width(png, info)), int(png_get_image_height(png, info)));
+  rows.resize(std::size_t(img.height));
+  for (int y = 0; y < img.height; ++y) rows[std::size_t(y)] = &img.rgba[std::size_t(y) * std::size_t(img.width) * 4];
+  png_read_image(png, rows.data());
+  png_read_end(png, nullptr);
+  png_destroy_read_struct(&png, &info, nullptr);
+  std::fclose(f);
+  return img;
+}
+
+}  // namespace glint::render

@@ -1,0 +1,540 @@
+// OSMesa snapshots (snapshot.h). One OpenGL 3.3 core context per call, one shader: world
+// positions are shifted by the extent's centre before they become floats, so centimetre
+// scenes keep their precision.
+#define GL_GLEXT_PROTOTYPES 1
+#include "glint/render/snapshot.h"
+
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <cairo.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+#include "glint/render/colormap.h"
+#include "label.h"
+
+namespace glint::render {
+
+namespace {
+
+struct Vertex {
+  float p[3], n[3], c[4];
+};
+
+struct Batch {
+  std::vector<Vertex> v;
+  GLenum mode = GL_TRIANGLES;
+  bool lit = true;
+  float lineWidth = 1.0f;
+};
+
+class Builder {
+public:
+  explicit Builder(const Vec3& origin) : m_origin(origin) {}
+  void vertex(Batch& b, const Vec3& p, const Vec3& n, const Colour& c, double alpha) const {
+    const Vec3 q = p - m_origin;
+    b.v.push_back({{float(q.x()), float(q.y()), float(q.z())},
+                   {float(n.x()), float(n.y()), float(n.z())},
+                   {float(c[0]), float(c[1]), float(c[2]), float(alpha)}});
+  }
+  void triangle(Batch& b, const Vec3& a, const Vec3& bb, const Vec3& c, const Colour& col, double alpha) const {
+    Vec3 n = (bb - a).cross(c - a);
+    const double len = n.norm();
+    n = len > 0 ? Vec3(n / len) : Vec3(Vec3::UnitZ());
+    vertex(b, a, n, col, alpha), vertex(b, bb, n, col, alpha), vertex(b, c, n, col, alpha);
+  }
+  void quad(Batch& b, const Vec3& a, const Vec3& bb, const Vec3& c, const Vec3& d, const Colour& col, double alpha) const {
+    triangle(b, a, bb, c, col, alpha), triangle(b, a, c, d, col, alpha);
+  }
+  void segment(Batch& b, const Vec3& a, const Vec3& c, const Colour& col, double alpha = 1.0) const {
+    vertex(b, a, Vec3::UnitZ(), col, alpha), vertex(b, c, Vec3::UnitZ(), col, alpha);
+  }
+  // A small icosphere-free marker: an octahedron of radius r.
+  void marker(Batch& b, const Vec3& p, double r, const Colour& col) const {
+    const Vec3 ax[6] = {Vec3::UnitX(), -Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitY(), Vec3::UnitZ(), -Vec3::UnitZ()};
+    const int f[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+    for (const auto& t : f) triangle(b, p + r * ax[t[0]], p + r * ax[t[1]], p + r * ax[t[2]], col, 1.0);
+  }
+
+private:
+  Vec3 m_origin;
+};
+
+Eigen::Matrix4d lookAt(const Vec3& eye, const Vec3& target, const Vec3& up) {
+  const Vec3 f = (target - eye).normalized();
+  Vec3 s = f.cross(up);
+  if (s.norm() < 1e-9) s = f.cross(std::abs(f.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY());
+  s.normalize();
+  const Vec3 u = s.cross(f);
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m.block<1, 3>(0, 0) = s.transpose();
+  m.block<1, 3>(1, 0) = u.transpose();
+  m.block<1, 3>(2, 0) = -f.transpose();
+  m(0, 3) = -s.dot(eye), m(1, 3) = -u.dot(eye), m(2, 3) = f.dot(eye);
+  return m;
+}
+
+Eigen::Matrix4d perspective(double fovy_rad, double aspect, double n, double f) {
+  const double t = 1.0 / std::tan(fovy_rad / 2);
+  Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
+  m(0, 0) = t / aspect, m(1, 1) = t;
+  m(2, 2) = (f + n) / (n - f), m(2, 3) = 2 * f * n / (n - f);
+  m(3, 2) = -1;
+  return m;
+}
+
+const char* kVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 aPos;
+layout(location = 1) in vec3 aNormal;
+layout(location = 2) in vec4 aColour;
+uniform mat4 uMvp;
+out vec3 vN;
+out vec4 vC;
+out vec3 vP;
+void main() {
+  vN = aNormal;
+  vC = aColour;
+  vP = aPos;
+  gl_Position = uMvp * vec4(aPos, 1.0);
+}
+)";
+
+const char* kFragmentShader = R"(#version 330 core
+in vec3 vN;
+in vec4 vC;
+in vec3 vP;
+uniform int uLit;
+uniform vec3 uEye;
+uniform vec3 uKey;
+out vec4 oColour;
+void main() {
+  vec3 c = vC.rgb;
+  if (uLit == 1) {
+    vec3 n = normalize(vN);
+    vec3 v = normalize(uEye - vP);
+    if (dot(n, v) < 0.0) n = -n;
+    float d = max(dot(n, uKey), 0.0);
+    float h = max(dot(n, v), 0.0);
+    float s = pow(max(dot(reflect(-uKey, n), v), 0.0), 40.0);
+    c = c * (0.30 + 0.40 * d + 0.30 * h) + vec3(0.20 * s);
+  }
+  oColour = vec4(min(c, vec3(1.0)), vC.a);
+}
+)";
+
+GLuint compile(GLenum type, const char* src) {
+  const GLuint s = glCreateShader(type);
+  glShaderSource(s, 1, &src, nullptr);
+  glCompileShader(s);
+  GLint ok = 0;
+  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    glGetShaderInfoLog(s, sizeof log, nullptr, log);
+    throw std::runtime_error(std::string("render: shader compile failed: ") + log);
+  }
+  return s;
+}
+
+struct ContextDeleter {
+  void operator()(osmesa_context* c) const { OSMesaDestroyContext(c); }
+};
+using ContextPtr = std::unique_ptr<osmesa_context, ContextDeleter>;
+
+ContextPtr makeContext() {
+  const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_STENCIL_BITS, 0,
+                         OSMESA_PROFILE, OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 3,
+                         OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
+  ContextPtr c(OSMesaCreateContextAttribs(attribs, nullptr));
+  if (!c) throw std::runtime_error("render: OSMesa could not create an OpenGL 3.3 core-profile context");
+  return c;
+}
+
+Vec3 planeNormal(const scenes::SceneDesc& s) { return scenes::sensorPlaneRect(s).normal; }
+
+}  // namespace
+
+std::array<Vec3, 2> glyphFrame(const Vec3& normal) {
+  const optics::Frame f(normal);
+  return {f.toWorld(Vec3::UnitX()), f.toWorld(Vec3::UnitY())};
+}
+
+double glyphSize(const scenes::SceneDesc& scene) {
+  double diam = 0;
+  for (const auto& a : scene.sensors)
+    for (const auto& b : scene.sensors) diam = std::max(diam, (a.position_m - b.position_m).norm());
+  return std::max(0.06 * diam, 1e-3);
+}
+
+SceneExtent sceneExtent(const scenes::SceneDesc& scene, const scenes::ObjectGeometry& geometry, const Vec3& objectPosition) {
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  auto add = [&](const Vec3& p) { lo = lo.cwiseMin(p), hi = hi.cwiseMax(p); };
+  const scenes::PlaneRect r = scenes::sensorPlaneRect(scene);
+  add(r.origin), add(r.origin + r.width * r.u), add(r.origin + r.height * r.v), add(r.origin + r.width * r.u + r.height * r.v);
+  for (const auto& s : scene.sensors) add(s.emitterPosition()), add(s.receiverPosition());
+  const scenes::TriangleMesh placed = geometry.placed(objectPosition);
+  if (!placed.vertices.empty()) add(placed.bboxMin()), add(placed.bboxMax());
+  const auto& ps = scene.positions;
+  if (ps.isGrid()) {
+    add(ps.gridMin_m()), add(ps.gridMax_m());
+  } else {
+    for (std::size_t i = 0; i < ps.size() && i < 100000; ++i) add(ps.at(i));
+  }
+  SceneExtent e;
+  e.lo = lo, e.hi = hi;
+  e.centre = 0.5 * (lo + hi);
+  e.radius = std::max(0.5 * (hi - lo).norm(), 1e-3);
+  return e;
+}
+
+double lobeLength(const scenes::SceneDesc& scene) {
+  const Vec3 n = planeNormal(scene);
+  const Vec3 p0 = scene.sensors.front().position_m;
+  double h = 0;
+  const auto& ps = scene.positions;
+  for (std::size_t i = 0; i < ps.size() && i < 100000; ++i) h = std::max(h, (ps.at(i) - p0).dot(n));
+  if (ps.isGrid()) h = std::max({h, (ps.gridMin_m() - p0).dot(n), (ps.gridMax_m() - p0).dot(n)});
+  return std::max(0.6 * h, 8.0 * glyphSize(scene));
+}
+
+Camera defaultCamera(const scenes::SceneDesc& scene, const scenes::ObjectGeometry& geometry, const Vec3& objectPosition,
+                     double aspect) {
+  const SceneExtent e = sceneExtent(scene, geometry, objectPosition);
+  const scenes::PlaneRect r = scenes::sensorPlaneRect(scene);
+  const double az = degToRad(-115.0), el = degToRad(35.0);
+  const Vec3 dir = std::cos(el) * (std::cos(az) * r.u + std::sin(az) * r.v) + std::sin(el) * r.normal;
+  Camera c;
+  c.fov_deg = 35.0;
+  c.target = e.centre;
+  c.up = r.normal;
+  double dist = 1.05 * e.radius / std::sin(degToRad(c.fov_deg) / 2);
+  // Tighten: centre the extent box's projection and let it fill 90 % of the frame (three
+  // fixed-point steps; the projected size scales about as 1 / distance).
+  const Vec3 right = dir.cross(r.normal).normalized() * -1.0, upv = right.cross(-dir).normalized();
+  for (int it = 0; it < 3; ++it) {
+    c.eye = c.target + dir * dist;
+    const Projection p = projectionOf(c, e, 1000, std::max(1, int(std::lround(1000 / aspect))));
+    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    bool behind = false;
+    for (int k = 0; k < 8; ++k) {
+      const Vec3 q(k & 1 ? e.hi.x() : e.lo.x(), k & 2 ? e.hi.y() : e.lo.y(), k & 4 ? e.hi.z() : e.lo.z());
+      const Eigen::Vector4d h = p.proj * p.view * Eigen::Vector4d(q.x(), q.y(), q.z(), 1.0);
+      if (h.w() <= 0) {
+        behind = true;
+        break;
+      }
+      x0 = std::min(x0, h.x() / h.w()), x1 = std::max(x1, h.x() / h.w());
+      y0 = std::min(y0, h.y() / h.w()), y1 = std::max(y1, h.y() / h.w());
+    }
+    if (behind) {
+      dist *= 2;
+      continue;
+    }
+    const double halfH = dist * std::tan(degToRad(c.fov_deg) / 2), halfW = halfH * aspect;
+    c.target += 0.5 * (x0 + x1) * halfW * right + 0.5 * (y0 + y1) * halfH * upv;
+    const double m = std::max(0.5 * (x1 - x0), 0.5 * (y1 - y0));
+    if (m > 0) dist *= m / 0.9;
+  }
+  c.eye = c.target + dir * dist;
+  return c;
+}
+
+std::optional<Vec2> Projection::pixel(const Vec3& world) const {
+  const Eigen::Vector4d c = proj * view * Eigen::Vector4d(world.x(), world.y(), world.z(), 1.0);
+  if (c.w() <= 0) return std::nullopt;
+  return Vec2((c.x() / c.w() + 1) / 2 * width, (1 - c.y() / c.w()) / 2 * height);
+}
+
+Projection projectionOf(const Camera& camera, const SceneExtent& extent, int width, int height) {
+  Projection p;
+  p.width = width, p.height = height;
+  p.view = lookAt(camera.eye, camera.target, camera.up);
+  const double d = (extent.centre - camera.eye).norm();
+  const double reach = 2.0 * extent.radius;  // lobes and spheroids reach beyond the extent
+  p.far_m = d + reach;
+  p.near_m = std::max(d - reach, 1e-3 * p.far_m);
+  p.proj = perspective(degToRad(camera.fov_deg), double(width) / height, p.near_m, p.far_m);
+  return p;
+}
+
+Colour estimateColour(std::size_t k) {
+  static const Colour c[] = {{0.00, 0.62, 0.45}, {0.80, 0.47, 0.65}, {0.90, 0.62, 0.00}, {0.34, 0.71, 0.91},
+                             {0.55, 0.25, 0.10}, {0.00, 0.45, 0.70}, {0.40, 0.40, 0.40}, {0.60, 0.10, 0.60}};
+  return c[k % (sizeof c / sizeof c[0])];
+}
+
+Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometry& geometry, const Vec3& objectPosition,
+                     const SnapshotOptions& o, const Overlays& ov) {
+  if (o.width < 1 || o.height < 1 || o.supersample < 1) throw std::invalid_argument("render: bad image size");
+  const int ss = o.supersample;
+  const int W = o.width * ss, H = o.height * ss;
+  if (W > 16384 || H > 16384) throw std::invalid_argument("render: width/height x supersample must be at most 16384");
+
+  const SceneExtent extent = sceneExtent(scene, geometry, objectPosition);
+  const Camera cam = o.camera ? *o.camera : defaultCamera(scene, geometry, objectPosition, double(o.width) / o.height);
+  const Projection P = projectionOf(cam, extent, o.width, o.height);
+  const Builder B(extent.centre);
+  const scenes::PlaneRect rect = scenes::sensorPlaneRect(scene);
+  const double g = glyphSize(scene);
+  const Vec3 n = rect.normal;
+
+  std::vector<Batch> opaque, lines, translucent;
+  // Board (or the grey sensor-plane rectangle) just below the sensor plane.
+  {
+    Batch b;
+    const Colour col = scene.board ? Colour{0.16, 0.42, 0.26} : Colour{0.80, 0.80, 0.78};
+    const Vec3 down = -(scene.board ? scene.board->depth_m : 0.05 * g) * n;
+    const Vec3 a = rect.origin + down;
+    B.quad(b, a, a + rect.width * rect.u, a + rect.width * rect.u + rect.height * rect.v, a + rect.height * rect.v, col, 1.0);
+    opaque.push_back(std::move(b));
+  }
+  // Glyphs: receivers' squares, then emitters' discs a little above them.
+  {
+    Batch b;
+    for (const auto& s : scene.sensors) {
+      const auto [u, v] = glyphFrame(s.normal);
+      const Vec3 c = s.receiverPosition() + 0.02 * g * s.normal;
+      const double h = 0.75 * g;
+      B.quad(b, c - h * u - h * v, c + h * u - h * v, c + h * u + h * v, c - h * u + h * v, kReceiverColour, 1.0);
+      const Vec3 e = s.emitterPosition() + 0.04 * g * s.normal;
+      const int seg = 40;
+      for (int k = 0; k < seg; ++k) {
+        const double a0 = 2 * kPi * k / seg, a1 = 2 * kPi * (k + 1) / seg;
+        B.triangle(b, e, e + 0.45 * g * (std::cos(a0) * u + std::sin(a0) * v), e + 0.45 * g * (std::cos(a1) * u + std::sin(a1) * v),
+                   kEmitterColour, 1.0);
+      }
+    }
+    opaque.push_back(std::move(b));
+  }
+  // The object, smooth where the mesh has vertex normals.
+  {
+    Batch b;
+    const scenes::TriangleMesh m = geometry.placed(objectPosition);
+    const bool smooth = m.normals.size() == m.vertices.size();
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+      const auto& tri = m.triangles[t];
+      if (smooth) {
+        for (int k = 0; k < 3; ++k) B.vertex(b, m.vertices[tri[std::size_t(k)]], m.normals[tri[std::size_t(k)]], kObjectColour, 1.0);
+      } else {
+        B.triangle(b, m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]], kObjectColour, 1.0);
+      }
+    }
+    opaque.push_back(std::move(b));
+  }
+  // Markers: the true position and each estimate, joined by its error segment.
+  {
+    Batch b, l;
+    l.mode = GL_LINES, l.lit = false, l.lineWidth = 2.5f;
+    if (ov.truth) B.marker(b, *ov.truth, 0.35 * g, {0.05, 0.05, 0.05});
+    for (std::size_t k = 0; k < ov.estimates.size(); ++k) {
+      B.marker(b, ov.estimates[k].position, 0.28 * g, estimateColour(k));
+      if (ov.truth) B.segment(l, *ov.truth, ov.estimates[k].position, estimateColour(k));
+    }
+    if (!b.v.empty()) opaque.push_back(std::move(b));
+    if (!l.v.empty()) lines.push_back(std::move(l));
+  }
+  // Sweep volume (a grid's box).
+  if (o.sweepBox && scene.positions.isGrid() && scene.positions.size() > 1) {
+    Batch l;
+    l.mode = GL_LINES, l.lit = false, l.lineWidth = 1.0f;
+    const Vec3 lo = scene.positions.gridMin_m(), hi = scene.positions.gridMax_m();
+    for (int e = 0; e < 12; ++e) {
+      const int axis = e / 4, k = e % 4;
+      Vec3 a = lo, b = lo;
+      const int o1 = (axis + 1) % 3, o2 = (axis + 2) % 3;
+      a[o1] = b[o1] = (k & 1) ? hi[o1] : lo[o1];
+      a[o2] = b[o2] = (k & 2) ? hi[o2] : lo[o2];
+      b[axis] = hi[axis];
+      B.segment(l, a, b, {0.45, 0.45, 0.45});
+    }
+    lines.push_back(std::move(l));
+  }
+  // Ray paths, coloured by carried power (log scale over the paths shown).
+  if (!ov.rays.empty()) {
+    Batch l;
+    l.mode = GL_LINES, l.lit = false, l.lineWidth = 1.0f;
+    double lo = 1e300, hi = -1e300;
+    for (const auto& p : ov.rays)
+      if (p.power > 0) lo = std::min(lo, std::log(p.power)), hi = std::max(hi, std::log(p.power));
+    for (const auto& p : ov.rays) {
+      const double t = p.power > 0 && hi > lo ? (std::log(p.power) - lo) / (hi - lo) : p.power > 0 ? 1.0 : 0.0;
+      const Colour c = colormap(Colormap::Inferno, 0.1 + 0.8 * t);
+      for (std::size_t k = 1; k < p.points.size(); ++k) B.segment(l, p.points[k - 1], p.points[k], c);
+    }
+    lines.push_back(std::move(l));
+  }
+  // Intersection curves.
+  if (!ov.curves.empty()) {
+    Batch l;
+    l.mode = GL_LINES, l.lit = false, l.lineWidth = 2.5f;
+    for (const auto& c : ov.curves)
+      for (std::size_t k = 1; k < c.size(); ++k) B.segment(l, c[k - 1], c[k], {0.75, 0.05, 0.75});
+    lines.push_back(std::move(l));
+  }
+  // Lobes: r(theta) = L I(theta) / I0 up to the cutoff, and the cutoff cone.
+  if (o.lobes) {
+    const double L = lobeLength(scene);
+    Batch s, l;
+    l.mode = GL_LINES, l.lit = false, l.lineWidth = 1.5f;
+    const Colour col{0.95, 0.30, 0.25};
+    for (const auto& sensor : scene.sensors) {
+      const optics::EmitterModel& em = sensor.emitter;
+      const optics::Frame f(sensor.normal);
+      const Vec3 e = sensor.emitterPosition();
+      const int nt = 32, np = 48;
+      const double tc = em.cutoff_rad();
+      auto at = [&](int i, int j) {
+        const double th = tc * i / nt, ph = 2 * kPi * j / np;
+        const double r = L * em.intensity(std::cos(th)) / em.intensity_W_sr();
+        return Vec3(e + r * f.toWorld(Vec3(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th))));
+      };
+      for (int i = 0; i < nt; ++i)
+        for (int j = 0; j < np; ++j) {
+          if (i == 0) {
+            B.triangle(s, at(0, 0), at(1, j), at(1, j + 1), col, 0.16);
+          } else {
+            B.quad(s, at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1), col, 0.16);
+          }
+        }
+      if (tc < kPi / 2 - 1e-9) {
+        const int gens = 16;
+        for (int j = 0; j < gens; ++j) {
+          const double ph0 = 2 * kPi * j / gens, ph1 = 2 * kPi * (j + 1) / gens;
+          auto dir = [&](double ph) { return f.toWorld(Vec3(std::sin(tc) * std::cos(ph), std::sin(tc) * std::sin(ph), std::cos(tc))); };
+          B.segment(l, e, e + L * dir(ph0), {0.70, 0.15, 0.10});
+          B.segment(l, e + L * dir(ph0), e + L * dir(ph1), {0.70, 0.15, 0.10});
+        }
+      }
+    }
+    translucent.push_back(std::move(s));
+    if (!l.v.empty()) lines.push_back(std::move(l));
+  }
+  // The iso-intensity spheroid of the chosen pair.
+  if (ov.spheroid) {
+    const auto& sp = *ov.spheroid;
+    const Vec3 c = 0.5 * (sp.focus1 + sp.focus2);
+    const double fc = 0.5 * (sp.focus2 - sp.focus1).norm(), a = 0.5 * sp.rangeSum;
+    if (a > fc) {
+      const double b = std::sqrt(a * a - fc * fc);
+      const Vec3 ax = fc > 0 ? Vec3((sp.focus2 - sp.focus1) / (2 * fc)) : Vec3(Vec3::UnitX());
+      const optics::Frame f(ax);
+      Batch s;
+      const int nt = 48, np = 64;
+      auto at = [&](int i, int j) {
+        const double th = kPi * i / nt, ph = 2 * kPi * j / np;
+        return Vec3(c + f.toWorld(Vec3(b * std::sin(th) * std::cos(ph), b * std::sin(th) * std::sin(ph), a * std::cos(th))));
+      };
+      for (int i = 0; i < nt; ++i)
+        for (int j = 0; j < np; ++j) B.quad(s, at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1), {0.15, 0.65, 0.85}, 0.22);
+      translucent.push_back(std::move(s));
+    }
+  }
+
+  // GL: one context, one program, one VBO per batch.
+  ContextPtr ctx = makeContext();
+  std::vector<std::uint8_t> buffer(std::size_t(W) * std::size_t(H) * 4);
+  if (!OSMesaMakeCurrent(ctx.get(), buffer.data(), GL_UNSIGNED_BYTE, W, H))
+    throw std::runtime_error("render: OSMesaMakeCurrent failed for " + std::to_string(W) + "x" + std::to_string(H));
+  const GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader), fs = compile(GL_FRAGMENT_SHADER, kFragmentShader);
+  const GLuint prog = glCreateProgram();
+  glAttachShader(prog, vs), glAttachShader(prog, fs);
+  glLinkProgram(prog);
+  GLint linked = 0;
+  glGetProgramiv(prog, GL_LINK_STATUS, &linked);
+  if (!linked) throw std::runtime_error("render: shader link failed");
+  glUseProgram(prog);
+  glViewport(0, 0, W, H);
+  glClearColor(float(o.background[0]), float(o.background[1]), float(o.background[2]), 1.0f);
+  glClearDepth(1.0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);
+
+  Eigen::Matrix4d shift = Eigen::Matrix4d::Identity();
+  shift.block<3, 1>(0, 3) = extent.centre;
+  const Eigen::Matrix4f mvp = (P.proj * P.view * shift).cast<float>();
+  glUniformMatrix4fv(glGetUniformLocation(prog, "uMvp"), 1, GL_FALSE, mvp.data());
+  const Vec3 eyeRel = cam.eye - extent.centre;
+  glUniform3f(glGetUniformLocation(prog, "uEye"), float(eyeRel.x()), float(eyeRel.y()), float(eyeRel.z()));
+  const Vec3 toEye = (cam.eye - cam.target).normalized();
+  const Vec3 key = (0.8 * n + 0.5 * toEye + 0.3 * n.cross(toEye)).normalized();
+  glUniform3f(glGetUniformLocation(prog, "uKey"), float(key.x()), float(key.y()), float(key.z()));
+  const GLint litLoc = glGetUniformLocation(prog, "uLit");
+
+  GLuint vao = 0;
+  glGenVertexArrays(1, &vao);
+  glBindVertexArray(vao);
+  GLuint vbo = 0;
+  glGenBuffers(1, &vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, vbo);
+  glEnableVertexAttribArray(0), glEnableVertexAttribArray(1), glEnableVertexAttribArray(2);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, p)));
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, n)));
+  glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, c)));
+  GLfloat widthRange[2] = {1, 1};
+  glGetFloatv(GL_ALIASED_LINE_WIDTH_RANGE, widthRange);
+  auto draw = [&](const Batch& b) {
+    if (b.v.empty()) return;
+    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(b.v.size() * sizeof(Vertex)), b.v.data(), GL_STREAM_DRAW);
+    glUniform1i(litLoc, b.lit ? 1 : 0);
+    if (b.mode == GL_LINES) glLineWidth(std::clamp(b.lineWidth * float(ss), widthRange[0], widthRange[1]));
+    glDrawArrays(b.mode, 0, GLsizei(b.v.size()));
+  };
+  for (const auto& b : opaque) draw(b);
+  for (const auto& b : lines) draw(b);
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  glDepthMask(GL_FALSE);
+  for (const auto& b : translucent) draw(b);
+  glFinish();
+  const GLenum err = glGetError();
+  glDeleteBuffers(1, &vbo);
+  glDeleteVertexArrays(1, &vao);
+  glDeleteProgram(prog), glDeleteShader(vs), glDeleteShader(fs);
+  if (err != GL_NO_ERROR) throw std::runtime_error("render: OpenGL error " + std::to_string(err));
+
+  // OSMesa's rows run bottom-up; flip while copying, with opaque alpha.
+  Image big(W, H);
+  for (int y = 0; y < H; ++y) {
+    const std::uint8_t* src = &buffer[std::size_t(H - 1 - y) * std::size_t(W) * 4];
+    std::uint8_t* dst = &big.rgba[std::size_t(y) * std::size_t(W) * 4];
+    for (int x = 0; x < W; ++x) dst[4 * x] = src[4 * x], dst[4 * x + 1] = src[4 * x + 1], dst[4 * x + 2] = src[4 * x + 2], dst[4 * x + 3] = 255;
+  }
+  ctx.reset();
+  Image img = downsample(big, ss);
+
+  if (o.labels) {
+    std::vector<Label> labels;
+    const double font = std::max(11.0, o.height / 55.0);
+    for (const auto& s : scene.sensors) {
+      const auto p = P.pixel(s.position_m);
+      const auto q = P.pixel(s.position_m + 0.8 * g * glyphFrame(s.normal)[0]);
+      if (!p) continue;
+      const double off = q ? std::max(8.0, (*q - *p).norm() * 1.3) : 10.0;
+      labels.push_back({s.name, p->x() + off, p->y() - off, font, {0.05, 0.05, 0.05}});
+    }
+    std::vector<std::pair<std::string, Colour>> legend;
+    if (ov.truth) legend.push_back({"truth", {0.05, 0.05, 0.05}});
+    for (std::size_t k = 0; k < ov.estimates.size(); ++k) legend.push_back({ov.estimates[k].method, estimateColour(k)});
+    if (ov.spheroid) legend.push_back({"iso-intensity spheroid", {0.15, 0.65, 0.85}});
+    if (!ov.curves.empty()) legend.push_back({"intersection curves", {0.75, 0.05, 0.75}});
+    if (!ov.rays.empty()) legend.push_back({"ray paths (colour: log power)", colormap(Colormap::Inferno, 0.6)});
+    drawLabels(img, labels, legend, font);
+  }
+  return img;
+}
+
+std::string glInfo() {
+  ContextPtr ctx = makeContext();
+  std::vector<std::uint8_t> buf(16 * 16 * 4);
+  if (!OSMesaMakeCurrent(ctx.get(), buf.data(), GL_UNSIGNED_BYTE, 16, 16)) return "OSMesa: cannot make current";
+  const auto* v = reinterpret_cast<const char*>(glGetString(GL_VERSION));
+  const auto* r = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  return std::string(v ? v : "?") + " | " + (r ? r : "?");
+}
+
+}  // namespace glint::render
