@@ -13,6 +13,10 @@ add_executable(glint
   parallel.cpp
   sweep_driver.cpp
   cmd_layout.cpp
+  cmd_render.cpp
+  cmd_plot.cpp
+  cmd_report.cpp
+  pictures.cpp
   npy.cpp
   png.cpp
   common.cpp)

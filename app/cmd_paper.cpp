@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
@@ -20,6 +21,11 @@
 #include "glint/optics/noise.h"
 #include "glint/optics/rng.h"
 #include "npy.h"
+#include "pictures.h"
+#include "study.h"
+#include "glint/raytrace/sweep.h"
+#include "glint/render/plot.h"
+#include "glint/scenes/scene_parser.h"
 
 namespace glint::app {
 
@@ -111,7 +117,7 @@ int fig5() {
   return kExitOk;
 }
 
-int fig8(const std::string& outDir, std::uint64_t seed, bool printedTruth) {
+int fig8(const std::string& outDir, std::uint64_t seed, bool printedTruth, const std::string& plotPath) {
   const Triangle t = paperTriangle(2, 3, 0);
   // The exact range sums, or the 5-digit values the paper prints (13.340, 10.681, 10.905).
   const Eigen::Vector3d w0 = printedTruth ? Eigen::Vector3d(13.340, 10.681, 10.905) : tableIIw(t);
@@ -182,6 +188,119 @@ int fig8(const std::string& outDir, std::uint64_t seed, bool printedTruth) {
     writeFileAtomically((fs::path(outDir) / "fig8.json").string(), [&](std::FILE* f) { std::fputs(s.c_str(), f); });
     std::printf("histograms -> %s/fig8_grid.npy, fig8_normal.npy, fig8.json\n", outDir.c_str());
   }
+  if (!plotPath.empty()) {
+    // First-order bounds (derived here; the paper draws its boundaries without saying how):
+    // near w0, dp = J dw with J the 3x3 Jacobian of eq. 9's point (r fixed) in w, so
+    // sigma_min(J) |dw| <= |dp| <= sigma_max(J) |dw|. Beyond first order they are not strict
+    // (z = sqrt(z^2) is not Lipschitz where z -> 0); the share of points outside is printed.
+    auto pointOf = [&](const Eigen::Vector3d& w) {
+      const IntersectionCurve c = localizer::spheroidCurve(t, w);
+      return Vec3(c.x0 + c.x1 * u, c.y0 + c.y1 * u, std::sqrt(std::max(0.0, c.z2(u))));
+    };
+    Eigen::Matrix3d J;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d h = Eigen::Vector3d::Zero();
+      h[k] = 1e-5;
+      J.col(k) = (pointOf(w0 + h) - pointOf(w0 - h)) / 2e-5;
+    }
+    const Eigen::MatrixXd JtJ = J.transpose() * J;  // dynamic size: GCC 12 misreads the fixed-size SVD's storage
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(JtJ);
+    const double smax = std::sqrt(es.eigenvalues()(2)), smin = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
+    auto outside = [&](const std::vector<std::int64_t>& h) {
+      std::int64_t out = 0, all = 0;
+      for (std::size_t i = 0; i < nb; ++i)
+        for (std::size_t j = 0; j < nb; ++j) {
+          const double meLo = mMax * double(i) / double(nb), meHi = mMax * double(i + 1) / double(nb);
+          const double peLo = pMax * double(j) / double(nb), peHi = pMax * double(j + 1) / double(nb);
+          all += h[i * nb + j];
+          if (peLo > smax * meHi || peHi < smin * meLo) out += h[i * nb + j];
+        }
+      return all ? double(out) / double(all) : 0.0;
+    };
+    render::Figure f(1600, 760);
+    for (int panel = 0; panel < 2; ++panel) {
+      const auto& h = panel == 0 ? hGrid : hNormal;
+      auto& a = f.axes(0.5 * panel, 0.06, 0.5, 0.94, true);
+      render::Grid2 g;
+      g.nx = g.ny = int(nb);
+      g.x0 = 0, g.x1 = mMax, g.y0 = 0, g.y1 = pMax;
+      double mx = 0;
+      for (std::size_t j = 0; j < nb; ++j)
+        for (std::size_t i = 0; i < nb; ++i) {
+          g.v.push_back(double(h[i * nb + j]));
+          mx = std::max(mx, double(h[i * nb + j]));
+        }
+      a.limits(0, mMax, 0, pMax);
+      a.heatmap(g, render::Colormap::Greys, 0, std::max(1.0, mx), "count per bin (linear)");
+      a.line({0, mMax}, {0, smax * mMax}, {0.85, 0.1, 0.1}, 1.8, "sigma_max(J) |dw|");
+      a.line({0, mMax}, {0, smin * mMax}, {0.1, 0.3, 0.9}, 1.8, "sigma_min(J) |dw|", true);
+      a.labels("measurement error |w - w0|", "position error |p - F5'| (restricted frame)");
+      a.title(panel == 0 ? "equidistant grid +-8 (admissible only)" : "normal N(0, 2^2) draws (admissible only)");
+      a.legendCorner(1);
+      std::printf("fig8 %s: %.2f %% of the admissible points lie outside the first-order bounds\n",
+                  panel == 0 ? "grid" : "normal", 100 * outside(h));
+    }
+    std::printf("first-order bounds: sigma_min(J) = %.4g, sigma_max(J) = %.4g (position error per unit measurement error)\n",
+                smin, smax);
+    f.title("000 Fig. 8 redone: measurement error vs position error, triangle F3F4F1");
+    writeImage(plotPath, f.render());
+    std::printf("plot -> %s\n", plotPath.c_str());
+  }
+  return kExitOk;
+}
+
+// 000 Fig. 11 redone with glint's physics: iso-intensity curves of eq. 1 (left) and of a
+// cosine emitter and receiver at y = -1 and y = 1 (cm) with a reflecting disc of radius 1
+// facing the sensor plane, ray-traced (right), over the plane x = 0. Each map is normalised
+// to its largest value in the window and contoured at the same relative levels 2^-k/2.
+int fig11(const std::string& plotPath, int ny, int nz, std::int64_t samples, const std::string& material, int threads) {
+  std::string mat = material == "mirror" ? "model = \"mirror\"\nreflectance = 1.0\n"
+                  : material == "phong"  ? "model = \"phong\"\nreflectance = 1.0\nexponent = 20.0\n"
+                                         : "model = \"lambert\"\nreflectance = 1.0\n";
+  char grid[256];
+  std::snprintf(grid, sizeof grid, "grid = { min = [0.0, -3.0, 0.25], max = [0.0, 3.0, 4.0], steps = [1, %d, %d] }\n", ny, nz);
+  const std::string text = std::string("units = \"cm\"\n[emitter]\nintensity = 1.0\nexponent = 1.0\ncutoff_deg = 90.0\n") +
+                           "[receiver]\narea = 0.01\nexponent = 1.0\ncutoff_deg = 90.0\nresponsivity = 1.0\n" +
+                           "[[sensors]]\nname = \"E\"\nposition = [0.0, -1.0, 0.0]\n" +
+                           "[[sensors]]\nname = \"R\"\nposition = [0.0, 1.0, 0.0]\n" +
+                           // Scene files need three sensors; X is far off the figure's plane and
+                           // only pair E -> R is drawn.
+                           "[[sensors]]\nname = \"X\"\nposition = [30.0, 0.0, 0.0]\n" +
+                           "[object]\nshape = \"disc\"\nradius = 1.0\nposition = [0.0, 0.0, 2.0]\n" + "[material]\n" + mat +
+                           "[positions]\n" + grid + "[simulation]\nmodel = \"raytrace\"\nsamples = " +
+                           std::to_string(samples) + "\nmax_bounces = 1\nseed = 1\n";
+  const scenes::SceneDesc d = scenes::parseSceneString(text, "fig11 (built in)");
+  const SweepPowers rt = traceSweep(d, d.positions, 0, samples, threads, progressBar());
+  render::Grid2 simple, traced;
+  for (auto* g : {&simple, &traced}) g->nx = ny, g->ny = nz, g->x0 = -3 - 3.0 / (ny - 1), g->x1 = 3 + 3.0 / (ny - 1),
+                                     g->y0 = 0.25 - 1.875 / (nz - 1), g->y1 = 4 + 1.875 / (nz - 1);
+  double ms = 0, mt = 0, relErr = 0;
+  for (std::size_t i = 0; i < d.positions.size(); ++i) {
+    const Vec3 p = d.positions.at(i);
+    simple.v.push_back(raytrace::idealPower(d, scenes::SimulationModel::IdealSum, p, 0, 1));
+    traced.v.push_back(rt.power(Eigen::Index(i), 1));  // emitter E (0) -> receiver R (1)
+    ms = std::max(ms, simple.v.back()), mt = std::max(mt, traced.v.back());
+    if (rt.power(Eigen::Index(i), 1) > 0) relErr = std::max(relErr, rt.stderr_(Eigen::Index(i), 1) / rt.power(Eigen::Index(i), 1));
+  }
+  for (double& v : simple.v) v = v > 0 ? std::log2(v / ms) : std::nan("");
+  for (double& v : traced.v) v = v > 0 ? std::log2(v / mt) : std::nan("");
+  std::vector<double> levels;
+  for (int k = 1; k <= 16; ++k) levels.push_back(-0.5 * k);
+  render::Figure f(1600, 720);
+  for (int panel = 0; panel < 2; ++panel) {
+    auto& a = f.axes(0.5 * panel, 0.07, 0.5, 0.93);
+    a.limits(-3, 3, 0, 4.2, true);
+    a.contour(panel == 0 ? simple : traced, levels, panel == 0 ? render::Colour{0.1, 0.3, 0.8} : render::Colour{0.8, 0.2, 0.1}, 1.5);
+    a.points({-1}, {0}, render::Marker::Circle, render::kEmitterColour, 11, "emitter (0, -1)");
+    a.points({1}, {0}, render::Marker::Square, render::kReceiverColour, 11, "receiver (0, 1)");
+    a.labels("y (cm)", "height z of the disc centre (cm)");
+    a.title(panel == 0 ? "simple model (eq. 1)" : "cos emitter and receiver, disc r = 1 (" + material + "), ray-traced");
+    a.legendCorner(1);
+  }
+  f.title("000 Fig. 11 redone: iso-intensity curves, levels 2^(-k/2) of each map's maximum");
+  writeImage(plotPath, f.render());
+  std::printf("000 Fig. 11: %d x %d positions, %lld samples per emitter, %s disc; largest relative stderr %.3g\nplot -> %s\n",
+              ny, nz, static_cast<long long>(samples), material.c_str(), relErr, plotPath.c_str());
   return kExitOk;
 }
 
@@ -234,7 +353,7 @@ int hanebeckSection4(int trials, std::uint64_t seed) {
 // 000 Fig. 10 (Section IX.C): three layouts, their circumcentres, and at the point
 // (4, 3.5, 2) cm the intersection curves' pairwise angles and the CRLB (sum model, gain
 // unknown, 1 % noise). Layout 3 is glint's choice with a larger centre quadrilateral.
-int fig10(const std::string& outDir) {
+int fig10(const std::string& outDir, const std::string& plotPath) {
   struct Layout {
     const char* name;
     std::array<Vec2, 4> s;
@@ -299,6 +418,18 @@ int fig10(const std::string& outDir) {
     const std::string text = js.dump(2) + "\n";
     writeFileAtomically((std::filesystem::path(outDir) / "fig10.json").string(), [&](std::FILE* f) { std::fputs(text.c_str(), f); });
   }
+  if (!plotPath.empty()) {
+    std::vector<LayoutPanel> panels;
+    for (const auto& L : layouts) {
+      LayoutPanel lp;
+      lp.title = L.name;
+      for (int n = 0; n < 4; ++n) lp.sensors.push_back(L.s[std::size_t(n)] / 100.0), lp.names.push_back("F" + std::to_string(n + 1));
+      lp.point = p;
+      panels.push_back(lp);
+    }
+    writeImage(plotPath, layoutPlot(panels, 0.01, "cm", 1800, 700));
+    std::printf("plot -> %s\n", plotPath.c_str());
+  }
   return kExitOk;
 }
 
@@ -360,6 +491,8 @@ Action addPaper(CLI::App& app) {
   auto seed = std::make_shared<std::uint64_t>(1);
   f8->add_option("--out", *out, "Folder for fig8_grid.npy, fig8_normal.npy, fig8.json");
   f8->add_option("--seed", *seed, "Seed of the normal draws")->capture_default_str();
+  auto plot = std::make_shared<std::string>();
+  f8->add_option("--plot", *plot, "Also draw the two histograms with first-order bounds into this PNG");
   auto* hb = cmd->add_subcommand("hanebeck", "001 Section 4: unweighted vs weighted RMS error and the fraction inside Omega");
   auto trials = std::make_shared<int>(10000);
   hb->add_option("--trials", *trials, "Trials per noise level")->capture_default_str()->check(CLI::PositiveNumber);
@@ -369,19 +502,29 @@ Action addPaper(CLI::App& app) {
                "Centre on the exact range sums of F5 instead of the printed (13.340, 10.681, 10.905)");
   auto* f10 = cmd->add_subcommand("fig10", "000 Fig. 10: circumcentres, curve angles and the CRLB of three layouts at (4, 3.5, 2)");
   f10->add_option("--out", *out, "Folder for fig10.json");
+  f10->add_option("--plot", *plot, "Also draw the three layouts (sensors, triangles, centres, projected curves) into this PNG");
+  auto* f11 = cmd->add_subcommand("fig11", "000 Fig. 11 redone: iso-intensity curves of eq. 1 and of a ray-traced cosine setup with a disc");
+  auto f11o = std::make_shared<std::tuple<int, int, std::int64_t, std::string, int>>(41, 27, 20000, "lambert", 0);
+  f11->add_option("--plot", *plot, "The PNG file to write")->required();
+  f11->add_option("--ny", std::get<0>(*f11o), "Positions across (y in [-3, 3] cm)")->capture_default_str()->check(CLI::Range(3, 1000));
+  f11->add_option("--nz", std::get<1>(*f11o), "Positions up (z in [0.25, 4] cm)")->capture_default_str()->check(CLI::Range(3, 1000));
+  f11->add_option("--samples", std::get<2>(*f11o), "Samples per position and emitter")->capture_default_str()->check(CLI::Range(100, 100000000));
+  f11->add_option("--material", std::get<3>(*f11o), "The disc: lambert, mirror or phong")->capture_default_str()->check(CLI::IsMember({"lambert", "mirror", "phong"}));
+  f11->add_option("--threads", std::get<4>(*f11o), "Threads (0: all)")->check(CLI::NonNegativeNumber);
   auto* eb = cmd->add_subcommand("ebrahimian", "004 Section III: the optimiser places three receivers to minimise the worst uncertainty area");
   auto restarts = std::make_shared<int>(6);
   auto grid = std::make_shared<int>(48);
   eb->add_option("--grid", *grid, "N: interior points at steps of 1/N of the edges")->capture_default_str()->check(CLI::Range(4, 1000));
   eb->add_option("--seed", *seed, "Seed of the random starts")->capture_default_str();
   eb->add_option("--restarts", *restarts, "Random starts")->capture_default_str()->check(CLI::NonNegativeNumber);
-  return [t1, f5, f8, hb, f10, eb, trials, out, seed, exact, restarts, grid]() {
-    if (f10->parsed()) return fig10(*out);
+  return [t1, f5, f8, hb, f10, f11, f11o, eb, trials, out, plot, seed, exact, restarts, grid]() {
+    if (f11->parsed()) return fig11(*plot, std::get<0>(*f11o), std::get<1>(*f11o), std::get<2>(*f11o), std::get<3>(*f11o), std::get<4>(*f11o));
+    if (f10->parsed()) return fig10(*out, *plot);
     if (eb->parsed()) return ebrahimian(*seed, *restarts, *grid);
     if (hb->parsed()) return hanebeckSection4(*trials, *seed);
     if (t1->parsed()) return table1();
     if (f5->parsed()) return fig5();
-    if (f8->parsed()) return fig8(*out, *seed, !*exact);
+    if (f8->parsed()) return fig8(*out, *seed, !*exact, *plot);
     return kExitInput;
   };
 }

@@ -17,5 +17,8 @@ Action addBench(CLI::App& app);
 Action addGap(CLI::App& app);
 Action addCalibrate(CLI::App& app);
 Action addLayout(CLI::App& app);
+Action addRender(CLI::App& app);
+Action addPlot(CLI::App& app);
+Action addReport(CLI::App& app);
 
 }  // namespace glint::app

@@ -42,6 +42,9 @@ int run(int argc, char** argv) {
   reg(addGap);
   reg(addCalibrate);
   reg(addLayout);
+  reg(addRender);
+  reg(addPlot);
+  reg(addReport);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -12,7 +12,7 @@ GLINT_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libpcg-cpp-dev
   libtbb-dev libpng-dev libssl-dev libnlopt-dev
-  libopenmpi-dev openmpi-bin
+  libopenmpi-dev openmpi-bin libcairo2-dev fonts-dejavu-core chromium
 )
 
 glint_missing_packages() {

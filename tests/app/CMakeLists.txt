@@ -19,3 +19,14 @@ endif()
 glint_add_test(test_errors SOURCES test_errors.cpp LIBS)
 target_compile_definitions(test_errors PRIVATE GLINT_EXE="$<TARGET_FILE:glint>" GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_errors glint)
+
+# Issue 6: pictures through the command line (reads the PNGs with glint::render).
+glint_add_test(test_pictures SOURCES test_pictures.cpp LIBS glint::render)
+target_compile_definitions(test_pictures PRIVATE GLINT_EXE="$<TARGET_FILE:glint>" GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_pictures glint)
+
+# Issue 6: the report opens in headless Chromium with every image loaded (scripts install
+# Debian's chromium; the test fails, not skips, without it).
+add_test(NAME Report.OpensInHeadlessChromium
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/app/report_chromium.sh $<TARGET_FILE:glint> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Report.OpensInHeadlessChromium PROPERTIES TIMEOUT 600)

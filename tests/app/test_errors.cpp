@@ -102,6 +102,15 @@ const std::vector<Case>& cases() {
       {"E-CLI-FORM", {"calibrate", "{S}/mouse4.toml", "--out", "{D}/m.json", "--form", "spline"}, 2, "--form spline: expected table or parametric"},
       {"E-CLI-BOARD", {"layout", "optimize", "{S}/mouse4.toml", "--board", "1,1"}, 2, "--board 1,1: a polygon needs at least 3 vertices"},
       {"E-CLI-SHAPE", {"mesh", "cube", "--out", "{D}/c.obj"}, 2, "SHAPE cube: cannot read mesh"},
+      {"E-CLI-CAMERA", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--camera", "eye=1,2"}, 2, "--camera eye=1,2: expected three comma-separated numbers"},
+      {"E-CLI-SHOW", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--show", "glow"}, 2, "--show: unknown overlay \"glow\""},
+      {"E-CLI-POSITION", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--position", "7"}, 2, "--position 7: the scene has 1 sweep positions"},
+      {"E-CLI-PAIR", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--show", "spheroid", "--pair", "F1,F9"}, 2, "--pair F1,F9: no sensor named \"F9\""},
+      {"E-CLI-COLOUR", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--background", "mauve"}, 2, "--background mauve: expected white, black, #rrggbb or r,g,b"},
+      {"E-CLI-SIZE", {"plot", "layout", "{S}/mouse4.toml", "--out", "{D}/l.png", "--size", "big"}, 2, "--size big: expected WIDTHxHEIGHT"},
+      {"E-CLI-SLICE", {"plot", "intensity", "{S}/mouse4.toml", "--out", "{D}/i.png", "--slice", "w=3"}, 2, "--slice w=3: expected x=V, y=V or z=V"},
+      {"E-CLI-IRRADIANCE", {"plot", "irradiance", "{S}/mouse4.toml", "--out", "{D}/i.png"}, 2, "irradiance maps need \"raytrace\""},
+      {"E-CLI-GAP-DIR", {"plot", "gap", "{D}/no_gap_here"}, 2, "gap.csv: cannot open (run glint gap first)"},
       {"E-CLI-RESUME-OTHER-RUN", {"simulate", "{S}/mouse4.toml", "--out", "{D}/resume", "--resume"}, 2, "measurements.csv.journal: written by another run"},
   };
   return c;

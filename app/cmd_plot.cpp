@@ -1,0 +1,122 @@
+// glint plot intensity SCENE --out FILE.png [--pair E,R] [--slice z=V] [--grid N] [--size WxH]
+// glint plot irradiance SCENE --out FILE.png [--position I] [--res N] [--size WxH]
+// glint plot layout SCENE --out FILE.png [--point x,y,z] [--size WxH]
+// glint plot gap DIR [--out-dir DIR] [--input raytrace|ideal|noisy] [--model sum|product] [--units cm]
+// Scientific plots (issue 6): render/plot.h draws, pictures.h computes.
+#include <filesystem>
+#include <iostream>
+
+#include "commands.h"
+#include "common.h"
+#include "pictures.h"
+#include "glint/optics/error.h"
+
+namespace glint::app {
+
+namespace {
+
+std::pair<int, int> parseSize(const std::string& s) {
+  const auto x = s.find('x');
+  try {
+    if (x == std::string::npos) throw std::invalid_argument("x");
+    std::size_t a = 0, b = 0;
+    const int w = std::stoi(s.substr(0, x), &a), h = std::stoi(s.substr(x + 1), &b);
+    if (a != x || b != s.size() - x - 1 || w < 200 || h < 150 || w > 8192 || h > 8192) throw std::invalid_argument("x");
+    return {w, h};
+  } catch (const std::exception&) {
+    throw InputError("--size " + s + ": expected WIDTHxHEIGHT, 200x150 to 8192x8192");
+  }
+}
+
+scenes::LengthUnit parseUnit(const std::string& s) {
+  if (s == "m") return scenes::LengthUnit::Metre;
+  if (s == "cm") return scenes::LengthUnit::Centimetre;
+  if (s == "mm") return scenes::LengthUnit::Millimetre;
+  throw InputError("--units " + s + ": expected m, cm or mm");
+}
+
+}  // namespace
+
+LayoutPanel layoutPanelOf(const scenes::SceneDesc& d, const Vec3& point, const std::string& title) {
+  LayoutPanel p;
+  p.title = title;
+  for (const auto& s : d.sensors) p.sensors.push_back(s.position_m.head<2>()), p.names.push_back(s.name);
+  p.point = point;
+  return p;
+}
+
+Action addPlot(CLI::App& app) {
+  auto* cmd = app.add_subcommand("plot", "Plots for reports: intensity and irradiance maps, layouts, gap maps");
+  cmd->require_subcommand(1);
+  struct Opts {
+    SceneArgs scene;
+    std::string out, pair, slice, size = "1400x1050", point, dir, outDir, input = "raytrace", model = "sum", units = "cm";
+    int grid = 41, res = 64, threads = 0;
+    std::size_t position = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* in = cmd->add_subcommand("intensity", "A pair's power over a plane slice, log colour scale, sensors marked");
+  auto* ir = cmd->add_subcommand("irradiance", "The ray tracer's sensor-plane irradiance maps, one panel per emitter");
+  auto* la = cmd->add_subcommand("layout", "Sensors, triangles, circumcentres and projected intersection curves (000 Fig. 6, 10)");
+  auto* ga = cmd->add_subcommand("gap", "gap-map.png, gap-hist.png, gap-bias.png from a glint gap folder");
+  for (auto* c : {in, ir, la}) {
+    o->scene.add(*c);
+    c->add_option("--out", o->out, "The PNG file to write")->required();
+    c->add_option("--size", o->size, "WIDTHxHEIGHT (default 1400x1050)");
+  }
+  in->add_option("--pair", o->pair, "EMITTER,RECEIVER sensor names (default: the first two)");
+  in->add_option("--slice", o->slice, "x=V, y=V or z=V in scene units (default: z at the middle of the gap sweep)");
+  in->add_option("--grid", o->grid, "Cells per side (default 41)")->check(CLI::Range(2, 1000));
+  for (auto* c : {in, ir}) c->add_option("--threads", o->threads, "Threads (0: all)")->check(CLI::NonNegativeNumber);
+  ir->add_option("--position", o->position, "Sweep position (default 0)");
+  ir->add_option("--res", o->res, "Map resolution (default 64)")->check(CLI::Range(2, 1024));
+  la->add_option("--point", o->point, "x,y,z in scene units: the curves' point (default: the first sweep position)");
+  ga->add_option("DIR", o->dir, "A glint gap output folder (gap.csv)")->required();
+  ga->add_option("--out-dir", o->outDir, "Where the PNG files go (default: DIR)");
+  ga->add_option("--input", o->input, "raytrace (default; ideal when absent), ideal or noisy");
+  ga->add_option("--model", o->model, "sum (default) or product");
+  ga->add_option("--units", o->units, "Length unit of the axes: m, cm (default), mm");
+  return [o, in, ir, la, ga]() {
+    if (ga->parsed()) {
+      const std::string outDir = o->outDir.empty() ? o->dir : o->outDir;
+      std::filesystem::create_directories(outDir);
+      const auto u = parseUnit(o->units);
+      const auto files = gapPlots(o->dir, outDir, o->input, o->model, scenes::toMetres(1.0, u), scenes::unitName(u));
+      for (const auto& f : files) std::cout << "plot gap: " << outDir << "/" << f << "\n";
+      return kExitOk;
+    }
+    const scenes::SceneDesc d = o->scene.load();
+    const auto [w, h] = parseSize(o->size);
+    render::Image img;
+    if (in->parsed()) {
+      OverlayRequest r;
+      if (d.sensors.size() < 2) r.receiver = 0;
+      if (!o->pair.empty()) parsePair(d, o->pair, r);
+      Slice s = defaultSlice(d);
+      if (!o->slice.empty()) {
+        const auto p = parseSlice(o->slice, d.units);
+        if (!p) throw InputError("--slice " + o->slice + ": expected x=V, y=V or z=V");
+        s = *p;
+      }
+      s.n = o->grid;
+      img = intensityMapPlot(d, r.emitter, r.receiver, s, o->threads, w, h);
+    } else if (ir->parsed()) {
+      if (d.simulation.model != scenes::SimulationModel::Raytrace)
+        throw InputError(d.path + ": simulation.model: irradiance maps need \"raytrace\" (use --set simulation.model=raytrace)");
+      if (o->position >= d.positions.size()) throw InputError("--position " + std::to_string(o->position) + ": out of range");
+      img = irradianceMapPlot(d, o->position, o->res, o->threads, w, h);
+    } else if (la->parsed()) {
+      Vec3 p = d.positions.at(0);
+      if (!o->point.empty()) {
+        const auto cam = parseCamera({"eye=" + o->point}, render::Camera{}, d.units);  // reuse the x,y,z parser
+        p = cam.eye;
+      }
+      img = layoutPlot({layoutPanelOf(d, p, d.path)}, scenes::toMetres(1.0, d.units), scenes::unitName(d.units), w, h);
+    }
+    writeImage(o->out, img);
+    std::cout << "plot: " << o->out << " (" << img.width << "x" << img.height << ")\n";
+    return kExitOk;
+  };
+}
+
+}  // namespace glint::app

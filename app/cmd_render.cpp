@@ -1,0 +1,91 @@
+// glint render SCENE --out FILE.png [--width W] [--height H] [--camera "eye=x,y,z target=x,y,z up=x,y,z fov=deg"]
+//                    [--position I] [--supersample S] [--background C] [--show rays,spheroid,curves,estimates|all]
+//                    [--pair E,R] [--rays N] [--no-lobes] [--no-labels] [--threads T]
+// An off-screen OSMesa snapshot of the scene (issue 6, render/snapshot.h).
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+
+#include "commands.h"
+#include "common.h"
+#include "pictures.h"
+#include "glint/optics/error.h"
+#include "glint/render/snapshot.h"
+#include "glint/scenes/build.h"
+
+namespace glint::app {
+
+Action addRender(CLI::App& app) {
+  auto* cmd = app.add_subcommand("render", "Draw an off-screen snapshot of the scene (OSMesa) to a PNG file");
+  struct Opts {
+    SceneArgs scene;
+    std::string out, background = "white", pair;
+    int width = 1600, height = 1200, supersample = 3, rays = 24, threads = 0;
+    std::size_t position = 0;
+    std::vector<std::string> camera, show;
+    bool noLobes = false, noLabels = false;
+  };
+  auto o = std::make_shared<Opts>();
+  o->scene.add(*cmd);
+  cmd->add_option("--out", o->out, "The PNG file to write")->required();
+  cmd->add_option("--width", o->width, "Image width in pixels (default 1600)")->check(CLI::Range(16, 8192));
+  cmd->add_option("--height", o->height, "Image height in pixels (default 1200)")->check(CLI::Range(16, 8192));
+  cmd->add_option("--camera", o->camera,
+                  "eye=x,y,z target=x,y,z up=x,y,z fov=deg (scene units; keys not given keep the default view)")
+      ->expected(1, 4);
+  cmd->add_option("--position", o->position, "Which sweep position to show (default 0)");
+  cmd->add_option("--supersample", o->supersample, "Supersampling factor per axis (default 3; 1 = off)")->check(CLI::Range(1, 4));
+  cmd->add_option("--background", o->background, "white, black, #rrggbb or r,g,b");
+  cmd->add_option("--show", o->show, "Overlays: rays, spheroid, curves, estimates, all (comma list)");
+  cmd->add_option("--pair", o->pair, "The spheroid's pair: EMITTER,RECEIVER sensor names (default: first, second)");
+  cmd->add_option("--rays", o->rays, "Ray paths per emitter with --show rays (default 24)")->check(CLI::Range(1, 100000));
+  cmd->add_flag("--no-lobes", o->noLobes, "Do not draw the emitters' radiation patterns");
+  cmd->add_flag("--no-labels", o->noLabels, "No sensor names and no legend");
+  cmd->add_option("--threads", o->threads, "Threads for ray-traced readings (0: all)")->check(CLI::NonNegativeNumber);
+  return [o]() {
+    const scenes::SceneDesc d = o->scene.load();
+    if (o->position >= d.positions.size())
+      throw InputError("--position " + std::to_string(o->position) + ": the scene has " + std::to_string(d.positions.size()) +
+                       " sweep positions (0.." + std::to_string(d.positions.size() - 1) + ")");
+    OverlayRequest req = parseShow(o->show);
+    req.raysPerEmitter = o->rays;
+    if (d.sensors.size() < 2) req.receiver = 0;
+    if (!o->pair.empty()) parsePair(d, o->pair, req);
+    render::SnapshotOptions so;
+    so.width = o->width, so.height = o->height, so.supersample = o->supersample;
+    so.background = parseColour("--background", o->background);
+    so.lobes = !o->noLobes, so.labels = !o->noLabels;
+    const scenes::ObjectGeometry g = scenes::buildObject(d);
+    printWarnings(g.warnings);
+    const Vec3 pos = d.positions.at(o->position);
+    if (!o->camera.empty()) so.camera = parseCamera(o->camera, render::defaultCamera(d, g, pos, double(so.width) / so.height), d.units);
+    render::Overlays ov;
+    if (req.rays || req.spheroid || req.curves || req.estimates)
+      ov = makeOverlays(d, g, o->position, pos, readingsAt(d, o->position, pos, o->threads), req);
+    const render::Image img = render::renderSnapshot(d, g, pos, so, ov);
+    writeImage(o->out, img);
+    std::cout << "render: " << o->out << " (" << img.width << "x" << img.height << ", position " << o->position;
+    if (!ov.estimates.empty()) std::cout << ", " << ov.estimates.size() << " estimates";
+    if (!ov.rays.empty()) std::cout << ", " << ov.rays.size() << " ray paths";
+    if (!ov.curves.empty()) std::cout << ", " << ov.curves.size() << " curves";
+    std::cout << ")\n";
+    if (!ov.curves.empty()) {
+      // How far each triangle's curve passes from the true point (0 for ideal readings: the
+      // curves meet there, 000 Section VIII). Distance to the polyline's segments.
+      double worst = 0;
+      for (const auto& c : ov.curves) {
+        double best = 1e300;
+        for (std::size_t k = 1; k < c.size(); ++k) {
+          const Vec3 ab = c[k] - c[k - 1];
+          const double t = std::clamp((pos - c[k - 1]).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+          best = std::min(best, (pos - (c[k - 1] + t * ab)).norm());
+        }
+        worst = std::max(worst, best);
+      }
+      std::printf("render: the intersection curves pass within %.3g m of the true position\n", worst);
+    }
+    return kExitOk;
+  };
+}
+
+}  // namespace glint::app

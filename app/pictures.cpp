@@ -1,0 +1,595 @@
+#include "pictures.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "common.h"
+#include "study.h"
+#include "glint/localizer/frame.h"
+#include "glint/localizer/methods.h"
+#include "glint/localizer/triangle.h"
+#include "glint/optics/error.h"
+#include "glint/raytrace/paths.h"
+#include "glint/raytrace/sweep.h"
+#include "glint/raytrace/transport.h"
+
+namespace glint::app {
+
+namespace {
+
+std::vector<std::string> splitOn(const std::string& s, char c) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char ch : s) {
+    if (ch == c) {
+      out.push_back(cur), cur.clear();
+    } else {
+      cur += ch;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+double parseNumber(const std::string& flag, const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument("x");
+    return v;
+  } catch (const std::exception&) {
+    throw InputError(flag + ": \"" + text + "\" is not a finite number");
+  }
+}
+
+// The intersection curve of every sensor triangle through the readings (000 Sections V-VI:
+// eq. 9 with the cross-pair w = P^(-1/2)), as world polylines over the admissible range of
+// r^2, points farther than `reach` from the array's centre dropped.
+std::vector<std::vector<Vec3>> triangleCurves(const localizer::Array& a, const localizer::Measurements& m, double reach) {
+  std::vector<std::vector<Vec3>> out;
+  const std::size_t n = a.size();
+  if (n < 3) return out;
+  const auto frame = localizer::PlaneFrame::of(a);
+  if (!frame.planar || frame.collinear) return out;
+  const auto w = localizer::PairW::of(m, std::nullopt);
+  std::vector<Vec2> s(n);
+  Vec3 centre = Vec3::Zero();
+  for (std::size_t i = 0; i < n; ++i) s[i] = frame.toLocal(a.sensor(i)).head<2>(), centre += a.sensor(i) / double(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j)
+      for (std::size_t k = j + 1; k < n; ++k) {
+        const auto tri = localizer::Triangle::make(s[i], s[j], s[k], {int(i), int(j), int(k)});
+        if (!tri) continue;
+        const auto P = std::size_t(tri->pqs[0]), Q = std::size_t(tri->pqs[1]), S = std::size_t(tri->pqs[2]);
+        const Eigen::Vector3d v(w.combined(Eigen::Index(P), Eigen::Index(Q)), w.combined(Eigen::Index(Q), Eigen::Index(S)),
+                                w.combined(Eigen::Index(P), Eigen::Index(S)));
+        if (!v.allFinite()) continue;
+        const auto curve = localizer::spheroidCurve(*tri, v);
+        const auto u = curve.admissibleU();
+        if (!u) continue;
+        const double lo = u->first;
+        double hi = u->second;
+        if (!std::isfinite(hi)) hi = std::max(4 * lo, lo + 1.0);
+        std::vector<Vec3> line;
+        const int N = 240;
+        for (int t = 0; t <= N; ++t) {
+          const double uu = lo + (hi - lo) * 0.5 * (1 - std::cos(kPi * t / N));
+          const Vec3 p = frame.toWorld(tri->toWorld(curve.pointClamped(uu)));
+          if (!p.allFinite() || (p - centre).norm() > reach) {
+            if (line.size() > 1) out.push_back(line);
+            line.clear();
+            continue;
+          }
+          line.push_back(p);
+        }
+        if (line.size() > 1) out.push_back(line);
+      }
+  return out;
+}
+
+void markSensors(render::Axes& ax, const scenes::SceneDesc& d, int hu, int hv, double unit, int emitter, int receiver) {
+  for (std::size_t k = 0; k < d.sensors.size(); ++k) {
+    const Vec3 e = d.sensors[k].emitterPosition() / unit, r = d.sensors[k].receiverPosition() / unit;
+    const bool hiE = int(k) == emitter, hiR = int(k) == receiver;
+    ax.points({r[hu]}, {r[hv]}, render::Marker::Square, render::kReceiverColour, hiR ? 13 : 9);
+    ax.points({e[hu]}, {e[hv]}, render::Marker::Circle, render::kEmitterColour, hiE ? 10 : 6);
+    ax.text(e[hu], e[hv], "  " + d.sensors[k].name, {0, 0, 0});
+  }
+}
+
+}  // namespace
+
+void writeImage(const std::string& path, const render::Image& img) {
+  writeFileAtomically(path, [&](std::FILE* f) { render::writePng(f, img); });
+}
+
+localizer::Measurements readingsAt(const scenes::SceneDesc& d, std::size_t index, const Vec3& position, int threads) {
+  const std::size_t n = d.sensors.size();
+  localizer::Measurements m(n);
+  m.truth = position;
+  if (d.simulation.model == scenes::SimulationModel::Raytrace) {
+    const SweepPowers sp =
+        traceSweep(d, scenes::PositionSet::fromList({position}), index, d.simulation.samples, threads, ProgressFn{});
+    for (std::size_t e = 0; e < n; ++e)
+      for (std::size_t r = 0; r < n; ++r) {
+        m.power(Eigen::Index(e), Eigen::Index(r)) = sp.power(0, Eigen::Index(e * n + r));
+        m.stderr_(Eigen::Index(e), Eigen::Index(r)) = sp.stderr_(0, Eigen::Index(e * n + r));
+      }
+  } else {
+    for (std::size_t e = 0; e < n; ++e)
+      for (std::size_t r = 0; r < n; ++r)
+        m.power(Eigen::Index(e), Eigen::Index(r)) = raytrace::idealPower(d, d.simulation.model, position, e, r);
+  }
+  return m;
+}
+
+double commonGain(const scenes::SceneDesc& d, const localizer::Measurements& m, const Vec3& position) {
+  double s = 0;
+  int c = 0;
+  for (std::size_t e = 0; e < d.sensors.size(); ++e)
+    for (std::size_t r = 0; r < d.sensors.size(); ++r) {
+      const double P = m.power(Eigen::Index(e), Eigen::Index(r));
+      if (!(P > 0)) continue;
+      const double rs = (position - d.sensors[e].emitterPosition()).norm() + (position - d.sensors[r].receiverPosition()).norm();
+      s += std::log(P * rs * rs), ++c;
+    }
+  return c ? std::exp(s / c) : std::nan("");
+}
+
+OverlayRequest parseShow(const std::vector<std::string>& items) {
+  OverlayRequest r;
+  for (const auto& list : items)
+    for (const auto& it : splitOn(list, ',')) {
+      if (it == "rays") r.rays = true;
+      else if (it == "spheroid") r.spheroid = true;
+      else if (it == "curves") r.curves = true;
+      else if (it == "estimates") r.estimates = true;
+      else if (it == "all") r.rays = r.spheroid = r.curves = r.estimates = true;
+      else if (it.empty()) continue;
+      else throw InputError("--show: unknown overlay \"" + it + "\" (rays, spheroid, curves, estimates, all)");
+    }
+  return r;
+}
+
+void parsePair(const scenes::SceneDesc& d, const std::string& text, OverlayRequest& r) {
+  const auto parts = splitOn(text, ',');
+  auto find = [&](const std::string& name) {
+    for (std::size_t k = 0; k < d.sensors.size(); ++k)
+      if (d.sensors[k].name == name) return int(k);
+    throw InputError("--pair " + text + ": no sensor named \"" + name + "\" in " + d.path);
+  };
+  if (parts.size() != 2) throw InputError("--pair " + text + ": expected EMITTER,RECEIVER (sensor names)");
+  r.emitter = find(parts[0]);
+  r.receiver = find(parts[1]);
+}
+
+render::Overlays makeOverlays(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g, std::size_t index,
+                              const Vec3& position, const localizer::Measurements& m, const OverlayRequest& r) {
+  render::Overlays ov;
+  const render::SceneExtent ext = render::sceneExtent(d, g, position);
+  if (r.rays) {
+    for (auto& p : raytrace::samplePaths(d, g, index, position, r.raysPerEmitter, 0.25 * ext.radius))
+      ov.rays.push_back({std::move(p.points), p.power});
+  }
+  const double gain = commonGain(d, m, position);
+  if (r.spheroid && r.emitter < int(d.sensors.size()) && r.receiver < int(d.sensors.size())) {
+    const double P = m.power(r.emitter, r.receiver);
+    if (P > 0 && gain > 0)
+      ov.spheroid = render::Overlays::Spheroid{d.sensors[std::size_t(r.emitter)].emitterPosition(),
+                                               d.sensors[std::size_t(r.receiver)].receiverPosition(), std::sqrt(gain / P)};
+  }
+  const localizer::Array a = arrayOf(d);
+  if (r.curves) ov.curves = triangleCurves(a, m, 2.0 * ext.radius);
+  if (r.estimates) {
+    ov.truth = position;
+    for (const auto& method : localizer::methods()) {
+      const auto e = method.run(a, m, localizer::Options{});
+      if (e.status == localizer::Status::Ok) ov.estimates.push_back({method.name, e.position});
+    }
+  }
+  return ov;
+}
+
+render::Camera parseCamera(const std::vector<std::string>& tokens, const render::Camera& base, scenes::LengthUnit unit) {
+  render::Camera c = base;
+  std::vector<std::string> items;
+  for (const auto& t : tokens) {
+    std::istringstream in(t);
+    std::string w;
+    while (in >> w) items.push_back(w);
+  }
+  for (const auto& it : items) {
+    const auto eq = it.find('=');
+    if (eq == std::string::npos) throw InputError("--camera " + it + ": expected KEY=VALUE (eye, target, up, fov)");
+    const std::string key = it.substr(0, eq), val = it.substr(eq + 1);
+    if (key == "fov") {
+      c.fov_deg = parseNumber("--camera fov", val);
+      if (!(c.fov_deg > 0.5 && c.fov_deg < 170)) throw InputError("--camera fov=" + val + ": must be in (0.5, 170) degrees");
+      continue;
+    }
+    const auto parts = splitOn(val, ',');
+    if (parts.size() != 3) throw InputError("--camera " + it + ": expected three comma-separated numbers");
+    Vec3 v;
+    for (int k = 0; k < 3; ++k) v[k] = parseNumber("--camera " + key, parts[std::size_t(k)]);
+    if (key == "eye") c.eye = Vec3(scenes::toMetres(v.x(), unit), scenes::toMetres(v.y(), unit), scenes::toMetres(v.z(), unit));
+    else if (key == "target")
+      c.target = Vec3(scenes::toMetres(v.x(), unit), scenes::toMetres(v.y(), unit), scenes::toMetres(v.z(), unit));
+    else if (key == "up") {
+      if (!(v.norm() > 0)) throw InputError("--camera up=" + val + ": must not be zero");
+      c.up = v.normalized();
+    } else {
+      throw InputError("--camera " + it + ": unknown key \"" + key + "\" (eye, target, up, fov)");
+    }
+  }
+  if (!((c.eye - c.target).norm() > 0)) throw InputError("--camera: eye and target coincide");
+  if (!((c.target - c.eye).normalized().cross(c.up).norm() > 1e-6)) throw InputError("--camera: up is parallel to the view direction");
+  return c;
+}
+
+render::Colour parseColour(const std::string& flag, const std::string& text) {
+  if (text == "white") return {1, 1, 1};
+  if (text == "black") return {0, 0, 0};
+  if (text.size() == 7 && text[0] == '#') {
+    render::Colour c{};
+    for (int k = 0; k < 3; ++k) {
+      const std::string h = text.substr(std::size_t(1 + 2 * k), 2);
+      if (!std::isxdigit(static_cast<unsigned char>(h[0])) || !std::isxdigit(static_cast<unsigned char>(h[1])))
+        throw InputError(flag + " " + text + ": expected #rrggbb");
+      c[std::size_t(k)] = std::stoi(h, nullptr, 16) / 255.0;
+    }
+    return c;
+  }
+  const auto parts = splitOn(text, ',');
+  if (parts.size() == 3) {
+    render::Colour c{};
+    for (int k = 0; k < 3; ++k) {
+      c[std::size_t(k)] = parseNumber(flag, parts[std::size_t(k)]);
+      if (c[std::size_t(k)] < 0 || c[std::size_t(k)] > 1) throw InputError(flag + " " + text + ": components must be in [0, 1]");
+    }
+    return c;
+  }
+  throw InputError(flag + " " + text + ": expected white, black, #rrggbb or r,g,b (0..1)");
+}
+
+std::optional<Slice> parseSlice(const std::string& text, scenes::LengthUnit unit) {
+  if (text.size() < 3 || text[1] != '=' || (text[0] != 'x' && text[0] != 'y' && text[0] != 'z')) return std::nullopt;
+  Slice s;
+  s.axis = text[0];
+  s.level = scenes::toMetres(parseNumber("--slice", text.substr(2)), unit);
+  return s;
+}
+
+Slice defaultSlice(const scenes::SceneDesc& d) {
+  Slice s;
+  s.axis = 'z';
+  const auto& ps = d.gapSweep();
+  double z = 0;
+  if (ps.isGrid()) {
+    z = 0.5 * (ps.gridMin_m().z() + ps.gridMax_m().z());
+  } else {
+    for (std::size_t i = 0; i < ps.size(); ++i) z += ps.at(i).z() / double(ps.size());
+  }
+  s.level = z;
+  return s;
+}
+
+render::Image intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
+                               int height) {
+  const int n = s.n;
+  const scenes::PlaneRect rect = scenes::sensorPlaneRect(d);
+  const int ax = s.axis - 'x';
+  const int hu = ax == 0 ? 1 : 0, hv = ax == 2 ? 1 : 2;
+  // The slice's range: the sensor-plane rectangle across, 0.2x to 1.5x the sweep's height up.
+  Vec3 lo = rect.origin.cwiseMin(rect.origin + rect.width * rect.u + rect.height * rect.v);
+  Vec3 hi = rect.origin.cwiseMax(rect.origin + rect.width * rect.u + rect.height * rect.v);
+  double top = 0;
+  const auto& ps = d.gapSweep();
+  for (std::size_t i = 0; i < ps.size() && i < 100000; ++i) top = std::max(top, ps.at(i).z());
+  if (ps.isGrid()) top = std::max(top, ps.gridMax_m().z());
+  if (!(top > 0)) top = 0.5 * std::max(rect.width, rect.height);
+  lo.z() = 0.15 * top, hi.z() = 1.5 * top;
+  std::vector<Vec3> pts;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      Vec3 p;
+      p[ax] = s.level;
+      p[hu] = lo[hu] + (i + 0.5) * (hi[hu] - lo[hu]) / n;
+      p[hv] = lo[hv] + (j + 0.5) * (hi[hv] - lo[hv]) / n;
+      pts.push_back(p);
+    }
+  render::Grid2 g;
+  g.nx = g.ny = n;
+  const double unit = scenes::toMetres(1.0, d.units);
+  g.x0 = lo[hu] / unit, g.x1 = hi[hu] / unit, g.y0 = lo[hv] / unit, g.y1 = hi[hv] / unit;
+  const std::size_t N = d.sensors.size();
+  const std::size_t k = std::size_t(emitter) * N + std::size_t(receiver);
+  if (d.simulation.model == scenes::SimulationModel::Raytrace) {
+    const SweepPowers sp = traceSweep(d, scenes::PositionSet::fromList(pts), 3ull << 32, d.simulation.samples, threads, ProgressFn{});
+    for (std::size_t i = 0; i < pts.size(); ++i) g.v.push_back(sp.power(Eigen::Index(i), Eigen::Index(k)));
+  } else {
+    for (const auto& p : pts) g.v.push_back(raytrace::idealPower(d, d.simulation.model, p, std::size_t(emitter), std::size_t(receiver)));
+  }
+  double vmin = 1e300, vmax = 0;
+  for (double v : g.v)
+    if (v > 0) vmin = std::min(vmin, v), vmax = std::max(vmax, v);
+  if (!(vmax > 0)) vmin = 1e-12, vmax = 1e-11;
+  if (vmax <= vmin) vmax = vmin * 10;
+  render::Figure f(width, height);
+  auto& a = f.axes(0, 0.04, 1, 0.96, true);
+  a.limits(g.x0, g.x1, g.y0, g.y1, true);
+  a.heatmap(g, render::Colormap::Viridis, vmin, vmax, "power (W), log scale", true);
+  // Iso-power contours at each decade.
+  std::vector<double> levels;
+  for (double l = std::ceil(std::log10(vmin)); l <= std::log10(vmax); l += 1) levels.push_back(l);
+  render::Grid2 lg = g;
+  for (double& v : lg.v) v = v > 0 ? std::log10(v) : std::nan("");
+  a.contour(lg, levels, {1, 1, 1}, 1.0, true);  // dashed white: every decade
+  if (ax == 2) markSensors(a, d, hu, hv, unit, emitter, receiver);
+  const std::string u = scenes::unitName(d.units);
+  a.labels(std::string(1, char('x' + hu)) + " (" + u + ")", std::string(1, char('x' + hv)) + " (" + u + ")");
+  char t[200];
+  std::snprintf(t, sizeof t, "P(%s -> %s), %s = %.4g %s, %s (dashed: decades)", d.sensors[std::size_t(emitter)].name.c_str(),
+                d.sensors[std::size_t(receiver)].name.c_str(), std::string(1, s.axis).c_str(), s.level / unit, u.c_str(),
+                scenes::simulationModelName(d.simulation.model));
+  a.title(t);
+  return f.render();
+}
+
+render::Image irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, int res, int threads, int width, int height) {
+  raytrace::TraceOptions to;
+  to.samples = d.simulation.samples;
+  to.maxBounces = int(d.simulation.maxBounces);
+  to.seed = d.simulation.seed;
+  to.threads = threads;
+  to.mapResolution = res;
+  const auto geometry = scenes::buildObject(d);
+  const raytrace::Transport t(d, geometry, to);
+  const Vec3 pos = d.positions.at(index);
+  const raytrace::PositionPowers pp = t.simulate(index, pos);
+  const raytrace::MapGrid mg = raytrace::MapGrid::of(d, res);
+  const std::size_t N = d.sensors.size();
+  const int cols = int(std::min<std::size_t>(N, 4)), rows = int((N + 3) / 4);
+  render::Figure f(width, height);
+  double vmax = 0, vmin = 1e300;
+  for (const auto& m : pp.maps)
+    for (double v : m)
+      if (v > 0) vmax = std::max(vmax, v), vmin = std::min(vmin, v);
+  if (!(vmax > 0)) vmin = 1e-9, vmax = 1e-8;
+  vmin = std::max(vmin, vmax * 1e-4);
+  const double unit = scenes::toMetres(1.0, d.units);
+  const std::string u = scenes::unitName(d.units);
+  for (std::size_t k = 0; k < N; ++k) {
+    const double cw = 1.0 / cols, rh = 0.94 / rows;
+    auto& a = f.axes(cw * double(int(k) % cols), 0.06 + rh * double(int(k) / cols), cw, rh, true);
+    render::Grid2 g;
+    g.nx = g.ny = res;
+    const double u0 = mg.origin.dot(mg.u), v0 = mg.origin.dot(mg.v);
+    g.x0 = u0 / unit, g.x1 = (u0 + mg.width) / unit, g.y0 = v0 / unit, g.y1 = (v0 + mg.height) / unit;
+    g.v = k < pp.maps.size() ? pp.maps[k] : std::vector<double>(std::size_t(res * res), 0.0);
+    a.limits(g.x0, g.x1, g.y0, g.y1, true);
+    a.heatmap(g, render::Colormap::Inferno, vmin, vmax, "irradiance (W/m^2)", true);
+    for (std::size_t s = 0; s < N; ++s) {
+      const Vec3 p = d.sensors[s].position_m;
+      a.points({p.dot(mg.u) / unit}, {p.dot(mg.v) / unit}, s == k ? render::Marker::Circle : render::Marker::Square,
+               s == k ? render::kEmitterColour : render::kReceiverColour, 8);
+    }
+    a.labels("u (" + u + ")", "v (" + u + ")");
+    a.title("emitter " + d.sensors[k].name);
+  }
+  char ttl[160];
+  std::snprintf(ttl, sizeof ttl, "Reflected irradiance on the sensor plane, position %zu", index);
+  f.title(ttl);
+  return f.render();
+}
+
+render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetres, const std::string& unitName, int width,
+                         int height) {
+  render::Figure f(width, height);
+  const double pw = 1.0 / double(std::max<std::size_t>(1, panels.size()));
+  for (std::size_t k = 0; k < panels.size(); ++k) {
+    const auto& P = panels[k];
+    auto& a = f.axes(pw * double(k), 0.02, pw, 0.98);
+    const std::size_t n = P.sensors.size();
+    localizer::Array arr;
+    for (std::size_t i = 0; i < n; ++i) {
+      arr.names.push_back(P.names[i]);
+      arr.emitters.push_back(Vec3(P.sensors[i].x(), P.sensors[i].y(), 0));
+      arr.receivers.push_back(arr.emitters.back());
+    }
+    double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+    for (const auto& s : P.sensors)
+      for (int c = 0; c < 2; ++c) lo[c] = std::min(lo[c], s[c]), hi[c] = std::max(hi[c], s[c]);
+    // Circumcentres of every triangle.
+    std::vector<double> cx, cy;
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = i + 1; j < n; ++j)
+        for (std::size_t l = j + 1; l < n; ++l) {
+          const auto t = localizer::Triangle::make(P.sensors[i], P.sensors[j], P.sensors[l], {int(i), int(j), int(l)});
+          if (!t) continue;
+          cx.push_back(t->circumcentre.x() / unitMetres), cy.push_back(t->circumcentre.y() / unitMetres);
+          for (int c = 0; c < 2; ++c) lo[c] = std::min(lo[c], t->circumcentre[c]), hi[c] = std::max(hi[c], t->circumcentre[c]);
+        }
+    const double m = 0.12 * std::max(hi[0] - lo[0], hi[1] - lo[1]);
+    a.limits((lo[0] - m) / unitMetres, (hi[0] + m) / unitMetres, (lo[1] - m) / unitMetres, (hi[1] + m) / unitMetres, true);
+    // Every side and diagonal: the quadrilateral and the triangles spanned by the sensors.
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = i + 1; j < n; ++j)
+        a.line({P.sensors[i].x() / unitMetres, P.sensors[j].x() / unitMetres}, {P.sensors[i].y() / unitMetres, P.sensors[j].y() / unitMetres},
+               {0.3, 0.3, 0.3}, 1.2, i == 0 && j == 1 ? "triangles" : "");
+    // The intersection curves through the point, projected on the plane (ideal readings).
+    localizer::Measurements meas(n);
+    for (std::size_t e = 0; e < n; ++e)
+      for (std::size_t r = 0; r < n; ++r)
+        meas.power(Eigen::Index(e), Eigen::Index(r)) =
+            localizer::modelPower(localizer::ForwardModel::Sum, P.point, arr.emitters[e], arr.receivers[r], 1.0);
+    const auto curves = triangleCurves(arr, meas, 3 * std::max(hi[0] - lo[0], hi[1] - lo[1]));
+    bool first = true;
+    for (const auto& c : curves) {
+      std::vector<double> x, y;
+      for (const auto& p : c) x.push_back(p.x() / unitMetres), y.push_back(p.y() / unitMetres);
+      a.line(x, y, {0.75, 0.05, 0.75}, 1.8, first ? "intersection curves" : "");
+      first = false;
+    }
+    a.points(cx, cy, render::Marker::Circle, {1, 1, 1}, 9, "circumcentres");
+    std::vector<double> sx, sy;
+    for (const auto& s : P.sensors) sx.push_back(s.x() / unitMetres), sy.push_back(s.y() / unitMetres);
+    a.points(sx, sy, render::Marker::Square, render::kReceiverColour, 10, "sensors");
+    for (std::size_t i = 0; i < n; ++i) a.text(sx[i], sy[i], "  " + P.names[i]);
+    a.points({P.point.x() / unitMetres}, {P.point.y() / unitMetres}, render::Marker::Cross, {0, 0, 0}, 11, "point (projected)");
+    a.labels("x (" + unitName + ")", "y (" + unitName + ")");
+    a.title(P.title);
+    a.legendCorner(0);
+  }
+  return f.render();
+}
+
+namespace {
+struct GapRow {
+  std::size_t position;
+  std::string method, status;
+  Vec3 truth, error;
+  double err = std::nan("");
+};
+}  // namespace
+
+std::vector<std::string> gapPlots(const std::string& gapDir, const std::string& outDir, const std::string& inputWanted,
+                                  const std::string& model, double unit, const std::string& unitName) {
+  const std::string path = gapDir + "/gap.csv";
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open (run glint gap first)");
+  std::string line;
+  std::getline(in, line);
+  const auto head = splitOn(line, ',');
+  std::map<std::string, std::size_t> col;
+  for (std::size_t i = 0; i < head.size(); ++i) col[head[i]] = i;
+  for (const char* need : {"position", "input", "model", "method", "status", "true_x", "true_y", "true_z", "error_x", "error_y", "error_z", "error"})
+    if (!col.count(need)) throw InputError(path + ":1: header has no column \"" + std::string(need) + "\"");
+  std::vector<GapRow> rows;
+  std::vector<std::string> methods;
+  std::set<std::string> inputs;
+  std::vector<std::vector<std::string>> raw;
+  while (std::getline(in, line)) raw.push_back(splitOn(line, ','));
+  for (const auto& r : raw)
+    if (r.size() == head.size()) inputs.insert(r[col["input"]]);
+  const std::string input = inputs.count(inputWanted) ? inputWanted : inputs.count("raytrace") ? "raytrace" : "ideal";
+  auto num = [](const std::string& s) { return s.empty() ? std::nan("") : std::strtod(s.c_str(), nullptr); };
+  for (std::size_t li = 0; li < raw.size(); ++li) {
+    const auto& r = raw[li];
+    if (r.size() != head.size()) throw InputError(path + ":" + std::to_string(li + 2) + ": expected " + std::to_string(head.size()) + " fields");
+    if (r[col["input"]] != input || r[col["model"]] != model) continue;
+    GapRow g;
+    g.position = std::size_t(std::strtoull(r[col["position"]].c_str(), nullptr, 10));
+    g.method = r[col["method"]], g.status = r[col["status"]];
+    g.truth = Vec3(num(r[col["true_x"]]), num(r[col["true_y"]]), num(r[col["true_z"]]));
+    g.error = Vec3(num(r[col["error_x"]]), num(r[col["error_y"]]), num(r[col["error_z"]]));
+    g.err = num(r[col["error"]]);
+    if (std::find(methods.begin(), methods.end(), g.method) == methods.end()) methods.push_back(g.method);
+    rows.push_back(g);
+  }
+  if (rows.empty()) throw InputError(path + ": no rows for input " + input + ", model " + model);
+  // The middle layer of the sweep's heights.
+  std::vector<double> zs;
+  for (const auto& r : rows) zs.push_back(r.truth.z());
+  std::sort(zs.begin(), zs.end());
+  zs.erase(std::unique(zs.begin(), zs.end(), [](double a, double b) { return std::abs(a - b) < 1e-9; }), zs.end());
+  const double zMid = zs[zs.size() / 2];
+  double xlo = 1e300, xhi = -1e300, ylo = 1e300, yhi = -1e300, emax = 0;
+  for (const auto& r : rows) {
+    xlo = std::min(xlo, r.truth.x()), xhi = std::max(xhi, r.truth.x());
+    ylo = std::min(ylo, r.truth.y()), yhi = std::max(yhi, r.truth.y());
+    if (std::isfinite(r.err)) emax = std::max(emax, r.err);
+  }
+  const double mx = 0.08 * std::max(xhi - xlo, yhi - ylo) + 1e-9;
+  const int nm = int(methods.size());
+  const int cols = std::min(3, nm), nrows = (nm + cols - 1) / cols;
+  const double mm = 1e-3;
+  std::vector<std::string> written;
+  auto panel = [&](render::Figure& f, int k, bool bar) -> render::Axes& {
+    const double cw = 1.0 / cols, rh = 0.93 / nrows;
+    return f.axes(cw * (k % cols), 0.07 + rh * (k / cols), cw, rh, bar);
+  };
+  const double hPx = 420.0 * nrows + 60;
+  // 1. Error over the middle layer, colour = error (mm); grey crosses: not ok.
+  {
+    render::Figure f(1500, int(hPx));
+    for (int k = 0; k < nm; ++k) {
+      auto& a = panel(f, k, true);
+      a.limits((xlo - mx) / unit, (xhi + mx) / unit, (ylo - mx) / unit, (yhi + mx) / unit, true);
+      for (const auto& r : rows) {
+        if (r.method != methods[std::size_t(k)] || std::abs(r.truth.z() - zMid) > 1e-9) continue;
+        if (std::isfinite(r.err)) {
+          a.points({r.truth.x() / unit}, {r.truth.y() / unit}, render::Marker::Square,
+                   render::colormap(render::Colormap::Viridis, emax > 0 ? r.err / emax : 0), 14);
+        } else {
+          a.points({r.truth.x() / unit}, {r.truth.y() / unit}, render::Marker::Cross, {0.5, 0.5, 0.5}, 10);
+        }
+      }
+      a.colourbar(render::Colormap::Viridis, 0, emax / mm, "error (mm)");
+      a.labels("x (" + unitName + ")", "y (" + unitName + ")");
+      a.title(methods[std::size_t(k)]);
+    }
+    char t[200];
+    std::snprintf(t, sizeof t, "Position error over z = %.4g %s (%s input, %s model; crosses: no estimate)", zMid / unit,
+                  unitName.c_str(), input.c_str(), model.c_str());
+    f.title(t);
+    writeImage(outDir + "/gap-map.png", f.render());
+    written.push_back("gap-map.png");
+  }
+  // 2. Histograms of the error (all positions).
+  {
+    render::Figure f(1500, int(hPx));
+    for (int k = 0; k < nm; ++k) {
+      auto& a = panel(f, k, false);
+      std::vector<double> e;
+      for (const auto& r : rows)
+        if (r.method == methods[std::size_t(k)] && std::isfinite(r.err)) e.push_back(r.err / mm);
+      const int nb = 20;
+      const double top = emax > 0 ? emax / mm : 1;
+      std::vector<double> edges, counts(nb, 0);
+      for (int b = 0; b <= nb; ++b) edges.push_back(top * b / nb);
+      for (double v : e) counts[std::size_t(std::min(nb - 1, int(v / top * nb)))] += 1;
+      const double cmax = *std::max_element(counts.begin(), counts.end());
+      a.limits(0, top, 0, std::max(1.0, cmax * 1.1));
+      a.bars(edges, counts, render::estimateColour(std::size_t(k)));
+      a.labels("error (mm)", "positions");
+      char t[120];
+      std::snprintf(t, sizeof t, "%s (%zu ok)", methods[std::size_t(k)].c_str(), e.size());
+      a.title(t);
+    }
+    f.title("Error histograms (" + input + " input, " + model + " model)");
+    writeImage(outDir + "/gap-hist.png", f.render());
+    written.push_back("gap-hist.png");
+  }
+  // 3. Bias arrows: estimate - truth in the plane at the middle layer (true length).
+  {
+    render::Figure f(1500, int(hPx));
+    for (int k = 0; k < nm; ++k) {
+      auto& a = panel(f, k, false);
+      a.limits((xlo - 3 * mx) / unit, (xhi + 3 * mx) / unit, (ylo - 3 * mx) / unit, (yhi + 3 * mx) / unit, true);
+      std::vector<double> x, y, dx, dy, tx, ty;
+      for (const auto& r : rows) {
+        if (r.method != methods[std::size_t(k)] || std::abs(r.truth.z() - zMid) > 1e-9) continue;
+        tx.push_back(r.truth.x() / unit), ty.push_back(r.truth.y() / unit);
+        if (!r.error.allFinite()) continue;
+        x.push_back(r.truth.x() / unit), y.push_back(r.truth.y() / unit);
+        dx.push_back(r.error.x() / unit), dy.push_back(r.error.y() / unit);
+      }
+      a.points(tx, ty, render::Marker::Dot, {0, 0, 0}, 6, "true position");
+      a.arrows(x, y, dx, dy, render::estimateColour(std::size_t(k)), 1.4);
+      a.labels("x (" + unitName + ")", "y (" + unitName + ")");
+      a.title(methods[std::size_t(k)]);
+    }
+    char t[200];
+    std::snprintf(t, sizeof t, "Bias: estimate - truth in the xy plane, true length, z = %.4g %s", zMid / unit, unitName.c_str());
+    f.title(t);
+    writeImage(outDir + "/gap-bias.png", f.render());
+    written.push_back("gap-bias.png");
+  }
+  return written;
+}
+
+}  // namespace glint::app

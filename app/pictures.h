@@ -1,0 +1,81 @@
+#pragma once
+// What the pictures of issue 6 show, computed from the modules render/ may not call
+// (raytrace, localizer): the readings of one position, the overlays of `glint render`, and
+// the data of each plot. The drawing itself is render/'s (snapshot.h, plot.h).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "glint/localizer/types.h"
+#include "glint/render/plot.h"
+#include "glint/render/snapshot.h"
+#include "glint/scenes/build.h"
+#include "glint/scenes/scene_desc.h"
+
+namespace glint::app {
+
+// Powers of every pair with the object at `position` (sweep index `index`, whose random
+// streams a ray-traced scene uses), by the scene's [simulation] model.
+localizer::Measurements readingsAt(const scenes::SceneDesc& d, std::size_t index, const Vec3& position, int threads);
+
+// The best common gain of eq. 1 for these readings: the geometric mean of P s^2 over the
+// pairs that see light (s the range sum through `position`).
+double commonGain(const scenes::SceneDesc& d, const localizer::Measurements& m, const Vec3& position);
+
+struct OverlayRequest {
+  bool rays = false, spheroid = false, curves = false, estimates = false;
+  int emitter = 0, receiver = 1;  // the spheroid's pair (sensor indices)
+  int raysPerEmitter = 24;
+};
+// Parses a --show list ("rays,spheroid,curves,estimates" or "all"); InputError otherwise.
+OverlayRequest parseShow(const std::vector<std::string>& items);
+// Parses --pair "E,R" (sensor names) into the request.
+void parsePair(const scenes::SceneDesc& d, const std::string& text, OverlayRequest& r);
+
+// The overlays: ray paths (raytrace/paths.h); the spheroid of the pair with range sum
+// sqrt(g / P) (g = commonGain: the spheroid through the true point for ideal readings);
+// the intersection curve of every sensor triangle (000 Lemma 11, from the cross-pair
+// readings); the truth and each ok estimate of every method with the gain unknown.
+render::Overlays makeOverlays(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g, std::size_t index,
+                              const Vec3& position, const localizer::Measurements& m, const OverlayRequest& r);
+
+// Parses --camera tokens "eye=x,y,z target=x,y,z up=x,y,z fov=deg" (lengths in the scene's
+// unit; keys not given keep the default camera's values).
+render::Camera parseCamera(const std::vector<std::string>& tokens, const render::Camera& base, scenes::LengthUnit unit);
+// "white", "black", "#rrggbb" or "r,g,b" (0..1).
+render::Colour parseColour(const std::string& flag, const std::string& text);
+
+// Plot builders (each returns the finished image).
+// A pair's power over a plane slice (axis 'x', 'y' or 'z' held at `level` metres) of the
+// scene's sweep box, n x n cells, log colour scale, sensors marked.
+struct Slice {
+  char axis = 'z';
+  double level = 0;
+  int n = 41;
+};
+std::optional<Slice> parseSlice(const std::string& text, scenes::LengthUnit unit);  // "z=3" in scene units
+Slice defaultSlice(const scenes::SceneDesc& d);
+render::Image intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
+                               int height);
+// The sensor-plane irradiance maps of the ray tracer (reflected light, one panel per emitter)
+// with the object at sweep position `index`.
+render::Image irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, int res, int threads, int width, int height);
+// Sensors, their triangles and circumcentres, and the projected intersection curves through
+// `point` (000 Fig. 6 and Fig. 10), in the sensor plane (metres shown in the scene's unit).
+struct LayoutPanel {
+  std::string title;
+  std::vector<Vec2> sensors;  // plane coordinates, metres
+  std::vector<std::string> names;
+  Vec3 point = Vec3::Zero();  // the point the curves pass through (plane coords + height)
+};
+render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetres, const std::string& unitName, int width,
+                         int height);
+// The gap study's plots from DIR/gap.csv: error of each method over the sweep (a slice at the
+// middle height), the error histograms and the bias arrows. Writes gap-map.png,
+// gap-hist.png and gap-bias.png into `outDir`; returns their names.
+std::vector<std::string> gapPlots(const std::string& gapDir, const std::string& outDir, const std::string& input,
+                                  const std::string& model, double unitMetres, const std::string& unitName);
+
+void writeImage(const std::string& path, const render::Image& img);  // atomic
+
+}  // namespace glint::app

@@ -1,0 +1,146 @@
+// Issue 6 through the command line: `glint render` (size, determinism, overlays), every plot
+// (produced, not blank, expected size) and `glint report` (every image it names exists; the
+// gap study is reused). The headless-Chromium check of the report is report_chromium.sh.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "cli_run.h"
+#include "glint/render/image.h"
+
+namespace fs = std::filesystem;
+using clitest::Result;
+using clitest::scratch;
+using clitest::slurp;
+using clitest::src;
+
+namespace {
+
+// Produced, at its size, not blank: more than `minColours` distinct colours.
+void expectPicture(const fs::path& p, int w, int h, std::size_t minColours = 20) {
+  ASSERT_TRUE(fs::exists(p)) << p;
+  const glint::render::Image img = glint::render::readPng(p.string());
+  EXPECT_EQ(img.width, w) << p;
+  EXPECT_EQ(img.height, h) << p;
+  EXPECT_FALSE(img.uniform()) << p;
+  EXPECT_GT(img.distinctColours(), minColours) << p;
+}
+
+}  // namespace
+
+TEST(CliRender, DefaultSnapshotIs1600x1200AndTwoRunsGiveTheSameBytes) {
+  const fs::path a = scratch() / "s1.png", b = scratch() / "s2.png";
+  const Result r1 = clitest::glint({"render", src("scenes/mouse4.toml"), "--out", a.string()});
+  ASSERT_EQ(r1.code, 0) << r1.err;
+  const Result r2 = clitest::glint({"render", src("scenes/mouse4.toml"), "--out", b.string()});
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  expectPicture(a, 1600, 1200, 200);
+  EXPECT_EQ(slurp(a), slurp(b));
+}
+
+TEST(CliRender, OverlaysCameraAndBackground) {
+  const fs::path a = scratch() / "ov.png", b = scratch() / "ov2.png", c = scratch() / "plain.png";
+  const Result r = clitest::glint({"render", src("scenes/mouse4.toml"), "--out", a.string(), "--width", "400", "--height", "300",
+                          "--show", "all", "--pair", "F2,F3", "--rays", "8", "--background", "#202030", "--camera",
+                          "eye=20,-15,25", "target=6,6,1", "fov=40"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("6 estimates"), std::string::npos) << r.out;  // every method is ok on ideal readings
+  EXPECT_NE(r.out.find("4 curves"), std::string::npos) << r.out;      // one per triangle of four sensors
+  // The curves meet at the true point for ideal readings (polyline of 240 pieces: within 0.1 mm).
+  const auto at = r.out.find("pass within ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  EXPECT_LT(std::stod(r.out.substr(at + 12)), 1e-4) << r.out;
+  expectPicture(a, 400, 300);
+  const glint::render::Image img = glint::render::readPng(a.string());
+  EXPECT_EQ(img.at(0, img.height - 1), (glint::render::Rgba{0x20, 0x20, 0x30, 255}));  // the background
+  // Same command, same bytes (rays are a pure function of the seed); without overlays it differs.
+  ASSERT_EQ(clitest::glint({"render", src("scenes/mouse4.toml"), "--out", b.string(), "--width", "400", "--height", "300", "--show",
+                   "all", "--pair", "F2,F3", "--rays", "8", "--background", "#202030", "--camera", "eye=20,-15,25",
+                   "target=6,6,1", "fov=40"})
+                .code,
+            0);
+  EXPECT_EQ(slurp(a), slurp(b));
+  ASSERT_EQ(clitest::glint({"render", src("scenes/mouse4.toml"), "--out", c.string(), "--width", "400", "--height", "300",
+                   "--background", "#202030", "--camera", "eye=20,-15,25", "target=6,6,1", "fov=40"})
+                .code,
+            0);
+  EXPECT_NE(slurp(a), slurp(c));
+}
+
+TEST(CliRender, RayTracedSceneWithRays) {
+  // The Lambert ball is ray-traced for the estimates; the paths come from raytrace/paths.h.
+  const fs::path a = scratch() / "lam.png";
+  const Result r = clitest::glint({"render", src("scenes/mouse4-lambert.toml"), "--out", a.string(), "--width", "320", "--height",
+                          "240", "--show", "rays,estimates", "--rays", "16", "--set", "simulation.samples=2000", "--set",
+                          "simulation.model=\"raytrace\""});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("ray paths"), std::string::npos) << r.out;
+  expectPicture(a, 320, 240);
+}
+
+TEST(CliPlot, IntensityIrradianceAndLayoutPlots) {
+  const fs::path i = scratch() / "int.png", v = scratch() / "int-x.png", ir = scratch() / "irr.png", l = scratch() / "lay.png";
+  Result r = clitest::glint({"plot", "intensity", src("scenes/mouse4.toml"), "--out", i.string(), "--grid", "21", "--size", "800x600"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  expectPicture(i, 800, 600, 100);
+  r = clitest::glint({"plot", "intensity", src("scenes/mouse4.toml"), "--out", v.string(), "--grid", "15", "--slice", "x=5", "--pair",
+             "F3,F3"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  expectPicture(v, 1400, 1050, 100);
+  r = clitest::glint({"plot", "irradiance", src("scenes/mouse4-lambert.toml"), "--out", ir.string(), "--res", "16", "--set",
+             "simulation.samples=2000", "--set", "simulation.model=\"raytrace\"", "--size", "900x500"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  expectPicture(ir, 900, 500, 50);
+  r = clitest::glint({"plot", "layout", src("scenes/mouse4.toml"), "--out", l.string(), "--point", "4,3.5,2", "--size", "700x600"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  expectPicture(l, 700, 600);
+}
+
+TEST(CliPlot, GapMapsHistogramsAndBiasArrows) {
+  const fs::path g = scratch() / "gapplots";
+  ASSERT_EQ(clitest::glint({"gap", src("scenes/mouse4.toml"), "--out", g.string(), "--quiet"}).code, 0);
+  const Result r = clitest::glint({"plot", "gap", g.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"gap-map.png", "gap-hist.png", "gap-bias.png"}) expectPicture(g / f, 1500, 900);
+}
+
+TEST(CliPlot, PaperFigures8_10_11) {
+  const fs::path f8 = scratch() / "fig8.png", f10 = scratch() / "fig10.png", f11 = scratch() / "fig11.png";
+  Result r = clitest::glint({"paper", "fig8", "--plot", f8.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("outside the first-order bounds"), std::string::npos);
+  expectPicture(f8, 1600, 760, 50);
+  r = clitest::glint({"paper", "fig10", "--plot", f10.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  expectPicture(f10, 1800, 700);
+  r = clitest::glint({"paper", "fig11", "--plot", f11.string(), "--ny", "9", "--nz", "7", "--samples", "500"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  expectPicture(f11, 1600, 720);
+}
+
+TEST(CliReport, WritesEveryImageItNamesAndReusesTheGapStudy) {
+  const fs::path d = scratch() / "report";
+  Result r = clitest::glint({"report", src("scenes/mouse4.toml"), "--out", d.string(), "--width", "400"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string html = slurp(d / "report.html");
+  ASSERT_FALSE(html.empty());
+  // No external links: no scheme anywhere in a src or href.
+  EXPECT_EQ(html.find("http"), std::string::npos);
+  std::size_t images = 0;
+  for (std::size_t p = html.find("<img src=\""); p != std::string::npos; p = html.find("<img src=\"", p + 1)) {
+    const std::size_t a = p + 10, b = html.find('"', a);
+    const std::string file = html.substr(a, b - a);
+    EXPECT_TRUE(fs::exists(d / file)) << file;
+    ++images;
+  }
+  EXPECT_GE(images, 7u);
+  EXPECT_NE(html.find("<table>"), std::string::npos);  // the gap table
+  r = clitest::glint({"report", src("scenes/mouse4.toml"), "--out", d.string(), "--width", "400"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("reusing the gap study"), std::string::npos) << r.out;
+  // Another scene (an override) is not reused.
+  r = clitest::glint({"report", src("scenes/mouse4.toml"), "--out", d.string(), "--width", "400", "--set", "object.radius=0.4"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.find("reusing"), std::string::npos) << r.out;
+}
