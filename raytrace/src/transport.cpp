@@ -24,37 +24,6 @@ namespace glint::raytrace {
 using optics::Frame;
 using optics::refractDirection;
 
-std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, const Vec3& y) {
-  const Vec3 ae = e - c, ay = y - c;
-  if (ae.norm() <= R || ay.norm() <= R) return std::nullopt;
-  // Work in the plane through c spanned by e and y (any plane through c, e when collinear).
-  const Vec3 a = ae.normalized();
-  Vec3 b = ay - ay.dot(a) * a;
-  if (b.norm() < 1e-14 * ay.norm()) {
-    // e, c, y collinear: the glint is on the line towards them (if both on the same side).
-    if (ay.dot(a) <= 0) return std::nullopt;
-    return c + R * a;
-  }
-  b.normalize();
-  const double phiY = std::atan2(ay.dot(b), ay.dot(a));  // in (0, pi)
-  auto F = [&](double phi) {
-    const Vec3 n = std::cos(phi) * a + std::sin(phi) * b;
-    const Vec3 g = c + R * n, t = -std::sin(phi) * a + std::cos(phi) * b;
-    // The bisector of the directions to e and y has no tangential component at the glint.
-    return (e - g).normalized().dot(t) + (y - g).normalized().dot(t);
-  };
-  double lo = 0, hi = phiY, flo = F(lo);
-  for (int it = 0; it < 200 && hi - lo > 1e-16; ++it) {
-    const double mid = 0.5 * (lo + hi), fm = F(mid);
-    if ((fm > 0) == (flo > 0)) lo = mid, flo = fm;
-    else hi = mid;
-  }
-  const double phi = 0.5 * (lo + hi);
-  const Vec3 n = std::cos(phi) * a + std::sin(phi) * b;
-  const Vec3 g = c + R * n;
-  if ((e - g).dot(n) <= 0 || (y - g).dot(n) <= 0) return std::nullopt;
-  return g;
-}
 
 MapGrid MapGrid::of(const scenes::SceneDesc& scene, int res) {
   const scenes::PlaneRect r = scenes::sensorPlaneRect(scene);

@@ -104,32 +104,46 @@ Vec3 SurfaceQuery::closestPoint(const Vec3& q) const {
   return best;
 }
 
+std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, const Vec3& y) {
+  const Vec3 ae = e - c, ay = y - c;
+  if (ae.norm() <= R || ay.norm() <= R) return std::nullopt;
+  // Work in the plane through c spanned by e and y (any plane through c, e when collinear).
+  const Vec3 a = ae.normalized();
+  Vec3 b = ay - ay.dot(a) * a;
+  if (b.norm() < 1e-14 * ay.norm()) {
+    // e, c, y collinear: the glint is on the line towards them (if both on the same side).
+    if (ay.dot(a) <= 0) return std::nullopt;
+    return c + R * a;
+  }
+  b.normalize();
+  const double phiY = std::atan2(ay.dot(b), ay.dot(a));  // in (0, pi)
+  auto F = [&](double phi) {
+    const Vec3 n = std::cos(phi) * a + std::sin(phi) * b;
+    const Vec3 g = c + R * n, t = -std::sin(phi) * a + std::cos(phi) * b;
+    // The bisector of the directions to e and y has no tangential component at the glint.
+    return (e - g).normalized().dot(t) + (y - g).normalized().dot(t);
+  };
+  double lo = 0, hi = phiY, flo = F(lo);
+  for (int it = 0; it < 200 && hi - lo > 1e-16; ++it) {
+    const double mid = 0.5 * (lo + hi), fm = F(mid);
+    if ((fm > 0) == (flo > 0)) lo = mid, flo = fm;
+    else hi = mid;
+  }
+  const double phi = 0.5 * (lo + hi);
+  const Vec3 n = std::cos(phi) * a + std::sin(phi) * b;
+  const Vec3 g = c + R * n;
+  if ((e - g).dot(n) <= 0 || (y - g).dot(n) <= 0) return std::nullopt;
+  return g;
+}
+
 Vec3 SurfaceQuery::glintPoint(const Vec3& e, const Vec3& r) const {
   if (m_sphere) {
-    // On the great circle through the directions of e and r from the centre, on the shorter
-    // arc between them, where the range sum is unimodal.
+    if (const auto g = sphereGlintPoint(m_centre, m_radius, e, r)) return *g;
+    // No specular point (a point in the sphere's shadow): the better end of the shorter
+    // great-circle arc between the directions of e and r, where the range sum is unimodal.
     const Vec3 a = (e - m_centre).normalized(), b = (r - m_centre).normalized();
-    const double ang = std::acos(std::clamp(a.dot(b), -1.0, 1.0));
-    if (ang < 1e-12) return m_centre + m_radius * a;
-    const Vec3 v = (b - a.dot(b) * a).normalized();
-    auto at = [&](double t) { return Vec3(m_centre + m_radius * (std::cos(t) * a + std::sin(t) * v)); };
-    // The stationarity condition f'(t) = x'(t) . ((x - e)/|x - e| + (x - r)/|x - r|) = 0,
-    // solved by bisection to full precision (f' <= 0 towards e, >= 0 towards r).
-    auto df = [&](double t) {
-      const Vec3 x = at(t), dx = m_radius * (-std::sin(t) * a + std::cos(t) * v);
-      return dx.dot((x - e).normalized() + (x - r).normalized());
-    };
-    double lo = 0, hi = ang;
-    if (df(lo) > 0 || df(hi) < 0) {
-      // Not bracketed (a point inside the sphere's shadow cone): the better end.
-      return rangeSum(at(lo), e, r) <= rangeSum(at(hi), e, r) ? at(lo) : at(hi);
-    }
-    for (int it = 0; it < 200 && hi - lo > 0; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      if (mid <= lo || mid >= hi) break;
-      (df(mid) > 0 ? hi : lo) = mid;
-    }
-    return at(0.5 * (lo + hi));
+    const Vec3 xa = m_centre + m_radius * a, xb = m_centre + m_radius * b;
+    return rangeSum(xa, e, r) <= rangeSum(xb, e, r) ? xa : xb;
   }
   Vec3 best = Vec3::Zero();
   double bestF = std::numeric_limits<double>::infinity();

@@ -39,6 +39,7 @@
 #include <tbb/task_arena.h>
 
 #include "glint/scenes/build.h"
+#include "glint/scenes/surface.h"
 #include "glint/scenes/scene_desc.h"
 
 namespace glint::raytrace {
@@ -142,9 +143,8 @@ private:
   std::unique_ptr<tbb::task_arena> m_arena;  // `threads` wide
 };
 
-// The glint point on a sphere (centre c, radius R) for a source at e and an observer at y,
-// both outside: the point g with the reflection law at g. nullopt when it does not exist.
-std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, const Vec3& y);
+// The glint point on a sphere (scenes/surface.h), used by the mirror estimator.
+using scenes::sphereGlintPoint;
 
 // A point-to-point connection through a plane-parallel slab of index n (Snell at both faces):
 // the start point `a` above the slab's near face, the end point `b` beyond its far face, `tg`

@@ -11,6 +11,8 @@
 // when that lies inside, else on an edge). It is the point the ideal model's range sum
 // refers to, so it is the natural "what did the localiser find" reference for a reflector.
 // All lengths in metres.
+#include <optional>
+
 #include "glint/scenes/build.h"
 
 namespace glint::scenes {
@@ -31,6 +33,12 @@ private:
   double m_radius = 0;
   TriangleMesh m_mesh;
 };
+
+// The glint point on a sphere (centre c, radius R) for a source at e and an observer at y,
+// both outside: the point g with the reflection law at g (bracketed bisection on the arc in
+// the plane of c, e and y). nullopt when it does not exist (a point inside, or g not seen
+// from both). The transport's mirror glint and SurfaceQuery share it.
+std::optional<Vec3> sphereGlintPoint(const Vec3& c, double R, const Vec3& e, const Vec3& y);
 
 // Closest point to q on triangle (a, b, c) (Ericson, Real-Time Collision Detection, 5.1.5).
 Vec3 closestPointOnTriangle(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c);
