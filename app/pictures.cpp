@@ -352,7 +352,7 @@ render::Image irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, i
   const raytrace::PositionPowers pp = t.simulate(index, pos);
   const raytrace::MapGrid mg = raytrace::MapGrid::of(d, res);
   const std::size_t N = d.sensors.size();
-  const int cols = int(std::min<std::size_t>(N, 4)), rows = int((N + 3) / 4);
+  const int cols = N <= 2 ? int(N) : N <= 4 ? 2 : 3, rows = int((N + std::size_t(cols) - 1) / std::size_t(cols));
   render::Figure f(width, height);
   double vmax = 0, vmin = 1e300;
   for (const auto& m : pp.maps)
@@ -578,13 +578,14 @@ std::vector<std::string> gapPlots(const std::string& gapDir, const std::string& 
         x.push_back(r.truth.x() / unit), y.push_back(r.truth.y() / unit);
         dx.push_back(r.error.x() / unit), dy.push_back(r.error.y() / unit);
       }
-      a.points(tx, ty, render::Marker::Dot, {0, 0, 0}, 6, "true position");
+      a.points(tx, ty, render::Marker::Dot, {0, 0, 0}, 6);
       a.arrows(x, y, dx, dy, render::estimateColour(std::size_t(k)), 1.4);
       a.labels("x (" + unitName + ")", "y (" + unitName + ")");
       a.title(methods[std::size_t(k)]);
     }
     char t[200];
-    std::snprintf(t, sizeof t, "Bias: estimate - truth in the xy plane, true length, z = %.4g %s", zMid / unit, unitName.c_str());
+    std::snprintf(t, sizeof t, "Bias: estimate - truth in the xy plane from each true position (dots), true length, z = %.4g %s",
+                  zMid / unit, unitName.c_str());
     f.title(t);
     writeImage(outDir + "/gap-bias.png", f.render());
     written.push_back("gap-bias.png");

@@ -34,3 +34,10 @@ echo "== the gap study: glint calibrate + glint gap $scene (120 held-out positio
 "$glint" gap "$scene" --calibrated "$out/gap/model.json" --out "$out/gap" --quiet
 echo
 cat "$out/gap/summary.md"
+
+echo
+echo "== the report: glint report $scene --out $out/report (reuses the gap study when present)"
+mkdir -p "$out/report"
+rm -rf "$out/report/gap" && cp -r "$out/gap" "$out/report/gap"
+"$glint" report "$scene" --out "$out/report"
+echo "open $out/report/report.html in any browser (every image is beside it)"

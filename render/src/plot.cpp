@@ -364,15 +364,20 @@ void Axes::decorate() {
     const double lo = m_barLog ? std::log10(m_barLo) : m_barLo, hi = m_barLog ? std::log10(m_barHi) : m_barHi;
     const auto bt = niceTicks(lo, hi, std::max(3, int(m_h / (3 * fs))));
     const double bstep = bt.size() > 1 ? bt[1] - bt[0] : 1;
+    double labelWidth = 0;
     for (double t : bt) {
       const double y = m_t + m_h * (1 - (t - lo) / (hi - lo));
       cairo_move_to(cr, bx + bw, y), cairo_line_to(cr, bx + bw + 0.3 * fs, y);
       cairo_stroke(cr);
       char lb[32];
       std::snprintf(lb, sizeof lb, "%.3g", std::pow(10.0, t));
-      textAt(cr, m_barLog ? std::string(lb) : tickLabel(t, bstep), bx + bw + 0.5 * fs, y + 0.35 * fs, 0, 0);
+      const std::string text = m_barLog ? std::string(lb) : tickLabel(t, bstep);
+      cairo_text_extents_t te;
+      cairo_text_extents(cr, text.c_str(), &te);
+      labelWidth = std::max(labelWidth, te.x_advance);
+      textAt(cr, text, bx + bw + 0.5 * fs, y + 0.35 * fs, 0, 0);
     }
-    if (!m_barLabel.empty()) textAt(cr, m_barLabel, bx + bw + 5.4 * fs, m_t + m_h / 2, 0.5, 0, -kPi / 2);
+    if (!m_barLabel.empty()) textAt(cr, m_barLabel, bx + bw + 1.0 * fs + labelWidth + 0.9 * fs, m_t + m_h / 2, 0.5, 0, -kPi / 2);
   }
   // Legend.
   if (!m_legend.empty()) {
