@@ -103,18 +103,7 @@ Action addGap(CLI::App& app) {
     const scenes::ObjectGeometry geom = scenes::buildObject(d, 0);
     printWarnings(geom.warnings);
     // Methods and models.
-    std::vector<localizer::Method> methods;
-    for (const std::string& name : o->methods) {
-      if (name == "all") {
-        methods = localizer::methods();
-        continue;
-      }
-      bool found = false;
-      for (const auto& m : localizer::methods())
-        if (m.name == name) methods.push_back(m), found = true;
-      if (!found) throw InputError("--methods: unknown method \"" + name + "\" (methods: spheroid, sphere, hanebeck, trilateration, selig, ml, all)");
-    }
-    if (methods.empty()) throw InputError("--methods: no method given");
+    const std::vector<localizer::Method> methods = chooseMethods("--methods", o->methods);
     std::vector<std::string> models;
     for (const auto& m : o->models) {
       if (m != "sum" && m != "product") throw InputError("--models: unknown model \"" + m + "\" (expected sum, product)");

@@ -105,25 +105,12 @@ Action addLocalize(CLI::App& app) {
     }
     if (!o->noise.empty()) opt.noise = parseNoise("--noise", o->noise);
     if (o->column != "power" && o->column != "measured") throw InputError("--column " + o->column + ": expected power or measured");
-    std::vector<localizer::Method> chosen;
-    {
-      for (const std::string& name : o->methods) {
-        if (name == "all") {
-          chosen = localizer::methods();
-          continue;
-        }
-        bool found = false;
-        for (const auto& m : localizer::methods())
-          if (m.name == name) chosen.push_back(m), found = true;
-        if (!found) throw InputError("--method: unknown method \"" + name + "\" (methods: spheroid, sphere, hanebeck, trilateration, selig, ml, all)");
-      }
-      if (chosen.empty()) throw InputError("--method: no method given");
-      if (cal) {
-        const localizer::CalibratedModel* cm = &*cal;
-        chosen = {{"calibrated", [cm](const localizer::Array& a, const localizer::Measurements& m, const localizer::Options& op) {
-                     return localizer::locateCalibrated(*cm, a, m, op);
-                   }}};
-      }
+    std::vector<localizer::Method> chosen = chooseMethods("--method", o->methods);
+    if (cal) {
+      const localizer::CalibratedModel* cm = &*cal;
+      chosen = {{"calibrated", [cm](const localizer::Array& a, const localizer::Measurements& m, const localizer::Options& op) {
+                   return localizer::locateCalibrated(*cm, a, m, op);
+                 }}};
     }
     const localizer::MeasurementSet set = localizer::readMeasurementFile(o->measurements, array, o->column);
     for (const auto& n : set.notes) std::cerr << "warning: " << n << "\n";

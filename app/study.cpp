@@ -14,6 +14,23 @@
 
 namespace glint::app {
 
+std::vector<localizer::Method> chooseMethods(const std::string& flag, const std::vector<std::string>& names) {
+  std::vector<localizer::Method> chosen;
+  for (const std::string& name : names) {
+    if (name == "all") {
+      chosen = localizer::methods();
+      continue;
+    }
+    bool found = false;
+    for (const auto& m : localizer::methods())
+      if (m.name == name) chosen.push_back(m), found = true;
+    if (!found)
+      throw InputError(flag + ": unknown method \"" + name + "\" (methods: spheroid, sphere, hanebeck, trilateration, selig, ml, all)");
+  }
+  if (chosen.empty()) throw InputError(flag + ": no method given");
+  return chosen;
+}
+
 localizer::Array arrayOf(const scenes::SceneDesc& d) {
   localizer::Array a;
   for (const auto& s : d.sensors) {

@@ -8,12 +8,16 @@
 
 #include "common.h"
 #include "glint/localizer/calibrated.h"
+#include "glint/localizer/methods.h"
 #include "glint/localizer/types.h"
 #include "glint/scenes/scene_desc.h"
 
 namespace glint::app {
 
 localizer::Array arrayOf(const scenes::SceneDesc& d);
+// The localisers named by a --method / --methods list (names or "all", in the order given);
+// InputError naming `flag` for an unknown name or an empty list.
+std::vector<localizer::Method> chooseMethods(const std::string& flag, const std::vector<std::string>& names);
 std::vector<Vec3> sensorNormals(const scenes::SceneDesc& d);
 
 // Ray-traced powers of every position of `sweep` (positions x n^2, row-major over (emitter,
