@@ -12,6 +12,7 @@ add_executable(glint
   layout_opt.cpp
   parallel.cpp
   sweep_driver.cpp
+  journal.cpp
   cmd_layout.cpp
   cmd_render.cpp
   cmd_plot.cpp

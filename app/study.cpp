@@ -4,8 +4,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
+#include "journal.h"
 #include "parallel.h"
 
 #include "glint/optics/error.h"
@@ -76,42 +78,30 @@ SweepPowers traceSweep(const scenes::SceneDesc& d, const scenes::PositionSet& sw
   };
   // The journal: blocks already traced by an interrupted run, and the file to extend.
   std::string have(blocks, '\0');
-  std::FILE* jn = nullptr;
-  std::string header;
-  if (journal) {
-    header = "glint-sweep-journal 1 " + journal->fingerprint + " streams " + std::to_string(streamOffset) + " positions " +
-             std::to_string(total) + " samples " + std::to_string(samples);
-    for (char& c : header)
-      if (c == '\n') c = ' ';
-  }
+  std::unique_ptr<Journal> jn;
   if (journal && isRoot()) {
-    bool resumed = false;
-    if (journal->resume && std::filesystem::exists(journal->path)) {
-      std::ifstream in(journal->path, std::ios::binary);
-      std::string line;
-      if (!std::getline(in, line) || line != header)
-        throw InputError(journal->path + ": written by another run (scene, overrides or options differ): delete it or run without --resume");
-      while (std::getline(in, line)) {
-        if (in.eof()) break;  // the last line has no newline: cut by the kill
-        std::istringstream ls(line);
-        std::size_t b = 0;
-        if (!(ls >> b) || b >= blocks) continue;
-        const std::size_t count = std::min(block, total - b * block);
-        std::vector<double> v(count * cols * 2);
-        bool ok = true;
-        for (double& x : v) ok = ok && static_cast<bool>(ls >> x);
-        if (!ok) continue;
-        fill(b, v.data(), v.size());
-        have[b] = 1;
-      }
-      resumed = true;
+    jn = std::make_unique<Journal>(journal->path,
+                                   "glint-sweep-journal 1 " + journal->fingerprint + " streams " + std::to_string(streamOffset) +
+                                       " positions " + std::to_string(total) + " samples " + std::to_string(samples),
+                                   journal->resume);
+    // Each line: the block index, then (power, stderr) of every pair of its positions.
+    for (const auto& line : jn->lines()) {
+      std::istringstream ls(line);
+      std::size_t b = 0;
+      if (!(ls >> b) || b >= blocks) continue;
+      const std::size_t count = std::min(block, total - b * block);
+      std::vector<double> v(count * cols * 2);
+      bool ok = true;
+      for (double& x : v) ok = ok && static_cast<bool>(ls >> x);
+      if (!ok) continue;
+      fill(b, v.data(), v.size());
+      have[b] = 1;
+    }
+    if (jn->resumed()) {
       std::size_t n0 = 0;
       for (char c : have) n0 += c != 0;
       std::cerr << "resume: " << n0 << " of " << blocks << " blocks from " << journal->path << "\n";
     }
-    jn = std::fopen(journal->path.c_str(), resumed ? "ab" : "wb");
-    if (!jn) throw InputError(journal->path + ": cannot write the journal");
-    if (!resumed) std::fprintf(jn, "%s\n", header.c_str()), std::fflush(jn);
   }
   broadcastBytes(have);
   std::vector<std::size_t> todo;
@@ -136,13 +126,11 @@ SweepPowers traceSweep(const scenes::SceneDesc& d, const scenes::PositionSet& sw
           std::string line = std::to_string(todo[k]);
           char buf[32];
           for (double x : v) std::snprintf(buf, sizeof buf, " %.17g", x), line += buf;
-          line += '\n';
-          std::fputs(line.c_str(), jn);
-          std::fflush(jn);
+          jn->append(line);
         }
         if (progress) progress(done, total);
       });
-  if (jn) std::fclose(jn);
+  jn.reset();  // closed; the caller removes it once its outputs are written
   if (worldSize() > 1) {
     std::string bytes;
     if (isRoot()) {

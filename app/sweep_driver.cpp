@@ -4,8 +4,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
+#include "journal.h"
 #include "parallel.h"
 #include "glint/optics/error.h"
 
@@ -44,62 +46,46 @@ raytrace::EnergyBudget runSweepToFile(const SweepFile& f, std::size_t total, std
                                       const ProgressFn& progress) {
   namespace fs = std::filesystem;
   const std::size_t blocks = (total + block - 1) / block;
-  const std::string partial = f.path + ".partial", journal = f.path + ".journal";
-  std::string fingerprint = f.fingerprint;
-  for (char& c : fingerprint)
-    if (c == '\n' || c == '\r') c = ' ';
-  const std::string journalHeader = "glint-journal 1 " + fingerprint;
+  const std::string partial = f.path + ".partial", journalPath = f.path + ".journal";
   std::size_t startBlock = 0;
   raytrace::EnergyBudget budget;
   std::FILE* out = nullptr;
-  std::FILE* jn = nullptr;
+  std::unique_ptr<Journal> jn;
   constexpr std::uint64_t kFailed = ~std::uint64_t(0);
   std::uint64_t start = 0;
   if (isRoot()) try {
     std::uint64_t offset = 0;
     bool resumed = false;
-    if (f.resume && fs::exists(journal) && fs::exists(partial)) {
-      std::ifstream in(journal, std::ios::binary);
-      std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-      const auto nl = text.find('\n');
-      if (nl == std::string::npos || text.substr(0, nl) != journalHeader)
-        throw InputError(journal + ": written by another run (scene, overrides or options differ): delete it or run without --resume");
-      // The last complete line wins; a line cut by the kill has no newline and is ignored.
-      std::size_t pos = nl + 1;
-      while (pos < text.size()) {
-        const auto e = text.find('\n', pos);
-        if (e == std::string::npos) break;
-        std::istringstream line(text.substr(pos, e - pos));
-        std::size_t nb = 0;
-        std::uint64_t off = 0;
-        int valid = 0;
-        raytrace::EnergyBudget b;
-        if (line >> nb >> off >> valid >> b.emitted >> b.absorbed >> b.escaped >> b.detected) {
-          b.valid = valid != 0;
-          startBlock = nb, offset = off, budget = b;
-        }
-        pos = e + 1;
+    const bool canResume = f.resume && fs::exists(journalPath) && fs::exists(partial);
+    if (f.resume && !canResume) std::cerr << "resume: no journal for " << f.path << ": starting from the beginning\n";
+    jn = std::make_unique<Journal>(journalPath, "glint-journal 1 " + f.fingerprint, canResume);
+    // The last complete line wins: block count, partial file offset, energy budget so far.
+    for (const auto& text : jn->lines()) {
+      std::istringstream line(text);
+      std::size_t nb = 0;
+      std::uint64_t off = 0;
+      int valid = 0;
+      raytrace::EnergyBudget b;
+      if (line >> nb >> off >> valid >> b.emitted >> b.absorbed >> b.escaped >> b.detected) {
+        b.valid = valid != 0;
+        startBlock = nb, offset = off, budget = b;
       }
-      if (startBlock > 0 && fs::file_size(partial) >= offset) {
-        fs::resize_file(partial, offset);
-        resumed = true;
-        std::cerr << "resume: " << f.path << " from position " << std::min(total, startBlock * block) << " of " << total << "\n";
-      } else {
-        startBlock = 0, budget = {};
-      }
-    } else if (f.resume) {
-      std::cerr << "resume: no journal for " << f.path << ": starting from the beginning\n";
+    }
+    if (jn->resumed() && startBlock > 0 && fs::file_size(partial) >= offset) {
+      fs::resize_file(partial, offset);
+      resumed = true;
+      std::cerr << "resume: " << f.path << " from position " << std::min(total, startBlock * block) << " of " << total << "\n";
+    } else {
+      startBlock = 0, budget = {};
+      if (jn->resumed()) jn->restart();
     }
     if (resumed) {
       out = std::fopen(partial.c_str(), "ab");
-      jn = std::fopen(journal.c_str(), "ab");
     } else {
       out = std::fopen(partial.c_str(), "wb");
-      jn = std::fopen(journal.c_str(), "wb");
       if (out) std::fprintf(out, "%s\n", f.header.c_str()), std::fflush(out);
-      if (jn) std::fprintf(jn, "%s\n", journalHeader.c_str()), std::fflush(jn);
     }
-    if (!out || !jn) throw InputError(f.path + ": cannot write (" + std::string(std::strerror(errno)) + ")");
+    if (!out) throw InputError(f.path + ": cannot write (" + std::string(std::strerror(errno)) + ")");
     start = startBlock;
   } catch (...) {
     // The other ranks wait for the start block: tell them to give up, then report here.
@@ -124,15 +110,13 @@ raytrace::EnergyBudget runSweepToFile(const SweepFile& f, std::size_t total, std
         if (std::fwrite(r.text.data(), 1, r.text.size(), out) != r.text.size() || std::fflush(out) != 0)
           throw std::runtime_error(partial + ": write failed");
         const auto off = std::uint64_t(std::ftell(out));
-        std::fprintf(jn, "%zu %llu %s\n", startBlock + k + 1, static_cast<unsigned long long>(off), budgetText(budget).c_str());
-        std::fflush(jn);
+        jn->append(std::to_string(startBlock + k + 1) + " " + std::to_string(off) + " " + budgetText(budget));
         if (progress) progress(std::min(total, (startBlock + k + 1) * block), total);
       });
   if (isRoot()) {
     std::fclose(out);
-    std::fclose(jn);
     fs::rename(partial, f.path);
-    fs::remove(journal);
+    jn->finish();
   }
   return budget;
 }
