@@ -260,28 +260,14 @@ Action addGap(CLI::App& app) {
           }
     }
 
-    // pairs.csv: the intensity-space gap, and the effective range-sum exponent of each pair.
+    // pairs.csv: the intensity-space gap, and the effective range-sum exponent of each pair:
+    // ln P = a_k - k ln s by least squares over the positions where the pair sees light; the
+    // global exponent is the common slope with one intercept per pair. Both from the pairs'
+    // centred sums, collected once.
     std::vector<double> exponent(pairs, NAN);
-    {
-      for (std::size_t k = 0; k < pairs; ++k) {
-        // ln P = a - k ln s, ordinary least squares over the positions where the pair sees light.
-        double sx = 0, sy = 0, sxx = 0, sxy = 0;
-        std::size_t c = 0;
-        for (std::size_t i = 0; i < np; ++i) {
-          const double P = rt.power(Eigen::Index(i), Eigen::Index(k));
-          if (!(P > 0)) continue;
-          const Vec3 p = sweep.at(i);
-          const double x = std::log((p - array.emitters[k / n]).norm() + (p - array.receivers[k % n]).norm()), y = std::log(P);
-          sx += x, sy += y, sxx += x * x, sxy += x * y, ++c;
-        }
-        const double den = double(c) * sxx - sx * sx;
-        if (c >= 2 && den > 1e-12 * double(c) * sxx) exponent[k] = -(double(c) * sxy - sx * sy) / den;
-      }
-    }
-    // Global exponent: common slope with one intercept per pair (centred regression).
     double globalExponent = NAN;
     {
-      double sxy = 0, sxx = 0;
+      double gxy = 0, gxx = 0;
       for (std::size_t k = 0; k < pairs; ++k) {
         std::vector<std::pair<double, double>> v;
         for (std::size_t i = 0; i < np; ++i) {
@@ -291,12 +277,15 @@ Action addGap(CLI::App& app) {
           v.push_back({std::log((p - array.emitters[k / n]).norm() + (p - array.receivers[k % n]).norm()), std::log(P)});
         }
         if (v.size() < 2) continue;
-        double mx = 0, my = 0;
-        for (auto& [x, y] : v) mx += x, my += y;
+        double mx = 0, my = 0, raw = 0;
+        for (auto& [x, y] : v) mx += x, my += y, raw += x * x;
         mx /= double(v.size()), my /= double(v.size());
+        double sxy = 0, sxx = 0;
         for (auto& [x, y] : v) sxy += (x - mx) * (y - my), sxx += (x - mx) * (x - mx);
+        if (sxx > 1e-12 * raw) exponent[k] = -sxy / sxx;
+        gxy += sxy, gxx += sxx;
       }
-      if (sxx > 0) globalExponent = -sxy / sxx;
+      if (gxx > 0) globalExponent = -gxy / gxx;
     }
     std::ostringstream pc;
     pc << "position,x,y,z,emitter,receiver,range_sum_m,raytrace,stderr";
