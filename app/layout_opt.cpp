@@ -122,18 +122,23 @@ OptimizeResult optimizeLayout(const std::vector<Vec2>& initial, const Polygon& b
   const double size = (hi - lo).norm();
   const unsigned m = unsigned(n + n * (n - 1) / 2);
   const std::vector<double> tol(m, 1e-9 * size);
+  // Box bounds of every coordinate (the board's bounding box), and a layout packed into
+  // NLopt's vector, clamped into the box.
+  std::vector<double> lb(2 * n), ub(2 * n);
+  for (std::size_t i = 0; i < n; ++i) lb[2 * i] = lo.x(), lb[2 * i + 1] = lo.y(), ub[2 * i] = hi.x(), ub[2 * i + 1] = hi.y();
+  auto packClamped = [&](const std::vector<Vec2>& layout) {
+    std::vector<double> x(2 * n);
+    for (std::size_t i = 0; i < n; ++i)
+      x[2 * i] = std::clamp(layout[i].x(), lo.x(), hi.x()), x[2 * i + 1] = std::clamp(layout[i].y(), lo.y(), hi.y());
+    return x;
+  };
   // Global stage: NLopt's ISRES (evolution strategy with stochastic ranking of the
   // constraints) seeded from o.seed; its result is one more start for the local stage.
   std::vector<Vec2> globalStart;
   if (o.globalEvaluations > 0) {
     nlopt_srand(static_cast<unsigned long>(o.seed));
     nlopt_opt opt = nlopt_create(NLOPT_GN_ISRES, unsigned(2 * n));
-    std::vector<double> lb(2 * n), ub(2 * n), x(2 * n);
-    for (std::size_t i = 0; i < n; ++i) {
-      lb[2 * i] = lo.x(), lb[2 * i + 1] = lo.y(), ub[2 * i] = hi.x(), ub[2 * i + 1] = hi.y();
-      x[2 * i] = std::clamp(initial[i].x(), lo.x(), hi.x());
-      x[2 * i + 1] = std::clamp(initial[i].y(), lo.y(), hi.y());
-    }
+    std::vector<double> x = packClamped(initial);
     nlopt_set_lower_bounds(opt, lb.data());
     nlopt_set_upper_bounds(opt, ub.data());
     nlopt_set_min_objective(opt, objectiveThunk, &ctx);
@@ -157,12 +162,7 @@ OptimizeResult optimizeLayout(const std::vector<Vec2>& initial, const Polygon& b
       }
       if (!ok) continue;
     }
-    std::vector<double> lb(2 * n), ub(2 * n), x(2 * n);
-    for (std::size_t i = 0; i < n; ++i) {
-      lb[2 * i] = lo.x(), lb[2 * i + 1] = lo.y(), ub[2 * i] = hi.x(), ub[2 * i + 1] = hi.y();
-      x[2 * i] = std::clamp(s0[i].x(), lo.x(), hi.x());
-      x[2 * i + 1] = std::clamp(s0[i].y(), lo.y(), hi.y());
-    }
+    std::vector<double> x = packClamped(s0);
     // COBYLA from this start, then twice more from where it stopped with a smaller trust
     // region (a rough objective stalls a single run early).
     for (const double stepFraction : {0.05, 0.01, 0.002}) {
