@@ -436,8 +436,9 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
 
   // GL: one context, one program, one VBO per batch.
   ContextPtr ctx = makeContext();
-  std::vector<std::uint8_t> buffer(std::size_t(W) * std::size_t(H) * 4);
-  if (!OSMesaMakeCurrent(ctx.get(), buffer.data(), GL_UNSIGNED_BYTE, W, H))
+  // Default-initialised (no memset of up to 1 GB): glClear writes every pixel.
+  const std::unique_ptr<std::uint8_t[]> buffer(new std::uint8_t[std::size_t(W) * std::size_t(H) * 4]);
+  if (!OSMesaMakeCurrent(ctx.get(), buffer.get(), GL_UNSIGNED_BYTE, W, H))
     throw std::runtime_error("render: OSMesaMakeCurrent failed for " + std::to_string(W) + "x" + std::to_string(H));
   const GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader), fs = compile(GL_FRAGMENT_SHADER, kFragmentShader);
   const GLuint prog = glCreateProgram();
