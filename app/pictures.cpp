@@ -315,20 +315,22 @@ render::Image intensityMapPlot(const scenes::SceneDesc& d, int emitter, int rece
   }
   double vmin = 1e300, vmax = 0;
   for (double v : g.v)
-    if (v > 0) vmin = std::min(vmin, v), vmax = std::max(vmax, v);
+    if (v > 0 && std::isfinite(v)) vmin = std::min(vmin, v), vmax = std::max(vmax, v);  // a cell on a sensor is infinite
   if (!(vmax > 0)) vmin = 1e-12, vmax = 1e-11;
   if (vmax <= vmin) vmax = vmin * 10;
   render::Figure f(width, height);
   auto& a = f.axes(0, 0.04, 1, 0.96, true);
-  a.limits(g.x0, g.x1, g.y0, g.y1, true);
+  // A vertical slice also shows the sensor plane (z = 0), where the sensors are marked.
+  const double yBottom = ax == 2 ? g.y0 : std::min(g.y0, -0.05 * (g.y1 - g.y0));
+  a.limits(g.x0, g.x1, yBottom, g.y1, true);
   a.heatmap(g, render::Colormap::Viridis, vmin, vmax, "power (W), log scale", true);
   // Iso-power contours at each decade.
   std::vector<double> levels;
   for (double l = std::ceil(std::log10(vmin)); l <= std::log10(vmax); l += 1) levels.push_back(l);
   render::Grid2 lg = g;
-  for (double& v : lg.v) v = v > 0 ? std::log10(v) : std::nan("");
+  for (double& v : lg.v) v = v > 0 && std::isfinite(v) ? std::log10(v) : std::nan("");
   a.contour(lg, levels, {1, 1, 1}, 1.0, true);  // dashed white: every decade
-  if (ax == 2) markSensors(a, d, hu, hv, unit, emitter, receiver);
+  markSensors(a, d, hu, hv, unit, emitter, receiver);  // vertical slices: their projection on the slice
   const std::string u = scenes::unitName(d.units);
   a.labels(std::string(1, char('x' + hu)) + " (" + u + ")", std::string(1, char('x' + hv)) + " (" + u + ")");
   char t[200];
