@@ -47,6 +47,10 @@ Action addRender(CLI::App& app) {
     if (o->position >= d.positions.size())
       throw InputError("--position " + std::to_string(o->position) + ": the scene has " + std::to_string(d.positions.size()) +
                        " sweep positions (0.." + std::to_string(d.positions.size() - 1) + ")");
+    if (std::max(o->width, o->height) * o->supersample > 16384)
+      throw InputError("--supersample " + std::to_string(o->supersample) + ": the supersampled image (" +
+                       std::to_string(o->width * o->supersample) + "x" + std::to_string(o->height * o->supersample) +
+                       ") exceeds llvmpipe's 16384 pixels; lower --supersample or the size");
     OverlayRequest req = parseShow(o->show);
     req.raysPerEmitter = o->rays;
     if (d.sensors.size() < 2) req.receiver = 0;

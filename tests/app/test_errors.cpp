@@ -103,6 +103,7 @@ const std::vector<Case>& cases() {
       {"E-CLI-BOARD", {"layout", "optimize", "{S}/mouse4.toml", "--board", "1,1"}, 2, "--board 1,1: a polygon needs at least 3 vertices"},
       {"E-CLI-SHAPE", {"mesh", "cube", "--out", "{D}/c.obj"}, 2, "SHAPE cube: cannot read mesh"},
       {"E-CLI-CAMERA", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--camera", "eye=1,2"}, 2, "--camera eye=1,2: expected three comma-separated numbers"},
+      {"E-CLI-SUPERSAMPLE", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--width", "8000", "--supersample", "3"}, 2, "exceeds llvmpipe's 16384 pixels"},
       {"E-CLI-SHOW", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--show", "glow"}, 2, "--show: unknown overlay \"glow\""},
       {"E-CLI-POSITION", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--position", "7"}, 2, "--position 7: the scene has 1 sweep positions"},
       {"E-CLI-PAIR", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--show", "spheroid", "--pair", "F1,F9"}, 2, "--pair F1,F9: no sensor named \"F9\""},
