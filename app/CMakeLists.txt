@@ -19,12 +19,11 @@ add_executable(glint
   cmd_report.cpp
   pictures.cpp
   npy.cpp
-  png.cpp
   common.cpp)
 target_compile_definitions(glint PRIVATE GLINT_VERSION="${PROJECT_VERSION}")
 target_link_libraries(glint PRIVATE
   glint::raytrace glint::scenes glint::localizer glint::render glint::optics
-  CLI11::CLI11 nlohmann_json::nlohmann_json OpenSSL::Crypto PNG::PNG TBB::tbb NLopt::nlopt glint_warnings)
+  CLI11::CLI11 nlohmann_json::nlohmann_json OpenSSL::Crypto TBB::tbb NLopt::nlopt glint_warnings)
 
 # MPI (issue 8): `mpirun -np K glint simulate|gap|calibrate` when OpenMPI is found.
 if(GLINT_WITH_MPI)

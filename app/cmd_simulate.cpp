@@ -10,7 +10,7 @@
 
 #include "commands.h"
 #include "npy.h"
-#include "png.h"
+#include "pictures.h"
 #include "parallel.h"
 #include "sweep_driver.h"
 #include "common.h"
@@ -85,12 +85,14 @@ Action addSimulate(CLI::App& app) {
         writeFileAtomically((mapDir / (stem + ".npy")).string(), [&](std::FILE* f) { writeNpy(f, {r, r}, m.data()); });
         double mx = 0;
         for (double v : m) mx = std::max(mx, v);
-        std::vector<std::uint8_t> px(r * r);
-        // Row 0 of the PNG is the top (largest v).
+        render::Image px(static_cast<int>(r), static_cast<int>(r));
+        // Row 0 of the PNG is the top (largest v); grey sqrt(E / max) (an 8-bit grey PNG).
         for (std::size_t i = 0; i < r; ++i)
-          for (std::size_t j = 0; j < r; ++j)
-            px[(r - 1 - i) * r + j] = std::uint8_t(mx > 0 ? std::lround(255.0 * std::sqrt(m[i * r + j] / mx)) : 0);
-        writeGreyPng((mapDir / (stem + ".png")).string(), int(r), int(r), px);
+          for (std::size_t j = 0; j < r; ++j) {
+            const auto g = std::uint8_t(mx > 0 ? std::lround(255.0 * std::sqrt(m[i * r + j] / mx)) : 0);
+            px.set(int(j), int(r - 1 - i), {g, g, g, 255});
+          }
+        writeImage((mapDir / (stem + ".png")).string(), px);
         nlohmann::ordered_json j;
         j["array"] = stem + ".npy";
         j["quantity"] = "reflected irradiance on the sensor plane";

@@ -59,9 +59,12 @@ Image downsample(const Image& big, int factor) {
 }
 
 void writePng(std::FILE* f, const Image& img) {
-  bool op = true;
-  for (std::size_t i = 3; i < img.rgba.size() && op; i += 4) op = img.rgba[i] == 255;
-  const volatile bool opaque = op;  // live across setjmp
+  bool op = true, gr = true;
+  for (std::size_t i = 0; i < img.rgba.size() && (op || gr); i += 4) {
+    op = op && img.rgba[i + 3] == 255;
+    gr = gr && img.rgba[i] == img.rgba[i + 1] && img.rgba[i] == img.rgba[i + 2];
+  }
+  const volatile bool opaque = op, grey = op && gr;  // live across setjmp
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   std::vector<std::uint8_t> row(std::size_t(img.width) * 4);
@@ -72,12 +75,15 @@ void writePng(std::FILE* f, const Image& img) {
   png_init_io(png, f);
   png_set_compression_level(png, 6);
   png_set_IHDR(png, info, png_uint_32(img.width), png_uint_32(img.height), 8,
-               opaque ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               grey ? PNG_COLOR_TYPE_GRAY : opaque ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
   for (int y = 0; y < img.height; ++y) {
     const std::uint8_t* src = &img.rgba[std::size_t(y) * std::size_t(img.width) * 4];
-    if (opaque) {
+    if (grey) {
+      for (int x = 0; x < img.width; ++x) row[std::size_t(x)] = src[std::size_t(x) * 4];
+      png_write_row(png, row.data());
+    } else if (opaque) {
       for (int x = 0; x < img.width; ++x)
         for (int k = 0; k < 3; ++k) row[std::size_t(x) * 3 + std::size_t(k)] = src[std::size_t(x) * 4 + std::size_t(k)];
       png_write_row(png, row.data());

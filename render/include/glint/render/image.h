@@ -32,7 +32,8 @@ struct Image {
 // height must be multiples of `factor`. Rounds to nearest.
 Image downsample(const Image& big, int factor);
 
-// RGB when every alpha is 255, RGBA otherwise. Throws std::runtime_error on failure.
+// 8-bit grey when every pixel is opaque grey (r = g = b), RGB when every alpha is 255, RGBA
+// otherwise. Throws std::runtime_error on failure.
 void writePng(std::FILE* f, const Image& img);
 void writePng(const std::string& path, const Image& img);
 // Any 8-bit PNG (grey, grey+alpha, RGB, RGBA; palettes expanded), as RGBA.
