@@ -36,6 +36,21 @@ TEST(Image, PngRoundTripKeepsEveryPixelAndTheBytesAreStable) {
   EXPECT_EQ(readPng(a.string()).at(3, 4), (Rgba{1, 2, 3, 100}));
 }
 
+TEST(Image, GreyImagesAreWrittenAsGreyPngs) {
+  Image img(5, 4);
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 5; ++x) img.set(x, y, {std::uint8_t(40 * x + y), std::uint8_t(40 * x + y), std::uint8_t(40 * x + y), 255});
+  const fs::path p = fs::temp_directory_path() / "glint_test_image_grey.png";
+  writePng(p.string(), img);
+  const std::string bytes = bytesOf(p);
+  ASSERT_GT(bytes.size(), 26u);
+  EXPECT_EQ(int(bytes[25]), 0);  // IHDR colour type 0: grey
+  EXPECT_EQ(readPng(p.string()).rgba, img.rgba);
+  img.set(0, 0, {1, 2, 3, 255});
+  writePng(p.string(), img);
+  EXPECT_EQ(int(bytesOf(p)[25]), 2);  // RGB
+}
+
 TEST(Image, DownsampleIsTheRoundedBoxMean) {
   Image big(4, 2, {0, 0, 0, 255});
   big.set(0, 0, {255, 0, 0, 255});
