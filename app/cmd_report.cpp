@@ -198,7 +198,9 @@ Action addReport(CLI::App& app) {
     for (const auto& ov : d.overrides) h << ", <code>--set " << esc(ov) << "</code>";
     h << ".</p>\n";
     // The scene in words.
-    h << "<h2>Scene</h2>\n<p>" << d.sensors.size() << " sensors in the plane (lengths in " << un << "); the object is a "
+    h << "<p>Contents: <a href=\"#scene\">scene</a> · <a href=\"#snapshots\">snapshots</a> · <a href=\"#intensity\">intensity maps</a> · "
+         "<a href=\"#gap\">gap study</a> · <a href=\"#layout\">layout</a></p>\n";
+    h << "<h2 id=\"scene\">Scene</h2>\n<p>" << d.sensors.size() << " sensors in the plane (lengths in " << un << "); the object is a "
       << scenes::shapeName(d.object.shape);
     if (d.object.shape == scenes::ShapeKind::Mesh) h << " (" << esc(d.object.mesh) << ")";
     else h << " of radius " << fmt(d.object.radius_m / unit) << " " << un;
@@ -224,26 +226,26 @@ Action addReport(CLI::App& app) {
       h << "<figure><img src=\"" << esc(file) << "\" alt=\"" << esc(caption) << "\"><figcaption>" << esc(caption)
         << "</figcaption></figure>\n";
     };
-    h << "<h2>Snapshots</h2>\n";
+    h << "<h2 id=\"snapshots\">Snapshots</h2>\n";
     fig("snapshot.png", "The scene at sweep position 0: emitters (red discs) and receivers (blue squares), the emitters' cos^m "
                         "lobes, the object.");
     fig("snapshot-overlays.png", "With overlays: ray paths coloured by carried power, the iso-intensity spheroid of pair " +
                                      d.sensors[0].name + " -> " + d.sensors[std::min<std::size_t>(1, d.sensors.size() - 1)].name +
                                      ", the intersection curves of the sensor triangles, the truth (black) and each method's estimate.");
-    h << "<h2>Intensity maps</h2>\n";
+    h << "<h2 id=\"intensity\">Intensity maps</h2>\n";
     const std::string note = traced ? " (ray-traced with " + std::to_string(dm.simulation.samples) + " samples per emitter on a " +
                                           std::to_string(s.n) + " x " + std::to_string(s.n) + " slice)"
                                     : "";
     fig("intensity-cross.png", "Power of the first cross pair over a slice of the sweep, log colour scale" + note + ".");
     fig("intensity-self.png", "Power of the first sensor's self pair over the same slice" + note + ".");
     if (traced) fig("irradiance.png", "The ray tracer's reflected irradiance on the sensor plane, one panel per emitter.");
-    h << "<h2>Gap study</h2>\n" << markdownToHtml(summaryMd);
+    h << "<h2 id=\"gap\">Gap study</h2>\n" << markdownToHtml(summaryMd);
     for (const auto& f : gapImages) {
       fig(f, f == "gap-map.png"    ? "Position error of each method over the middle layer of the gap sweep (ray-traced input, sum model)."
              : f == "gap-hist.png" ? "Histograms of the position error."
                                    : "Bias: estimate minus truth in the xy plane, true length.");
     }
-    h << "<h2>Layout</h2>\n";
+    h << "<h2 id=\"layout\">Layout</h2>\n";
     fig("layout.png", "Sensors, their triangles and circumcentres, and the intersection curves through the first sweep position "
                       "projected on the sensor plane (000 Fig. 6, 10).");
     h << "<script>\n// Marks the page with its image count and how many failed to load (tests read these).\n"

@@ -38,16 +38,27 @@ std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes
     const Vec3 e = s.emitterPosition();
     const Vec3 toC = centre - e;
     const double dc = toC.norm();
-    if (!(dc > radius)) continue;
-    const double cosMax = std::sqrt(std::max(0.0, 1.0 - (radius / dc) * (radius / dc)));
-    const optics::Frame cf(toC / dc);
+    // Inside the bounding sphere (a large mesh close to the board) the cone would be the
+    // whole sphere: draw from the emitter's own pattern instead (flux weight Phi / N).
+    const bool cone = dc > radius * (1 + 1e-12);
+    const double cosMax = cone ? std::sqrt(std::max(0.0, 1.0 - (radius / dc) * (radius / dc))) : -1.0;
+    const optics::Frame cf(cone ? Vec3(toC / dc) : s.normal);
+    const optics::Frame ef(s.normal);
     optics::Rng rng(scene.simulation.seed, positionIndex, k, kPathsBatch);
     for (int i = 0; i < perEmitter; ++i) {
       TracedPath p;
       p.emitter = k;
       p.points.push_back(e);
-      const Vec3 w0 = cf.toWorld(optics::sampleUniformCone(rng.uniform(), rng.uniform(), cosMax));
-      double beta = s.emitter.intensity(s.normal.dot(w0)) / optics::uniformConePdf(cosMax) / perEmitter;
+      const double u1 = rng.uniform(), u2 = rng.uniform();
+      Vec3 w0;
+      double beta;
+      if (cone) {
+        w0 = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
+        beta = s.emitter.intensity(s.normal.dot(w0)) / optics::uniformConePdf(cosMax) / perEmitter;
+      } else {
+        w0 = ef.toWorld(s.emitter.sampleDirection(u1, u2).direction);
+        beta = s.emitter.totalFlux_W() / perEmitter;
+      }
       Vec3 o = e, w = w0;
       bool alive = beta > 0;
       while (alive) {

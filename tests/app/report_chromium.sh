@@ -30,7 +30,7 @@ case "$body" in
   *"data-images=\"$tags\""*"data-missing-images=\"0\""*) ;;
   *) echo "report_chromium: images missing or the page did not finish loading" >&2; exit 1 ;;
 esac
-timeout 120 "$chromium" "${flags[@]}" --user-data-dir="$work/ud2" --window-size=1300,2400 --hide-scrollbars \
+timeout 120 "$chromium" "${flags[@]}" --user-data-dir="$work/ud2" --window-size=1300,2400 --hide-scrollbars --virtual-time-budget=10000 \
   --screenshot="$work/shot.png" "file://$html" >"$work/chromium2.log" 2>&1 || { cat "$work/chromium2.log" >&2; exit 1; }
 size=$(stat -c %s "$work/shot.png")
 magic=$(head -c 8 "$work/shot.png" | od -An -tx1 | tr -d ' \n')

@@ -2,12 +2,13 @@
 // A sample of light paths for pictures (`glint render --show rays`, issue 6). Not an
 // estimator: it shows where the emitters' light goes, drawn the way the transport's Monte
 // Carlo estimator starts (transport.h): emitter directions uniform over the cone that holds
-// the object's bounding sphere, with flux weight I(w) / (pdf N); at each object hit the
+// the object's bounding sphere, with flux weight I(w) / (pdf N) (from the emitter's own
+// pattern, weight Phi / N, when the emitter is inside that sphere); at each object hit the
 // material's BRDF is sampled (optics/brdf.h: the weight f cos / pdf multiplies the carried
 // power; the mirror reflects exactly). A path ends when it misses the object (extended to
 // the sensor plane when it heads down, else by `tail` metres), is absorbed, or after
-// maxBounces. Only paths that hit the object are returned. Randomness: stream (seed, position, emitter, kPathsBatch), sample k: the same
-// inputs give the same paths.
+// maxBounces. Only paths that hit the object are returned. Randomness: stream (seed,
+// position, emitter, kPathsBatch), sample k: the same inputs give the same paths.
 #include <cstdint>
 #include <vector>
 
