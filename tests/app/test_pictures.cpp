@@ -79,6 +79,17 @@ TEST(CliRender, RayTracedSceneWithRays) {
   expectPicture(a, 320, 240);
 }
 
+TEST(CliRender, RaysOfAMeshThatEnclosesTheEmitters) {
+  // The hand's bounding sphere holds the emitters: the paths start from the emitters' own
+  // pattern (raytrace/paths.h) and some meet the hand.
+  const fs::path a = scratch() / "hand.png";
+  const Result r = clitest::glint({"render", src("scenes/hand-left.toml"), "--out", a.string(), "--width", "240", "--height",
+                                   "180", "--show", "rays", "--rays", "16"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("ray paths"), std::string::npos) << r.out;
+  expectPicture(a, 240, 180);
+}
+
 TEST(CliPlot, IntensityIrradianceAndLayoutPlots) {
   const fs::path i = scratch() / "int.png", v = scratch() / "int-x.png", ir = scratch() / "irr.png", l = scratch() / "lay.png";
   Result r = clitest::glint({"plot", "intensity", src("scenes/mouse4.toml"), "--out", i.string(), "--grid", "21", "--size", "800x600"});
