@@ -29,21 +29,11 @@ std::pair<int, int> parseSize(const std::string& s) {
 }
 
 scenes::LengthUnit parseUnit(const std::string& s) {
-  if (s == "m") return scenes::LengthUnit::Metre;
-  if (s == "cm") return scenes::LengthUnit::Centimetre;
-  if (s == "mm") return scenes::LengthUnit::Millimetre;
+  if (const auto u = scenes::parseLengthUnit(s)) return *u;
   throw InputError("--units " + s + ": expected m, cm or mm");
 }
 
 }  // namespace
-
-LayoutPanel layoutPanelOf(const scenes::SceneDesc& d, const Vec3& point, const std::string& title) {
-  LayoutPanel p;
-  p.title = title;
-  for (const auto& s : d.sensors) p.sensors.push_back(s.position_m.head<2>()), p.names.push_back(s.name);
-  p.point = point;
-  return p;
-}
 
 Action addPlot(CLI::App& app) {
   auto* cmd = app.add_subcommand("plot", "Plots for reports: intensity and irradiance maps, layouts, gap maps");
@@ -106,11 +96,7 @@ Action addPlot(CLI::App& app) {
       if (o->position >= d.positions.size()) throw InputError("--position " + std::to_string(o->position) + ": out of range");
       img = irradianceMapPlot(d, o->position, o->res, o->threads, w, h);
     } else if (la->parsed()) {
-      Vec3 p = d.positions.at(0);
-      if (!o->point.empty()) {
-        const auto cam = parseCamera({"eye=" + o->point}, render::Camera{}, d.units);  // reuse the x,y,z parser
-        p = cam.eye;
-      }
+      const Vec3 p = o->point.empty() ? d.positions.at(0) : parsePoint("--point", o->point, d.units);
       img = layoutPlot({layoutPanelOf(d, p, d.path)}, scenes::toMetres(1.0, d.units), scenes::unitName(d.units), w, h);
     }
     writeImage(o->out, img);

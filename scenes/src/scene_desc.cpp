@@ -15,6 +15,13 @@ double toMetres(double value, LengthUnit unit) {
   return value;
 }
 
+std::optional<LengthUnit> parseLengthUnit(const std::string& s) {
+  if (s == "m") return LengthUnit::Metre;
+  if (s == "cm") return LengthUnit::Centimetre;
+  if (s == "mm") return LengthUnit::Millimetre;
+  return std::nullopt;
+}
+
 const char* unitName(LengthUnit unit) {
   switch (unit) {
     case LengthUnit::Metre: return "m";

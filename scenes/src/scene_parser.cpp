@@ -180,13 +180,6 @@ double unitFactor(LengthUnit u) {
   return 1.0;
 }
 
-std::optional<LengthUnit> parseUnit(const std::string& s) {
-  if (s == "m") return LengthUnit::Metre;
-  if (s == "cm") return LengthUnit::Centimetre;
-  if (s == "mm") return LengthUnit::Millimetre;
-  return std::nullopt;
-}
-
 struct Parser {
   std::string file;
   LengthUnit units = LengthUnit::Metre;
@@ -289,7 +282,7 @@ struct Parser {
                     {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation", "noise", "board", "cover", "gap", "calibration"});
     if (auto n = top.get("units")) {
       const std::string u = top.string(*n, "units");
-      auto pu = parseUnit(u);
+      auto pu = parseLengthUnit(u);
       if (!pu) top.fail(*n, "units", "must be \"m\", \"cm\" or \"mm\" (got \"" + u + "\")");
       units = *pu;
     }
@@ -624,7 +617,7 @@ struct Parser {
       resolveMesh(r, mn);
       if (auto n = r.get("mesh_units")) {
         const std::string u = r.string(*n, "mesh_units");
-        auto pu = parseUnit(u);
+        auto pu = parseLengthUnit(u);
         if (!pu) r.fail(*n, "mesh_units", "must be \"m\", \"cm\" or \"mm\" (got \"" + u + "\")");
         o.meshUnit_m = 1.0 / unitFactor(*pu);
       }

@@ -21,6 +21,8 @@ enum class LengthUnit { Metre, Centimetre, Millimetre };
 // 1000, which is correctly rounded, so "5 cm" becomes exactly the double nearest 0.05).
 double toMetres(double value, LengthUnit unit);
 const char* unitName(LengthUnit unit);
+// "m", "cm" or "mm"; nullopt otherwise.
+std::optional<LengthUnit> parseLengthUnit(const std::string& s);
 
 struct SensorDesc {
   std::string name;
