@@ -297,13 +297,9 @@ Action addGap(CLI::App& app) {
       std::vector<double> gains;
       for (const auto& m : models) {
         const auto sm = m == "product" ? scenes::SimulationModel::IdealProduct : scenes::SimulationModel::IdealSum;
-        double s = 0;
-        std::size_t c = 0;
-        for (std::size_t k = 0; k < pairs; ++k) {
-          const double P = rt.power(Eigen::Index(i), Eigen::Index(k));
-          if (P > 0) s += std::log(P / raytrace::idealPower(d, sm, p, k / n, k % n)), ++c;
-        }
-        gains.push_back(c ? std::exp(s / double(c)) : NAN);  // least squares in ln P: the geometric mean ratio
+        gains.push_back(bestCommonGain(d, sm, p, [&](std::size_t e, std::size_t r) {
+          return rt.power(Eigen::Index(i), Eigen::Index(e * n + r));
+        }));
       }
       for (std::size_t k = 0; k < pairs; ++k) {
         const double P = rt.power(Eigen::Index(i), Eigen::Index(k));

@@ -17,8 +17,6 @@
 
 namespace glint::app {
 
-LayoutPanel layoutPanelOf(const scenes::SceneDesc& d, const Vec3& point, const std::string& title);  // cmd_plot.cpp
-
 namespace {
 
 namespace fs = std::filesystem;

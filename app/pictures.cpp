@@ -128,16 +128,10 @@ localizer::Measurements readingsAt(const scenes::SceneDesc& d, std::size_t index
 }
 
 double commonGain(const scenes::SceneDesc& d, const localizer::Measurements& m, const Vec3& position) {
-  double s = 0;
-  int c = 0;
-  for (std::size_t e = 0; e < d.sensors.size(); ++e)
-    for (std::size_t r = 0; r < d.sensors.size(); ++r) {
-      const double P = m.power(Eigen::Index(e), Eigen::Index(r));
-      if (!(P > 0)) continue;
-      const double rs = (position - d.sensors[e].emitterPosition()).norm() + (position - d.sensors[r].receiverPosition()).norm();
-      s += std::log(P * rs * rs), ++c;
-    }
-  return c ? std::exp(s / c) : std::nan("");
+  // bestCommonGain's factor on the scene's eq. 1 gain, times that gain: exp(mean ln(P s^2)).
+  return d.simulation.gain * bestCommonGain(d, scenes::SimulationModel::IdealSum, position, [&](std::size_t e, std::size_t r) {
+           return m.power(Eigen::Index(e), Eigen::Index(r));
+         });
 }
 
 OverlayRequest parseShow(const std::vector<std::string>& items) {
@@ -194,6 +188,22 @@ render::Overlays makeOverlays(const scenes::SceneDesc& d, const scenes::ObjectGe
   return ov;
 }
 
+Vec3 parsePoint(const std::string& flag, const std::string& text, scenes::LengthUnit unit) {
+  const auto parts = splitOn(text, ',');
+  if (parts.size() != 3) throw InputError(flag + ": expected three comma-separated numbers");
+  Vec3 v;
+  for (int k = 0; k < 3; ++k) v[k] = scenes::toMetres(parseNumber(flag, parts[std::size_t(k)]), unit);
+  return v;
+}
+
+LayoutPanel layoutPanelOf(const scenes::SceneDesc& d, const Vec3& point, const std::string& title) {
+  LayoutPanel p;
+  p.title = title;
+  for (const auto& s : d.sensors) p.sensors.push_back(s.position_m.head<2>()), p.names.push_back(s.name);
+  p.point = point;
+  return p;
+}
+
 render::Camera parseCamera(const std::vector<std::string>& tokens, const render::Camera& base, scenes::LengthUnit unit) {
   render::Camera c = base;
   std::vector<std::string> items;
@@ -211,14 +221,12 @@ render::Camera parseCamera(const std::vector<std::string>& tokens, const render:
       if (!(c.fov_deg > 0.5 && c.fov_deg < 170)) throw InputError("--camera fov=" + val + ": must be in (0.5, 170) degrees");
       continue;
     }
-    const auto parts = splitOn(val, ',');
-    if (parts.size() != 3) throw InputError("--camera " + it + ": expected three comma-separated numbers");
-    Vec3 v;
-    for (int k = 0; k < 3; ++k) v[k] = parseNumber("--camera " + key, parts[std::size_t(k)]);
-    if (key == "eye") c.eye = Vec3(scenes::toMetres(v.x(), unit), scenes::toMetres(v.y(), unit), scenes::toMetres(v.z(), unit));
-    else if (key == "target")
-      c.target = Vec3(scenes::toMetres(v.x(), unit), scenes::toMetres(v.y(), unit), scenes::toMetres(v.z(), unit));
-    else if (key == "up") {
+    if (key == "eye") {
+      c.eye = parsePoint("--camera " + it, val, unit);
+    } else if (key == "target") {
+      c.target = parsePoint("--camera " + it, val, unit);
+    } else if (key == "up") {
+      const Vec3 v = parsePoint("--camera " + it, val, scenes::LengthUnit::Metre);
       if (!(v.norm() > 0)) throw InputError("--camera up=" + val + ": must not be zero");
       c.up = v.normalized();
     } else {

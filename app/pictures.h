@@ -42,6 +42,8 @@ render::Overlays makeOverlays(const scenes::SceneDesc& d, const scenes::ObjectGe
 // Parses --camera tokens "eye=x,y,z target=x,y,z up=x,y,z fov=deg" (lengths in the scene's
 // unit; keys not given keep the default camera's values).
 render::Camera parseCamera(const std::vector<std::string>& tokens, const render::Camera& base, scenes::LengthUnit unit);
+// "x,y,z" in the scene's unit, as metres; InputError naming `flag` otherwise.
+Vec3 parsePoint(const std::string& flag, const std::string& text, scenes::LengthUnit unit);
 // "white", "black", "#rrggbb" or "r,g,b" (0..1).
 render::Colour parseColour(const std::string& flag, const std::string& text);
 
@@ -68,6 +70,8 @@ struct LayoutPanel {
   std::vector<std::string> names;
   Vec3 point = Vec3::Zero();  // the point the curves pass through (plane coords + height)
 };
+// The scene's sensors as one panel (plane coordinates = world x, y).
+LayoutPanel layoutPanelOf(const scenes::SceneDesc& d, const Vec3& point, const std::string& title);
 render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetres, const std::string& unitName, int width,
                          int height);
 // The gap study's plots from DIR/gap.csv: error of each method over the sweep (a slice at the

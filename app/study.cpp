@@ -1,5 +1,6 @@
 #include "study.h"
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -11,10 +12,23 @@
 #include "parallel.h"
 
 #include "glint/optics/error.h"
+#include "glint/raytrace/sweep.h"
 #include "glint/raytrace/transport.h"
 #include "glint/scenes/build.h"
 
 namespace glint::app {
+
+double bestCommonGain(const scenes::SceneDesc& d, scenes::SimulationModel model, const Vec3& p,
+                      const std::function<double(std::size_t, std::size_t)>& power) {
+  double s = 0;
+  std::size_t c = 0;
+  for (std::size_t e = 0; e < d.sensors.size(); ++e)
+    for (std::size_t r = 0; r < d.sensors.size(); ++r) {
+      const double P = power(e, r);
+      if (P > 0) s += std::log(P / raytrace::idealPower(d, model, p, e, r)), ++c;
+    }
+  return c ? std::exp(s / double(c)) : std::nan("");
+}
 
 std::vector<localizer::Method> chooseMethods(const std::string& flag, const std::vector<std::string>& names) {
   std::vector<localizer::Method> chosen;

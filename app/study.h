@@ -3,6 +3,7 @@
 // and a ray-traced sweep gathered into matrices.
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,12 @@
 namespace glint::app {
 
 localizer::Array arrayOf(const scenes::SceneDesc& d);
+// The best common gain of a position for an ideal model: least squares in ln P, i.e. the
+// geometric mean of P / P_model over the pairs that see light (P_model = raytrace::idealPower,
+// which carries the scene's gain: the result multiplies it). power(e, r) gives the readings.
+// NaN when no pair sees light.
+double bestCommonGain(const scenes::SceneDesc& d, scenes::SimulationModel model, const Vec3& p,
+                      const std::function<double(std::size_t, std::size_t)>& power);
 // The localisers named by a --method / --methods list (names or "all", in the order given);
 // InputError naming `flag` for an unknown name or an empty list.
 std::vector<localizer::Method> chooseMethods(const std::string& flag, const std::vector<std::string>& names);
