@@ -12,6 +12,23 @@
 
 namespace glint::render {
 
+// The pixels of an ARGB32 image surface as an Image (alpha un-premultiplied).
+inline Image imageOf(cairo_surface_t* surface) {
+  cairo_surface_flush(surface);
+  Image img(cairo_image_surface_get_width(surface), cairo_image_surface_get_height(surface));
+  const unsigned char* d = cairo_image_surface_get_data(surface);
+  const int stride = cairo_image_surface_get_stride(surface);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      std::uint32_t px;
+      std::memcpy(&px, d + std::size_t(y) * std::size_t(stride) + std::size_t(x) * 4, 4);
+      const std::uint32_t a = px >> 24;
+      auto un = [&](std::uint32_t v) { return std::uint8_t(a ? std::min<std::uint32_t>(255, (v * 255 + a / 2) / a) : 0); };
+      img.set(x, y, {un((px >> 16) & 255), un((px >> 8) & 255), un(px & 255), std::uint8_t(a)});
+    }
+  return img;
+}
+
 class CairoImage {
 public:
   explicit CairoImage(Image& img) : m_img(img) {
@@ -32,17 +49,7 @@ public:
   }
   ~CairoImage() {
     cairo_destroy(m_cr);
-    cairo_surface_flush(m_surface);
-    const unsigned char* d = cairo_image_surface_get_data(m_surface);
-    const int stride = cairo_image_surface_get_stride(m_surface);
-    for (int y = 0; y < m_img.height; ++y)
-      for (int x = 0; x < m_img.width; ++x) {
-        std::uint32_t px;
-        std::memcpy(&px, d + std::size_t(y) * std::size_t(stride) + std::size_t(x) * 4, 4);
-        const std::uint32_t a = px >> 24;
-        auto un = [&](std::uint32_t v) { return std::uint8_t(a ? std::min<std::uint32_t>(255, (v * 255 + a / 2) / a) : 0); };
-        m_img.set(x, y, {un((px >> 16) & 255), un((px >> 8) & 255), un(px & 255), std::uint8_t(a)});
-      }
+    m_img = imageOf(m_surface);
     cairo_surface_destroy(m_surface);
   }
   CairoImage(const CairoImage&) = delete;

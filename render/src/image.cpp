@@ -2,6 +2,7 @@
 
 #include <png.h>
 
+#include <algorithm>
 #include <memory>
 #include <stdexcept>
 #include <unordered_set>
@@ -42,19 +43,29 @@ std::size_t Image::distinctColours(std::size_t cap) const {
 
 Image downsample(const Image& big, int factor) {
   if (factor <= 1) return big;
-  if (big.width % factor || big.height % factor) throw std::invalid_argument("downsample: size not a multiple");
-  Image out(big.width / factor, big.height / factor);
+  return downsample(big.rgba.data(), big.width, big.height, factor, false, false);
+}
+
+Image downsample(const std::uint8_t* rgba, int width, int height, int factor, bool bottomUp, bool opaque) {
+  if (factor < 1 || width % factor || height % factor) throw std::invalid_argument("downsample: size not a multiple");
+  Image out(width / factor, height / factor);
   const unsigned n = unsigned(factor * factor);
-  for (int y = 0; y < out.height; ++y)
-    for (int x = 0; x < out.width; ++x) {
-      unsigned s[4] = {0, 0, 0, 0};
-      for (int j = 0; j < factor; ++j) {
-        const std::uint8_t* row = &big.rgba[(std::size_t(y * factor + j) * std::size_t(big.width) + std::size_t(x * factor)) * 4];
-        for (int i = 0; i < factor * 4; ++i) s[i % 4] += row[i];
+  std::vector<unsigned> acc(std::size_t(out.width) * 4);
+  for (int y = 0; y < out.height; ++y) {
+    std::fill(acc.begin(), acc.end(), 0u);
+    for (int j = 0; j < factor; ++j) {
+      const int row = y * factor + j;
+      const std::uint8_t* src = rgba + std::size_t(bottomUp ? height - 1 - row : row) * std::size_t(width) * 4;
+      for (int x = 0; x < width; ++x) {
+        unsigned* a = &acc[std::size_t(x / factor) * 4];
+        for (int k = 0; k < 4; ++k) a[k] += src[4 * x + k];
       }
-      out.set(x, y, {std::uint8_t((s[0] + n / 2) / n), std::uint8_t((s[1] + n / 2) / n), std::uint8_t((s[2] + n / 2) / n),
-                     std::uint8_t((s[3] + n / 2) / n)});
     }
+    std::uint8_t* dst = &out.rgba[std::size_t(y) * std::size_t(out.width) * 4];
+    for (std::size_t i = 0; i < acc.size(); ++i) dst[i] = std::uint8_t((acc[i] + n / 2) / n);
+    if (opaque)
+      for (int x = 0; x < out.width; ++x) dst[4 * x + 3] = 255;
+  }
   return out;
 }
 

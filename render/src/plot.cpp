@@ -2,6 +2,8 @@
 
 #include <cairo.h>
 
+#include "cairo_image.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -143,6 +145,15 @@ void Axes::require() const {
   if (!m_hasLimits) throw std::logic_error("plot: Axes::limits must be set before drawing");
 }
 
+cairo_t* Axes::beginClipped() const {
+  require();
+  cairo_t* cr = m_fig.m_impl->cr;
+  cairo_save(cr);  // the caller restores
+  cairo_rectangle(cr, m_l, m_t, m_w, m_h);
+  cairo_clip(cr);
+  return cr;
+}
+
 void Axes::limits(double x0, double x1, double y0, double y1, bool equal) {
   if (!(x1 > x0) || !(y1 > y0) || !std::isfinite(x0 + x1 + y0 + y1)) {
     // Degenerate data: widen around the value so that the plot is still drawn.
@@ -167,11 +178,7 @@ void Axes::labels(const std::string& x, const std::string& y) { m_xlabel = x, m_
 void Axes::title(const std::string& t) { m_title = t; }
 
 void Axes::heatmap(const Grid2& g, Colormap map, double vmin, double vmax, const std::string& label, bool logScale) {
-  require();
-  cairo_t* cr = m_fig.m_impl->cr;
-  cairo_save(cr);
-  cairo_rectangle(cr, m_l, m_t, m_w, m_h);
-  cairo_clip(cr);
+  cairo_t* cr = beginClipped();
   const double lo = logScale ? std::log10(vmin) : vmin, hi = logScale ? std::log10(vmax) : vmax;
   for (int iy = 0; iy < g.ny; ++iy)
     for (int ix = 0; ix < g.nx; ++ix) {
@@ -199,11 +206,7 @@ void Axes::colourbar(Colormap map, double vmin, double vmax, const std::string& 
 
 void Axes::contour(const Grid2& g, const std::vector<double>& levels, Colour c, double width, bool dashed,
                    const std::string& legend) {
-  require();
-  cairo_t* cr = m_fig.m_impl->cr;
-  cairo_save(cr);
-  cairo_rectangle(cr, m_l, m_t, m_w, m_h);
-  cairo_clip(cr);
+  cairo_t* cr = beginClipped();
   setColour(cr, c);
   cairo_set_line_width(cr, width);
   const double dash[2] = {6, 4};
@@ -220,11 +223,7 @@ void Axes::contour(const Grid2& g, const std::vector<double>& levels, Colour c, 
 
 void Axes::line(const std::vector<double>& x, const std::vector<double>& y, Colour c, double width,
                 const std::string& legend, bool dashed) {
-  require();
-  cairo_t* cr = m_fig.m_impl->cr;
-  cairo_save(cr);
-  cairo_rectangle(cr, m_l, m_t, m_w, m_h);
-  cairo_clip(cr);
+  cairo_t* cr = beginClipped();
   setColour(cr, c);
   cairo_set_line_width(cr, width);
   const double dash[2] = {6, 4};
@@ -262,11 +261,7 @@ void Axes::points(const std::vector<double>& x, const std::vector<double>& y, Ma
 
 void Axes::arrows(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& dx,
                   const std::vector<double>& dy, Colour c, double width) {
-  require();
-  cairo_t* cr = m_fig.m_impl->cr;
-  cairo_save(cr);
-  cairo_rectangle(cr, m_l, m_t, m_w, m_h);
-  cairo_clip(cr);
+  cairo_t* cr = beginClipped();
   setColour(cr, c);
   cairo_set_line_width(cr, width);
   for (std::size_t i = 0; i < x.size(); ++i) {
@@ -289,11 +284,7 @@ void Axes::arrows(const std::vector<double>& x, const std::vector<double>& y, co
 }
 
 void Axes::bars(const std::vector<double>& edges, const std::vector<double>& counts, Colour c, const std::string& legend) {
-  require();
-  cairo_t* cr = m_fig.m_impl->cr;
-  cairo_save(cr);
-  cairo_rectangle(cr, m_l, m_t, m_w, m_h);
-  cairo_clip(cr);
+  cairo_t* cr = beginClipped();
   for (std::size_t i = 0; i + 1 < edges.size() && i < counts.size(); ++i) {
     if (!(counts[i] > 0)) continue;
     const double xa = px(edges[i]), xb = px(edges[i + 1]), ya = py(std::max(m_y0, 0.0)), yb = py(counts[i]);
@@ -452,17 +443,7 @@ Image Figure::render() {
     cairo_set_source_rgb(cr, 0, 0, 0);
     textAt(cr, m_title, m_w / 2.0, m_font * 1.5, 0.5, 0);
   }
-  cairo_surface_flush(m_impl->surface);
-  Image img(m_w, m_h);
-  const unsigned char* d = cairo_image_surface_get_data(m_impl->surface);
-  const int stride = cairo_image_surface_get_stride(m_impl->surface);
-  for (int y = 0; y < m_h; ++y)
-    for (int x = 0; x < m_w; ++x) {
-      std::uint32_t p;
-      std::memcpy(&p, d + std::size_t(y) * std::size_t(stride) + std::size_t(x) * 4, 4);
-      img.set(x, y, {std::uint8_t(p >> 16), std::uint8_t(p >> 8), std::uint8_t(p), 255});  // opaque: white paint first
-    }
-  return img;
+  return imageOf(m_impl->surface);  // opaque: the figure was painted white first
 }
 
 }  // namespace glint::render

@@ -499,27 +499,8 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
   if (err != GL_NO_ERROR) throw std::runtime_error("render: OpenGL error " + std::to_string(err));
 
   ctx.reset();
-  // OSMesa's rows run bottom-up: flip while box-filtering (SSAA) straight out of its buffer,
-  // rounding to nearest, alpha opaque.
-  Image img(o.width, o.height);
-  const unsigned nss = unsigned(ss * ss);
-  std::vector<unsigned> acc(std::size_t(o.width) * 3);
-  for (int y = 0; y < o.height; ++y) {
-    std::fill(acc.begin(), acc.end(), 0u);
-    for (int j = 0; j < ss; ++j) {
-      const std::uint8_t* src = &buffer[std::size_t(H - 1 - (y * ss + j)) * std::size_t(W) * 4];
-      for (int x = 0; x < W; ++x) {
-        unsigned* a = &acc[std::size_t(x / ss) * 3];
-        a[0] += src[4 * x], a[1] += src[4 * x + 1], a[2] += src[4 * x + 2];
-      }
-    }
-    std::uint8_t* dst = &img.rgba[std::size_t(y) * std::size_t(o.width) * 4];
-    for (int x = 0; x < o.width; ++x) {
-      const unsigned* a = &acc[std::size_t(x) * 3];
-      dst[4 * x] = std::uint8_t((a[0] + nss / 2) / nss), dst[4 * x + 1] = std::uint8_t((a[1] + nss / 2) / nss);
-      dst[4 * x + 2] = std::uint8_t((a[2] + nss / 2) / nss), dst[4 * x + 3] = 255;
-    }
-  }
+  // OSMesa's rows run bottom-up: flip while box-filtering (SSAA); blending leaves alpha < 1.
+  Image img = downsample(buffer.get(), W, H, ss, true, true);
 
   if (o.labels) {
     std::vector<Label> labels;

@@ -31,6 +31,9 @@ struct Image {
 // Box-filter down-sampling by an integer factor (supersampled anti-aliasing); the width and
 // height must be multiples of `factor`. Rounds to nearest.
 Image downsample(const Image& big, int factor);
+// The same from a raw RGBA buffer (an OpenGL read-back): bottomUp when its row 0 is the
+// bottom of the picture; opaque sets every alpha to 255.
+Image downsample(const std::uint8_t* rgba, int width, int height, int factor, bool bottomUp, bool opaque);
 
 // 8-bit grey when every pixel is opaque grey (r = g = b), RGB when every alpha is 255, RGBA
 // otherwise. Throws std::runtime_error on failure.

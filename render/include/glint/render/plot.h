@@ -13,6 +13,8 @@
 #include "glint/render/colormap.h"
 #include "glint/render/image.h"
 
+struct _cairo;  // cairo_t (cairo.h), kept out of the public header
+
 namespace glint::render {
 
 // Values on a regular grid of cell centres: cell (ix, iy) is centred at
@@ -73,6 +75,8 @@ private:
   friend class Figure;
   Axes(Figure& f, double l, double t, double w, double h, bool colourbar);
   void require() const;
+  // require(), then cairo_save and a clip to the plot area; the caller calls cairo_restore.
+  ::_cairo* beginClipped() const;
   void decorate();
   struct LegendEntry {
     std::string text;
