@@ -58,6 +58,11 @@ sum localize-grid/estimates.csv est-grid.csv
 "$glint" localize "$m4" --measurements sim-sum/measurements.csv --out est-sum.csv --ellipsoids ell.csv >/dev/null
 sum localize-sum/estimates.csv est-sum.csv
 sum localize-sum/ellipsoids.csv ell.csv
+"$glint" localize "$m4" --measurements sim-grid/measurements.csv --noise rel=0.01 --method hanebeck --out est-h.csv --ellipsoids ell2.csv >/dev/null
+sum localize-grid-hanebeck/estimates.csv est-h.csv
+sum localize-grid-hanebeck/ellipsoids.csv ell2.csv
+"$glint" localize "$lam" --measurements sim-lam/measurements.csv --column measured --noise rel=0.02 --method hanebeck --out est-h2.csv --ellipsoids ell3.csv >/dev/null
+sum localize-lambert-hanebeck/ellipsoids.csv ell3.csv
 "$glint" localize "$m4" --measurements sim-prod/measurements.csv --model product --method ml --out est-prod.csv >/dev/null
 sum localize-product/estimates.csv est-prod.csv
 "$glint" localize "$lam" --measurements sim-lam/measurements.csv --column measured --out est-lam.csv >/dev/null
