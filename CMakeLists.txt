@@ -12,6 +12,15 @@ option(GLINT_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(GLINT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GLINT_BUILD_BENCH "Build the benchmarks" ON)
 option(GLINT_FUZZ "Build only the libraries the libFuzzer harnesses need, and the harnesses (clang; scripts/fuzz.sh)" OFF)
+option(GLINT_BUILD_PYTHON "Build the Python module (import glint; pybind11)" ON)
+# Shared libraries: the command line, the Python module and an installed package's users
+# link the same glint::* libraries (static ones for the fuzzers).
+if(GLINT_FUZZ)
+  set(BUILD_SHARED_LIBS OFF)
+else()
+  option(BUILD_SHARED_LIBS "Build the glint libraries as shared libraries" ON)
+endif()
+include(GNUInstallDirs)
 
 # Warnings live on an INTERFACE target every glint target links (pbrt's pbrt_warnings).
 add_library(glint_warnings INTERFACE)
@@ -57,6 +66,7 @@ if(GLINT_FUZZ)
 endif()
 add_subdirectory(raytrace)
 add_subdirectory(render)
+add_subdirectory(studies)
 add_subdirectory(app)
 
 if(GLINT_BUILD_TESTS)

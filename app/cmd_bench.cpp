@@ -1,9 +1,9 @@
 // glint bench trace SCENE [--samples N] [--threads T]: the simulator's ray throughput
-// against a bare rtcIntersect1 loop on the same Embree scene (issue 4, "Performance").
+// against a bare rtcIntersect1 loop on the same Embree scene (docs/physics.md).
 #include <iostream>
 
 #include "commands.h"
-#include "common.h"
+#include "cli.h"
 #include "glint/raytrace/transport.h"
 
 namespace glint::app {
@@ -20,7 +20,9 @@ Action addBench(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   o->scene.add(*tr);
   tr->add_option("--samples", o->samples, "Emitter samples per emitter")->capture_default_str()->check(CLI::PositiveNumber);
-  tr->add_option("--threads", o->threads, "Threads (0: all)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  addThreads(*tr, o->threads);
+  footer(*tr, "glint bench trace scenes/hand-left.toml --samples 100000", "docs/physics.md");
+  footer(*cmd, "glint bench trace scenes/hand-left.toml", "docs/physics.md");
   return [o, tr]() {
     if (!tr->parsed()) return kExitInput;
     const scenes::SceneDesc d = o->scene.load();

@@ -3,7 +3,7 @@
 #include <iostream>
 
 #include "commands.h"
-#include "common.h"
+#include "cli.h"
 #include "glint/scenes/build.h"
 
 namespace glint::app {
@@ -20,6 +20,7 @@ Action addCheck(CLI::App& app) {
   auto* cmd = app.add_subcommand("check", "Validate a scene file and print a summary");
   auto args = std::make_shared<SceneArgs>();
   args->add(*cmd);
+  footer(*cmd, "glint check scenes/hand-left.toml --set object.position=[5.0,6.0,9.0]", "docs/scene-format.md");
   return [args]() {
     const scenes::SceneDesc d = args->load();
     const scenes::ObjectGeometry g = scenes::buildObject(d);

@@ -3,7 +3,7 @@
 #include <iostream>
 
 #include "commands.h"
-#include "common.h"
+#include "cli.h"
 #include "glint/optics/error.h"
 #include "glint/scenes/build.h"
 #include "glint/scenes/mesh_io.h"
@@ -30,6 +30,7 @@ Action addMesh(CLI::App& app) {
   cmd->add_option("--level", o->level, "Icosphere subdivision level of the sphere")
       ->capture_default_str()
       ->check(CLI::Range(0, 8));
+  footer(*cmd, "glint mesh hand:left --out hand.obj", "docs/scene-format.md");
   return [o]() {
     scenes::TriangleMesh m;
     using scenes::ShapeKind;
@@ -45,7 +46,7 @@ Action addMesh(CLI::App& app) {
     } else {
       m = scenes::loadMesh(o->shape, "SHAPE " + o->shape);
     }
-    scenes::exportMesh(m, o->out);
+    scenes::exportMesh(m, o->out);  // assimp writes the file itself: scenes/mesh_io.h
     std::cout << "mesh: " << o->shape << ": " << m.vertices.size() << " vertices, " << m.triangles.size()
               << " triangles -> " << o->out << "\n";
     return kExitOk;

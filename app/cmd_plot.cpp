@@ -2,16 +2,20 @@
 // glint plot irradiance SCENE --out FILE.png [--position I] [--res N] [--size WxH]
 // glint plot layout SCENE --out FILE.png [--point x,y,z] [--size WxH]
 // glint plot gap DIR [--out-dir DIR] [--input raytrace|ideal|noisy] [--model sum|product] [--units cm]
-// Scientific plots (issue 6): render/plot.h draws, pictures.h computes.
+// Scientific plots (docs/pictures.md): render/plot.h draws, studies/pictures.h computes.
 #include <filesystem>
 #include <iostream>
 
+#include "cli.h"
 #include "commands.h"
-#include "common.h"
-#include "pictures.h"
 #include "glint/optics/error.h"
+#include "glint/studies/files.h"
+#include "glint/studies/gap.h"
+#include "glint/studies/pictures.h"
 
 namespace glint::app {
+
+using namespace studies;
 
 namespace {
 
@@ -57,22 +61,31 @@ Action addPlot(CLI::App& app) {
   in->add_option("--pair", o->pair, "EMITTER,RECEIVER sensor names (default: the first two)");
   in->add_option("--slice", o->slice, "x=V, y=V or z=V in scene units (default: z at the middle of the gap sweep)");
   in->add_option("--grid", o->grid, "Cells per side (default 41)")->check(CLI::Range(2, 1000));
-  for (auto* c : {in, ir}) c->add_option("--threads", o->threads, "Threads (0: all)")->check(CLI::NonNegativeNumber);
+  for (auto* c : {in, ir}) addThreads(*c, o->threads);
   ir->add_option("--position", o->position, "Sweep position (default 0)");
   ir->add_option("--res", o->res, "Map resolution (default 64)")->check(CLI::Range(2, 1024));
   la->add_option("--point", o->point, "x,y,z in scene units: the curves' point (default: the first sweep position)");
   ga->add_option("DIR", o->dir, "A glint gap output folder (gap.csv)")->required();
-  ga->add_option("--out-dir", o->outDir, "Where the PNG files go (default: DIR)");
+  ga->add_option("--out,--out-dir", o->outDir, "Where the PNG files go (default: DIR)");
   ga->add_option("--input", o->input, "raytrace (default; ideal when absent), ideal or noisy");
   ga->add_option("--model", o->model, "sum (default) or product");
   ga->add_option("--units", o->units, "Length unit of the axes: m, cm (default), mm");
+  footer(*in, "glint plot intensity scenes/mouse4.toml --out p.png --pair F1,F2 --slice z=3", "docs/pictures.md");
+  footer(*ir, "glint plot irradiance scenes/hand-left.toml --out e.png", "docs/pictures.md");
+  footer(*la, "glint plot layout scenes/mouse4.toml --out layout.png", "docs/pictures.md");
+  footer(*ga, "glint plot gap out/gap --units mm", "docs/pictures.md");
+  footer(*cmd, "glint plot layout scenes/mouse4.toml --out layout.png", "docs/pictures.md");
   return [o, in, ir, la, ga]() {
     if (ga->parsed()) {
       const std::string outDir = o->outDir.empty() ? o->dir : o->outDir;
-      std::filesystem::create_directories(outDir);
       const auto u = parseUnit(o->units);
-      const auto files = gapPlots(o->dir, outDir, o->input, o->model, scenes::toMetres(1.0, u), scenes::unitName(u));
-      for (const auto& f : files) std::cout << "plot gap: " << outDir << "/" << f << "\n";
+      const GapResult gap = readGapFiles(o->dir);
+      const auto images = gapPlots(gap, o->input, o->model, scenes::toMetres(1.0, u), scenes::unitName(u));
+      createFolder(outDir, "--out");
+      for (const auto& [name, img] : images) {
+        writeImage(outDir + "/" + name, img);
+        std::cout << "plot gap: " << outDir << "/" << name << "\n";
+      }
       return kExitOk;
     }
     const scenes::SceneDesc d = o->scene.load();

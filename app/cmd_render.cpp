@@ -1,19 +1,22 @@
 // glint render SCENE --out FILE.png [--width W] [--height H] [--camera "eye=x,y,z target=x,y,z up=x,y,z fov=deg"]
 //                    [--position I] [--supersample S] [--background C] [--show rays,spheroid,curves,estimates|all]
 //                    [--pair E,R] [--rays N] [--no-lobes] [--no-labels] [--threads T]
-// An off-screen OSMesa snapshot of the scene (issue 6, render/snapshot.h).
+// An off-screen OSMesa snapshot of the scene (docs/pictures.md): render/snapshot.h with the
+// overlays of studies/pictures.h.
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
 
+#include "cli.h"
 #include "commands.h"
-#include "common.h"
-#include "pictures.h"
 #include "glint/optics/error.h"
 #include "glint/render/snapshot.h"
 #include "glint/scenes/build.h"
+#include "glint/studies/pictures.h"
 
 namespace glint::app {
+
+using namespace studies;
 
 Action addRender(CLI::App& app) {
   auto* cmd = app.add_subcommand("render", "Draw an off-screen snapshot of the scene (OSMesa) to a PNG file");
@@ -41,7 +44,8 @@ Action addRender(CLI::App& app) {
   cmd->add_option("--rays", o->rays, "Ray paths per emitter with --show rays (default 24)")->check(CLI::Range(1, 100000));
   cmd->add_flag("--no-lobes", o->noLobes, "Do not draw the emitters' radiation patterns");
   cmd->add_flag("--no-labels", o->noLabels, "No sensor names and no legend");
-  cmd->add_option("--threads", o->threads, "Threads for ray-traced readings (0: all)")->check(CLI::NonNegativeNumber);
+  addThreads(*cmd, o->threads);
+  footer(*cmd, "glint render scenes/hand-left.toml --out hand.png --show rays,estimates", "docs/pictures.md");
   return [o]() {
     const scenes::SceneDesc d = o->scene.load();
     if (o->position >= d.positions.size())
@@ -73,21 +77,8 @@ Action addRender(CLI::App& app) {
     if (!ov.rays.empty()) std::cout << ", " << ov.rays.size() << " ray paths";
     if (!ov.curves.empty()) std::cout << ", " << ov.curves.size() << " curves";
     std::cout << ")\n";
-    if (!ov.curves.empty()) {
-      // How far each triangle's curve passes from the true point (0 for ideal readings: the
-      // curves meet there, 000 Section VIII). Distance to the polyline's segments.
-      double worst = 0;
-      for (const auto& c : ov.curves) {
-        double best = 1e300;
-        for (std::size_t k = 1; k < c.size(); ++k) {
-          const Vec3 ab = c[k] - c[k - 1];
-          const double t = std::clamp((pos - c[k - 1]).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
-          best = std::min(best, (pos - (c[k - 1] + t * ab)).norm());
-        }
-        worst = std::max(worst, best);
-      }
-      std::printf("render: the intersection curves pass within %.3g m of the true position\n", worst);
-    }
+    // How far the curves pass from the truth (0 for ideal readings: they meet there, 000 Section VIII).
+    if (!ov.curves.empty()) std::printf("render: the intersection curves pass within %.3g m of the true position\n", curvesMiss(ov.curves, pos));
     return kExitOk;
   };
 }

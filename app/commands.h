@@ -1,12 +1,9 @@
 #pragma once
-#include <CLI/CLI.hpp>
-#include <functional>
+// The commands: each adds its subcommand (flags, help) and returns what to run.
+#include "common.h"
 
 namespace glint::app {
 
-// Each command registers itself and returns the action to run when it was chosen; the
-// action returns the exit code (or throws: InputError -> 2, anything else -> 1).
-using Action = std::function<int()>;
 Action addCheck(CLI::App& app);
 Action addSimulate(CLI::App& app);
 Action addMesh(CLI::App& app);

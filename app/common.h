@@ -1,13 +1,17 @@
 #pragma once
-// Shared pieces of the command line: scene loading with --set overrides, atomic output
-// files, hashing. Library code throws; only app/ maps errors to exit codes (main.cpp).
-#include <CLI/CLI.hpp>
-#include <cstdio>
+// Shared pieces of the command line that define no flags (and so do not include CLI11):
+// exit codes, messages on stderr, the progress bar. Library code throws; only main.cpp maps
+// errors to exit codes.
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "glint/scenes/scene_desc.h"
+#include "glint/studies/sweep.h"
+
+namespace CLI {
+class App;
+}
 
 namespace glint::app {
 
@@ -15,27 +19,18 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitRuntime = 1;
 inline constexpr int kExitInput = 2;
 
-// The SCENE argument and --set overrides every scene command takes.
-struct SceneArgs {
-  std::string scene;
-  std::vector<std::string> overrides;
-  void add(CLI::App& cmd);
-  scenes::SceneDesc load() const;  // parse + validate, warnings printed to stderr
-};
+// Each command registers itself and returns the action to run when it was chosen; the
+// action returns the exit code (or throws: InputError -> 2, anything else -> 1).
+using Action = std::function<int()>;
 
 void printWarnings(const std::vector<std::string>& warnings);
-
-// Writes `path` through `body` into a temporary file beside it, then renames it into place:
-// a reader never sees half a file, and a failed body leaves nothing behind.
-void writeFileAtomically(const std::string& path, const std::function<void(std::FILE*)>& body);
+// The scene's warnings and those of building its object (the mesh), printed.
+void printSceneWarnings(const scenes::SceneDesc& d);
 
 // A progress bar on stderr for runs longer than two seconds, only when stderr is a terminal
-// (empty function otherwise).
-using ProgressFn = std::function<void(std::size_t, std::size_t)>;
-ProgressFn progressBar();
-
-std::string sha256File(const std::string& path);
-std::string utcNowIso8601();
-std::string glintVersion();
+// and not `quiet` (an empty function otherwise, and on MPI ranks other than 0).
+studies::ProgressFn progressBar(bool quiet = false);
+// Prints a study's notices ("resume: ...") on stderr.
+studies::NoticeFn noticePrinter();
 
 }  // namespace glint::app

@@ -9,11 +9,12 @@ add_library(glint_localizer
   src/hanebeck_classic.cpp
   src/hanebeck_set.cpp
   src/ml.cpp
+  src/registry.cpp
   src/selig.cpp
   src/crlb.cpp
   src/measurement_file.cpp
   src/calibrated.cpp
   src/layout.cpp)
 add_library(glint::localizer ALIAS glint_localizer)
-target_include_directories(glint_localizer PUBLIC include)
+target_include_directories(glint_localizer PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(glint_localizer PUBLIC glint::optics PRIVATE nlohmann_json::nlohmann_json glint_warnings)

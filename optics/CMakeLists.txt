@@ -5,8 +5,9 @@ add_library(glint_optics
   src/receiver.cpp
   src/brdf.cpp
   src/error.cpp
-  src/noise.cpp)
+  src/noise.cpp
+  src/ideal.cpp)
 add_library(glint::optics ALIAS glint_optics)
-target_include_directories(glint_optics PUBLIC include)
-target_include_directories(glint_optics SYSTEM PUBLIC ${PCG_INCLUDE_DIR})
+target_include_directories(glint_optics PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_include_directories(glint_optics SYSTEM PUBLIC $<BUILD_INTERFACE:${PCG_INCLUDE_DIR}>)
 target_link_libraries(glint_optics PUBLIC Eigen3::Eigen PRIVATE glint_warnings)

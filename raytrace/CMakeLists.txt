@@ -7,7 +7,7 @@ add_library(glint_raytrace
   src/transport.cpp
   src/paths.cpp)
 add_library(glint::raytrace ALIAS glint_raytrace)
-target_include_directories(glint_raytrace PUBLIC include)
+target_include_directories(glint_raytrace PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(glint_raytrace
   PUBLIC glint::scenes glint::optics
   PRIVATE embree TBB::tbb glint_warnings)

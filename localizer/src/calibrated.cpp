@@ -1,4 +1,5 @@
 #include "glint/localizer/calibrated.h"
+#include "glint/localizer/lm.h"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -503,64 +504,17 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
     pr.profileCost(cand[c].second, &lg);
     x.head<3>() = cand[c].second;
     x(3) = lg;
-    Eigen::VectorXd r;
-    Eigen::MatrixXd J;
-    pr.eval(x, r, J);
-    double cost = r.squaredNorm(), lambda = 1e-3;
-    bool converged = false;
-    double costMark = cost;
-    for (int it = 0; it < 300 && !converged; ++it) {
-      // Stalled (creeping along a face of the box, or a flat valley): relative progress
-      // below 1e-9 over 25 iterations counts as converged.
-      if (it > 0 && it % 25 == 0) {
-        if (costMark - cost <= 1e-9 * std::max(costMark, 1e-300)) converged = true;
-        costMark = cost;
-        if (converged) break;
-      }
-      Eigen::MatrixXd JtJ = J.transpose() * J;
-      Eigen::VectorXd gr = J.transpose() * r;
-      // Active set of the box: a coordinate on a face whose descent direction points out of
-      // the box is held there (a projected step alone creeps along the face for ever).
-      for (int ax = 0; ax < 3; ++ax) {
-        const double tolAx = 1e-12 * scaleLen;
-        const bool atLo = x(ax) <= model.lo[ax] + tolAx && gr(ax) > 0;
-        const bool atHi = x(ax) >= model.hi[ax] - tolAx && gr(ax) < 0;
-        if (atLo || atHi || model.hi[ax] <= model.lo[ax]) {
-          JtJ.row(ax).setZero();
-          JtJ.col(ax).setZero();
-          JtJ(ax, ax) = 1;
-          gr(ax) = 0;
-        }
-      }
-      bool improved = false;
-      for (int tries = 0; tries < 30; ++tries) {
-        Eigen::MatrixXd A = JtJ;
-        for (int k = 0; k < dim; ++k) A(k, k) += lambda * std::max(JtJ(k, k), 1e-300);
-        const Eigen::VectorXd step = A.ldlt().solve(-gr);
-        if (!step.allFinite()) {
-          lambda *= 10;
-          continue;
-        }
-        Eigen::Vector4d xn = x;
-        xn.head(dim) += step;
-        xn.head<3>() = model.clamp(xn.head<3>());
-        Eigen::VectorXd rn;
-        Eigen::MatrixXd Jn;
-        pr.eval(xn, rn, Jn);
-        const double cn = rn.allFinite() ? rn.squaredNorm() : std::numeric_limits<double>::infinity();
-        if (cn < cost) {
-          const double dp = (xn.head<3>() - x.head<3>()).norm(), rel = (cost - cn) / std::max(cost, 1e-300);
-          x = xn, r = rn, J = Jn, cost = cn;
-          lambda = std::max(lambda / 10, 1e-15);
-          improved = true;
-          if (dp <= 1e-10 * scaleLen || rel <= 1e-14) converged = true;
-          break;
-        }
-        lambda *= 10;
-      }
-      if (!improved) converged = true;
-    }
-    if (cost < bestCost) best = x, bestCost = cost, bestConverged = converged;
+    // Stalled (creeping along a face of the box, or a flat valley): relative progress below
+    // 1e-9 over 25 iterations counts as converged.
+    LmOptions lo;
+    lo.maxIterations = 300;
+    lo.stepTol = 1e-10 * scaleLen;
+    lo.relTol = 1e-14;
+    lo.stallWindow = 25;
+    lo.stallRelTol = 1e-9;
+    lo.box = LmOptions::Box{model.lo, model.hi, 1e-12 * scaleLen};
+    const LmResult res = levenbergMarquardt<Eigen::Dynamic>(pr, x, dim, lo);
+    if (res.cost < bestCost) best = res.x, bestCost = res.cost, bestConverged = res.converged;
   }
   if (!std::isfinite(bestCost)) return Estimate::fail(Status::Failed, "no finite solution");
   if (!bestConverged) return Estimate::fail(Status::Failed, "Levenberg-Marquardt did not converge in 300 iterations");

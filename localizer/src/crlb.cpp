@@ -3,7 +3,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 
-#include "glint/localizer/methods.h"
+#include "glint/optics/ideal.h"
 
 namespace glint::localizer {
 
@@ -16,7 +16,7 @@ Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, c
       const Vec3 ve = p - a.emitters[e], vr = p - a.receivers[r];
       const double de = ve.norm(), dr = vr.norm();
       Vec3 df;
-      const double f = modelPowerGradient(model, p, a.emitters[e], a.receivers[r], df);
+      const double f = optics::idealPowerGradient(model, p, a.emitters[e], a.receivers[r], df);
       const double power = gain * f, sigma = noise.sigma(power);
       Eigen::VectorXd j(d);
       j.head<3>() = gain * df;

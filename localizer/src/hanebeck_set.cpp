@@ -6,6 +6,7 @@
 
 #include "glint/localizer/frame.h"
 #include "glint/localizer/hanebeck_classic.h"
+#include "glint/localizer/lm.h"
 #include "glint/localizer/methods.h"
 
 namespace glint::localizer {
@@ -99,39 +100,29 @@ HanebeckSet hanebeckErrorSet(const Array& a, const Measurements& m, const Option
     }
     return res;
   };
-  double lambda = 1e-3;
-  Eigen::VectorXd r0 = residuals(x);
-  for (int it = 0; it < 200; ++it) {
-    Eigen::MatrixXd Jp(n, 4);
-    for (int k = 0; k < 4; ++k) {
-      Eigen::Vector4d xp = x, xm = x;
-      const double h = 1e-7 * std::max(1.0, std::abs(x(k)));
-      xp(k) += h;
-      xm(k) -= h;
-      Jp.col(k) = (residuals(xp) - residuals(xm)) / (2 * h);
-    }
-    const Eigen::Matrix4d A = Jp.transpose() * Jp;
-    const Eigen::Vector4d g = Jp.transpose() * r0;
-    bool stepped = false;
-    for (int t = 0; t < 20 && !stepped; ++t) {
-      Eigen::Matrix4d Al = A;
-      for (int k = 0; k < 4; ++k) Al(k, k) *= 1 + lambda;
-      const Eigen::Vector4d step = Al.ldlt().solve(-g);
-      const Eigen::VectorXd r1 = residuals(x + step);
-      if (r1.allFinite() && r1.squaredNorm() < r0.squaredNorm()) {
-        x += step;
-        const double gain = r0.squaredNorm() - r1.squaredNorm();
-        r0 = r1;
-        lambda = std::max(lambda / 10, 1e-12);
-        stepped = true;
-        if (gain < 1e-14 * std::max(1.0, r0.squaredNorm())) it = 1000;
-      } else {
-        lambda *= 10;
+  // Central-difference Jacobian of the residuals in (two angles, d, log c).
+  struct PlaneProblem {
+    const decltype(residuals)& res;
+    void eval(const Eigen::Vector4d& v, Eigen::VectorXd& r, Eigen::MatrixXd& J) const {
+      r = res(v);
+      J.resize(r.size(), 4);
+      for (int k = 0; k < 4; ++k) {
+        Eigen::Vector4d vp = v, vm = v;
+        const double h = 1e-7 * std::max(1.0, std::abs(v(k)));
+        vp(k) += h;
+        vm(k) -= h;
+        J.col(k) = (res(vp) - res(vm)) / (2 * h);
       }
     }
-    if (!stepped) break;
-  }
-  out.dPlane = 1.0 - r0.squaredNorm();
+  };
+  LmOptions lo;
+  lo.maxIterations = 200;
+  lo.maxTries = 20;
+  lo.lambdaMin = 1e-12;
+  lo.damping = LmOptions::Damping::Multiplicative;
+  lo.decreaseTol = 1e-14;
+  const LmResult fit = levenbergMarquardt<4>(PlaneProblem{residuals}, x, 4, lo);
+  out.dPlane = 1.0 - fit.cost;
   out.hypothesis = hanebeckHypothesis(out.dPoint, out.dPlane);
   out.ok = differentiable && out.Spsi.allFinite();
   if (!havePoint) out.note = "the point model has no estimate";

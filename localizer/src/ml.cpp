@@ -10,28 +10,11 @@
 #include <limits>
 
 #include "glint/localizer/frame.h"
+#include "glint/localizer/lm.h"
 #include "glint/localizer/methods.h"
+#include "glint/optics/ideal.h"
 
 namespace glint::localizer {
-
-double modelPower(ForwardModel model, const Vec3& p, const Vec3& e, const Vec3& r, double gain) {
-  const double de = (p - e).norm(), dr = (p - r).norm();
-  const double q = model == ForwardModel::Sum ? de + dr : de * dr;
-  return gain / (q * q);
-}
-
-double modelPowerGradient(ForwardModel model, const Vec3& p, const Vec3& e, const Vec3& r, Vec3& grad) {
-  const Vec3 ve = p - e, vr = p - r;
-  const double de = ve.norm(), dr = vr.norm();
-  if (model == ForwardModel::Sum) {
-    const double s = de + dr;
-    grad = -2.0 / (s * s * s) * (ve / de + vr / dr);
-    return 1.0 / (s * s);
-  }
-  const double q = de * dr, f = 1.0 / (q * q);
-  grad = -2.0 * f * (ve / (de * de) + vr / (dr * dr));
-  return f;
-}
 
 namespace {
 
@@ -57,7 +40,7 @@ struct Problem {
     for (std::size_t i = 0; i < obs.size(); ++i) {
       const Obs& o = obs[i];
       Vec3 df;
-      const double f = modelPowerGradient(model, p, o.e, o.r, df);
+      const double f = optics::idealPowerGradient(model, p, o.e, o.r, df);
       const auto ri = Eigen::Index(i);
       res(ri) = (o.power - g * f) / o.sigma;
       J.block<1, 3>(ri, 0) = (-g / o.sigma) * df.transpose();
@@ -76,60 +59,13 @@ struct Problem {
   double bestGain(const Vec3& p) const {
     double num = 0, den = 0;
     for (const auto& o : obs) {
-      const double f = modelPower(model, p, o.e, o.r, 1.0);
+      const double f = optics::idealPower(model, p, o.e, o.r, 1.0);
       num += o.power * f / (o.sigma * o.sigma);
       den += f * f / (o.sigma * o.sigma);
     }
     return den > 0 ? num / den : 1.0;
   }
 };
-
-struct LmResult {
-  Eigen::Vector4d x;
-  double cost;
-  bool converged;
-};
-
-LmResult levenbergMarquardt(const Problem& pr, Eigen::Vector4d x, double lengthScale) {
-  const int d = pr.dim();
-  Eigen::VectorXd r;
-  Eigen::MatrixXd J;
-  pr.eval(x, r, J);
-  double cost = r.squaredNorm(), lambda = 1e-3;
-  for (int it = 0; it < 500; ++it) {
-    const Eigen::MatrixXd JtJ = J.transpose() * J;
-    const Eigen::VectorXd g = J.transpose() * r;
-    if (g.lpNorm<Eigen::Infinity>() <= 1e-300) return {x, cost, true};
-    bool improved = false;
-    for (int tries = 0; tries < 30; ++tries) {
-      Eigen::MatrixXd A = JtJ;
-      for (int k = 0; k < d; ++k) A(k, k) += lambda * std::max(JtJ(k, k), 1e-300);
-      const Eigen::VectorXd step = A.ldlt().solve(-g);
-      if (!step.allFinite()) {
-        lambda *= 10;
-        continue;
-      }
-      Eigen::Vector4d xn = x;
-      xn.head(d) += step;
-      Eigen::VectorXd rn;
-      Eigen::MatrixXd Jn;
-      pr.eval(xn, rn, Jn);
-      const double cn = rn.allFinite() ? rn.squaredNorm() : std::numeric_limits<double>::infinity();
-      if (cn < cost) {
-        const double dp = step.head<3>().norm(), rel = (cost - cn) / std::max(cost, 1e-300);
-        x = xn, r = rn, J = Jn;
-        cost = cn;
-        lambda = std::max(lambda / 10, 1e-15);
-        improved = true;
-        if (dp <= 1e-15 * lengthScale || rel <= 1e-28 || cost <= 1e-300) return {x, cost, true};
-        break;
-      }
-      lambda *= 10;
-    }
-    if (!improved) return {x, cost, true};  // no descent step exists: a (numerical) minimum
-  }
-  return {x, cost, false};
-}
 
 }  // namespace
 
@@ -188,7 +124,12 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
   LmResult best{Eigen::Vector4d::Zero(), std::numeric_limits<double>::infinity(), false};
   auto consider = [&](const Vec3& p) {
     if (!p.allFinite()) return;
-    LmResult r = levenbergMarquardt(pr, start(p), diam);
+    LmOptions lo;
+    lo.stepTol = 1e-15 * diam;
+    lo.relTol = 1e-28;
+    lo.costTol = 1e-300;
+    lo.gradTol = 1e-300;
+    LmResult r = levenbergMarquardt<Eigen::Dynamic>(pr, start(p), pr.dim(), lo);
     if (r.x.allFinite() && r.cost < best.cost) best = r;
   };
   for (const auto& s : starts) consider(s);
@@ -223,27 +164,6 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
   }
   if (!e.position.allFinite()) return Estimate::fail(Status::Failed, "non-finite estimate");
   return e;
-}
-
-std::vector<Estimate> locateBatch(const std::function<Estimate(const Array&, const Measurements&, const Options&)>& method,
-                                  const Array& a, const Eigen::MatrixXd& powers, const Options& o) {
-  const auto n = Eigen::Index(a.size());
-  std::vector<Estimate> out;
-  out.reserve(std::size_t(powers.rows()));
-  Measurements m(a.size());
-  for (Eigen::Index i = 0; i < powers.rows(); ++i) {
-    for (Eigen::Index e = 0; e < n; ++e)
-      for (Eigen::Index r = 0; r < n; ++r) m.power(e, r) = powers(i, e * n + r);
-    out.push_back(method(a, m, o));
-  }
-  return out;
-}
-
-const std::vector<Method>& methods() {
-  static const std::vector<Method> m = {{"spheroid", locateSpheroid},           {"sphere", locateSphere},
-                                        {"hanebeck", locateHanebeck},           {"trilateration", locateTrilateration},
-                                        {"selig", locateSelig},                 {"ml", locateMaximumLikelihood}};
-  return m;
 }
 
 }  // namespace glint::localizer

@@ -13,6 +13,7 @@ const char* statusName(Status s) {
     case Status::Degenerate: return "degenerate";
     case Status::Insufficient: return "insufficient";
     case Status::Failed: return "failed";
+    case Status::Unsupported: return "unsupported";
   }
   return "failed";
 }

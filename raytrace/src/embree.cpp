@@ -1,4 +1,4 @@
-#include "glint/raytrace/embree.h"
+#include "embree.h"
 
 #include <cmath>
 #include <limits>

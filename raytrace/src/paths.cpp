@@ -5,8 +5,9 @@
 
 #include "glint/optics/brdf.h"
 #include "glint/optics/rng.h"
+#include "glint/optics/streams.h"
 #include "glint/optics/sampling.h"
-#include "glint/raytrace/embree.h"
+#include "embree.h"
 
 namespace glint::raytrace {
 
@@ -44,7 +45,7 @@ std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes
     const double cosMax = cone ? std::sqrt(std::max(0.0, 1.0 - (radius / dc) * (radius / dc))) : -1.0;
     const optics::Frame cf(cone ? Vec3(toC / dc) : s.normal);
     const optics::Frame ef(s.normal);
-    optics::Rng rng(scene.simulation.seed, positionIndex, k, kPathsBatch);
+    optics::Rng rng(scene.simulation.seed, positionIndex, k, optics::streams::kPathsBatch);
     for (int i = 0; i < perEmitter; ++i) {
       TracedPath p;
       p.emitter = k;

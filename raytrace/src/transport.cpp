@@ -15,8 +15,9 @@
 #include "glint/optics/brdf.h"
 #include "glint/optics/fresnel.h"
 #include "glint/optics/rng.h"
+#include "glint/optics/streams.h"
 #include "glint/optics/sampling.h"
-#include "glint/raytrace/embree.h"
+#include "embree.h"
 #include "glint/raytrace/sweep.h"
 
 namespace glint::raytrace {
@@ -81,12 +82,13 @@ struct Transport::Impl {
   // Mesh objects: one prototype (rotated, anchor at the origin) instanced at every position.
   std::unique_ptr<Scene> prototype;
   double prototypeRadius = 0;
+  std::unique_ptr<tbb::task_arena> arena;  // `threads` wide
 };
 
 Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry& geometry, TraceOptions options)
-    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, desc.material.brdf(), Device(), nullptr, 0.0})),
-      m_arena(std::make_unique<tbb::task_arena>(options.threads > 0 ? options.threads
-                                                                     : tbb::this_task_arena::max_concurrency())) {
+    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, desc.material.brdf(), Device(), nullptr, 0.0,
+                                         std::make_unique<tbb::task_arena>(options.threads > 0 ? options.threads
+                                                                           : tbb::this_task_arena::max_concurrency())})) {
   if (geometry.shape != scenes::ShapeKind::Sphere && options.useInstancing()) {
     m_impl->prototype = std::make_unique<Scene>(m_impl->device);
     const scenes::TriangleMesh local = geometry.placed(Vec3::Zero());
@@ -100,7 +102,7 @@ std::vector<PositionPowers> Transport::simulateBlock(std::size_t first, const st
   std::vector<PositionPowers> out(positions.size());
   // Positions and, inside each, emitters in parallel in this transport's arena; every result
   // goes to its own slot, so the order of work does not matter.
-  m_arena->execute([&] {
+  m_impl->arena->execute([&] {
     tbb::parallel_for(std::size_t(0), positions.size(), [&](std::size_t i) { out[i] = simulateHere(first + i, positions[i]); });
   });
   return out;
@@ -237,7 +239,7 @@ double glintIrradiance(const Vec3& c, double R, const scenes::SensorDesc& em, co
 
 PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& position) const {
   PositionPowers out;
-  m_arena->execute([&] { out = simulateHere(positionIndex, position); });
+  m_impl->arena->execute([&] { out = simulateHere(positionIndex, position); });
   return out;
 }
 
@@ -337,7 +339,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
     // relative-error target is met; one(rng) adds the sample's contributions into sum/sum2.
     auto runBatches = [&](const std::function<void(optics::Rng&)>& one) {
       for (std::uint64_t b = 0; N < budget; ++b) {
-        optics::Rng rng(I.opt.seed, positionIndex, k, b + 1);
+        optics::Rng rng(I.opt.seed, positionIndex, k, optics::streams::kTransportBatchBase + b);
         const std::int64_t m = std::min(B, budget - N);
         for (std::int64_t s = 0; s < m; ++s) one(rng);
         N += m;
@@ -846,49 +848,6 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   }
   b.traceSecondsPerPosition = secs;
   return b;
-}
-
-std::string raytraceRows(const Transport& t, const scenes::SceneDesc& scene, std::size_t first, std::size_t count,
-                         EnergyBudget* budget, const std::function<void(std::size_t, const PositionPowers&)>& onPosition) {
-  std::vector<Vec3> ps;
-  for (std::size_t i = first; i < first + count; ++i) ps.push_back(scene.positions.at(i));
-  const std::vector<PositionPowers> results = t.simulateBlock(first, ps);
-  const std::size_t n = scene.sensors.size();
-  std::string out;
-  for (std::size_t i = first; i < first + count; ++i) {
-    const PositionPowers& pp = results[i - first];
-    if (budget && pp.budget.valid) {
-      budget->valid = true;
-      budget->emitted += pp.budget.emitted;
-      budget->absorbed += pp.budget.absorbed;
-      budget->escaped += pp.budget.escaped;
-      budget->detected += pp.budget.detected;
-    }
-    for (std::size_t e = 0; e < n; ++e)
-      for (std::size_t r = 0; r < n; ++r) {
-        const PairPower& q = pp.pairs[e * n + r];
-        out += rowText(scene, i, ps[i - first], e, r, q.power, q.stderr_W);
-      }
-    if (onPosition) onPosition(i, pp);
-  }
-  return out;
-}
-
-std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out,
-                                      EnergyBudget* budget, const std::function<void(std::size_t, std::size_t)>& progress,
-                                      const std::function<void(std::size_t, const PositionPowers&)>& onPosition) {
-  const scenes::ObjectGeometry g = scenes::buildObject(scene, 0);
-  const Transport t(scene, g, options);
-  std::fprintf(out, "%s\n", measurementHeader(scene).c_str());
-  const std::size_t total = scene.positions.size(), block = kRaytraceBlock;
-  for (std::size_t b0 = 0; b0 < total; b0 += block) {
-    const std::size_t count = std::min(block, total - b0);
-    EnergyBudget partial;
-    std::fputs(raytraceRows(t, scene, b0, count, &partial, onPosition).c_str(), out);
-    if (budget) budget->add(partial);
-    if (progress) progress(b0 + count, total);
-  }
-  return total * scene.sensors.size() * scene.sensors.size();
 }
 
 }  // namespace glint::raytrace

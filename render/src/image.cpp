@@ -69,7 +69,15 @@ Image downsample(const std::uint8_t* rgba, int width, int height, int factor, bo
   return out;
 }
 
-void writePng(std::FILE* f, const Image& img) {
+namespace {
+void appendBytes(png_structp png, png_bytep data, png_size_t length) {
+  static_cast<std::string*>(png_get_io_ptr(png))->append(reinterpret_cast<const char*>(data), length);
+}
+void noFlush(png_structp) {}
+}  // namespace
+
+std::string pngBytes(const Image& img) {
+  std::string out;
   bool op = true, gr = true;
   for (std::size_t i = 0; i < img.rgba.size() && (op || gr); i += 4) {
     op = op && img.rgba[i + 3] == 255;
@@ -83,7 +91,7 @@ void writePng(std::FILE* f, const Image& img) {
     png_destroy_write_struct(&png, &info);
     throw std::runtime_error("PNG write failed");
   }
-  png_init_io(png, f);
+  png_set_write_fn(png, &out, appendBytes, noFlush);
   png_set_compression_level(png, 6);
   png_set_IHDR(png, info, png_uint_32(img.width), png_uint_32(img.height), 8,
                grey ? PNG_COLOR_TYPE_GRAY : opaque ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
@@ -104,6 +112,12 @@ void writePng(std::FILE* f, const Image& img) {
   }
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
+  return out;
+}
+
+void writePng(std::FILE* f, const Image& img) {
+  const std::string bytes = pngBytes(img);
+  if (std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size()) throw std::runtime_error("PNG write failed");
 }
 
 void writePng(const std::string& path, const Image& img) {

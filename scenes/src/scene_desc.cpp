@@ -77,6 +77,12 @@ std::optional<SimulationModel> parseSimulationModel(const std::string& s) {
   return std::nullopt;
 }
 
+std::optional<optics::IdealModel> idealModelOf(SimulationModel m) {
+  if (m == SimulationModel::IdealSum) return optics::IdealModel::Sum;
+  if (m == SimulationModel::IdealProduct) return optics::IdealModel::Product;
+  return std::nullopt;
+}
+
 optics::Brdf MaterialDesc::brdf() const {
   switch (model) {
     case MaterialModel::Lambert: return optics::LambertBrdf{reflectance};

@@ -902,7 +902,9 @@ SceneDesc parseSceneString(const std::string& text, const std::string& path, con
   } catch (const toml::parse_error& e) {
     throw InputError(whereOf(e.source(), path) + "syntax error: " + std::string(e.description()));
   }
-  return parseTable(root, path, overrides);
+  SceneDesc d = parseTable(root, path, overrides);
+  d.source = text;
+  return d;
 }
 
 SceneDesc parseSceneFile(const std::string& path, const std::vector<std::string>& overrides) {
@@ -914,13 +916,9 @@ SceneDesc parseSceneFile(const std::string& path, const std::vector<std::string>
 }
 
 std::string sceneWithSensors(const SceneDesc& d, const std::vector<std::string>& names, const std::vector<Vec3>& positions_m) {
-  std::ifstream in(d.path, std::ios::binary);
-  if (!in) throw InputError(d.path + ": cannot open scene file");
-  std::ostringstream text;
-  text << in.rdbuf();
   toml::table root;
   try {
-    root = toml::parse(text.str(), d.path);
+    root = toml::parse(d.source, d.path);
   } catch (const toml::parse_error& e) {
     throw InputError(whereOf(e.source(), d.path) + "syntax error: " + std::string(e.description()));
   }

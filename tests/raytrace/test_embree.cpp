@@ -2,7 +2,7 @@
 // occlusion, and errors turned into exceptions.
 #include <gtest/gtest.h>
 
-#include "glint/raytrace/embree.h"
+#include "embree.h"  // the module's own wrapper (raytrace/src)
 #include "glint/scenes/shapes.h"
 #include "test_util.h"
 

@@ -40,21 +40,6 @@ Estimate locateSelig(const Array& a, const Measurements& m, const Options& o);
 // closed form plus restarts. residual: RMS of the normalised power residuals.
 Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Options& o);
 
-// Batch form: powers is (positions x N^2), row-major over (emitter, receiver); one Estimate
-// per row. (Each solve still allocates its small work arrays; see the closing note of issue 3.)
-std::vector<Estimate> locateBatch(const std::function<Estimate(const Array&, const Measurements&, const Options&)>& method,
-                                  const Array& a, const Eigen::MatrixXd& powers, const Options& o);
-
-struct Method {
-  std::string name;
-  std::function<Estimate(const Array&, const Measurements&, const Options&)> run;
-};
-// Every method, in the order `all` runs them.
-const std::vector<Method>& methods();
-
-// Forward models, for tests and for ml: power of pair (e, r) at p.
-double modelPower(ForwardModel model, const Vec3& p, const Vec3& e, const Vec3& r, double gain);
-// The unit-gain model f(p) and its gradient in p (ml and the CRLB share it).
-double modelPowerGradient(ForwardModel model, const Vec3& p, const Vec3& e, const Vec3& r, Vec3& grad);
+// The registry of methods (what each supports, batch runs): registry.h.
 
 }  // namespace glint::localizer

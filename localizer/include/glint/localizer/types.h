@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "glint/optics/ideal.h"
 #include "glint/optics/vec.h"
 
 namespace glint::localizer {
@@ -36,8 +37,8 @@ struct Measurements {
   bool usable(std::size_t e, std::size_t r) const;
 };
 
-// 000 eq. 1 (sum): P = g (|p-e| + |p-r|)^-2;  eq. 2 (product): P = g (|p-e| |p-r|)^-2.
-enum class ForwardModel { Sum, Product };
+// The assumed forward model: 000 eq. 1 (sum) or eq. 2 (product), optics/ideal.h.
+using ForwardModel = optics::IdealModel;
 
 // Noise on the powers, for weights and bounds: sigma = rel * P or sigma = abs.
 struct NoiseModel {
@@ -52,7 +53,9 @@ struct Options {
   std::optional<NoiseModel> noise; // overrides the per-reading stderr for weights
 };
 
-enum class Status { Ok, Inadmissible, Degenerate, Insufficient, Failed };
+// unsupported: the method's derivation does not cover the request (registry.h says what each
+// method supports; the note gives the reason).
+enum class Status { Ok, Inadmissible, Degenerate, Insufficient, Failed, Unsupported };
 const char* statusName(Status s);
 
 struct Estimate {

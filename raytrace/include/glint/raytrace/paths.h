@@ -8,7 +8,7 @@
 // power; the mirror reflects exactly). A path ends when it misses the object (extended to
 // the sensor plane when it heads down, else by `tail` metres), is absorbed, or after
 // maxBounces. Only paths that hit the object are returned. Randomness: stream (seed,
-// position, emitter, kPathsBatch), sample k: the same inputs give the same paths.
+// position, emitter, optics::streams::kPathsBatch), sample k: the same inputs give the same paths.
 #include <cstdint>
 #include <vector>
 
@@ -25,7 +25,6 @@ struct TracedPath {
   int bounces = 0;
 };
 
-inline constexpr std::uint64_t kPathsBatch = 0xFFFF0001ull;  // far from the estimator's batches
 
 std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes::ObjectGeometry& geometry,
                                     std::size_t positionIndex, const Vec3& position, int perEmitter, double tail);

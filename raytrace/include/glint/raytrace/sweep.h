@@ -1,5 +1,6 @@
 #pragma once
-// Sweeps over the scene's positions and the measurement file (docs/measurements.md).
+// The measurement file's rows (docs/measurements.md; written by studies/simulate.h) and the
+// ideal and noisy readings of a scene's pairs.
 //
 // measurements.csv, long format, header exactly
 //     position,x,y,z,emitter,receiver,power,stderr
@@ -11,27 +12,18 @@
 #include <cstdio>
 #include <string>
 
+#include "glint/optics/ideal.h"
 #include "glint/scenes/scene_desc.h"
 
 namespace glint::raytrace {
 
 inline constexpr const char* kMeasurementHeader = "position,x,y,z,emitter,receiver,power,stderr";
 
-// Streams the rows of one model to `out` (constant memory in the number of positions).
-// Only the ideal models are handled here; raytrace comes with the transport module.
-// Returns the number of rows written.
-std::size_t writeIdealMeasurements(const scenes::SceneDesc& scene, scenes::SimulationModel model, std::FILE* out);
-
 // The header for this scene: kMeasurementHeader, plus ",measured" when the scene has [noise].
 std::string measurementHeader(const scenes::SceneDesc& scene);
-// The rows of positions first .. first + count - 1 (constant memory per block), as text.
-std::string idealRows(const scenes::SceneDesc& scene, scenes::SimulationModel model, std::size_t first, std::size_t count);
 // One row (and its noisy reading when the scene has [noise]) with its newline.
 std::string rowText(const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e, std::size_t r,
                     double power, double stderr_W);
-// Writes one row (and its noisy reading when the scene has [noise]) with a newline.
-void writeRow(std::FILE* out, const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e,
-              std::size_t r, double power, double stderr_W);
 
 // The scene's [noise] reading of `power` for (position, emitter e, receiver r): a pure function
 // of (seed, position, e, r), the `measured` column of the measurement file.
@@ -41,9 +33,9 @@ double noisyReading(const scenes::SceneDesc& scene, std::size_t position, std::s
 std::string formatMeasurementRow(std::size_t position, const Vec3& p, const std::string& emitter,
                                  const std::string& receiver, double power, double stderr_W);
 
-// Ideal-model power of one pair (000 eq. 1 or eq. 2) with the scene's gain.
-double idealPower(const scenes::SceneDesc& scene, scenes::SimulationModel model, const Vec3& p,
-                  std::size_t emitter, std::size_t receiver);
+// Ideal-model power of one pair (000 eq. 1 or eq. 2, optics/ideal.h) with the scene's gain.
+double idealPower(const scenes::SceneDesc& scene, optics::IdealModel model, const Vec3& p, std::size_t emitter,
+                  std::size_t receiver);
 
 // Embree's version string, as linked.
 std::string embreeVersion();

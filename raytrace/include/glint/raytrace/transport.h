@@ -36,8 +36,6 @@
 #include <optional>
 #include <vector>
 
-#include <tbb/task_arena.h>
-
 #include "glint/scenes/build.h"
 #include "glint/scenes/surface.h"
 #include "glint/scenes/scene_desc.h"
@@ -140,7 +138,6 @@ private:
   PositionPowers simulateHere(std::size_t positionIndex, const Vec3& position) const;  // in the current arena
   struct Impl;
   std::unique_ptr<Impl> m_impl;
-  std::unique_ptr<tbb::task_arena> m_arena;  // `threads` wide
 };
 
 // The glint point on a sphere (scenes/surface.h), used by the mirror estimator.
@@ -158,21 +155,8 @@ struct SlabPath {
 };
 SlabPath slabPath(double a, double b, double tg, double D, double n);
 
-// The rows of positions first .. first + count - 1 of the scene's sweep, as text (rows of
-// sweep.h), their energy budget added to `budget`; onPosition(i, powers) after each.
-// Blocks of kRaytraceBlock positions are the unit of the sweep drivers (journal, MPI); the
-// rows do not depend on the blocking.
+// Blocks of kRaytraceBlock positions are the unit of the sweeps (studies/sweep.h: journal,
+// MPI); the results do not depend on the blocking.
 inline constexpr std::size_t kRaytraceBlock = 4;
-std::string raytraceRows(const Transport& t, const scenes::SceneDesc& scene, std::size_t first, std::size_t count,
-                         EnergyBudget* budget = nullptr,
-                         const std::function<void(std::size_t, const PositionPowers&)>& onPosition = {});
-
-// Writes the ray-traced measurement file (header of sweep.h), streaming block by block.
-// The energy budget of all positions is summed into `budget` when given.
-// `progress(done, total)` is called after every position when given.
-std::size_t writeRaytraceMeasurements(const scenes::SceneDesc& scene, const TraceOptions& options, std::FILE* out,
-                                      EnergyBudget* budget = nullptr,
-                                      const std::function<void(std::size_t, std::size_t)>& progress = {},
-                                      const std::function<void(std::size_t, const PositionPowers&)>& onPosition = {});
 
 }  // namespace glint::raytrace

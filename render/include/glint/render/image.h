@@ -37,6 +37,7 @@ Image downsample(const std::uint8_t* rgba, int width, int height, int factor, bo
 
 // 8-bit grey when every pixel is opaque grey (r = g = b), RGB when every alpha is 255, RGBA
 // otherwise. Throws std::runtime_error on failure.
+std::string pngBytes(const Image& img);
 void writePng(std::FILE* f, const Image& img);
 void writePng(const std::string& path, const Image& img);
 // Any 8-bit PNG (grey, grey+alpha, RGB, RGBA; palettes expanded), as RGBA.

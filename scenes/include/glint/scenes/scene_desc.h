@@ -10,6 +10,7 @@
 
 #include "glint/optics/brdf.h"
 #include "glint/optics/emitter.h"
+#include "glint/optics/ideal.h"
 #include "glint/optics/noise.h"
 #include "glint/optics/receiver.h"
 #include "glint/optics/vec.h"
@@ -95,6 +96,8 @@ struct CoverDesc {
 enum class SimulationModel { IdealSum, IdealProduct, Raytrace };
 const char* simulationModelName(SimulationModel m);
 std::optional<SimulationModel> parseSimulationModel(const std::string& s);
+// The ideal law of ideal-sum / ideal-product (optics/ideal.h); nullopt for raytrace.
+std::optional<optics::IdealModel> idealModelOf(SimulationModel m);
 
 struct SimulationDesc {
   SimulationModel model = SimulationModel::IdealSum;
@@ -128,7 +131,8 @@ private:
 };
 
 struct SceneDesc {
-  std::string path;                   // the scene file as given
+  std::string path;                   // the scene file as given (a label for scenes parsed from text)
+  std::string source;                 // the scene file's bytes, as parsed (before overrides)
   LengthUnit units = LengthUnit::Metre;
   std::vector<SensorDesc> sensors;
   ObjectDesc object;

@@ -19,7 +19,7 @@ SceneDesc parseSceneFile(const std::string& path, const std::vector<std::string>
 SceneDesc parseSceneString(const std::string& text, const std::string& path,
                            const std::vector<std::string>& overrides = {});
 
-// The scene file of `d` (re-read from d.path, d.overrides applied) with N = names.size()
+// The scene file of `d` (its source text, d.overrides applied) with N = names.size()
 // sensors: sensor i's `position` set to positions_m[i] (metres, written in the file's unit);
 // extra sensors beyond the file's are copies of its last [[sensors]] table with the new
 // name, surplus ones are dropped. As TOML text; comments are not kept. For

@@ -1,4 +1,4 @@
-#include "pictures.h"
+#include "glint/studies/pictures.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,17 +7,20 @@
 #include <set>
 #include <sstream>
 
-#include "common.h"
-#include "study.h"
 #include "glint/localizer/frame.h"
-#include "glint/localizer/methods.h"
+#include "glint/localizer/registry.h"
 #include "glint/localizer/triangle.h"
 #include "glint/optics/error.h"
 #include "glint/raytrace/paths.h"
 #include "glint/raytrace/sweep.h"
 #include "glint/raytrace/transport.h"
+#include "glint/optics/streams.h"
+#include "glint/studies/array.h"
+#include "glint/studies/files.h"
+#include "glint/studies/gap.h"
+#include "glint/studies/sweep.h"
 
-namespace glint::app {
+namespace glint::studies {
 
 namespace {
 
@@ -103,17 +106,14 @@ void markSensors(render::Axes& ax, const scenes::SceneDesc& d, int hu, int hv, d
 
 }  // namespace
 
-void writeImage(const std::string& path, const render::Image& img) {
-  writeFileAtomically(path, [&](std::FILE* f) { render::writePng(f, img); });
-}
+void writeImage(const std::string& path, const render::Image& img) { writeFileAtomically(path, render::pngBytes(img)); }
 
 localizer::Measurements readingsAt(const scenes::SceneDesc& d, std::size_t index, const Vec3& position, int threads) {
   const std::size_t n = d.sensors.size();
   localizer::Measurements m(n);
   m.truth = position;
   if (d.simulation.model == scenes::SimulationModel::Raytrace) {
-    const SweepPowers sp =
-        traceSweep(d, scenes::PositionSet::fromList({position}), index, d.simulation.samples, threads, ProgressFn{});
+    const SweepPowers sp = tracePositions(d, scenes::PositionSet::fromList({position}), index, d.simulation.samples, threads);
     for (std::size_t e = 0; e < n; ++e)
       for (std::size_t r = 0; r < n; ++r) {
         m.power(Eigen::Index(e), Eigen::Index(r)) = sp.power(0, Eigen::Index(e * n + r));
@@ -122,14 +122,14 @@ localizer::Measurements readingsAt(const scenes::SceneDesc& d, std::size_t index
   } else {
     for (std::size_t e = 0; e < n; ++e)
       for (std::size_t r = 0; r < n; ++r)
-        m.power(Eigen::Index(e), Eigen::Index(r)) = raytrace::idealPower(d, d.simulation.model, position, e, r);
+        m.power(Eigen::Index(e), Eigen::Index(r)) = raytrace::idealPower(d, *scenes::idealModelOf(d.simulation.model), position, e, r);
   }
   return m;
 }
 
 double commonGain(const scenes::SceneDesc& d, const localizer::Measurements& m, const Vec3& position) {
   // bestCommonGain's factor on the scene's eq. 1 gain, times that gain: exp(mean ln(P s^2)).
-  return d.simulation.gain * bestCommonGain(d, scenes::SimulationModel::IdealSum, position, [&](std::size_t e, std::size_t r) {
+  return d.simulation.gain * bestCommonGain(d, optics::IdealModel::Sum, position, [&](std::size_t e, std::size_t r) {
            return m.power(Eigen::Index(e), Eigen::Index(r));
          });
 }
@@ -186,6 +186,20 @@ render::Overlays makeOverlays(const scenes::SceneDesc& d, const scenes::ObjectGe
     }
   }
   return ov;
+}
+
+double curvesMiss(const std::vector<std::vector<Vec3>>& curves, const Vec3& pos) {
+  double worst = 0;
+  for (const auto& c : curves) {
+    double best = 1e300;
+    for (std::size_t k = 1; k < c.size(); ++k) {
+      const Vec3 ab = c[k] - c[k - 1];
+      const double t = std::clamp((pos - c[k - 1]).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+      best = std::min(best, (pos - (c[k - 1] + t * ab)).norm());
+    }
+    worst = std::max(worst, best);
+  }
+  return worst;
 }
 
 Vec3 parsePoint(const std::string& flag, const std::string& text, scenes::LengthUnit unit) {
@@ -316,10 +330,12 @@ render::Image intensityMapPlot(const scenes::SceneDesc& d, int emitter, int rece
   const std::size_t N = d.sensors.size();
   const std::size_t k = std::size_t(emitter) * N + std::size_t(receiver);
   if (d.simulation.model == scenes::SimulationModel::Raytrace) {
-    const SweepPowers sp = traceSweep(d, scenes::PositionSet::fromList(pts), 3ull << 32, d.simulation.samples, threads, ProgressFn{});
+    const SweepPowers sp =
+        tracePositions(d, scenes::PositionSet::fromList(pts), optics::streams::kIntensityMapPositions, d.simulation.samples, threads);
     for (std::size_t i = 0; i < pts.size(); ++i) g.v.push_back(sp.power(Eigen::Index(i), Eigen::Index(k)));
   } else {
-    for (const auto& p : pts) g.v.push_back(raytrace::idealPower(d, d.simulation.model, p, std::size_t(emitter), std::size_t(receiver)));
+    const optics::IdealModel model = *scenes::idealModelOf(d.simulation.model);
+    for (const auto& p : pts) g.v.push_back(raytrace::idealPower(d, model, p, std::size_t(emitter), std::size_t(receiver)));
   }
   double vmin = 1e300, vmax = 0;
   for (double v : g.v)
@@ -435,7 +451,7 @@ render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetr
     for (std::size_t e = 0; e < n; ++e)
       for (std::size_t r = 0; r < n; ++r)
         meas.power(Eigen::Index(e), Eigen::Index(r)) =
-            localizer::modelPower(localizer::ForwardModel::Sum, P.point, arr.emitters[e], arr.receivers[r], 1.0);
+            optics::idealPower(optics::IdealModel::Sum, P.point, arr.emitters[e], arr.receivers[r], 1.0);
     const auto curves = triangleCurves(arr, meas, 3 * std::max(hi[0] - lo[0], hi[1] - lo[1]));
     bool first = true;
     for (const auto& c : curves) {
@@ -458,49 +474,37 @@ render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetr
 }
 
 namespace {
-struct GapRow {
-  std::size_t position;
-  std::string method, status;
+struct PlotRow {
+  std::string method;
   Vec3 truth, error;
   double err = std::nan("");
 };
 }  // namespace
 
-std::vector<std::string> gapPlots(const std::string& gapDir, const std::string& outDir, const std::string& inputWanted,
-                                  const std::string& model, double unit, const std::string& unitName) {
-  const std::string path = gapDir + "/gap.csv";
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open (run glint gap first)");
-  std::string line;
-  std::getline(in, line);
-  const auto head = splitOn(line, ',');
-  std::map<std::string, std::size_t> col;
-  for (std::size_t i = 0; i < head.size(); ++i) col[head[i]] = i;
-  for (const char* need : {"position", "input", "model", "method", "status", "true_x", "true_y", "true_z", "error_x", "error_y", "error_z", "error"})
-    if (!col.count(need)) throw InputError(path + ":1: header has no column \"" + std::string(need) + "\"");
-  std::vector<GapRow> rows;
+std::vector<std::pair<std::string, render::Image>> gapPlots(const GapResult& gap, const std::string& inputWanted,
+                                                            const std::string& model, double unit, const std::string& unitName) {
+  auto has = [&](const std::string& name) {
+    return std::any_of(gap.inputs.begin(), gap.inputs.end(), [&](GapInput in) { return gapInputName(in) == name; });
+  };
+  const std::string input = has(inputWanted) ? inputWanted : has("raytrace") ? "raytrace" : "ideal";
+  std::vector<PlotRow> rows;
   std::vector<std::string> methods;
-  std::set<std::string> inputs;
-  std::vector<std::vector<std::string>> raw;
-  while (std::getline(in, line)) raw.push_back(splitOn(line, ','));
-  for (const auto& r : raw)
-    if (r.size() == head.size()) inputs.insert(r[col["input"]]);
-  const std::string input = inputs.count(inputWanted) ? inputWanted : inputs.count("raytrace") ? "raytrace" : "ideal";
-  auto num = [](const std::string& s) { return s.empty() ? std::nan("") : std::strtod(s.c_str(), nullptr); };
-  for (std::size_t li = 0; li < raw.size(); ++li) {
-    const auto& r = raw[li];
-    if (r.size() != head.size()) throw InputError(path + ":" + std::to_string(li + 2) + ": expected " + std::to_string(head.size()) + " fields");
-    if (r[col["input"]] != input || r[col["model"]] != model) continue;
-    GapRow g;
-    g.position = std::size_t(std::strtoull(r[col["position"]].c_str(), nullptr, 10));
-    g.method = r[col["method"]], g.status = r[col["status"]];
-    g.truth = Vec3(num(r[col["true_x"]]), num(r[col["true_y"]]), num(r[col["true_z"]]));
-    g.error = Vec3(num(r[col["error_x"]]), num(r[col["error_y"]]), num(r[col["error_z"]]));
-    g.err = num(r[col["error"]]);
-    if (std::find(methods.begin(), methods.end(), g.method) == methods.end()) methods.push_back(g.method);
-    rows.push_back(g);
-  }
-  if (rows.empty()) throw InputError(path + ": no rows for input " + input + ", model " + model);
+  for (std::size_t i = 0; i < gap.positions.size(); ++i)
+    for (std::size_t in = 0; in < gap.inputs.size(); ++in)
+      for (std::size_t mo = 0; mo < gap.models.size(); ++mo)
+        for (std::size_t me = 0; me < gap.methods.size(); ++me) {
+          const GapRow& r = gap.row(i, in, mo, me);
+          if (!r.present || gapInputName(gap.inputs[in]) != input || gap.models[mo].name() != model) continue;
+          PlotRow g;
+          g.method = gap.methods[me];
+          g.truth = r.truth;
+          const bool ok = r.est.status == localizer::Status::Ok;
+          g.error = ok ? r.err : Vec3::Constant(std::nan(""));
+          g.err = ok ? r.err.norm() : std::nan("");
+          if (std::find(methods.begin(), methods.end(), g.method) == methods.end()) methods.push_back(g.method);
+          rows.push_back(g);
+        }
+  if (rows.empty()) throw InputError("gap study " + gap.scene + ": no rows for input " + input + ", model " + model);
   // The middle layer of the sweep's heights.
   std::vector<double> zs;
   for (const auto& r : rows) zs.push_back(r.truth.z());
@@ -517,7 +521,7 @@ std::vector<std::string> gapPlots(const std::string& gapDir, const std::string& 
   const int nm = int(methods.size());
   const int cols = std::min(3, nm), nrows = (nm + cols - 1) / cols;
   const double mm = 1e-3;
-  std::vector<std::string> written;
+  std::vector<std::pair<std::string, render::Image>> written;
   auto panel = [&](render::Figure& f, int k, bool bar) -> render::Axes& {
     const double cw = 1.0 / cols, rh = 0.93 / nrows;
     return f.axes(cw * (k % cols), 0.07 + rh * (k / cols), cw, rh, bar);
@@ -546,8 +550,7 @@ std::vector<std::string> gapPlots(const std::string& gapDir, const std::string& 
     std::snprintf(t, sizeof t, "Position error over z = %.4g %s (%s input, %s model; crosses: no estimate)", zMid / unit,
                   unitName.c_str(), input.c_str(), model.c_str());
     f.title(t);
-    writeImage(outDir + "/gap-map.png", f.render());
-    written.push_back("gap-map.png");
+    written.emplace_back("gap-map.png", f.render());
   }
   // 2. Histograms of the error (all positions).
   {
@@ -571,8 +574,7 @@ std::vector<std::string> gapPlots(const std::string& gapDir, const std::string& 
       a.title(t);
     }
     f.title("Error histograms (" + input + " input, " + model + " model)");
-    writeImage(outDir + "/gap-hist.png", f.render());
-    written.push_back("gap-hist.png");
+    written.emplace_back("gap-hist.png", f.render());
   }
   // 3. Bias arrows: estimate - truth in the plane at the middle layer (true length).
   {
@@ -597,10 +599,9 @@ std::vector<std::string> gapPlots(const std::string& gapDir, const std::string& 
     std::snprintf(t, sizeof t, "Bias: estimate - truth in the xy plane from each true position (dots), true length, z = %.4g %s",
                   zMid / unit, unitName.c_str());
     f.title(t);
-    writeImage(outDir + "/gap-bias.png", f.render());
-    written.push_back("gap-bias.png");
+    written.emplace_back("gap-bias.png", f.render());
   }
   return written;
 }
 
-}  // namespace glint::app
+}  // namespace glint::studies

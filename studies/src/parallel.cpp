@@ -1,4 +1,4 @@
-#include "parallel.h"
+#include "glint/studies/parallel.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -18,7 +18,7 @@
 #include <mpi.h>
 #endif
 
-namespace glint::app {
+namespace glint::studies {
 
 namespace {
 [[maybe_unused]] bool g_mpi = false;
@@ -218,4 +218,4 @@ void distributeBlocks(std::size_t blocks, const std::function<std::string(std::s
 #endif
 }
 
-}  // namespace glint::app
+}  // namespace glint::studies

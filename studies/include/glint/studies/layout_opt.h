@@ -1,5 +1,5 @@
 #pragma once
-// The layout optimiser of `glint layout optimize` and `glint paper ebrahimian` (issue 7):
+// The layout optimiser of `glint layout optimize` and `glint paper ebrahimian`:
 // N points inside a polygon with a minimum spacing, minimising any objective. An optional
 // global stage (NLopt's ISRES, seeded with nlopt_srand(seed)), then NLopt's COBYLA (a
 // derivative-free local method with inequality constraints, polished twice with smaller
@@ -13,7 +13,7 @@
 
 #include "glint/optics/vec.h"
 
-namespace glint::app {
+namespace glint::studies {
 
 struct Polygon {
   std::vector<Vec2> v;  // vertices in order (either orientation), at least 3
@@ -31,6 +31,7 @@ struct OptimizeOptions {
   int restarts = 4;       // random starts besides the given layout
   int maxEvaluations = 400;  // per start of the local stage
   int globalEvaluations = 0; // > 0: first a global ISRES stage of this many evaluations
+  std::function<void(const std::string&)> trace;  // NLopt's outcome of every local run (GLINT_DEBUG_NLOPT)
 };
 
 struct OptimizeResult {
@@ -39,8 +40,8 @@ struct OptimizeResult {
   int evaluations = 0;
 };
 
-using LayoutObjective = std::function<double(const std::vector<Vec2>&)>;
-OptimizeResult optimizeLayout(const std::vector<Vec2>& initial, const Polygon& board, const LayoutObjective& objective,
+using LayoutObjectiveFn = std::function<double(const std::vector<Vec2>&)>;
+OptimizeResult optimizeLayout(const std::vector<Vec2>& initial, const Polygon& board, const LayoutObjectiveFn& objective,
                               const OptimizeOptions& options, const std::function<void(int, int, double)>& progress = {});
 
-}  // namespace glint::app
+}  // namespace glint::studies

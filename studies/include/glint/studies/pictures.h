@@ -1,5 +1,5 @@
 #pragma once
-// What the pictures of issue 6 show, computed from the modules render/ may not call
+// What the pictures show (docs/pictures.md), computed from the modules render/ may not call
 // (raytrace, localizer): the readings of one position, the overlays of `glint render`, and
 // the data of each plot. The drawing itself is render/'s (snapshot.h, plot.h).
 #include <optional>
@@ -12,7 +12,9 @@
 #include "glint/scenes/build.h"
 #include "glint/scenes/scene_desc.h"
 
-namespace glint::app {
+namespace glint::studies {
+
+struct GapResult;
 
 // Powers of every pair with the object at `position` (sweep index `index`, whose random
 // streams a ray-traced scene uses), by the scene's [simulation] model.
@@ -38,6 +40,10 @@ void parsePair(const scenes::SceneDesc& d, const std::string& text, OverlayReque
 // readings); the truth and each ok estimate of every method with the gain unknown.
 render::Overlays makeOverlays(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g, std::size_t index,
                               const Vec3& position, const localizer::Measurements& m, const OverlayRequest& r);
+
+// The largest distance from `point` to the nearest segment of each polyline (how far the
+// intersection curves pass from the true position).
+double curvesMiss(const std::vector<std::vector<Vec3>>& curves, const Vec3& point);
 
 // Parses --camera tokens "eye=x,y,z target=x,y,z up=x,y,z fov=deg" (lengths in the scene's
 // unit; keys not given keep the default camera's values).
@@ -74,12 +80,14 @@ struct LayoutPanel {
 LayoutPanel layoutPanelOf(const scenes::SceneDesc& d, const Vec3& point, const std::string& title);
 render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetres, const std::string& unitName, int width,
                          int height);
-// The gap study's plots from DIR/gap.csv: error of each method over the sweep (a slice at the
-// middle height), the error histograms and the bias arrows. Writes gap-map.png,
-// gap-hist.png and gap-bias.png into `outDir`; returns their names.
-std::vector<std::string> gapPlots(const std::string& gapDir, const std::string& outDir, const std::string& input,
-                                  const std::string& model, double unitMetres, const std::string& unitName);
+// The gap study's plots: the error of each method over the sweep (a slice at the middle
+// height), the error histograms and the bias arrows, as gap-map.png, gap-hist.png and
+// gap-bias.png (name, image). `input` falls back to raytrace, then ideal, when the study has
+// no such input; InputError when it has no rows for the input and model.
+std::vector<std::pair<std::string, render::Image>> gapPlots(const GapResult& gap, const std::string& input,
+                                                            const std::string& model, double unitMetres,
+                                                            const std::string& unitName);
 
-void writeImage(const std::string& path, const render::Image& img);  // atomic
+void writeImage(const std::string& path, const render::Image& img);  // a PNG, written atomically
 
-}  // namespace glint::app
+}  // namespace glint::studies

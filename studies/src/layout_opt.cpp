@@ -1,4 +1,4 @@
-#include "layout_opt.h"
+#include "glint/studies/layout_opt.h"
 
 #include <nlopt.h>
 
@@ -11,8 +11,9 @@
 
 #include "glint/optics/error.h"
 #include "glint/optics/rng.h"
+#include "glint/optics/streams.h"
 
-namespace glint::app {
+namespace glint::studies {
 
 double Polygon::signedDistance(const Vec2& p) const {
   // Distance to the nearest edge, positive when p is inside (even-odd rule).
@@ -69,7 +70,7 @@ namespace {
 
 struct Ctx {
   const Polygon* board;
-  const LayoutObjective* objective;
+  const LayoutObjectiveFn* objective;
   double minSpacing;
   std::size_t n;
   int evaluations = 0;
@@ -110,7 +111,7 @@ bool feasible(const std::vector<Vec2>& s, const Polygon& b, double minSpacing, d
 
 }  // namespace
 
-OptimizeResult optimizeLayout(const std::vector<Vec2>& initial, const Polygon& board, const LayoutObjective& objective,
+OptimizeResult optimizeLayout(const std::vector<Vec2>& initial, const Polygon& board, const LayoutObjectiveFn& objective,
                               const OptimizeOptions& o, const std::function<void(int, int, double)>& progress) {
   const std::size_t n = initial.size();
   Ctx ctx{&board, &objective, o.minSpacing, n};
@@ -154,7 +155,7 @@ OptimizeResult optimizeLayout(const std::vector<Vec2>& initial, const Polygon& b
     std::vector<Vec2> s0 = start == o.restarts + 1 ? globalStart : initial;
     if (start > 0 && start <= o.restarts) {
       // A random feasible layout: rejection sampling in the bounding box, stream (seed, start).
-      optics::Rng rng(o.seed, std::uint64_t(start), 0, 0x1a70u);
+      optics::Rng rng(o.seed, std::uint64_t(start), 0, optics::streams::kLayoutStartBatch);
       bool ok = false;
       for (int attempt = 0; attempt < 10000 && !ok; ++attempt) {
         for (auto& p : s0) p = lo + Vec2(rng.uniform(), rng.uniform()).cwiseProduct(hi - lo);
@@ -178,8 +179,12 @@ OptimizeResult optimizeLayout(const std::vector<Vec2>& initial, const Polygon& b
       double f = 0;
       const nlopt_result rc = nlopt_optimize(opt, x.data(), &f);  // any outcome: the point reached is scored below
       nlopt_destroy(opt);
-      if (std::getenv("GLINT_DEBUG_NLOPT"))
-        std::fprintf(stderr, "nlopt start %d step %g: result %d, f %g, evaluations %d\n", start, stepFraction, int(rc), f, ctx.evaluations);
+      if (o.trace) {
+        char line[160];
+        std::snprintf(line, sizeof line, "nlopt start %d step %g: result %d, f %g, evaluations %d", start, stepFraction, int(rc), f,
+                      ctx.evaluations);
+        o.trace(line);
+      }
     }
     const std::vector<Vec2> s = unpack(x.data(), n);
     // Constraints hold to COBYLA's tolerance (1e-9 of the board's size).
@@ -193,4 +198,4 @@ OptimizeResult optimizeLayout(const std::vector<Vec2>& initial, const Polygon& b
   return best;
 }
 
-}  // namespace glint::app
+}  // namespace glint::studies

@@ -1,0 +1,53 @@
+#include "cli.h"
+
+#include "glint/scenes/scene_parser.h"
+
+namespace glint::app {
+
+void SceneArgs::add(CLI::App& cmd) {
+  cmd.add_option("SCENE", scene, "Scene file (TOML, docs/scene-format.md)")->required();
+  cmd.add_option("--set", overrides, "Override a scene value: KEY=VALUE, VALUE a TOML value (repeatable)")
+      ->expected(1)
+      ->take_all();
+}
+
+scenes::SceneDesc SceneArgs::load() const {
+  scenes::SceneDesc d = scenes::parseSceneFile(scene, overrides);
+  printWarnings(d.warnings);
+  return d;
+}
+
+void addThreads(CLI::App& cmd, int& threads) {
+  cmd.add_option("--threads", threads, "Threads (0: all); the output does not depend on it")
+      ->check(CLI::Validator(
+          [](std::string& s) -> std::string {
+            try {
+              std::size_t used = 0;
+              const long v = std::stol(s, &used);
+              if (used == s.size() && v >= 0 && v <= 4096) return "";
+            } catch (const std::exception&) {
+            }
+            return "must be 0 (every hardware thread) or a thread count up to 4096 (got " + s + ")";
+          },
+          "N>=0"));
+}
+
+void addSamples(CLI::App& cmd, std::optional<std::int64_t>& samples, const std::string& what) {
+  cmd.add_option("--samples", samples, "Monte Carlo samples per emitter and position (overrides " + what + ")")
+      ->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 40));
+}
+
+void addQuiet(CLI::App& cmd, bool& quiet) { cmd.add_flag("--quiet", quiet, "No progress output"); }
+
+void MethodsArg::add(CLI::App& cmd) {
+  cmd.add_option("--methods", names, "Comma list of spheroid, sphere, hanebeck, trilateration, selig, ml; or all")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd.add_option("--method", alias, "The same as --methods")->delimiter(',')->group("")->excludes("--methods");
+}
+
+void footer(CLI::App& cmd, const std::string& example, const std::string& doc) {
+  cmd.footer("\nExample:\n  " + example + "\n\nRead " + doc + " (and `glint help` for every command).");
+}
+
+}  // namespace glint::app

@@ -1,0 +1,38 @@
+#pragma once
+// The flags every command shares, defined once so that a concept has one name everywhere:
+// SCENE and --set, --out, --threads, --samples, --quiet, --methods; and each command's help
+// footer (an example and the doc to read).
+#include <CLI/CLI.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common.h"
+
+namespace glint::app {
+
+// The SCENE argument and --set overrides of every scene command.
+struct SceneArgs {
+  std::string scene;
+  std::vector<std::string> overrides;
+  void add(CLI::App& cmd);
+  scenes::SceneDesc load() const;  // parse + validate, the file's warnings printed
+};
+
+// --threads N: 0 (default) uses every hardware thread; a negative count is an error naming the flag.
+void addThreads(CLI::App& cmd, int& threads);
+// --samples N (> 0): samples per emitter, overriding the scene's `what`.
+void addSamples(CLI::App& cmd, std::optional<std::int64_t>& samples, const std::string& what = "simulation.samples");
+void addQuiet(CLI::App& cmd, bool& quiet);
+// --methods (or its old spelling --method, kept out of the help): a comma list of method
+// names or "all". flag() is the spelling the user typed, for messages.
+struct MethodsArg {
+  std::vector<std::string> names{"all"}, alias;
+  void add(CLI::App& cmd);
+  const std::vector<std::string>& value() const { return alias.empty() ? names : alias; }
+  std::string flag() const { return alias.empty() ? "--methods" : "--method"; }
+};
+// The end of `--help`: an example command and the document that explains the command.
+void footer(CLI::App& cmd, const std::string& example, const std::string& doc);
+
+}  // namespace glint::app

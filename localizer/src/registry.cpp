@@ -1,0 +1,58 @@
+#include "glint/localizer/registry.h"
+
+#include <algorithm>
+
+#include "glint/localizer/methods.h"
+
+namespace glint::localizer {
+
+bool Method::supports(ForwardModel m) const { return std::find(models.begin(), models.end(), m) != models.end(); }
+
+Estimate Method::locate(const Array& a, const Measurements& m, const Options& o) const {
+  if (!supports(o.model)) return Estimate::fail(Status::Unsupported, "the closed forms assume the sum model");
+  return run(a, m, o);
+}
+
+const std::vector<Method>& methods() {
+  using M = ForwardModel;
+  static const std::vector<Method> m = {
+      {"spheroid", locateSpheroid, {M::Sum}, true, "000 Sections V-VIII, eqs. 9 and 14 (cross pairs)"},
+      {"sphere", locateSphere, {M::Sum}, true, "000 eqs. 13 and 15 (self pairs)"},
+      {"hanebeck", locateHanebeck, {M::Sum}, true, "001 eqs. 1-7, many emitters, planar array"},
+      {"trilateration", locateTrilateration, {M::Sum}, true, "002 eqs. 0.5-0.11 (self pairs)"},
+      {"selig", locateSelig, {M::Sum}, true, "003 Section 2.4, pentaspherical form"},
+      {"ml", locateMaximumLikelihood, {M::Sum, M::Product}, false, "maximum likelihood on the powers (methods.h)"},
+  };
+  return m;
+}
+
+const Method* findMethod(std::string_view name) {
+  for (const auto& m : methods())
+    if (m.name == name) return &m;
+  return nullptr;
+}
+
+std::string methodNames() {
+  std::string s;
+  for (const auto& m : methods()) s += (s.empty() ? "" : ", ") + m.name;
+  return s;
+}
+
+std::vector<Estimate> locateBatch(const Method& method, const Array& a, const Eigen::MatrixXd& powers,
+                                  const Eigen::MatrixXd* stderr_, const Options& o) {
+  const auto n = Eigen::Index(a.size());
+  std::vector<Estimate> out;
+  out.reserve(std::size_t(powers.rows()));
+  Measurements m(a.size());
+  for (Eigen::Index i = 0; i < powers.rows(); ++i) {
+    for (Eigen::Index e = 0; e < n; ++e)
+      for (Eigen::Index r = 0; r < n; ++r) {
+        m.power(e, r) = powers(i, e * n + r);
+        if (stderr_) m.stderr_(e, r) = (*stderr_)(i, e * n + r);
+      }
+    out.push_back(method.locate(a, m, o));
+  }
+  return out;
+}
+
+}  // namespace glint::localizer

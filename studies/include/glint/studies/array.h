@@ -1,0 +1,36 @@
+#pragma once
+// The localisers' view of a scene (localizer/ never sees a scene): its sensor array, the
+// sensors' normals, the best common gain of a position, the methods named on a command line.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "glint/localizer/calibrated.h"
+#include "glint/localizer/registry.h"
+#include "glint/localizer/types.h"
+#include "glint/scenes/scene_desc.h"
+
+namespace glint::studies {
+
+localizer::Array arrayOf(const scenes::SceneDesc& d);
+std::vector<Vec3> sensorNormals(const scenes::SceneDesc& d);
+
+// The best common gain of a position for an ideal model: least squares in ln P, i.e. the
+// geometric mean of P / P_model over the pairs that see light (P_model = raytrace::idealPower,
+// which carries the scene's gain: the result multiplies it). power(e, r) gives the readings.
+// NaN when no pair sees light.
+double bestCommonGain(const scenes::SceneDesc& d, optics::IdealModel model, const Vec3& p,
+                      const std::function<double(std::size_t, std::size_t)>& power);
+
+// The localisers named by a --methods list (names or "all", in the order given);
+// InputError naming `flag` for an unknown name or an empty list.
+std::vector<const localizer::Method*> chooseMethods(const std::string& flag, const std::vector<std::string>& names);
+
+// Loads a calibrated model and checks it belongs to the scene's array (names, order,
+// positions within 1 um): InputError naming the file otherwise.
+localizer::CalibratedModel loadModelFor(const std::string& path, const localizer::Array& a);
+
+// The warnings of a scene and of building its object (the mesh's findings), in order.
+std::vector<std::string> sceneWarnings(const scenes::SceneDesc& d);
+
+}  // namespace glint::studies

@@ -1,0 +1,126 @@
+#pragma once
+// The gap study (docs/gap.md): how far the ideal model of 000 (eq. 1, eq. 2) is from the
+// ray-traced physics. Every localiser, under each assumed model, on three inputs over the
+// scene's gap sweep ([gap], else [positions]):
+//   ideal     the assumed model's own powers (the control: every method must land on the truth)
+//   raytrace  the ray-traced powers (position i uses simulate's streams for index i)
+//   noisy     the ray-traced powers through the scene's [noise] reading (with [noise] only)
+// plus the calibrated localiser (localizer/calibrated.h) on the last two when a model is
+// given. Errors are measured against the object's reference point, the surface point nearest
+// the estimate, and the pairs' glint points (scenes/surface.h).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "glint/localizer/calibrated.h"
+#include "glint/localizer/registry.h"
+#include "glint/scenes/scene_desc.h"
+#include "glint/studies/sweep.h"
+
+namespace glint::studies {
+
+enum class GapInput { Ideal, Raytrace, Noisy };
+const char* gapInputName(GapInput in);
+
+// An entry of the model axis: an ideal law, or the calibrated model.
+struct AssumedModel {
+  bool calibrated = false;
+  optics::IdealModel ideal = optics::IdealModel::Sum;
+  std::string name() const { return calibrated ? "calibrated" : optics::idealModelName(ideal); }
+};
+
+struct GapOptions {
+  std::vector<const localizer::Method*> methods;                                 // empty: all
+  std::vector<optics::IdealModel> models{optics::IdealModel::Sum, optics::IdealModel::Product};
+  std::optional<localizer::CalibratedModel> calibrated;
+  std::string calibratedFile;  // the model file's name, as summary.json records it
+  int threads = 0;             // 0: all; the result does not depend on it
+  ProgressFn progress;
+  NoticeFn notice;
+  std::string journal;  // the traced blocks' journal (DIR/gap.journal); empty: none
+  bool resume = false;
+};
+
+struct GapRow {
+  bool present = false;     // run (the calibrated model: ml on the raytrace and noisy inputs only)
+  localizer::Estimate est;  // est.status Unsupported: the method does not support the model
+  Vec3 err = Vec3::Constant(NAN), surf = Vec3::Constant(NAN), glint = Vec3::Constant(NAN);
+  double glintNearest = NAN;
+  Vec3 truth = Vec3::Zero();
+};
+
+// Order statistics of a sample; percentiles by linear interpolation between order
+// statistics (numpy's default).
+struct GapStats {
+  std::size_t n = 0;
+  double mean = NAN, median = NAN, rms = NAN, p95 = NAN, max = NAN;
+  static GapStats of(const std::vector<double>& v);
+};
+
+struct GapEntry {
+  std::string input, model, method;
+  std::size_t positions = 0, ok = 0;
+  GapStats err, surf, glint, nearest;  // metres
+  Vec3 bias = Vec3::Constant(NAN);     // mean of estimate - truth over the ok positions
+  std::string closest;                 // "centre", "surface" or "glint": the smallest median
+};
+
+struct GapResult {
+  bool complete = false;  // false on MPI ranks other than 0 (they only traced)
+  // The run.
+  std::string scene, sceneSha256, shape, material;  // shape and material names
+  std::vector<std::string> overrides;
+  std::uint64_t seed = 0;
+  std::int64_t samples = 0, maxBounces = 0;
+  double layoutDiameter = 0;
+  std::vector<std::string> sensors;  // names
+  std::vector<Vec3> positions;
+  std::vector<GapInput> inputs;
+  std::vector<AssumedModel> models;
+  std::vector<std::string> methods;
+  std::size_t idealModels = 0;  // models[0 .. idealModels) are the ideal laws
+  // rows[((i * inputs + in) * models + mo) * methods + me]
+  std::vector<GapRow> rows;
+  const GapRow& row(std::size_t i, std::size_t in, std::size_t mo, std::size_t me) const {
+    return rows[((i * inputs.size() + in) * models.size() + mo) * methods.size() + me];
+  }
+  // The ray-traced powers (positions x n^2) and, per position and ideal model, the best
+  // common gain; per pair the fitted range-sum exponent (ln P = a - k ln s).
+  Eigen::MatrixXd power, stderr_;
+  std::vector<std::vector<double>> gains;  // [position][ideal model]
+  std::vector<double> exponent;
+  double globalExponent = NAN;
+  std::vector<GapStats> intensityGap;  // per ideal model: |ln(P / (g P_ideal))| over the lit pairs
+  std::vector<GapEntry> entries;       // one per (input, model, method) that ran
+  // The calibrated model, when given.
+  std::string calibratedFile, calibratedForm, calibratedProvenance;
+  std::size_t atCalibrationNodes = 0;
+  double traceSeconds = 0;
+  std::string journal;  // the traced blocks' journal, until the outputs are written
+
+  // The best ideal-model method on the ray-traced input (ok at >= 90 % of the positions,
+  // lowest RMS) and the calibrated entry there; nullptr when there is none.
+  const GapEntry* bestIdealRaytrace() const;
+  const GapEntry* calibratedRaytrace() const;
+};
+
+GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o);
+
+// The five outputs (docs/gap.md) and their writer, which publishes them together.
+std::string gapCsv(const GapResult& r);
+std::string gapNpy(const GapResult& r);  // (positions, inputs, models, methods, 12) float64
+std::string pairsCsv(const scenes::SceneDesc& d, const GapResult& r);
+std::string gapSummaryJson(const GapResult& r);
+std::string gapSummaryMarkdown(const GapResult& r);
+// Writes gap.csv, gap.npy, pairs.csv, summary.json and summary.md into `dir` (all or none),
+// then removes the run's journal.
+void writeGapFiles(const scenes::SceneDesc& d, const GapResult& r, const std::string& dir);
+
+// The 12 fields of gap.npy's last axis.
+const std::vector<std::string>& gapNpyFields();
+
+// A gap study read back from DIR (gap.csv and summary.json), for plots and reports of a
+// study run earlier. InputError naming the file and row on anything malformed.
+GapResult readGapFiles(const std::string& dir);
+
+}  // namespace glint::studies

@@ -1,0 +1,63 @@
+#pragma once
+// The localisers over many positions (measurement files or arrays), Hanebeck's error set and
+// the Cramer-Rao bound over a sweep, with their files (docs/localizers.md).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "glint/localizer/calibrated.h"
+#include "glint/localizer/crlb.h"
+#include "glint/localizer/measurement_file.h"
+#include "glint/localizer/registry.h"
+
+namespace glint::studies {
+
+// "rel=X" (sigma = X P) or "abs=X" (W); InputError naming `flag` otherwise.
+localizer::NoiseModel parseNoise(const std::string& flag, const std::string& text);
+
+struct LocalizeOptions {
+  std::vector<const localizer::Method*> methods;          // empty: all
+  localizer::Options options;                             // model, gain, noise
+  const localizer::CalibratedModel* calibrated = nullptr; // set: maximum likelihood against it (method "calibrated")
+  int threads = 0;                                        // 0: all; the result does not depend on it
+};
+
+struct LocalizeResult {
+  std::vector<std::string> methods;               // column order
+  std::vector<std::size_t> positions;             // position indices
+  std::vector<std::optional<Vec3>> truth;         // per position
+  std::vector<localizer::Estimate> estimates;     // [position * methods + method]
+  std::size_t ok = 0;
+  const localizer::Estimate& at(std::size_t i, std::size_t m) const { return estimates[i * methods.size() + m]; }
+};
+
+LocalizeResult localizeSet(const localizer::Array& a, const localizer::MeasurementSet& set, const LocalizeOptions& o);
+// The same on arrays: power and stderr (when not null) are (positions x n^2), row-major over
+// (emitter, receiver); NaN marks a missing reading. Positions are numbered 0, 1, ...
+LocalizeResult localizeArrays(const localizer::Array& a, const Eigen::MatrixXd& power, const Eigen::MatrixXd* stderr_,
+                              const LocalizeOptions& o);
+
+// estimates.csv: position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error
+std::string estimatesCsv(const LocalizeResult& r);
+
+// Hanebeck's error set Omega with d_point, d_plane and the hypothesis (001 eqs. 14-19) at
+// every position, as ellipsoids.csv; `warning` gets the reason when the first position has
+// no set.
+std::string ellipsoidsCsv(const localizer::Array& a, const localizer::MeasurementSet& set, const localizer::Options& o,
+                          double boundSigmas, std::string* warning);
+
+struct CrlbOptions {
+  localizer::ForwardModel model = localizer::ForwardModel::Sum;
+  double gain = 1.0;
+  localizer::NoiseModel noise;
+  bool gainUnknown = true;
+};
+struct CrlbResult {
+  std::vector<Vec3> positions;
+  std::vector<localizer::Crlb> bounds;
+};
+CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& positions, const CrlbOptions& o);
+// crlb.csv: position,x,y,z,crlb_xx,crlb_xy,crlb_xz,crlb_yy,crlb_yz,crlb_zz,sqrt_trace,gdop
+std::string crlbCsv(const CrlbResult& r);
+
+}  // namespace glint::studies

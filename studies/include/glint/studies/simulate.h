@@ -1,0 +1,65 @@
+#pragma once
+// The simulation of a scene's sweep: the power of every (emitter, receiver) pair at every
+// position of [positions], by the ideal models (000 eq. 1, eq. 2) or the ray tracer
+// (raytrace/transport.h). The measurement file it writes is documented in
+// docs/measurements.md (rows: raytrace/sweep.h).
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+
+#include "glint/scenes/scene_desc.h"
+#include "glint/studies/sweep.h"
+
+namespace glint::studies {
+
+struct SimulateOptions {
+  std::optional<scenes::SimulationModel> model;  // default: the scene's simulation.model
+  std::optional<std::int64_t> samples;            // raytrace: per emitter (default: simulation.samples)
+  double targetRelError = 0;                      // raytrace: raytrace::TraceOptions::targetRelError
+  int threads = 0;                                // 0: all; the result does not depend on it
+  ProgressFn progress;
+};
+
+// The scene with the options applied (model, samples), as the simulation sees it.
+scenes::SceneDesc withSimulateOptions(const scenes::SceneDesc& d, const SimulateOptions& o);
+
+struct SimulationResult {
+  scenes::SimulationModel model = scenes::SimulationModel::IdealSum;
+  std::int64_t samples = 0;
+  double targetRelError = 0;
+  std::vector<Vec3> positions;           // metres
+  std::size_t sensors = 0;
+  Eigen::MatrixXd power, stderr_;        // positions x sensors^2, row-major over (emitter, receiver), W
+  std::optional<Eigen::MatrixXd> measured;  // the [noise] readings, same layout
+  raytrace::EnergyBudget budget;         // raytrace, diffuse materials
+  double seconds = 0;
+};
+
+// In memory (no journal, no MPI). `d` must outlive the call only.
+SimulationResult simulate(const scenes::SceneDesc& d, const SimulateOptions& o);
+
+// The measurement file of a result: the bytes `glint simulate` writes.
+std::string measurementsCsv(const scenes::SceneDesc& d, const SimulationResult& r);
+
+// meta.json of a simulation (docs/measurements.md); `date` is an ISO 8601 UTC time.
+std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationModel model, double targetRelError,
+                               const raytrace::EnergyBudget& budget, const std::string& date);
+
+// `glint simulate`: streams DIR/measurements.csv block by block (journal DIR/measurements.csv.journal,
+// --resume, MPI) and writes DIR/meta.json on rank 0. maps > 0 (raytrace) also writes the
+// reflected irradiance over the sensor plane per position and emitter into DIR/maps.
+struct SimulateToFolder {
+  std::string folder;
+  bool resume = false;
+  int maps = 0;
+  NoticeFn notice;
+};
+struct SimulateSummary {
+  std::string csv;             // the measurement file written
+  std::size_t rows = 0;
+  raytrace::EnergyBudget budget;
+  double seconds = 0;
+};
+SimulateSummary simulateToFolder(const scenes::SceneDesc& d, const SimulateOptions& o, const SimulateToFolder& out);
+
+}  // namespace glint::studies

@@ -1,0 +1,72 @@
+#include "glint/studies/array.h"
+
+#include <cmath>
+
+#include "glint/optics/error.h"
+#include "glint/raytrace/sweep.h"
+#include "glint/scenes/build.h"
+
+namespace glint::studies {
+
+localizer::Array arrayOf(const scenes::SceneDesc& d) {
+  localizer::Array a;
+  for (const auto& s : d.sensors) {
+    a.names.push_back(s.name);
+    a.emitters.push_back(s.emitterPosition());
+    a.receivers.push_back(s.receiverPosition());
+  }
+  return a;
+}
+
+std::vector<Vec3> sensorNormals(const scenes::SceneDesc& d) {
+  std::vector<Vec3> n;
+  for (const auto& s : d.sensors) n.push_back(s.normal);
+  return n;
+}
+
+double bestCommonGain(const scenes::SceneDesc& d, optics::IdealModel model, const Vec3& p,
+                      const std::function<double(std::size_t, std::size_t)>& power) {
+  double s = 0;
+  std::size_t c = 0;
+  for (std::size_t e = 0; e < d.sensors.size(); ++e)
+    for (std::size_t r = 0; r < d.sensors.size(); ++r) {
+      const double P = power(e, r);
+      if (P > 0) s += std::log(P / raytrace::idealPower(d, model, p, e, r)), ++c;
+    }
+  return c ? std::exp(s / double(c)) : std::nan("");
+}
+
+std::vector<const localizer::Method*> chooseMethods(const std::string& flag, const std::vector<std::string>& names) {
+  std::vector<const localizer::Method*> chosen;
+  for (const std::string& name : names) {
+    if (name == "all") {
+      chosen.clear();
+      for (const auto& m : localizer::methods()) chosen.push_back(&m);
+      continue;
+    }
+    const localizer::Method* m = localizer::findMethod(name);
+    if (!m) throw InputError(flag + ": unknown method \"" + name + "\" (methods: " + localizer::methodNames() + ", all)");
+    chosen.push_back(m);
+  }
+  if (chosen.empty()) throw InputError(flag + ": no method given");
+  return chosen;
+}
+
+localizer::CalibratedModel loadModelFor(const std::string& path, const localizer::Array& a) {
+  localizer::CalibratedModel m = localizer::loadCalibratedModel(path);
+  if (m.names != a.names) throw InputError(path + ": sensors: the model's sensors are not the scene's (names and order)");
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if ((m.emitters[i] - a.emitters[i]).norm() > 1e-6 || (m.receivers[i] - a.receivers[i]).norm() > 1e-6)
+      throw InputError(path + ": sensors[" + std::to_string(i) + "]: " + a.names[i] +
+                       " is not where the scene puts it (the model was calibrated for another layout)");
+  return m;
+}
+
+std::vector<std::string> sceneWarnings(const scenes::SceneDesc& d) {
+  std::vector<std::string> w = d.warnings;
+  const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
+  w.insert(w.end(), g.warnings.begin(), g.warnings.end());
+  return w;
+}
+
+}  // namespace glint::studies

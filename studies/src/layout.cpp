@@ -1,0 +1,321 @@
+#include "glint/studies/layout.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "glint/localizer/crlb.h"
+#include "glint/localizer/registry.h"
+#include "glint/optics/error.h"
+#include "glint/scenes/scene_parser.h"
+#include "glint/studies/array.h"
+#include "glint/studies/files.h"
+#include "glint/studies/sweep.h"
+
+namespace glint::studies {
+
+namespace fs = std::filesystem;
+
+double sensorPlaneZ(const scenes::SceneDesc& d) {
+  const double z = d.sensors.front().position_m.z();
+  for (const auto& s : d.sensors)
+    if (std::abs(s.position_m.z() - z) > 1e-9)
+      throw InputError(d.path + ": sensors: the layout tools need every sensor in one plane z = const (sensor " + s.name +
+                       " is at z = " + num(s.position_m.z()) + " m)");
+  return z;
+}
+
+namespace {
+
+std::vector<Vec2> sensorXY(const scenes::SceneDesc& d) {
+  std::vector<Vec2> v;
+  for (const auto& s : d.sensors) v.push_back(s.position_m.head<2>());
+  return v;
+}
+
+// The array with sensor i moved to xy[i] (offsets kept).
+localizer::Array arrayAt(const scenes::SceneDesc& d, const std::vector<Vec2>& xy, double z) {
+  localizer::Array a;
+  for (std::size_t i = 0; i < d.sensors.size(); ++i) {
+    const Vec3 p(xy[i].x(), xy[i].y(), z);
+    a.names.push_back(d.sensors[i].name);
+    a.emitters.push_back(p + d.sensors[i].emitterOffset_m);
+    a.receivers.push_back(p + d.sensors[i].receiverOffset_m);
+  }
+  return a;
+}
+
+localizer::NoiseModel onePercent() {
+  localizer::NoiseModel noise;
+  noise.rel = 0.01;
+  return noise;
+}
+
+}  // namespace
+
+PositionMeasures measuresAt(const localizer::Array& a, const Vec3& p, double gain) {
+  PositionMeasures m;
+  std::vector<Vec3> tangents;
+  const std::size_t n = a.size();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j)
+      for (std::size_t k = j + 1; k < n; ++k) {
+        const Vec3 t = localizer::curveTangent(a.sensor(i), a.sensor(j), a.sensor(k), p);
+        if (t.norm() > 0) tangents.push_back(t);
+      }
+  std::vector<double> ang;
+  for (std::size_t i = 0; i < tangents.size(); ++i)
+    for (std::size_t j = i + 1; j < tangents.size(); ++j) ang.push_back(localizer::curveAngle(tangents[i], tangents[j]) * 180 / M_PI);
+  if (!ang.empty()) {
+    std::sort(ang.begin(), ang.end());
+    m.minAngle = ang.front();
+    m.medianAngle = ang.size() % 2 ? ang[ang.size() / 2] : 0.5 * (ang[ang.size() / 2 - 1] + ang[ang.size() / 2]);
+  }
+  const auto c = localizer::cramerRao(a, p, localizer::ForwardModel::Sum, gain, onePercent(), true);
+  if (c.ok) m.crlb = c.sqrtTrace, m.gdop = c.gdop;
+  const auto es = localizer::ebrahimianScholtz(a.emitters, a.receivers, p);
+  m.esProduct = es.product, m.esVolume = es.volume;
+  return m;
+}
+
+LayoutAnalysis analyzeLayout(const scenes::SceneDesc& d) {
+  sensorPlaneZ(d);
+  LayoutAnalysis L;
+  L.scene = d.path;
+  const std::vector<Vec2> xy = sensorXY(d);
+  const localizer::Array a = arrayOf(d);
+  L.names = a.names;
+  L.triangles = localizer::allCircumcentres(xy);
+  L.coincidence = localizer::centreCoincidence(xy);
+  L.degenerate = L.coincidence < 1e-9;
+  L.nearlyDegenerate = !L.degenerate && L.coincidence < localizer::kCentreCoincidenceWarning;
+  if (d.sensors.size() == 4) {
+    const std::array<Vec2, 4> s{xy[0], xy[1], xy[2], xy[3]};
+    LayoutAnalysis::Eq20 e;
+    e.centres = localizer::quadrilateralCentres(s);
+    if (e.centres) {
+      const localizer::Eq20 eq = localizer::sensorsFromCentres(*e.centres);
+      e.rank = eq.rank;
+      e.conditionNumber = eq.conditionNumber;
+      if (eq.sensors) {
+        double err = 0;
+        for (int n = 0; n < 4; ++n) err = std::max(err, ((*eq.sensors)[std::size_t(n)] - s[std::size_t(n)]).norm());
+        e.roundTripError = err;
+      }
+    }
+    L.eq20 = e;
+  }
+  const scenes::PositionSet& sweep = d.gapSweep();
+  double sumCrlb = 0;
+  std::size_t okCrlb = 0;
+  for (std::size_t i = 0; i < sweep.size(); ++i) {
+    const Vec3 p = sweep.at(i);
+    const PositionMeasures m = measuresAt(a, p, d.simulation.gain);
+    L.positions.push_back(p);
+    L.measures.push_back(m);
+    if (std::isfinite(m.crlb)) L.worstCrlb = std::max(L.worstCrlb, m.crlb), sumCrlb += m.crlb, ++okCrlb;
+    else ++L.singular;
+    if (std::isfinite(m.minAngle)) L.minAngle = std::min(L.minAngle, m.minAngle);
+  }
+  if (okCrlb) L.meanCrlb = sumCrlb / double(okCrlb);
+  return L;
+}
+
+void writeLayoutFiles(const LayoutAnalysis& L, const std::string& dir) {
+  using Json = nlohmann::ordered_json;
+  createFolder(dir, "--out");
+  Json js;
+  js["scene"] = L.scene;
+  js["sensors"] = L.names.size();
+  std::ostringstream cc;
+  cc << "triangle,i,j,k,names,centre_x,centre_y,radius\n";
+  for (std::size_t t = 0; t < L.triangles.size(); ++t) {
+    const auto& tc = L.triangles[t];
+    cc << t << "," << tc.idx[0] << "," << tc.idx[1] << "," << tc.idx[2] << "," << L.names[std::size_t(tc.idx[0])]
+       << L.names[std::size_t(tc.idx[1])] << L.names[std::size_t(tc.idx[2])] << "," << num(tc.centre.x()) << ","
+       << num(tc.centre.y()) << "," << num(tc.radius) << "\n";
+  }
+  js["centre_coincidence"] = L.coincidence;
+  js["centre_coincidence_definition"] = "spread of the circumcentres of every triangle / spread of the sensors (spread: RMS distance from the mean)";
+  js["degenerate"] = L.degenerate;
+  if (L.eq20) {
+    Json e;
+    if (L.eq20->centres) {
+      e["centres_m"] = Json::array();
+      for (const auto& c : *L.eq20->centres) e["centres_m"].push_back({c.x(), c.y()});
+      e["rank"] = L.eq20->rank;
+      e["condition_number"] = std::isfinite(L.eq20->conditionNumber) ? Json(L.eq20->conditionNumber) : Json(nullptr);
+      e["degenerate"] = L.eq20->rank < 8;
+      if (!std::isnan(L.eq20->roundTripError)) e["round_trip_error_m"] = L.eq20->roundTripError;
+    } else {
+      e["degenerate"] = true;
+      e["note"] = "three sensors are collinear";
+    }
+    js["eq20"] = e;
+  }
+  std::ostringstream lc;
+  lc << "position,x,y,z,min_curve_angle_deg,median_curve_angle_deg,crlb_sqrt_trace_m,gdop,es_product,es_volume\n";
+  std::vector<double> npy;
+  for (std::size_t i = 0; i < L.positions.size(); ++i) {
+    const Vec3& p = L.positions[i];
+    const PositionMeasures& m = L.measures[i];
+    lc << i << "," << num(p.x()) << "," << num(p.y()) << "," << num(p.z()) << "," << num(m.minAngle) << "," << num(m.medianAngle)
+       << "," << num(m.crlb) << "," << num(m.gdop) << "," << num(m.esProduct) << "," << num(m.esVolume) << "\n";
+    for (double v : {m.minAngle, m.medianAngle, m.crlb, m.gdop, m.esProduct, m.esVolume}) npy.push_back(v);
+  }
+  js["positions"] = L.positions.size();
+  js["crlb_noise"] = "rel=0.01, gain unknown, sum model";
+  // Positions where the Fisher matrix is singular make the worst case unbounded.
+  js["crlb_singular_positions"] = L.singular;
+  js["crlb_worst_m"] = L.singular ? Json(nullptr) : Json(L.worstCrlb);
+  js["crlb_mean_m"] = std::isfinite(L.meanCrlb) ? Json(L.meanCrlb) : Json(nullptr);
+  js["min_curve_angle_deg"] = L.minAngle;
+  js["npy"] = {{"file", "layout.npy"},
+               {"shape", {L.positions.size(), 6}},
+               {"fields", {"min_curve_angle_deg", "median_curve_angle_deg", "crlb_sqrt_trace_m", "gdop", "es_product", "es_volume"}}};
+  const fs::path p(dir);
+  FileSet files;
+  files.write((p / "centres.csv").string(), cc.str());
+  files.write((p / "layout.csv").string(), lc.str());
+  files.write((p / "layout.npy").string(), npyBytes({L.positions.size(), 6}, npy.data()));
+  files.write((p / "analysis.json").string(), js.dump(2) + "\n");
+  files.commit();
+}
+
+const char* layoutObjectiveName(LayoutObjective o) {
+  switch (o) {
+    case LayoutObjective::CrlbWorst: return "crlb-worst";
+    case LayoutObjective::CrlbMean: return "crlb-mean";
+    case LayoutObjective::GapRms: return "gap-rms";
+  }
+  return "crlb-worst";
+}
+
+namespace {
+
+// The scene with N sensors: its first N, or all plus copies of the last one (named S<k>)
+// started on a circle around the board's centroid.
+scenes::SceneDesc withSensorCount(const scenes::SceneDesc& d0, std::size_t n, const Polygon& board, double z) {
+  scenes::SceneDesc d = d0;
+  d.sensors.resize(std::min(n, d0.sensors.size()));
+  Vec2 centroid = Vec2::Zero();
+  for (const auto& v : board.v) centroid += v;
+  centroid /= double(board.v.size());
+  for (std::size_t k = d.sensors.size(); k < n; ++k) {
+    scenes::SensorDesc s = d0.sensors.back();
+    std::string name = "S" + std::to_string(k + 1);
+    for (int suffix = 2; std::any_of(d.sensors.begin(), d.sensors.end(), [&](const auto& x) { return x.name == name; }); ++suffix)
+      name = "S" + std::to_string(k + 1) + "_" + std::to_string(suffix);
+    s.name = name;
+    const double a = 2 * M_PI * double(k) / double(n);
+    const double rad = 0.1 * (board.bboxMax() - board.bboxMin()).norm();
+    s.position_m = Vec3(centroid.x() + rad * std::cos(a), centroid.y() + rad * std::sin(a), z);
+    d.sensors.push_back(s);
+  }
+  return d;
+}
+
+LayoutObjectiveFn crlbObjective(const scenes::SceneDesc& d, const std::vector<Vec2>& all, double z, bool worst) {
+  return [&d, all, z, worst](const std::vector<Vec2>& moved) {
+    std::vector<Vec2> xy = all;
+    std::copy(moved.begin(), moved.end(), xy.begin());
+    const localizer::Array a = arrayAt(d, xy, z);
+    const scenes::PositionSet& sweep = d.gapSweep();
+    double agg = 0;
+    for (std::size_t i = 0; i < sweep.size(); ++i) {
+      const auto c = localizer::cramerRao(a, sweep.at(i), localizer::ForwardModel::Sum, d.simulation.gain, onePercent(), true);
+      const double v = c.ok && std::isfinite(c.sqrtTrace) ? c.sqrtTrace : 1e3;
+      agg = worst ? std::max(agg, v) : agg + v / double(sweep.size());
+    }
+    return agg;
+  };
+}
+
+LayoutObjectiveFn gapRmsObjective(const scenes::SceneDesc& d, const std::vector<Vec2>& all, double z, const localizer::Method* method) {
+  return [&d, all, z, method](const std::vector<Vec2>& moved) {
+    scenes::SceneDesc md = d;
+    std::vector<Vec2> xy = all;
+    std::copy(moved.begin(), moved.end(), xy.begin());
+    for (std::size_t i = 0; i < d.sensors.size(); ++i) md.sensors[i].position_m = Vec3(xy[i].x(), xy[i].y(), z);
+    const scenes::PositionSet& sweep = d.gapSweep();
+    const SweepPowers sp = tracePositions(md, sweep, 0, d.simulation.samples, 0);
+    const localizer::Array a = arrayOf(md);
+    const std::size_t ns = a.size();
+    double s2 = 0;
+    for (std::size_t i = 0; i < sweep.size(); ++i) {
+      localizer::Measurements m(ns);
+      for (std::size_t k = 0; k < ns * ns; ++k) {
+        const double P = sp.power(Eigen::Index(i), Eigen::Index(k));
+        m.power(Eigen::Index(k / ns), Eigen::Index(k % ns)) = P > 0 ? P : std::nan("");
+        m.stderr_(Eigen::Index(k / ns), Eigen::Index(k % ns)) = sp.stderr_(Eigen::Index(i), Eigen::Index(k));
+      }
+      const localizer::Estimate e = method->locate(a, m, localizer::Options{});
+      // A failed estimate counts as an error of the layout's diameter.
+      const double err = e.status == localizer::Status::Ok ? (e.position - sp.positions[i]).norm() : a.diameter();
+      s2 += err * err;
+    }
+    return std::sqrt(s2 / double(sweep.size()));
+  };
+}
+
+}  // namespace
+
+LayoutOptimizeResult optimizeSensorLayout(const scenes::SceneDesc& d0, const LayoutOptimizeOptions& o) {
+  const double z = sensorPlaneZ(d0);
+  if (o.sensors != 0 && o.sensors < 3) throw InputError("--sensors " + std::to_string(o.sensors) + ": at least 3 sensors");
+  if (o.sensors > 64) throw InputError("--sensors " + std::to_string(o.sensors) + ": at most 64 sensors");
+  const localizer::Method* method = localizer::findMethod(o.method);
+  if (!method) throw InputError("--methods " + o.method + ": unknown method (methods: " + localizer::methodNames() + ")");
+  LayoutOptimizeResult r;
+  r.scene = withSensorCount(d0, o.sensors == 0 ? d0.sensors.size() : o.sensors, o.board, z);
+  const scenes::SceneDesc& d = r.scene;
+  r.initial = sensorXY(d);
+  r.positions = d.gapSweep().size();
+  const LayoutObjectiveFn f = o.objective == LayoutObjective::GapRms
+                                  ? gapRmsObjective(d, r.initial, z, method)
+                                  : crlbObjective(d, r.initial, z, o.objective == LayoutObjective::CrlbWorst);
+  OptimizeOptions opt = o.optimizer;
+  opt.minSpacing = o.minSpacing_m;
+  for (const auto& p : r.initial) r.startOutsideBoard = r.startOutsideBoard || o.board.signedDistance(p) < 0;
+  const OptimizeResult res = optimizeLayout(r.initial, o.board, f, opt, o.progress);
+  r.best = res.best;
+  r.objective = res.objective;
+  r.initialObjective = res.initialObjective;
+  r.evaluations = res.evaluations;
+  return r;
+}
+
+std::string layoutOptimizeTable(const LayoutOptimizeResult& r, LayoutObjective objective) {
+  const scenes::SceneDesc& d = r.scene;
+  const double unit = scenes::toMetres(1.0, d.units);
+  std::ostringstream out;
+  out << "layout optimize: objective " << layoutObjectiveName(objective) << " over " << r.positions << " positions, "
+      << r.evaluations << " evaluations\n";
+  out << "| sensor | before (" << scenes::unitName(d.units) << ") | after (" << scenes::unitName(d.units) << ") |\n|---|---|---|\n";
+  for (std::size_t i = 0; i < r.initial.size(); ++i) {
+    char b[160];
+    std::snprintf(b, sizeof b, "| %s | (%.4g, %.4g) | (%.4g, %.4g) |\n", d.sensors[i].name.c_str(), r.initial[i].x() / unit,
+                  r.initial[i].y() / unit, r.best[i].x() / unit, r.best[i].y() / unit);
+    out << b;
+  }
+  out << "| " << layoutObjectiveName(objective) << " (m) | " << r.initialObjective << " | " << r.objective << " |\n";
+  out << "improvement: " << r.initialObjective / r.objective << "x\n";
+  return out.str();
+}
+
+std::string optimisedSceneToml(const LayoutOptimizeResult& r, LayoutObjective objective) {
+  const scenes::SceneDesc& d = r.scene;
+  const double z = d.sensors.front().position_m.z();
+  std::vector<Vec3> pos;
+  std::vector<Vec2> xy = r.initial;
+  std::copy(r.best.begin(), r.best.end(), xy.begin());
+  for (const auto& p : xy) pos.emplace_back(p.x(), p.y(), z);
+  std::vector<std::string> names;
+  for (const auto& s : d.sensors) names.push_back(s.name);
+  return "# Optimised by glint layout optimize --objective " + std::string(layoutObjectiveName(objective)) + " (" +
+         num(r.initialObjective) + " -> " + num(r.objective) + " m) from " + d.path + "\n" + scenes::sceneWithSensors(d, names, pos);
+}
+
+}  // namespace glint::studies

@@ -1,0 +1,187 @@
+#include "glint/studies/localize.h"
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "glint/localizer/hanebeck_set.h"
+#include "glint/localizer/methods.h"
+#include "glint/optics/error.h"
+#include "glint/studies/files.h"
+
+namespace glint::studies {
+
+localizer::NoiseModel parseNoise(const std::string& flag, const std::string& text) {
+  localizer::NoiseModel n;
+  const auto eq = text.find('=');
+  const std::string kind = text.substr(0, eq == std::string::npos ? 0 : eq);
+  double v = 0;
+  try {
+    std::size_t used = 0;
+    v = std::stod(text.substr(eq + 1), &used);
+    if (used != text.size() - eq - 1) throw std::invalid_argument("trailing");
+  } catch (const std::exception&) {
+    throw InputError(flag + " " + text + ": expected rel=NUMBER or abs=NUMBER");
+  }
+  if (!(v > 0) || !std::isfinite(v)) throw InputError(flag + " " + text + ": the noise level must be > 0");
+  if (kind == "rel") n.rel = v;
+  else if (kind == "abs") n.abs = v;
+  else throw InputError(flag + " " + text + ": expected rel=NUMBER or abs=NUMBER");
+  return n;
+}
+
+namespace {
+
+// The methods of a run: the calibrated model alone, or the chosen methods.
+std::vector<localizer::Method> runMethods(const LocalizeOptions& o) {
+  std::vector<localizer::Method> out;
+  if (o.calibrated) {
+    const localizer::CalibratedModel* cm = o.calibrated;
+    localizer::Method m;
+    m.name = "calibrated";
+    m.run = [cm](const localizer::Array& a, const localizer::Measurements& ms, const localizer::Options& op) {
+      return localizer::locateCalibrated(*cm, a, ms, op);
+    };
+    m.models = {localizer::ForwardModel::Sum, localizer::ForwardModel::Product};
+    m.closedForm = false;
+    out.push_back(m);
+    return out;
+  }
+  if (o.methods.empty()) return localizer::methods();
+  for (const auto* m : o.methods) out.push_back(*m);
+  return out;
+}
+
+LocalizeResult run(const localizer::Array& a, std::size_t count, const std::function<localizer::Measurements(std::size_t)>& at,
+                   const LocalizeOptions& o) {
+  const std::vector<localizer::Method> methods = runMethods(o);
+  LocalizeResult r;
+  for (const auto& m : methods) r.methods.push_back(m.name);
+  r.truth.resize(count);
+  r.estimates.resize(count * methods.size());
+  tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 64), [&](const tbb::blocked_range<std::size_t>& range) {
+      for (std::size_t i = range.begin(); i < range.end(); ++i) {
+        const localizer::Measurements m = at(i);
+        r.truth[i] = m.truth;
+        for (std::size_t k = 0; k < methods.size(); ++k) r.estimates[i * methods.size() + k] = methods[k].locate(a, m, o.options);
+      }
+    });
+  });
+  for (const auto& e : r.estimates) r.ok += e.status == localizer::Status::Ok;
+  return r;
+}
+
+}  // namespace
+
+LocalizeResult localizeSet(const localizer::Array& a, const localizer::MeasurementSet& set, const LocalizeOptions& o) {
+  LocalizeResult r = run(a, set.positions.size(), [&](std::size_t i) { return set.data[i]; }, o);
+  r.positions = set.positions;
+  return r;
+}
+
+LocalizeResult localizeArrays(const localizer::Array& a, const Eigen::MatrixXd& power, const Eigen::MatrixXd* stderr_,
+                              const LocalizeOptions& o) {
+  const auto n = Eigen::Index(a.size());
+  if (power.cols() != n * n) throw InputError("power: expected " + std::to_string(n * n) + " readings per position (got " +
+                                              std::to_string(power.cols()) + ")");
+  if (stderr_ && (stderr_->rows() != power.rows() || stderr_->cols() != power.cols()))
+    throw InputError("stderr: expected the shape of power");
+  LocalizeResult r = run(
+      a, std::size_t(power.rows()),
+      [&](std::size_t i) {
+        localizer::Measurements m(a.size());
+        for (Eigen::Index e = 0; e < n; ++e)
+          for (Eigen::Index q = 0; q < n; ++q) {
+            m.power(e, q) = power(Eigen::Index(i), e * n + q);
+            if (stderr_) m.stderr_(e, q) = (*stderr_)(Eigen::Index(i), e * n + q);
+          }
+        return m;
+      },
+      o);
+  for (std::size_t i = 0; i < std::size_t(power.rows()); ++i) r.positions.push_back(i);
+  return r;
+}
+
+std::string estimatesCsv(const LocalizeResult& r) {
+  std::ostringstream text;
+  text << "position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error\n";
+  for (std::size_t i = 0; i < r.positions.size(); ++i)
+    for (std::size_t k = 0; k < r.methods.size(); ++k) {
+      const localizer::Estimate& e = r.at(i, k);
+      const bool ok = e.status == localizer::Status::Ok;
+      text << r.positions[i] << "," << r.methods[k] << "," << localizer::statusName(e.status) << ",";
+      if (ok)
+        text << num(e.position.x()) << "," << num(e.position.y()) << "," << num(e.position.z()) << "," << num(e.scale) << ","
+             << num(e.residual) << ",";
+      else
+        text << ",,,,,";
+      if (r.truth[i]) {
+        const Vec3& t = *r.truth[i];
+        text << num(t.x()) << "," << num(t.y()) << "," << num(t.z()) << ",";
+        if (ok) text << num((e.position - t).norm());
+      } else {
+        text << ",,,";
+      }
+      text << "\n";
+    }
+  return text.str();
+}
+
+std::string ellipsoidsCsv(const localizer::Array& a, const localizer::MeasurementSet& set, const localizer::Options& o,
+                          double boundSigmas, std::string* warning) {
+  std::ostringstream et;
+  et << "position,x,y,z,s_xx,s_xy,s_xz,s_yy,s_yz,s_zz,d_point,d_plane,hypothesis\n";
+  for (std::size_t i = 0; i < set.positions.size(); ++i) {
+    const auto& m = set.data[i];
+    const localizer::Estimate e = localizer::locateHanebeck(a, m, o);
+    const localizer::HanebeckSet hs = localizer::hanebeckErrorSet(a, m, o, e, boundSigmas);
+    et << set.positions[i] << ",";
+    if (e.status == localizer::Status::Ok)
+      et << num(e.position.x()) << "," << num(e.position.y()) << "," << num(e.position.z()) << ",";
+    else
+      et << ",,,";
+    if (hs.ok) {
+      const auto& S = hs.Spsi;
+      et << num(S(0, 0)) << "," << num(S(0, 1)) << "," << num(S(0, 2)) << "," << num(S(1, 1)) << "," << num(S(1, 2)) << ","
+         << num(S(2, 2)) << ",";
+    } else {
+      et << ",,,,,,";
+    }
+    const bool have = hs.note.empty() || hs.note == "the point model has no estimate" ||
+                      hs.note == "the estimator is not differentiable here";
+    if (have) et << num(hs.dPoint) << "," << num(hs.dPlane) << "," << hs.hypothesis;
+    else et << ",,";
+    et << "\n";
+    if (!have && i == 0 && warning) *warning = hs.note;
+  }
+  return et.str();
+}
+
+CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& positions, const CrlbOptions& o) {
+  CrlbResult r;
+  r.positions = positions;
+  for (const Vec3& p : positions) r.bounds.push_back(localizer::cramerRao(a, p, o.model, o.gain, o.noise, o.gainUnknown));
+  return r;
+}
+
+std::string crlbCsv(const CrlbResult& r) {
+  std::ostringstream text;
+  text << "position,x,y,z,crlb_xx,crlb_xy,crlb_xz,crlb_yy,crlb_yz,crlb_zz,sqrt_trace,gdop\n";
+  for (std::size_t i = 0; i < r.positions.size(); ++i) {
+    const Vec3& p = r.positions[i];
+    const localizer::Crlb& c = r.bounds[i];
+    text << i << "," << num(p.x()) << "," << num(p.y()) << "," << num(p.z());
+    if (c.ok)
+      text << "," << num(c.cov(0, 0)) << "," << num(c.cov(0, 1)) << "," << num(c.cov(0, 2)) << "," << num(c.cov(1, 1)) << ","
+           << num(c.cov(1, 2)) << "," << num(c.cov(2, 2)) << "," << num(c.sqrtTrace) << "," << num(c.gdop) << "\n";
+    else
+      text << ",,,,,,,,\n";
+  }
+  return text.str();
+}
+
+}  // namespace glint::studies

@@ -1,0 +1,244 @@
+#include "glint/studies/report.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "glint/optics/error.h"
+#include "glint/scenes/build.h"
+#include "glint/studies/files.h"
+#include "glint/studies/pictures.h"
+
+namespace glint::studies {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string esc(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '&': o += "&amp;"; break;
+      case '"': o += "&quot;"; break;
+      default: o += c;
+    }
+  }
+  return o;
+}
+
+std::string fmt(double v, const char* f = "%.4g") {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+// Millimetres as in summary.md: 3 significant digits, or %.2e below 0.01 mm; "-" when missing.
+std::string mm(double v) {
+  if (!std::isfinite(v)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, v * 1e3 < 0.01 ? "%.2e" : "%.3g", v * 1e3);
+  return b;
+}
+
+// The study in DIR/gap when it is this scene's (same bytes and overrides), else nothing.
+bool reusable(const scenes::SceneDesc& d, const fs::path& gapDir) {
+  if (!fs::exists(gapDir / "summary.json") || !fs::exists(gapDir / "gap.csv")) return false;
+  try {
+    std::ifstream js((gapDir / "summary.json").string());
+    const auto j = nlohmann::json::parse(js);
+    return j.value("scene_sha256", "") == sha256Hex(d.source) && j.value("overrides", std::vector<std::string>{}) == d.overrides;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+void sceneSection(std::ostringstream& h, const scenes::SceneDesc& d, const Vec3& pos, double unit, const std::string& un) {
+  h << "<h2 id=\"scene\">Scene</h2>\n<p>" << d.sensors.size() << " sensors in the plane (lengths in " << un << "); the object is a "
+    << scenes::shapeName(d.object.shape);
+  if (d.object.shape == scenes::ShapeKind::Mesh) h << " (" << esc(d.object.mesh) << ")";
+  else h << " of radius " << fmt(d.object.radius_m / unit) << " " << un;
+  h << " with a " << scenes::materialName(d.material.model) << " surface (reflectance " << fmt(d.material.reflectance) << ")";
+  h << "; " << d.positions.size() << " sweep position" << (d.positions.size() == 1 ? "" : "s") << ", the first at ("
+    << fmt(pos.x() / unit) << ", " << fmt(pos.y() / unit) << ", " << fmt(pos.z() / unit) << ") " << un << ". Simulation: "
+    << scenes::simulationModelName(d.simulation.model) << ", " << d.simulation.samples << " samples per emitter, "
+    << d.simulation.maxBounces << " bounces, seed " << d.simulation.seed << ". The gap study has " << d.gapSweep().size()
+    << " positions.";
+  if (d.board)
+    h << " A " << fmt(d.board->width_m / unit) << " x " << fmt(d.board->height_m / unit) << " " << un << " board ("
+      << scenes::materialName(d.board->material.model) << ").";
+  if (d.cover) h << " An IR window of index " << fmt(d.cover->index) << ", " << fmt(d.cover->thickness_m / unit) << " " << un << " thick.";
+  h << "</p>\n<table>\n<tr><th>sensor</th><th>position (" << un << ")</th><th>emitter I0 (W/sr)</th><th>m</th><th>cutoff (deg)</th>"
+       "<th>receiver area (m^2)</th><th>n</th><th>responsivity (A/W)</th></tr>\n";
+  for (const auto& sd : d.sensors) {
+    const Vec3 p = sd.position_m / unit;
+    h << "<tr><td>" << esc(sd.name) << "</td><td>(" << fmt(p.x()) << ", " << fmt(p.y()) << ", " << fmt(p.z()) << ")</td><td>"
+      << fmt(sd.emitter.intensity_W_sr()) << "</td><td>" << fmt(sd.emitter.exponent()) << "</td><td>"
+      << fmt(radToDeg(sd.emitter.cutoff_rad())) << "</td><td>" << fmt(sd.receiver.area_m2()) << "</td><td>"
+      << fmt(sd.receiver.exponent()) << "</td><td>" << fmt(sd.receiver.responsivity_A_W()) << "</td></tr>\n";
+  }
+  h << "</table>\n";
+}
+
+// The pictures of the report, written beside report.html; returns their file names.
+struct Pictures {
+  bool traced = false;
+  int sliceCells = 0;
+  std::int64_t sliceSamples = 0;
+  std::vector<std::string> gapImages;
+};
+Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const fs::path& dir, const ReportOptions& o) {
+  Pictures out;
+  const double unit = scenes::toMetres(1.0, d.units);
+  const std::string un = scenes::unitName(d.units);
+  const scenes::ObjectGeometry g = scenes::buildObject(d);
+  const Vec3 pos = d.positions.at(0);
+  render::SnapshotOptions so;
+  so.width = o.width, so.height = o.width * 3 / 4;
+  writeImage((dir / "snapshot.png").string(), render::renderSnapshot(d, g, pos, so));
+  OverlayRequest req;
+  req.estimates = req.curves = req.spheroid = req.rays = true;
+  const auto readings = readingsAt(d, 0, pos, o.threads);
+  writeImage((dir / "snapshot-overlays.png").string(), render::renderSnapshot(d, g, pos, so, makeOverlays(d, g, 0, pos, readings, req)));
+  scenes::SceneDesc dm = d;  // the intensity maps of a ray-traced scene: a coarser slice, fewer samples
+  Slice s = defaultSlice(d);
+  out.traced = d.simulation.model == scenes::SimulationModel::Raytrace;
+  if (out.traced) {
+    s.n = 17;
+    dm.simulation.samples = std::min<std::int64_t>(d.simulation.samples, 10000);
+  }
+  out.sliceCells = s.n, out.sliceSamples = dm.simulation.samples;
+  const int cross = int(std::min<std::size_t>(1, d.sensors.size() - 1));
+  writeImage((dir / "intensity-cross.png").string(), intensityMapPlot(dm, 0, cross, s, o.threads, 1200, 900));
+  writeImage((dir / "intensity-self.png").string(), intensityMapPlot(dm, 0, 0, s, o.threads, 1200, 900));
+  if (out.traced) writeImage((dir / "irradiance.png").string(), irradianceMapPlot(d, 0, 48, o.threads, 1400, 800));
+  for (const auto& [name, img] : gapPlots(gap, "raytrace", "sum", unit, un)) {
+    writeImage((dir / name).string(), img);
+    out.gapImages.push_back(name);
+  }
+  writeImage((dir / "layout.png").string(), layoutPlot({layoutPanelOf(d, pos, "sensor layout")}, unit, un, 1000, 900));
+  return out;
+}
+
+}  // namespace
+
+std::string gapSummaryHtml(const GapResult& r) {
+  const std::size_t np = r.positions.size();
+  std::ostringstream h;
+  h << "<h3>Gap study: " << esc(r.scene) << "</h3>\n<p>" << np << " positions, " << esc(r.shape) << " (" << esc(r.material) << "), "
+    << r.samples << " samples per emitter, seed " << r.seed << ". Errors in mm; <code>vs surface</code> and <code>vs glint</code> "
+    << "measure the estimate against the nearest surface point and the mean glint point.</p>\n";
+  h << "<table>\n<tr><th>input</th><th>model</th><th>method</th><th>ok</th><th>RMS</th><th>median</th><th>p95</th><th>max</th>"
+       "<th>RMS vs surface</th><th>RMS vs glint</th><th>closest to</th></tr>\n";
+  for (const auto& e : r.entries) {
+    h << "<tr><td>" << esc(e.input) << "</td><td>" << esc(e.model) << "</td><td>" << esc(e.method) << "</td><td>"
+      << fmt(100.0 * double(e.ok) / double(np), "%.0f%%") << "</td><td>" << mm(e.err.rms) << "</td><td>" << mm(e.err.median)
+      << "</td><td>" << mm(e.err.p95) << "</td><td>" << mm(e.err.max) << "</td><td>" << mm(e.surf.rms) << "</td><td>"
+      << mm(e.glint.rms) << "</td><td>" << esc(e.closest) << "</td></tr>\n";
+  }
+  h << "</table>\n<p>";
+  if (std::isfinite(r.globalExponent))
+    h << "Range-sum law fitted to the ray-traced powers: P ~ s<sup>-" << fmt(r.globalExponent, "%.3f") << "</sup> (the ideal model has 2).";
+  for (std::size_t mi = 0; mi < r.idealModels && mi < r.intensityGap.size(); ++mi) {
+    const GapStats& s = r.intensityGap[mi];
+    if (s.n)
+      h << " Intensity gap to the " << esc(r.models[mi].name()) << " model after each position's best gain: median |ln ratio| "
+        << fmt(s.median, "%.3f") << ", max " << fmt(s.max, "%.3f") << ".";
+  }
+  const GapEntry* best = r.bestIdealRaytrace();
+  const GapEntry* cal = r.calibratedRaytrace();
+  if (best) h << " Best ideal-model method on the ray-traced input: " << esc(best->method) << " (" << esc(best->model) << "), RMS " << mm(best->err.rms) << " mm.";
+  if (cal) {
+    h << " Calibrated localiser: RMS " << mm(cal->err.rms) << " mm";
+    if (best) h << " (" << fmt(best->err.rms / cal->err.rms, "%.1f") << "x lower)";
+    h << ".";
+  }
+  h << "</p>\n";
+  return h.str();
+}
+
+ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder, const ReportOptions& o) {
+  const fs::path dir(folder);
+  createFolder(folder, "--out");
+  const double unit = scenes::toMetres(1.0, d.units);
+  const std::string un = scenes::unitName(d.units);
+  ReportSummary sum;
+
+  // 1. The gap study: reuse or run.
+  const fs::path gapDir = dir / "gap";
+  GapResult gap;
+  if (!o.rerun && reusable(d, gapDir)) {
+    gap = readGapFiles(gapDir.string());
+    sum.reusedGap = true;
+  } else {
+    GapOptions go;
+    go.threads = o.threads;
+    go.progress = o.progress;
+    go.journal = (gapDir / "gap.journal").string();
+    createFolder(gapDir.string(), "--out");
+    gap = runGap(d, go);
+    writeGapFiles(d, gap, gapDir.string());
+  }
+
+  // 2. Pictures.
+  const Pictures pics = writePictures(d, gap, dir, o);
+
+  // 3. The page.
+  const Vec3 pos = d.positions.at(0);
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>glint report: " << esc(d.path)
+    << "</title>\n<style>\nbody{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;color:#222}\n"
+       "img{max-width:100%;border:1px solid #ccc;margin:0.5em 0}\ntable{border-collapse:collapse;margin:1em 0;font-size:0.9em}\n"
+       "td,th{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}\nth{background:#eee}\n"
+       "td:nth-child(-n+3){text-align:left}\ncode{background:#f3f3f3;padding:0 0.2em}\nfigcaption{font-size:0.9em;color:#555}\n"
+       "</style>\n</head>\n<body>\n";
+  h << "<h1>glint report: " << esc(d.path) << "</h1>\n";
+  h << "<p>glint " << esc(glintVersion()) << ", scene sha256 <code>" << sha256Hex(d.source) << "</code>";
+  for (const auto& ov : d.overrides) h << ", <code>--set " << esc(ov) << "</code>";
+  h << ".</p>\n";
+  h << "<p>Contents: <a href=\"#scene\">scene</a> · <a href=\"#snapshots\">snapshots</a> · <a href=\"#intensity\">intensity maps</a> · "
+       "<a href=\"#gap\">gap study</a> · <a href=\"#layout\">layout</a></p>\n";
+  sceneSection(h, d, pos, unit, un);
+  auto fig = [&](const std::string& file, const std::string& caption) {
+    h << "<figure><img src=\"" << esc(file) << "\" alt=\"" << esc(caption) << "\"><figcaption>" << esc(caption)
+      << "</figcaption></figure>\n";
+    ++sum.images;
+  };
+  h << "<h2 id=\"snapshots\">Snapshots</h2>\n";
+  fig("snapshot.png", "The scene at sweep position 0: emitters (red discs) and receivers (blue squares), the emitters' cos^m "
+                      "lobes, the object.");
+  fig("snapshot-overlays.png", "With overlays: ray paths coloured by carried power, the iso-intensity spheroid of pair " +
+                                   d.sensors[0].name + " -> " + d.sensors[std::min<std::size_t>(1, d.sensors.size() - 1)].name +
+                                   ", the intersection curves of the sensor triangles, the truth (black) and each method's estimate.");
+  h << "<h2 id=\"intensity\">Intensity maps</h2>\n";
+  const std::string note = pics.traced ? " (ray-traced with " + std::to_string(pics.sliceSamples) + " samples per emitter on a " +
+                                             std::to_string(pics.sliceCells) + " x " + std::to_string(pics.sliceCells) + " slice)"
+                                       : "";
+  fig("intensity-cross.png", "Power of the first cross pair over a slice of the sweep, log colour scale" + note + ".");
+  fig("intensity-self.png", "Power of the first sensor's self pair over the same slice" + note + ".");
+  if (pics.traced) fig("irradiance.png", "The ray tracer's reflected irradiance on the sensor plane, one panel per emitter.");
+  h << "<h2 id=\"gap\">Gap study</h2>\n" << gapSummaryHtml(gap);
+  for (const auto& f : pics.gapImages) {
+    fig(f, f == "gap-map.png"    ? "Position error of each method over the middle layer of the gap sweep (ray-traced input, sum model)."
+           : f == "gap-hist.png" ? "Histograms of the position error."
+                                 : "Bias: estimate minus truth in the xy plane, true length.");
+  }
+  h << "<h2 id=\"layout\">Layout</h2>\n";
+  fig("layout.png", "Sensors, their triangles and circumcentres, and the intersection curves through the first sweep position "
+                    "projected on the sensor plane (000 Fig. 6, 10).");
+  h << "<script>\n// Marks the page with its image count and how many failed to load (tests read these).\n"
+       "window.addEventListener('load', function () {\n  var n = 0, bad = 0;\n"
+       "  for (var i = 0; i < document.images.length; ++i) { ++n; var im = document.images[i];\n"
+       "    if (!im.complete || im.naturalWidth === 0) ++bad; }\n"
+       "  document.body.setAttribute('data-images', String(n));\n  document.body.setAttribute('data-missing-images', String(bad));\n"
+       "});\n</script>\n</body>\n</html>\n";
+  sum.html = (dir / "report.html").string();
+  writeFileAtomically(sum.html, h.str());
+  return sum;
+}
+
+}  // namespace glint::studies

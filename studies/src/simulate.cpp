@@ -1,0 +1,320 @@
+#include "glint/studies/simulate.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "glint/optics/error.h"
+#include "glint/raytrace/sweep.h"
+#include "glint/render/image.h"
+#include "glint/scenes/build.h"
+#include "glint/studies/files.h"
+#include "glint/studies/parallel.h"
+
+namespace glint::studies {
+
+namespace fs = std::filesystem;
+
+scenes::SceneDesc withSimulateOptions(const scenes::SceneDesc& d, const SimulateOptions& o) {
+  scenes::SceneDesc s = d;
+  if (o.model) s.simulation.model = *o.model;
+  if (o.samples) {
+    if (*o.samples < 1) throw InputError("samples must be >= 1 (got " + std::to_string(*o.samples) + ")");
+    s.simulation.samples = *o.samples;
+  }
+  if (!(o.targetRelError >= 0) || !std::isfinite(o.targetRelError))
+    throw InputError("target relative error must be >= 0 (got " + std::to_string(o.targetRelError) + ")");
+  return s;
+}
+
+namespace {
+
+raytrace::TraceOptions traceOptions(const scenes::SceneDesc& d, const SimulateOptions& o, int maps) {
+  raytrace::TraceOptions t = traceOptionsOf(d, d.simulation.samples, o.threads);
+  t.targetRelError = o.targetRelError;
+  t.mapResolution = maps;
+  return t;
+}
+
+std::string rowsOf(const scenes::SceneDesc& d, std::size_t first, const BlockPowers& bp) {
+  const std::size_t n = d.sensors.size(), n2 = n * n;
+  std::string out;
+  for (std::size_t v = 0; v < bp.power.size(); ++v) {
+    const std::size_t i = first + v / n2, k = v % n2;
+    out += raytrace::rowText(d, i, d.positions.at(i), k / n, k % n, bp.power[v], bp.stderr_[v]);
+  }
+  return out;
+}
+
+// The maps of one position: NPY (W/m^2), JSON sidecar and a grey PNG preview per emitter.
+void writeMapFiles(const scenes::SceneDesc& d, const raytrace::MapGrid& grid, const fs::path& dir, std::size_t pos,
+                   const raytrace::PositionPowers& pp) {
+  const std::size_t r = std::size_t(grid.res);
+  for (std::size_t e = 0; e < pp.maps.size(); ++e) {
+    const std::string stem = "pos" + std::to_string(pos) + "_" + d.sensors[e].name;
+    const auto& m = pp.maps[e];
+    writeFileAtomically((dir / (stem + ".npy")).string(), npyBytes({r, r}, m.data()));
+    double mx = 0;
+    for (double v : m) mx = std::max(mx, v);
+    render::Image px(static_cast<int>(r), static_cast<int>(r));
+    // Row 0 of the PNG is the top (largest v); grey sqrt(E / max) (an 8-bit grey PNG).
+    for (std::size_t i = 0; i < r; ++i)
+      for (std::size_t j = 0; j < r; ++j) {
+        const auto g = std::uint8_t(mx > 0 ? std::lround(255.0 * std::sqrt(m[i * r + j] / mx)) : 0);
+        px.set(int(j), int(r - 1 - i), {g, g, g, 255});
+      }
+    writeFileAtomically((dir / (stem + ".png")).string(), render::pngBytes(px));
+    nlohmann::ordered_json j;
+    j["array"] = stem + ".npy";
+    j["quantity"] = "reflected irradiance on the sensor plane";
+    j["units"] = "W/m^2";
+    j["dtype"] = "float64";
+    j["shape"] = {r, r};
+    j["layout"] = "row i along v, column j along u; pixel (i, j) centred at origin + (j + 1/2)/res width u + (i + 1/2)/res height v";
+    j["origin_m"] = {grid.origin.x(), grid.origin.y(), grid.origin.z()};
+    j["u"] = {grid.u.x(), grid.u.y(), grid.u.z()};
+    j["v"] = {grid.v.x(), grid.v.y(), grid.v.z()};
+    j["width_m"] = grid.width;
+    j["height_m"] = grid.height;
+    j["position"] = pos;
+    const Vec3 p = d.positions.at(pos);
+    j["object_position_m"] = {p.x(), p.y(), p.z()};
+    j["emitter"] = d.sensors[e].name;
+    j["png_scale"] = "sqrt(E / max), max = " + std::to_string(mx) + " W/m^2";
+    writeFileAtomically((dir / (stem + ".json")).string(), j.dump(2) + "\n");
+  }
+}
+
+// The measurement file, appended block by block to FILE.partial; each journal record holds
+// the file's length after the block, the block's SHA-256 and its energy budget, so a resume
+// trusts exactly the bytes that verify.
+class CsvSink : public SweepSink {
+public:
+  CsvSink(const scenes::SceneDesc& d, std::string path, std::size_t block)
+      : m_d(d), m_path(std::move(path)), m_partial(m_path + ".partial"), m_block(block) {}
+  ~CsvSink() override {
+    if (m_fd >= 0) ::close(m_fd);
+  }
+
+  std::size_t restore(const std::vector<std::string>& payloads) override {
+    std::ifstream in(m_partial, std::ios::binary);
+    if (!in) return 0;
+    std::uint64_t end = 0;
+    std::string head(raytrace::measurementHeader(m_d) + "\n");
+    std::string got(head.size(), '\0');
+    if (!in.read(got.data(), std::streamsize(got.size())) || got != head) return 0;
+    end = head.size();
+    std::size_t k = 0;
+    for (; k < payloads.size(); ++k) {
+      Record rec;
+      if (!Record::parse(payloads[k], rec) || rec.end < end) break;
+      std::string bytes(rec.end - end, '\0');
+      in.seekg(std::streamoff(end));
+      if (!in.read(bytes.data(), std::streamsize(bytes.size())) || sha256Hex(bytes) != rec.digest) break;
+      m_budget.add(rec.budget);
+      end = rec.end;
+    }
+    m_end = end;
+    return k;
+  }
+
+  void begin(std::size_t firstBlock) override {
+    if (firstBlock == 0) {
+      m_budget = {};
+      m_fd = ::open(m_partial.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+      if (m_fd < 0) throw InputError(m_path + ": cannot write (" + std::string(std::strerror(errno)) + ")");
+      m_end = 0;
+      append(raytrace::measurementHeader(m_d) + "\n");
+      return;
+    }
+    m_fd = ::open(m_partial.c_str(), O_WRONLY | O_CLOEXEC);
+    if (m_fd < 0 || ::ftruncate(m_fd, off_t(m_end)) != 0 || ::lseek(m_fd, off_t(m_end), SEEK_SET) != off_t(m_end))
+      throw InputError(m_path + ": cannot write (" + std::string(std::strerror(errno)) + ")");
+  }
+
+  std::string consume(std::size_t b, const std::string& bytes) override {
+    const BlockPowers bp = BlockPowers::unpack(bytes);
+    const std::string text = rowsOf(m_d, b * m_block, bp);
+    append(text);
+    m_budget.add(bp.budget);
+    return Record{m_end, sha256Hex(text), bp.budget}.pack();
+  }
+
+  // Closes the partial file and renames it into place.
+  void publish() {
+    const bool ok = ::fsync(m_fd) == 0;
+    const bool closed = ::close(m_fd) == 0;
+    m_fd = -1;
+    if (!ok || !closed) throw std::runtime_error(m_partial + ": write failed (" + std::string(std::strerror(errno)) + ")");
+    if (std::rename(m_partial.c_str(), m_path.c_str()) != 0)
+      throw std::runtime_error(m_path + ": cannot rename the finished file into place (" + std::string(std::strerror(errno)) + ")");
+  }
+  const raytrace::EnergyBudget& budget() const { return m_budget; }
+
+private:
+  struct Record {
+    std::uint64_t end = 0;
+    std::string digest;
+    raytrace::EnergyBudget budget;
+    std::string pack() const {
+      char b[256];
+      std::snprintf(b, sizeof b, "%llu %s %d %a %a %a %a", static_cast<unsigned long long>(end), digest.c_str(),
+                    budget.valid ? 1 : 0, budget.emitted, budget.absorbed, budget.escaped, budget.detected);
+      return b;
+    }
+    static bool parse(const std::string& s, Record& r) {
+      unsigned long long end = 0;
+      char digest[65] = {0};
+      int valid = 0;
+      if (std::sscanf(s.c_str(), "%llu %64s %d %la %la %la %la", &end, digest, &valid, &r.budget.emitted, &r.budget.absorbed,
+                      &r.budget.escaped, &r.budget.detected) != 7)
+        return false;
+      r.end = end, r.digest = digest, r.budget.valid = valid != 0;
+      return true;
+    }
+  };
+  void append(const std::string& text) {
+    const char* p = text.data();
+    std::size_t left = text.size();
+    while (left > 0) {
+      const ssize_t w = ::write(m_fd, p, left);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) throw std::runtime_error(m_partial + ": write failed (" + std::string(std::strerror(errno)) + ")");
+      p += w, left -= std::size_t(w);
+    }
+    if (::fdatasync(m_fd) != 0) throw std::runtime_error(m_partial + ": write failed (" + std::string(std::strerror(errno)) + ")");
+    m_end += text.size();
+  }
+  const scenes::SceneDesc& m_d;
+  std::string m_path, m_partial;
+  std::size_t m_block;
+  int m_fd = -1;
+  std::uint64_t m_end = 0;
+  raytrace::EnergyBudget m_budget;
+};
+
+}  // namespace
+
+SimulationResult simulate(const scenes::SceneDesc& scene, const SimulateOptions& o) {
+  const scenes::SceneDesc d = withSimulateOptions(scene, o);
+  const auto t0 = std::chrono::steady_clock::now();
+  const PowerSource source(d, d.positions, 0, d.simulation.model, traceOptions(d, o, 0));
+  SweepPlan plan;
+  plan.total = source.size();
+  plan.block = source.blockSize();
+  plan.progress = o.progress;
+  Sweep sweep(plan);
+  SweepPowers sp = runPowers(source, sweep);
+  SimulationResult r;
+  r.model = d.simulation.model;
+  r.samples = d.simulation.samples;
+  r.targetRelError = o.targetRelError;
+  r.positions = std::move(sp.positions);
+  r.sensors = d.sensors.size();
+  r.power = std::move(sp.power);
+  r.stderr_ = std::move(sp.stderr_);
+  r.budget = sp.budget;
+  if (d.noise) {
+    const std::size_t n = r.sensors;
+    r.measured = Eigen::MatrixXd(r.power.rows(), r.power.cols());
+    for (Eigen::Index i = 0; i < r.power.rows(); ++i)
+      for (Eigen::Index k = 0; k < r.power.cols(); ++k)
+        (*r.measured)(i, k) = raytrace::noisyReading(d, std::size_t(i), std::size_t(k) / n, std::size_t(k) % n, r.power(i, k));
+  }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+std::string measurementsCsv(const scenes::SceneDesc& d, const SimulationResult& r) {
+  const std::size_t n = r.sensors;
+  GLINT_CHECK(n == d.sensors.size() && std::size_t(r.power.rows()) == r.positions.size(), "result of another scene");
+  std::string out = raytrace::measurementHeader(d) + "\n";
+  for (std::size_t i = 0; i < r.positions.size(); ++i)
+    for (std::size_t k = 0; k < n * n; ++k)
+      out += raytrace::rowText(d, i, r.positions[i], k / n, k % n, r.power(Eigen::Index(i), Eigen::Index(k)),
+                               r.stderr_(Eigen::Index(i), Eigen::Index(k)));
+  return out;
+}
+
+std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationModel model, double targetRelError,
+                               const raytrace::EnergyBudget& budget, const std::string& date) {
+  const bool rt = model == scenes::SimulationModel::Raytrace;
+  nlohmann::ordered_json meta;
+  meta["scene"] = d.path;
+  meta["scene_sha256"] = sha256Hex(d.source);
+  meta["overrides"] = d.overrides;
+  meta["model"] = scenes::simulationModelName(model);
+  meta["gain"] = d.simulation.gain;
+  meta["seed"] = d.simulation.seed;
+  if (rt) {
+    meta["samples"] = d.simulation.samples;
+    meta["target_rel_error"] = targetRelError;
+    if (budget.valid) {
+      meta["energy_budget"] = {{"scope", "Monte Carlo paths (diffuse materials), all positions and emitters"},
+                               {"emitted_W", budget.emitted},
+                               {"absorbed_W", budget.absorbed},
+                               {"escaped_W", budget.escaped},
+                               {"detected_W", budget.detected},
+                               {"relative_closure", budget.closure()}};
+    } else {
+      meta["energy_budget"] = nullptr;  // deterministic (mirror) estimators
+    }
+    meta["max_bounces"] = d.simulation.maxBounces;
+  }
+  meta["positions"] = d.positions.size();
+  meta["sensors"] = d.sensors.size();
+  meta["rows"] = d.positions.size() * d.sensors.size() * d.sensors.size();
+  meta["glint_version"] = glintVersion();
+  meta["date"] = date;
+  return meta.dump(2) + "\n";
+}
+
+SimulateSummary simulateToFolder(const scenes::SceneDesc& scene, const SimulateOptions& o, const SimulateToFolder& out) {
+  const scenes::SceneDesc d = withSimulateOptions(scene, o);
+  const bool rt = d.simulation.model == scenes::SimulationModel::Raytrace;
+  if (out.maps > 0 && !rt) throw InputError("--maps needs --model raytrace (or simulation.model = \"raytrace\")");
+  createFolder(out.folder, "--out");
+  const std::string csv = (fs::path(out.folder) / "measurements.csv").string();
+  const raytrace::MapGrid grid = raytrace::MapGrid::of(d, out.maps);
+  const fs::path mapDir = fs::path(out.folder) / "maps";
+  if (out.maps > 0) createFolder(mapDir.string(), "--out");
+  std::function<void(std::size_t, const raytrace::PositionPowers&)> onPosition;
+  if (out.maps > 0)
+    onPosition = [&](std::size_t pos, const raytrace::PositionPowers& pp) { writeMapFiles(d, grid, mapDir, pos, pp); };
+  const auto t0 = std::chrono::steady_clock::now();
+  const PowerSource source(d, d.positions, 0, d.simulation.model, traceOptions(d, o, rt ? out.maps : 0), onPosition);
+  SweepPlan plan;
+  plan.total = source.size();
+  plan.block = source.blockSize();
+  plan.journal = csv + ".journal";
+  plan.resume = out.resume;
+  plan.progress = o.progress;
+  plan.notice = out.notice;
+  plan.fingerprint = "simulate " + sceneFingerprint(d) + " model " + scenes::simulationModelName(d.simulation.model) +
+                     " samples " + std::to_string(d.simulation.samples) + " seed " + std::to_string(d.simulation.seed) +
+                     " bounces " + std::to_string(d.simulation.maxBounces) + " target " + std::to_string(o.targetRelError) +
+                     " maps " + std::to_string(out.maps) + " glint " + glintVersion();
+  Sweep sweep(plan);
+  CsvSink sink(d, csv, source.blockSize());
+  sweep.run([&](std::size_t first, std::size_t count) { return source.block(first, count).pack(); }, sink);
+  SimulateSummary s;
+  s.csv = csv;
+  s.rows = d.positions.size() * d.sensors.size() * d.sensors.size();
+  if (!isRoot()) return s;  // rank 0 writes the files
+  sink.publish();
+  s.budget = sink.budget();
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  writeFileAtomically((fs::path(out.folder) / "meta.json").string(),
+                      simulationMetaJson(d, d.simulation.model, o.targetRelError, s.budget, utcNowIso8601()));
+  sweep.finish();
+  return s;
+}
+
+}  // namespace glint::studies
