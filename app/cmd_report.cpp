@@ -29,7 +29,7 @@ Action addReport(CLI::App& app) {
     printSceneWarnings(d);
     o->report.progress = progressBar(o->quiet);
     const studies::ReportSummary s = studies::writeReport(d, o->out, o->report);
-    if (s.reusedGap) std::cout << "report: reused the gap study in " << o->out << "/gap\n";
+    if (s.reusedGap) std::cout << "report: reusing the gap study in " << o->out << "/gap\n";
     std::cout << "report: " << s.html << " (" << s.images << " images)\n";
     return kExitOk;
   };

@@ -65,6 +65,7 @@ bool suggest(CLI::App& app, const std::vector<std::string>& extras) {
 
 int helpFor(CLI::App& app, const std::vector<std::string>& path) {
   CLI::App* at = &app;
+  std::string prefix;
   for (const auto& name : path) {
     CLI::App* next = nullptr;
     for (auto* c : at->get_subcommands([](const CLI::App*) { return true; }))
@@ -74,14 +75,15 @@ int helpFor(CLI::App& app, const std::vector<std::string>& path) {
       std::cerr << "error: glint help: unknown command " << name << (near.empty() ? "" : " (did you mean " + near + "?)") << "\n";
       return kExitInput;
     }
+    prefix += (prefix.empty() ? "" : " ") + at->get_name();
     at = next;
   }
-  std::cout << at->help();
+  std::cout << at->help(prefix);
   return kExitOk;
 }
 
 int run(int argc, char** argv) {
-  CLI::App app{"glint: a physically based simulator of active infrared position sensors"};
+  CLI::App app{"glint: a physically based simulator of active infrared position sensors", "glint"};
   app.set_version_flag("--version", "glint " + glint::studies::glintVersion());
   app.require_subcommand(1);
   app.footer("\nExample:\n  glint simulate scenes/mouse4.toml --out out\n\n`glint help COMMAND` (or `glint COMMAND --help`) "

@@ -1,10 +1,11 @@
-// Ideal-model sweep throughput (rows per second written to /dev/null).
+// Ideal-model sweep throughput: the powers of every pair (studies::simulate) and their
+// measurement-file rows, in memory.
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
 
-#include "glint/raytrace/sweep.h"
 #include "glint/scenes/scene_parser.h"
+#include "glint/studies/simulate.h"
 
 static void BM_IdealSweep(benchmark::State& state) {
   const std::string text = R"(
@@ -28,10 +29,13 @@ radius = 0.5
 grid = { min = [0.0, 0.0, 1.0], max = [10.0, 10.0, 5.0], steps = [50, 50, 20] }
 )";
   const auto scene = glint::scenes::parseSceneString(text, "bench.toml");
-  std::FILE* devnull = std::fopen("/dev/null", "w");
   std::size_t rows = 0;
-  for (auto _ : state) rows += glint::raytrace::writeIdealMeasurements(scene, glint::scenes::SimulationModel::IdealSum, devnull);
-  std::fclose(devnull);
+  for (auto _ : state) {
+    const auto r = glint::studies::simulate(scene, {});
+    const std::string csv = glint::studies::measurementsCsv(scene, r);
+    benchmark::DoNotOptimize(csv.data());
+    rows += std::size_t(r.power.size());
+  }
   state.counters["rows_per_s"] = benchmark::Counter(static_cast<double>(rows), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_IdealSweep)->Unit(benchmark::kMillisecond);

@@ -3,6 +3,8 @@
 #include <benchmark/benchmark.h>
 
 #include "glint/localizer/methods.h"
+#include "glint/localizer/registry.h"
+#include "glint/optics/ideal.h"
 #include "glint/optics/rng.h"
 
 using namespace glint;
@@ -24,7 +26,7 @@ struct Batch {
     for (int k = 0; k < 1000; ++k) {
       const Vec3 p(0.1 * rng.uniform(), 0.1 * rng.uniform(), 0.01 + 0.06 * rng.uniform());
       for (int e = 0; e < 4; ++e)
-        for (int r = 0; r < 4; ++r) powers(k, e * 4 + r) = modelPower(ForwardModel::Sum, p, s[e], s[r], 1.0);
+        for (int r = 0; r < 4; ++r) powers(k, e * 4 + r) = optics::idealPower(ForwardModel::Sum, p, s[e], s[r], 1.0);
     }
   }
 };
@@ -39,7 +41,7 @@ static void BM_Localize(benchmark::State& state) {
   state.SetLabel(m.name);
   std::size_t solves = 0;
   for (auto _ : state) {
-    auto r = locateBatch(m.run, batch().a, batch().powers, Options{});
+    auto r = locateBatch(m, batch().a, batch().powers, nullptr, Options{});
     benchmark::DoNotOptimize(r.data());
     solves += r.size();
   }

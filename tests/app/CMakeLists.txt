@@ -30,3 +30,9 @@ add_dependencies(test_pictures glint)
 add_test(NAME Report.OpensInHeadlessChromium
          COMMAND ${PROJECT_SOURCE_DIR}/tests/app/report_chromium.sh $<TARGET_FILE:glint> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Report.OpensInHeadlessChromium PROPERTIES TIMEOUT 600)
+
+# The outputs of every command on the shipped scenes are the bytes the command line wrote
+# before the studies moved into glint::studies (tests/data/cli-outputs.sha256).
+add_test(NAME Cli.OutputsAreTheRecordedBytes
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/app/cli_same_outputs.sh $<TARGET_FILE:glint> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Cli.OutputsAreTheRecordedBytes PROPERTIES TIMEOUT 900)

@@ -80,13 +80,75 @@ TEST(Cli, VersionHelpAndUsage) {
     EXPECT_EQ(h.code, 0) << cmd;
     EXPECT_CONTAINS(h.out, cmd);
   }
-  EXPECT_EQ(glint({}).code, 2);
   EXPECT_EQ(glint({"frobnicate"}).code, 2);
   EXPECT_EQ(glint({"simulate"}).code, 2);
   EXPECT_EQ(glint({"simulate", src("scenes/mouse4.toml"), "--model", "magic"}).code, 2);
   const Result missing = glint({"check", "no/such/scene.toml"});
   EXPECT_EQ(missing.code, 2);
   EXPECT_CONTAINS(missing.err, "no/such/scene.toml: cannot open scene file");
+}
+
+// `glint` alone and `glint help [CMD]` print the help; every --help ends with an example and
+// the document to read; mistyped commands, subcommands and flags get the nearest name.
+TEST(Cli, HelpExamplesAndDidYouMean) {
+  const Result bare = glint({});
+  EXPECT_EQ(bare.code, 0);
+  EXPECT_CONTAINS(bare.out, "simulate");
+  EXPECT_CONTAINS(bare.out, "Example:");
+  const Result help = glint({"help"});
+  EXPECT_EQ(help.code, 0);
+  EXPECT_EQ(help.out, bare.out);
+  const Result hs = glint({"help", "simulate"});
+  EXPECT_EQ(hs.code, 0);
+  EXPECT_EQ(hs.out, glint({"simulate", "--help"}).out);
+  EXPECT_CONTAINS(glint({"help", "paper", "fig8"}).out, "--exact");
+  for (const std::vector<std::string>& c : std::vector<std::vector<std::string>>{
+           {"check"}, {"simulate"}, {"mesh"}, {"localize"}, {"crlb"}, {"paper", "fig8"}, {"bench", "trace"}, {"gap"}, {"calibrate"},
+           {"layout", "analyze"}, {"layout", "optimize"}, {"render"}, {"plot", "intensity"}, {"plot", "gap"}, {"report"}}) {
+    std::vector<std::string> args = c;
+    args.push_back("--help");
+    const Result h = glint(args);
+    EXPECT_EQ(h.code, 0) << c[0];
+    EXPECT_CONTAINS(h.out, "Example:\n  glint " + c[0]);
+    EXPECT_CONTAINS(h.out, "Read docs/");
+  }
+  const Result cmd = glint({"simulat", src("scenes/mouse4.toml")});
+  EXPECT_EQ(cmd.code, 2);
+  EXPECT_CONTAINS(cmd.err, "unknown command simulat (did you mean simulate?)");
+  const Result sub = glint({"paper", "fig-8"});
+  EXPECT_EQ(sub.code, 2);
+  EXPECT_CONTAINS(sub.err, "glint paper: unknown command fig-8 (did you mean fig8?)");
+  const Result flag = glint({"gap", src("scenes/mouse4.toml"), "--metods", "ml"});
+  EXPECT_EQ(flag.code, 2);
+  EXPECT_CONTAINS(flag.err, "unknown option --metods (did you mean --methods?)");
+  const Result unknownHelp = glint({"help", "simulat"});
+  EXPECT_EQ(unknownHelp.code, 2);
+  EXPECT_CONTAINS(unknownHelp.err, "did you mean simulate?");
+  const Result neg = glint({"gap", src("scenes/mouse4.toml"), "--threads", "-1"});
+  EXPECT_EQ(neg.code, 2);
+  EXPECT_CONTAINS(neg.err, "--threads");
+}
+
+// The same concept has the same flag in every command.
+TEST(Cli, SharedFlagsHaveOneName) {
+  auto has = [](const std::vector<std::string>& cmd, const std::string& flag) {
+    std::vector<std::string> args = cmd;
+    args.push_back("--help");
+    const std::string out = glint(args).out;
+    return out.find(flag + " ") != std::string::npos || out.find(flag + ",") != std::string::npos;
+  };
+  for (const auto& c : std::vector<std::vector<std::string>>{{"simulate"}, {"gap"}, {"calibrate"}, {"localize"}, {"render"},
+                                                              {"report"}, {"plot", "intensity"}, {"bench", "trace"}, {"paper", "fig11"}})
+    EXPECT_TRUE(has(c, "--threads")) << c[0];
+  for (const auto& c : std::vector<std::vector<std::string>>{{"simulate"}, {"gap"}, {"calibrate"}, {"bench", "trace"}, {"paper", "fig11"}})
+    EXPECT_TRUE(has(c, "--samples")) << c[0];
+  for (const auto& c : std::vector<std::vector<std::string>>{{"simulate"}, {"gap"}, {"calibrate"}, {"report"}, {"layout", "optimize"}})
+    EXPECT_TRUE(has(c, "--quiet")) << c[0];
+  for (const auto& c : std::vector<std::vector<std::string>>{{"gap"}, {"localize"}, {"layout", "optimize"}})
+    EXPECT_TRUE(has(c, "--methods")) << c[0];
+  for (const auto& c : std::vector<std::vector<std::string>>{{"simulate"}, {"gap"}, {"calibrate"}, {"localize"}, {"crlb"}, {"mesh"},
+                                                              {"render"}, {"report"}, {"plot", "gap"}, {"layout", "analyze"}})
+    EXPECT_TRUE(has(c, "--out")) << c[0];
 }
 
 TEST(Cli, SimulateReproducesTableII) {

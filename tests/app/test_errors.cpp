@@ -89,9 +89,10 @@ const std::vector<Case>& cases() {
       {"E-MODEL-NOT-JSON", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "{D}/notjson.json"}, 2, "notjson.json: not a JSON file"},
       {"E-MODEL-FORMAT", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "{D}/othermodel.json"}, 2, "othermodel.json: format: not a glint calibrated model"},
       // Command line.
-      {"E-CLI-NO-SUBCOMMAND", {}, 2, "A subcommand is required"},
+      {"E-CLI-UNKNOWN-COMMAND", {"simulat", "{S}/mouse4.toml"}, 2, "glint: unknown command simulat (did you mean simulate?)"},
+      {"E-CLI-UNKNOWN-OPTION", {"simulate", "{S}/mouse4.toml", "--thread", "2"}, 2, "glint simulate: unknown option --thread (did you mean --threads?)"},
       {"E-CLI-MISSING-ARGUMENT", {"simulate"}, 2, "SCENE is required"},
-      {"E-CLI-RANGE", {"simulate", "{S}/mouse4.toml", "--threads", "-1"}, 2, "--threads: Value -1 not in range"},
+      {"E-CLI-RANGE", {"simulate", "{S}/mouse4.toml", "--threads", "-1"}, 2, "--threads: must be 0 (every hardware thread) or a thread count"},
       {"E-CLI-METHOD", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--method", "magic"}, 2, "--method: unknown method \"magic\""},
       {"E-CLI-MODEL", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "cubic"}, 2, "--model cubic: expected sum, product or a calibrated model file"},
       {"E-CLI-NOISE", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--noise", "loud"}, 2, "--noise loud: expected rel=NUMBER or abs=NUMBER"},

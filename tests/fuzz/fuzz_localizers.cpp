@@ -9,6 +9,8 @@
 #include <cstring>
 
 #include "glint/localizer/methods.h"
+#include "glint/localizer/registry.h"
+#include "glint/optics/ideal.h"
 
 namespace {
 struct Reader {

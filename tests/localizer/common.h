@@ -1,5 +1,7 @@
 #pragma once
 #include "glint/localizer/methods.h"
+#include "glint/localizer/registry.h"
+#include "glint/optics/ideal.h"
 #include "glint/optics/rng.h"
 #include "test_util.h"
 
@@ -20,7 +22,7 @@ inline localizer::Measurements idealMeasurements(const localizer::Array& a, cons
   localizer::Measurements m(a.size());
   for (std::size_t e = 0; e < a.size(); ++e)
     for (std::size_t r = 0; r < a.size(); ++r)
-      m.power(Eigen::Index(e), Eigen::Index(r)) = localizer::modelPower(model, p, a.emitters[e], a.receivers[r], gain);
+      m.power(Eigen::Index(e), Eigen::Index(r)) = optics::idealPower(model, p, a.emitters[e], a.receivers[r], gain);
   m.truth = p;
   return m;
 }

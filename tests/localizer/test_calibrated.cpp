@@ -58,7 +58,7 @@ TEST(Calibrated, TableReproducesNodesAndInterpolatesSmoothlyWithTheRightGradient
   const Grid g{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {6, 7, 5}};
   optics::Rng rng(test::testSeed(), 1, 0, 0);
   // eq. 1 is inside the parametric family: the table's residual is zero and the model exact.
-  auto ideal = [&a](std::size_t e, std::size_t r, const Vec3& p) { return modelPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0); };
+  auto ideal = [&a](std::size_t e, std::size_t r, const Vec3& p) { return optics::idealPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0); };
   const CalibratedModel c = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ideal), g.lo, g.hi, g.steps);
   EXPECT_NEAR(c.kSum + 2 * c.kProd, 2.0, 1e-6);  // (log s and log(de dr) are nearly collinear for co-located sensors)
   // A field outside the family (a ripple of 30 % over 8 cm): nodes exact, gradient = finite
@@ -94,7 +94,7 @@ TEST(Calibrated, TableLocalisesOffNodePositions) {
   // positions of ideal data to the interpolation error (gain unknown and different).
   const Array a = layoutM();
   const Grid g{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {11, 13, 9}};
-  auto ideal = [&a](std::size_t e, std::size_t r, const Vec3& p) { return modelPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0); };
+  auto ideal = [&a](std::size_t e, std::size_t r, const Vec3& p) { return optics::idealPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0); };
   const CalibratedModel c = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ideal), g.lo, g.hi, g.steps);
   optics::Rng rng(test::testSeed(), 2, 0, 0);
   double worst = 0;
@@ -148,7 +148,7 @@ TEST(Calibrated, FileRoundTripAndBadFiles) {
   auto ideal = [&a](std::size_t e, std::size_t r, const Vec3& p) {
     if (e == 0 && r == 3) return 0.0;                        // F1 -> F4 never sees light
     if (e == 1 && r == 2 && p.z() < 0.03) return 0.0;        // F2 -> F3 is dark on the lowest layer
-    return modelPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0);
+    return optics::idealPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0);
   };
   const CalibratedModel c = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ideal), g.lo, g.hi, g.steps);
   EXPECT_FALSE(c.usable(3));
