@@ -286,7 +286,8 @@ std::size_t indexIn(std::vector<T>& v, const T& x) {
   return v.size() - 1;
 }
 
-// The run's description, entries and fitted laws from summary.json.
+// The run's description, entries and fitted laws from summary.json (after gap.csv: the
+// models are known).
 void readSummary(const std::string& path, GapResult& r) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open (run glint gap first)");
@@ -319,8 +320,8 @@ void readSummary(const std::string& path, GapResult& r) {
     const auto& rs = j.at("range_sum_exponent");
     r.globalExponent = rs.at("global").is_number() ? rs.at("global").get<double>() : NAN;
     for (const auto& pe : rs.at("pairs")) r.exponent.push_back(pe.at("exponent").is_number() ? pe.at("exponent").get<double>() : NAN);
-    for (auto it = j.at("intensity_gap").begin(); it != j.at("intensity_gap").end(); ++it)
-      r.intensityGap.push_back(statsFrom(it.value().at("abs_ln_ratio"), 1));
+    for (std::size_t mi = 0; mi < r.idealModels; ++mi)
+      r.intensityGap.push_back(statsFrom(j.at("intensity_gap").at(r.models[mi].name()).at("abs_ln_ratio"), 1));
     if (j.contains("calibrated_model")) {
       const auto& c = j["calibrated_model"];
       r.calibratedFile = c.value("file", ""), r.calibratedForm = c.value("form", ""), r.calibratedProvenance = c.value("provenance", "");

@@ -1,0 +1,260 @@
+// glint::studies: the journal, the sweep runner and its resume, the run fingerprint, the
+// in-memory simulation against the files of the command line, batch localisation.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "glint/localizer/registry.h"
+#include "glint/optics/error.h"
+#include "glint/scenes/scene_parser.h"
+#include "glint/studies/array.h"
+#include "glint/studies/files.h"
+#include "glint/studies/gap.h"
+#include "glint/studies/journal.h"
+#include "glint/studies/localize.h"
+#include "glint/studies/simulate.h"
+#include "glint/studies/sweep.h"
+
+namespace fs = std::filesystem;
+using namespace glint;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("glint_test_studies_" + std::to_string(::getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void spit(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary) << bytes; }
+
+std::string src(const std::string& rel) { return std::string(GLINT_SOURCE_DIR) + "/" + rel; }
+
+}  // namespace
+
+TEST(Journal, KeepsVerifiedRecordsAndDropsACutOne) {
+  const fs::path j = scratch("journal") / "run.journal";
+  {
+    studies::Journal w(j.string(), "run A", false);
+    w.append("first");
+    w.append(std::string("se\ncond\0x", 9));  // payloads are bytes: newlines and NULs too
+    w.append("third");
+  }
+  const std::string whole = slurp(j);
+  {
+    studies::Journal r(j.string(), "run A", true);
+    ASSERT_TRUE(r.resumed());
+    ASSERT_EQ(r.payloads().size(), 3u);
+    EXPECT_EQ(r.payloads()[1], std::string("se\ncond\0x", 9));
+  }
+  // Cut inside the third record (a kill mid-write): two records survive, and the file is
+  // truncated after the second, so the next record does not join the cut one.
+  spit(j, whole.substr(0, whole.size() - 3));
+  {
+    studies::Journal r(j.string(), "run A", true);
+    EXPECT_EQ(r.payloads().size(), 2u);
+    r.append("third again");
+  }
+  // Cut twice: the second cut lands in the record appended after the first.
+  std::string again = slurp(j);
+  spit(j, again.substr(0, again.size() - 5));
+  {
+    studies::Journal r(j.string(), "run A", true);
+    ASSERT_EQ(r.payloads().size(), 2u);
+    r.append("third at last");
+  }
+  {
+    studies::Journal r(j.string(), "run A", true);
+    ASSERT_EQ(r.payloads().size(), 3u);
+    EXPECT_EQ(r.payloads()[2], "third at last");
+  }
+  // One flipped byte in a payload ends the trusted part there.
+  std::string bytes = slurp(j);
+  bytes[bytes.find("first")] = 'F';
+  spit(j, bytes);
+  EXPECT_EQ(studies::Journal(j.string(), "run A", true).payloads().size(), 0u);
+  // Another run's journal is an input error naming the file.
+  try {
+    studies::Journal r(j.string(), "run B", true);
+    FAIL() << "accepted another run's journal";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("run.journal: written by another run"), std::string::npos) << e.what();
+  }
+}
+
+namespace {
+// A sink of text blocks, for the runner's contract.
+struct TextSink : studies::SweepSink {
+  std::vector<std::string> got;
+  std::size_t restored = 0;
+  std::size_t restore(const std::vector<std::string>& payloads) override {
+    got = payloads;
+    restored = payloads.size();
+    return payloads.size();
+  }
+  void begin(std::size_t firstBlock) override { got.resize(firstBlock); }
+  std::string consume(std::size_t b, const std::string& bytes) override {
+    EXPECT_EQ(b, got.size());
+    got.push_back(bytes);
+    return bytes;
+  }
+};
+}  // namespace
+
+TEST(Sweep, AnInterruptedRunResumesFromItsLastVerifiedBlock) {
+  const fs::path dir = scratch("sweep");
+  studies::SweepPlan plan;
+  plan.total = 10, plan.block = 3, plan.journal = (dir / "s.journal").string(), plan.fingerprint = "test";
+  std::vector<std::size_t> computed;
+  auto work = [&](std::size_t first, std::size_t count) {
+    computed.push_back(first);
+    if (first == 6 && computed.size() == 3) throw std::runtime_error("killed");
+    return std::to_string(first) + "+" + std::to_string(count);
+  };
+  {
+    TextSink sink;
+    studies::Sweep s(plan);
+    EXPECT_THROW(s.run(work, sink), std::runtime_error);
+  }
+  computed.clear();
+  plan.resume = true;
+  TextSink sink;
+  studies::Sweep s(plan);
+  s.run(work, sink);
+  EXPECT_EQ(sink.restored, 2u);
+  EXPECT_EQ(computed, (std::vector<std::size_t>{6, 9}));
+  EXPECT_EQ(sink.got, (std::vector<std::string>{"0+3", "3+3", "6+3", "9+1"}));
+  s.finish();
+  EXPECT_FALSE(fs::exists(plan.journal));
+}
+
+TEST(Sweep, TheFingerprintCoversTheMeshFileBytes) {
+  const fs::path dir = scratch("fingerprint");
+  spit(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  spit(dir / "scene.toml", slurp(src("scenes/mouse4.toml")));
+  const std::vector<std::string> mesh = {"object.shape=\"mesh\"", "object.mesh=\"tri.obj\""};
+  const std::string before = studies::sceneFingerprint(scenes::parseSceneFile((dir / "scene.toml").string(), mesh));
+  spit(dir / "tri.obj", "v 0 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\n");
+  const std::string after = studies::sceneFingerprint(scenes::parseSceneFile((dir / "scene.toml").string(), mesh));
+  EXPECT_NE(before, after) << "a changed mesh would resume stale blocks";
+  EXPECT_NE(before.find(studies::sha256Hex(slurp(dir / "scene.toml"))), std::string::npos);
+}
+
+// The simulation in memory, written as CSV, is the file the command line streams; a run
+// stopped after two blocks and resumed writes the same bytes, and a corrupted block of the
+// partial file is recomputed, not trusted.
+TEST(Simulate, InMemoryFileAndResumedRunsGiveTheSameBytes) {
+  const fs::path dir = scratch("simulate");
+  const scenes::SceneDesc d = scenes::parseSceneFile(
+      src("scenes/mouse4-lambert.toml"),
+      {"positions.grid={ min = [3.0, 3.0, 2.0], max = [8.0, 9.0, 6.0], steps = [3, 3, 2] }", "simulation.samples=2000"});
+  studies::SimulateOptions o;
+  o.model = scenes::SimulationModel::Raytrace;
+  o.threads = 2;
+  const studies::SimulationResult mem = studies::simulate(d, o);
+  ASSERT_TRUE(mem.measured.has_value()) << "the scene has [noise]";
+  const std::string csv = studies::measurementsCsv(d, mem);
+  studies::simulateToFolder(d, o, {(dir / "full").string(), false, 0, {}});
+  EXPECT_EQ(slurp(dir / "full" / "measurements.csv"), csv);
+  EXPECT_GT(mem.budget.emitted, 0);
+  EXPECT_LT(mem.budget.closure(), 1e-9);
+
+  const fs::path cut = dir / "cut";
+  studies::SimulateOptions stop = o;
+  stop.progress = [](std::size_t done, std::size_t) {
+    if (done >= 8) throw std::runtime_error("stopped");
+  };
+  EXPECT_THROW(studies::simulateToFolder(d, stop, {cut.string(), false, 0, {}}), std::runtime_error);
+  ASSERT_TRUE(fs::exists(cut / "measurements.csv.partial"));
+  EXPECT_FALSE(fs::exists(cut / "measurements.csv"));
+  // Flip one digit in the second block of the partial file: that block must be traced again.
+  std::string partial = slurp(cut / "measurements.csv.partial");
+  const std::size_t pos = partial.find("\n4,") + 10;
+  partial[pos] = partial[pos] == '1' ? '2' : '1';
+  spit(cut / "measurements.csv.partial", partial);
+  std::vector<std::string> notices;
+  studies::simulateToFolder(d, o, {cut.string(), true, 0, [&](const std::string& s) { notices.push_back(s); }});
+  EXPECT_EQ(slurp(cut / "measurements.csv"), csv);
+  ASSERT_EQ(notices.size(), 1u);
+  EXPECT_NE(notices[0].find("resume: 1 of 5 blocks"), std::string::npos) << notices[0];
+  EXPECT_FALSE(fs::exists(cut / "measurements.csv.journal"));
+}
+
+TEST(Localize, ArraysAndMeasurementFilesGiveTheSameEstimates) {
+  const scenes::SceneDesc d = scenes::parseSceneFile(
+      src("scenes/mouse4.toml"), {"positions.grid={ min = [2.0, 2.0, 1.0], max = [9.0, 9.0, 6.0], steps = [4, 4, 3] }"});
+  const studies::SimulationResult r = studies::simulate(d, {});
+  const localizer::Array a = studies::arrayOf(d);
+  const localizer::MeasurementSet set = localizer::readMeasurementText(studies::measurementsCsv(d, r), "m.csv", a);
+  studies::LocalizeOptions o;
+  o.threads = 3;
+  const studies::LocalizeResult fromFile = studies::localizeSet(a, set, o);
+  // The file's readings (15 significant digits) as arrays.
+  const std::size_t n2 = a.size() * a.size();
+  Eigen::MatrixXd power(Eigen::Index(set.data.size()), Eigen::Index(n2)), se(power.rows(), power.cols());
+  for (std::size_t i = 0; i < set.data.size(); ++i)
+    for (std::size_t k = 0; k < n2; ++k) {
+      power(Eigen::Index(i), Eigen::Index(k)) = set.data[i].power(Eigen::Index(k / a.size()), Eigen::Index(k % a.size()));
+      se(Eigen::Index(i), Eigen::Index(k)) = set.data[i].stderr_(Eigen::Index(k / a.size()), Eigen::Index(k % a.size()));
+    }
+  studies::LocalizeResult fromArrays = studies::localizeArrays(a, power, &se, o);
+  fromArrays.truth = fromFile.truth;  // arrays carry no truth
+  EXPECT_EQ(studies::estimatesCsv(fromArrays), studies::estimatesCsv(fromFile));
+  for (const auto& e : fromFile.estimates) EXPECT_EQ(e.status, localizer::Status::Ok);
+}
+
+TEST(Registry, TheClosedFormsSayWhatTheySupport) {
+  const localizer::Method* ml = localizer::findMethod("ml");
+  ASSERT_NE(ml, nullptr);
+  EXPECT_TRUE(ml->supports(localizer::ForwardModel::Product));
+  localizer::Options o;
+  o.model = localizer::ForwardModel::Product;
+  for (const auto& m : localizer::methods()) {
+    if (m.name == "ml") continue;
+    EXPECT_TRUE(m.closedForm) << m.name;
+    const localizer::Estimate e = m.locate(localizer::Array{}, localizer::Measurements(0), o);
+    EXPECT_EQ(e.status, localizer::Status::Unsupported) << m.name;
+    EXPECT_EQ(std::string(localizer::statusName(e.status)), "unsupported");
+    EXPECT_FALSE(e.note.empty());
+  }
+  EXPECT_EQ(localizer::findMethod("magic"), nullptr);
+}
+
+// readGapFiles gives back what runGap computed (the entries through summary.json, the rows
+// through gap.csv's %.15g).
+TEST(Gap, TheFilesReadBackAsTheResult) {
+  const fs::path dir = scratch("gap");
+  const scenes::SceneDesc d = scenes::parseSceneFile(
+      src("scenes/mouse4.toml"), {"gap.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 6.0, 4.0], steps = [2, 2, 2] }"});
+  const studies::GapResult r = studies::runGap(d, {});
+  ASSERT_TRUE(r.complete);
+  studies::writeGapFiles(d, r, dir.string());
+  const studies::GapResult back = studies::readGapFiles(dir.string());
+  EXPECT_EQ(back.methods, r.methods);
+  ASSERT_EQ(back.entries.size(), r.entries.size());
+  for (std::size_t k = 0; k < r.entries.size(); ++k) {
+    EXPECT_EQ(back.entries[k].method, r.entries[k].method);
+    EXPECT_EQ(back.entries[k].ok, r.entries[k].ok);
+    if (std::isnan(r.entries[k].err.rms)) EXPECT_TRUE(std::isnan(back.entries[k].err.rms));
+    else EXPECT_DOUBLE_EQ(back.entries[k].err.rms, r.entries[k].err.rms);
+  }
+  ASSERT_EQ(back.rows.size(), r.rows.size());
+  for (std::size_t k = 0; k < r.rows.size(); ++k) {
+    EXPECT_EQ(back.rows[k].present, r.rows[k].present);
+    EXPECT_EQ(back.rows[k].est.status, r.rows[k].est.status);
+    if (r.rows[k].est.status == localizer::Status::Ok) {
+      EXPECT_NEAR(back.rows[k].err.norm(), r.rows[k].err.norm(), 1e-15);
+    }
+  }
+  EXPECT_EQ(studies::gapSummaryMarkdown(back), studies::gapSummaryMarkdown(r));
+}
