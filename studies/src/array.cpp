@@ -54,12 +54,16 @@ std::vector<const localizer::Method*> chooseMethods(const std::string& flag, con
 
 localizer::CalibratedModel loadModelFor(const std::string& path, const localizer::Array& a) {
   localizer::CalibratedModel m = localizer::loadCalibratedModel(path);
-  if (m.names != a.names) throw InputError(path + ": sensors: the model's sensors are not the scene's (names and order)");
+  checkModelFor(m, a, path);
+  return m;
+}
+
+void checkModelFor(const localizer::CalibratedModel& m, const localizer::Array& a, const std::string& label) {
+  if (m.names != a.names) throw InputError(label + ": sensors: the model's sensors are not the scene's (names and order)");
   for (std::size_t i = 0; i < a.size(); ++i)
     if ((m.emitters[i] - a.emitters[i]).norm() > 1e-6 || (m.receivers[i] - a.receivers[i]).norm() > 1e-6)
-      throw InputError(path + ": sensors[" + std::to_string(i) + "]: " + a.names[i] +
+      throw InputError(label + ": sensors[" + std::to_string(i) + "]: " + a.names[i] +
                        " is not where the scene puts it (the model was calibrated for another layout)");
-  return m;
 }
 
 std::vector<std::string> sceneWarnings(const scenes::SceneDesc& d) {

@@ -49,6 +49,9 @@ meta simulate-lambert/meta.json sim-lam/meta.json
 "$glint" simulate "$hand" --set simulation.samples=3000 --out sim-hand $q >/dev/null
 sum simulate-hand/measurements.csv sim-hand/measurements.csv
 meta simulate-hand/meta.json sim-hand/meta.json
+"$glint" simulate "$hand" --model raytrace --set simulation.samples=2000 --out sim-hand-rt $q >/dev/null
+sum simulate-hand-raytrace/measurements.csv sim-hand-rt/measurements.csv
+meta simulate-hand-raytrace/meta.json sim-hand-rt/meta.json
 "$glint" simulate "$m4" --set 'positions.grid={min=[2.0,2.0,1.0],max=[9.0,9.0,6.0],steps=[8,8,6]}' --out sim-grid $q >/dev/null
 sum simulate-mouse4-grid/measurements.csv sim-grid/measurements.csv
 

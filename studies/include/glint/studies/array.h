@@ -29,6 +29,8 @@ std::vector<const localizer::Method*> chooseMethods(const std::string& flag, con
 // Loads a calibrated model and checks it belongs to the scene's array (names, order,
 // positions within 1 um): InputError naming the file otherwise.
 localizer::CalibratedModel loadModelFor(const std::string& path, const localizer::Array& a);
+// The same check of a model in memory; `label` names it in the message.
+void checkModelFor(const localizer::CalibratedModel& m, const localizer::Array& a, const std::string& label);
 
 // The warnings of a scene and of building its object (the mesh's findings), in order.
 std::vector<std::string> sceneWarnings(const scenes::SceneDesc& d);

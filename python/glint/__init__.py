@@ -1,0 +1,249 @@
+"""glint: a physically based simulator of active infrared position sensors, from Python.
+
+The same library as the ``glint`` command line, numpy in and numpy out:
+
+    >>> import glint
+    >>> scene = glint.Scene.load("scenes/hand-left.toml", overrides={"simulation.samples": 5000})
+    >>> sim = scene.simulate()                      # ray-traced: the scene's simulation.model
+    >>> sim.power.shape                             # (positions, emitters, receivers), W
+    (5, 4, 4)
+    >>> est = glint.localize(scene, sim.power, sim.stderr, method="ml")
+    >>> est.position                                # (positions, 3), metres
+    >>> est.status                                  # "ok", "inadmissible", ...
+
+Conventions:
+  * lengths are metres in every array (scene files choose their own unit, see Scene.units);
+  * powers are (P, N, N) float64 arrays indexed [position, emitter, receiver], in W times the
+    receiver's responsivity, exactly the numbers of ``glint simulate``'s measurements.csv;
+  * bad input raises glint.InputError (a ValueError) with the message and the file:line:column
+    location the command line prints;
+  * every long computation releases the GIL: other Python threads run while glint traces.
+
+Documentation: docs/python.md (a custom study in Python), docs/scene-format.md, docs/gap.md.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from typing import Iterable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _core
+from ._core import CalibratedModel, GapResult, InputError, Simulation, read_png
+
+__version__ = _core.__version__
+__all__ = [
+    "Scene", "Simulation", "Estimates", "GapResult", "CalibratedModel", "InputError",
+    "localize", "gap", "calibrate", "crlb", "layout_analyze", "render", "read_png", "__version__",
+]
+
+
+def _toml_value(value) -> str:
+    """A Python value as a TOML value (the VALUE of --set KEY=VALUE)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        if not math.isfinite(v):
+            raise InputError(f"overrides: {value!r} is not a finite number")
+        return repr(v)
+    if isinstance(value, str):
+        return json.dumps(value)  # a TOML basic string: JSON's escapes are TOML's
+    if isinstance(value, Mapping):
+        return "{" + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml_value(v) for v in list(value)) + "]"
+    raise InputError(f"overrides: cannot write {value!r} ({type(value).__name__}) as a TOML value")
+
+
+def _overrides(overrides) -> list:
+    if overrides is None:
+        return []
+    if isinstance(overrides, Mapping):
+        return [f"{k}={_toml_value(v)}" for k, v in overrides.items()]
+    return [str(o) for o in overrides]  # already "KEY=VALUE" strings, as for --set
+
+
+class Scene:
+    """A scene file, parsed and validated (docs/scene-format.md).
+
+    Make one with Scene.load(path) or Scene.from_toml(text). Its arrays are in metres.
+    """
+
+    def __init__(self, core):
+        self._core = core
+
+    @staticmethod
+    def load(path: Union[str, os.PathLike], overrides: Union[Mapping, Sequence[str], None] = None) -> "Scene":
+        """Parses the scene file at `path` with `overrides` applied before validation.
+
+        overrides: {"object.radius": 0.3, "object.position": [7.0, 8.0, 4.0]} (Python values,
+        written as TOML) or ["object.radius=0.3", ...] (the strings of --set KEY=VALUE).
+        Raises glint.InputError naming the file, line, column and key.
+        """
+        return Scene(_core.Scene._load(os.fspath(path), _overrides(overrides)))
+
+    @staticmethod
+    def from_toml(text: str, path: str = "<string>", overrides=None) -> "Scene":
+        """Parses scene text; `path` names it in messages and anchors relative mesh paths."""
+        return Scene(_core.Scene._from_toml(text, path, _overrides(overrides)))
+
+    path = property(lambda self: self._core.path, doc="The scene file as given.")
+    units = property(lambda self: self._core.units, doc="The scene file's length unit (arrays are in metres).")
+    overrides = property(lambda self: self._core.overrides, doc="The overrides applied, as KEY=VALUE strings.")
+    sensors = property(lambda self: self._core.sensors, doc="The sensors: name, position_m, normal, emitter, receiver.")
+    sensor_names = property(lambda self: self._core.sensor_names, doc="The sensors' names, in order.")
+    object = property(lambda self: self._core.object, doc="The object: shape, radius_m, mesh, position_m, material...")
+    positions = property(lambda self: self._core.positions, doc="The sweep ([positions]), (P, 3) metres.")
+    gap_positions = property(lambda self: self._core.gap_positions, doc="The gap study's sweep, (P, 3) metres.")
+    calibration_positions = property(lambda self: self._core.calibration_positions, doc="The calibration sweep, (P, 3) metres.")
+    simulation = property(lambda self: self._core.simulation, doc="[simulation]: model, gain, samples, max_bounces, seed.")
+    has_noise = property(lambda self: self._core.has_noise, doc="True when the scene has [noise] (Simulation.measured).")
+
+    def check(self) -> list:
+        """Builds the object (loads the mesh) and returns every warning, as `glint check` prints them."""
+        return self._core.check()
+
+    def simulate(self, model: Optional[str] = None, samples: Optional[int] = None, target_rel_error: float = 0.0,
+                 threads: int = 0) -> Simulation:
+        """The power of every (emitter, receiver) pair at every sweep position.
+
+        model: "ideal-sum" (000 eq. 1), "ideal-product" (eq. 2) or "raytrace" (default: the
+        scene's simulation.model). samples: Monte Carlo samples per emitter and position
+        (default: simulation.samples). target_rel_error > 0 adds batches until every receiver's
+        relative standard error is at most this. threads: 0 uses every core; the result does
+        not depend on it. The same numbers as `glint simulate` (Simulation.to_csv writes its bytes).
+        """
+        return self._core._simulate(model, samples, float(target_rel_error), int(threads))
+
+    def __repr__(self):
+        return f"glint.Scene({self.path!r}, {len(self.sensor_names)} sensors, {len(self.positions)} positions)"
+
+
+class Estimates:
+    """One localiser's estimates over positions: position (P, 3) metres (NaN where not ok),
+    status (P,) strings, residual (P,), scale (P,) (the estimated gain)."""
+
+    def __init__(self, d):
+        self.method = d["method"]
+        self.position = d["position"]
+        self.status = d["status"]
+        self.residual = d["residual"]
+        self.scale = d["scale"]
+
+    @property
+    def ok(self) -> np.ndarray:
+        """(P,) bool: the positions where the method gave an estimate."""
+        return self.status == "ok"
+
+    def __repr__(self):
+        return f"glint.Estimates({self.method!r}, {int(self.ok.sum())} of {len(self.status)} ok)"
+
+
+def _threads(threads) -> int:
+    t = int(threads)
+    if t < 0:
+        raise InputError(f"threads: must be 0 (every core) or a thread count (got {threads})")
+    return t
+
+
+def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]] = "ml", gain: Optional[float] = None,
+             model: Union[str, CalibratedModel, os.PathLike, None] = None, noise: Optional[str] = None,
+             threads: int = 0):
+    """The localisers of the papers on readings, vectorised over positions (docs/localizers.md).
+
+    power, stderr: (P, N, N) arrays [position, emitter, receiver] (or (N, N) for one position);
+    NaN marks a missing reading. method: a name (spheroid, sphere, hanebeck, trilateration,
+    selig, ml) giving one Estimates, or a list of names / "all" giving {name: Estimates}.
+    gain: the known gain, else it is estimated. model: "sum" (000 eq. 1, default), "product"
+    (eq. 2), or a CalibratedModel (or its file): maximum likelihood against it.
+    noise: "rel=X" or "abs=X" for the weights (default: stderr). The numbers of `glint localize`.
+    """
+    methods = [method] if isinstance(method, str) and method != "all" else (["all"] if method == "all" else list(method))
+    cal = None
+    if isinstance(model, CalibratedModel):
+        cal, model = model, "sum"
+    elif model is not None and model not in ("sum", "product"):
+        cal, model = CalibratedModel.load(os.fspath(model)), "sum"
+    out = _core._localize(scene._core, np.asarray(power, dtype=np.float64),
+                          None if stderr is None else np.asarray(stderr, dtype=np.float64), methods,
+                          gain, model or "sum", cal, noise, _threads(threads))
+    results = {d["method"]: Estimates(d) for d in out}
+    if isinstance(method, str) and method != "all":
+        return next(iter(results.values()))
+    return results
+
+
+def gap(scene: Scene, methods: Union[str, Sequence[str]] = "all", models: Sequence[str] = ("sum", "product"),
+        calibrated: Union[CalibratedModel, os.PathLike, str, None] = None, threads: int = 0) -> GapResult:
+    """The gap study of the scene's [gap] sweep (docs/gap.md): every localiser under each
+    assumed model on the ideal, the ray-traced and (with [noise]) the noisy readings.
+
+    Returns a GapResult: .array (gap.npy), .positions, .inputs, .models, .methods, .fields,
+    .power / .stderr (the ray-traced readings), .summary (summary.json as a dict),
+    .summary_markdown(), .write(dir) (the five files of `glint gap`).
+    """
+    names = [methods] if isinstance(methods, str) else list(methods)
+    cal_file = ""
+    if calibrated is not None and not isinstance(calibrated, CalibratedModel):
+        cal_file = os.fspath(calibrated)
+        calibrated = CalibratedModel.load(cal_file)
+    return _core._gap(scene._core, names, list(models), calibrated, cal_file, _threads(threads))
+
+
+GapResult.summary = property(lambda self: json.loads(self._summary_json()),
+                             doc="summary.json of the study, as a dict (the numbers `glint gap` writes).")
+
+
+def calibrate(scene: Scene, form: str = "table", samples: Optional[int] = None, threads: int = 0) -> CalibratedModel:
+    """Traces the scene's calibration sweep and fits the calibrated forward model (docs/gap.md).
+
+    form: "table" (needs a grid sweep) or "parametric". samples: per emitter (default:
+    calibration.samples, else simulation.samples). The model of `glint calibrate`: .save(path)
+    writes its bytes; pass it to localize(model=...) or gap(calibrated=...).
+    """
+    return _core._calibrate(scene._core, form, samples, _threads(threads))
+
+
+def crlb(scene: Scene, positions=None, noise: str = "rel=0.01", gain: str = "unknown", model: str = "sum") -> dict:
+    """The Cramer-Rao bound of the position (docs/localizers.md) at `positions` ((P, 3) metres;
+    default: the sweep) for Gaussian noise on the powers ("rel=X" or "abs=X"), the gain
+    "unknown" or "known", under model "sum" or "product".
+
+    Returns {"positions", "cov" (P, 3, 3) m^2, "sqrt_trace" (P,) m, "gdop" (P,), "ok" (P,)}.
+    """
+    if gain not in ("unknown", "known"):
+        raise InputError(f"gain: expected unknown or known (got {gain!r})")
+    pos = None if positions is None else np.asarray(positions, dtype=np.float64)
+    return _core._crlb(scene._core, pos, noise, gain == "unknown", model)
+
+
+def layout_analyze(scene: Scene, out: Union[str, os.PathLike, None] = None) -> dict:
+    """The layout analysis of `glint layout analyze` (docs/layout.md): circumcentres, their
+    coincidence, curve angles, CRLB, GDOP and 004's measures over the study volume; with `out`
+    also its four files. Returns a dict with "measures" (P, 6) and its "fields"."""
+    return _core._layout_analyze(scene._core, None if out is None else os.fspath(out))
+
+
+def render(scene: Scene, width: int = 1600, height: int = 1200, camera: Union[str, Mapping, None] = None,
+           show: Iterable[str] = (), position: int = 0, supersample: int = 3, background: str = "white",
+           lobes: bool = True, labels: bool = True, pair: Optional[str] = None, rays: int = 24,
+           threads: int = 0) -> np.ndarray:
+    """An off-screen snapshot of the scene (docs/pictures.md) as an (H, W, 3) uint8 array: the
+    pixels `glint render` writes to its PNG with the same options.
+
+    camera: "eye=x,y,z target=x,y,z up=x,y,z fov=deg" or {"eye": (x, y, z), "fov": 30, ...} in the
+    scene's unit (keys not given keep the default view's). show: any of rays, spheroid, curves,
+    estimates, all. pair: "EMITTER,RECEIVER" for the spheroid.
+    """
+    if isinstance(camera, Mapping):
+        camera = " ".join(f"{k}={','.join(repr(float(x)) for x in v) if isinstance(v, (list, tuple, np.ndarray)) else v}"
+                          for k, v in camera.items())
+    cam = [] if camera is None else [camera]
+    return _core._render(scene._core, int(width), int(height), cam, list(show), int(position), int(supersample), background,
+                         bool(lobes), bool(labels), pair, int(rays), _threads(threads))

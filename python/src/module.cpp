@@ -1,0 +1,552 @@
+// glint._core: the pybind11 bindings of glint::studies (python/glint/__init__.py is the
+// documented front). numpy in, numpy out; every long computation runs with the GIL released.
+// Layouts: positions (P, 3) float64 in metres; powers (P, N, N) float64 in W, [position,
+// emitter, receiver]; glint's InputError becomes glint.InputError with the same message.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <filesystem>
+
+#include <memory>
+#include <optional>
+
+#include "glint/localizer/calibrated.h"
+#include "glint/optics/error.h"
+#include "glint/render/image.h"
+#include "glint/render/snapshot.h"
+#include "glint/scenes/build.h"
+#include "glint/scenes/scene_parser.h"
+#include "glint/studies/array.h"
+#include "glint/studies/calibrate.h"
+#include "glint/studies/files.h"
+#include "glint/studies/gap.h"
+#include "glint/studies/layout.h"
+#include "glint/studies/localize.h"
+#include "glint/studies/pictures.h"
+#include "glint/studies/simulate.h"
+
+namespace py = pybind11;
+using namespace glint;
+
+namespace {
+
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+Array vectors(const std::vector<Vec3>& v) {
+  Array a({py::ssize_t(v.size()), py::ssize_t(3)});
+  auto m = a.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < v.size(); ++i)
+    for (int k = 0; k < 3; ++k) m(py::ssize_t(i), k) = v[i][k];
+  return a;
+}
+
+Array vec3(const Vec3& v) {
+  Array a(3);
+  for (int k = 0; k < 3; ++k) a.mutable_at(k) = v[k];
+  return a;
+}
+
+// (positions x n^2) -> (P, n, n)
+Array cube(const Eigen::MatrixXd& m, std::size_t n) {
+  Array a({py::ssize_t(m.rows()), py::ssize_t(n), py::ssize_t(n)});
+  auto o = a.mutable_unchecked<3>();
+  for (Eigen::Index i = 0; i < m.rows(); ++i)
+    for (std::size_t k = 0; k < n * n; ++k) o(i, py::ssize_t(k / n), py::ssize_t(k % n)) = m(i, Eigen::Index(k));
+  return a;
+}
+
+// (P, n, n), (n, n) or (P, n^2) -> (positions x n^2)
+Eigen::MatrixXd flat(const Array& a, std::size_t n, const char* name) {
+  const auto info = a.request();
+  const py::ssize_t nn = py::ssize_t(n * n);
+  py::ssize_t rows = 0;
+  if (info.ndim == 3 && info.shape[1] == py::ssize_t(n) && info.shape[2] == py::ssize_t(n)) rows = info.shape[0];
+  else if (info.ndim == 2 && info.shape[0] == py::ssize_t(n) && info.shape[1] == py::ssize_t(n)) rows = 1;
+  else if (info.ndim == 2 && info.shape[1] == nn) rows = info.shape[0];
+  else
+    throw InputError(std::string(name) + ": expected shape (positions, " + std::to_string(n) + ", " + std::to_string(n) + ") for the scene's " +
+                     std::to_string(n) + " sensors");
+  Eigen::MatrixXd m(rows, nn);
+  const double* p = static_cast<const double*>(info.ptr);
+  for (py::ssize_t i = 0; i < rows; ++i)
+    for (py::ssize_t k = 0; k < nn; ++k) m(i, k) = p[i * nn + k];
+  return m;
+}
+
+py::dict budgetDict(const raytrace::EnergyBudget& b) {
+  py::dict d;
+  d["emitted_W"] = b.emitted, d["absorbed_W"] = b.absorbed, d["escaped_W"] = b.escaped, d["detected_W"] = b.detected;
+  d["relative_closure"] = b.closure();
+  return d;
+}
+
+// A scene, shared by the results made from it (they keep it alive).
+struct Scene {
+  std::shared_ptr<const scenes::SceneDesc> d;
+};
+
+py::list sensorsOf(const scenes::SceneDesc& d) {
+  py::list out;
+  for (const auto& s : d.sensors) {
+    py::dict e, r, x;
+    e["intensity_W_sr"] = s.emitter.intensity_W_sr(), e["exponent"] = s.emitter.exponent();
+    e["cutoff_deg"] = radToDeg(s.emitter.cutoff_rad()), e["radius_m"] = s.emitter.radius_m();
+    e["position_m"] = vec3(s.emitterPosition());
+    r["area_m2"] = s.receiver.area_m2(), r["exponent"] = s.receiver.exponent();
+    r["cutoff_deg"] = radToDeg(s.receiver.cutoff_rad()), r["responsivity_A_W"] = s.receiver.responsivity_A_W();
+    r["position_m"] = vec3(s.receiverPosition());
+    x["name"] = s.name, x["position_m"] = vec3(s.position_m), x["normal"] = vec3(s.normal), x["emitter"] = e, x["receiver"] = r;
+    out.append(x);
+  }
+  return out;
+}
+
+py::dict objectOf(const scenes::SceneDesc& d) {
+  py::dict o, m;
+  const auto& ob = d.object;
+  o["shape"] = scenes::shapeName(ob.shape);
+  o["radius_m"] = ob.radius_m;
+  o["mesh"] = ob.mesh, o["mesh_path"] = ob.meshPath;
+  o["position_m"] = vec3(ob.position_m), o["rotation_deg"] = vec3(ob.rotation_deg);
+  o["anchor"] = scenes::anchorName(ob.anchor);
+  m["model"] = scenes::materialName(d.material.model), m["reflectance"] = d.material.reflectance;
+  if (d.material.model == scenes::MaterialModel::Phong) m["exponent"] = d.material.exponent;
+  if (d.material.model == scenes::MaterialModel::Cone) m["half_angle_deg"] = d.material.halfAngle_deg;
+  o["material"] = m;
+  return o;
+}
+
+std::vector<Vec3> allOf(const scenes::PositionSet& s) {
+  std::vector<Vec3> v;
+  for (std::size_t i = 0; i < s.size(); ++i) v.push_back(s.at(i));
+  return v;
+}
+
+struct Simulation {
+  std::shared_ptr<const scenes::SceneDesc> d;  // with the options applied
+  studies::SimulationResult r;
+};
+
+struct Calibration {
+  localizer::CalibratedModel model;
+  std::size_t usable = 0;
+  double parametricRms = NAN;
+  std::int64_t samples = 0;
+};
+
+struct Gap {
+  std::shared_ptr<const scenes::SceneDesc> d;
+  studies::GapResult r;
+};
+
+std::vector<Vec3> positionsArg(const std::optional<Array>& a, const scenes::PositionSet& fallback) {
+  if (!a) return allOf(fallback);
+  const auto info = a->request();
+  if (info.ndim != 2 || info.shape[1] != 3) throw InputError("positions: expected shape (P, 3) in metres");
+  std::vector<Vec3> v;
+  const double* p = static_cast<const double*>(info.ptr);
+  for (py::ssize_t i = 0; i < info.shape[0]; ++i) v.emplace_back(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+  return v;
+}
+
+void bindScene(py::module_& m) {
+  py::class_<Scene>(m, "Scene")
+      .def_static(
+          "_load",
+          [](const std::string& path, const std::vector<std::string>& overrides) {
+            return Scene{std::make_shared<const scenes::SceneDesc>(scenes::parseSceneFile(path, overrides))};
+          },
+          py::arg("path"), py::arg("overrides"))
+      .def_static(
+          "_from_toml",
+          [](const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
+            return Scene{std::make_shared<const scenes::SceneDesc>(scenes::parseSceneString(text, path, overrides))};
+          },
+          py::arg("text"), py::arg("path"), py::arg("overrides"))
+      .def_property_readonly("path", [](const Scene& s) { return s.d->path; }, "The scene file as given.")
+      .def_property_readonly("units", [](const Scene& s) { return std::string(scenes::unitName(s.d->units)); },
+                             "The scene file's length unit (every array here is in metres).")
+      .def_property_readonly("overrides", [](const Scene& s) { return s.d->overrides; }, "The --set overrides applied.")
+      .def_property_readonly("sensors", [](const Scene& s) { return sensorsOf(*s.d); },
+                             "The sensors: name, position_m, normal, emitter and receiver (positions in metres).")
+      .def_property_readonly("sensor_names", [](const Scene& s) { return studies::arrayOf(*s.d).names; })
+      .def_property_readonly("object", [](const Scene& s) { return objectOf(*s.d); }, "The object and its material.")
+      .def_property_readonly("positions", [](const Scene& s) { return vectors(allOf(s.d->positions)); },
+                             "The sweep ([positions]) as a (P, 3) array in metres.")
+      .def_property_readonly("gap_positions", [](const Scene& s) { return vectors(allOf(s.d->gapSweep())); },
+                             "The gap study's sweep ([gap], else [positions]), (P, 3) in metres.")
+      .def_property_readonly("calibration_positions", [](const Scene& s) { return vectors(allOf(s.d->calibrationSweep())); },
+                             "The calibration sweep ([calibration], else [positions]), (P, 3) in metres.")
+      .def_property_readonly(
+          "simulation",
+          [](const Scene& s) {
+            py::dict o;
+            o["model"] = scenes::simulationModelName(s.d->simulation.model), o["gain"] = s.d->simulation.gain;
+            o["samples"] = s.d->simulation.samples, o["max_bounces"] = s.d->simulation.maxBounces, o["seed"] = s.d->simulation.seed;
+            return o;
+          },
+          "[simulation]: model, gain, samples, max_bounces, seed.")
+      .def_property_readonly("has_noise", [](const Scene& s) { return s.d->noise.has_value(); }, "True when the scene has [noise].")
+      .def("check", [](const Scene& s) { return studies::sceneWarnings(*s.d); },
+           "Builds the object (loads the mesh) and returns every warning of the scene and the mesh.")
+      .def(
+          "_simulate",
+          [](const Scene& s, std::optional<std::string> model, std::optional<std::int64_t> samples, double target, int threads) {
+            studies::SimulateOptions o;
+            if (model) {
+              o.model = scenes::parseSimulationModel(*model);
+              if (!o.model) throw InputError("model: expected ideal-sum, ideal-product or raytrace (got \"" + *model + "\")");
+            }
+            o.samples = samples, o.targetRelError = target, o.threads = threads;
+            auto sim = std::make_shared<Simulation>();
+            sim->d = std::make_shared<const scenes::SceneDesc>(studies::withSimulateOptions(*s.d, o));
+            py::gil_scoped_release release;
+            sim->r = studies::simulate(*sim->d, o);
+            return sim;
+          },
+          py::arg("model"), py::arg("samples"), py::arg("target_rel_error"), py::arg("threads"));
+}
+
+void bindSimulation(py::module_& m) {
+  py::class_<Simulation, std::shared_ptr<Simulation>>(m, "Simulation",
+                                                     "The result of Scene.simulate: every pair's power at every sweep position.")
+      .def_property_readonly("power", [](const Simulation& s) { return cube(s.r.power, s.r.sensors); },
+                             "(P, N, N) float64: receiver r's reading for emitter e at position i, W.")
+      .def_property_readonly("stderr", [](const Simulation& s) { return cube(s.r.stderr_, s.r.sensors); },
+                             "(P, N, N) float64: the standard error of power (0 for the ideal models).")
+      .def_property_readonly(
+          "measured",
+          [](const Simulation& s) -> py::object {
+            if (!s.r.measured) return py::none();
+            return cube(*s.r.measured, s.r.sensors);
+          },
+          "(P, N, N) float64: the scene's [noise] readings, or None without [noise].")
+      .def_property_readonly("positions", [](const Simulation& s) { return vectors(s.r.positions); }, "(P, 3) float64, metres.")
+      .def_property_readonly("model", [](const Simulation& s) { return std::string(scenes::simulationModelName(s.r.model)); })
+      .def_property_readonly("samples", [](const Simulation& s) { return s.r.samples; })
+      .def_property_readonly("seconds", [](const Simulation& s) { return s.r.seconds; }, "Wall time of the simulation.")
+      .def_property_readonly(
+          "energy_budget",
+          [](const Simulation& s) -> py::object {
+            if (!s.r.budget.valid) return py::none();
+            return budgetDict(s.r.budget);
+          },
+          "The Monte Carlo energy budget (diffuse materials, all positions and emitters), or None.")
+      .def("csv", [](const Simulation& s) { return studies::measurementsCsv(*s.d, s.r); },
+           "The measurement file as text: the bytes `glint simulate` writes.")
+      .def(
+          "to_csv",
+          [](const Simulation& s, const std::filesystem::path& path) {
+            studies::writeFileAtomically(path.string(), studies::measurementsCsv(*s.d, s.r));
+          },
+          py::arg("path"), "Writes the measurement file (atomically): the bytes of `glint simulate`'s measurements.csv.");
+}
+
+localizer::Options localizerOptions(std::optional<double> gain, const std::string& model, std::optional<std::string> noise) {
+  localizer::Options o;
+  if (gain) {
+    if (!(*gain > 0) || !std::isfinite(*gain)) throw InputError("gain: expected a positive number");
+    o.gain = *gain;
+  }
+  const auto im = optics::parseIdealModel(model);
+  if (!im) throw InputError("model: expected sum, product or a calibrated model (got \"" + model + "\")");
+  o.model = *im;
+  if (noise) o.noise = studies::parseNoise("noise", *noise);
+  return o;
+}
+
+py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k) {
+  const std::size_t np = r.positions.size();
+  Array pos({py::ssize_t(np), py::ssize_t(3)}), residual(np), scale(np);
+  py::list status;
+  auto p = pos.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < np; ++i) {
+    const localizer::Estimate& e = r.at(i, k);
+    const bool ok = e.status == localizer::Status::Ok;
+    for (int c = 0; c < 3; ++c) p(py::ssize_t(i), c) = ok ? e.position[c] : NAN;
+    residual.mutable_at(py::ssize_t(i)) = ok ? e.residual : NAN;
+    scale.mutable_at(py::ssize_t(i)) = ok ? e.scale : NAN;
+    status.append(localizer::statusName(e.status));
+  }
+  py::dict d;
+  d["method"] = r.methods[k];
+  d["position"] = pos, d["status"] = py::module_::import("numpy").attr("array")(status), d["residual"] = residual, d["scale"] = scale;
+  return d;
+}
+
+void bindLocalize(py::module_& m) {
+  m.def(
+      "_localize",
+      [](const Scene& s, const Array& power, std::optional<Array> stderr_, std::vector<std::string> methods, std::optional<double> gain,
+         const std::string& model, const Calibration* cal, std::optional<std::string> noise, int threads) {
+        const localizer::Array a = studies::arrayOf(*s.d);
+        const Eigen::MatrixXd P = flat(power, a.size(), "power");
+        std::optional<Eigen::MatrixXd> E;
+        if (stderr_) E = flat(*stderr_, a.size(), "stderr");
+        studies::LocalizeOptions o;
+        o.options = localizerOptions(gain, model, noise);
+        o.methods = studies::chooseMethods("method", methods);
+        o.calibrated = cal ? &cal->model : nullptr;
+        o.threads = threads;
+        if (cal) studies::checkModelFor(cal->model, a, "model");
+        studies::LocalizeResult r;
+        {
+          py::gil_scoped_release release;
+          r = studies::localizeArrays(a, P, E ? &*E : nullptr, o);
+        }
+        py::list out;
+        for (std::size_t k = 0; k < r.methods.size(); ++k) out.append(estimatesDict(r, k));
+        return out;
+      },
+      py::arg("scene"), py::arg("power"), py::arg("stderr"), py::arg("methods"), py::arg("gain"), py::arg("model"), py::arg("calibrated"),
+      py::arg("noise"), py::arg("threads"));
+}
+
+void bindCalibration(py::module_& m) {
+  py::class_<Calibration, std::shared_ptr<Calibration>>(
+      m, "CalibratedModel", "A calibrated forward model (glint.calibrate, glint calibrate): each pair's power over the working volume.")
+      .def_static(
+          "load",
+          [](const std::filesystem::path& path) {
+            auto c = std::make_shared<Calibration>();
+            c->model = localizer::loadCalibratedModel(path.string());
+            return c;
+          },
+          py::arg("path"), "Reads a model file written by `glint calibrate` or CalibratedModel.save.")
+      .def_property_readonly("form", [](const Calibration& c) {
+        return std::string(c.model.form == localizer::CalibratedModel::Form::Table ? "table" : "parametric");
+      })
+      .def_property_readonly("provenance", [](const Calibration& c) { return c.model.provenance; })
+      .def_property_readonly("sensor_names", [](const Calibration& c) { return c.model.names; })
+      .def_property_readonly("usable_pairs", [](const Calibration& c) { return c.usable; })
+      .def_property_readonly("samples", [](const Calibration& c) { return c.samples; })
+      .def_property_readonly("parametric_rms_ln_residual", [](const Calibration& c) { return c.parametricRms; },
+                             "How well eq. 1 with cosines (the parametric form) describes the calibration data.")
+      .def("json", [](const Calibration& c) { return localizer::calibratedModelJson(c.model); }, "The model file's text.")
+      .def(
+          "save",
+          [](const Calibration& c, const std::filesystem::path& path) {
+            studies::writeFileAtomically(path.string(), localizer::calibratedModelJson(c.model));
+          },
+          py::arg("path"), "Writes the model file (the bytes `glint calibrate --out` writes).")
+      .def(
+          "log_power",
+          [](const Calibration& c, const Array& positions) {
+            const auto p = positionsArg(positions, scenes::PositionSet::fromList({}));
+            const std::size_t n = c.model.size();
+            Eigen::MatrixXd L(Eigen::Index(p.size()), Eigen::Index(n * n));
+            for (std::size_t i = 0; i < p.size(); ++i)
+              for (std::size_t k = 0; k < n * n; ++k) L(Eigen::Index(i), Eigen::Index(k)) = c.model.usable(k) ? c.model.logPower(k, p[i]) : NAN;
+            return cube(L, n);
+          },
+          py::arg("positions"), "ln P of every pair at each position (P, N, N); NaN for pairs the model cannot use.");
+  m.def(
+      "_calibrate",
+      [](const Scene& s, const std::string& form, std::optional<std::int64_t> samples, int threads) {
+        if (form != "table" && form != "parametric") throw InputError("form: expected table or parametric (got \"" + form + "\")");
+        scenes::SceneDesc d = *s.d;
+        if (samples) d.calibrationSamples = *samples;
+        studies::CalibrateOptions o;
+        o.form = form == "table" ? localizer::CalibratedModel::Form::Table : localizer::CalibratedModel::Form::Parametric;
+        o.threads = threads;
+        auto c = std::make_shared<Calibration>();
+        py::gil_scoped_release release;
+        studies::CalibrationResult r = studies::runCalibration(d, o);
+        c->model = std::move(r.model), c->usable = r.usable, c->parametricRms = r.parametricRmsLnResidual, c->samples = r.samples;
+        return c;
+      },
+      py::arg("scene"), py::arg("form"), py::arg("samples"), py::arg("threads"));
+}
+
+void bindGap(py::module_& m) {
+  py::class_<Gap, std::shared_ptr<Gap>>(m, "GapResult", "The gap study's result (glint.gap): the arrays and the summary of glint gap.")
+      .def_property_readonly(
+          "array",
+          [](const Gap& g) {
+            const std::string bytes = studies::gapNpy(g.r);
+            const auto& r = g.r;
+            const std::size_t kf = studies::gapNpyFields().size();
+            Array a({py::ssize_t(r.positions.size()), py::ssize_t(r.inputs.size()), py::ssize_t(r.models.size()),
+                     py::ssize_t(r.methods.size()), py::ssize_t(kf)});
+            const std::size_t header = bytes.size() - std::size_t(a.size()) * sizeof(double);
+            std::memcpy(a.mutable_data(), bytes.data() + header, std::size_t(a.size()) * sizeof(double));
+            return a;
+          },
+          "gap.npy as an array (position, input, model, method, field); NaN where a method did not run or failed.")
+      .def_property_readonly("positions", [](const Gap& g) { return vectors(g.r.positions); })
+      .def_property_readonly("inputs", [](const Gap& g) {
+        std::vector<std::string> v;
+        for (auto i : g.r.inputs) v.push_back(studies::gapInputName(i));
+        return v;
+      })
+      .def_property_readonly("models", [](const Gap& g) {
+        std::vector<std::string> v;
+        for (const auto& mo : g.r.models) v.push_back(mo.name());
+        return v;
+      })
+      .def_property_readonly("methods", [](const Gap& g) { return g.r.methods; })
+      .def_property_readonly("fields", [](const Gap&) { return studies::gapNpyFields(); })
+      .def_property_readonly("power", [](const Gap& g) { return cube(g.r.power, g.r.sensors.size()); }, "The ray-traced powers (P, N, N).")
+      .def_property_readonly("stderr", [](const Gap& g) { return cube(g.r.stderr_, g.r.sensors.size()); })
+      .def("_summary_json", [](const Gap& g) { return studies::gapSummaryJson(g.r); })
+      .def("summary_markdown", [](const Gap& g) { return studies::gapSummaryMarkdown(g.r); }, "summary.md's text.")
+      .def(
+          "write", [](const Gap& g, const std::filesystem::path& dir) { studies::writeGapFiles(*g.d, g.r, dir.string()); }, py::arg("dir"),
+          "Writes gap.csv, gap.npy, pairs.csv, summary.json and summary.md into dir (the bytes `glint gap --out dir` writes).");
+  m.def(
+      "_gap",
+      [](const Scene& s, std::vector<std::string> methods, std::vector<std::string> models, const Calibration* cal,
+         const std::string& calFile, int threads) {
+        studies::GapOptions o;
+        o.methods = studies::chooseMethods("methods", methods);
+        o.models.clear();
+        for (const auto& name : models) {
+          const auto im = optics::parseIdealModel(name);
+          if (!im) throw InputError("models: unknown model \"" + name + "\" (expected sum, product)");
+          o.models.push_back(*im);
+        }
+        if (o.models.empty()) throw InputError("models: no model given");
+        if (cal) {
+          o.calibrated = cal->model;
+          o.calibratedFile = calFile;
+        }
+        o.threads = threads;
+        auto g = std::make_shared<Gap>();
+        g->d = s.d;
+        py::gil_scoped_release release;
+        g->r = studies::runGap(*s.d, o);
+        return g;
+      },
+      py::arg("scene"), py::arg("methods"), py::arg("models"), py::arg("calibrated"), py::arg("calibrated_file"), py::arg("threads"));
+}
+
+void bindCrlbLayout(py::module_& m) {
+  m.def(
+      "_crlb",
+      [](const Scene& s, std::optional<Array> positions, const std::string& noise, bool gainUnknown, const std::string& model) {
+        studies::CrlbOptions o;
+        o.noise = studies::parseNoise("noise", noise);
+        o.gainUnknown = gainUnknown;
+        const auto im = optics::parseIdealModel(model);
+        if (!im) throw InputError("model: expected sum or product (got \"" + model + "\")");
+        o.model = *im;
+        o.gain = s.d->simulation.gain;
+        const studies::CrlbResult r = studies::crlbOver(studies::arrayOf(*s.d), positionsArg(positions, s.d->positions), o);
+        const py::ssize_t np = py::ssize_t(r.positions.size());
+        Array cov({np, py::ssize_t(3), py::ssize_t(3)}), st(np), gdop(np);
+        py::array_t<bool> ok(np);
+        auto c = cov.mutable_unchecked<3>();
+        for (py::ssize_t i = 0; i < np; ++i) {
+          const auto& b = r.bounds[std::size_t(i)];
+          for (int a = 0; a < 3; ++a)
+            for (int q = 0; q < 3; ++q) c(i, a, q) = b.ok ? b.cov(a, q) : NAN;
+          st.mutable_at(i) = b.ok ? b.sqrtTrace : NAN;
+          gdop.mutable_at(i) = b.ok && std::isfinite(b.gdop) ? b.gdop : NAN;
+          ok.mutable_at(i) = b.ok;
+        }
+        py::dict d;
+        d["positions"] = vectors(r.positions), d["cov"] = cov, d["sqrt_trace"] = st, d["gdop"] = gdop, d["ok"] = ok;
+        return d;
+      },
+      py::arg("scene"), py::arg("positions"), py::arg("noise"), py::arg("gain_unknown"), py::arg("model"));
+  m.def(
+      "_layout_analyze",
+      [](const Scene& s, std::optional<std::string> out) {
+        const studies::LayoutAnalysis L = studies::analyzeLayout(*s.d);
+        if (out) studies::writeLayoutFiles(L, *out);
+        const py::ssize_t np = py::ssize_t(L.positions.size());
+        Array meas({np, py::ssize_t(6)});
+        auto q = meas.mutable_unchecked<2>();
+        for (py::ssize_t i = 0; i < np; ++i) {
+          const auto& x = L.measures[std::size_t(i)];
+          const double v[6] = {x.minAngle, x.medianAngle, x.crlb, x.gdop, x.esProduct, x.esVolume};
+          for (int k = 0; k < 6; ++k) q(i, k) = v[k];
+        }
+        py::list tri;
+        for (const auto& t : L.triangles) {
+          py::dict dt;
+          dt["sensors"] = std::vector<std::string>{L.names[std::size_t(t.idx[0])], L.names[std::size_t(t.idx[1])], L.names[std::size_t(t.idx[2])]};
+          dt["centre_m"] = std::vector<double>{t.centre.x(), t.centre.y()};
+          dt["radius_m"] = t.radius;
+          tri.append(dt);
+        }
+        py::dict d;
+        d["positions"] = vectors(L.positions), d["measures"] = meas;
+        d["fields"] = std::vector<std::string>{"min_curve_angle_deg", "median_curve_angle_deg", "crlb_sqrt_trace_m", "gdop", "es_product", "es_volume"};
+        d["centre_coincidence"] = L.coincidence, d["degenerate"] = L.degenerate, d["triangles"] = tri;
+        d["crlb_singular_positions"] = L.singular;
+        d["crlb_worst_m"] = L.singular ? py::object(py::none()) : py::object(py::float_(L.worstCrlb));
+        d["crlb_mean_m"] = L.meanCrlb, d["min_curve_angle_deg"] = L.minAngle;
+        return d;
+      },
+      py::arg("scene"), py::arg("out"));
+}
+
+void bindRender(py::module_& m) {
+  m.def(
+      "_render",
+      [](const Scene& s, int width, int height, std::vector<std::string> camera, std::vector<std::string> show, std::size_t position,
+         int supersample, const std::string& background, bool lobes, bool labels, std::optional<std::string> pair, int rays, int threads) {
+        const scenes::SceneDesc& d = *s.d;
+        if (position >= d.positions.size())
+          throw InputError("position " + std::to_string(position) + ": the scene has " + std::to_string(d.positions.size()) + " sweep positions");
+        if (width < 16 || height < 16 || width > 8192 || height > 8192) throw InputError("width, height: 16 to 8192 pixels");
+        if (supersample < 1 || supersample > 4 || std::max(width, height) * supersample > 16384)
+          throw InputError("supersample: 1 to 4, and the supersampled image within 16384 pixels");
+        studies::OverlayRequest req = studies::parseShow(show);
+        req.raysPerEmitter = rays;
+        if (d.sensors.size() < 2) req.receiver = 0;
+        if (pair) studies::parsePair(d, *pair, req);
+        render::SnapshotOptions so;
+        so.width = width, so.height = height, so.supersample = supersample;
+        so.background = studies::parseColour("background", background);
+        so.lobes = lobes, so.labels = labels;
+        render::Image img;
+        {
+          py::gil_scoped_release release;
+          const scenes::ObjectGeometry g = scenes::buildObject(d);
+          const Vec3 pos = d.positions.at(position);
+          if (!camera.empty()) so.camera = studies::parseCamera(camera, render::defaultCamera(d, g, pos, double(width) / height), d.units);
+          render::Overlays ov;
+          if (req.rays || req.spheroid || req.curves || req.estimates)
+            ov = studies::makeOverlays(d, g, position, pos, studies::readingsAt(d, position, pos, threads), req);
+          img = render::renderSnapshot(d, g, pos, so, ov);
+        }
+        py::array_t<std::uint8_t> a({py::ssize_t(img.height), py::ssize_t(img.width), py::ssize_t(3)});
+        auto o = a.mutable_unchecked<3>();
+        for (int y = 0; y < img.height; ++y)
+          for (int x = 0; x < img.width; ++x) {
+            const render::Rgba c = img.at(x, y);
+            o(y, x, 0) = c.r, o(y, x, 1) = c.g, o(y, x, 2) = c.b;
+          }
+        return a;
+      },
+      py::arg("scene"), py::arg("width"), py::arg("height"), py::arg("camera"), py::arg("show"), py::arg("position"), py::arg("supersample"),
+      py::arg("background"), py::arg("lobes"), py::arg("labels"), py::arg("pair"), py::arg("rays"), py::arg("threads"));
+  m.def(
+      "read_png",
+      [](const std::filesystem::path& path) {
+        const render::Image img = render::readPng(path.string());
+        py::array_t<std::uint8_t> a({py::ssize_t(img.height), py::ssize_t(img.width), py::ssize_t(4)});
+        std::memcpy(a.mutable_data(), img.rgba.data(), img.rgba.size());
+        return a;
+      },
+      py::arg("path"), "Any 8-bit PNG as an (H, W, 4) uint8 RGBA array.");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "glint's C++ core (use the glint package).";
+  py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
+  m.attr("__version__") = studies::glintVersion();
+  bindScene(m);
+  bindSimulation(m);
+  bindLocalize(m);
+  bindCalibration(m);
+  bindGap(m);
+  bindCrlbLayout(m);
+  bindRender(m);
+}

@@ -1,0 +1,215 @@
+"""import glint against the glint command line: the same bytes, the same numbers, the same
+errors (run by ctest with PYTHONPATH at the build's python/ and GLINT_EXE, GLINT_SOURCE_DIR set)."""
+
+import csv
+import json
+import os
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import glint
+
+SRC = Path(os.environ.get("GLINT_SOURCE_DIR", Path(__file__).resolve().parents[2]))
+EXE = os.environ.get("GLINT_EXE", str(SRC / "build" / "app" / "glint"))
+MOUSE4 = str(SRC / "scenes" / "mouse4.toml")
+LAMBERT = str(SRC / "scenes" / "mouse4-lambert.toml")
+HAND = str(SRC / "scenes" / "hand-left.toml")
+GRID = "positions.grid={ min = [2.0, 2.0, 1.0], max = [9.0, 9.0, 6.0], steps = [4, 4, 3] }"
+
+
+def cli(*args, cwd=None):
+    r = subprocess.run([EXE, *map(str, args)], capture_output=True, text=True, cwd=cwd)
+    return r
+
+
+def run_ok(*args, cwd=None):
+    r = cli(*args, cwd=cwd)
+    assert r.returncode == 0, r.stderr
+    return r
+
+
+@pytest.mark.parametrize("scene,overrides,model", [
+    (MOUSE4, [], None),
+    (MOUSE4, [], "raytrace"),
+    (MOUSE4, [GRID], "ideal-product"),
+    (LAMBERT, ["simulation.samples=3000"], "raytrace"),
+    (HAND, ["simulation.samples=2000"], "raytrace"),
+])
+def test_simulate_to_csv_gives_the_bytes_of_glint_simulate(tmp_path, scene, overrides, model):
+    args = ["simulate", scene, "--out", tmp_path / "cli", "--quiet"]
+    for o in overrides:
+        args += ["--set", o]
+    if model:
+        args += ["--model", model]
+    run_ok(*args)
+    sim = glint.Scene.load(scene, overrides=overrides).simulate(model=model)
+    sim.to_csv(tmp_path / "py.csv")
+    assert (tmp_path / "py.csv").read_bytes() == (tmp_path / "cli" / "measurements.csv").read_bytes()
+    n = len(glint.Scene.load(scene).sensor_names)
+    assert sim.power.shape == (len(sim.positions), n, n) and sim.power.dtype == np.float64
+    assert sim.stderr.shape == sim.power.shape
+    meta = json.loads((tmp_path / "cli" / "meta.json").read_text())
+    if sim.energy_budget is not None:
+        assert sim.energy_budget["emitted_W"] == meta["energy_budget"]["emitted_W"]
+        assert sim.energy_budget["detected_W"] == meta["energy_budget"]["detected_W"]
+    if scene == LAMBERT:
+        assert sim.measured is not None and np.all(np.isfinite(sim.measured))
+
+
+def test_overrides_as_python_values_or_set_strings():
+    a = glint.Scene.load(MOUSE4, overrides={"object.radius": 0.3, "object.position": [7.0, 8.0, 4.0],
+                                            "simulation.model": "raytrace", "simulation.seed": 7})
+    b = glint.Scene.load(MOUSE4, overrides=["object.radius=0.3", "object.position=[7.0,8.0,4.0]",
+                                            "simulation.model=raytrace", "simulation.seed=7"])
+    assert a.object["radius_m"] == pytest.approx(0.003) and a.object["radius_m"] == b.object["radius_m"]
+    np.testing.assert_array_equal(a.object["position_m"], b.object["position_m"])
+    assert a.simulation == b.simulation and a.simulation["seed"] == 7
+    np.testing.assert_array_equal(a.positions, [[0.07, 0.08, 0.04]])
+    assert a.units == "cm" and a.sensor_names == ["F1", "F2", "F3", "F4"]
+    s = glint.Scene.from_toml(Path(MOUSE4).read_text(), path=MOUSE4)
+    np.testing.assert_array_equal(s.positions, glint.Scene.load(MOUSE4).positions)
+
+
+def read_measurements(path, names):
+    rows = list(csv.DictReader(open(path)))
+    idx = {n: i for i, n in enumerate(names)}
+    positions = sorted({int(r["position"]) for r in rows})
+    n = len(names)
+    power = np.full((len(positions), n, n), np.nan)
+    stderr = np.zeros_like(power)
+    for r in rows:
+        i, e, q = positions.index(int(r["position"])), idx[r["emitter"]], idx[r["receiver"]]
+        power[i, e, q] = float(r["power"])
+        stderr[i, e, q] = float(r["stderr"])
+    return power, stderr
+
+
+def g15(v):
+    return "" if not np.isfinite(v) else "%.15g" % v
+
+
+def test_localize_on_arrays_equals_glint_localize(tmp_path):
+    run_ok("simulate", MOUSE4, "--set", GRID, "--model", "raytrace", "--out", tmp_path, "--quiet")
+    run_ok("localize", MOUSE4, "--set", GRID, "--measurements", tmp_path / "measurements.csv", "--out", tmp_path / "est.csv")
+    scene = glint.Scene.load(MOUSE4, overrides=[GRID])
+    power, stderr = read_measurements(tmp_path / "measurements.csv", scene.sensor_names)
+    est = glint.localize(scene, power, stderr, method="all")
+    rows = list(csv.DictReader(open(tmp_path / "est.csv")))
+    assert len(rows) == len(power) * len(est)
+    for r in rows:
+        e = est[r["method"]]
+        i = int(r["position"])
+        assert e.status[i] == r["status"]
+        assert [g15(v) for v in e.position[i]] == [r["x"], r["y"], r["z"]]
+        assert g15(e.residual[i]) == r["residual"] and g15(e.scale[i]) == r["scale"]
+    one = glint.localize(scene, power[0], stderr[0], method="ml", threads=1)
+    assert one.position.shape == (1, 3) and one.status[0] == est["ml"].status[0]
+    np.testing.assert_array_equal(one.position[0], est["ml"].position[0])
+
+
+def test_gap_equals_the_summary_json_of_glint_gap(tmp_path):
+    run_ok("calibrate", MOUSE4, "--out", tmp_path / "model.json", "--quiet")
+    run_ok("gap", MOUSE4, "--out", tmp_path / "gap", "--calibrated", tmp_path / "model.json", "--quiet")
+    scene = glint.Scene.load(MOUSE4)
+    model = glint.calibrate(scene)
+    assert model.json() == (tmp_path / "model.json").read_text()
+    r = glint.gap(scene, calibrated=str(tmp_path / "model.json"))
+    assert r.summary == json.loads((tmp_path / "gap" / "summary.json").read_text())
+    npy = np.load(tmp_path / "gap" / "gap.npy")
+    np.testing.assert_array_equal(r.array, npy)
+    assert r.array.shape == (len(r.positions), len(r.inputs), len(r.models), len(r.methods), len(r.fields))
+    r.write(tmp_path / "py")
+    for f in ["gap.csv", "gap.npy", "pairs.csv", "summary.json", "summary.md"]:
+        assert (tmp_path / "py" / f).read_bytes() == (tmp_path / "gap" / f).read_bytes(), f
+
+
+def test_crlb_and_layout_equal_the_command_line(tmp_path):
+    run_ok("crlb", MOUSE4, "--set", GRID, "--out", tmp_path / "crlb.csv")
+    scene = glint.Scene.load(MOUSE4, overrides=[GRID])
+    c = glint.crlb(scene)
+    rows = list(csv.DictReader(open(tmp_path / "crlb.csv")))
+    assert [r["sqrt_trace"] for r in rows] == [g15(v) for v in c["sqrt_trace"]]
+    assert c["cov"].shape == (len(rows), 3, 3)
+    run_ok("layout", "analyze", MOUSE4, "--out", tmp_path / "lay")
+    lay = glint.layout_analyze(glint.Scene.load(MOUSE4), out=tmp_path / "lay2")
+    np.testing.assert_array_equal(lay["measures"], np.load(tmp_path / "lay" / "layout.npy"))
+    for f in ["centres.csv", "layout.csv", "layout.npy", "analysis.json"]:
+        assert (tmp_path / "lay" / f).read_bytes() == (tmp_path / "lay2" / f).read_bytes(), f
+
+
+@pytest.mark.parametrize("show", [[], ["estimates", "curves"]])
+def test_render_gives_the_pixels_of_glint_render(tmp_path, show):
+    args = ["render", MOUSE4, "--out", tmp_path / "r.png", "--width", 320, "--height", 240]
+    if show:
+        args += ["--show", ",".join(show)]
+    run_ok(*args)
+    img = glint.render(glint.Scene.load(MOUSE4), 320, 240, show=show)
+    assert img.shape == (240, 320, 3) and img.dtype == np.uint8
+    png = glint.read_png(str(tmp_path / "r.png"))
+    np.testing.assert_array_equal(img, png[..., :3])
+
+
+def test_bad_scenes_raise_input_error_with_the_location_of_the_cli(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(Path(MOUSE4).read_text().replace("radius = 0.5", "radius = -1.0"))
+    r = cli("check", bad)
+    assert r.returncode == 2
+    with pytest.raises(glint.InputError) as e:
+        glint.Scene.load(bad)
+    assert str(e.value) in r.stderr
+    assert f"{bad}:" in str(e.value) and "object.radius" in str(e.value)
+    line, col = str(e.value).split(f"{bad}:")[1].split(":")[:2]
+    assert int(line) > 0 and int(col) > 0
+    assert isinstance(e.value, ValueError)
+    with pytest.raises(glint.InputError, match="unknown method"):
+        glint.localize(glint.Scene.load(MOUSE4), np.ones((4, 4)), method="magic")
+    with pytest.raises(glint.InputError, match="expected shape"):
+        glint.localize(glint.Scene.load(MOUSE4), np.ones((3, 3)))
+    with pytest.raises(glint.InputError, match="threads"):
+        glint.localize(glint.Scene.load(MOUSE4), np.ones((4, 4)), threads=-1)
+
+
+def test_python_runs_while_a_trace_runs():
+    scene = glint.Scene.load(HAND, overrides={"simulation.samples": 40000})
+    done = {}
+
+    def trace():
+        done["start"] = time.perf_counter()
+        done["sim"] = scene.simulate(model="raytrace", threads=1)
+        done["end"] = time.perf_counter()
+
+    t = threading.Thread(target=trace)
+    t.start()
+    stamps = []
+    ticks = 0
+    while t.is_alive():
+        ticks += 1
+        if ticks % 1000 == 0:
+            stamps.append(time.perf_counter())
+    t.join()
+    assert "sim" in done and done["sim"].power.shape[0] == 5
+    start, end = done["start"], done["end"]
+    assert end - start > 0.2, "the trace was too short to tell"
+    # Python ran in the middle of the trace (with the GIL held there would be no stamps there).
+    inside = [s for s in stamps if start + 0.1 < s < end - 0.05]
+    print(f"{len(inside) * 1000} iterations of Python inside {end - start:.2f} s of tracing")
+    assert len(inside) > 10
+
+
+def test_help_and_docstrings():
+    assert glint.__doc__ and "numpy" in glint.__doc__
+    for name in glint.__all__:
+        obj = getattr(glint, name)
+        if callable(obj) and name != "InputError":
+            assert obj.__doc__, name
+    for m in ["simulate", "check"]:
+        assert getattr(glint.Scene, m).__doc__
+    for p in ["power", "stderr", "measured", "energy_budget"]:
+        assert getattr(glint.Simulation, p).__doc__, p
+    import pydoc
+    assert "localize" in pydoc.render_doc(glint)
