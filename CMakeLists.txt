@@ -69,6 +69,8 @@ add_subdirectory(render)
 add_subdirectory(studies)
 add_subdirectory(app)
 
+include(cmake/install.cmake)
+
 if(GLINT_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -16,3 +16,16 @@ add_subdirectory(raytrace)
 add_subdirectory(render)
 add_subdirectory(studies)
 add_subdirectory(app)
+
+# The installed package: a C++ consumer with find_package(glint), the installed glint and
+# Python package (tests/consumer/run.sh).
+if(GLINT_BUILD_PYTHON)
+  set(_consumer_env "")
+  if(CMAKE_CXX_FLAGS MATCHES "sanitize=address")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE _asan OUTPUT_STRIP_TRAILING_WHITESPACE)
+    set(_consumer_env "GLINT_PY_PRELOAD=${_asan};ASAN_OPTIONS=detect_leaks=0:halt_on_error=1")
+  endif()
+  add_test(NAME Install.ConsumerFindsThePackage
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/consumer/run.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR} "${CMAKE_CXX_FLAGS}")
+  set_tests_properties(Install.ConsumerFindsThePackage PROPERTIES TIMEOUT 900 ENVIRONMENT "${_consumer_env}")
+endif()

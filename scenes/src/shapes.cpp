@@ -1,6 +1,9 @@
 #include "glint/scenes/shapes.h"
 
+#include <dlfcn.h>
+
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <sstream>
 
@@ -111,9 +114,24 @@ TriangleMesh discMesh(double radius, int segments) {
   return m;
 }
 
+namespace {
+// The assets of an installed glint: PREFIX/share/glint/assets beside PREFIX/lib, found from
+// where this library was loaded.
+std::string installedAssetDir() {
+  Dl_info info{};
+  if (!dladdr(reinterpret_cast<void*>(&installedAssetDir), &info) || !info.dli_fname) return {};
+  const std::filesystem::path lib = std::filesystem::absolute(info.dli_fname).parent_path();
+  return (lib.parent_path() / "share" / "glint" / "assets").string();
+}
+}  // namespace
+
 std::string builtinHandPath(const std::string& side) {
   const char* env = std::getenv("GLINT_ASSETS");
-  const std::string root = (env && *env) ? env : GLINT_ASSET_DIR;
+  std::string root = (env && *env) ? env : GLINT_ASSET_DIR;
+  if (!(env && *env) && !std::filesystem::exists(root + "/hands/" + side + ".glb")) {
+    const std::string installed = installedAssetDir();
+    if (!installed.empty() && std::filesystem::exists(installed + "/hands/" + side + ".glb")) root = installed;
+  }
   return root + "/hands/" + side + ".glb";
 }
 
