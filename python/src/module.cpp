@@ -260,7 +260,10 @@ localizer::Options localizerOptions(std::optional<double> gain, const std::strin
 py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k) {
   const std::size_t np = r.positions.size();
   Array pos({py::ssize_t(np), py::ssize_t(3)}), residual(np), scale(np);
-  py::list status;
+  // Statuses as a numpy "<U16" array, written in place (no Python object per position).
+  constexpr std::size_t kWidth = 16;
+  py::array status(py::dtype("<U16"), std::vector<py::ssize_t>{py::ssize_t(np)});
+  auto* chars = static_cast<char32_t*>(status.mutable_data());
   auto p = pos.mutable_unchecked<2>();
   for (std::size_t i = 0; i < np; ++i) {
     const localizer::Estimate& e = r.at(i, k);
@@ -268,11 +271,12 @@ py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k) {
     for (int c = 0; c < 3; ++c) p(py::ssize_t(i), c) = ok ? e.position[c] : NAN;
     residual.mutable_at(py::ssize_t(i)) = ok ? e.residual : NAN;
     scale.mutable_at(py::ssize_t(i)) = ok ? e.scale : NAN;
-    status.append(localizer::statusName(e.status));
+    const char* name = localizer::statusName(e.status);
+    for (std::size_t c = 0; c < kWidth; ++c) chars[i * kWidth + c] = *name ? char32_t(*name++) : U'\0';
   }
   py::dict d;
   d["method"] = r.methods[k];
-  d["position"] = pos, d["status"] = py::module_::import("numpy").attr("array")(status), d["residual"] = residual, d["scale"] = scale;
+  d["position"] = pos, d["status"] = status, d["residual"] = residual, d["scale"] = scale;
   return d;
 }
 
