@@ -41,3 +41,8 @@ mkdir -p "$out/report"
 rm -rf "$out/report/gap" && cp -r "$out/gap" "$out/report/gap"
 "$glint" report "$scene" --out "$out/report"
 echo "open $out/report/report.html in any browser (every image is beside it)"
+
+echo
+echo "== import glint: the hand swept in height, ML and Selig on the ideal model (docs/python.md)"
+PYTHONPATH="$GLINT_ROOT/build/python" /usr/bin/python3 "$GLINT_ROOT/python/examples/hand_height.py" \
+  --scene "$GLINT_ROOT/scenes/hand-left.toml" --samples 5000 --heights 6 --out "$out/hand-height.png"

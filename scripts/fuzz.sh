@@ -16,6 +16,9 @@ CC=clang CXX=clang++ cmake -S "$GLINT_ROOT" -B "$build" -DGLINT_FUZZ=ON -DGLINT_
 cmake --build "$build" -j "$(nproc 2>/dev/null || echo 2)" >/dev/null
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+# A crash, leak or timeout input is kept in build-fuzz/artifacts (not the current folder).
+artifacts="$build/artifacts"
+mkdir -p "$artifacts"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 status=0
 for h in scene measurements localizers; do
@@ -24,11 +27,12 @@ for h in scene measurements localizers; do
   log="$work/$h.log"
   # -seed fixes libFuzzer's mutation sequence, so a CI run is reproducible (FUZZ_SEED overrides).
   if "$build/tests/fuzz/fuzz_$h" "$work/$h" -seed="${FUZZ_SEED:-1}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+      -artifact_prefix="$artifacts/$h-" \
       >"$log" 2>&1; then
     runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
     echo "fuzz_$h: ${seconds} s, ${runs} executions, no crash, hang, leak or sanitizer report"
   else
-    echo "fuzz_$h: FAILED (log below)"
+    echo "fuzz_$h: FAILED (log below; the input is in $artifacts)"
     tail -60 "$log"
     status=1
   fi
