@@ -136,6 +136,72 @@ PaperOutput paperFig5() {
   return out;
 }
 
+namespace {
+
+// The figure of 000 Fig. 8 with first-order bounds. Derived here (the paper draws its
+// boundaries without saying how): near w0, dp = J dw with J the 3x3 Jacobian of eq. 9's point
+// (r fixed) in w, so sigma_min(J) |dw| <= |dp| <= sigma_max(J) |dw|. Beyond first order they
+// are not strict (z = sqrt(z^2) is not Lipschitz where z -> 0); the share of points outside
+// is printed.
+void fig8Plot(const Triangle& t, const Eigen::Vector3d& w0, double u, const std::vector<std::int64_t>& hGrid,
+              const std::vector<std::int64_t>& hNormal, std::size_t nb, double mMax, double pMax, const std::string& plotPath,
+              PaperOutput& out) {
+  auto pointOf = [&](const Eigen::Vector3d& w) {
+    const IntersectionCurve c = localizer::spheroidCurve(t, w);
+    return Vec3(c.x0 + c.x1 * u, c.y0 + c.y1 * u, std::sqrt(std::max(0.0, c.z2(u))));
+  };
+  Eigen::Matrix3d J;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d h = Eigen::Vector3d::Zero();
+    h[k] = 1e-5;
+    J.col(k) = (pointOf(w0 + h) - pointOf(w0 - h)) / 2e-5;
+  }
+  const Eigen::MatrixXd JtJ = J.transpose() * J;  // dynamic size: GCC 12 misreads the fixed-size SVD's storage
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(JtJ);
+  const double smax = std::sqrt(es.eigenvalues()(2)), smin = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
+  auto outside = [&](const std::vector<std::int64_t>& h) {
+    std::int64_t outsideCount = 0, all = 0;
+    for (std::size_t i = 0; i < nb; ++i)
+      for (std::size_t j = 0; j < nb; ++j) {
+        const double meLo = mMax * double(i) / double(nb), meHi = mMax * double(i + 1) / double(nb);
+        const double peLo = pMax * double(j) / double(nb), peHi = pMax * double(j + 1) / double(nb);
+        all += h[i * nb + j];
+        if (peLo > smax * meHi || peHi < smin * meLo) outsideCount += h[i * nb + j];
+      }
+    return all ? double(outsideCount) / double(all) : 0.0;
+  };
+  render::Figure f(1600, 760);
+  for (int panel = 0; panel < 2; ++panel) {
+    const auto& h = panel == 0 ? hGrid : hNormal;
+    auto& a = f.axes(0.5 * panel, 0.06, 0.5, 0.94, true);
+    render::Grid2 g;
+    g.nx = g.ny = int(nb);
+    g.x0 = 0, g.x1 = mMax, g.y0 = 0, g.y1 = pMax;
+    double mx = 0;
+    for (std::size_t j = 0; j < nb; ++j)
+      for (std::size_t i = 0; i < nb; ++i) {
+        g.v.push_back(double(h[i * nb + j]));
+        mx = std::max(mx, double(h[i * nb + j]));
+      }
+    a.limits(0, mMax, 0, pMax);
+    a.heatmap(g, render::Colormap::Greys, 0, std::max(1.0, mx), "count per bin (linear)");
+    a.line({0, mMax}, {0, smax * mMax}, {0.85, 0.1, 0.1}, 1.8, "sigma_max(J) |dw|");
+    a.line({0, mMax}, {0, smin * mMax}, {0.1, 0.3, 0.9}, 1.8, "sigma_min(J) |dw|", true);
+    a.labels("measurement error |w - w0|", "position error |p - F5'| (restricted frame)");
+    a.title(panel == 0 ? "equidistant grid +-8 (admissible only)" : "normal N(0, 2^2) draws (admissible only)");
+    a.legendCorner(1);
+    out.printf("fig8 %s: %.2f %% of the admissible points lie outside the first-order bounds\n",
+                panel == 0 ? "grid" : "normal", 100 * outside(h));
+  }
+  out.printf("first-order bounds: sigma_min(J) = %.4g, sigma_max(J) = %.4g (position error per unit measurement error)\n",
+              smin, smax);
+  f.title("000 Fig. 8 redone: measurement error vs position error, triangle F3F4F1");
+  out.files.push_back({plotPath, render::pngBytes(f.render())});
+  out.printf("plot -> %s\n", plotPath.c_str());
+}
+
+}  // namespace
+
 PaperOutput paperFig8(const std::string& outDir, std::uint64_t seed, bool printedTruth, const std::string& plotPath) {
   PaperOutput out;
   const Triangle t = paperTriangle(2, 3, 0);
@@ -204,64 +270,7 @@ PaperOutput paperFig8(const std::string& outDir, std::uint64_t seed, bool printe
     out.files.push_back({(fs::path(outDir) / "fig8.json").string(), j.dump(2) + "\n"});
     out.printf("histograms -> %s/fig8_grid.npy, fig8_normal.npy, fig8.json\n", outDir.c_str());
   }
-  if (!plotPath.empty()) {
-    // First-order bounds (derived here; the paper draws its boundaries without saying how):
-    // near w0, dp = J dw with J the 3x3 Jacobian of eq. 9's point (r fixed) in w, so
-    // sigma_min(J) |dw| <= |dp| <= sigma_max(J) |dw|. Beyond first order they are not strict
-    // (z = sqrt(z^2) is not Lipschitz where z -> 0); the share of points outside is printed.
-    auto pointOf = [&](const Eigen::Vector3d& w) {
-      const IntersectionCurve c = localizer::spheroidCurve(t, w);
-      return Vec3(c.x0 + c.x1 * u, c.y0 + c.y1 * u, std::sqrt(std::max(0.0, c.z2(u))));
-    };
-    Eigen::Matrix3d J;
-    for (int k = 0; k < 3; ++k) {
-      Eigen::Vector3d h = Eigen::Vector3d::Zero();
-      h[k] = 1e-5;
-      J.col(k) = (pointOf(w0 + h) - pointOf(w0 - h)) / 2e-5;
-    }
-    const Eigen::MatrixXd JtJ = J.transpose() * J;  // dynamic size: GCC 12 misreads the fixed-size SVD's storage
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(JtJ);
-    const double smax = std::sqrt(es.eigenvalues()(2)), smin = std::sqrt(std::max(0.0, es.eigenvalues()(0)));
-    auto outside = [&](const std::vector<std::int64_t>& h) {
-      std::int64_t out = 0, all = 0;
-      for (std::size_t i = 0; i < nb; ++i)
-        for (std::size_t j = 0; j < nb; ++j) {
-          const double meLo = mMax * double(i) / double(nb), meHi = mMax * double(i + 1) / double(nb);
-          const double peLo = pMax * double(j) / double(nb), peHi = pMax * double(j + 1) / double(nb);
-          all += h[i * nb + j];
-          if (peLo > smax * meHi || peHi < smin * meLo) out += h[i * nb + j];
-        }
-      return all ? double(out) / double(all) : 0.0;
-    };
-    render::Figure f(1600, 760);
-    for (int panel = 0; panel < 2; ++panel) {
-      const auto& h = panel == 0 ? hGrid : hNormal;
-      auto& a = f.axes(0.5 * panel, 0.06, 0.5, 0.94, true);
-      render::Grid2 g;
-      g.nx = g.ny = int(nb);
-      g.x0 = 0, g.x1 = mMax, g.y0 = 0, g.y1 = pMax;
-      double mx = 0;
-      for (std::size_t j = 0; j < nb; ++j)
-        for (std::size_t i = 0; i < nb; ++i) {
-          g.v.push_back(double(h[i * nb + j]));
-          mx = std::max(mx, double(h[i * nb + j]));
-        }
-      a.limits(0, mMax, 0, pMax);
-      a.heatmap(g, render::Colormap::Greys, 0, std::max(1.0, mx), "count per bin (linear)");
-      a.line({0, mMax}, {0, smax * mMax}, {0.85, 0.1, 0.1}, 1.8, "sigma_max(J) |dw|");
-      a.line({0, mMax}, {0, smin * mMax}, {0.1, 0.3, 0.9}, 1.8, "sigma_min(J) |dw|", true);
-      a.labels("measurement error |w - w0|", "position error |p - F5'| (restricted frame)");
-      a.title(panel == 0 ? "equidistant grid +-8 (admissible only)" : "normal N(0, 2^2) draws (admissible only)");
-      a.legendCorner(1);
-      out.printf("fig8 %s: %.2f %% of the admissible points lie outside the first-order bounds\n",
-                  panel == 0 ? "grid" : "normal", 100 * outside(h));
-    }
-    out.printf("first-order bounds: sigma_min(J) = %.4g, sigma_max(J) = %.4g (position error per unit measurement error)\n",
-                smin, smax);
-    f.title("000 Fig. 8 redone: measurement error vs position error, triangle F3F4F1");
-    out.files.push_back({plotPath, render::pngBytes(f.render())});
-    out.printf("plot -> %s\n", plotPath.c_str());
-  }
+  if (!plotPath.empty()) fig8Plot(t, w0, u, hGrid, hNormal, nb, mMax, pMax, plotPath, out);
   return out;
 }
 

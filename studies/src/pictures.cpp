@@ -474,134 +474,155 @@ render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetr
 }
 
 namespace {
+
 struct PlotRow {
   std::string method;
   Vec3 truth, error;
   double err = std::nan("");
 };
-}  // namespace
 
-std::vector<std::pair<std::string, render::Image>> gapPlots(const GapResult& gap, const std::string& inputWanted,
-                                                            const std::string& model, double unit, const std::string& unitName) {
+// What the three gap figures share: the rows of one input and model, the methods in order,
+// the middle layer of the sweep's heights, the xy extent, the largest error, the panel grid.
+struct GapPlotData {
+  std::string input, model, unitName;
+  double unit = 1;
+  std::vector<PlotRow> rows;
+  std::vector<std::string> methods;
+  double zMid = 0, xlo = 1e300, xhi = -1e300, ylo = 1e300, yhi = -1e300, emax = 0, margin = 0;
+  int cols = 1, nrows = 1;
+  render::Axes& panel(render::Figure& f, int k, bool bar) const {
+    const double cw = 1.0 / cols, rh = 0.93 / nrows;
+    return f.axes(cw * (k % cols), 0.07 + rh * (k / cols), cw, rh, bar);
+  }
+  int heightPx() const { return int(420.0 * nrows + 60); }
+};
+
+GapPlotData gapPlotData(const GapResult& gap, const std::string& inputWanted, const std::string& model) {
   auto has = [&](const std::string& name) {
     return std::any_of(gap.inputs.begin(), gap.inputs.end(), [&](GapInput in) { return gapInputName(in) == name; });
   };
-  const std::string input = has(inputWanted) ? inputWanted : has("raytrace") ? "raytrace" : "ideal";
-  std::vector<PlotRow> rows;
-  std::vector<std::string> methods;
+  GapPlotData p;
+  p.input = has(inputWanted) ? inputWanted : has("raytrace") ? "raytrace" : "ideal";
+  p.model = model;
   for (std::size_t i = 0; i < gap.positions.size(); ++i)
     for (std::size_t in = 0; in < gap.inputs.size(); ++in)
       for (std::size_t mo = 0; mo < gap.models.size(); ++mo)
         for (std::size_t me = 0; me < gap.methods.size(); ++me) {
           const GapRow& r = gap.row(i, in, mo, me);
-          if (!r.present || gapInputName(gap.inputs[in]) != input || gap.models[mo].name() != model) continue;
+          if (!r.present || gapInputName(gap.inputs[in]) != p.input || gap.models[mo].name() != model) continue;
           PlotRow g;
           g.method = gap.methods[me];
           g.truth = r.truth;
           const bool ok = r.est.status == localizer::Status::Ok;
           g.error = ok ? r.err : Vec3::Constant(std::nan(""));
           g.err = ok ? r.err.norm() : std::nan("");
-          if (std::find(methods.begin(), methods.end(), g.method) == methods.end()) methods.push_back(g.method);
-          rows.push_back(g);
+          if (std::find(p.methods.begin(), p.methods.end(), g.method) == p.methods.end()) p.methods.push_back(g.method);
+          p.rows.push_back(g);
         }
-  if (rows.empty()) throw InputError("gap study " + gap.scene + ": no rows for input " + input + ", model " + model);
-  // The middle layer of the sweep's heights.
+  if (p.rows.empty()) throw InputError("gap study " + gap.scene + ": no rows for input " + p.input + ", model " + model);
   std::vector<double> zs;
-  for (const auto& r : rows) zs.push_back(r.truth.z());
+  for (const auto& r : p.rows) zs.push_back(r.truth.z());
   std::sort(zs.begin(), zs.end());
   zs.erase(std::unique(zs.begin(), zs.end(), [](double a, double b) { return std::abs(a - b) < 1e-9; }), zs.end());
-  const double zMid = zs[zs.size() / 2];
-  double xlo = 1e300, xhi = -1e300, ylo = 1e300, yhi = -1e300, emax = 0;
-  for (const auto& r : rows) {
-    xlo = std::min(xlo, r.truth.x()), xhi = std::max(xhi, r.truth.x());
-    ylo = std::min(ylo, r.truth.y()), yhi = std::max(yhi, r.truth.y());
-    if (std::isfinite(r.err)) emax = std::max(emax, r.err);
+  p.zMid = zs[zs.size() / 2];
+  for (const auto& r : p.rows) {
+    p.xlo = std::min(p.xlo, r.truth.x()), p.xhi = std::max(p.xhi, r.truth.x());
+    p.ylo = std::min(p.ylo, r.truth.y()), p.yhi = std::max(p.yhi, r.truth.y());
+    if (std::isfinite(r.err)) p.emax = std::max(p.emax, r.err);
   }
-  const double mx = 0.08 * std::max(xhi - xlo, yhi - ylo) + 1e-9;
-  const int nm = int(methods.size());
-  const int cols = std::min(3, nm), nrows = (nm + cols - 1) / cols;
+  p.margin = 0.08 * std::max(p.xhi - p.xlo, p.yhi - p.ylo) + 1e-9;
+  const int nm = int(p.methods.size());
+  p.cols = std::min(3, nm), p.nrows = (nm + p.cols - 1) / p.cols;
+  return p;
+}
+
+// Error over the middle layer, colour = error (mm); grey crosses: not ok.
+render::Image gapMapFigure(const GapPlotData& p) {
+  const double u = p.unit, mx = p.margin, mm = 1e-3;
+  render::Figure f(1500, p.heightPx());
+  for (int k = 0; k < int(p.methods.size()); ++k) {
+    auto& a = p.panel(f, k, true);
+    a.limits((p.xlo - mx) / u, (p.xhi + mx) / u, (p.ylo - mx) / u, (p.yhi + mx) / u, true);
+    for (const auto& r : p.rows) {
+      if (r.method != p.methods[std::size_t(k)] || std::abs(r.truth.z() - p.zMid) > 1e-9) continue;
+      if (std::isfinite(r.err)) {
+        a.points({r.truth.x() / u}, {r.truth.y() / u}, render::Marker::Square,
+                 render::colormap(render::Colormap::Viridis, p.emax > 0 ? r.err / p.emax : 0), 14);
+      } else {
+        a.points({r.truth.x() / u}, {r.truth.y() / u}, render::Marker::Cross, {0.5, 0.5, 0.5}, 10);
+      }
+    }
+    a.colourbar(render::Colormap::Viridis, 0, p.emax / mm, "error (mm)");
+    a.labels("x (" + p.unitName + ")", "y (" + p.unitName + ")");
+    a.title(p.methods[std::size_t(k)]);
+  }
+  char t[200];
+  std::snprintf(t, sizeof t, "Position error over z = %.4g %s (%s input, %s model; crosses: no estimate)", p.zMid / u,
+                p.unitName.c_str(), p.input.c_str(), p.model.c_str());
+  f.title(t);
+  return f.render();
+}
+
+// Histograms of the error (all positions).
+render::Image gapHistogramFigure(const GapPlotData& p) {
   const double mm = 1e-3;
-  std::vector<std::pair<std::string, render::Image>> written;
-  auto panel = [&](render::Figure& f, int k, bool bar) -> render::Axes& {
-    const double cw = 1.0 / cols, rh = 0.93 / nrows;
-    return f.axes(cw * (k % cols), 0.07 + rh * (k / cols), cw, rh, bar);
-  };
-  const double hPx = 420.0 * nrows + 60;
-  // 1. Error over the middle layer, colour = error (mm); grey crosses: not ok.
-  {
-    render::Figure f(1500, int(hPx));
-    for (int k = 0; k < nm; ++k) {
-      auto& a = panel(f, k, true);
-      a.limits((xlo - mx) / unit, (xhi + mx) / unit, (ylo - mx) / unit, (yhi + mx) / unit, true);
-      for (const auto& r : rows) {
-        if (r.method != methods[std::size_t(k)] || std::abs(r.truth.z() - zMid) > 1e-9) continue;
-        if (std::isfinite(r.err)) {
-          a.points({r.truth.x() / unit}, {r.truth.y() / unit}, render::Marker::Square,
-                   render::colormap(render::Colormap::Viridis, emax > 0 ? r.err / emax : 0), 14);
-        } else {
-          a.points({r.truth.x() / unit}, {r.truth.y() / unit}, render::Marker::Cross, {0.5, 0.5, 0.5}, 10);
-        }
-      }
-      a.colourbar(render::Colormap::Viridis, 0, emax / mm, "error (mm)");
-      a.labels("x (" + unitName + ")", "y (" + unitName + ")");
-      a.title(methods[std::size_t(k)]);
-    }
-    char t[200];
-    std::snprintf(t, sizeof t, "Position error over z = %.4g %s (%s input, %s model; crosses: no estimate)", zMid / unit,
-                  unitName.c_str(), input.c_str(), model.c_str());
-    f.title(t);
-    written.emplace_back("gap-map.png", f.render());
+  render::Figure f(1500, p.heightPx());
+  for (int k = 0; k < int(p.methods.size()); ++k) {
+    auto& a = p.panel(f, k, false);
+    std::vector<double> e;
+    for (const auto& r : p.rows)
+      if (r.method == p.methods[std::size_t(k)] && std::isfinite(r.err)) e.push_back(r.err / mm);
+    const int nb = 20;
+    const double top = p.emax > 0 ? p.emax / mm : 1;
+    std::vector<double> edges, counts(nb, 0);
+    for (int b = 0; b <= nb; ++b) edges.push_back(top * b / nb);
+    for (double v : e) counts[std::size_t(std::min(nb - 1, int(v / top * nb)))] += 1;
+    const double cmax = *std::max_element(counts.begin(), counts.end());
+    a.limits(0, top, 0, std::max(1.0, cmax * 1.1));
+    a.bars(edges, counts, render::estimateColour(std::size_t(k)));
+    a.labels("error (mm)", "positions");
+    char t[120];
+    std::snprintf(t, sizeof t, "%s (%zu ok)", p.methods[std::size_t(k)].c_str(), e.size());
+    a.title(t);
   }
-  // 2. Histograms of the error (all positions).
-  {
-    render::Figure f(1500, int(hPx));
-    for (int k = 0; k < nm; ++k) {
-      auto& a = panel(f, k, false);
-      std::vector<double> e;
-      for (const auto& r : rows)
-        if (r.method == methods[std::size_t(k)] && std::isfinite(r.err)) e.push_back(r.err / mm);
-      const int nb = 20;
-      const double top = emax > 0 ? emax / mm : 1;
-      std::vector<double> edges, counts(nb, 0);
-      for (int b = 0; b <= nb; ++b) edges.push_back(top * b / nb);
-      for (double v : e) counts[std::size_t(std::min(nb - 1, int(v / top * nb)))] += 1;
-      const double cmax = *std::max_element(counts.begin(), counts.end());
-      a.limits(0, top, 0, std::max(1.0, cmax * 1.1));
-      a.bars(edges, counts, render::estimateColour(std::size_t(k)));
-      a.labels("error (mm)", "positions");
-      char t[120];
-      std::snprintf(t, sizeof t, "%s (%zu ok)", methods[std::size_t(k)].c_str(), e.size());
-      a.title(t);
+  f.title("Error histograms (" + p.input + " input, " + p.model + " model)");
+  return f.render();
+}
+
+// Bias arrows: estimate - truth in the plane at the middle layer (true length).
+render::Image gapBiasFigure(const GapPlotData& p) {
+  const double u = p.unit, mx = p.margin;
+  render::Figure f(1500, p.heightPx());
+  for (int k = 0; k < int(p.methods.size()); ++k) {
+    auto& a = p.panel(f, k, false);
+    a.limits((p.xlo - 3 * mx) / u, (p.xhi + 3 * mx) / u, (p.ylo - 3 * mx) / u, (p.yhi + 3 * mx) / u, true);
+    std::vector<double> x, y, dx, dy, tx, ty;
+    for (const auto& r : p.rows) {
+      if (r.method != p.methods[std::size_t(k)] || std::abs(r.truth.z() - p.zMid) > 1e-9) continue;
+      tx.push_back(r.truth.x() / u), ty.push_back(r.truth.y() / u);
+      if (!r.error.allFinite()) continue;
+      x.push_back(r.truth.x() / u), y.push_back(r.truth.y() / u);
+      dx.push_back(r.error.x() / u), dy.push_back(r.error.y() / u);
     }
-    f.title("Error histograms (" + input + " input, " + model + " model)");
-    written.emplace_back("gap-hist.png", f.render());
+    a.points(tx, ty, render::Marker::Dot, {0, 0, 0}, 6);
+    a.arrows(x, y, dx, dy, render::estimateColour(std::size_t(k)), 1.4);
+    a.labels("x (" + p.unitName + ")", "y (" + p.unitName + ")");
+    a.title(p.methods[std::size_t(k)]);
   }
-  // 3. Bias arrows: estimate - truth in the plane at the middle layer (true length).
-  {
-    render::Figure f(1500, int(hPx));
-    for (int k = 0; k < nm; ++k) {
-      auto& a = panel(f, k, false);
-      a.limits((xlo - 3 * mx) / unit, (xhi + 3 * mx) / unit, (ylo - 3 * mx) / unit, (yhi + 3 * mx) / unit, true);
-      std::vector<double> x, y, dx, dy, tx, ty;
-      for (const auto& r : rows) {
-        if (r.method != methods[std::size_t(k)] || std::abs(r.truth.z() - zMid) > 1e-9) continue;
-        tx.push_back(r.truth.x() / unit), ty.push_back(r.truth.y() / unit);
-        if (!r.error.allFinite()) continue;
-        x.push_back(r.truth.x() / unit), y.push_back(r.truth.y() / unit);
-        dx.push_back(r.error.x() / unit), dy.push_back(r.error.y() / unit);
-      }
-      a.points(tx, ty, render::Marker::Dot, {0, 0, 0}, 6);
-      a.arrows(x, y, dx, dy, render::estimateColour(std::size_t(k)), 1.4);
-      a.labels("x (" + unitName + ")", "y (" + unitName + ")");
-      a.title(methods[std::size_t(k)]);
-    }
-    char t[200];
-    std::snprintf(t, sizeof t, "Bias: estimate - truth in the xy plane from each true position (dots), true length, z = %.4g %s",
-                  zMid / unit, unitName.c_str());
-    f.title(t);
-    written.emplace_back("gap-bias.png", f.render());
-  }
-  return written;
+  char t[200];
+  std::snprintf(t, sizeof t, "Bias: estimate - truth in the xy plane from each true position (dots), true length, z = %.4g %s",
+                p.zMid / u, p.unitName.c_str());
+  f.title(t);
+  return f.render();
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, render::Image>> gapPlots(const GapResult& gap, const std::string& inputWanted,
+                                                            const std::string& model, double unit, const std::string& unitName) {
+  GapPlotData p = gapPlotData(gap, inputWanted, model);
+  p.unit = unit, p.unitName = unitName;
+  return {{"gap-map.png", gapMapFigure(p)}, {"gap-hist.png", gapHistogramFigure(p)}, {"gap-bias.png", gapBiasFigure(p)}};
 }
 
 }  // namespace glint::studies
