@@ -21,18 +21,9 @@ CalibrationResult runCalibration(const scenes::SceneDesc& d, const CalibrateOpti
   r.samples = d.calibrationSamples.value_or(d.simulation.samples);
   const PowerSource source(d, sweep, optics::streams::kCalibrationPositions, scenes::SimulationModel::Raytrace,
                            traceOptionsOf(d, r.samples, o.threads));
-  SweepPlan plan;
-  plan.total = source.size();
-  plan.block = source.blockSize();
-  plan.journal = o.journal;
-  plan.resume = o.resume;
-  plan.progress = o.progress;
-  plan.notice = o.notice;
-  plan.fingerprint = std::string("calibrate ") + (table ? "table " : "parametric ") + sceneFingerprint(d) + " seed " +
-                     std::to_string(d.simulation.seed) + " samples " + std::to_string(r.samples) + " bounces " +
-                     std::to_string(d.simulation.maxBounces) + " glint " + glintVersion();
   if (!o.journal.empty()) createParentFolder(o.journal, "--out");
-  Sweep traced(plan);
+  Sweep traced(source.plan(runFingerprint(table ? "calibrate table" : "calibrate parametric", d, r.samples), o.journal, o.resume,
+                           o.progress, o.notice));
   r.data = runPowers(source, traced);
   if (!isRoot()) return r;  // MPI: the other ranks only traced
   r.journal = o.journal;

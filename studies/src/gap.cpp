@@ -237,17 +237,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   // The ray-traced powers of the sweep (journalled blocks, here or on the MPI ranks).
   const PowerSource source(d, sweep, 0, scenes::SimulationModel::Raytrace, traceOptionsOf(d, d.simulation.samples, o.threads));
-  SweepPlan plan;
-  plan.total = source.size();
-  plan.block = source.blockSize();
-  plan.journal = o.journal;
-  plan.resume = o.resume;
-  plan.progress = o.progress;
-  plan.notice = o.notice;
-  plan.fingerprint = "gap " + sceneFingerprint(d) + " seed " + std::to_string(d.simulation.seed) + " samples " +
-                     std::to_string(d.simulation.samples) + " bounces " + std::to_string(d.simulation.maxBounces) + " glint " +
-                     glintVersion();
-  Sweep traced(plan);
+  Sweep traced(source.plan(runFingerprint("gap", d, d.simulation.samples), o.journal, o.resume, o.progress, o.notice));
   SweepPowers rt = runPowers(source, traced);
   r.traceSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!isRoot()) return r;  // MPI: the other ranks only traced

@@ -37,15 +37,16 @@ std::vector<std::string> names(const std::vector<AssumedModel>& v) {
   return out;
 }
 
-// Millimetres for the markdown table: 3 significant digits, or %.2e below 0.01 mm.
-std::string mm(double v) {
+std::string mm(double v) { return formatMillimetres(v); }
+
+}  // namespace
+
+std::string formatMillimetres(double v) {
   if (!std::isfinite(v)) return "-";
   char b[32];
   std::snprintf(b, sizeof b, v * 1e3 < 0.01 ? "%.2e" : "%.3g", v * 1e3);
   return b;
 }
-
-}  // namespace
 
 const std::vector<std::string>& gapNpyFields() {
   static const std::vector<std::string> f = {"ok",          "x",     "y",           "z",           "error_x", "error_y",

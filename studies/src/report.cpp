@@ -37,13 +37,7 @@ std::string fmt(double v, const char* f = "%.4g") {
   return b;
 }
 
-// Millimetres as in summary.md: 3 significant digits, or %.2e below 0.01 mm; "-" when missing.
-std::string mm(double v) {
-  if (!std::isfinite(v)) return "-";
-  char b[32];
-  std::snprintf(b, sizeof b, v * 1e3 < 0.01 ? "%.2e" : "%.3g", v * 1e3);
-  return b;
-}
+std::string mm(double v) { return formatMillimetres(v); }
 
 // The study in DIR/gap when it is this scene's (same bytes and overrides), else nothing.
 bool reusable(const scenes::SceneDesc& d, const fs::path& gapDir) {

@@ -206,11 +206,7 @@ SimulationResult simulate(const scenes::SceneDesc& scene, const SimulateOptions&
   const scenes::SceneDesc d = withSimulateOptions(scene, o);
   const auto t0 = std::chrono::steady_clock::now();
   const PowerSource source(d, d.positions, 0, d.simulation.model, traceOptions(d, o, 0));
-  SweepPlan plan;
-  plan.total = source.size();
-  plan.block = source.blockSize();
-  plan.progress = o.progress;
-  Sweep sweep(plan);
+  Sweep sweep(source.plan("", "", false, o.progress));
   SweepPowers sp = runPowers(source, sweep);
   SimulationResult r;
   r.model = d.simulation.model;
@@ -290,18 +286,9 @@ SimulateSummary simulateToFolder(const scenes::SceneDesc& scene, const SimulateO
     onPosition = [&](std::size_t pos, const raytrace::PositionPowers& pp) { writeMapFiles(d, grid, mapDir, pos, pp); };
   const auto t0 = std::chrono::steady_clock::now();
   const PowerSource source(d, d.positions, 0, d.simulation.model, traceOptions(d, o, rt ? out.maps : 0), onPosition);
-  SweepPlan plan;
-  plan.total = source.size();
-  plan.block = source.blockSize();
-  plan.journal = csv + ".journal";
-  plan.resume = out.resume;
-  plan.progress = o.progress;
-  plan.notice = out.notice;
-  plan.fingerprint = "simulate " + sceneFingerprint(d) + " model " + scenes::simulationModelName(d.simulation.model) +
-                     " samples " + std::to_string(d.simulation.samples) + " seed " + std::to_string(d.simulation.seed) +
-                     " bounces " + std::to_string(d.simulation.maxBounces) + " target " + std::to_string(o.targetRelError) +
-                     " maps " + std::to_string(out.maps) + " glint " + glintVersion();
-  Sweep sweep(plan);
+  const std::string kind = std::string("simulate model ") + scenes::simulationModelName(d.simulation.model) + " target " +
+                           std::to_string(o.targetRelError) + " maps " + std::to_string(out.maps);
+  Sweep sweep(source.plan(runFingerprint(kind, d, d.simulation.samples), csv + ".journal", out.resume, o.progress, out.notice));
   CsvSink sink(d, csv, source.blockSize());
   sweep.run([&](std::size_t first, std::size_t count) { return source.block(first, count).pack(); }, sink);
   SimulateSummary s;

@@ -78,6 +78,11 @@ std::string sceneFingerprint(const scenes::SceneDesc& d) {
   return s;
 }
 
+std::string runFingerprint(const std::string& kind, const scenes::SceneDesc& d, std::int64_t samples) {
+  return kind + " " + sceneFingerprint(d) + " seed " + std::to_string(d.simulation.seed) + " samples " + std::to_string(samples) +
+         " bounces " + std::to_string(d.simulation.maxBounces) + " glint " + glintVersion();
+}
+
 // ---- BlockPowers ------------------------------------------------------------------------
 
 std::string BlockPowers::pack() const {
@@ -128,6 +133,18 @@ PowerSource::PowerSource(const scenes::SceneDesc& d, scenes::PositionSet positio
 PowerSource::~PowerSource() = default;
 
 std::size_t PowerSource::blockSize() const { return m_transport ? raytrace::kRaytraceBlock : 4096; }
+
+SweepPlan PowerSource::plan(std::string fingerprint, std::string journal, bool resume, ProgressFn progress, NoticeFn notice) const {
+  SweepPlan p;
+  p.total = size();
+  p.block = blockSize();
+  p.fingerprint = std::move(fingerprint);
+  p.journal = std::move(journal);
+  p.resume = resume;
+  p.progress = std::move(progress);
+  p.notice = std::move(notice);
+  return p;
+}
 
 BlockPowers PowerSource::block(std::size_t first, std::size_t count) const {
   const std::size_t n = m_d.sensors.size(), n2 = n * n;
@@ -250,11 +267,7 @@ raytrace::TraceOptions traceOptionsOf(const scenes::SceneDesc& d, std::int64_t s
 SweepPowers tracePositions(const scenes::SceneDesc& d, const scenes::PositionSet& positions, std::uint64_t streamOffset,
                            std::int64_t samples, int threads, const ProgressFn& progress) {
   const PowerSource source(d, positions, streamOffset, scenes::SimulationModel::Raytrace, traceOptionsOf(d, samples, threads));
-  SweepPlan plan;
-  plan.total = source.size();
-  plan.block = source.blockSize();
-  plan.progress = progress;
-  Sweep sweep(plan);
+  Sweep sweep(source.plan("", "", false, progress));
   return runPowers(source, sweep);
 }
 

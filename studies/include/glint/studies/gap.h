@@ -116,6 +116,10 @@ std::string gapSummaryMarkdown(const GapResult& r);
 // then removes the run's journal.
 void writeGapFiles(const scenes::SceneDesc& d, const GapResult& r, const std::string& dir);
 
+// A length in millimetres as summary.md writes it: 3 significant digits, %.2e below 0.01 mm,
+// "-" when missing.
+std::string formatMillimetres(double metres);
+
 // The 12 fields of gap.npy's last axis.
 const std::vector<std::string>& gapNpyFields();
 

@@ -71,6 +71,8 @@ private:
 // What a run's outputs depend on besides its options: the scene file's bytes, the --set
 // overrides and the bytes of the mesh file it loads ("scene SHA overrides ... mesh SHA").
 std::string sceneFingerprint(const scenes::SceneDesc& d);
+// A traced sweep's fingerprint: "KIND", the scene's, the seed, samples, bounces and glint's version.
+std::string runFingerprint(const std::string& kind, const scenes::SceneDesc& d, std::int64_t samples);
 
 // ---- Powers of a set of positions ------------------------------------------------------
 
@@ -98,6 +100,9 @@ public:
   const scenes::PositionSet& positions() const { return m_positions; }
   std::size_t sensors() const { return m_d.sensors.size(); }
   BlockPowers block(std::size_t first, std::size_t count) const;
+  // The plan of this source's sweep (its positions, its blocks) for a run.
+  SweepPlan plan(std::string fingerprint, std::string journal = {}, bool resume = false, ProgressFn progress = {},
+                 NoticeFn notice = {}) const;
 
 private:
   const scenes::SceneDesc& m_d;
