@@ -2,7 +2,6 @@
 # measurement file writer. Only this module links Embree.
 add_library(glint_raytrace
   src/sweep.cpp
-  src/embree_info.cpp
   src/embree.cpp
   src/transport.cpp
   src/paths.cpp)

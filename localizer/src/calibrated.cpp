@@ -298,13 +298,6 @@ std::string calibratedModelJson(const CalibratedModel& m) {
   return j.dump(1) + "\n";
 }
 
-void saveCalibratedModel(const CalibratedModel& m, const std::string& path) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError(path + ": cannot write the calibrated model");
-  out << calibratedModelJson(m);
-  if (!out) throw InputError(path + ": write failed");
-}
-
 CalibratedModel loadCalibratedModel(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open calibrated model");

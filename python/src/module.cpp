@@ -224,8 +224,9 @@ void bindSimulation(py::module_& m) {
           },
           "(P, N, N) float64: the scene's [noise] readings, or None without [noise].")
       .def_property_readonly("positions", [](const Simulation& s) { return vectors(s.r.positions); }, "(P, 3) float64, metres.")
-      .def_property_readonly("model", [](const Simulation& s) { return std::string(scenes::simulationModelName(s.r.model)); })
-      .def_property_readonly("samples", [](const Simulation& s) { return s.r.samples; })
+      .def_property_readonly("model", [](const Simulation& s) { return std::string(scenes::simulationModelName(s.r.model)); },
+                             "The simulation model used: ideal-sum, ideal-product or raytrace.")
+      .def_property_readonly("samples", [](const Simulation& s) { return s.r.samples; }, "Monte Carlo samples per emitter and position.")
       .def_property_readonly("seconds", [](const Simulation& s) { return s.r.seconds; }, "Wall time of the simulation.")
       .def_property_readonly(
           "energy_budget",
@@ -319,13 +320,13 @@ void bindCalibration(py::module_& m) {
             return c;
           },
           py::arg("path"), "Reads a model file written by `glint calibrate` or CalibratedModel.save.")
-      .def_property_readonly("form", [](const Calibration& c) {
-        return std::string(c.model.form == localizer::CalibratedModel::Form::Table ? "table" : "parametric");
-      })
-      .def_property_readonly("provenance", [](const Calibration& c) { return c.model.provenance; })
-      .def_property_readonly("sensor_names", [](const Calibration& c) { return c.model.names; })
-      .def_property_readonly("usable_pairs", [](const Calibration& c) { return c.usable; })
-      .def_property_readonly("samples", [](const Calibration& c) { return c.samples; })
+      .def_property_readonly(
+          "form", [](const Calibration& c) { return std::string(c.model.form == localizer::CalibratedModel::Form::Table ? "table" : "parametric"); },
+          "table (a field on the calibration grid) or parametric (eq. 1 with cosines and exponents).")
+      .def_property_readonly("provenance", [](const Calibration& c) { return c.model.provenance; }, "Scene, seed, samples and positions it came from.")
+      .def_property_readonly("sensor_names", [](const Calibration& c) { return c.model.names; }, "The sensors of the pairs, in order.")
+      .def_property_readonly("usable_pairs", [](const Calibration& c) { return c.usable; }, "Pairs that saw the object on the calibration sweep.")
+      .def_property_readonly("samples", [](const Calibration& c) { return c.samples; }, "Samples per emitter of the calibration sweep (0 when loaded).")
       .def_property_readonly("parametric_rms_ln_residual", [](const Calibration& c) { return c.parametricRms; },
                              "How well eq. 1 with cosines (the parametric form) describes the calibration data.")
       .def("json", [](const Calibration& c) { return localizer::calibratedModelJson(c.model); }, "The model file's text.")
@@ -379,21 +380,22 @@ void bindGap(py::module_& m) {
             return a;
           },
           "gap.npy as an array (position, input, model, method, field); NaN where a method did not run or failed.")
-      .def_property_readonly("positions", [](const Gap& g) { return vectors(g.r.positions); })
+      .def_property_readonly("positions", [](const Gap& g) { return vectors(g.r.positions); }, "The gap sweep, (P, 3) metres.")
       .def_property_readonly("inputs", [](const Gap& g) {
         std::vector<std::string> v;
         for (auto i : g.r.inputs) v.push_back(studies::gapInputName(i));
         return v;
-      })
+      }, "The input axis: ideal, raytrace and (with [noise]) noisy.")
       .def_property_readonly("models", [](const Gap& g) {
         std::vector<std::string> v;
         for (const auto& mo : g.r.models) v.push_back(mo.name());
         return v;
-      })
-      .def_property_readonly("methods", [](const Gap& g) { return g.r.methods; })
-      .def_property_readonly("fields", [](const Gap&) { return studies::gapNpyFields(); })
+      }, "The model axis: the assumed ideal laws, then calibrated when a model was given.")
+      .def_property_readonly("methods", [](const Gap& g) { return g.r.methods; }, "The method axis.")
+      .def_property_readonly("fields", [](const Gap&) { return studies::gapNpyFields(); }, "The names of array's last axis (ok, x, y, z, error_x, ...).")
       .def_property_readonly("power", [](const Gap& g) { return cube(g.r.power, g.r.sensors.size()); }, "The ray-traced powers (P, N, N).")
-      .def_property_readonly("stderr", [](const Gap& g) { return cube(g.r.stderr_, g.r.sensors.size()); })
+      .def_property_readonly("stderr", [](const Gap& g) { return cube(g.r.stderr_, g.r.sensors.size()); },
+                             "The standard errors of the ray-traced powers (P, N, N).")
       .def("_summary_json", [](const Gap& g) { return studies::gapSummaryJson(g.r); })
       .def("summary_markdown", [](const Gap& g) { return studies::gapSummaryMarkdown(g.r); }, "summary.md's text.")
       .def(

@@ -207,9 +207,10 @@ def test_help_and_docstrings():
         obj = getattr(glint, name)
         if callable(obj) and name != "InputError":
             assert obj.__doc__, name
-    for m in ["simulate", "check"]:
-        assert getattr(glint.Scene, m).__doc__
-    for p in ["power", "stderr", "measured", "energy_budget"]:
-        assert getattr(glint.Simulation, p).__doc__, p
+    for cls in [glint.Scene, glint.Simulation, glint.GapResult, glint.CalibratedModel, glint.Estimates]:
+        assert cls.__doc__, cls
+        for n, v in vars(cls).items():
+            if not n.startswith("_"):
+                assert getattr(v, "__doc__", None), f"{cls.__name__}.{n}"
     import pydoc
     assert "localize" in pydoc.render_doc(glint)

@@ -115,23 +115,6 @@ std::string pngBytes(const Image& img) {
   return out;
 }
 
-void writePng(std::FILE* f, const Image& img) {
-  const std::string bytes = pngBytes(img);
-  if (std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size()) throw std::runtime_error("PNG write failed");
-}
-
-void writePng(const std::string& path, const Image& img) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) throw std::runtime_error(path + ": cannot open for writing");
-  try {
-    writePng(f, img);
-  } catch (...) {
-    std::fclose(f);
-    throw;
-  }
-  if (std::fclose(f) != 0) throw std::runtime_error(path + ": write failed");
-}
-
 Image readPng(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw std::runtime_error(path + ": cannot open");

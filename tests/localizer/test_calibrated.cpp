@@ -162,7 +162,7 @@ TEST(Calibrated, FileRoundTripAndBadFiles) {
   const fs::path dir = fs::temp_directory_path() / ("glint_cal_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string path = (dir / "m.json").string();
-  saveCalibratedModel(c, path);
+  std::ofstream(path, std::ios::binary) << calibratedModelJson(c);
   const CalibratedModel l = loadCalibratedModel(path);
   EXPECT_EQ(l.names, c.names);
   EXPECT_FALSE(l.usable(3));

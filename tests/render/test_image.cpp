@@ -23,8 +23,8 @@ TEST(Image, PngRoundTripKeepsEveryPixelAndTheBytesAreStable) {
   for (int y = 0; y < img.height; ++y)
     for (int x = 0; x < img.width; ++x) img.set(x, y, {std::uint8_t(x * 7), std::uint8_t(y * 11), std::uint8_t(x ^ y), 255});
   const fs::path a = fs::temp_directory_path() / "glint_test_image_a.png", b = fs::temp_directory_path() / "glint_test_image_b.png";
-  writePng(a.string(), img);
-  writePng(b.string(), img);
+  std::ofstream(a.string(), std::ios::binary) << pngBytes(img);
+  std::ofstream(b.string(), std::ios::binary) << pngBytes(img);
   EXPECT_EQ(bytesOf(a), bytesOf(b));
   const Image back = readPng(a.string());
   ASSERT_EQ(back.width, 37);
@@ -32,7 +32,7 @@ TEST(Image, PngRoundTripKeepsEveryPixelAndTheBytesAreStable) {
   EXPECT_EQ(back.rgba, img.rgba);
   // A translucent pixel makes the file RGBA; it survives too.
   img.set(3, 4, {1, 2, 3, 100});
-  writePng(a.string(), img);
+  std::ofstream(a.string(), std::ios::binary) << pngBytes(img);
   EXPECT_EQ(readPng(a.string()).at(3, 4), (Rgba{1, 2, 3, 100}));
 }
 
@@ -41,13 +41,13 @@ TEST(Image, GreyImagesAreWrittenAsGreyPngs) {
   for (int y = 0; y < 4; ++y)
     for (int x = 0; x < 5; ++x) img.set(x, y, {std::uint8_t(40 * x + y), std::uint8_t(40 * x + y), std::uint8_t(40 * x + y), 255});
   const fs::path p = fs::temp_directory_path() / "glint_test_image_grey.png";
-  writePng(p.string(), img);
+  std::ofstream(p.string(), std::ios::binary) << pngBytes(img);
   const std::string bytes = bytesOf(p);
   ASSERT_GT(bytes.size(), 26u);
   EXPECT_EQ(int(bytes[25]), 0);  // IHDR colour type 0: grey
   EXPECT_EQ(readPng(p.string()).rgba, img.rgba);
   img.set(0, 0, {1, 2, 3, 255});
-  writePng(p.string(), img);
+  std::ofstream(p.string(), std::ios::binary) << pngBytes(img);
   EXPECT_EQ(int(bytesOf(p)[25]), 2);  // RGB
 }
 

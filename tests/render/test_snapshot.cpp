@@ -2,6 +2,7 @@
 // headless with llvmpipe: the object and the glyphs are where their projections say, the
 // picture matches a golden image within a tolerance, and two renders are identical.
 // GLINT_UPDATE_GOLDEN=1 rewrites the golden image (then look at it before committing).
+#include <fstream>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -128,7 +129,7 @@ TEST(Snapshot, MatchesTheGoldenImage) {
   o.width = 320, o.height = 240;
   const Image img = renderSnapshot(f.d, f.g, f.pos, o);
   if (std::getenv("GLINT_UPDATE_GOLDEN")) {
-    writePng(kGolden, img);
+    std::ofstream(kGolden, std::ios::binary) << pngBytes(img);
     GTEST_SKIP() << "golden image rewritten: " << kGolden;
   }
   ASSERT_TRUE(std::filesystem::exists(kGolden)) << kGolden;

@@ -66,7 +66,6 @@ CalibratedModel fitCalibratedParametric(const Array& a, const std::vector<Vec3>&
 
 // JSON file "glint-calibrated-model" version 1 (docs/gap.md). Loading validates every field
 // and throws InputError "FILE: key: ..." on bad input.
-void saveCalibratedModel(const CalibratedModel& m, const std::string& path);
 CalibratedModel loadCalibratedModel(const std::string& path);
 std::string calibratedModelJson(const CalibratedModel& m);
 

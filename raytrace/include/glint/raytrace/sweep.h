@@ -37,7 +37,4 @@ std::string formatMeasurementRow(std::size_t position, const Vec3& p, const std:
 double idealPower(const scenes::SceneDesc& scene, optics::IdealModel model, const Vec3& p, std::size_t emitter,
                   std::size_t receiver);
 
-// Embree's version string, as linked.
-std::string embreeVersion();
-
 }  // namespace glint::raytrace

@@ -37,9 +37,8 @@ Image downsample(const std::uint8_t* rgba, int width, int height, int factor, bo
 
 // 8-bit grey when every pixel is opaque grey (r = g = b), RGB when every alpha is 255, RGBA
 // otherwise. Throws std::runtime_error on failure.
+// (Files are written by studies/files.h's checked, atomic writer.)
 std::string pngBytes(const Image& img);
-void writePng(std::FILE* f, const Image& img);
-void writePng(const std::string& path, const Image& img);
 // Any 8-bit PNG (grey, grey+alpha, RGB, RGBA; palettes expanded), as RGBA.
 Image readPng(const std::string& path);
 
