@@ -141,6 +141,31 @@ class Estimates:
         """(P,) bool: the positions where the method gave an estimate."""
         return self.status == "ok"
 
+    # The same arrays by other names: est["position"], est.positions, and unpacking
+    # `position, status, residual = glint.localize(...)`.
+    _aliases = {"position": "position", "positions": "position", "estimates": "position", "status": "status",
+                "statuses": "status", "residual": "residual", "residuals": "residual", "scale": "scale", "gain": "scale",
+                "ok": "ok", "method": "method"}
+
+    def __getitem__(self, key):
+        """est["position"], est["status"], est["residual"], est["scale"] (and their plurals)."""
+        try:
+            return getattr(self, self._aliases[key])
+        except KeyError:
+            raise KeyError(f"{key!r} (the fields are position, status, residual, scale, ok)") from None
+
+    def keys(self):
+        """The fields: position, status, residual, scale."""
+        return ["position", "status", "residual", "scale"]
+
+    def __iter__(self):
+        """Unpacks as (position, status, residual)."""
+        return iter((self.position, self.status, self.residual))
+
+    positions = property(lambda self: self.position, doc="The same as position.")
+    statuses = property(lambda self: self.status, doc="The same as status.")
+    residuals = property(lambda self: self.residual, doc="The same as residual.")
+
     def __repr__(self):
         return f"glint.Estimates({self.method!r}, {int(self.ok.sum())} of {len(self.status)} ok)"
 
@@ -198,6 +223,20 @@ def gap(scene: Scene, methods: Union[str, Sequence[str]] = "all", models: Sequen
 
 GapResult.summary = property(lambda self: json.loads(self._summary_json()),
                              doc="summary.json of the study, as a dict (the numbers `glint gap` writes).")
+
+
+def _gap_getitem(self, key):
+    """r["entries"], r["range_sum_exponent"], ...: the keys of summary.json."""
+    return self.summary[key]
+
+
+def _gap_iter(self):
+    """Unpacks as (array, summary): gap.npy's array and summary.json's dict."""
+    return iter((self.array, self.summary))
+
+
+GapResult.__getitem__ = _gap_getitem
+GapResult.__iter__ = _gap_iter
 
 
 def calibrate(scene: Scene, form: str = "table", samples: Optional[int] = None, threads: int = 0) -> CalibratedModel:

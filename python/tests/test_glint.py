@@ -107,6 +107,8 @@ def test_localize_on_arrays_equals_glint_localize(tmp_path):
         assert e.status[i] == r["status"]
         assert [g15(v) for v in e.position[i]] == [r["x"], r["y"], r["z"]]
         assert g15(e.residual[i]) == r["residual"] and g15(e.scale[i]) == r["scale"]
+    position, status, residual = est["ml"]  # unpacks as arrays
+    assert position is est["ml"].position and est["ml"]["status"] is status and est["ml"]["residuals"] is residual
     one = glint.localize(scene, power[0], stderr[0], method="ml", threads=1)
     assert one.position.shape == (1, 3) and one.status[0] == est["ml"].status[0]
     np.testing.assert_array_equal(one.position[0], est["ml"].position[0])
@@ -120,6 +122,8 @@ def test_gap_equals_the_summary_json_of_glint_gap(tmp_path):
     assert model.json() == (tmp_path / "model.json").read_text()
     r = glint.gap(scene, calibrated=str(tmp_path / "model.json"))
     assert r.summary == json.loads((tmp_path / "gap" / "summary.json").read_text())
+    array, summary = r
+    assert summary == r.summary and r["entries"] == summary["entries"]
     npy = np.load(tmp_path / "gap" / "gap.npy")
     np.testing.assert_array_equal(r.array, npy)
     assert r.array.shape == (len(r.positions), len(r.inputs), len(r.models), len(r.methods), len(r.fields))
