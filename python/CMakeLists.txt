@@ -28,8 +28,10 @@ install(FILES glint/__init__.py DESTINATION ${GLINT_PYTHON_INSTALL_DIR}/glint CO
 if(GLINT_BUILD_TESTS)
   set(_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "GLINT_EXE=$<TARGET_FILE:glint>" "GLINT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   if(CMAKE_CXX_FLAGS MATCHES "sanitize=address")
+    # libstdc++ too: ASan intercepts __cxa_throw only when libstdc++ is loaded before it runs.
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE _asan OUTPUT_STRIP_TRAILING_WHITESPACE)
-    list(APPEND _env "LD_PRELOAD=${_asan}" "ASAN_OPTIONS=detect_leaks=0:halt_on_error=1")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so OUTPUT_VARIABLE _stdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND _env "LD_PRELOAD=${_asan}:${_stdcxx}" "ASAN_OPTIONS=detect_leaks=0:halt_on_error=1")
   endif()
   add_test(NAME Python.pytest
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
