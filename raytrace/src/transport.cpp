@@ -799,7 +799,7 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
     const double dc = toC.norm();
     const double cosMax = std::sqrt(std::max(0.0, 1.0 - (pl.radius / dc) * (pl.radius / dc)));
     const Frame f(toC / dc);
-    optics::Rng rng(opt.seed, 0, k, 1);
+    optics::Rng rng(opt.seed, 0, k, optics::streams::kBenchBatch);
     for (std::int64_t s = 0; s < perEmitter; ++s) {
       const Vec3 w = f.toWorld(optics::sampleUniformCone(rng.uniform(), rng.uniform(), cosMax));
       RTCRayHit rh{};

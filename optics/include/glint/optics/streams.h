@@ -31,6 +31,7 @@ inline constexpr std::uint64_t kNoiseBatchBase = 1ull << 40;
 inline constexpr std::uint64_t kPathsBatch = 0xFFFF0001ull;
 
 inline constexpr std::uint64_t kLayoutStartBatch = 0x1a70u;
+inline constexpr std::uint64_t kBenchBatch = 1;  // glint bench trace's bare rays, position 0
 inline constexpr std::uint64_t kHanebeckTrialStride = 10;  // position = 10 k for noise level k
 
 }  // namespace glint::optics::streams
