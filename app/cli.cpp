@@ -1,6 +1,11 @@
 #include "cli.h"
 
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
 #include "glint/scenes/scene_parser.h"
+#include "glint/studies/files.h"
 
 namespace glint::app {
 
@@ -39,12 +44,44 @@ void addSamples(CLI::App& cmd, std::optional<std::int64_t>& samples, const std::
 
 void addQuiet(CLI::App& cmd, bool& quiet) { cmd.add_flag("--quiet", quiet, "No progress output"); }
 
+void addMaxMemory(CLI::App& cmd, std::string& size) {
+  cmd.add_option("--max-memory", size, "The memory the run may use, e.g. 8G or 500M (default: GLINT_MAX_MEMORY or 80 % of the machine's)");
+}
+
+std::optional<double> maxMemoryOf(const std::string& size) {
+  if (size.empty()) return std::nullopt;
+  return studies::parseBytes("--max-memory", size);
+}
+
 void MethodsArg::add(CLI::App& cmd) {
   cmd.add_option("--methods", names, "Comma list of spheroid, sphere, hanebeck, trilateration, selig, ml; or all")
       ->delimiter(',')
       ->capture_default_str();
   cmd.add_option("--method", alias, "The same as --methods")->delimiter(',')->group("")->excludes("--methods");
 }
+
+namespace {
+CLI::Validator bound(double lo, bool open) {
+  char name[32];
+  std::snprintf(name, sizeof name, open ? ">%g" : ">=%g", lo);
+  return CLI::Validator(
+      [lo, open](std::string& s) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(s.c_str(), &end);
+        if (s.empty() || *end != '\0' || !std::isfinite(v)) return "must be a finite number (got " + s + ")";
+        if (open ? !(v > lo) : !(v >= lo)) {
+          char b[64];
+          std::snprintf(b, sizeof b, "must be %s %g (got %s)", open ? ">" : ">=", lo, s.c_str());
+          return b;
+        }
+        return "";
+      },
+      name);
+}
+}  // namespace
+
+CLI::Validator atLeast(double lo) { return bound(lo, false); }
+CLI::Validator above(double lo) { return bound(lo, true); }
 
 void footer(CLI::App& cmd, const std::string& example, const std::string& doc) {
   cmd.footer("\nExample:\n  " + example + "\n\nRead " + doc + " (and `glint help` for every command).");

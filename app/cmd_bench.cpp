@@ -19,7 +19,7 @@ Action addBench(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   o->scene.add(*tr);
-  tr->add_option("--samples", o->samples, "Emitter samples per emitter")->capture_default_str()->check(CLI::PositiveNumber);
+  tr->add_option("--samples", o->samples, "Emitter samples per emitter")->capture_default_str()->check(above(0));
   addThreads(*tr, o->threads);
   footer(*tr, "glint bench trace scenes/hand-left.toml --samples 100000", "docs/physics.md");
   footer(*cmd, "glint bench trace scenes/hand-left.toml", "docs/physics.md");

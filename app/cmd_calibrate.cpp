@@ -2,11 +2,13 @@
 // Traces the calibration sweep and writes the calibrated forward model (docs/gap.md):
 // studies/calibrate.h.
 #include <iostream>
+#include <optional>
 
 #include "cli.h"
 #include "commands.h"
 #include "glint/optics/error.h"
 #include "glint/studies/calibrate.h"
+#include "glint/studies/files.h"
 #include "glint/studies/parallel.h"
 
 namespace glint::app {
@@ -18,6 +20,7 @@ Action addCalibrate(CLI::App& app) {
     std::string out, form = "table";
     std::optional<std::int64_t> samples;
     int threads = 0;
+    std::string maxMemory;
     bool quiet = false, resume = false;
   };
   auto o = std::make_shared<Opts>();
@@ -28,6 +31,7 @@ Action addCalibrate(CLI::App& app) {
   addSamples(*cmd, o->samples, "calibration.samples");
   addThreads(*cmd, o->threads);
   addQuiet(*cmd, o->quiet);
+  addMaxMemory(*cmd, o->maxMemory);
   cmd->add_flag("--resume", o->resume, "Continue a killed calibration from MODEL.journal");
   footer(*cmd, "glint calibrate scenes/mouse4.toml --out model.json", "docs/gap.md");
   return [o]() {
@@ -38,9 +42,13 @@ Action addCalibrate(CLI::App& app) {
     studies::CalibrateOptions co;
     co.form = o->form == "table" ? localizer::CalibratedModel::Form::Table : localizer::CalibratedModel::Form::Parametric;
     co.threads = o->threads;
+    co.maxMemory = maxMemoryOf(o->maxMemory);
     co.progress = progressBar(o->quiet);
     co.notice = noticePrinter();
     co.journal = o->out + ".journal";
+    studies::createParentFolder(o->out, "--out");
+    std::optional<studies::OutputLock> lock;  // one writer of MODEL and its journal (rank 0 writes)
+    if (studies::isRoot()) lock.emplace(studies::OutputLock::file(o->out));
     co.resume = o->resume;
     const studies::CalibrationResult r = studies::runCalibration(d, co);
     if (!studies::isRoot()) return kExitOk;  // MPI: the other ranks only traced

@@ -1,6 +1,7 @@
 // glint gap SCENE [--out DIR] [--methods M,...] [--models sum,product] [--calibrated MODEL]
 // The gap study (docs/gap.md): studies/gap.h.
 #include <iostream>
+#include <optional>
 
 #include "cli.h"
 #include "commands.h"
@@ -21,6 +22,7 @@ Action addGap(CLI::App& app) {
     std::vector<std::string> models{"sum", "product"};
     std::optional<std::int64_t> samples;
     int threads = 0;
+    std::string maxMemory;
     bool quiet = false, resume = false;
   };
   auto o = std::make_shared<Opts>();
@@ -34,6 +36,7 @@ Action addGap(CLI::App& app) {
   addSamples(*cmd, o->samples);
   addThreads(*cmd, o->threads);
   addQuiet(*cmd, o->quiet);
+  addMaxMemory(*cmd, o->maxMemory);
   cmd->add_flag("--resume", o->resume, "Continue a killed study from DIR/gap.journal (the traced blocks are kept)");
   footer(*cmd, "glint gap scenes/mouse4.toml --calibrated model.json --out out/gap", "docs/gap.md");
   return [o]() {
@@ -54,10 +57,14 @@ Action addGap(CLI::App& app) {
       go.calibratedFile = o->calibrated;
     }
     studies::createFolder(o->out, "--out");
+    std::optional<studies::OutputLock> lock;  // one writer per folder, for the whole run (rank 0 writes)
+    if (studies::isRoot()) lock.emplace(studies::OutputLock::folder(o->out));
     go.threads = o->threads;
+    go.maxMemory = maxMemoryOf(o->maxMemory);
     go.progress = progressBar(o->quiet);
     go.notice = noticePrinter();
     go.journal = o->out + "/gap.journal";
+    go.outputFolder = o->out;
     go.resume = o->resume;
     const studies::GapResult r = studies::runGap(d, go);
     if (!studies::isRoot()) return kExitOk;  // MPI: the other ranks only traced

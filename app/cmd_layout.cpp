@@ -58,12 +58,12 @@ Action addLayout(CLI::App& app) {
   op->add_option("--objective", o->objective, "crlb-worst | crlb-mean (1 % noise, gain unknown) | gap-rms (ray-traced, --methods)")
       ->capture_default_str();
   o->method.add(*op);
-  op->add_option("--min-spacing", o->minSpacing, "Minimum distance between sensors, scene unit")->capture_default_str()->check(CLI::NonNegativeNumber);
-  op->add_option("--restarts", o->restarts, "Random starts besides the scene's layout")->capture_default_str()->check(CLI::NonNegativeNumber);
-  op->add_option("--max-evaluations", o->maxEval, "Objective evaluations per start")->capture_default_str()->check(CLI::PositiveNumber);
+  op->add_option("--min-spacing", o->minSpacing, "Minimum distance between sensors, scene unit")->capture_default_str()->check(atLeast(0));
+  op->add_option("--restarts", o->restarts, "Random starts besides the scene's layout")->capture_default_str()->check(atLeast(0));
+  op->add_option("--max-evaluations", o->maxEval, "Objective evaluations per start")->capture_default_str()->check(above(0));
   op->add_option("--global-evaluations", o->globalEval,
                  "Evaluations of the global ISRES stage (default 3000 for the CRLB objectives, 0 for gap-rms)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(atLeast(0));
   op->add_option("--seed", o->seed, "Seed of the random starts")->capture_default_str();
   op->add_option("--out", o->outToml, "Write the optimised scene (TOML) here");
   addQuiet(*op, o->quiet);

@@ -46,7 +46,7 @@ Action addLocalize(CLI::App& app) {
                   "Also write Hanebeck's error set Omega, d_point, d_plane and the point/plane hypothesis (001 eqs. 14-19)");
   cmd->add_option("--bound", o->bound, "Error bound of --ellipsoids, in standard errors (S = K^2 diag(sigma_R^2))")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0));
   addThreads(*cmd, o->threads);
   footer(*cmd, "glint localize scenes/mouse4.toml --measurements out/measurements.csv --methods ml,selig", "docs/localizers.md");
   return [o]() {

@@ -1,5 +1,6 @@
 // glint mesh SHAPE --out FILE: export a built-in shape (or convert a mesh file) through
 // assimp's exporter; the format follows the extension of FILE (obj, stl, ply, glb, gltf).
+#include <filesystem>
 #include <iostream>
 
 #include "commands.h"
@@ -8,6 +9,7 @@
 #include "glint/scenes/build.h"
 #include "glint/scenes/mesh_io.h"
 #include "glint/scenes/shapes.h"
+#include "glint/studies/files.h"
 
 namespace glint::app {
 
@@ -26,7 +28,7 @@ Action addMesh(CLI::App& app) {
   cmd->add_option("--out", o->out, "Output file: .obj, .stl, .ply, .glb or .gltf")->required();
   cmd->add_option("--radius", o->radius, "Radius (circumradius for the polyhedra), in the output's unit")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0));
   cmd->add_option("--level", o->level, "Icosphere subdivision level of the sphere")
       ->capture_default_str()
       ->check(CLI::Range(0, 8));
@@ -46,7 +48,11 @@ Action addMesh(CLI::App& app) {
     } else {
       m = scenes::loadMesh(o->shape, "SHAPE " + o->shape);
     }
-    scenes::exportMesh(m, o->out);  // assimp writes the file itself: scenes/mesh_io.h
+    // The file (and the files it refers to) through the checked writer, published together.
+    studies::FileSet files;
+    for (const auto& [name, bytes] : scenes::exportMeshFiles(m, o->out))
+      files.write((std::filesystem::path(o->out).parent_path() / name).string(), bytes);
+    files.commit();
     std::cout << "mesh: " << o->shape << ": " << m.vertices.size() << " vertices, " << m.triangles.size()
               << " triangles -> " << o->out << "\n";
     return kExitOk;

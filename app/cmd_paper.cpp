@@ -40,7 +40,7 @@ Action addPaper(CLI::App& app) {
   f8->add_option("--plot", o->plot, "Also draw the two histograms with first-order bounds into this PNG");
   f8->add_flag("--exact", o->exact, "Centre on the exact range sums of F5 instead of the printed (13.340, 10.681, 10.905)");
   auto* hb = cmd->add_subcommand("hanebeck", "001 Section 4: unweighted vs weighted RMS error and the fraction inside Omega");
-  hb->add_option("--trials", o->trials, "Trials per noise level")->capture_default_str()->check(CLI::PositiveNumber);
+  hb->add_option("--trials", o->trials, "Trials per noise level")->capture_default_str()->check(above(0));
   hb->add_option("--seed", o->seed, "Seed")->capture_default_str();
   auto* f10 = cmd->add_subcommand("fig10", "000 Fig. 10: circumcentres, curve angles and the CRLB of three layouts at (4, 3.5, 2)");
   f10->add_option("--out", o->out, "Folder for fig10.json");
@@ -56,7 +56,7 @@ Action addPaper(CLI::App& app) {
   auto* eb = cmd->add_subcommand("ebrahimian", "004 Section III: the optimiser places three receivers to minimise the worst uncertainty area");
   eb->add_option("--grid", o->grid, "N: interior points at steps of 1/N of the edges")->capture_default_str()->check(CLI::Range(4, 1000));
   eb->add_option("--seed", o->seed, "Seed of the random starts")->capture_default_str();
-  eb->add_option("--restarts", o->restarts, "Random starts")->capture_default_str()->check(CLI::NonNegativeNumber);
+  eb->add_option("--restarts", o->restarts, "Random starts")->capture_default_str()->check(atLeast(0));
   footer(*cmd, "glint paper table1", "docs/localizers.md and docs/layout.md");
   for (auto* c : {t1, f5, f8, hb}) footer(*c, "glint paper " + c->get_name(), "docs/localizers.md");
   footer(*f10, "glint paper fig10 --plot fig10.png", "docs/layout.md");

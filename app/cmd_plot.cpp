@@ -82,10 +82,10 @@ Action addPlot(CLI::App& app) {
       const GapResult gap = readGapFiles(o->dir);
       const auto images = gapPlots(gap, o->input, o->model, scenes::toMetres(1.0, u), scenes::unitName(u));
       createFolder(outDir, "--out");
-      for (const auto& [name, img] : images) {
-        writeImage(outDir + "/" + name, img);
-        std::cout << "plot gap: " << outDir << "/" << name << "\n";
-      }
+      FileSet files;  // the three figures, published together
+      for (const auto& [name, img] : images) files.write(outDir + "/" + name, render::pngBytes(img));
+      files.commit();
+      for (const auto& [name, img] : images) std::cout << "plot gap: " << outDir << "/" << name << "\n";
       return kExitOk;
     }
     const scenes::SceneDesc d = o->scene.load();

@@ -17,6 +17,7 @@ Action addSimulate(CLI::App& app) {
     std::optional<std::int64_t> samples;
     int threads = 0, maps = 0;
     double targetRelError = 0.0;
+    std::string maxMemory;
     bool quiet = false, resume = false;
   };
   auto o = std::make_shared<Opts>();
@@ -27,6 +28,7 @@ Action addSimulate(CLI::App& app) {
   addSamples(*cmd, o->samples);
   addThreads(*cmd, o->threads);
   addQuiet(*cmd, o->quiet);
+  addMaxMemory(*cmd, o->maxMemory);
   cmd->add_flag("--resume", o->resume,
                 "Continue a killed run from its journal (DIR/measurements.csv.journal); the result is the same bytes");
   cmd->add_option("--maps", o->maps,
@@ -36,7 +38,7 @@ Action addSimulate(CLI::App& app) {
   cmd->add_option("--target-rel-error", o->targetRelError,
                   "Raytrace: add batches of 4096 samples until every receiver's relative standard error is at most this "
                   "(or the samples are spent)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(atLeast(0));
   footer(*cmd, "glint simulate scenes/mouse4.toml --model raytrace --out out/mouse4", "docs/measurements.md");
   return [o]() {
     const scenes::SceneDesc d = o->scene.load();
@@ -46,6 +48,7 @@ Action addSimulate(CLI::App& app) {
     so.samples = o->samples;
     so.targetRelError = o->targetRelError;
     so.threads = o->threads;
+    so.maxMemory = maxMemoryOf(o->maxMemory);
     so.progress = progressBar(o->quiet);
     const studies::SimulateSummary s = studies::simulateToFolder(d, so, {o->out, o->resume, o->maps, noticePrinter()});
     if (!studies::isRoot()) return kExitOk;  // rank 0 writes and reports

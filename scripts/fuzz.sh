@@ -21,7 +21,7 @@ artifacts="$build/artifacts"
 mkdir -p "$artifacts"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 status=0
-for h in scene measurements localizers; do
+for h in scene measurements localizers journal; do
   mkdir -p "$work/$h"
   cp "$GLINT_ROOT/tests/fuzz/corpus/$h/"* "$work/$h/"
   log="$work/$h.log"

@@ -16,6 +16,7 @@ add_subdirectory(raytrace)
 add_subdirectory(render)
 add_subdirectory(studies)
 add_subdirectory(app)
+add_subdirectory(faults)
 
 # The installed package: a C++ consumer with find_package(glint), the installed glint and
 # Python package (tests/consumer/run.sh).

@@ -55,6 +55,8 @@ MeasurementSet readMeasurementText(const std::string& text, const std::string& p
 MeasurementSet readMeasurementStream(std::istream& in, const std::string& path, const Array& array, const std::string& column) {
   std::string line;
   if (!std::getline(in, line)) throw InputError(path + ":1: empty file (expected the header)");
+  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // a UTF-8 byte-order mark (spreadsheets write one)
+  if (!line.empty() && line.back() == '\r') line.pop_back();
   const auto header = splitCsv(line);
   static const char* kCols[] = {"position", "x", "y", "z", "emitter", "receiver", "power", "stderr"};
   for (std::size_t i = 0; i < 8; ++i) {
@@ -86,10 +88,14 @@ MeasurementSet readMeasurementStream(std::istream& in, const std::string& path, 
     }
     if (f.size() > header.size()) throw InputError(where + "long row (" + std::to_string(f.size()) + " fields)");
     char* end = nullptr;
+    errno = 0;
     const unsigned long long pos = std::strtoull(f[0].c_str(), &end, 10);
-    if (f[0].empty() || end != f[0].c_str() + f[0].size() || f[0][0] == '-') {
+    if (f[0].empty() || end != f[0].c_str() + f[0].size() || f[0][0] == '-' || f[0][0] == '+') {
       throw InputError(where + "position \"" + f[0] + "\" is not a non-negative integer");
     }
+    // Indices are exact in the double of the Python side and far below any sweep glint makes.
+    if (errno == ERANGE || pos >= (1ull << 53))
+      throw InputError(where + "position " + f[0] + " is out of range (position indices are below 2^53)");
     const int e = array.indexOf(f[4]), r = array.indexOf(f[5]);
     if (e < 0) throw InputError(where + "emitter \"" + f[4] + "\" is not a sensor of the scene");
     if (r < 0) throw InputError(where + "receiver \"" + f[5] + "\" is not a sensor of the scene");

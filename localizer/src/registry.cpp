@@ -1,6 +1,7 @@
 #include "glint/localizer/registry.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "glint/localizer/methods.h"
 
@@ -10,7 +11,12 @@ bool Method::supports(ForwardModel m) const { return std::find(models.begin(), m
 
 Estimate Method::locate(const Array& a, const Measurements& m, const Options& o) const {
   if (!supports(o.model)) return Estimate::fail(Status::Unsupported, "the closed forms assume the sum model");
-  return run(a, m, o);
+  Estimate e = run(a, m, o);
+  // An estimate is a finite position with a finite, positive gain (readings near the edge of
+  // the doubles can overflow the gain of a closed form that still finds a point).
+  if (e.status == Status::Ok && (!e.position.allFinite() || !std::isfinite(e.scale) || !(e.scale > 0) || !std::isfinite(e.residual)))
+    return Estimate::fail(Status::Failed, "non-finite estimate (position, gain or residual)");
+  return e;
 }
 
 const std::vector<Method>& methods() {

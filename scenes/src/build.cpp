@@ -1,5 +1,7 @@
 #include "glint/scenes/build.h"
 
+#include <algorithm>
+
 #include <Eigen/Geometry>
 #include <cmath>
 
@@ -40,6 +42,12 @@ ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
     g.mesh = loadMesh(o.meshPath, o.meshWhere, &rep);
     const double s = o.meshUnit_m * o.scale;
     for (auto& v : g.mesh.vertices) v *= s;
+    // Lengths glint can represent meaningfully: every vertex within 1e6 m (as scene lengths).
+    double far = 0;
+    for (const auto& v : g.mesh.vertices) far = std::max(far, v.cwiseAbs().maxCoeff());
+    if (!(far <= 1e6))
+      throw InputError(o.meshWhere + ": mesh \"" + o.meshPath + "\" is out of range (a vertex " + std::to_string(far) +
+                       " m from its origin after mesh_units and scale; lengths must be within 1e6 m)");
     if (rep.droppedDegenerate > 0) {
       g.warnings.push_back(o.meshWhere + ": dropped " + std::to_string(rep.droppedDegenerate) +
                            " degenerate (zero-area) triangles of \"" + o.meshPath + "\"");

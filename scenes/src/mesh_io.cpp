@@ -8,14 +8,47 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+#include <cstdlib>
+#include <cstring>
 #include <memory>
 
 #include "glint/optics/error.h"
 
 namespace glint::scenes {
 
+namespace {
+
+// A binary glTF declares its length and its chunks' lengths: they must fit the file before
+// assimp allocates them (a 94 KB file may claim 2 GB).
+void checkGlbSizes(const std::string& path, const std::string& prefix) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char h[12] = {0};
+  if (!in.read(reinterpret_cast<char*>(h), 12) || std::memcmp(h, "glTF", 4) != 0) return;  // not binary glTF: assimp decides
+  auto u32 = [](const unsigned char* p) { return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[3]) << 24; };
+  const std::uint64_t size = std::filesystem::file_size(path), declared = u32(h + 8);
+  if (declared != size)
+    throw InputError(prefix + ": mesh \"" + path + "\" declares " + std::to_string(declared) + " bytes but has " + std::to_string(size) +
+                     " (a damaged .glb)");
+  for (std::uint64_t at = 12; at + 8 <= size;) {
+    unsigned char c[8];
+    in.seekg(std::streamoff(at));
+    if (!in.read(reinterpret_cast<char*>(c), 8)) break;
+    const std::uint64_t len = u32(c);
+    if (at + 8 + len > size)
+      throw InputError(prefix + ": mesh \"" + path + "\" has a chunk of " + std::to_string(len) + " bytes at byte " + std::to_string(at) +
+                       " in a file of " + std::to_string(size) + " (a damaged .glb)");
+    at += 8 + len;
+  }
+}
+
+}  // namespace
+
 TriangleMesh loadMesh(const std::string& path, const std::string& where, MeshLoadReport* report) {
   const std::string prefix = where.empty() ? path : where;
+  checkGlbSizes(path, prefix);
   Assimp::Importer importer;
   // Keep points and lines out of the triangle lists; do not let assimp drop degenerates
   // silently (we count them).
@@ -88,7 +121,25 @@ TriangleMesh loadMesh(const std::string& path, const std::string& where, MeshLoa
   return out;
 }
 
-void exportMesh(const TriangleMesh& mesh, const std::string& path) {
+namespace {
+
+// A temporary folder, removed with everything in it.
+struct TempFolder {
+  std::filesystem::path path;
+  TempFolder() {
+    std::string tmpl = (std::filesystem::temp_directory_path() / "glint-mesh-XXXXXX").string();
+    if (!::mkdtemp(tmpl.data())) throw std::runtime_error(tmpl + ": cannot create a temporary folder");
+    path = tmpl;
+  }
+  ~TempFolder() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+};
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> exportMeshFiles(const TriangleMesh& mesh, const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   std::string format;
@@ -131,10 +182,30 @@ void exportMesh(const TriangleMesh& mesh, const std::string& path) {
     f.mNumIndices = 3;
     f.mIndices = new unsigned int[3]{mesh.triangles[i][0], mesh.triangles[i][1], mesh.triangles[i][2]};
   }
+  const TempFolder tmp;
+  const std::string name = std::filesystem::path(path).filename().string();
+  const std::string file = (tmp.path / name).string();
   Assimp::Exporter exporter;
-  if (exporter.Export(scene.get(), format, path) != AI_SUCCESS) {
-    throw InputError(path + ": cannot export mesh (" + std::string(exporter.GetErrorString()) + ")");
-  }
+  if (exporter.Export(scene.get(), format, file) != AI_SUCCESS)
+    throw std::runtime_error(path + ": cannot export mesh (" + std::string(exporter.GetErrorString()) + ")");
+  // Read back: every triangle must be there.
+  Assimp::Importer importer;
+  const aiScene* back = importer.ReadFile(file, aiProcess_Triangulate);
+  std::size_t faces = 0;
+  for (unsigned k = 0; back && k < back->mNumMeshes; ++k) faces += back->mMeshes[k]->mNumFaces;
+  if (faces != mesh.triangles.size())
+    throw std::runtime_error(path + ": the exported mesh does not read back (" + std::to_string(faces) + " of " +
+                             std::to_string(mesh.triangles.size()) + " triangles)");
+  std::vector<std::pair<std::string, std::string>> out;
+  auto slurp = [](const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  out.emplace_back(name, slurp(file));
+  for (const auto& e : std::filesystem::directory_iterator(tmp.path))
+    if (e.path().filename() != name) out.emplace_back(e.path().filename().string(), slurp(e.path()));
+  std::sort(out.begin() + 1, out.end());
+  return out;
 }
 
 }  // namespace glint::scenes

@@ -1,7 +1,10 @@
 #include "glint/scenes/scene_parser.h"
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -62,6 +65,19 @@ std::string whereOf(const toml::source_region& src, const std::string& fallbackF
   return path + ":" + std::to_string(src.begin.line) + ":" + std::to_string(src.begin.column) + ": ";
 }
 
+// The source of a node, or of the first of its descendants that has one: a table that a
+// --set created on its way to the value has none of its own, its value does.
+const toml::source_region& sourceOf(const toml::node& n) {
+  if (n.source().path) return n.source();
+  if (const toml::table* t = n.as_table())
+    for (auto&& [k, v] : *t)
+      if (const auto& src = sourceOf(v); src.path) return src;
+  if (const toml::array* a = n.as_array())
+    for (const auto& v : *a)
+      if (const auto& src = sourceOf(v); src.path) return src;
+  return n.source();
+}
+
 // Reads one TOML table: every key it may hold is declared up front, so unknown keys are
 // caught with a suggestion (STYLE.md: report every key nobody read).
 class TableReader {
@@ -80,7 +96,7 @@ public:
         if (d < bestD) bestD = d, best = a;
       }
       // A key inserted by --set has no source of its own: use its value's.
-      const auto& src = key.source().path ? key.source() : node.source();
+      const auto& src = key.source().path ? key.source() : sourceOf(node);
       std::string msg = whereOf(src, m_file) + "unknown key " + name(k);
       if (!best.empty() && bestD <= std::max<std::size_t>(2, k.size() / 3)) {
         msg += " (did you mean " + name(best) + "?)";
@@ -201,6 +217,22 @@ struct Parser {
     }
   }
   Vec3 len(const Vec3& v) const { return Vec3(len(v.x()), len(v.y()), len(v.z())); }
+  // A direction: scaled by its largest component before normalising, so that neither huge
+  // nor tiny components overflow or underflow the norm.
+  static Vec3 unitVector(const TableReader& r, const toml::node& n, const std::string& key) {
+    const Vec3 v = r.vec3(n, key);
+    const double big = v.cwiseAbs().maxCoeff();
+    if (!(big > 0)) r.fail(n, key, "must not be the zero vector");
+    return (v / big).normalized();
+  }
+  // A physical quantity that must be a normal positive double within [lo, hi] in SI after the
+  // unit conversion (a subnormal area or an intensity near DBL_MAX breaks every estimate).
+  static void magnitude(const TableReader& r, const toml::node& n, const std::string& key, double si, double lo, double hi,
+                        const char* unit) {
+    if (!(std::isnormal(si) && si >= lo && si <= hi))
+      r.fail(n, key, "is out of range (" + fmtNum(si) + " " + unit + "; must be within " + fmtNum(lo) + " and " + fmtNum(hi) + " " +
+                         unit + ")");
+  }
   double area(double v) const {
     const double f = unitFactor(units);
     return v / (f * f);
@@ -239,6 +271,7 @@ struct Parser {
     if (auto [t, n] = pick("intensity"); n) {
       i0 = t->number(*n, "intensity");
       t->positive(*n, "intensity", i0);
+      magnitude(*t, *n, "intensity", i0, 1e-30, 1e30, "W/sr");
     }
     if (auto [t, n] = pick("cutoff_deg"); n) {
       cutoff = t->number(*n, "cutoff_deg");
@@ -247,6 +280,7 @@ struct Parser {
     if (auto [t, n] = pick("radius"); n) {
       radius = t->number(*n, "radius");
       t->nonNegative(*n, "radius", radius);
+      if (radius > 0) sizeRange(*t, *n, "radius", len(radius));
     }
     return optics::EmitterModel(i0, m, degToRad(cutoff), len(radius));
   }
@@ -259,6 +293,7 @@ struct Parser {
       a = t->number(*node, "area");
       t->positive(*node, "area", a);
       a = area(a);
+      magnitude(*t, *node, "area", a, 1e-24, 1e12, "m^2");
       haveArea = true;
     }
     if (!haveArea) a = 1e-6;  // default aperture: 1 mm^2
@@ -273,6 +308,7 @@ struct Parser {
     if (auto [t, node] = pick("responsivity"); node) {
       resp = t->number(*node, "responsivity");
       t->positive(*node, "responsivity", resp);
+      magnitude(*t, *node, "responsivity", resp, 1e-30, 1e30, "A/W");
     }
     return optics::ReceiverModel(a, n, degToRad(cutoff), resp);
   }
@@ -341,9 +377,7 @@ struct Parser {
     if (auto n = r.get("center")) c.center_m = lenVec(r, *n, "center");
     c.normal = out.sensors.front().normal;
     if (auto n = r.get("normal")) {
-      const Vec3 v = r.vec3(*n, "normal");
-      if (!(v.norm() > 0)) r.fail(*n, "normal", "must not be the zero vector");
-      c.normal = v.normalized();
+      c.normal = unitVector(r, *n, "normal");
     }
     if (out.material.model == MaterialModel::Mirror) {
       out.warnings.push_back(r.whereTable() + "cover: a mirror object under a window has no deterministic glint; it is "
@@ -399,9 +433,7 @@ struct Parser {
     if (auto n = r.get("center")) b.center_m = lenVec(r, *n, "center");
     b.normal = out.sensors.front().normal;
     if (auto n = r.get("normal")) {
-      const Vec3 v = r.vec3(*n, "normal");
-      if (!(v.norm() > 0)) r.fail(*n, "normal", "must not be the zero vector");
-      b.normal = v.normalized();
+      b.normal = unitVector(r, *n, "normal");
     }
     if (auto n = r.get("depth")) {
       const double d = r.number(*n, "depth");
@@ -494,6 +526,7 @@ struct Parser {
     const toml::array* arr = sn->as_array();
     if (!arr || !arr->is_array_of_tables()) top.fail(*sn, "sensors", "must be an array of tables ([[sensors]])");
     std::map<std::string, std::size_t> names;
+    std::map<std::array<double, 3>, std::size_t> positions;  // linear in the sensor count, not quadratic
     for (std::size_t i = 0; i < arr->size(); ++i) {
       const toml::table& t = *arr->get(i)->as_table();
       const std::string prefix = "sensors[" + std::to_string(i) + "]";
@@ -504,19 +537,21 @@ struct Parser {
       const toml::node& nameNode = r.require("name");
       s.name = r.string(nameNode, "name");
       if (s.name.empty()) r.fail(nameNode, "name", "must not be empty");
-      if (s.name.find_first_of(",\"\n\r") != std::string::npos) {
-        r.fail(nameNode, "name", "must not contain commas, quotes or line breaks (got \"" + s.name + "\")");
+      if (s.name.find_first_of(",\"\n\r") != std::string::npos ||
+          std::any_of(s.name.begin(), s.name.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; })) {
+        std::string shown;
+        for (char c : s.name) {
+          const auto u = static_cast<unsigned char>(c);
+          shown += u < 0x20 || u == 0x7f ? std::string("\\x") + "0123456789abcdef"[u >> 4] + "0123456789abcdef"[u & 15] : std::string(1, c);
+        }
+        r.fail(nameNode, "name", "must not contain commas, quotes, line breaks or control characters (got \"" + shown + "\")");
       }
       if (auto it = names.find(s.name); it != names.end()) {
         r.fail(nameNode, "name", "duplicates the name of sensors[" + std::to_string(it->second) + "] (\"" + s.name + "\")");
       }
       names[s.name] = i;
       s.position_m = lenVec(r, r.require("position"), "position");
-      if (auto n = r.get("normal")) {
-        const Vec3 v = r.vec3(*n, "normal");
-        if (!(v.norm() > 0.0)) r.fail(*n, "normal", "must not be the zero vector");
-        s.normal = v.normalized();
-      }
+      if (auto n = r.get("normal")) s.normal = unitVector(r, *n, "normal");
       if (auto n = r.get("emitter_offset")) s.emitterOffset_m = lenVec(r, *n, "emitter_offset");
       if (auto n = r.get("receiver_offset")) s.receiverOffset_m = lenVec(r, *n, "receiver_offset");
       std::optional<TableReader> ownEm, ownRe;
@@ -530,12 +565,12 @@ struct Parser {
       }
       s.emitter = emitter(ownEm ? &*ownEm : nullptr, emDefaults);
       s.receiver = receiver(ownRe ? &*ownRe : nullptr, reDefaults);
-      for (std::size_t j = 0; j < out.sensors.size(); ++j) {
-        if (out.sensors[j].position_m == s.position_m) {
-          r.fail(r.require("position"), "position",
-                 "coincides with the position of sensors[" + std::to_string(j) + "] (\"" + out.sensors[j].name + "\")");
-        }
+      const std::array<double, 3> key{s.position_m.x(), s.position_m.y(), s.position_m.z()};
+      if (auto it = positions.find(key); it != positions.end()) {
+        r.fail(r.require("position"), "position",
+               "coincides with the position of sensors[" + std::to_string(it->second) + "] (\"" + out.sensors[it->second].name + "\")");
       }
+      positions[key] = out.sensors.size();
       out.sensors.push_back(std::move(s));
     }
     if (out.sensors.size() < 3) {
@@ -545,31 +580,31 @@ struct Parser {
     checkPlanarity();
   }
 
+  // A warning when the emitters and receivers are collinear or not in one plane (the
+  // localisers assume a planar array): the plane of least squares through their centroid
+  // (the covariance's smallest eigenvector), in time linear in the sensor count.
   void checkPlanarity() {
     std::vector<Vec3> pts;
     for (const auto& s : out.sensors) {
       pts.push_back(s.emitterPosition());
       pts.push_back(s.receiverPosition());
     }
-    double diam = 0.0;
-    for (const auto& a : pts)
-      for (const auto& b : pts) diam = std::max(diam, (a - b).norm());
-    // Plane through the first point and the pair that spans the largest triangle.
-    Vec3 normal = Vec3::Zero();
-    for (std::size_t i = 1; i < pts.size(); ++i)
-      for (std::size_t j = i + 1; j < pts.size(); ++j) {
-        const Vec3 c = (pts[i] - pts[0]).cross(pts[j] - pts[0]);
-        if (c.norm() > normal.norm()) normal = c;
-      }
-    if (normal.norm() <= 1e-12 * diam * diam) {
+    Vec3 lo = pts.front(), hi = pts.front(), c = Vec3::Zero();
+    for (const auto& p : pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p), c += p;
+    c /= double(pts.size());
+    const double diam = (hi - lo).norm();
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& p : pts) cov += (p - c) * (p - c).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    if (!(es.eigenvalues()(1) > 1e-24 * es.eigenvalues()(2))) {
       out.warnings.push_back(file + ": sensors: all emitters and receivers lie on one line; the localisers need a planar, non-collinear array");
       return;
     }
-    normal.normalize();
+    const Vec3 normal = es.eigenvectors().col(0);
     double worst = 0.0;
     std::string worstName;
     for (std::size_t k = 0; k < pts.size(); ++k) {
-      const double d = std::abs((pts[k] - pts[0]).dot(normal));
+      const double d = std::abs((pts[k] - c).dot(normal));
       if (d > worst) worst = d, worstName = out.sensors[k / 2].name;
     }
     if (worst > 1e-9 * diam) {
@@ -577,6 +612,7 @@ struct Parser {
                              fmtNum(worst) + " m off the plane); the localisers assume a planar array");
     }
   }
+
 
   void parseObject(const TableReader& top) {
     const toml::node* on = top.get("object");
@@ -638,6 +674,16 @@ struct Parser {
     m_objectWhere = r.whereTable();
   }
 
+  // A mesh is read from a regular file: a FIFO would block the run, a folder is no mesh.
+  static void requireRegularFile(const TableReader& r, const toml::node& mn, const std::string& path) {
+    std::error_code ec;
+    const auto st = std::filesystem::status(path, ec);
+    if (ec || st.type() == std::filesystem::file_type::not_found) return;  // reported as "cannot open" below
+    if (st.type() == std::filesystem::file_type::directory) r.fail(mn, "mesh", "\"" + path + "\" is a folder, not a mesh file");
+    if (st.type() != std::filesystem::file_type::regular)
+      r.fail(mn, "mesh", "\"" + path + "\" is not a regular file (a pipe or a device cannot be read as a mesh)");
+  }
+
   void resolveMesh(const TableReader& r, const toml::node& mn) {
     ObjectDesc& o = out.object;
     if (o.mesh.rfind("hand:", 0) == 0) {
@@ -650,11 +696,13 @@ struct Parser {
         r.fail(mn, "mesh", "built-in asset \"" + o.mesh + "\" is missing (" + o.meshPath +
                                "); run scripts/fetch-assets.sh or set GLINT_ASSETS");
       }
+      requireRegularFile(r, mn, o.meshPath);
       return;
     }
     std::filesystem::path p(o.mesh);
     if (p.is_relative()) p = std::filesystem::path(file).parent_path() / p;
     o.meshPath = p.lexically_normal().string();
+    requireRegularFile(r, mn, o.meshPath);
     std::ifstream probe(o.meshPath, std::ios::binary);
     if (!probe) r.fail(mn, "mesh", "cannot open mesh file \"" + o.meshPath + "\"");
   }
@@ -802,6 +850,8 @@ struct Parser {
     if (auto n = r.get("gain")) {
       s.gain = r.number(*n, "gain");
       r.positive(*n, "gain", s.gain);
+      // P = g s^-2 with s within 1e-12 m and 2e6 m stays a finite, normal number.
+      magnitude(r, *n, "gain", s.gain, 1e-200, 1e200, "W m^2");
     }
     if (auto n = r.get("samples")) {
       s.samples = r.integer(*n, "samples");
@@ -836,6 +886,11 @@ void applyOverride(toml::table& root, const std::string& arg) {
   } catch (const toml::parse_error& e) {
     const bool bare = !value.empty() && value.find_first_of("[]{}\"'=#\n") == std::string::npos;
     if (!bare) throw InputError(where + ": the value is not a TOML value (" + std::string(e.description()) + ")");
+    // A number TOML cannot hold (1e999) is not a string either.
+    char* end = nullptr;
+    const double num = std::strtod(value.c_str(), &end);
+    if (end && *end == '\0' && end != value.c_str())
+      throw InputError(where + ": " + value + " is not a finite number" + (std::isfinite(num) ? "" : " (it overflows a double)"));
     // A bare word with a backslash is not a valid TOML string either (found by fuzz_scene:
     // the uncaught parse error terminated glint).
     try {
@@ -856,11 +911,10 @@ void applyOverride(toml::table& root, const std::string& arg) {
     std::string p = parts[i];
     std::optional<std::size_t> index;
     if (auto lb = p.find('['); lb != std::string::npos && p.back() == ']') {
-      try {
-        index = std::stoul(p.substr(lb + 1, p.size() - lb - 2));
-      } catch (const std::exception&) {
-        throw InputError(where + ": bad index in \"" + p + "\"");
-      }
+      const std::string digits = p.substr(lb + 1, p.size() - lb - 2);
+      if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9)
+        throw InputError(where + ": bad index in \"" + p + "\" (an index is a whole number >= 0)");
+      index = std::stoul(digits);
       p = p.substr(0, lb);
     }
     toml::node* n = t->get(p);

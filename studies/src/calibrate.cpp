@@ -17,6 +17,8 @@ CalibrationResult runCalibration(const scenes::SceneDesc& d, const CalibrateOpti
   const bool table = o.form == Form::Table;
   if (table && !sweep.isGrid())
     throw InputError(d.path + ": calibration: --form table needs a grid sweep ([calibration] grid or [positions] grid)");
+  checkResources("the calibration of " + std::to_string(sweep.size()) + " positions",
+                 double(sweep.size()) * double(d.sensors.size() * d.sensors.size()) * 64, 0, "", o.maxMemory);
   CalibrationResult r;
   r.samples = d.calibrationSamples.value_or(d.simulation.samples);
   const PowerSource source(d, sweep, optics::streams::kCalibrationPositions, scenes::SimulationModel::Raytrace,

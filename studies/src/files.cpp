@@ -2,8 +2,13 @@
 
 #include <fcntl.h>
 #include <openssl/evp.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/random.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -11,7 +16,9 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 
 #include "glint/optics/error.h"
@@ -36,31 +43,71 @@ bool writeAll(int fd, std::string_view bytes) {
       if (errno == EINTR) continue;
       return false;
     }
+    if (w == 0) {
+      errno = EIO;
+      return false;
+    }
     p += w, left -= std::size_t(w);
   }
   return true;
 }
 
 void syncFolder(const fs::path& dir) {
-  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY);
+  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) return;  // best effort: some file systems refuse to open folders
   ::fsync(fd);
   ::close(fd);
 }
 
-// The temporary beside `target`, written and synced; throws (and removes it) on failure.
+std::string randomHex() {
+  unsigned char b[8] = {0};
+  if (::getrandom(b, sizeof b, 0) != ssize_t(sizeof b)) {
+    const auto t = std::uint64_t(std::chrono::steady_clock::now().time_since_epoch().count());
+    std::memcpy(b, &t, sizeof b);
+  }
+  static const char* digits = "0123456789abcdef";
+  std::string s;
+  for (unsigned char c : b) s += digits[c >> 4], s += digits[c & 15];
+  return s;
+}
+
+// Temporaries of `target` (".NAME.tmp.PID.RANDOM") left by runs that no longer exist.
+void removeStaleTemporaries(const fs::path& target) {
+  const std::string prefix = "." + target.filename().string() + ".tmp.";
+  const fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const long pid = std::strtol(name.c_str() + prefix.size(), nullptr, 10);
+    if (pid > 0 && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH) {
+      std::error_code rm;
+      fs::remove(it->path(), rm);
+    }
+  }
+}
+
+// The temporary beside `target`, created afresh (O_EXCL, never through a link), written and
+// synced; throws (and removes it) on failure.
 std::string writeTemporary(const std::string& target, std::string_view bytes) {
   const fs::path t(target);
-  const fs::path tmp = t.parent_path() / ("." + t.filename().string() + ".tmp." + std::to_string(::getpid()));
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw InputError(osError(target, "cannot open for writing"));
-  const bool ok = writeAll(fd, bytes) && ::fsync(fd) == 0;
-  const int err = errno;
-  const bool closed = ::close(fd) == 0;
-  if (!ok || !closed) {
+  if (!t.parent_path().empty() && !fs::exists(t.parent_path())) createParentFolder(target, "output");
+  removeStaleTemporaries(t);
+  fs::path tmp;
+  int fd = -1;
+  for (int attempt = 0; attempt < 16 && fd < 0; ++attempt) {
+    tmp = t.parent_path() / ("." + t.filename().string() + ".tmp." + std::to_string(::getpid()) + "." + randomHex());
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd < 0 && errno != EEXIST) throw std::runtime_error(osError(target, "cannot write"));
+  }
+  if (fd < 0) throw std::runtime_error(osError(target, "cannot create a temporary file"));
+  int err = 0;
+  if (!writeAll(fd, bytes) || ::fsync(fd) != 0) err = errno;
+  if (::close(fd) != 0 && !err) err = errno;
+  if (err) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    errno = ok ? errno : err;
+    errno = err;
     throw std::runtime_error(osError(target, "write failed"));
   }
   return tmp.string();
@@ -83,28 +130,34 @@ void writeFileAtomically(const std::string& path, std::string_view bytes) {
 }
 
 FileSet::~FileSet() {
-  for (const auto& [tmp, target] : m_pending) {
+  for (const auto& p : m_pending) {
     std::error_code ec;
-    fs::remove(tmp, ec);
+    if (!p.adopted) fs::remove(p.tmp, ec);
   }
 }
 
-void FileSet::write(const std::string& path, std::string_view bytes) { m_pending.emplace_back(writeTemporary(path, bytes), path); }
+void FileSet::write(const std::string& path, std::string_view bytes) { m_pending.push_back({writeTemporary(path, bytes), path, false}); }
+
+void FileSet::adopt(const std::string& ready, const std::string& target) { m_pending.push_back({ready, target, true}); }
 
 void FileSet::commit() {
   auto pending = std::move(m_pending);
   m_pending.clear();
   for (std::size_t i = 0; i < pending.size(); ++i) {
-    try {
-      renameInto(pending[i].first, pending[i].second);
-    } catch (...) {
-      for (std::size_t k = i + 1; k < pending.size(); ++k) {
-        std::error_code ec;
-        fs::remove(pending[k].first, ec);
-      }
-      throw;
+    if (std::rename(pending[i].tmp.c_str(), pending[i].target.c_str()) == 0) continue;
+    const std::string msg = osError(pending[i].target, "cannot rename the finished file into place");
+    for (std::size_t k = i; k < pending.size(); ++k) {
+      std::error_code ec;
+      if (!pending[k].adopted) fs::remove(pending[k].tmp, ec);
     }
+    throw std::runtime_error(msg);
   }
+  std::vector<fs::path> folders;
+  for (const auto& p : pending) {
+    const fs::path f = fs::path(p.target).parent_path();
+    if (std::find(folders.begin(), folders.end(), f) == folders.end()) folders.push_back(f);
+  }
+  for (const auto& f : folders) syncFolder(f);
 }
 
 namespace {
@@ -144,7 +197,7 @@ std::string npyBytes(const std::vector<std::size_t>& shape, const std::int64_t* 
 void createFolder(const std::string& dir, const std::string& flag) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw InputError(flag + " " + dir + ": cannot create folder (" + ec.message() + ")");
+  if (ec) throw std::runtime_error(flag + " " + dir + ": cannot create folder (" + ec.message() + ")");
 }
 
 void createParentFolder(const std::string& file, const std::string& flag) {
@@ -152,7 +205,68 @@ void createParentFolder(const std::string& file, const std::string& flag) {
   if (parent.empty()) return;
   std::error_code ec;
   fs::create_directories(parent, ec);
-  if (ec) throw InputError(flag + " " + file + ": cannot create folder (" + ec.message() + ")");
+  if (ec) throw std::runtime_error(flag + " " + file + ": cannot create folder (" + ec.message() + ")");
+}
+
+void refuseLink(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_symlink(fs::symlink_status(path, ec)))
+    throw std::runtime_error(path + ": is a symbolic link (glint writes its own files, never through a link)");
+}
+
+namespace {
+// The locks this process holds: a nested lock of the same file is shared, not refused.
+struct HeldLock {
+  int fd = -1, count = 0;
+};
+std::mutex g_locksMutex;
+std::map<std::string, HeldLock>& heldLocks() {
+  static std::map<std::string, HeldLock> m;
+  return m;
+}
+}  // namespace
+
+OutputLock::OutputLock(const std::string& lockFile, const std::string& what) {
+  std::error_code ec;
+  const fs::path parent = fs::path(lockFile).parent_path();
+  m_key = (fs::weakly_canonical(parent.empty() ? fs::path(".") : parent, ec) / fs::path(lockFile).filename()).string();
+  std::lock_guard<std::mutex> g(g_locksMutex);
+  HeldLock& h = heldLocks()[m_key];
+  if (h.count++ > 0) return;
+  h.fd = ::open(lockFile.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (h.fd < 0) {
+    const std::string msg = osError(lockFile, "cannot create the lock file");
+    heldLocks().erase(m_key);
+    throw std::runtime_error(msg);
+  }
+  if (::flock(h.fd, LOCK_EX | LOCK_NB) != 0) {
+    char buf[32] = {0};
+    const ssize_t n = ::pread(h.fd, buf, sizeof buf - 1, 0);
+    const std::string pid = n > 0 ? std::string(buf, std::size_t(n)) : std::string("?");
+    ::close(h.fd);
+    heldLocks().erase(m_key);
+    throw std::runtime_error(what + ": another glint run (pid " + pid.substr(0, pid.find_first_of(" \n")) +
+                             ") is writing there; wait for it or choose another output");
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(h.fd, 0) != 0 || ::pwrite(h.fd, pid.data(), pid.size(), 0) != ssize_t(pid.size())) {
+    // The lock holds; only the pid note for the other runs' message is missing.
+  }
+}
+
+OutputLock::~OutputLock() {
+  std::lock_guard<std::mutex> g(g_locksMutex);
+  auto it = heldLocks().find(m_key);
+  if (it == heldLocks().end() || --it->second.count > 0) return;
+  ::close(it->second.fd);  // releases the flock
+  heldLocks().erase(it);
+}
+
+OutputLock OutputLock::folder(const std::string& dir) { return OutputLock((fs::path(dir) / ".glint.lock").string(), dir); }
+
+OutputLock OutputLock::file(const std::string& path) {
+  const fs::path p(path);
+  return OutputLock((p.parent_path() / ("." + p.filename().string() + ".glint.lock")).string(), path);
 }
 
 namespace {
@@ -203,6 +317,51 @@ std::string utcNowIso8601() {
 }
 
 std::string glintVersion() { return GLINT_VERSION; }
+
+std::string formatBytes(double b) {
+  char s[32];
+  if (b >= 1e9) std::snprintf(s, sizeof s, "%.3g GB", b / 1e9);
+  else if (b >= 1e6) std::snprintf(s, sizeof s, "%.3g MB", b / 1e6);
+  else std::snprintf(s, sizeof s, "%.3g kB", b / 1e3);
+  return s;
+}
+
+double parseBytes(const std::string& flag, const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  double f = 1;
+  const std::string unit = end ? std::string(end) : "";
+  if (unit == "K" || unit == "k" || unit == "KB" || unit == "kB") f = 1e3;
+  else if (unit == "M" || unit == "MB") f = 1e6;
+  else if (unit == "G" || unit == "GB") f = 1e9;
+  else if (unit == "T" || unit == "TB") f = 1e12;
+  else if (!unit.empty()) f = NAN;
+  if (text.empty() || !(std::isfinite(v * f) && v * f > 0))
+    throw InputError(flag + " " + text + ": expected a size in bytes, e.g. 8G, 500M or 1000000");
+  return v * f;
+}
+
+double memoryLimitBytes(std::optional<double> maxMemory) {
+  if (maxMemory) return *maxMemory;
+  if (const char* e = std::getenv("GLINT_MAX_MEMORY"); e && *e) return parseBytes("GLINT_MAX_MEMORY", e);
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  return pages > 0 && page > 0 ? 0.8 * double(pages) * double(page) : 8e9;
+}
+
+void checkResources(const std::string& what, double memoryBytes, double diskBytes, const std::string& folder,
+                    std::optional<double> maxMemory) {
+  const double limit = memoryLimitBytes(maxMemory);
+  if (memoryBytes > limit)
+    throw InputError(what + " needs about " + formatBytes(memoryBytes) + " of memory, more than the limit of " + formatBytes(limit) +
+                     " (--max-memory or GLINT_MAX_MEMORY): run fewer positions, or in parts");
+  if (folder.empty() || !(diskBytes > 0)) return;
+  struct statvfs st {};
+  if (::statvfs(folder.c_str(), &st) != 0) return;
+  const double free = double(st.f_bavail) * double(st.f_frsize);
+  if (diskBytes > free)
+    throw InputError(what + " writes about " + formatBytes(diskBytes) + " into " + folder + ", which has " + formatBytes(free) +
+                     " free: free some space or write elsewhere");
+}
 
 std::string num(double v) {
   if (!std::isfinite(v)) return "";

@@ -234,6 +234,13 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o) {
   if (o.models.empty()) throw InputError("--models: no model given");
   const localizer::Array array = arrayOf(d);
   const scenes::PositionSet& sweep = d.gapSweep();
+  {
+    // The study holds every row in memory and writes about 400 bytes a row and 250 a pair.
+    const double np = double(sweep.size()), n2 = double(d.sensors.size() * d.sensors.size());
+    const double rows = np * 3 * double(o.models.size() + 1) * double(methods.size());
+    checkResources("the gap study of " + std::to_string(sweep.size()) + " positions", rows * (double(sizeof(GapRow)) + 400) + np * n2 * 64,
+                   rows * 400 + np * n2 * 250, o.outputFolder, o.maxMemory);
+  }
   const auto t0 = std::chrono::steady_clock::now();
   // The ray-traced powers of the sweep (journalled blocks, here or on the MPI ranks).
   const PowerSource source(d, sweep, 0, scenes::SimulationModel::Raytrace, traceOptionsOf(d, d.simulation.samples, o.threads));

@@ -234,16 +234,22 @@ std::string gapSummaryMarkdown(const GapResult& r) {
   return md.str();
 }
 
-void writeGapFiles(const scenes::SceneDesc& d, const GapResult& r, const std::string& dir) {
+void addGapFiles(FileSet& files, const scenes::SceneDesc& d, const GapResult& r, const std::string& dir) {
   GLINT_CHECK(r.complete, "writeGapFiles on an MPI worker's partial result");
   createFolder(dir, "--out");
   const fs::path p(dir);
-  FileSet files;
   files.write((p / "gap.csv").string(), gapCsv(r));
   files.write((p / "gap.npy").string(), gapNpy(r));
   files.write((p / "pairs.csv").string(), pairsCsv(d, r));
   files.write((p / "summary.json").string(), gapSummaryJson(r));
   files.write((p / "summary.md").string(), gapSummaryMarkdown(r));
+}
+
+void writeGapFiles(const scenes::SceneDesc& d, const GapResult& r, const std::string& dir) {
+  createFolder(dir, "--out");
+  const OutputLock lock = OutputLock::folder(dir);
+  FileSet files;
+  addGapFiles(files, d, r, dir);
   files.commit();
   if (!r.journal.empty()) {
     std::error_code ec;

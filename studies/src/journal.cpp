@@ -47,6 +47,7 @@ Journal::Journal(const std::string& path, std::string fingerprint, bool resume) 
   for (char& c : fingerprint)
     if (c == '\n' || c == '\r') c = ' ';
   m_head = std::string(kMagic) + fingerprint + "\n";
+  refuseLink(path);
   if (resume && std::filesystem::exists(path)) {
     std::ifstream in(path, std::ios::binary);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -67,9 +68,9 @@ Journal::~Journal() {
 
 void Journal::openForAppend(long offset) {
   if (m_fd >= 0) ::close(m_fd);
-  m_fd = ::open(m_path.c_str(), O_WRONLY | O_CLOEXEC);
+  m_fd = ::open(m_path.c_str(), O_WRONLY | O_NOFOLLOW | O_CLOEXEC);
   if (m_fd < 0 || ::ftruncate(m_fd, offset) != 0 || ::lseek(m_fd, offset, SEEK_SET) != offset)
-    throw InputError(m_path + ": cannot write the journal (" + std::strerror(errno) + ")");
+    throw std::runtime_error(m_path + ": cannot write the journal (" + std::strerror(errno) + ")");
 }
 
 void Journal::keep(std::size_t count) {
@@ -82,8 +83,8 @@ void Journal::keep(std::size_t count) {
 
 void Journal::restart() {
   if (m_fd >= 0) ::close(m_fd);
-  m_fd = ::open(m_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (m_fd < 0) throw InputError(m_path + ": cannot write the journal (" + std::strerror(errno) + ")");
+  m_fd = ::open(m_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (m_fd < 0) throw std::runtime_error(m_path + ": cannot write the journal (" + std::strerror(errno) + ")");
   m_resumed = false;
   m_payloads.clear();
   m_ends.clear();

@@ -78,14 +78,15 @@ void sceneSection(std::ostringstream& h, const scenes::SceneDesc& d, const Vec3&
   h << "</table>\n";
 }
 
-// The pictures of the report, written beside report.html; returns their file names.
+// The pictures of the report, beside report.html, into `files` (published with the page).
 struct Pictures {
   bool traced = false;
   int sliceCells = 0;
   std::int64_t sliceSamples = 0;
   std::vector<std::string> gapImages;
 };
-Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const fs::path& dir, const ReportOptions& o) {
+Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const fs::path& dir, const ReportOptions& o, FileSet& files) {
+  auto writeImage = [&](const std::string& path, const render::Image& img) { files.write(path, render::pngBytes(img)); };
   Pictures out;
   const double unit = scenes::toMetres(1.0, d.units);
   const std::string un = scenes::unitName(d.units);
@@ -158,6 +159,7 @@ std::string gapSummaryHtml(const GapResult& r) {
 ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder, const ReportOptions& o) {
   const fs::path dir(folder);
   createFolder(folder, "--out");
+  const OutputLock lock = OutputLock::folder(folder);
   const double unit = scenes::toMetres(1.0, d.units);
   const std::string un = scenes::unitName(d.units);
   ReportSummary sum;
@@ -165,6 +167,7 @@ ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder,
   // 1. The gap study: reuse or run.
   const fs::path gapDir = dir / "gap";
   GapResult gap;
+  FileSet files;  // the gap study (when run), the page and its pictures, published together
   if (!o.rerun && reusable(d, gapDir)) {
     gap = readGapFiles(gapDir.string());
     sum.reusedGap = true;
@@ -173,13 +176,14 @@ ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder,
     go.threads = o.threads;
     go.progress = o.progress;
     go.journal = (gapDir / "gap.journal").string();
+    go.outputFolder = gapDir.string();
     createFolder(gapDir.string(), "--out");
     gap = runGap(d, go);
-    writeGapFiles(d, gap, gapDir.string());
+    addGapFiles(files, d, gap, gapDir.string());
   }
 
   // 2. Pictures.
-  const Pictures pics = writePictures(d, gap, dir, o);
+  const Pictures pics = writePictures(d, gap, dir, o, files);
 
   // 3. The page.
   const Vec3 pos = d.positions.at(0);
@@ -231,7 +235,12 @@ ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder,
        "  document.body.setAttribute('data-images', String(n));\n  document.body.setAttribute('data-missing-images', String(bad));\n"
        "});\n</script>\n</body>\n</html>\n";
   sum.html = (dir / "report.html").string();
-  writeFileAtomically(sum.html, h.str());
+  files.write(sum.html, h.str());
+  files.commit();
+  if (!sum.reusedGap) {
+    std::error_code ec;
+    fs::remove(gap.journal, ec);  // the gap study's files are in place
+  }
   return sum;
 }
 

@@ -104,6 +104,7 @@ public:
   }
 
   std::size_t restore(const std::vector<std::string>& payloads) override {
+    refuseLink(m_partial);
     std::ifstream in(m_partial, std::ios::binary);
     if (!in) return 0;
     std::uint64_t end = 0;
@@ -126,17 +127,18 @@ public:
   }
 
   void begin(std::size_t firstBlock) override {
+    refuseLink(m_partial);
     if (firstBlock == 0) {
       m_budget = {};
-      m_fd = ::open(m_partial.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-      if (m_fd < 0) throw InputError(m_path + ": cannot write (" + std::string(std::strerror(errno)) + ")");
+      m_fd = ::open(m_partial.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
+      if (m_fd < 0) throw std::runtime_error(m_partial + ": cannot write (" + std::string(std::strerror(errno)) + ")");
       m_end = 0;
       append(raytrace::measurementHeader(m_d) + "\n");
       return;
     }
-    m_fd = ::open(m_partial.c_str(), O_WRONLY | O_CLOEXEC);
+    m_fd = ::open(m_partial.c_str(), O_WRONLY | O_NOFOLLOW | O_CLOEXEC);
     if (m_fd < 0 || ::ftruncate(m_fd, off_t(m_end)) != 0 || ::lseek(m_fd, off_t(m_end), SEEK_SET) != off_t(m_end))
-      throw InputError(m_path + ": cannot write (" + std::string(std::strerror(errno)) + ")");
+      throw std::runtime_error(m_partial + ": cannot write (" + std::string(std::strerror(errno)) + ")");
   }
 
   std::string consume(std::size_t b, const std::string& bytes) override {
@@ -147,16 +149,20 @@ public:
     return Record{m_end, sha256Hex(text), bp.budget}.pack();
   }
 
-  // Closes the partial file and renames it into place.
-  void publish() {
+  // Syncs and closes the partial file: it is complete, ready to be renamed into place.
+  const std::string& finishPartial() {
     const bool ok = ::fsync(m_fd) == 0;
     const bool closed = ::close(m_fd) == 0;
     m_fd = -1;
     if (!ok || !closed) throw std::runtime_error(m_partial + ": write failed (" + std::string(std::strerror(errno)) + ")");
-    if (std::rename(m_partial.c_str(), m_path.c_str()) != 0)
-      throw std::runtime_error(m_path + ": cannot rename the finished file into place (" + std::string(std::strerror(errno)) + ")");
+    return m_partial;
   }
   const raytrace::EnergyBudget& budget() const { return m_budget; }
+  void abandon() override {
+    if (m_fd >= 0) ::close(m_fd), m_fd = -1;
+    std::error_code ec;
+    fs::remove(m_partial, ec);
+  }
 
 private:
   struct Record {
@@ -204,6 +210,9 @@ private:
 
 SimulationResult simulate(const scenes::SceneDesc& scene, const SimulateOptions& o) {
   const scenes::SceneDesc d = withSimulateOptions(scene, o);
+  const double values = double(d.positions.size()) * double(d.sensors.size() * d.sensors.size());
+  checkResources("the simulation of " + std::to_string(d.positions.size()) + " positions", values * 8 * (d.noise ? 7 : 6), 0, "",
+                 o.maxMemory);
   const auto t0 = std::chrono::steady_clock::now();
   const PowerSource source(d, d.positions, 0, d.simulation.model, traceOptions(d, o, 0));
   Sweep sweep(source.plan("", "", false, o.progress));
@@ -277,6 +286,12 @@ SimulateSummary simulateToFolder(const scenes::SceneDesc& scene, const SimulateO
   const bool rt = d.simulation.model == scenes::SimulationModel::Raytrace;
   if (out.maps > 0 && !rt) throw InputError("--maps needs --model raytrace (or simulation.model = \"raytrace\")");
   createFolder(out.folder, "--out");
+  std::optional<OutputLock> lock;  // rank 0 writes; the other MPI ranks only compute
+  if (isRoot()) lock.emplace(OutputLock::folder(out.folder));
+  // About 100 bytes a row (and 22 more for the noisy reading); the blocks keep memory small.
+  const double rows = double(d.positions.size()) * double(d.sensors.size() * d.sensors.size());
+  checkResources("glint simulate (" + std::to_string(d.positions.size()) + " positions)", 0, rows * (d.noise ? 122 : 100), out.folder,
+                 o.maxMemory);
   const std::string csv = (fs::path(out.folder) / "measurements.csv").string();
   const raytrace::MapGrid grid = raytrace::MapGrid::of(d, out.maps);
   const fs::path mapDir = fs::path(out.folder) / "maps";
@@ -295,11 +310,14 @@ SimulateSummary simulateToFolder(const scenes::SceneDesc& scene, const SimulateO
   s.csv = csv;
   s.rows = d.positions.size() * d.sensors.size() * d.sensors.size();
   if (!isRoot()) return s;  // rank 0 writes the files
-  sink.publish();
   s.budget = sink.budget();
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  writeFileAtomically((fs::path(out.folder) / "meta.json").string(),
-                      simulationMetaJson(d, d.simulation.model, o.targetRelError, s.budget, utcNowIso8601()));
+  // measurements.csv and meta.json are published together.
+  FileSet files;
+  files.write((fs::path(out.folder) / "meta.json").string(),
+              simulationMetaJson(d, d.simulation.model, o.targetRelError, s.budget, utcNowIso8601()));
+  files.adopt(sink.finishPartial(), csv);
+  files.commit();
   sweep.finish();
   return s;
 }

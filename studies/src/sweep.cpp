@@ -54,17 +54,24 @@ void Sweep::run(const BlockWork& work, SweepSink& sink) {
   if (start == kFailed) return;
   m_resumed = std::size_t(start);
   const std::size_t first = std::size_t(start);
-  distributeBlocks(
-      blocks - first,
-      [&](std::size_t k) {
-        const std::size_t b0 = (first + k) * block;
-        return work(b0, std::min(block, total - b0));
-      },
-      [&](std::size_t k, const std::string& bytes) {
-        const std::string payload = sink.consume(first + k, bytes);
-        if (m_journal) m_journal->append(payload);
-        if (m_plan.progress) m_plan.progress(std::min(total, (first + k + 1) * block), total);
-      });
+  try {
+    distributeBlocks(
+        blocks - first,
+        [&](std::size_t k) {
+          const std::size_t b0 = (first + k) * block;
+          return work(b0, std::min(block, total - b0));
+        },
+        [&](std::size_t k, const std::string& bytes) {
+          const std::string payload = sink.consume(first + k, bytes);
+          if (m_journal) m_journal->append(payload);
+          if (m_plan.progress) m_plan.progress(std::min(total, (first + k + 1) * block), total);
+        });
+  } catch (const InputError&) {
+    // Bad input found mid-sweep: the same input would fail again, so nothing is kept.
+    if (m_journal) m_journal->finish();
+    sink.abandon();
+    throw;
+  }
 }
 
 void Sweep::finish() {
@@ -132,7 +139,13 @@ PowerSource::PowerSource(const scenes::SceneDesc& d, scenes::PositionSet positio
 
 PowerSource::~PowerSource() = default;
 
-std::size_t PowerSource::blockSize() const { return m_transport ? raytrace::kRaytraceBlock : 4096; }
+// Ideal blocks hold about 65536 rows whatever the sensor count (4096 positions of 4 sensors,
+// one position of 256 or more), so that memory does not grow with the sensors squared.
+std::size_t PowerSource::blockSize() const {
+  if (m_transport) return raytrace::kRaytraceBlock;
+  const std::size_t n2 = std::max<std::size_t>(1, m_d.sensors.size() * m_d.sensors.size());
+  return std::clamp<std::size_t>(65536 / n2, 1, 4096);
+}
 
 SweepPlan PowerSource::plan(std::string fingerprint, std::string journal, bool resume, ProgressFn progress, NoticeFn notice) const {
   SweepPlan p;

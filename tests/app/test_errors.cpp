@@ -2,6 +2,7 @@
 // through the command line, with its exit code and message. A test checks that the
 // catalogue in the docs and this table list the same ids.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -44,6 +45,11 @@ const fs::path& dir() {
     put("dup.csv", H + "0,0.05,0.04,0.03,F1,F1,1.0,0\n0,0.05,0.04,0.03,F1,F1,1.0,0\n");
     put("truth.csv", H + "0,0.05,0.04,0.03,F1,F1,1.0,0\n0,0.06,0.04,0.03,F1,F2,1.0,0\n");
     put("nanneg.csv", H + "0,0.05,0.04,0.03,F1,F1,nan,0\n0,0.05,0.04,0.03,F1,F2,-1,0\n0,0.05,0.04,0.03,F1,F3,0,0\n");
+    put("huge.obj", "v 0 0 0\nv 1e12 0 0\nv 0 1e12 0\nf 1 2 3\n");
+    // A binary glTF header that claims 2 GB in a file of 20 bytes.
+    put("bad.glb", std::string("glTF\x02\x00\x00\x00\x00\x00\x00\x80\x00\x00\x00\x00JSON", 20));
+    ::mkfifo((p / "pipe.obj").c_str(), 0644);
+    put("bigindex.csv", H + "100000000000000000000000,0.05,0.04,0.03,F1,F1,1.0,0\n");
     put("notjson.json", "x");
     put("othermodel.json", "{\"format\": \"something else\"}");
     return p;
@@ -61,6 +67,18 @@ const std::vector<Case>& cases() {
       {"E-SCENE-RANGE", {"check", "{S}/mouse4.toml", "--set", "object.radius=-1"}, 2, "object.radius must be > 0 (got -1)"},
       {"E-SCENE-MAGNITUDE", {"check", "{S}/mouse4.toml", "--set", "object.radius=1e300"}, 2, "object.radius is out of range"},
       {"E-SCENE-REQUIRED", {"check", "{D}/nosensors.toml"}, 2, "sensors is required"},
+      {"E-SCENE-MAGNITUDE-AREA", {"check", "{S}/mouse4.toml", "--set", "receiver.area=1e-320"}, 2, "receiver.area is out of range"},
+      {"E-SCENE-MAGNITUDE-INTENSITY", {"check", "{S}/mouse4.toml", "--set", "emitter.intensity=1e308"}, 2, "emitter.intensity is out of range"},
+      {"E-SCENE-MAGNITUDE-GAIN", {"check", "{S}/mouse4.toml", "--set", "simulation.gain=1e308"}, 2, "simulation.gain is out of range"},
+      {"E-SCENE-MAGNITUDE-RADIUS", {"check", "{S}/mouse4.toml", "--set", "emitter.radius=1e308"}, 2, "emitter.radius is out of range"},
+      {"E-SCENE-NAME", {"check", "{S}/mouse4.toml", "--set", "sensors[0].name=\"F\\u0000\""}, 2, "sensors[0].name must not contain commas, quotes, line breaks or control characters"},
+      {"E-SCENE-SET-KEY", {"check", "{S}/mouse4.toml", "--set", "a.b=1"}, 2, "--set a.b=1: unknown key a"},
+      {"E-SCENE-SET-NUMBER", {"check", "{S}/mouse4.toml", "--set", "object.radius=1e999"}, 2, "--set object.radius=1e999: 1e999 is not a finite number"},
+      {"E-SCENE-SET-INDEX", {"check", "{S}/mouse4.toml", "--set", "sensors[-1].name=\"X\""}, 2, "bad index in \"sensors[-1]\" (an index is a whole number >= 0)"},
+      {"E-MESH-RANGE", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/huge.obj\""}, 2, "is out of range (a vertex"},
+      {"E-MESH-FOLDER", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}\""}, 2, "is a folder, not a mesh file"},
+      {"E-MESH-NOT-A-FILE", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/pipe.obj\""}, 2, "is not a regular file"},
+      {"E-MESH-GLB-SIZE", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/bad.glb\""}, 2, "declares 2147483648 bytes but has 20"},
       {"E-SCENE-UNITS", {"check", "{S}/mouse4.toml", "--set", "units=\"inch\""}, 2, "units must be \"m\", \"cm\" or \"mm\" (got \"inch\")"},
       {"E-SCENE-FEW-SENSORS", {"check", "{D}/two.toml"}, 2, "sensors: at least three sensors are needed (got 2)"},
       {"E-SCENE-DUPLICATE-NAME", {"check", "{S}/mouse4.toml", "--set", "sensors[1].name=\"F1\""}, 2, "sensors[1].name duplicates the name of sensors[0]"},
@@ -84,6 +102,7 @@ const std::vector<Case>& cases() {
       {"E-MEAS-SHORT-ROW", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/short.csv"}, 2, "short.csv:2: short row (6 fields, the header has 8)"},
       {"E-MEAS-DUPLICATE", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/dup.csv"}, 2, "dup.csv:3: duplicate row for position 0, F1 -> F1"},
       {"E-MEAS-TRUTH", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/truth.csv"}, 2, "truth.csv:3: x, y, z differ from earlier rows of position 0"},
+      {"E-MEAS-POSITION-RANGE", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/bigindex.csv"}, 2, "bigindex.csv:2: position 100000000000000000000000 is out of range"},
       {"W-MEAS-BAD-POWER", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--out", "{D}/est.csv"}, 0, "nanneg.csv:3: left out: power = -1"},
       // Calibrated model.
       {"E-MODEL-NOT-JSON", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "{D}/notjson.json"}, 2, "notjson.json: not a JSON file"},
@@ -93,6 +112,12 @@ const std::vector<Case>& cases() {
       {"E-CLI-UNKNOWN-OPTION", {"simulate", "{S}/mouse4.toml", "--thread", "2"}, 2, "glint simulate: unknown option --thread (did you mean --threads?)"},
       {"E-CLI-MISSING-ARGUMENT", {"simulate"}, 2, "SCENE is required"},
       {"E-CLI-RANGE", {"simulate", "{S}/mouse4.toml", "--threads", "-1"}, 2, "--threads: must be 0 (every hardware thread) or a thread count"},
+      {"E-CLI-THREADS", {"simulate", "{S}/mouse4.toml", "--threads", "1073741824"}, 2, "--threads: must be 0 (every hardware thread) or a thread count up to 4096 (got 1073741824)"},
+      {"E-CLI-NOT-FINITE", {"simulate", "{S}/mouse4.toml", "--target-rel-error", "nan"}, 2, "--target-rel-error: must be a finite number (got nan)"},
+      {"E-CLI-BELOW", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--bound", "-1"}, 2, "--bound: must be > 0 (got -1)"},
+      {"E-RESOURCE-MEMORY", {"gap", "{S}/mouse4.toml", "--set", "gap.grid={ min = [1.0, 1.0, 1.0], max = [2.0, 2.0, 2.0], steps = [1000, 1000, 1000] }", "--out", "{D}/gapmem"}, 2, "of memory, more than the limit"},
+      {"E-RESOURCE-DISK", {"simulate", "{S}/mouse4.toml", "--set", "positions.grid={ min = [1.0, 1.0, 1.0], max = [2.0, 2.0, 2.0], steps = [2000, 2000, 2000] }", "--out", "{D}/simdisk"}, 2, "free: free some space or write elsewhere"},
+      {"E-RUN-READ-ONLY", {"crlb", "{S}/mouse4.toml", "--out", "/proc/crlb.csv"}, 1, "/proc/crlb.csv: cannot write"},
       {"E-CLI-METHOD", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--method", "magic"}, 2, "--method: unknown method \"magic\""},
       {"E-CLI-MODEL", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "cubic"}, 2, "--model cubic: expected sum, product or a calibrated model file"},
       {"E-CLI-NOISE", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--noise", "loud"}, 2, "--noise loud: expected rel=NUMBER or abs=NUMBER"},
@@ -156,6 +181,9 @@ TEST_P(ErrorCatalogue, ExitCodeAndMessage) {
   EXPECT_EQ(WEXITSTATUS(st), c.code) << c.id << "\n" << e;
   EXPECT_NE(e.find(c.message), std::string::npos) << c.id << ": expected \"" << c.message << "\" in\n" << e;
   // Bad input writes nothing: no output files appear for the failing cases with --out.
+  if (std::string(c.id) == "E-CLI-MAPS") {
+    EXPECT_FALSE(fs::exists(dir() / "maps")) << "a usage error creates no --out folder";
+  }
   if (c.code == 2) {
     EXPECT_FALSE(fs::exists(dir() / "maps" / "measurements.csv"));
     EXPECT_FALSE(fs::exists(dir() / "gap" / "gap.csv"));

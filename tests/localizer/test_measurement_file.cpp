@@ -71,3 +71,12 @@ TEST(MeasurementFile, MeasuredColumn) {
   EXPECT_THROW(readMeasurementFile(write("m2.csv", std::string(kHeader) + "0,0,0,1,S0,S1,1,0\n"), abc(), "measured"),
                InputError);
 }
+
+// A spreadsheet's UTF-8 byte-order mark and CRLF line ends are not a wrong header.
+TEST(MeasurementFile, ByteOrderMarkAndCrLf) {
+  const std::string p = write("bom.csv", std::string("\xEF\xBB\xBF") + "position,x,y,z,emitter,receiver,power,stderr\r\n" +
+                                             "0,0.1,0.2,0.3,S0,S1,2.5e-3,0\r\n");
+  const MeasurementSet s = readMeasurementFile(p, abc());
+  ASSERT_EQ(s.positions.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.data[0].power(0, 1), 2.5e-3);
+}

@@ -28,7 +28,12 @@ TEST(MeshIo, RoundTripEveryFormat) {
   for (const auto& src : shapes)
     for (const char* ext : {".obj", ".stl", ".ply", ".glb", ".gltf"}) {
       const fs::path p = tmpDir() / (std::string("shape") + ext);
-      exportMesh(src, p.string());
+      const auto files = exportMeshFiles(src, p.string());
+      ASSERT_EQ(files.front().first, p.filename().string());
+      if (std::string(ext) == ".gltf") {
+        EXPECT_EQ(files.size(), 2u) << "the .gltf and its .bin buffer";
+      }
+      for (const auto& [name, bytes] : files) std::ofstream(p.parent_path() / name, std::ios::binary) << bytes;
       const TriangleMesh back = loadMesh(p.string(), "");
       EXPECT_EQ(back.triangles.size(), src.triangles.size()) << ext;
       EXPECT_TRUE(test::relNear(back.area(), src.area(), 1e-5)) << ext;

@@ -2,6 +2,9 @@
 // (the message names file, line, column and key).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "glint/optics/error.h"
 #include "glint/scenes/build.h"
 #include "glint/scenes/scene_parser.h"
@@ -279,4 +282,29 @@ samples = 5000
                   "calibration.grid.steps[0] must be >= 1");
   EXPECT_CONTAINS(errorOf(std::string(kBase) + "[calibration]\nsamples = 0\n"), "bad.toml:19:11: calibration.samples must be >= 1");
   EXPECT_CONTAINS(errorOf(std::string(kBase) + "[gap]\nlist = [[3.0, 2.0, 0.0]]\n"), "coincides with a sensor (F1)");
+}
+
+// Normals are scaled before they are normalised: huge or tiny components neither overflow
+// nor underflow the norm.
+TEST(Parser, NormalsOfExtremeMagnitudeNormalise) {
+  const SceneDesc big = parseSceneString(kBase, "ok.toml", {"sensors[0].normal=[-1e300, 0.0, 1e300]"});
+  EXPECT_NEAR(big.sensors[0].normal.x(), -std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(big.sensors[0].normal.z(), std::sqrt(0.5), 1e-15);
+  const SceneDesc tiny = parseSceneString(kBase, "ok.toml", {"sensors[0].normal=[0.0, 1e-310, 0.0]"});
+  EXPECT_EQ(tiny.sensors[0].normal, Vec3::UnitY());
+}
+
+// Validation is linear in the sensor count: 4000 sensors on a spiral parse at once (the
+// pairwise checks took seconds at 10^4). The count of sensors, not the time, is asserted.
+TEST(Parser, ManySensors) {
+  std::string text = "units = \"cm\"\n[object]\nshape = \"sphere\"\nradius = 0.5\nposition = [0.0, 0.0, 30.0]\n";
+  for (int i = 0; i < 4000; ++i) {
+    const double r = 1.0 + 0.01 * i, a = 0.1 * i;
+    char b[160];
+    std::snprintf(b, sizeof b, "[[sensors]]\nname = \"S%d\"\nposition = [%.9f, %.9f, 0.0]\n", i, r * std::cos(a), r * std::sin(a));
+    text += b;
+  }
+  const SceneDesc d = parseSceneString(text, "many.toml");
+  EXPECT_EQ(d.sensors.size(), 4000u);
+  EXPECT_TRUE(d.warnings.empty());
 }

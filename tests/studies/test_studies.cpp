@@ -258,3 +258,20 @@ TEST(Gap, TheFilesReadBackAsTheResult) {
   }
   EXPECT_EQ(studies::gapSummaryMarkdown(back), studies::gapSummaryMarkdown(r));
 }
+
+// A method's estimate with a non-finite gain (closed forms at the edge of the doubles) is not
+// reported ok.
+TEST(Registry, ANonFiniteGainIsNotAnEstimate) {
+  localizer::Method m;
+  m.name = "edge";
+  m.run = [](const localizer::Array&, const localizer::Measurements&, const localizer::Options&) {
+    localizer::Estimate e;
+    e.status = localizer::Status::Ok;
+    e.position = Vec3(0.01, 0.02, 0.03);
+    e.scale = INFINITY;
+    return e;
+  };
+  const localizer::Estimate e = m.locate(localizer::Array{}, localizer::Measurements(0), localizer::Options{});
+  EXPECT_EQ(e.status, localizer::Status::Failed);
+  EXPECT_NE(e.note.find("non-finite"), std::string::npos);
+}

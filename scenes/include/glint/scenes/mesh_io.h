@@ -1,6 +1,8 @@
 #pragma once
 // Mesh import and export through assimp (assimp stays inside scenes/).
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "glint/scenes/mesh.h"
 
@@ -18,8 +20,12 @@ struct MeshLoadReport {
 // "scene.toml:20:8: object.mesh").
 TriangleMesh loadMesh(const std::string& path, const std::string& where, MeshLoadReport* report = nullptr);
 
-// Export through assimp's exporter; the format follows the extension: .obj, .stl (ASCII),
-// .ply, .glb, .gltf. Throws InputError for an unknown extension or a failed write.
-void exportMesh(const TriangleMesh& mesh, const std::string& path);
+// The files of `mesh` in the format of `path`'s extension (.obj, .stl (ASCII), .ply, .glb,
+// .gltf), as (file name, bytes): the file named like `path`, then any file it refers to (an
+// .obj's .mtl, a .gltf's .bin). assimp exports into a private temporary folder; the files are
+// read back and re-imported to check that they hold every triangle, so the caller writes
+// the bytes with its own checked writer. InputError for an unknown extension;
+// std::runtime_error when the export fails or does not read back.
+std::vector<std::pair<std::string, std::string>> exportMeshFiles(const TriangleMesh& mesh, const std::string& path);
 
 }  // namespace glint::scenes

@@ -17,6 +17,7 @@ struct CalibrateOptions {
   NoticeFn notice;
   std::string journal;  // the traced blocks' journal (MODEL.journal); empty: none
   bool resume = false;
+  std::optional<double> maxMemory;  // bytes (files.h: memoryLimitBytes)
 };
 
 struct CalibrationResult {

@@ -1,10 +1,12 @@
 #pragma once
-// Output files of the studies. Every file is written whole to a temporary name beside its
-// target (".NAME.tmp.PID"), each write checked, flushed and fsynced (the file, then its
-// folder) before the rename into place; any failure throws std::runtime_error naming the
-// path and the OS error and leaves nothing under the final name. A target that cannot be
-// opened at all (no such folder, no permission) is an InputError naming it.
+// Output files of the studies. Every file is written whole to a temporary beside its target
+// (".NAME.tmp.PID.RANDOM", created with O_EXCL | O_NOFOLLOW: never an existing file, never
+// through a link), each write checked, the file fsynced, renamed into place and the folder
+// fsynced; any failure (a full disk, no permission, no such folder) throws std::runtime_error
+// naming the path and the OS error and leaves nothing under the final name. Temporaries left
+// by a killed run are removed by the next write of the same file.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -24,20 +26,47 @@ public:
   FileSet& operator=(const FileSet&) = delete;
   ~FileSet();
   void write(const std::string& path, std::string_view bytes);
+  // A file already written and synced (a sweep's partial output), renamed to `target` by
+  // commit() after the files before it; it is never removed by the set.
+  void adopt(const std::string& ready, const std::string& target);
   void commit();
 
 private:
-  std::vector<std::pair<std::string, std::string>> m_pending;  // (temporary, target)
+  struct Pending {
+    std::string tmp, target;
+    bool adopted = false;
+  };
+  std::vector<Pending> m_pending;
 };
 
 // NumPy .npy bytes (format 1.0, little-endian, C order) of float64 or int64 data.
 std::string npyBytes(const std::vector<std::size_t>& shape, const double* data);
 std::string npyBytes(const std::vector<std::size_t>& shape, const std::int64_t* data);
 
-// Creates `dir` and its parents; InputError "FLAG DIR: cannot create folder (...)".
+// Creates `dir` and its parents; std::runtime_error "FLAG DIR: cannot create folder (...)".
 void createFolder(const std::string& dir, const std::string& flag);
 // The parent folder of a file path, created when it is missing (see createFolder).
 void createParentFolder(const std::string& file, const std::string& flag);
+// std::runtime_error when `path` is a symbolic link (partials and journals are glint's own).
+void refuseLink(const std::string& path);
+
+// One writer per output: an exclusive lock (flock) on a lock file, held until destruction,
+// whose text is the holder's pid. A second run (another process) gets std::runtime_error
+// "WHAT: another glint run (pid N) is writing there". Nested locks of one file in one
+// process are shared. Only MPI rank 0 writes, so only rank 0 takes the lock.
+class OutputLock {
+public:
+  OutputLock(const std::string& lockFile, const std::string& what);
+  ~OutputLock();
+  OutputLock(OutputLock&& o) noexcept : m_key(std::move(o.m_key)) { o.m_key.clear(); }
+  OutputLock(const OutputLock&) = delete;
+  OutputLock& operator=(const OutputLock&) = delete;
+  static OutputLock folder(const std::string& dir);
+  static OutputLock file(const std::string& path);  // DIR/.NAME.glint.lock for DIR/NAME and its journal
+
+private:
+  std::string m_key;
+};
 
 std::string sha256Hex(std::string_view bytes);
 std::string sha256File(const std::string& path);  // InputError when it cannot be read
@@ -46,5 +75,17 @@ std::string glintVersion();
 
 // "%.15g" of a finite number, "" otherwise (the CSV writers' number format).
 std::string num(double v);
+
+// Resources, estimated before a run starts. The memory limit is maxMemory when given, else
+// GLINT_MAX_MEMORY (bytes, or with a K, M or G suffix), else 80 % of the machine's physical
+// memory. checkResources throws InputError ("WHAT needs about 12.3 GB of memory, more than
+// the limit of 8 GB: ...") when memoryBytes exceeds the limit or diskBytes the free space of
+// `folder` (not checked when folder is empty).
+double memoryLimitBytes(std::optional<double> maxMemory);
+void checkResources(const std::string& what, double memoryBytes, double diskBytes, const std::string& folder,
+                    std::optional<double> maxMemory);
+// "123 MB", "12.3 GB"; and the inverse of the suffixes above (InputError naming `flag`).
+std::string formatBytes(double bytes);
+double parseBytes(const std::string& flag, const std::string& text);
 
 }  // namespace glint::studies

@@ -39,6 +39,8 @@ struct GapOptions {
   NoticeFn notice;
   std::string journal;  // the traced blocks' journal (DIR/gap.journal); empty: none
   bool resume = false;
+  std::string outputFolder;          // where the files will go: its free space is checked first
+  std::optional<double> maxMemory;   // bytes (files.h: memoryLimitBytes)
 };
 
 struct GapRow {
@@ -115,6 +117,9 @@ std::string gapSummaryMarkdown(const GapResult& r);
 // Writes gap.csv, gap.npy, pairs.csv, summary.json and summary.md into `dir` (all or none),
 // then removes the run's journal.
 void writeGapFiles(const scenes::SceneDesc& d, const GapResult& r, const std::string& dir);
+// The same five files added to a set published with other outputs (the report's).
+class FileSet;
+void addGapFiles(FileSet& files, const scenes::SceneDesc& d, const GapResult& r, const std::string& dir);
 
 // A length in millimetres as summary.md writes it: 3 significant digits, %.2e below 0.01 mm,
 // "-" when missing.

@@ -18,6 +18,7 @@ struct SimulateOptions {
   double targetRelError = 0;                      // raytrace: raytrace::TraceOptions::targetRelError
   int threads = 0;                                // 0: all; the result does not depend on it
   ProgressFn progress;
+  std::optional<double> maxMemory;                // bytes (files.h: memoryLimitBytes)
 };
 
 // The scene with the options applied (model, samples), as the simulation sees it.

@@ -47,6 +47,8 @@ public:
   virtual void begin(std::size_t firstBlock) = 0;
   // Block `b`'s bytes, in block order; returns what the journal keeps for it.
   virtual std::string consume(std::size_t b, const std::string& bytes) = 0;
+  // The run stopped on bad input: no resume can help, so the sink removes its partial files.
+  virtual void abandon() {}
 };
 
 // work(first, count): the bytes of positions first .. first + count - 1.
@@ -96,7 +98,7 @@ public:
               std::function<void(std::size_t, const raytrace::PositionPowers&)> onPosition = {});
   ~PowerSource();
   std::size_t size() const { return m_positions.size(); }
-  std::size_t blockSize() const;  // raytrace::kRaytraceBlock, or 4096 for the ideal models
+  std::size_t blockSize() const;  // raytrace::kRaytraceBlock, or about 65536 rows for the ideal models
   const scenes::PositionSet& positions() const { return m_positions; }
   std::size_t sensors() const { return m_d.sensors.size(); }
   BlockPowers block(std::size_t first, std::size_t count) const;
