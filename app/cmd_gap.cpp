@@ -66,12 +66,11 @@ Action addGap(CLI::App& app) {
     go.journal = o->out + "/gap.journal";
     go.outputFolder = o->out;
     go.resume = o->resume;
-    const studies::GapResult r = studies::runGap(d, go);
+    const studies::GapResult r = studies::runGapToFolder(d, go, o->out);
     if (!studies::isRoot()) return kExitOk;  // MPI: the other ranks only traced
     if (r.atCalibrationNodes > 0)
       std::cerr << "warning: " << r.atCalibrationNodes << " of the " << r.positions.size()
                 << " gap positions are nodes of the calibration grid: they are not held out\n";
-    studies::writeGapFiles(d, r, o->out);
     std::cout << "gap: " << r.positions.size() << " positions x " << r.inputs.size() << " inputs x " << r.models.size()
               << " models x " << r.methods.size() << " methods -> " << o->out << "/summary.md (" << r.traceSeconds << " s tracing)\n";
     return kExitOk;

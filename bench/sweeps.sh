@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Issue 8 benchmarks: (1) the 1 -> 2 MPI rank speed-up of a ray-traced hand sweep (one
+# Sweep benchmarks: (1) the 1 -> 2 MPI rank speed-up of a ray-traced hand sweep (one
 # thread per rank, so the ranks are the only parallelism), (2) peak RSS of ideal-model
-# sweeps of 10^4 and 10^6 positions (constant memory: the rows stream to disk).
+# sweeps of 10^4 and 10^6 positions (constant memory: the rows stream to disk), (3) peak RSS
+# of a 1000-sensor sweep.
 # Usage: bench/sweeps.sh [BUILD_DIR]   (prints `mpi_speedup` and `rss_ratio` lines)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -46,3 +47,17 @@ small=$(rss 1); big=$(rss 100)
 rows=$(($(wc -l < "$tmp/ideal100/measurements.csv") - 1))
 echo "ideal sweep: 10^4 positions peak RSS ${small} kB, 10^6 positions (${rows} rows, $(du -m "$tmp/ideal100/measurements.csv" | cut -f1) MB) peak RSS ${big} kB"
 awk -v a="$small" -v b="$big" 'BEGIN { printf "rss_ratio %.3f\n", b / a }'
+
+# (3) Many sensors: 16 positions of a 1000-sensor array (10^6 rows a position). The ideal
+# blocks hold about 65536 rows, not 4096 positions: memory does not grow with N^2 per block.
+python3 - "$tmp/s1000.toml" <<'PY'
+import math, sys
+lines = ['units = "cm"', '[object]', 'shape = "sphere"', 'radius = 0.5', 'position = [0.0, 0.0, 30.0]', '[positions]',
+         'grid = { min = [0.0, 0.0, 20.0], max = [3.0, 3.0, 20.0], steps = [4, 4, 1] }']
+for i in range(1000):
+    r, a = 1.0 + 0.01 * i, 0.1 * i
+    lines += ['[[sensors]]', f'name = "S{i}"', f'position = [{r * math.cos(a):.9f}, {r * math.sin(a):.9f}, 0.0]']
+open(sys.argv[1], 'w').write('\n'.join(lines) + '\n')
+PY
+many=$(/usr/bin/time -f %M "$glint" simulate "$tmp/s1000.toml" --quiet --out "$tmp/s1000" 2>&1 >/dev/null | tail -1)
+echo "1000 sensors x 16 positions ($(du -m "$tmp/s1000/measurements.csv" | cut -f1) MB of rows): peak RSS ${many} kB"

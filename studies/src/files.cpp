@@ -87,22 +87,23 @@ void removeStaleTemporaries(const fs::path& target) {
   }
 }
 
-// The temporary beside `target`, created afresh (O_EXCL, never through a link), written and
-// synced; throws (and removes it) on failure.
-std::string writeTemporary(const std::string& target, std::string_view bytes) {
+// A fresh temporary beside `target` (O_EXCL, never through a link), open for writing.
+std::pair<std::string, int> createTemporary(const std::string& target) {
   const fs::path t(target);
   if (!t.parent_path().empty() && !fs::exists(t.parent_path())) createParentFolder(target, "output");
   removeStaleTemporaries(t);
-  fs::path tmp;
-  int fd = -1;
-  for (int attempt = 0; attempt < 16 && fd < 0; ++attempt) {
-    tmp = t.parent_path() / ("." + t.filename().string() + ".tmp." + std::to_string(::getpid()) + "." + randomHex());
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
-    if (fd < 0 && errno != EEXIST) throw std::runtime_error(osError(target, "cannot write"));
+  for (int attempt = 0; attempt < 16; ++attempt) {
+    const fs::path tmp = t.parent_path() / ("." + t.filename().string() + ".tmp." + std::to_string(::getpid()) + "." + randomHex());
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd >= 0) return {tmp.string(), fd};
+    if (errno != EEXIST) throw std::runtime_error(osError(target, "cannot write"));
   }
-  if (fd < 0) throw std::runtime_error(osError(target, "cannot create a temporary file"));
-  int err = 0;
-  if (!writeAll(fd, bytes) || ::fsync(fd) != 0) err = errno;
+  throw std::runtime_error(osError(target, "cannot create a temporary file"));
+}
+
+// Syncs and closes a temporary; on failure removes it and throws naming the target.
+void finishTemporary(const std::string& tmp, int fd, const std::string& target, int err) {
+  if (!err && ::fsync(fd) != 0) err = errno;
   if (::close(fd) != 0 && !err) err = errno;
   if (err) {
     std::error_code ec;
@@ -110,7 +111,13 @@ std::string writeTemporary(const std::string& target, std::string_view bytes) {
     errno = err;
     throw std::runtime_error(osError(target, "write failed"));
   }
-  return tmp.string();
+}
+
+// The temporary of `target` written whole and synced; throws (and removes it) on failure.
+std::string writeTemporary(const std::string& target, std::string_view bytes) {
+  const auto [tmp, fd] = createTemporary(target);
+  finishTemporary(tmp, fd, target, writeAll(fd, bytes) ? 0 : errno);
+  return tmp;
 }
 
 void renameInto(const std::string& tmp, const std::string& target) {
@@ -131,16 +138,43 @@ void writeFileAtomically(const std::string& path, std::string_view bytes) {
 
 FileSet::~FileSet() {
   for (const auto& p : m_pending) {
+    if (p.fd >= 0) ::close(p.fd);
     std::error_code ec;
     if (!p.adopted) fs::remove(p.tmp, ec);
   }
 }
 
-void FileSet::write(const std::string& path, std::string_view bytes) { m_pending.push_back({writeTemporary(path, bytes), path, false}); }
+std::size_t FileSet::begin(const std::string& path) {
+  const auto [tmp, fd] = createTemporary(path);
+  m_pending.push_back({tmp, path, false, fd});
+  return m_pending.size() - 1;
+}
 
-void FileSet::adopt(const std::string& ready, const std::string& target) { m_pending.push_back({ready, target, true}); }
+void FileSet::append(std::size_t file, std::string_view bytes) {
+  Pending& p = m_pending.at(file);
+  GLINT_CHECK(p.fd >= 0, "append to a closed file " << p.target);
+  if (!writeAll(p.fd, bytes)) {
+    const int err = errno;
+    ::close(p.fd);
+    p.fd = -1;
+    errno = err;
+    throw std::runtime_error(osError(p.target, "write failed"));
+  }
+}
+
+void FileSet::end(std::size_t file) {
+  Pending& p = m_pending.at(file);
+  const int fd = p.fd;
+  p.fd = -1;
+  finishTemporary(p.tmp, fd, p.target, 0);
+}
+
+void FileSet::write(const std::string& path, std::string_view bytes) { m_pending.push_back({writeTemporary(path, bytes), path, false, -1}); }
+
+void FileSet::adopt(const std::string& ready, const std::string& target) { m_pending.push_back({ready, target, true, -1}); }
 
 void FileSet::commit() {
+  for (const auto& p : m_pending) GLINT_CHECK(p.fd < 0, "commit with " << p.target << " still open");
   auto pending = std::move(m_pending);
   m_pending.clear();
   for (std::size_t i = 0; i < pending.size(); ++i) {
@@ -160,7 +194,6 @@ void FileSet::commit() {
   for (const auto& f : folders) syncFolder(f);
 }
 
-namespace {
 std::string npyHeader(const std::vector<std::size_t>& shape, const char* descr) {
   std::string dict = std::string("{'descr': '") + descr + "', 'fortran_order': False, 'shape': (";
   for (std::size_t i = 0; i < shape.size(); ++i) {
@@ -179,6 +212,8 @@ std::string npyHeader(const std::vector<std::size_t>& shape, const char* descr) 
   h += char(len & 0xff), h += char(len >> 8);
   return h + dict;
 }
+
+namespace {
 std::size_t count(const std::vector<std::size_t>& shape) {
   std::size_t n = 1;
   for (auto s : shape) n *= s;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <iterator>
 
 #include "glint/optics/error.h"
 #include "glint/raytrace/sweep.h"
@@ -93,9 +94,10 @@ std::size_t calibrationNodes(const localizer::CalibratedModel& cal, const std::v
 }
 
 // Every method under every model on every input at position i.
+// Rows of position i into rows[(local * nI + in) * nM + mo) * nK + me], local = i - first.
 void localizeAt(const scenes::SceneDesc& d, const scenes::ObjectGeometry& geom, const localizer::Array& array,
                 const std::vector<const localizer::Method*>& methods, const localizer::CalibratedModel* cal,
-                std::size_t i, GapResult& r) {
+                std::size_t i, std::size_t first, const GapResult& r, std::vector<GapRow>& rows) {
   const std::size_t n = array.size(), pairs = n * n;
   const std::size_t nI = r.inputs.size(), nM = r.models.size(), nK = methods.size();
   const Vec3 p = r.positions[i];
@@ -130,7 +132,7 @@ void localizeAt(const scenes::SceneDesc& d, const scenes::ObjectGeometry& geom, 
       localizer::Options opt;
       opt.model = model.ideal;
       for (std::size_t me = 0; me < nK; ++me) {
-        GapRow& row = r.rows[((i * nI + in) * nM + mo) * nK + me];
+        GapRow& row = rows[(((i - first) * nI + in) * nM + mo) * nK + me];
         row.truth = p;
         if (model.calibrated && methods[me]->name != "ml") continue;
         row.present = true;
@@ -193,27 +195,41 @@ void intensityGap(const scenes::SceneDesc& d, const localizer::Array& array, Gap
   for (std::size_t mi = 0; mi < nm; ++mi) r.intensityGap.push_back(GapStats::of(lnRatio[mi]));
 }
 
-void summarise(GapResult& r) {
+// The per-entry samples of the summary, gathered chunk by chunk in position order.
+struct EntrySamples {
+  bool run = false;
+  std::size_t ok = 0;
+  std::vector<double> err, surf, glint, nearest;
+  Vec3 bias = Vec3::Zero();
+};
+
+void gather(const GapResult& r, const std::vector<GapRow>& rows, std::size_t count, std::vector<EntrySamples>& acc) {
+  const std::size_t nI = r.inputs.size(), nM = r.models.size(), nK = r.methods.size();
+  for (std::size_t i = 0; i < count; ++i)
+    for (std::size_t e = 0; e < nI * nM * nK; ++e) {
+      const GapRow& row = rows[i * nI * nM * nK + e];
+      EntrySamples& a = acc[e];
+      if (row.est.status != localizer::Status::Ok) continue;
+      ++a.ok;
+      a.err.push_back(row.err.norm()), a.surf.push_back(row.surf.norm()), a.glint.push_back(row.glint.norm());
+      a.nearest.push_back(row.glintNearest);
+      a.bias += row.err;
+    }
+}
+
+void summarise(GapResult& r, const std::vector<EntrySamples>& acc) {
   const std::size_t np = r.positions.size();
   for (std::size_t in = 0; in < r.inputs.size(); ++in)
     for (std::size_t mo = 0; mo < r.models.size(); ++mo)
       for (std::size_t me = 0; me < r.methods.size(); ++me) {
-        const GapRow& first = r.row(0, in, mo, me);
-        if (!first.present || first.est.status == localizer::Status::Unsupported) continue;
+        const EntrySamples& a = acc[(in * r.models.size() + mo) * r.methods.size() + me];
+        if (!a.run) continue;
         GapEntry e;
         e.input = gapInputName(r.inputs[in]), e.model = r.models[mo].name(), e.method = r.methods[me];
         e.positions = np;
-        std::vector<double> a, b, c, g;
-        Vec3 bias = Vec3::Zero();
-        for (std::size_t i = 0; i < np; ++i) {
-          const GapRow& row = r.row(i, in, mo, me);
-          if (row.est.status != localizer::Status::Ok) continue;
-          ++e.ok;
-          a.push_back(row.err.norm()), b.push_back(row.surf.norm()), c.push_back(row.glint.norm()), g.push_back(row.glintNearest);
-          bias += row.err;
-        }
-        e.bias = e.ok ? Vec3(bias / double(e.ok)) : Vec3::Constant(NAN);
-        e.err = GapStats::of(a), e.surf = GapStats::of(b), e.glint = GapStats::of(c), e.nearest = GapStats::of(g);
+        e.ok = a.ok;
+        e.bias = e.ok ? Vec3(a.bias / double(e.ok)) : Vec3::Constant(NAN);
+        e.err = GapStats::of(a.err), e.surf = GapStats::of(a.surf), e.glint = GapStats::of(a.glint), e.nearest = GapStats::of(a.nearest);
         if (e.ok) {
           const double v[] = {e.err.median, e.surf.median, e.glint.median};
           const char* names[] = {"centre", "surface", "glint"};
@@ -225,7 +241,7 @@ void summarise(GapResult& r) {
 
 }  // namespace
 
-GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o) {
+GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* stream) {
   GapResult r;
   const scenes::ObjectGeometry geom = scenes::buildObject(d, 0);
   std::vector<const localizer::Method*> methods = o.methods;
@@ -238,7 +254,10 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o) {
     // The study holds every row in memory and writes about 400 bytes a row and 250 a pair.
     const double np = double(sweep.size()), n2 = double(d.sensors.size() * d.sensors.size());
     const double rows = np * 3 * double(o.models.size() + 1) * double(methods.size());
-    checkResources("the gap study of " + std::to_string(sweep.size()) + " positions", rows * (double(sizeof(GapRow)) + 400) + np * n2 * 64,
+    // Streamed, the rows leave memory chunk by chunk: the summary's samples (4 doubles an
+    // entry) and the traced powers stay.
+    const double perRow = stream ? 40 : double(sizeof(GapRow)) + 400;
+    checkResources("the gap study of " + std::to_string(sweep.size()) + " positions", rows * perRow + np * n2 * 64,
                    rows * 400 + np * n2 * 250, o.outputFolder, o.maxMemory);
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -271,14 +290,28 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o) {
     r.atCalibrationNodes = calibrationNodes(*o.calibrated, r.positions);
   }
   for (const auto* m : methods) r.methods.push_back(m->name);
-  r.rows.resize(r.positions.size() * r.inputs.size() * r.models.size() * r.methods.size());
   const localizer::CalibratedModel* cal = o.calibrated ? &*o.calibrated : nullptr;
+  const std::size_t perPosition = r.inputs.size() * r.models.size() * r.methods.size();
+  if (!stream) r.rows.reserve(r.positions.size() * perPosition);
+  std::vector<EntrySamples> acc(perPosition);
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
-  arena.execute([&] {
-    tbb::parallel_for(std::size_t(0), r.positions.size(), [&](std::size_t i) { localizeAt(d, geom, array, methods, cal, i, r); });
-  });
+  // Chunks of positions, localised in parallel; their rows go to the stream (and are dropped)
+  // or to the result.
+  constexpr std::size_t kChunk = 256;
+  for (std::size_t first = 0; first < r.positions.size(); first += kChunk) {
+    const std::size_t count = std::min(kChunk, r.positions.size() - first);
+    std::vector<GapRow> rows(count * perPosition);
+    arena.execute([&] {
+      tbb::parallel_for(first, first + count, [&](std::size_t i) { localizeAt(d, geom, array, methods, cal, i, first, r, rows); });
+    });
+    if (first == 0)
+      for (std::size_t e = 0; e < perPosition; ++e) acc[e].run = rows[e].present && rows[e].est.status != localizer::Status::Unsupported;
+    gather(r, rows, count, acc);
+    if (stream) stream->rows(r, rows, first, count);
+    else std::move(rows.begin(), rows.end(), std::back_inserter(r.rows));
+  }
   intensityGap(d, array, r);
-  summarise(r);
+  summarise(r, acc);
   r.complete = true;
   return r;
 }

@@ -54,16 +54,22 @@ const std::vector<std::string>& gapNpyFields() {
   return f;
 }
 
-std::string gapCsv(const GapResult& r) {
+namespace {
+
+const char* kGapCsvHeader =
+    "position,input,model,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error_x,error_y,error_z,error,"
+    "surface_dx,surface_dy,surface_dz,surface_error,glint_dx,glint_dy,glint_dz,glint_error,glint_nearest_error\n";
+
+// gap.csv's rows of positions first .. first + count - 1 (rows ordered as GapResult::row).
+std::string gapCsvRows(const GapResult& r, const std::vector<GapRow>& rows, std::size_t first, std::size_t count) {
   std::ostringstream csv;
-  csv << "position,input,model,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error_x,error_y,error_z,error,"
-         "surface_dx,surface_dy,surface_dz,surface_error,glint_dx,glint_dy,glint_dz,glint_error,glint_nearest_error\n";
-  for (std::size_t i = 0; i < r.positions.size(); ++i) {
+  const std::size_t nI = r.inputs.size(), nM = r.models.size(), nK = r.methods.size();
+  for (std::size_t i = first; i < first + count; ++i) {
     const Vec3 p = r.positions[i];
-    for (std::size_t in = 0; in < r.inputs.size(); ++in)
-      for (std::size_t mo = 0; mo < r.models.size(); ++mo)
-        for (std::size_t me = 0; me < r.methods.size(); ++me) {
-          const GapRow& row = r.row(i, in, mo, me);
+    for (std::size_t in = 0; in < nI; ++in)
+      for (std::size_t mo = 0; mo < nM; ++mo)
+        for (std::size_t me = 0; me < nK; ++me) {
+          const GapRow& row = rows[(((i - first) * nI + in) * nM + mo) * nK + me];
           if (!row.present) continue;
           const bool ok = row.est.status == localizer::Status::Ok;
           csv << i << "," << gapInputName(r.inputs[in]) << "," << r.models[mo].name() << "," << r.methods[me] << ","
@@ -88,11 +94,16 @@ std::string gapCsv(const GapResult& r) {
   return csv.str();
 }
 
-std::string gapNpy(const GapResult& r) {
+std::vector<std::size_t> npyShape(const GapResult& r) {
+  return {r.positions.size(), r.inputs.size(), r.models.size(), r.methods.size(), gapNpyFields().size()};
+}
+
+// gap.npy's float64 values of `rows` (without the header).
+std::string gapNpyRows(const std::vector<GapRow>& rows) {
   const std::size_t kFields = gapNpyFields().size();
-  std::vector<double> npy(r.rows.size() * kFields, NAN);
-  for (std::size_t s = 0; s < r.rows.size(); ++s) {
-    const GapRow& row = r.rows[s];
+  std::vector<double> npy(rows.size() * kFields, NAN);
+  for (std::size_t s = 0; s < rows.size(); ++s) {
+    const GapRow& row = rows[s];
     if (!row.present) continue;
     const bool ok = row.est.status == localizer::Status::Ok;
     double* f = &npy[s * kFields];
@@ -102,8 +113,14 @@ std::string gapNpy(const GapResult& r) {
                         row.err.norm(), row.surf.norm(), row.glint.norm(), row.glintNearest, row.est.scale};
     for (std::size_t q = 0; q < 11; ++q) f[q + 1] = v[q];
   }
-  return npyBytes({r.positions.size(), r.inputs.size(), r.models.size(), r.methods.size(), kFields}, npy.data());
+  return std::string(reinterpret_cast<const char*>(npy.data()), npy.size() * sizeof(double));
 }
+
+}  // namespace
+
+std::string gapCsv(const GapResult& r) { return kGapCsvHeader + gapCsvRows(r, r.rows, 0, r.positions.size()); }
+
+std::string gapNpy(const GapResult& r) { return npyHeader(npyShape(r), "<f8") + gapNpyRows(r.rows); }
 
 std::string pairsCsv(const scenes::SceneDesc& d, const GapResult& r) {
   const std::size_t n = r.sensors.size(), pairs = n * n;
@@ -243,6 +260,42 @@ void addGapFiles(FileSet& files, const scenes::SceneDesc& d, const GapResult& r,
   files.write((p / "pairs.csv").string(), pairsCsv(d, r));
   files.write((p / "summary.json").string(), gapSummaryJson(r));
   files.write((p / "summary.md").string(), gapSummaryMarkdown(r));
+}
+
+GapResult runGapToFolder(const scenes::SceneDesc& d, const GapOptions& o, const std::string& dir) {
+  createFolder(dir, "--out");
+  const fs::path p(dir);
+  FileSet files;
+  struct Stream : GapStream {
+    FileSet& files;
+    const fs::path& p;
+    std::size_t csv = 0, npy = 0;
+    bool begun = false;
+    Stream(FileSet& f, const fs::path& dir) : files(f), p(dir) {}
+    void rows(const GapResult& r, const std::vector<GapRow>& rows, std::size_t first, std::size_t count) override {
+      if (!begun) {
+        csv = files.begin((p / "gap.csv").string()), npy = files.begin((p / "gap.npy").string());
+        files.append(csv, kGapCsvHeader);
+        files.append(npy, npyHeader(npyShape(r), "<f8"));
+        begun = true;
+      }
+      files.append(csv, gapCsvRows(r, rows, first, count));
+      files.append(npy, gapNpyRows(rows));
+    }
+  } stream(files, p);
+  GapResult r = runGap(d, o, &stream);
+  if (!r.complete) return r;  // an MPI rank that only traced
+  files.end(stream.csv);
+  files.end(stream.npy);
+  files.write((p / "pairs.csv").string(), pairsCsv(d, r));
+  files.write((p / "summary.json").string(), gapSummaryJson(r));
+  files.write((p / "summary.md").string(), gapSummaryMarkdown(r));
+  files.commit();
+  if (!r.journal.empty()) {
+    std::error_code ec;
+    fs::remove(r.journal, ec);  // every output is in place
+  }
+  return r;
 }
 
 void writeGapFiles(const scenes::SceneDesc& d, const GapResult& r, const std::string& dir) {

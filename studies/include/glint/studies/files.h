@@ -29,16 +29,24 @@ public:
   // A file already written and synced (a sweep's partial output), renamed to `target` by
   // commit() after the files before it; it is never removed by the set.
   void adopt(const std::string& ready, const std::string& target);
+  // A file written in pieces (a study's rows as they come): begin() creates its temporary,
+  // append() adds checked bytes, end() syncs and closes it; commit() renames it with the rest.
+  std::size_t begin(const std::string& path);
+  void append(std::size_t file, std::string_view bytes);
+  void end(std::size_t file);
   void commit();
 
 private:
   struct Pending {
     std::string tmp, target;
     bool adopted = false;
+    int fd = -1;  // open while a streamed file is written
   };
   std::vector<Pending> m_pending;
 };
 
+// The header of a .npy file of float64 ("<f8") or int64 ("<i8") data of `shape`.
+std::string npyHeader(const std::vector<std::size_t>& shape, const char* descr);
 // NumPy .npy bytes (format 1.0, little-endian, C order) of float64 or int64 data.
 std::string npyBytes(const std::vector<std::size_t>& shape, const double* data);
 std::string npyBytes(const std::vector<std::size_t>& shape, const std::int64_t* data);

@@ -106,7 +106,20 @@ struct GapResult {
   const GapEntry* calibratedRaytrace() const;
 };
 
-GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o);
+// Where a study's rows go as they are computed, chunk by chunk in position order, when they
+// should not stay in memory (GapResult::rows is then empty; the summary and the traced
+// powers stay). rows holds positions first .. first + count - 1, as GapResult::row orders them.
+class GapStream {
+public:
+  virtual ~GapStream() = default;
+  virtual void rows(const GapResult& r, const std::vector<GapRow>& rows, std::size_t first, std::size_t count) = 0;
+};
+
+GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* stream = nullptr);
+// `glint gap`: the study with its rows streamed into DIR's gap.csv and gap.npy (memory does
+// not grow with the rows), then the other three files; all five published together, then the
+// journal removed. Returns the result without rows.
+GapResult runGapToFolder(const scenes::SceneDesc& d, const GapOptions& o, const std::string& dir);
 
 // The five outputs (docs/gap.md) and their writer, which publishes them together.
 std::string gapCsv(const GapResult& r);
