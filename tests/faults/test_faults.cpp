@@ -5,6 +5,7 @@
 // nonzero exit with nothing under the final names (docs/robustness.md counts the cases).
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -376,4 +377,28 @@ TEST(Faults, SymbolicLinksAndStaleTemporaries) {
   spit(d / ".meta.json.tmp.999999999.0123456789abcdef", "left by a killed run");
   ASSERT_EQ(glint({"simulate", src("scenes/mouse4.toml"), "--out", d.string(), "--quiet"}).code, 0);
   EXPECT_FALSE(fs::exists(d / ".meta.json.tmp.999999999.0123456789abcdef"));
+}
+
+// A scene read from a pipe (`glint simulate <(cat scene.toml)`) is read once: its bytes, not
+// an empty second read, are what meta.json and the journal's fingerprint hash.
+TEST(Faults, AScenePipeIsReadOnceAndHashedByItsBytes) {
+  const fs::path d = scratch() / "pipe", ref = scratch() / "pipe-ref", fifo = scratch() / "scene.fifo";
+  ASSERT_EQ(glint({"simulate", src("scenes/mouse4.toml"), "--out", ref.string(), "--quiet"}).code, 0);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  const std::string text = slurp(src("scenes/mouse4.toml"));
+  const pid_t writer = ::fork();
+  if (writer == 0) {
+    std::ofstream(fifo, std::ios::binary) << text;
+    ::_exit(0);
+  }
+  const Result r = glint({"simulate", fifo.string(), "--out", d.string(), "--quiet"});
+  ::waitpid(writer, nullptr, 0);
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto sha = [](const std::string& meta) {
+    const auto p = meta.find("\"scene_sha256\": \"");
+    return p == std::string::npos ? std::string() : meta.substr(p + 17, 64);
+  };
+  EXPECT_EQ(sha(slurp(d / "meta.json")), sha(slurp(ref / "meta.json")));
+  EXPECT_NE(sha(slurp(d / "meta.json")), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(slurp(d / "measurements.csv"), slurp(ref / "measurements.csv"));
 }
