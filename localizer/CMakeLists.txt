@@ -12,6 +12,7 @@ add_library(glint_localizer
   src/registry.cpp
   src/selig.cpp
   src/crlb.cpp
+  src/identifiability.cpp
   src/measurement_file.cpp
   src/calibrated.cpp
   src/layout.cpp)

@@ -1,9 +1,11 @@
 #include "glint/localizer/calibrated.h"
+#include "glint/localizer/identifiability.h"
 #include "glint/localizer/lm.h"
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -471,6 +473,9 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
     }
   const int dim = pr.gainUnknown ? 4 : 3;
   if (int(pr.obs.size()) < dim + 1) return Estimate::fail(Status::Insufficient, "too few usable pairs for the calibrated model");
+  // The layout's exact symmetries (identifiability.h) hold for the ideal model a calibrated
+  // model corrects: a fitted correction cannot be trusted to break them.
+  if (auto why = layoutSymmetry(a, pr.gainUnknown)) return Estimate::fail(Status::Unidentifiable, *why);
 
   // Starting points: the best nodes of a grid over the box (the table's own nodes, capped).
   std::vector<std::pair<double, Vec3>> cand;
@@ -519,6 +524,12 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
   Eigen::VectorXd r;
   Eigen::MatrixXd J;
   pr.eval(best, r, J);
+  if (const double rs = relativeSingularValue(J); rs < kRankThreshold) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "%.3g", rs);
+    return Estimate::fail(Status::Unidentifiable, std::string("the calibrated model's Jacobian at the estimate has relative singular value ") +
+                                                      buf + " (below 1e-8)");
+  }
   Eigen::FullPivLU<Eigen::MatrixXd> lu(J.transpose() * J);
   if (lu.isInvertible()) {
     const Eigen::Matrix3d cov = lu.inverse().topLeftCorner<3, 3>();

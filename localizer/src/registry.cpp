@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "glint/localizer/identifiability.h"
 #include "glint/localizer/methods.h"
 
 namespace glint::localizer {
@@ -16,7 +17,7 @@ Estimate Method::locate(const Array& a, const Measurements& m, const Options& o)
   // the doubles can overflow the gain of a closed form that still finds a point).
   if (e.status == Status::Ok && (!e.position.allFinite() || !std::isfinite(e.scale) || !(e.scale > 0) || !std::isfinite(e.residual)))
     return Estimate::fail(Status::Failed, "non-finite estimate (position, gain or residual)");
-  return e;
+  return idealModel ? checkIdentifiable(std::move(e), a, m, o) : e;
 }
 
 const std::vector<Method>& methods() {

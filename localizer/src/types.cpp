@@ -14,6 +14,7 @@ const char* statusName(Status s) {
     case Status::Insufficient: return "insufficient";
     case Status::Failed: return "failed";
     case Status::Unsupported: return "unsupported";
+    case Status::Unidentifiable: return "unidentifiable";
   }
   return "failed";
 }

@@ -332,8 +332,7 @@ GapStats statsFrom(const nlohmann::json& j, std::size_t n) {
 }
 
 localizer::Status statusFromName(const std::string& name, const std::string& where) {
-  for (auto st : {localizer::Status::Ok, localizer::Status::Inadmissible, localizer::Status::Degenerate, localizer::Status::Insufficient,
-                  localizer::Status::Failed, localizer::Status::Unsupported})
+  for (auto st : localizer::kStatuses)
     if (name == localizer::statusName(st)) return st;
   throw InputError(where + ": unknown status \"" + name + "\"");
 }

@@ -46,6 +46,7 @@ std::vector<localizer::Method> runMethods(const LocalizeOptions& o) {
     };
     m.models = {localizer::ForwardModel::Sum, localizer::ForwardModel::Product};
     m.closedForm = false;
+    m.idealModel = false;
     out.push_back(m);
     return out;
   }

@@ -197,3 +197,40 @@ TEST(Calibrated, FileRoundTripAndBadFiles) {
   }
   fs::remove_all(dir);
 }
+
+// Identifiability (identifiability.h): three co-located sensors with an unknown gain are a
+// symmetry of the ideal model the table corrects: unidentifiable, whatever the fit; with the
+// gain known the same model localises. A model whose readings do not depend on p at all is
+// caught by its own Jacobian.
+TEST(Calibrated, UnidentifiableLayoutsAndModelsAreNeverOk) {
+  const Array a = test::colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}});
+  CalibratedModel m;
+  m.form = CalibratedModel::Form::Parametric;
+  m.names = a.names, m.emitters = a.emitters, m.receivers = a.receivers, m.normals = up(3);
+  m.lo = Vec3(0.03, 0.03, 0.02), m.hi = Vec3(0.08, 0.09, 0.06);
+  m.aE = 1, m.aR = 1, m.kSum = 0.78, m.kProd = 1.72, m.bPhase = 0.63;
+  m.constant.assign(9, -10.0);
+  const Vec3 p(0.05, 0.04, 0.03);
+  Measurements meas(3);
+  for (std::size_t k = 0; k < 9; ++k) meas.power(Eigen::Index(k / 3), Eigen::Index(k % 3)) = 2.0 * std::exp(m.logPower(k, p));
+  const Estimate e = locateCalibrated(m, a, meas, Options{});
+  EXPECT_EQ(e.status, Status::Unidentifiable);
+  EXPECT_NE(e.note.find("3 co-located sensors"), std::string::npos) << e.note;
+  Options known;
+  known.gain = 2.0;
+  const Estimate k = locateCalibrated(m, a, meas, known);
+  ASSERT_EQ(k.status, Status::Ok) << k.note;
+  EXPECT_LT((k.position - p).norm(), 1e-8);
+
+  const Array four = layoutM();
+  CalibratedModel flat;
+  flat.form = CalibratedModel::Form::Parametric;
+  flat.names = four.names, flat.emitters = four.emitters, flat.receivers = four.receivers, flat.normals = up(4);
+  flat.lo = m.lo, flat.hi = m.hi;
+  flat.aE = flat.aR = flat.kSum = flat.kProd = flat.bPhase = 0;  // ln P = c_er everywhere
+  flat.constant.assign(16, -10.0);
+  Measurements same(4);
+  same.power.setConstant(std::exp(-10.0));
+  const Estimate f = locateCalibrated(flat, four, same, Options{});
+  EXPECT_EQ(f.status, Status::Unidentifiable) << statusName(f.status) << " " << f.note;
+}

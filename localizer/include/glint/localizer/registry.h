@@ -20,10 +20,12 @@ struct Method {
   Fn run;
   std::vector<ForwardModel> models{ForwardModel::Sum};  // the forward models it can assume
   bool closedForm = true;                               // a direct solution, no iteration
+  bool idealModel = true;  // assumes 000 eq. 1 / eq. 2: its ok estimates get the ideal model's identifiability test
   std::string reference;                                // the paper and equations
 
   bool supports(ForwardModel m) const;
-  // run(), or Status::Unsupported (with the reason) when the method does not support o.model.
+  // run(), or Status::Unsupported (with the reason) when the method does not support o.model;
+  // an ok estimate the readings do not fix becomes Status::Unidentifiable (identifiability.h).
   Estimate locate(const Array& a, const Measurements& m, const Options& o) const;
 };
 

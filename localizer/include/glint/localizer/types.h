@@ -54,8 +54,11 @@ struct Options {
 };
 
 // unsupported: the method's derivation does not cover the request (registry.h says what each
-// method supports; the note gives the reason).
-enum class Status { Ok, Inadmissible, Degenerate, Insufficient, Failed, Unsupported };
+// method supports; the note gives the reason). unidentifiable: the readings do not fix the
+// position (identifiability.h: the model's Jacobian at the estimate is rank-deficient).
+enum class Status { Ok, Inadmissible, Degenerate, Insufficient, Failed, Unsupported, Unidentifiable };
+inline constexpr Status kStatuses[] = {Status::Ok,     Status::Inadmissible, Status::Degenerate,    Status::Insufficient,
+                                       Status::Failed, Status::Unsupported,  Status::Unidentifiable};
 const char* statusName(Status s);
 
 struct Estimate {

@@ -1,0 +1,134 @@
+#include "glint/localizer/identifiability.h"
+
+#include <Eigen/Dense>
+#include <Eigen/SVD>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+
+#include "glint/localizer/frame.h"
+#include "glint/optics/ideal.h"
+
+namespace glint::localizer {
+
+double relativeSingularValue(const Eigen::MatrixXd& J) {
+  if (J.cols() == 0) return 1;
+  if (J.rows() < J.cols() || !J.allFinite()) return 0;
+  Eigen::MatrixXd S = J;
+  for (Eigen::Index c = 0; c < S.cols(); ++c) {
+    const double n = S.col(c).norm();
+    if (!(n > 0) || !std::isfinite(n)) return 0;
+    S.col(c) /= n;
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(S);
+  const auto& s = svd.singularValues();
+  return s(0) > 0 ? s(s.size() - 1) / s(0) : 0;
+}
+
+Eigen::MatrixXd idealLogJacobian(const Array& a, ForwardModel model, const Vec3& p, bool gainUnknown, const PairMask& pairs) {
+  std::vector<Eigen::RowVector4d> rows;
+  for (std::size_t e = 0; e < a.size(); ++e)
+    for (std::size_t r = 0; r < a.size(); ++r) {
+      if (!pairs(e, r)) continue;
+      Vec3 df;
+      const double f = optics::idealPowerGradient(model, p, a.emitters[e], a.receivers[r], df);
+      Eigen::RowVector4d row;
+      row.head<3>() = (df / f).transpose();
+      row(3) = 1.0;
+      rows.push_back(row);
+    }
+  const Eigen::Index k = gainUnknown ? 4 : 3;
+  Eigen::MatrixXd J(Eigen::Index(rows.size()), k);
+  for (std::size_t i = 0; i < rows.size(); ++i) J.row(Eigen::Index(i)) = rows[i].head(k);
+  return J;
+}
+
+std::optional<std::string> layoutSymmetry(const Array& a, bool gainUnknown) {
+  const std::size_t n = a.size();
+  const std::size_t unknowns = gainUnknown ? 4 : 3;
+  if (n * n < unknowns)
+    return std::to_string(n * n) + (n * n == 1 ? " pair" : " pairs") + " for " + std::to_string(unknowns) + " unknowns";
+  const double diam = a.diameter();
+  if (!(diam > 0)) return std::string("every emitter and receiver at one point: a sphere of solutions");
+  const PlaneFrame frame = PlaneFrame::of(a);
+  if (frame.collinear) return std::string("collinear sensors: every position on a circle about their line reads alike");
+  if (!gainUnknown) return std::nullopt;
+  const double tol = 1e-9 * diam;
+  std::vector<Vec3> points;  // the distinct sensor points, in the plane frame, in units of diam
+  for (std::size_t i = 0; i < n; ++i) {
+    if ((a.emitters[i] - a.receivers[i]).norm() > tol) return std::nullopt;  // not co-located
+    const Vec3 s = frame.toLocal(a.emitters[i]) / diam;
+    bool seen = false;
+    for (const auto& q : points) seen = seen || (q - s).norm() <= 1e-9;
+    if (!seen) points.push_back(s);
+  }
+  if (points.size() <= 3)
+    return std::to_string(points.size()) + " co-located sensors with unknown gain: a curve of solutions, 000 Section VIII";
+  // |p' - s|^2 = lambda^2 |p - s|^2 for every s has a curve of solutions when the rows
+  // (1, |s|^2, s) are linearly dependent: the sensors lie on one circle (planar) or sphere.
+  const Eigen::Index cols = frame.planar ? 4 : 5;
+  Eigen::MatrixXd M(Eigen::Index(points.size()), cols);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Vec3& s = points[i];
+    const auto r = Eigen::Index(i);
+    M(r, 0) = 1, M(r, 1) = s.squaredNorm(), M(r, 2) = s.x(), M(r, 3) = s.y();
+    if (cols == 5) M(r, 4) = s.z();
+  }
+  if (relativeSingularValue(M) < kRankThreshold)
+    return std::string(frame.planar ? "concyclic sensors with unknown gain: a curve of solutions (their triangles' circumcentres coincide), 000 Section IX.A"
+                                    : "cospherical sensors with unknown gain: a curve of solutions");
+  return std::nullopt;
+}
+
+namespace {
+
+std::string formatSigma(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", s);
+  return buf;
+}
+
+}  // namespace
+
+Estimate checkIdentifiable(Estimate e, const Array& a, const Measurements& m, const Options& o) {
+  if (e.status != Status::Ok) return e;
+  const bool gainUnknown = !o.gain.has_value();
+  const Eigen::MatrixXd J =
+      idealLogJacobian(a, o.model, e.position, gainUnknown, [&](std::size_t i, std::size_t j) { return m.usable(i, j); });
+  const double rs = relativeSingularValue(J);
+  if (rs >= kRankThreshold) return e;
+  const auto why = layoutSymmetry(a, gainUnknown);
+  return Estimate::fail(Status::Unidentifiable,
+                        (why ? *why + "; " : std::string()) + "the model's Jacobian at the estimate has relative singular value " +
+                            formatSigma(rs) + " (below 1e-8)");
+}
+
+LayoutIdentifiability layoutIdentifiability(const Array& a, ForwardModel model, bool gainUnknown, const std::vector<Vec3>& positions) {
+  LayoutIdentifiability li;
+  if (auto why = layoutSymmetry(a, gainUnknown)) {
+    li.identifiable = false;
+    li.reason = *why;
+    return li;
+  }
+  const auto all = [](std::size_t, std::size_t) { return true; };
+  std::optional<Vec3> first;
+  for (const auto& p : positions) {
+    const double rs = relativeSingularValue(idealLogJacobian(a, model, p, gainUnknown, all));
+    ++li.checked;
+    li.worstRelativeSingularValue = std::min(li.worstRelativeSingularValue, rs);
+    if (rs < kRankThreshold) {
+      ++li.rankDeficient;
+      if (!first) first = p;
+    }
+  }
+  if (li.rankDeficient > 0) {
+    li.identifiable = false;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "the model's Jacobian is rank-deficient at %zu of %zu positions (first at %.6g, %.6g, %.6g m)",
+                  li.rankDeficient, li.checked, first->x(), first->y(), first->z());
+    li.reason = buf;
+  }
+  return li;
+}
+
+}  // namespace glint::localizer

@@ -1,0 +1,166 @@
+// Identifiability (identifiability.h): the rank test, the exact symmetries of co-located,
+// concyclic and collinear layouts shown by constructing a second position that reads alike,
+// and every method's status on such data.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "common.h"
+#include "glint/localizer/crlb.h"
+#include "glint/localizer/identifiability.h"
+
+using namespace glint;
+using namespace glint::localizer;
+using glint::test::colocated;
+using glint::test::idealMeasurements;
+
+namespace {
+
+const Array kTri = colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}});
+const Array kSquare = colocated({{-0.02, -0.02, 0}, {0.02, -0.02, 0}, {0.02, 0.02, 0}, {-0.02, 0.02, 0}});
+
+// The point p' above the plane z = 0 with |p' - s_i| = d_i for three sensors s_i (three
+// spheres, written out: subtract the first sphere from the others, solve the 2x2 system for
+// x, y, then z from the first sphere). NaN when the spheres do not meet.
+Vec3 trilaterate(const Array& a, const double d[3]) {
+  const Vec3 s0 = a.emitters[0], s1 = a.emitters[1], s2 = a.emitters[2];
+  Eigen::Matrix2d A;
+  Eigen::Vector2d b;
+  A << 2 * (s1.x() - s0.x()), 2 * (s1.y() - s0.y()), 2 * (s2.x() - s0.x()), 2 * (s2.y() - s0.y());
+  b << d[0] * d[0] - d[1] * d[1] + s1.head<2>().squaredNorm() - s0.head<2>().squaredNorm(),
+      d[0] * d[0] - d[2] * d[2] + s2.head<2>().squaredNorm() - s0.head<2>().squaredNorm();
+  const Eigen::Vector2d xy = A.inverse() * b;
+  const double z2 = d[0] * d[0] - (xy - s0.head<2>()).squaredNorm();
+  return Vec3(xy.x(), xy.y(), z2 >= 0 ? std::sqrt(z2) : std::nan(""));
+}
+
+double maxRelDiff(const Measurements& a, const Measurements& b) {
+  return ((a.power - b.power).array().abs() / a.power.array()).maxCoeff();
+}
+
+}  // namespace
+
+TEST(Identifiability, RelativeSingularValueIgnoresColumnUnits) {
+  Eigen::MatrixXd J(3, 2);
+  J << 1, 0, 0, 1e-3, 0, 0;
+  EXPECT_NEAR(relativeSingularValue(J), 1.0, 1e-15);  // equal after the columns are scaled
+  J << 1, 1, 1, 1 + 1e-10, 1, 1;  // two nearly parallel columns
+  EXPECT_LT(relativeSingularValue(J), kRankThreshold);
+  J << 1, 0, 0, 0, 0, 0;
+  EXPECT_EQ(relativeSingularValue(J), 0.0);  // a zero column
+  EXPECT_EQ(relativeSingularValue(Eigen::MatrixXd(1, 2)), 0.0);
+}
+
+// Three co-located sensors read only d_i / sqrt(g): scaling every d_i by lambda and g by
+// lambda^2 gives the same readings, and the scaled distances belong to a real position.
+TEST(Identifiability, ThreeColocatedSensorsHaveACurveOfSolutions) {
+  const Vec3 p(0.05, 0.04, 0.03);
+  const Measurements m = idealMeasurements(kTri, p, 1.0);
+  for (double lambda : {0.9, 1.1, 1.3}) {
+    double d[3];
+    for (int i = 0; i < 3; ++i) d[i] = lambda * (p - kTri.emitters[std::size_t(i)]).norm();
+    const Vec3 q = trilaterate(kTri, d);
+    ASSERT_TRUE(q.allFinite()) << lambda;
+    EXPECT_GT((q - p).norm(), 1e-3);
+    EXPECT_LT(maxRelDiff(m, idealMeasurements(kTri, q, lambda * lambda)), 1e-12) << lambda;
+  }
+  for (auto model : {ForwardModel::Sum, ForwardModel::Product}) {
+    const LayoutIdentifiability li = layoutIdentifiability(kTri, model, true, {p});
+    EXPECT_FALSE(li.identifiable);
+    EXPECT_EQ(li.reason, "3 co-located sensors with unknown gain: a curve of solutions, 000 Section VIII");
+    EXPECT_TRUE(layoutIdentifiability(kTri, model, false, {p}).identifiable);
+  }
+  // Numerically too, without the symmetry argument: the Jacobian at p has rank 3.
+  const auto all = [](std::size_t, std::size_t) { return true; };
+  EXPECT_LT(relativeSingularValue(idealLogJacobian(kTri, ForwardModel::Sum, p, true, all)), 1e-12);
+  EXPECT_GT(relativeSingularValue(idealLogJacobian(kTri, ForwardModel::Sum, p, false, all)), 1e-3);
+}
+
+TEST(Identifiability, ThreeColocatedSensorsNoMethodSaysOk) {
+  for (auto model : {ForwardModel::Sum, ForwardModel::Product})
+    for (const Vec3& p : std::vector<Vec3>{{0.05, 0.04, 0.03}, {0.06, 0.06, 0.05}, {0.02, 0.08, 0.02}}) {
+      const Measurements m = idealMeasurements(kTri, p, 1.0, model);
+      Options o;
+      o.model = model;
+      for (const auto& method : methods()) {
+        const Estimate e = method.locate(kTri, m, o);
+        EXPECT_TRUE(e.status == Status::Unidentifiable || e.status == Status::Insufficient || e.status == Status::Unsupported)
+            << method.name << " " << statusName(e.status) << " at " << p.transpose();
+        if (method.name == "ml") {
+          EXPECT_EQ(e.status, Status::Unidentifiable) << e.note;
+        }
+      }
+      o.gain = 1.0;
+      const Estimate e = findMethod("ml")->locate(kTri, m, o);
+      ASSERT_EQ(e.status, Status::Ok) << e.note;
+      EXPECT_LT((e.position - p).norm(), 1e-9);
+    }
+}
+
+// A square: the sensors are concyclic, |p' - s_i| = lambda |p - s_i| is solved by
+// p'_xy = lambda^2 p_xy, |p'|^2 + R^2 = lambda^2 (|p|^2 + R^2) (centre at the origin).
+TEST(Identifiability, ConcyclicSensorsHaveACurveOfSolutions) {
+  const Vec3 p(0.005, 0.01, 0.04);
+  const double R2 = 2 * 0.02 * 0.02;
+  const Measurements m = idealMeasurements(kSquare, p, 1.0);
+  for (double lambda : {0.95, 1.05}) {
+    const double l2 = lambda * lambda;
+    const Eigen::Vector2d xy = l2 * p.head<2>();
+    const double z2 = l2 * (p.squaredNorm() + R2) - R2 - xy.squaredNorm();
+    ASSERT_GT(z2, 0);
+    const Vec3 q(xy.x(), xy.y(), std::sqrt(z2));
+    EXPECT_LT(maxRelDiff(m, idealMeasurements(kSquare, q, l2)), 1e-12);
+  }
+  const LayoutIdentifiability li = layoutIdentifiability(kSquare, ForwardModel::Sum, true, {p});
+  EXPECT_FALSE(li.identifiable);
+  EXPECT_NE(li.reason.find("concyclic sensors with unknown gain"), std::string::npos) << li.reason;
+  EXPECT_TRUE(layoutIdentifiability(kSquare, ForwardModel::Sum, false, {p}).identifiable);
+  Options o;
+  for (const auto& method : methods()) EXPECT_NE(method.locate(kSquare, m, o).status, Status::Ok) << method.name;
+}
+
+TEST(Identifiability, CollinearSensorsAreNeverIdentifiable) {
+  const Array line = colocated({{0, 0, 0}, {0.02, 0, 0}, {0.05, 0, 0}, {0.09, 0, 0}});
+  for (bool unknown : {true, false}) {
+    const LayoutIdentifiability li = layoutIdentifiability(line, ForwardModel::Sum, unknown, {Vec3(0.03, 0.01, 0.04)});
+    EXPECT_FALSE(li.identifiable);
+    EXPECT_NE(li.reason.find("collinear"), std::string::npos);
+  }
+  EXPECT_FALSE(layoutIdentifiability(colocated({{0, 0, 0}}), ForwardModel::Sum, true, {}).identifiable);
+}
+
+// 000's worked example is identifiable with the gain unknown: four sensors not on a circle.
+TEST(Identifiability, TheWorkedExampleIsIdentifiableOverItsVolume) {
+  const Array a = glint::test::mouse4();  // cm
+  std::vector<Vec3> pts;
+  for (double x = 3; x <= 8; x += 1)
+    for (double y = 3; y <= 9; y += 1)
+      for (double z = 2; z <= 6; z += 1) pts.emplace_back(x, y, z);
+  for (auto model : {ForwardModel::Sum, ForwardModel::Product}) {
+    const LayoutIdentifiability li = layoutIdentifiability(a, model, true, pts);
+    EXPECT_TRUE(li.identifiable) << li.reason;
+    EXPECT_EQ(li.checked, pts.size());
+    EXPECT_GT(li.worstRelativeSingularValue, 1e-4);
+    std::printf("%s: worst relative singular value %.3g\n", optics::idealModelName(model), li.worstRelativeSingularValue);
+  }
+  // In the array's plane a planar array cannot tell up from down: rank-deficient there.
+  const LayoutIdentifiability flat = layoutIdentifiability(a, ForwardModel::Sum, true, {Vec3(5, 5, 0), Vec3(5, 5, 3)});
+  EXPECT_FALSE(flat.identifiable);
+  EXPECT_EQ(flat.rankDeficient, 1u);
+  EXPECT_NE(flat.reason.find("1 of 2 positions"), std::string::npos) << flat.reason;
+}
+
+// Offset emitters and receivers break the co-located symmetry: three such sensors fix the
+// position and the gain, and ml finds them from noise-free readings.
+TEST(Identifiability, ThreeOffsetSensorsAreIdentifiable) {
+  Array a = kTri;
+  for (std::size_t i = 0; i < 3; ++i) a.emitters[i].x() -= 0.004, a.receivers[i].x() += 0.004;
+  const Vec3 p(0.05, 0.04, 0.03);
+  const LayoutIdentifiability li = layoutIdentifiability(a, ForwardModel::Sum, true, {p});
+  EXPECT_TRUE(li.identifiable) << li.reason;
+  const Estimate e = findMethod("ml")->locate(a, idealMeasurements(a, p, 2.5), Options{});
+  ASSERT_EQ(e.status, Status::Ok) << e.note;
+  EXPECT_LT((e.position - p).norm(), 1e-9);
+  EXPECT_NEAR(e.scale, 2.5, 1e-8);
+}
