@@ -5,6 +5,7 @@
 #include "commands.h"
 #include "cli.h"
 #include "glint/scenes/build.h"
+#include "glint/studies/array.h"
 
 namespace glint::app {
 
@@ -61,6 +62,9 @@ Action addCheck(CLI::App& app) {
                 scenes::simulationModelName(d.simulation.model), d.simulation.gain,
                 static_cast<long long>(d.simulation.samples), static_cast<long long>(d.simulation.maxBounces),
                 static_cast<unsigned long long>(d.simulation.seed));
+    const studies::SceneIdentifiability id = studies::identifiabilityOf(d);
+    std::printf("identifiability (sum model): gain unknown: %s\n", studies::identifiabilityLine(id.unknownGain).c_str());
+    std::printf("identifiability (sum model): gain known: %s\n", studies::identifiabilityLine(id.knownGain).c_str());
     std::printf("ok\n");
     return kExitOk;
   };

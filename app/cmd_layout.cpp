@@ -2,6 +2,7 @@
 // glint layout optimize SCENE --board POLYGON [--sensors N] [--objective crlb-worst|crlb-mean|gap-rms]
 //                       [--min-spacing D] [--restarts R] [--seed S] [--methods M] [--out FILE.toml]
 // Where to put the sensors (docs/layout.md): studies/layout.h.
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 
@@ -23,11 +24,22 @@ int analyze(const scenes::SceneDesc& d, const std::string& out) {
   else if (L.nearlyDegenerate)
     std::cerr << "warning: " << d.path << ": the circumcentres nearly coincide (spread ratio " << L.coincidence << " < "
               << localizer::kCentreCoincidenceWarning << "): the intersection curves are nearly parallel (000 Section IX)\n";
+  if (!L.identifiability.unknownGain.identifiable)
+    std::cerr << "warning: " << d.path << ": with the gain unknown, positions are "
+              << studies::identifiabilityLine(L.identifiability.unknownGain) << "\n";
+  if (!L.identifiability.knownGain.identifiable)
+    std::cerr << "warning: " << d.path << ": with the gain known, positions are " << studies::identifiabilityLine(L.identifiability.knownGain)
+              << "\n";
   studies::writeLayoutFiles(L, out);
   std::cout << "layout analyze: " << d.sensors.size() << " sensors, centre coincidence " << L.coincidence
             << (L.degenerate ? " (DEGENERATE)" : "") << ", worst CRLB "
             << (L.singular ? "unbounded (singular at " + std::to_string(L.singular) + " positions)" : studies::num(L.worstCrlb) + " m")
-            << ", smallest curve angle " << L.minAngle << " deg over " << L.positions.size() << " positions -> " << out << "\n";
+            << ", gain unknown " << (L.identifiability.unknownGain.identifiable ? "identifiable" : "NOT identifiable")
+            << ", gain known " << (L.identifiability.knownGain.identifiable ? "identifiable" : "NOT identifiable")
+            << ", smallest curve angle ";
+  if (std::isfinite(L.minAngle)) std::cout << L.minAngle << " deg";
+  else std::cout << "none (one triangle)";
+  std::cout << " over " << L.positions.size() << " positions -> " << out << "\n";
   return kExitOk;
 }
 

@@ -2,38 +2,48 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <limits>
 
+#include "glint/localizer/identifiability.h"
 #include "glint/optics/ideal.h"
 
 namespace glint::localizer {
 
 Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, const NoiseModel& noise, bool gainUnknown) {
   const int d = gainUnknown ? 4 : 3;
-  Eigen::MatrixXd F = Eigen::MatrixXd::Zero(d, d);
-  Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
-  for (std::size_t e = 0; e < a.size(); ++e)
-    for (std::size_t r = 0; r < a.size(); ++r) {
-      const Vec3 ve = p - a.emitters[e], vr = p - a.receivers[r];
-      const double de = ve.norm(), dr = vr.norm();
+  const auto n = Eigen::Index(a.size());
+  Eigen::MatrixXd J(n * n, d);  // rows: d(g f) / d(p, log g) / sigma
+  Eigen::MatrixXd D(n * n, 3);  // rows: d(range sum) / dp
+  for (Eigen::Index e = 0; e < n; ++e)
+    for (Eigen::Index r = 0; r < n; ++r) {
+      const Vec3& pe = a.emitters[std::size_t(e)];
+      const Vec3& pr = a.receivers[std::size_t(r)];
       Vec3 df;
-      const double f = optics::idealPowerGradient(model, p, a.emitters[e], a.receivers[r], df);
+      const double f = optics::idealPowerGradient(model, p, pe, pr, df);
       const double power = gain * f, sigma = noise.sigma(power);
-      Eigen::VectorXd j(d);
-      j.head<3>() = gain * df;
-      if (gainUnknown) j(3) = power;  // d(g f)/d(log g)
-      F += j * j.transpose() / (sigma * sigma);
-      const Vec3 ds = ve / de + vr / dr;
-      G += ds * ds.transpose();
+      const Eigen::Index row = e * n + r;
+      J.block<1, 3>(row, 0) = (gain * df / sigma).transpose();
+      if (gainUnknown) J(row, 3) = power / sigma;  // d(g f)/d(log g)
+      D.row(row) = ((p - pe).normalized() + (p - pr).normalized()).transpose();
     }
   Crlb c;
-  Eigen::FullPivLU<Eigen::MatrixXd> lu(F);
-  if (!lu.isInvertible()) return c;
-  const Eigen::MatrixXd inv = lu.inverse();
+  // GDOP: the range sums' geometry alone, whatever the gain.
+  if (relativeSingularValue(D) >= kRankThreshold) c.gdop = std::sqrt((D.transpose() * D).inverse().trace());
+  else c.gdop = std::numeric_limits<double>::quiet_NaN(), c.note = "GDOP: the range sums do not fix the position here";
+  if (const double rs = relativeSingularValue(J); rs < kRankThreshold || !J.allFinite()) {
+    const auto why = layoutSymmetry(a, gainUnknown);
+    c.note = std::string("singular Fisher matrix: ") + (why ? *why : "the model's Jacobian is rank-deficient at this position");
+    return c;
+  }
+  // F^-1 = (J^T J)^-1 = R^-1 R^-T from J = Q R: the square root's condition number, not F's.
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(J);
+  const Eigen::MatrixXd R = qr.matrixQR().topRows(d).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd Rinv = R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(d, d));
+  const Eigen::MatrixXd inv = Rinv * Rinv.transpose();
   c.cov = inv.topLeftCorner<3, 3>();
   c.sqrtTrace = std::sqrt(std::max(0.0, c.cov.trace()));
-  Eigen::FullPivLU<Eigen::Matrix3d> lg(G);
-  c.gdop = lg.isInvertible() ? std::sqrt(lg.inverse().trace()) : std::numeric_limits<double>::infinity();
-  c.ok = c.cov.allFinite();
+  c.ok = c.cov.allFinite() && std::isfinite(c.sqrtTrace);
+  if (!c.ok) c.note = "singular Fisher matrix: non-finite inverse";
   return c;
 }
 

@@ -1,6 +1,7 @@
 #include "glint/studies/array.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "glint/optics/error.h"
 #include "glint/raytrace/sweep.h"
@@ -34,6 +35,26 @@ double bestCommonGain(const scenes::SceneDesc& d, optics::IdealModel model, cons
       if (P > 0) s += std::log(P / raytrace::idealPower(d, model, p, e, r)), ++c;
     }
   return c ? std::exp(s / double(c)) : std::nan("");
+}
+
+SceneIdentifiability identifiabilityOf(const scenes::SceneDesc& d, optics::IdealModel model) {
+  const scenes::PositionSet& sweep = d.gapSweep();
+  constexpr std::size_t kMax = 4096;
+  std::vector<Vec3> pts;
+  const std::size_t n = sweep.size(), stride = n > kMax ? (n + kMax - 1) / kMax : 1;
+  for (std::size_t i = 0; i < n; i += stride) pts.push_back(sweep.at(i));
+  const localizer::Array a = arrayOf(d);
+  return {localizer::layoutIdentifiability(a, model, true, pts), localizer::layoutIdentifiability(a, model, false, pts)};
+}
+
+std::string identifiabilityLine(const localizer::LayoutIdentifiability& li) {
+  if (li.identifiable) {
+    char b[96];
+    std::snprintf(b, sizeof b, "identifiable (%zu positions checked, smallest relative singular value %.3g)", li.checked,
+                  li.worstRelativeSingularValue);
+    return li.checked ? b : "identifiable";
+  }
+  return "NOT identifiable: " + li.reason;
 }
 
 std::vector<const localizer::Method*> chooseMethods(const std::string& flag, const std::vector<std::string>& names) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -74,7 +75,8 @@ PositionMeasures measuresAt(const localizer::Array& a, const Vec3& p, double gai
     m.medianAngle = ang.size() % 2 ? ang[ang.size() / 2] : 0.5 * (ang[ang.size() / 2 - 1] + ang[ang.size() / 2]);
   }
   const auto c = localizer::cramerRao(a, p, localizer::ForwardModel::Sum, gain, onePercent(), true);
-  if (c.ok) m.crlb = c.sqrtTrace, m.gdop = c.gdop;
+  if (c.ok) m.crlb = c.sqrtTrace;
+  m.gdop = c.gdop;  // NaN only where the range sums do not fix the position
   const auto es = localizer::ebrahimianScholtz(a.emitters, a.receivers, p);
   m.esProduct = es.product, m.esVolume = es.volume;
   return m;
@@ -120,6 +122,8 @@ LayoutAnalysis analyzeLayout(const scenes::SceneDesc& d) {
     if (std::isfinite(m.minAngle)) L.minAngle = std::min(L.minAngle, m.minAngle);
   }
   if (okCrlb) L.meanCrlb = sumCrlb / double(okCrlb);
+  if (L.minAngle == 180) L.minAngle = NAN;  // no two intersection curves (three sensors)
+  L.identifiability = identifiabilityOf(d);
   return L;
 }
 
@@ -172,7 +176,18 @@ void writeLayoutFiles(const LayoutAnalysis& L, const std::string& dir) {
   js["crlb_singular_positions"] = L.singular;
   js["crlb_worst_m"] = L.singular ? Json(nullptr) : Json(L.worstCrlb);
   js["crlb_mean_m"] = std::isfinite(L.meanCrlb) ? Json(L.meanCrlb) : Json(nullptr);
-  js["min_curve_angle_deg"] = L.minAngle;
+  js["min_curve_angle_deg"] = std::isfinite(L.minAngle) ? Json(L.minAngle) : Json(nullptr);
+  auto ident = [](const localizer::LayoutIdentifiability& li) {
+    return Json{{"identifiable", li.identifiable},
+                {"reason", li.identifiable ? Json(nullptr) : Json(li.reason)},
+                {"positions_checked", li.checked},
+                {"rank_deficient_positions", li.rankDeficient},
+                {"smallest_relative_singular_value", li.checked ? Json(li.worstRelativeSingularValue) : Json(nullptr)}};
+  };
+  js["identifiability"] = {{"model", "sum"},
+                           {"threshold", localizer::kRankThreshold},
+                           {"gain_unknown", ident(L.identifiability.unknownGain)},
+                           {"gain_known", ident(L.identifiability.knownGain)}};
   js["npy"] = {{"file", "layout.npy"},
                {"shape", {L.positions.size(), 6}},
                {"fields", {"min_curve_angle_deg", "median_curve_angle_deg", "crlb_sqrt_trace_m", "gdop", "es_product", "es_volume"}}};
@@ -227,8 +242,9 @@ LayoutObjectiveFn crlbObjective(const scenes::SceneDesc& d, const std::vector<Ve
     double agg = 0;
     for (std::size_t i = 0; i < sweep.size(); ++i) {
       const auto c = localizer::cramerRao(a, sweep.at(i), localizer::ForwardModel::Sum, d.simulation.gain, onePercent(), true);
-      const double v = c.ok && std::isfinite(c.sqrtTrace) ? c.sqrtTrace : 1e3;
-      agg = worst ? std::max(agg, v) : agg + v / double(sweep.size());
+      // A singular Fisher matrix anywhere makes either aggregate unbounded.
+      if (!c.ok) return std::numeric_limits<double>::infinity();
+      agg = worst ? std::max(agg, c.sqrtTrace) : agg + c.sqrtTrace / double(sweep.size());
     }
     return agg;
   };
@@ -277,6 +293,13 @@ LayoutOptimizeResult optimizeSensorLayout(const scenes::SceneDesc& d0, const Lay
   const LayoutObjectiveFn f = o.objective == LayoutObjective::GapRms
                                   ? gapRmsObjective(d, r.initial, z, method)
                                   : crlbObjective(d, r.initial, z, o.objective == LayoutObjective::CrlbWorst);
+  if (o.objective != LayoutObjective::GapRms && !std::isfinite(f(r.initial))) {
+    const localizer::LayoutIdentifiability li = identifiabilityOf(d).unknownGain;
+    throw InputError("--objective " + std::string(layoutObjectiveName(o.objective)) +
+                     " is infinite for the starting layout: the CRLB (gain unknown) does not exist at every position" +
+                     (li.identifiable ? std::string() : " (" + li.reason + ")") +
+                     "; start from a layout that is identifiable (glint layout analyze says) or use --objective gap-rms");
+  }
   OptimizeOptions opt = o.optimizer;
   opt.minSpacing = o.minSpacing_m;
   for (const auto& p : r.initial) r.startOutsideBoard = r.startOutsideBoard || o.board.signedDistance(p) < 0;

@@ -171,16 +171,17 @@ CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& position
 
 std::string crlbCsv(const CrlbResult& r) {
   std::ostringstream text;
-  text << "position,x,y,z,crlb_xx,crlb_xy,crlb_xz,crlb_yy,crlb_yz,crlb_zz,sqrt_trace,gdop\n";
+  text << "position,x,y,z,crlb_xx,crlb_xy,crlb_xz,crlb_yy,crlb_yz,crlb_zz,sqrt_trace,gdop,note\n";
   for (std::size_t i = 0; i < r.positions.size(); ++i) {
     const Vec3& p = r.positions[i];
     const localizer::Crlb& c = r.bounds[i];
     text << i << "," << num(p.x()) << "," << num(p.y()) << "," << num(p.z());
     if (c.ok)
       text << "," << num(c.cov(0, 0)) << "," << num(c.cov(0, 1)) << "," << num(c.cov(0, 2)) << "," << num(c.cov(1, 1)) << ","
-           << num(c.cov(1, 2)) << "," << num(c.cov(2, 2)) << "," << num(c.sqrtTrace) << "," << num(c.gdop) << "\n";
+           << num(c.cov(1, 2)) << "," << num(c.cov(2, 2)) << "," << num(c.sqrtTrace);
     else
-      text << ",,,,,,,,\n";
+      text << ",,,,,,,";
+    text << "," << (std::isfinite(c.gdop) ? num(c.gdop) : std::string()) << "," << csvField(c.note) << "\n";
   }
   return text.str();
 }

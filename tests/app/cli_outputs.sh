@@ -2,9 +2,12 @@
 # The outputs of the glint commands on the shipped scenes, as "NAME SHA256" lines:
 #   tests/app/cli_outputs.sh GLINT_EXE SOURCE_DIR WORK_DIR > manifest
 # tests/app/cli_same_outputs.sh compares them with tests/data/cli-outputs.sha256, the
-# manifest of the command line before the studies moved into their library: the move must
-# not change a byte. Wall times and dates are the only parts left out (meta.json's "date",
-# the lines that report seconds).
+# manifest recorded by the command line before the studies moved into their library (the
+# move changed no byte), re-recorded only for outputs whose content was meant to change:
+# crlb.csv (GDOP always, the note column, the bound from the QR factor of J), layout
+# analyze/optimize and fig10 (that CRLB; the identifiability of the layout), check's stdout
+# (its identifiability lines). Wall times and dates are the only parts left out (meta.json's
+# "date", the lines that report seconds).
 set -euo pipefail
 glint=$1
 src=$2

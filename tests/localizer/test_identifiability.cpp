@@ -164,3 +164,59 @@ TEST(Identifiability, ThreeOffsetSensorsAreIdentifiable) {
   EXPECT_LT((e.position - p).norm(), 1e-9);
   EXPECT_NEAR(e.scale, 2.5, 1e-8);
 }
+
+// The CRLB against a Fisher matrix built here from central differences of the readings
+// P = g (|p-e| + |p-r|)^-2 or g (|p-e| |p-r|)^-2, written out independently of optics/.
+TEST(Identifiability, CrlbMatchesAFiniteDifferenceFisherMatrix) {
+  Array offset = kTri;
+  for (std::size_t i = 0; i < 3; ++i) offset.emitters[i].x() -= 0.004, offset.receivers[i].x() += 0.004;
+  const Array four = colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}});
+  const Vec3 p(0.052, 0.047, 0.035);
+  const double gain = 2.0;
+  NoiseModel noise;
+  noise.rel = 0.01;
+  for (const Array* a : std::vector<const Array*>{&offset, &four})
+    for (auto model : {ForwardModel::Sum, ForwardModel::Product})
+      for (bool unknown : {true, false}) {
+        auto reading = [&](const Eigen::Vector4d& x, std::size_t e, std::size_t r) {
+          const Vec3 q = x.head<3>();
+          const double de = (q - a->emitters[e]).norm(), dr = (q - a->receivers[r]).norm();
+          const double s = model == ForwardModel::Sum ? de + dr : de * dr;
+          return std::exp(x(3)) / (s * s);
+        };
+        const int d = unknown ? 4 : 3;
+        Eigen::MatrixXd F = Eigen::MatrixXd::Zero(d, d);
+        const Eigen::Vector4d x0(p.x(), p.y(), p.z(), std::log(gain));
+        for (std::size_t e = 0; e < a->size(); ++e)
+          for (std::size_t r = 0; r < a->size(); ++r) {
+            Eigen::VectorXd j(d);
+            for (int k = 0; k < d; ++k) {
+              const double h = k < 3 ? 1e-7 : 1e-6;
+              Eigen::Vector4d xp = x0, xm = x0;
+              xp(k) += h, xm(k) -= h;
+              j(k) = (reading(xp, e, r) - reading(xm, e, r)) / (2 * h);
+            }
+            const double sigma = 0.01 * reading(x0, e, r);
+            F += j * j.transpose() / (sigma * sigma);
+          }
+        const Eigen::Matrix3d ref = F.inverse().topLeftCorner<3, 3>();
+        const Crlb c = cramerRao(*a, p, model, gain, noise, unknown);
+        ASSERT_TRUE(c.ok) << c.note;
+        EXPECT_LT((c.cov - ref).norm(), 1e-6 * ref.norm()) << optics::idealModelName(model) << " unknown " << unknown;
+        EXPECT_TRUE(std::isfinite(c.gdop));
+      }
+}
+
+TEST(Identifiability, CrlbGivesGdopAndSaysWhyTheBoundIsMissing) {
+  NoiseModel noise;
+  noise.rel = 0.01;
+  const Crlb c = cramerRao(kTri, Vec3(0.05, 0.04, 0.03), ForwardModel::Sum, 1.0, noise, true);
+  EXPECT_FALSE(c.ok);
+  EXPECT_TRUE(std::isfinite(c.gdop) && c.gdop > 0);
+  EXPECT_EQ(c.note, "singular Fisher matrix: 3 co-located sensors with unknown gain: a curve of solutions, 000 Section VIII");
+  // GDOP does not depend on the gain: the same with it known, and the bound is given then.
+  const Crlb k = cramerRao(kTri, Vec3(0.05, 0.04, 0.03), ForwardModel::Sum, 1.0, noise, false);
+  EXPECT_TRUE(k.ok);
+  EXPECT_EQ(k.gdop, c.gdop);
+  EXPECT_TRUE(k.note.empty());
+}

@@ -7,8 +7,11 @@
 // F^-1, i.e. the inverse of the Schur complement F_pp - F_pg F_gg^-1 F_gp; with a known gain
 // it is F_pp^-1. GDOP is the geometric dilution of precision of the range sums:
 // sqrt(trace((G^T G)^-1)), G the Jacobian of the N^2 range sums with respect to p (unit
-// noise on each range sum, dimensionless).
+// noise on each range sum, dimensionless): it does not depend on the gain and is given
+// whenever G is invertible, the CRLB whenever the Fisher matrix is (the rank test of
+// identifiability.h on its square-root form J / sigma).
 #include <optional>
+#include <string>
 
 #include "glint/localizer/types.h"
 
@@ -17,8 +20,9 @@ namespace glint::localizer {
 struct Crlb {
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();  // m^2
   double sqrtTrace = 0.0;                          // m
-  double gdop = 0.0;
+  double gdop = 0.0;                               // NaN when G is singular
   bool ok = false;                                 // false when F is singular
+  std::string note;                                // why the CRLB (or GDOP) is missing
 };
 
 Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, const NoiseModel& noise, bool gainUnknown);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "glint/localizer/calibrated.h"
+#include "glint/localizer/identifiability.h"
 #include "glint/localizer/registry.h"
 #include "glint/localizer/types.h"
 #include "glint/scenes/scene_desc.h"
@@ -21,6 +22,17 @@ std::vector<Vec3> sensorNormals(const scenes::SceneDesc& d);
 // NaN when no pair sees light.
 double bestCommonGain(const scenes::SceneDesc& d, optics::IdealModel model, const Vec3& p,
                       const std::function<double(std::size_t, std::size_t)>& power);
+
+// Whether the scene's layout fixes positions from ideal readings (localizer/identifiability.h),
+// with the gain unknown and known, under `model`: the exact symmetries of the layout, then the
+// Jacobian at the study volume's positions (the [gap] sweep, else [positions]; at most 4096
+// of them, evenly spaced through the sweep).
+struct SceneIdentifiability {
+  localizer::LayoutIdentifiability unknownGain, knownGain;
+};
+SceneIdentifiability identifiabilityOf(const scenes::SceneDesc& d, optics::IdealModel model = optics::IdealModel::Sum);
+// "identifiable" or "NOT identifiable: REASON", for the lines of check and layout analyze.
+std::string identifiabilityLine(const localizer::LayoutIdentifiability& li);
 
 // The localisers named by a --methods list (names or "all", in the order given);
 // InputError naming `flag` for an unknown name or an empty list.

@@ -83,6 +83,9 @@ std::string glintVersion();
 
 // "%.15g" of a finite number, "" otherwise (the CSV writers' number format).
 std::string num(double v);
+// A CSV field (RFC 4180): as it is, or in double quotes (quotes doubled) when it holds a
+// comma, a quote or a line break.
+std::string csvField(std::string_view text);
 
 // Resources, estimated before a run starts. The memory limit is maxMemory when given, else
 // GLINT_MAX_MEMORY (bytes, or with a K, M or G suffix), else 80 % of the machine's physical

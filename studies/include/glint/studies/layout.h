@@ -10,6 +10,7 @@
 #include "glint/localizer/layout.h"
 #include "glint/localizer/types.h"
 #include "glint/scenes/scene_desc.h"
+#include "glint/studies/array.h"
 #include "glint/studies/layout_opt.h"
 
 namespace glint::studies {
@@ -41,8 +42,9 @@ struct LayoutAnalysis {
   std::optional<Eq20> eq20;
   std::vector<Vec3> positions;
   std::vector<PositionMeasures> measures;
-  double worstCrlb = 0, meanCrlb = NAN, minAngle = 180;
+  double worstCrlb = 0, meanCrlb = NAN, minAngle = 180;  // minAngle NaN: fewer than two curves
   std::size_t singular = 0;  // positions where the Fisher matrix is singular
+  SceneIdentifiability identifiability;  // array.h: the layout's, gain unknown and known
 };
 LayoutAnalysis analyzeLayout(const scenes::SceneDesc& d);
 // centres.csv, layout.csv, layout.npy and analysis.json into `dir`.
