@@ -1,4 +1,4 @@
-// glint calibrate SCENE --out MODEL [--form table|parametric] [--samples N] [--threads N] [--quiet] [--resume]
+// glint calibrate SCENE --out MODEL [--form table|parametric] [--gain unknown|known] [--samples N] [--threads N] [--quiet] [--resume]
 // Traces the calibration sweep and writes the calibrated forward model (docs/gap.md):
 // studies/calibrate.h.
 #include <iostream>
@@ -9,6 +9,7 @@
 #include "glint/optics/error.h"
 #include "glint/studies/calibrate.h"
 #include "glint/studies/files.h"
+#include "glint/studies/localize.h"
 #include "glint/studies/parallel.h"
 
 namespace glint::app {
@@ -17,7 +18,7 @@ Action addCalibrate(CLI::App& app) {
   auto* cmd = app.add_subcommand("calibrate", "Learn each pair's power over the working volume from a ray-traced sweep");
   struct Opts {
     SceneArgs scene;
-    std::string out, form = "table";
+    std::string out, form = "table", gain = "unknown";
     std::optional<std::int64_t> samples;
     int threads = 0;
     std::string maxMemory;
@@ -27,6 +28,10 @@ Action addCalibrate(CLI::App& app) {
   o->scene.add(*cmd);
   cmd->add_option("--out", o->out, "The model file to write (JSON)")->required();
   cmd->add_option("--form", o->form, "table (Catmull-Rom field on the calibration grid) or parametric (eq. 1 with cosines and exponents)")
+      ->capture_default_str();
+  cmd->add_option("--gain", o->gain,
+                  "unknown (the localiser estimates it with the position) or known (the readings will be in the "
+                  "calibration's units: g = 1), recorded in the model")
       ->capture_default_str();
   addSamples(*cmd, o->samples, "calibration.samples");
   addThreads(*cmd, o->threads);
@@ -40,6 +45,8 @@ Action addCalibrate(CLI::App& app) {
     if (o->samples) d.calibrationSamples = *o->samples;
     printSceneWarnings(d);
     studies::CalibrateOptions co;
+    co.gainKnown = !studies::parseGain("--gain", o->gain, false).unknown();
+    if (!co.gainKnown) printIdentifiability(d);
     co.form = o->form == "table" ? localizer::CalibratedModel::Form::Table : localizer::CalibratedModel::Form::Parametric;
     co.threads = o->threads;
     co.maxMemory = maxMemoryOf(o->maxMemory);

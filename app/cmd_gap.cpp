@@ -1,4 +1,4 @@
-// glint gap SCENE [--out DIR] [--methods M,...] [--models sum,product] [--calibrated MODEL]
+// glint gap SCENE [--out DIR] [--methods M,...] [--models sum,product] [--calibrated MODEL] [--gain unknown|known|VALUE]
 // The gap study (docs/gap.md): studies/gap.h.
 #include <iostream>
 #include <optional>
@@ -17,7 +17,7 @@ Action addGap(CLI::App& app) {
   auto* cmd = app.add_subcommand("gap", "The gap study: ideal model vs ray-traced physics, per method and model");
   struct Opts {
     SceneArgs scene;
-    std::string out = "gap", calibrated;
+    std::string out = "gap", calibrated, gain = "unknown";
     MethodsArg methods;
     std::vector<std::string> models{"sum", "product"};
     std::optional<std::int64_t> samples;
@@ -33,6 +33,10 @@ Action addGap(CLI::App& app) {
       ->delimiter(',')
       ->capture_default_str();
   cmd->add_option("--calibrated", o->calibrated, "Also run the calibrated localiser of this model file (glint calibrate)");
+  cmd->add_option("--gain", o->gain,
+                  "unknown; known (the scene's gain on the ideal input, the sweep's common gain on the ray-traced ones, 1 for "
+                  "the calibrated model); or the gain VALUE")
+      ->capture_default_str();
   addSamples(*cmd, o->samples);
   addThreads(*cmd, o->threads);
   addQuiet(*cmd, o->quiet);
@@ -52,10 +56,12 @@ Action addGap(CLI::App& app) {
       go.models.push_back(*im);
     }
     if (go.models.empty()) throw InputError("--models: no model given");
+    go.gain = studies::parseGain("--gain", o->gain);
     if (!o->calibrated.empty()) {
       go.calibrated = studies::loadModelFor(o->calibrated, studies::arrayOf(d));
       go.calibratedFile = o->calibrated;
     }
+    if (go.gain.unknown()) printIdentifiability(d);
     studies::createFolder(o->out, "--out");
     std::optional<studies::OutputLock> lock;  // one writer per folder, for the whole run (rank 0 writes)
     if (studies::isRoot()) lock.emplace(studies::OutputLock::folder(o->out));

@@ -1,5 +1,5 @@
 // glint localize SCENE --measurements FILE [--methods M,...] [--model sum|product|MODEL.json]
-//                      [--gain unknown|VALUE] [--column power|measured] [--noise rel=X|abs=X] [--out FILE]
+//                      [--gain unknown|known|VALUE] [--column power|measured] [--noise rel=X|abs=X] [--out FILE]
 // glint crlb SCENE [--noise rel=X|abs=X] [--gain unknown|known] [--model sum|product] [--out FILE]
 // The localisers and the Cramer-Rao bound (docs/localizers.md): studies/localize.h.
 #include <filesystem>
@@ -26,7 +26,7 @@ Action addLocalize(CLI::App& app) {
   struct Opts {
     SceneArgs scene;
     MethodsArg methods;
-    std::string measurements, model = "sum", gain = "unknown", column = "power", out, noise, ellipsoids;
+    std::string measurements, model = "sum", gain, column = "power", out, noise, ellipsoids;
     double bound = 3.0;
     int threads = 0;
   };
@@ -38,7 +38,9 @@ Action addLocalize(CLI::App& app) {
                   "Forward model assumed: sum (000 eq. 1), product (eq. 2), or a calibrated model file (glint calibrate): "
                   "maximum likelihood against it, written as method \"calibrated\"")
       ->capture_default_str();
-  cmd->add_option("--gain", o->gain, "unknown, or the known gain VALUE (W m^2 for sum)")->capture_default_str();
+  cmd->add_option("--gain", o->gain,
+                  "unknown, known (the scene's simulation.gain; 1 against a calibrated model) or the gain VALUE (W m^2 for sum); "
+                  "default unknown, or known for a model calibrated with --gain known")->capture_default_str();
   cmd->add_option("--column", o->column, "Which reading to use: power or measured")->capture_default_str();
   cmd->add_option("--noise", o->noise, "Noise model for the weights: rel=X or abs=X (default: the stderr column)");
   cmd->add_option("--out", o->out, "Output file (default: estimates.csv beside the measurement file)");
@@ -57,16 +59,10 @@ Action addLocalize(CLI::App& app) {
     if (o->model == "sum" || o->model == "product") lo.options.model = parseModel(o->model);
     else if (std::filesystem::exists(o->model)) cal = studies::loadModelFor(o->model, array);
     else throw InputError("--model " + o->model + ": expected sum, product or a calibrated model file (no such file)");
-    if (o->gain != "unknown") {
-      try {
-        std::size_t used = 0;
-        const double g = std::stod(o->gain, &used);
-        if (used != o->gain.size() || !(g > 0) || !std::isfinite(g)) throw std::invalid_argument("bad");
-        lo.options.gain = g;
-      } catch (const std::exception&) {
-        throw InputError("--gain " + o->gain + ": expected unknown or a positive number");
-      }
-    }
+    const studies::GainSetting gain = studies::parseGain("--gain", o->gain.empty() ? "unknown" : o->gain);
+    if (cal && !o->gain.empty()) cal->gainKnown = false;  // the flag, not the model, says what is known
+    if (gain.kind == studies::GainSetting::Kind::Value) lo.options.gain = gain.value;
+    if (gain.kind == studies::GainSetting::Kind::Known) lo.options.gain = cal ? 1.0 : d.simulation.gain;
     if (!o->noise.empty()) lo.options.noise = studies::parseNoise("--noise", o->noise);
     if (o->column != "power" && o->column != "measured") throw InputError("--column " + o->column + ": expected power or measured");
     lo.methods = studies::chooseMethods(o->methods.flag(), o->methods.value());
@@ -107,8 +103,7 @@ Action addCrlb(CLI::App& app) {
     const scenes::SceneDesc d = o->scene.load();
     studies::CrlbOptions co;
     co.noise = studies::parseNoise("--noise", o->noise);
-    if (o->gain != "unknown" && o->gain != "known") throw InputError("--gain " + o->gain + ": expected unknown or known");
-    co.gainUnknown = o->gain == "unknown";
+    co.gainUnknown = studies::parseGain("--gain", o->gain, false).unknown();
     co.model = parseModel(o->model);
     co.gain = d.simulation.gain;
     std::vector<Vec3> positions;

@@ -18,6 +18,14 @@ void printWarnings(const std::vector<std::string>& warnings) {
 
 void printSceneWarnings(const scenes::SceneDesc& d) { printWarnings(studies::sceneWarnings(d)); }
 
+void printIdentifiability(const scenes::SceneDesc& d) {
+  if (!studies::isRoot()) return;
+  const localizer::LayoutIdentifiability li = studies::identifiabilityOf(d).unknownGain;
+  if (!li.identifiable)
+    std::cerr << "warning: " << d.path << ": with the gain unknown, positions are NOT identifiable (" << li.reason
+              << "): estimates will say unidentifiable; --gain known tells the localisers the gain\n";
+}
+
 studies::ProgressFn progressBar(bool quiet) {
   if (quiet || !studies::isRoot() || !::isatty(STDERR_FILENO)) return {};
   const auto start = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());

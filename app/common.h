@@ -26,6 +26,9 @@ using Action = std::function<int()>;
 void printWarnings(const std::vector<std::string>& warnings);
 // The scene's warnings and those of building its object (the mesh), printed.
 void printSceneWarnings(const scenes::SceneDesc& d);
+// A warning when the scene's layout does not fix positions with the gain unknown
+// (studies::identifiabilityOf), naming the reason and --gain known.
+void printIdentifiability(const scenes::SceneDesc& d);
 
 // A progress bar on stderr for runs longer than two seconds, only when stderr is a terminal
 // and not `quiet` (an empty function otherwise, and on MPI ranks other than 0).

@@ -276,6 +276,7 @@ std::string calibratedModelJson(const CalibratedModel& m) {
   j["version"] = 1;
   j["form"] = m.form == CalibratedModel::Form::Table ? "table" : "parametric";
   j["provenance"] = m.provenance;
+  j["gain"] = m.gainKnown ? "known" : "unknown";
   j["quantity"] = "ln of the power (W) of each emitter/receiver pair";
   auto v3 = [](const Vec3& v) { return ordered_json::array({v.x(), v.y(), v.z()}); };
   j["sensors"] = ordered_json::array();
@@ -333,6 +334,10 @@ CalibratedModel loadCalibratedModel(const std::string& path) {
   else if (form == "parametric") m.form = CalibratedModel::Form::Parametric;
   else fail("form", "must be \"table\" or \"parametric\"");
   if (j.contains("provenance") && j["provenance"].is_string()) m.provenance = j["provenance"];
+  if (j.contains("gain")) {
+    if (j["gain"] == "known") m.gainKnown = true;
+    else if (j["gain"] != "unknown") fail("gain", "must be \"known\" or \"unknown\"");
+  }
   const auto& sensors = get(j, "sensors");
   if (!sensors.is_array() || sensors.size() < 3) fail("sensors", "must list at least 3 sensors");
   for (std::size_t i = 0; i < sensors.size(); ++i) {
@@ -456,7 +461,7 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
   if (a.size() != n) return Estimate::fail(Status::Insufficient, "the array is not the calibrated model's");
   CalProblem pr;
   pr.model = &model;
-  pr.gainUnknown = !o.gain.has_value();
+  pr.gainUnknown = !o.gain.has_value() && !model.gainKnown;
   pr.logGain = o.gain ? std::log(*o.gain) : 0.0;
   for (std::size_t e = 0; e < n; ++e)
     for (std::size_t r = 0; r < n; ++r) {

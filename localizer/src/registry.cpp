@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "glint/localizer/identifiability.h"
 #include "glint/localizer/methods.h"
@@ -12,6 +13,18 @@ bool Method::supports(ForwardModel m) const { return std::find(models.begin(), m
 
 Estimate Method::locate(const Array& a, const Measurements& m, const Options& o) const {
   if (!supports(o.model)) return Estimate::fail(Status::Unsupported, "the closed forms assume the sum model");
+  if (colocatedOnly) {
+    double apart = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) apart = std::max(apart, (a.emitters[i] - a.receivers[i]).norm());
+    if (apart > 1e-9 * a.diameter()) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "%s is derived for co-located emitters and receivers (000's sensor); this array's are up to %.3g m apart: "
+                    "use hanebeck or ml",
+                    name.c_str(), apart);
+      return Estimate::fail(Status::Unsupported, buf);
+    }
+  }
   Estimate e = run(a, m, o);
   // An estimate is a finite position with a finite, positive gain (readings near the edge of
   // the doubles can overflow the gain of a closed form that still finds a point).
@@ -23,11 +36,11 @@ Estimate Method::locate(const Array& a, const Measurements& m, const Options& o)
 const std::vector<Method>& methods() {
   using M = ForwardModel;
   static const std::vector<Method> m = {
-      {"spheroid", locateSpheroid, {M::Sum}, true, "000 Sections V-VIII, eqs. 9 and 14 (cross pairs)"},
-      {"sphere", locateSphere, {M::Sum}, true, "000 eqs. 13 and 15 (self pairs)"},
+      {"spheroid", locateSpheroid, {M::Sum}, true, "000 Sections V-VIII, eqs. 9 and 14 (cross pairs)", true, true},
+      {"sphere", locateSphere, {M::Sum}, true, "000 eqs. 13 and 15 (self pairs)", true, true},
       {"hanebeck", locateHanebeck, {M::Sum}, true, "001 eqs. 1-7, many emitters, planar array"},
-      {"trilateration", locateTrilateration, {M::Sum}, true, "002 eqs. 0.5-0.11 (self pairs)"},
-      {"selig", locateSelig, {M::Sum}, true, "003 Section 2.4, pentaspherical form"},
+      {"trilateration", locateTrilateration, {M::Sum}, true, "002 eqs. 0.5-0.11 (self pairs)", true, true},
+      {"selig", locateSelig, {M::Sum}, true, "003 Section 2.4, pentaspherical form", true, true},
       {"ml", locateMaximumLikelihood, {M::Sum, M::Product}, false, "maximum likelihood on the powers (methods.h)"},
   };
   return m;

@@ -41,6 +41,7 @@ CalibrationResult runCalibration(const scenes::SceneDesc& d, const CalibrateOpti
   r.model.provenance = "glint " + glintVersion() + " calibrate " + d.path + " (sha256 " + sha256Hex(d.source) + "), seed " +
                        std::to_string(d.simulation.seed) + ", " + std::to_string(r.samples) + " samples, " +
                        std::to_string(sweep.size()) + " positions, streams from 2^32";
+  r.model.gainKnown = o.gainKnown;
   for (std::size_t k = 0; k < a.size() * a.size(); ++k) r.usable += r.model.usable(k);
   if (r.usable < 4)
     throw InputError(d.path + ": calibration: only " + std::to_string(r.usable) +

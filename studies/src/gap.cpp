@@ -131,6 +131,7 @@ void localizeAt(const scenes::SceneDesc& d, const scenes::ObjectGeometry& geom, 
       }
       localizer::Options opt;
       opt.model = model.ideal;
+      if (const double g = r.givenGain[in * nM + mo]; std::isfinite(g)) opt.gain = g;
       for (std::size_t me = 0; me < nK; ++me) {
         GapRow& row = rows[(((i - first) * nI + in) * nM + mo) * nK + me];
         row.truth = p;
@@ -199,6 +200,7 @@ void intensityGap(const scenes::SceneDesc& d, const localizer::Array& array, Gap
 struct EntrySamples {
   bool run = false;
   std::size_t ok = 0;
+  std::vector<std::size_t> statuses = std::vector<std::size_t>(std::size(localizer::kStatuses), 0);
   std::vector<double> err, surf, glint, nearest;
   Vec3 bias = Vec3::Zero();
 };
@@ -209,6 +211,7 @@ void gather(const GapResult& r, const std::vector<GapRow>& rows, std::size_t cou
     for (std::size_t e = 0; e < nI * nM * nK; ++e) {
       const GapRow& row = rows[i * nI * nM * nK + e];
       EntrySamples& a = acc[e];
+      ++a.statuses[std::size_t(row.est.status)];
       if (row.est.status != localizer::Status::Ok) continue;
       ++a.ok;
       a.err.push_back(row.err.norm()), a.surf.push_back(row.surf.norm()), a.glint.push_back(row.glint.norm());
@@ -228,6 +231,7 @@ void summarise(GapResult& r, const std::vector<EntrySamples>& acc) {
         e.input = gapInputName(r.inputs[in]), e.model = r.models[mo].name(), e.method = r.methods[me];
         e.positions = np;
         e.ok = a.ok;
+        e.statuses = a.statuses;
         e.bias = e.ok ? Vec3(a.bias / double(e.ok)) : Vec3::Constant(NAN);
         e.err = GapStats::of(a.err), e.surf = GapStats::of(a.surf), e.glint = GapStats::of(a.glint), e.nearest = GapStats::of(a.nearest);
         if (e.ok) {
@@ -237,6 +241,33 @@ void summarise(GapResult& r, const std::vector<EntrySamples>& acc) {
         }
         r.entries.push_back(e);
       }
+}
+
+// The gain each (input, model) is told (GapOptions::gain).
+void givenGains(const scenes::SceneDesc& d, const GainSetting& gain, GapResult& r) {
+  r.gain = gain;
+  const std::size_t nI = r.inputs.size(), nM = r.models.size(), n = r.sensors.size();
+  r.givenGain.assign(nI * nM, NAN);
+  if (gain.unknown()) return;
+  for (std::size_t in = 0; in < nI; ++in)
+    for (std::size_t mo = 0; mo < nM; ++mo) {
+      double& g = r.givenGain[in * nM + mo];
+      if (gain.kind == GainSetting::Kind::Value) g = gain.value;
+      else if (r.models[mo].calibrated) g = 1.0;
+      else if (r.inputs[in] == GapInput::Ideal) g = d.simulation.gain;
+      else {
+        // The geometric mean over the sweep of each position's best common gain.
+        double s = 0;
+        std::size_t c = 0;
+        for (std::size_t i = 0; i < r.positions.size(); ++i) {
+          const double gi = bestCommonGain(d, r.models[mo].ideal, r.positions[i], [&](std::size_t e, std::size_t k) {
+            return r.power(Eigen::Index(i), Eigen::Index(e * n + k));
+          });
+          if (std::isfinite(gi) && gi > 0) s += std::log(gi), ++c;
+        }
+        g = c ? std::exp(s / double(c)) : NAN;
+      }
+    }
 }
 
 }  // namespace
@@ -290,6 +321,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
     r.atCalibrationNodes = calibrationNodes(*o.calibrated, r.positions);
   }
   for (const auto* m : methods) r.methods.push_back(m->name);
+  givenGains(d, o.gain, r);
   const localizer::CalibratedModel* cal = o.calibrated ? &*o.calibrated : nullptr;
   const std::size_t perPosition = r.inputs.size() * r.models.size() * r.methods.size();
   if (!stream) r.rows.reserve(r.positions.size() * perPosition);

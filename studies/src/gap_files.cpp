@@ -149,6 +149,26 @@ std::string pairsCsv(const scenes::SceneDesc& d, const GapResult& r) {
   return pc.str();
 }
 
+namespace {
+
+// {"ok": n, "unidentifiable": n, ...}: the positions of each status that occurred.
+Json statusCounts(const GapEntry& e) {
+  Json j = Json::object();
+  for (std::size_t k = 0; k < e.statuses.size(); ++k)
+    if (e.statuses[k]) j[localizer::statusName(localizer::kStatuses[k])] = e.statuses[k];
+  return j;
+}
+
+// The most frequent status of an entry ("-" when none was counted).
+std::string dominantStatus(const GapEntry& e) {
+  std::size_t best = 0, k = e.statuses.size();
+  for (std::size_t i = 0; i < e.statuses.size(); ++i)
+    if (e.statuses[i] > best) best = e.statuses[i], k = i;
+  return k < e.statuses.size() ? localizer::statusName(localizer::kStatuses[k]) : "-";
+}
+
+}  // namespace
+
 std::string gapSummaryJson(const GapResult& r) {
   const std::size_t np = r.positions.size();
   Json js;
@@ -164,6 +184,14 @@ std::string gapSummaryJson(const GapResult& r) {
   js["layout_diameter_m"] = r.layoutDiameter;
   js["inputs"] = names(r.inputs);
   js["models"] = names(r.models);
+  js["gain"] = r.gain.text();
+  if (!r.gain.unknown()) {
+    Json given;
+    for (std::size_t in = 0; in < r.inputs.size(); ++in)
+      for (std::size_t mo = 0; mo < r.models.size(); ++mo)
+        given[gapInputName(r.inputs[in])][r.models[mo].name()] = orNull(r.givenGain[in * r.models.size() + mo]);
+    js["given_gain"] = given;
+  }
   if (!r.calibratedForm.empty()) {
     js["calibrated_model"] = {{"file", r.calibratedFile},
                               {"form", r.calibratedForm},
@@ -180,6 +208,7 @@ std::string gapSummaryJson(const GapResult& r) {
                              {"method", e.method},
                              {"positions", e.positions},
                              {"ok_fraction", double(e.ok) / double(e.positions)},
+                             {"statuses", statusCounts(e)},
                              {"error_m", statsJson(e.err)},
                              {"bias_m", {orNull(e.bias.x()), orNull(e.bias.y()), orNull(e.bias.z())}},
                              {"surface_error_m", statsJson(e.surf)},
@@ -219,12 +248,16 @@ std::string gapSummaryMarkdown(const GapResult& r) {
   md << np << " positions, " << r.shape << " (" << r.material << "), " << r.samples << " samples per emitter, seed " << r.seed
      << ". Errors in mm; "
      << "`vs surface` and `vs glint` measure the estimate against the nearest surface point and the mean glint point.\n\n";
+  if (!r.gain.unknown())
+    md << "The localisers were told the gain (`--gain " << r.gain.text() << "`; summary.json's given_gain has the values).\n\n";
   md << "| input | model | method | ok | RMS | median | p95 | max | RMS vs surface | RMS vs glint | closest to |\n";
   md << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|\n";
   for (const auto& e : r.entries) {
     char okp[16];
     std::snprintf(okp, sizeof okp, "%.0f%%", 100.0 * double(e.ok) / double(np));
-    md << "| " << e.input << " | " << e.model << " | " << e.method << " | " << okp << " | " << mm(e.err.rms) << " | "
+    // No estimate at any position: the status that says why (unidentifiable, insufficient, ...).
+    md << "| " << e.input << " | " << e.model << " | " << e.method << " | " << okp << " | "
+       << (e.ok == 0 ? dominantStatus(e) : mm(e.err.rms)) << " | "
        << mm(e.err.median) << " | " << mm(e.err.p95) << " | " << mm(e.err.max) << " | " << mm(e.surf.rms) << " | "
        << mm(e.glint.rms) << " | " << e.closest << " |\n";
   }
@@ -369,6 +402,10 @@ void readSummary(const std::string& path, GapResult& r) {
       g.input = e.at("input").get<std::string>(), g.model = e.at("model").get<std::string>(), g.method = e.at("method").get<std::string>();
       g.positions = e.at("positions").get<std::size_t>();
       g.ok = std::size_t(std::llround(e.at("ok_fraction").get<double>() * double(g.positions)));
+      g.statuses.assign(std::size(localizer::kStatuses), 0);
+      if (e.contains("statuses"))
+        for (std::size_t k = 0; k < g.statuses.size(); ++k)
+          g.statuses[k] = e["statuses"].value(localizer::statusName(localizer::kStatuses[k]), std::size_t(0));
       g.err = statsFrom(e.at("error_m"), g.ok), g.surf = statsFrom(e.at("surface_error_m"), g.ok);
       g.glint = statsFrom(e.at("glint_error_m"), g.ok), g.nearest = statsFrom(e.at("glint_nearest_error_m"), g.ok);
       const auto& b = e.at("bias_m");

@@ -32,6 +32,32 @@ localizer::NoiseModel parseNoise(const std::string& flag, const std::string& tex
   return n;
 }
 
+std::string GainSetting::text() const {
+  if (kind == Kind::Unknown) return "unknown";
+  if (kind == Kind::Known) return "known";
+  return num(value);
+}
+
+GainSetting parseGain(const std::string& flag, const std::string& text, bool allowValue) {
+  GainSetting g;
+  if (text == "unknown") return g;
+  if (text == "known") {
+    g.kind = GainSetting::Kind::Known;
+    return g;
+  }
+  const std::string expected = allowValue ? "expected unknown, known or a positive number" : "expected unknown or known";
+  if (!allowValue) throw InputError(flag + " " + text + ": " + expected);
+  try {
+    std::size_t used = 0;
+    g.value = std::stod(text, &used);
+    if (used != text.size() || !(g.value > 0) || !std::isfinite(g.value)) throw std::invalid_argument("bad");
+  } catch (const std::exception&) {
+    throw InputError(flag + " " + text + ": " + expected);
+  }
+  g.kind = GainSetting::Kind::Value;
+  return g;
+}
+
 namespace {
 
 // The methods of a run: the calibrated model alone, or the chosen methods.

@@ -275,3 +275,64 @@ TEST(Registry, ANonFiniteGainIsNotAnEstimate) {
   EXPECT_EQ(e.status, localizer::Status::Failed);
   EXPECT_NE(e.note.find("non-finite"), std::string::npos);
 }
+
+namespace {
+
+// The control rows (the ideal input) of a gap study: every ok estimate is the truth to 1e-9 m,
+// every other one says that the readings cannot give it (unidentifiable or insufficient).
+void expectExactControlRows(const studies::GapResult& r, const std::string& label) {
+  const std::size_t in = 0;  // GapInput::Ideal comes first
+  ASSERT_EQ(r.inputs[in], studies::GapInput::Ideal);
+  for (std::size_t i = 0; i < r.positions.size(); ++i)
+    for (std::size_t mo = 0; mo < r.idealModels; ++mo)
+      for (std::size_t me = 0; me < r.methods.size(); ++me) {
+        const studies::GapRow& row = r.row(i, in, mo, me);
+        if (!row.present || row.est.status == localizer::Status::Unsupported) continue;
+        const auto st = row.est.status;
+        if (st == localizer::Status::Ok) {
+          EXPECT_LT(row.err.norm(), 1e-9) << label << " " << r.methods[me] << " " << r.models[mo].name() << " position " << i;
+        } else {
+          EXPECT_TRUE(st == localizer::Status::Unidentifiable || st == localizer::Status::Insufficient)
+              << label << " " << r.methods[me] << " " << r.models[mo].name() << " position " << i << ": "
+              << localizer::statusName(st) << " " << row.est.note;
+        }
+      }
+}
+
+}  // namespace
+
+// Every shipped scene's gap study, on its own ideal readings, is exact or says why not.
+TEST(Gap, ControlRowsOfEveryShippedSceneAreExact) {
+  for (const auto& entry : fs::directory_iterator(src("scenes"))) {
+    if (entry.path().extension() != ".toml") continue;
+    const scenes::SceneDesc d = scenes::parseSceneFile(entry.path().string(), {"simulation.samples=200"});
+    const studies::GapResult r = studies::runGap(d, {});
+    ASSERT_TRUE(r.complete);
+    expectExactControlRows(r, entry.path().filename().string());
+  }
+}
+
+// Three co-located sensors: with the gain unknown no row is ok (the summary says
+// unidentifiable); told the gain (--gain known), ml and the closed forms are exact.
+TEST(Gap, ThreeColocatedSensorsAreUnidentifiableUntilTheGainIsKnown) {
+  std::string toml = slurp(src("scenes/mouse4.toml"));
+  const std::string f4 = "[[sensors]]\nname = \"F4\"\nposition = [2.0, 9.0, 0.0]\n\n";
+  ASSERT_NE(toml.find(f4), std::string::npos);
+  toml.erase(toml.find(f4), f4.size());
+  const scenes::SceneDesc d = scenes::parseSceneString(toml, "tri.toml", {"simulation.samples=500"});
+  EXPECT_FALSE(studies::identifiabilityOf(d).unknownGain.identifiable);
+  EXPECT_TRUE(studies::identifiabilityOf(d).knownGain.identifiable);
+  studies::GapOptions o;
+  const studies::GapResult u = studies::runGap(d, o);
+  expectExactControlRows(u, "tri, gain unknown");
+  for (const auto& e : u.entries) EXPECT_EQ(e.ok, 0u) << e.input << " " << e.model << " " << e.method;
+  const std::string md = studies::gapSummaryMarkdown(u);
+  EXPECT_NE(md.find("| ideal | sum | ml | 0% | unidentifiable |"), std::string::npos) << md;
+  EXPECT_EQ(md.find("| ideal | sum | ml | 100%"), std::string::npos);
+  o.gain = studies::parseGain("--gain", "known");
+  const studies::GapResult k = studies::runGap(d, o);
+  expectExactControlRows(k, "tri, gain known");
+  for (const auto& e : k.entries)
+    if (e.input == "ideal") EXPECT_EQ(e.ok, e.positions) << e.model << " " << e.method;
+  EXPECT_NE(studies::gapSummaryJson(k).find("\"gain\": \"known\""), std::string::npos);
+}

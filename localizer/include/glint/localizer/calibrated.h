@@ -40,6 +40,9 @@ struct CalibratedModel {
   std::vector<double> relError;               // per pair: RMS relative standard error of the calibration powers
   std::vector<double> constant;               // c_er of the parametric law (NaN: unusable)
   double aE = 0, aR = 0, kSum = 2, kProd = 0, bPhase = 0;
+  // The gain is known (glint calibrate --gain known): readings are in the calibration's units,
+  // so the localiser takes g = 1 unless told another gain, instead of estimating it.
+  bool gainKnown = false;
   std::string provenance;                     // free text: scene, seed, samples
 
   std::size_t size() const { return names.size(); }

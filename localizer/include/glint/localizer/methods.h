@@ -8,12 +8,15 @@
 //   two powers (inverse-variance weighted when both have a standard error).
 // - The closed forms (spheroid, sphere, hanebeck, trilateration, selig) assume the sum model and a
 //   planar array; they work in the array's plane frame (origin at the centroid, normal
-//   towards world +z) and return the solution on the +z side. spheroid, sphere and
-//   trilateration treat each sensor as one point, the midpoint of its emitter and receiver
-//   (000's "sensor"); hanebeck and ml use the emitter and receiver positions as they are.
+//   towards world +z) and return the solution on the +z side. spheroid, sphere,
+//   trilateration and selig work on each sensor as one point, the midpoint of its emitter
+//   and receiver (000's "sensor"); called through the registry (Method::locate) they refuse
+//   arrays whose emitters and receivers are apart. hanebeck and ml use the emitter and
+//   receiver positions as they are.
 // - status: ok, inadmissible (no real intersection: 000 Lemma 4 / Theorem 7, or z^2 < 0),
 //   degenerate (collinear sensors, coincident circumcentres, a rank-deficient system),
-//   insufficient (too few usable pairs), failed (no convergence).
+//   insufficient (too few usable pairs), failed (no convergence); Method::locate adds
+//   unsupported and unidentifiable (registry.h, identifiability.h).
 #include <functional>
 #include <string>
 #include <vector>

@@ -4,7 +4,9 @@
 //
 // The closed forms (spheroid, sphere, hanebeck, trilateration, selig) are derived under the
 // sum model of 000 eq. 1 for a planar array; asked to assume the product model (eq. 2) they
-// answer Status::Unsupported with the reason. ml supports both models and any array.
+// answer Status::Unsupported with the reason. spheroid, sphere, trilateration and selig also
+// need co-located emitters and receivers (000's sensor); hanebeck uses the exact foci. ml
+// supports both models and any array.
 #include <functional>
 #include <string>
 #include <string_view>
@@ -20,8 +22,11 @@ struct Method {
   Fn run;
   std::vector<ForwardModel> models{ForwardModel::Sum};  // the forward models it can assume
   bool closedForm = true;                               // a direct solution, no iteration
-  bool idealModel = true;  // assumes 000 eq. 1 / eq. 2: its ok estimates get the ideal model's identifiability test
   std::string reference;                                // the paper and equations
+  bool idealModel = true;  // assumes 000 eq. 1 / eq. 2: its ok estimates get the ideal model's identifiability test
+  // Derived for 000's "sensor", an emitter and a receiver at one point: Status::Unsupported
+  // when any sensor's emitter and receiver are more than 1e-9 of the array's diameter apart.
+  bool colocatedOnly = false;
 
   bool supports(ForwardModel m) const;
   // run(), or Status::Unsupported (with the reason) when the method does not support o.model;

@@ -12,6 +12,7 @@ namespace glint::studies {
 
 struct CalibrateOptions {
   localizer::CalibratedModel::Form form = localizer::CalibratedModel::Form::Table;
+  bool gainKnown = false;  // recorded in the model (CalibratedModel::gainKnown)
   int threads = 0;
   ProgressFn progress;
   NoticeFn notice;

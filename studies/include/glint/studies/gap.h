@@ -15,6 +15,7 @@
 #include "glint/localizer/calibrated.h"
 #include "glint/localizer/registry.h"
 #include "glint/scenes/scene_desc.h"
+#include "glint/studies/localize.h"
 #include "glint/studies/sweep.h"
 
 namespace glint::studies {
@@ -34,6 +35,11 @@ struct GapOptions {
   std::vector<optics::IdealModel> models{optics::IdealModel::Sum, optics::IdealModel::Product};
   std::optional<localizer::CalibratedModel> calibrated;
   std::string calibratedFile;  // the model file's name, as summary.json records it
+  // What the localisers are told of the gain. known: the scene's simulation.gain on the
+  // ideal input, 1 for the calibrated model, and on the ray-traced and noisy inputs the
+  // sweep's common gain per ideal model (the geometric mean of the positions' best common
+  // gains: a gain calibrated once, not per position).
+  GainSetting gain;
   int threads = 0;             // 0: all; the result does not depend on it
   ProgressFn progress;
   NoticeFn notice;
@@ -62,6 +68,7 @@ struct GapStats {
 struct GapEntry {
   std::string input, model, method;
   std::size_t positions = 0, ok = 0;
+  std::vector<std::size_t> statuses;   // positions per localizer::Status (kStatuses order)
   GapStats err, surf, glint, nearest;  // metres
   Vec3 bias = Vec3::Constant(NAN);     // mean of estimate - truth over the ok positions
   std::string closest;                 // "centre", "surface" or "glint": the smallest median
@@ -81,6 +88,8 @@ struct GapResult {
   std::vector<AssumedModel> models;
   std::vector<std::string> methods;
   std::size_t idealModels = 0;  // models[0 .. idealModels) are the ideal laws
+  GainSetting gain;
+  std::vector<double> givenGain;  // [input * models + model]: the gain the localisers were told (NaN: unknown)
   // rows[((i * inputs + in) * models + mo) * methods + me]
   std::vector<GapRow> rows;
   const GapRow& row(std::size_t i, std::size_t in, std::size_t mo, std::size_t me) const {

@@ -15,6 +15,22 @@ namespace glint::studies {
 // "rel=X" (sigma = X P) or "abs=X" (W); InputError naming `flag` otherwise.
 localizer::NoiseModel parseNoise(const std::string& flag, const std::string& text);
 
+// What the localisers are told of the common gain g (docs/localizers.md, "--gain"):
+//   unknown  estimated with the position (the default; 000's r)
+//   known    the gain of the readings' source: the scene's simulation.gain for ideal
+//            readings, 1 against a calibrated model (the readings are in the calibration's
+//            units), the sweep's common gain for ray-traced readings in the gap study
+//   VALUE    this gain (W m^2 for the sum model; relative to the calibration for a model)
+struct GainSetting {
+  enum class Kind { Unknown, Known, Value } kind = Kind::Unknown;
+  double value = 0;  // Kind::Value
+  bool unknown() const { return kind == Kind::Unknown; }
+  std::string text() const;  // "unknown", "known" or the value
+};
+// InputError naming `flag` unless text is unknown, known or (when allowValue) a positive
+// finite number.
+GainSetting parseGain(const std::string& flag, const std::string& text, bool allowValue = true);
+
 struct LocalizeOptions {
   std::vector<const localizer::Method*> methods;          // empty: all
   localizer::Options options;                             // model, gain, noise
