@@ -6,7 +6,8 @@
 # move changed no byte), re-recorded only for outputs whose content was meant to change:
 # crlb.csv (GDOP always, the note column, the bound from the QR factor of J), layout
 # analyze/optimize and fig10 (that CRLB; the identifiability of the layout), check's stdout
-# (its identifiability lines). Wall times and dates are the only parts left out (meta.json's
+# (its identifiability lines), the gap summaries (the gain setting, each entry's status
+# counts, the status named in an empty row) and the calibrated models (their gain). Wall times and dates are the only parts left out (meta.json's
 # "date", the lines that report seconds).
 set -euo pipefail
 glint=$1

@@ -468,7 +468,8 @@ TEST(CliCrlb, WritesTheBound) {
   ASSERT_EQ(r.code, 0) << r.err;
   const auto rows = readCsv(out);
   ASSERT_EQ(rows.size(), 2u);
-  EXPECT_EQ(rows[0].size(), 12u);
+  EXPECT_EQ(rows[0].size(), 13u);  // ... sqrt_trace, gdop, note
+  EXPECT_EQ(rows[0][12], "note");
   EXPECT_GT(std::stod(rows[1][10]), 0.0);
   const Result k = glint({"crlb", src("scenes/mouse4.toml"), "--noise", "rel=0.01", "--gain", "known", "--out",
                           (scratch() / "crlb_known.csv").string()});
