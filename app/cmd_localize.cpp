@@ -4,6 +4,7 @@
 // The localisers and the Cramer-Rao bound (docs/localizers.md): studies/localize.h.
 #include <filesystem>
 #include <iostream>
+#include <limits>
 
 #include "cli.h"
 #include "commands.h"
@@ -68,8 +69,14 @@ Action addLocalize(CLI::App& app) {
     lo.methods = studies::chooseMethods(o->methods.flag(), o->methods.value());
     lo.calibrated = cal ? &*cal : nullptr;
     lo.threads = o->threads;
-    const localizer::MeasurementSet set = localizer::readMeasurementFile(o->measurements, array, o->column);
+    std::optional<localizer::Readout> readout;
+    if (d.readout)
+      readout = localizer::Readout{d.readout->offsetCounts, d.readout->wattsPerCount,
+                                   d.readout->saturationCounts.value_or(std::numeric_limits<double>::infinity())};
+    const localizer::MeasurementSet set =
+        localizer::readMeasurementFile(o->measurements, array, o->column, readout ? &*readout : nullptr);
     printWarnings(set.notes);
+    if (set.saturated) std::cerr << "localize: " << set.saturated << " saturated readings left out\n";
     const std::string out = o->out.empty() ? (std::filesystem::path(o->measurements).parent_path() / "estimates.csv").string() : o->out;
     const studies::LocalizeResult r = studies::localizeSet(array, set, lo);
     studies::FileSet files;

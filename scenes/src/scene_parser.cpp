@@ -315,7 +315,7 @@ struct Parser {
 
   void parse(const toml::table& root) {
     TableReader top(root, "", file,
-                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation", "noise", "board", "cover", "gap", "calibration"});
+                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation", "noise", "readout", "board", "cover", "gap", "calibration"});
     if (auto n = top.get("units")) {
       const std::string u = top.string(*n, "units");
       auto pu = parseLengthUnit(u);
@@ -341,6 +341,7 @@ struct Parser {
     parseStudySweeps(top);
     parseSimulation(top);
     parseNoise(top);
+    parseReadout(top);
     parseBoard(top);
     parseCover(top);
   }
@@ -449,6 +450,28 @@ struct Parser {
     }
     b.material = m;
     out.board = b;
+  }
+
+  void parseReadout(const TableReader& top) {
+    const toml::node* nn = top.get("readout");
+    if (!nn) return;
+    TableReader r(top.subtable(*nn, "readout"), "readout", file, {"offset_counts", "watts_per_count", "saturation_counts"});
+    SceneDesc::Readout ro;
+    if (auto n = r.get("offset_counts")) {
+      ro.offsetCounts = r.number(*n, "offset_counts");
+      if (!(std::abs(ro.offsetCounts) <= 1e15)) r.fail(*n, "offset_counts", "must be within -1e15 and 1e15 counts (got " + fmtNum(ro.offsetCounts) + ")");
+    }
+    const toml::node* w = &r.require("watts_per_count", "[readout]");
+    ro.wattsPerCount = r.number(*w, "watts_per_count");
+    r.positive(*w, "watts_per_count", ro.wattsPerCount);
+    magnitude(r, *w, "watts_per_count", ro.wattsPerCount, 1e-30, 1e30, "W");
+    if (auto n = r.get("saturation_counts")) {
+      const double s = r.number(*n, "saturation_counts");
+      if (!(s > ro.offsetCounts) || !(s <= 1e15))
+        r.fail(*n, "saturation_counts", "must be above offset_counts and at most 1e15 counts (got " + fmtNum(s) + ")");
+      ro.saturationCounts = s;
+    }
+    out.readout = ro;
   }
 
   void parseNoise(const TableReader& top) {

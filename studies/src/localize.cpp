@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -135,7 +136,9 @@ LocalizeResult localizeArrays(const localizer::Array& a, const Eigen::MatrixXd& 
 
 std::string estimatesCsv(const LocalizeResult& r) {
   std::ostringstream text;
-  text << "position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error\n";
+  // Readings without the truth (a real board's) get no truth and no error columns.
+  const bool truth = std::any_of(r.truth.begin(), r.truth.end(), [](const auto& t) { return t.has_value(); });
+  text << "position,method,status,x,y,z,scale,residual" << (truth ? ",true_x,true_y,true_z,error" : "") << "\n";
   for (std::size_t i = 0; i < r.positions.size(); ++i)
     for (std::size_t k = 0; k < r.methods.size(); ++k) {
       const localizer::Estimate& e = r.at(i, k);
@@ -143,15 +146,16 @@ std::string estimatesCsv(const LocalizeResult& r) {
       text << r.positions[i] << "," << r.methods[k] << "," << localizer::statusName(e.status) << ",";
       if (ok)
         text << num(e.position.x()) << "," << num(e.position.y()) << "," << num(e.position.z()) << "," << num(e.scale) << ","
-             << num(e.residual) << ",";
+             << num(e.residual);
       else
-        text << ",,,,,";
-      if (r.truth[i]) {
+        text << ",,,,";
+      if (!truth) {
+      } else if (r.truth[i]) {
         const Vec3& t = *r.truth[i];
-        text << num(t.x()) << "," << num(t.y()) << "," << num(t.z()) << ",";
+        text << "," << num(t.x()) << "," << num(t.y()) << "," << num(t.z()) << ",";
         if (ok) text << num((e.position - t).norm());
       } else {
-        text << ",,,";
+        text << ",,,,";
       }
       text << "\n";
     }

@@ -436,7 +436,7 @@ TEST(CliLocalize, BadMeasurementFilesExit2AndWriteNothing) {
   fs::create_directories(dir);
   const std::string header = "position,x,y,z,emitter,receiver,power,stderr\n";
   const struct { const char* name; std::string text; std::string msg; } cases[] = {
-      {"header.csv", "position,x,y,z,emitter,receiver,power\n", "header.csv:1: wrong header"},
+      {"header.csv", "position,x,y,z,emitter,power,stderr\n", "header.csv:1: wrong header: no column \"receiver\""},
       {"sensor.csv", header + "0,0.05,0.04,0.03,F1,F9,1.0,0\n", "sensor.csv:2: receiver \"F9\" is not a sensor"},
       {"number.csv", header + "0,0.05,0.04,0.03,F1,F2,one,0\n", "number.csv:2: power \"one\" is not a number"},
       {"short.csv", header + "0,0.05,0.04,0.03,F1,F2\n", "short.csv:2: short row"},

@@ -38,6 +38,8 @@ const fs::path& dir() {
     put("flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
     put("garbage.obj", std::string("\x01\x02\xff\xfe garbage \x00\x13", 16));
     put("badheader.csv", "pos,x\n");
+    put("twice.csv", "position,emitter,receiver,power,power\n");
+    put("xonly.csv", "position,x,emitter,receiver,power\n");
     put("empty.csv", "");
     put("unknown.csv", H + "0,0.05,0.04,0.03,F1,G7,1.0,0\n");
     put("nonnum.csv", H + "0,0.05,0.04,0.03,F1,F1,abc,0\n");
@@ -70,6 +72,8 @@ const std::vector<Case>& cases() {
       {"E-SCENE-MAGNITUDE-AREA", {"check", "{S}/mouse4.toml", "--set", "receiver.area=1e-320"}, 2, "receiver.area is out of range"},
       {"E-SCENE-MAGNITUDE-INTENSITY", {"check", "{S}/mouse4.toml", "--set", "emitter.intensity=1e308"}, 2, "emitter.intensity is out of range"},
       {"E-SCENE-MAGNITUDE-GAIN", {"check", "{S}/mouse4.toml", "--set", "simulation.gain=1e308"}, 2, "simulation.gain is out of range"},
+      {"E-SCENE-READOUT", {"check", "{S}/mouse4.toml", "--set", "readout.watts_per_count=0"}, 2, "readout.watts_per_count must be > 0"},
+      {"E-SCENE-READOUT-SATURATION", {"check", "{S}/mouse4.toml", "--set", "readout.watts_per_count=1e-9", "--set", "readout.offset_counts=100", "--set", "readout.saturation_counts=50"}, 2, "readout.saturation_counts must be above offset_counts"},
       {"E-SCENE-MAGNITUDE-RADIUS", {"check", "{S}/mouse4.toml", "--set", "emitter.radius=1e308"}, 2, "emitter.radius is out of range"},
       {"E-SCENE-NAME", {"check", "{S}/mouse4.toml", "--set", "sensors[0].name=\"F\\u0000\""}, 2, "sensors[0].name must not contain commas, quotes, line breaks or control characters"},
       {"E-SCENE-SET-KEY", {"check", "{S}/mouse4.toml", "--set", "a.b=1"}, 2, "--set a.b=1: unknown key a"},
@@ -96,7 +100,9 @@ const std::vector<Case>& cases() {
       // Measurement file.
       {"E-MEAS-MISSING", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/none.csv"}, 2, "none.csv: cannot open measurement file"},
       {"E-MEAS-EMPTY", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/empty.csv"}, 2, "empty.csv:1: empty file (expected the header)"},
-      {"E-MEAS-HEADER", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/badheader.csv"}, 2, "badheader.csv:1: wrong header"},
+      {"E-MEAS-HEADER", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/badheader.csv"}, 2, "badheader.csv:1: wrong header: no column \"position\""},
+      {"E-MEAS-COLUMN-TWICE", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/twice.csv"}, 2, "twice.csv:1: the header names column \"power\" twice"},
+      {"E-MEAS-TRUTH-COLUMNS", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/xonly.csv"}, 2, "xonly.csv:1: the truth needs all three columns x, y, z"},
       {"E-MEAS-UNKNOWN-SENSOR", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/unknown.csv"}, 2, "unknown.csv:2: receiver \"G7\" is not a sensor of the scene"},
       {"E-MEAS-NOT-A-NUMBER", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nonnum.csv"}, 2, "nonnum.csv:2: power \"abc\" is not a number"},
       {"E-MEAS-SHORT-ROW", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/short.csv"}, 2, "short.csv:2: short row (6 fields, the header has 8)"},

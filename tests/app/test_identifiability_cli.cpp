@@ -3,7 +3,10 @@
 // the same data give the truth.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdlib>
+#include <map>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -73,7 +76,9 @@ TEST(CliIdentifiability, LocalizeSaysUnidentifiableUntilTheGainIsKnown) {
   ASSERT_EQ(r.code, 0) << r.err;
   for (const auto& row : readCsvRows(est)) {
     EXPECT_TRUE(row.at("status") == "unidentifiable" || row.at("status") == "insufficient") << row.at("method") << " " << row.at("status");
-    if (row.at("method") == "ml") EXPECT_EQ(row.at("status"), "unidentifiable");
+    if (row.at("method") == "ml") {
+      EXPECT_EQ(row.at("status"), "unidentifiable");
+    }
   }
   const Result k = glint({"localize", scene.string(), "--measurements", (sim / "measurements.csv").string(), "--gain", "known",
                           "--methods", "ml", "--out", est.string()});
@@ -180,4 +185,33 @@ TEST(CliIdentifiability, GapAndCalibrateTakeTheGain) {
                    "--gain", "unknown", "--out", est.string()}).code, 0);
   EXPECT_EQ(readCsvRows(est).at(0).at("status"), "unidentifiable");
   EXPECT_EQ(glint({"calibrate", scene.string(), "--gain", "2", "--out", model.string()}).code, 2);
+}
+
+// docs/measurements.md, "From a real board to positions": the shipped recorded file is what
+// scripts/make-recorded.py makes, and the walkthrough's commands localise it.
+TEST(CliRecorded, TheBoardWalkthroughRunsAsDocumented) {
+  const fs::path again = scratch() / "recorded.csv";
+  const std::string cmd = "python3 " + src("scripts/make-recorded.py") + " " + GLINT_EXE + " " + again.string() + " >/dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_EQ(slurp(again), slurp(src("scenes/recorded/mouse4-board.csv")));
+  const std::string scene = src("scenes/mouse4-board.toml"), file = src("scenes/recorded/mouse4-board.csv");
+  const fs::path model = scratch() / "board-model.json", est = scratch() / "board-positions.csv";
+  ASSERT_EQ(glint({"calibrate", scene, "--samples", "10000", "--quiet", "--out", model.string()}).code, 0);
+  const Result r = glint({"localize", scene, "--measurements", file, "--model", model.string(), "--out", est.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_CONTAINS(r.err, "localize: 4 saturated readings left out");
+  EXPECT_CONTAINS(r.out, "8 positions x 1 methods, 8 of 8 ok");
+  EXPECT_EQ(slurp(est).substr(0, slurp(est).find('\n')), "position,method,status,x,y,z,scale,residual");
+  // The positions the readings were made at (the scene's [positions] grid).
+  const Result sim = glint({"simulate", scene, "--set", "simulation.model=\"ideal-sum\"", "--out", (scratch() / "board-sim").string()});
+  ASSERT_EQ(sim.code, 0);
+  std::map<std::string, std::array<double, 3>> truth;
+  for (const auto& row : readCsvRows(scratch() / "board-sim" / "measurements.csv"))
+    truth[row.at("position")] = {std::stod(row.at("x")), std::stod(row.at("y")), std::stod(row.at("z"))};
+  for (const auto& row : readCsvRows(est)) {
+    ASSERT_EQ(row.at("status"), "ok");
+    const auto& t = truth.at(row.at("position"));
+    const double dx = std::stod(row.at("x")) - t[0], dy = std::stod(row.at("y")) - t[1], dz = std::stod(row.at("z")) - t[2];
+    EXPECT_LT(std::sqrt(dx * dx + dy * dy + dz * dz), 5e-3) << row.at("position");
+  }
 }

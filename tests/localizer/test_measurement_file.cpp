@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include "common.h"
 #include "glint/localizer/measurement_file.h"
@@ -50,7 +51,9 @@ TEST(MeasurementFile, ReadsAndLeavesOutBadPowers) {
 }
 
 TEST(MeasurementFile, InputErrorsNameFileAndRow) {
-  EXPECT_CONTAINS(errorOf(write("h.csv", "position,x,y,z,emitter,receiver,power\n")), "h.csv:1: wrong header");
+  EXPECT_CONTAINS(errorOf(write("h.csv", "position,x,y,z,emitter,power\n")), "h.csv:1: wrong header: no column \"receiver\"");
+  EXPECT_CONTAINS(errorOf(write("h2.csv", "position,emitter,receiver,power,power\n")), "h2.csv:1: the header names column \"power\" twice");
+  EXPECT_CONTAINS(errorOf(write("h3.csv", "position,x,emitter,receiver,power\n")), "h3.csv:1: the truth needs all three columns x, y, z");
   EXPECT_CONTAINS(errorOf(write("e.csv", "")), "e.csv:1: empty file");
   EXPECT_CONTAINS(errorOf(write("n.csv", std::string(kHeader) + "0,0,0,1,S0,XX,1,0\n")),
                   "n.csv:2: receiver \"XX\" is not a sensor of the scene");
@@ -79,4 +82,53 @@ TEST(MeasurementFile, ByteOrderMarkAndCrLf) {
   const MeasurementSet s = readMeasurementFile(p, abc());
   ASSERT_EQ(s.positions.size(), 1u);
   EXPECT_DOUBLE_EQ(s.data[0].power(0, 1), 2.5e-3);
+}
+
+// A real board's file: only the four required columns, rows in any order, pairs missing (a
+// dead channel) and, with a readout, ADC counts with a saturated reading: the same estimate as
+// the complete file without those pairs.
+TEST(MeasurementFile, FourColumnsShuffledWithMissingAndSaturatedPairs) {
+  const Array a = test::mouse4();  // cm, co-located
+  const Vec3 p(5.2, 4.1, 3.3);
+  const double g = 3.0;
+  const Readout ro{100.0, 1e-4, 60000.0};  // P = (counts - 100) * 1e-4
+  struct Row { std::size_t e, r; double P; };
+  std::vector<Row> rows;
+  for (std::size_t e = 0; e < 4; ++e)
+    for (std::size_t r = 0; r < 4; ++r) rows.push_back({e, r, optics::idealSumPower(p, a.emitters[e], a.receivers[r], g)});
+  // Counts: the largest reading saturates (it is set above 60000), two pairs are dropped.
+  std::string counts = "receiver,power,emitter,position\n";
+  std::vector<std::size_t> order = {5, 0, 13, 9, 2, 15, 7, 11, 1, 14, 3, 12, 8, 6, 10, 4};
+  const std::set<std::size_t> dropped = {3, 9}, saturated = {0};
+  char buf[160];
+  for (std::size_t k : order) {
+    if (dropped.count(k)) continue;
+    const double c = saturated.count(k) ? 65535.0 : rows[k].P / ro.wattsPerCount + ro.offset;
+    std::snprintf(buf, sizeof buf, "%s,%.17g,%s,7\n", a.names[rows[k].r].c_str(), c, a.names[rows[k].e].c_str());
+    counts += buf;
+  }
+  const MeasurementSet s = readMeasurementText(counts, "counts.csv", a, "power", &ro);
+  ASSERT_EQ(s.positions, std::vector<std::size_t>{7});
+  EXPECT_EQ(s.saturated, 1u);
+  EXPECT_FALSE(s.hasTruth);
+  EXPECT_FALSE(s.data[0].truth.has_value());
+  // The complete file (glint simulate's columns), without the three pairs, read as watts.
+  Measurements ref(4);
+  for (std::size_t k = 0; k < 16; ++k)
+    if (!dropped.count(k) && !saturated.count(k)) ref.power(Eigen::Index(rows[k].e), Eigen::Index(rows[k].r)) = rows[k].P;
+  for (std::size_t k = 0; k < 16; ++k) {
+    const auto e = Eigen::Index(rows[k].e), r = Eigen::Index(rows[k].r);
+    const bool gone = dropped.count(k) || saturated.count(k);
+    EXPECT_EQ(std::isnan(s.data[0].power(e, r)), gone) << k;
+    if (!gone) {
+      EXPECT_NEAR(s.data[0].power(e, r), rows[k].P, 1e-12 * rows[k].P) << k;
+    }
+  }
+  for (const char* name : {"ml", "hanebeck"}) {
+    const Method* m = findMethod(name);
+    const Estimate fromFile = m->locate(a, s.data[0], Options{}), fromRef = m->locate(a, ref, Options{});
+    ASSERT_EQ(fromFile.status, Status::Ok) << name << " " << fromFile.note;
+    EXPECT_LT((fromFile.position - fromRef.position).norm(), 1e-9) << name;
+    EXPECT_LT((fromFile.position - p).norm(), 1e-6) << name;
+  }
 }

@@ -333,6 +333,8 @@ TEST(Gap, ThreeColocatedSensorsAreUnidentifiableUntilTheGainIsKnown) {
   const studies::GapResult k = studies::runGap(d, o);
   expectExactControlRows(k, "tri, gain known");
   for (const auto& e : k.entries)
-    if (e.input == "ideal") EXPECT_EQ(e.ok, e.positions) << e.model << " " << e.method;
+    if (e.input == "ideal") {
+      EXPECT_EQ(e.ok, e.positions) << e.model << " " << e.method;
+    }
   EXPECT_NE(studies::gapSummaryJson(k).find("\"gain\": \"known\""), std::string::npos);
 }

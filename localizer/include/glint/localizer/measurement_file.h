@@ -1,12 +1,17 @@
 #pragma once
-// Reader of the measurement file (docs/measurements.md): the header must begin with
-//     position,x,y,z,emitter,receiver,power,stderr
-// (more columns may follow, e.g. measured). Rows may come in any order; x, y, z may be
-// empty (no truth). A reading that is NaN, infinite, zero or negative is reported (row
-// number) and left out. Input errors — a missing or wrong header, an unknown sensor name,
-// a field that is not a number, a short row, a duplicate row, truth that differs within a
-// position — throw InputError "FILE:ROW: ...", ROW the 1-based line number.
+// Reader of the measurement file (docs/measurements.md). The header names the columns, in
+// any order: position, emitter, receiver and the reading (power, or the column asked for, e.g.
+// measured) are required; stderr and the truth x, y, z (all three or none) are optional;
+// other columns are ignored. glint simulate writes position,x,y,z,emitter,receiver,power,stderr.
+// Rows may come in any order, and pairs may be missing (a dead channel): the localisers use
+// the pairs present. x, y, z may be empty (no truth). A reading that is NaN, infinite, zero
+// or negative (after the readout) is reported (row number) and left out; with a readout, a
+// reading at or above its saturation is left out and counted. Input errors — a missing
+// required column, a column named twice, x without y and z, an unknown sensor name, a field
+// that is not a number, a short row, a duplicate row, truth that differs within a position —
+// throw InputError "FILE:ROW: ...", ROW the 1-based line number.
 #include <istream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -18,14 +23,24 @@ struct MeasurementSet {
   std::vector<std::size_t> positions;  // position indices, ascending
   std::vector<Measurements> data;      // same order
   std::vector<std::string> notes;      // rows left out, each naming the file and row
+  std::size_t saturated = 0;           // readings left out at or above the readout's saturation
+  bool hasTruth = false;               // the file has x, y, z columns
 };
 
-// `column` is "power" or "measured" (the noisy reading).
-MeasurementSet readMeasurementFile(const std::string& path, const Array& array, const std::string& column = "power");
+// ADC counts to power: P = (counts - offset) * wattsPerCount, stderr * wattsPerCount; counts
+// >= saturation are saturated.
+struct Readout {
+  double offset = 0, wattsPerCount = 1;
+  double saturation = std::numeric_limits<double>::infinity();
+};
+
+// `column` is "power", "measured" (the noisy reading) or any column of the file.
+MeasurementSet readMeasurementFile(const std::string& path, const Array& array, const std::string& column = "power",
+                                   const Readout* readout = nullptr);
 // The same from text or a stream (`path` names it in messages): for tests and the fuzzer.
 MeasurementSet readMeasurementText(const std::string& text, const std::string& path, const Array& array,
-                                   const std::string& column = "power");
+                                   const std::string& column = "power", const Readout* readout = nullptr);
 MeasurementSet readMeasurementStream(std::istream& in, const std::string& path, const Array& array,
-                                     const std::string& column = "power");
+                                     const std::string& column = "power", const Readout* readout = nullptr);
 
 }  // namespace glint::localizer

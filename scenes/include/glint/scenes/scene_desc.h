@@ -140,6 +140,14 @@ struct SceneDesc {
   PositionSet positions;
   SimulationDesc simulation;
   std::optional<optics::NoiseModel> noise;  // [noise]: adds the measured column
+  // [readout]: the readings of a measurement file are ADC counts (docs/measurements.md):
+  // power = (counts - offset) * watts_per_count; counts at or above saturation are left out.
+  struct Readout {
+    double offsetCounts = 0;
+    double wattsPerCount = 1;
+    std::optional<double> saturationCounts;
+  };
+  std::optional<Readout> readout;
   std::optional<BoardDesc> board;           // [board]
   std::optional<CoverDesc> cover;           // [cover]
   // [gap] and [calibration] (issue 5): the sweeps of `glint gap` and `glint calibrate`; when

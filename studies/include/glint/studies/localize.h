@@ -53,7 +53,8 @@ LocalizeResult localizeSet(const localizer::Array& a, const localizer::Measureme
 LocalizeResult localizeArrays(const localizer::Array& a, const Eigen::MatrixXd& power, const Eigen::MatrixXd* stderr_,
                               const LocalizeOptions& o);
 
-// estimates.csv: position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error
+// estimates.csv: position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error (the
+// last four only when some position has the truth)
 std::string estimatesCsv(const LocalizeResult& r);
 
 // Hanebeck's error set Omega with d_point, d_plane and the hypothesis (001 eqs. 14-19) at
