@@ -205,11 +205,13 @@ def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]]
 
 
 def gap(scene: Scene, methods: Union[str, Sequence[str]] = "all", models: Sequence[str] = ("sum", "product"),
-        calibrated: Union[CalibratedModel, os.PathLike, str, None] = None, threads: int = 0) -> GapResult:
+        calibrated: Union[CalibratedModel, os.PathLike, str, None] = None, gain: Union[str, float] = "unknown",
+        threads: int = 0) -> GapResult:
     """The gap study of the scene's [gap] sweep (docs/gap.md): every localiser under each
     assumed model on the ideal, the ray-traced and (with [noise]) the noisy readings.
 
-    Returns a GapResult: .array (gap.npy), .positions, .inputs, .models, .methods, .fields,
+    gain: "unknown" (default), "known" or a value: what the localisers are told (`glint gap
+    --gain`). Returns a GapResult: .array (gap.npy), .positions, .inputs, .models, .methods, .fields,
     .power / .stderr (the ray-traced readings), .summary (summary.json as a dict),
     .summary_markdown(), .write(dir) (the five files of `glint gap`).
     """
@@ -218,7 +220,8 @@ def gap(scene: Scene, methods: Union[str, Sequence[str]] = "all", models: Sequen
     if calibrated is not None and not isinstance(calibrated, CalibratedModel):
         cal_file = os.fspath(calibrated)
         calibrated = CalibratedModel.load(cal_file)
-    return _core._gap(scene._core, names, list(models), calibrated, cal_file, _threads(threads))
+    gain = gain if isinstance(gain, str) else repr(float(gain))
+    return _core._gap(scene._core, names, list(models), calibrated, cal_file, gain, _threads(threads))
 
 
 GapResult.summary = property(lambda self: json.loads(self._summary_json()),
@@ -239,14 +242,16 @@ GapResult.__getitem__ = _gap_getitem
 GapResult.__iter__ = _gap_iter
 
 
-def calibrate(scene: Scene, form: str = "table", samples: Optional[int] = None, threads: int = 0) -> CalibratedModel:
+def calibrate(scene: Scene, form: str = "table", samples: Optional[int] = None, gain: str = "unknown",
+              threads: int = 0) -> CalibratedModel:
     """Traces the scene's calibration sweep and fits the calibrated forward model (docs/gap.md).
 
     form: "table" (needs a grid sweep) or "parametric". samples: per emitter (default:
-    calibration.samples, else simulation.samples). The model of `glint calibrate`: .save(path)
+    calibration.samples, else simulation.samples). gain: "unknown" or "known" (`glint calibrate
+    --gain`, recorded in the model). The model of `glint calibrate`: .save(path)
     writes its bytes; pass it to localize(model=...) or gap(calibrated=...).
     """
-    return _core._calibrate(scene._core, form, samples, _threads(threads))
+    return _core._calibrate(scene._core, form, samples, gain, _threads(threads))
 
 
 def crlb(scene: Scene, positions=None, noise: str = "rel=0.01", gain: str = "unknown", model: str = "sum") -> dict:

@@ -349,12 +349,14 @@ void bindCalibration(py::module_& m) {
           py::arg("positions"), "ln P of every pair at each position (P, N, N); NaN for pairs the model cannot use.");
   m.def(
       "_calibrate",
-      [](const Scene& s, const std::string& form, std::optional<std::int64_t> samples, int threads) {
+      [](const Scene& s, const std::string& form, std::optional<std::int64_t> samples, const std::string& gain, int threads) {
         if (form != "table" && form != "parametric") throw InputError("form: expected table or parametric (got \"" + form + "\")");
+        const bool gainKnown = !studies::parseGain("gain", gain, false).unknown();
         scenes::SceneDesc d = *s.d;
         if (samples) d.calibrationSamples = *samples;
         studies::CalibrateOptions o;
         o.form = form == "table" ? localizer::CalibratedModel::Form::Table : localizer::CalibratedModel::Form::Parametric;
+        o.gainKnown = gainKnown;
         o.threads = threads;
         auto c = std::make_shared<Calibration>();
         py::gil_scoped_release release;
@@ -362,7 +364,7 @@ void bindCalibration(py::module_& m) {
         c->model = std::move(r.model), c->usable = r.usable, c->parametricRms = r.parametricRmsLnResidual, c->samples = r.samples;
         return c;
       },
-      py::arg("scene"), py::arg("form"), py::arg("samples"), py::arg("threads"));
+      py::arg("scene"), py::arg("form"), py::arg("samples"), py::arg("gain"), py::arg("threads"));
 }
 
 void bindGap(py::module_& m) {
@@ -404,8 +406,9 @@ void bindGap(py::module_& m) {
   m.def(
       "_gap",
       [](const Scene& s, std::vector<std::string> methods, std::vector<std::string> models, const Calibration* cal,
-         const std::string& calFile, int threads) {
+         const std::string& calFile, const std::string& gain, int threads) {
         studies::GapOptions o;
+        o.gain = studies::parseGain("gain", gain);
         o.methods = studies::chooseMethods("methods", methods);
         o.models.clear();
         for (const auto& name : models) {
@@ -425,7 +428,7 @@ void bindGap(py::module_& m) {
         g->r = studies::runGap(*s.d, o);
         return g;
       },
-      py::arg("scene"), py::arg("methods"), py::arg("models"), py::arg("calibrated"), py::arg("calibrated_file"), py::arg("threads"));
+      py::arg("scene"), py::arg("methods"), py::arg("models"), py::arg("calibrated"), py::arg("calibrated_file"), py::arg("gain"), py::arg("threads"));
 }
 
 void bindCrlbLayout(py::module_& m) {

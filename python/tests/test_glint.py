@@ -218,3 +218,18 @@ def test_help_and_docstrings():
                 assert getattr(v, "__doc__", None), f"{cls.__name__}.{n}"
     import pydoc
     assert "localize" in pydoc.render_doc(glint)
+
+
+def test_three_colocated_sensors_are_unidentifiable_until_the_gain_is_known():
+    text = Path(MOUSE4).read_text().replace('[[sensors]]\nname = "F4"\nposition = [2.0, 9.0, 0.0]\n\n', "")
+    scene = glint.Scene.from_toml(text, path="tri.toml", overrides={"simulation.samples": 500})
+    sim = scene.simulate()
+    unknown = glint.localize(scene, sim.power, method="ml")
+    assert list(unknown["status"]) == ["unidentifiable"]
+    known = glint.localize(scene, sim.power, method="ml", gain=1.0)
+    assert list(known["status"]) == ["ok"]
+    assert np.linalg.norm(known["position"][0] - np.array([0.05, 0.04, 0.03])) < 1e-9
+    r = glint.gap(scene, methods="ml", models=["sum"], gain="known")
+    ideal = [e for e in r.summary["entries"] if e["input"] == "ideal"][0]
+    assert r.summary["gain"] == "known" and ideal["ok_fraction"] == 1.0 and ideal["error_m"]["max"] < 1e-9
+    assert glint.calibrate(scene, samples=500, gain="known").json().count('"gain": "known"') == 1
