@@ -29,10 +29,17 @@ Action addCheck(CLI::App& app) {
     std::printf("scene: %s (units %s)\n", d.path.c_str(), scenes::unitName(d.units));
     std::printf("sensors: %zu\n", d.sensors.size());
     for (const auto& s : d.sensors) {
-      std::printf("  %-8s emitter %s m (I0 %.6g W/sr, m %.6g, cutoff %.6g deg)  receiver %s m (A %.6g m2, n %.6g)\n",
-                  s.name.c_str(), vecStr(s.emitterPosition()).c_str(), s.emitter.intensity_W_sr(), s.emitter.exponent(),
-                  radToDeg(s.emitter.cutoff_rad()), vecStr(s.receiverPosition()).c_str(), s.receiver.area_m2(),
-                  s.receiver.exponent());
+      auto spec = [](const char* letter, double exponent, const optics::AngularPattern* p) {
+        char b[64];
+        if (p) std::snprintf(b, sizeof b, "pattern of %zu rows", p->table().size());
+        else std::snprintf(b, sizeof b, "%s %.6g", letter, exponent);
+        return std::string(b);
+      };
+      std::printf("  %-8s emitter %s m (I0 %.6g W/sr, %s, cutoff %.6g deg)  receiver %s m (A %.6g m2, %s)\n", s.name.c_str(),
+                  vecStr(s.emitterPosition()).c_str(), s.emitter.intensity_W_sr(),
+                  spec("m", s.emitter.exponent(), s.emitter.pattern()).c_str(), radToDeg(s.emitter.cutoff_rad()),
+                  vecStr(s.receiverPosition()).c_str(), s.receiver.area_m2(),
+                  spec("n", s.receiver.exponent(), s.receiver.pattern()).c_str());
     }
     const auto& o = d.object;
     std::printf("object: %s", scenes::shapeName(o.shape));

@@ -6,7 +6,8 @@ add_library(glint_optics
   src/brdf.cpp
   src/error.cpp
   src/noise.cpp
-  src/ideal.cpp)
+  src/ideal.cpp
+  src/pattern.cpp)
 add_library(glint::optics ALIAS glint_optics)
 target_include_directories(glint_optics PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_include_directories(glint_optics SYSTEM PUBLIC $<BUILD_INTERFACE:${PCG_INCLUDE_DIR}>)

@@ -1,5 +1,6 @@
 #include "glint/optics/emitter.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -25,32 +26,49 @@ EmitterModel::EmitterModel(double intensity_W_sr, double exponent, double cutoff
   m_norm = 1.0 - std::pow(m_cosCutoff, m_exponent + 1.0);
 }
 
+EmitterModel::EmitterModel(double intensity_W_sr, std::shared_ptr<const AngularPattern> pattern, double cutoff_rad, double radius_m)
+    : m_intensity(intensity_W_sr), m_exponent(0.0), m_cutoff(cutoff_rad), m_radius(radius_m) {
+  GLINT_CHECK(pattern && cutoff_rad > 0.0 && cutoff_rad <= kPi / 2 + 1e-12 && radius_m >= 0.0, toString());
+  m_cosCutoff = std::max({0.0, std::cos(cutoff_rad), pattern->muLast()});
+  m_pattern = std::make_shared<const AngularPattern>(pattern->preparedFor(m_cosCutoff));
+  m_norm = m_pattern->integral(m_cosCutoff);
+  GLINT_CHECK(m_norm > 0.0, "a pattern with no intensity inside the cutoff: " << toString());
+}
+
 double EmitterModel::exponentFromHalfAngle(double halfAngle_rad) {
   return -std::log(2.0) / std::log(std::cos(halfAngle_rad));
 }
 
 double EmitterModel::intensity(double cosTheta) const {
   if (cosTheta < m_cosCutoff || cosTheta <= 0.0) return 0.0;
+  if (m_pattern) return m_intensity * m_pattern->value(cosTheta);
   return m_intensity * std::pow(cosTheta, m_exponent);
 }
 
-double EmitterModel::totalFlux_W() const { return 2.0 * kPi * m_intensity * m_norm / (m_exponent + 1.0); }
+double EmitterModel::totalFlux_W() const {
+  if (m_pattern) return 2.0 * kPi * m_intensity * m_norm;
+  return 2.0 * kPi * m_intensity * m_norm / (m_exponent + 1.0);
+}
 
 double EmitterModel::fluxFractionWithin(double cosLimit) const {
   const double c = std::max(cosLimit, m_cosCutoff);
   if (c >= 1.0) return 0.0;
+  if (m_pattern) return m_pattern->integral(c) / m_norm;
   return (1.0 - std::pow(c, m_exponent + 1.0)) / m_norm;
 }
 
 EmitterDirectionSample EmitterModel::sampleDirection(double u1, double u2) const {
-  // Invert the CDF of cos(theta): F(c) = (1 - c^(m+1)) / (1 - cos^(m+1) theta_c).
-  const double cosTheta = std::pow(1.0 - u1 * m_norm, 1.0 / (m_exponent + 1.0));
+  // Invert the CDF of cos(theta): F(c) = (1 - c^(m+1)) / (1 - cos^(m+1) theta_c), or the
+  // pattern's tabulated CDF.
+  const double cosTheta =
+      m_pattern ? m_pattern->sampleMu(u1, m_cosCutoff) : std::pow(1.0 - u1 * m_norm, 1.0 / (m_exponent + 1.0));
   const Vec3 d = sphericalDirection(cosTheta, 2.0 * kPi * u2);
   return {d, pdfDirection(d.z())};
 }
 
 double EmitterModel::pdfDirection(double cosTheta) const {
   if (cosTheta < m_cosCutoff || cosTheta <= 0.0) return 0.0;
+  if (m_pattern) return m_pattern->value(cosTheta) / (2.0 * kPi * m_norm);
   return (m_exponent + 1.0) * std::pow(cosTheta, m_exponent) / (2.0 * kPi * m_norm);
 }
 
@@ -60,7 +78,7 @@ Vec2 EmitterModel::samplePoint(double u1, double u2) const {
 
 std::string EmitterModel::toString() const {
   std::ostringstream os;
-  os << "Emitter{I0=" << m_intensity << " W/sr, m=" << m_exponent << ", cutoff=" << radToDeg(m_cutoff)
+  os << "Emitter{I0=" << m_intensity << " W/sr, " << (m_pattern ? "pattern of " + std::to_string(m_pattern->table().size()) + " rows" : "m=" + std::to_string(m_exponent)) << ", cutoff=" << radToDeg(m_cutoff)
      << " deg, radius=" << m_radius << " m}";
   return os.str();
 }

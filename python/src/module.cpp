@@ -94,7 +94,16 @@ py::list sensorsOf(const scenes::SceneDesc& d) {
     e["intensity_W_sr"] = s.emitter.intensity_W_sr(), e["exponent"] = s.emitter.exponent();
     e["cutoff_deg"] = radToDeg(s.emitter.cutoff_rad()), e["radius_m"] = s.emitter.radius_m();
     e["position_m"] = vec3(s.emitterPosition());
+    // A datasheet pattern: its normalised (angle_deg, value) rows; None for cos^m.
+    auto table = [](const optics::AngularPattern* p) -> py::object {
+      if (!p) return py::none();
+      py::list rows;
+      for (const auto& [a, v] : p->table()) rows.append(py::make_tuple(a, v));
+      return rows;
+    };
+    e["pattern"] = table(s.emitter.pattern());
     r["area_m2"] = s.receiver.area_m2(), r["exponent"] = s.receiver.exponent();
+    r["pattern"] = table(s.receiver.pattern());
     r["cutoff_deg"] = radToDeg(s.receiver.cutoff_rad()), r["responsivity_A_W"] = s.receiver.responsivity_A_W();
     r["position_m"] = vec3(s.receiverPosition());
     x["name"] = s.name, x["position_m"] = vec3(s.position_m), x["normal"] = vec3(s.normal), x["emitter"] = e, x["receiver"] = r;

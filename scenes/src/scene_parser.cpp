@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 
@@ -247,15 +248,59 @@ struct Parser {
   }
 
   // Emitter: the sensor's own table (if any) overrides the [emitter] defaults key by key.
+  // A datasheet pattern (optics/pattern.h): an inline array of [angle_deg, value] pairs, or
+  // the path of a CSV file (relative to the scene file) with the header angle_deg,value.
+  std::shared_ptr<const optics::AngularPattern> pattern(const TableReader& t, const toml::node& n) {
+    std::vector<std::pair<double, double>> rows;
+    std::string where = t.where(n) + t.name("pattern");
+    if (const toml::array* a = n.as_array()) {
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        const toml::array* r = a->get(i)->as_array();
+        if (!r || r->size() != 2) t.fail(*a->get(i), "pattern", "rows must be [angle_deg, value] pairs");
+        rows.push_back({t.number(*r->get(0), "pattern"), t.number(*r->get(1), "pattern")});
+      }
+    } else if (n.is_string()) {
+      std::filesystem::path p(n.as_string()->get());
+      if (p.is_relative()) p = std::filesystem::path(file).parent_path() / p;
+      const std::string path = p.lexically_normal().string();
+      requireRegularFile(t, n, path, "pattern");
+      std::ifstream in(path);
+      if (!in) t.fail(n, "pattern", "cannot open pattern file \"" + path + "\"");
+      std::string line;
+      std::getline(in, line);
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (line != "angle_deg,value") t.fail(n, "pattern", "file \"" + path + "\": the header must be angle_deg,value");
+      for (std::size_t row = 2; std::getline(in, line); ++row) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        if (line.empty()) continue;
+        const auto comma = line.find(',');
+        char* e1 = nullptr;
+        char* e2 = nullptr;
+        const std::string a = line.substr(0, comma), b = comma == std::string::npos ? "" : line.substr(comma + 1);
+        const double x = std::strtod(a.c_str(), &e1), y = std::strtod(b.c_str(), &e2);
+        if (a.empty() || b.empty() || *e1 || *e2)
+          throw InputError(path + ":" + std::to_string(row) + ": expected angle_deg,value (got \"" + line + "\")");
+        rows.push_back({x, y});
+      }
+      where = path;
+    } else {
+      t.fail(n, "pattern", "must be an array of [angle_deg, value] pairs or a CSV file's path");
+    }
+    return std::make_shared<const optics::AngularPattern>(optics::AngularPattern::fromTable(rows, where));
+  }
+
   optics::EmitterModel emitter(const TableReader* own, const TableReader& defaults) {
     auto pick = [&](const char* key) { return pickKey(own, defaults, key); };
     for (const TableReader* t : {own, &defaults}) {
       if (t && t->has("exponent") && t->has("half_angle_deg")) {
         t->fail(*t->get("half_angle_deg"), "half_angle_deg", "cannot be given together with " + t->name("exponent"));
       }
+      for (const char* k : {"exponent", "half_angle_deg"})
+        if (t && t->has("pattern") && t->has(k)) t->fail(*t->get("pattern"), "pattern", std::string("cannot be given together with ") + t->name(k));
     }
     // The angular spec comes as a whole from the most specific table that gives one.
-    const TableReader* spec = (own && (own->has("exponent") || own->has("half_angle_deg"))) ? own : &defaults;
+    const TableReader* spec =
+        (own && (own->has("exponent") || own->has("half_angle_deg") || own->has("pattern"))) ? own : &defaults;
     double m = 1.0;
     if (spec->has("exponent")) {
       const toml::node& n = *spec->get("exponent");
@@ -282,6 +327,8 @@ struct Parser {
       t->nonNegative(*n, "radius", radius);
       if (radius > 0) sizeRange(*t, *n, "radius", len(radius));
     }
+    if (spec->has("pattern"))
+      return optics::EmitterModel(i0, pattern(*spec, *spec->get("pattern")), degToRad(cutoff), len(radius));
     return optics::EmitterModel(i0, m, degToRad(cutoff), len(radius));
   }
 
@@ -297,9 +344,13 @@ struct Parser {
       haveArea = true;
     }
     if (!haveArea) a = 1e-6;  // default aperture: 1 mm^2
-    if (auto [t, node] = pick("exponent"); node) {
-      n = t->number(*node, "exponent");
-      t->nonNegative(*node, "exponent", n);
+    for (const TableReader* t : {own, &defaults})
+      if (t && t->has("pattern") && t->has("exponent")) t->fail(*t->get("pattern"), "pattern", "cannot be given together with " + t->name("exponent"));
+    const TableReader* spec = (own && (own->has("exponent") || own->has("pattern"))) ? own : &defaults;
+    if (spec->has("exponent")) {
+      const toml::node& node = *spec->get("exponent");
+      n = spec->number(node, "exponent");
+      spec->nonNegative(node, "exponent", n);
     }
     if (auto [t, node] = pick("cutoff_deg"); node) {
       cutoff = t->number(*node, "cutoff_deg");
@@ -310,6 +361,7 @@ struct Parser {
       t->positive(*node, "responsivity", resp);
       magnitude(*t, *node, "responsivity", resp, 1e-30, 1e30, "A/W");
     }
+    if (spec->has("pattern")) return optics::ReceiverModel(a, pattern(*spec, *spec->get("pattern")), degToRad(cutoff), resp);
     return optics::ReceiverModel(a, n, degToRad(cutoff), resp);
   }
 
@@ -327,8 +379,8 @@ struct Parser {
     static const toml::table kEmpty;
     const toml::table& emT = top.has("emitter") ? top.subtable(*top.get("emitter"), "emitter") : kEmpty;
     const toml::table& reT = top.has("receiver") ? top.subtable(*top.get("receiver"), "receiver") : kEmpty;
-    TableReader emDefaults(emT, "emitter", file, {"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius"});
-    TableReader reDefaults(reT, "receiver", file, {"area", "exponent", "cutoff_deg", "responsivity"});
+    TableReader emDefaults(emT, "emitter", file, {"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius", "pattern"});
+    TableReader reDefaults(reT, "receiver", file, {"area", "exponent", "cutoff_deg", "responsivity", "pattern"});
     // Validate the defaults even when every sensor overrides them.
     emitter(nullptr, emDefaults);
     receiver(nullptr, reDefaults);
@@ -580,11 +632,11 @@ struct Parser {
       std::optional<TableReader> ownEm, ownRe;
       if (auto n = r.get("emitter")) {
         ownEm.emplace(r.subtable(*n, "emitter"), prefix + ".emitter", file,
-                      std::initializer_list<const char*>{"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius"});
+                      std::initializer_list<const char*>{"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius", "pattern"});
       }
       if (auto n = r.get("receiver")) {
         ownRe.emplace(r.subtable(*n, "receiver"), prefix + ".receiver", file,
-                      std::initializer_list<const char*>{"area", "exponent", "cutoff_deg", "responsivity"});
+                      std::initializer_list<const char*>{"area", "exponent", "cutoff_deg", "responsivity", "pattern"});
       }
       s.emitter = emitter(ownEm ? &*ownEm : nullptr, emDefaults);
       s.receiver = receiver(ownRe ? &*ownRe : nullptr, reDefaults);
@@ -698,13 +750,13 @@ struct Parser {
   }
 
   // A mesh is read from a regular file: a FIFO would block the run, a folder is no mesh.
-  static void requireRegularFile(const TableReader& r, const toml::node& mn, const std::string& path) {
+  static void requireRegularFile(const TableReader& r, const toml::node& mn, const std::string& path, const std::string& key = "mesh") {
     std::error_code ec;
     const auto st = std::filesystem::status(path, ec);
     if (ec || st.type() == std::filesystem::file_type::not_found) return;  // reported as "cannot open" below
-    if (st.type() == std::filesystem::file_type::directory) r.fail(mn, "mesh", "\"" + path + "\" is a folder, not a mesh file");
+    if (st.type() == std::filesystem::file_type::directory) r.fail(mn, key, "\"" + path + "\" is a folder, not a " + key + " file");
     if (st.type() != std::filesystem::file_type::regular)
-      r.fail(mn, "mesh", "\"" + path + "\" is not a regular file (a pipe or a device cannot be read as a mesh)");
+      r.fail(mn, key, "\"" + path + "\" is not a regular file (a pipe or a device cannot be read as a " + key + ")");
   }
 
   void resolveMesh(const TableReader& r, const toml::node& mn) {

@@ -71,9 +71,10 @@ void sceneSection(std::ostringstream& h, const scenes::SceneDesc& d, const Vec3&
   for (const auto& sd : d.sensors) {
     const Vec3 p = sd.position_m / unit;
     h << "<tr><td>" << esc(sd.name) << "</td><td>(" << fmt(p.x()) << ", " << fmt(p.y()) << ", " << fmt(p.z()) << ")</td><td>"
-      << fmt(sd.emitter.intensity_W_sr()) << "</td><td>" << fmt(sd.emitter.exponent()) << "</td><td>"
+      << fmt(sd.emitter.intensity_W_sr()) << "</td><td>"
+      << (sd.emitter.pattern() ? std::string("table") : fmt(sd.emitter.exponent())) << "</td><td>"
       << fmt(radToDeg(sd.emitter.cutoff_rad())) << "</td><td>" << fmt(sd.receiver.area_m2()) << "</td><td>"
-      << fmt(sd.receiver.exponent()) << "</td><td>" << fmt(sd.receiver.responsivity_A_W()) << "</td></tr>\n";
+      << (sd.receiver.pattern() ? std::string("table") : fmt(sd.receiver.exponent())) << "</td><td>" << fmt(sd.receiver.responsivity_A_W()) << "</td></tr>\n";
   }
   h << "</table>\n";
 }

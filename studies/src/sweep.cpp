@@ -82,6 +82,11 @@ std::string sceneFingerprint(const scenes::SceneDesc& d) {
   std::string s = "scene " + sha256Hex(d.source) + " overrides";
   for (const auto& ov : d.overrides) s += " " + ov;
   s += " mesh " + (d.object.shape == scenes::ShapeKind::Mesh ? sha256File(d.object.meshPath) : std::string("none"));
+  // Datasheet patterns as parsed (a pattern file's numbers, read once at parse time).
+  for (const auto& sensor : d.sensors) {
+    if (sensor.emitter.pattern()) s += " emitter " + sensor.name + " " + sha256Hex(sensor.emitter.pattern()->fingerprint());
+    if (sensor.receiver.pattern()) s += " receiver " + sensor.name + " " + sha256Hex(sensor.receiver.pattern()->fingerprint());
+  }
   return s;
 }
 

@@ -39,6 +39,8 @@ const fs::path& dir() {
     put("garbage.obj", std::string("\x01\x02\xff\xfe garbage \x00\x13", 16));
     put("badheader.csv", "pos,x\n");
     put("twice.csv", "position,emitter,receiver,power,power\n");
+    put("pattern-order.csv", "angle_deg,value\n0,1\n20,0.5\n10,0.7\n");
+    put("pattern-row.csv", "angle_deg,value\n0,1\n10;0.5\n");
     put("xonly.csv", "position,x,emitter,receiver,power\n");
     put("empty.csv", "");
     put("unknown.csv", H + "0,0.05,0.04,0.03,F1,G7,1.0,0\n");
@@ -72,6 +74,10 @@ const std::vector<Case>& cases() {
       {"E-SCENE-MAGNITUDE-AREA", {"check", "{S}/mouse4.toml", "--set", "receiver.area=1e-320"}, 2, "receiver.area is out of range"},
       {"E-SCENE-MAGNITUDE-INTENSITY", {"check", "{S}/mouse4.toml", "--set", "emitter.intensity=1e308"}, 2, "emitter.intensity is out of range"},
       {"E-SCENE-MAGNITUDE-GAIN", {"check", "{S}/mouse4.toml", "--set", "simulation.gain=1e308"}, 2, "simulation.gain is out of range"},
+      {"E-SCENE-PATTERN", {"check", "{S}/hand-left.toml", "--set", "emitter.pattern=[[5.0,1.0],[10.0,0.5]]"}, 2, "the first angle must be 0 deg"},
+      {"E-SCENE-PATTERN-FILE", {"check", "{S}/hand-left.toml", "--set", "receiver.pattern=\"{D}/pattern-order.csv\""}, 2, "pattern-order.csv: row 3 (10 deg, 0.7): angles must increase strictly"},
+      {"E-SCENE-PATTERN-ROW", {"check", "{S}/hand-left.toml", "--set", "receiver.pattern=\"{D}/pattern-row.csv\""}, 2, "pattern-row.csv:3: expected angle_deg,value"},
+      {"E-SCENE-PATTERN-SPEC", {"check", "{S}/mouse4.toml", "--set", "emitter.pattern=[[0.0,1.0],[90.0,0.0]]"}, 2, "emitter.pattern cannot be given together with emitter.exponent"},
       {"E-SCENE-READOUT", {"check", "{S}/mouse4.toml", "--set", "readout.watts_per_count=0"}, 2, "readout.watts_per_count must be > 0"},
       {"E-SCENE-READOUT-SATURATION", {"check", "{S}/mouse4.toml", "--set", "readout.watts_per_count=1e-9", "--set", "readout.offset_counts=100", "--set", "readout.saturation_counts=50"}, 2, "readout.saturation_counts must be above offset_counts"},
       {"E-SCENE-MAGNITUDE-RADIUS", {"check", "{S}/mouse4.toml", "--set", "emitter.radius=1e308"}, 2, "emitter.radius is out of range"},

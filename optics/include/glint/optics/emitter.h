@@ -6,11 +6,17 @@
 // Units: I0 in W/sr, theta in radians, radius in metres. theta_c is in (0, pi/2].
 // A half-angle spec (I(theta_1/2) = I0/2) gives m = -ln 2 / ln cos(theta_1/2).
 // Total flux: Phi = 2 pi I0 (1 - cos^(m+1) theta_c) / (m + 1).
+// A datasheet pattern (pattern.h) replaces cos^m: I(theta) = I0 v(cos theta), the total flux
+// 2 pi I0 times the pattern's integral over mu = cos(theta), directions sampled exactly in
+// proportion to I (pdf = I / Phi).
 // A non-zero radius makes the source a Lambertian-in-position disc: every point of the
 // disc (uniform over its area) emits with the same normalised pattern, so the total
 // intensity pattern is unchanged in the far field.
+#include <memory>
 #include <optional>
 #include <string>
+
+#include "glint/optics/pattern.h"
 
 #include "glint/optics/vec.h"
 
@@ -25,6 +31,8 @@ class EmitterModel {
 public:
   EmitterModel() = default;
   EmitterModel(double intensity_W_sr, double exponent, double cutoff_rad, double radius_m);
+  // A tabulated pattern instead of cos^m (exponent() is then 0 and pattern() is set).
+  EmitterModel(double intensity_W_sr, std::shared_ptr<const AngularPattern> pattern, double cutoff_rad, double radius_m);
 
   // m = -ln 2 / ln cos(halfAngle): the exponent whose intensity halves at halfAngle.
   static double exponentFromHalfAngle(double halfAngle_rad);
@@ -34,6 +42,7 @@ public:
   double cutoff_rad() const { return m_cutoff; }
   double cosCutoff() const { return m_cosCutoff; }
   double radius_m() const { return m_radius; }
+  const AngularPattern* pattern() const { return m_pattern.get(); }
 
   // I(theta) in W/sr for a direction with cos(theta) = cosTheta to the axis.
   double intensity(double cosTheta) const;
@@ -57,7 +66,8 @@ private:
   double m_cutoff = kPi / 2;
   double m_cosCutoff = 0.0;
   double m_radius = 0.0;
-  double m_norm = 0.0;  // 1 - cos^(m+1) theta_c
+  double m_norm = 0.0;  // 1 - cos^(m+1) theta_c; with a pattern, its integral over [cos theta_c, 1]
+  std::shared_ptr<const AngularPattern> m_pattern;
 };
 
 }  // namespace glint::optics

@@ -7,7 +7,10 @@
 //     P = responsivity * A * E_normal * cos^n(phi)    for phi <= phi_c,   0 beyond.
 // n = 1 is a flat photodiode (projected area); responsivity is in A/W, and 1 reports the
 // optical power in W. phi_c is in (0, pi/2].
+#include <memory>
 #include <string>
+
+#include "glint/optics/pattern.h"
 
 namespace glint::optics {
 
@@ -15,12 +18,15 @@ class ReceiverModel {
 public:
   ReceiverModel() = default;
   ReceiverModel(double area_m2, double exponent, double cutoff_rad, double responsivity_A_W);
+  // A datasheet sensitivity (pattern.h) instead of cos^n: response = v(cos phi).
+  ReceiverModel(double area_m2, std::shared_ptr<const AngularPattern> pattern, double cutoff_rad, double responsivity_A_W);
 
   double area_m2() const { return m_area; }
   double exponent() const { return m_exponent; }
   double cutoff_rad() const { return m_cutoff; }
   double cosCutoff() const { return m_cosCutoff; }
   double responsivity_A_W() const { return m_responsivity; }
+  const AngularPattern* pattern() const { return m_pattern.get(); }
   // Radius of the disc of area A.
   double radius_m() const;
 
@@ -39,6 +45,7 @@ private:
   double m_cutoff = 1.5707963267948966;
   double m_cosCutoff = 0.0;
   double m_responsivity = 1.0;
+  std::shared_ptr<const AngularPattern> m_pattern;
 };
 
 }  // namespace glint::optics
