@@ -529,12 +529,8 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
   Eigen::VectorXd r;
   Eigen::MatrixXd J;
   pr.eval(best, r, J);
-  if (const double rs = relativeSingularValue(J); rs < kRankThreshold) {
-    char buf[48];
-    std::snprintf(buf, sizeof buf, "%.3g", rs);
-    return Estimate::fail(Status::Unidentifiable, std::string("the calibrated model's Jacobian at the estimate has relative singular value ") +
-                                                      buf + " (below 1e-8)");
-  }
+  if (const double rs = relativeSingularValue(J); rs < kRankThreshold)
+    return Estimate::fail(Status::Unidentifiable, rankDeficiencyNote("calibrated model", rs));
   Eigen::FullPivLU<Eigen::MatrixXd> lu(J.transpose() * J);
   if (lu.isInvertible()) {
     const Eigen::Matrix3d cov = lu.inverse().topLeftCorner<3, 3>();

@@ -80,15 +80,11 @@ std::optional<std::string> layoutSymmetry(const Array& a, bool gainUnknown) {
   return std::nullopt;
 }
 
-namespace {
-
-std::string formatSigma(double s) {
+std::string rankDeficiencyNote(const std::string& what, double rs) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", s);
-  return buf;
+  std::snprintf(buf, sizeof buf, "%.3g", rs);
+  return "the " + what + "'s Jacobian at the estimate has relative singular value " + buf + " (below " + kRankThresholdText + ")";
 }
-
-}  // namespace
 
 Estimate checkIdentifiable(Estimate e, const Array& a, const Measurements& m, const Options& o) {
   if (e.status != Status::Ok) return e;
@@ -98,9 +94,7 @@ Estimate checkIdentifiable(Estimate e, const Array& a, const Measurements& m, co
   const double rs = relativeSingularValue(J);
   if (rs >= kRankThreshold) return e;
   const auto why = layoutSymmetry(a, gainUnknown);
-  return Estimate::fail(Status::Unidentifiable,
-                        (why ? *why + "; " : std::string()) + "the model's Jacobian at the estimate has relative singular value " +
-                            formatSigma(rs) + " (below 1e-8)");
+  return Estimate::fail(Status::Unidentifiable, (why ? *why + "; " : std::string()) + rankDeficiencyNote("model", rs));
 }
 
 LayoutIdentifiability layoutIdentifiability(const Array& a, ForwardModel model, bool gainUnknown, const std::vector<Vec3>& positions) {

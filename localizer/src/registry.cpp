@@ -16,7 +16,7 @@ Estimate Method::locate(const Array& a, const Measurements& m, const Options& o)
   if (colocatedOnly) {
     double apart = 0;
     for (std::size_t i = 0; i < a.size(); ++i) apart = std::max(apart, (a.emitters[i] - a.receivers[i]).norm());
-    if (apart > 1e-9 * a.diameter()) {
+    if (apart > 0 && apart > 1e-9 * a.diameter()) {  // the diameter (O(N^2)) only for an array that has offsets
       char buf[200];
       std::snprintf(buf, sizeof buf,
                     "%s is derived for co-located emitters and receivers (000's sensor); this array's are up to %.3g m apart: "

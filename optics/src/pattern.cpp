@@ -122,7 +122,7 @@ double AngularPattern::sampleMu(double u, double muLo) const {
     const double target = u * m_cum.back();
     std::size_t k = std::size_t(std::upper_bound(m_cum.begin(), m_cum.end(), target) - m_cum.begin());
     k = std::min(k, m_cum.size() - 1);
-    while (k > 0 && !(m_cum[k] > (k ? m_cum[k - 1] : 0.0))) --k;  // skip intervals without weight
+    while (k > 0 && !(m_cum[k] > m_cum[k - 1])) --k;  // u -> 1: back to the last interval with weight
     const Interval& s = m_iv[k];
     const double before = k ? m_cum[k - 1] : 0.0, w = m_cum[k] - before;
     return invertIn(s, std::max(s.lo, muLo), w - (target - before));

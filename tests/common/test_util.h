@@ -25,6 +25,14 @@ inline std::uint64_t testSeed() {
   return seed;
 }
 
+// Composite Simpson of f over [a, b] with n (even) intervals.
+inline double simpson(const std::function<double(double)>& f, double a, double b, int n) {
+  const double h = (b - a) / n;
+  double s = f(a) + f(b);
+  for (int i = 1; i < n; ++i) s += f(a + i * h) * (i % 2 ? 4 : 2);
+  return s * h / 3;
+}
+
 inline ::testing::AssertionResult relNear(double got, double want, double tol) {
   const double rel = std::abs(got - want) / std::max(std::abs(want), 1e-300);
   if (rel <= tol) return ::testing::AssertionSuccess();

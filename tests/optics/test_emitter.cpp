@@ -9,22 +9,12 @@
 using namespace glint;
 using namespace glint::optics;
 
-namespace {
-// Composite Simpson of f over [a, b] with n (even) intervals.
-double simpson(const std::function<double(double)>& f, double a, double b, int n) {
-  const double h = (b - a) / n;
-  double s = f(a) + f(b);
-  for (int i = 1; i < n; ++i) s += f(a + i * h) * (i % 2 ? 4 : 2);
-  return s * h / 3;
-}
-}  // namespace
-
 TEST(Emitter, TotalFluxMatchesQuadrature) {
   for (double m : {0.0, 1.0, 2.5, 20.0, 120.0})
     for (double cutoffDeg : {90.0, 60.0, 15.0}) {
       const EmitterModel e(0.7, m, degToRad(cutoffDeg), 0.0);
       // Phi = int I dOmega = 2 pi int_0^theta_c I0 cos^m(theta) sin(theta) dtheta
-      const double q = 2 * kPi * simpson([&](double t) { return e.intensity(std::cos(t)) * std::sin(t); }, 0.0,
+      const double q = 2 * kPi * test::simpson([&](double t) { return e.intensity(std::cos(t)) * std::sin(t); }, 0.0,
                                           degToRad(cutoffDeg) * (1 - 1e-15), 20000);
       EXPECT_TRUE(test::relNear(e.totalFlux_W(), q, 1e-8)) << "m=" << m << " cutoff=" << cutoffDeg;
     }

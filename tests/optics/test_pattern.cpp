@@ -18,13 +18,6 @@ using namespace glint::optics;
 
 namespace {
 
-double simpson(const std::function<double(double)>& f, double a, double b, int n) {
-  const double h = (b - a) / n;
-  double s = f(a) + f(b);
-  for (int i = 1; i < n; ++i) s += f(a + i * h) * (i % 2 ? 4 : 2);
-  return s * h / 3;
-}
-
 // A Gaussian beam: I(theta) = exp(-ln 2 (theta / theta_half)^2), tabulated every `stepDeg`.
 std::vector<std::pair<double, double>> gaussianBeam(double halfDeg, double stepDeg, double lastDeg) {
   std::vector<std::pair<double, double>> t;
@@ -85,7 +78,7 @@ TEST(Pattern, EmitterAndReceiverFromACosineTableAreTheCosineOnes) {
 TEST(Pattern, FluxOfAGaussianBeamMatchesQuadrature) {
   const auto p = std::make_shared<const AngularPattern>(AngularPattern::fromTable(gaussianBeam(10.0, 2.0, 60.0), "beam"));
   const EmitterModel e(2.0, p, kPi / 2, 0.0);
-  const double q = 2 * kPi * simpson([&](double t) { return e.intensity(std::cos(t)) * std::sin(t); }, 0.0, degToRad(60.0), 60000);
+  const double q = 2 * kPi * test::simpson([&](double t) { return e.intensity(std::cos(t)) * std::sin(t); }, 0.0, degToRad(60.0), 60000);
   EXPECT_TRUE(test::relNear(e.totalFlux_W(), q, 1e-8));
   // Between the nodes the power law is monotone: the beam falls everywhere.
   double last = 2.1;

@@ -32,11 +32,15 @@
 namespace glint::localizer {
 
 inline constexpr double kRankThreshold = 1e-8;
+inline constexpr const char* kRankThresholdText = "1e-8";  // kRankThreshold as the notes print it
 
 // sigma_min / sigma_max of J after scaling each column to unit length (0 when a column is
 // zero or J has fewer rows than columns).
 double relativeSingularValue(const Eigen::MatrixXd& J);
 inline bool fullRank(const Eigen::MatrixXd& J) { return relativeSingularValue(J) >= kRankThreshold; }
+// "the WHAT's Jacobian at the estimate has relative singular value RS (below 1e-8)": the
+// note of an unidentifiable estimate.
+std::string rankDeficiencyNote(const std::string& what, double rs);
 
 // Which directed pairs (emitter e, receiver r) a test uses.
 using PairMask = std::function<bool(std::size_t e, std::size_t r)>;
