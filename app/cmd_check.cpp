@@ -35,12 +35,19 @@ Action addCheck(CLI::App& app) {
         else std::snprintf(b, sizeof b, "%s %.6g", letter, exponent);
         return std::string(b);
       };
-      std::printf("  %-8s emitter %s m (I0 %.6g W/sr, %s, cutoff %.6g deg)  receiver %s m (A %.6g m2, %s)\n", s.name.c_str(),
-                  vecStr(s.emitterPosition()).c_str(), s.emitter.intensity_W_sr(),
-                  spec("m", s.emitter.exponent(), s.emitter.pattern()).c_str(), radToDeg(s.emitter.cutoff_rad()),
-                  vecStr(s.receiverPosition()).c_str(), s.receiver.area_m2(),
-                  spec("n", s.receiver.exponent(), s.receiver.pattern()).c_str());
+      char em[256] = "", re[256] = "";
+      if (s.emits())
+        std::snprintf(em, sizeof em, "emitter %s m (I0 %.6g W/sr, %s, cutoff %.6g deg)", vecStr(s.emitterPosition()).c_str(),
+                      s.emitter.intensity_W_sr(), spec("m", s.emitter.exponent(), s.emitter.pattern()).c_str(),
+                      radToDeg(s.emitter.cutoff_rad()));
+      if (s.receives())
+        std::snprintf(re, sizeof re, "receiver %s m (A %.6g m2, %s)", vecStr(s.receiverPosition()).c_str(), s.receiver.area_m2(),
+                      spec("n", s.receiver.exponent(), s.receiver.pattern()).c_str());
+      std::printf("  %-8s %s%s%s\n", s.name.c_str(), em, s.emits() && s.receives() ? "  " : "", re);
     }
+    if (d.separateParts() || !d.pairMask.empty())
+      std::printf("pairs: %zu measured (%s)\n", d.pairCount(),
+                  d.pairMask.empty() ? "every emitter with every receiver" : "the scene's pairs list");
     const auto& o = d.object;
     std::printf("object: %s", scenes::shapeName(o.shape));
     if (o.shape == scenes::ShapeKind::Mesh) std::printf(" \"%s\" (%s)", o.mesh.c_str(), o.meshPath.c_str());

@@ -31,14 +31,16 @@ int analyze(const scenes::SceneDesc& d, const std::string& out) {
     std::cerr << "warning: " << d.path << ": with the gain known, positions are " << studies::identifiabilityLine(L.identifiability.knownGain)
               << "\n";
   studies::writeLayoutFiles(L, out);
-  std::cout << "layout analyze: " << d.sensors.size() << " sensors, centre coincidence " << L.coincidence
-            << (L.degenerate ? " (DEGENERATE)" : "") << ", worst CRLB "
+  std::cout << "layout analyze: " << d.sensors.size() << " sensors, centre coincidence ";
+  if (std::isfinite(L.coincidence)) std::cout << L.coincidence << (L.degenerate ? " (DEGENERATE)" : "");
+  else std::cout << "n/a (separate emitters and receivers)";
+  std::cout << ", worst CRLB "
             << (L.singular ? "unbounded (singular at " + std::to_string(L.singular) + " positions)" : studies::num(L.worstCrlb) + " m")
             << ", gain unknown " << (L.identifiability.unknownGain.identifiable ? "identifiable" : "NOT identifiable")
             << ", gain known " << (L.identifiability.knownGain.identifiable ? "identifiable" : "NOT identifiable")
             << ", smallest curve angle ";
   if (std::isfinite(L.minAngle)) std::cout << L.minAngle << " deg";
-  else std::cout << "none (one triangle)";
+  else std::cout << (std::isfinite(L.coincidence) ? "none (one triangle)" : "n/a");
   std::cout << " over " << L.positions.size() << " positions -> " << out << "\n";
   return kExitOk;
 }

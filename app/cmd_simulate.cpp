@@ -53,9 +53,8 @@ Action addSimulate(CLI::App& app) {
     const studies::SimulateSummary s = studies::simulateToFolder(d, so, {o->out, o->resume, o->maps, noticePrinter()});
     if (!studies::isRoot()) return kExitOk;  // rank 0 writes and reports
     const auto model = so.model.value_or(d.simulation.model);
-    const std::size_t n = d.sensors.size();
-    std::cout << "simulate: " << scenes::simulationModelName(model) << ", " << d.positions.size() << " positions x " << n * n
-              << " pairs = " << s.rows << " rows -> " << s.csv << "\n";
+    std::cout << "simulate: " << scenes::simulationModelName(model) << ", " << d.positions.size() << " positions x "
+              << d.pairCount() << " pairs = " << s.rows << " rows -> " << s.csv << "\n";
     if (model == scenes::SimulationModel::Raytrace)
       std::cout << "simulate: " << s.seconds << " s, " << double(d.positions.size()) / s.seconds << " positions/s\n";
     return kExitOk;

@@ -12,19 +12,22 @@ namespace glint::localizer {
 Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, const NoiseModel& noise, bool gainUnknown) {
   const int d = gainUnknown ? 4 : 3;
   const auto n = Eigen::Index(a.size());
-  Eigen::MatrixXd J(n * n, d);  // rows: d(g f) / d(p, log g) / sigma
-  Eigen::MatrixXd D(n * n, 3);  // rows: d(range sum) / dp
+  const auto rows = Eigen::Index(a.pairCount());  // the measured pairs only
+  Eigen::MatrixXd J(rows, d);  // rows: d(g f) / d(p, log g) / sigma
+  Eigen::MatrixXd D(rows, 3);  // rows: d(range sum) / dp
+  Eigen::Index row = 0;
   for (Eigen::Index e = 0; e < n; ++e)
     for (Eigen::Index r = 0; r < n; ++r) {
+      if (!a.measures(std::size_t(e), std::size_t(r))) continue;
       const Vec3& pe = a.emitters[std::size_t(e)];
       const Vec3& pr = a.receivers[std::size_t(r)];
       Vec3 df;
       const double f = optics::idealPowerGradient(model, p, pe, pr, df);
       const double power = gain * f, sigma = noise.sigma(power);
-      const Eigen::Index row = e * n + r;
       J.block<1, 3>(row, 0) = (gain * df / sigma).transpose();
       if (gainUnknown) J(row, 3) = power / sigma;  // d(g f)/d(log g)
       D.row(row) = ((p - pe).normalized() + (p - pr).normalized()).transpose();
+      ++row;
     }
   Crlb c;
   // GDOP: the range sums' geometry alone, whatever the gain.

@@ -44,16 +44,16 @@ Eigen::MatrixXd idealLogJacobian(const Array& a, ForwardModel model, const Vec3&
 }
 
 std::optional<std::string> layoutSymmetry(const Array& a, bool gainUnknown) {
-  const std::size_t n = a.size();
+  const std::size_t n = a.size(), np = a.pairCount();
   const std::size_t unknowns = gainUnknown ? 4 : 3;
-  if (n * n < unknowns)
-    return std::to_string(n * n) + (n * n == 1 ? " pair" : " pairs") + " for " + std::to_string(unknowns) + " unknowns";
+  if (np < unknowns) return std::to_string(np) + (np == 1 ? " pair" : " pairs") + " for " + std::to_string(unknowns) + " unknowns";
   const double diam = a.diameter();
   if (!(diam > 0)) return std::string("every emitter and receiver at one point: a sphere of solutions");
   const PlaneFrame frame = PlaneFrame::of(a);
   if (frame.collinear) return std::string("collinear sensors: every position on a circle about their line reads alike");
   if (!gainUnknown) return std::nullopt;
   const double tol = 1e-9 * diam;
+  if (!a.parts.empty() && !a.colocated(tol)) return std::nullopt;  // separate parts: the Jacobian decides
   std::vector<Vec3> points;  // the distinct sensor points, in the plane frame, in units of diam
   for (std::size_t i = 0; i < n; ++i) {
     if ((a.emitters[i] - a.receivers[i]).norm() > tol) return std::nullopt;  // not co-located
@@ -104,7 +104,7 @@ LayoutIdentifiability layoutIdentifiability(const Array& a, ForwardModel model, 
     li.reason = *why;
     return li;
   }
-  const auto all = [](std::size_t, std::size_t) { return true; };
+  const auto all = [&a](std::size_t e, std::size_t r) { return a.measures(e, r); };
   std::optional<Vec3> first;
   for (const auto& p : positions) {
     const double rs = relativeSingularValue(idealLogJacobian(a, model, p, gainUnknown, all));

@@ -128,7 +128,7 @@ EbrahimianScholtz ebrahimianScholtz(const std::vector<Vec3>& em, const std::vect
   std::vector<Vec3> g;
   for (std::size_t i = 0; i < em.size(); ++i)
     for (std::size_t j = 0; j < re.size(); ++j) {
-      if (j < i && (em[i] - re[i]).norm() == 0 && (em[j] - re[j]).norm() == 0) continue;
+      if (j < i && em.size() == re.size() && (em[i] - re[i]).norm() == 0 && (em[j] - re[j]).norm() == 0) continue;
       g.push_back(gradRangeSum(em[i], re[j], p));
     }
   std::vector<double> eps;

@@ -127,6 +127,8 @@ MeasurementSet readMeasurementStream(std::istream& in, const std::string& path, 
     const int e = array.indexOf(fe), r = array.indexOf(fr);
     if (e < 0) throw InputError(where + "emitter \"" + fe + "\" is not a sensor of the scene");
     if (r < 0) throw InputError(where + "receiver \"" + fr + "\" is not a sensor of the scene");
+    if (!array.emits(std::size_t(e))) throw InputError(where + "emitter \"" + fe + "\" is a receiver of the scene, not an emitter");
+    if (!array.receives(std::size_t(r))) throw InputError(where + "receiver \"" + fr + "\" is an emitter of the scene, not a receiver");
     if (!seen[pos].insert({e, r}).second) {
       throw InputError(where + "duplicate row for position " + fp + ", " + fe + " -> " + fr);
     }

@@ -85,7 +85,8 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
       if (!(s > 0)) s = 0.01 * p;
       pr.obs.push_back({a.emitters[std::size_t(e)], a.receivers[std::size_t(r)], p, s});
     }
-  if (int(pr.obs.size()) < pr.dim() + 1) return Estimate::fail(Status::Insufficient, "too few usable pairs for ml");
+  // As many readings as unknowns is enough (an exactly determined system: residual 0).
+  if (int(pr.obs.size()) < pr.dim()) return Estimate::fail(Status::Insufficient, "too few usable pairs for ml");
   const PlaneFrame frame = PlaneFrame::of(a);
   const double diam = a.diameter();
 

@@ -13,6 +13,14 @@ bool Method::supports(ForwardModel m) const { return std::find(models.begin(), m
 
 Estimate Method::locate(const Array& a, const Measurements& m, const Options& o) const {
   if (!supports(o.model)) return Estimate::fail(Status::Unsupported, "the closed forms assume the sum model");
+  if (colocatedOnly && !a.parts.empty()) {
+    std::size_t single = 0;
+    for (const Part p : a.parts) single += p != Part::Both;
+    if (single > 0)
+      return Estimate::fail(Status::Unsupported, name + " is derived for co-located emitters and receivers (000's sensor); " +
+                                                     std::to_string(single) + " of this array's " + std::to_string(a.size()) +
+                                                     " elements are a lone emitter or receiver: use hanebeck or ml");
+  }
   if (colocatedOnly) {
     double apart = 0;
     for (std::size_t i = 0; i < a.size(); ++i) apart = std::max(apart, (a.emitters[i] - a.receivers[i]).norm());

@@ -25,6 +25,19 @@ int Array::indexOf(const std::string& name) const {
   return -1;
 }
 
+std::size_t Array::pairCount() const {
+  std::size_t c = 0;
+  for (std::size_t e = 0; e < size(); ++e)
+    for (std::size_t r = 0; r < size(); ++r) c += measures(e, r);
+  return c;
+}
+
+bool Array::colocated(double tol) const {
+  for (std::size_t i = 0; i < size(); ++i)
+    if ((!parts.empty() && parts[i] != Part::Both) || (emitters[i] - receivers[i]).norm() > tol) return false;
+  return true;
+}
+
 double Array::diameter() const {
   std::vector<Vec3> pts(emitters);
   pts.insert(pts.end(), receivers.begin(), receivers.end());

@@ -106,7 +106,10 @@ py::list sensorsOf(const scenes::SceneDesc& d) {
     r["pattern"] = table(s.receiver.pattern());
     r["cutoff_deg"] = radToDeg(s.receiver.cutoff_rad()), r["responsivity_A_W"] = s.receiver.responsivity_A_W();
     r["position_m"] = vec3(s.receiverPosition());
-    x["name"] = s.name, x["position_m"] = vec3(s.position_m), x["normal"] = vec3(s.normal), x["emitter"] = e, x["receiver"] = r;
+    x["name"] = s.name, x["position_m"] = vec3(s.position_m), x["normal"] = vec3(s.normal);
+    x["part"] = s.part == scenes::SensorPart::Both ? "both" : s.part == scenes::SensorPart::Emitter ? "emitter" : "receiver";
+    x["emitter"] = s.emits() ? py::object(e) : py::none();
+    x["receiver"] = s.receives() ? py::object(r) : py::none();
     out.append(x);
   }
   return out;
@@ -179,7 +182,7 @@ void bindScene(py::module_& m) {
                              "The scene file's length unit (every array here is in metres).")
       .def_property_readonly("overrides", [](const Scene& s) { return s.d->overrides; }, "The --set overrides applied.")
       .def_property_readonly("sensors", [](const Scene& s) { return sensorsOf(*s.d); },
-                             "The sensors: name, position_m, normal, emitter and receiver (positions in metres).")
+                             "The sensors: name, part (both, emitter or receiver), position_m, normal, emitter and receiver (None for the missing part; positions in metres).")
       .def_property_readonly("sensor_names", [](const Scene& s) { return studies::arrayOf(*s.d).names; })
       .def_property_readonly("object", [](const Scene& s) { return objectOf(*s.d); }, "The object and its material.")
       .def_property_readonly("positions", [](const Scene& s) { return vectors(allOf(s.d->positions)); },
@@ -222,7 +225,7 @@ void bindSimulation(py::module_& m) {
   py::class_<Simulation, std::shared_ptr<Simulation>>(m, "Simulation",
                                                      "The result of Scene.simulate: every pair's power at every sweep position.")
       .def_property_readonly("power", [](const Simulation& s) { return cube(s.r.power, s.r.sensors); },
-                             "(P, N, N) float64: receiver r's reading for emitter e at position i, W.")
+                             "(P, N, N) float64: receiver r's reading for emitter e at position i, W; NaN for a pair the scene does not measure.")
       .def_property_readonly("stderr", [](const Simulation& s) { return cube(s.r.stderr_, s.r.sensors); },
                              "(P, N, N) float64: the standard error of power (0 for the ideal models).")
       .def_property_readonly(

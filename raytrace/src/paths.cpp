@@ -36,6 +36,7 @@ std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes
   const int maxBounces = int(std::max<std::int64_t>(1, scene.simulation.maxBounces));
   for (std::size_t k = 0; k < scene.sensors.size(); ++k) {
     const auto& s = scene.sensors[k];
+    if (!s.emits()) continue;
     const Vec3 e = s.emitterPosition();
     const Vec3 toC = centre - e;
     const double dc = toC.norm();

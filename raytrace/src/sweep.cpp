@@ -42,6 +42,7 @@ double noisyReading(const scenes::SceneDesc& scene, std::size_t position, std::s
 
 std::string rowText(const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e, std::size_t r,
                     double power, double stderr_W) {
+  if (!scene.measured(e, r)) return {};  // a pair the electronics do not measure has no row
   std::string row = formatMeasurementRow(position, p, scene.sensors[e].name, scene.sensors[r].name, power, stderr_W);
   if (scene.noise) {
     const double m = noisyReading(scene, position, e, r, power);

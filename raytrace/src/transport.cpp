@@ -250,6 +250,10 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   const Placed pl = place(I.device, I.geom, position, I.desc.board, I.desc.cover, I.prototype.get(), I.prototypeRadius,
                           std::holds_alternative<optics::MirrorBrdf>(I.brdf));
   const optics::Brdf boardBrdf = I.desc.board ? I.desc.board->material.brdf() : optics::Brdf(optics::LambertBrdf{0.0});
+  // The elements with a receiver: lone emitters detect nothing.
+  std::vector<std::size_t> rx;
+  for (std::size_t j = 0; j < n; ++j)
+    if (sensors[j].receives()) rx.push_back(j);
   PositionPowers out;
   out.pairs.assign(n * n, PairPower{});
   out.samplesUsed.assign(n, 0);
@@ -279,11 +283,12 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       ~Store() { dst = src; }
     } store{rays[k], nrays};
     const scenes::SensorDesc& em = sensors[k];
+    if (!em.emits()) return;  // a lone receiver emits nothing
     const Vec3 e0 = em.emitterPosition();
     const Frame emFrame(em.normal);
     std::vector<double> sum(n, 0.0), sum2(n, 0.0), det(n, 0.0);
     // Direct line of sight.
-    for (std::size_t j = 0; j < n; ++j) {
+    for (const std::size_t j : rx) {
       const Vec3 y = sensors[j].receiverPosition();
       const Vec3 v = y - e0;
       const double d = v.norm();
@@ -302,7 +307,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
     if (pl.hasCover) {
       const double nc = pl.coverIndex;
       const double he = (pl.coverBottom - e0).dot(pl.coverN);
-      for (std::size_t j = 0; j < n && he > 0; ++j) {
+      for (const std::size_t j : rx) {
+        if (!(he > 0)) break;
         const Vec3 y = sensors[j].receiverPosition();
         const double hy = (pl.coverBottom - y).dot(pl.coverN);
         if (hy <= 0) continue;
@@ -345,7 +351,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         N += m;
         if (I.opt.targetRelError > 0 && N > 1) {
           bool reached = true;
-          for (std::size_t j = 0; j < n && reached; ++j) {
+          for (const std::size_t j : rx) {
+            if (!reached) break;
             const double mean = sum[j] / double(N), var = std::max(0.0, sum2[j] / double(N) - mean * mean);
             const double se = std::sqrt(var / double(N - 1));
             if (mean > 0 && se > I.opt.targetRelError * (mean + det[j])) reached = false;
@@ -388,7 +395,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         // Deterministic glint; an emitter disc is averaged over N sampled points.
         const bool disc = em.emitter.radius_m() > 0;
         auto glintSample = [&](const Vec3& e, bool accumulate) {
-          for (std::size_t j = 0; j < n; ++j) {
+          for (const std::size_t j : rx) {
             const Vec3 y = sensors[j].receiverPosition();
             Vec3 g;
             double c = 0;
@@ -417,7 +424,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           glintSample(e0, false);
         }
         if (pl.hasBoard) goto montecarlo;
-        for (std::size_t j = 0; j < n; ++j) {
+        for (const std::size_t j : rx) {
           PairPower& pp = out.pairs[k * n + j];
           if (disc) {
             const double mean = sum[j] / double(N);
@@ -431,7 +438,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         return;
       }
       // Planar facets: image sources (disc analytic; meshes per triangle).
-      for (std::size_t j = 0; j < n; ++j) {
+      for (const std::size_t j : rx) {
         const Vec3 y = sensors[j].receiverPosition();
         auto facet = [&](const Vec3& nrm, const Vec3& a, const std::function<bool(const Vec3&)>& inside) {
           const double he = (e0 - a).dot(nrm), hy = (y - a).dot(nrm);
@@ -471,7 +478,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       }
       // Convex shapes (disc, polyhedra) have no two-bounce chains; meshes may.
       if (!pl.hasBoard && I.geom.shape != scenes::ShapeKind::Mesh) {
-        for (std::size_t j = 0; j < n; ++j) out.pairs[k * n + j].power = det[j];
+        for (const std::size_t j : rx) out.pairs[k * n + j].power = det[j];
         return;
       }
     }
@@ -529,7 +536,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         // the window), so a hit needs a mirror vertex since the last diffuse one.
         if (lastSpecular && (hadDiffuse ? specSinceDiffuse >= 1 : specularCount >= (mirror && pl.hasCover ? 1 : 2))) {
           const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
-          for (std::size_t j = 0; j < n; ++j) {
+          for (const std::size_t j : rx) {
             const auto& rs = sensors[j];
             const Vec3 y = rs.receiverPosition();
             const double den = rs.normal.dot(w);
@@ -545,7 +552,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           // The BRDF-sampled ray from the diffuse vertex o hits an aperture before anything else:
           // the MIS partner of the next-event connection, weight pB / (pB + pL).
           const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
-          for (std::size_t j = 0; j < n; ++j) {
+          for (const std::size_t j : rx) {
             const auto& rs = sensors[j];
             const double den = rs.normal.dot(w);
             if (den >= 0) continue;
@@ -613,7 +620,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         const Frame f(nrm);
         const Vec3 wi = f.toLocal(-w);
         const Vec3 x = hit->point + eps * nrm;
-        for (std::size_t j = 0; j < n && !specular; ++j) {
+        for (const std::size_t j : rx) {
+          if (specular) break;
           const auto& rs = sensors[j];
           const Vec3 y = rs.receiverPosition();
           // Through the cover when x is above its top face and y below its bottom face:
@@ -717,7 +725,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         lastPdf = smp->pdf;  // 0 for a mirror: no MIS partner
         if (bounce + 1 >= I.opt.maxBounces && !survivesRoulette(rng, beta, absorbed)) break;
       }
-      for (std::size_t j = 0; j < n; ++j) {
+      for (const std::size_t j : rx) {
         sum[j] += contrib[j];
         sum2[j] += contrib[j] * contrib[j];
         detected += contrib[j] / sensors[j].receiver.responsivity_A_W();
@@ -734,7 +742,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       b.absorbed = absorbed / Nn;
       b.escaped = escaped / Nn + (Phi - coneFlux / Nn) - b.detected;
     }
-    for (std::size_t j = 0; j < n; ++j) {
+    for (const std::size_t j : rx) {
       const double mean = sum[j] / double(N);
       const double var = std::max(0.0, sum2[j] / double(N) - mean * mean);
       PairPower& pp = out.pairs[k * n + j];
@@ -745,6 +753,10 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
 
   // Runs in the current arena (the transport's, entered by simulate or simulateBlock).
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { task(k); });
+  // Pairs the electronics do not measure carry no reading (NaN, as in localizer::Measurements).
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t j = 0; j < n; ++j)
+      if (!I.desc.measured(k, j)) out.pairs[k * n + j] = {std::nan(""), std::nan("")};
   for (auto r : rays) out.rays += r;
   for (const auto& b : budgets) {
     if (!b.valid) continue;
@@ -790,10 +802,13 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   const Device dev;
   const Placed pl = place(dev, g, p0, scene.board, scene.cover);
   const std::size_t n = scene.sensors.size();
-  const std::int64_t perEmitter = std::max<std::int64_t>(1, rays / std::int64_t(n));
+  std::int64_t emitters = 0;
+  for (const auto& s : scene.sensors) emitters += s.emits();
+  const std::int64_t perEmitter = std::max<std::int64_t>(1, rays / std::max<std::int64_t>(1, emitters));
   std::vector<std::int64_t> hits(n, 0);
   auto bare = [&](std::size_t k) {
     const scenes::SensorDesc& em = scene.sensors[k];
+    if (!em.emits()) return;
     const Vec3 e = em.emitterPosition();
     const Vec3 toC = pl.centre - e;
     const double dc = toC.norm();
@@ -820,7 +835,7 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   const auto t0 = clock::now();
   arena.execute([&] { tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { bare(k); }); });
   const double bsecs = std::chrono::duration<double>(clock::now() - t0).count();
-  b.rawRaysPerS = double(perEmitter * std::int64_t(n)) / bsecs;
+  b.rawRaysPerS = double(perEmitter * emitters) / bsecs;
   b.efficiency = b.rawRaysPerS > 0 ? b.traceRaysPerS / b.rawRaysPerS : 0.0;
   // What rebuilding the Embree scene for a position costs, against the tracing of it.
   const int builds = 20;

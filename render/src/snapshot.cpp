@@ -299,7 +299,8 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
       const auto [u, v] = glyphFrame(s.normal);
       const Vec3 c = s.receiverPosition() + 0.02 * g * s.normal;
       const double h = 0.75 * g;
-      B.quad(b, c - h * u - h * v, c + h * u - h * v, c + h * u + h * v, c - h * u + h * v, kReceiverColour, 1.0);
+      if (s.receives()) B.quad(b, c - h * u - h * v, c + h * u - h * v, c + h * u + h * v, c - h * u + h * v, kReceiverColour, 1.0);
+      if (!s.emits()) continue;
       const Vec3 e = s.emitterPosition() + 0.04 * g * s.normal;
       const int seg = 40;
       for (int k = 0; k < seg; ++k) {
@@ -382,6 +383,7 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
     l.mode = GL_LINES, l.lit = false, l.lineWidth = 1.5f;
     const Colour col{0.95, 0.30, 0.25};
     for (const auto& sensor : scene.sensors) {
+      if (!sensor.emits()) continue;
       const optics::EmitterModel& em = sensor.emitter;
       const optics::Frame f(sensor.normal);
       const Vec3 e = sensor.emitterPosition();

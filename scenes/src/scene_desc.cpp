@@ -6,6 +6,19 @@
 
 namespace glint::scenes {
 
+std::size_t SceneDesc::pairCount() const {
+  std::size_t c = 0;
+  for (std::size_t e = 0; e < sensors.size(); ++e)
+    for (std::size_t r = 0; r < sensors.size(); ++r) c += measured(e, r);
+  return c;
+}
+
+bool SceneDesc::separateParts() const {
+  for (const auto& s : sensors)
+    if (s.part != SensorPart::Both) return true;
+  return false;
+}
+
 double toMetres(double value, LengthUnit unit) {
   switch (unit) {
     case LengthUnit::Metre: return value;

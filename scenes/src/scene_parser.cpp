@@ -85,6 +85,8 @@ class TableReader {
 public:
   TableReader(const toml::table& table, std::string prefix, std::string file,
               std::initializer_list<const char*> allowed)
+      : TableReader(table, std::move(prefix), std::move(file), std::vector<const char*>(allowed)) {}
+  TableReader(const toml::table& table, std::string prefix, std::string file, const std::vector<const char*>& allowed)
       : m_table(table), m_prefix(std::move(prefix)), m_file(std::move(file)) {
     for (const char* k : allowed) m_allowed.emplace_back(k);
     for (auto&& [key, node] : m_table) {
@@ -367,7 +369,7 @@ struct Parser {
 
   void parse(const toml::table& root) {
     TableReader top(root, "", file,
-                    {"units", "emitter", "receiver", "sensors", "object", "material", "positions", "simulation", "noise", "readout", "board", "cover", "gap", "calibration"});
+                    {"units", "emitter", "receiver", "sensors", "emitters", "receivers", "pairs", "object", "material", "positions", "simulation", "noise", "readout", "board", "cover", "gap", "calibration"});
     if (auto n = top.get("units")) {
       const std::string u = top.string(*n, "units");
       auto pu = parseLengthUnit(u);
@@ -595,64 +597,129 @@ struct Parser {
       }
   }
 
+  // [[sensors]] (co-located pairs), [[emitters]] and [[receivers]] (lone parts), then `pairs`.
   void parseSensors(const TableReader& top, const TableReader& emDefaults, const TableReader& reDefaults) {
     const toml::node* sn = top.get("sensors");
-    if (!sn) throw InputError(file + ": sensors is required (at least three [[sensors]] tables)");
-    const toml::array* arr = sn->as_array();
-    if (!arr || !arr->is_array_of_tables()) top.fail(*sn, "sensors", "must be an array of tables ([[sensors]])");
-    std::map<std::string, std::size_t> names;
-    std::map<std::array<double, 3>, std::size_t> positions;  // linear in the sensor count, not quadratic
-    for (std::size_t i = 0; i < arr->size(); ++i) {
-      const toml::table& t = *arr->get(i)->as_table();
-      const std::string prefix = "sensors[" + std::to_string(i) + "]";
-      TableReader r(t, prefix, file,
-                    {"name", "position", "normal", "emitter_offset", "receiver_offset", "emitter", "receiver"});
-      SensorDesc s;
-      s.line = static_cast<int>(t.source().begin.line);
-      const toml::node& nameNode = r.require("name");
-      s.name = r.string(nameNode, "name");
-      if (s.name.empty()) r.fail(nameNode, "name", "must not be empty");
-      if (s.name.find_first_of(",\"\n\r") != std::string::npos ||
-          std::any_of(s.name.begin(), s.name.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; })) {
-        std::string shown;
-        for (char c : s.name) {
-          const auto u = static_cast<unsigned char>(c);
-          shown += u < 0x20 || u == 0x7f ? std::string("\\x") + "0123456789abcdef"[u >> 4] + "0123456789abcdef"[u & 15] : std::string(1, c);
-        }
-        r.fail(nameNode, "name", "must not contain commas, quotes, line breaks or control characters (got \"" + shown + "\")");
-      }
-      if (auto it = names.find(s.name); it != names.end()) {
-        r.fail(nameNode, "name", "duplicates the name of sensors[" + std::to_string(it->second) + "] (\"" + s.name + "\")");
-      }
-      names[s.name] = i;
-      s.position_m = lenVec(r, r.require("position"), "position");
-      if (auto n = r.get("normal")) s.normal = unitVector(r, *n, "normal");
-      if (auto n = r.get("emitter_offset")) s.emitterOffset_m = lenVec(r, *n, "emitter_offset");
-      if (auto n = r.get("receiver_offset")) s.receiverOffset_m = lenVec(r, *n, "receiver_offset");
-      std::optional<TableReader> ownEm, ownRe;
-      if (auto n = r.get("emitter")) {
-        ownEm.emplace(r.subtable(*n, "emitter"), prefix + ".emitter", file,
-                      std::initializer_list<const char*>{"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius", "pattern"});
-      }
-      if (auto n = r.get("receiver")) {
-        ownRe.emplace(r.subtable(*n, "receiver"), prefix + ".receiver", file,
-                      std::initializer_list<const char*>{"area", "exponent", "cutoff_deg", "responsivity", "pattern"});
-      }
-      s.emitter = emitter(ownEm ? &*ownEm : nullptr, emDefaults);
-      s.receiver = receiver(ownRe ? &*ownRe : nullptr, reDefaults);
-      const std::array<double, 3> key{s.position_m.x(), s.position_m.y(), s.position_m.z()};
-      if (auto it = positions.find(key); it != positions.end()) {
-        r.fail(r.require("position"), "position",
-               "coincides with the position of sensors[" + std::to_string(it->second) + "] (\"" + out.sensors[it->second].name + "\")");
-      }
-      positions[key] = out.sensors.size();
-      out.sensors.push_back(std::move(s));
+    const bool separate = top.has("emitters") || top.has("receivers");
+    if (!sn && !separate)
+      throw InputError(file + ": sensors is required (at least three [[sensors]] tables, or [[emitters]] and [[receivers]])");
+    std::map<std::string, std::string> names;                     // name -> "sensors[i]"
+    std::map<std::array<double, 3>, std::size_t> positions[3];  // per part: linear in the count, not quadratic
+    for (const auto& [key, part] : {std::pair<const char*, SensorPart>{"sensors", SensorPart::Both},
+                                    {"emitters", SensorPart::Emitter}, {"receivers", SensorPart::Receiver}}) {
+      const toml::node* node = top.get(key);
+      if (!node) continue;
+      const toml::array* arr = node->as_array();
+      if (!arr || !arr->is_array_of_tables())
+        top.fail(*node, key, std::string("must be an array of tables ([[") + key + "]])");
+      for (std::size_t i = 0; i < arr->size(); ++i)
+        parseElement(*arr->get(i)->as_table(), key + ("[" + std::to_string(i) + "]"), part, names,
+                     positions[static_cast<int>(part)], emDefaults, reDefaults);
     }
-    if (out.sensors.size() < 3) {
+    if (!separate && out.sensors.size() < 3) {
       throw InputError(whereOf(sn->source(), file) + "sensors: at least three sensors are needed (got " +
                        std::to_string(out.sensors.size()) + ")");
     }
+    parsePairs(top);
+    if (separate && out.pairCount() < 3)
+      throw InputError(file + ": pairs: at least three measured (emitter, receiver) pairs are needed (got " +
+                       std::to_string(out.pairCount()) + ")");
     checkPlanarity();
+  }
+
+  void parseElement(const toml::table& t, const std::string& prefix, SensorPart part, std::map<std::string, std::string>& names,
+                    std::map<std::array<double, 3>, std::size_t>& positions, const TableReader& emDefaults,
+                    const TableReader& reDefaults) {
+    static const std::vector<const char*> kSensor = {"name", "position", "normal", "emitter_offset", "receiver_offset", "emitter", "receiver"};
+    static const std::vector<const char*> kEmitter = {"name", "position", "normal", "intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius", "pattern"};
+    static const std::vector<const char*> kReceiver = {"name", "position", "normal", "area", "exponent", "cutoff_deg", "responsivity", "pattern"};
+    const auto& allowed = part == SensorPart::Both ? kSensor : part == SensorPart::Emitter ? kEmitter : kReceiver;
+    TableReader r(t, prefix, file, allowed);
+    SensorDesc s;
+    s.part = part;
+    s.line = static_cast<int>(t.source().begin.line);
+    const toml::node& nameNode = r.require("name");
+    s.name = r.string(nameNode, "name");
+    checkName(r, nameNode, s.name);
+    if (auto it = names.find(s.name); it != names.end())
+      r.fail(nameNode, "name", "duplicates the name of " + it->second + " (\"" + s.name + "\")");
+    names[s.name] = prefix;
+    s.position_m = lenVec(r, r.require("position"), "position");
+    if (auto n = r.get("normal")) s.normal = unitVector(r, *n, "normal");
+    std::optional<TableReader> ownEm, ownRe;
+    if (part == SensorPart::Both) {
+      if (auto n = r.get("emitter_offset")) s.emitterOffset_m = lenVec(r, *n, "emitter_offset");
+      if (auto n = r.get("receiver_offset")) s.receiverOffset_m = lenVec(r, *n, "receiver_offset");
+      if (auto n = r.get("emitter"))
+        ownEm.emplace(r.subtable(*n, "emitter"), prefix + ".emitter", file,
+                      std::initializer_list<const char*>{"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius", "pattern"});
+      if (auto n = r.get("receiver"))
+        ownRe.emplace(r.subtable(*n, "receiver"), prefix + ".receiver", file,
+                      std::initializer_list<const char*>{"area", "exponent", "cutoff_deg", "responsivity", "pattern"});
+    } else {
+      // The part's own keys sit in its table, beside name, position and normal.
+      (part == SensorPart::Emitter ? ownEm : ownRe).emplace(t, prefix, file, allowed);
+    }
+    s.emitter = emitter(ownEm ? &*ownEm : nullptr, emDefaults);
+    s.receiver = receiver(ownRe ? &*ownRe : nullptr, reDefaults);
+    const std::array<double, 3> key{s.position_m.x(), s.position_m.y(), s.position_m.z()};
+    if (auto it = positions.find(key); it != positions.end()) {
+      r.fail(r.require("position"), "position",
+             "coincides with the position of " + std::string(part == SensorPart::Both ? "sensor" : part == SensorPart::Emitter ? "emitter" : "receiver") +
+                 " \"" + out.sensors[it->second].name + "\"");
+    }
+    positions[key] = out.sensors.size();
+    out.sensors.push_back(std::move(s));
+  }
+
+  void checkName(const TableReader& r, const toml::node& nameNode, const std::string& name) {
+    if (name.empty()) r.fail(nameNode, "name", "must not be empty");
+    if (name.find_first_of(",\"\n\r") != std::string::npos ||
+        std::any_of(name.begin(), name.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; })) {
+      std::string shown;
+      for (char c : name) {
+        const auto u = static_cast<unsigned char>(c);
+        shown += u < 0x20 || u == 0x7f ? std::string("\\x") + "0123456789abcdef"[u >> 4] + "0123456789abcdef"[u & 15] : std::string(1, c);
+      }
+      r.fail(nameNode, "name", "must not contain commas, quotes, line breaks or control characters (got \"" + shown + "\")");
+    }
+  }
+
+  // pairs = "all" (the default: every emitter with every receiver) or a list of
+  // [emitter, receiver] names, each pair once.
+  void parsePairs(const TableReader& top) {
+    const toml::node* pn = top.get("pairs");
+    if (!pn) return;
+    if (pn->is_string()) {
+      const std::string v = top.string(*pn, "pairs");
+      if (v != "all") top.fail(*pn, "pairs", "must be \"all\" or a list of [emitter, receiver] names (got \"" + v + "\")");
+      return;
+    }
+    const toml::array* arr = pn->as_array();
+    if (!arr || arr->empty()) top.fail(*pn, "pairs", "must be \"all\" or a non-empty list of [emitter, receiver] names");
+    const std::size_t n = out.sensors.size();
+    out.pairMask.assign(n * n, 0);
+    auto index = [&](const std::string& name) -> std::optional<std::size_t> {
+      for (std::size_t i = 0; i < n; ++i)
+        if (out.sensors[i].name == name) return i;
+      return std::nullopt;
+    };
+    for (std::size_t i = 0; i < arr->size(); ++i) {
+      const toml::node& item = *arr->get(i);
+      const std::string key = "pairs[" + std::to_string(i) + "]";
+      const toml::array* pr = item.as_array();
+      if (!pr || pr->size() != 2 || !pr->get(0)->is_string() || !pr->get(1)->is_string())
+        top.fail(item, key, std::string("must be [emitter, receiver], two names (got ") + typeName(item) + ")");
+      const std::string en = pr->get(0)->as_string()->get(), rn = pr->get(1)->as_string()->get();
+      const auto e = index(en), r = index(rn);
+      if (!e) top.fail(item, key, "emitter \"" + en + "\" is not a sensor or emitter of the scene");
+      if (!r) top.fail(item, key, "receiver \"" + rn + "\" is not a sensor or receiver of the scene");
+      if (!out.sensors[*e].emits()) top.fail(item, key, "\"" + en + "\" is a receiver, not an emitter");
+      if (!out.sensors[*r].receives()) top.fail(item, key, "\"" + rn + "\" is an emitter, not a receiver");
+      unsigned char& m = out.pairMask[*e * n + *r];
+      if (m) top.fail(item, key, "lists the pair " + en + " -> " + rn + " twice");
+      m = 1;
+    }
   }
 
   // A warning when the emitters and receivers are collinear or not in one plane (the

@@ -16,6 +16,13 @@ localizer::Array arrayOf(const scenes::SceneDesc& d) {
     a.emitters.push_back(s.emitterPosition());
     a.receivers.push_back(s.receiverPosition());
   }
+  if (d.separateParts()) {
+    for (const auto& s : d.sensors)
+      a.parts.push_back(s.part == scenes::SensorPart::Both       ? localizer::Part::Both
+                        : s.part == scenes::SensorPart::Emitter ? localizer::Part::Emitter
+                                                                : localizer::Part::Receiver);
+  }
+  a.pairs = d.pairMask;
   return a;
 }
 
@@ -31,6 +38,7 @@ double bestCommonGain(const scenes::SceneDesc& d, optics::IdealModel model, cons
   std::size_t c = 0;
   for (std::size_t e = 0; e < d.sensors.size(); ++e)
     for (std::size_t r = 0; r < d.sensors.size(); ++r) {
+      if (!d.measured(e, r)) continue;
       const double P = power(e, r);
       if (P > 0) s += std::log(P / raytrace::idealPower(d, model, p, e, r)), ++c;
     }

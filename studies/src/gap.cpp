@@ -118,6 +118,7 @@ void localizeAt(const scenes::SceneDesc& d, const scenes::ObjectGeometry& geom, 
       m.truth = p;
       for (std::size_t k = 0; k < pairs; ++k) {
         const auto e = Eigen::Index(k / n), rr = Eigen::Index(k % n);
+        if (!d.measured(k / n, k % n)) continue;  // no reading: NaN from Measurements' constructor
         double P = 0, s = 0;
         if (input == GapInput::Ideal) {
           P = raytrace::idealPower(d, model.ideal, p, k / n, k % n);

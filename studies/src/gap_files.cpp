@@ -134,6 +134,7 @@ std::string pairsCsv(const scenes::SceneDesc& d, const GapResult& r) {
   for (std::size_t i = 0; i < r.positions.size(); ++i) {
     const Vec3 p = r.positions[i];
     for (std::size_t k = 0; k < pairs; ++k) {
+      if (!d.measured(k / n, k % n)) continue;  // a pair the electronics do not measure has no row
       const double P = r.power(Eigen::Index(i), Eigen::Index(k));
       const Vec3 e = d.sensors[k / n].emitterPosition(), rc = d.sensors[k % n].receiverPosition();
       const double rs = (p - e).norm() + (p - rc).norm();

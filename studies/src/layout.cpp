@@ -59,7 +59,7 @@ localizer::NoiseModel onePercent() {
 PositionMeasures measuresAt(const localizer::Array& a, const Vec3& p, double gain) {
   PositionMeasures m;
   std::vector<Vec3> tangents;
-  const std::size_t n = a.size();
+  const std::size_t n = a.parts.empty() ? a.size() : 0;  // 000 Section IX's curves: co-located sensors
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = i + 1; j < n; ++j)
       for (std::size_t k = j + 1; k < n; ++k) {
@@ -77,7 +77,12 @@ PositionMeasures measuresAt(const localizer::Array& a, const Vec3& p, double gai
   const auto c = localizer::cramerRao(a, p, localizer::ForwardModel::Sum, gain, onePercent(), true);
   if (c.ok) m.crlb = c.sqrtTrace;
   m.gdop = c.gdop;  // NaN only where the range sums do not fix the position
-  const auto es = localizer::ebrahimianScholtz(a.emitters, a.receivers, p);
+  std::vector<Vec3> em, re;  // lone parts: the emitting and the receiving elements
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a.emits(i)) em.push_back(a.emitters[i]);
+    if (a.receives(i)) re.push_back(a.receivers[i]);
+  }
+  const auto es = a.parts.empty() ? localizer::ebrahimianScholtz(a.emitters, a.receivers, p) : localizer::ebrahimianScholtz(em, re, p);
   m.esProduct = es.product, m.esVolume = es.volume;
   return m;
 }
@@ -89,11 +94,15 @@ LayoutAnalysis analyzeLayout(const scenes::SceneDesc& d) {
   const std::vector<Vec2> xy = sensorXY(d);
   const localizer::Array a = arrayOf(d);
   L.names = a.names;
-  L.triangles = localizer::allCircumcentres(xy);
-  L.coincidence = localizer::centreCoincidence(xy);
+  // 000 Section IX's circumcentres are those of co-located sensors: not defined for lone parts.
+  if (d.separateParts()) L.coincidence = NAN;
+  else {
+    L.triangles = localizer::allCircumcentres(xy);
+    L.coincidence = localizer::centreCoincidence(xy);
+  }
   L.degenerate = L.coincidence < 1e-9;
   L.nearlyDegenerate = !L.degenerate && L.coincidence < localizer::kCentreCoincidenceWarning;
-  if (d.sensors.size() == 4) {
+  if (d.sensors.size() == 4 && !d.separateParts()) {
     const std::array<Vec2, 4> s{xy[0], xy[1], xy[2], xy[3]};
     LayoutAnalysis::Eq20 e;
     e.centres = localizer::quadrilateralCentres(s);
@@ -280,6 +289,9 @@ LayoutObjectiveFn gapRmsObjective(const scenes::SceneDesc& d, const std::vector<
 }  // namespace
 
 LayoutOptimizeResult optimizeSensorLayout(const scenes::SceneDesc& d0, const LayoutOptimizeOptions& o) {
+  if (d0.separateParts() || !d0.pairMask.empty())
+    throw InputError(d0.path + ": layout optimize moves [[sensors]] (co-located pairs, every pair measured); this scene has "
+                     "[[emitters]], [[receivers]] or a pairs list");
   const double z = sensorPlaneZ(d0);
   if (o.sensors != 0 && o.sensors < 3) throw InputError("--sensors " + std::to_string(o.sensors) + ": at least 3 sensors");
   if (o.sensors > 64) throw InputError("--sensors " + std::to_string(o.sensors) + ": at most 64 sensors");

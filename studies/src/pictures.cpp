@@ -98,8 +98,8 @@ void markSensors(render::Axes& ax, const scenes::SceneDesc& d, int hu, int hv, d
   for (std::size_t k = 0; k < d.sensors.size(); ++k) {
     const Vec3 e = d.sensors[k].emitterPosition() / unit, r = d.sensors[k].receiverPosition() / unit;
     const bool hiE = int(k) == emitter, hiR = int(k) == receiver;
-    ax.points({r[hu]}, {r[hv]}, render::Marker::Square, render::kReceiverColour, hiR ? 13 : 9);
-    ax.points({e[hu]}, {e[hv]}, render::Marker::Circle, render::kEmitterColour, hiE ? 10 : 6);
+    if (d.sensors[k].receives()) ax.points({r[hu]}, {r[hv]}, render::Marker::Square, render::kReceiverColour, hiR ? 13 : 9);
+    if (d.sensors[k].emits()) ax.points({e[hu]}, {e[hv]}, render::Marker::Circle, render::kEmitterColour, hiE ? 10 : 6);
     ax.text(e[hu], e[hv], "  " + d.sensors[k].name, {0, 0, 0});
   }
 }
@@ -122,7 +122,8 @@ localizer::Measurements readingsAt(const scenes::SceneDesc& d, std::size_t index
   } else {
     for (std::size_t e = 0; e < n; ++e)
       for (std::size_t r = 0; r < n; ++r)
-        m.power(Eigen::Index(e), Eigen::Index(r)) = raytrace::idealPower(d, *scenes::idealModelOf(d.simulation.model), position, e, r);
+        if (d.measured(e, r))
+          m.power(Eigen::Index(e), Eigen::Index(r)) = raytrace::idealPower(d, *scenes::idealModelOf(d.simulation.model), position, e, r);
   }
   return m;
 }

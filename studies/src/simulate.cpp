@@ -58,6 +58,7 @@ void writeMapFiles(const scenes::SceneDesc& d, const raytrace::MapGrid& grid, co
                    const raytrace::PositionPowers& pp) {
   const std::size_t r = std::size_t(grid.res);
   for (std::size_t e = 0; e < pp.maps.size(); ++e) {
+    if (!d.sensors[e].emits()) continue;
     const std::string stem = "pos" + std::to_string(pos) + "_" + d.sensors[e].name;
     const auto& m = pp.maps[e];
     writeFileAtomically((dir / (stem + ".npy")).string(), npyBytes({r, r}, m.data()));
@@ -231,7 +232,9 @@ SimulationResult simulate(const scenes::SceneDesc& scene, const SimulateOptions&
     r.measured = Eigen::MatrixXd(r.power.rows(), r.power.cols());
     for (Eigen::Index i = 0; i < r.power.rows(); ++i)
       for (Eigen::Index k = 0; k < r.power.cols(); ++k)
-        (*r.measured)(i, k) = raytrace::noisyReading(d, std::size_t(i), std::size_t(k) / n, std::size_t(k) % n, r.power(i, k));
+        (*r.measured)(i, k) = d.measured(std::size_t(k) / n, std::size_t(k) % n)
+                                  ? raytrace::noisyReading(d, std::size_t(i), std::size_t(k) / n, std::size_t(k) % n, r.power(i, k))
+                                  : std::nan("");
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
@@ -275,7 +278,7 @@ std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationMod
   }
   meta["positions"] = d.positions.size();
   meta["sensors"] = d.sensors.size();
-  meta["rows"] = d.positions.size() * d.sensors.size() * d.sensors.size();
+  meta["rows"] = d.positions.size() * d.pairCount();
   meta["glint_version"] = glintVersion();
   meta["date"] = date;
   return meta.dump(2) + "\n";
@@ -308,7 +311,7 @@ SimulateSummary simulateToFolder(const scenes::SceneDesc& scene, const SimulateO
   sweep.run([&](std::size_t first, std::size_t count) { return source.block(first, count).pack(); }, sink);
   SimulateSummary s;
   s.csv = csv;
-  s.rows = d.positions.size() * d.sensors.size() * d.sensors.size();
+  s.rows = d.positions.size() * d.pairCount();
   if (!isRoot()) return s;  // rank 0 writes the files
   s.budget = sink.budget();
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

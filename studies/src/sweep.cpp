@@ -174,6 +174,10 @@ BlockPowers PowerSource::block(std::size_t first, std::size_t count) const {
     for (std::size_t i = 0; i < count; ++i) {
       const Vec3 p = m_positions.at(first + i);
       for (std::size_t k = 0; k < n2; ++k) {
+        if (!m_d.measured(k / n, k % n)) {  // no reading (NaN, as in localizer::Measurements)
+          out.power[i * n2 + k] = out.stderr_[i * n2 + k] = std::nan("");
+          continue;
+        }
         const double P = raytrace::idealPower(m_d, model, p, k / n, k % n);
         // A position on top of a sensor makes the model singular: not a number to write.
         if (!std::isfinite(P))

@@ -1,12 +1,13 @@
 #pragma once
 // The Cramer-Rao bound of the position for Gaussian noise on the powers.
 //
-// Readings P_er ~ N(g f_er(p), sigma_er^2) for every ordered pair (self pairs included),
+// Readings P_er ~ N(g f_er(p), sigma_er^2) for every pair the array measures (Array::measures;
+// for co-located sensors every ordered pair, self pairs included),
 // f from 000 eq. 1 or eq. 2, sigma = rel * P or abs. The Fisher matrix of (p, log g) is
 // F = J^T diag(sigma^-2) J; with an unknown gain the bound on p is the position block of
 // F^-1, i.e. the inverse of the Schur complement F_pp - F_pg F_gg^-1 F_gp; with a known gain
 // it is F_pp^-1. GDOP is the geometric dilution of precision of the range sums:
-// sqrt(trace((G^T G)^-1)), G the Jacobian of the N^2 range sums with respect to p (unit
+// sqrt(trace((G^T G)^-1)), G the Jacobian of the measured pairs' range sums with respect to p (unit
 // noise on each range sum, dimensionless): it does not depend on the gain and is given
 // whenever G is invertible, the CRLB whenever the Fisher matrix is (the rank test of
 // identifiability.h on its square-root form J / sigma).

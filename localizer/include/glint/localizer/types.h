@@ -12,12 +12,29 @@
 
 namespace glint::localizer {
 
-// The sensor array: sensor i has emitter emitters[i] and receiver receivers[i] (metres).
+// What element i of an array carries: an emitter and a receiver (000's "sensor"), or only one
+// of them (a board of 3 LEDs around one photodiode has 4 elements: 3 Emitter, 1 Receiver).
+enum class Part : unsigned char { Both, Emitter, Receiver };
+
+// The sensor array: element i has emitter emitters[i] and receiver receivers[i] (metres); an
+// element with one part has both positions at that part. The readings are indexed
+// (emitter element, receiver element); measures(e, r) says whether the electronics measure
+// that pair: e emits, r receives and (pairs not empty) pairs[e * size() + r] is set.
 struct Array {
   std::vector<std::string> names;
   std::vector<Vec3> emitters;
   std::vector<Vec3> receivers;
+  std::vector<Part> parts;                 // empty: every element is Both
+  std::vector<unsigned char> pairs;        // size()^2, row-major (emitter, receiver); empty: all
   std::size_t size() const { return names.size(); }
+  bool emits(std::size_t i) const { return parts.empty() || parts[i] != Part::Receiver; }
+  bool receives(std::size_t i) const { return parts.empty() || parts[i] != Part::Emitter; }
+  bool measures(std::size_t e, std::size_t r) const {
+    return emits(e) && receives(r) && (pairs.empty() || pairs[e * size() + r] != 0);
+  }
+  std::size_t pairCount() const;  // the pairs measured
+  // Every element an emitter and a receiver, at one point within `tol` metres.
+  bool colocated(double tol) const;
   // The "sensor" position of 000 (emitter and receiver side by side): their midpoint.
   Vec3 sensor(std::size_t i) const { return 0.5 * (emitters[i] + receivers[i]); }
   int indexOf(const std::string& name) const;

@@ -25,8 +25,13 @@ const char* unitName(LengthUnit unit);
 // "m", "cm" or "mm"; nullopt otherwise.
 std::optional<LengthUnit> parseLengthUnit(const std::string& s);
 
+// A [[sensors]] entry is an emitter and a receiver (Both); an [[emitters]] or [[receivers]]
+// entry is one part alone, with both positions at its position.
+enum class SensorPart { Both, Emitter, Receiver };
+
 struct SensorDesc {
   std::string name;
+  SensorPart part = SensorPart::Both;
   Vec3 position_m = Vec3::Zero();
   Vec3 normal = Vec3::UnitZ();          // unit; the common axis of emitter and receiver
   Vec3 emitterOffset_m = Vec3::Zero();  // world frame
@@ -35,6 +40,8 @@ struct SensorDesc {
   optics::ReceiverModel receiver;
   int line = 0;  // where the [[sensors]] table starts in the scene file
 
+  bool emits() const { return part != SensorPart::Receiver; }
+  bool receives() const { return part != SensorPart::Emitter; }
   Vec3 emitterPosition() const { return position_m + emitterOffset_m; }
   Vec3 receiverPosition() const { return position_m + receiverOffset_m; }
 };
@@ -134,7 +141,16 @@ struct SceneDesc {
   std::string path;                   // the scene file as given (a label for scenes parsed from text)
   std::string source;                 // the scene file's bytes, as parsed (before overrides)
   LengthUnit units = LengthUnit::Metre;
+  // The elements: [[sensors]] first, then [[emitters]], then [[receivers]], in file order.
   std::vector<SensorDesc> sensors;
+  // The pairs the electronics measure (scene key `pairs`), row-major (emitter, receiver) over
+  // `sensors`; empty: every emitter with every receiver.
+  std::vector<unsigned char> pairMask;
+  bool measured(std::size_t e, std::size_t r) const {
+    return sensors[e].emits() && sensors[r].receives() && (pairMask.empty() || pairMask[e * sensors.size() + r] != 0);
+  }
+  std::size_t pairCount() const;
+  bool separateParts() const;  // some element is a lone emitter or receiver
   ObjectDesc object;
   MaterialDesc material;
   PositionSet positions;
