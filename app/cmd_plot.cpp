@@ -58,7 +58,7 @@ Action addPlot(CLI::App& app) {
     c->add_option("--out", o->out, "The PNG file to write")->required();
     c->add_option("--size", o->size, "WIDTHxHEIGHT (default 1400x1050)");
   }
-  in->add_option("--pair", o->pair, "EMITTER,RECEIVER sensor names (default: the first two)");
+  in->add_option("--pair", o->pair, "EMITTER,RECEIVER sensor names (default: the first two, or the first measured pair)");
   in->add_option("--slice", o->slice, "x=V, y=V or z=V in scene units (default: z at the middle of the gap sweep)");
   in->add_option("--grid", o->grid, "Cells per side (default 41)")->check(CLI::Range(2, 1000));
   for (auto* c : {in, ir}) addThreads(*c, o->threads);
@@ -94,6 +94,7 @@ Action addPlot(CLI::App& app) {
     if (in->parsed()) {
       OverlayRequest r;
       if (d.sensors.size() < 2) r.receiver = 0;
+      defaultPair(d, r);
       if (!o->pair.empty()) parsePair(d, o->pair, r);
       Slice s = defaultSlice(d);
       if (!o->slice.empty()) {

@@ -58,6 +58,7 @@ Action addRender(CLI::App& app) {
     OverlayRequest req = parseShow(o->show);
     req.raysPerEmitter = o->rays;
     if (d.sensors.size() < 2) req.receiver = 0;
+    defaultPair(d, req);
     if (!o->pair.empty()) parsePair(d, o->pair, req);
     render::SnapshotOptions so;
     so.width = o->width, so.height = o->height, so.supersample = o->supersample;

@@ -477,7 +477,7 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
       pr.obs.push_back({k, std::log(P), 1.0 / std::max(s2, 1e-24)});
     }
   const int dim = pr.gainUnknown ? 4 : 3;
-  if (int(pr.obs.size()) < dim + 1) return Estimate::fail(Status::Insufficient, "too few usable pairs for the calibrated model");
+  if (int(pr.obs.size()) < dim) return Estimate::fail(Status::Insufficient, "too few usable pairs for the calibrated model");
   // The layout's exact symmetries (identifiability.h) hold for the ideal model a calibrated
   // model corrects: a fitted correction cannot be trusted to break them.
   if (auto why = layoutSymmetry(a, pr.gainUnknown)) return Estimate::fail(Status::Unidentifiable, *why);

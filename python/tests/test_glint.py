@@ -233,3 +233,27 @@ def test_three_colocated_sensors_are_unidentifiable_until_the_gain_is_known():
     ideal = [e for e in r.summary["entries"] if e["input"] == "ideal"][0]
     assert r.summary["gain"] == "known" and ideal["ok_fraction"] == 1.0 and ideal["error_m"]["max"] < 1e-9
     assert glint.calibrate(scene, samples=500, gain="known").json().count('"gain": "known"') == 1
+
+
+def test_separate_emitters_and_receivers():
+    # 1 LED + 4 photodiodes: the scene's elements in file order, only the measured pairs traced.
+    scene = glint.Scene.load(str(Path(MOUSE4).parent / "1led-4pd.toml"))
+    parts = [s["part"] for s in scene.sensors]
+    assert parts == ["emitter", "receiver", "receiver", "receiver", "receiver"]
+    assert scene.sensors[0]["receiver"] is None and scene.sensors[1]["emitter"] is None
+    sim = scene.simulate()
+    power = sim.power[0]
+    assert np.all(np.isfinite(power[0, 1:])) and np.all(power[0, 1:] > 0)
+    assert np.all(np.isnan(power[1:, :])) and np.isnan(power[0, 0])
+    p = np.array([0.005, 0.008, 0.03])
+    # 000 eq. 1 written out: g / (|p - e| + |p - r|)^2, g = 1.
+    led = np.array(scene.sensors[0]["emitter"]["position_m"])
+    for r in range(1, 5):
+        pd = np.array(scene.sensors[r]["receiver"]["position_m"])
+        s = np.linalg.norm(p - led) + np.linalg.norm(p - pd)
+        assert abs(power[0, r] - 1.0 / s**2) < 1e-12 * power[0, r]
+    for gain in (None, 1.0):
+        est = glint.localize(scene, sim.power, method="ml", gain=gain)
+        assert list(est["status"]) == ["ok"]
+        assert np.linalg.norm(est["position"][0] - p) < 1e-9
+    assert list(glint.localize(scene, sim.power, method="spheroid")["status"]) == ["unsupported"]

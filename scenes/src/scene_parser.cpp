@@ -621,9 +621,11 @@ struct Parser {
                        std::to_string(out.sensors.size()) + ")");
     }
     parsePairs(top);
-    if (separate && out.pairCount() < 3)
-      throw InputError(file + ": pairs: at least three measured (emitter, receiver) pairs are needed (got " +
+    if (out.pairCount() < 3) {
+      const toml::node* pn = top.get("pairs");
+      throw InputError((pn ? top.where(*pn) : file + ": ") + "pairs: at least three measured (emitter, receiver) pairs are needed (got " +
                        std::to_string(out.pairCount()) + ")");
+    }
     checkPlanarity();
   }
 

@@ -43,9 +43,10 @@ CalibrationResult runCalibration(const scenes::SceneDesc& d, const CalibrateOpti
                        std::to_string(sweep.size()) + " positions, streams from 2^32";
   r.model.gainKnown = o.gainKnown;
   for (std::size_t k = 0; k < a.size() * a.size(); ++k) r.usable += r.model.usable(k);
-  if (r.usable < 4)
-    throw InputError(d.path + ": calibration: only " + std::to_string(r.usable) +
-                     " pairs see the object everywhere on the calibration sweep (need 4)");
+  const std::size_t need = o.gainKnown ? 3 : 4;  // the unknowns: the position, and the gain unless known
+  if (r.usable < need)
+    throw InputError(d.path + ": calibration: only " + std::to_string(r.usable) + " pairs see the object everywhere on the calibration sweep (need " +
+                     std::to_string(need) + (o.gainKnown ? " with the gain known)" : "; 3 with --gain known)"));
   // How well the parametric form describes the same data (the table reproduces its nodes).
   r.parametric = localizer::fitCalibratedParametric(a, sensorNormals(d), data);
   double s2 = 0;

@@ -160,6 +160,22 @@ void parsePair(const scenes::SceneDesc& d, const std::string& text, OverlayReque
   if (parts.size() != 2) throw InputError("--pair " + text + ": expected EMITTER,RECEIVER (sensor names)");
   r.emitter = find(parts[0]);
   r.receiver = find(parts[1]);
+  if (!d.measured(std::size_t(r.emitter), std::size_t(r.receiver)))
+    throw InputError("--pair " + text + ": the scene does not measure " + parts[0] + " -> " + parts[1] +
+                     " (an emitter and a receiver of its pairs)");
+}
+
+void defaultPair(const scenes::SceneDesc& d, OverlayRequest& r) {
+  const std::size_t n = d.sensors.size();
+  if (n >= 2 && d.measured(0, 1)) {
+    r.emitter = 0, r.receiver = 1;
+    return;
+  }
+  for (std::size_t k = 0; k < n * n; ++k)
+    if (d.measured(k / n, k % n)) {
+      r.emitter = int(k / n), r.receiver = int(k % n);
+      return;
+    }
 }
 
 render::Overlays makeOverlays(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g, std::size_t index,
@@ -216,6 +232,12 @@ LayoutPanel layoutPanelOf(const scenes::SceneDesc& d, const Vec3& point, const s
   p.title = title;
   for (const auto& s : d.sensors) p.sensors.push_back(s.position_m.head<2>()), p.names.push_back(s.name);
   p.point = point;
+  if (d.separateParts() || !d.pairMask.empty()) {
+    const std::size_t n = d.sensors.size();
+    for (const auto& s : d.sensors) p.parts.push_back(s.part);
+    for (std::size_t k = 0; k < n * n; ++k)
+      if (d.measured(k / n, k % n)) p.pairs.push_back({k / n, k % n});
+  }
   return p;
 }
 
@@ -413,6 +435,38 @@ render::Image irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, i
   return f.render();
 }
 
+namespace {
+
+// A panel of separate emitters and receivers: the parts and the measured pairs.
+void separatePartsPanel(render::Axes& a, const LayoutPanel& P, double unitMetres, const std::string& unitName) {
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (const auto& s : P.sensors)
+    for (int c = 0; c < 2; ++c) lo[c] = std::min(lo[c], s[c]), hi[c] = std::max(hi[c], s[c]);
+  const double m = 0.15 * std::max(hi[0] - lo[0], hi[1] - lo[1]);
+  a.limits((lo[0] - m) / unitMetres, (hi[0] + m) / unitMetres, (lo[1] - m) / unitMetres, (hi[1] + m) / unitMetres, true);
+  bool first = true;
+  for (const auto& [e, r] : P.pairs) {
+    a.line({P.sensors[e].x() / unitMetres, P.sensors[r].x() / unitMetres}, {P.sensors[e].y() / unitMetres, P.sensors[r].y() / unitMetres},
+           {0.3, 0.3, 0.3}, 1.2, first ? "measured pairs" : "");
+    first = false;
+  }
+  std::vector<double> ex, ey, rx, ry;
+  for (std::size_t i = 0; i < P.sensors.size(); ++i) {
+    const double x = P.sensors[i].x() / unitMetres, y = P.sensors[i].y() / unitMetres;
+    if (P.parts[i] != scenes::SensorPart::Emitter) rx.push_back(x), ry.push_back(y);
+    if (P.parts[i] != scenes::SensorPart::Receiver) ex.push_back(x), ey.push_back(y);
+  }
+  a.points(rx, ry, render::Marker::Square, render::kReceiverColour, 10, "receivers");
+  a.points(ex, ey, render::Marker::Circle, render::kEmitterColour, 8, "emitters");
+  for (std::size_t i = 0; i < P.sensors.size(); ++i) a.text(P.sensors[i].x() / unitMetres, P.sensors[i].y() / unitMetres, "  " + P.names[i]);
+  a.points({P.point.x() / unitMetres}, {P.point.y() / unitMetres}, render::Marker::Cross, {0, 0, 0}, 11, "point (projected)");
+  a.labels("x (" + unitName + ")", "y (" + unitName + ")");
+  a.title(P.title);
+  a.legendCorner(0);
+}
+
+}  // namespace
+
 render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetres, const std::string& unitName, int width,
                          int height) {
   render::Figure f(width, height);
@@ -420,6 +474,10 @@ render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetr
   for (std::size_t k = 0; k < panels.size(); ++k) {
     const auto& P = panels[k];
     auto& a = f.axes(pw * double(k), 0.02, pw, 0.98);
+    if (!P.parts.empty()) {
+      separatePartsPanel(a, P, unitMetres, unitName);
+      continue;
+    }
     const std::size_t n = P.sensors.size();
     localizer::Array arr;
     for (std::size_t i = 0; i < n; ++i) {

@@ -1,3 +1,4 @@
+#include <array>
 #include "glint/studies/report.h"
 
 #include <cmath>
@@ -85,6 +86,11 @@ struct Pictures {
   int sliceCells = 0;
   std::int64_t sliceSamples = 0;
   std::vector<std::string> gapImages;
+  // The two intensity maps' pairs (emitter, receiver): the first cross pair and the first
+  // sensor's self pair, or for separate parts the first and the last measured pair.
+  std::array<std::pair<std::size_t, std::size_t>, 2> maps{};
+  std::array<std::string, 2> mapCaptions;
+  std::string overlayPair;  // the spheroid's pair, "E -> R"
 };
 Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const fs::path& dir, const ReportOptions& o, FileSet& files) {
   auto writeImage = [&](const std::string& path, const render::Image& img) { files.write(path, render::pngBytes(img)); };
@@ -98,6 +104,7 @@ Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const f
   writeImage((dir / "snapshot.png").string(), render::renderSnapshot(d, g, pos, so));
   OverlayRequest req;
   req.estimates = req.curves = req.spheroid = req.rays = true;
+  defaultPair(d, req);
   const auto readings = readingsAt(d, 0, pos, o.threads);
   writeImage((dir / "snapshot-overlays.png").string(), render::renderSnapshot(d, g, pos, so, makeOverlays(d, g, 0, pos, readings, req)));
   scenes::SceneDesc dm = d;  // the intensity maps of a ray-traced scene: a coarser slice, fewer samples
@@ -108,9 +115,23 @@ Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const f
     dm.simulation.samples = std::min<std::int64_t>(d.simulation.samples, 10000);
   }
   out.sliceCells = s.n, out.sliceSamples = dm.simulation.samples;
-  const int cross = int(std::min<std::size_t>(1, d.sensors.size() - 1));
-  writeImage((dir / "intensity-cross.png").string(), intensityMapPlot(dm, 0, cross, s, o.threads, 1200, 900));
-  writeImage((dir / "intensity-self.png").string(), intensityMapPlot(dm, 0, 0, s, o.threads, 1200, 900));
+  const std::size_t n = d.sensors.size();
+  out.maps = {std::pair<std::size_t, std::size_t>{0, std::min<std::size_t>(1, n - 1)}, {0, 0}};
+  out.mapCaptions = {"the first cross pair", "the first sensor's self pair"};
+  if (d.separateParts() || !d.pairMask.empty()) {
+    std::vector<std::pair<std::size_t, std::size_t>> measured;
+    for (std::size_t k = 0; k < n * n; ++k)
+      if (d.measured(k / n, k % n)) measured.push_back({k / n, k % n});
+    out.maps = {measured.front(), measured.back()};
+    for (int i = 0; i < 2; ++i)
+      out.mapCaptions[std::size_t(i)] = std::string(i ? "the last" : "the first") + " measured pair, " +
+                                        d.sensors[out.maps[std::size_t(i)].first].name + " -> " + d.sensors[out.maps[std::size_t(i)].second].name;
+  }
+  writeImage((dir / "intensity-cross.png").string(),
+             intensityMapPlot(dm, int(out.maps[0].first), int(out.maps[0].second), s, o.threads, 1200, 900));
+  writeImage((dir / "intensity-self.png").string(),
+             intensityMapPlot(dm, int(out.maps[1].first), int(out.maps[1].second), s, o.threads, 1200, 900));
+  out.overlayPair = d.sensors[std::size_t(req.emitter)].name + " -> " + d.sensors[std::size_t(req.receiver)].name;
   if (out.traced) writeImage((dir / "irradiance.png").string(), irradianceMapPlot(d, 0, 48, o.threads, 1400, 800));
   for (const auto& [name, img] : gapPlots(gap, "raytrace", "sum", unit, un)) {
     writeImage((dir / name).string(), img);
@@ -210,15 +231,13 @@ ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder,
   h << "<h2 id=\"snapshots\">Snapshots</h2>\n";
   fig("snapshot.png", "The scene at sweep position 0: emitters (red discs) and receivers (blue squares), the emitters' cos^m "
                       "lobes, the object.");
-  fig("snapshot-overlays.png", "With overlays: ray paths coloured by carried power, the iso-intensity spheroid of pair " +
-                                   d.sensors[0].name + " -> " + d.sensors[std::min<std::size_t>(1, d.sensors.size() - 1)].name +
-                                   ", the intersection curves of the sensor triangles, the truth (black) and each method's estimate.");
+  fig("snapshot-overlays.png", "With overlays: ray paths coloured by carried power, the iso-intensity spheroid of pair " + pics.overlayPair + ", the intersection curves of the sensor triangles, the truth (black) and each method's estimate.");
   h << "<h2 id=\"intensity\">Intensity maps</h2>\n";
   const std::string note = pics.traced ? " (ray-traced with " + std::to_string(pics.sliceSamples) + " samples per emitter on a " +
                                              std::to_string(pics.sliceCells) + " x " + std::to_string(pics.sliceCells) + " slice)"
                                        : "";
-  fig("intensity-cross.png", "Power of the first cross pair over a slice of the sweep, log colour scale" + note + ".");
-  fig("intensity-self.png", "Power of the first sensor's self pair over the same slice" + note + ".");
+  fig("intensity-cross.png", "Power of " + pics.mapCaptions[0] + " over a slice of the sweep, log colour scale" + note + ".");
+  fig("intensity-self.png", "Power of " + pics.mapCaptions[1] + " over the same slice" + note + ".");
   if (pics.traced) fig("irradiance.png", "The ray tracer's reflected irradiance on the sensor plane, one panel per emitter.");
   h << "<h2 id=\"gap\">Gap study</h2>\n" << gapSummaryHtml(gap);
   for (const auto& f : pics.gapImages) {

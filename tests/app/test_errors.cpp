@@ -44,6 +44,7 @@ const fs::path& dir() {
     put("xonly.csv", "position,x,emitter,receiver,power\n");
     put("empty.csv", "");
     put("unknown.csv", H + "0,0.05,0.04,0.03,F1,G7,1.0,0\n");
+    put("part.csv", "position,emitter,receiver,power\n0,PD,PD,1.0\n");
     put("nonnum.csv", H + "0,0.05,0.04,0.03,F1,F1,abc,0\n");
     put("short.csv", H + "0,0.05,0.04,0.03,F1,F1\n");
     put("dup.csv", H + "0,0.05,0.04,0.03,F1,F1,1.0,0\n0,0.05,0.04,0.03,F1,F1,1.0,0\n");
@@ -91,6 +92,8 @@ const std::vector<Case>& cases() {
       {"E-MESH-GLB-SIZE", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/bad.glb\""}, 2, "declares 2147483648 bytes but has 20"},
       {"E-SCENE-UNITS", {"check", "{S}/mouse4.toml", "--set", "units=\"inch\""}, 2, "units must be \"m\", \"cm\" or \"mm\" (got \"inch\")"},
       {"E-SCENE-FEW-SENSORS", {"check", "{D}/two.toml"}, 2, "sensors: at least three sensors are needed (got 2)"},
+      {"E-SCENE-PAIRS", {"check", "{S}/tri-1pd.toml", "--set", "pairs=[[\"PD\",\"L1\"]]"}, 2, "pairs[0] \"PD\" is a receiver, not an emitter"},
+      {"E-SCENE-FEW-PAIRS", {"check", "{S}/tri-1pd.toml", "--set", "pairs=[[\"L1\",\"PD\"]]"}, 2, "pairs: at least three measured (emitter, receiver) pairs are needed (got 1)"},
       {"E-SCENE-DUPLICATE-NAME", {"check", "{S}/mouse4.toml", "--set", "sensors[1].name=\"F1\""}, 2, "sensors[1].name duplicates the name of sensors[0]"},
       {"E-SCENE-ZERO-NORMAL", {"check", "{S}/mouse4.toml", "--set", "sensors[0].normal=[0.0,0.0,0.0]"}, 2, "sensors[0].normal must not be the zero vector"},
       {"E-SCENE-EXCLUSIVE", {"check", "{S}/mouse4.toml", "--set", "emitter.half_angle_deg=30.0"}, 2, "emitter.half_angle_deg cannot be given together with emitter.exponent"},
@@ -110,6 +113,7 @@ const std::vector<Case>& cases() {
       {"E-MEAS-COLUMN-TWICE", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/twice.csv"}, 2, "twice.csv:1: the header names column \"power\" twice"},
       {"E-MEAS-TRUTH-COLUMNS", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/xonly.csv"}, 2, "xonly.csv:1: the truth needs all three columns x, y, z"},
       {"E-MEAS-UNKNOWN-SENSOR", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/unknown.csv"}, 2, "unknown.csv:2: receiver \"G7\" is not a sensor of the scene"},
+      {"E-MEAS-WRONG-PART", {"localize", "{S}/tri-1pd.toml", "--measurements", "{D}/part.csv"}, 2, "part.csv:2: emitter \"PD\" is a receiver of the scene, not an emitter"},
       {"E-MEAS-NOT-A-NUMBER", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nonnum.csv"}, 2, "nonnum.csv:2: power \"abc\" is not a number"},
       {"E-MEAS-SHORT-ROW", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/short.csv"}, 2, "short.csv:2: short row (6 fields, the header has 8)"},
       {"E-MEAS-DUPLICATE", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/dup.csv"}, 2, "dup.csv:3: duplicate row for position 0, F1 -> F1"},

@@ -32,7 +32,11 @@ struct OverlayRequest {
 // Parses a --show list ("rays,spheroid,curves,estimates" or "all"); InputError otherwise.
 OverlayRequest parseShow(const std::vector<std::string>& items);
 // Parses --pair "E,R" (sensor names) into the request.
+// InputError also for a pair the scene does not measure.
 void parsePair(const scenes::SceneDesc& d, const std::string& text, OverlayRequest& r);
+// The default pair: the first two sensors when that pair is measured, else the first measured
+// pair (emitter-major order).
+void defaultPair(const scenes::SceneDesc& d, OverlayRequest& r);
 
 // The overlays: ray paths (raytrace/paths.h); the spheroid of the pair with range sum
 // sqrt(g / P) (g = commonGain: the spheroid through the true point for ideal readings);
@@ -75,6 +79,10 @@ struct LayoutPanel {
   std::vector<Vec2> sensors;  // plane coordinates, metres
   std::vector<std::string> names;
   Vec3 point = Vec3::Zero();  // the point the curves pass through (plane coords + height)
+  // Separate parts (scenes::SensorPart): what each sensor is, and the measured pairs (emitter,
+  // receiver) drawn as lines instead of 000's triangles, circumcentres and curves. Empty: co-located.
+  std::vector<scenes::SensorPart> parts;
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
 };
 // The scene's sensors as one panel (plane coordinates = world x, y).
 LayoutPanel layoutPanelOf(const scenes::SceneDesc& d, const Vec3& point, const std::string& title);
