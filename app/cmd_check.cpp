@@ -29,20 +29,21 @@ Action addCheck(CLI::App& app) {
     std::printf("scene: %s (units %s)\n", d.path.c_str(), scenes::unitName(d.units));
     std::printf("sensors: %zu\n", d.sensors.size());
     for (const auto& s : d.sensors) {
-      auto spec = [](const char* letter, double exponent, const optics::AngularPattern* p) {
-        char b[64];
-        if (p) std::snprintf(b, sizeof b, "pattern of %zu rows", p->table().size());
+      auto spec = [](const char* letter, double exponent, const optics::AngularPattern* p, const optics::AngularPattern* p90 = nullptr) {
+        char b[96];
+        if (p && p90) std::snprintf(b, sizeof b, "two-plane pattern of %zu and %zu rows", p->table().size(), p90->table().size());
+        else if (p) std::snprintf(b, sizeof b, "pattern of %zu rows", p->table().size());
         else std::snprintf(b, sizeof b, "%s %.6g", letter, exponent);
         return std::string(b);
       };
       char em[256] = "", re[256] = "";
       if (s.emits())
         std::snprintf(em, sizeof em, "emitter %s m (I0 %.6g W/sr, %s, cutoff %.6g deg)", vecStr(s.emitterPosition()).c_str(),
-                      s.emitter.intensity_W_sr(), spec("m", s.emitter.exponent(), s.emitter.pattern()).c_str(),
+                      s.emitter.intensity_W_sr(), spec("m", s.emitter.exponent(), s.emitter.pattern(), s.emitter.pattern90()).c_str(),
                       radToDeg(s.emitter.cutoff_rad()));
       if (s.receives())
         std::snprintf(re, sizeof re, "receiver %s m (A %.6g m2, %s)", vecStr(s.receiverPosition()).c_str(), s.receiver.area_m2(),
-                      spec("n", s.receiver.exponent(), s.receiver.pattern()).c_str());
+                      spec("n", s.receiver.exponent(), s.receiver.pattern(), s.receiver.pattern90()).c_str());
       std::printf("  %-8s %s%s%s\n", s.name.c_str(), em, s.emits() && s.receives() ? "  " : "", re);
     }
     if (d.separateParts() || !d.pairMask.empty())

@@ -26,12 +26,20 @@ EmitterModel::EmitterModel(double intensity_W_sr, double exponent, double cutoff
   m_norm = 1.0 - std::pow(m_cosCutoff, m_exponent + 1.0);
 }
 
-EmitterModel::EmitterModel(double intensity_W_sr, std::shared_ptr<const AngularPattern> pattern, double cutoff_rad, double radius_m)
+EmitterModel::EmitterModel(double intensity_W_sr, std::shared_ptr<const AngularPattern> pattern, double cutoff_rad, double radius_m,
+                           std::shared_ptr<const AngularPattern> pattern90)
     : m_intensity(intensity_W_sr), m_exponent(0.0), m_cutoff(cutoff_rad), m_radius(radius_m) {
   GLINT_CHECK(pattern && cutoff_rad > 0.0 && cutoff_rad <= kPi / 2 + 1e-12 && radius_m >= 0.0, toString());
-  m_cosCutoff = std::max({0.0, std::cos(cutoff_rad), pattern->muLast()});
+  const double last = pattern90 ? std::min(pattern->muLast(), pattern90->muLast()) : pattern->muLast();
+  m_cosCutoff = std::max({0.0, std::cos(cutoff_rad), last});
   m_pattern = std::make_shared<const AngularPattern>(pattern->preparedFor(m_cosCutoff));
   m_norm = m_pattern->integral(m_cosCutoff);
+  if (pattern90) {
+    m_pattern90 = std::make_shared<const AngularPattern>(pattern90->preparedFor(m_cosCutoff));
+    const double v90 = m_pattern90->integral(m_cosCutoff);
+    m_plane0 = m_norm / (m_norm + v90);
+    m_norm = 0.5 * (m_norm + v90);  // Phi = 2 pi I0 m_norm = pi I0 (V0 + V90)
+  }
   GLINT_CHECK(m_norm > 0.0, "a pattern with no intensity inside the cutoff: " << toString());
 }
 
@@ -41,6 +49,7 @@ double EmitterModel::exponentFromHalfAngle(double halfAngle_rad) {
 
 double EmitterModel::intensity(double cosTheta) const {
   if (cosTheta < m_cosCutoff || cosTheta <= 0.0) return 0.0;
+  if (m_pattern90) return m_intensity * 0.5 * (m_pattern->value(cosTheta) + m_pattern90->value(cosTheta));
   if (m_pattern) return m_intensity * m_pattern->value(cosTheta);
   return m_intensity * std::pow(cosTheta, m_exponent);
 }
@@ -53,11 +62,32 @@ double EmitterModel::totalFlux_W() const {
 double EmitterModel::fluxFractionWithin(double cosLimit) const {
   const double c = std::max(cosLimit, m_cosCutoff);
   if (c >= 1.0) return 0.0;
+  if (m_pattern90) return 0.5 * (m_pattern->integral(c) + m_pattern90->integral(c)) / m_norm;
   if (m_pattern) return m_pattern->integral(c) / m_norm;
   return (1.0 - std::pow(c, m_exponent + 1.0)) / m_norm;
 }
 
+double EmitterModel::intensityLocal(const Vec3& d) const {
+  if (!m_pattern90) return intensity(d.z());
+  if (d.z() < m_cosCutoff || d.z() <= 0.0) return 0.0;
+  const double c2 = cos2Azimuth(d.x(), d.y());
+  return m_intensity * (m_pattern->value(d.z()) * c2 + m_pattern90->value(d.z()) * (1.0 - c2));
+}
+
+double EmitterModel::pdfDirectionLocal(const Vec3& d) const {
+  if (!m_pattern90) return pdfDirection(d.z());
+  return intensityLocal(d) / totalFlux_W();
+}
+
 EmitterDirectionSample EmitterModel::sampleDirection(double u1, double u2) const {
+  if (m_pattern90) {
+    // Plane 0 with probability m_plane0 (u1 rescaled to stay uniform), then mu and phi.
+    const bool plane0 = u1 < m_plane0;
+    const double u = plane0 ? u1 / m_plane0 : (u1 - m_plane0) / (1.0 - m_plane0);
+    const double mu = (plane0 ? m_pattern : m_pattern90)->sampleMu(std::min(u, std::nextafter(1.0, 0.0)), m_cosCutoff);
+    const Vec3 d = sphericalDirection(mu, sampleAzimuthCos2(u2, !plane0));
+    return {d, pdfDirectionLocal(d)};
+  }
   // Invert the CDF of cos(theta): F(c) = (1 - c^(m+1)) / (1 - cos^(m+1) theta_c), or the
   // pattern's tabulated CDF.
   const double cosTheta =
@@ -68,7 +98,7 @@ EmitterDirectionSample EmitterModel::sampleDirection(double u1, double u2) const
 
 double EmitterModel::pdfDirection(double cosTheta) const {
   if (cosTheta < m_cosCutoff || cosTheta <= 0.0) return 0.0;
-  if (m_pattern) return m_pattern->value(cosTheta) / (2.0 * kPi * m_norm);
+  if (m_pattern) return intensity(cosTheta) / m_intensity / (2.0 * kPi * m_norm);  // two planes: the azimuthal mean
   return (m_exponent + 1.0) * std::pow(cosTheta, m_exponent) / (2.0 * kPi * m_norm);
 }
 
@@ -78,7 +108,7 @@ Vec2 EmitterModel::samplePoint(double u1, double u2) const {
 
 std::string EmitterModel::toString() const {
   std::ostringstream os;
-  os << "Emitter{I0=" << m_intensity << " W/sr, " << (m_pattern ? "pattern of " + std::to_string(m_pattern->table().size()) + " rows" : "m=" + std::to_string(m_exponent)) << ", cutoff=" << radToDeg(m_cutoff)
+  os << "Emitter{I0=" << m_intensity << " W/sr, " << (m_pattern ? "pattern of " + std::to_string(m_pattern->table().size()) + " rows" + (m_pattern90 ? " (two planes)" : "") : "m=" + std::to_string(m_exponent)) << ", cutoff=" << radToDeg(m_cutoff)
      << " deg, radius=" << m_radius << " m}";
   return os.str();
 }

@@ -154,4 +154,23 @@ std::string AngularPattern::fingerprint() const {
   return s;
 }
 
+double cos2Azimuth(double x, double y) {
+  const double r2 = x * x + y * y;
+  return r2 > 0 ? x * x / r2 : 0.5;
+}
+
+double sampleAzimuthCos2(double u, bool sine) {
+  // psi = 2 phi: psi + sin(psi) = 4 pi u, monotone; solved on the period [0, 2 pi) that holds it.
+  const double t = 4.0 * kPi * std::clamp(u, 0.0, 1.0);
+  const double period = std::floor(t / (2.0 * kPi));
+  const double tp = t - 2.0 * kPi * period;
+  double lo = 0.0, hi = 2.0 * kPi;
+  for (int i = 0; i < 64 && hi - lo > 1e-15; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (mid + std::sin(mid) < tp ? lo : hi) = mid;
+  }
+  const double phi = 0.5 * (0.5 * (lo + hi) + 2.0 * kPi * period) + (sine ? 0.5 * kPi : 0.0);
+  return std::fmod(phi, 2.0 * kPi);
+}
+
 }  // namespace glint::optics

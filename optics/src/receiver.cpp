@@ -22,10 +22,26 @@ ReceiverModel::ReceiverModel(double area_m2, std::shared_ptr<const AngularPatter
   m_cosCutoff = std::max({0.0, std::cos(cutoff_rad), m_pattern->muLast()});
 }
 
+ReceiverModel::ReceiverModel(double area_m2, std::shared_ptr<const AngularPattern> pattern, std::shared_ptr<const AngularPattern> pattern90,
+                             double cutoff_rad, double responsivity_A_W)
+    : ReceiverModel(area_m2, std::move(pattern), cutoff_rad, responsivity_A_W) {
+  GLINT_CHECK(pattern90, toString());
+  m_pattern90 = std::move(pattern90);
+  m_cosCutoff = std::max({0.0, std::cos(cutoff_rad), std::min(m_pattern->muLast(), m_pattern90->muLast())});
+}
+
+double ReceiverModel::responseLocal(const Vec3& d) const {
+  if (!m_pattern90) return response(d.z());
+  if (d.z() < m_cosCutoff || d.z() <= 0.0) return 0.0;
+  const double c2 = cos2Azimuth(d.x(), d.y());
+  return m_pattern->value(d.z()) * c2 + m_pattern90->value(d.z()) * (1.0 - c2);
+}
+
 double ReceiverModel::radius_m() const { return std::sqrt(m_area / kPi); }
 
 double ReceiverModel::response(double cosPhi) const {
   if (cosPhi < m_cosCutoff || cosPhi <= 0.0) return 0.0;
+  if (m_pattern90) return 0.5 * (m_pattern->value(cosPhi) + m_pattern90->value(cosPhi));
   if (m_pattern) return m_pattern->value(cosPhi);
   return std::pow(cosPhi, m_exponent);
 }

@@ -102,8 +102,10 @@ py::list sensorsOf(const scenes::SceneDesc& d) {
       return rows;
     };
     e["pattern"] = table(s.emitter.pattern());
+    e["pattern_90"] = table(s.emitter.pattern90());  // the plane phi = 90 deg of a two-plane pattern
     r["area_m2"] = s.receiver.area_m2(), r["exponent"] = s.receiver.exponent();
     r["pattern"] = table(s.receiver.pattern());
+    r["pattern_90"] = table(s.receiver.pattern90());
     r["cutoff_deg"] = radToDeg(s.receiver.cutoff_rad()), r["responsivity_A_W"] = s.receiver.responsivity_A_W();
     r["position_m"] = vec3(s.receiverPosition());
     x["name"] = s.name, x["position_m"] = vec3(s.position_m), x["normal"] = vec3(s.normal);

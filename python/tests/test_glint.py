@@ -257,3 +257,14 @@ def test_separate_emitters_and_receivers():
         assert list(est["status"]) == ["ok"]
         assert np.linalg.norm(est["position"][0] - p) < 1e-9
     assert list(glint.localize(scene, sim.power, method="spheroid")["status"]) == ["unsupported"]
+
+
+def test_two_plane_patterns_are_exposed():
+    text = Path(MOUSE4).read_text().replace(
+        "[receiver]\narea = 0.01\nexponent = 1.0\n",
+        "[receiver]\narea = 0.01\npattern = [[0.0, 1.0], [45.0, 0.5], [90.0, 0.0]]\n"
+        "pattern_90 = [[0.0, 1.0], [30.0, 0.5], [80.0, 0.0]]\n")
+    scene = glint.Scene.from_toml(text, path="two-planes.toml")
+    rec = scene.sensors[0]["receiver"]
+    assert rec["pattern"][1] == (45.0, 0.5) and rec["pattern_90"][1] == (30.0, 0.5)
+    assert scene.sensors[0]["emitter"]["pattern_90"] is None

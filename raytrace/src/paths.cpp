@@ -56,7 +56,7 @@ std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes
       double beta;
       if (cone) {
         w0 = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
-        beta = s.emitter.intensity(s.normal.dot(w0)) / optics::uniformConePdf(cosMax) / perEmitter;
+        beta = s.emitterIntensity(w0) / optics::uniformConePdf(cosMax) / perEmitter;
       } else {
         w0 = ef.toWorld(s.emitter.sampleDirection(u1, u2).direction);
         beta = s.emitter.totalFlux_W() / perEmitter;

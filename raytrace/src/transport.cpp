@@ -198,8 +198,7 @@ double receiverFactor(const scenes::SensorDesc& s, const Vec3& x) {
   const Vec3 y = s.receiverPosition();
   const Vec3 v = x - y;
   const double d2 = v.squaredNorm();
-  const double cosPhi = s.normal.dot(v) / std::sqrt(d2);
-  return s.receiver.responsivity_A_W() * s.receiver.area_m2() * s.receiver.response(cosPhi) / d2;
+  return s.receiver.responsivity_A_W() * s.receiver.area_m2() * s.receiverResponse(v / std::sqrt(d2)) / d2;
 }
 
 // Russian roulette with survival 1/2: a survivor's weight doubles. The budget books the killed
@@ -215,7 +214,7 @@ bool survivesRoulette(optics::Rng& rng, double& beta, double& absorbed) {
 }
 
 double emitterIntensity(const scenes::SensorDesc& s, const Vec3& dirFromEmitter) {
-  return s.emitter.intensity(s.normal.dot(dirFromEmitter));
+  return s.emitterIntensity(dirFromEmitter);
 }
 
 // The glint of a mirror sphere (centre c, radius R) for emitter `em` at e seen from y: the
@@ -333,8 +332,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           const double T = (1 - R) * (1 - R) * std::pow(R, 2 * k + 1);
           const double I0 = emitterIntensity(em, w0);
           const auto& rs = sensors[j];
-          const double cosPhi = rs.normal.dot(ct * pl.coverN - st * Dh);
-          det[j] += I0 * T * sp.g * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiver.response(cosPhi);
+          det[j] += I0 * T * sp.g * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(ct * pl.coverN - st * Dh);
         }
       }
     }
@@ -401,9 +399,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
             double c = 0;
             const double En = glintIrradiance(pl.centre, pl.radius, em, e, y, rho, &g);
             if (En > 0) {
-              const double cosPhi = sensors[j].normal.dot((g - y).normalized());
               c = sensors[j].receiver.responsivity_A_W() * sensors[j].receiver.area_m2() * En *
-                  sensors[j].receiver.response(cosPhi);
+                  sensors[j].receiverResponse((g - y).normalized());
             }
             if (accumulate) {
               sum[j] += c;
@@ -513,7 +510,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           if (rng.uniform() < 0.5) w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
           else w = emFrame.toWorld(em.emitter.sampleDirection(u1, u2).direction);
           const double inCone = cf.toLocal(w).z() >= cosMax ? optics::uniformConePdf(cosMax) : 0.0;
-          const double pdf = 0.5 * inCone + 0.5 * em.emitter.pdfDirection(em.normal.dot(w));
+          const double pdf = 0.5 * inCone + 0.5 * em.emitterPdf(w);
           beta = pdf > 0 ? emitterIntensity(em, w) / pdf : 0.0;
         }
       } else {
@@ -545,7 +542,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
             if (!(t > eps && t < tmax)) continue;
             if ((o + t * w - y).squaredNorm() > rs.receiver.area_m2() / kPi) continue;
             const double cosPhi = -den;
-            contrib[j] += beta * rs.receiver.responsivity_A_W() * rs.receiver.response(cosPhi) / cosPhi;
+            contrib[j] += beta * rs.receiver.responsivity_A_W() * rs.receiverResponse(-w) / cosPhi;
           }
         }
         if (bounce > 0 && !lastSpecular && lastPdf > 0) {
@@ -564,7 +561,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
             const double cosPhi = -den;
             const double pL = t * t / (rs.receiver.area_m2() * cosPhi);
             const double wB = lastPdf / (lastPdf + pL);
-            contrib[j] += wB * beta * rs.receiver.responsivity_A_W() * rs.receiver.response(cosPhi) / cosPhi;
+            contrib[j] += wB * beta * rs.receiver.responsivity_A_W() * rs.receiverResponse(-w) / cosPhi;
           }
         }
         if (res > 0 && bounce > 0 && (!mirror || hadDiffuse || pl.hasCover)) {
@@ -646,8 +643,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
               if (fr <= 0) continue;
               const double R = optics::fresnelDielectric(ct, 1.0, pl.coverIndex);
               const double T = (1 - R) * (1 - R) * std::pow(R, 2 * k);
-              const double cosPhi = rs.normal.dot(-wo);
-              const double resp = rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiver.response(cosPhi);
+              const double resp = rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(-wo);
               if (resp <= 0) continue;
               const Vec3 exitPt = y - (b / ct) * wo;
               nrays += 2;
@@ -682,9 +678,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
                 if (fr <= 0) continue;
                 const double R = optics::fresnelDielectric(ct, 1.0, pl.coverIndex);
                 const double T = (1 - R) * (1 - R) * std::pow(R, 2 * k + 1);
-                const double cosPhi = rs.normal.dot(ct * pl.coverN - st * Dh);
                 contrib[j] += beta * fr * up.dot(nrm) * T * sp.g * rs.receiver.responsivity_A_W() *
-                              rs.receiver.area_m2() * rs.receiver.response(cosPhi);
+                              rs.receiver.area_m2() * rs.receiverResponse(ct * pl.coverN - st * Dh);
               }
             }
           }
@@ -702,7 +697,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           const double fr = optics::eval(bsdf, wi, f.toLocal(wo));
           if (fr <= 0) continue;
           const double cosPhi = rs.normal.dot(-wo);
-          const double resp = rs.receiver.response(cosPhi);
+          const double resp = rs.receiverResponse(-wo);
           if (resp <= 0) continue;
           ++nrays;
           if (pl.scene.occluded(x, wo, eps, d - eps)) continue;

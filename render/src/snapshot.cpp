@@ -391,8 +391,9 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
       const double tc = em.cutoff_rad();
       auto at = [&](int i, int j) {
         const double th = tc * i / nt, ph = 2 * kPi * j / np;
-        const double r = L * em.intensity(std::cos(th)) / em.intensity_W_sr();
-        return Vec3(e + r * f.toWorld(Vec3(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th))));
+        const Vec3 d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+        const double r = L * em.intensityLocal(d) / em.intensity_W_sr();
+        return Vec3(e + r * f.toWorld(d));
       };
       for (int i = 0; i < nt; ++i)
         for (int j = 0; j < np; ++j) {

@@ -252,26 +252,26 @@ struct Parser {
   // Emitter: the sensor's own table (if any) overrides the [emitter] defaults key by key.
   // A datasheet pattern (optics/pattern.h): an inline array of [angle_deg, value] pairs, or
   // the path of a CSV file (relative to the scene file) with the header angle_deg,value.
-  std::shared_ptr<const optics::AngularPattern> pattern(const TableReader& t, const toml::node& n) {
+  std::shared_ptr<const optics::AngularPattern> pattern(const TableReader& t, const toml::node& n, const char* key = "pattern") {
     std::vector<std::pair<double, double>> rows;
-    std::string where = t.where(n) + t.name("pattern");
+    std::string where = t.where(n) + t.name(key);
     if (const toml::array* a = n.as_array()) {
       for (std::size_t i = 0; i < a->size(); ++i) {
         const toml::array* r = a->get(i)->as_array();
-        if (!r || r->size() != 2) t.fail(*a->get(i), "pattern", "rows must be [angle_deg, value] pairs");
-        rows.push_back({t.number(*r->get(0), "pattern"), t.number(*r->get(1), "pattern")});
+        if (!r || r->size() != 2) t.fail(*a->get(i), key, "rows must be [angle_deg, value] pairs");
+        rows.push_back({t.number(*r->get(0), key), t.number(*r->get(1), key)});
       }
     } else if (n.is_string()) {
       std::filesystem::path p(n.as_string()->get());
       if (p.is_relative()) p = std::filesystem::path(file).parent_path() / p;
       const std::string path = p.lexically_normal().string();
-      requireRegularFile(t, n, path, "pattern");
+      requireRegularFile(t, n, path, key);
       std::ifstream in(path);
-      if (!in) t.fail(n, "pattern", "cannot open pattern file \"" + path + "\"");
+      if (!in) t.fail(n, key, "cannot open pattern file \"" + path + "\"");
       std::string line;
       std::getline(in, line);
       if (!line.empty() && line.back() == '\r') line.pop_back();
-      if (line != "angle_deg,value") t.fail(n, "pattern", "file \"" + path + "\": the header must be angle_deg,value");
+      if (line != "angle_deg,value") t.fail(n, key, "file \"" + path + "\": the header must be angle_deg,value");
       for (std::size_t row = 2; std::getline(in, line); ++row) {
         if (!line.empty() && line.back() == '\r') line.pop_back();
         if (line.empty()) continue;
@@ -286,9 +286,20 @@ struct Parser {
       }
       where = path;
     } else {
-      t.fail(n, "pattern", "must be an array of [angle_deg, value] pairs or a CSV file's path");
+      t.fail(n, key, "must be an array of [angle_deg, value] pairs or a CSV file's path");
     }
     return std::make_shared<const optics::AngularPattern>(optics::AngularPattern::fromTable(rows, where));
+  }
+
+  // pattern_90 (the plane phi = 90 deg of a two-plane datasheet) comes with pattern (the plane
+  // phi = 0) in the same table.
+  void planesGiven(const TableReader* own, const TableReader& defaults) {
+    for (const TableReader* t : {own, &defaults})
+      if (t && t->has("pattern_90") && !t->has("pattern"))
+        t->fail(*t->get("pattern_90"), "pattern_90", "needs " + t->name("pattern") + " (the plane phi = 0) in the same table");
+  }
+  std::shared_ptr<const optics::AngularPattern> plane90(const TableReader& spec) {
+    return spec.has("pattern_90") ? pattern(spec, *spec.get("pattern_90"), "pattern_90") : nullptr;
   }
 
   optics::EmitterModel emitter(const TableReader* own, const TableReader& defaults) {
@@ -300,6 +311,7 @@ struct Parser {
       for (const char* k : {"exponent", "half_angle_deg"})
         if (t && t->has("pattern") && t->has(k)) t->fail(*t->get("pattern"), "pattern", std::string("cannot be given together with ") + t->name(k));
     }
+    planesGiven(own, defaults);
     // The angular spec comes as a whole from the most specific table that gives one.
     const TableReader* spec =
         (own && (own->has("exponent") || own->has("half_angle_deg") || own->has("pattern"))) ? own : &defaults;
@@ -330,7 +342,7 @@ struct Parser {
       if (radius > 0) sizeRange(*t, *n, "radius", len(radius));
     }
     if (spec->has("pattern"))
-      return optics::EmitterModel(i0, pattern(*spec, *spec->get("pattern")), degToRad(cutoff), len(radius));
+      return optics::EmitterModel(i0, pattern(*spec, *spec->get("pattern")), degToRad(cutoff), len(radius), plane90(*spec));
     return optics::EmitterModel(i0, m, degToRad(cutoff), len(radius));
   }
 
@@ -348,6 +360,7 @@ struct Parser {
     if (!haveArea) a = 1e-6;  // default aperture: 1 mm^2
     for (const TableReader* t : {own, &defaults})
       if (t && t->has("pattern") && t->has("exponent")) t->fail(*t->get("pattern"), "pattern", "cannot be given together with " + t->name("exponent"));
+    planesGiven(own, defaults);
     const TableReader* spec = (own && (own->has("exponent") || own->has("pattern"))) ? own : &defaults;
     if (spec->has("exponent")) {
       const toml::node& node = *spec->get("exponent");
@@ -363,7 +376,10 @@ struct Parser {
       t->positive(*node, "responsivity", resp);
       magnitude(*t, *node, "responsivity", resp, 1e-30, 1e30, "A/W");
     }
-    if (spec->has("pattern")) return optics::ReceiverModel(a, pattern(*spec, *spec->get("pattern")), degToRad(cutoff), resp);
+    if (spec->has("pattern")) {
+      if (auto p90 = plane90(*spec)) return optics::ReceiverModel(a, pattern(*spec, *spec->get("pattern")), p90, degToRad(cutoff), resp);
+      return optics::ReceiverModel(a, pattern(*spec, *spec->get("pattern")), degToRad(cutoff), resp);
+    }
     return optics::ReceiverModel(a, n, degToRad(cutoff), resp);
   }
 
@@ -381,8 +397,8 @@ struct Parser {
     static const toml::table kEmpty;
     const toml::table& emT = top.has("emitter") ? top.subtable(*top.get("emitter"), "emitter") : kEmpty;
     const toml::table& reT = top.has("receiver") ? top.subtable(*top.get("receiver"), "receiver") : kEmpty;
-    TableReader emDefaults(emT, "emitter", file, {"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius", "pattern"});
-    TableReader reDefaults(reT, "receiver", file, {"area", "exponent", "cutoff_deg", "responsivity", "pattern"});
+    TableReader emDefaults(emT, "emitter", file, {"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius", "pattern", "pattern_90"});
+    TableReader reDefaults(reT, "receiver", file, {"area", "exponent", "cutoff_deg", "responsivity", "pattern", "pattern_90"});
     // Validate the defaults even when every sensor overrides them.
     emitter(nullptr, emDefaults);
     receiver(nullptr, reDefaults);
@@ -633,8 +649,8 @@ struct Parser {
                     std::map<std::array<double, 3>, std::size_t>& positions, const TableReader& emDefaults,
                     const TableReader& reDefaults) {
     static const std::vector<const char*> kSensor = {"name", "position", "normal", "emitter_offset", "receiver_offset", "emitter", "receiver"};
-    static const std::vector<const char*> kEmitter = {"name", "position", "normal", "intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius", "pattern"};
-    static const std::vector<const char*> kReceiver = {"name", "position", "normal", "area", "exponent", "cutoff_deg", "responsivity", "pattern"};
+    static const std::vector<const char*> kEmitter = {"name", "position", "normal", "intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius", "pattern", "pattern_90"};
+    static const std::vector<const char*> kReceiver = {"name", "position", "normal", "area", "exponent", "cutoff_deg", "responsivity", "pattern", "pattern_90"};
     const auto& allowed = part == SensorPart::Both ? kSensor : part == SensorPart::Emitter ? kEmitter : kReceiver;
     TableReader r(t, prefix, file, allowed);
     SensorDesc s;
@@ -654,10 +670,10 @@ struct Parser {
       if (auto n = r.get("receiver_offset")) s.receiverOffset_m = lenVec(r, *n, "receiver_offset");
       if (auto n = r.get("emitter"))
         ownEm.emplace(r.subtable(*n, "emitter"), prefix + ".emitter", file,
-                      std::initializer_list<const char*>{"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius", "pattern"});
+                      std::initializer_list<const char*>{"intensity", "exponent", "half_angle_deg", "cutoff_deg", "radius", "pattern", "pattern_90"});
       if (auto n = r.get("receiver"))
         ownRe.emplace(r.subtable(*n, "receiver"), prefix + ".receiver", file,
-                      std::initializer_list<const char*>{"area", "exponent", "cutoff_deg", "responsivity", "pattern"});
+                      std::initializer_list<const char*>{"area", "exponent", "cutoff_deg", "responsivity", "pattern", "pattern_90"});
     } else {
       // The part's own keys sit in its table, beside name, position and normal.
       (part == SensorPart::Emitter ? ownEm : ownRe).emplace(t, prefix, file, allowed);

@@ -86,6 +86,8 @@ std::string sceneFingerprint(const scenes::SceneDesc& d) {
   for (const auto& sensor : d.sensors) {
     if (sensor.emitter.pattern()) s += " emitter " + sensor.name + " " + sha256Hex(sensor.emitter.pattern()->fingerprint());
     if (sensor.receiver.pattern()) s += " receiver " + sensor.name + " " + sha256Hex(sensor.receiver.pattern()->fingerprint());
+    if (sensor.emitter.pattern90()) s += " emitter90 " + sensor.name + " " + sha256Hex(sensor.emitter.pattern90()->fingerprint());
+    if (sensor.receiver.pattern90()) s += " receiver90 " + sensor.name + " " + sha256Hex(sensor.receiver.pattern90()->fingerprint());
   }
   return s;
 }

@@ -78,6 +78,7 @@ const std::vector<Case>& cases() {
       {"E-SCENE-PATTERN", {"check", "{S}/hand-left.toml", "--set", "emitter.pattern=[[5.0,1.0],[10.0,0.5]]"}, 2, "the first angle must be 0 deg"},
       {"E-SCENE-PATTERN-FILE", {"check", "{S}/hand-left.toml", "--set", "receiver.pattern=\"{D}/pattern-order.csv\""}, 2, "pattern-order.csv: row 3 (10 deg, 0.7): angles must increase strictly"},
       {"E-SCENE-PATTERN-ROW", {"check", "{S}/hand-left.toml", "--set", "receiver.pattern=\"{D}/pattern-row.csv\""}, 2, "pattern-row.csv:3: expected angle_deg,value"},
+      {"E-SCENE-PATTERN-PLANES", {"check", "{S}/hand-left.toml", "--set", "receiver.pattern_90=[[0.0,1.0],[90.0,0.0]]"}, 2, "receiver.pattern_90 needs receiver.pattern (the plane phi = 0) in the same table"},
       {"E-SCENE-PATTERN-SPEC", {"check", "{S}/mouse4.toml", "--set", "emitter.pattern=[[0.0,1.0],[90.0,0.0]]"}, 2, "emitter.pattern cannot be given together with emitter.exponent"},
       {"E-SCENE-READOUT", {"check", "{S}/mouse4.toml", "--set", "readout.watts_per_count=0"}, 2, "readout.watts_per_count must be > 0"},
       {"E-SCENE-READOUT-SATURATION", {"check", "{S}/mouse4.toml", "--set", "readout.watts_per_count=1e-9", "--set", "readout.offset_counts=100", "--set", "readout.saturation_counts=50"}, 2, "readout.saturation_counts must be above offset_counts"},

@@ -128,3 +128,115 @@ TEST(Pattern, BadTablesAreInputErrors) {
   EXPECT_NE(errorOf({{0, 1}, {10, NAN}}).find("finite"), std::string::npos);
   EXPECT_NE(errorOf({{0, 1}, {10, NAN}}).find("p.csv: row 2"), std::string::npos);
 }
+
+// Two planes (pattern.h): v(mu, phi) = v0 cos^2 phi + v90 sin^2 phi.
+namespace {
+
+struct TwoPlanes {
+  std::shared_ptr<const AngularPattern> p0, p90;
+};
+TwoPlanes narrowWide() {
+  return {std::make_shared<const AngularPattern>(AngularPattern::fromTable(gaussianBeam(12.0, 2.0, 70.0), "plane 0")),
+          std::make_shared<const AngularPattern>(AngularPattern::fromTable(gaussianBeam(35.0, 5.0, 90.0), "plane 90"))};
+}
+
+}  // namespace
+
+TEST(Pattern, TwoPlanesAreEachPlaneAndTheEllipticalMeanBetween) {
+  const TwoPlanes t = narrowWide();
+  const EmitterModel e(2.0, t.p0, kPi / 2, 0.0, t.p90);
+  const ReceiverModel r(1e-6, t.p0, t.p90, kPi / 2, 1.0);
+  for (double deg = 0; deg < 70; deg += 3.7) {
+    const double th = degToRad(deg), c = std::cos(th), s = std::sin(th);
+    for (const double phi : {0.0, 0.3, 1.1, kPi / 2, 2.0, kPi, 4.0}) {
+      const Vec3 d(s * std::cos(phi), s * std::sin(phi), c);
+      const double c2 = std::cos(phi) * std::cos(phi);
+      const double want = t.p0->value(c) * c2 + t.p90->value(c) * (1 - c2);
+      EXPECT_NEAR(e.intensityLocal(d), 2.0 * want, 1e-12 * 2.0);
+      EXPECT_NEAR(r.responseLocal(d), want, 1e-12);
+      EXPECT_NEAR(e.pdfDirectionLocal(d) * e.totalFlux_W(), e.intensityLocal(d), 1e-12 * (1 + e.intensityLocal(d)));
+    }
+    EXPECT_NEAR(e.intensity(c), 2.0 * 0.5 * (t.p0->value(c) + t.p90->value(c)), 1e-12);  // the azimuthal mean
+  }
+  // Both planes equal: the rotationally symmetric pattern, to rounding.
+  const EmitterModel sym(2.0, t.p0, kPi / 2, 0.0), both(2.0, t.p0, kPi / 2, 0.0, t.p0);
+  EXPECT_NEAR(both.totalFlux_W(), sym.totalFlux_W(), 1e-14 * sym.totalFlux_W());
+  EXPECT_NEAR(both.intensityLocal(Vec3(0.3, 0.4, std::sqrt(0.75))), sym.intensity(std::sqrt(0.75)), 1e-14);
+}
+
+TEST(Pattern, TwoPlaneFluxMatchesQuadratureOverTheSphere) {
+  const TwoPlanes t = narrowWide();
+  for (const double cutoffDeg : {90.0, 50.0}) {
+    const EmitterModel e(1.5, t.p0, degToRad(cutoffDeg), 0.0, t.p90);
+    // Phi = int dphi int sin(theta) dtheta I(theta, phi), by Simpson in both angles.
+    const double q = test::simpson(
+        [&](double phi) {
+          return test::simpson(
+              [&](double th) {
+                return e.intensityLocal(Vec3(std::sin(th) * std::cos(phi), std::sin(th) * std::sin(phi), std::cos(th))) * std::sin(th);
+              },
+              0.0, degToRad(cutoffDeg), 4000);
+        },
+        0.0, 2 * kPi, 400);
+    EXPECT_TRUE(test::relNear(e.totalFlux_W(), q, 1e-6)) << e.totalFlux_W() << " vs " << q;
+    EXPECT_NEAR(e.fluxFractionWithin(std::cos(degToRad(20.0))) * e.totalFlux_W(),
+                test::simpson(
+                    [&](double phi) {
+                      return test::simpson(
+                          [&](double th) {
+                            return e.intensityLocal(Vec3(std::sin(th) * std::cos(phi), std::sin(th) * std::sin(phi), std::cos(th))) *
+                                   std::sin(th);
+                          },
+                          0.0, degToRad(20.0), 4000);
+                    },
+                    0.0, 2 * kPi, 400),
+                1e-6 * e.totalFlux_W());
+  }
+}
+
+TEST(Pattern, TwoPlaneSamplerChi2AgainstPdf) {
+  const std::uint64_t seed = test::testSeed();
+  const TwoPlanes t = narrowWide();
+  int idx = 0;
+  for (const double cutoffDeg : {90.0, 45.0}) {
+    const EmitterModel e(1.0, t.p0, degToRad(cutoffDeg), 0.0, t.p90);
+    test::DirectionBins bins{30, 24, degToRad(cutoffDeg), [](const Vec3& w) { return w; }, [](const Vec3& w) { return w; }};
+    const int n = 400000;
+    std::vector<double> obs(30 * 24, 0.0);
+    Rng rng(seed, 0, static_cast<std::uint64_t>(2000 + idx++));
+    for (int i = 0; i < n; ++i) {
+      const auto s = e.sampleDirection(rng.uniform(), rng.uniform());
+      ASSERT_NEAR(s.direction.norm(), 1.0, 1e-12);
+      ASSERT_GT(s.pdf, 0.0);
+      ASSERT_NEAR(s.pdf, e.pdfDirectionLocal(s.direction), 1e-9 * s.pdf);
+      const int b = bins.binOf(s.direction);
+      if (b >= 0) obs[static_cast<std::size_t>(b)] += 1;
+    }
+    const auto exp = bins.expected([&](const Vec3& w) { return e.pdfDirectionLocal(w); }, n, 8);
+    const auto r = test::chi2Test(obs, exp, n);
+    std::cout << "two planes, cutoff " << cutoffDeg << ": " << r.summary() << "\n";
+    EXPECT_GT(r.pValue, 0.01 / 2) << r.summary();
+  }
+  // The azimuth sampler alone: density cos^2(phi) / pi, and sin^2 shifted by 90 deg.
+  for (const bool sine : {false, true}) {
+    const int nb = 36, n = 200000;
+    std::vector<double> obs(nb, 0.0), exp(nb, 0.0);
+    Rng rng(seed, 1, sine ? 7u : 8u);
+    for (int i = 0; i < n; ++i) {
+      const double phi = sampleAzimuthCos2(rng.uniform(), sine);
+      ASSERT_TRUE(phi >= 0 && phi < 2 * kPi) << phi;
+      obs[std::size_t(std::min(nb - 1, int(phi / (2 * kPi) * nb)))] += 1;
+    }
+    for (int b = 0; b < nb; ++b) {
+      // F(phi) = (2 phi + sin 2 phi) / (4 pi), shifted by pi/2 for sin^2.
+      auto F = [&](double p) {
+        const double q = sine ? p - kPi / 2 : p;
+        return (2 * q + std::sin(2 * q)) / (4 * kPi);
+      };
+      const double a = 2 * kPi * b / nb, c = 2 * kPi * (b + 1) / nb;
+      exp[std::size_t(b)] = n * (F(c) - F(a));
+    }
+    const auto r = test::chi2Test(obs, exp, n);
+    EXPECT_GT(r.pValue, 0.01 / 2) << r.summary();
+  }
+}

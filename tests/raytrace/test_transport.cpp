@@ -363,6 +363,74 @@ material = { model = "lambert", reflectance = 0.5 }
     }
 }
 
+// Two-plane patterns (optics/pattern.h) on the emitters and receivers over the Lambert plate:
+// tables of cos^1 (plane 0) and cos^8 (plane 90) for the emitters, cos^1 and cos^4 for the
+// receivers, each exact at its table's nodes and between them; the reference composes the
+// planes by azimuth itself, v = v0 cos^2 phi + v90 sin^2 phi, with phi measured from the world
+// x axis (the local x axis of the parts' frame for a -z normal).
+TEST(Transport, TwoPlanePatternsOverALambertBoardQuadrature) {
+  auto table = [](double m) {
+    std::string t = "[";
+    for (int a = 0; a <= 88; a += 2) t += (a ? ", [" : "[") + fmt(a) + ", " + fmt(std::pow(std::cos(degToRad(a)), m)) + "]";
+    return t + "]";
+  };
+  const std::string text = "[emitter]\npattern = " + table(1) + "\npattern_90 = " + table(8) + "\n[receiver]\npattern = " + table(1) +
+                           "\npattern_90 = " + table(4) + R"(
+[[sensors]]
+name = "A"
+position = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, -1.0]
+[[sensors]]
+name = "B"
+position = [0.03, 0.01, 0.0]
+normal = [0.0, 0.0, -1.0]
+[[sensors]]
+name = "C"
+position = [0.0, 0.04, 0.0]
+normal = [0.0, 0.0, -1.0]
+[object]
+shape = "sphere"
+radius = 0.001
+position = [5.0, 5.0, 5.0]
+[material]
+model = "lambert"
+[board]
+size = [0.2, 0.16]
+center = [0.01, 0.02, 0.0]
+normal = [0.0, 0.0, 1.0]
+depth = 0.02
+material = { model = "lambert", reflectance = 0.5 }
+)";
+  const Traced r = run(text, 400000);
+  ASSERT_TRUE(r.desc.sensors[0].emitter.asymmetric() && r.desc.sensors[0].receiver.asymmetric());
+  const auto& s = r.desc.sensors;
+  const int nx = 800, ny = 640;
+  auto planes = [](double c, const Vec3& v, double m0, double m90) {
+    const double r2 = v.x() * v.x() + v.y() * v.y(), c2 = r2 > 0 ? v.x() * v.x() / r2 : 0.5;
+    return std::pow(c, m0) * c2 + std::pow(c, m90) * (1 - c2);
+  };
+  double asymmetry = 0;
+  for (std::size_t k = 0; k < 3; ++k)
+    for (std::size_t j = 0; j < 3; ++j) {
+      const Vec3 e = s[k].position_m, y = s[j].position_m;
+      double P = 0, Psym = 0;
+      const double dx = 0.2 / nx, dy = 0.16 / ny;
+      for (int a = 0; a < nx; ++a)
+        for (int b = 0; b < ny; ++b) {
+          const Vec3 x(0.01 - 0.1 + (a + 0.5) * dx, 0.02 - 0.08 + (b + 0.5) * dy, -0.02);
+          const Vec3 v1 = e - x, v2 = y - x;
+          const double d1 = v1.norm(), d2 = v2.norm();
+          const double ci = v1.z() / d1, co = v2.z() / d2;  // board normal +z; sensors face -z
+          const double I = planes(ci, x - e, 1, 8), R = planes(co, x - y, 1, 4);
+          P += 0.5 / kPi * I * ci / (d1 * d1) * co * 1e-6 * R / (d2 * d2) * dx * dy;
+          Psym += 0.5 / kPi * ci * ci / (d1 * d1) * co * 1e-6 * co / (d2 * d2) * dx * dy;
+        }
+      EXPECT_TRUE(agrees(r.p.pairs[k * 3 + j], P)) << "pair " << k << j;
+      asymmetry = std::max(asymmetry, std::abs(P / Psym - 1));
+    }
+  EXPECT_GT(asymmetry, 0.2);  // the planes matter: a test a symmetric pattern would fail
+}
+
 TEST(Transport, BlackBoardChangesNothing) {
   // A board of reflectance 0 under 000's layout: the Lambert sphere's powers are unchanged
   // (the mixture sampling differs; the estimates agree within their errors).

@@ -9,6 +9,10 @@
 // A datasheet pattern (pattern.h) replaces cos^m: I(theta) = I0 v(cos theta), the total flux
 // 2 pi I0 times the pattern's integral over mu = cos(theta), directions sampled exactly in
 // proportion to I (pdf = I / Phi).
+// Two planes (pattern.h): I = I0 (v0(cos theta) cos^2 phi + v90(cos theta) sin^2 phi), phi the
+// azimuth from the local x axis of the emitter's frame (optics::Frame of its normal; the
+// world x axis for a +z normal); Phi = pi I0 (V0 + V90); directions drawn exactly in
+// proportion to I. intensity(cosTheta) is then the azimuthal mean, intensityLocal the value.
 // A non-zero radius makes the source a Lambertian-in-position disc: every point of the
 // disc (uniform over its area) emits with the same normalised pattern, so the total
 // intensity pattern is unchanged in the far field.
@@ -32,7 +36,9 @@ public:
   EmitterModel() = default;
   EmitterModel(double intensity_W_sr, double exponent, double cutoff_rad, double radius_m);
   // A tabulated pattern instead of cos^m (exponent() is then 0 and pattern() is set).
-  EmitterModel(double intensity_W_sr, std::shared_ptr<const AngularPattern> pattern, double cutoff_rad, double radius_m);
+  // With pattern90, pattern is the plane phi = 0 and pattern90 the plane phi = 90 deg.
+  EmitterModel(double intensity_W_sr, std::shared_ptr<const AngularPattern> pattern, double cutoff_rad, double radius_m,
+               std::shared_ptr<const AngularPattern> pattern90 = nullptr);
 
   // m = -ln 2 / ln cos(halfAngle): the exponent whose intensity halves at halfAngle.
   static double exponentFromHalfAngle(double halfAngle_rad);
@@ -43,6 +49,12 @@ public:
   double cosCutoff() const { return m_cosCutoff; }
   double radius_m() const { return m_radius; }
   const AngularPattern* pattern() const { return m_pattern.get(); }
+  const AngularPattern* pattern90() const { return m_pattern90.get(); }  // null unless two planes
+  bool asymmetric() const { return m_pattern90 != nullptr; }
+  // I in W/sr towards a unit direction of the emitter's frame (axis +z).
+  double intensityLocal(const Vec3& d) const;
+  // pdf of sampleDirection for a unit direction of the emitter's frame: intensityLocal / Phi.
+  double pdfDirectionLocal(const Vec3& d) const;
 
   // I(theta) in W/sr for a direction with cos(theta) = cosTheta to the axis.
   double intensity(double cosTheta) const;
@@ -68,6 +80,8 @@ private:
   double m_radius = 0.0;
   double m_norm = 0.0;  // 1 - cos^(m+1) theta_c; with a pattern, its integral over [cos theta_c, 1]
   std::shared_ptr<const AngularPattern> m_pattern;
+  std::shared_ptr<const AngularPattern> m_pattern90;
+  double m_plane0 = 1.0;  // two planes: V0 / (V0 + V90), the probability of drawing plane 0
 };
 
 }  // namespace glint::optics

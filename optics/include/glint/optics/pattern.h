@@ -1,6 +1,7 @@
 #pragma once
 // A datasheet angular pattern: an LED's relative radiant intensity or a photodiode's relative
-// sensitivity as a table of (angle from the axis in degrees, value), rotationally symmetric.
+// sensitivity as a table of (angle from the axis in degrees, value), rotationally symmetric
+// (or one table per plane of a two-plane datasheet, below).
 //
 // The table starts at 0 deg with a positive value, angles strictly increase up to at most
 // 90 deg, values are finite and >= 0. It is normalised to its value at 0 deg (the scene's
@@ -18,6 +19,20 @@
 #include <vector>
 
 namespace glint::optics {
+
+// Two planes (an asymmetric part's datasheet: one curve in the plane phi = 0, one in the plane
+// phi = 90 deg, phi the azimuth about the axis from the part's local x axis):
+//     v(mu, phi) = v0(mu) cos^2 phi + v90(mu) sin^2 phi,
+// the elliptical interpolation between the planes, exact in both. Its integral over the
+// hemisphere is pi (V0 + V90), V the planes' integrals over mu: an emitter draws plane 0 with
+// probability V0 / (V0 + V90), then mu from that plane's pattern and phi with density
+// cos^2 phi / pi (plane 0) or sin^2 phi / pi (plane 90): exactly v / (pi (V0 + V90)).
+
+// cos^2 phi of a local direction (x, y, z): 1/2 on the axis, where both planes agree.
+double cos2Azimuth(double x, double y);
+// phi in [0, 2 pi) with density cos^2(phi) / pi (or sin^2(phi) / pi when `sine`), from one
+// uniform number u in [0, 1): the inverse of F(phi) = (2 phi + sin 2 phi) / (4 pi) by bisection.
+double sampleAzimuthCos2(double u, bool sine);
 
 class AngularPattern {
 public:

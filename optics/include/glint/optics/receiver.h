@@ -11,6 +11,7 @@
 #include <string>
 
 #include "glint/optics/pattern.h"
+#include "glint/optics/vec.h"
 
 namespace glint::optics {
 
@@ -20,6 +21,11 @@ public:
   ReceiverModel(double area_m2, double exponent, double cutoff_rad, double responsivity_A_W);
   // A datasheet sensitivity (pattern.h) instead of cos^n: response = v(cos phi).
   ReceiverModel(double area_m2, std::shared_ptr<const AngularPattern> pattern, double cutoff_rad, double responsivity_A_W);
+  // Two planes (pattern.h): response = v0(cos phi) cos^2 a + v90(cos phi) sin^2 a, a the azimuth
+  // of the arriving light about the axis from the local x axis of the receiver's frame
+  // (optics::Frame of its normal; the world x axis for a +z normal).
+  ReceiverModel(double area_m2, std::shared_ptr<const AngularPattern> pattern, std::shared_ptr<const AngularPattern> pattern90,
+                double cutoff_rad, double responsivity_A_W);
 
   double area_m2() const { return m_area; }
   double exponent() const { return m_exponent; }
@@ -27,6 +33,11 @@ public:
   double cosCutoff() const { return m_cosCutoff; }
   double responsivity_A_W() const { return m_responsivity; }
   const AngularPattern* pattern() const { return m_pattern.get(); }
+  const AngularPattern* pattern90() const { return m_pattern90.get(); }  // null unless two planes
+  bool asymmetric() const { return m_pattern90 != nullptr; }
+  // The response to light arriving from the unit direction d of the receiver's frame (towards
+  // the source; axis +z). response(cosPhi) is its azimuthal mean for two planes.
+  double responseLocal(const Vec3& d) const;
   // Radius of the disc of area A.
   double radius_m() const;
 
@@ -46,6 +57,7 @@ private:
   double m_cosCutoff = 0.0;
   double m_responsivity = 1.0;
   std::shared_ptr<const AngularPattern> m_pattern;
+  std::shared_ptr<const AngularPattern> m_pattern90;
 };
 
 }  // namespace glint::optics

@@ -42,6 +42,18 @@ struct SensorDesc {
 
   bool emits() const { return part != SensorPart::Receiver; }
   bool receives() const { return part != SensorPart::Emitter; }
+  // The emitter's intensity (W/sr) towards the unit world direction w, and the receiver's
+  // response to light arriving from the unit world direction w (pointing to the source); the
+  // parts' frame is optics::Frame(normal), whose x axis is plane 0 of a two-plane pattern.
+  double emitterIntensity(const Vec3& w) const {
+    return emitter.asymmetric() ? emitter.intensityLocal(optics::Frame(normal).toLocal(w)) : emitter.intensity(normal.dot(w));
+  }
+  double emitterPdf(const Vec3& w) const {
+    return emitter.asymmetric() ? emitter.pdfDirectionLocal(optics::Frame(normal).toLocal(w)) : emitter.pdfDirection(normal.dot(w));
+  }
+  double receiverResponse(const Vec3& w) const {
+    return receiver.asymmetric() ? receiver.responseLocal(optics::Frame(normal).toLocal(w)) : receiver.response(normal.dot(w));
+  }
   Vec3 emitterPosition() const { return position_m + emitterOffset_m; }
   Vec3 receiverPosition() const { return position_m + receiverOffset_m; }
 };
