@@ -62,6 +62,34 @@ name = "D"
 position = [-0.02, 0.05, 0.0]
 )";
 
+// Three sensors 2 cm above a Lambert plate, facing it; the object far away.
+const std::string kOverABoard = R"(
+[[sensors]]
+name = "A"
+position = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, -1.0]
+[[sensors]]
+name = "B"
+position = [0.03, 0.01, 0.0]
+normal = [0.0, 0.0, -1.0]
+[[sensors]]
+name = "C"
+position = [0.0, 0.04, 0.0]
+normal = [0.0, 0.0, -1.0]
+[object]
+shape = "sphere"
+radius = 0.001
+position = [5.0, 5.0, 5.0]
+[material]
+model = "lambert"
+[board]
+size = [0.2, 0.16]
+center = [0.01, 0.02, 0.0]
+normal = [0.0, 0.0, 1.0]
+depth = 0.02
+material = { model = "lambert", reflectance = 0.5 }
+)";
+
 }  // namespace
 
 TEST(Transport, DirectLink) {
@@ -317,32 +345,7 @@ TEST(Transport, GlintPointObeysTheReflectionLaw) {
 TEST(Transport, LambertBoardQuadrature) {
   // Sensors 2 cm above a Lambert plate, facing it; the object far away. The plate's light:
   // P = int (rho/pi) I0 cos(theta_e) cos(i) / d1^2 * cos(o) * A cos(phi) / d2^2 dA.
-  const std::string text = R"(
-[[sensors]]
-name = "A"
-position = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, -1.0]
-[[sensors]]
-name = "B"
-position = [0.03, 0.01, 0.0]
-normal = [0.0, 0.0, -1.0]
-[[sensors]]
-name = "C"
-position = [0.0, 0.04, 0.0]
-normal = [0.0, 0.0, -1.0]
-[object]
-shape = "sphere"
-radius = 0.001
-position = [5.0, 5.0, 5.0]
-[material]
-model = "lambert"
-[board]
-size = [0.2, 0.16]
-center = [0.01, 0.02, 0.0]
-normal = [0.0, 0.0, 1.0]
-depth = 0.02
-material = { model = "lambert", reflectance = 0.5 }
-)";
+  const std::string text = kOverABoard;
   const Traced r = run(text, 400000);
   const auto& s = r.desc.sensors;
   const int nx = 800, ny = 640;
@@ -375,32 +378,7 @@ TEST(Transport, TwoPlanePatternsOverALambertBoardQuadrature) {
     return t + "]";
   };
   const std::string text = "[emitter]\npattern = " + table(1) + "\npattern_90 = " + table(8) + "\n[receiver]\npattern = " + table(1) +
-                           "\npattern_90 = " + table(4) + R"(
-[[sensors]]
-name = "A"
-position = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, -1.0]
-[[sensors]]
-name = "B"
-position = [0.03, 0.01, 0.0]
-normal = [0.0, 0.0, -1.0]
-[[sensors]]
-name = "C"
-position = [0.0, 0.04, 0.0]
-normal = [0.0, 0.0, -1.0]
-[object]
-shape = "sphere"
-radius = 0.001
-position = [5.0, 5.0, 5.0]
-[material]
-model = "lambert"
-[board]
-size = [0.2, 0.16]
-center = [0.01, 0.02, 0.0]
-normal = [0.0, 0.0, 1.0]
-depth = 0.02
-material = { model = "lambert", reflectance = 0.5 }
-)";
+                           "\npattern_90 = " + table(4) + "\n" + kOverABoard;
   const Traced r = run(text, 400000);
   ASSERT_TRUE(r.desc.sensors[0].emitter.asymmetric() && r.desc.sensors[0].receiver.asymmetric());
   const auto& s = r.desc.sensors;
