@@ -403,7 +403,9 @@ CalibratedModel loadCalibratedModel(const std::string& path) {
       for (const auto& v : lp) m.table[k].push_back(num(v, key + ".log_power_residual"));
     }
   }
-  if (usable < 4) fail("pairs", "has fewer than 4 usable pairs");
+  // The unknowns: the position, and the gain unless the model was calibrated with it known.
+  const std::size_t need = m.gainKnown ? 3 : 4;
+  if (usable < need) fail("pairs", "has fewer than " + std::to_string(need) + " usable pairs");
   return m;
 }
 

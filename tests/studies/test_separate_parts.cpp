@@ -6,13 +6,17 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <filesystem>
+#include <unistd.h>
 
+#include "glint/localizer/calibrated.h"
 #include "glint/localizer/crlb.h"
 #include "glint/localizer/identifiability.h"
 #include "glint/localizer/registry.h"
 #include "glint/optics/error.h"
 #include "glint/scenes/scene_parser.h"
 #include "glint/studies/array.h"
+#include "glint/studies/calibrate.h"
 #include "glint/studies/simulate.h"
 
 using namespace glint;
@@ -164,16 +168,24 @@ TEST(SeparateParts, HanebeckUsesTheExactFoci) {
   }
 }
 
-// Right above the single LED the readings do not fix position and gain (the Jacobian's
-// relative singular value is 0 there): ml says so instead of returning a point.
-TEST(SeparateParts, AboveTheLoneLedTheGainIsNotIdentifiable) {
+// On a mirror plane of the photodiode square through the lone LED (x = 0 or y = 0) the
+// mirrored photodiodes give two symmetric readings for three symmetric unknowns (the in-plane
+// coordinate, z and the gain): the Jacobian's relative singular value is 0 there, and ml says
+// so instead of returning a point. On the diagonals (a mirror that fixes two photodiodes) three
+// symmetric readings meet three symmetric unknowns: identifiable.
+TEST(SeparateParts, OnTheMirrorPlanesThroughTheLoneLedTheGainIsNotIdentifiable) {
   const localizer::Array a = studies::arrayOf(scenes::parseSceneFile(src("scenes/1led-4pd.toml")));
-  const Vec3 p(0, 0, 0.03);
-  const double rs = localizer::relativeSingularValue(
-      localizer::idealLogJacobian(a, localizer::ForwardModel::Sum, p, true, [&](std::size_t e, std::size_t r) { return a.measures(e, r); }));
-  EXPECT_LT(rs, localizer::kRankThreshold);
-  const localizer::Estimate e = localizer::findMethod("ml")->locate(a, idealReadings(a, p, 1.0), localizer::Options{});
-  EXPECT_NE(e.status, localizer::Status::Ok);
+  auto rs = [&](const Vec3& p) {
+    return localizer::relativeSingularValue(
+        localizer::idealLogJacobian(a, localizer::ForwardModel::Sum, p, true, [&](std::size_t e, std::size_t r) { return a.measures(e, r); }));
+  };
+  for (const Vec3& p : {Vec3(0, 0, 0.03), Vec3(0.015, 0, 0.035), Vec3(0, -0.008, 0.025)}) {
+    EXPECT_LT(rs(p), localizer::kRankThreshold) << p.transpose();
+    const localizer::Estimate e = localizer::findMethod("ml")->locate(a, idealReadings(a, p, 1.0), localizer::Options{});
+    EXPECT_NE(e.status, localizer::Status::Ok) << p.transpose();
+  }
+  EXPECT_GT(rs(Vec3(0.012, 0.012, 0.03)), 1e-5);  // a diagonal
+  EXPECT_GT(rs(kProbe[0]), 1e-5);
 }
 
 // The CRLB of the measured pairs against a Fisher matrix from central differences of
@@ -277,5 +289,37 @@ TEST(SeparateParts, RayTracedPowersEqualTheColocatedScenesOfTheSameGeometry) {
         }
       }
     }
+  }
+}
+
+// The calibrated localiser on separate parts: three LEDs and one photodiode with the gain known
+// (3 readings, 3 unknowns) and one LED with four photodiodes, each calibrated on its mirror
+// sphere; at a calibration node the table reproduces the traced readings, so the estimate is
+// the node (to the LM's tolerance).
+TEST(SeparateParts, TheCalibratedLocaliserTakesExactlyDeterminedReadings) {
+  for (const auto& [scene, known] : {std::pair<const char*, bool>{"scenes/tri-1pd.toml", true}, {"scenes/1led-4pd.toml", false}}) {
+    SCOPED_TRACE(scene);
+    const scenes::SceneDesc d = scenes::parseSceneFile(src(scene), {"calibration.grid.steps=[3, 3, 3]"});
+    studies::CalibrateOptions o;
+    o.gainKnown = known;
+    const studies::CalibrationResult c = studies::runCalibration(d, o);
+    EXPECT_EQ(c.usable, d.pairCount());
+    const std::string path = (std::filesystem::temp_directory_path() / ("glint_parts_" + std::to_string(::getpid()) + ".json")).string();
+    studies::writeCalibratedModel(c, path);
+    const localizer::CalibratedModel back = localizer::loadCalibratedModel(path);  // through the file: its reader's checks too
+    std::filesystem::remove(path);
+    const localizer::Array a = studies::arrayOf(d);
+    // A node off the planes x = 0 and y = 0 of the 3 x 3 x 3 grid: on those mirror planes of the
+    // square through the lone LED the gain is not identifiable (OnTheMirrorPlanesThroughTheLoneLed...).
+    const std::size_t node = 9;
+    const std::size_t n = a.size();
+    localizer::Measurements m(n);
+    for (std::size_t k = 0; k < n * n; ++k)
+      if (a.measures(k / n, k % n)) m.power(Eigen::Index(k / n), Eigen::Index(k % n)) = c.data.power(Eigen::Index(node), Eigen::Index(k));
+    localizer::Options opt;
+    if (known) opt.gain = 1.0;
+    const localizer::Estimate e = localizer::locateCalibrated(back, a, m, opt);
+    ASSERT_EQ(e.status, localizer::Status::Ok) << e.note;
+    EXPECT_LT((e.position - c.data.positions[node]).norm(), 1e-6);
   }
 }

@@ -34,7 +34,8 @@ struct CalibrationResult {
   std::string journal;
 };
 
-// InputError when the table form has no grid sweep or fewer than 4 pairs are usable.
+// InputError when the table form has no grid sweep or fewer pairs are usable than there are
+// unknowns (4; 3 with the gain known).
 CalibrationResult runCalibration(const scenes::SceneDesc& d, const CalibrateOptions& o);
 
 // Writes the model file (localizer::calibratedModelJson), then removes the run's journal.
