@@ -400,7 +400,10 @@ render::Image irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, i
   const Vec3 pos = d.positions.at(index);
   const raytrace::PositionPowers pp = t.simulate(index, pos);
   const raytrace::MapGrid mg = raytrace::MapGrid::of(d, res);
-  const std::size_t N = d.sensors.size();
+  std::vector<std::size_t> emitters;  // one panel per emitter (lone receivers have no map)
+  for (std::size_t k = 0; k < d.sensors.size(); ++k)
+    if (d.sensors[k].emits()) emitters.push_back(k);
+  const std::size_t N = emitters.size();
   const int cols = N <= 2 ? int(N) : N <= 4 ? 2 : 3, rows = int((N + std::size_t(cols) - 1) / std::size_t(cols));
   render::Figure f(width, height);
   double vmax = 0, vmin = 1e300;
@@ -411,9 +414,10 @@ render::Image irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, i
   vmin = std::max(vmin, vmax * 1e-4);
   const double unit = scenes::toMetres(1.0, d.units);
   const std::string u = scenes::unitName(d.units);
-  for (std::size_t k = 0; k < N; ++k) {
+  for (std::size_t panel = 0; panel < N; ++panel) {
+    const std::size_t k = emitters[panel];
     const double cw = 1.0 / cols, rh = 0.94 / rows;
-    auto& a = f.axes(cw * double(int(k) % cols), 0.06 + rh * double(int(k) / cols), cw, rh, true);
+    auto& a = f.axes(cw * double(int(panel) % cols), 0.06 + rh * double(int(panel) / cols), cw, rh, true);
     render::Grid2 g;
     g.nx = g.ny = res;
     const double u0 = mg.origin.dot(mg.u), v0 = mg.origin.dot(mg.v);
@@ -421,10 +425,12 @@ render::Image irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, i
     g.v = k < pp.maps.size() ? pp.maps[k] : std::vector<double>(std::size_t(res * res), 0.0);
     a.limits(g.x0, g.x1, g.y0, g.y1, true);
     a.heatmap(g, render::Colormap::Inferno, vmin, vmax, "irradiance (W/m^2)", true);
-    for (std::size_t s = 0; s < N; ++s) {
+    for (std::size_t s = 0; s < d.sensors.size(); ++s) {
+      // The panel's emitter as a red disc, receivers as blue squares, other lone emitters small.
       const Vec3 p = d.sensors[s].position_m;
-      a.points({p.dot(mg.u) / unit}, {p.dot(mg.v) / unit}, s == k ? render::Marker::Circle : render::Marker::Square,
-               s == k ? render::kEmitterColour : render::kReceiverColour, 8);
+      const bool lit = s == k, receives = d.sensors[s].receives();
+      a.points({p.dot(mg.u) / unit}, {p.dot(mg.v) / unit}, lit || !receives ? render::Marker::Circle : render::Marker::Square,
+               lit || !receives ? render::kEmitterColour : render::kReceiverColour, lit || receives ? 8 : 5);
     }
     a.labels("u (" + u + ")", "v (" + u + ")");
     a.title("emitter " + d.sensors[k].name);
