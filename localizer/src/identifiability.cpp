@@ -53,10 +53,9 @@ std::optional<std::string> layoutSymmetry(const Array& a, bool gainUnknown) {
   if (frame.collinear) return std::string("collinear sensors: every position on a circle about their line reads alike");
   if (!gainUnknown) return std::nullopt;
   const double tol = 1e-9 * diam;
-  if (!a.parts.empty() && !a.colocated(tol)) return std::nullopt;  // separate parts: the Jacobian decides
+  if (!a.colocated(tol)) return std::nullopt;  // offsets or lone parts: the Jacobian decides
   std::vector<Vec3> points;  // the distinct sensor points, in the plane frame, in units of diam
   for (std::size_t i = 0; i < n; ++i) {
-    if ((a.emitters[i] - a.receivers[i]).norm() > tol) return std::nullopt;  // not co-located
     const Vec3 s = frame.toLocal(a.emitters[i]) / diam;
     bool seen = false;
     for (const auto& q : points) seen = seen || (q - s).norm() <= 1e-9;

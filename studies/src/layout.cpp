@@ -77,12 +77,12 @@ PositionMeasures measuresAt(const localizer::Array& a, const Vec3& p, double gai
   const auto c = localizer::cramerRao(a, p, localizer::ForwardModel::Sum, gain, onePercent(), true);
   if (c.ok) m.crlb = c.sqrtTrace;
   m.gdop = c.gdop;  // NaN only where the range sums do not fix the position
-  std::vector<Vec3> em, re;  // lone parts: the emitting and the receiving elements
+  std::vector<Vec3> em, re;  // the emitting and the receiving elements (all of them when co-located)
   for (std::size_t i = 0; i < a.size(); ++i) {
     if (a.emits(i)) em.push_back(a.emitters[i]);
     if (a.receives(i)) re.push_back(a.receivers[i]);
   }
-  const auto es = a.parts.empty() ? localizer::ebrahimianScholtz(a.emitters, a.receivers, p) : localizer::ebrahimianScholtz(em, re, p);
+  const auto es = localizer::ebrahimianScholtz(em, re, p);
   m.esProduct = es.product, m.esVolume = es.volume;
   return m;
 }
