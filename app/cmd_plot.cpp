@@ -1,10 +1,11 @@
-// glint plot intensity SCENE --out FILE.png [--pair E,R] [--slice z=V] [--grid N] [--size WxH]
-// glint plot irradiance SCENE --out FILE.png [--position I] [--res N] [--size WxH]
-// glint plot layout SCENE --out FILE.png [--point x,y,z] [--size WxH]
-// glint plot gap DIR [--out-dir DIR] [--input raytrace|ideal|noisy] [--model sum|product] [--units cm]
+// glint plot intensity SCENE --out FILE.png|.svg|.pdf [--pair E,R] [--slice z=V] [--grid N] [--size WxH]
+// glint plot irradiance SCENE --out FILE.png|.svg|.pdf [--position I] [--res N] [--size WxH]
+// glint plot layout SCENE --out FILE.png|.svg|.pdf [--point x,y,z] [--size WxH]
+// glint plot gap DIR [--out-dir DIR] [--format png|svg|pdf] [--input raytrace|ideal|noisy] [--model sum|product] [--units cm]
 // Scientific plots (docs/pictures.md): render/plot.h draws, studies/pictures.h computes.
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "cli.h"
 #include "commands.h"
@@ -44,7 +45,7 @@ Action addPlot(CLI::App& app) {
   cmd->require_subcommand(1);
   struct Opts {
     SceneArgs scene;
-    std::string out, pair, slice, size = "1400x1050", point, dir, outDir, input = "raytrace", model = "sum", units = "cm";
+    std::string out, pair, slice, size = "1400x1050", point, dir, outDir, input = "raytrace", model = "sum", units = "cm", format = "png";
     int grid = 41, res = 64, threads = 0;
     std::size_t position = 0;
   };
@@ -52,10 +53,10 @@ Action addPlot(CLI::App& app) {
   auto* in = cmd->add_subcommand("intensity", "A pair's power over a plane slice, log colour scale, sensors marked");
   auto* ir = cmd->add_subcommand("irradiance", "The ray tracer's sensor-plane irradiance maps, one panel per emitter");
   auto* la = cmd->add_subcommand("layout", "Sensors, triangles, circumcentres and projected intersection curves (000 Fig. 6, 10)");
-  auto* ga = cmd->add_subcommand("gap", "gap-map.png, gap-hist.png, gap-bias.png from a glint gap folder");
+  auto* ga = cmd->add_subcommand("gap", "gap-map, gap-hist and gap-bias (.png, .svg or .pdf) from a glint gap folder");
   for (auto* c : {in, ir, la}) {
     o->scene.add(*c);
-    c->add_option("--out", o->out, "The PNG file to write")->required();
+    c->add_option("--out", o->out, "The file to write: .png, .svg or .pdf (the extension picks the format)")->required();
     c->add_option("--size", o->size, "WIDTHxHEIGHT (default 1400x1050)");
   }
   in->add_option("--pair", o->pair, "EMITTER,RECEIVER sensor names (default: the first two, or the first measured pair)");
@@ -66,7 +67,8 @@ Action addPlot(CLI::App& app) {
   ir->add_option("--res", o->res, "Map resolution (default 64)")->check(CLI::Range(2, 1024));
   la->add_option("--point", o->point, "x,y,z in scene units: the curves' point (default: the first sweep position)");
   ga->add_option("DIR", o->dir, "A glint gap output folder (gap.csv)")->required();
-  ga->add_option("--out,--out-dir", o->outDir, "Where the PNG files go (default: DIR)");
+  ga->add_option("--out,--out-dir", o->outDir, "Where the files go (default: DIR)");
+  ga->add_option("--format", o->format, "png (default), svg or pdf");
   ga->add_option("--input", o->input, "raytrace (default; ideal when absent), ideal or noisy");
   ga->add_option("--model", o->model, "sum (default) or product");
   ga->add_option("--units", o->units, "Length unit of the axes: m, cm (default), mm");
@@ -79,18 +81,20 @@ Action addPlot(CLI::App& app) {
     if (ga->parsed()) {
       const std::string outDir = o->outDir.empty() ? o->dir : o->outDir;
       const auto u = parseUnit(o->units);
+      const render::PlotFormat format = plotFormatNamed("--format", o->format);
       const GapResult gap = readGapFiles(o->dir);
-      const auto images = gapPlots(gap, o->input, o->model, scenes::toMetres(1.0, u), scenes::unitName(u));
+      const auto figures = gapPlots(gap, o->input, o->model, scenes::toMetres(1.0, u), scenes::unitName(u));
       createFolder(outDir, "--out");
       FileSet files;  // the three figures, published together
-      for (const auto& [name, img] : images) files.write(outDir + "/" + name, render::pngBytes(img));
+      for (const auto& [stem, f] : figures) files.write(outDir + "/" + stem + plotExtension(format), f.encode(format));
       files.commit();
-      for (const auto& [name, img] : images) std::cout << "plot gap: " << outDir << "/" << name << "\n";
+      for (const auto& [stem, f] : figures) std::cout << "plot gap: " << outDir << "/" << stem << plotExtension(format) << "\n";
       return kExitOk;
     }
+    const render::PlotFormat format = plotFormatFor("--out", o->out);
     const scenes::SceneDesc d = o->scene.load();
     const auto [w, h] = parseSize(o->size);
-    render::Image img;
+    std::optional<render::Figure> fig;
     if (in->parsed()) {
       OverlayRequest r;
       if (d.sensors.size() < 2) r.receiver = 0;
@@ -103,18 +107,18 @@ Action addPlot(CLI::App& app) {
         s = *p;
       }
       s.n = o->grid;
-      img = intensityMapPlot(d, r.emitter, r.receiver, s, o->threads, w, h);
+      fig = intensityMapPlot(d, r.emitter, r.receiver, s, o->threads, w, h);
     } else if (ir->parsed()) {
       if (d.simulation.model != scenes::SimulationModel::Raytrace)
         throw InputError(d.path + ": simulation.model: irradiance maps need \"raytrace\" (use --set simulation.model=raytrace)");
       if (o->position >= d.positions.size()) throw InputError("--position " + std::to_string(o->position) + ": out of range");
-      img = irradianceMapPlot(d, o->position, o->res, o->threads, w, h);
+      fig = irradianceMapPlot(d, o->position, o->res, o->threads, w, h);
     } else if (la->parsed()) {
       const Vec3 p = o->point.empty() ? d.positions.at(0) : parsePoint("--point", o->point, d.units);
-      img = layoutPlot({layoutPanelOf(d, p, d.path)}, scenes::toMetres(1.0, d.units), scenes::unitName(d.units), w, h);
+      fig = layoutPlot({layoutPanelOf(d, p, d.path)}, scenes::toMetres(1.0, d.units), scenes::unitName(d.units), w, h);
     }
-    writeImage(o->out, img);
-    std::cout << "plot: " << o->out << " (" << img.width << "x" << img.height << ")\n";
+    writeFileAtomically(o->out, fig->encode(format));
+    std::cout << "plot: " << o->out << " (" << fig->width() << "x" << fig->height() << ")\n";
     return kExitOk;
   };
 }

@@ -47,6 +47,8 @@ Action addRender(CLI::App& app) {
   addThreads(*cmd, o->threads);
   footer(*cmd, "glint render scenes/hand-left.toml --out hand.png --show rays,estimates", "docs/pictures.md");
   return [o]() {
+    if (render::plotFormatOf(o->out) != render::PlotFormat::Png)
+      throw InputError("--out " + o->out + ": snapshots are raster images written as .png");
     const scenes::SceneDesc d = o->scene.load();
     if (o->position >= d.positions.size())
       throw InputError("--position " + std::to_string(o->position) + ": the scene has " + std::to_string(d.positions.size()) +

@@ -12,7 +12,7 @@ GLINT_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libpcg-cpp-dev
   libtbb-dev libpng-dev libssl-dev libnlopt-dev
-  libopenmpi-dev openmpi-bin libcairo2-dev fonts-dejavu-core chromium
+  libopenmpi-dev openmpi-bin libcairo2-dev fonts-dejavu-core chromium poppler-utils
   python3 python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest python3-matplotlib
 )
 

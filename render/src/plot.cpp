@@ -1,10 +1,13 @@
 #include "glint/render/plot.h"
 
+#include <cairo-pdf.h>
+#include <cairo-svg.h>
 #include <cairo.h>
 
 #include "cairo_image.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -12,12 +15,53 @@
 
 namespace glint::render {
 
-struct Figure::Impl {
-  cairo_surface_t* surface = nullptr;
-  cairo_t* cr = nullptr;
+// What a figure's axes share: its size, font, title and the record of drawing operations.
+struct Axes::Shared {
+  int w = 0, h = 0;
+  double font = 12;
+  std::string title;
+  std::vector<std::unique_ptr<Axes>> axes;
+  std::vector<std::function<void(cairo_t*)>> ops;
 };
 
 namespace {
+
+// Text drawn while playing a record onto an SVG surface goes here instead of to cairo
+// (cairo's SVG surface writes glyphs as paths): the start of the baseline in device
+// pixels, the rotation, the size, the weight and the colour.
+struct SvgText {
+  double x, y, angle, size;
+  bool bold;
+  double r, g, b, a;
+  std::string text;
+};
+const cairo_user_data_key_t kSvgTextKey{};
+
+std::string xmlEscaped(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&': o += "&amp;"; break;
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '"': o += "&quot;"; break;
+      default: o += c;
+    }
+  }
+  return o;
+}
+
+// The <text> element of t; numbers with 3 decimals (a thousandth of a pixel).
+std::string svgTextElement(const SvgText& t) {
+  char buf[512];
+  auto c = [](double v) { return int(std::lround(std::clamp(v, 0.0, 1.0) * 255)); };
+  std::snprintf(buf, sizeof buf, "<text x=\"%.3f\" y=\"%.3f\" font-family=\"DejaVu Sans, Verdana, sans-serif\" font-size=\"%.3f\"%s fill=\"rgb(%d,%d,%d)\"",
+                t.x, t.y, t.size, t.bold ? " font-weight=\"bold\"" : "", c(t.r), c(t.g), c(t.b));
+  std::string e = buf;
+  if (t.a < 1) std::snprintf(buf, sizeof buf, " fill-opacity=\"%.3f\"", t.a), e += buf;
+  if (t.angle != 0) std::snprintf(buf, sizeof buf, " transform=\"rotate(%.3f %.3f %.3f)\"", t.angle * 180 / kPi, t.x, t.y), e += buf;
+  return e + " xml:space=\"preserve\">" + xmlEscaped(t.text) + "</text>\n";
+}
 
 void setColour(cairo_t* cr, const Colour& c, double a = 1.0) { cairo_set_source_rgba(cr, c[0], c[1], c[2], a); }
 
@@ -40,8 +84,19 @@ void textAt(cairo_t* cr, const std::string& s, double x, double y, double ax, do
   cairo_save(cr);
   cairo_translate(cr, x, y);
   cairo_rotate(cr, angle);
-  cairo_move_to(cr, -ax * e.x_advance, ay * e.height);
-  cairo_show_text(cr, s.c_str());
+  if (auto* sink = static_cast<std::vector<SvgText>*>(cairo_get_user_data(cr, &kSvgTextKey))) {
+    SvgText t{-ax * e.x_advance, ay * e.height, angle, 0, false, 0, 0, 0, 1, s};
+    cairo_user_to_device(cr, &t.x, &t.y);
+    cairo_matrix_t fm;
+    cairo_get_font_matrix(cr, &fm);
+    t.size = fm.yy;
+    t.bold = cairo_toy_font_face_get_weight(cairo_get_font_face(cr)) == CAIRO_FONT_WEIGHT_BOLD;
+    cairo_pattern_get_rgba(cairo_get_source(cr), &t.r, &t.g, &t.b, &t.a);
+    sink->push_back(std::move(t));
+  } else {
+    cairo_move_to(cr, -ax * e.x_advance, ay * e.height);
+    cairo_show_text(cr, s.c_str());
+  }
   cairo_restore(cr);
 }
 
@@ -132,8 +187,8 @@ std::vector<Segment> contourSegments(const Grid2& g, double level) {
   return out;
 }
 
-Axes::Axes(Figure& f, double l, double t, double w, double h, bool colourbar) : m_fig(f), m_colourbar(colourbar) {
-  const double fs = f.fontSize();
+Axes::Axes(Shared& f, double l, double t, double w, double h, bool colourbar) : m_fig(f), m_colourbar(colourbar) {
+  const double fs = f.font;
   m_l = l + 5.2 * fs;
   m_t = t + 2.2 * fs;
   m_w = w - 5.2 * fs - (colourbar ? 9.0 * fs : 1.2 * fs);
@@ -141,17 +196,20 @@ Axes::Axes(Figure& f, double l, double t, double w, double h, bool colourbar) : 
   if (m_w < 10 || m_h < 10) throw std::invalid_argument("plot: panel too small");
 }
 
-void Axes::require() const {
+Axes::Transform Axes::require() const {
   if (!m_hasLimits) throw std::logic_error("plot: Axes::limits must be set before drawing");
+  return {m_l, m_t, m_w, m_h, m_x0, m_x1, m_y0, m_y1};
 }
 
-cairo_t* Axes::beginClipped() const {
-  require();
-  cairo_t* cr = m_fig.m_impl->cr;
-  cairo_save(cr);  // the caller restores
-  cairo_rectangle(cr, m_l, m_t, m_w, m_h);
-  cairo_clip(cr);
-  return cr;
+void Axes::record(std::function<void(cairo_t*)> op, double margin) {
+  const double l = m_l - margin, t = m_t - margin, w = m_w + 2 * margin, h = m_h + 2 * margin;
+  m_fig.ops.push_back([l, t, w, h, op = std::move(op)](cairo_t* cr) {
+    cairo_save(cr);
+    cairo_rectangle(cr, l, t, w, h);
+    cairo_clip(cr);
+    op(cr);
+    cairo_restore(cr);
+  });
 }
 
 void Axes::limits(double x0, double x1, double y0, double y1, bool equal) {
@@ -178,24 +236,25 @@ void Axes::labels(const std::string& x, const std::string& y) { m_xlabel = x, m_
 void Axes::title(const std::string& t) { m_title = t; }
 
 void Axes::heatmap(const Grid2& g, Colormap map, double vmin, double vmax, const std::string& label, bool logScale) {
-  cairo_t* cr = beginClipped();
-  const double lo = logScale ? std::log10(vmin) : vmin, hi = logScale ? std::log10(vmax) : vmax;
-  for (int iy = 0; iy < g.ny; ++iy)
-    for (int ix = 0; ix < g.nx; ++ix) {
-      double v = g.at(ix, iy);
-      const double xa = px(g.x0 + ix * (g.x1 - g.x0) / g.nx), xb = px(g.x0 + (ix + 1) * (g.x1 - g.x0) / g.nx);
-      const double ya = py(g.y0 + iy * (g.y1 - g.y0) / g.ny), yb = py(g.y0 + (iy + 1) * (g.y1 - g.y0) / g.ny);
-      Colour c{0.85, 0.85, 0.85};  // no value
-      if (std::isfinite(v) && (!logScale || v > 0)) {
-        if (logScale) v = std::log10(v);
-        c = colormap(map, hi > lo ? (v - lo) / (hi - lo) : 0.5);
+  const Transform f = require();
+  record([f, g, map, vmin, vmax, logScale](cairo_t* cr) {
+    const double lo = logScale ? std::log10(vmin) : vmin, hi = logScale ? std::log10(vmax) : vmax;
+    for (int iy = 0; iy < g.ny; ++iy)
+      for (int ix = 0; ix < g.nx; ++ix) {
+        double v = g.at(ix, iy);
+        const double xa = f.px(g.x0 + ix * (g.x1 - g.x0) / g.nx), xb = f.px(g.x0 + (ix + 1) * (g.x1 - g.x0) / g.nx);
+        const double ya = f.py(g.y0 + iy * (g.y1 - g.y0) / g.ny), yb = f.py(g.y0 + (iy + 1) * (g.y1 - g.y0) / g.ny);
+        Colour c{0.85, 0.85, 0.85};  // no value
+        if (std::isfinite(v) && (!logScale || v > 0)) {
+          if (logScale) v = std::log10(v);
+          c = colormap(map, hi > lo ? (v - lo) / (hi - lo) : 0.5);
+        }
+        setColour(cr, c);
+        // Cells snapped outwards by a fraction of a pixel so that neighbours leave no seams.
+        cairo_rectangle(cr, std::min(xa, xb) - 0.25, std::min(ya, yb) - 0.25, std::abs(xb - xa) + 0.5, std::abs(yb - ya) + 0.5);
+        cairo_fill(cr);
       }
-      setColour(cr, c);
-      // Cells snapped outwards by a fraction of a pixel so that neighbours leave no seams.
-      cairo_rectangle(cr, std::min(xa, xb) - 0.25, std::min(ya, yb) - 0.25, std::abs(xb - xa) + 0.5, std::abs(yb - ya) + 0.5);
-      cairo_fill(cr);
-    }
-  cairo_restore(cr);
+  });
   colourbar(map, vmin, vmax, label, logScale);
 }
 
@@ -206,128 +265,135 @@ void Axes::colourbar(Colormap map, double vmin, double vmax, const std::string& 
 
 void Axes::contour(const Grid2& g, const std::vector<double>& levels, Colour c, double width, bool dashed,
                    const std::string& legend) {
-  cairo_t* cr = beginClipped();
-  setColour(cr, c);
-  cairo_set_line_width(cr, width);
-  const double dash[2] = {6, 4};
-  if (dashed) cairo_set_dash(cr, dash, 2, 0);
+  const Transform f = require();
+  std::vector<Segment> segs;
   for (double lv : levels)
-    for (const auto& s : contourSegments(g, lv)) {
-      cairo_move_to(cr, px(s.xa), py(s.ya));
-      cairo_line_to(cr, px(s.xb), py(s.yb));
+    for (const auto& s : contourSegments(g, lv)) segs.push_back(s);
+  record([f, segs = std::move(segs), c, width, dashed](cairo_t* cr) {
+    setColour(cr, c);
+    cairo_set_line_width(cr, width);
+    const double dash[2] = {6, 4};
+    if (dashed) cairo_set_dash(cr, dash, 2, 0);
+    for (const auto& s : segs) {
+      cairo_move_to(cr, f.px(s.xa), f.py(s.ya));
+      cairo_line_to(cr, f.px(s.xb), f.py(s.yb));
     }
-  cairo_stroke(cr);
-  cairo_restore(cr);
+    cairo_stroke(cr);
+  });
   if (!legend.empty()) m_legend.push_back({legend, c, 0, Marker::Dot, dashed});
 }
 
 void Axes::line(const std::vector<double>& x, const std::vector<double>& y, Colour c, double width,
                 const std::string& legend, bool dashed) {
-  cairo_t* cr = beginClipped();
-  setColour(cr, c);
-  cairo_set_line_width(cr, width);
-  const double dash[2] = {6, 4};
-  if (dashed) cairo_set_dash(cr, dash, 2, 0);
-  bool pen = false;
-  for (std::size_t i = 0; i < x.size() && i < y.size(); ++i) {
-    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) {
-      pen = false;
-      continue;
+  const Transform f = require();
+  record([f, x, y, c, width, dashed](cairo_t* cr) {
+    setColour(cr, c);
+    cairo_set_line_width(cr, width);
+    const double dash[2] = {6, 4};
+    if (dashed) cairo_set_dash(cr, dash, 2, 0);
+    bool pen = false;
+    for (std::size_t i = 0; i < x.size() && i < y.size(); ++i) {
+      if (!std::isfinite(x[i]) || !std::isfinite(y[i])) {
+        pen = false;
+        continue;
+      }
+      if (pen) {
+        cairo_line_to(cr, f.px(x[i]), f.py(y[i]));
+      } else {
+        cairo_move_to(cr, f.px(x[i]), f.py(y[i]));
+      }
+      pen = true;
     }
-    if (pen) {
-      cairo_line_to(cr, px(x[i]), py(y[i]));
-    } else {
-      cairo_move_to(cr, px(x[i]), py(y[i]));
-    }
-    pen = true;
-  }
-  cairo_stroke(cr);
-  cairo_restore(cr);
+    cairo_stroke(cr);
+  });
   if (!legend.empty()) m_legend.push_back({legend, c, 0, Marker::Dot, dashed});
 }
 
 void Axes::points(const std::vector<double>& x, const std::vector<double>& y, Marker m, Colour c, double size,
                   const std::string& legend) {
-  require();
-  cairo_t* cr = m_fig.m_impl->cr;
-  cairo_save(cr);
-  cairo_rectangle(cr, m_l - size, m_t - size, m_w + 2 * size, m_h + 2 * size);
-  cairo_clip(cr);
-  for (std::size_t i = 0; i < x.size() && i < y.size(); ++i)
-    if (std::isfinite(x[i]) && std::isfinite(y[i])) drawMarker(cr, m, px(x[i]), py(y[i]), size, c);
-  cairo_restore(cr);
+  const Transform f = require();
+  record(
+      [f, x, y, m, c, size](cairo_t* cr) {
+        for (std::size_t i = 0; i < x.size() && i < y.size(); ++i)
+          if (std::isfinite(x[i]) && std::isfinite(y[i])) drawMarker(cr, m, f.px(x[i]), f.py(y[i]), size, c);
+      },
+      size);
   if (!legend.empty()) m_legend.push_back({legend, c, 1, m, false});
 }
 
 void Axes::arrows(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& dx,
                   const std::vector<double>& dy, Colour c, double width) {
-  cairo_t* cr = beginClipped();
-  setColour(cr, c);
-  cairo_set_line_width(cr, width);
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const double ax = px(x[i]), ay = py(y[i]), bx = px(x[i] + dx[i]), by = py(y[i] + dy[i]);
-    if (!std::isfinite(ax + ay + bx + by)) continue;
-    const double L = std::hypot(bx - ax, by - ay);
-    cairo_move_to(cr, ax, ay);
-    cairo_line_to(cr, bx, by);
-    cairo_stroke(cr);
-    if (L > 1) {
-      const double h = std::min(0.35 * L, 3.5 * width + 3), ux = (bx - ax) / L, uy = (by - ay) / L;
-      cairo_move_to(cr, bx, by);
-      cairo_line_to(cr, bx - h * ux + 0.5 * h * uy, by - h * uy - 0.5 * h * ux);
-      cairo_line_to(cr, bx - h * ux - 0.5 * h * uy, by - h * uy + 0.5 * h * ux);
-      cairo_close_path(cr);
-      cairo_fill(cr);
+  const Transform f = require();
+  record([f, x, y, dx, dy, c, width](cairo_t* cr) {
+    setColour(cr, c);
+    cairo_set_line_width(cr, width);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      const double ax = f.px(x[i]), ay = f.py(y[i]), bx = f.px(x[i] + dx[i]), by = f.py(y[i] + dy[i]);
+      if (!std::isfinite(ax + ay + bx + by)) continue;
+      const double L = std::hypot(bx - ax, by - ay);
+      cairo_move_to(cr, ax, ay);
+      cairo_line_to(cr, bx, by);
+      cairo_stroke(cr);
+      if (L > 1) {
+        const double h = std::min(0.35 * L, 3.5 * width + 3), ux = (bx - ax) / L, uy = (by - ay) / L;
+        cairo_move_to(cr, bx, by);
+        cairo_line_to(cr, bx - h * ux + 0.5 * h * uy, by - h * uy - 0.5 * h * ux);
+        cairo_line_to(cr, bx - h * ux - 0.5 * h * uy, by - h * uy + 0.5 * h * ux);
+        cairo_close_path(cr);
+        cairo_fill(cr);
+      }
     }
-  }
-  cairo_restore(cr);
+  });
 }
 
 void Axes::bars(const std::vector<double>& edges, const std::vector<double>& counts, Colour c, const std::string& legend) {
-  cairo_t* cr = beginClipped();
-  for (std::size_t i = 0; i + 1 < edges.size() && i < counts.size(); ++i) {
-    if (!(counts[i] > 0)) continue;
-    const double xa = px(edges[i]), xb = px(edges[i + 1]), ya = py(std::max(m_y0, 0.0)), yb = py(counts[i]);
-    cairo_rectangle(cr, xa, yb, xb - xa, ya - yb);
-    setColour(cr, c, 0.75);
-    cairo_fill_preserve(cr);
-    setColour(cr, c);
-    cairo_set_line_width(cr, 0.8);
-    cairo_stroke(cr);
-  }
-  cairo_restore(cr);
+  const Transform f = require();
+  record([f, edges, counts, c](cairo_t* cr) {
+    for (std::size_t i = 0; i + 1 < edges.size() && i < counts.size(); ++i) {
+      if (!(counts[i] > 0)) continue;
+      const double xa = f.px(edges[i]), xb = f.px(edges[i + 1]), ya = f.py(std::max(f.y0, 0.0)), yb = f.py(counts[i]);
+      cairo_rectangle(cr, xa, yb, xb - xa, ya - yb);
+      setColour(cr, c, 0.75);
+      cairo_fill_preserve(cr);
+      setColour(cr, c);
+      cairo_set_line_width(cr, 0.8);
+      cairo_stroke(cr);
+    }
+  });
   if (!legend.empty()) m_legend.push_back({legend, c, 2, Marker::Dot, false});
 }
 
 void Axes::text(double x, double y, const std::string& s, Colour c) {
-  require();
-  cairo_t* cr = m_fig.m_impl->cr;
-  cairo_set_font_size(cr, m_fig.fontSize());
-  setColour(cr, c);
-  textAt(cr, s, px(x), py(y), 0, 0);
+  const Transform f = require();
+  const double fs = m_fig.font;
+  m_fig.ops.push_back([f, x, y, s, c, fs](cairo_t* cr) {
+    cairo_set_font_size(cr, fs);
+    setColour(cr, c);
+    textAt(cr, s, f.px(x), f.py(y), 0, 0);
+  });
 }
 
-void Axes::decorate() {
-  cairo_t* cr = m_fig.m_impl->cr;
-  const double fs = m_fig.fontSize();
+void Axes::decorate(cairo_t* cr) const {
+  const double fs = m_fig.font;
   cairo_set_font_size(cr, fs);
-  if (!m_hasLimits) limits(0, 1, 0, 1);
+  // Axes that were never given limits show [0, 1] x [0, 1].
+  const Transform f = m_hasLimits ? require() : Transform{m_l, m_t, m_w, m_h, 0, 1, 0, 1};
   // Frame and ticks.
   cairo_set_source_rgb(cr, 0, 0, 0);
   cairo_set_line_width(cr, 1.0);
   cairo_rectangle(cr, m_l, m_t, m_w, m_h);
   cairo_stroke(cr);
-  const auto xt = niceTicks(m_x0, m_x1, std::max(3, int(m_w / (6 * fs))));
-  const auto yt = niceTicks(m_y0, m_y1, std::max(3, int(m_h / (3 * fs))));
+  const auto xt = niceTicks(f.x0, f.x1, std::max(3, int(m_w / (6 * fs))));
+  const auto yt = niceTicks(f.y0, f.y1, std::max(3, int(m_h / (3 * fs))));
   const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1, ystep = yt.size() > 1 ? yt[1] - yt[0] : 1;
   for (double t : xt) {
-    const double x = px(t);
+    const double x = f.px(t);
     cairo_move_to(cr, x, m_t + m_h), cairo_line_to(cr, x, m_t + m_h - 0.4 * fs);
     cairo_move_to(cr, x, m_t), cairo_line_to(cr, x, m_t + 0.4 * fs);
     textAt(cr, tickLabel(t, xstep), x, m_t + m_h + 1.3 * fs, 0.5, 0);
   }
   for (double t : yt) {
-    const double y = py(t);
+    const double y = f.py(t);
     cairo_move_to(cr, m_l, y), cairo_line_to(cr, m_l + 0.4 * fs, y);
     cairo_move_to(cr, m_l + m_w, y), cairo_line_to(cr, m_l + m_w - 0.4 * fs, y);
     textAt(cr, tickLabel(t, ystep), m_l - 0.4 * fs, y + 0.35 * fs, 1, 0);
@@ -411,39 +477,115 @@ void Axes::decorate() {
   }
 }
 
-Figure::Figure(int width, int height) : m_impl(std::make_unique<Impl>()), m_w(width), m_h(height) {
-  if (width < 50 || height < 50 || width > 16384 || height > 16384) throw std::invalid_argument("plot: bad figure size");
-  m_font = std::clamp(std::min(width, height) / 45.0, 10.0, 28.0);
-  m_impl->surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width, height);
-  m_impl->cr = cairo_create(m_impl->surface);
-  cairo_set_source_rgb(m_impl->cr, 1, 1, 1);
-  cairo_paint(m_impl->cr);
-  cairo_select_font_face(m_impl->cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  cairo_set_font_size(m_impl->cr, m_font);
+std::optional<PlotFormat> plotFormatOf(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  const auto dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return std::nullopt;
+  std::string ext = path.substr(dot + 1);
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == "png") return PlotFormat::Png;
+  if (ext == "svg") return PlotFormat::Svg;
+  if (ext == "pdf") return PlotFormat::Pdf;
+  return std::nullopt;
 }
 
-Figure::~Figure() {
-  cairo_destroy(m_impl->cr);
-  cairo_surface_destroy(m_impl->surface);
+Figure::Figure(int width, int height) : m_impl(std::make_unique<Axes::Shared>()) {
+  if (width < 50 || height < 50 || width > 16384 || height > 16384) throw std::invalid_argument("plot: bad figure size");
+  m_impl->w = width, m_impl->h = height;
+  m_impl->font = std::clamp(std::min(width, height) / 45.0, 10.0, 28.0);
 }
+
+Figure::~Figure() = default;
+Figure::Figure(Figure&&) noexcept = default;
+Figure& Figure::operator=(Figure&&) noexcept = default;
+
+double Figure::fontSize() const { return m_impl->font; }
+int Figure::width() const { return m_impl->w; }
+int Figure::height() const { return m_impl->h; }
 
 Axes& Figure::axes(double left, double top, double width, double height, bool colourbar) {
-  m_axes.push_back(std::unique_ptr<Axes>(new Axes(*this, left * m_w, top * m_h, width * m_w, height * m_h, colourbar)));
-  return *m_axes.back();
+  auto& s = *m_impl;
+  s.axes.push_back(std::unique_ptr<Axes>(new Axes(s, left * s.w, top * s.h, width * s.w, height * s.h, colourbar)));
+  return *s.axes.back();
 }
 
-void Figure::title(const std::string& t) { m_title = t; }
+void Figure::title(const std::string& t) { m_impl->title = t; }
 
-Image Figure::render() {
-  cairo_t* cr = m_impl->cr;
-  for (auto& a : m_axes) a->decorate();
-  if (!m_title.empty()) {
+void Figure::play(cairo_t* cr) const {
+  const auto& s = *m_impl;
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, s.font);
+  for (const auto& op : s.ops) op(cr);
+  for (const auto& a : s.axes) a->decorate(cr);
+  if (!s.title.empty()) {
     cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
-    cairo_set_font_size(cr, m_font * 1.2);
+    cairo_set_font_size(cr, s.font * 1.2);
     cairo_set_source_rgb(cr, 0, 0, 0);
-    textAt(cr, m_title, m_w / 2.0, m_font * 1.5, 0.5, 0);
+    textAt(cr, s.title, s.w / 2.0, s.font * 1.5, 0.5, 0);
   }
-  return imageOf(m_impl->surface);  // opaque: the figure was painted white first
+}
+
+Image Figure::render() const {
+  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, m_impl->w, m_impl->h);
+  cairo_t* cr = cairo_create(surface);
+  play(cr);
+  const cairo_status_t st = cairo_status(cr);
+  cairo_destroy(cr);
+  Image img = imageOf(surface);  // opaque: the record paints white first
+  cairo_surface_destroy(surface);
+  if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error(std::string("cairo: ") + cairo_status_to_string(st));
+  return img;
+}
+
+namespace {
+
+cairo_status_t appendBytes(void* closure, const unsigned char* data, unsigned int length) {
+  static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
+  return CAIRO_STATUS_SUCCESS;
+}
+
+}  // namespace
+
+std::string Figure::encode(PlotFormat format) const {
+  if (format == PlotFormat::Png) return pngBytes(render());
+  std::string bytes;
+  std::vector<SvgText> texts;
+  cairo_surface_t* surface = nullptr;
+  if (format == PlotFormat::Svg) {
+    surface = cairo_svg_surface_create_for_stream(appendBytes, &bytes, m_impl->w, m_impl->h);
+    cairo_svg_surface_restrict_to_version(surface, CAIRO_SVG_VERSION_1_1);
+    cairo_svg_surface_set_document_unit(surface, CAIRO_SVG_UNIT_PX);
+  } else {
+    surface = cairo_pdf_surface_create_for_stream(appendBytes, &bytes, m_impl->w, m_impl->h);
+    cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATOR, "glint");
+    cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATE_DATE, "2000-01-01T00:00:00Z");
+    if (!m_impl->title.empty()) cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_TITLE, m_impl->title.c_str());
+  }
+  cairo_t* cr = cairo_create(surface);
+  if (format == PlotFormat::Svg) cairo_set_user_data(cr, &kSvgTextKey, &texts, nullptr);
+  play(cr);
+  cairo_status_t st = cairo_status(cr);
+  cairo_destroy(cr);
+  cairo_surface_finish(surface);
+  if (st == CAIRO_STATUS_SUCCESS) st = cairo_surface_status(surface);
+  cairo_surface_destroy(surface);
+  if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error(std::string("cairo: ") + cairo_status_to_string(st));
+  if (format == PlotFormat::Svg) {
+    // cairo names the page group after a process-wide surface counter: give it a fixed name so
+    // that the same figure gives the same bytes wherever in a process it is drawn.
+    if (const auto g = bytes.find("<g id=\"surface"); g != std::string::npos) {
+      const auto q = bytes.find('"', g + 7);
+      if (q != std::string::npos) bytes.replace(g + 7, q - (g + 7), "figure");
+    }
+    const auto end = bytes.rfind("</svg>");
+    if (end == std::string::npos) throw std::runtime_error("cairo: an SVG document without </svg>");
+    std::string text = "<g id=\"text\">\n";
+    for (const auto& t : texts) text += svgTextElement(t);
+    bytes.insert(end, text + "</g>\n");
+  }
+  return bytes;
 }
 
 }  // namespace glint::render

@@ -196,13 +196,14 @@ void fig8Plot(const Triangle& t, const Eigen::Vector3d& w0, double u, const std:
   out.printf("first-order bounds: sigma_min(J) = %.4g, sigma_max(J) = %.4g (position error per unit measurement error)\n",
               smin, smax);
   f.title("000 Fig. 8 redone: measurement error vs position error, triangle F3F4F1");
-  out.files.push_back({plotPath, render::pngBytes(f.render())});
+  out.files.push_back({plotPath, f.encode(plotFormatFor("--plot", plotPath))});
   out.printf("plot -> %s\n", plotPath.c_str());
 }
 
 }  // namespace
 
 PaperOutput paperFig8(const std::string& outDir, std::uint64_t seed, bool printedTruth, const std::string& plotPath) {
+  if (!plotPath.empty()) plotFormatFor("--plot", plotPath);
   PaperOutput out;
   const Triangle t = paperTriangle(2, 3, 0);
   // The exact range sums, or the 5-digit values the paper prints (13.340, 10.681, 10.905).
@@ -280,6 +281,7 @@ PaperOutput paperFig8(const std::string& outDir, std::uint64_t seed, bool printe
 // to its largest value in the window and contoured at the same relative levels 2^-k/2.
 PaperOutput paperFig11(const std::string& plotPath, int ny, int nz, std::int64_t samples, const std::string& material, int threads,
                        const ProgressFn& progress) {
+  const render::PlotFormat format = plotFormatFor("--plot", plotPath);
   PaperOutput out;
   std::string mat = material == "mirror" ? "model = \"mirror\"\nreflectance = 1.0\n"
                   : material == "phong"  ? "model = \"phong\"\nreflectance = 1.0\nexponent = 20.0\n"
@@ -325,7 +327,7 @@ PaperOutput paperFig11(const std::string& plotPath, int ny, int nz, std::int64_t
     a.legendCorner(1);
   }
   f.title("000 Fig. 11 redone: iso-intensity curves, levels 2^(-k/2) of each map's maximum");
-  out.files.push_back({plotPath, render::pngBytes(f.render())});
+  out.files.push_back({plotPath, f.encode(format)});
   out.printf("000 Fig. 11: %d x %d positions, %lld samples per emitter, %s disc; largest relative stderr %.3g\nplot -> %s\n",
               ny, nz, static_cast<long long>(samples), material.c_str(), relErr, plotPath.c_str());
   return out;
@@ -382,6 +384,7 @@ PaperOutput paperHanebeck(int trials, std::uint64_t seed) {
 // (4, 3.5, 2) cm the intersection curves' pairwise angles and the CRLB (sum model, gain
 // unknown, 1 % noise). Layout 3 is glint's choice with a larger centre quadrilateral.
 PaperOutput paperFig10(const std::string& outDir, const std::string& plotPath) {
+  if (!plotPath.empty()) plotFormatFor("--plot", plotPath);
   PaperOutput out;
   struct Layout {
     const char* name;
@@ -452,7 +455,7 @@ PaperOutput paperFig10(const std::string& outDir, const std::string& plotPath) {
       lp.point = p;
       panels.push_back(lp);
     }
-    out.files.push_back({plotPath, render::pngBytes(layoutPlot(panels, 0.01, "cm", 1800, 700))});
+    out.files.push_back({plotPath, layoutPlot(panels, 0.01, "cm", 1800, 700).encode(plotFormatFor("--plot", plotPath))});
     out.printf("plot -> %s\n", plotPath.c_str());
   }
   return out;

@@ -108,6 +108,22 @@ void markSensors(render::Axes& ax, const scenes::SceneDesc& d, int hu, int hv, d
 
 void writeImage(const std::string& path, const render::Image& img) { writeFileAtomically(path, render::pngBytes(img)); }
 
+render::PlotFormat plotFormatFor(const std::string& flag, const std::string& path) {
+  if (const auto f = render::plotFormatOf(path)) return *f;
+  throw InputError(flag + " " + path + ": a plot is written as .png, .svg or .pdf (the extension picks the format)");
+}
+
+render::PlotFormat plotFormatNamed(const std::string& flag, const std::string& name) {
+  if (const auto f = render::plotFormatOf("x." + name)) return *f;
+  throw InputError(flag + " " + name + ": expected png, svg or pdf");
+}
+
+const char* plotExtension(render::PlotFormat f) {
+  return f == render::PlotFormat::Svg ? ".svg" : f == render::PlotFormat::Pdf ? ".pdf" : ".png";
+}
+
+void writePlot(const std::string& path, const render::Figure& f) { writeFileAtomically(path, f.encode(plotFormatFor("output", path))); }
+
 localizer::Measurements readingsAt(const scenes::SceneDesc& d, std::size_t index, const Vec3& position, int threads) {
   const std::size_t n = d.sensors.size();
   localizer::Measurements m(n);
@@ -322,7 +338,7 @@ Slice defaultSlice(const scenes::SceneDesc& d) {
   return s;
 }
 
-render::Image intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
+render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
                                int height) {
   const int n = s.n;
   const scenes::PlaneRect rect = scenes::sensorPlaneRect(d);
@@ -385,10 +401,10 @@ render::Image intensityMapPlot(const scenes::SceneDesc& d, int emitter, int rece
                 d.sensors[std::size_t(receiver)].name.c_str(), std::string(1, s.axis).c_str(), s.level / unit, u.c_str(),
                 scenes::simulationModelName(d.simulation.model));
   a.title(t);
-  return f.render();
+  return f;
 }
 
-render::Image irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, int res, int threads, int width, int height) {
+render::Figure irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, int res, int threads, int width, int height) {
   raytrace::TraceOptions to;
   to.samples = d.simulation.samples;
   to.maxBounces = int(d.simulation.maxBounces);
@@ -438,7 +454,7 @@ render::Image irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, i
   char ttl[160];
   std::snprintf(ttl, sizeof ttl, "Reflected irradiance on the sensor plane, position %zu", index);
   f.title(ttl);
-  return f.render();
+  return f;
 }
 
 namespace {
@@ -473,7 +489,7 @@ void separatePartsPanel(render::Axes& a, const LayoutPanel& P, double unitMetres
 
 }  // namespace
 
-render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetres, const std::string& unitName, int width,
+render::Figure layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetres, const std::string& unitName, int width,
                          int height) {
   render::Figure f(width, height);
   const double pw = 1.0 / double(std::max<std::size_t>(1, panels.size()));
@@ -535,7 +551,7 @@ render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetr
     a.title(P.title);
     a.legendCorner(0);
   }
-  return f.render();
+  return f;
 }
 
 namespace {
@@ -602,7 +618,7 @@ GapPlotData gapPlotData(const GapResult& gap, const std::string& inputWanted, co
 }
 
 // Error over the middle layer, colour = error (mm); grey crosses: not ok.
-render::Image gapMapFigure(const GapPlotData& p) {
+render::Figure gapMapFigure(const GapPlotData& p) {
   const double u = p.unit, mx = p.margin, mm = 1e-3;
   render::Figure f(1500, p.heightPx());
   for (int k = 0; k < int(p.methods.size()); ++k) {
@@ -625,11 +641,11 @@ render::Image gapMapFigure(const GapPlotData& p) {
   std::snprintf(t, sizeof t, "Position error over z = %.4g %s (%s input, %s model; crosses: no estimate)", p.zMid / u,
                 p.unitName.c_str(), p.input.c_str(), p.model.c_str());
   f.title(t);
-  return f.render();
+  return f;
 }
 
 // Histograms of the error (all positions).
-render::Image gapHistogramFigure(const GapPlotData& p) {
+render::Figure gapHistogramFigure(const GapPlotData& p) {
   const double mm = 1e-3;
   render::Figure f(1500, p.heightPx());
   for (int k = 0; k < int(p.methods.size()); ++k) {
@@ -651,11 +667,11 @@ render::Image gapHistogramFigure(const GapPlotData& p) {
     a.title(t);
   }
   f.title("Error histograms (" + p.input + " input, " + p.model + " model)");
-  return f.render();
+  return f;
 }
 
 // Bias arrows: estimate - truth in the plane at the middle layer (true length).
-render::Image gapBiasFigure(const GapPlotData& p) {
+render::Figure gapBiasFigure(const GapPlotData& p) {
   const double u = p.unit, mx = p.margin;
   render::Figure f(1500, p.heightPx());
   for (int k = 0; k < int(p.methods.size()); ++k) {
@@ -678,16 +694,20 @@ render::Image gapBiasFigure(const GapPlotData& p) {
   std::snprintf(t, sizeof t, "Bias: estimate - truth in the xy plane from each true position (dots), true length, z = %.4g %s",
                 p.zMid / u, p.unitName.c_str());
   f.title(t);
-  return f.render();
+  return f;
 }
 
 }  // namespace
 
-std::vector<std::pair<std::string, render::Image>> gapPlots(const GapResult& gap, const std::string& inputWanted,
-                                                            const std::string& model, double unit, const std::string& unitName) {
+std::vector<std::pair<std::string, render::Figure>> gapPlots(const GapResult& gap, const std::string& inputWanted,
+                                                             const std::string& model, double unit, const std::string& unitName) {
   GapPlotData p = gapPlotData(gap, inputWanted, model);
   p.unit = unit, p.unitName = unitName;
-  return {{"gap-map.png", gapMapFigure(p)}, {"gap-hist.png", gapHistogramFigure(p)}, {"gap-bias.png", gapBiasFigure(p)}};
+  std::vector<std::pair<std::string, render::Figure>> out;
+  out.emplace_back("gap-map", gapMapFigure(p));
+  out.emplace_back("gap-hist", gapHistogramFigure(p));
+  out.emplace_back("gap-bias", gapBiasFigure(p));
+  return out;
 }
 
 }  // namespace glint::studies

@@ -91,10 +91,13 @@ struct Pictures {
   std::array<std::pair<std::size_t, std::size_t>, 2> maps{};
   std::array<std::string, 2> mapCaptions;
   std::string overlayPair;  // the spheroid's pair, "E -> R"
+  std::string ext = ".png";  // the plots' file extension
 };
 Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const fs::path& dir, const ReportOptions& o, FileSet& files) {
   auto writeImage = [&](const std::string& path, const render::Image& img) { files.write(path, render::pngBytes(img)); };
   Pictures out;
+  out.ext = plotExtension(o.figures);
+  auto writeFigure = [&](const std::string& stem, const render::Figure& f) { files.write((dir / (stem + out.ext)).string(), f.encode(o.figures)); };
   const double unit = scenes::toMetres(1.0, d.units);
   const std::string un = scenes::unitName(d.units);
   const scenes::ObjectGeometry g = scenes::buildObject(d);
@@ -127,17 +130,15 @@ Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const f
       out.mapCaptions[std::size_t(i)] = std::string(i ? "the last" : "the first") + " measured pair, " +
                                         d.sensors[out.maps[std::size_t(i)].first].name + " -> " + d.sensors[out.maps[std::size_t(i)].second].name;
   }
-  writeImage((dir / "intensity-cross.png").string(),
-             intensityMapPlot(dm, int(out.maps[0].first), int(out.maps[0].second), s, o.threads, 1200, 900));
-  writeImage((dir / "intensity-self.png").string(),
-             intensityMapPlot(dm, int(out.maps[1].first), int(out.maps[1].second), s, o.threads, 1200, 900));
+  writeFigure("intensity-cross", intensityMapPlot(dm, int(out.maps[0].first), int(out.maps[0].second), s, o.threads, 1200, 900));
+  writeFigure("intensity-self", intensityMapPlot(dm, int(out.maps[1].first), int(out.maps[1].second), s, o.threads, 1200, 900));
   out.overlayPair = d.sensors[std::size_t(req.emitter)].name + " -> " + d.sensors[std::size_t(req.receiver)].name;
-  if (out.traced) writeImage((dir / "irradiance.png").string(), irradianceMapPlot(d, 0, 48, o.threads, 1400, 800));
-  for (const auto& [name, img] : gapPlots(gap, "raytrace", "sum", unit, un)) {
-    writeImage((dir / name).string(), img);
-    out.gapImages.push_back(name);
+  if (out.traced) writeFigure("irradiance", irradianceMapPlot(d, 0, 48, o.threads, 1400, 800));
+  for (const auto& [stem, fig] : gapPlots(gap, "raytrace", "sum", unit, un)) {
+    writeFigure(stem, fig);
+    out.gapImages.push_back(stem);
   }
-  writeImage((dir / "layout.png").string(), layoutPlot({layoutPanelOf(d, pos, "sensor layout")}, unit, un, 1000, 900));
+  writeFigure("layout", layoutPlot({layoutPanelOf(d, pos, "sensor layout")}, unit, un, 1000, 900));
   return out;
 }
 
@@ -179,6 +180,7 @@ std::string gapSummaryHtml(const GapResult& r) {
 }
 
 ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder, const ReportOptions& o) {
+  if (o.figures == render::PlotFormat::Pdf) throw InputError("--figures pdf: a web page cannot show PDF images (use png or svg)");
   const fs::path dir(folder);
   createFolder(folder, "--out");
   const OutputLock lock = OutputLock::folder(folder);
@@ -236,17 +238,17 @@ ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder,
   const std::string note = pics.traced ? " (ray-traced with " + std::to_string(pics.sliceSamples) + " samples per emitter on a " +
                                              std::to_string(pics.sliceCells) + " x " + std::to_string(pics.sliceCells) + " slice)"
                                        : "";
-  fig("intensity-cross.png", "Power of " + pics.mapCaptions[0] + " over a slice of the sweep, log colour scale" + note + ".");
-  fig("intensity-self.png", "Power of " + pics.mapCaptions[1] + " over the same slice" + note + ".");
-  if (pics.traced) fig("irradiance.png", "The ray tracer's reflected irradiance on the sensor plane, one panel per emitter.");
+  fig("intensity-cross" + pics.ext, "Power of " + pics.mapCaptions[0] + " over a slice of the sweep, log colour scale" + note + ".");
+  fig("intensity-self" + pics.ext, "Power of " + pics.mapCaptions[1] + " over the same slice" + note + ".");
+  if (pics.traced) fig("irradiance" + pics.ext, "The ray tracer's reflected irradiance on the sensor plane, one panel per emitter.");
   h << "<h2 id=\"gap\">Gap study</h2>\n" << gapSummaryHtml(gap);
   for (const auto& f : pics.gapImages) {
-    fig(f, f == "gap-map.png"    ? "Position error of each method over the middle layer of the gap sweep (ray-traced input, sum model)."
-           : f == "gap-hist.png" ? "Histograms of the position error."
+    fig(f + pics.ext, f == "gap-map"    ? "Position error of each method over the middle layer of the gap sweep (ray-traced input, sum model)."
+                      : f == "gap-hist" ? "Histograms of the position error."
                                  : "Bias: estimate minus truth in the xy plane, true length.");
   }
   h << "<h2 id=\"layout\">Layout</h2>\n";
-  fig("layout.png", "Sensors, their triangles and circumcentres, and the intersection curves through the first sweep position "
+  fig("layout" + pics.ext, "Sensors, their triangles and circumcentres, and the intersection curves through the first sweep position "
                     "projected on the sensor plane (000 Fig. 6, 10).");
   h << "<script>\n// Marks the page with its image count and how many failed to load (tests read these).\n"
        "window.addEventListener('load', function () {\n  var n = 0, bad = 0;\n"

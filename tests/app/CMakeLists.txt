@@ -31,8 +31,17 @@ add_test(NAME Report.OpensInHeadlessChromium
          COMMAND ${PROJECT_SOURCE_DIR}/tests/app/report_chromium.sh $<TARGET_FILE:glint> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Report.OpensInHeadlessChromium PROPERTIES TIMEOUT 600)
 
+# Plots as SVG (parsed as XML, text as <text>) and PDF (poppler's pdfinfo and pdffonts, which
+# scripts/setup.sh installs); unknown extensions are input errors.
+add_test(NAME Plot.SvgAndPdfForEveryPlotCommand
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/app/vector_plots.sh $<TARGET_FILE:glint> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Plot.SvgAndPdfForEveryPlotCommand PROPERTIES TIMEOUT 600)
+
 # The outputs of every command on the shipped scenes are the bytes the command line wrote
 # before the studies moved into glint::studies (tests/data/cli-outputs.sha256).
 add_test(NAME Cli.OutputsAreTheRecordedBytes
          COMMAND ${PROJECT_SOURCE_DIR}/tests/app/cli_same_outputs.sh $<TARGET_FILE:glint> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Cli.OutputsAreTheRecordedBytes PROPERTIES TIMEOUT 900)
+add_test(NAME Report.OpensInHeadlessChromiumWithSvgFigures
+         COMMAND ${CMAKE_COMMAND} -E env GLINT_REPORT_FIGURES=svg ${PROJECT_SOURCE_DIR}/tests/app/report_chromium.sh $<TARGET_FILE:glint> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Report.OpensInHeadlessChromiumWithSvgFigures PROPERTIES TIMEOUT 600)

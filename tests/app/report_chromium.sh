@@ -16,8 +16,13 @@ if [ -z "$chromium" ]; then
 fi
 work=$(mktemp -d /tmp/glint_report_chromium.XXXXXX)
 trap 'rm -rf "$work"' EXIT
-"$glint" report "$src/scenes/mouse4.toml" --out "$work/report" --width 600 >"$work/report.log"
+figures=${GLINT_REPORT_FIGURES:-png}
+"$glint" report "$src/scenes/mouse4.toml" --out "$work/report" --width 600 --figures "$figures" >"$work/report.log"
 html="$work/report/report.html"
+if [ "$figures" = svg ]; then
+  svgs=$(grep -o '<img src="[^"]*\.svg"' "$html" | wc -l)
+  [ "$svgs" -ge 5 ] || { echo "report_chromium: --figures svg: only $svgs SVG images in the page" >&2; exit 1; }
+fi
 tags=$(grep -o '<img ' "$html" | wc -l)
 # The flags the machine notes ask for: no sandbox as root, no GPU, no network chatter.
 flags=(--headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking
@@ -37,4 +42,4 @@ magic=$(head -c 8 "$work/shot.png" | od -An -tx1 | tr -d ' \n')
 echo "report_chromium: screenshot $size bytes"
 [ "$magic" = "89504e470d0a1a0a" ] || { echo "report_chromium: the screenshot is not a PNG" >&2; exit 1; }
 [ "$size" -gt 20000 ] || { echo "report_chromium: the screenshot looks blank ($size bytes)" >&2; exit 1; }
-echo "report_chromium: ok"
+echo "report_chromium: ok ($figures figures)"

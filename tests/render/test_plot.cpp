@@ -88,3 +88,84 @@ TEST(Plot, DrawingBeforeLimitsIsALogicError) {
   Axes& a = f.axes(0, 0, 1, 1);
   EXPECT_THROW(a.line({0, 1}, {0, 1}, {0, 0, 0}), std::logic_error);
 }
+
+namespace {
+
+// A figure with every kind of mark and text: two panels, a heat map with a colour bar, a
+// legend, a rotated axis label and the characters XML escapes.
+Figure everyMark() {
+  Figure f(640, 480);
+  Axes& a = f.axes(0, 0.05, 0.6, 0.95, true);
+  Grid2 g;
+  g.nx = 8, g.ny = 6;
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) g.v.push_back(i + j);
+  a.limits(0, 1, 0, 1);
+  a.heatmap(g, Colormap::Viridis, 0, 12, "value");
+  a.contour(g, {5.5}, {1, 1, 1}, 1.5, true, "level");
+  a.points({0.5}, {0.5}, Marker::Triangle, {1, 0, 0}, 8, "a < b & c");
+  a.labels("x (cm)", "y (cm)");
+  a.title("map");
+  Axes& b = f.axes(0.6, 0.05, 0.4, 0.95);
+  b.limits(0, 2, 0, 3);
+  b.line({0, 1, 2}, {0, 3, 1}, {0, 0, 1}, 1.5, "line");
+  b.bars({0, 1, 2}, {1, 2}, {0, 0.5, 0});
+  b.arrows({0.5}, {0.5}, {0.5}, {1}, {0, 0, 0});
+  b.text(1, 2, "note");
+  f.title("figure");
+  return f;
+}
+
+std::size_t count(const std::string& s, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = s.find(what); at != std::string::npos; at = s.find(what, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST(Plot, TheExtensionPicksTheFormat) {
+  EXPECT_EQ(plotFormatOf("a/b.png"), PlotFormat::Png);
+  EXPECT_EQ(plotFormatOf("B.SVG"), PlotFormat::Svg);
+  EXPECT_EQ(plotFormatOf("x.pdf"), PlotFormat::Pdf);
+  for (const char* p : {"x.jpg", "x", "dir.svg/x", "x.png.gz", ".", "x.ps"}) EXPECT_EQ(plotFormatOf(p), std::nullopt) << p;
+}
+
+TEST(Plot, PngSvgAndPdfShowOneRecord) {
+  const Figure f = everyMark();
+  // PNG: the raster's bytes; playing the record twice gives the same pixels and bytes.
+  EXPECT_TRUE(f.encode(PlotFormat::Png) == pngBytes(f.render()));
+  EXPECT_EQ(f.render().rgba, f.render().rgba);
+  // SVG: a document of the figure's size in px, each string once as a <text> element (escaped),
+  // no glyph outlines; the y label rotated about its anchor.
+  const std::string svg = f.encode(PlotFormat::Svg);
+  EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
+  EXPECT_NE(svg.find("width=\"640px\" height=\"480px\""), std::string::npos) << svg.substr(0, 300);
+  EXPECT_EQ(svg.substr(svg.size() - 7), "</svg>\n");
+  EXPECT_EQ(svg.find("glyph"), std::string::npos);
+  for (const char* s : {">figure</text>", ">map</text>", ">x (cm)</text>", ">value</text>", ">note</text>", ">a &lt; b &amp; c</text>",
+                        ">level</text>", ">line</text>"})
+    EXPECT_EQ(count(svg, s), 1u) << s;
+  const auto y = svg.find(">y (cm)</text>");
+  ASSERT_NE(y, std::string::npos);
+  EXPECT_NE(svg.substr(svg.rfind("<text", y), y - svg.rfind("<text", y)).find("rotate(-90.000"), std::string::npos);
+  EXPECT_EQ(count(svg, "<text "), count(svg, "</text>"));
+  EXPECT_EQ(count(svg, "font-weight=\"bold\""), 2u);  // the figure's and the panel's titles
+  // PDF: one page, fonts embedded (a FontFile2 stream per face), a fixed date: same bytes twice.
+  const std::string pdf = f.encode(PlotFormat::Pdf);
+  EXPECT_EQ(pdf.rfind("%PDF-", 0), 0u);
+  EXPECT_NE(pdf.find("%%EOF", pdf.size() - 8), std::string::npos);
+  EXPECT_NE(pdf.find("/FontFile2"), std::string::npos);
+  EXPECT_EQ(count(pdf, "/Type /Page\n") + count(pdf, "/Type /Page "), 1u);
+  EXPECT_TRUE(pdf == f.encode(PlotFormat::Pdf));
+  EXPECT_TRUE(svg == f.encode(PlotFormat::Svg));
+}
+
+TEST(Plot, AMovedFigureKeepsItsPanels) {
+  Figure f = everyMark();
+  const Image before = f.render();
+  Figure g = std::move(f);
+  EXPECT_EQ(g.render().rgba, before.rgba);
+  EXPECT_EQ(g.width(), 640);
+  EXPECT_EQ(g.height(), 480);
+}

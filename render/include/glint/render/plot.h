@@ -1,12 +1,21 @@
 #pragma once
-// Scientific plots with cairo (issue 6): axes with ticks and labels, heat maps with colour
-// bars, contour lines, lines, markers, arrows, histogram bars and legends, on a white PNG.
+// Scientific plots with cairo: axes with ticks and labels, heat maps with colour bars,
+// contour lines, lines, markers, arrows, histogram bars and legends, on a white page.
 // Deterministic: no clock, no random numbers; fonts are DejaVu Sans (fonts-dejavu-core).
 //
 // Use: Figure f(w, h); Axes& a = f.axes(left, top, width, height); a.limits(...);
-// then draw (data are clipped to the plot area); f.render() draws the decorations and
-// returns the image. Positions of panels are fractions of the figure, top-left origin.
+// then draw (data are clipped to the plot area). Drawing records; f.render() plays the
+// record onto a raster image, f.encode(format) onto a PNG, SVG or PDF document (one record,
+// so the three show the same picture). Positions of panels are fractions of the figure,
+// top-left origin; lengths are pixels (SVG user units, PDF points).
+//
+// SVG: cairo's SVG surface with the document unit px; text is written as <text> elements
+// (font-family DejaVu Sans, the same positions and sizes as the raster), drawn above the
+// graphics. PDF: cairo's PDF surface, fonts embedded as subsets, a fixed creation date so
+// that the same figure gives the same bytes.
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,6 +49,11 @@ std::vector<double> niceTicks(double lo, double hi, int target = 6);
 
 enum class Marker { Circle, Square, Triangle, Cross, Dot };
 
+enum class PlotFormat { Png, Svg, Pdf };
+// The format an output path names by its extension (.png, .svg, .pdf, any case); nullopt
+// for any other extension or none.
+std::optional<PlotFormat> plotFormatOf(const std::string& path);
+
 class Figure;
 
 class Axes {
@@ -71,13 +85,22 @@ public:
   double px(double x) const;  // data -> pixel
   double py(double y) const;
 
+  // The data-to-pixel map at the time of a drawing call (recorded with it).
+  struct Transform {
+    double l, t, w, h, x0, x1, y0, y1;
+    double px(double x) const { return l + (x - x0) / (x1 - x0) * w; }
+    double py(double y) const { return t + h - (y - y0) / (y1 - y0) * h; }
+  };
+
 private:
   friend class Figure;
-  Axes(Figure& f, double l, double t, double w, double h, bool colourbar);
-  void require() const;
-  // require(), then cairo_save and a clip to the plot area; the caller calls cairo_restore.
-  ::_cairo* beginClipped() const;
-  void decorate();
+  struct Shared;
+  Axes(Shared& f, double l, double t, double w, double h, bool colourbar);
+  // Checks that limits were set and returns the current map.
+  Transform require() const;
+  // Records a drawing operation clipped to the plot area (grown by `margin` pixels).
+  void record(std::function<void(::_cairo*)> op, double margin = 0);
+  void decorate(::_cairo* cr) const;
   struct LegendEntry {
     std::string text;
     Colour colour;
@@ -85,7 +108,7 @@ private:
     Marker marker;
     bool dashed;
   };
-  Figure& m_fig;
+  Shared& m_fig;
   double m_l, m_t, m_w, m_h;     // plot area, pixels
   bool m_colourbar;
   bool m_hasLimits = false;
@@ -104,21 +127,24 @@ class Figure {
 public:
   Figure(int width, int height);
   ~Figure();
+  Figure(Figure&&) noexcept;
+  Figure& operator=(Figure&&) noexcept;
   Figure(const Figure&) = delete;
   Figure& operator=(const Figure&) = delete;
   Axes& axes(double left, double top, double width, double height, bool colourbar = false);
   void title(const std::string& t);
-  double fontSize() const { return m_font; }
-  Image render();
+  double fontSize() const;
+  int width() const;
+  int height() const;
+  // The figure as a raster image (the record played onto a white ARGB surface).
+  Image render() const;
+  // The figure as a file's bytes: PNG (pngBytes(render())), SVG or PDF. Throws
+  // std::runtime_error when cairo fails.
+  std::string encode(PlotFormat format) const;
 
 private:
-  friend class Axes;
-  struct Impl;
-  std::unique_ptr<Impl> m_impl;
-  std::vector<std::unique_ptr<Axes>> m_axes;
-  std::string m_title;
-  int m_w, m_h;
-  double m_font;
+  std::unique_ptr<Axes::Shared> m_impl;
+  void play(::_cairo* cr) const;
 };
 
 }  // namespace glint::render

@@ -57,7 +57,7 @@ Vec3 parsePoint(const std::string& flag, const std::string& text, scenes::Length
 // "white", "black", "#rrggbb" or "r,g,b" (0..1).
 render::Colour parseColour(const std::string& flag, const std::string& text);
 
-// Plot builders (each returns the finished image).
+// Plot builders (each returns the finished figure: render() for pixels, encode() for a file).
 // A pair's power over a plane slice (axis 'x', 'y' or 'z' held at `level` metres) of the
 // scene's sweep box, n x n cells, log colour scale, sensors marked.
 struct Slice {
@@ -67,11 +67,11 @@ struct Slice {
 };
 std::optional<Slice> parseSlice(const std::string& text, scenes::LengthUnit unit);  // "z=3" in scene units
 Slice defaultSlice(const scenes::SceneDesc& d);
-render::Image intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
+render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
                                int height);
 // The sensor-plane irradiance maps of the ray tracer (reflected light, one panel per emitter)
 // with the object at sweep position `index`.
-render::Image irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, int res, int threads, int width, int height);
+render::Figure irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, int res, int threads, int width, int height);
 // Sensors, their triangles and circumcentres, and the projected intersection curves through
 // `point` (000 Fig. 6 and Fig. 10), in the sensor plane (metres shown in the scene's unit).
 struct LayoutPanel {
@@ -86,16 +86,23 @@ struct LayoutPanel {
 };
 // The scene's sensors as one panel (plane coordinates = world x, y).
 LayoutPanel layoutPanelOf(const scenes::SceneDesc& d, const Vec3& point, const std::string& title);
-render::Image layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetres, const std::string& unitName, int width,
+render::Figure layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetres, const std::string& unitName, int width,
                          int height);
 // The gap study's plots: the error of each method over the sweep (a slice at the middle
 // height), the error histograms and the bias arrows, as gap-map.png, gap-hist.png and
-// gap-bias.png (name, image). `input` falls back to raytrace, then ideal, when the study has
+// gap-bias (file stem, figure). `input` falls back to raytrace, then ideal, when the study has
 // no such input; InputError when it has no rows for the input and model.
-std::vector<std::pair<std::string, render::Image>> gapPlots(const GapResult& gap, const std::string& input,
-                                                            const std::string& model, double unitMetres,
-                                                            const std::string& unitName);
+std::vector<std::pair<std::string, render::Figure>> gapPlots(const GapResult& gap, const std::string& input,
+                                                             const std::string& model, double unitMetres,
+                                                             const std::string& unitName);
 
 void writeImage(const std::string& path, const render::Image& img);  // a PNG, written atomically
+// The format a plot's output path names (.png, .svg, .pdf); InputError naming `flag` otherwise.
+render::PlotFormat plotFormatFor(const std::string& flag, const std::string& path);
+// "png", "svg" or "pdf" (a --format value); InputError naming `flag` otherwise.
+render::PlotFormat plotFormatNamed(const std::string& flag, const std::string& name);
+const char* plotExtension(render::PlotFormat f);  // ".png", ".svg", ".pdf"
+// The figure in the format of the path's extension, written atomically.
+void writePlot(const std::string& path, const render::Figure& f);
 
 }  // namespace glint::studies

@@ -4,6 +4,7 @@
 // every image beside it and no external links.
 #include <string>
 
+#include "glint/render/plot.h"
 #include "glint/scenes/scene_desc.h"
 #include "glint/studies/gap.h"
 #include "glint/studies/sweep.h"
@@ -16,6 +17,9 @@ struct ReportOptions {
   // The gap study lives in DIR/gap and is reused when its summary.json belongs to the same
   // scene bytes and overrides; rerun forces a new one.
   bool rerun = false;
+  // The plots' format: PNG (default) or SVG (vector, text as text); a web page cannot show
+  // PDF images, so writeReport refuses Pdf with an InputError.
+  render::PlotFormat figures = render::PlotFormat::Png;
   ProgressFn progress;
 };
 
