@@ -4,6 +4,8 @@
 #define GL_GLEXT_PROTOTYPES 1
 #include "glint/render/snapshot.h"
 
+#include "glint/render/style.h"
+
 #include <GL/osmesa.h>
 #include <GL/gl.h>
 #include <GL/glext.h>
@@ -261,12 +263,6 @@ Projection projectionOf(const Camera& camera, const SceneExtent& extent, int wid
   return p;
 }
 
-Colour estimateColour(std::size_t k) {
-  static const Colour c[] = {{0.00, 0.62, 0.45}, {0.80, 0.47, 0.65}, {0.90, 0.62, 0.00}, {0.34, 0.71, 0.91},
-                             {0.55, 0.25, 0.10}, {0.00, 0.45, 0.70}, {0.40, 0.40, 0.40}, {0.60, 0.10, 0.60}};
-  return c[k % (sizeof c / sizeof c[0])];
-}
-
 Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometry& geometry, const Vec3& objectPosition,
                      const SnapshotOptions& o, const Overlays& ov) {
   if (o.width < 1 || o.height < 1 || o.supersample < 1) throw std::invalid_argument("render: bad image size");
@@ -332,8 +328,9 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
     l.mode = GL_LINES, l.lit = false, l.lineWidth = 2.5f;
     if (ov.truth) B.marker(b, *ov.truth, 0.35 * g, {0.05, 0.05, 0.05});
     for (std::size_t k = 0; k < ov.estimates.size(); ++k) {
-      B.marker(b, ov.estimates[k].position, 0.28 * g, estimateColour(k));
-      if (ov.truth) B.segment(l, *ov.truth, ov.estimates[k].position, estimateColour(k));
+      const Colour c = methodStyle(ov.estimates[k].method).colour;
+      B.marker(b, ov.estimates[k].position, 0.28 * g, c);
+      if (ov.truth) B.segment(l, *ov.truth, ov.estimates[k].position, c);
     }
     if (!b.v.empty()) opaque.push_back(std::move(b));
     if (!l.v.empty()) lines.push_back(std::move(l));
@@ -517,7 +514,7 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
     }
     std::vector<std::pair<std::string, Colour>> legend;
     if (ov.truth) legend.push_back({"truth", {0.05, 0.05, 0.05}});
-    for (std::size_t k = 0; k < ov.estimates.size(); ++k) legend.push_back({ov.estimates[k].method, estimateColour(k)});
+    for (std::size_t k = 0; k < ov.estimates.size(); ++k) legend.push_back({ov.estimates[k].method, methodStyle(ov.estimates[k].method).colour});
     if (ov.spheroid) legend.push_back({"iso-intensity spheroid", {0.15, 0.65, 0.85}});
     if (!ov.curves.empty()) legend.push_back({"intersection curves", {0.75, 0.05, 0.75}});
     if (!ov.rays.empty()) legend.push_back({"ray paths (colour: log power)", colormap(Colormap::Inferno, 0.6)});

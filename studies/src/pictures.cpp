@@ -660,7 +660,7 @@ render::Figure gapHistogramFigure(const GapPlotData& p) {
     for (double v : e) counts[std::size_t(std::min(nb - 1, int(v / top * nb)))] += 1;
     const double cmax = *std::max_element(counts.begin(), counts.end());
     a.limits(0, top, 0, std::max(1.0, cmax * 1.1));
-    a.bars(edges, counts, render::estimateColour(std::size_t(k)));
+    a.bars(edges, counts, render::methodStyle(p.methods[std::size_t(k)]).colour);
     a.labels("error (mm)", "positions");
     char t[120];
     std::snprintf(t, sizeof t, "%s (%zu ok)", p.methods[std::size_t(k)].c_str(), e.size());
@@ -686,7 +686,7 @@ render::Figure gapBiasFigure(const GapPlotData& p) {
       dx.push_back(r.error.x() / u), dy.push_back(r.error.y() / u);
     }
     a.points(tx, ty, render::Marker::Dot, {0, 0, 0}, 6);
-    a.arrows(x, y, dx, dy, render::estimateColour(std::size_t(k)), 1.4);
+    a.arrows(x, y, dx, dy, render::methodStyle(p.methods[std::size_t(k)]).colour, 1.4);
     a.labels("x (" + p.unitName + ")", "y (" + p.unitName + ")");
     a.title(p.methods[std::size_t(k)]);
   }

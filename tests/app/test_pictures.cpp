@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include "cli_run.h"
 #include "glint/render/image.h"
@@ -154,4 +155,37 @@ TEST(CliReport, WritesEveryImageItNamesAndReusesTheGapStudy) {
   r = clitest::glint({"report", src("scenes/mouse4.toml"), "--out", d.string(), "--width", "400", "--set", "object.radius=0.4"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out.find("reusing"), std::string::npos) << r.out;
+}
+
+namespace {
+
+// The fill colours of the histogram bars (cairo writes them as "fill:rgb(R%,G%,B%);fill-opacity:0.75").
+std::set<std::string> barColours(const std::string& svg) {
+  std::set<std::string> out;
+  const std::string tail = ";fill-opacity:0.75;";
+  for (auto at = svg.find(tail); at != std::string::npos; at = svg.find(tail, at + 1)) {
+    const auto from = svg.rfind("fill:rgb(", at);
+    out.insert(svg.substr(from, at - from));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(CliPlot, AMethodHasOneColourInEveryPicture) {
+  // The histograms of studies of selig alone, spheroid alone and spheroid + selig: each
+  // method's bars have its own colour in every one (the style table of render/style.h, not
+  // the method's place in the list, which would give both lone methods the first colour).
+  const fs::path one = scratch() / "gap-selig", other = scratch() / "gap-spheroid", two = scratch() / "gap-two";
+  const std::pair<fs::path, const char*> runs[] = {{one, "selig"}, {other, "spheroid"}, {two, "spheroid,selig"}};
+  for (const auto& [d, m] : runs) {
+    ASSERT_EQ(clitest::glint({"gap", src("scenes/mouse4.toml"), "--out", d.string(), "--quiet", "--methods", m}).code, 0) << m;
+    ASSERT_EQ(clitest::glint({"plot", "gap", d.string(), "--format", "svg"}).code, 0) << d;
+  }
+  const auto a = barColours(slurp(one / "gap-hist.svg")), c = barColours(slurp(other / "gap-hist.svg"));
+  const auto b = barColours(slurp(two / "gap-hist.svg"));
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_NE(*a.begin(), *c.begin());
+  EXPECT_EQ(b, (std::set<std::string>{*a.begin(), *c.begin()}));
 }

@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "glint/render/snapshot.h"
+#include "glint/render/style.h"
 #include "glint/scenes/build.h"
 #include "glint/scenes/scene_parser.h"
 
@@ -86,6 +87,30 @@ TEST(Snapshot, ObjectAndGlyphsAreWhereTheirProjectionsSay) {
   }
 }
 
+TEST(Snapshot, AMethodHasItsColourWhateverTheOtherMethodsShown) {
+  // One style table (render/style.h): selig's marker has selig's colour when it is the only
+  // estimate and when it comes after another, and the two pictures agree at its pixel.
+  Fixture f;
+  SnapshotOptions o;
+  o.width = 480, o.height = 360, o.labels = false, o.lobes = false;
+  const Vec3 a = f.pos + Vec3(0.0, -0.015, 0.0), b = f.pos + Vec3(0.0, 0.015, 0.0);
+  Overlays alone, after;
+  alone.estimates.push_back({"selig", a});
+  after.estimates.push_back({"ml", b});
+  after.estimates.push_back({"selig", a});
+  const Image one = renderSnapshot(f.d, f.g, f.pos, o, alone), two = renderSnapshot(f.d, f.g, f.pos, o, after);
+  const Vec2 px = *projectionFor(f, o).pixel(a);
+  const auto m1 = sampleAt(one, px), m2 = sampleAt(two, px);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(m1[std::size_t(c)], m2[std::size_t(c)], 1.0) << c;
+  const Colour selig = methodStyle("selig").colour, ml = methodStyle("ml").colour;
+  EXPECT_GT(m1[0], m1[2] + 20);  // selig is brown (red above blue); ml is blue
+  EXPECT_GT(selig[0], selig[2] + 0.3);
+  EXPECT_GT(ml[2], ml[0] + 0.5);
+  // Names not in the table keep one style each.
+  EXPECT_EQ(methodStyle("mine").colour, methodStyle("mine").colour);
+  EXPECT_NE(methodStyle("spheroid").colour, methodStyle("sphere").colour);
+}
+
 TEST(Snapshot, TheSameInputGivesTheSamePixels) {
   Fixture f;
   SnapshotOptions o;
@@ -107,16 +132,16 @@ TEST(Snapshot, OverlaysAreDrawnWhereTheyBelong) {
   Overlays ov;
   ov.truth = f.pos;
   const Vec3 est = f.pos + Vec3(0.0, -0.015, 0.0);
-  ov.estimates.push_back({"m", est});
+  ov.estimates.push_back({"spheroid", est});
   // The spheroid of pair (F1, F2) through the ball's centre.
   const Vec3 e = f.d.sensors[0].emitterPosition(), r = f.d.sensors[1].receiverPosition();
   ov.spheroid = Overlays::Spheroid{e, r, (f.pos - e).norm() + (f.pos - r).norm()};
   const Image shown = renderSnapshot(f.d, f.g, f.pos, o, ov);
   const Projection P = projectionFor(f, o);
   const auto m = sampleAt(shown, *P.pixel(est));
-  const Colour want = estimateColour(0);
+  const Colour want = methodStyle("spheroid").colour;
   EXPECT_NEAR(m[1] / 255, want[1] * 0.95, 0.25);  // lit marker: near its colour
-  EXPECT_GT(m[1], m[0] + 40);                       // estimateColour(0) is green
+  EXPECT_GT(m[1], m[0] + 40);                       // spheroid is bluish green
   // The spheroid tints the midpoint between its foci blue-ish (its interior is seen through).
   const Vec2 mid = *P.pixel(0.5 * (e + r));
   const auto a = sampleAt(plain, mid), b = sampleAt(shown, mid);

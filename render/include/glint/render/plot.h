@@ -21,6 +21,7 @@
 
 #include "glint/render/colormap.h"
 #include "glint/render/image.h"
+#include "glint/render/style.h"
 
 struct _cairo;  // cairo_t (cairo.h), kept out of the public header
 
@@ -46,8 +47,6 @@ std::vector<Segment> contourSegments(const Grid2& g, double level);
 
 // "Nice" tick positions (steps 1, 2 or 5 x 10^k) covering [lo, hi], about `target` of them.
 std::vector<double> niceTicks(double lo, double hi, int target = 6);
-
-enum class Marker { Circle, Square, Triangle, Cross, Dot };
 
 enum class PlotFormat { Png, Svg, Pdf };
 // The format an output path names by its extension (.png, .svg, .pdf, any case); nullopt

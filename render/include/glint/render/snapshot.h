@@ -103,9 +103,6 @@ struct SnapshotOptions {
   bool lobes = true, labels = true, sweepBox = true;
 };
 
-// The colour of overlay estimate k (methods in the order given), shared with the legend.
-Colour estimateColour(std::size_t k);
-
 // Renders the scene with the object's reference point at `objectPosition`. Throws
 // std::runtime_error when no OSMesa context can be made.
 Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometry& geometry, const Vec3& objectPosition,
