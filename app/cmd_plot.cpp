@@ -2,6 +2,7 @@
 // glint plot irradiance SCENE --out FILE.png|.svg|.pdf [--position I] [--res N] [--size WxH]
 // glint plot layout SCENE --out FILE.png|.svg|.pdf [--point x,y,z] [--size WxH]
 // glint plot gap DIR [--out-dir DIR] [--format png|svg|pdf] [--input raytrace|ideal|noisy] [--model sum|product] [--units cm]
+// glint plot pairs DIR [--out-dir DIR] [--format png|svg|pdf] [--model sum|product] [--units cm]
 // Scientific plots (docs/pictures.md): render/plot.h draws, studies/pictures.h computes.
 #include <filesystem>
 #include <iostream>
@@ -53,6 +54,7 @@ Action addPlot(CLI::App& app) {
   auto* in = cmd->add_subcommand("intensity", "A pair's power over a plane slice, log colour scale, sensors marked");
   auto* ir = cmd->add_subcommand("irradiance", "The ray tracer's sensor-plane irradiance maps, one panel per emitter");
   auto* la = cmd->add_subcommand("layout", "Sensors, triangles, circumcentres and projected intersection curves (000 Fig. 6, 10)");
+  auto* pa = cmd->add_subcommand("pairs", "pairs-ratio and pairs-exponent: the intensity gap per pair from a gap folder's pairs.csv");
   auto* ga = cmd->add_subcommand("gap", "gap-map, gap-hist and gap-bias (.png, .svg or .pdf) from a glint gap folder");
   for (auto* c : {in, ir, la}) {
     o->scene.add(*c);
@@ -67,28 +69,32 @@ Action addPlot(CLI::App& app) {
   ir->add_option("--res", o->res, "Map resolution (default 64)")->check(CLI::Range(2, 1024));
   la->add_option("--point", o->point, "x,y,z in scene units: the curves' point (default: the first sweep position)");
   ga->add_option("DIR", o->dir, "A glint gap output folder (gap.csv)")->required();
-  ga->add_option("--out,--out-dir", o->outDir, "Where the files go (default: DIR)");
-  ga->add_option("--format", o->format, "png (default), svg or pdf");
+  pa->add_option("DIR", o->dir, "A glint gap output folder (pairs.csv)")->required();
+  for (auto* c : {ga, pa}) {
+    c->add_option("--out,--out-dir", o->outDir, "Where the files go (default: DIR)");
+    c->add_option("--format", o->format, "png (default), svg or pdf");
+    c->add_option("--model", o->model, "sum (default) or product");
+    c->add_option("--units", o->units, "Length unit of the axes: m, cm (default), mm");
+  }
   ga->add_option("--input", o->input, "raytrace (default; ideal when absent), ideal or noisy");
-  ga->add_option("--model", o->model, "sum (default) or product");
-  ga->add_option("--units", o->units, "Length unit of the axes: m, cm (default), mm");
   footer(*in, "glint plot intensity scenes/mouse4.toml --out p.png --pair F1,F2 --slice z=3", "docs/pictures.md");
   footer(*ir, "glint plot irradiance scenes/hand-left.toml --out e.png", "docs/pictures.md");
   footer(*la, "glint plot layout scenes/mouse4.toml --out layout.png", "docs/pictures.md");
   footer(*ga, "glint plot gap out/gap --units mm", "docs/pictures.md");
+  footer(*pa, "glint plot pairs out/gap --format svg", "docs/pictures.md");
   footer(*cmd, "glint plot layout scenes/mouse4.toml --out layout.png", "docs/pictures.md");
-  return [o, in, ir, la, ga]() {
-    if (ga->parsed()) {
+  return [o, in, ir, la, ga, pa]() {
+    if (ga->parsed() || pa->parsed()) {
       const std::string outDir = o->outDir.empty() ? o->dir : o->outDir;
       const auto u = parseUnit(o->units);
       const render::PlotFormat format = plotFormatNamed("--format", o->format);
-      const GapResult gap = readGapFiles(o->dir);
-      const auto figures = gapPlots(gap, o->input, o->model, scenes::toMetres(1.0, u), scenes::unitName(u));
+      const auto figures = ga->parsed() ? gapPlots(readGapFiles(o->dir), o->input, o->model, scenes::toMetres(1.0, u), scenes::unitName(u))
+                                        : pairPlots(readGapPairs(o->dir), o->model, scenes::toMetres(1.0, u), scenes::unitName(u));
       createFolder(outDir, "--out");
       FileSet files;  // the three figures, published together
       for (const auto& [stem, f] : figures) files.write(outDir + "/" + stem + plotExtension(format), f.encode(format));
       files.commit();
-      for (const auto& [stem, f] : figures) std::cout << "plot gap: " << outDir << "/" << stem << plotExtension(format) << "\n";
+      for (const auto& [stem, f] : figures) std::cout << (ga->parsed() ? "plot gap: " : "plot pairs: ") << outDir << "/" << stem << plotExtension(format) << "\n";
       return kExitOk;
     }
     const render::PlotFormat format = plotFormatFor("--out", o->out);

@@ -489,10 +489,10 @@ std::optional<PlotFormat> plotFormatOf(const std::string& path) {
   return std::nullopt;
 }
 
-Figure::Figure(int width, int height) : m_impl(std::make_unique<Axes::Shared>()) {
+Figure::Figure(int width, int height, double fontSize) : m_impl(std::make_unique<Axes::Shared>()) {
   if (width < 50 || height < 50 || width > 16384 || height > 16384) throw std::invalid_argument("plot: bad figure size");
   m_impl->w = width, m_impl->h = height;
-  m_impl->font = std::clamp(std::min(width, height) / 45.0, 10.0, 28.0);
+  m_impl->font = fontSize > 0 ? fontSize : std::clamp(std::min(width, height) / 45.0, 10.0, 28.0);
 }
 
 Figure::~Figure() = default;

@@ -122,30 +122,44 @@ std::string gapCsv(const GapResult& r) { return kGapCsvHeader + gapCsvRows(r, r.
 
 std::string gapNpy(const GapResult& r) { return npyHeader(npyShape(r), "<f8") + gapNpyRows(r.rows); }
 
-std::string pairsCsv(const scenes::SceneDesc& d, const GapResult& r) {
+GapPairs gapPairsOf(const scenes::SceneDesc& d, const GapResult& r) {
   const std::size_t n = r.sensors.size(), pairs = n * n;
-  std::ostringstream pc;
-  pc << "position,x,y,z,emitter,receiver,range_sum_m,raytrace,stderr";
-  for (std::size_t mi = 0; mi < r.idealModels; ++mi) {
-    const std::string m = r.models[mi].name();
-    pc << ",ideal_" << m << ",gain_" << m << ",ratio_" << m;
-  }
-  pc << ",exponent\n";
+  GapPairs g;
+  for (std::size_t mi = 0; mi < r.idealModels; ++mi) g.models.push_back(r.models[mi].name());
   for (std::size_t i = 0; i < r.positions.size(); ++i) {
     const Vec3 p = r.positions[i];
     for (std::size_t k = 0; k < pairs; ++k) {
       if (!d.measured(k / n, k % n)) continue;  // a pair the electronics do not measure has no row
-      const double P = r.power(Eigen::Index(i), Eigen::Index(k));
+      GapPairs::Row row;
+      row.position = i, row.truth = p;
+      row.emitter = r.sensors[k / n], row.receiver = r.sensors[k % n];
       const Vec3 e = d.sensors[k / n].emitterPosition(), rc = d.sensors[k % n].receiverPosition();
-      const double rs = (p - e).norm() + (p - rc).norm();
-      pc << i << "," << num(p.x()) << "," << num(p.y()) << "," << num(p.z()) << "," << r.sensors[k / n] << "," << r.sensors[k % n]
-         << "," << num(rs) << "," << num(P) << "," << num(r.stderr_(Eigen::Index(i), Eigen::Index(k)));
+      row.rangeSum = (p - e).norm() + (p - rc).norm();
+      row.power = r.power(Eigen::Index(i), Eigen::Index(k));
+      row.stderr_ = r.stderr_(Eigen::Index(i), Eigen::Index(k));
       for (std::size_t mi = 0; mi < r.idealModels; ++mi) {
         const double ideal = raytrace::idealPower(d, r.models[mi].ideal, p, k / n, k % n);
-        pc << "," << num(ideal) << "," << num(r.gains[i][mi]) << "," << num(P / (r.gains[i][mi] * ideal));
+        row.ideal.push_back(ideal), row.gain.push_back(r.gains[i][mi]), row.ratio.push_back(row.power / (r.gains[i][mi] * ideal));
       }
-      pc << "," << num(r.exponent[k]) << "\n";
+      row.exponent = r.exponent[k];
+      g.rows.push_back(std::move(row));
     }
+  }
+  return g;
+}
+
+std::string pairsCsv(const scenes::SceneDesc& d, const GapResult& r) {
+  const GapPairs g = gapPairsOf(d, r);
+  std::ostringstream pc;
+  pc << "position,x,y,z,emitter,receiver,range_sum_m,raytrace,stderr";
+  for (const auto& m : g.models) pc << ",ideal_" << m << ",gain_" << m << ",ratio_" << m;
+  pc << ",exponent\n";
+  for (const auto& row : g.rows) {
+    const Vec3& p = row.truth;
+    pc << row.position << "," << num(p.x()) << "," << num(p.y()) << "," << num(p.z()) << "," << row.emitter << "," << row.receiver << ","
+       << num(row.rangeSum) << "," << num(row.power) << "," << num(row.stderr_);
+    for (std::size_t mi = 0; mi < g.models.size(); ++mi) pc << "," << num(row.ideal[mi]) << "," << num(row.gain[mi]) << "," << num(row.ratio[mi]);
+    pc << "," << num(row.exponent) << "\n";
   }
   return pc.str();
 }
@@ -505,6 +519,58 @@ GapResult readGapFiles(const std::string& dir) {
   r.methods = methods;
   r.complete = true;
   return r;
+}
+
+}  // namespace glint::studies
+
+namespace glint::studies {
+
+GapPairs readGapPairs(const std::string& dir) {
+  const std::string path = (fs::path(dir) / "pairs.csv").string();
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open (run glint gap first)");
+  std::string line;
+  std::getline(in, line);
+  const auto head = splitCsv(line);
+  std::map<std::string, std::size_t> col;
+  for (std::size_t i = 0; i < head.size(); ++i) col[head[i]] = i;
+  for (const char* need : {"position", "x", "y", "z", "emitter", "receiver", "range_sum_m", "raytrace", "stderr", "exponent"})
+    if (!col.count(need)) throw InputError(path + ":1: header has no column \"" + std::string(need) + "\"");
+  GapPairs out;
+  for (const auto& h : head)
+    if (h.rfind("ratio_", 0) == 0) {
+      const std::string m = h.substr(6);
+      if (!col.count("ideal_" + m) || !col.count("gain_" + m)) throw InputError(path + ":1: ratio_" + m + " without ideal_" + m + " and gain_" + m);
+      out.models.push_back(m);
+    }
+  for (std::size_t li = 2; std::getline(in, line); ++li) {
+    const auto f = splitCsv(line);
+    const std::string where = path + ":" + std::to_string(li);
+    if (f.size() != head.size()) throw InputError(where + ": expected " + std::to_string(head.size()) + " fields");
+    auto number = [&](const std::string& name) {  // an empty field: no value (NaN)
+      const std::string& t = f[col.at(name)];
+      if (t.empty()) return std::nan("");
+      char* end = nullptr;
+      const double v = std::strtod(t.c_str(), &end);
+      if (end != t.c_str() + t.size()) throw InputError(where + ": " + name + ": \"" + t + "\" is not a number");
+      return v;
+    };
+    GapPairs::Row r;
+    const double pos = number("position");
+    if (!(pos >= 0) || pos != std::floor(pos) || pos > 1e15) throw InputError(where + ": position: expected an index");
+    r.position = std::size_t(pos);
+    r.truth = Vec3(number("x"), number("y"), number("z"));
+    r.emitter = f[col["emitter"]], r.receiver = f[col["receiver"]];
+    r.rangeSum = number("range_sum_m"), r.power = number("raytrace"), r.stderr_ = number("stderr"), r.exponent = number("exponent");
+    for (const auto& m : out.models) {
+      r.ideal.push_back(number("ideal_" + m));
+      r.gain.push_back(number("gain_" + m));
+      r.ratio.push_back(number("ratio_" + m));
+    }
+    out.rows.push_back(std::move(r));
+  }
+  if (out.rows.empty()) throw InputError(path + ": no rows");
+  return out;
 }
 
 }  // namespace glint::studies

@@ -710,4 +710,142 @@ std::vector<std::pair<std::string, render::Figure>> gapPlots(const GapResult& ga
   return out;
 }
 
+namespace {
+
+// The pairs of a pairs.csv in order of first appearance, with the rows of each.
+struct PairSeries {
+  std::string name;  // "E -> R"
+  std::vector<const GapPairs::Row*> rows;
+};
+
+std::vector<PairSeries> pairSeries(const GapPairs& g) {
+  std::vector<PairSeries> out;
+  for (const auto& r : g.rows) {
+    const std::string name = r.emitter + " -> " + r.receiver;
+    auto it = std::find_if(out.begin(), out.end(), [&](const PairSeries& p) { return p.name == name; });
+    if (it == out.end()) out.push_back({name, {}}), it = out.end() - 1;
+    it->rows.push_back(&r);
+  }
+  return out;
+}
+
+// Panels in a grid of up to four columns; the figure's height follows the rows.
+struct PairGrid {
+  int cols = 1, rows = 1;
+  explicit PairGrid(std::size_t n) : cols(int(std::min<std::size_t>(4, n))), rows(int((n + 3) / 4)) {}
+  int width() const { return 520 * cols; }
+  int height() const { return 470 * rows + 60; }
+  render::Axes& panel(render::Figure& f, std::size_t k, bool bar) const {
+    const double cw = 1.0 / cols, rh = (1.0 - 60.0 / height()) / rows;
+    return f.axes(cw * double(int(k) % cols), 60.0 / height() + rh * double(int(k) / cols), cw, rh, bar);
+  }
+};
+
+// The smallest positive gap between distinct values (the sweep's grid step), or `fallback`.
+double gridStep(std::vector<double> v, double fallback) {
+  std::sort(v.begin(), v.end());
+  double step = 0;
+  for (std::size_t k = 1; k < v.size(); ++k)
+    if (v[k] - v[k - 1] > 1e-9 && (step == 0 || v[k] - v[k - 1] < step)) step = v[k] - v[k - 1];
+  return step > 0 ? step : fallback;
+}
+
+// Ratio P_rt / (g P_ideal) over the middle layer of the sweep, one panel per pair, log colour
+// scale symmetric about 1 (CoolWarm: blue below, red above the ideal model).
+render::Figure pairRatioFigure(const std::vector<PairSeries>& ps, std::size_t mi, const std::string& model, double u,
+                               const std::string& un) {
+  std::vector<double> zs, xs, ys;
+  double xlo = 1e300, xhi = -1e300, ylo = 1e300, yhi = -1e300, span = 0;
+  for (const auto& p : ps)
+    for (const auto* r : p.rows) {
+      zs.push_back(r->truth.z());
+      xlo = std::min(xlo, r->truth.x()), xhi = std::max(xhi, r->truth.x());
+      ylo = std::min(ylo, r->truth.y()), yhi = std::max(yhi, r->truth.y());
+      if (r->ratio[mi] > 0 && std::isfinite(r->ratio[mi])) span = std::max(span, std::abs(std::log10(r->ratio[mi])));
+    }
+  std::sort(zs.begin(), zs.end());
+  zs.erase(std::unique(zs.begin(), zs.end(), [](double a, double b) { return std::abs(a - b) < 1e-9; }), zs.end());
+  const double zMid = zs[zs.size() / 2];
+  for (const auto& p : ps)
+    for (const auto* r : p.rows)
+      if (std::abs(r->truth.z() - zMid) < 1e-9) xs.push_back(r->truth.x()), ys.push_back(r->truth.y());
+  const double step = std::min(gridStep(xs, 1), gridStep(ys, 1)), m = 0.6 * step;
+  span = std::max(span, 0.01);  // at least 1/1.023 .. 1.023
+  const PairGrid grid(ps.size());
+  render::Figure f(grid.width(), grid.height(), 15);
+  for (std::size_t k = 0; k < ps.size(); ++k) {
+    auto& a = grid.panel(f, k, true);
+    a.limits((xlo - m) / u, (xhi + m) / u, (ylo - m) / u, (yhi + m) / u, true);
+    const double size = std::max(3.0, 0.92 * (a.px(step / u) - a.px(0)));
+    for (const auto* r : ps[k].rows) {
+      if (std::abs(r->truth.z() - zMid) > 1e-9) continue;
+      const double q = r->ratio[mi];
+      if (q > 0 && std::isfinite(q)) {
+        a.points({r->truth.x() / u}, {r->truth.y() / u}, render::Marker::Square,
+                 render::colormap(render::Colormap::CoolWarm, 0.5 + 0.5 * std::log10(q) / span), size);
+      } else {
+        a.points({r->truth.x() / u}, {r->truth.y() / u}, render::Marker::Cross, {0.5, 0.5, 0.5}, 0.6 * size);
+      }
+    }
+    a.colourbar(render::Colormap::CoolWarm, std::pow(10.0, -span), std::pow(10.0, span), "P / (g P_" + model + ")", true);
+    a.labels("x (" + un + ")", "y (" + un + ")");
+    a.title(ps[k].name);
+  }
+  char t[240];
+  std::snprintf(t, sizeof t, "Ray-traced / ideal (%s) power after the best common gain, z = %.4g %s (crosses: no light)", model.c_str(),
+                zMid / u, un.c_str());
+  f.title(t);
+  return f;
+}
+
+// ln P against ln s over every position of each pair: the fitted exponent k of P ~ s^-k
+// (pairs.csv's, the line through the points' centroid) and the ideal slope -2 (dashed).
+render::Figure pairExponentFigure(const std::vector<PairSeries>& ps) {
+  const PairGrid grid(ps.size());
+  render::Figure f(grid.width(), grid.height(), 15);
+  for (std::size_t k = 0; k < ps.size(); ++k) {
+    auto& a = grid.panel(f, k, false);
+    std::vector<double> x, y;
+    double k2 = NAN;
+    for (const auto* r : ps[k].rows)
+      if (r->power > 0 && r->rangeSum > 0) x.push_back(std::log(r->rangeSum)), y.push_back(std::log(r->power)), k2 = r->exponent;
+    a.labels("ln(s / 1 m)", "ln(P / 1 W)");
+    if (x.empty()) {
+      a.limits(0, 1, 0, 1);
+      a.text(0.3, 0.5, "no light");
+      a.title(ps[k].name);
+      continue;
+    }
+    const auto [xa, xb] = std::minmax_element(x.begin(), x.end());
+    const auto [ya, yb] = std::minmax_element(y.begin(), y.end());
+    const double mx = 0.05 * (*xb - *xa) + 1e-3, my = 0.05 * (*yb - *ya) + 1e-3;
+    a.limits(*xa - mx, *xb + mx, *ya - my, *yb + my);
+    double cx = 0, cy = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) cx += x[i] / double(x.size()), cy += y[i] / double(x.size());
+    a.points(x, y, render::Marker::Dot, {0.1, 0.1, 0.1}, 6);
+    const double x0 = *xa - mx, x1 = *xb + mx;
+    char fit[64];
+    std::snprintf(fit, sizeof fit, "fit: k = %.3g", k2);
+    if (std::isfinite(k2)) a.line({x0, x1}, {cy - k2 * (x0 - cx), cy - k2 * (x1 - cx)}, {0.80, 0.10, 0.10}, 1.8, fit);
+    a.line({x0, x1}, {cy - 2 * (x0 - cx), cy - 2 * (x1 - cx)}, {0.2, 0.2, 0.2}, 1.4, "ideal: k = 2", true);
+    a.legendCorner(3);  // the points fall from top left to bottom right
+    a.title(ps[k].name);
+  }
+  f.title("Range-sum exponent: ln P against ln s, every sweep position (P ~ s^-k; the ideal model has k = 2)");
+  return f;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, render::Figure>> pairPlots(const GapPairs& g, const std::string& model, double unit,
+                                                              const std::string& unitName) {
+  const auto it = std::find(g.models.begin(), g.models.end(), model);
+  if (it == g.models.end()) throw InputError("--model " + model + ": pairs.csv has no ratio_" + model + " column");
+  const auto ps = pairSeries(g);
+  std::vector<std::pair<std::string, render::Figure>> out;
+  out.emplace_back("pairs-ratio", pairRatioFigure(ps, std::size_t(it - g.models.begin()), model, unit, unitName));
+  out.emplace_back("pairs-exponent", pairExponentFigure(ps));
+  return out;
+}
+
 }  // namespace glint::studies

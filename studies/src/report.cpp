@@ -93,7 +93,8 @@ struct Pictures {
   std::string overlayPair;  // the spheroid's pair, "E -> R"
   std::string ext = ".png";  // the plots' file extension
 };
-Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const fs::path& dir, const ReportOptions& o, FileSet& files) {
+Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const GapPairs& pairs, const fs::path& dir, const ReportOptions& o,
+                       FileSet& files) {
   auto writeImage = [&](const std::string& path, const render::Image& img) { files.write(path, render::pngBytes(img)); };
   Pictures out;
   out.ext = plotExtension(o.figures);
@@ -138,6 +139,7 @@ Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const f
     writeFigure(stem, fig);
     out.gapImages.push_back(stem);
   }
+  for (const auto& [stem, fig] : pairPlots(pairs, "sum", unit, un)) writeFigure(stem, fig);
   writeFigure("layout", layoutPlot({layoutPanelOf(d, pos, "sensor layout")}, unit, un, 1000, 900));
   return out;
 }
@@ -207,7 +209,8 @@ ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder,
   }
 
   // 2. Pictures.
-  const Pictures pics = writePictures(d, gap, dir, o, files);
+  const GapPairs pairs = sum.reusedGap ? readGapPairs(gapDir.string()) : gapPairsOf(d, gap);
+  const Pictures pics = writePictures(d, gap, pairs, dir, o, files);
 
   // 3. The page.
   const Vec3 pos = d.positions.at(0);
@@ -242,6 +245,13 @@ ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder,
   fig("intensity-self" + pics.ext, "Power of " + pics.mapCaptions[1] + " over the same slice" + note + ".");
   if (pics.traced) fig("irradiance" + pics.ext, "The ray tracer's reflected irradiance on the sensor plane, one panel per emitter.");
   h << "<h2 id=\"gap\">Gap study</h2>\n" << gapSummaryHtml(gap);
+  h << "<h3>The intensity gap per pair</h3>\n";
+  fig("pairs-ratio" + pics.ext, "Ray-traced power over the ideal (sum) model's after the best common gain of each position, per "
+                                "pair over the middle layer of the sweep: grey where the ideal model holds, red where the object "
+                                "returns more light than it predicts, blue less (pairs.csv's ratio_sum).");
+  fig("pairs-exponent" + pics.ext, "ln P against ln s over the sweep, per pair: the fitted range-sum exponent k of P ~ s^-k (red) "
+                                   "and the ideal model's k = 2 (dashed).");
+  h << "<h3>Position errors</h3>\n";
   for (const auto& f : pics.gapImages) {
     fig(f + pics.ext, f == "gap-map"    ? "Position error of each method over the middle layer of the gap sweep (ray-traced input, sum model)."
                       : f == "gap-hist" ? "Histograms of the position error."

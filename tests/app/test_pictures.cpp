@@ -115,6 +115,12 @@ TEST(CliPlot, GapMapsHistogramsAndBiasArrows) {
   const Result r = clitest::glint({"plot", "gap", g.string()});
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"gap-map.png", "gap-hist.png", "gap-bias.png"}) expectPicture(g / f, 1500, 900);
+  // The gap per pair: 16 panels in 4 columns.
+  const Result p = clitest::glint({"plot", "pairs", g.string(), "--units", "mm"});
+  ASSERT_EQ(p.code, 0) << p.err;
+  for (const char* f : {"pairs-ratio.png", "pairs-exponent.png"}) expectPicture(g / f, 2080, 1940, 100);
+  const Result bad = clitest::glint({"plot", "pairs", g.string(), "--model", "cubic"});
+  EXPECT_EQ(bad.code, 2) << bad.err;
 }
 
 TEST(CliPlot, PaperFigures8_10_11) {

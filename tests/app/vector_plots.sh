@@ -62,6 +62,13 @@ for fmt in svg pdf; do
   done
 done
 for fmt in svg pdf; do
+  "$glint" plot pairs gap --format "$fmt" --out-dir "pairs-$fmt" >/dev/null || fail "plot pairs --format $fmt failed"
+done
+for f in pairs-ratio pairs-exponent; do
+  check_svg "pairs-svg/$f.svg" 2080 1940
+  check_pdf "pairs-pdf/$f.pdf" 2080 1940
+done
+for fmt in svg pdf; do
   "$glint" paper fig8 --plot "fig8.$fmt" >/dev/null || fail "paper fig8 --plot fig8.$fmt failed"
   "$glint" paper fig10 --plot "fig10.$fmt" >/dev/null || fail "paper fig10 --plot fig10.$fmt failed"
   "$glint" paper fig11 --plot "fig11.$fmt" --ny 5 --nz 4 --samples 200 >/dev/null || fail "paper fig11 --plot fig11.$fmt failed"
@@ -84,6 +91,7 @@ expect2 x.jpg plot irradiance "$src/scenes/mouse4-lambert.toml" --out x.jpg
 expect2 x.eps plot layout "$src/scenes/mouse4.toml" --out x.eps
 expect2 noext plot layout "$src/scenes/mouse4.toml" --out noext
 expect2 plots-jpg plot gap gap --format jpg --out-dir plots-jpg
+expect2 pairs-jpg plot pairs gap --format jpg --out-dir pairs-jpg
 expect2 f10.jpg paper fig10 --plot f10.jpg
 expect2 f11.jpg paper fig11 --plot f11.jpg
 expect2 f8.jpg paper fig8 --plot f8.jpg

@@ -95,3 +95,30 @@ TEST(Colormap, ViridisAndInfernoEndsMatchMatplotlib) {
   EXPECT_EQ(colormap(Colormap::Greys, 0), (Colour{1, 1, 1}));
   EXPECT_EQ(colormap(Colormap::Greys, 2), (Colour{0, 0, 0}));  // clamped
 }
+
+TEST(Colormap, CoolWarmIsMorelandsDivergingMap) {
+  // Moreland's published table (CoolWarmFloat33): t = 0, 0.25, 0.5, 0.75, 1.
+  const std::pair<double, Colour> table[] = {{0.0, {0.2298, 0.2987, 0.7537}},
+                                             {0.25, {0.5530, 0.6889, 0.9954}},
+                                             {0.5, {0.8654, 0.8654, 0.8654}},
+                                             {0.75, {0.9589, 0.6028, 0.4805}},
+                                             {1.0, {0.7057, 0.0156, 0.1502}}};
+  for (const auto& [t, want] : table) {
+    const Colour c = colormap(Colormap::CoolWarm, t);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(c[k], want[k], 0.006) << "t = " << t << ", channel " << k;
+  }
+  // Diverging: the lightness (CIE L* of the sRGB colour) rises to the neutral middle and falls
+  // again, symmetric about t = 1/2 within 2 L* units.
+  auto lstar = [](const Colour& c) {
+    auto lin = [](double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); };
+    const double Y = 0.2126 * lin(c[0]) + 0.7152 * lin(c[1]) + 0.0722 * lin(c[2]);
+    return Y > 0.008856 ? 116 * std::cbrt(Y) - 16 : 903.3 * Y;
+  };
+  double last = -1;
+  for (int k = 0; k <= 20; ++k) {
+    const double L = lstar(colormap(Colormap::CoolWarm, k / 40.0));
+    EXPECT_GT(L, last);
+    last = L;
+    EXPECT_NEAR(L, lstar(colormap(Colormap::CoolWarm, 1 - k / 40.0)), 2.0) << k;
+  }
+}

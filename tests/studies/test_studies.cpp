@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "glint/localizer/registry.h"
@@ -13,6 +14,7 @@
 #include "glint/studies/files.h"
 #include "glint/studies/gap.h"
 #include "glint/studies/journal.h"
+#include "glint/studies/pictures.h"
 #include "glint/studies/localize.h"
 #include "glint/studies/simulate.h"
 #include "glint/studies/sweep.h"
@@ -257,6 +259,105 @@ TEST(Gap, TheFilesReadBackAsTheResult) {
     }
   }
   EXPECT_EQ(studies::gapSummaryMarkdown(back), studies::gapSummaryMarkdown(r));
+}
+
+// pairs.csv reads back (readGapPairs) as the study's powers, and its exponent is the least-
+// squares slope of ln P on ln s over the sweep, refitted here.
+TEST(Gap, PairsCsvReadsBackAndItsExponentIsTheLeastSquaresSlope) {
+  const fs::path dir = scratch("gap-pairs");
+  const scenes::SceneDesc d = scenes::parseSceneFile(
+      src("scenes/mouse4.toml"), {"gap.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 6.0, 5.0], steps = [3, 3, 3] }"});
+  const studies::GapResult r = studies::runGap(d, {});
+  studies::writeGapFiles(d, r, dir.string());
+  const studies::GapPairs g = studies::readGapPairs(dir.string());
+  EXPECT_EQ(g.models, (std::vector<std::string>{"sum", "product"}));
+  const std::size_t n = d.sensors.size();
+  ASSERT_EQ(g.rows.size(), r.positions.size() * n * n);
+  std::map<std::string, std::vector<std::pair<double, double>>> lnsLnp;
+  std::map<std::string, double> exponent;
+  for (std::size_t j = 0; j < g.rows.size(); ++j) {
+    const auto& row = g.rows[j];
+    const std::size_t i = j / (n * n), k = j % (n * n);
+    EXPECT_EQ(row.position, i);
+    EXPECT_EQ(row.emitter + ">" + row.receiver, d.sensors[k / n].name + ">" + d.sensors[k % n].name);
+    EXPECT_NEAR(row.power, r.power(Eigen::Index(i), Eigen::Index(k)), 1e-14 * row.power);
+    const Vec3 e = d.sensors[k / n].emitterPosition(), rc = d.sensors[k % n].receiverPosition();
+    EXPECT_NEAR(row.rangeSum, (r.positions[i] - e).norm() + (r.positions[i] - rc).norm(), 1e-15);
+    EXPECT_NEAR(row.ratio[0], row.power / (row.gain[0] * row.ideal[0]), 1e-13 * row.ratio[0]);
+    lnsLnp[row.emitter + ">" + row.receiver].push_back({std::log(row.rangeSum), std::log(row.power)});
+    exponent[row.emitter + ">" + row.receiver] = row.exponent;
+  }
+  for (const auto& [pair, pts] : lnsLnp) {
+    double mx = 0, my = 0, sxy = 0, sxx = 0;
+    for (const auto& [x, y] : pts) mx += x / double(pts.size()), my += y / double(pts.size());
+    for (const auto& [x, y] : pts) sxy += (x - mx) * (y - my), sxx += (x - mx) * (x - mx);
+    EXPECT_NEAR(-sxy / sxx, exponent[pair], 1e-9 * std::abs(exponent[pair])) << pair;
+  }
+  // A malformed row is an input error naming the file and line.
+  std::string text = slurp(dir / "pairs.csv");
+  text.insert(text.find('\n', text.find('\n') + 1) + 1, "1,x,2,3,F1,F1,1,1,0,1,1,1,1,1,1,2\n");
+  spit(dir / "pairs.csv", text);
+  try {
+    studies::readGapPairs(dir.string());
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pairs.csv:3: x:"), std::string::npos) << e.what();
+  }
+}
+
+namespace {
+
+// The fill colours of the plot markers in an SVG (a filled path with the markers' 0.8 px
+// black outline), as fractions.
+std::vector<render::Colour> markerFills(const std::string& svg) {
+  std::vector<render::Colour> out;
+  const std::string key = "fill-rule:nonzero;fill:rgb(";
+  for (auto at = svg.find(key); at != std::string::npos; at = svg.find(key, at + 1)) {
+    const auto end = svg.find('"', at);
+    const std::string style = svg.substr(at, end - at);
+    if (style.find("stroke-width:0.8;") == std::string::npos || style.find("stroke:rgb(0%,0%,0%)") == std::string::npos) continue;
+    render::Colour c{};
+    std::sscanf(style.c_str() + key.size(), "%lf%%,%lf%%,%lf%%", &c[0], &c[1], &c[2]);
+    for (double& v : c) v /= 100;
+    out.push_back(c);
+  }
+  return out;
+}
+
+bool near(const render::Colour& a, const render::Colour& b) {
+  return std::abs(a[0] - b[0]) < 1e-4 && std::abs(a[1] - b[1]) < 1e-4 && std::abs(a[2] - b[2]) < 1e-4;
+}
+
+}  // namespace
+
+// The ratio map's colours: 1 is the diverging map's neutral middle; the largest |log10 ratio|
+// of the figure spans it, 10 at the red end and 0.1 at the blue end; no light is a cross.
+TEST(Pictures, PairRatioColoursAreCentredOnOne) {
+  studies::GapPairs g;
+  g.models = {"sum"};
+  const double ratios[2][4] = {{1, 1, 1, 1}, {10, 0.1, 1, 0}};
+  for (int pair = 0; pair < 2; ++pair)
+    for (int i = 0; i < 4; ++i) {
+      studies::GapPairs::Row r;
+      r.position = std::size_t(i);
+      r.truth = Vec3(0.01 * (i % 2), 0.01 * (i / 2), 0.03);
+      r.emitter = "A", r.receiver = pair ? "B" : "A";
+      r.rangeSum = 0.06 + 0.01 * i, r.power = ratios[pair][i] > 0 ? 1e-6 / (i + 1) : 0, r.exponent = 2;
+      r.ideal = {1}, r.gain = {r.power > 0 ? r.power / ratios[pair][i] : 1}, r.ratio = {ratios[pair][i]};
+      g.rows.push_back(r);
+    }
+  const auto figs = studies::pairPlots(g, "sum", 0.01, "cm");
+  ASSERT_EQ(figs.size(), 2u);
+  EXPECT_EQ(figs[0].first, "pairs-ratio");
+  const auto fills = markerFills(figs[0].second.encode(render::PlotFormat::Svg));
+  ASSERT_EQ(fills.size(), 7u);  // 8 points, one without light (a cross, not filled)
+  const render::Colour mid = render::colormap(render::Colormap::CoolWarm, 0.5);
+  int neutral = 0;
+  for (const auto& c : fills) neutral += near(c, mid);
+  EXPECT_EQ(neutral, 5);
+  EXPECT_TRUE(near(fills[4], render::colormap(render::Colormap::CoolWarm, 1.0)));  // ratio 10
+  EXPECT_TRUE(near(fills[5], render::colormap(render::Colormap::CoolWarm, 0.0)));  // ratio 0.1
+  EXPECT_THROW(studies::pairPlots(g, "product", 0.01, "cm"), InputError);
 }
 
 // A method's estimate with a non-finite gain (closed forms at the edge of the doubles) is not

@@ -124,7 +124,8 @@ private:
 
 class Figure {
 public:
-  Figure(int width, int height);
+  // The font size (pixels) is min(width, height) / 45, clamped to [10, 28], unless given.
+  Figure(int width, int height, double fontSize = 0);
   ~Figure();
   Figure(Figure&&) noexcept;
   Figure& operator=(Figure&&) noexcept;

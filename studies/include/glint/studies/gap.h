@@ -153,5 +153,22 @@ const std::vector<std::string>& gapNpyFields();
 // A gap study read back from DIR (gap.csv and summary.json), for plots and reports of a
 // study run earlier. InputError naming the file and row on anything malformed.
 GapResult readGapFiles(const std::string& dir);
+// DIR/pairs.csv (docs/gap.md): per position and measured pair the ray-traced power and, per
+// ideal model, its power, the position's common gain and the ratio; per pair the exponent.
+struct GapPairs {
+  std::vector<std::string> models;  // the ideal models of the columns, in order
+  struct Row {
+    std::size_t position = 0;
+    Vec3 truth = Vec3::Zero();
+    std::string emitter, receiver;
+    double rangeSum = 0, power = 0, stderr_ = 0, exponent = 0;
+    std::vector<double> ideal, gain, ratio;  // per model
+  };
+  std::vector<Row> rows;
+};
+// InputError naming the file and line for a missing file, column or malformed row.
+GapPairs readGapPairs(const std::string& dir);
+// The same from a study in memory (what pairs.csv is written from).
+GapPairs gapPairsOf(const scenes::SceneDesc& d, const GapResult& r);
 
 }  // namespace glint::studies

@@ -15,6 +15,7 @@
 namespace glint::studies {
 
 struct GapResult;
+struct GapPairs;
 
 // Powers of every pair with the object at `position` (sweep index `index`, whose random
 // streams a ray-traced scene uses), by the scene's [simulation] model.
@@ -95,6 +96,13 @@ render::Figure layoutPlot(const std::vector<LayoutPanel>& panels, double unitMet
 std::vector<std::pair<std::string, render::Figure>> gapPlots(const GapResult& gap, const std::string& input,
                                                              const std::string& model, double unitMetres,
                                                              const std::string& unitName);
+
+// The intensity gap per pair from a gap folder's pairs.csv: pairs-ratio (P_rt / (g P_model)
+// over the middle layer of the sweep, one panel per pair, diverging log colour scale centred
+// on 1) and pairs-exponent (ln P against ln s with the fitted exponent and the ideal slope
+// -2). InputError when pairs.csv has no columns for `model`.
+std::vector<std::pair<std::string, render::Figure>> pairPlots(const GapPairs& pairs, const std::string& model, double unitMetres,
+                                                              const std::string& unitName);
 
 void writeImage(const std::string& path, const render::Image& img);  // a PNG, written atomically
 // The format a plot's output path names (.png, .svg, .pdf); InputError naming `flag` otherwise.
