@@ -1,5 +1,6 @@
 // glint plot intensity SCENE --out FILE.png|.svg|.pdf [--pair E,R] [--slice z=V] [--grid N] [--size WxH]
 // glint plot irradiance SCENE --out FILE.png|.svg|.pdf [--position I] [--res N] [--size WxH]
+// glint plot crlb SCENE --out FILE.png|.svg|.pdf [--slice z=V] [--grid N] [--noise rel=X|abs=X] [--gain unknown|known] [--model sum|product]
 // glint plot layout SCENE --out FILE.png|.svg|.pdf [--point x,y,z] [--size WxH]
 // glint plot gap DIR [--out-dir DIR] [--format png|svg|pdf] [--input raytrace|ideal|noisy] [--model sum|product] [--units cm]
 // glint plot pairs DIR [--out-dir DIR] [--format png|svg|pdf] [--model sum|product] [--units cm]
@@ -39,6 +40,18 @@ scenes::LengthUnit parseUnit(const std::string& s) {
   throw InputError("--units " + s + ": expected m, cm or mm");
 }
 
+// The slice of --slice (default: z at the middle of the gap sweep) with n cells per side.
+Slice sliceOf(const scenes::SceneDesc& d, const std::string& text, int n) {
+  Slice s = defaultSlice(d);
+  if (!text.empty()) {
+    const auto p = parseSlice(text, d.units);
+    if (!p) throw InputError("--slice " + text + ": expected x=V, y=V or z=V");
+    s = *p;
+  }
+  s.n = n;
+  return s;
+}
+
 }  // namespace
 
 Action addPlot(CLI::App& app) {
@@ -46,6 +59,7 @@ Action addPlot(CLI::App& app) {
   cmd->require_subcommand(1);
   struct Opts {
     SceneArgs scene;
+    std::string noise = "rel=0.01", gain = "unknown", crlbModel = "sum";
     std::string out, pair, slice, size = "1400x1050", point, dir, outDir, input = "raytrace", model = "sum", units = "cm", format = "png";
     int grid = 41, res = 64, threads = 0;
     std::size_t position = 0;
@@ -53,17 +67,23 @@ Action addPlot(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   auto* in = cmd->add_subcommand("intensity", "A pair's power over a plane slice, log colour scale, sensors marked");
   auto* ir = cmd->add_subcommand("irradiance", "The ray tracer's sensor-plane irradiance maps, one panel per emitter");
+  auto* cr = cmd->add_subcommand("crlb", "Cramer-Rao bound and GDOP over a plane slice, sensors marked");
   auto* la = cmd->add_subcommand("layout", "Sensors, triangles, circumcentres and projected intersection curves (000 Fig. 6, 10)");
   auto* pa = cmd->add_subcommand("pairs", "pairs-ratio and pairs-exponent: the intensity gap per pair from a gap folder's pairs.csv");
   auto* ga = cmd->add_subcommand("gap", "gap-map, gap-hist and gap-bias (.png, .svg or .pdf) from a glint gap folder");
-  for (auto* c : {in, ir, la}) {
+  for (auto* c : {in, ir, la, cr}) {
     o->scene.add(*c);
     c->add_option("--out", o->out, "The file to write: .png, .svg or .pdf (the extension picks the format)")->required();
-    c->add_option("--size", o->size, "WIDTHxHEIGHT (default 1400x1050)");
+    c->add_option("--size", o->size, "WIDTHxHEIGHT (default 1400x1050; crlb 1800x820)");
   }
   in->add_option("--pair", o->pair, "EMITTER,RECEIVER sensor names (default: the first two, or the first measured pair)");
-  in->add_option("--slice", o->slice, "x=V, y=V or z=V in scene units (default: z at the middle of the gap sweep)");
-  in->add_option("--grid", o->grid, "Cells per side (default 41)")->check(CLI::Range(2, 1000));
+  for (auto* c : {in, cr}) {
+    c->add_option("--slice", o->slice, "x=V, y=V or z=V in scene units (default: z at the middle of the gap sweep)");
+    c->add_option("--grid", o->grid, "Cells per side (default 41)")->check(CLI::Range(2, 1000));
+  }
+  cr->add_option("--noise", o->noise, "Gaussian noise on the powers: rel=X (sigma = X P, default rel=0.01) or abs=X (W)");
+  cr->add_option("--gain", o->gain, "unknown (default) or known");
+  cr->add_option("--model", o->crlbModel, "sum (default) or product");
   for (auto* c : {in, ir}) addThreads(*c, o->threads);
   ir->add_option("--position", o->position, "Sweep position (default 0)");
   ir->add_option("--res", o->res, "Map resolution (default 64)")->check(CLI::Range(2, 1024));
@@ -79,11 +99,12 @@ Action addPlot(CLI::App& app) {
   ga->add_option("--input", o->input, "raytrace (default; ideal when absent), ideal or noisy");
   footer(*in, "glint plot intensity scenes/mouse4.toml --out p.png --pair F1,F2 --slice z=3", "docs/pictures.md");
   footer(*ir, "glint plot irradiance scenes/hand-left.toml --out e.png", "docs/pictures.md");
+  footer(*cr, "glint plot crlb scenes/mouse4.toml --out crlb.pdf --noise rel=0.01", "docs/pictures.md");
   footer(*la, "glint plot layout scenes/mouse4.toml --out layout.png", "docs/pictures.md");
   footer(*ga, "glint plot gap out/gap --units mm", "docs/pictures.md");
   footer(*pa, "glint plot pairs out/gap --format svg", "docs/pictures.md");
   footer(*cmd, "glint plot layout scenes/mouse4.toml --out layout.png", "docs/pictures.md");
-  return [o, in, ir, la, ga, pa]() {
+  return [o, in, ir, la, ga, pa, cr]() {
     if (ga->parsed() || pa->parsed()) {
       const std::string outDir = o->outDir.empty() ? o->dir : o->outDir;
       const auto u = parseUnit(o->units);
@@ -99,26 +120,28 @@ Action addPlot(CLI::App& app) {
     }
     const render::PlotFormat format = plotFormatFor("--out", o->out);
     const scenes::SceneDesc d = o->scene.load();
-    const auto [w, h] = parseSize(o->size);
+    // Two panels side by side: the CRLB map's default is wider.
+    const auto [w, h] = parseSize(cr->parsed() && cr->count("--size") == 0 ? "1800x820" : o->size);
     std::optional<render::Figure> fig;
     if (in->parsed()) {
       OverlayRequest r;
       if (d.sensors.size() < 2) r.receiver = 0;
       defaultPair(d, r);
       if (!o->pair.empty()) parsePair(d, o->pair, r);
-      Slice s = defaultSlice(d);
-      if (!o->slice.empty()) {
-        const auto p = parseSlice(o->slice, d.units);
-        if (!p) throw InputError("--slice " + o->slice + ": expected x=V, y=V or z=V");
-        s = *p;
-      }
-      s.n = o->grid;
-      fig = intensityMapPlot(d, r.emitter, r.receiver, s, o->threads, w, h);
+      fig = intensityMapPlot(d, r.emitter, r.receiver, sliceOf(d, o->slice, o->grid), o->threads, w, h);
     } else if (ir->parsed()) {
       if (d.simulation.model != scenes::SimulationModel::Raytrace)
         throw InputError(d.path + ": simulation.model: irradiance maps need \"raytrace\" (use --set simulation.model=raytrace)");
       if (o->position >= d.positions.size()) throw InputError("--position " + std::to_string(o->position) + ": out of range");
       fig = irradianceMapPlot(d, o->position, o->res, o->threads, w, h);
+    } else if (cr->parsed()) {
+      CrlbOptions co;
+      co.noise = parseNoise("--noise", o->noise);
+      co.gainUnknown = parseGain("--gain", o->gain, false).unknown();
+      if (o->crlbModel != "sum" && o->crlbModel != "product") throw InputError("--model " + o->crlbModel + ": expected sum or product");
+      co.model = o->crlbModel == "sum" ? localizer::ForwardModel::Sum : localizer::ForwardModel::Product;
+      co.gain = d.simulation.gain;
+      fig = crlbMapPlot(d, sliceOf(d, o->slice, o->grid), co, w, h);
     } else if (la->parsed()) {
       const Vec3 p = o->point.empty() ? d.positions.at(0) : parsePoint("--point", o->point, d.units);
       fig = layoutPlot({layoutPanelOf(d, p, d.path)}, scenes::toMetres(1.0, d.units), scenes::unitName(d.units), w, h);

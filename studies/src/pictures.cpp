@@ -338,13 +338,23 @@ Slice defaultSlice(const scenes::SceneDesc& d) {
   return s;
 }
 
-render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
-                               int height) {
+namespace {
+
+// The cells of a slice: the sensor-plane rectangle across, 0.15x to 1.5x the sweep's height
+// up; axes hu (across) and hv (up the picture) of the held axis ax; g has the extent in scene
+// units and no values yet; pts the cell centres (metres), row by row.
+struct SliceCells {
+  int ax = 2, hu = 0, hv = 1;
+  std::vector<Vec3> pts;
+  render::Grid2 g;
+};
+
+SliceCells sliceCells(const scenes::SceneDesc& d, const Slice& s) {
+  SliceCells c;
   const int n = s.n;
   const scenes::PlaneRect rect = scenes::sensorPlaneRect(d);
-  const int ax = s.axis - 'x';
-  const int hu = ax == 0 ? 1 : 0, hv = ax == 2 ? 1 : 2;
-  // The slice's range: the sensor-plane rectangle across, 0.2x to 1.5x the sweep's height up.
+  const int ax = c.ax = s.axis - 'x';
+  const int hu = c.hu = ax == 0 ? 1 : 0, hv = c.hv = ax == 2 ? 1 : 2;
   Vec3 lo = rect.origin.cwiseMin(rect.origin + rect.width * rect.u + rect.height * rect.v);
   Vec3 hi = rect.origin.cwiseMax(rect.origin + rect.width * rect.u + rect.height * rect.v);
   double top = 0;
@@ -353,7 +363,7 @@ render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int rec
   if (ps.isGrid()) top = std::max(top, ps.gridMax_m().z());
   if (!(top > 0)) top = 0.5 * std::max(rect.width, rect.height);
   lo.z() = 0.15 * top, hi.z() = 1.5 * top;
-  std::vector<Vec3> pts;
+  std::vector<Vec3>& pts = c.pts;
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < n; ++i) {
       Vec3 p;
@@ -362,10 +372,22 @@ render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int rec
       p[hv] = lo[hv] + (j + 0.5) * (hi[hv] - lo[hv]) / n;
       pts.push_back(p);
     }
-  render::Grid2 g;
+  render::Grid2& g = c.g;
   g.nx = g.ny = n;
   const double unit = scenes::toMetres(1.0, d.units);
   g.x0 = lo[hu] / unit, g.x1 = hi[hu] / unit, g.y0 = lo[hv] / unit, g.y1 = hi[hv] / unit;
+  return c;
+}
+
+}  // namespace
+
+render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
+                               int height) {
+  SliceCells cells = sliceCells(d, s);
+  const int ax = cells.ax, hu = cells.hu, hv = cells.hv;
+  const std::vector<Vec3>& pts = cells.pts;
+  render::Grid2& g = cells.g;
+  const double unit = scenes::toMetres(1.0, d.units);
   const std::size_t N = d.sensors.size();
   const std::size_t k = std::size_t(emitter) * N + std::size_t(receiver);
   if (d.simulation.model == scenes::SimulationModel::Raytrace) {
@@ -401,6 +423,53 @@ render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int rec
                 d.sensors[std::size_t(receiver)].name.c_str(), std::string(1, s.axis).c_str(), s.level / unit, u.c_str(),
                 scenes::simulationModelName(d.simulation.model));
   a.title(t);
+  return f;
+}
+
+CrlbMaps crlbMaps(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o) {
+  const SliceCells cells = sliceCells(d, s);
+  CrlbMaps m;
+  m.sqrtTrace = m.gdop = cells.g;
+  const CrlbResult r = crlbOver(arrayOf(d), cells.pts, o);
+  for (const auto& b : r.bounds) {
+    m.sqrtTrace.v.push_back(b.ok && std::isfinite(b.sqrtTrace) ? b.sqrtTrace : std::nan(""));
+    m.gdop.v.push_back(std::isfinite(b.gdop) ? b.gdop : std::nan(""));
+  }
+  return m;
+}
+
+render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o, int width, int height) {
+  const CrlbMaps m = crlbMaps(d, s, o);
+  const SliceCells cells = sliceCells(d, Slice{s.axis, s.level, 2});  // the axes only
+  const double unit = scenes::toMetres(1.0, d.units);
+  const std::string u = scenes::unitName(d.units);
+  render::Figure f(width, height);
+  const std::pair<const render::Grid2*, const char*> panels[] = {{&m.sqrtTrace, "sqrt(trace CRLB) (mm), log scale"},
+                                                                  {&m.gdop, "GDOP of the range sums, log scale"}};
+  for (int k = 0; k < 2; ++k) {
+    render::Grid2 g = *panels[k].first;
+    if (k == 0)
+      for (double& v : g.v) v *= 1e3;  // mm
+    double vmin = 1e300, vmax = 0;
+    for (double v : g.v)
+      if (v > 0 && std::isfinite(v)) vmin = std::min(vmin, v), vmax = std::max(vmax, v);
+    if (!(vmax > 0)) vmin = 1, vmax = 10;
+    if (vmax <= vmin * 1.001) vmin /= 1.5, vmax *= 1.5;
+    auto& a = f.axes(0.5 * k, 0.07, 0.5, 0.93, true);
+    const double yBottom = cells.ax == 2 ? g.y0 : std::min(g.y0, -0.05 * (g.y1 - g.y0));
+    a.limits(g.x0, g.x1, yBottom, g.y1, true);
+    a.heatmap(g, render::Colormap::Viridis, vmin, vmax, panels[k].second, true);
+    markSensors(a, d, cells.hu, cells.hv, unit, -1, -1);
+    a.labels(std::string(1, char('x' + cells.hu)) + " (" + u + ")", std::string(1, char('x' + cells.hv)) + " (" + u + ")");
+    a.title(k == 0 ? "Cramer-Rao bound of the position" : "Geometric dilution of precision");
+  }
+  char t[240];
+  char noise[64];
+  if (o.noise.rel > 0) std::snprintf(noise, sizeof noise, "noise %.3g P", o.noise.rel);
+  else std::snprintf(noise, sizeof noise, "noise %.3g W", o.noise.abs);
+  std::snprintf(t, sizeof t, "%s = %.4g %s: %s model, %s, gain %s (grey: singular)", std::string(1, s.axis).c_str(), s.level / unit,
+                u.c_str(), o.model == localizer::ForwardModel::Sum ? "sum" : "product", noise, o.gainUnknown ? "unknown" : "known");
+  f.title(t);
   return f;
 }
 

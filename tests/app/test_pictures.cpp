@@ -107,6 +107,10 @@ TEST(CliPlot, IntensityIrradianceAndLayoutPlots) {
   r = clitest::glint({"plot", "layout", src("scenes/mouse4.toml"), "--out", l.string(), "--point", "4,3.5,2", "--size", "700x600"});
   ASSERT_EQ(r.code, 0) << r.err;
   expectPicture(l, 700, 600);
+  const fs::path c = scratch() / "crlb.png";
+  r = clitest::glint({"plot", "crlb", src("scenes/tri-1pd.toml"), "--out", c.string(), "--grid", "15", "--gain", "known", "--slice", "y=2"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  expectPicture(c, 1800, 820, 50);
 }
 
 TEST(CliPlot, GapMapsHistogramsAndBiasArrows) {

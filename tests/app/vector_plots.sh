@@ -53,6 +53,7 @@ both int 800 600 plot intensity "$src/scenes/mouse4.toml" --grid 11 --size 800x6
 both irr 900 500 plot irradiance "$src/scenes/mouse4-lambert.toml" --res 8 --set simulation.samples=500 \
   --set 'simulation.model="raytrace"' --size 900x500
 both lay 700 600 plot layout "$src/scenes/mouse4.toml" --size 700x600
+both crlb 1800 820 plot crlb "$src/scenes/mouse4.toml" --grid 9
 "$glint" gap "$src/scenes/mouse4.toml" --out gap --quiet >/dev/null
 for fmt in svg pdf; do
   "$glint" plot gap gap --format "$fmt" --out-dir "plots-$fmt" >/dev/null || fail "plot gap --format $fmt failed"
@@ -88,6 +89,7 @@ expect2() {  # expect2 FILE COMMAND...
 }
 expect2 x.jpg plot intensity "$src/scenes/mouse4.toml" --out x.jpg
 expect2 x.jpg plot irradiance "$src/scenes/mouse4-lambert.toml" --out x.jpg
+expect2 x.gif plot crlb "$src/scenes/mouse4.toml" --out x.gif
 expect2 x.eps plot layout "$src/scenes/mouse4.toml" --out x.eps
 expect2 noext plot layout "$src/scenes/mouse4.toml" --out noext
 expect2 plots-jpg plot gap gap --format jpg --out-dir plots-jpg

@@ -305,6 +305,39 @@ TEST(Gap, PairsCsvReadsBackAndItsExponentIsTheLeastSquaresSlope) {
   }
 }
 
+// The CRLB map's GDOP panel at three cells against GDOP from finite differences of the range
+// sums of every measured pair, written here; the map covers the intensity map's slice.
+TEST(Pictures, CrlbMapsGdopIsTheRangeSumsDilution) {
+  const scenes::SceneDesc d = scenes::parseSceneFile(src("scenes/mouse4.toml"));
+  studies::Slice sl = studies::defaultSlice(d);
+  sl.n = 9;
+  studies::CrlbOptions o;
+  o.noise.rel = 0.01;
+  o.gain = d.simulation.gain;
+  const studies::CrlbMaps m = studies::crlbMaps(d, sl, o);
+  ASSERT_EQ(m.gdop.v.size(), 81u);
+  ASSERT_EQ(m.sqrtTrace.v.size(), 81u);
+  const std::size_t n = d.sensors.size();
+  for (const int cell : {0, 40, 77}) {
+    const int ix = cell % 9, iy = cell / 9;
+    const double unit = scenes::toMetres(1.0, d.units);
+    const Vec3 p(m.gdop.xc(ix) * unit, m.gdop.yc(iy) * unit, sl.level);
+    Eigen::MatrixXd G(Eigen::Index(n * n), 3);
+    for (std::size_t k = 0; k < n * n; ++k)
+      for (int c = 0; c < 3; ++c) {
+        Vec3 h = Vec3::Zero();
+        h[c] = 1e-7;
+        auto s = [&](const Vec3& q) {
+          return (q - d.sensors[k / n].emitterPosition()).norm() + (q - d.sensors[k % n].receiverPosition()).norm();
+        };
+        G(Eigen::Index(k), c) = (s(p + h) - s(p - h)) / 2e-7;
+      }
+    const double gdop = std::sqrt((G.transpose() * G).inverse().trace());
+    EXPECT_NEAR(m.gdop.v[std::size_t(cell)], gdop, 1e-6 * gdop) << cell;
+    EXPECT_GT(m.sqrtTrace.v[std::size_t(cell)], 0) << cell;
+  }
+}
+
 namespace {
 
 // The fill colours of the plot markers in an SVG (a filled path with the markers' 0.8 px

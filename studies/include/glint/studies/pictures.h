@@ -11,6 +11,7 @@
 #include "glint/render/snapshot.h"
 #include "glint/scenes/build.h"
 #include "glint/scenes/scene_desc.h"
+#include "glint/studies/localize.h"
 
 namespace glint::studies {
 
@@ -70,6 +71,15 @@ std::optional<Slice> parseSlice(const std::string& text, scenes::LengthUnit unit
 Slice defaultSlice(const scenes::SceneDesc& d);
 render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
                                int height);
+// The Cramer-Rao bound (sqrt of the trace, metres) and GDOP (localizer/crlb.h) at the cells
+// of the slice the intensity map uses; NaN where the Fisher matrix (or the range sums'
+// Jacobian) is singular.
+struct CrlbMaps {
+  render::Grid2 sqrtTrace, gdop;
+};
+CrlbMaps crlbMaps(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o);
+// Both maps side by side, log colour scales, sensors marked.
+render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o, int width, int height);
 // The sensor-plane irradiance maps of the ray tracer (reflected light, one panel per emitter)
 // with the object at sweep position `index`.
 render::Figure irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, int res, int threads, int width, int height);
