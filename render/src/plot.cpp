@@ -36,6 +36,8 @@ struct SvgText {
   std::string text;
 };
 const cairo_user_data_key_t kSvgTextKey{};
+// Where Figure::textBoxes collects the boxes (set instead of the SVG sink).
+const cairo_user_data_key_t kTextBoxKey{};
 
 std::string xmlEscaped(const std::string& s) {
   std::string o;
@@ -84,7 +86,19 @@ void textAt(cairo_t* cr, const std::string& s, double x, double y, double ax, do
   cairo_save(cr);
   cairo_translate(cr, x, y);
   cairo_rotate(cr, angle);
-  if (auto* sink = static_cast<std::vector<SvgText>*>(cairo_get_user_data(cr, &kSvgTextKey))) {
+  if (auto* boxes = static_cast<std::vector<Figure::TextBox>*>(cairo_get_user_data(cr, &kTextBoxKey))) {
+    cairo_font_extents_t fe;
+    cairo_font_extents(cr, &fe);
+    const double bx = -ax * e.x_advance, by = ay * e.height;
+    Figure::TextBox b{s, 1e300, 1e300, -1e300, -1e300};
+    for (const double cx : {bx, bx + e.x_advance})
+      for (const double cy : {by - fe.ascent, by + fe.descent}) {
+        double dx = cx, dy = cy;
+        cairo_user_to_device(cr, &dx, &dy);
+        b.x0 = std::min(b.x0, dx), b.x1 = std::max(b.x1, dx), b.y0 = std::min(b.y0, dy), b.y1 = std::max(b.y1, dy);
+      }
+    boxes->push_back(std::move(b));
+  } else if (auto* sink = static_cast<std::vector<SvgText>*>(cairo_get_user_data(cr, &kSvgTextKey))) {
     SvgText t{-ax * e.x_advance, ay * e.height, angle, 0, false, 0, 0, 0, 1, s};
     cairo_user_to_device(cr, &t.x, &t.y);
     cairo_matrix_t fm;
@@ -229,6 +243,7 @@ void Axes::limits(double x0, double x1, double y0, double y1, bool equal) {
   m_hasLimits = true;
 }
 
+double Axes::fontSize() const { return m_fig.font; }
 double Axes::px(double x) const { return m_l + (x - m_x0) / (m_x1 - m_x0) * m_w; }
 double Axes::py(double y) const { return m_t + m_h - (y - m_y0) / (m_y1 - m_y0) * m_h; }
 
@@ -318,6 +333,8 @@ void Axes::points(const std::vector<double>& x, const std::vector<double>& y, Ma
           if (std::isfinite(x[i]) && std::isfinite(y[i])) drawMarker(cr, m, f.px(x[i]), f.py(y[i]), size, c);
       },
       size);
+  for (std::size_t i = 0; i < x.size() && i < y.size(); ++i)
+    if (std::isfinite(x[i]) && std::isfinite(y[i])) m_markers.push_back({f.px(x[i]), f.py(y[i]), size / 2});
   if (!legend.empty()) m_legend.push_back({legend, c, 1, m, false});
 }
 
@@ -366,6 +383,7 @@ void Axes::bars(const std::vector<double>& edges, const std::vector<double>& cou
 void Axes::text(double x, double y, const std::string& s, Colour c) {
   const Transform f = require();
   const double fs = m_fig.font;
+  m_notes.push_back({f.px(x), f.py(y), s});
   m_fig.ops.push_back([f, x, y, s, c, fs](cairo_t* cr) {
     cairo_set_font_size(cr, fs);
     setColour(cr, c);
@@ -392,11 +410,23 @@ void Axes::decorate(cairo_t* cr) const {
     cairo_move_to(cr, x, m_t), cairo_line_to(cr, x, m_t + 0.4 * fs);
     textAt(cr, tickLabel(t, xstep), x, m_t + m_h + 1.3 * fs, 0.5, 0);
   }
+  // A y tick label that would collide with the x tick labels (at the corner below the axis'
+  // origin) is left out; its tick stays.
+  cairo_font_extents_t tfe;
+  cairo_font_extents(cr, &tfe);
+  double xTickLeft = 1e300, xTickTop = m_t + m_h + 1.3 * fs - tfe.ascent;
+  for (double t : xt) {
+    cairo_text_extents_t te;
+    const std::string s = tickLabel(t, xstep);
+    cairo_text_extents(cr, s.c_str(), &te);
+    xTickLeft = std::min(xTickLeft, f.px(t) - 0.5 * te.x_advance);
+  }
   for (double t : yt) {
     const double y = f.py(t);
     cairo_move_to(cr, m_l, y), cairo_line_to(cr, m_l + 0.4 * fs, y);
     cairo_move_to(cr, m_l + m_w, y), cairo_line_to(cr, m_l + m_w - 0.4 * fs, y);
-    textAt(cr, tickLabel(t, ystep), m_l - 0.4 * fs, y + 0.35 * fs, 1, 0);
+    const bool collides = y + 0.35 * fs + tfe.descent > xTickTop && m_l - 0.4 * fs > xTickLeft;
+    if (!collides) textAt(cr, tickLabel(t, ystep), m_l - 0.4 * fs, y + 0.35 * fs, 1, 0);
   }
   cairo_stroke(cr);
   if (!m_xlabel.empty()) textAt(cr, m_xlabel, m_l + m_w / 2, m_t + m_h + 2.8 * fs, 0.5, 0);
@@ -421,20 +451,35 @@ void Axes::decorate(cairo_t* cr) const {
     const double lo = m_barLog ? std::log10(m_barLo) : m_barLo, hi = m_barLog ? std::log10(m_barHi) : m_barHi;
     const auto bt = niceTicks(lo, hi, std::max(3, int(m_h / (3 * fs))));
     const double bstep = bt.size() > 1 ? bt[1] - bt[0] : 1;
+    std::vector<std::string> texts;
     double labelWidth = 0;
     for (double t : bt) {
-      const double y = m_t + m_h * (1 - (t - lo) / (hi - lo));
-      cairo_move_to(cr, bx + bw, y), cairo_line_to(cr, bx + bw + 0.3 * fs, y);
-      cairo_stroke(cr);
       char lb[32];
       std::snprintf(lb, sizeof lb, "%.3g", std::pow(10.0, t));
-      const std::string text = m_barLog ? std::string(lb) : tickLabel(t, bstep);
+      texts.push_back(m_barLog ? std::string(lb) : tickLabel(t, bstep));
       cairo_text_extents_t te;
-      cairo_text_extents(cr, text.c_str(), &te);
+      cairo_text_extents(cr, texts.back().c_str(), &te);
       labelWidth = std::max(labelWidth, te.x_advance);
-      textAt(cr, text, bx + bw + 0.5 * fs, y + 0.35 * fs, 0, 0);
     }
-    if (!m_barLabel.empty()) textAt(cr, m_barLabel, bx + bw + 1.0 * fs + labelWidth + 0.9 * fs, m_t + m_h / 2, 0.5, 0, -kPi / 2);
+    // The bar's label (rotated: it spans ascent left and descent right of its baseline) stays
+    // inside the space the panel reserved; when long tick labels leave too little room, they
+    // shrink to fit (never below 0.6 of the font).
+    cairo_font_extents_t fe;
+    cairo_font_extents(cr, &fe);
+    const double right = m_l + m_w + 9.0 * fs, room = right - (bx + bw);
+    const double need = 1.0 * fs + labelWidth + 0.9 * fs + fe.descent;
+    const double scale = m_barLabel.empty() || need <= room ? 1.0
+                                                            : std::max(0.6, (room - 1.0 * fs - fe.ascent - fe.descent - 0.2 * fs) / labelWidth);
+    cairo_set_font_size(cr, fs * scale);
+    for (std::size_t k = 0; k < bt.size(); ++k) {
+      const double y = m_t + m_h * (1 - (bt[k] - lo) / (hi - lo));
+      cairo_move_to(cr, bx + bw, y), cairo_line_to(cr, bx + bw + 0.3 * fs, y);
+      cairo_stroke(cr);
+      textAt(cr, texts[k], bx + bw + 0.5 * fs, y + 0.35 * fs * scale, 0, 0);
+    }
+    cairo_set_font_size(cr, fs);
+    const double lx = std::min(bx + bw + 1.0 * fs + labelWidth + 0.9 * fs, right - fe.descent);
+    if (!m_barLabel.empty()) textAt(cr, m_barLabel, lx, m_t + m_h / 2, 0.5, 0, -kPi / 2);
   }
   // Legend.
   if (!m_legend.empty()) {
@@ -445,8 +490,29 @@ void Axes::decorate(cairo_t* cr) const {
       w = std::max(w, te.x_advance);
     }
     const double lh = 1.35 * fs, bw = w + 3.6 * fs, bh = lh * double(m_legend.size()) + 0.6 * fs;
-    const bool right = m_legendCorner == 0 || m_legendCorner == 2, top = m_legendCorner <= 1;
-    const double x = right ? m_l + m_w - bw - 0.5 * fs : m_l + 0.5 * fs, y = top ? m_t + 0.5 * fs : m_t + m_h - bh - 0.5 * fs;
+    auto boxAt = [&](int corner) {
+      const bool right = corner == 0 || corner == 2, top = corner <= 1;
+      return std::pair{right ? m_l + m_w - bw - 0.5 * fs : m_l + 0.5 * fs, top ? m_t + 0.5 * fs : m_t + m_h - bh - 0.5 * fs};
+    };
+    // How many markers and texts the legend would cover at a corner.
+    auto covered = [&](int corner) {
+      const auto [bx0, by0] = boxAt(corner);
+      const double bx1 = bx0 + bw, by1 = by0 + bh;
+      int n = 0;
+      for (const auto& m : m_markers) n += m.x + m.half > bx0 && m.x - m.half < bx1 && m.y + m.half > by0 && m.y - m.half < by1;
+      cairo_font_extents_t fe;
+      cairo_font_extents(cr, &fe);
+      for (const auto& t : m_notes) {
+        cairo_text_extents_t te;
+        cairo_text_extents(cr, t.text.c_str(), &te);
+        n += t.x + te.x_advance > bx0 && t.x < bx1 && t.y + fe.descent > by0 && t.y - fe.ascent < by1;
+      }
+      return n;
+    };
+    int corner = m_legendCorner, least = covered(corner);
+    for (int c = 0; c < 4 && least > 0; ++c)
+      if (const int n = covered(c); n < least) corner = c, least = n;
+    const auto [x, y] = boxAt(corner);
     cairo_rectangle(cr, x, y, bw, bh);
     cairo_set_source_rgba(cr, 1, 1, 1, 0.88);
     cairo_fill_preserve(cr);
@@ -537,6 +603,17 @@ Image Figure::render() const {
   cairo_surface_destroy(surface);
   if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error(std::string("cairo: ") + cairo_status_to_string(st));
   return img;
+}
+
+std::vector<Figure::TextBox> Figure::textBoxes() const {
+  std::vector<TextBox> boxes;
+  cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, 1, 1);
+  cairo_t* cr = cairo_create(surface);
+  cairo_set_user_data(cr, &kTextBoxKey, &boxes, nullptr);
+  play(cr);
+  cairo_destroy(cr);
+  cairo_surface_destroy(surface);
+  return boxes;
 }
 
 namespace {

@@ -197,6 +197,7 @@ void fig8Plot(const Triangle& t, const Eigen::Vector3d& w0, double u, const std:
               smin, smax);
   f.title("000 Fig. 8 redone: measurement error vs position error, triangle F3F4F1");
   out.files.push_back({plotPath, f.encode(plotFormatFor("--plot", plotPath))});
+  out.figures.push_back(std::move(f));
   out.printf("plot -> %s\n", plotPath.c_str());
 }
 
@@ -328,6 +329,7 @@ PaperOutput paperFig11(const std::string& plotPath, int ny, int nz, std::int64_t
   }
   f.title("000 Fig. 11 redone: iso-intensity curves, levels 2^(-k/2) of each map's maximum");
   out.files.push_back({plotPath, f.encode(format)});
+  out.figures.push_back(std::move(f));
   out.printf("000 Fig. 11: %d x %d positions, %lld samples per emitter, %s disc; largest relative stderr %.3g\nplot -> %s\n",
               ny, nz, static_cast<long long>(samples), material.c_str(), relErr, plotPath.c_str());
   return out;
@@ -455,7 +457,9 @@ PaperOutput paperFig10(const std::string& outDir, const std::string& plotPath) {
       lp.point = p;
       panels.push_back(lp);
     }
-    out.files.push_back({plotPath, layoutPlot(panels, 0.01, "cm", 1800, 700).encode(plotFormatFor("--plot", plotPath))});
+    render::Figure f = layoutPlot(panels, 0.01, "cm", 1800, 700);
+    out.files.push_back({plotPath, f.encode(plotFormatFor("--plot", plotPath))});
+    out.figures.push_back(std::move(f));
     out.printf("plot -> %s\n", plotPath.c_str());
   }
   return out;

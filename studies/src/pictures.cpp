@@ -534,7 +534,13 @@ void separatePartsPanel(render::Axes& a, const LayoutPanel& P, double unitMetres
   for (const auto& s : P.sensors)
     for (int c = 0; c < 2; ++c) lo[c] = std::min(lo[c], s[c]), hi[c] = std::max(hi[c], s[c]);
   const double m = 0.15 * std::max(hi[0] - lo[0], hi[1] - lo[1]);
-  a.limits((lo[0] - m) / unitMetres, (hi[0] + m) / unitMetres, (lo[1] - m) / unitMetres, (hi[1] + m) / unitMetres, true);
+  // Head room for the legend (four rows) above the topmost part, so that it covers none
+  // whatever the layout's symmetry (a square of receivers has one in every corner).
+  double room = 0;
+  for (int pass = 0; pass < 4; ++pass) {
+    a.limits((lo[0] - m) / unitMetres, (hi[0] + m) / unitMetres, (lo[1] - m) / unitMetres, (hi[1] + m) / unitMetres + room, true);
+    room = 7.2 * a.fontSize() / (a.py(0) - a.py(1));  // the legend's height in data units
+  }
   bool first = true;
   for (const auto& [e, r] : P.pairs) {
     a.line({P.sensors[e].x() / unitMetres, P.sensors[r].x() / unitMetres}, {P.sensors[e].y() / unitMetres, P.sensors[r].y() / unitMetres},
@@ -645,6 +651,8 @@ struct GapPlotData {
     return f.axes(cw * (k % cols), 0.07 + rh * (k / cols), cw, rh, bar);
   }
   int heightPx() const { return int(420.0 * nrows + 60); }
+  // The font of two rows of panels for more rows too (the default grows with the height).
+  double fontPx() const { return nrows > 2 ? 20.0 : 0.0; }
 };
 
 GapPlotData gapPlotData(const GapResult& gap, const std::string& inputWanted, const std::string& model) {
@@ -659,9 +667,12 @@ GapPlotData gapPlotData(const GapResult& gap, const std::string& inputWanted, co
       for (std::size_t mo = 0; mo < gap.models.size(); ++mo)
         for (std::size_t me = 0; me < gap.methods.size(); ++me) {
           const GapRow& r = gap.row(i, in, mo, me);
-          if (!r.present || gapInputName(gap.inputs[in]) != p.input || gap.models[mo].name() != model) continue;
+          // The calibrated model's rows (ml on the ray-traced input) join the ideal model's
+          // as one more panel, "calibrated", beside the methods that assume the ideal law.
+          const bool calibrated = gap.models[mo].calibrated && model != "calibrated";
+          if (!r.present || gapInputName(gap.inputs[in]) != p.input || (gap.models[mo].name() != model && !calibrated)) continue;
           PlotRow g;
-          g.method = gap.methods[me];
+          g.method = calibrated ? "calibrated" : gap.methods[me];
           g.truth = r.truth;
           const bool ok = r.est.status == localizer::Status::Ok;
           g.error = ok ? r.err : Vec3::Constant(std::nan(""));
@@ -689,7 +700,7 @@ GapPlotData gapPlotData(const GapResult& gap, const std::string& inputWanted, co
 // Error over the middle layer, colour = error (mm); grey crosses: not ok.
 render::Figure gapMapFigure(const GapPlotData& p) {
   const double u = p.unit, mx = p.margin, mm = 1e-3;
-  render::Figure f(1500, p.heightPx());
+  render::Figure f(1500, p.heightPx(), p.fontPx());
   for (int k = 0; k < int(p.methods.size()); ++k) {
     auto& a = p.panel(f, k, true);
     a.limits((p.xlo - mx) / u, (p.xhi + mx) / u, (p.ylo - mx) / u, (p.yhi + mx) / u, true);
@@ -716,7 +727,7 @@ render::Figure gapMapFigure(const GapPlotData& p) {
 // Histograms of the error (all positions).
 render::Figure gapHistogramFigure(const GapPlotData& p) {
   const double mm = 1e-3;
-  render::Figure f(1500, p.heightPx());
+  render::Figure f(1500, p.heightPx(), p.fontPx());
   for (int k = 0; k < int(p.methods.size()); ++k) {
     auto& a = p.panel(f, k, false);
     std::vector<double> e;
@@ -742,7 +753,7 @@ render::Figure gapHistogramFigure(const GapPlotData& p) {
 // Bias arrows: estimate - truth in the plane at the middle layer (true length).
 render::Figure gapBiasFigure(const GapPlotData& p) {
   const double u = p.unit, mx = p.margin;
-  render::Figure f(1500, p.heightPx());
+  render::Figure f(1500, p.heightPx(), p.fontPx());
   for (int k = 0; k < int(p.methods.size()); ++k) {
     auto& a = p.panel(f, k, false);
     a.limits((p.xlo - 3 * mx) / u, (p.xhi + 3 * mx) / u, (p.ylo - 3 * mx) / u, (p.yhi + 3 * mx) / u, true);

@@ -78,9 +78,13 @@ public:
   // Histogram bars: counts[i] over [edges[i], edges[i+1]).
   void bars(const std::vector<double>& edges, const std::vector<double>& counts, Colour c, const std::string& legend = "");
   void text(double x, double y, const std::string& s, Colour c = {0, 0, 0});
-  // Where the legend goes: 0 top right, 1 top left, 2 bottom right, 3 bottom left.
+  // Where the legend goes: 0 top right, 1 top left, 2 bottom right, 3 bottom left. The
+  // corner is a preference: when the legend there would cover markers or text of the plot
+  // and another corner covers fewer, the legend goes there (ties: the preferred corner, then
+  // 0, 1, 2, 3).
   void legendCorner(int corner) { m_legendCorner = corner; }
 
+  double fontSize() const;    // the figure's font, pixels
   double px(double x) const;  // data -> pixel
   double py(double y) const;
 
@@ -115,6 +119,16 @@ private:
   std::string m_xlabel, m_ylabel, m_title;
   std::vector<LegendEntry> m_legend;
   int m_legendCorner = 0;
+  // What the legend should not cover: markers (pixel centre, half size) and texts (anchor, string).
+  struct Spot {
+    double x, y, half;
+  };
+  std::vector<Spot> m_markers;
+  struct Note {
+    double x, y;
+    std::string text;
+  };
+  std::vector<Note> m_notes;
   bool m_hasBar = false;
   Colormap m_barMap = Colormap::Viridis;
   double m_barLo = 0, m_barHi = 1;
@@ -141,6 +155,14 @@ public:
   // The figure as a file's bytes: PNG (pngBytes(render())), SVG or PDF. Throws
   // std::runtime_error when cairo fails.
   std::string encode(PlotFormat format) const;
+  // The device-space bounding box of every string the figure draws (advance width by the
+  // font's ascent and descent, rotated text boxed after rotation), in drawing order: what a
+  // layout test checks for overlaps and for text outside the figure.
+  struct TextBox {
+    std::string text;
+    double x0, y0, x1, y1;
+  };
+  std::vector<TextBox> textBoxes() const;
 
 private:
   std::unique_ptr<Axes::Shared> m_impl;

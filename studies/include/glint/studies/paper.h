@@ -8,6 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include "glint/render/plot.h"
+
 #include "glint/studies/sweep.h"
 
 namespace glint::studies {
@@ -15,6 +17,7 @@ namespace glint::studies {
 struct PaperOutput {
   std::string text;
   std::vector<std::pair<std::string, std::string>> files;
+  std::vector<render::Figure> figures;  // the plots drawn (their bytes are in files)
   void printf(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
 };
 
