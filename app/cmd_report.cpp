@@ -22,6 +22,7 @@ Action addReport(CLI::App& app) {
   cmd->add_option("--out", o->out, "The report folder")->required();
   cmd->add_option("--width", o->report.width, "Snapshot width in pixels (default 1200; height 3/4 of it)")->check(CLI::Range(200, 4000));
   cmd->add_option("--figures", o->figures, "The plots' format: png (default) or svg; snapshots stay PNG");
+  cmd->add_flag("--pdf", o->report.pdf, "Also print the report to DIR/report.pdf with headless Chromium (a page per section)");
   addThreads(*cmd, o->report.threads);
   cmd->add_flag("--rerun", o->report.rerun, "Run the gap study even when DIR/gap holds one of this scene");
   addQuiet(*cmd, o->quiet);
@@ -34,6 +35,7 @@ Action addReport(CLI::App& app) {
     const studies::ReportSummary s = studies::writeReport(d, o->out, o->report);
     if (s.reusedGap) std::cout << "report: reusing the gap study in " << o->out << "/gap\n";
     std::cout << "report: " << s.html << " (" << s.images << " images)\n";
+    if (!s.pdf.empty()) std::cout << "report: " << s.pdf << "\n";
     return kExitOk;
   };
 }

@@ -2,13 +2,21 @@
 #include "glint/studies/report.h"
 
 #include <cmath>
+#include <csignal>
+#include <cstring>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "glint/optics/error.h"
 #include "glint/scenes/build.h"
+#include "glint/studies/array.h"
 #include "glint/studies/files.h"
 #include "glint/studies/pictures.h"
 
@@ -92,6 +100,7 @@ struct Pictures {
   std::array<std::string, 2> mapCaptions;
   std::string overlayPair;  // the spheroid's pair, "E -> R"
   std::string ext = ".png";  // the plots' file extension
+  std::string overlayReadings;  // what the overlays' estimates were computed from
 };
 Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const GapPairs& pairs, const fs::path& dir, const ReportOptions& o,
                        FileSet& files) {
@@ -109,7 +118,12 @@ Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const G
   OverlayRequest req;
   req.estimates = req.curves = req.spheroid = req.rays = true;
   defaultPair(d, req);
-  const auto readings = readingsAt(d, 0, pos, o.threads);
+  // The overlays show what the localisers make of the physics: ray-traced readings, whatever
+  // the scene's own simulation model.
+  scenes::SceneDesc traced = d;
+  traced.simulation.model = scenes::SimulationModel::Raytrace;
+  const auto readings = readingsAt(traced, 0, pos, o.threads);
+  out.overlayReadings = "the ray-traced readings (" + std::to_string(d.simulation.samples) + " samples per emitter)";
   writeImage((dir / "snapshot-overlays.png").string(), render::renderSnapshot(d, g, pos, so, makeOverlays(d, g, 0, pos, readings, req)));
   scenes::SceneDesc dm = d;  // the intensity maps of a ray-traced scene: a coarser slice, fewer samples
   Slice s = defaultSlice(d);
@@ -140,6 +154,12 @@ Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const G
     out.gapImages.push_back(stem);
   }
   for (const auto& [stem, fig] : pairPlots(pairs, "sum", unit, un)) writeFigure(stem, fig);
+  CrlbOptions co;
+  co.noise.rel = 0.01;
+  co.gain = d.simulation.gain;
+  Slice cs = defaultSlice(d);
+  cs.n = 25;
+  writeFigure("crlb", crlbMapPlot(d, cs, co, 1800, 820));
   writeFigure("layout", layoutPlot({layoutPanelOf(d, pos, "sensor layout")}, unit, un, 1000, 900));
   return out;
 }
@@ -181,13 +201,198 @@ std::string gapSummaryHtml(const GapResult& r) {
   return h.str();
 }
 
+namespace {
+
+// Everything the study warns about: the scene's findings, the layout's identifiability, each
+// method's positions without an estimate (by status), positions where no receiver sees
+// light, and whether the calibrated model was judged on its own calibration positions.
+void warningsSection(std::ostringstream& h, const scenes::SceneDesc& d, const GapResult& gap, const GapPairs& pairs) {
+  h << "<h2 id=\"warnings\">Warnings</h2>\n<ul>\n";
+  std::size_t n = 0;
+  auto item = [&](const std::string& text) { h << "<li>" << esc(text) << "</li>\n", ++n; };
+  for (const auto& w : sceneWarnings(d)) item(w);
+  const SceneIdentifiability id = identifiabilityOf(d);
+  if (!id.unknownGain.identifiable) item("With the gain unknown the layout is " + identifiabilityLine(id.unknownGain));
+  if (!id.knownGain.identifiable) item("With the gain known the layout is " + identifiabilityLine(id.knownGain));
+  for (const auto& e : gap.entries) {
+    std::string parts;
+    for (std::size_t k = 0; k < e.statuses.size(); ++k)
+      if (e.statuses[k] && localizer::kStatuses[k] != localizer::Status::Ok)
+        parts += std::string(parts.empty() ? "" : ", ") + localizer::statusName(localizer::kStatuses[k]) + " at " + std::to_string(e.statuses[k]);
+    if (!parts.empty())
+      item(e.method + " (" + e.input + " input, " + e.model + " model): no estimate at " + std::to_string(e.positions - e.ok) + " of " +
+           std::to_string(e.positions) + " positions (" + parts + ")");
+  }
+  std::map<std::size_t, bool> lit;
+  for (const auto& r : pairs.rows) lit[r.position] = lit[r.position] || r.power > 0;
+  std::size_t dark = 0;
+  for (const auto& [pos, any] : lit) dark += !any;
+  if (dark) item(std::to_string(dark) + " of " + std::to_string(lit.size()) + " sweep positions leave every receiver dark");
+  if (!gap.calibratedFile.empty())
+    item(gap.atCalibrationNodes ? "The calibrated model is judged at " + std::to_string(gap.atCalibrationNodes) +
+                                      " of its own calibration positions: those are not held out"
+                                : "The calibrated model is judged on positions held out from its calibration");
+  if (!n) h << "<li>none</li>\n";
+  h << "</ul>\n";
+}
+
+std::string reportPage(const scenes::SceneDesc& d, const GapResult& gap, const GapPairs& pairs, const Pictures& pics, ReportSummary& sum) {
+  const double unit = scenes::toMetres(1.0, d.units);
+  const std::string un = scenes::unitName(d.units);
+  const Vec3 pos = d.positions.at(0);
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>glint report: " << esc(d.path)
+    << "</title>\n<style>\nbody{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;color:#222}\n"
+       "img{max-width:100%;border:1px solid #ccc;margin:0.5em 0}\ntable{border-collapse:collapse;margin:1em 0;font-size:0.9em}\n"
+       "td,th{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}\nth{background:#eee}\n"
+       "td:nth-child(-n+3){text-align:left}\ncode{background:#f3f3f3;padding:0 0.2em}\nfigcaption{font-size:0.9em;color:#555}\n"
+       "@page{size:A4;margin:15mm}\n@media print{body{max-width:none;margin:0}h2{break-before:page}figure{break-inside:avoid;margin:0.5em 0}}\n"
+       "</style>\n</head>\n<body>\n";
+  h << "<h1>glint report: " << esc(d.path) << "</h1>\n";
+  h << "<p>glint " << esc(glintVersion()) << ", scene sha256 <code>" << sha256Hex(d.source) << "</code>";
+  for (const auto& ov : d.overrides) h << ", <code>--set " << esc(ov) << "</code>";
+  h << ".</p>\n";
+  h << "<p>Contents: <a href=\"#scene\">scene</a> · <a href=\"#warnings\">warnings</a> · <a href=\"#snapshots\">snapshots</a> · "
+       "<a href=\"#intensity\">intensity maps</a> · <a href=\"#gap\">gap study</a> · <a href=\"#precision\">precision</a> · "
+       "<a href=\"#layout\">layout</a></p>\n";
+  sceneSection(h, d, pos, unit, un);
+  warningsSection(h, d, gap, pairs);
+  auto fig = [&](const std::string& file, const std::string& caption) {
+    h << "<figure><img src=\"" << esc(file) << "\" alt=\"" << esc(caption) << "\"><figcaption>" << esc(caption)
+      << "</figcaption></figure>\n";
+    ++sum.images;
+  };
+  h << "<h2 id=\"snapshots\">Snapshots</h2>\n";
+  fig("snapshot.png", "The scene at sweep position 0: emitters (red discs) and receivers (blue squares), the emitters' cos^m "
+                      "lobes, the object.");
+  fig("snapshot-overlays.png", "With overlays: ray paths coloured by carried power, the iso-intensity spheroid of pair " + pics.overlayPair + ", the intersection curves of the sensor triangles, the truth (black) and each method's estimate from " + pics.overlayReadings + ".");
+  h << "<h2 id=\"intensity\">Intensity maps</h2>\n";
+  const std::string note = pics.traced ? " (ray-traced with " + std::to_string(pics.sliceSamples) + " samples per emitter on a " +
+                                             std::to_string(pics.sliceCells) + " x " + std::to_string(pics.sliceCells) + " slice)"
+                                       : "";
+  fig("intensity-cross" + pics.ext, "Power of " + pics.mapCaptions[0] + " over a slice of the sweep, log colour scale" + note + ".");
+  fig("intensity-self" + pics.ext, "Power of " + pics.mapCaptions[1] + " over the same slice" + note + ".");
+  if (pics.traced) fig("irradiance" + pics.ext, "The ray tracer's reflected irradiance on the sensor plane, one panel per emitter.");
+  h << "<h2 id=\"gap\">Gap study</h2>\n" << gapSummaryHtml(gap);
+  h << "<h3>The intensity gap per pair</h3>\n";
+  fig("pairs-ratio" + pics.ext, "Ray-traced power over the ideal (sum) model's after the best common gain of each position, per "
+                                "pair over the middle layer of the sweep: grey where the ideal model holds, red where the object "
+                                "returns more light than it predicts, blue less (pairs.csv's ratio_sum).");
+  fig("pairs-exponent" + pics.ext, "ln P against ln s over the sweep, per pair: the fitted range-sum exponent k of P ~ s^-k (red) "
+                                   "and the ideal model's k = 2 (dashed).");
+  h << "<h3>Position errors</h3>\n";
+  for (const auto& f : pics.gapImages) {
+    fig(f + pics.ext, f == "gap-map"    ? "Position error of each method over the middle layer of the gap sweep (ray-traced input, sum model)."
+                      : f == "gap-hist" ? "Histograms of the position error."
+                                 : "Bias: estimate minus truth in the xy plane, true length.");
+  }
+  h << "<h2 id=\"precision\">Precision</h2>\n<p>The Cramer-Rao bound of the position for the noise model glint assumes here: "
+       "independent Gaussian noise on every measured power with sigma = 1 % of the power, the gain unknown (the bound is the "
+       "position block of the inverse Fisher matrix of (p, ln g), localizer/crlb.h); and the geometric dilution of precision of the "
+       "range sums, which does not depend on the noise or the gain. Grey cells: singular (the layout cannot tell positions apart "
+       "there). <code>glint plot crlb</code> draws it for other noise levels and for a known gain.</p>\n";
+  fig("crlb" + pics.ext, "sqrt(trace CRLB) in mm (left) and GDOP (right) over the intensity maps' slice, sensors marked.");
+  h << "<h2 id=\"layout\">Layout</h2>\n";
+  fig("layout" + pics.ext, "Sensors, their triangles and circumcentres, and the intersection curves through the first sweep position "
+                    "projected on the sensor plane (000 Fig. 6, 10).");
+  h << "<script>\n// Marks the page with its image count and how many failed to load (tests read these).\n"
+       "window.addEventListener('load', function () {\n  var n = 0, bad = 0;\n"
+       "  for (var i = 0; i < document.images.length; ++i) { ++n; var im = document.images[i];\n"
+       "    if (!im.complete || im.naturalWidth === 0) ++bad; }\n"
+       "  document.body.setAttribute('data-images', String(n));\n  document.body.setAttribute('data-missing-images', String(bad));\n"
+       "});\n</script>\n</body>\n</html>\n";
+  return h.str();
+}
+
+}  // namespace
+
+namespace {
+
+// The last `n` bytes of a file (a log's tail for an error message).
+std::string tailOf(const fs::path& p, std::size_t n) {
+  std::ifstream in(p, std::ios::binary);
+  const std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return all.size() > n ? all.substr(all.size() - n) : all;
+}
+
+// Prints `html` to `pdf` with headless Chromium ($GLINT_CHROMIUM, else chromium or
+// chromium-browser on the PATH): the page's print style starts every section on a new page.
+// Chromium writes a temporary beside `pdf`, renamed only when it is a PDF; std::runtime_error
+// naming `pdf` and the reason (no Chromium, its exit status and log, a timeout) otherwise.
+void printPdf(const fs::path& html, const fs::path& pdf) {
+  char tmpl[] = "/tmp/glint-chromium-XXXXXX";
+  if (!::mkdtemp(tmpl)) throw std::runtime_error(pdf.string() + ": cannot make a temporary folder for Chromium");
+  const fs::path work(tmpl), log = work / "chromium.log", part = pdf.string() + ".partial";
+  struct Cleanup {
+    fs::path work, part;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(work, ec), fs::remove(part, ec);
+    }
+  } cleanup{work, part};
+  std::vector<std::string> exes;
+  if (const char* e = std::getenv("GLINT_CHROMIUM"); e && *e) exes = {e};
+  else exes = {"chromium", "chromium-browser"};
+  const std::vector<std::string> flags = {"--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--no-first-run",
+                                          "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                                          "--allow-file-access-from-files", "--no-pdf-header-footer", "--virtual-time-budget=15000",
+                                          "--user-data-dir=" + (work / "profile").string(), "--print-to-pdf=" + part.string(),
+                                          "file://" + fs::absolute(html).string()};
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  posix_spawnattr_t at;
+  posix_spawnattr_init(&at);
+  posix_spawnattr_setflags(&at, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&at, 0);
+  pid_t pid = -1;
+  int err = ENOENT;
+  std::string exe;
+  for (const auto& e : exes) {
+    std::vector<std::string> args{e};
+    args.insert(args.end(), flags.begin(), flags.end());
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    err = posix_spawnp(&pid, e.c_str(), &fa, &at, argv.data(), environ);
+    if (err == 0) {
+      exe = e;
+      break;
+    }
+  }
+  posix_spawn_file_actions_destroy(&fa);
+  posix_spawnattr_destroy(&at);
+  if (err) throw std::runtime_error(pdf.string() + ": cannot start headless Chromium (" + exes.front() + ": " + std::strerror(err) +
+                                    "; scripts/setup.sh installs Debian's chromium, GLINT_CHROMIUM names another)");
+  int status = 0;
+  for (int waited = 0;; waited += 100) {
+    const pid_t r = ::waitpid(pid, &status, WNOHANG);
+    if (r == pid) break;
+    if (waited > 300000) {
+      ::kill(-pid, SIGKILL), ::waitpid(pid, &status, 0);
+      throw std::runtime_error(pdf.string() + ": headless Chromium did not finish in 300 s");
+    }
+    ::usleep(100000);
+  }
+  std::ifstream in(part, std::ios::binary);
+  char magic[5] = {};
+  in.read(magic, 5);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || std::string(magic, 5) != "%PDF-")
+    throw std::runtime_error(pdf.string() + ": " + exe + " did not print the report (exit status " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
+                             "); its log ends: " + tailOf(log, 400));
+  std::error_code ec;
+  fs::rename(part, pdf, ec);
+  if (ec) throw std::runtime_error(pdf.string() + ": cannot publish the PDF: " + ec.message());
+}
+
+}  // namespace
+
 ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder, const ReportOptions& o) {
   if (o.figures == render::PlotFormat::Pdf) throw InputError("--figures pdf: a web page cannot show PDF images (use png or svg)");
   const fs::path dir(folder);
   createFolder(folder, "--out");
   const OutputLock lock = OutputLock::folder(folder);
-  const double unit = scenes::toMetres(1.0, d.units);
-  const std::string un = scenes::unitName(d.units);
   ReportSummary sum;
 
   // 1. The gap study: reuse or run.
@@ -212,63 +417,17 @@ ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder,
   const GapPairs pairs = sum.reusedGap ? readGapPairs(gapDir.string()) : gapPairsOf(d, gap);
   const Pictures pics = writePictures(d, gap, pairs, dir, o, files);
 
-  // 3. The page.
-  const Vec3 pos = d.positions.at(0);
-  std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>glint report: " << esc(d.path)
-    << "</title>\n<style>\nbody{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;color:#222}\n"
-       "img{max-width:100%;border:1px solid #ccc;margin:0.5em 0}\ntable{border-collapse:collapse;margin:1em 0;font-size:0.9em}\n"
-       "td,th{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}\nth{background:#eee}\n"
-       "td:nth-child(-n+3){text-align:left}\ncode{background:#f3f3f3;padding:0 0.2em}\nfigcaption{font-size:0.9em;color:#555}\n"
-       "</style>\n</head>\n<body>\n";
-  h << "<h1>glint report: " << esc(d.path) << "</h1>\n";
-  h << "<p>glint " << esc(glintVersion()) << ", scene sha256 <code>" << sha256Hex(d.source) << "</code>";
-  for (const auto& ov : d.overrides) h << ", <code>--set " << esc(ov) << "</code>";
-  h << ".</p>\n";
-  h << "<p>Contents: <a href=\"#scene\">scene</a> · <a href=\"#snapshots\">snapshots</a> · <a href=\"#intensity\">intensity maps</a> · "
-       "<a href=\"#gap\">gap study</a> · <a href=\"#layout\">layout</a></p>\n";
-  sceneSection(h, d, pos, unit, un);
-  auto fig = [&](const std::string& file, const std::string& caption) {
-    h << "<figure><img src=\"" << esc(file) << "\" alt=\"" << esc(caption) << "\"><figcaption>" << esc(caption)
-      << "</figcaption></figure>\n";
-    ++sum.images;
-  };
-  h << "<h2 id=\"snapshots\">Snapshots</h2>\n";
-  fig("snapshot.png", "The scene at sweep position 0: emitters (red discs) and receivers (blue squares), the emitters' cos^m "
-                      "lobes, the object.");
-  fig("snapshot-overlays.png", "With overlays: ray paths coloured by carried power, the iso-intensity spheroid of pair " + pics.overlayPair + ", the intersection curves of the sensor triangles, the truth (black) and each method's estimate.");
-  h << "<h2 id=\"intensity\">Intensity maps</h2>\n";
-  const std::string note = pics.traced ? " (ray-traced with " + std::to_string(pics.sliceSamples) + " samples per emitter on a " +
-                                             std::to_string(pics.sliceCells) + " x " + std::to_string(pics.sliceCells) + " slice)"
-                                       : "";
-  fig("intensity-cross" + pics.ext, "Power of " + pics.mapCaptions[0] + " over a slice of the sweep, log colour scale" + note + ".");
-  fig("intensity-self" + pics.ext, "Power of " + pics.mapCaptions[1] + " over the same slice" + note + ".");
-  if (pics.traced) fig("irradiance" + pics.ext, "The ray tracer's reflected irradiance on the sensor plane, one panel per emitter.");
-  h << "<h2 id=\"gap\">Gap study</h2>\n" << gapSummaryHtml(gap);
-  h << "<h3>The intensity gap per pair</h3>\n";
-  fig("pairs-ratio" + pics.ext, "Ray-traced power over the ideal (sum) model's after the best common gain of each position, per "
-                                "pair over the middle layer of the sweep: grey where the ideal model holds, red where the object "
-                                "returns more light than it predicts, blue less (pairs.csv's ratio_sum).");
-  fig("pairs-exponent" + pics.ext, "ln P against ln s over the sweep, per pair: the fitted range-sum exponent k of P ~ s^-k (red) "
-                                   "and the ideal model's k = 2 (dashed).");
-  h << "<h3>Position errors</h3>\n";
-  for (const auto& f : pics.gapImages) {
-    fig(f + pics.ext, f == "gap-map"    ? "Position error of each method over the middle layer of the gap sweep (ray-traced input, sum model)."
-                      : f == "gap-hist" ? "Histograms of the position error."
-                                 : "Bias: estimate minus truth in the xy plane, true length.");
-  }
-  h << "<h2 id=\"layout\">Layout</h2>\n";
-  fig("layout" + pics.ext, "Sensors, their triangles and circumcentres, and the intersection curves through the first sweep position "
-                    "projected on the sensor plane (000 Fig. 6, 10).");
-  h << "<script>\n// Marks the page with its image count and how many failed to load (tests read these).\n"
-       "window.addEventListener('load', function () {\n  var n = 0, bad = 0;\n"
-       "  for (var i = 0; i < document.images.length; ++i) { ++n; var im = document.images[i];\n"
-       "    if (!im.complete || im.naturalWidth === 0) ++bad; }\n"
-       "  document.body.setAttribute('data-images', String(n));\n  document.body.setAttribute('data-missing-images', String(bad));\n"
-       "});\n</script>\n</body>\n</html>\n";
+  const std::string page = reportPage(d, gap, pairs, pics, sum);
   sum.html = (dir / "report.html").string();
-  files.write(sum.html, h.str());
+  files.write(sum.html, page);
+  const fs::path pdf = dir / "report.pdf";
+  std::error_code ec;
+  fs::remove(pdf, ec);  // a PDF of an earlier page; the new one is printed from the page published now
   files.commit();
+  if (o.pdf) {
+    printPdf(sum.html, pdf);
+    sum.pdf = pdf.string();
+  }
   if (!sum.reusedGap) {
     std::error_code ec;
     fs::remove(gap.journal, ec);  // the gap study's files are in place

@@ -20,6 +20,8 @@ struct ReportOptions {
   // The plots' format: PNG (default) or SVG (vector, text as text); a web page cannot show
   // PDF images, so writeReport refuses Pdf with an InputError.
   render::PlotFormat figures = render::PlotFormat::Png;
+  // Also print the page to DIR/report.pdf with headless Chromium (every section on a new page).
+  bool pdf = false;
   ProgressFn progress;
 };
 
@@ -27,6 +29,7 @@ struct ReportSummary {
   std::string html;        // DIR/report.html
   bool reusedGap = false;  // DIR/gap held this scene's study
   std::size_t images = 0;
+  std::string pdf;         // DIR/report.pdf when printed
 };
 
 ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& dir, const ReportOptions& o);
