@@ -110,6 +110,34 @@ std::vector<PositionPowers> Transport::simulateBlock(std::size_t first, const st
 
 Transport::~Transport() = default;
 
+ObjectCells ObjectCells::of(const scenes::ObjectGeometry& g, int nTheta, int nPhi) {
+  ObjectCells c;
+  c.sphere = g.shape == scenes::ShapeKind::Sphere;
+  if (c.sphere) c.nTheta = nTheta, c.nPhi = nPhi, c.count = std::size_t(nTheta) * std::size_t(nPhi);
+  else c.count = g.mesh.triangles.size();
+  return c;
+}
+
+std::size_t ObjectCells::cellOf(const Vec3& d) const {
+  const double r = d.norm();
+  const double theta = std::acos(std::clamp(r > 0 ? d.z() / r : 1.0, -1.0, 1.0));
+  double phi = std::atan2(d.y(), d.x());
+  if (phi < 0) phi += 2 * kPi;
+  const int i = std::min(nTheta - 1, int(theta / kPi * nTheta)), j = std::min(nPhi - 1, int(phi / (2 * kPi) * nPhi));
+  return std::size_t(i) * std::size_t(nPhi) + std::size_t(j);
+}
+
+double ObjectCells::area(std::size_t cell, double r, const scenes::TriangleMesh& mesh) const {
+  if (sphere) {
+    const int i = int(cell / std::size_t(nPhi));
+    return r * r * (std::cos(kPi * i / nTheta) - std::cos(kPi * (i + 1) / nTheta)) * 2 * kPi / nPhi;
+  }
+  const auto& t = mesh.triangles.at(cell);
+  return 0.5 * (mesh.vertices[std::size_t(t[1])] - mesh.vertices[std::size_t(t[0])])
+                   .cross(mesh.vertices[std::size_t(t[2])] - mesh.vertices[std::size_t(t[0])])
+                   .norm();
+}
+
 namespace {
 
 struct Placed {
@@ -268,6 +296,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   const MapGrid grid = MapGrid::of(I.desc, I.opt.mapResolution);
   const int res = I.opt.mapResolution;
   if (res > 0) out.maps.assign(n, std::vector<double>(std::size_t(res) * std::size_t(res), 0.0));
+  const ObjectCells cells = I.opt.objectMaps ? ObjectCells::of(I.geom) : ObjectCells{};
+  if (I.opt.objectMaps) out.objectMaps.assign(n, ObjectMap{});
   const double pixelArea = res > 0 ? grid.width * grid.height / double(res * res) : 1.0;
   // Pixel centre (i, j) on the sensor plane.
   auto pixelCentre = [&](int i, int j) {
@@ -485,8 +515,14 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
     // next-event connections at every diffuse vertex.
     std::vector<double> contrib(n);
     double coneFlux = 0, absorbed = 0, escaped = 0, detected = 0;
+    // The object map: the flux arriving at each cell in this sample (cells touched), and
+    // the sums over the samples.
+    std::vector<std::pair<std::size_t, double>> arrivals;
+    std::vector<double> cellSum(cells.count, 0.0), cellSum2(cells.count, 0.0);
+    double objAbsorbed = 0, objReflected = 0;
     runBatches([&](optics::Rng& rng) {
       std::fill(contrib.begin(), contrib.end(), 0.0);
+      arrivals.clear();
       Vec3 e = e0;
       if (em.emitter.radius_m() > 0) {
         const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
@@ -600,11 +636,14 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         }
         const bool onBoard = pl.hasBoard && hit->geomID == pl.boardID;
         const optics::Brdf& bsdf = onBoard ? boardBrdf : I.brdf;
+        const bool onObject = cells.count > 0 && !onBoard;
+        if (onObject) arrivals.push_back({pl.analyticSphere ? cells.cellOf(hit->point - pl.centre) : std::size_t(hit->primID), beta});
         Vec3 nrm = hit->normal;
         if (onBoard) nrm = pl.boardNormal;
         if (nrm.dot(w) > 0) {
           if (pl.disc || onBoard) {  // the disc and the board are one-sided: their backs absorb
             absorbed += beta;
+            if (onObject) objAbsorbed += beta;
             break;
           }
           nrm = -nrm;
@@ -711,9 +750,11 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         const auto smp = optics::sample(bsdf, wi, v1, v2);
         if (!smp) {
           absorbed += beta;
+          if (onObject) objAbsorbed += beta;
           break;
         }
         absorbed += beta * (1.0 - smp->weight);
+        if (onObject) objAbsorbed += beta * (1.0 - smp->weight), objReflected += beta * smp->weight;
         beta *= smp->weight;
         w = f.toWorld(smp->wo);
         o = x;
@@ -725,7 +766,23 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         sum2[j] += contrib[j] * contrib[j];
         detected += contrib[j] / sensors[j].receiver.responsivity_A_W();
       }
+      // A path can arrive at one cell more than once: the sample's value per cell first.
+      std::sort(arrivals.begin(), arrivals.end());
+      for (std::size_t a = 0; a < arrivals.size();) {
+        double v = 0;
+        const std::size_t c = arrivals[a].first;
+        for (; a < arrivals.size() && arrivals[a].first == c; ++a) v += arrivals[a].second;
+        cellSum[c] += v, cellSum2[c] += v * v;
+      }
     });
+    if (!out.objectMaps.empty()) {
+      ObjectMap& om = out.objectMaps[k];
+      const double Nn = double(N);
+      om.samples = N;
+      om.incident.resize(cells.count), om.incident2.resize(cells.count);
+      for (std::size_t c = 0; c < cells.count; ++c) om.incident[c] = cellSum[c] / Nn, om.incident2[c] = cellSum2[c] / Nn;
+      om.absorbed = objAbsorbed / Nn, om.reflected = objReflected / Nn;
+    }
     if (res > 0)
       for (double& m : out.maps[k]) m /= double(N) * pixelArea;
     {

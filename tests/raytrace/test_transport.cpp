@@ -777,3 +777,116 @@ reflectance = 0.9
     EXPECT_NEAR(p.power, det.p.pairs[i].power, 3 * p.stderr_W + 0.02 * det.p.pairs[i].power) << i;
   }
 }
+
+// The object map (TraceOptions::objectMaps): on a Lambert sphere alone the flux arriving at a
+// cell of the lit cap, over the cell's area, is the mean of the emitter's irradiance
+// I(theta_e) cos(i) / d^2 over the cell (2-D midpoint quadrature written here), within 3
+// sigma at five cells; the cells' sum equals what the object absorbed and reflected (to
+// 1e-9); turning the map on changes no power.
+TEST(Transport, ObjectMapIsTheIrradianceOnALambertSphere) {
+  const Vec3 c(0.025, 0.03, 0.035);
+  const double R = 0.008;
+  const std::string text = std::string(kFourSensors) + R"(
+[emitter]
+exponent = 1.0
+[object]
+shape = "sphere"
+radius = 0.008
+position = )" + vec(c) + R"(
+[material]
+model = "lambert"
+reflectance = 0.7
+)";
+  const scenes::SceneDesc d = scenes::parseSceneString(text, "t.toml");
+  const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
+  TraceOptions o;
+  o.samples = 400000;
+  o.seed = 3;
+  const PositionPowers plain = Transport(d, g, o).simulate(0, c);
+  o.objectMaps = true;
+  const PositionPowers p = Transport(d, g, o).simulate(0, c);
+  for (std::size_t i = 0; i < 16; ++i) EXPECT_EQ(p.pairs[i].power, plain.pairs[i].power) << i;
+  const ObjectCells cells = ObjectCells::of(g);
+  ASSERT_TRUE(cells.sphere);
+  ASSERT_EQ(p.objectMaps.size(), 4u);
+  for (std::size_t k = 0; k < 4; ++k) {
+    const ObjectMap& m = p.objectMaps[k];
+    ASSERT_EQ(m.incident.size(), cells.count);
+    double sum = 0;
+    for (double v : m.incident) sum += v;
+    EXPECT_GT(sum, 0);
+    EXPECT_TRUE(test::relNear(sum, m.absorbed + m.reflected, 1e-9)) << sum << " vs " << m.absorbed + m.reflected;
+    EXPECT_TRUE(test::relNear(m.reflected, 0.7 * sum, 1e-9));  // Lambert weight = reflectance
+  }
+  // Emitter A at the origin: the five cells nearest the sub-emitter point and around it.
+  const Vec3 e = d.sensors[0].emitterPosition();
+  const Vec3 toE = (e - c).normalized();
+  const ObjectMap& m = p.objectMaps[0];
+  int checked = 0;
+  for (const double tilt : {0.0, 0.5, 0.9}) {
+    for (const double turn : tilt == 0.0 ? std::vector<double>{0.0} : std::vector<double>{0.0, kPi}) {
+      const optics::Frame f(toE);
+      const Vec3 dir = f.toWorld(Vec3(std::sin(tilt) * std::cos(turn), std::sin(tilt) * std::sin(turn), std::cos(tilt)));
+      const std::size_t cell = cells.cellOf(dir);
+      const int i = int(cell / std::size_t(cells.nPhi)), j = int(cell % std::size_t(cells.nPhi));
+      const int q = 40;
+      double E = 0, A = 0;
+      for (int a = 0; a < q; ++a)
+        for (int b = 0; b < q; ++b) {
+          const double th = kPi * (i + (a + 0.5) / q) / cells.nTheta, ph = 2 * kPi * (j + (b + 0.5) / q) / cells.nPhi;
+          const Vec3 n(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+          const Vec3 v = e - (c + R * n);
+          const double dd = v.norm(), ci = n.dot(v) / dd;
+          const double dA = R * R * std::sin(th) * (kPi / cells.nTheta / q) * (2 * kPi / cells.nPhi / q);
+          if (ci > 0) E += d.sensors[0].emitterIntensity(-v / dd) * ci / (dd * dd) * dA;
+          A += dA;
+        }
+      const double area = cells.area(cell, R, g.mesh);
+      EXPECT_TRUE(test::relNear(area, A, 1e-3)) << area << " vs " << A;
+      const double mean = m.incident[cell], sigma = std::sqrt((m.incident2[cell] - mean * mean) / double(m.samples - 1));
+      EXPECT_NEAR(mean, E, 3 * sigma) << "cell " << cell << ": " << mean / area << " W/m^2 vs " << E / area << " (sigma "
+                                      << sigma / mean << " relative)";
+      EXPECT_LT(sigma, 0.05 * mean);
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 5);
+}
+
+// On a Lambert mesh with a Lambert board the accumulator still conserves energy per emitter:
+// arrivals on the triangles (direct, from the board and from the object itself) = absorbed +
+// reflected by the object.
+TEST(Transport, ObjectMapConservesEnergyOnAMeshOverABoard) {
+  const std::string text = std::string(kFourSensors) + R"(
+[object]
+shape = "pentagonal-icositetrahedron"
+radius = 0.01
+position = [0.02, 0.03, 0.02]
+rotation_deg = [10.0, 20.0, 30.0]
+[material]
+model = "lambert"
+reflectance = 0.6
+[board]
+size = [0.2, 0.16]
+center = [0.02, 0.03, 0.0]
+normal = [0.0, 0.0, 1.0]
+material = { model = "lambert", reflectance = 0.5 }
+)";
+  const scenes::SceneDesc d = scenes::parseSceneString(text, "t.toml");
+  const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
+  TraceOptions o;
+  o.samples = 20000;
+  o.objectMaps = true;
+  const PositionPowers p = Transport(d, g, o).simulate(0, d.positions.at(0));
+  const ObjectCells cells = ObjectCells::of(g);
+  EXPECT_FALSE(cells.sphere);
+  EXPECT_EQ(cells.count, g.mesh.triangles.size());
+  for (const auto& m : p.objectMaps) {
+    ASSERT_EQ(m.incident.size(), g.mesh.triangles.size());
+    double sum = 0;
+    std::size_t lit = 0;
+    for (double v : m.incident) sum += v, lit += v > 0;
+    EXPECT_GT(lit, 10u);
+    EXPECT_TRUE(test::relNear(sum, m.absorbed + m.reflected, 1e-9)) << sum << " vs " << m.absorbed + m.reflected;
+  }
+}

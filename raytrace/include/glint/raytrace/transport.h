@@ -54,6 +54,7 @@ struct TraceOptions {
   std::uint64_t seed = 1;
   int threads = 0;  // 0: all hardware threads
   int mapResolution = 0;  // > 0: also the sensor-plane irradiance maps (MapGrid)
+  bool objectMaps = false;  // also the flux arriving on each cell of the object (ObjectCells)
   // Mesh objects: instance one prototype BVH at every position, or rebuild the scene for each
   // position. Measured on the hand (2314 triangles, `glint bench trace`): a rebuild costs
   // 3.8 ms, the instance's two-level traversal about 18 % more tracing time, so instancing
@@ -74,6 +75,36 @@ struct MapGrid {
   Vec3 origin = Vec3::Zero(), u = Vec3::UnitX(), v = Vec3::UnitY(), normal = Vec3::UnitZ();
   double width = 0, height = 0;
   static MapGrid of(const scenes::SceneDesc& scene, int res);
+};
+
+// The cells of the object that PositionPowers::objectMaps accumulates into. An analytic
+// sphere: nTheta x nPhi latitude-longitude cells about its centre in world axes, cell
+// i * nPhi + j holding the directions with polar angle (from +z) in [i, i + 1) pi / nTheta and
+// azimuth (from +x towards +y) in [j, j + 1) 2 pi / nPhi; its area is exactly
+// R^2 (cos theta_i - cos theta_i+1) 2 pi / nPhi. A mesh object (polyhedra, disc, mesh files):
+// its triangles, in the mesh's order.
+struct ObjectCells {
+  bool sphere = false;
+  int nTheta = 0, nPhi = 0;
+  std::size_t count = 0;
+  static ObjectCells of(const scenes::ObjectGeometry& g, int nTheta = 32, int nPhi = 64);
+  // The sphere's cell of a direction from its centre (need not be unit).
+  std::size_t cellOf(const Vec3& fromCentre) const;
+  // A cell's area on the sphere of radius r, or a mesh triangle's area (the mesh in metres).
+  double area(std::size_t cell, double r, const scenes::TriangleMesh& mesh) const;
+};
+
+// Per emitter, with TraceOptions::objectMaps: the flux (W) that arrives at each object cell
+// (emitted light and light reflected by the board, the window or the object itself), by the
+// Monte Carlo estimator of diffuse materials; deterministic (mirror) estimators leave it
+// empty. incident2 is the per-sample second moment (W^2) for standard errors,
+// sqrt((incident2 - incident^2) / (samples - 1)). absorbed and reflected: what the object's
+// BRDF absorbed and sent on of it; at every object vertex arrived = absorbed + reflected, so
+// the cells' sum equals absorbed + reflected (energy conservation of the accumulator).
+struct ObjectMap {
+  std::vector<double> incident, incident2;
+  double absorbed = 0, reflected = 0;
+  std::int64_t samples = 0;
 };
 
 struct PairPower {
@@ -106,6 +137,7 @@ struct PositionPowers {
   // With mapResolution > 0: per emitter, res x res reflected irradiance (W/m^2, row-major) on
   // the sensor plane: light that left the object (or board) after at least one reflection.
   std::vector<std::vector<double>> maps;
+  std::vector<ObjectMap> objectMaps;  // per emitter, with TraceOptions::objectMaps
 };
 
 // `glint bench trace`: (a) the simulator's ray throughput on position 0 of the scene and
