@@ -17,6 +17,7 @@
 #include <stdexcept>
 
 #include "glint/render/colormap.h"
+#include "cairo_image.h"
 #include "label.h"
 
 namespace glint::render {
@@ -263,6 +264,52 @@ Projection projectionOf(const Camera& camera, const SceneExtent& extent, int wid
   return p;
 }
 
+namespace {
+
+// The object colours' bar at the right edge: Inferno from lo (bottom) to hi (top) on a log
+// scale, ticks at 1, 2 and 5 times the powers of ten inside the range, the label rotated.
+void drawColourBar(Image& img, const Overlays::ObjectColours& oc, double font) {
+  if (!(oc.lo > 0) || !(oc.hi > oc.lo)) return;
+  CairoImage ci(img);
+  cairo_t* cr = ci.cr();
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, font);
+  const double bw = 1.1 * font, x = img.width - 6.5 * font, y0 = 0.2 * img.height, y1 = 0.8 * img.height;
+  const double L = std::log(oc.hi / oc.lo);
+  for (int k = 0; k < 200; ++k) {
+    const Colour c = colormap(Colormap::Inferno, (k + 0.5) / 200);
+    cairo_set_source_rgb(cr, c[0], c[1], c[2]);
+    cairo_rectangle(cr, x, y1 - (y1 - y0) * (k + 1) / 200.0, bw, (y1 - y0) / 200.0 + 0.5);
+    cairo_fill(cr);
+  }
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_set_line_width(cr, 1);
+  cairo_rectangle(cr, x, y0, bw, y1 - y0);
+  cairo_stroke(cr);
+  for (int e = int(std::floor(std::log10(oc.lo))); e <= int(std::ceil(std::log10(oc.hi))); ++e)
+    for (const double f : {1.0, 2.0, 5.0}) {
+      const double v = f * std::pow(10.0, e);
+      if (v < oc.lo * (1 - 1e-9) || v > oc.hi * (1 + 1e-9)) continue;
+      const double y = y1 - (y1 - y0) * std::log(v / oc.lo) / L;
+      cairo_move_to(cr, x + bw, y), cairo_line_to(cr, x + bw + 0.3 * font, y);
+      cairo_stroke(cr);
+      char t[32];
+      std::snprintf(t, sizeof t, "%g", v);
+      cairo_move_to(cr, x + bw + 0.45 * font, y + 0.35 * font);
+      cairo_show_text(cr, t);
+    }
+  cairo_text_extents_t te;
+  cairo_text_extents(cr, oc.label.c_str(), &te);
+  cairo_save(cr);
+  cairo_translate(cr, x - 0.5 * font, 0.5 * (y0 + y1) + 0.5 * te.x_advance);
+  cairo_rotate(cr, -kPi / 2);
+  cairo_move_to(cr, 0, 0);
+  cairo_show_text(cr, oc.label.c_str());
+  cairo_restore(cr);
+}
+
+}  // namespace
+
 Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometry& geometry, const Vec3& objectPosition,
                      const SnapshotOptions& o, const Overlays& ov) {
   if (o.width < 1 || o.height < 1 || o.supersample < 1) throw std::invalid_argument("render: bad image size");
@@ -312,12 +359,20 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
     Batch b;
     const scenes::TriangleMesh m = geometry.placed(objectPosition);
     const bool smooth = m.normals.size() == m.vertices.size();
+    const auto* oc = ov.objectColours ? &*ov.objectColours : nullptr;
+    auto colourOf = [&](std::size_t t) {
+      if (!oc) return kObjectColour;
+      const double v = t < oc->perTriangle.size() ? oc->perTriangle[t] : std::nan("");
+      if (!(v > 0) || !(oc->hi > oc->lo) || !(oc->lo > 0)) return Colour{0.55, 0.55, 0.55};
+      return colormap(Colormap::Inferno, std::log(v / oc->lo) / std::log(oc->hi / oc->lo));
+    };
     for (std::size_t t = 0; t < m.triangles.size(); ++t) {
       const auto& tri = m.triangles[t];
+      const Colour c = colourOf(t);
       if (smooth) {
-        for (int k = 0; k < 3; ++k) B.vertex(b, m.vertices[tri[std::size_t(k)]], m.normals[tri[std::size_t(k)]], kObjectColour, 1.0);
+        for (int k = 0; k < 3; ++k) B.vertex(b, m.vertices[tri[std::size_t(k)]], m.normals[tri[std::size_t(k)]], c, 1.0);
       } else {
-        B.triangle(b, m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]], kObjectColour, 1.0);
+        B.triangle(b, m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]], c, 1.0);
       }
     }
     opaque.push_back(std::move(b));
@@ -520,6 +575,7 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
     if (!ov.rays.empty()) legend.push_back({"ray paths (colour: log power)", colormap(Colormap::Inferno, 0.6)});
     drawLabels(img, labels, legend, font);
   }
+  if (ov.objectColours) drawColourBar(img, *ov.objectColours, std::max(11.0, o.height / 55.0));
   return img;
 }
 

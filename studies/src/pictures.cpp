@@ -473,6 +473,39 @@ render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const Crl
   return f;
 }
 
+render::Overlays::ObjectColours objectIrradiance(const scenes::SceneDesc& d, const scenes::ObjectGeometry& drawn, std::size_t index,
+                                                 const Vec3& position, std::size_t emitter, int threads) {
+  if (emitter >= d.sensors.size() || !d.sensors[emitter].emits())
+    throw InputError("object irradiance: " + (emitter < d.sensors.size() ? d.sensors[emitter].name : std::string("?")) + " is not an emitter");
+  if (d.material.model == scenes::MaterialModel::Mirror)
+    throw InputError(d.path + ": material.model: the object's irradiance is traced by the Monte Carlo estimator of diffuse "
+                              "materials; a mirror has deterministic terms only (use lambert, phong or cone)");
+  raytrace::TraceOptions to = traceOptionsOf(d, d.simulation.samples, threads);
+  to.objectMaps = true;
+  const scenes::ObjectGeometry traced = scenes::buildObject(d, 0);
+  const raytrace::PositionPowers pp = raytrace::Transport(d, traced, to).simulate(index, position);
+  const raytrace::ObjectCells cells = raytrace::ObjectCells::of(traced);
+  const raytrace::ObjectMap& m = pp.objectMaps.at(emitter);
+  const scenes::TriangleMesh mesh = drawn.placed(position);
+  render::Overlays::ObjectColours oc;
+  oc.label = "irradiance from " + d.sensors[emitter].name + " (W/m^2)";
+  double hi = 0;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    std::size_t c = t;
+    if (cells.sphere) {
+      const Vec3 centroid = (mesh.vertices[std::size_t(tri[0])] + mesh.vertices[std::size_t(tri[1])] + mesh.vertices[std::size_t(tri[2])]) / 3.0;
+      c = cells.cellOf(centroid - position);
+    }
+    const double E = c < m.incident.size() ? m.incident[c] / cells.area(c, traced.radius_m, traced.mesh) : std::nan("");
+    oc.perTriangle.push_back(E);
+    if (E > 0) hi = std::max(hi, E);
+  }
+  oc.hi = hi > 0 ? hi : 1;
+  oc.lo = oc.hi * 1e-3;  // three decades
+  return oc;
+}
+
 render::Figure irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, int res, int threads, int width, int height) {
   raytrace::TraceOptions to;
   to.samples = d.simulation.samples;

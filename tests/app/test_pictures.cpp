@@ -199,3 +199,45 @@ TEST(CliPlot, AMethodHasOneColourInEveryPicture) {
   EXPECT_NE(*a.begin(), *c.begin());
   EXPECT_EQ(b, (std::set<std::string>{*a.begin(), *c.begin()}));
 }
+
+TEST(CliRender, ObjectColouredByItsIrradiance) {
+  // --object-colour irradiance: the ball's cells lit by F1 are coloured (Inferno), those in
+  // its shadow grey, a colour bar at the right edge; a mirror has no map (exit 2).
+  const fs::path a = scratch() / "oc.png", plain = scratch() / "oc-plain.png";
+  const std::vector<std::string> common = {"render", src("scenes/mouse4-lambert.toml"), "--width", "400", "--height", "300",
+                                           "--no-lobes", "--no-labels", "--pair", "F1,F2", "--set", "simulation.samples=20000"};
+  std::vector<std::string> args = common;
+  args.insert(args.end(), {"--out", a.string(), "--object-colour", "irradiance"});
+  Result r = clitest::glint(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  args = common;
+  args.insert(args.end(), {"--out", plain.string()});
+  ASSERT_EQ(clitest::glint(args).code, 0);
+  const glint::render::Image img = glint::render::readPng(a.string()), ref = glint::render::readPng(plain.string());
+  ASSERT_EQ(img.width, 400);
+  std::size_t changed = 0, greyish = 0;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < 300; ++x) {  // left of the colour bar
+      const auto p = img.at(x, y), q = ref.at(x, y);
+      if (p == q) continue;
+      ++changed;
+      greyish += std::abs(int(p.r) - int(p.g)) < 12 && std::abs(int(p.g) - int(p.b)) < 12;
+    }
+  EXPECT_GT(changed, 100u);  // the ball is recoloured
+  EXPECT_GT(greyish, 10u);   // its unlit side
+  EXPECT_LT(greyish, changed);
+  // The bar: Inferno's bright end near the top of the right margin, dark end near the bottom.
+  bool bright = false, dark = false;
+  for (int x = 330; x < 400; ++x) {
+    const auto t = img.at(x, 70), b = img.at(x, 235);
+    bright = bright || (t.r > 200 && t.g > 200 && t.b > 80);
+    dark = dark || (b.r < 40 && b.g < 40 && b.b < 60);
+  }
+  EXPECT_TRUE(bright);
+  EXPECT_TRUE(dark);
+  const Result bad = clitest::glint({"render", src("scenes/mouse4.toml"), "--out", (scratch() / "m.png").string(), "--object-colour",
+                                     "irradiance"});
+  EXPECT_EQ(bad.code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("material.model"), std::string::npos) << bad.err;
+  EXPECT_EQ(clitest::glint({"render", src("scenes/mouse4-lambert.toml"), "--out", (scratch() / "x.png").string(), "--object-colour", "heat"}).code, 2);
+}

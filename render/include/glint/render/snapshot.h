@@ -93,6 +93,15 @@ struct Overlays {
     Vec3 position;
   };
   std::vector<Estimate> estimates;
+  // Colours the object by a value per triangle of the drawn mesh (geometry.placed, in its
+  // order) instead of gold: Inferno on a log scale from lo to hi (values at or below zero, or
+  // NaN, grey), with a colour bar labelled `label` at the right edge of the picture.
+  struct ObjectColours {
+    std::vector<double> perTriangle;
+    double lo = 0, hi = 0;
+    std::string label;
+  };
+  std::optional<ObjectColours> objectColours;
 };
 
 struct SnapshotOptions {

@@ -80,6 +80,14 @@ struct CrlbMaps {
 CrlbMaps crlbMaps(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o);
 // Both maps side by side, log colour scales, sensors marked.
 render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o, int width, int height);
+// The irradiance (W/m^2) that `emitter` puts on each triangle of the drawn object mesh at a
+// sweep position, from the ray tracer's object map (raytrace::ObjectMap: direct light, light
+// from the board and the window, and interreflections), for render::Overlays::objectColours
+// (three decades below the largest value). A sphere's triangles take the value of the
+// latitude-longitude cell of their centroid. InputError for a mirror material (its estimators
+// are deterministic and keep no map) or an element that does not emit.
+render::Overlays::ObjectColours objectIrradiance(const scenes::SceneDesc& d, const scenes::ObjectGeometry& drawn, std::size_t index,
+                                                 const Vec3& position, std::size_t emitter, int threads);
 // The sensor-plane irradiance maps of the ray tracer (reflected light, one panel per emitter)
 // with the object at sweep position `index`.
 render::Figure irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, int res, int threads, int width, int height);
