@@ -43,7 +43,8 @@ Action addRender(CLI::App& app) {
   cmd->add_option("--pair", o->pair, "The spheroid's pair: EMITTER,RECEIVER sensor names (default: first, second)");
   cmd->add_option("--rays", o->rays, "Ray paths per emitter with --show rays (default 24)")->check(CLI::Range(1, 100000));
   cmd->add_option("--object-colour", o->objectColour,
-                  "irradiance: colour the object by the irradiance the --pair's emitter puts on it (ray-traced, log scale, colour bar)");
+                  "irradiance: colour the object by the irradiance the --pair's emitter puts on it; detected: by where the light that reaches "
+                  "the --pair's receiver last reflected (ray-traced, per area, log scale, colour bar)");
   cmd->add_flag("--no-lobes", o->noLobes, "Do not draw the emitters' radiation patterns");
   cmd->add_flag("--no-labels", o->noLabels, "No sensor names and no legend");
   addThreads(*cmd, o->threads);
@@ -59,8 +60,8 @@ Action addRender(CLI::App& app) {
       throw InputError("--supersample " + std::to_string(o->supersample) + ": the supersampled image (" +
                        std::to_string(o->width * o->supersample) + "x" + std::to_string(o->height * o->supersample) +
                        ") exceeds llvmpipe's 16384 pixels; lower --supersample or the size");
-    if (!o->objectColour.empty() && o->objectColour != "irradiance")
-      throw InputError("--object-colour " + o->objectColour + ": expected irradiance");
+    if (!o->objectColour.empty() && o->objectColour != "irradiance" && o->objectColour != "detected")
+      throw InputError("--object-colour " + o->objectColour + ": expected irradiance or detected");
     OverlayRequest req = parseShow(o->show);
     req.raysPerEmitter = o->rays;
     if (d.sensors.size() < 2) req.receiver = 0;
@@ -77,7 +78,9 @@ Action addRender(CLI::App& app) {
     render::Overlays ov;
     if (req.rays || req.spheroid || req.curves || req.estimates)
       ov = makeOverlays(d, g, o->position, pos, readingsAt(d, o->position, pos, o->threads), req);
-    if (o->objectColour == "irradiance") ov.objectColours = objectIrradiance(d, g, o->position, pos, std::size_t(req.emitter), o->threads);
+    if (!o->objectColour.empty())
+      ov.objectColours = objectIrradiance(d, g, o->position, pos, std::size_t(req.emitter), o->threads,
+                                          o->objectColour == "detected" ? std::optional<std::size_t>(std::size_t(req.receiver)) : std::nullopt);
     const render::Image img = render::renderSnapshot(d, g, pos, so, ov);
     writeImage(o->out, img);
     std::cout << "render: " << o->out << " (" << img.width << "x" << img.height << ", position " << o->position;

@@ -520,9 +520,17 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
     std::vector<std::pair<std::size_t, double>> arrivals;
     std::vector<double> cellSum(cells.count, 0.0), cellSum2(cells.count, 0.0);
     double objAbsorbed = 0, objReflected = 0;
+    // Where the detected light last reflected: per receiver and cell (the cell of the vertex a
+    // contribution leaves from; -1: not the object).
+    std::vector<double> detSum(I.opt.objectMaps ? n * cells.count : 0, 0.0);
+    auto addContrib = [&](std::size_t j, double v, long cell) {
+      contrib[j] += v;
+      if (cell >= 0 && !detSum.empty()) detSum[j * cells.count + std::size_t(cell)] += v;
+    };
     runBatches([&](optics::Rng& rng) {
       std::fill(contrib.begin(), contrib.end(), 0.0);
       arrivals.clear();
+      long prevCell = -1, curCell = -1;  // the object cells of the previous and the current vertex
       Vec3 e = e0;
       if (em.emitter.radius_m() > 0) {
         const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
@@ -578,7 +586,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
             if (!(t > eps && t < tmax)) continue;
             if ((o + t * w - y).squaredNorm() > rs.receiver.area_m2() / kPi) continue;
             const double cosPhi = -den;
-            contrib[j] += beta * rs.receiver.responsivity_A_W() * rs.receiverResponse(-w) / cosPhi;
+            addContrib(j, beta * rs.receiver.responsivity_A_W() * rs.receiverResponse(-w) / cosPhi, prevCell);
           }
         }
         if (bounce > 0 && !lastSpecular && lastPdf > 0) {
@@ -597,7 +605,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
             const double cosPhi = -den;
             const double pL = t * t / (rs.receiver.area_m2() * cosPhi);
             const double wB = lastPdf / (lastPdf + pL);
-            contrib[j] += wB * beta * rs.receiver.responsivity_A_W() * rs.receiverResponse(-w) / cosPhi;
+            addContrib(j, wB * beta * rs.receiver.responsivity_A_W() * rs.receiverResponse(-w) / cosPhi, prevCell);
           }
         }
         if (res > 0 && bounce > 0 && (!mirror || hadDiffuse || pl.hasCover)) {
@@ -637,7 +645,12 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         const bool onBoard = pl.hasBoard && hit->geomID == pl.boardID;
         const optics::Brdf& bsdf = onBoard ? boardBrdf : I.brdf;
         const bool onObject = cells.count > 0 && !onBoard;
-        if (onObject) arrivals.push_back({pl.analyticSphere ? cells.cellOf(hit->point - pl.centre) : std::size_t(hit->primID), beta});
+        curCell = -1;
+        if (onObject) {
+          const std::size_t c = pl.analyticSphere ? cells.cellOf(hit->point - pl.centre) : std::size_t(hit->primID);
+          arrivals.push_back({c, beta});
+          curCell = long(c);
+        }
         Vec3 nrm = hit->normal;
         if (onBoard) nrm = pl.boardNormal;
         if (nrm.dot(w) > 0) {
@@ -688,7 +701,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
               nrays += 2;
               if (pl.scene.occluded(x, wo, eps, (entry - x).norm() - eps)) continue;
               if (pl.scene.occluded(y, -wo, eps, (exitPt - y).norm() - eps)) continue;
-              contrib[j] += beta * fr * wo.dot(nrm) * T * sp.g * resp;
+              addContrib(j, beta * fr * wo.dot(nrm) * T * sp.g * resp, curCell);
             }
             continue;
           }
@@ -703,7 +716,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
                 const double fr = optics::eval(bsdf, wi, f.toLocal(wo));
                 const double R = optics::fresnelDielectric(wo.dot(pl.coverN), 1.0, pl.coverIndex);
                 const double rf = receiverFactor(rs, g) * (y - g).squaredNorm() / (y - xi).squaredNorm();
-                if (fr > 0 && rf > 0) contrib[j] += beta * fr * wo.dot(nrm) * R * rf;
+                if (fr > 0 && rf > 0) addContrib(j, beta * fr * wo.dot(nrm) * R * rf, curCell);
               }
               const Vec3 Dv = (y - x) - (y - x).dot(pl.coverN) * pl.coverN;
               const double D = Dv.norm();
@@ -717,8 +730,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
                 if (fr <= 0) continue;
                 const double R = optics::fresnelDielectric(ct, 1.0, pl.coverIndex);
                 const double T = (1 - R) * (1 - R) * std::pow(R, 2 * k + 1);
-                contrib[j] += beta * fr * up.dot(nrm) * T * sp.g * rs.receiver.responsivity_A_W() *
-                              rs.receiver.area_m2() * rs.receiverResponse(ct * pl.coverN - st * Dh);
+                addContrib(j, beta * fr * up.dot(nrm) * T * sp.g * rs.receiver.responsivity_A_W() *
+                              rs.receiver.area_m2() * rs.receiverResponse(ct * pl.coverN - st * Dh), curCell);
               }
             }
           }
@@ -743,7 +756,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           const double pL = d * d / (rs.receiver.area_m2() * cosPhi);
           const double pB = optics::pdf(bsdf, wi, f.toLocal(wo));
           const double wL = pL / (pL + pB);
-          contrib[j] += wL * beta * fr * wo.dot(nrm) * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * resp / (d * d);
+          addContrib(j, wL * beta * fr * wo.dot(nrm) * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * resp / (d * d), curCell);
         }
         }
         const double v1 = rng.uniform(), v2 = rng.uniform();
@@ -758,6 +771,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         beta *= smp->weight;
         w = f.toWorld(smp->wo);
         o = x;
+        prevCell = curCell;
         lastPdf = smp->pdf;  // 0 for a mirror: no MIS partner
         if (bounce + 1 >= I.opt.maxBounces && !survivesRoulette(rng, beta, absorbed)) break;
       }
@@ -782,6 +796,11 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       om.incident.resize(cells.count), om.incident2.resize(cells.count);
       for (std::size_t c = 0; c < cells.count; ++c) om.incident[c] = cellSum[c] / Nn, om.incident2[c] = cellSum2[c] / Nn;
       om.absorbed = objAbsorbed / Nn, om.reflected = objReflected / Nn;
+      om.detected.assign(n, {});
+      for (const std::size_t j : rx) {
+        om.detected[j].resize(cells.count);
+        for (std::size_t c = 0; c < cells.count; ++c) om.detected[j][c] = detSum[j * cells.count + c] / Nn;
+      }
     }
     if (res > 0)
       for (double& m : out.maps[k]) m /= double(N) * pixelArea;

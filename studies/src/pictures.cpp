@@ -474,7 +474,8 @@ render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const Crl
 }
 
 render::Overlays::ObjectColours objectIrradiance(const scenes::SceneDesc& d, const scenes::ObjectGeometry& drawn, std::size_t index,
-                                                 const Vec3& position, std::size_t emitter, int threads) {
+                                                 const Vec3& position, std::size_t emitter, int threads,
+                                                 std::optional<std::size_t> receiver) {
   if (emitter >= d.sensors.size() || !d.sensors[emitter].emits())
     throw InputError("object irradiance: " + (emitter < d.sensors.size() ? d.sensors[emitter].name : std::string("?")) + " is not an emitter");
   if (d.material.model == scenes::MaterialModel::Mirror)
@@ -486,9 +487,13 @@ render::Overlays::ObjectColours objectIrradiance(const scenes::SceneDesc& d, con
   const raytrace::PositionPowers pp = raytrace::Transport(d, traced, to).simulate(index, position);
   const raytrace::ObjectCells cells = raytrace::ObjectCells::of(traced);
   const raytrace::ObjectMap& m = pp.objectMaps.at(emitter);
+  if (receiver && (*receiver >= m.detected.size() || m.detected[*receiver].empty()))
+    throw InputError("object colours: " + d.sensors.at(*receiver).name + " is not a receiver");
+  const std::vector<double>& values = receiver ? m.detected[*receiver] : m.incident;
   const scenes::TriangleMesh mesh = drawn.placed(position);
   render::Overlays::ObjectColours oc;
-  oc.label = "irradiance from " + d.sensors[emitter].name + " (W/m^2)";
+  oc.label = receiver ? "light reaching " + d.sensors[*receiver].name + " from " + d.sensors[emitter].name + ", per area (W/m^2)"
+                      : "irradiance from " + d.sensors[emitter].name + " (W/m^2)";
   double hi = 0;
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto& tri = mesh.triangles[t];
@@ -497,7 +502,7 @@ render::Overlays::ObjectColours objectIrradiance(const scenes::SceneDesc& d, con
       const Vec3 centroid = (mesh.vertices[std::size_t(tri[0])] + mesh.vertices[std::size_t(tri[1])] + mesh.vertices[std::size_t(tri[2])]) / 3.0;
       c = cells.cellOf(centroid - position);
     }
-    const double E = c < m.incident.size() ? m.incident[c] / cells.area(c, traced.radius_m, traced.mesh) : std::nan("");
+    const double E = c < values.size() ? values[c] / cells.area(c, traced.radius_m, traced.mesh) : std::nan("");
     oc.perTriangle.push_back(E);
     if (E > 0) hi = std::max(hi, E);
   }

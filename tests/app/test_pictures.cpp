@@ -235,6 +235,17 @@ TEST(CliRender, ObjectColouredByItsIrradiance) {
   }
   EXPECT_TRUE(bright);
   EXPECT_TRUE(dark);
+  // detected: where the light reaching F2 last reflected (a part of the lit cap) is coloured too.
+  const fs::path det = scratch() / "od.png";
+  args = common;
+  args.insert(args.end(), {"--out", det.string(), "--object-colour", "detected"});
+  r = clitest::glint(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const glint::render::Image dimg = glint::render::readPng(det.string());
+  std::size_t dchanged = 0;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < 300; ++x) dchanged += !(dimg.at(x, y) == ref.at(x, y));
+  EXPECT_GT(dchanged, 100u);
   const Result bad = clitest::glint({"render", src("scenes/mouse4.toml"), "--out", (scratch() / "m.png").string(), "--object-colour",
                                      "irradiance"});
   EXPECT_EQ(bad.code, 2) << bad.err;

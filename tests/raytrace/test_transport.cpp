@@ -890,3 +890,36 @@ material = { model = "lambert", reflectance = 0.5 }
     EXPECT_TRUE(test::relNear(sum, m.absorbed + m.reflected, 1e-9)) << sum << " vs " << m.absorbed + m.reflected;
   }
 }
+
+// Where the detected light last reflected (ObjectMap::detected): on a Lambert sphere alone
+// (no board, no window; the sensors face up in one plane, so no direct link) every pair's
+// power is light whose last reflection was on the ball, so the cells' sum is the pair's power
+// (to 1e-9); the cells that send light to a receiver are ones the emitter lights.
+TEST(Transport, ObjectMapOfDetectedLightSumsToThePairsPower) {
+  const std::string text = std::string(kFourSensors) + R"(
+[object]
+shape = "sphere"
+radius = 0.008
+position = [0.025, 0.03, 0.035]
+[material]
+model = "lambert"
+reflectance = 0.7
+)";
+  const scenes::SceneDesc d = scenes::parseSceneString(text, "t.toml");
+  const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
+  TraceOptions o;
+  o.samples = 20000;
+  o.objectMaps = true;
+  const PositionPowers p = Transport(d, g, o).simulate(0, d.positions.at(0));
+  for (std::size_t k = 0; k < 4; ++k)
+    for (std::size_t j = 0; j < 4; ++j) {
+      const auto& det = p.objectMaps[k].detected.at(j);
+      double sum = 0;
+      for (std::size_t c = 0; c < det.size(); ++c) {
+        sum += det[c];
+        if (det[c] > 0) EXPECT_GT(p.objectMaps[k].incident[c], 0) << k << j << " cell " << c;
+      }
+      EXPECT_GT(sum, 0);
+      EXPECT_TRUE(test::relNear(sum, p.pairs[k * 4 + j].power, 1e-9)) << k << j << ": " << sum << " vs " << p.pairs[k * 4 + j].power;
+    }
+}

@@ -103,6 +103,10 @@ struct ObjectCells {
 // the cells' sum equals absorbed + reflected (energy conservation of the accumulator).
 struct ObjectMap {
   std::vector<double> incident, incident2;
+  // Per receiver (empty for lone emitters' rows), per cell: the Monte Carlo part of the pair's
+  // power whose last reflection was on that cell (W); its sum over the cells is the pair's
+  // Monte Carlo power less what last reflected off the board or the window.
+  std::vector<std::vector<double>> detected;
   double absorbed = 0, reflected = 0;
   std::int64_t samples = 0;
 };

@@ -86,8 +86,12 @@ render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const Crl
 // (three decades below the largest value). A sphere's triangles take the value of the
 // latitude-longitude cell of their centroid. InputError for a mirror material (its estimators
 // are deterministic and keep no map) or an element that does not emit.
+// With `receiver`: instead, the part of the pair's power whose last reflection was on each
+// triangle (raytrace::ObjectMap::detected), per area: where the light that reaches the
+// receiver leaves the object.
 render::Overlays::ObjectColours objectIrradiance(const scenes::SceneDesc& d, const scenes::ObjectGeometry& drawn, std::size_t index,
-                                                 const Vec3& position, std::size_t emitter, int threads);
+                                                 const Vec3& position, std::size_t emitter, int threads,
+                                                 std::optional<std::size_t> receiver = std::nullopt);
 // The sensor-plane irradiance maps of the ray tracer (reflected light, one panel per emitter)
 // with the object at sweep position `index`.
 render::Figure irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, int res, int threads, int width, int height);
