@@ -815,6 +815,64 @@ render::Figure gapBiasFigure(const GapPlotData& p) {
   return f;
 }
 
+// The smallest positive gap between distinct values (the sweep's grid step), or `fallback`.
+double gridStep(std::vector<double> v, double fallback) {
+  std::sort(v.begin(), v.end());
+  double step = 0;
+  for (std::size_t k = 1; k < v.size(); ++k)
+    if (v[k] - v[k - 1] > 1e-9 && (step == 0 || v[k] - v[k - 1] < step)) step = v[k] - v[k - 1];
+  return step > 0 ? step : fallback;
+}
+
+// Estimate - truth at every position of the study, in 3-D as two orthographic views (top:
+// x-y, side: x-z), one row per method; the arrows are exaggerated by one factor for the whole
+// figure (the median error drawn as a third of the sweep's grid step), printed in the key.
+render::Figure gapVectorFigure(const GapPlotData& p) {
+  const double u = p.unit;
+  std::vector<double> xs, zs;
+  double zlo = 1e300, zhi = -1e300;
+  for (const auto& r : p.rows) {
+    xs.push_back(r.truth.x()), zs.push_back(r.truth.z());
+    zlo = std::min(zlo, r.truth.z()), zhi = std::max(zhi, r.truth.z());
+  }
+  const double step = std::min(gridStep(xs, 2 * p.margin), gridStep(zs, 2 * p.margin));
+  const int rows = int(p.methods.size());
+  render::Figure f(1500, 380 * rows + 90, 16);
+  const double mx = 2 * p.margin, mz = 0.1 * (zhi - zlo) + mx;
+  for (int k = 0; k < rows; ++k) {
+    const std::string& method = p.methods[std::size_t(k)];
+    std::vector<double> errs;
+    for (const auto& r : p.rows)
+      if (r.method == method && std::isfinite(r.err)) errs.push_back(r.err);
+    std::sort(errs.begin(), errs.end());
+    const double median = errs.empty() ? 0 : errs[errs.size() / 2];
+    // The method's exaggeration: its median error drawn as a third of the grid step (never shrunk).
+    const double gain = median > 0 ? std::max(1.0, step / 3 / median) : 1.0;
+    char key[160];
+    std::snprintf(key, sizeof key, " (arrows x%.3g: 1 %s = %.3g mm)", gain, p.unitName.c_str(), u / gain * 1e3);
+    for (int view = 0; view < 2; ++view) {
+      auto& a = f.axes(0.5 * view, (60.0 + 380.0 * k) / f.height(), 0.5, 380.0 / f.height());
+      const double y0 = view == 0 ? p.ylo - mx : zlo - mz, y1 = view == 0 ? p.yhi + mx : zhi + mz;
+      a.limits((p.xlo - mx) / u, (p.xhi + mx) / u, y0 / u, y1 / u, true);
+      std::vector<double> x, y, dx, dy, tx, ty;
+      for (const auto& r : p.rows) {
+        if (r.method != method) continue;
+        const double ty0 = view == 0 ? r.truth.y() : r.truth.z();
+        tx.push_back(r.truth.x() / u), ty.push_back(ty0 / u);
+        if (!r.error.allFinite()) continue;
+        x.push_back(r.truth.x() / u), y.push_back(ty0 / u);
+        dx.push_back(gain * r.error.x() / u), dy.push_back(gain * (view == 0 ? r.error.y() : r.error.z()) / u);
+      }
+      a.points(tx, ty, render::Marker::Dot, {0.35, 0.35, 0.35}, 4);
+      a.arrows(x, y, dx, dy, render::methodStyle(method).colour, 1.2);
+      a.labels("x (" + p.unitName + ")", std::string(view == 0 ? "y" : "z") + " (" + p.unitName + ")");
+      a.title(method + (view == 0 ? ", top view" : ", side view") + key);
+    }
+  }
+  f.title("Estimate - truth, every position (" + p.input + " input, " + p.model + " model; scale in each title)");
+  return f;
+}
+
 }  // namespace
 
 std::vector<std::pair<std::string, render::Figure>> gapPlots(const GapResult& gap, const std::string& inputWanted,
@@ -825,6 +883,7 @@ std::vector<std::pair<std::string, render::Figure>> gapPlots(const GapResult& ga
   out.emplace_back("gap-map", gapMapFigure(p));
   out.emplace_back("gap-hist", gapHistogramFigure(p));
   out.emplace_back("gap-bias", gapBiasFigure(p));
+  out.emplace_back("gap-vectors", gapVectorFigure(p));
   return out;
 }
 
@@ -859,14 +918,6 @@ struct PairGrid {
   }
 };
 
-// The smallest positive gap between distinct values (the sweep's grid step), or `fallback`.
-double gridStep(std::vector<double> v, double fallback) {
-  std::sort(v.begin(), v.end());
-  double step = 0;
-  for (std::size_t k = 1; k < v.size(); ++k)
-    if (v[k] - v[k - 1] > 1e-9 && (step == 0 || v[k] - v[k - 1] < step)) step = v[k] - v[k - 1];
-  return step > 0 ? step : fallback;
-}
 
 // Ratio P_rt / (g P_ideal) over the middle layer of the sweep, one panel per pair, log colour
 // scale symmetric about 1 (CoolWarm: blue below, red above the ideal model).

@@ -284,7 +284,9 @@ std::string reportPage(const scenes::SceneDesc& d, const GapResult& gap, const G
   for (const auto& f : pics.gapImages) {
     fig(f + pics.ext, f == "gap-map"    ? "Position error of each method over the middle layer of the gap sweep (ray-traced input, sum model)."
                       : f == "gap-hist" ? "Histograms of the position error."
-                                 : "Bias: estimate minus truth in the xy plane, true length.");
+                      : f == "gap-bias" ? "Bias: estimate minus truth in the xy plane, true length."
+                                        : "Estimate minus truth at every position in top and side views, exaggerated per method "
+                                          "(the scale in each panel's title).");
   }
   h << "<h2 id=\"precision\">Precision</h2>\n<p>The Cramer-Rao bound of the position for the noise model glint assumes here: "
        "independent Gaussian noise on every measured power with sigma = 1 % of the power, the gain unknown (the bound is the "
