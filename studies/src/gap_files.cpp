@@ -371,6 +371,22 @@ std::vector<std::string> splitCsv(const std::string& s) {
   return out;
 }
 
+// Opens a gap folder's CSV file and reads its header: the column of each name; InputError
+// naming the file (and line 1) when it cannot be opened or lacks a column of `need`.
+std::map<std::string, std::size_t> openCsv(const std::string& path, std::ifstream& in, std::vector<std::string>& head,
+                                           std::initializer_list<const char*> need) {
+  in.open(path);
+  if (!in) throw InputError(path + ": cannot open (run glint gap first)");
+  std::string line;
+  std::getline(in, line);
+  head = splitCsv(line);
+  std::map<std::string, std::size_t> col;
+  for (std::size_t i = 0; i < head.size(); ++i) col[head[i]] = i;
+  for (const char* n : need)
+    if (!col.count(n)) throw InputError(path + ":1: header has no column \"" + std::string(n) + "\"");
+  return col;
+}
+
 GapStats statsFrom(const nlohmann::json& j, std::size_t n) {
   GapStats s;
   s.n = n;
@@ -448,17 +464,13 @@ void readSummary(const std::string& path, GapResult& r) {
 GapResult readGapFiles(const std::string& dir) {
   GapResult r;
   const std::string path = (fs::path(dir) / "gap.csv").string();
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open (run glint gap first)");
+  std::ifstream in;
+  std::vector<std::string> head;
+  std::map<std::string, std::size_t> col = openCsv(path, in, head,
+                                                   {"position", "input", "model", "method", "status", "x", "y", "z", "scale", "residual",
+                                                    "true_x", "true_y", "true_z", "error_x", "error_y", "error_z", "surface_dx",
+                                                    "surface_dy", "surface_dz", "glint_dx", "glint_dy", "glint_dz", "glint_nearest_error"});
   std::string line;
-  std::getline(in, line);
-  const auto head = splitCsv(line);
-  std::map<std::string, std::size_t> col;
-  for (std::size_t i = 0; i < head.size(); ++i) col[head[i]] = i;
-  for (const char* need : {"position", "input", "model", "method", "status", "x", "y", "z", "scale", "residual", "true_x", "true_y",
-                           "true_z", "error_x", "error_y", "error_z", "surface_dx", "surface_dy", "surface_dz", "glint_dx",
-                           "glint_dy", "glint_dz", "glint_nearest_error"})
-    if (!col.count(need)) throw InputError(path + ":1: header has no column \"" + std::string(need) + "\"");
   struct Parsed {
     std::size_t position, input, model, method;
     GapRow row;
@@ -521,21 +533,13 @@ GapResult readGapFiles(const std::string& dir) {
   return r;
 }
 
-}  // namespace glint::studies
-
-namespace glint::studies {
-
 GapPairs readGapPairs(const std::string& dir) {
   const std::string path = (fs::path(dir) / "pairs.csv").string();
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open (run glint gap first)");
+  std::ifstream in;
+  std::vector<std::string> head;
+  std::map<std::string, std::size_t> col =
+      openCsv(path, in, head, {"position", "x", "y", "z", "emitter", "receiver", "range_sum_m", "raytrace", "stderr", "exponent"});
   std::string line;
-  std::getline(in, line);
-  const auto head = splitCsv(line);
-  std::map<std::string, std::size_t> col;
-  for (std::size_t i = 0; i < head.size(); ++i) col[head[i]] = i;
-  for (const char* need : {"position", "x", "y", "z", "emitter", "receiver", "range_sum_m", "raytrace", "stderr", "exponent"})
-    if (!col.count(need)) throw InputError(path + ":1: header has no column \"" + std::string(need) + "\"");
   GapPairs out;
   for (const auto& h : head)
     if (h.rfind("ratio_", 0) == 0) {
