@@ -23,6 +23,7 @@ Action addRender(CLI::App& app) {
   struct Opts {
     SceneArgs scene;
     std::string out, background = "white", pair, objectColour;
+    double fov = 0;
     int width = 1600, height = 1200, supersample = 3, rays = 24, threads = 0;
     std::size_t position = 0;
     std::vector<std::string> camera, show;
@@ -36,6 +37,8 @@ Action addRender(CLI::App& app) {
   cmd->add_option("--camera", o->camera,
                   "eye=x,y,z target=x,y,z up=x,y,z fov=deg (scene units; keys not given keep the default view)")
       ->expected(1, 4);
+  cmd->add_option("--fov", o->fov, "Vertical field of view in degrees (the same as --camera fov=DEG; default 35)")
+      ->check(CLI::Range(1.0, 170.0));
   cmd->add_option("--position", o->position, "Which sweep position to show (default 0)");
   cmd->add_option("--supersample", o->supersample, "Supersampling factor per axis (default 3; 1 = off)")->check(CLI::Range(1, 4));
   cmd->add_option("--background", o->background, "white, black, #rrggbb or r,g,b");
@@ -74,6 +77,11 @@ Action addRender(CLI::App& app) {
     const scenes::ObjectGeometry g = scenes::buildObject(d);
     printWarnings(g.warnings);
     const Vec3 pos = d.positions.at(o->position);
+    if (o->fov > 0) {
+      for (const auto& c : o->camera)
+        if (c.rfind("fov=", 0) == 0) throw InputError("--fov and --camera fov=: give the field of view once");
+      o->camera.push_back("fov=" + std::to_string(o->fov));
+    }
     if (!o->camera.empty()) so.camera = parseCamera(o->camera, render::defaultCamera(d, g, pos, double(so.width) / so.height), d.units);
     render::Overlays ov;
     if (req.rays || req.spheroid || req.curves || req.estimates)

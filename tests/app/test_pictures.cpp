@@ -252,3 +252,20 @@ TEST(CliRender, ObjectColouredByItsIrradiance) {
   EXPECT_NE(bad.err.find("material.model"), std::string::npos) << bad.err;
   EXPECT_EQ(clitest::glint({"render", src("scenes/mouse4-lambert.toml"), "--out", (scratch() / "x.png").string(), "--object-colour", "heat"}).code, 2);
 }
+
+TEST(CliRender, FovIsTheCamerasFieldOfView) {
+  const fs::path a = scratch() / "fov1.png", b = scratch() / "fov2.png", c = scratch() / "fov3.png";
+  const std::vector<std::string> base = {"render", src("scenes/mouse4.toml"), "--width", "160", "--height", "120"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> v = base;
+    v.insert(v.end(), extra.begin(), extra.end());
+    return clitest::glint(v);
+  };
+  ASSERT_EQ(with({"--out", a.string(), "--fov", "60"}).code, 0);
+  ASSERT_EQ(with({"--out", b.string(), "--camera", "fov=60"}).code, 0);
+  ASSERT_EQ(with({"--out", c.string()}).code, 0);
+  EXPECT_EQ(slurp(a), slurp(b));
+  EXPECT_NE(slurp(a), slurp(c));
+  EXPECT_EQ(with({"--out", c.string(), "--fov", "60", "--camera", "fov=30"}).code, 2);
+  EXPECT_EQ(with({"--out", c.string(), "--fov", "0.5"}).code, 2);
+}
