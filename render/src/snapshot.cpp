@@ -266,18 +266,23 @@ Projection projectionOf(const Camera& camera, const SceneExtent& extent, int wid
 
 namespace {
 
-// The object colours' bar at the right edge: Inferno from lo (bottom) to hi (top) on a log
-// scale, ticks at 1, 2 and 5 times the powers of ten inside the range, the label rotated.
-void drawColourBar(Image& img, const Overlays::ObjectColours& oc, double font) {
+// A colour bar with its right edge `right` pixels from the picture's: Inferno's [t0, t1] from
+// lo (bottom) to hi (top) on a log scale, ticks at 1, 2 and 5 times the powers of ten inside
+// the range, the label rotated beside it.
+struct BarSpec {
+  double lo, hi, t0, t1;
+  std::string label;
+};
+void drawColourBar(Image& img, const BarSpec& oc, double font, double right = 0) {
   if (!(oc.lo > 0) || !(oc.hi > oc.lo)) return;
   CairoImage ci(img);
   cairo_t* cr = ci.cr();
   cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, font);
-  const double bw = 1.1 * font, x = img.width - 6.5 * font, y0 = 0.2 * img.height, y1 = 0.8 * img.height;
+  const double bw = 1.1 * font, x = img.width - right - 6.5 * font, y0 = 0.2 * img.height, y1 = 0.8 * img.height;
   const double L = std::log(oc.hi / oc.lo);
   for (int k = 0; k < 200; ++k) {
-    const Colour c = colormap(Colormap::Inferno, (k + 0.5) / 200);
+    const Colour c = colormap(Colormap::Inferno, oc.t0 + (oc.t1 - oc.t0) * (k + 0.5) / 200);
     cairo_set_source_rgb(cr, c[0], c[1], c[2]);
     cairo_rectangle(cr, x, y1 - (y1 - y0) * (k + 1) / 200.0, bw, (y1 - y0) / 200.0 + 0.5);
     cairo_fill(cr);
@@ -286,18 +291,20 @@ void drawColourBar(Image& img, const Overlays::ObjectColours& oc, double font) {
   cairo_set_line_width(cr, 1);
   cairo_rectangle(cr, x, y0, bw, y1 - y0);
   cairo_stroke(cr);
+  std::vector<double> ticks;
   for (int e = int(std::floor(std::log10(oc.lo))); e <= int(std::ceil(std::log10(oc.hi))); ++e)
-    for (const double f : {1.0, 2.0, 5.0}) {
-      const double v = f * std::pow(10.0, e);
-      if (v < oc.lo * (1 - 1e-9) || v > oc.hi * (1 + 1e-9)) continue;
-      const double y = y1 - (y1 - y0) * std::log(v / oc.lo) / L;
-      cairo_move_to(cr, x + bw, y), cairo_line_to(cr, x + bw + 0.3 * font, y);
-      cairo_stroke(cr);
-      char t[32];
-      std::snprintf(t, sizeof t, "%g", v);
-      cairo_move_to(cr, x + bw + 0.45 * font, y + 0.35 * font);
-      cairo_show_text(cr, t);
-    }
+    for (const double f : {1.0, 2.0, 5.0})
+      if (const double v = f * std::pow(10.0, e); v >= oc.lo * (1 - 1e-9) && v <= oc.hi * (1 + 1e-9)) ticks.push_back(v);
+  if (ticks.size() < 2) ticks = {oc.lo, oc.hi};  // a narrow range: its ends
+  for (const double v : ticks) {
+    const double y = y1 - (y1 - y0) * std::log(v / oc.lo) / L;
+    cairo_move_to(cr, x + bw, y), cairo_line_to(cr, x + bw + 0.3 * font, y);
+    cairo_stroke(cr);
+    char t[32];
+    std::snprintf(t, sizeof t, "%.3g", v);
+    cairo_move_to(cr, x + bw + 0.45 * font, y + 0.35 * font);
+    cairo_show_text(cr, t);
+  }
   cairo_text_extents_t te;
   cairo_text_extents(cr, oc.label.c_str(), &te);
   cairo_save(cr);
@@ -572,10 +579,19 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
     for (std::size_t k = 0; k < ov.estimates.size(); ++k) legend.push_back({ov.estimates[k].method, methodStyle(ov.estimates[k].method).colour});
     if (ov.spheroid) legend.push_back({"iso-intensity spheroid", {0.15, 0.65, 0.85}});
     if (!ov.curves.empty()) legend.push_back({"intersection curves", {0.75, 0.05, 0.75}});
-    if (!ov.rays.empty()) legend.push_back({"ray paths (colour: log power)", colormap(Colormap::Inferno, 0.6)});
+    if (!ov.rays.empty()) legend.push_back({"ray paths (colour: power, bar)", colormap(Colormap::Inferno, 0.6)});
     drawLabels(img, labels, legend, font);
   }
-  if (ov.objectColours) drawColourBar(img, *ov.objectColours, std::max(11.0, o.height / 55.0));
+  // Colour bars for what colour encodes: the object's values at the right edge, the rays'
+  // carried power (the colours of the paths above) beside it.
+  const double barFont = std::max(11.0, o.height / 55.0);
+  if (ov.objectColours) drawColourBar(img, {ov.objectColours->lo, ov.objectColours->hi, 0, 1, ov.objectColours->label}, barFont);
+  if (!ov.rays.empty()) {
+    double lo = 1e300, hi = 0;
+    for (const auto& p : ov.rays)
+      if (p.power > 0) lo = std::min(lo, p.power), hi = std::max(hi, p.power);
+    if (hi > lo) drawColourBar(img, {lo, hi, 0.1, 0.9, "ray power (W), log scale"}, barFont, ov.objectColours ? 7.5 * barFont : 0);
+  }
   return img;
 }
 

@@ -269,3 +269,25 @@ TEST(CliRender, FovIsTheCamerasFieldOfView) {
   EXPECT_EQ(with({"--out", c.string(), "--fov", "60", "--camera", "fov=30"}).code, 2);
   EXPECT_EQ(with({"--out", c.string(), "--fov", "0.5"}).code, 2);
 }
+
+TEST(CliRender, RayColoursHaveAColourBar) {
+  // --show rays colours the paths by carried power: the bar (Inferno 0.1..0.9) at the right edge.
+  const fs::path a = scratch() / "rays-bar.png", b = scratch() / "no-rays.png";
+  ASSERT_EQ(clitest::glint({"render", src("scenes/mouse4.toml"), "--out", a.string(), "--width", "400", "--height", "300", "--show",
+                            "rays", "--no-lobes"})
+                .code,
+            0);
+  ASSERT_EQ(clitest::glint({"render", src("scenes/mouse4.toml"), "--out", b.string(), "--width", "400", "--height", "300", "--no-lobes"}).code,
+            0);
+  const glint::render::Image img = glint::render::readPng(a.string()), ref = glint::render::readPng(b.string());
+  bool bright = false, dark = false, plainBar = false;
+  for (int x = 330; x < 400; ++x) {
+    const auto t = img.at(x, 70), d = img.at(x, 235), r = ref.at(x, 70);
+    bright = bright || (t.r > 200 && t.g > 150 && t.b < 120);  // inferno(0.9): yellow-orange
+    dark = dark || (d.r < 60 && d.g < 30 && d.b > 40);           // inferno(0.1): dark purple
+    plainBar = plainBar || (r.r > 200 && r.g > 150 && r.b < 120);
+  }
+  EXPECT_TRUE(bright);
+  EXPECT_TRUE(dark);
+  EXPECT_FALSE(plainBar);
+}
