@@ -27,7 +27,7 @@ Action addRender(CLI::App& app) {
     int width = 1600, height = 1200, supersample = 3, rays = 24, threads = 0;
     std::size_t position = 0;
     std::vector<std::string> camera, show;
-    bool noLobes = false, noLabels = false;
+    bool noLobes = false, noLabels = false, noAxes = false;
   };
   auto o = std::make_shared<Opts>();
   o->scene.add(*cmd);
@@ -50,6 +50,7 @@ Action addRender(CLI::App& app) {
                   "the --pair's receiver last reflected (ray-traced, per area, log scale, colour bar)");
   cmd->add_flag("--no-lobes", o->noLobes, "Do not draw the emitters' radiation patterns");
   cmd->add_flag("--no-labels", o->noLabels, "No sensor names and no legend");
+  cmd->add_flag("--no-axes", o->noAxes, "No world axes and scale");
   addThreads(*cmd, o->threads);
   footer(*cmd, "glint render scenes/hand-left.toml --out hand.png --show rays,estimates", "docs/pictures.md");
   return [o]() {
@@ -73,7 +74,7 @@ Action addRender(CLI::App& app) {
     render::SnapshotOptions so;
     so.width = o->width, so.height = o->height, so.supersample = o->supersample;
     so.background = parseColour("--background", o->background);
-    so.lobes = !o->noLobes, so.labels = !o->noLabels;
+    so.lobes = !o->noLobes, so.labels = !o->noLabels, so.axes = !o->noAxes;
     const scenes::ObjectGeometry g = scenes::buildObject(d);
     printWarnings(g.warnings);
     const Vec3 pos = d.positions.at(o->position);

@@ -413,6 +413,19 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
     }
     lines.push_back(std::move(l));
   }
+  // World axes with the scale (labelled below with the labels).
+  const double unitM = scenes::toMetres(1.0, scene.units);
+  const double axisLen = [&] {
+    const double want = 0.25 * std::max(rect.width, rect.height) / unitM, p10 = std::pow(10.0, std::floor(std::log10(want)));
+    const double f = want / p10;
+    return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * p10 * unitM;
+  }();
+  if (o.axes) {
+    Batch l;
+    l.mode = GL_LINES, l.lit = false, l.lineWidth = 2.0f;
+    for (int a = 0; a < 3; ++a) B.segment(l, rect.origin, rect.origin + axisLen * Vec3::Unit(a), {0.1, 0.1, 0.1});
+    lines.push_back(std::move(l));
+  }
   // Ray paths, coloured by carried power (log scale over the paths shown).
   if (!ov.rays.empty()) {
     Batch l;
@@ -574,6 +587,18 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
       const double off = q ? std::max(8.0, (*q - *p).norm() * 1.3) : 10.0;
       labels.push_back({s.name, p->x() + off, p->y() - off, font, {0.05, 0.05, 0.05}});
     }
+    if (o.axes) {
+      for (int a = 0; a < 3; ++a)
+        if (const auto p = P.pixel(rect.origin + 1.08 * axisLen * Vec3::Unit(a)))
+          labels.push_back({std::string(1, char('x' + a)), p->x() - 0.3 * font, p->y() + 0.35 * font, font, {0.05, 0.05, 0.05}});
+      char len[64];
+      std::snprintf(len, sizeof len, "%g %s", axisLen / unitM, scenes::unitName(scene.units));
+      if (const auto p = P.pixel(rect.origin + 0.5 * axisLen * Vec3::UnitX() - 0.12 * axisLen * Vec3::UnitY()))
+        labels.push_back({len, p->x(), p->y() + font, font, {0.05, 0.05, 0.05}});
+    }
+    if (o.sweepBox && scene.positions.isGrid() && scene.positions.size() > 1)
+      if (const auto p = P.pixel(scene.positions.gridMax_m()))
+        labels.push_back({"sweep positions", p->x() + 4, p->y() - 4, font, {0.3, 0.3, 0.3}});
     std::vector<std::pair<std::string, Colour>> legend;
     if (ov.truth) legend.push_back({"truth", {0.05, 0.05, 0.05}});
     for (std::size_t k = 0; k < ov.estimates.size(); ++k) legend.push_back({ov.estimates[k].method, methodStyle(ov.estimates[k].method).colour});

@@ -111,6 +111,26 @@ TEST(Snapshot, AMethodHasItsColourWhateverTheOtherMethodsShown) {
   EXPECT_NE(methodStyle("spheroid").colour, methodStyle("sphere").colour);
 }
 
+TEST(Snapshot, WorldAxesRunFromThePlanesCorner) {
+  // The axes (SnapshotOptions::axes) are dark lines from the sensor-plane rectangle's origin
+  // corner along x, y, z; a point a third of the way along each is dark with them, the board's
+  // grey (or white) without.
+  Fixture f;
+  SnapshotOptions o;
+  o.width = 480, o.height = 360, o.labels = false, o.lobes = false;
+  const Image with = renderSnapshot(f.d, f.g, f.pos, o);
+  o.axes = false;
+  const Image without = renderSnapshot(f.d, f.g, f.pos, o);
+  const scenes::PlaneRect rect = scenes::sensorPlaneRect(f.d);
+  const double len = 0.3 * 0.25 * std::max(rect.width, rect.height);  // inside the axis (>= 2/3 of a quarter)
+  const Projection P = projectionFor(f, o);
+  for (int a = 0; a < 3; ++a) {
+    const Vec2 px = *P.pixel(rect.origin + len * Vec3::Unit(a));
+    const auto c = sampleAt(with, px, 0), d = sampleAt(without, px, 0);
+    EXPECT_LT(c[0] + c[1] + c[2], d[0] + d[1] + d[2] - 150) << "axis " << a;
+  }
+}
+
 TEST(Snapshot, TheSameInputGivesTheSamePixels) {
   Fixture f;
   SnapshotOptions o;

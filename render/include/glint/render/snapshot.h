@@ -110,6 +110,10 @@ struct SnapshotOptions {
   std::optional<Camera> camera;     // default: defaultCamera
   Colour background{1.0, 1.0, 1.0};
   bool lobes = true, labels = true, sweepBox = true;
+  // World axes at the sensor-plane rectangle's origin corner: x, y, z of one length, a round
+  // number of the scene's unit near a quarter of the rectangle's width, labelled with it (the
+  // scale bar); with labels, "sweep positions" names the box of a grid sweep.
+  bool axes = true;
 };
 
 // Renders the scene with the object's reference point at `objectPosition`. Throws
