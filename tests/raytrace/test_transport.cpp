@@ -917,7 +917,9 @@ reflectance = 0.7
       double sum = 0;
       for (std::size_t c = 0; c < det.size(); ++c) {
         sum += det[c];
-        if (det[c] > 0) EXPECT_GT(p.objectMaps[k].incident[c], 0) << k << j << " cell " << c;
+        if (det[c] > 0) {
+          EXPECT_GT(p.objectMaps[k].incident[c], 0) << k << j << " cell " << c;
+        }
       }
       EXPECT_GT(sum, 0);
       EXPECT_TRUE(test::relNear(sum, p.pairs[k * 4 + j].power, 1e-9)) << k << j << ": " << sum << " vs " << p.pairs[k * 4 + j].power;
