@@ -436,112 +436,122 @@ void Axes::decorate(cairo_t* cr) const {
     textAt(cr, m_title, m_l + m_w / 2, m_t - 0.6 * fs, 0.5, 0);
     cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   }
-  // Colour bar.
-  if (m_hasBar) {
-    const double bx = m_l + m_w + 1.2 * fs, bw = 1.2 * fs;
-    const int steps = 256;
-    for (int k = 0; k < steps; ++k) {
-      setColour(cr, colormap(m_barMap, (k + 0.5) / steps));
-      cairo_rectangle(cr, bx, m_t + m_h * (1 - double(k + 1) / steps), bw, m_h / steps + 0.5);
+  decorateColourBar(cr);
+  decorateLegend(cr);
+}
+
+// The colour bar right of the plot area, its ticks and its label (inside the room the
+// panel reserved).
+void Axes::decorateColourBar(cairo_t* cr) const {
+  if (!m_hasBar) return;
+  const double fs = m_fig.font;
+  const double bx = m_l + m_w + 1.2 * fs, bw = 1.2 * fs;
+  const int steps = 256;
+  for (int k = 0; k < steps; ++k) {
+    setColour(cr, colormap(m_barMap, (k + 0.5) / steps));
+    cairo_rectangle(cr, bx, m_t + m_h * (1 - double(k + 1) / steps), bw, m_h / steps + 0.5);
+    cairo_fill(cr);
+  }
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_rectangle(cr, bx, m_t, bw, m_h);
+  cairo_stroke(cr);
+  const double lo = m_barLog ? std::log10(m_barLo) : m_barLo, hi = m_barLog ? std::log10(m_barHi) : m_barHi;
+  const auto bt = niceTicks(lo, hi, std::max(3, int(m_h / (3 * fs))));
+  const double bstep = bt.size() > 1 ? bt[1] - bt[0] : 1;
+  std::vector<std::string> texts;
+  double labelWidth = 0;
+  for (double t : bt) {
+    char lb[32];
+    std::snprintf(lb, sizeof lb, "%.3g", std::pow(10.0, t));
+    texts.push_back(m_barLog ? std::string(lb) : tickLabel(t, bstep));
+    cairo_text_extents_t te;
+    cairo_text_extents(cr, texts.back().c_str(), &te);
+    labelWidth = std::max(labelWidth, te.x_advance);
+  }
+  // The bar's label (rotated: it spans ascent left and descent right of its baseline) stays
+  // inside the space the panel reserved; when long tick labels leave too little room, they
+  // shrink to fit (never below 0.6 of the font).
+  cairo_font_extents_t fe;
+  cairo_font_extents(cr, &fe);
+  const double right = m_l + m_w + 9.0 * fs, room = right - (bx + bw);
+  const double need = 1.0 * fs + labelWidth + 0.9 * fs + fe.descent;
+  const double scale = m_barLabel.empty() || need <= room ? 1.0
+                                                          : std::max(0.6, (room - 1.0 * fs - fe.ascent - fe.descent - 0.2 * fs) / labelWidth);
+  cairo_set_font_size(cr, fs * scale);
+  for (std::size_t k = 0; k < bt.size(); ++k) {
+    const double y = m_t + m_h * (1 - (bt[k] - lo) / (hi - lo));
+    cairo_move_to(cr, bx + bw, y), cairo_line_to(cr, bx + bw + 0.3 * fs, y);
+    cairo_stroke(cr);
+    textAt(cr, texts[k], bx + bw + 0.5 * fs, y + 0.35 * fs * scale, 0, 0);
+  }
+  cairo_set_font_size(cr, fs);
+  const double lx = std::min(bx + bw + 1.0 * fs + labelWidth + 0.9 * fs, right - fe.descent);
+  if (!m_barLabel.empty()) textAt(cr, m_barLabel, lx, m_t + m_h / 2, 0.5, 0, -kPi / 2);
+}
+
+// The legend, in the preferred corner unless another covers fewer markers and texts.
+void Axes::decorateLegend(cairo_t* cr) const {
+  if (m_legend.empty()) return;
+  const double fs = m_fig.font;
+  double w = 0;
+  for (const auto& e : m_legend) {
+    cairo_text_extents_t te;
+    cairo_text_extents(cr, e.text.c_str(), &te);
+    w = std::max(w, te.x_advance);
+  }
+  const double lh = 1.35 * fs, bw = w + 3.6 * fs, bh = lh * double(m_legend.size()) + 0.6 * fs;
+  auto boxAt = [&](int corner) {
+    const bool right = corner == 0 || corner == 2, top = corner <= 1;
+    return std::pair{right ? m_l + m_w - bw - 0.5 * fs : m_l + 0.5 * fs, top ? m_t + 0.5 * fs : m_t + m_h - bh - 0.5 * fs};
+  };
+  // How many markers and texts the legend would cover at a corner.
+  auto covered = [&](int corner) {
+    const auto [bx0, by0] = boxAt(corner);
+    const double bx1 = bx0 + bw, by1 = by0 + bh;
+    int n = 0;
+    for (const auto& m : m_markers) n += m.x + m.half > bx0 && m.x - m.half < bx1 && m.y + m.half > by0 && m.y - m.half < by1;
+    cairo_font_extents_t fe;
+    cairo_font_extents(cr, &fe);
+    for (const auto& t : m_notes) {
+      cairo_text_extents_t te;
+      cairo_text_extents(cr, t.text.c_str(), &te);
+      n += t.x + te.x_advance > bx0 && t.x < bx1 && t.y + fe.descent > by0 && t.y - fe.ascent < by1;
+    }
+    return n;
+  };
+  int corner = m_legendCorner, least = covered(corner);
+  for (int c = 0; c < 4 && least > 0; ++c)
+    if (const int n = covered(c); n < least) corner = c, least = n;
+  const auto [x, y] = boxAt(corner);
+  cairo_rectangle(cr, x, y, bw, bh);
+  cairo_set_source_rgba(cr, 1, 1, 1, 0.88);
+  cairo_fill_preserve(cr);
+  cairo_set_source_rgb(cr, 0.4, 0.4, 0.4);
+  cairo_set_line_width(cr, 0.8);
+  cairo_stroke(cr);
+  for (std::size_t k = 0; k < m_legend.size(); ++k) {
+    const auto& e = m_legend[k];
+    const double cy = y + 0.3 * fs + lh * (double(k) + 0.5);
+    if (e.kind == 0) {
+      setColour(cr, e.colour);
+      cairo_set_line_width(cr, 2);
+      const double dash[2] = {6, 4};
+      if (e.dashed) cairo_set_dash(cr, dash, 2, 0);
+      cairo_move_to(cr, x + 0.4 * fs, cy), cairo_line_to(cr, x + 2.4 * fs, cy);
+      cairo_stroke(cr);
+      cairo_set_dash(cr, nullptr, 0, 0);
+    } else if (e.kind == 1) {
+      drawMarker(cr, e.marker, x + 1.4 * fs, cy, 0.8 * fs, e.colour);
+    } else {
+      setColour(cr, e.colour, 0.75);
+      cairo_rectangle(cr, x + 0.6 * fs, cy - 0.4 * fs, 1.6 * fs, 0.8 * fs);
       cairo_fill(cr);
     }
     cairo_set_source_rgb(cr, 0, 0, 0);
-    cairo_rectangle(cr, bx, m_t, bw, m_h);
-    cairo_stroke(cr);
-    const double lo = m_barLog ? std::log10(m_barLo) : m_barLo, hi = m_barLog ? std::log10(m_barHi) : m_barHi;
-    const auto bt = niceTicks(lo, hi, std::max(3, int(m_h / (3 * fs))));
-    const double bstep = bt.size() > 1 ? bt[1] - bt[0] : 1;
-    std::vector<std::string> texts;
-    double labelWidth = 0;
-    for (double t : bt) {
-      char lb[32];
-      std::snprintf(lb, sizeof lb, "%.3g", std::pow(10.0, t));
-      texts.push_back(m_barLog ? std::string(lb) : tickLabel(t, bstep));
-      cairo_text_extents_t te;
-      cairo_text_extents(cr, texts.back().c_str(), &te);
-      labelWidth = std::max(labelWidth, te.x_advance);
-    }
-    // The bar's label (rotated: it spans ascent left and descent right of its baseline) stays
-    // inside the space the panel reserved; when long tick labels leave too little room, they
-    // shrink to fit (never below 0.6 of the font).
-    cairo_font_extents_t fe;
-    cairo_font_extents(cr, &fe);
-    const double right = m_l + m_w + 9.0 * fs, room = right - (bx + bw);
-    const double need = 1.0 * fs + labelWidth + 0.9 * fs + fe.descent;
-    const double scale = m_barLabel.empty() || need <= room ? 1.0
-                                                            : std::max(0.6, (room - 1.0 * fs - fe.ascent - fe.descent - 0.2 * fs) / labelWidth);
-    cairo_set_font_size(cr, fs * scale);
-    for (std::size_t k = 0; k < bt.size(); ++k) {
-      const double y = m_t + m_h * (1 - (bt[k] - lo) / (hi - lo));
-      cairo_move_to(cr, bx + bw, y), cairo_line_to(cr, bx + bw + 0.3 * fs, y);
-      cairo_stroke(cr);
-      textAt(cr, texts[k], bx + bw + 0.5 * fs, y + 0.35 * fs * scale, 0, 0);
-    }
-    cairo_set_font_size(cr, fs);
-    const double lx = std::min(bx + bw + 1.0 * fs + labelWidth + 0.9 * fs, right - fe.descent);
-    if (!m_barLabel.empty()) textAt(cr, m_barLabel, lx, m_t + m_h / 2, 0.5, 0, -kPi / 2);
-  }
-  // Legend.
-  if (!m_legend.empty()) {
-    double w = 0;
-    for (const auto& e : m_legend) {
-      cairo_text_extents_t te;
-      cairo_text_extents(cr, e.text.c_str(), &te);
-      w = std::max(w, te.x_advance);
-    }
-    const double lh = 1.35 * fs, bw = w + 3.6 * fs, bh = lh * double(m_legend.size()) + 0.6 * fs;
-    auto boxAt = [&](int corner) {
-      const bool right = corner == 0 || corner == 2, top = corner <= 1;
-      return std::pair{right ? m_l + m_w - bw - 0.5 * fs : m_l + 0.5 * fs, top ? m_t + 0.5 * fs : m_t + m_h - bh - 0.5 * fs};
-    };
-    // How many markers and texts the legend would cover at a corner.
-    auto covered = [&](int corner) {
-      const auto [bx0, by0] = boxAt(corner);
-      const double bx1 = bx0 + bw, by1 = by0 + bh;
-      int n = 0;
-      for (const auto& m : m_markers) n += m.x + m.half > bx0 && m.x - m.half < bx1 && m.y + m.half > by0 && m.y - m.half < by1;
-      cairo_font_extents_t fe;
-      cairo_font_extents(cr, &fe);
-      for (const auto& t : m_notes) {
-        cairo_text_extents_t te;
-        cairo_text_extents(cr, t.text.c_str(), &te);
-        n += t.x + te.x_advance > bx0 && t.x < bx1 && t.y + fe.descent > by0 && t.y - fe.ascent < by1;
-      }
-      return n;
-    };
-    int corner = m_legendCorner, least = covered(corner);
-    for (int c = 0; c < 4 && least > 0; ++c)
-      if (const int n = covered(c); n < least) corner = c, least = n;
-    const auto [x, y] = boxAt(corner);
-    cairo_rectangle(cr, x, y, bw, bh);
-    cairo_set_source_rgba(cr, 1, 1, 1, 0.88);
-    cairo_fill_preserve(cr);
-    cairo_set_source_rgb(cr, 0.4, 0.4, 0.4);
-    cairo_set_line_width(cr, 0.8);
-    cairo_stroke(cr);
-    for (std::size_t k = 0; k < m_legend.size(); ++k) {
-      const auto& e = m_legend[k];
-      const double cy = y + 0.3 * fs + lh * (double(k) + 0.5);
-      if (e.kind == 0) {
-        setColour(cr, e.colour);
-        cairo_set_line_width(cr, 2);
-        const double dash[2] = {6, 4};
-        if (e.dashed) cairo_set_dash(cr, dash, 2, 0);
-        cairo_move_to(cr, x + 0.4 * fs, cy), cairo_line_to(cr, x + 2.4 * fs, cy);
-        cairo_stroke(cr);
-        cairo_set_dash(cr, nullptr, 0, 0);
-      } else if (e.kind == 1) {
-        drawMarker(cr, e.marker, x + 1.4 * fs, cy, 0.8 * fs, e.colour);
-      } else {
-        setColour(cr, e.colour, 0.75);
-        cairo_rectangle(cr, x + 0.6 * fs, cy - 0.4 * fs, 1.6 * fs, 0.8 * fs);
-        cairo_fill(cr);
-      }
-      cairo_set_source_rgb(cr, 0, 0, 0);
-      textAt(cr, e.text, x + 2.9 * fs, cy + 0.35 * fs, 0, 0);
-    }
+    textAt(cr, e.text, x + 2.9 * fs, cy + 0.35 * fs, 0, 0);
   }
 }
+
 
 std::optional<PlotFormat> plotFormatOf(const std::string& path) {
   const auto slash = path.find_last_of('/');

@@ -104,6 +104,8 @@ private:
   // Records a drawing operation clipped to the plot area (grown by `margin` pixels).
   void record(std::function<void(::_cairo*)> op, double margin = 0);
   void decorate(::_cairo* cr) const;
+  void decorateColourBar(::_cairo* cr) const;
+  void decorateLegend(::_cairo* cr) const;
   struct LegendEntry {
     std::string text;
     Colour colour;
