@@ -2,8 +2,8 @@
 // glint plot irradiance SCENE --out FILE.png|.svg|.pdf [--position I] [--res N] [--size WxH]
 // glint plot crlb SCENE --out FILE.png|.svg|.pdf [--slice z=V] [--grid N] [--noise rel=X|abs=X] [--gain unknown|known] [--model sum|product]
 // glint plot layout SCENE --out FILE.png|.svg|.pdf [--point x,y,z] [--size WxH]
-// glint plot gap DIR [--out-dir DIR] [--format png|svg|pdf] [--input raytrace|ideal|noisy] [--model sum|product] [--units cm]
-// glint plot pairs DIR [--out-dir DIR] [--format png|svg|pdf] [--model sum|product] [--units cm]
+// glint plot gap DIR [--out-dir DIR] [--format png|svg|pdf] [--input raytrace|ideal|noisy] [--model sum|product] [--units m|cm|mm]
+// glint plot pairs DIR [--out-dir DIR] [--format png|svg|pdf] [--model sum|product] [--units m|cm|mm]
 // Scientific plots (docs/pictures.md): render/plot.h draws, studies/pictures.h computes.
 #include <filesystem>
 #include <iostream>
@@ -60,7 +60,7 @@ Action addPlot(CLI::App& app) {
   struct Opts {
     SceneArgs scene;
     std::string noise = "rel=0.01", gain = "unknown", crlbModel = "sum";
-    std::string out, pair, slice, size = "1400x1050", point, dir, outDir, input = "raytrace", model = "sum", units = "cm", format = "png";
+    std::string out, pair, slice, size = "1400x1050", point, dir, outDir, input = "raytrace", model = "sum", units, format = "png";
     int grid = 41, res = 64, threads = 0;
     std::size_t position = 0;
   };
@@ -94,7 +94,7 @@ Action addPlot(CLI::App& app) {
     c->add_option("--out,--out-dir", o->outDir, "Where the files go (default: DIR)");
     c->add_option("--format", o->format, "png (default), svg or pdf");
     c->add_option("--model", o->model, "sum (default) or product");
-    c->add_option("--units", o->units, "Length unit of the axes: m, cm (default), mm");
+    c->add_option("--units", o->units, "Length unit of the axes: m, cm or mm (default: the scene's, from summary.json)");
   }
   ga->add_option("--input", o->input, "raytrace (default; ideal when absent), ideal or noisy");
   footer(*in, "glint plot intensity scenes/mouse4.toml --out p.png --pair F1,F2 --slice z=3", "docs/pictures.md");
@@ -107,7 +107,7 @@ Action addPlot(CLI::App& app) {
   return [o, in, ir, la, ga, pa, cr]() {
     if (ga->parsed() || pa->parsed()) {
       const std::string outDir = o->outDir.empty() ? o->dir : o->outDir;
-      const auto u = parseUnit(o->units);
+      const auto u = o->units.empty() ? gapLengthUnit(o->dir) : parseUnit(o->units);
       const render::PlotFormat format = plotFormatNamed("--format", o->format);
       const auto figures = ga->parsed() ? gapPlots(readGapFiles(o->dir), o->input, o->model, scenes::toMetres(1.0, u), scenes::unitName(u))
                                         : pairPlots(readGapPairs(o->dir), o->model, scenes::toMetres(1.0, u), scenes::unitName(u));

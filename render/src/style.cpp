@@ -35,4 +35,9 @@ MethodStyle methodStyle(const std::string& method) {
   return kStyles[std::size_t(h % kStyles.size())].style;
 }
 
+ModelStyle modelStyle(const std::string& model) {
+  if (model == "product") return {true, 2.0};
+  return {false, 2.0};
+}
+
 }  // namespace glint::render

@@ -302,6 +302,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
   r.journal = o.journal;     // removed by writeGapFiles once every output is in place
 
   r.scene = d.path, r.sceneSha256 = sha256Hex(d.source), r.overrides = d.overrides;
+  r.lengthUnit = scenes::unitName(d.units);
   r.seed = d.simulation.seed, r.samples = d.simulation.samples, r.maxBounces = d.simulation.maxBounces;
   r.shape = scenes::shapeName(d.object.shape), r.material = scenes::materialName(d.material.model);
   r.layoutDiameter = array.diameter();

@@ -189,6 +189,7 @@ std::string gapSummaryJson(const GapResult& r) {
   Json js;
   js["scene"] = r.scene;
   js["scene_sha256"] = r.sceneSha256;
+  if (!r.lengthUnit.empty()) js["length_unit"] = r.lengthUnit;
   js["overrides"] = r.overrides;
   js["glint_version"] = glintVersion();
   js["seed"] = r.seed;
@@ -419,6 +420,9 @@ void readSummary(const std::string& path, GapResult& r) {
     j = nlohmann::json::parse(in);
     r.scene = j.at("scene").get<std::string>();
     r.sceneSha256 = j.value("scene_sha256", "");
+    r.lengthUnit = j.value("length_unit", "");
+    if (!r.lengthUnit.empty() && !scenes::parseLengthUnit(r.lengthUnit))
+      throw InputError(path + ": length_unit: \"" + r.lengthUnit + "\" is not m, cm or mm");
     r.overrides = j.value("overrides", std::vector<std::string>{});
     r.seed = j.value("seed", std::uint64_t(0));
     r.samples = j.value("samples", std::int64_t(0));
@@ -531,6 +535,17 @@ GapResult readGapFiles(const std::string& dir) {
   r.methods = methods;
   r.complete = true;
   return r;
+}
+
+scenes::LengthUnit gapLengthUnit(const std::string& dir) {
+  const std::string path = (fs::path(dir) / "summary.json").string();
+  std::ifstream in(path);
+  if (!in) return scenes::LengthUnit::Centimetre;
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("length_unit")) return scenes::LengthUnit::Centimetre;
+  const auto u = j["length_unit"].is_string() ? scenes::parseLengthUnit(j["length_unit"].get<std::string>()) : std::nullopt;
+  if (!u) throw InputError(path + ": length_unit: expected \"m\", \"cm\" or \"mm\"");
+  return *u;
 }
 
 GapPairs readGapPairs(const std::string& dir) {

@@ -873,6 +873,62 @@ render::Figure gapVectorFigure(const GapPlotData& p) {
   return f;
 }
 
+// The cumulative error of every method under every assumed law in one panel: the fraction
+// of all positions (failures count as never within) whose error is at most e. A method has
+// its colour, a law its line style (render/style.h), so the two models read apart.
+render::Figure gapCdfFigure(const GapResult& gap, const std::string& input) {
+  const double mm = 1e-3;
+  struct Curve {
+    std::string method, model;
+    std::vector<double> err;  // mm, the ok positions
+  };
+  std::vector<Curve> curves;
+  std::size_t in = 0;
+  while (in < gap.inputs.size() && gapInputName(gap.inputs[in]) != input) ++in;
+  if (in == gap.inputs.size()) throw InputError("gap study " + gap.scene + ": no input " + input);
+  for (std::size_t mo = 0; mo < gap.models.size(); ++mo)
+    for (std::size_t me = 0; me < gap.methods.size(); ++me) {
+      Curve c{gap.models[mo].calibrated ? "calibrated" : gap.methods[me], gap.models[mo].name(), {}};
+      bool present = false;
+      for (std::size_t i = 0; i < gap.positions.size(); ++i) {
+        const GapRow& r = gap.row(i, in, mo, me);
+        present = present || r.present;
+        if (r.present && r.est.status == localizer::Status::Ok && std::isfinite(r.err.norm())) c.err.push_back(r.err.norm() / mm);
+      }
+      if (present) curves.push_back(std::move(c));
+    }
+  if (curves.empty()) throw InputError("gap study " + gap.scene + ": no rows for input " + input);
+  const double n = double(gap.positions.size());
+  double top = 0;  // the x range: 1.3 times the largest 90th percentile of any curve
+  for (auto& c : curves) {
+    std::sort(c.err.begin(), c.err.end());
+    if (!c.err.empty()) top = std::max(top, c.err[std::min(c.err.size() - 1, std::size_t(0.9 * double(c.err.size())))]);
+  }
+  top = top > 0 ? 1.3 * top : 1.0;
+  render::Figure f(1500, 1000);
+  auto& a = f.axes(0, 0.06, 1, 0.94);
+  a.limits(0, top, 0, 1.05);
+  std::vector<std::string> methods, models;
+  for (const auto& c : curves) {
+    std::vector<double> x{0}, y{0};  // the empirical distribution as a staircase
+    for (std::size_t k = 0; k < c.err.size(); ++k) {
+      x.push_back(c.err[k]), y.push_back(double(k) / n);
+      x.push_back(c.err[k]), y.push_back(double(k + 1) / n);
+    }
+    x.push_back(std::max(top, c.err.empty() ? 0.0 : c.err.back()) * 2), y.push_back(double(c.err.size()) / n);
+    const render::ModelStyle ms = render::modelStyle(c.model);
+    a.line(x, y, render::methodStyle(c.method).colour, ms.width, "", ms.dashed);
+    if (std::find(methods.begin(), methods.end(), c.method) == methods.end()) methods.push_back(c.method);
+    if (c.method != "calibrated" && std::find(models.begin(), models.end(), c.model) == models.end()) models.push_back(c.model);
+  }
+  for (const auto& m : methods) a.line({}, {}, render::methodStyle(m).colour, 2.0, m);
+  for (const auto& m : models) a.line({}, {}, {0.1, 0.1, 0.1}, render::modelStyle(m).width, m + " model", render::modelStyle(m).dashed);
+  a.legendCorner(2);
+  a.labels("error (mm)", "fraction of positions within");
+  f.title("Cumulative position error (" + input + " input; colour: method, line: model)");
+  return f;
+}
+
 }  // namespace
 
 std::vector<std::pair<std::string, render::Figure>> gapPlots(const GapResult& gap, const std::string& inputWanted,
@@ -884,6 +940,7 @@ std::vector<std::pair<std::string, render::Figure>> gapPlots(const GapResult& ga
   out.emplace_back("gap-hist", gapHistogramFigure(p));
   out.emplace_back("gap-bias", gapBiasFigure(p));
   out.emplace_back("gap-vectors", gapVectorFigure(p));
+  out.emplace_back("gap-cdf", gapCdfFigure(gap, p.input));
   return out;
 }
 

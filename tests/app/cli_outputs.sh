@@ -7,7 +7,7 @@
 # crlb.csv (GDOP always, the note column, the bound from the QR factor of J), layout
 # analyze/optimize and fig10 (that CRLB; the identifiability of the layout), check's stdout
 # (its identifiability lines), the gap summaries (the gain setting, each entry's status
-# counts, the status named in an empty row) and the calibrated models (their gain). Wall times and dates are the only parts left out (meta.json's
+# counts, the status named in an empty row, the scene's length_unit) and the calibrated models (their gain). Wall times and dates are the only parts left out (meta.json's
 # "date", the lines that report seconds).
 set -euo pipefail
 glint=$1
@@ -127,4 +127,4 @@ sum plot-layout/pl.png pl.png
 "$glint" plot intensity "$m4" --out pi.png --size 400x300 --grid 21 >/dev/null
 sum plot-intensity/pi.png pi.png
 "$glint" plot gap gap-m4 --out-dir pg >/dev/null
-for f in gap-map.png gap-hist.png gap-bias.png; do sum "plot-gap/$f" "pg/$f"; done
+for f in gap-map.png gap-hist.png gap-bias.png gap-cdf.png; do sum "plot-gap/$f" "pg/$f"; done

@@ -259,6 +259,42 @@ TEST(Gap, TheFilesReadBackAsTheResult) {
     }
   }
   EXPECT_EQ(studies::gapSummaryMarkdown(back), studies::gapSummaryMarkdown(r));
+  // The scene's length unit travels with the study: its plots' axes default to it.
+  EXPECT_EQ(back.lengthUnit, "cm");
+  EXPECT_EQ(studies::gapLengthUnit(dir.string()), scenes::LengthUnit::Centimetre);
+  spit(dir / "summary.json", R"({"length_unit": "mm"})");
+  EXPECT_EQ(studies::gapLengthUnit(dir.string()), scenes::LengthUnit::Millimetre);
+  spit(dir / "summary.json", R"({"length_unit": "furlong"})");
+  EXPECT_THROW(studies::gapLengthUnit(dir.string()), InputError);
+  EXPECT_EQ(studies::gapLengthUnit(scratch("gap-empty").string()), scenes::LengthUnit::Centimetre);  // no summary.json
+}
+
+// The cumulative-error figure draws every method under every assumed model: a method in its
+// colour (render::methodStyle), the sum model solid and the product model dashed
+// (render::modelStyle); with the sum model alone no line is dashed.
+TEST(Pictures, TheCumulativeErrorShowsEachModelInItsLineStyle) {
+  EXPECT_FALSE(render::modelStyle("sum").dashed);
+  EXPECT_TRUE(render::modelStyle("product").dashed);
+  EXPECT_FALSE(render::modelStyle("calibrated").dashed);
+  const scenes::SceneDesc d = scenes::parseSceneFile(
+      src("scenes/mouse4.toml"), {"gap.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 6.0, 4.0], steps = [2, 2, 2] }"});
+  auto cdfOf = [&](std::vector<optics::IdealModel> models) {
+    studies::GapOptions o;
+    o.models = std::move(models);
+    const auto figs = studies::gapPlots(studies::runGap(d, o), "raytrace", "sum", 0.01, "cm");
+    const auto it = std::find_if(figs.begin(), figs.end(), [](const auto& f) { return f.first == "gap-cdf"; });
+    EXPECT_NE(it, figs.end());
+    std::vector<std::string> texts;
+    for (const auto& b : it->second.textBoxes()) texts.push_back(b.text);
+    return std::make_pair(it->second.encode(render::PlotFormat::Svg), texts);
+  };
+  const auto [both, bothTexts] = cdfOf({optics::IdealModel::Sum, optics::IdealModel::Product});
+  const auto [sum, sumTexts] = cdfOf({optics::IdealModel::Sum});
+  EXPECT_NE(both.find("stroke-dasharray"), std::string::npos);
+  EXPECT_EQ(sum.find("stroke-dasharray"), std::string::npos);
+  auto has = [](const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); };
+  EXPECT_TRUE(has(bothTexts, "sum model") && has(bothTexts, "product model") && has(bothTexts, "selig"));
+  EXPECT_TRUE(has(sumTexts, "sum model") && !has(sumTexts, "product model"));
 }
 
 // pairs.csv reads back (readGapPairs) as the study's powers, and its exponent is the least-

@@ -78,6 +78,7 @@ struct GapResult {
   bool complete = false;  // false on MPI ranks other than 0 (they only traced)
   // The run.
   std::string scene, sceneSha256, shape, material;  // shape and material names
+  std::string lengthUnit;                           // the scene's length unit (m, cm, mm)
   std::vector<std::string> overrides;
   std::uint64_t seed = 0;
   std::int64_t samples = 0, maxBounces = 0;
@@ -153,6 +154,10 @@ const std::vector<std::string>& gapNpyFields();
 // A gap study read back from DIR (gap.csv and summary.json), for plots and reports of a
 // study run earlier. InputError naming the file and row on anything malformed.
 GapResult readGapFiles(const std::string& dir);
+// The length unit of the scene a gap study in DIR ran (summary.json's length_unit), the
+// unit its plots' axes use by default; centimetres for a folder whose summary.json does
+// not record one or is missing.
+scenes::LengthUnit gapLengthUnit(const std::string& dir);
 // DIR/pairs.csv (docs/gap.md): per position and measured pair the ray-traced power and, per
 // ideal model, its power, the position's common gain and the ratio; per pair the exponent.
 struct GapPairs {

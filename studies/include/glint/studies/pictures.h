@@ -111,9 +111,11 @@ struct LayoutPanel {
 LayoutPanel layoutPanelOf(const scenes::SceneDesc& d, const Vec3& point, const std::string& title);
 render::Figure layoutPlot(const std::vector<LayoutPanel>& panels, double unitMetres, const std::string& unitName, int width,
                          int height);
-// The gap study's plots: the error of each method over the sweep (a slice at the middle
-// height), the error histograms and the bias arrows, as gap-map.png, gap-hist.png and
-// gap-bias (file stem, figure). `input` falls back to raytrace, then ideal, when the study has
+// The gap study's plots (file stem, figure): the error of each method over the sweep (a
+// slice at the middle height, gap-map), the error histograms (gap-hist), the bias arrows
+// (gap-bias), the 3-D error vectors (gap-vectors) of `model`, and the cumulative error of
+// every method under every assumed model (gap-cdf: colour the method, line style the
+// model). `input` falls back to raytrace, then ideal, when the study has
 // no such input; InputError when it has no rows for the input and model.
 std::vector<std::pair<std::string, render::Figure>> gapPlots(const GapResult& gap, const std::string& input,
                                                              const std::string& model, double unitMetres,
