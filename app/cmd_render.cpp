@@ -1,6 +1,7 @@
 // glint render SCENE --out FILE.png [--width W] [--height H] [--camera "eye=x,y,z target=x,y,z up=x,y,z fov=deg"]
-//                    [--position I] [--supersample S] [--background C] [--show rays,spheroid,curves,estimates|all]
-//                    [--pair E,R] [--rays N] [--no-lobes] [--no-labels] [--threads T]
+//                    [--position I] [--supersample S] [--background C] [--show rays,spheroid,curves,estimates,glints|all]
+//                    [--pair E,R] [--rays N] [--object-colour irradiance|detected] [--fov DEG] [--no-lobes] [--no-labels]
+//                    [--no-axes] [--threads T]
 // An off-screen OSMesa snapshot of the scene (docs/pictures.md): render/snapshot.h with the
 // overlays of studies/pictures.h.
 #include <algorithm>
@@ -42,12 +43,12 @@ Action addRender(CLI::App& app) {
   cmd->add_option("--position", o->position, "Which sweep position to show (default 0)");
   cmd->add_option("--supersample", o->supersample, "Supersampling factor per axis (default 3; 1 = off)")->check(CLI::Range(1, 4));
   cmd->add_option("--background", o->background, "white, black, #rrggbb or r,g,b");
-  cmd->add_option("--show", o->show, "Overlays: rays, spheroid, curves, estimates, all (comma list)");
+  cmd->add_option("--show", o->show, "Overlays: rays, spheroid, curves, estimates, glints (every measured pair's glint point), all (comma list)");
   cmd->add_option("--pair", o->pair, "The spheroid's pair: EMITTER,RECEIVER sensor names (default: first, second)");
   cmd->add_option("--rays", o->rays, "Ray paths per emitter with --show rays (default 24)")->check(CLI::Range(1, 100000));
   cmd->add_option("--object-colour", o->objectColour,
                   "irradiance: colour the object by the irradiance the --pair's emitter puts on it; detected: by where the light that reaches "
-                  "the --pair's receiver last reflected (ray-traced, per area, log scale, colour bar)");
+                  "the --pair's receiver last reflected (ray-traced, per area, log scale, colour bar); the pair's glint point marked");
   cmd->add_flag("--no-lobes", o->noLobes, "Do not draw the emitters' radiation patterns");
   cmd->add_flag("--no-labels", o->noLabels, "No sensor names and no legend");
   cmd->add_flag("--no-axes", o->noAxes, "No world axes and scale");
@@ -85,17 +86,20 @@ Action addRender(CLI::App& app) {
     }
     if (!o->camera.empty()) so.camera = parseCamera(o->camera, render::defaultCamera(d, g, pos, double(so.width) / so.height), d.units);
     render::Overlays ov;
-    if (req.rays || req.spheroid || req.curves || req.estimates)
+    if (req.rays || req.spheroid || req.curves || req.estimates || req.glints)
       ov = makeOverlays(d, g, o->position, pos, readingsAt(d, o->position, pos, o->threads), req);
     if (!o->objectColour.empty())
       ov.objectColours = objectIrradiance(d, g, o->position, pos, std::size_t(req.emitter), o->threads,
                                           o->objectColour == "detected" ? std::optional<std::size_t>(std::size_t(req.receiver)) : std::nullopt);
+    if (!o->objectColour.empty() && !req.glints)
+      ov.glints = glintPoints(d, g, pos, std::make_pair(std::size_t(req.emitter), std::size_t(req.receiver)));
     const render::Image img = render::renderSnapshot(d, g, pos, so, ov);
     writeImage(o->out, img);
     std::cout << "render: " << o->out << " (" << img.width << "x" << img.height << ", position " << o->position;
     if (!ov.estimates.empty()) std::cout << ", " << ov.estimates.size() << " estimates";
     if (!ov.rays.empty()) std::cout << ", " << ov.rays.size() << " ray paths";
     if (!ov.curves.empty()) std::cout << ", " << ov.curves.size() << " curves";
+    if (!ov.glints.empty()) std::cout << ", " << ov.glints.size() << " glint points";
     std::cout << ")\n";
     // How far the curves pass from the truth (0 for ideal readings: they meet there, 000 Section VIII).
     if (!ov.curves.empty()) std::printf("render: the intersection curves pass within %.3g m of the true position\n", curvesMiss(ov.curves, pos));

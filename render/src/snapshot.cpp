@@ -315,93 +315,111 @@ void drawColourBar(Image& img, const BarSpec& oc, double font, double right = 0)
   cairo_restore(cr);
 }
 
-}  // namespace
-
-Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometry& geometry, const Vec3& objectPosition,
-                     const SnapshotOptions& o, const Overlays& ov) {
-  if (o.width < 1 || o.height < 1 || o.supersample < 1) throw std::invalid_argument("render: bad image size");
-  const int ss = o.supersample;
-  const int W = o.width * ss, H = o.height * ss;
-  if (W > 16384 || H > 16384) throw std::invalid_argument("render: width/height x supersample must be at most 16384");
-
-  const SceneExtent extent = sceneExtent(scene, geometry, objectPosition);
-  const Camera cam = o.camera ? *o.camera : defaultCamera(scene, geometry, objectPosition, double(o.width) / o.height);
-  const Projection P = projectionOf(cam, extent, o.width, o.height);
-  const Builder B(extent.centre);
-  const scenes::PlaneRect rect = scenes::sensorPlaneRect(scene);
-  const double g = glyphSize(scene);
-  const Vec3 n = rect.normal;
-
+// What one snapshot draws, before the GL pass: opaque geometry, lines, translucent parts
+// (blended, without depth writes), then the glyphs again where they are the nearest opaque
+// surface, so that nothing translucent (lobes, the spheroid) covers a sensor.
+struct Batches {
   std::vector<Batch> opaque, lines, translucent;
-  // Board (or the grey sensor-plane rectangle) just below the sensor plane.
+  std::vector<std::size_t> onTop;  // indices into opaque
+};
+
+// The inputs every part of the picture shares.
+struct Painter {
+  const scenes::SceneDesc& scene;
+  const Builder& B;
+  scenes::PlaneRect rect;
+  double g;       // glyphSize
+  double axisLen; // metres: the world axes' length, a round number of the scene's unit
+  double objectRadius;  // metres: half the diagonal of the placed object's box
+};
+
+// A round number of the scene's unit near a quarter of the sensor-plane rectangle's width.
+double axisLength(const scenes::SceneDesc& scene, const scenes::PlaneRect& rect) {
+  const double unitM = scenes::toMetres(1.0, scene.units);
+  const double want = 0.25 * std::max(rect.width, rect.height) / unitM, p10 = std::pow(10.0, std::floor(std::log10(want)));
+  const double f = want / p10;
+  return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * p10 * unitM;
+}
+
+// Board (or the grey sensor-plane rectangle) just below the sensor plane; the glyphs:
+// receivers' squares, then emitters' discs a little above them.
+void addBoardAndGlyphs(const Painter& p, Batches& out) {
+  const auto& B = p.B;
+  const auto& rect = p.rect;
+  const double g = p.g;
   {
     Batch b;
-    const Colour col = scene.board ? Colour{0.16, 0.42, 0.26} : Colour{0.80, 0.80, 0.78};
-    const Vec3 down = -(scene.board ? scene.board->depth_m : 0.05 * g) * n;
+    const Colour col = p.scene.board ? Colour{0.16, 0.42, 0.26} : Colour{0.80, 0.80, 0.78};
+    const Vec3 down = -(p.scene.board ? p.scene.board->depth_m : 0.05 * g) * rect.normal;
     const Vec3 a = rect.origin + down;
     B.quad(b, a, a + rect.width * rect.u, a + rect.width * rect.u + rect.height * rect.v, a + rect.height * rect.v, col, 1.0);
-    opaque.push_back(std::move(b));
+    out.opaque.push_back(std::move(b));
   }
-  // Glyphs: receivers' squares, then emitters' discs a little above them.
-  {
-    Batch b;
-    for (const auto& s : scene.sensors) {
-      const auto [u, v] = glyphFrame(s.normal);
-      const Vec3 c = s.receiverPosition() + 0.02 * g * s.normal;
-      const double h = 0.75 * g;
-      if (s.receives()) B.quad(b, c - h * u - h * v, c + h * u - h * v, c + h * u + h * v, c - h * u + h * v, kReceiverColour, 1.0);
-      if (!s.emits()) continue;
-      const Vec3 e = s.emitterPosition() + 0.04 * g * s.normal;
-      const int seg = 40;
-      for (int k = 0; k < seg; ++k) {
-        const double a0 = 2 * kPi * k / seg, a1 = 2 * kPi * (k + 1) / seg;
-        B.triangle(b, e, e + 0.45 * g * (std::cos(a0) * u + std::sin(a0) * v), e + 0.45 * g * (std::cos(a1) * u + std::sin(a1) * v),
-                   kEmitterColour, 1.0);
-      }
+  Batch b;
+  for (const auto& s : p.scene.sensors) {
+    const auto [u, v] = glyphFrame(s.normal);
+    const Vec3 c = s.receiverPosition() + 0.02 * g * s.normal;
+    const double h = 0.75 * g;
+    if (s.receives()) B.quad(b, c - h * u - h * v, c + h * u - h * v, c + h * u + h * v, c - h * u + h * v, kReceiverColour, 1.0);
+    if (!s.emits()) continue;
+    const Vec3 e = s.emitterPosition() + 0.04 * g * s.normal;
+    const int seg = 40;
+    for (int k = 0; k < seg; ++k) {
+      const double a0 = 2 * kPi * k / seg, a1 = 2 * kPi * (k + 1) / seg;
+      B.triangle(b, e, e + 0.45 * g * (std::cos(a0) * u + std::sin(a0) * v), e + 0.45 * g * (std::cos(a1) * u + std::sin(a1) * v),
+                 kEmitterColour, 1.0);
     }
-    opaque.push_back(std::move(b));
   }
-  // The object, smooth where the mesh has vertex normals.
-  {
-    Batch b;
-    const scenes::TriangleMesh m = geometry.placed(objectPosition);
-    const bool smooth = m.normals.size() == m.vertices.size();
-    const auto* oc = ov.objectColours ? &*ov.objectColours : nullptr;
-    auto colourOf = [&](std::size_t t) {
-      if (!oc) return kObjectColour;
-      const double v = t < oc->perTriangle.size() ? oc->perTriangle[t] : std::nan("");
-      if (!(v > 0) || !(oc->hi > oc->lo) || !(oc->lo > 0)) return Colour{0.55, 0.55, 0.55};
-      return colormap(Colormap::Inferno, std::log(v / oc->lo) / std::log(oc->hi / oc->lo));
-    };
-    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
-      const auto& tri = m.triangles[t];
-      const Colour c = colourOf(t);
-      if (smooth) {
-        for (int k = 0; k < 3; ++k) B.vertex(b, m.vertices[tri[std::size_t(k)]], m.normals[tri[std::size_t(k)]], c, 1.0);
-      } else {
-        B.triangle(b, m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]], c, 1.0);
-      }
+  out.onTop.push_back(out.opaque.size());
+  out.opaque.push_back(std::move(b));
+}
+
+// The object, smooth where the mesh has vertex normals, gold or coloured by its values.
+void addObject(const Painter& p, const scenes::TriangleMesh& m, const Overlays& ov, Batches& out) {
+  Batch b;
+  const bool smooth = m.normals.size() == m.vertices.size();
+  const auto* oc = ov.objectColours ? &*ov.objectColours : nullptr;
+  auto colourOf = [&](std::size_t t) {
+    if (!oc) return kObjectColour;
+    const double v = t < oc->perTriangle.size() ? oc->perTriangle[t] : std::nan("");
+    if (!(v > 0) || !(oc->hi > oc->lo) || !(oc->lo > 0)) return Colour{0.55, 0.55, 0.55};
+    return colormap(Colormap::Inferno, std::log(v / oc->lo) / std::log(oc->hi / oc->lo));
+  };
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    const auto& tri = m.triangles[t];
+    const Colour c = colourOf(t);
+    if (smooth) {
+      for (int k = 0; k < 3; ++k) p.B.vertex(b, m.vertices[tri[std::size_t(k)]], m.normals[tri[std::size_t(k)]], c, 1.0);
+    } else {
+      p.B.triangle(b, m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]], c, 1.0);
     }
-    opaque.push_back(std::move(b));
   }
-  // Markers: the true position and each estimate, joined by its error segment.
-  {
-    Batch b, l;
-    l.mode = GL_LINES, l.lit = false, l.lineWidth = 2.5f;
-    if (ov.truth) B.marker(b, *ov.truth, 0.35 * g, {0.05, 0.05, 0.05});
-    for (std::size_t k = 0; k < ov.estimates.size(); ++k) {
-      const Colour c = methodStyle(ov.estimates[k].method).colour;
-      B.marker(b, ov.estimates[k].position, 0.28 * g, c);
-      if (ov.truth) B.segment(l, *ov.truth, ov.estimates[k].position, c);
-    }
-    if (!b.v.empty()) opaque.push_back(std::move(b));
-    if (!l.v.empty()) lines.push_back(std::move(l));
+  out.opaque.push_back(std::move(b));
+}
+
+// Markers: the true position and each estimate, joined by its error segment; the glint
+// points.
+void addMarkers(const Painter& p, const Overlays& ov, Batches& out) {
+  Batch b, l;
+  l.mode = GL_LINES, l.lit = false, l.lineWidth = 2.5f;
+  if (ov.truth) p.B.marker(b, *ov.truth, 0.35 * p.g, {0.05, 0.05, 0.05});
+  for (std::size_t k = 0; k < ov.estimates.size(); ++k) {
+    const Colour c = methodStyle(ov.estimates[k].method).colour;
+    p.B.marker(b, ov.estimates[k].position, 0.28 * p.g, c);
+    if (ov.truth) p.B.segment(l, *ov.truth, ov.estimates[k].position, c);
   }
-  // Sweep volume (a grid's box).
-  if (o.sweepBox && scene.positions.isGrid() && scene.positions.size() > 1) {
+  for (const auto& gp : ov.glints) p.B.marker(b, gp.position, std::min(0.2 * p.g, 0.08 * p.objectRadius), kGlintColour);
+  if (!b.v.empty()) out.opaque.push_back(std::move(b));
+  if (!l.v.empty()) out.lines.push_back(std::move(l));
+}
+
+// The sweep volume (a grid's box) and the world axes.
+void addBoxAndAxes(const Painter& p, const SnapshotOptions& o, Batches& out) {
+  const auto& ps = p.scene.positions;
+  if (o.sweepBox && ps.isGrid() && ps.size() > 1) {
     Batch l;
     l.mode = GL_LINES, l.lit = false, l.lineWidth = 1.0f;
-    const Vec3 lo = scene.positions.gridMin_m(), hi = scene.positions.gridMax_m();
+    const Vec3 lo = ps.gridMin_m(), hi = ps.gridMax_m();
     for (int e = 0; e < 12; ++e) {
       const int axis = e / 4, k = e % 4;
       Vec3 a = lo, b = lo;
@@ -409,107 +427,110 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
       a[o1] = b[o1] = (k & 1) ? hi[o1] : lo[o1];
       a[o2] = b[o2] = (k & 2) ? hi[o2] : lo[o2];
       b[axis] = hi[axis];
-      B.segment(l, a, b, {0.45, 0.45, 0.45});
+      p.B.segment(l, a, b, {0.45, 0.45, 0.45});
     }
-    lines.push_back(std::move(l));
+    out.lines.push_back(std::move(l));
   }
-  // World axes with the scale (labelled below with the labels).
-  const double unitM = scenes::toMetres(1.0, scene.units);
-  const double axisLen = [&] {
-    const double want = 0.25 * std::max(rect.width, rect.height) / unitM, p10 = std::pow(10.0, std::floor(std::log10(want)));
-    const double f = want / p10;
-    return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * p10 * unitM;
-  }();
   if (o.axes) {
     Batch l;
     l.mode = GL_LINES, l.lit = false, l.lineWidth = 2.0f;
-    for (int a = 0; a < 3; ++a) B.segment(l, rect.origin, rect.origin + axisLen * Vec3::Unit(a), {0.1, 0.1, 0.1});
-    lines.push_back(std::move(l));
+    for (int a = 0; a < 3; ++a) p.B.segment(l, p.rect.origin, p.rect.origin + p.axisLen * Vec3::Unit(a), {0.1, 0.1, 0.1});
+    out.lines.push_back(std::move(l));
   }
-  // Ray paths, coloured by carried power (log scale over the paths shown).
+}
+
+// Ray paths, coloured by carried power (log scale over the paths shown), and the
+// intersection curves.
+void addRaysAndCurves(const Painter& p, const Overlays& ov, Batches& out) {
   if (!ov.rays.empty()) {
     Batch l;
     l.mode = GL_LINES, l.lit = false, l.lineWidth = 1.0f;
     double lo = 1e300, hi = -1e300;
-    for (const auto& p : ov.rays)
-      if (p.power > 0) lo = std::min(lo, std::log(p.power)), hi = std::max(hi, std::log(p.power));
-    for (const auto& p : ov.rays) {
-      const double t = p.power > 0 && hi > lo ? (std::log(p.power) - lo) / (hi - lo) : p.power > 0 ? 1.0 : 0.0;
+    for (const auto& r : ov.rays)
+      if (r.power > 0) lo = std::min(lo, std::log(r.power)), hi = std::max(hi, std::log(r.power));
+    for (const auto& r : ov.rays) {
+      const double t = r.power > 0 && hi > lo ? (std::log(r.power) - lo) / (hi - lo) : r.power > 0 ? 1.0 : 0.0;
       const Colour c = colormap(Colormap::Inferno, 0.1 + 0.8 * t);
-      for (std::size_t k = 1; k < p.points.size(); ++k) B.segment(l, p.points[k - 1], p.points[k], c);
+      for (std::size_t k = 1; k < r.points.size(); ++k) p.B.segment(l, r.points[k - 1], r.points[k], c);
     }
-    lines.push_back(std::move(l));
+    out.lines.push_back(std::move(l));
   }
-  // Intersection curves.
   if (!ov.curves.empty()) {
     Batch l;
     l.mode = GL_LINES, l.lit = false, l.lineWidth = 2.5f;
     for (const auto& c : ov.curves)
-      for (std::size_t k = 1; k < c.size(); ++k) B.segment(l, c[k - 1], c[k], {0.75, 0.05, 0.75});
-    lines.push_back(std::move(l));
+      for (std::size_t k = 1; k < c.size(); ++k) p.B.segment(l, c[k - 1], c[k], {0.75, 0.05, 0.75});
+    out.lines.push_back(std::move(l));
   }
-  // Lobes: r(theta) = L I(theta) / I0 up to the cutoff, and the cutoff cone.
-  if (o.lobes) {
-    const double L = lobeLength(scene);
-    Batch s, l;
-    l.mode = GL_LINES, l.lit = false, l.lineWidth = 1.5f;
-    const Colour col{0.95, 0.30, 0.25};
-    for (const auto& sensor : scene.sensors) {
-      if (!sensor.emits()) continue;
-      const optics::EmitterModel& em = sensor.emitter;
-      const optics::Frame f(sensor.normal);
-      const Vec3 e = sensor.emitterPosition();
-      const int nt = 32, np = 48;
-      const double tc = em.cutoff_rad();
-      auto at = [&](int i, int j) {
-        const double th = tc * i / nt, ph = 2 * kPi * j / np;
-        const Vec3 d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
-        const double r = L * em.intensityLocal(d) / em.intensity_W_sr();
-        return Vec3(e + r * f.toWorld(d));
-      };
-      for (int i = 0; i < nt; ++i)
-        for (int j = 0; j < np; ++j) {
-          if (i == 0) {
-            B.triangle(s, at(0, 0), at(1, j), at(1, j + 1), col, 0.16);
-          } else {
-            B.quad(s, at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1), col, 0.16);
-          }
-        }
-      if (tc < kPi / 2 - 1e-9) {
-        const int gens = 16;
-        for (int j = 0; j < gens; ++j) {
-          const double ph0 = 2 * kPi * j / gens, ph1 = 2 * kPi * (j + 1) / gens;
-          auto dir = [&](double ph) { return f.toWorld(Vec3(std::sin(tc) * std::cos(ph), std::sin(tc) * std::sin(ph), std::cos(tc))); };
-          B.segment(l, e, e + L * dir(ph0), {0.70, 0.15, 0.10});
-          B.segment(l, e + L * dir(ph0), e + L * dir(ph1), {0.70, 0.15, 0.10});
-        }
+}
+
+// Lobes as translucent outlines of r(theta) = L I(theta) / I0 up to the cutoff: meridians
+// every 30 degrees of azimuth and parallels at a quarter, half, three quarters and all of
+// the cutoff angle, and the cutoff cone's generators and rim when the cutoff is below 90
+// degrees. Nothing is drawn within kLobeClear glyph sizes of the emitter, so the outlines
+// never cover its glyph.
+constexpr double kLobeClear = 1.1;
+void addLobes(const Painter& p, Batches& out) {
+  const double L = lobeLength(p.scene), clear = kLobeClear * p.g;
+  Batch l;
+  l.mode = GL_LINES, l.lit = false, l.lineWidth = 1.25f;
+  const Colour col{0.85, 0.20, 0.15};
+  const double alpha = 0.6;
+  for (const auto& sensor : p.scene.sensors) {
+    if (!sensor.emits()) continue;
+    const optics::EmitterModel& em = sensor.emitter;
+    const optics::Frame f(sensor.normal);
+    const Vec3 e = sensor.emitterPosition();
+    const double tc = em.cutoff_rad();
+    auto at = [&](double th, double ph) {
+      const Vec3 d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+      return Vec3(e + L * em.intensityLocal(d) / em.intensity_W_sr() * f.toWorld(d));
+    };
+    auto seg = [&](const Vec3& a, const Vec3& b) {
+      if ((a - e).norm() >= clear && (b - e).norm() >= clear) p.B.segment(l, a, b, col, alpha);
+    };
+    const int nt = 48, np = 96;
+    for (int j = 0; j < 12; ++j)
+      for (int i = 0; i < nt; ++i) seg(at(tc * i / nt, 2 * kPi * j / 12), at(tc * (i + 1) / nt, 2 * kPi * j / 12));
+    for (int k = 1; k <= 4; ++k)
+      for (int j = 0; j < np; ++j) seg(at(tc * k / 4, 2 * kPi * j / np), at(tc * k / 4, 2 * kPi * (j + 1) / np));
+    if (tc < kPi / 2 - 1e-9) {
+      const int gens = 16;
+      auto dir = [&](double ph) { return f.toWorld(Vec3(std::sin(tc) * std::cos(ph), std::sin(tc) * std::sin(ph), std::cos(tc))); };
+      for (int j = 0; j < gens; ++j) {
+        const double ph0 = 2 * kPi * j / gens, ph1 = 2 * kPi * (j + 1) / gens;
+        seg(e + clear * dir(ph0), e + L * dir(ph0));
+        seg(e + L * dir(ph0), e + L * dir(ph1));
       }
     }
-    translucent.push_back(std::move(s));
-    if (!l.v.empty()) lines.push_back(std::move(l));
   }
-  // The iso-intensity spheroid of the chosen pair.
-  if (ov.spheroid) {
-    const auto& sp = *ov.spheroid;
-    const Vec3 c = 0.5 * (sp.focus1 + sp.focus2);
-    const double fc = 0.5 * (sp.focus2 - sp.focus1).norm(), a = 0.5 * sp.rangeSum;
-    if (a > fc) {
-      const double b = std::sqrt(a * a - fc * fc);
-      const Vec3 ax = fc > 0 ? Vec3((sp.focus2 - sp.focus1) / (2 * fc)) : Vec3(Vec3::UnitX());
-      const optics::Frame f(ax);
-      Batch s;
-      const int nt = 48, np = 64;
-      auto at = [&](int i, int j) {
-        const double th = kPi * i / nt, ph = 2 * kPi * j / np;
-        return Vec3(c + f.toWorld(Vec3(b * std::sin(th) * std::cos(ph), b * std::sin(th) * std::sin(ph), a * std::cos(th))));
-      };
-      for (int i = 0; i < nt; ++i)
-        for (int j = 0; j < np; ++j) B.quad(s, at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1), {0.15, 0.65, 0.85}, 0.22);
-      translucent.push_back(std::move(s));
-    }
-  }
+  if (!l.v.empty()) out.translucent.push_back(std::move(l));
+}
 
-  // GL: one context, one program, one VBO per batch.
+// The iso-intensity spheroid of the chosen pair (a translucent surface).
+void addSpheroid(const Painter& p, const Overlays::Spheroid& sp, Batches& out) {
+  const Vec3 c = 0.5 * (sp.focus1 + sp.focus2);
+  const double fc = 0.5 * (sp.focus2 - sp.focus1).norm(), a = 0.5 * sp.rangeSum;
+  if (!(a > fc)) return;
+  const double b = std::sqrt(a * a - fc * fc);
+  const Vec3 ax = fc > 0 ? Vec3((sp.focus2 - sp.focus1) / (2 * fc)) : Vec3(Vec3::UnitX());
+  const optics::Frame f(ax);
+  Batch s;
+  const int nt = 48, np = 64;
+  auto at = [&](int i, int j) {
+    const double th = kPi * i / nt, ph = 2 * kPi * j / np;
+    return Vec3(c + f.toWorld(Vec3(b * std::sin(th) * std::cos(ph), b * std::sin(th) * std::sin(ph), a * std::cos(th))));
+  };
+  for (int i = 0; i < nt; ++i)
+    for (int j = 0; j < np; ++j) p.B.quad(s, at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1), {0.15, 0.65, 0.85}, 0.22);
+  out.translucent.push_back(std::move(s));
+}
+
+// The GL pass: one context, one program, one VBO per batch; opaque, then lines, then the
+// translucent batches blended; SSAA box filter down to the image size.
+Image drawBatches(const Batches& batches, const Projection& P, const Camera& cam, const SceneExtent& extent, const Vec3& n,
+                  const SnapshotOptions& o) {
+  const int ss = o.supersample, W = o.width * ss, H = o.height * ss;
   ContextPtr ctx = makeContext();
   // Default-initialised (no memset of up to 1 GB): glClear writes every pixel.
   const std::unique_ptr<std::uint8_t[]> buffer(new std::uint8_t[std::size_t(W) * std::size_t(H) * 4]);
@@ -560,12 +581,14 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
     if (b.mode == GL_LINES) glLineWidth(std::clamp(b.lineWidth * float(ss), widthRange[0], widthRange[1]));
     glDrawArrays(b.mode, 0, GLsizei(b.v.size()));
   };
-  for (const auto& b : opaque) draw(b);
-  for (const auto& b : lines) draw(b);
+  for (const auto& b : batches.opaque) draw(b);
+  for (const auto& b : batches.lines) draw(b);
   glEnable(GL_BLEND);
   glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   glDepthMask(GL_FALSE);
-  for (const auto& b : translucent) draw(b);
+  for (const auto& b : batches.translucent) draw(b);
+  glDisable(GL_BLEND);
+  for (const std::size_t k : batches.onTop) draw(batches.opaque[k]);  // the same depths: LEQUAL passes where nothing opaque is nearer
   glFinish();
   const GLenum err = glGetError();
   glDeleteBuffers(1, &vbo);
@@ -575,46 +598,80 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
 
   ctx.reset();
   // OSMesa's rows run bottom-up: flip while box-filtering (SSAA); blending leaves alpha < 1.
-  Image img = downsample(buffer.get(), W, H, ss, true, true);
+  return downsample(buffer.get(), W, H, ss, true, true);
+}
 
-  if (o.labels) {
-    std::vector<Label> labels;
-    const double font = std::max(11.0, o.height / 55.0);
-    for (const auto& s : scene.sensors) {
-      const auto p = P.pixel(s.position_m);
-      const auto q = P.pixel(s.position_m + 0.8 * g * glyphFrame(s.normal)[0]);
-      if (!p) continue;
-      const double off = q ? std::max(8.0, (*q - *p).norm() * 1.3) : 10.0;
-      labels.push_back({s.name, p->x() + off, p->y() - off, font, {0.05, 0.05, 0.05}});
-    }
-    if (o.axes) {
-      for (int a = 0; a < 3; ++a)
-        if (const auto p = P.pixel(rect.origin + 1.08 * axisLen * Vec3::Unit(a)))
-          labels.push_back({std::string(1, char('x' + a)), p->x() - 0.3 * font, p->y() + 0.35 * font, font, {0.05, 0.05, 0.05}});
-      char len[64];
-      std::snprintf(len, sizeof len, "%g %s", axisLen / unitM, scenes::unitName(scene.units));
-      if (const auto p = P.pixel(rect.origin + 0.5 * axisLen * Vec3::UnitX() - 0.12 * axisLen * Vec3::UnitY()))
-        labels.push_back({len, p->x(), p->y() + font, font, {0.05, 0.05, 0.05}});
-    }
-    if (o.sweepBox && scene.positions.isGrid() && scene.positions.size() > 1)
-      if (const auto p = P.pixel(scene.positions.gridMax_m()))
-        labels.push_back({"sweep positions", p->x() + 4, p->y() - 4, font, {0.3, 0.3, 0.3}});
-    std::vector<std::pair<std::string, Colour>> legend;
-    if (ov.truth) legend.push_back({"truth", {0.05, 0.05, 0.05}});
-    for (std::size_t k = 0; k < ov.estimates.size(); ++k) legend.push_back({ov.estimates[k].method, methodStyle(ov.estimates[k].method).colour});
-    if (ov.spheroid) legend.push_back({"iso-intensity spheroid", {0.15, 0.65, 0.85}});
-    if (!ov.curves.empty()) legend.push_back({"intersection curves", {0.75, 0.05, 0.75}});
-    if (!ov.rays.empty()) legend.push_back({"ray paths (colour: power, bar)", colormap(Colormap::Inferno, 0.6)});
-    drawLabels(img, labels, legend, font);
+// Sensor names, axis names and the scale, the sweep box's name and the legend.
+void drawSceneLabels(Image& img, const Painter& p, const Projection& P, const SnapshotOptions& o, const Overlays& ov) {
+  std::vector<Label> labels;
+  const double font = std::max(11.0, o.height / 55.0), g = p.g;
+  const Colour ink{0.05, 0.05, 0.05};
+  for (const auto& s : p.scene.sensors) {
+    const auto a = P.pixel(s.position_m);
+    const auto q = P.pixel(s.position_m + 0.8 * g * glyphFrame(s.normal)[0]);
+    if (!a) continue;
+    const double off = q ? std::max(8.0, (*q - *a).norm() * 1.3) : 10.0;
+    labels.push_back({s.name, a->x() + off, a->y() - off, font, ink});
   }
+  if (o.axes) {
+    const Vec3& c = p.rect.origin;
+    for (int a = 0; a < 3; ++a)
+      if (const auto q = P.pixel(c + 1.08 * p.axisLen * Vec3::Unit(a)))
+        labels.push_back({std::string(1, char('x' + a)), q->x() - 0.3 * font, q->y() + 0.35 * font, font, ink});
+    const double unitM = scenes::toMetres(1.0, p.scene.units);
+    char len[64];
+    std::snprintf(len, sizeof len, "%g %s", p.axisLen / unitM, scenes::unitName(p.scene.units));
+    if (const auto q = P.pixel(c + 0.5 * p.axisLen * Vec3::UnitX() - 0.12 * p.axisLen * Vec3::UnitY()))
+      labels.push_back({len, q->x(), q->y() + font, font, ink});
+  }
+  if (o.sweepBox && p.scene.positions.isGrid() && p.scene.positions.size() > 1)
+    if (const auto q = P.pixel(p.scene.positions.gridMax_m())) labels.push_back({"sweep positions", q->x() + 4, q->y() - 4, font, {0.3, 0.3, 0.3}});
+  std::vector<std::pair<std::string, Colour>> legend;
+  if (ov.truth) legend.push_back({"truth", ink});
+  for (const auto& e : ov.estimates) legend.push_back({e.method, methodStyle(e.method).colour});
+  if (!ov.glints.empty()) legend.push_back({ov.glints.size() == 1 ? "glint point (" + ov.glints[0].pair + ")" : "glint points (per pair)", kGlintColour});
+  if (ov.spheroid) legend.push_back({"iso-intensity spheroid", {0.15, 0.65, 0.85}});
+  if (!ov.curves.empty()) legend.push_back({"intersection curves", {0.75, 0.05, 0.75}});
+  if (!ov.rays.empty()) legend.push_back({"ray paths (colour: power, bar)", colormap(Colormap::Inferno, 0.6)});
+  drawLabels(img, labels, legend, font);
+}
+
+}  // namespace
+
+Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometry& geometry, const Vec3& objectPosition,
+                     const SnapshotOptions& o, const Overlays& ov) {
+  if (o.width < 1 || o.height < 1 || o.supersample < 1) throw std::invalid_argument("render: bad image size");
+  if (o.width * o.supersample > 16384 || o.height * o.supersample > 16384)
+    throw std::invalid_argument("render: width/height x supersample must be at most 16384");
+
+  const SceneExtent extent = sceneExtent(scene, geometry, objectPosition);
+  const Camera cam = o.camera ? *o.camera : defaultCamera(scene, geometry, objectPosition, double(o.width) / o.height);
+  const Projection P = projectionOf(cam, extent, o.width, o.height);
+  const Builder B(extent.centre);
+  const scenes::PlaneRect rect = scenes::sensorPlaneRect(scene);
+  const scenes::TriangleMesh placed = geometry.placed(objectPosition);
+  const double objectRadius = placed.vertices.empty() ? glyphSize(scene) : 0.5 * (placed.bboxMax() - placed.bboxMin()).norm();
+  const Painter painter{scene, B, rect, glyphSize(scene), axisLength(scene, rect), objectRadius};
+
+  Batches batches;
+  addBoardAndGlyphs(painter, batches);
+  addObject(painter, placed, ov, batches);
+  addMarkers(painter, ov, batches);
+  addBoxAndAxes(painter, o, batches);
+  addRaysAndCurves(painter, ov, batches);
+  if (o.lobes) addLobes(painter, batches);
+  if (ov.spheroid) addSpheroid(painter, *ov.spheroid, batches);
+  Image img = drawBatches(batches, P, cam, extent, rect.normal, o);
+
+  if (o.labels) drawSceneLabels(img, painter, P, o, ov);
   // Colour bars for what colour encodes: the object's values at the right edge, the rays'
   // carried power (the colours of the paths above) beside it.
   const double barFont = std::max(11.0, o.height / 55.0);
   if (ov.objectColours) drawColourBar(img, {ov.objectColours->lo, ov.objectColours->hi, 0, 1, ov.objectColours->label}, barFont);
   if (!ov.rays.empty()) {
     double lo = 1e300, hi = 0;
-    for (const auto& p : ov.rays)
-      if (p.power > 0) lo = std::min(lo, p.power), hi = std::max(hi, p.power);
+    for (const auto& r : ov.rays)
+      if (r.power > 0) lo = std::min(lo, r.power), hi = std::max(hi, r.power);
     if (hi > lo) drawColourBar(img, {lo, hi, 0.1, 0.9, "ray power (W), log scale"}, barFont, ov.objectColours ? 7.5 * barFont : 0);
   }
   return img;

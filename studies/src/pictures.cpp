@@ -14,6 +14,7 @@
 #include "glint/raytrace/paths.h"
 #include "glint/raytrace/sweep.h"
 #include "glint/raytrace/transport.h"
+#include "glint/scenes/surface.h"
 #include "glint/optics/streams.h"
 #include "glint/studies/array.h"
 #include "glint/studies/files.h"
@@ -159,9 +160,10 @@ OverlayRequest parseShow(const std::vector<std::string>& items) {
       else if (it == "spheroid") r.spheroid = true;
       else if (it == "curves") r.curves = true;
       else if (it == "estimates") r.estimates = true;
-      else if (it == "all") r.rays = r.spheroid = r.curves = r.estimates = true;
+      else if (it == "glints") r.glints = true;
+      else if (it == "all") r.rays = r.spheroid = r.curves = r.estimates = r.glints = true;
       else if (it.empty()) continue;
-      else throw InputError("--show: unknown overlay \"" + it + "\" (rays, spheroid, curves, estimates, all)");
+      else throw InputError("--show: unknown overlay \"" + it + "\" (rays, spheroid, curves, estimates, glints, all)");
     }
   return r;
 }
@@ -218,7 +220,36 @@ render::Overlays makeOverlays(const scenes::SceneDesc& d, const scenes::ObjectGe
       if (e.status == localizer::Status::Ok) ov.estimates.push_back({method.name, e.position});
     }
   }
+  if (r.glints) ov.glints = glintPoints(d, g, position);
   return ov;
+}
+
+render::Camera objectCloseUp(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g, const Vec3& position) {
+  const scenes::PlaneRect rect = scenes::sensorPlaneRect(d);
+  const scenes::TriangleMesh m = g.placed(position);
+  const Vec3 centre = m.vertices.empty() ? position : Vec3(0.5 * (m.bboxMin() + m.bboxMax()));
+  const double rho = m.vertices.empty() ? 1e-3 : std::max(0.5 * (m.bboxMax() - m.bboxMin()).norm(), 1e-4);
+  const double h = std::max((centre - rect.origin).dot(rect.normal), rho);
+  const double az = -115.0 * kPi / 180;  // render::defaultCamera's azimuth
+  const Vec3 across = std::cos(az) * rect.u + std::sin(az) * rect.v;
+  render::Camera c;
+  c.target = centre, c.up = rect.normal;
+  c.eye = centre + std::max(3.0 * rho, 1.2 * h) * across - 0.85 * h * rect.normal;
+  c.fov_deg = std::clamp(2 * std::atan(1.25 * rho / (c.eye - centre).norm()) * 180 / kPi, 5.0, 120.0);
+  return c;
+}
+
+std::vector<render::Overlays::GlintPoint> glintPoints(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g, const Vec3& position,
+                                                      std::optional<std::pair<std::size_t, std::size_t>> pair) {
+  const scenes::SurfaceQuery q(g, position);
+  const std::size_t n = d.sensors.size();
+  std::vector<render::Overlays::GlintPoint> out;
+  for (std::size_t k = 0; k < n * n; ++k) {
+    const std::size_t e = k / n, r = k % n;
+    if (pair ? std::make_pair(e, r) != *pair : !d.measured(e, r)) continue;
+    out.push_back({d.sensors[e].name + " -> " + d.sensors[r].name, q.glintPoint(d.sensors[e].emitterPosition(), d.sensors[r].receiverPosition())});
+  }
+  return out;
 }
 
 double curvesMiss(const std::vector<std::vector<Vec3>>& curves, const Vec3& pos) {

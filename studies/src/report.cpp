@@ -101,7 +101,34 @@ struct Pictures {
   std::string overlayPair;  // the spheroid's pair, "E -> R"
   std::string ext = ".png";  // the plots' file extension
   std::string overlayReadings;  // what the overlays' estimates were computed from
+  std::string objectCaption;    // snapshot-object.png's
 };
+
+// snapshot-object.png: the object from below, coloured by where the light of the default
+// pair that reaches its receiver last reflected (diffuse materials: the ray tracer's object
+// map), with the pair's glint point; a mirror shows the glint points of every measured pair.
+std::string writeObjectSnapshot(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g, const Vec3& pos, const OverlayRequest& req,
+                                render::SnapshotOptions so, int threads, render::Image& img) {
+  so.camera = objectCloseUp(d, g, pos);
+  so.lobes = false, so.sweepBox = false, so.axes = false;
+  render::Overlays ov;
+  const std::size_t e = std::size_t(req.emitter), r = std::size_t(req.receiver);
+  const std::string pair = d.sensors[e].name + " -> " + d.sensors[r].name;
+  std::string caption;
+  if (d.material.model == scenes::MaterialModel::Mirror) {
+    ov.glints = glintPoints(d, g, pos);
+    caption = "The object seen from below at sweep position 0 with the glint point of every measured pair (cyan): a mirror "
+              "returns each pair's light from its glint point only.";
+  } else {
+    ov.objectColours = objectIrradiance(d, g, 0, pos, e, threads, r);
+    ov.glints = glintPoints(d, g, pos, std::make_pair(e, r));
+    caption = "The object seen from below at sweep position 0, coloured by where the light of " + pair +
+              " that reaches the receiver last reflected (ray-traced, W/m^2, log scale over three decades; grey: none), and the "
+              "pair's glint point (cyan), where the ideal model's spheroid touches the object.";
+  }
+  img = render::renderSnapshot(d, g, pos, so, ov);
+  return caption;
+}
 Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const GapPairs& pairs, const fs::path& dir, const ReportOptions& o,
                        FileSet& files) {
   auto writeImage = [&](const std::string& path, const render::Image& img) { files.write(path, render::pngBytes(img)); };
@@ -125,6 +152,9 @@ Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const G
   const auto readings = readingsAt(traced, 0, pos, o.threads);
   out.overlayReadings = "the ray-traced readings (" + std::to_string(d.simulation.samples) + " samples per emitter)";
   writeImage((dir / "snapshot-overlays.png").string(), render::renderSnapshot(d, g, pos, so, makeOverlays(d, g, 0, pos, readings, req)));
+  render::Image objectImage;
+  out.objectCaption = writeObjectSnapshot(d, g, pos, req, so, o.threads, objectImage);
+  writeImage((dir / "snapshot-object.png").string(), objectImage);
   scenes::SceneDesc dm = d;  // the intensity maps of a ray-traced scene: a coarser slice, fewer samples
   Slice s = defaultSlice(d);
   out.traced = d.simulation.model == scenes::SimulationModel::Raytrace;
@@ -252,7 +282,7 @@ std::string reportPage(const scenes::SceneDesc& d, const GapResult& gap, const G
   h << "<p>glint " << esc(glintVersion()) << ", scene sha256 <code>" << sha256Hex(d.source) << "</code>";
   for (const auto& ov : d.overrides) h << ", <code>--set " << esc(ov) << "</code>";
   h << ".</p>\n";
-  h << "<p>Contents: <a href=\"#scene\">scene</a> · <a href=\"#warnings\">warnings</a> · <a href=\"#snapshots\">snapshots</a> · "
+  h << "<p>Contents: <a href=\"#scene\">scene</a> · <a href=\"#warnings\">warnings</a> · <a href=\"#snapshots\">snapshots</a> · <a href=\"#object\">where the light reflects</a> · "
        "<a href=\"#intensity\">intensity maps</a> · <a href=\"#gap\">gap study</a> · <a href=\"#precision\">precision</a> · "
        "<a href=\"#layout\">layout</a></p>\n";
   sceneSection(h, d, pos, unit, un);
@@ -266,6 +296,8 @@ std::string reportPage(const scenes::SceneDesc& d, const GapResult& gap, const G
   fig("snapshot.png", "The scene at sweep position 0: emitters (red discs) and receivers (blue squares), the emitters' cos^m "
                       "lobes, the object.");
   fig("snapshot-overlays.png", "With overlays: ray paths coloured by carried power, the iso-intensity spheroid of pair " + pics.overlayPair + ", the intersection curves of the sensor triangles, the truth (black) and each method's estimate from " + pics.overlayReadings + ".");
+  h << "<h2 id=\"object\">Where the light reflects</h2>\n";
+  fig("snapshot-object.png", pics.objectCaption);
   h << "<h2 id=\"intensity\">Intensity maps</h2>\n";
   const std::string note = pics.traced ? " (ray-traced with " + std::to_string(pics.sliceSamples) + " samples per emitter on a " +
                                              std::to_string(pics.sliceCells) + " x " + std::to_string(pics.sliceCells) + " slice)"
@@ -285,6 +317,9 @@ std::string reportPage(const scenes::SceneDesc& d, const GapResult& gap, const G
     fig(f + pics.ext, f == "gap-map"    ? "Position error of each method over the middle layer of the gap sweep (ray-traced input, sum model)."
                       : f == "gap-hist" ? "Histograms of the position error."
                       : f == "gap-bias" ? "Bias: estimate minus truth in the xy plane, true length."
+                      : f == "gap-cdf"  ? "Cumulative position error of every method under both ideal models (sum solid, product "
+                                          "dashed) and of the calibrated localiser: the fraction of all positions within an error; "
+                                          "failures never count."
                                         : "Estimate minus truth at every position in top and side views, exaggerated per method "
                                           "(the scale in each panel's title).");
   }

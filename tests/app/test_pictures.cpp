@@ -158,6 +158,21 @@ TEST(CliReport, WritesEveryImageItNamesAndReusesTheGapStudy) {
   }
   EXPECT_GE(images, 7u);
   EXPECT_NE(html.find("<table>"), std::string::npos);  // the gap table
+  // Where the light reflects: the object from below with the glint points (a mirror ball), and
+  // the cumulative error of both models.
+  EXPECT_NE(html.find("<h2 id=\"object\">"), std::string::npos);
+  EXPECT_NE(html.find("<img src=\"snapshot-object.png\""), std::string::npos);
+  EXPECT_NE(html.find("<img src=\"gap-cdf.png\""), std::string::npos);
+  {
+    const glint::render::Image obj = glint::render::readPng((d / "snapshot-object.png").string());
+    std::size_t cyan = 0;
+    for (int y = 0; y < obj.height; ++y)
+      for (int x = 0; x < obj.width; ++x) {
+        const auto p = obj.at(x, y);
+        cyan += p.g > p.r + 60 && p.b > p.r + 60;
+      }
+    EXPECT_GT(cyan, 20u) << "glint markers";
+  }
   r = clitest::glint({"report", src("scenes/mouse4.toml"), "--out", d.string(), "--width", "400"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("reusing the gap study"), std::string::npos) << r.out;
@@ -210,6 +225,7 @@ TEST(CliRender, ObjectColouredByItsIrradiance) {
   args.insert(args.end(), {"--out", a.string(), "--object-colour", "irradiance"});
   Result r = clitest::glint(args);
   ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find(", 1 glint points)"), std::string::npos) << r.out;  // the pair's glint point is marked
   args = common;
   args.insert(args.end(), {"--out", plain.string()});
   ASSERT_EQ(clitest::glint(args).code, 0);
@@ -251,6 +267,25 @@ TEST(CliRender, ObjectColouredByItsIrradiance) {
   EXPECT_EQ(bad.code, 2) << bad.err;
   EXPECT_NE(bad.err.find("material.model"), std::string::npos) << bad.err;
   EXPECT_EQ(clitest::glint({"render", src("scenes/mouse4-lambert.toml"), "--out", (scratch() / "x.png").string(), "--object-colour", "heat"}).code, 2);
+}
+
+TEST(CliRender, ShowGlintsMarksEveryMeasuredPair) {
+  // --show glints: one marker per measured pair (mouse4 measures all 16, tri-1pd 3); "all"
+  // includes them; an unknown overlay's message lists glints.
+  auto run = [&](const std::string& scene, const std::string& show) {
+    return clitest::glint({"render", src(scene), "--out", (scratch() / "g.png").string(), "--width", "160", "--height", "120", "--show", show});
+  };
+  Result r = run("scenes/mouse4.toml", "glints");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find(", 16 glint points)"), std::string::npos) << r.out;
+  r = run("scenes/tri-1pd.toml", "glints");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find(", 3 glint points)"), std::string::npos) << r.out;
+  r = run("scenes/mouse4.toml", "all");
+  EXPECT_NE(r.out.find("16 glint points"), std::string::npos) << r.out;
+  r = run("scenes/mouse4.toml", "glint");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("glints"), std::string::npos) << r.err;
 }
 
 TEST(CliRender, FovIsTheCamerasFieldOfView) {

@@ -77,14 +77,70 @@ TEST(Snapshot, ObjectAndGlyphsAreWhereTheirProjectionsSay) {
       EXPECT_GT(r[2], r[1] + 40) << s.name << " receiver square is blue";
     }
   }
-  // With the lobes, the point on each emitter's axis at half the lobe length turns red.
+  // With the lobes, the outline's meridian of azimuth 0 where it crosses the parallel at half
+  // the cutoff, r = L I(theta) / I0 along that direction, turns red.
   o.lobes = true;
   const Image withLobes = renderSnapshot(f.d, f.g, f.pos, o);
   for (const auto& s : f.d.sensors) {
-    const Vec2 p = *P.pixel(s.emitterPosition() + 0.5 * lobeLength(f.d) * s.normal);
+    const double th = 0.5 * s.emitter.cutoff_rad();
+    const Vec3 local(std::sin(th), 0, std::cos(th));
+    const Vec3 x = s.emitterPosition() + lobeLength(f.d) * s.emitter.intensityLocal(local) / s.emitter.intensity_W_sr() *
+                                             optics::Frame(s.normal).toWorld(local);
+    const Vec2 p = *P.pixel(x);
     const auto a = sampleAt(img, p), b = sampleAt(withLobes, p);
-    EXPECT_GT(b[0] - b[2], a[0] - a[2] + 10) << s.name << " lobe tints its axis";
+    EXPECT_GT(b[0] - b[2], a[0] - a[2] + 10) << s.name << " the lobe's outline is drawn";
   }
+}
+
+TEST(Snapshot, LobesAreOutlinesThatLeaveTheGlyphsVisible) {
+  // The lobes are drawn as outlines kept clear of the emitters: every pixel of every sensor's
+  // glyph (the emitter's disc and the receiver's frame) is the same with and without them,
+  // while the outlines change many pixels elsewhere.
+  Fixture f;
+  SnapshotOptions o;
+  o.width = 640, o.height = 480, o.labels = false, o.axes = false;
+  o.lobes = false;
+  const Image without = renderSnapshot(f.d, f.g, f.pos, o);
+  o.lobes = true;
+  const Image with = renderSnapshot(f.d, f.g, f.pos, o);
+  const Projection P = projectionFor(f, o);
+  const double gs = glyphSize(f.d);
+  int checked = 0;
+  for (const auto& s : f.d.sensors) {
+    const auto [u, v] = glyphFrame(s.normal);
+    for (int i = -4; i <= 4; ++i)
+      for (int j = -4; j <= 4; ++j) {
+        const Vec3 x = s.position_m + 0.55 * gs * (i / 4.0 * u + j / 4.0 * v);  // inside the 0.75 half-side, off its edge pixels
+        const auto px = P.pixel(x);
+        ASSERT_TRUE(px);
+        const auto a = sampleAt(without, *px, 0), b = sampleAt(with, *px, 0);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(a[std::size_t(c)], b[std::size_t(c)], 2.0) << s.name << " glyph point " << i << "," << j;
+        ++checked;
+      }
+  }
+  EXPECT_EQ(checked, 4 * 81);
+  std::size_t changed = 0;
+  for (std::size_t k = 0; k < with.rgba.size(); k += 4)
+    changed += std::abs(int(with.rgba[k]) - int(without.rgba[k])) + std::abs(int(with.rgba[k + 2]) - int(without.rgba[k + 2])) > 30;
+  EXPECT_GT(changed, 3000u);  // the outlines are there
+}
+
+TEST(Snapshot, GlintPointsAreCyanMarkers) {
+  // A glint point (Overlays::glints) is a kGlintColour marker at its projection, in front of
+  // the ball it lies on.
+  Fixture f;
+  SnapshotOptions o;
+  o.width = 1200, o.height = 900, o.labels = false, o.lobes = false;
+  const Vec3 toEye = (defaultCamera(f.d, f.g, f.pos, 1200.0 / 900).eye - f.pos).normalized();
+  const Vec3 x = f.pos + f.g.radius_m * toEye;  // the ball's point nearest the camera
+  Overlays ov;
+  ov.glints.push_back({"F1 -> F2", x});
+  const Image img = renderSnapshot(f.d, f.g, f.pos, o, ov), plain = renderSnapshot(f.d, f.g, f.pos, o);
+  const auto px = *projectionFor(f, o).pixel(x);
+  const auto m = sampleAt(img, px, 0), b = sampleAt(plain, px, 0);
+  EXPECT_GT(m[2], m[0] + 60) << "cyan: blue well above red";
+  EXPECT_GT(m[1], m[0] + 60) << "cyan: green well above red";
+  EXPECT_GT(b[0], b[2] + 40) << "without it, the gold ball";
 }
 
 TEST(Snapshot, AMethodHasItsColourWhateverTheOtherMethodsShown) {

@@ -269,6 +269,28 @@ TEST(Gap, TheFilesReadBackAsTheResult) {
   EXPECT_EQ(studies::gapLengthUnit(scratch("gap-empty").string()), scenes::LengthUnit::Centimetre);  // no summary.json
 }
 
+// The glint points drawn on snapshots: on the mirror ball of mouse4 each measured pair's
+// lies on the sphere where the reflection law holds (the normal bisects the directions to the
+// emitter and the receiver), checked here from the geometry alone; one pair gives one point.
+TEST(Pictures, GlintPointsObeyTheReflectionLaw) {
+  const scenes::SceneDesc d = scenes::parseSceneFile(src("scenes/mouse4.toml"));
+  const scenes::ObjectGeometry g = scenes::buildObject(d);
+  const Vec3 c = d.positions.at(0);
+  const auto pts = studies::glintPoints(d, g, c);
+  ASSERT_EQ(pts.size(), 16u);
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const Vec3 x = pts[k].position, e = d.sensors[k / 4].emitterPosition(), r = d.sensors[k % 4].receiverPosition();
+    EXPECT_EQ(pts[k].pair, d.sensors[k / 4].name + " -> " + d.sensors[k % 4].name);
+    EXPECT_NEAR((x - c).norm(), g.radius_m, 1e-12) << pts[k].pair;
+    const Vec3 bisector = ((e - x).normalized() + (r - x).normalized()).normalized();
+    EXPECT_GT(bisector.dot((x - c).normalized()), 1 - 1e-10) << pts[k].pair;
+  }
+  const auto one = studies::glintPoints(d, g, c, std::make_pair(std::size_t(0), std::size_t(1)));
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].pair, "F1 -> F2");
+  EXPECT_LT((one[0].position - pts[1].position).norm(), 1e-15);
+}
+
 // The cumulative-error figure draws every method under every assumed model: a method in its
 // colour (render::methodStyle), the sum model solid and the product model dashed
 // (render::modelStyle); with the sum model alone no line is dashed.

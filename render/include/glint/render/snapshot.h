@@ -14,9 +14,14 @@
 //   and flat otherwise.
 // - the board: green (a [board]) or grey (no board: scenes::sensorPlaneRect), just below
 //   the sensor plane.
-// - lobes: each emitter's intensity pattern as the translucent surface r(theta) =
-//   L I(theta) / I0 for theta up to the cutoff (L = lobeLength(scene)), and the cutoff
-//   cone's generators and rim when the cutoff is below 90 degrees.
+// - lobes: each emitter's intensity pattern r(theta) = L I(theta) / I0 for theta up to the
+//   cutoff (L = lobeLength(scene)) as a translucent outline (meridians every 30 degrees,
+//   parallels at 1/4, 1/2, 3/4 and 1 of the cutoff), and the cutoff cone's generators and rim
+//   when the cutoff is below 90 degrees; no outline within 1.1 glyph sizes of its emitter.
+//   Nothing translucent (lobes, the spheroid) covers a glyph: the glyphs are drawn again
+//   after them wherever no opaque surface is nearer; the labels are written above it all.
+// - glint points (Overlays::glints): cyan markers (kGlintColour) of radius min(0.2 glyph
+//   sizes, 8 % of half the diagonal of the placed object's bounding box).
 // - the same inputs give the same pixels (llvmpipe rasterises deterministically; no clock,
 //   no threads in the shading).
 #include <array>
@@ -35,6 +40,7 @@ using Colour = std::array<double, 3>;  // linear 0..1 RGB as written to the imag
 inline constexpr Colour kEmitterColour{0.86, 0.10, 0.10};
 inline constexpr Colour kReceiverColour{0.10, 0.25, 0.90};
 inline constexpr Colour kObjectColour{0.90, 0.68, 0.22};
+inline constexpr Colour kGlintColour{0.00, 0.85, 0.95};
 
 // A pinhole camera, metres. fov is the vertical field of view.
 struct Camera {
@@ -93,6 +99,13 @@ struct Overlays {
     Vec3 position;
   };
   std::vector<Estimate> estimates;
+  // Glint points: where the ideal model's spheroid of a pair first touches the object
+  // (scenes::SurfaceQuery::glintPoint), e.g. every measured pair's; `pair` names it "E -> R".
+  struct GlintPoint {
+    std::string pair;
+    Vec3 position;
+  };
+  std::vector<GlintPoint> glints;
   // Colours the object by a value per triangle of the drawn mesh (geometry.placed, in its
   // order) instead of gold: Inferno on a log scale from lo to hi (values at or below zero, or
   // NaN, grey), with a colour bar labelled `label` at the right edge of the picture.

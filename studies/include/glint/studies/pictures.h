@@ -27,11 +27,11 @@ localizer::Measurements readingsAt(const scenes::SceneDesc& d, std::size_t index
 double commonGain(const scenes::SceneDesc& d, const localizer::Measurements& m, const Vec3& position);
 
 struct OverlayRequest {
-  bool rays = false, spheroid = false, curves = false, estimates = false;
+  bool rays = false, spheroid = false, curves = false, estimates = false, glints = false;
   int emitter = 0, receiver = 1;  // the spheroid's pair (sensor indices)
   int raysPerEmitter = 24;
 };
-// Parses a --show list ("rays,spheroid,curves,estimates" or "all"); InputError otherwise.
+// Parses a --show list ("rays,spheroid,curves,estimates,glints" or "all"); InputError otherwise.
 OverlayRequest parseShow(const std::vector<std::string>& items);
 // Parses --pair "E,R" (sensor names) into the request.
 // InputError also for a pair the scene does not measure.
@@ -43,9 +43,21 @@ void defaultPair(const scenes::SceneDesc& d, OverlayRequest& r);
 // The overlays: ray paths (raytrace/paths.h); the spheroid of the pair with range sum
 // sqrt(g / P) (g = commonGain: the spheroid through the true point for ideal readings);
 // the intersection curve of every sensor triangle (000 Lemma 11, from the cross-pair
-// readings); the truth and each ok estimate of every method with the gain unknown.
+// readings); the truth and each ok estimate of every method with the gain unknown; the
+// glint point of every measured pair.
 render::Overlays makeOverlays(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g, std::size_t index,
                               const Vec3& position, const localizer::Measurements& m, const OverlayRequest& r);
+
+// A close-up of the object from below its reference point: the eye at 15 % of the object's
+// height above the sensor plane, on the default view's azimuth, looking at the object's box
+// centre, the field of view holding its bounding sphere; shows the side that faces the
+// sensors (where their light reflects).
+render::Camera objectCloseUp(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g, const Vec3& position);
+
+// The glint points (scenes::SurfaceQuery::glintPoint: the surface point of least range sum)
+// of the object at `position` for every measured pair, or for the one pair given.
+std::vector<render::Overlays::GlintPoint> glintPoints(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g, const Vec3& position,
+                                                      std::optional<std::pair<std::size_t, std::size_t>> pair = std::nullopt);
 
 // The largest distance from `point` to the nearest segment of each polyline (how far the
 // intersection curves pass from the true position).
