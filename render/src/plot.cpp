@@ -39,20 +39,6 @@ const cairo_user_data_key_t kSvgTextKey{};
 // Where Figure::textBoxes collects the boxes (set instead of the SVG sink).
 const cairo_user_data_key_t kTextBoxKey{};
 
-std::string xmlEscaped(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
-    }
-  }
-  return o;
-}
-
 // The <text> element of t; numbers with 3 decimals (a thousandth of a pixel).
 std::string svgTextElement(const SvgText& t) {
   char buf[512];
@@ -674,5 +660,20 @@ std::string Figure::encode(PlotFormat format) const {
   }
   return bytes;
 }
+
+std::string xmlEscaped(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&': o += "&amp;"; break;
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '"': o += "&quot;"; break;
+      default: o += c;
+    }
+  }
+  return o;
+}
+
 
 }  // namespace glint::render

@@ -408,7 +408,7 @@ void addMarkers(const Painter& p, const Overlays& ov, Batches& out) {
     p.B.marker(b, ov.estimates[k].position, 0.28 * p.g, c);
     if (ov.truth) p.B.segment(l, *ov.truth, ov.estimates[k].position, c);
   }
-  for (const auto& gp : ov.glints) p.B.marker(b, gp.position, std::min(0.2 * p.g, 0.08 * p.objectRadius), kGlintColour);
+  for (const auto& gp : ov.glints) p.B.marker(b, gp.position, std::min(0.4 * p.g, 0.08 * p.objectRadius), kGlintColour);
   if (!b.v.empty()) out.opaque.push_back(std::move(b));
   if (!l.v.empty()) out.lines.push_back(std::move(l));
 }

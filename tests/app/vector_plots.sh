@@ -57,9 +57,10 @@ both crlb 1800 820 plot crlb "$src/scenes/mouse4.toml" --grid 9
 "$glint" gap "$src/scenes/mouse4.toml" --out gap --quiet >/dev/null
 for fmt in svg pdf; do
   "$glint" plot gap gap --format "$fmt" --out-dir "plots-$fmt" >/dev/null || fail "plot gap --format $fmt failed"
-  for f in gap-map gap-hist gap-bias gap-vectors; do
+  for f in gap-map gap-hist gap-bias gap-vectors gap-cdf; do
     h=900
     [ "$f" = gap-vectors ] && h=2370  # a row of two views per method (6)
+    [ "$f" = gap-cdf ] && h=1000      # one panel
     [ "$fmt" = svg ] && check_svg "plots-svg/$f.svg" 1500 "$h"
     [ "$fmt" = pdf ] && check_pdf "plots-pdf/$f.pdf" 1500 "$h"
   done

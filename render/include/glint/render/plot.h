@@ -48,6 +48,9 @@ std::vector<Segment> contourSegments(const Grid2& g, double level);
 // "Nice" tick positions (steps 1, 2 or 5 x 10^k) covering [lo, hi], about `target` of them.
 std::vector<double> niceTicks(double lo, double hi, int target = 6);
 
+// s with &, <, > and " written as XML entities (the SVG's text, the report's HTML).
+std::string xmlEscaped(const std::string& s);
+
 enum class PlotFormat { Png, Svg, Pdf };
 // The format an output path names by its extension (.png, .svg, .pdf, any case); nullopt
 // for any other extension or none.

@@ -20,7 +20,7 @@
 //   when the cutoff is below 90 degrees; no outline within 1.1 glyph sizes of its emitter.
 //   Nothing translucent (lobes, the spheroid) covers a glyph: the glyphs are drawn again
 //   after them wherever no opaque surface is nearer; the labels are written above it all.
-// - glint points (Overlays::glints): cyan markers (kGlintColour) of radius min(0.2 glyph
+// - glint points (Overlays::glints): cyan markers (kGlintColour) of radius min(0.4 glyph
 //   sizes, 8 % of half the diagonal of the placed object's bounding box).
 // - the same inputs give the same pixels (llvmpipe rasterises deterministically; no clock,
 //   no threads in the shading).
