@@ -15,11 +15,8 @@ namespace glint::app {
 struct SceneArgs {
   std::string scene;
   std::vector<std::string> overrides;
-  bool allowOverlap = false;  // --allow-overlap: an object cutting the sensor plane is a warning
   void add(CLI::App& cmd);
-  // Parse + validate + studies::checkClearance; the file's warnings printed (and kept in
-  // the scene's warnings).
-  scenes::SceneDesc load() const;
+  scenes::SceneDesc load() const;  // parse + validate, the file's warnings printed
 };
 
 // --threads N: 0 (default) uses every hardware thread; a negative count is an error naming the flag.
