@@ -5,6 +5,7 @@
 #include <cstdlib>
 
 #include "glint/scenes/scene_parser.h"
+#include "glint/studies/array.h"
 #include "glint/studies/files.h"
 
 namespace glint::app {
@@ -14,10 +15,13 @@ void SceneArgs::add(CLI::App& cmd) {
   cmd.add_option("--set", overrides, "Override a scene value: KEY=VALUE, VALUE a TOML value (repeatable)")
       ->expected(1)
       ->take_all();
+  cmd.add_flag("--allow-overlap", allowOverlap,
+               "Run even where the object cuts the sensor plane at a sweep position (a warning instead of an input error)");
 }
 
 scenes::SceneDesc SceneArgs::load() const {
   scenes::SceneDesc d = scenes::parseSceneFile(scene, overrides);
+  for (auto& w : studies::checkClearance(d, allowOverlap)) d.warnings.push_back(std::move(w));
   printWarnings(d.warnings);
   return d;
 }

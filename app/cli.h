@@ -15,8 +15,11 @@ namespace glint::app {
 struct SceneArgs {
   std::string scene;
   std::vector<std::string> overrides;
+  bool allowOverlap = false;  // --allow-overlap: an object cutting the sensor plane is a warning
   void add(CLI::App& cmd);
-  scenes::SceneDesc load() const;  // parse + validate, the file's warnings printed
+  // Parse + validate + studies::checkClearance; the file's warnings printed (and kept in
+  // the scene's warnings).
+  scenes::SceneDesc load() const;
 };
 
 // --threads N: 0 (default) uses every hardware thread; a negative count is an error naming the flag.

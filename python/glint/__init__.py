@@ -79,19 +79,22 @@ class Scene:
         self._core = core
 
     @staticmethod
-    def load(path: Union[str, os.PathLike], overrides: Union[Mapping, Sequence[str], None] = None) -> "Scene":
+    def load(path: Union[str, os.PathLike], overrides: Union[Mapping, Sequence[str], None] = None,
+             allow_overlap: bool = False) -> "Scene":
         """Parses the scene file at `path` with `overrides` applied before validation.
 
         overrides: {"object.radius": 0.3, "object.position": [7.0, 8.0, 4.0]} (Python values,
         written as TOML) or ["object.radius=0.3", ...] (the strings of --set KEY=VALUE).
-        Raises glint.InputError naming the file, line, column and key.
+        Raises glint.InputError naming the file, line, column and key, and when the object
+        cuts the sensor plane at a sweep position unless allow_overlap (then it is one of
+        the scene's warnings, check()), as the command line's --allow-overlap.
         """
-        return Scene(_core.Scene._load(os.fspath(path), _overrides(overrides)))
+        return Scene(_core.Scene._load(os.fspath(path), _overrides(overrides), allow_overlap))
 
     @staticmethod
-    def from_toml(text: str, path: str = "<string>", overrides=None) -> "Scene":
+    def from_toml(text: str, path: str = "<string>", overrides=None, allow_overlap: bool = False) -> "Scene":
         """Parses scene text; `path` names it in messages and anchors relative mesh paths."""
-        return Scene(_core.Scene._from_toml(text, path, _overrides(overrides)))
+        return Scene(_core.Scene._from_toml(text, path, _overrides(overrides), allow_overlap))
 
     path = property(lambda self: self._core.path, doc="The scene file as given.")
     units = property(lambda self: self._core.units, doc="The scene file's length unit (arrays are in metres).")

@@ -165,20 +165,27 @@ std::vector<Vec3> positionsArg(const std::optional<Array>& a, const scenes::Posi
   return v;
 }
 
+// A parsed scene after the clearance check of the command line (studies::checkClearance):
+// its warnings join the scene's.
+Scene checked(scenes::SceneDesc d, bool allowOverlap) {
+  for (auto& w : studies::checkClearance(d, allowOverlap)) d.warnings.push_back(std::move(w));
+  return Scene{std::make_shared<const scenes::SceneDesc>(std::move(d))};
+}
+
 void bindScene(py::module_& m) {
   py::class_<Scene>(m, "Scene")
       .def_static(
           "_load",
-          [](const std::string& path, const std::vector<std::string>& overrides) {
-            return Scene{std::make_shared<const scenes::SceneDesc>(scenes::parseSceneFile(path, overrides))};
+          [](const std::string& path, const std::vector<std::string>& overrides, bool allowOverlap) {
+            return checked(scenes::parseSceneFile(path, overrides), allowOverlap);
           },
-          py::arg("path"), py::arg("overrides"))
+          py::arg("path"), py::arg("overrides"), py::arg("allow_overlap") = false)
       .def_static(
           "_from_toml",
-          [](const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
-            return Scene{std::make_shared<const scenes::SceneDesc>(scenes::parseSceneString(text, path, overrides))};
+          [](const std::string& text, const std::string& path, const std::vector<std::string>& overrides, bool allowOverlap) {
+            return checked(scenes::parseSceneString(text, path, overrides), allowOverlap);
           },
-          py::arg("text"), py::arg("path"), py::arg("overrides"))
+          py::arg("text"), py::arg("path"), py::arg("overrides"), py::arg("allow_overlap") = false)
       .def_property_readonly("path", [](const Scene& s) { return s.d->path; }, "The scene file as given.")
       .def_property_readonly("units", [](const Scene& s) { return std::string(scenes::unitName(s.d->units)); },
                              "The scene file's length unit (every array here is in metres).")

@@ -178,6 +178,20 @@ def test_bad_scenes_raise_input_error_with_the_location_of_the_cli(tmp_path):
         glint.localize(glint.Scene.load(MOUSE4), np.ones((4, 4)), threads=-1)
 
 
+def test_an_object_cutting_the_sensor_plane_is_the_input_error_of_the_cli():
+    low = ["positions.list=[[5.0,4.0,3.0],[5.0,4.0,0.3]]"]
+    r = cli("check", MOUSE4, "--set", low[0])
+    assert r.returncode == 2
+    with pytest.raises(glint.InputError) as e:
+        glint.Scene.load(MOUSE4, low)
+    assert str(e.value) in r.stderr
+    assert "cuts the sensor plane at sweep position 1" in str(e.value)
+    s = glint.Scene.load(MOUSE4, low, allow_overlap=True)
+    assert any("cuts the sensor plane at sweep position 1" in w for w in s.check())
+    r = cli("check", MOUSE4, "--set", low[0], "--allow-overlap")
+    assert r.returncode == 0 and "warning:" in r.stderr and "cuts the sensor plane" in r.stderr
+
+
 def test_python_runs_while_a_trace_runs():
     scene = glint.Scene.load(HAND, overrides={"simulation.samples": 40000})
     done = {}

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 
 #include "glint/optics/error.h"
 #include "glint/scenes/mesh_io.h"
@@ -81,6 +82,42 @@ TriangleMesh ObjectGeometry::placed(const Vec3& position) const {
   for (auto& v : m.vertices) v = position + rotation * v;
   for (auto& n : m.normals) n = rotation * n;
   return m;
+}
+
+std::vector<PlaneCut> planeCuts(const SceneDesc& scene, const ObjectGeometry& geometry) {
+  const PlaneRect rect = sensorPlaneRect(scene);
+  const Vec3 n = rect.normal;
+  // The object's lowest point below its reference point, along n (placement is
+  // position + R v: the height of a placed point is (position - origin).n + (R v).n).
+  double low = 0;
+  if (geometry.shape == ShapeKind::Sphere) {
+    low = -geometry.radius_m;
+  } else {
+    low = std::numeric_limits<double>::infinity();
+    for (const Vec3& v : geometry.mesh.vertices) low = std::min(low, (geometry.rotation * v).dot(n));
+    if (!std::isfinite(low)) return {};
+  }
+  std::vector<PlaneCut> out;
+  std::vector<const PositionSet*> seen;
+  const std::pair<const char*, const PositionSet*> sweeps[] = {
+      {"positions", &scene.positions}, {"gap", &scene.gapSweep()}, {"calibration", &scene.calibrationSweep()}};
+  for (const auto& [name, ps] : sweeps) {
+    if (std::find(seen.begin(), seen.end(), ps) != seen.end()) continue;
+    seen.push_back(ps);
+    PlaneCut c;
+    c.sweep = name;
+    double deepest = 0;
+    for (std::size_t i = 0; i < ps->size(); ++i) {
+      const Vec3 p = ps->at(i);
+      const double h = (p - rect.origin).dot(n) + low;
+      if (h >= -1e-9) continue;
+      ++c.count;
+      if (-h > deepest) deepest = -h, c.index = i, c.position = p;
+    }
+    c.depth_m = deepest;
+    if (c.count) out.push_back(c);
+  }
+  return out;
 }
 
 }  // namespace glint::scenes

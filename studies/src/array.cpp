@@ -95,11 +95,37 @@ void checkModelFor(const localizer::CalibratedModel& m, const localizer::Array& 
                        " is not where the scene puts it (the model was calibrated for another layout)");
 }
 
+namespace {
+
+std::vector<std::string> clearanceSentences(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g) {
+  std::vector<std::string> out;
+  const double u = scenes::toMetres(1.0, d.units);
+  const std::string un = scenes::unitName(d.units);
+  for (const auto& c : scenes::planeCuts(d, g)) {
+    const std::string label = c.sweep == "positions" ? "sweep" : "[" + c.sweep + "]";
+    const std::size_t total = (c.sweep == "gap" ? d.gapSweep() : c.sweep == "calibration" ? d.calibrationSweep() : d.positions).size();
+    char t[512];
+    std::snprintf(t, sizeof t, "%s: object: cuts the sensor plane at %s position %zu (%.6g, %.6g, %.6g) %s, reaching %.4g %s below it (%zu of the %zu %s positions do)",
+                  d.path.c_str(), label.c_str(), c.index, c.position.x() / u, c.position.y() / u, c.position.z() / u, un.c_str(), c.depth_m / u,
+                  un.c_str(), c.count, total, label.c_str());
+    out.emplace_back(t);
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<std::string> sceneWarnings(const scenes::SceneDesc& d) {
   std::vector<std::string> w = d.warnings;
   const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
   w.insert(w.end(), g.warnings.begin(), g.warnings.end());
   return w;
+}
+
+std::vector<std::string> checkClearance(const scenes::SceneDesc& d, bool allowOverlap) {
+  const std::vector<std::string> cuts = clearanceSentences(d, scenes::buildObject(d, 0));
+  if (!cuts.empty() && !allowOverlap) throw InputError(cuts.front() + "; raise the sweep, or pass --allow-overlap to run it anyway");
+  return cuts;
 }
 
 }  // namespace glint::studies

@@ -100,6 +100,8 @@ const std::vector<Case>& cases() {
       {"E-SCENE-EXCLUSIVE", {"check", "{S}/mouse4.toml", "--set", "emitter.half_angle_deg=30.0"}, 2, "emitter.half_angle_deg cannot be given together with emitter.exponent"},
       {"E-SCENE-EMPTY-GRID", {"check", "{S}/mouse4.toml", "--set", "positions.grid={ min = [0.0, 0.0, 1.0], max = [1.0, 1.0, 1.0], steps = [0, 1, 1] }"}, 2, "positions.grid.steps[0] must be >= 1: the grid is empty"},
       {"E-SCENE-ON-SENSOR", {"check", "{S}/mouse4.toml", "--set", "positions.list=[[3.0,2.0,0.0]]"}, 2, "coincides with a sensor (F1)"},
+      {"E-SCENE-OVERLAP", {"check", "{S}/mouse4.toml", "--set", "positions.list=[[5.0,4.0,3.0],[5.0,4.0,0.3]]"}, 2,
+       "object: cuts the sensor plane at sweep position 1 (5, 4, 0.3) cm, reaching 0.2 cm below it"},
       {"E-SCENE-SET-SYNTAX", {"check", "{S}/mouse4.toml", "--set", "object.radius"}, 2, "--set object.radius: expected KEY=VALUE"},
       {"E-SCENE-SET-VALUE", {"check", "{S}/mouse4.toml", "--set", "object.shape=a\\d"}, 2, "the value is not a TOML value"},
       {"E-MESH-MISSING", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/nope.obj\""}, 2, "object.mesh cannot open mesh file"},

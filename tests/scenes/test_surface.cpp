@@ -107,3 +107,41 @@ TEST(Surface, PolyhedronGlintIsOnTheSurface) {
   EXPECT_LT(dmin, 1e-15);
   for (const Vec3& v : m.vertices) EXPECT_GE(rangeSum(v, e, r), rangeSum(x, e, r) - 1e-15);
 }
+
+// scenes::planeCuts: the positions at which the object reaches below the sensor plane. The
+// ball of mouse4 (radius 0.5 cm, sensors in z = 0) by its analytic radius: touching the plane
+// is clear, 1e-9 m below is the tolerance; a rotated polyhedron by its placed mesh's lowest
+// vertex, found here from the placed mesh itself; each sweep is named and counted once.
+TEST(Clearance, PlaneCutsNameTheDeepestPositionOfEachSweep) {
+  const std::string mouse4 = std::string(GLINT_SOURCE_DIR) + "/scenes/mouse4.toml";
+  SceneDesc d = parseSceneFile(mouse4, {"positions.list=[[5.0,4.0,0.4],[5.0,4.0,0.5],[5.0,4.0,3.0],[6.0,4.0,0.3]]"});
+  ObjectGeometry g = buildObject(d, 0);
+  auto cuts = planeCuts(d, g);
+  ASSERT_EQ(cuts.size(), 1u);
+  EXPECT_EQ(cuts[0].sweep, "positions");
+  EXPECT_EQ(cuts[0].count, 2u);  // 0.4 and 0.3 cm; 0.5 cm touches
+  EXPECT_EQ(cuts[0].index, 3u);
+  EXPECT_NEAR(cuts[0].depth_m, 0.002, 1e-15);
+  EXPECT_TRUE(planeCuts(parseSceneFile(mouse4), buildObject(parseSceneFile(mouse4), 0)).empty());
+  // A gap sweep of its own is checked and named; the positions' sweep is clear.
+  d = parseSceneFile(mouse4, {"gap.grid={ min = [4.0, 4.0, 0.2], max = [6.0, 6.0, 3.0], steps = [3, 3, 2] }"});
+  cuts = planeCuts(d, buildObject(d, 0));
+  ASSERT_EQ(cuts.size(), 1u);
+  EXPECT_EQ(cuts[0].sweep, "gap");
+  EXPECT_EQ(cuts[0].count, 9u);  // the lower layer
+  EXPECT_NEAR(cuts[0].depth_m, 0.003, 1e-15);
+  // A rotated polyhedron: the depth is the placed mesh's lowest vertex below z = 0.
+  d = parseSceneFile(std::string(GLINT_SOURCE_DIR) + "/scenes/trapezoidal-icositetrahedron.toml",
+                     {"object.rotation_deg=[20.0, 35.0, 10.0]"});
+  g = buildObject(d, 0);
+  const Vec3 p0 = d.positions.at(0);
+  double lowest = 1e300;
+  for (const Vec3& v : g.placed(p0).vertices) lowest = std::min(lowest, v.z());
+  ASSERT_GT(lowest, 0.0);  // the shipped sweep is clear
+  d = parseSceneFile(std::string(GLINT_SOURCE_DIR) + "/scenes/trapezoidal-icositetrahedron.toml",
+                     {"object.rotation_deg=[20.0, 35.0, 10.0]", "positions={ list = [[" + std::to_string(p0.x() * 100) + "," +
+                                                                std::to_string(p0.y() * 100) + "," + std::to_string((p0.z() - lowest) * 100 - 0.1) + "]] }"});
+  cuts = planeCuts(d, buildObject(d, 0));
+  ASSERT_EQ(cuts.size(), 1u);
+  EXPECT_NEAR(cuts[0].depth_m, 0.001, 1e-8);  // the %f of the override rounds to 1e-6 cm
+}

@@ -31,6 +31,21 @@ struct ObjectGeometry {
   TriangleMesh placed(const Vec3& position) const;
 };
 
+// The sweeps' clearance of the sensor plane (the plane of sensorPlaneRect, the side its
+// normal points to above it): per sweep ("positions", "gap", "calibration", each checked
+// once when they are the same set) the positions at which the placed object reaches below the
+// plane by more than 1e-9 m, i.e. cuts through the sensor plane and the board under it. The
+// sphere by its analytic radius, every other shape by its mesh's vertices (exact for a
+// triangle mesh: a height is linear over a triangle). Empty: every position is clear.
+struct PlaneCut {
+  std::string sweep;
+  std::size_t count = 0;    // positions of this sweep that cut the plane
+  std::size_t index = 0;    // the deepest of them
+  Vec3 position = Vec3::Zero();
+  double depth_m = 0;       // how far below the plane its lowest point is
+};
+std::vector<PlaneCut> planeCuts(const SceneDesc& scene, const ObjectGeometry& geometry);
+
 // `sphereLevel`: icosphere subdivision of the sphere's tessellation (analytic users ignore it).
 ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel = 4);
 

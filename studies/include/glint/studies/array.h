@@ -44,7 +44,14 @@ localizer::CalibratedModel loadModelFor(const std::string& path, const localizer
 // The same check of a model in memory; `label` names it in the message.
 void checkModelFor(const localizer::CalibratedModel& m, const localizer::Array& a, const std::string& label);
 
-// The warnings of a scene and of building its object (the mesh's findings), in order.
+// The warnings of a scene (with those of checkClearance when the loader put them there) and
+// of building its object (the mesh's findings), in order.
 std::vector<std::string> sceneWarnings(const scenes::SceneDesc& d);
+
+// The check before any work on a scene: an object that cuts the sensor plane (and the board
+// under it) at a sweep position is an InputError naming the scene file, the sweep, the
+// deepest such position (index and coordinates in the scene's unit), how deep, and how many
+// positions do; with allowOverlap the same sentences are returned as warnings instead.
+std::vector<std::string> checkClearance(const scenes::SceneDesc& d, bool allowOverlap);
 
 }  // namespace glint::studies
