@@ -84,6 +84,55 @@ TriangleMesh ObjectGeometry::placed(const Vec3& position) const {
   return m;
 }
 
+namespace {
+
+constexpr double kCutTolerance = 1e-9;  // metres below the plane
+
+// A list sweep: every position.
+PlaneCut listCut(const PositionSet& ps, const Vec3& origin, const Vec3& n, double low) {
+  PlaneCut c;
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    const Vec3 p = ps.at(i);
+    const double h = (p - origin).dot(n) + low;
+    if (h >= -kCutTolerance) continue;
+    ++c.count;
+    if (-h > c.depth_m) c.depth_m = -h, c.index = i, c.position = p;
+  }
+  return c;
+}
+
+// A grid sweep without visiting its nodes: the height is affine in the node, so the deepest
+// node is a corner (the lowest index among equally deep corners is the lowest among all the
+// equally deep nodes: they form a sub-grid face), and along each x row the nodes below the
+// plane are a run counted in closed form. O(ny nz) for an nx x ny x nz grid.
+PlaneCut gridCut(const PositionSet& ps, const Vec3& origin, const Vec3& n, double low) {
+  PlaneCut c;
+  const auto& st = ps.gridSteps();
+  const std::size_t nx = std::size_t(st[0]), ny = std::size_t(st[1]), nz = std::size_t(st[2]);
+  auto height = [&](const Vec3& p) { return (p - origin).dot(n) + low; };
+  for (int k = 0; k < 8; ++k) {
+    const std::size_t i = ((k & 1) ? nx - 1 : 0) + nx * (((k & 2) ? ny - 1 : 0) + ny * ((k & 4) ? nz - 1 : 0));
+    const Vec3 p = ps.at(i);
+    const double h = height(p);
+    if (h < -kCutTolerance && (-h > c.depth_m || (-h == c.depth_m && i < c.index))) c.depth_m = -h, c.index = i, c.position = p;
+  }
+  if (c.depth_m == 0) return c;
+  const double dx = nx > 1 ? (ps.gridMax_m().x() - ps.gridMin_m().x()) / double(nx - 1) * n.x() : 0.0;
+  for (std::size_t iz = 0; iz < nz; ++iz)
+    for (std::size_t iy = 0; iy < ny; ++iy) {
+      const double h0 = height(ps.at(nx * (iy + ny * iz)));  // the row's first node; node ix: h0 + ix dx
+      const double t = (-kCutTolerance - h0);                 // below the plane: ix dx < t
+      double k = 0;
+      if (dx == 0) k = t > 0 ? double(nx) : 0.0;
+      else if (dx > 0) k = std::ceil(t / dx);                      // ix < t / dx
+      else k = double(nx) - (std::floor(t / dx) + 1);              // ix > t / dx
+      c.count += std::size_t(std::clamp(k, 0.0, double(nx)));
+    }
+  return c;
+}
+
+}  // namespace
+
 std::vector<PlaneCut> planeCuts(const SceneDesc& scene, const ObjectGeometry& geometry) {
   const PlaneRect rect = sensorPlaneRect(scene);
   const Vec3 n = rect.normal;
@@ -104,17 +153,8 @@ std::vector<PlaneCut> planeCuts(const SceneDesc& scene, const ObjectGeometry& ge
   for (const auto& [name, ps] : sweeps) {
     if (std::find(seen.begin(), seen.end(), ps) != seen.end()) continue;
     seen.push_back(ps);
-    PlaneCut c;
+    PlaneCut c = ps->isGrid() ? gridCut(*ps, rect.origin, n, low) : listCut(*ps, rect.origin, n, low);
     c.sweep = name;
-    double deepest = 0;
-    for (std::size_t i = 0; i < ps->size(); ++i) {
-      const Vec3 p = ps->at(i);
-      const double h = (p - rect.origin).dot(n) + low;
-      if (h >= -1e-9) continue;
-      ++c.count;
-      if (-h > deepest) deepest = -h, c.index = i, c.position = p;
-    }
-    c.depth_m = deepest;
     if (c.count) out.push_back(c);
   }
   return out;

@@ -145,3 +145,33 @@ TEST(Clearance, PlaneCutsNameTheDeepestPositionOfEachSweep) {
   ASSERT_EQ(cuts.size(), 1u);
   EXPECT_NEAR(cuts[0].depth_m, 0.001, 1e-8);  // the %f of the override rounds to 1e-6 cm
 }
+
+// A grid sweep is checked without visiting its nodes (corners for the deepest, a closed form
+// per row for the count): against every node, here, under a tilted sensor plane (the rows'
+// heights change along x) and a flat one; and an 8e9-node grid that clears the plane is
+// checked at once.
+TEST(Clearance, AGridIsCheckedInClosedFormAsNodeByNode) {
+  const std::string mouse4 = std::string(GLINT_SOURCE_DIR) + "/scenes/mouse4.toml";
+  for (const char* normal : {"[0.0, 0.0, 1.0]", "[0.35, -0.2, 1.0]", "[-0.4, 0.1, 1.0]"}) {
+    const SceneDesc d = parseSceneFile(mouse4, {std::string("sensors[0].normal=") + normal,
+                                                "positions={ grid = { min = [1.0, 1.0, 0.1], max = [9.0, 8.0, 2.5], steps = [17, 9, 7] } }"});
+    const ObjectGeometry g = buildObject(d, 0);
+    const PlaneRect rect = sensorPlaneRect(d);
+    std::size_t count = 0, deepest = 0;
+    double depth = 0;
+    for (std::size_t i = 0; i < d.positions.size(); ++i) {
+      const double h = (d.positions.at(i) - rect.origin).dot(rect.normal) - g.radius_m;
+      if (h >= -1e-9) continue;
+      ++count;
+      if (-h > depth) depth = -h, deepest = i;
+    }
+    ASSERT_GT(count, 0u) << normal;
+    const auto cuts = planeCuts(d, g);
+    ASSERT_EQ(cuts.size(), 1u) << normal;
+    EXPECT_EQ(cuts[0].count, count) << normal;
+    EXPECT_EQ(cuts[0].index, deepest) << normal;
+    EXPECT_NEAR(cuts[0].depth_m, depth, 1e-15) << normal;
+  }
+  const SceneDesc big = parseSceneFile(mouse4, {"positions={ grid = { min = [1.0, 1.0, 1.0], max = [2.0, 2.0, 2.0], steps = [2000, 2000, 2000] } }"});
+  EXPECT_TRUE(planeCuts(big, buildObject(big, 0)).empty());
+}

@@ -36,7 +36,9 @@ struct ObjectGeometry {
 // once when they are the same set) the positions at which the placed object reaches below the
 // plane by more than 1e-9 m, i.e. cuts through the sensor plane and the board under it. The
 // sphere by its analytic radius, every other shape by its mesh's vertices (exact for a
-// triangle mesh: a height is linear over a triangle). Empty: every position is clear.
+// triangle mesh: a height is linear over a triangle). Empty: every position is clear. A grid
+// sweep costs 8 corner checks when it is clear and one closed-form count per x row when it
+// is not; a list, one check per position.
 struct PlaneCut {
   std::string sweep;
   std::size_t count = 0;    // positions of this sweep that cut the plane
