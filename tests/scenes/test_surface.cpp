@@ -166,8 +166,9 @@ TEST(Clearance, AGridIsCheckedInClosedFormAsNodeByNode) {
       if (-h > depth) depth = -h, deepest = i;
     }
     ASSERT_GT(count, 0u) << normal;
-    const auto cuts = planeCuts(d, g);
-    ASSERT_EQ(cuts.size(), 1u) << normal;
+    const auto cuts = planeCuts(d, g);  // the [gap] and [calibration] grids of mouse4 may cut a tilted plane too
+    ASSERT_FALSE(cuts.empty()) << normal;
+    ASSERT_EQ(cuts[0].sweep, "positions") << normal;
     EXPECT_EQ(cuts[0].count, count) << normal;
     EXPECT_EQ(cuts[0].index, deepest) << normal;
     EXPECT_NEAR(cuts[0].depth_m, depth, 1e-15) << normal;
