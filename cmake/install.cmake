@@ -17,6 +17,8 @@ install(TARGETS ${_glint_libs} glint_glint EXPORT glintTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# The plugins opened with dlopen (OpenGL: render/, assimp: scenes/), beside the libraries.
+install(TARGETS glint_render_gl glint_scenes_assimp LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 file(RELATIVE_PATH _glint_bin_to_lib "/p/${CMAKE_INSTALL_BINDIR}" "/p/${CMAKE_INSTALL_LIBDIR}")
 set_target_properties(glint PROPERTIES INSTALL_RPATH "$ORIGIN/${_glint_bin_to_lib}")
 install(TARGETS glint RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

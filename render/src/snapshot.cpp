@@ -1,14 +1,10 @@
-// OSMesa snapshots (snapshot.h). One OpenGL 3.3 core context per call, one shader: world
-// positions are shifted by the extent's centre before they become floats, so centimetre
-// scenes keep their precision.
-#define GL_GLEXT_PROTOTYPES 1
+// Snapshots (snapshot.h): the scene as batches of triangles and lines, drawn by the OpenGL
+// plugin (gl_pass.h), then labelled with cairo. World positions are shifted by the extent's
+// centre before they become floats, so centimetre scenes keep their precision.
 #include "glint/render/snapshot.h"
 
 #include "glint/render/style.h"
 
-#include <GL/osmesa.h>
-#include <GL/gl.h>
-#include <GL/glext.h>
 #include <cairo.h>
 
 #include <algorithm>
@@ -18,22 +14,14 @@
 
 #include "glint/render/colormap.h"
 #include "cairo_image.h"
+#include "gl_pass.h"
 #include "label.h"
 
 namespace glint::render {
 
 namespace {
 
-struct Vertex {
-  float p[3], n[3], c[4];
-};
-
-struct Batch {
-  std::vector<Vertex> v;
-  GLenum mode = GL_TRIANGLES;
-  bool lit = true;
-  float lineWidth = 1.0f;
-};
+using gl::Batch;
 
 class Builder {
 public:
@@ -88,73 +76,6 @@ Eigen::Matrix4d perspective(double fovy_rad, double aspect, double n, double f) 
   m(2, 2) = (f + n) / (n - f), m(2, 3) = 2 * f * n / (n - f);
   m(3, 2) = -1;
   return m;
-}
-
-const char* kVertexShader = R"(#version 330 core
-layout(location = 0) in vec3 aPos;
-layout(location = 1) in vec3 aNormal;
-layout(location = 2) in vec4 aColour;
-uniform mat4 uMvp;
-out vec3 vN;
-out vec4 vC;
-out vec3 vP;
-void main() {
-  vN = aNormal;
-  vC = aColour;
-  vP = aPos;
-  gl_Position = uMvp * vec4(aPos, 1.0);
-}
-)";
-
-const char* kFragmentShader = R"(#version 330 core
-in vec3 vN;
-in vec4 vC;
-in vec3 vP;
-uniform int uLit;
-uniform vec3 uEye;
-uniform vec3 uKey;
-out vec4 oColour;
-void main() {
-  vec3 c = vC.rgb;
-  if (uLit == 1) {
-    vec3 n = normalize(vN);
-    vec3 v = normalize(uEye - vP);
-    if (dot(n, v) < 0.0) n = -n;
-    float d = max(dot(n, uKey), 0.0);
-    float h = max(dot(n, v), 0.0);
-    float s = pow(max(dot(reflect(-uKey, n), v), 0.0), 40.0);
-    c = c * (0.30 + 0.40 * d + 0.30 * h) + vec3(0.20 * s);
-  }
-  oColour = vec4(min(c, vec3(1.0)), vC.a);
-}
-)";
-
-GLuint compile(GLenum type, const char* src) {
-  const GLuint s = glCreateShader(type);
-  glShaderSource(s, 1, &src, nullptr);
-  glCompileShader(s);
-  GLint ok = 0;
-  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[2048];
-    glGetShaderInfoLog(s, sizeof log, nullptr, log);
-    throw std::runtime_error(std::string("render: shader compile failed: ") + log);
-  }
-  return s;
-}
-
-struct ContextDeleter {
-  void operator()(osmesa_context* c) const { OSMesaDestroyContext(c); }
-};
-using ContextPtr = std::unique_ptr<osmesa_context, ContextDeleter>;
-
-ContextPtr makeContext() {
-  const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_STENCIL_BITS, 0,
-                         OSMESA_PROFILE, OSMESA_CORE_PROFILE, OSMESA_CONTEXT_MAJOR_VERSION, 3,
-                         OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
-  ContextPtr c(OSMesaCreateContextAttribs(attribs, nullptr));
-  if (!c) throw std::runtime_error("render: OSMesa could not create an OpenGL 3.3 core-profile context");
-  return c;
 }
 
 Vec3 planeNormal(const scenes::SceneDesc& s) { return scenes::sensorPlaneRect(s).normal; }
@@ -401,7 +322,7 @@ void addObject(const Painter& p, const scenes::TriangleMesh& m, const Overlays& 
 // points.
 void addMarkers(const Painter& p, const Overlays& ov, Batches& out) {
   Batch b, l;
-  l.mode = GL_LINES, l.lit = false, l.lineWidth = 2.5f;
+  l.lines = true, l.lit = false, l.lineWidth = 2.5f;
   if (ov.truth) p.B.marker(b, *ov.truth, 0.35 * p.g, {0.05, 0.05, 0.05});
   for (std::size_t k = 0; k < ov.estimates.size(); ++k) {
     const Colour c = methodStyle(ov.estimates[k].method).colour;
@@ -418,7 +339,7 @@ void addBoxAndAxes(const Painter& p, const SnapshotOptions& o, Batches& out) {
   const auto& ps = p.scene.positions;
   if (o.sweepBox && ps.isGrid() && ps.size() > 1) {
     Batch l;
-    l.mode = GL_LINES, l.lit = false, l.lineWidth = 1.0f;
+    l.lines = true, l.lit = false, l.lineWidth = 1.0f;
     const Vec3 lo = ps.gridMin_m(), hi = ps.gridMax_m();
     for (int e = 0; e < 12; ++e) {
       const int axis = e / 4, k = e % 4;
@@ -433,7 +354,7 @@ void addBoxAndAxes(const Painter& p, const SnapshotOptions& o, Batches& out) {
   }
   if (o.axes) {
     Batch l;
-    l.mode = GL_LINES, l.lit = false, l.lineWidth = 2.0f;
+    l.lines = true, l.lit = false, l.lineWidth = 2.0f;
     for (int a = 0; a < 3; ++a) p.B.segment(l, p.rect.origin, p.rect.origin + p.axisLen * Vec3::Unit(a), {0.1, 0.1, 0.1});
     out.lines.push_back(std::move(l));
   }
@@ -444,7 +365,7 @@ void addBoxAndAxes(const Painter& p, const SnapshotOptions& o, Batches& out) {
 void addRaysAndCurves(const Painter& p, const Overlays& ov, Batches& out) {
   if (!ov.rays.empty()) {
     Batch l;
-    l.mode = GL_LINES, l.lit = false, l.lineWidth = 1.0f;
+    l.lines = true, l.lit = false, l.lineWidth = 1.0f;
     double lo = 1e300, hi = -1e300;
     for (const auto& r : ov.rays)
       if (r.power > 0) lo = std::min(lo, std::log(r.power)), hi = std::max(hi, std::log(r.power));
@@ -457,7 +378,7 @@ void addRaysAndCurves(const Painter& p, const Overlays& ov, Batches& out) {
   }
   if (!ov.curves.empty()) {
     Batch l;
-    l.mode = GL_LINES, l.lit = false, l.lineWidth = 2.5f;
+    l.lines = true, l.lit = false, l.lineWidth = 2.5f;
     for (const auto& c : ov.curves)
       for (std::size_t k = 1; k < c.size(); ++k) p.B.segment(l, c[k - 1], c[k], {0.75, 0.05, 0.75});
     out.lines.push_back(std::move(l));
@@ -473,7 +394,7 @@ constexpr double kLobeClear = 1.1;
 void addLobes(const Painter& p, Batches& out) {
   const double L = lobeLength(p.scene), clear = kLobeClear * p.g;
   Batch l;
-  l.mode = GL_LINES, l.lit = false, l.lineWidth = 1.25f;
+  l.lines = true, l.lit = false, l.lineWidth = 1.25f;
   const Colour col{0.85, 0.20, 0.15};
   const double alpha = 0.6;
   for (const auto& sensor : p.scene.sensors) {
@@ -526,79 +447,28 @@ void addSpheroid(const Painter& p, const Overlays::Spheroid& sp, Batches& out) {
   out.translucent.push_back(std::move(s));
 }
 
-// The GL pass: one context, one program, one VBO per batch; opaque, then lines, then the
-// translucent batches blended; SSAA box filter down to the image size.
+// The GL pass (the plugin, gl_pass.h), then the SSAA box filter down to the image size.
 Image drawBatches(const Batches& batches, const Projection& P, const Camera& cam, const SceneExtent& extent, const Vec3& n,
                   const SnapshotOptions& o) {
-  const int ss = o.supersample, W = o.width * ss, H = o.height * ss;
-  ContextPtr ctx = makeContext();
-  // Default-initialised (no memset of up to 1 GB): glClear writes every pixel.
-  const std::unique_ptr<std::uint8_t[]> buffer(new std::uint8_t[std::size_t(W) * std::size_t(H) * 4]);
-  if (!OSMesaMakeCurrent(ctx.get(), buffer.get(), GL_UNSIGNED_BYTE, W, H))
-    throw std::runtime_error("render: OSMesaMakeCurrent failed for " + std::to_string(W) + "x" + std::to_string(H));
-  const GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader), fs = compile(GL_FRAGMENT_SHADER, kFragmentShader);
-  const GLuint prog = glCreateProgram();
-  glAttachShader(prog, vs), glAttachShader(prog, fs);
-  glLinkProgram(prog);
-  GLint linked = 0;
-  glGetProgramiv(prog, GL_LINK_STATUS, &linked);
-  if (!linked) throw std::runtime_error("render: shader link failed");
-  glUseProgram(prog);
-  glViewport(0, 0, W, H);
-  glClearColor(float(o.background[0]), float(o.background[1]), float(o.background[2]), 1.0f);
-  glClearDepth(1.0);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LEQUAL);
-
+  gl::Pass pass;
+  pass.supersample = o.supersample, pass.width = o.width * o.supersample, pass.height = o.height * o.supersample;
+  for (int k = 0; k < 3; ++k) pass.background[k] = float(o.background[k]);
   Eigen::Matrix4d shift = Eigen::Matrix4d::Identity();
   shift.block<3, 1>(0, 3) = extent.centre;
-  const Eigen::Matrix4f mvp = (P.proj * P.view * shift).cast<float>();
-  glUniformMatrix4fv(glGetUniformLocation(prog, "uMvp"), 1, GL_FALSE, mvp.data());
+  Eigen::Map<Eigen::Matrix4f>(pass.mvp) = (P.proj * P.view * shift).cast<float>();
   const Vec3 eyeRel = cam.eye - extent.centre;
-  glUniform3f(glGetUniformLocation(prog, "uEye"), float(eyeRel.x()), float(eyeRel.y()), float(eyeRel.z()));
   const Vec3 toEye = (cam.eye - cam.target).normalized();
   const Vec3 key = (0.8 * n + 0.5 * toEye + 0.3 * n.cross(toEye)).normalized();
-  glUniform3f(glGetUniformLocation(prog, "uKey"), float(key.x()), float(key.y()), float(key.z()));
-  const GLint litLoc = glGetUniformLocation(prog, "uLit");
+  for (int k = 0; k < 3; ++k) pass.eye[k] = float(eyeRel[k]), pass.key[k] = float(key[k]);
+  pass.opaque = &batches.opaque, pass.lines = &batches.lines, pass.translucent = &batches.translucent, pass.onTop = &batches.onTop;
 
-  GLuint vao = 0;
-  glGenVertexArrays(1, &vao);
-  glBindVertexArray(vao);
-  GLuint vbo = 0;
-  glGenBuffers(1, &vbo);
-  glBindBuffer(GL_ARRAY_BUFFER, vbo);
-  glEnableVertexAttribArray(0), glEnableVertexAttribArray(1), glEnableVertexAttribArray(2);
-  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, p)));
-  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, n)));
-  glVertexAttribPointer(2, 4, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, c)));
-  GLfloat widthRange[2] = {1, 1};
-  glGetFloatv(GL_ALIASED_LINE_WIDTH_RANGE, widthRange);
-  auto draw = [&](const Batch& b) {
-    if (b.v.empty()) return;
-    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(b.v.size() * sizeof(Vertex)), b.v.data(), GL_STREAM_DRAW);
-    glUniform1i(litLoc, b.lit ? 1 : 0);
-    if (b.mode == GL_LINES) glLineWidth(std::clamp(b.lineWidth * float(ss), widthRange[0], widthRange[1]));
-    glDrawArrays(b.mode, 0, GLsizei(b.v.size()));
-  };
-  for (const auto& b : batches.opaque) draw(b);
-  for (const auto& b : batches.lines) draw(b);
-  glEnable(GL_BLEND);
-  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-  glDepthMask(GL_FALSE);
-  for (const auto& b : batches.translucent) draw(b);
-  glDisable(GL_BLEND);
-  for (const std::size_t k : batches.onTop) draw(batches.opaque[k]);  // the same depths: LEQUAL passes where nothing opaque is nearer
-  glFinish();
-  const GLenum err = glGetError();
-  glDeleteBuffers(1, &vbo);
-  glDeleteVertexArrays(1, &vao);
-  glDeleteProgram(prog), glDeleteShader(vs), glDeleteShader(fs);
-  if (err != GL_NO_ERROR) throw std::runtime_error("render: OpenGL error " + std::to_string(err));
-
-  ctx.reset();
-  // OSMesa's rows run bottom-up: flip while box-filtering (SSAA); blending leaves alpha < 1.
-  return downsample(buffer.get(), W, H, ss, true, true);
+  const gl::Plugin& gl = gl::plugin();
+  // Default-initialised (no memset of up to 1 GB): glClear writes every pixel.
+  const std::unique_ptr<std::uint8_t[]> buffer(new std::uint8_t[std::size_t(pass.width) * std::size_t(pass.height) * 4]);
+  std::string error;
+  if (!gl.draw(pass, buffer.get(), error)) throw std::runtime_error(error);
+  // OpenGL's rows run bottom-up: flip while box-filtering (SSAA); blending leaves alpha < 1.
+  return downsample(buffer.get(), pass.width, pass.height, o.supersample, true, true);
 }
 
 // Sensor names, axis names and the scale, the sweep box's name and the legend.
@@ -677,13 +547,6 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
   return img;
 }
 
-std::string glInfo() {
-  ContextPtr ctx = makeContext();
-  std::vector<std::uint8_t> buf(16 * 16 * 4);
-  if (!OSMesaMakeCurrent(ctx.get(), buf.data(), GL_UNSIGNED_BYTE, 16, 16)) return "OSMesa: cannot make current";
-  const auto* v = reinterpret_cast<const char*>(glGetString(GL_VERSION));
-  const auto* r = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-  return std::string(v ? v : "?") + " | " + (r ? r : "?");
-}
+std::string glInfo() { return gl::plugin().info(); }
 
 }  // namespace glint::render

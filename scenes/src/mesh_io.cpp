@@ -1,9 +1,6 @@
+// Mesh files (mesh_io.h): the checks and conversions here, assimp's reading and writing in
+// its plugin (assimp_io.h).
 #include "glint/scenes/mesh_io.h"
-
-#include <assimp/Exporter.hpp>
-#include <assimp/Importer.hpp>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 
 #include <algorithm>
 #include <cmath>
@@ -15,7 +12,9 @@
 #include <cstring>
 #include <memory>
 
+#include "assimp_io.h"
 #include "glint/optics/error.h"
+#include "glint/optics/plugin.h"
 
 namespace glint::scenes {
 
@@ -44,62 +43,55 @@ void checkGlbSizes(const std::string& path, const std::string& prefix) {
   }
 }
 
+std::vector<std::string> assimpPluginPaths() {
+  return pluginCandidates(GLINT_SCENES_ASSIMP_NAME, "GLINT_SCENES_ASSIMP", reinterpret_cast<const void*>(&assimpPluginPaths),
+                          {GLINT_SCENES_ASSIMP_BUILD, GLINT_SCENES_ASSIMP_INSTALL});
+}
+
 }  // namespace
+
+const assimp_io::Plugin& assimp_io::plugin() {
+  return pluginTable<Plugin>("scenes: the mesh reader (assimp)", &assimpPluginPaths, kPluginSymbol, kPluginAbi);
+}
 
 TriangleMesh loadMesh(const std::string& path, const std::string& where, MeshLoadReport* report) {
   const std::string prefix = where.empty() ? path : where;
   checkGlbSizes(path, prefix);
-  Assimp::Importer importer;
-  // Keep points and lines out of the triangle lists; do not let assimp drop degenerates
-  // silently (we count them).
-  const aiScene* scene = importer.ReadFile(path, 0);
-  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
-    throw InputError(prefix + ": cannot read mesh \"" + path + "\" (" + importer.GetErrorString() + ")");
-  }
-  // Check the raw vertices before post-processing, which drops NaN triangles silently.
-  for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
-    const aiMesh* m = scene->mMeshes[mi];
-    for (unsigned v = 0; v < m->mNumVertices; ++v) {
-      const aiVector3D& p = m->mVertices[v];
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-        throw InputError(prefix + ": mesh \"" + path + "\" has a non-finite vertex (mesh " + std::to_string(mi) +
-                         ", vertex " + std::to_string(v) + ")");
-      }
-    }
-  }
-  scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_PreTransformVertices |
-                                       aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
-  if (!scene) throw InputError(prefix + ": cannot process mesh \"" + path + "\" (" + importer.GetErrorString() + ")");
+  assimp_io::ReadResult file;
+  assimp_io::plugin().read(path, file);
+  if (file.status == assimp_io::ReadResult::CannotRead)
+    throw InputError(prefix + ": cannot read mesh \"" + path + "\" (" + file.error + ")");
+  if (file.status == assimp_io::ReadResult::NonFinite)
+    throw InputError(prefix + ": mesh \"" + path + "\" has a non-finite vertex (mesh " + std::to_string(file.badMesh) +
+                     ", vertex " + std::to_string(file.badVertex) + ")");
+  if (file.status == assimp_io::ReadResult::CannotProcess)
+    throw InputError(prefix + ": cannot process mesh \"" + path + "\" (" + file.error + ")");
   TriangleMesh out;
   MeshLoadReport rep;
-  bool allNormals = true;
-  for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
-    const aiMesh* m = scene->mMeshes[mi];
-    if (!m->HasNormals()) allNormals = false;
-  }
-  for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
-    const aiMesh* m = scene->mMeshes[mi];
+  const bool allNormals = std::all_of(file.meshes.begin(), file.meshes.end(), [](const assimp_io::Mesh& m) { return !m.normals.empty(); });
+  for (std::size_t mi = 0; mi < file.meshes.size(); ++mi) {
+    const assimp_io::Mesh& m = file.meshes[mi];
     const auto base = static_cast<std::uint32_t>(out.vertices.size());
-    for (unsigned v = 0; v < m->mNumVertices; ++v) {
-      const aiVector3D& p = m->mVertices[v];
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-        throw InputError(prefix + ": mesh \"" + path + "\" has a non-finite vertex (mesh " + std::to_string(mi) +
-                         ", vertex " + std::to_string(v) + ")");
-      }
-      out.vertices.emplace_back(p.x, p.y, p.z);
+    for (std::size_t v = 0; v < m.positions.size() / 3; ++v) {
+      const Vec3 p(m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]);
+      if (!std::isfinite(p.squaredNorm()))
+        throw InputError(prefix + ": mesh \"" + path + "\" has a non-finite vertex (mesh " + std::to_string(mi) + ", vertex " +
+                         std::to_string(v) + ")");
+      out.vertices.push_back(p);
       if (allNormals) {
-        const aiVector3D& n = m->mNormals[v];
-        Vec3 nv(n.x, n.y, n.z);
+        const Vec3 nv(m.normals[3 * v], m.normals[3 * v + 1], m.normals[3 * v + 2]);
         out.normals.push_back(std::isfinite(nv.squaredNorm()) && nv.norm() > 0 ? nv.normalized() : Vec3::Zero());
       }
     }
-    for (unsigned f = 0; f < m->mNumFaces; ++f) {
-      const aiFace& face = m->mFaces[f];
-      if (face.mNumIndices != 3) {
+    std::size_t at = 0;
+    for (const std::uint32_t size : m.faceSizes) {
+      const std::uint32_t* idx = m.indices.data() + at;
+      at += size;
+      if (size != 3) {
         ++rep.droppedNonTriangles;
         continue;
       }
-      const std::array<std::uint32_t, 3> t = {base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]};
+      const std::array<std::uint32_t, 3> t = {base + idx[0], base + idx[1], base + idx[2]};
       const Vec3 &a = out.vertices[t[0]], &b = out.vertices[t[1]], &c = out.vertices[t[2]];
       const double longest = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
       const double twiceArea = (b - a).cross(c - a).norm();
@@ -150,50 +142,20 @@ std::vector<std::pair<std::string, std::string>> exportMeshFiles(const TriangleM
   else if (ext == ".gltf") format = "gltf2";
   else throw InputError(path + ": unknown mesh format \"" + ext + "\" (use .obj, .stl, .ply, .glb or .gltf)");
 
-  // aiScene owns everything below and frees it with delete/delete[].
-  auto scene = std::make_unique<aiScene>();
-  scene->mRootNode = new aiNode();
-  scene->mRootNode->mNumMeshes = 1;
-  scene->mRootNode->mMeshes = new unsigned int[1]{0};
-  scene->mNumMaterials = 1;
-  scene->mMaterials = new aiMaterial*[1]{new aiMaterial()};
-  scene->mNumMeshes = 1;
-  scene->mMeshes = new aiMesh*[1]{new aiMesh()};
-  aiMesh* m = scene->mMeshes[0];
-  m->mMaterialIndex = 0;
-  m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
-  m->mNumVertices = static_cast<unsigned>(mesh.vertices.size());
-  m->mVertices = new aiVector3D[m->mNumVertices];
-  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
-    const Vec3& v = mesh.vertices[i];
-    m->mVertices[i] = aiVector3D(static_cast<ai_real>(v.x()), static_cast<ai_real>(v.y()), static_cast<ai_real>(v.z()));
-  }
-  if (!mesh.normals.empty()) {
-    m->mNormals = new aiVector3D[m->mNumVertices];
-    for (std::size_t i = 0; i < mesh.normals.size(); ++i) {
-      const Vec3& n = mesh.normals[i];
-      m->mNormals[i] = aiVector3D(static_cast<ai_real>(n.x()), static_cast<ai_real>(n.y()), static_cast<ai_real>(n.z()));
-    }
-  }
-  m->mNumFaces = static_cast<unsigned>(mesh.triangles.size());
-  m->mFaces = new aiFace[m->mNumFaces];
-  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
-    aiFace& f = m->mFaces[i];
-    f.mNumIndices = 3;
-    f.mIndices = new unsigned int[3]{mesh.triangles[i][0], mesh.triangles[i][1], mesh.triangles[i][2]};
-  }
+  assimp_io::Mesh raw;
+  raw.positions.reserve(3 * mesh.vertices.size());
+  for (const Vec3& v : mesh.vertices) raw.positions.insert(raw.positions.end(), {float(v.x()), float(v.y()), float(v.z())});
+  for (const Vec3& n : mesh.normals) raw.normals.insert(raw.normals.end(), {float(n.x()), float(n.y()), float(n.z())});
+  raw.faceSizes.assign(mesh.triangles.size(), 3);
+  for (const auto& t : mesh.triangles) raw.indices.insert(raw.indices.end(), t.begin(), t.end());
   const TempFolder tmp;
   const std::string name = std::filesystem::path(path).filename().string();
   const std::string file = (tmp.path / name).string();
-  Assimp::Exporter exporter;
-  if (exporter.Export(scene.get(), format, file) != AI_SUCCESS)
-    throw std::runtime_error(path + ": cannot export mesh (" + std::string(exporter.GetErrorString()) + ")");
+  std::string error;
+  const long faces = assimp_io::plugin().write(raw, format, file, error);
+  if (faces < 0) throw std::runtime_error(path + ": cannot export mesh (" + error + ")");
   // Read back: every triangle must be there.
-  Assimp::Importer importer;
-  const aiScene* back = importer.ReadFile(file, aiProcess_Triangulate);
-  std::size_t faces = 0;
-  for (unsigned k = 0; back && k < back->mNumMeshes; ++k) faces += back->mMeshes[k]->mNumFaces;
-  if (faces != mesh.triangles.size())
+  if (std::size_t(faces) != mesh.triangles.size())
     throw std::runtime_error(path + ": the exported mesh does not read back (" + std::to_string(faces) + " of " +
                              std::to_string(mesh.triangles.size()) + " triangles)");
   std::vector<std::pair<std::string, std::string>> out;

@@ -45,3 +45,8 @@ set_tests_properties(Cli.OutputsAreTheRecordedBytes PROPERTIES TIMEOUT 900)
 add_test(NAME Report.OpensInHeadlessChromiumWithSvgFigures
          COMMAND ${CMAKE_COMMAND} -E env GLINT_REPORT_FIGURES=svg ${PROJECT_SOURCE_DIR}/tests/app/report_chromium.sh $<TARGET_FILE:glint> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Report.OpensInHeadlessChromiumWithSvgFigures PROPERTIES TIMEOUT 600)
+
+# OSMesa (with LLVM) and assimp are mapped only by the commands that use them (their plugins).
+add_test(NAME Cli.HeavyLibrariesLoadOnlyWhenUsed
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/app/plugins_loaded.sh $<TARGET_FILE:glint> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Cli.HeavyLibrariesLoadOnlyWhenUsed PROPERTIES TIMEOUT 300)

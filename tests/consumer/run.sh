@@ -17,6 +17,14 @@ cmake --build "$work/consumer" >/dev/null
 "$work/consumer/consumer" "$prefix/share/glint/scenes/mouse4.toml"
 "$prefix/bin/glint" --version
 "$prefix/bin/glint" simulate "$prefix/share/glint/scenes/mouse4.toml" --out "$work/sim" --quiet
+# The plugins (OpenGL, assimp) come from the prefix, not the build tree.
+LD_DEBUG=files "$prefix/bin/glint" render "$prefix/share/glint/scenes/mouse4.toml" --out "$work/snap.png" --width 64 --height 48 \
+  2>"$work/render.log" >/dev/null
+grep -q "file=$prefix/[^ ]*/libglint_render_gl.so .*dynamically loaded" "$work/render.log" ||
+  { echo "consumer: the installed glint did not load the installed OpenGL plugin" >&2; grep libglint_render_gl "$work/render.log" >&2; exit 1; }
+LD_DEBUG=files "$prefix/bin/glint" mesh sphere --out "$work/ball.obj" 2>"$work/mesh.log" >/dev/null
+grep -q "file=$prefix/[^ ]*/libglint_scenes_assimp.so .*dynamically loaded" "$work/mesh.log" ||
+  { echo "consumer: the installed glint did not load the installed assimp plugin" >&2; grep libglint_scenes_assimp "$work/mesh.log" >&2; exit 1; }
 site=$(find "$prefix" -type d -name site-packages | head -1)
 if [ -n "$site" ]; then
   # A sanitized build's module needs its runtime first (GLINT_PY_PRELOAD, set by ctest).

@@ -1,0 +1,43 @@
+// assimp's import and export, the only code of glint that links assimp: built as the
+// plugin libglint_scenes_assimp.so, opened with dlopen the first time a mesh file is read
+// or written (mesh_io.cpp; glint/optics/plugin.h), so scenes without meshes start without
+// mapping assimp. Plain data only crosses the boundary.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace glint::scenes::assimp_io {
+
+// One mesh of a file, as assimp gives it: xyz triples, normals (xyz triples, or empty when
+// the mesh has none), faces as their index counts and the indices one after another.
+struct Mesh {
+  std::vector<float> positions, normals;
+  std::vector<std::uint32_t> faceSizes, indices;
+};
+
+struct ReadResult {
+  enum Status { Ok, CannotRead, NonFinite, CannotProcess } status = Ok;
+  std::string error;                            // assimp's message (CannotRead, CannotProcess)
+  std::size_t badMesh = 0, badVertex = 0;       // the first non-finite vertex of the raw file (NonFinite)
+  std::vector<Mesh> meshes;                     // triangulated, node transforms applied (Ok)
+};
+
+struct Plugin {
+  int abi;
+  // Reads `path` with no post-processing, checks every raw vertex is finite, then applies
+  // aiProcess_Triangulate | PreTransformVertices | JoinIdenticalVertices | SortByPType.
+  void (*read)(const std::string& path, ReadResult& out);
+  // Exports `mesh` (triangles) as assimp's `format` ("obj", "stl", "ply", "glb2", "gltf2")
+  // to `file`, then re-imports it and returns the number of faces read back, or -1 with
+  // assimp's message in error when the export fails.
+  long (*write)(const Mesh& mesh, const std::string& format, const std::string& file, std::string& error);
+};
+inline constexpr int kPluginAbi = 1;
+inline constexpr const char* kPluginSymbol = "glint_scenes_assimp_plugin";
+
+const Plugin& plugin();
+
+}  // namespace glint::scenes::assimp_io
