@@ -74,13 +74,13 @@ Action addLocalize(CLI::App& app) {
       readout = localizer::Readout{d.readout->offsetCounts, d.readout->wattsPerCount,
                                    d.readout->saturationCounts.value_or(std::numeric_limits<double>::infinity())};
     const localizer::MeasurementSet set =
-        localizer::readMeasurementFile(o->measurements, array, o->column, readout ? &*readout : nullptr);
+        localizer::readMeasurementFile(o->measurements, array, o->column, readout ? &*readout : nullptr, o->threads);
     printWarnings(set.notes);
     if (set.saturated) std::cerr << "localize: " << set.saturated << " saturated readings left out\n";
     const std::string out = o->out.empty() ? (std::filesystem::path(o->measurements).parent_path() / "estimates.csv").string() : o->out;
     const studies::LocalizeResult r = studies::localizeSet(array, set, lo);
     studies::FileSet files;
-    files.write(out, studies::estimatesCsv(r));
+    files.write(out, studies::estimatesCsv(r, lo.threads));
     if (!o->ellipsoids.empty()) {
       std::string warning;
       files.write(o->ellipsoids, studies::ellipsoidsCsv(array, set, lo.options, o->bound, &warning));

@@ -85,11 +85,34 @@ std::string rankDeficiencyNote(const std::string& what, double rs) {
   return "the " + what + "'s Jacobian at the estimate has relative singular value " + buf + " (below " + kRankThresholdText + ")";
 }
 
+// A sufficient test for relativeSingularValue(J) >= kRankThreshold, much cheaper than the SVD:
+// with the columns scaled to unit norm, G = S^T S - 1e-10 I has a Cholesky factor. The
+// rounding error of G is below cols * rows * eps <= 1e-12 for rows <= 1024, so then
+// sigma_min(S)^2 > 0.99e-10, and sigma_max(S)^2 <= trace G = cols <= 4: the relative
+// singular value exceeds 4.9e-6, far above kRankThreshold (1e-8), where the SVD's own
+// rounding cannot move it. False means only "ask the SVD".
+bool clearlyFullRank(const Eigen::MatrixXd& J) {
+  if (J.cols() == 0 || J.cols() > 4 || J.rows() < J.cols() || J.rows() > 1024 || !J.allFinite()) return false;
+  Eigen::Matrix4d G = Eigen::Matrix4d::Identity();
+  const Eigen::Index k = J.cols();
+  Eigen::Vector4d norm = Eigen::Vector4d::Ones();
+  for (Eigen::Index c = 0; c < k; ++c) {
+    norm(c) = J.col(c).norm();
+    if (!(norm(c) > 0) || !std::isfinite(norm(c))) return false;
+  }
+  for (Eigen::Index i = 0; i < k; ++i)
+    for (Eigen::Index j = 0; j <= i; ++j) G(i, j) = G(j, i) = J.col(i).dot(J.col(j)) / (norm(i) * norm(j));
+  G.diagonal().head(k).array() -= 1e-10;
+  const Eigen::LLT<Eigen::Matrix4d> llt(G);
+  return llt.info() == Eigen::Success && llt.matrixLLT().diagonal().allFinite() && (llt.matrixLLT().diagonal().array() > 0).all();
+}
+
 Estimate checkIdentifiable(Estimate e, const Array& a, const Measurements& m, const Options& o) {
   if (e.status != Status::Ok) return e;
   const bool gainUnknown = !o.gain.has_value();
   const Eigen::MatrixXd J =
       idealLogJacobian(a, o.model, e.position, gainUnknown, [&](std::size_t i, std::size_t j) { return m.usable(i, j); });
+  if (clearlyFullRank(J)) return e;
   const double rs = relativeSingularValue(J);
   if (rs >= kRankThreshold) return e;
   const auto why = layoutSymmetry(a, gainUnknown);

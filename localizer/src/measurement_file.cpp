@@ -1,13 +1,29 @@
+// Measurement files (measurement_file.h). The reader works on the whole text at once (a
+// memory-mapped file, or a stream read in one go): fields are views into it, numbers go
+// through std::from_chars, and only a field that from_chars does not take whole (a leading
+// '+', hexadecimal, out of range) goes to strtod, so the accepted syntax is strtod's.
 #include "glint/localizer/measurement_file.h"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <exception>
 #include <fstream>
-#include <map>
-#include <set>
+#include <istream>
+#include <iterator>
 #include <sstream>
+#include <string_view>
+#include <thread>
+#include <unordered_map>
 
 #include "glint/optics/error.h"
 
@@ -15,43 +31,73 @@ namespace glint::localizer {
 
 namespace {
 
-std::vector<std::string> splitCsv(const std::string& line) {
-  std::vector<std::string> f;
-  std::string cur;
-  for (char ch : line) {
-    if (ch == ',') {
-      f.push_back(cur);
-      cur.clear();
-    } else if (ch != '\r') {
-      cur += ch;
+// Splits a line (no '\n'; every '\r' already removed) at commas into `out`.
+void splitCsv(std::string_view line, std::vector<std::string_view>& out) {
+  out.clear();
+  for (;;) {
+    const auto comma = line.find(',');
+    out.push_back(line.substr(0, comma));
+    if (comma == std::string_view::npos) return;
+    line.remove_prefix(comma + 1);
+  }
+}
+
+// The next line of `text` from `at` (getline's: up to '\n', which is consumed), or false at the end.
+bool nextLine(std::string_view text, std::size_t& at, std::string_view& line) {
+  if (at >= text.size()) return false;
+  const std::size_t nl = text.find('\n', at);
+  const std::size_t stop = nl == std::string_view::npos ? text.size() : nl;
+  line = text.substr(at, stop - at);
+  at = nl == std::string_view::npos ? text.size() : nl + 1;
+  return true;
+}
+
+// The next line of `text` from `at` split at commas into `out` in one pass, every '\r' left
+// out (a line holding one is split again from a copy in `scratch`); `blank`: the line is
+// empty or "\r". False at the end of the text.
+bool nextRow(std::string_view text, std::size_t& at, std::vector<std::string_view>& out, std::string& scratch, bool& blank) {
+  if (at >= text.size()) return false;
+  out.clear();
+  const char* const begin = text.data() + at;
+  const char* const end = text.data() + text.size();
+  const char* p = begin;
+  const char* field = p;
+  bool cr = false;
+  for (; p != end && *p != '\n'; ++p) {
+    if (*p == ',') {
+      out.emplace_back(field, std::size_t(p - field));
+      field = p + 1;
+    } else if (*p == '\r') {
+      cr = true;
     }
   }
-  f.push_back(cur);
-  return f;
+  out.emplace_back(field, std::size_t(p - field));
+  const std::string_view line(begin, std::size_t(p - begin));
+  at = p == end ? text.size() : std::size_t(p - text.data()) + 1;
+  blank = line.empty() || line == "\r";
+  if (cr && !blank) {
+    scratch.assign(line.begin(), line.end());
+    scratch.erase(std::remove(scratch.begin(), scratch.end(), '\r'), scratch.end());
+    splitCsv(scratch, out);
+  }
+  return true;
 }
 
-// strtod that accepts nan/inf (so they can be reported and left out) but nothing partial.
-bool parseNumber(const std::string& s, double& out) {
+// strtod's syntax (nan and inf accepted, so they can be reported and left out), nothing partial.
+bool parseNumber(std::string_view s, double& out) {
   if (s.empty()) return false;
-  char* end = nullptr;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
+  if (ec == std::errc() && end == s.data() + s.size()) return true;
+  const std::string copy(s);  // strtod needs a terminator
+  char* stop = nullptr;
   errno = 0;
-  out = std::strtod(s.c_str(), &end);
-  return end == s.c_str() + s.size();
+  out = std::strtod(copy.c_str(), &stop);
+  return stop == copy.c_str() + copy.size();
 }
+
+std::string str(std::string_view v) { return std::string(v); }
 
 }  // namespace
-
-MeasurementSet readMeasurementFile(const std::string& path, const Array& array, const std::string& column, const Readout* readout) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open measurement file");
-  return readMeasurementStream(in, path, array, column, readout);
-}
-
-MeasurementSet readMeasurementText(const std::string& text, const std::string& path, const Array& array,
-                                   const std::string& column, const Readout* readout) {
-  std::istringstream in(text);
-  return readMeasurementStream(in, path, array, column, readout);
-}
 
 namespace {
 
@@ -61,12 +107,12 @@ struct Columns {
   std::size_t position = kNone, emitter = kNone, receiver = kNone, value = kNone, stderr_ = kNone;
   std::size_t xyz[3] = {kNone, kNone, kNone};
 
-  static Columns of(const std::vector<std::string>& header, const std::string& path, const std::string& column) {
+  static Columns of(const std::vector<std::string_view>& header, const std::string& path, const std::string& column) {
     Columns c;
     const std::string where = path + ":1: ";
     for (std::size_t i = 0; i < header.size(); ++i)
       for (std::size_t j = 0; j < i; ++j)
-        if (header[i] == header[j] && !header[i].empty()) throw InputError(where + "the header names column \"" + header[i] + "\" twice");
+        if (header[i] == header[j] && !header[i].empty()) throw InputError(where + "the header names column \"" + std::string(header[i]) + "\" twice");
     auto find = [&](const std::string& name) {
       for (std::size_t i = 0; i < header.size(); ++i)
         if (header[i] == name) return i;
@@ -89,99 +135,389 @@ struct Columns {
 
 }  // namespace
 
-MeasurementSet readMeasurementStream(std::istream& in, const std::string& path, const Array& array, const std::string& column,
-                                     const Readout* readout) {
-  std::string line;
-  if (!std::getline(in, line)) throw InputError(path + ":1: empty file (expected the header)");
-  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // a UTF-8 byte-order mark (spreadsheets write one)
-  if (!line.empty() && line.back() == '\r') line.pop_back();
-  const auto header = splitCsv(line);
-  const Columns col = Columns::of(header, path, column);
-  const std::size_t n = array.size();
-  std::map<std::size_t, Measurements> byPos;
-  std::map<std::size_t, std::set<std::pair<int, int>>> seen;
-  MeasurementSet out;
-  out.hasTruth = col.hasTruth();
-  std::size_t row = 1;
-  while (std::getline(in, line)) {
-    ++row;
-    if (line.empty() || line == "\r") continue;
-    const std::string where = path + ":" + std::to_string(row) + ": ";
-    const auto f = splitCsv(line);
-    if (f.size() < header.size()) {
-      throw InputError(where + "short row (" + std::to_string(f.size()) + " fields, the header has " +
-                       std::to_string(header.size()) + ")");
-    }
-    if (f.size() > header.size()) throw InputError(where + "long row (" + std::to_string(f.size()) + " fields)");
+namespace {
+
+// One pass over the rows of a measurement file.
+class RowReader {
+public:
+  RowReader(const std::string& path, const Array& array, const std::string& column, const Readout* readout,
+            const std::vector<std::string_view>& header)
+      : m_path(path), m_array(array), m_column(column), m_readout(readout), m_header(header.size()),
+        m_col(Columns::of(header, path, column)), m_n(array.size()) {
+    for (std::size_t i = 0; i < m_n; ++i) m_index.emplace(std::string_view(array.names[i]), int(i));
+    m_out.hasTruth = m_col.hasTruth();
+  }
+  // A window of lines read without touching the reader's state (safe on several threads):
+  // every line either a Entry::clean row, fully parsed and with nothing to report, or one
+  // left for row() to read (Entry::clean false), which gives its message or note.
+  struct Entry {
+    std::size_t at;              // the line's offset in the text
+    std::size_t pos;             // clean: the position index
+    std::uint32_t line;          // the line's index in its window
+    std::uint16_t e, r;          // clean: the pair
+    bool clean, hasTruth;
+    double value, se;            // clean: after the readout
+    double truth[3];             // clean and hasTruth
+  };
+  struct Window {
+    std::vector<Entry> entries;  // one per non-blank line, in order
+    std::size_t lines = 0;       // every line of the window, blank ones included
+  };
+  void scan(std::string_view text, std::size_t begin, std::size_t end, Window& w) const;
+  // Applies a window's entries in order, the first line being row `row`; the state and every
+  // message are those of reading its lines with row().
+  void apply(std::string_view text, const Window& w, std::size_t row);
+  // The sequential reader of one row: every check, in the order of the file format's contract.
+  void row(const std::vector<std::string_view>& fields, std::size_t row);
+  MeasurementSet finish();
+  bool m_rowByRow = false;  // every line through row(): the reference the windows are tested against
+
+private:
+  std::string where(std::size_t row) const { return m_path + ":" + std::to_string(row) + ": "; }
+  int indexOf(std::string_view name) const {
+    const auto it = m_index.find(name);
+    return it == m_index.end() ? -1 : it->second;
+  }
+  std::size_t slotOf(std::size_t pos);
+  std::size_t position(std::string_view fp, std::size_t row) const;
+  bool scanRow(const std::vector<std::string_view>& f, Entry& x, const Entry* previous, std::string_view (&lastXyz)[3]) const;
+
+  const std::string& m_path;
+  const Array& m_array;
+  const std::string& m_column;
+  const Readout* m_readout;
+  std::size_t m_header;
+  Columns m_col;
+  std::size_t m_n;
+  std::unordered_map<std::string_view, int> m_index;  // sensor name -> index
+  std::unordered_map<std::size_t, std::size_t> m_slot;  // position -> index into m_pos
+  std::size_t m_lastPos = std::size_t(-1), m_lastSlot = 0;
+  std::vector<std::size_t> m_pos;
+  std::vector<Measurements> m_data;
+  std::vector<unsigned char> m_seen;  // per slot, n x n: the (emitter, receiver) rows read
+  MeasurementSet m_out;
+};
+
+std::size_t RowReader::slotOf(std::size_t pos) {
+  if (pos == m_lastPos) return m_lastSlot;
+  const auto [it, fresh] = m_slot.try_emplace(pos, m_pos.size());
+  if (fresh) {
+    m_pos.push_back(pos);
+    m_data.emplace_back(m_n);
+    m_seen.resize(m_seen.size() + m_n * m_n, 0);
+  }
+  m_lastPos = pos, m_lastSlot = it->second;
+  return it->second;
+}
+
+std::size_t RowReader::position(std::string_view fp, std::size_t row) const {
+  unsigned long long pos = 0;
+  const auto [stop, ec] = std::from_chars(fp.data(), fp.data() + fp.size(), pos);
+  if (ec != std::errc() || stop != fp.data() + fp.size()) {  // strtoull's syntax and its messages
+    const std::string copy(fp);
     char* end = nullptr;
     errno = 0;
-    const std::string& fp = f[col.position];
-    const unsigned long long pos = std::strtoull(fp.c_str(), &end, 10);
-    if (fp.empty() || end != fp.c_str() + fp.size() || fp[0] == '-' || fp[0] == '+') {
-      throw InputError(where + "position \"" + fp + "\" is not a non-negative integer");
+    pos = std::strtoull(copy.c_str(), &end, 10);
+    if (copy.empty() || end != copy.c_str() + copy.size() || copy[0] == '-' || copy[0] == '+')
+      throw InputError(where(row) + "position \"" + copy + "\" is not a non-negative integer");
+    if (errno == ERANGE) pos = ~0ull;
+  }
+  // Indices are exact in the double of the Python side and far below any sweep glint makes.
+  if (pos >= (1ull << 53)) throw InputError(where(row) + "position " + str(fp) + " is out of range (position indices are below 2^53)");
+  return std::size_t(pos);
+}
+
+void RowReader::row(const std::vector<std::string_view>& f, std::size_t row) {
+  if (f.size() < m_header)
+    throw InputError(where(row) + "short row (" + std::to_string(f.size()) + " fields, the header has " + std::to_string(m_header) + ")");
+  if (f.size() > m_header) throw InputError(where(row) + "long row (" + std::to_string(f.size()) + " fields)");
+  const std::string_view fp = f[m_col.position];
+  const std::size_t pos = position(fp, row);
+  const std::string_view fe = f[m_col.emitter], fr = f[m_col.receiver];
+  const int e = indexOf(fe), r = indexOf(fr);
+  if (e < 0) throw InputError(where(row) + "emitter \"" + str(fe) + "\" is not a sensor of the scene");
+  if (r < 0) throw InputError(where(row) + "receiver \"" + str(fr) + "\" is not a sensor of the scene");
+  if (!m_array.emits(std::size_t(e))) throw InputError(where(row) + "emitter \"" + str(fe) + "\" is a receiver of the scene, not an emitter");
+  if (!m_array.receives(std::size_t(r))) throw InputError(where(row) + "receiver \"" + str(fr) + "\" is an emitter of the scene, not a receiver");
+  const std::size_t slot = slotOf(pos);
+  unsigned char& seen = m_seen[slot * m_n * m_n + std::size_t(e) * m_n + std::size_t(r)];
+  if (seen) throw InputError(where(row) + "duplicate row for position " + str(fp) + ", " + str(fe) + " -> " + str(fr));
+  seen = 1;
+  std::optional<Vec3> truth;
+  if (m_col.hasTruth() && !(f[m_col.xyz[0]].empty() && f[m_col.xyz[1]].empty() && f[m_col.xyz[2]].empty())) {
+    Vec3 t;
+    for (int k = 0; k < 3; ++k) {
+      const std::string_view fx = f[m_col.xyz[k]];
+      if (!parseNumber(fx, t[k]) || !std::isfinite(t[k]))
+        throw InputError(where(row) + std::string("xyz").substr(std::size_t(k), 1) + " \"" + str(fx) + "\" is not a finite number");
     }
-    // Indices are exact in the double of the Python side and far below any sweep glint makes.
-    if (errno == ERANGE || pos >= (1ull << 53))
-      throw InputError(where + "position " + fp + " is out of range (position indices are below 2^53)");
-    const std::string &fe = f[col.emitter], &fr = f[col.receiver];
-    const int e = array.indexOf(fe), r = array.indexOf(fr);
-    if (e < 0) throw InputError(where + "emitter \"" + fe + "\" is not a sensor of the scene");
-    if (r < 0) throw InputError(where + "receiver \"" + fr + "\" is not a sensor of the scene");
-    if (!array.emits(std::size_t(e))) throw InputError(where + "emitter \"" + fe + "\" is a receiver of the scene, not an emitter");
-    if (!array.receives(std::size_t(r))) throw InputError(where + "receiver \"" + fr + "\" is an emitter of the scene, not a receiver");
-    if (!seen[pos].insert({e, r}).second) {
-      throw InputError(where + "duplicate row for position " + fp + ", " + fe + " -> " + fr);
+    truth = t;
+  }
+  double value = 0, se = 0;
+  const std::string_view fv = f[m_col.value];
+  if (!parseNumber(fv, value)) throw InputError(where(row) + m_column + " \"" + str(fv) + "\" is not a number");
+  if (m_col.stderr_ != Columns::kNone) {
+    const std::string_view fs = f[m_col.stderr_];
+    if (!fs.empty() && (!parseNumber(fs, se) || !(se >= 0) || !std::isfinite(se)))
+      throw InputError(where(row) + "stderr \"" + str(fs) + "\" is not a non-negative number");
+  }
+  Measurements& m = m_data[slot];
+  if (truth) {
+    if (m.truth && (*m.truth - *truth).norm() > 1e-12 * std::max(1.0, truth->norm()))
+      throw InputError(where(row) + "x, y, z differ from earlier rows of position " + str(fp));
+    m.truth = truth;
+  }
+  if (m_readout) {
+    if (value >= m_readout->saturation) {
+      ++m_out.saturated;
+      char sat[32];
+      std::snprintf(sat, sizeof sat, "%.15g", m_readout->saturation);
+      m_out.notes.push_back(where(row) + "left out: " + m_column + " = " + str(fv) + " counts (saturated: the readout saturates at " + sat + ")");
+      return;
     }
-    std::optional<Vec3> truth;
-    if (col.hasTruth() && !(f[col.xyz[0]].empty() && f[col.xyz[1]].empty() && f[col.xyz[2]].empty())) {
-      Vec3 t;
-      for (int k = 0; k < 3; ++k) {
-        const std::string& fx = f[col.xyz[k]];
-        if (!parseNumber(fx, t[k]) || !std::isfinite(t[k]))
-          throw InputError(where + std::string("xyz").substr(std::size_t(k), 1) + " \"" + fx + "\" is not a finite number");
+    value = (value - m_readout->offset) * m_readout->wattsPerCount;
+    se *= m_readout->wattsPerCount;
+  }
+  if (!std::isfinite(value) || value <= 0) {
+    m_out.notes.push_back(where(row) + "left out: " + m_column + " = " + str(fv) + (m_readout ? " counts" : "") + " (not a positive finite " +
+                          (m_readout ? "power after the readout)" : "number)"));
+    return;
+  }
+  m.power(e, r) = value;
+  m.stderr_(e, r) = se;
+}
+
+// A clean row or false (the row is left to row()). `previous`: the window's entry before,
+// whose truth text, when it is the same, is not parsed again.
+bool RowReader::scanRow(const std::vector<std::string_view>& f, Entry& x, const Entry* previous,
+                        std::string_view (&lastXyz)[3]) const {
+  if (f.size() != m_header) return false;
+  const std::string_view fp = f[m_col.position];
+  unsigned long long pos = 0;
+  const auto [stop, ec] = std::from_chars(fp.data(), fp.data() + fp.size(), pos);
+  if (fp.empty() || ec != std::errc() || stop != fp.data() + fp.size() || pos >= (1ull << 53)) return false;
+  x.pos = std::size_t(pos);
+  const int e = indexOf(f[m_col.emitter]), r = indexOf(f[m_col.receiver]);
+  if (e < 0 || r < 0 || e > 0xffff || r > 0xffff || !m_array.emits(std::size_t(e)) || !m_array.receives(std::size_t(r))) return false;
+  x.e = std::uint16_t(e), x.r = std::uint16_t(r);
+  if (m_col.hasTruth() && !(f[m_col.xyz[0]].empty() && f[m_col.xyz[1]].empty() && f[m_col.xyz[2]].empty())) {
+    x.hasTruth = true;
+    const std::string_view* before = previous && previous->hasTruth && previous->pos == x.pos ? lastXyz : nullptr;
+    for (int k = 0; k < 3; ++k) {
+      const std::string_view fx = f[m_col.xyz[k]];
+      if (before && fx == before[k]) {
+        x.truth[k] = previous->truth[k];  // the same text parses to the same number
+      } else if (!parseNumber(fx, x.truth[k]) || !std::isfinite(x.truth[k])) {
+        return false;
       }
-      truth = t;
     }
-    double value = 0, se = 0;
-    const std::string& fv = f[col.value];
-    if (!parseNumber(fv, value)) throw InputError(where + column + " \"" + fv + "\" is not a number");
-    if (col.stderr_ != Columns::kNone) {
-      const std::string& fs = f[col.stderr_];
-      if (!fs.empty() && (!parseNumber(fs, se) || !(se >= 0) || !std::isfinite(se)))
-        throw InputError(where + "stderr \"" + fs + "\" is not a non-negative number");
-    }
-    auto [it, inserted] = byPos.try_emplace(std::size_t(pos), n);
-    Measurements& m = it->second;
-    if (truth) {
-      if (m.truth && (*m.truth - *truth).norm() > 1e-12 * std::max(1.0, truth->norm())) {
-        throw InputError(where + "x, y, z differ from earlier rows of position " + fp);
-      }
-      m.truth = truth;
-    }
-    if (readout) {
-      if (value >= readout->saturation) {
-        ++out.saturated;
-        char sat[32];
-        std::snprintf(sat, sizeof sat, "%.15g", readout->saturation);
-        out.notes.push_back(where + "left out: " + column + " = " + fv + " counts (saturated: the readout saturates at " + sat + ")");
-        continue;
-      }
-      value = (value - readout->offset) * readout->wattsPerCount;
-      se *= readout->wattsPerCount;
-    }
-    if (!std::isfinite(value) || value <= 0) {
-      out.notes.push_back(where + "left out: " + column + " = " + fv + (readout ? " counts" : "") + " (not a positive finite " +
-                          (readout ? "power after the readout)" : "number)"));
+    for (int k = 0; k < 3; ++k) lastXyz[k] = f[m_col.xyz[k]];
+  }
+  if (!parseNumber(f[m_col.value], x.value)) return false;
+  if (m_col.stderr_ != Columns::kNone) {
+    const std::string_view fs = f[m_col.stderr_];
+    if (!fs.empty() && (!parseNumber(fs, x.se) || !(x.se >= 0) || !std::isfinite(x.se))) return false;
+  }
+  if (m_readout) {
+    if (x.value >= m_readout->saturation) return false;
+    x.value = (x.value - m_readout->offset) * m_readout->wattsPerCount;
+    x.se *= m_readout->wattsPerCount;
+  }
+  return std::isfinite(x.value) && x.value > 0;
+}
+
+void RowReader::scan(std::string_view text, std::size_t begin, std::size_t end, Window& w) const {
+  const std::string_view part = text.substr(0, end);
+  std::vector<std::string_view> fields;
+  std::string scratch;
+  std::string_view lastXyz[3];
+  bool blank = false;
+  std::size_t at = begin;
+  w.entries.reserve((end - begin) / 48 + 16);  // rows are rarely shorter
+  for (std::size_t line = 0;; ++line) {
+    const std::size_t start = at;
+    if (!nextRow(part, at, fields, scratch, blank)) break;
+    ++w.lines;
+    if (blank) continue;
+    Entry x{};
+    x.at = start, x.line = std::uint32_t(line);
+    const Entry* previous = w.entries.empty() || !w.entries.back().clean ? nullptr : &w.entries.back();
+    x.clean = !m_rowByRow && scratch.empty() && scanRow(fields, x, previous, lastXyz);
+    if (!x.clean) x.hasTruth = false;
+    w.entries.push_back(x);
+    scratch.clear();
+  }
+}
+
+void RowReader::apply(std::string_view text, const Window& w, std::size_t row) {
+  std::vector<std::string_view> fields;
+  std::string scratch;
+  bool blank = false;
+  auto readAgain = [&](const Entry& x) {
+    std::size_t at = x.at;
+    nextRow(text, at, fields, scratch, blank);
+    this->row(fields, row + x.line);
+  };
+  for (const Entry& x : w.entries) {
+    if (!x.clean) {
+      readAgain(x);
       continue;
     }
-    m.power(e, r) = value;
-    m.stderr_(e, r) = se;
+    const std::size_t slot = slotOf(x.pos);
+    unsigned char& seen = m_seen[slot * m_n * m_n + std::size_t(x.e) * m_n + std::size_t(x.r)];
+    Measurements& m = m_data[slot];
+    const Vec3 truth(x.truth[0], x.truth[1], x.truth[2]);
+    const bool differs = x.hasTruth && m.truth && *m.truth != truth && (*m.truth - truth).norm() > 1e-12 * std::max(1.0, truth.norm());
+    if (seen || differs) {
+      readAgain(x);  // throws the duplicate or the differing truth, with its row
+      continue;
+    }
+    seen = 1;
+    if (x.hasTruth) m.truth = truth;
+    m.power(x.e, x.r) = x.value;
+    m.stderr_(x.e, x.r) = x.se;
   }
-  for (auto& [p, m] : byPos) {
-    out.positions.push_back(p);
-    out.data.push_back(std::move(m));
-  }
-  return out;
 }
+
+MeasurementSet RowReader::finish() {
+  std::vector<std::size_t> order(m_pos.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  if (!std::is_sorted(m_pos.begin(), m_pos.end()))
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return m_pos[a] < m_pos[b]; });
+  m_out.positions.reserve(order.size());
+  m_out.data.reserve(order.size());
+  for (const std::size_t k : order) {
+    m_out.positions.push_back(m_pos[k]);
+    m_out.data.push_back(std::move(m_data[k]));
+  }
+  return std::move(m_out);
+}
+
+// A file mapped read-only (an empty file maps nothing).
+class MappedFile {
+public:
+  explicit MappedFile(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw InputError(path + ": cannot open measurement file");
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+      // Not a regular file (a pipe, /dev/stdin): read it through a stream.
+      ::close(fd);
+      return;
+    }
+    m_size = std::size_t(st.st_size);
+    if (m_size > 0) {
+      // MAP_POPULATE: the pages are mapped in one call, not one fault at a time.
+      void* p = ::mmap(nullptr, m_size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+      if (p == MAP_FAILED) {
+        ::close(fd);
+        throw std::runtime_error(path + ": cannot map the measurement file (" + std::strerror(errno) + ")");
+      }
+      ::madvise(p, m_size, MADV_SEQUENTIAL);
+      m_data = static_cast<const char*>(p);
+    }
+    ::close(fd);
+    m_regular = true;
+  }
+  ~MappedFile() {
+    if (m_data) ::munmap(const_cast<char*>(m_data), m_size);
+  }
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  bool regular() const { return m_regular; }
+  std::string_view text() const { return {m_data ? m_data : "", m_size}; }
+
+private:
+  const char* m_data = nullptr;
+  std::size_t m_size = 0;
+  bool m_regular = false;
+};
+
+MeasurementSet parseMeasurements(std::string_view text, const std::string& path, const Array& array, const std::string& column,
+                                 const Readout* readout, int threads, std::size_t window = std::size_t(4) << 20) {
+  std::size_t at = 0;
+  std::string_view line;
+  if (!nextLine(text, at, line)) throw InputError(path + ":1: empty file (expected the header)");
+  if (line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);  // a UTF-8 byte-order mark (spreadsheets write one)
+  std::string headerText(line);
+  headerText.erase(std::remove(headerText.begin(), headerText.end(), '\r'), headerText.end());
+  std::vector<std::string_view> fields;
+  splitCsv(headerText, fields);
+  RowReader reader(path, array, column, readout, fields);
+  // Windows of about `window` bytes, each starting after a '\n', scanned `threads` at a time
+  // in parallel and applied in file order: the result and the first message are those of
+  // reading the rows one by one, for any thread count and window size.
+  reader.m_rowByRow = window == 0;
+  const std::size_t kWindow = window == 0 ? text.size() + 1 : window;
+  const std::size_t t = std::max<std::size_t>(1, threads > 0 ? std::size_t(threads) : std::thread::hardware_concurrency());
+  std::vector<RowReader::Window> windows(t);
+  std::size_t row = 2;
+  while (at < text.size()) {
+    std::vector<std::size_t> bounds{at};
+    for (std::size_t k = 0; k < t && bounds.back() < text.size(); ++k) {
+      std::size_t next = std::min(text.size(), bounds.back() + kWindow);
+      if (next < text.size()) {
+        const std::size_t nl = text.find('\n', next - 1);
+        next = nl == std::string_view::npos ? text.size() : nl + 1;
+      }
+      bounds.push_back(next);
+    }
+    const std::size_t count = bounds.size() - 1;
+    for (std::size_t k = 0; k < count; ++k) windows[k].entries.clear(), windows[k].lines = 0;  // the memory is kept
+    std::vector<std::thread> helpers;
+    std::vector<std::exception_ptr> failed(count);
+    for (std::size_t k = 1; k < count; ++k)
+      helpers.emplace_back([&, k] {
+        try {
+          reader.scan(text, bounds[k], bounds[k + 1], windows[k]);
+        } catch (...) {
+          failed[k] = std::current_exception();  // std::bad_alloc: rethrown below
+        }
+      });
+    reader.scan(text, bounds[0], bounds[1], windows[0]);
+    for (auto& h : helpers) h.join();
+    for (const auto& f : failed)
+      if (f) std::rethrow_exception(f);
+    for (std::size_t k = 0; k < count; ++k) {
+      reader.apply(text, windows[k], row);
+      row += windows[k].lines;
+    }
+    at = bounds.back();
+  }
+  return reader.finish();
+}
+
+}  // namespace
+
+MeasurementSet readMeasurementStream(std::istream& in, const std::string& path, const Array& array, const std::string& column,
+                                     const Readout* readout, int threads) {
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return parseMeasurements(text, path, array, column, readout, threads);
+}
+
+}  // namespace glint::localizer
+
+namespace glint::localizer {
+
+MeasurementSet readMeasurementFile(const std::string& path, const Array& array, const std::string& column, const Readout* readout,
+                                   int threads) {
+  const MappedFile file(path);
+  if (file.regular()) return parseMeasurements(file.text(), path, array, column, readout, threads);
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open measurement file");
+  return readMeasurementStream(in, path, array, column, readout, threads);
+}
+
+MeasurementSet readMeasurementText(const std::string& text, const std::string& path, const Array& array,
+                                   const std::string& column, const Readout* readout, int threads) {
+  return parseMeasurements(text, path, array, column, readout, threads);
+}
+
+namespace detail {
+MeasurementSet readMeasurementWindows(const std::string& text, const std::string& path, const Array& array, const std::string& column,
+                                      const Readout* readout, int threads, std::size_t windowBytes) {
+  return parseMeasurements(text, path, array, column, readout, threads, windowBytes);
+}
+}  // namespace detail
 
 }  // namespace glint::localizer

@@ -39,12 +39,14 @@ bool Array::colocated(double tol) const {
 }
 
 double Array::diameter() const {
-  std::vector<Vec3> pts(emitters);
-  pts.insert(pts.end(), receivers.begin(), receivers.end());
-  double d = 0;
-  for (const auto& a : pts)
-    for (const auto& b : pts) d = std::max(d, (a - b).norm());
-  return d;
+  // sqrt is monotonic and correctly rounded: the largest norm is the root of the largest square.
+  double d2 = 0;
+  auto widest = [&d2](const std::vector<Vec3>& u, const std::vector<Vec3>& v) {
+    for (const auto& a : u)
+      for (const auto& b : v) d2 = std::max(d2, (a - b).squaredNorm());
+  };
+  widest(emitters, emitters), widest(emitters, receivers), widest(receivers, receivers);
+  return std::sqrt(d2);
 }
 
 bool Measurements::usable(std::size_t e, std::size_t r) const {

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <ctime>
@@ -399,10 +400,18 @@ void checkResources(const std::string& what, double memoryBytes, double diskByte
 }
 
 std::string num(double v) {
-  if (!std::isfinite(v)) return "";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.15g", v);
-  return b;
+  std::string out;
+  appendNum(out, v);
+  return out;
+}
+
+void appendNum(std::string& out, double v) {
+  if (!std::isfinite(v)) return;
+  // to_chars with a precision is printf's %.15g, byte for byte, without the locale and the
+  // multi-precision digit generation.
+  char b[32];
+  const auto end = std::to_chars(b, b + sizeof b, v, std::chars_format::general, 15).ptr;
+  out.append(b, end);
 }
 
 std::string csvField(std::string_view text) {

@@ -4,6 +4,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <sstream>
 
@@ -82,8 +83,9 @@ std::vector<localizer::Method> runMethods(const LocalizeOptions& o) {
   return out;
 }
 
-LocalizeResult run(const localizer::Array& a, std::size_t count, const std::function<localizer::Measurements(std::size_t)>& at,
-                   const LocalizeOptions& o) {
+// `at(i)`: the measurements of position i (a reference, or a value made on the spot).
+template <class At>
+LocalizeResult run(const localizer::Array& a, std::size_t count, const At& at, const LocalizeOptions& o) {
   const std::vector<localizer::Method> methods = runMethods(o);
   LocalizeResult r;
   for (const auto& m : methods) r.methods.push_back(m.name);
@@ -93,7 +95,7 @@ LocalizeResult run(const localizer::Array& a, std::size_t count, const std::func
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 64), [&](const tbb::blocked_range<std::size_t>& range) {
       for (std::size_t i = range.begin(); i < range.end(); ++i) {
-        const localizer::Measurements m = at(i);
+        const auto& m = at(i);  // no copy when `at` returns a reference
         r.truth[i] = m.truth;
         for (std::size_t k = 0; k < methods.size(); ++k) r.estimates[i * methods.size() + k] = methods[k].locate(a, m, o.options);
       }
@@ -106,7 +108,7 @@ LocalizeResult run(const localizer::Array& a, std::size_t count, const std::func
 }  // namespace
 
 LocalizeResult localizeSet(const localizer::Array& a, const localizer::MeasurementSet& set, const LocalizeOptions& o) {
-  LocalizeResult r = run(a, set.positions.size(), [&](std::size_t i) { return set.data[i]; }, o);
+  LocalizeResult r = run(a, set.positions.size(), [&](std::size_t i) -> const localizer::Measurements& { return set.data[i]; }, o);
   r.positions = set.positions;
   return r;
 }
@@ -134,32 +136,60 @@ LocalizeResult localizeArrays(const localizer::Array& a, const Eigen::MatrixXd& 
   return r;
 }
 
-std::string estimatesCsv(const LocalizeResult& r) {
-  std::ostringstream text;
-  // Readings without the truth (a real board's) get no truth and no error columns.
-  const bool truth = std::any_of(r.truth.begin(), r.truth.end(), [](const auto& t) { return t.has_value(); });
-  text << "position,method,status,x,y,z,scale,residual" << (truth ? ",true_x,true_y,true_z,error" : "") << "\n";
-  for (std::size_t i = 0; i < r.positions.size(); ++i)
+namespace {
+
+// The estimates.csv rows of positions [begin, end).
+void appendEstimateRows(std::string& text, const LocalizeResult& r, bool truth, std::size_t begin, std::size_t end) {
+  char index[24];
+  for (std::size_t i = begin; i < end; ++i)
     for (std::size_t k = 0; k < r.methods.size(); ++k) {
       const localizer::Estimate& e = r.at(i, k);
       const bool ok = e.status == localizer::Status::Ok;
-      text << r.positions[i] << "," << r.methods[k] << "," << localizer::statusName(e.status) << ",";
-      if (ok)
-        text << num(e.position.x()) << "," << num(e.position.y()) << "," << num(e.position.z()) << "," << num(e.scale) << ","
-             << num(e.residual);
-      else
-        text << ",,,,";
+      text.append(index, std::to_chars(index, index + sizeof index, r.positions[i]).ptr);
+      ((text += ',') += r.methods[k]) += ',';
+      text += localizer::statusName(e.status);
+      text += ',';
+      if (ok) {
+        for (const double v : {e.position.x(), e.position.y(), e.position.z(), e.scale}) appendNum(text, v), text += ',';
+        appendNum(text, e.residual);
+      } else {
+        text += ",,,,";
+      }
       if (!truth) {
       } else if (r.truth[i]) {
         const Vec3& t = *r.truth[i];
-        text << "," << num(t.x()) << "," << num(t.y()) << "," << num(t.z()) << ",";
-        if (ok) text << num((e.position - t).norm());
+        for (const double v : {t.x(), t.y(), t.z()}) text += ',', appendNum(text, v);
+        text += ',';
+        if (ok) appendNum(text, (e.position - t).norm());
       } else {
-        text << ",,,,";
+        text += ",,,,";
       }
-      text << "\n";
+      text += '\n';
     }
-  return text.str();
+}
+
+}  // namespace
+
+std::string estimatesCsv(const LocalizeResult& r, int threads) {
+  // Readings without the truth (a real board's) get no truth and no error columns.
+  const bool truth = std::any_of(r.truth.begin(), r.truth.end(), [](const auto& t) { return t.has_value(); });
+  std::string text = std::string("position,method,status,x,y,z,scale,residual") + (truth ? ",true_x,true_y,true_z,error" : "") + "\n";
+  // Blocks of positions formatted in parallel, joined in order: the same bytes for any thread count.
+  constexpr std::size_t kBlock = 4096;
+  const std::size_t blocks = (r.positions.size() + kBlock - 1) / kBlock;
+  std::vector<std::string> parts(blocks);
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
+      parts[b].reserve(kBlock * r.methods.size() * 200);
+      appendEstimateRows(parts[b], r, truth, b * kBlock, std::min(r.positions.size(), (b + 1) * kBlock));
+    });
+  });
+  std::size_t size = text.size();
+  for (const auto& p : parts) size += p.size();
+  text.reserve(size);
+  for (const auto& p : parts) text += p;
+  return text;
 }
 
 std::string ellipsoidsCsv(const localizer::Array& a, const localizer::MeasurementSet& set, const localizer::Options& o,

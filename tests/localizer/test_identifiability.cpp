@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <random>
 
 #include "common.h"
 #include "glint/localizer/crlb.h"
@@ -219,4 +220,46 @@ TEST(Identifiability, CrlbGivesGdopAndSaysWhyTheBoundIsMissing) {
   EXPECT_TRUE(k.ok);
   EXPECT_EQ(k.gdop, c.gdop);
   EXPECT_TRUE(k.note.empty());
+}
+
+// The Cholesky shortcut never says "full rank" where the SVD would not: on matrices made
+// nearly rank-deficient by a chosen amount (a column replaced by a combination of the others
+// plus eps * noise, eps from 1e-15 to 1), whenever clearlyFullRank holds the SVD's relative
+// singular value is above 4.9e-6 (its contract, far above kRankThreshold); and it holds for
+// every well-conditioned case (eps >= 1e-2), so the SVD is rarely needed.
+TEST(Identifiability, TheCholeskyShortcutImpliesTheSvdVerdict) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g;
+  std::uniform_int_distribution<int> rowsOf(4, 64), colsOf(3, 4), decade(-15, 0);
+  int shortcut = 0, wellConditioned = 0;
+  for (int t = 0; t < 20000; ++t) {
+    const int rows = rowsOf(rng), cols = colsOf(rng);
+    Eigen::MatrixXd J(rows, cols);
+    for (int i = 0; i < rows; ++i)
+      for (int j = 0; j < cols; ++j) J(i, j) = g(rng);
+    const double eps = std::pow(10.0, decade(rng));
+    const int k = cols - 1;
+    J.col(k) = 0.7 * J.col(0) - 1.3 * J.col(1);
+    for (int i = 0; i < rows; ++i) J(i, k) += eps * g(rng);
+    for (int j = 0; j < cols; ++j) J.col(j) *= std::pow(10.0, decade(rng) + 8);  // the columns' units
+    const double rs = relativeSingularValue(J);
+    if (clearlyFullRank(J)) {
+      ++shortcut;
+      EXPECT_GT(rs, 4.9e-6) << "eps " << eps << ", " << rows << " x " << cols;
+    }
+    if (eps >= 1e-2 && rs > 1e-3) {
+      ++wellConditioned;
+      EXPECT_TRUE(clearlyFullRank(J)) << "rs " << rs;
+    }
+  }
+  EXPECT_GT(shortcut, 5000);
+  EXPECT_GT(wellConditioned, 1000);
+  // Non-finite, zero columns, too few rows: never the shortcut.
+  Eigen::MatrixXd J = Eigen::MatrixXd::Random(8, 4);
+  J(3, 2) = std::nan("");
+  EXPECT_FALSE(clearlyFullRank(J));
+  J = Eigen::MatrixXd::Random(8, 4);
+  J.col(1).setZero();
+  EXPECT_FALSE(clearlyFullRank(J));
+  EXPECT_FALSE(clearlyFullRank(Eigen::MatrixXd::Random(3, 4)));
 }

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <set>
 
 #include "common.h"
@@ -131,4 +132,145 @@ TEST(MeasurementFile, FourColumnsShuffledWithMissingAndSaturatedPairs) {
     EXPECT_LT((fromFile.position - fromRef.position).norm(), 1e-9) << name;
     EXPECT_LT((fromFile.position - p).norm(), 1e-6) << name;
   }
+}
+
+namespace {
+
+// A file with everything the reader must get right: rows grouped and interleaved, truth
+// present, absent and spelled differently, left-out powers, strtod-only syntax, CR LF and
+// blank lines.
+std::string messyFile(unsigned seed) {
+  std::mt19937 rng(seed);
+  const char* names[] = {"S0", "S1", "S2"};
+  const char* powers[] = {"1e-3", "2.5e-3", "+4.5e-4", "0x1p-9", "0", "-1", "nan", "7.25E-05", "inf", "3"};
+  std::string text = kHeader;
+  std::vector<std::string> rows;
+  for (int p = 0; p < 60; ++p) {
+    const std::string truth = (p % 7 == 3) ? ",," : std::to_string(p % 11) + ".25," + std::to_string(p % 5) + ",0.5";
+    for (int e = 0; e < 3; ++e)
+      for (int r = 0; r < 3; ++r) {
+        if ((p + e + r) % 9 == 4) continue;  // a missing pair
+        std::string t = truth;
+        if (p % 13 == 6 && e == 1) t = std::to_string(p % 11) + ".250," + std::to_string(p % 5) + ",0.50";  // same numbers, other text
+        if (p % 13 == 8 && e == 2) t = std::to_string(p % 11) + ".250000000000001," + std::to_string(p % 5) + ",0.5";  // within 1e-12
+        rows.push_back(std::to_string(p) + "," + t + "," + names[e] + "," + names[r] + "," + powers[rng() % 10] + "," +
+                       (rng() % 3 ? "1e-6" : ""));
+      }
+  }
+  // Interleave a few neighbouring rows (positions no longer contiguous).
+  for (std::size_t i = 5; i + 3 < rows.size(); i += 17) std::swap(rows[i], rows[i + 3]);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    text += rows[i] + (i % 23 == 5 ? "\r\n" : "\n");
+    if (i % 31 == 7) text += "\n";
+    if (i % 37 == 9) text += "\r\n";
+  }
+  return text;
+}
+
+void expectSame(const MeasurementSet& a, const MeasurementSet& b, const std::string& what) {
+  ASSERT_EQ(a.positions, b.positions) << what;
+  EXPECT_EQ(a.notes, b.notes) << what;
+  EXPECT_EQ(a.saturated, b.saturated) << what;
+  EXPECT_EQ(a.hasTruth, b.hasTruth) << what;
+  for (std::size_t i = 0; i < a.data.size(); ++i) {
+    const auto &x = a.data[i], &y = b.data[i];
+    EXPECT_EQ(x.truth.has_value(), y.truth.has_value()) << what << " position " << a.positions[i];
+    if (x.truth && y.truth) {
+      EXPECT_EQ(*x.truth, *y.truth) << what;
+    }
+    for (Eigen::Index e = 0; e < x.power.rows(); ++e)
+      for (Eigen::Index r = 0; r < x.power.cols(); ++r) {
+        const bool nx = std::isnan(x.power(e, r)), ny = std::isnan(y.power(e, r));
+        EXPECT_EQ(nx, ny) << what;
+        if (!nx && !ny) {
+          EXPECT_EQ(x.power(e, r), y.power(e, r)) << what;
+        }
+        EXPECT_EQ(x.stderr_(e, r), y.stderr_(e, r)) << what;
+      }
+  }
+}
+
+std::string errorOfText(const std::string& text, int threads, std::size_t window, const Readout* ro = nullptr) {
+  try {
+    detail::readMeasurementWindows(text, "m.csv", abc(), "power", ro, threads, window);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "<no error>";
+}
+
+}  // namespace
+
+// The windowed, multi-threaded reader gives what reading row by row gives: the same data, the
+// same notes in the same order, and the same first error, wherever the window boundaries fall.
+TEST(MeasurementFile, ParallelWindowsReadLikeOneRowAtATime) {
+  const Readout ro{0.0, 1.0, 2.0};  // counts >= 2 are saturated
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    const std::string text = messyFile(seed);
+    for (const Readout* readout : {static_cast<const Readout*>(nullptr), &ro}) {
+      const MeasurementSet ref = detail::readMeasurementWindows(text, "m.csv", abc(), "power", readout, 1, 0);
+      ASSERT_GT(ref.positions.size(), 50u);
+      ASSERT_FALSE(ref.notes.empty());
+      if (readout) {
+        EXPECT_GT(ref.saturated, 0u);
+      }
+      for (const int threads : {1, 2, 3, 5})
+        for (const std::size_t window : {std::size_t(1), std::size_t(17), std::size_t(64), std::size_t(300), std::size_t(4096)}) {
+          const std::string what = "seed " + std::to_string(seed) + ", threads " + std::to_string(threads) + ", window " + std::to_string(window);
+          expectSame(ref, detail::readMeasurementWindows(text, "m.csv", abc(), "power", readout, threads, window), what);
+        }
+      expectSame(ref, readMeasurementText(text, "m.csv", abc(), "power", readout), "the default reader");
+    }
+  }
+}
+
+TEST(MeasurementFile, ParallelWindowsReportTheFirstErrorOfTheFile) {
+  const std::string good = messyFile(4);
+  std::vector<std::string> lines;
+  for (std::size_t at = 0; at < good.size();) {
+    const std::size_t nl = good.find('\n', at);
+    lines.push_back(good.substr(at, nl - at));
+    at = nl + 1;
+  }
+  // Faults put at line k: a duplicate of an earlier row, truth that differs from the position's
+  // earlier rows, a short row, a bad number, an unknown sensor, a bad position.
+  auto withFault = [&](std::size_t k, int kind) {
+    std::vector<std::string> l = lines;
+    std::string row = l[2];  // a data row of position 0 (line 1 is the header)
+    switch (kind) {
+      case 0: l.insert(l.begin() + long(k), row); break;
+      case 1: l.insert(l.begin() + long(k), "0,9,9,9,S2,S1,1e-3,"); break;
+      case 2: l.insert(l.begin() + long(k), "3,1,2"); break;
+      case 3: l.insert(l.begin() + long(k), "3,0.25,3,0.5,S0,S1,abc,1e-6"); break;
+      case 4: l.insert(l.begin() + long(k), "3,0.25,3,0.5,S9,S1,1e-3,1e-6"); break;
+      default: l.insert(l.begin() + long(k), "-3,0.25,3,0.5,S0,S1,1e-3,1e-6"); break;
+    }
+    std::string t;
+    for (const auto& s : l) t += s + "\n";
+    return t;
+  };
+  std::size_t checked = 0;
+  for (const std::size_t k : {std::size_t(40), std::size_t(200), lines.size() - 1})
+    for (int kind = 0; kind < 6; ++kind) {
+      const std::string text = withFault(k, kind);
+      const std::string ref = errorOfText(text, 1, 0);
+      ASSERT_NE(ref, "<no error>") << "fault " << kind << " at line " << k;
+      EXPECT_CONTAINS(ref, "m.csv:" + std::to_string(k + 1) + ": ");
+      for (const int threads : {1, 2, 4})
+        for (const std::size_t window : {std::size_t(1), std::size_t(50), std::size_t(333), std::size_t(1) << 20}) {
+          EXPECT_EQ(errorOfText(text, threads, window), ref) << "fault " << kind << " at line " << k << ", threads " << threads
+                                                             << ", window " << window;
+          ++checked;
+        }
+    }
+  // Two faults: the earlier one is reported, though a later window meets its own first.
+  std::vector<std::string> l = lines;
+  l.insert(l.begin() + 300, "3,0.25,3,0.5,S0,S1,abc,1e-6");
+  l.insert(l.begin() + 100, "3,1,2");
+  std::string t;
+  for (const auto& s : l) t += s + "\n";
+  const std::string ref = errorOfText(t, 1, 0);
+  EXPECT_CONTAINS(ref, "m.csv:101: short row");
+  for (const std::size_t window : {std::size_t(1), std::size_t(64), std::size_t(2000)}) EXPECT_EQ(errorOfText(t, 4, window), ref);
+  EXPECT_GT(checked, 200u);
 }

@@ -38,6 +38,10 @@ inline constexpr const char* kRankThresholdText = "1e-8";  // kRankThreshold as 
 // zero or J has fewer rows than columns).
 double relativeSingularValue(const Eigen::MatrixXd& J);
 inline bool fullRank(const Eigen::MatrixXd& J) { return relativeSingularValue(J) >= kRankThreshold; }
+// A sufficient test for fullRank, far cheaper than its SVD (a 4 x 4 Cholesky factorisation of
+// the column-scaled Gram matrix less 1e-10 I): true only when relativeSingularValue(J) is
+// provably above 4.9e-6; false means "ask the SVD". J up to 1024 x 4.
+bool clearlyFullRank(const Eigen::MatrixXd& J);
 // "the WHAT's Jacobian at the estimate has relative singular value RS (below 1e-8)": the
 // note of an unidentifiable estimate.
 std::string rankDeficiencyNote(const std::string& what, double rs);

@@ -34,13 +34,24 @@ struct Readout {
   double saturation = std::numeric_limits<double>::infinity();
 };
 
-// `column` is "power", "measured" (the noisy reading) or any column of the file.
+// `column` is "power", "measured" (the noisy reading) or any column of the file. The file is
+// memory-mapped and read by `threads` threads (0: all the machine's); the result, the notes
+// and the first error do not depend on the count.
 MeasurementSet readMeasurementFile(const std::string& path, const Array& array, const std::string& column = "power",
-                                   const Readout* readout = nullptr);
+                                   const Readout* readout = nullptr, int threads = 0);
 // The same from text or a stream (`path` names it in messages): for tests and the fuzzer.
 MeasurementSet readMeasurementText(const std::string& text, const std::string& path, const Array& array,
-                                   const std::string& column = "power", const Readout* readout = nullptr);
+                                   const std::string& column = "power", const Readout* readout = nullptr, int threads = 0);
 MeasurementSet readMeasurementStream(std::istream& in, const std::string& path, const Array& array,
-                                     const std::string& column = "power", const Readout* readout = nullptr);
+                                     const std::string& column = "power", const Readout* readout = nullptr, int threads = 0);
+
+namespace detail {
+// readMeasurementText with the parallel reader's window size (bytes; 4 MiB otherwise), so
+// tests can put window boundaries anywhere in a small file. windowBytes = 0: one window and
+// every row through the row-by-row reader (every check in the format's order), the
+// reference the windowed reader must reproduce.
+MeasurementSet readMeasurementWindows(const std::string& text, const std::string& path, const Array& array, const std::string& column,
+                                      const Readout* readout, int threads, std::size_t windowBytes);
+}  // namespace detail
 
 }  // namespace glint::localizer

@@ -83,6 +83,8 @@ std::string glintVersion();
 
 // "%.15g" of a finite number, "" otherwise (the CSV writers' number format).
 std::string num(double v);
+// The same, appended to `out` (no temporary string).
+void appendNum(std::string& out, double v);
 // A CSV field (RFC 4180): as it is, or in double quotes (quotes doubled) when it holds a
 // comma, a quote or a line break.
 std::string csvField(std::string_view text);

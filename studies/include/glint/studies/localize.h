@@ -54,8 +54,9 @@ LocalizeResult localizeArrays(const localizer::Array& a, const Eigen::MatrixXd& 
                               const LocalizeOptions& o);
 
 // estimates.csv: position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error (the
-// last four only when some position has the truth)
-std::string estimatesCsv(const LocalizeResult& r);
+// last four only when some position has the truth). Formatted by `threads` threads (0: all);
+// the bytes do not depend on it.
+std::string estimatesCsv(const LocalizeResult& r, int threads = 0);
 
 // Hanebeck's error set Omega with d_point, d_plane and the hypothesis (001 eqs. 14-19) at
 // every position, as ellipsoids.csv; `warning` gets the reason when the first position has
