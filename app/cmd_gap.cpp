@@ -9,6 +9,7 @@
 #include "glint/studies/array.h"
 #include "glint/studies/files.h"
 #include "glint/studies/gap.h"
+#include "glint/studies/simulate.h"
 #include "glint/studies/parallel.h"
 
 namespace glint::app {
@@ -79,6 +80,8 @@ Action addGap(CLI::App& app) {
                 << " gap positions are nodes of the calibration grid: they are not held out\n";
     std::cout << "gap: " << r.positions.size() << " positions x " << r.inputs.size() << " inputs x " << r.models.size()
               << " models x " << r.methods.size() << " methods -> " << o->out << "/summary.md (" << r.traceSeconds << " s tracing)\n";
+    const studies::DarkPositions dark = studies::darkPositions(r.power);
+    if (dark.count) std::cerr << "warning: gap: " << studies::darkPositionsSentence(d, dark, r.positions.size(), r.positions[dark.first]) << "\n";
     return kExitOk;
   };
 }

@@ -57,6 +57,8 @@ Action addSimulate(CLI::App& app) {
               << d.pairCount() << " pairs = " << s.rows << " rows -> " << s.csv << "\n";
     if (model == scenes::SimulationModel::Raytrace)
       std::cout << "simulate: " << s.seconds << " s, " << double(d.positions.size()) / s.seconds << " positions/s\n";
+    if (const std::string dark = studies::darkPositionsSentence(d, s.dark, d.positions.size(), d.positions.at(s.dark.first)); !dark.empty())
+      std::cerr << "warning: simulate: " << dark << " (meta.json dark_positions)\n";
     return kExitOk;
   };
 }

@@ -1,5 +1,7 @@
 #include "common.h"
 
+#include <algorithm>
+
 #include <unistd.h>
 
 #include <chrono>
@@ -16,7 +18,11 @@ void printWarnings(const std::vector<std::string>& warnings) {
   for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
 }
 
-void printSceneWarnings(const scenes::SceneDesc& d) { printWarnings(studies::sceneWarnings(d)); }
+void printSceneWarnings(const scenes::SceneDesc& d) {
+  // sceneWarnings starts with d.warnings, which SceneArgs::load printed already.
+  const std::vector<std::string> all = studies::sceneWarnings(d);
+  printWarnings(std::vector<std::string>(all.begin() + long(std::min(all.size(), d.warnings.size())), all.end()));
+}
 
 void printIdentifiability(const scenes::SceneDesc& d) {
   if (!studies::isRoot()) return;

@@ -24,7 +24,8 @@ inline constexpr int kExitInput = 2;
 using Action = std::function<int()>;
 
 void printWarnings(const std::vector<std::string>& warnings);
-// The scene's warnings and those of building its object (the mesh), printed.
+// The warnings of building the scene's object (the mesh), printed; the scene file's own
+// were printed when SceneArgs::load read it.
 void printSceneWarnings(const scenes::SceneDesc& d);
 // A warning when the scene's layout does not fix positions with the gain unknown
 // (studies::identifiabilityOf), naming the reason and --gain known.

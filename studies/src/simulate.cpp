@@ -121,6 +121,7 @@ public:
       in.seekg(std::streamoff(end));
       if (!in.read(bytes.data(), std::streamsize(bytes.size())) || sha256Hex(bytes) != rec.digest) break;
       m_budget.add(rec.budget);
+      m_dark.add(rec.dark);
       end = rec.end;
     }
     m_end = end;
@@ -130,7 +131,7 @@ public:
   void begin(std::size_t firstBlock) override {
     refuseLink(m_partial);
     if (firstBlock == 0) {
-      m_budget = {};
+      m_budget = {}, m_dark = {};
       m_fd = ::open(m_partial.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
       if (m_fd < 0) throw std::runtime_error(m_partial + ": cannot write (" + std::string(std::strerror(errno)) + ")");
       m_end = 0;
@@ -147,7 +148,11 @@ public:
     const std::string text = rowsOf(m_d, b * m_block, bp);
     append(text);
     m_budget.add(bp.budget);
-    return Record{m_end, sha256Hex(text), bp.budget}.pack();
+    const std::size_t n2 = m_d.sensors.size() * m_d.sensors.size();
+    DarkPositions dark;
+    dark.add(b * m_block, bp.power.data(), n2 ? bp.power.size() / n2 : 0, n2);
+    m_dark.add(dark);
+    return Record{m_end, sha256Hex(text), bp.budget, dark}.pack();
   }
 
   // Syncs and closes the partial file: it is complete, ready to be renamed into place.
@@ -159,6 +164,7 @@ public:
     return m_partial;
   }
   const raytrace::EnergyBudget& budget() const { return m_budget; }
+  const DarkPositions& dark() const { return m_dark; }
   void abandon() override {
     if (m_fd >= 0) ::close(m_fd), m_fd = -1;
     std::error_code ec;
@@ -170,18 +176,19 @@ private:
     std::uint64_t end = 0;
     std::string digest;
     raytrace::EnergyBudget budget;
+    DarkPositions dark;  // the block's
     std::string pack() const {
-      char b[256];
-      std::snprintf(b, sizeof b, "%llu %s %d %a %a %a %a", static_cast<unsigned long long>(end), digest.c_str(),
-                    budget.valid ? 1 : 0, budget.emitted, budget.absorbed, budget.escaped, budget.detected);
+      char b[320];
+      std::snprintf(b, sizeof b, "%llu %s %d %a %a %a %a %zu %zu", static_cast<unsigned long long>(end), digest.c_str(),
+                    budget.valid ? 1 : 0, budget.emitted, budget.absorbed, budget.escaped, budget.detected, dark.count, dark.first);
       return b;
     }
     static bool parse(const std::string& s, Record& r) {
       unsigned long long end = 0;
       char digest[65] = {0};
       int valid = 0;
-      if (std::sscanf(s.c_str(), "%llu %64s %d %la %la %la %la", &end, digest, &valid, &r.budget.emitted, &r.budget.absorbed,
-                      &r.budget.escaped, &r.budget.detected) != 7)
+      if (std::sscanf(s.c_str(), "%llu %64s %d %la %la %la %la %zu %zu", &end, digest, &valid, &r.budget.emitted, &r.budget.absorbed,
+                      &r.budget.escaped, &r.budget.detected, &r.dark.count, &r.dark.first) != 9)
         return false;
       r.end = end, r.digest = digest, r.budget.valid = valid != 0;
       return true;
@@ -205,6 +212,7 @@ private:
   int m_fd = -1;
   std::uint64_t m_end = 0;
   raytrace::EnergyBudget m_budget;
+  DarkPositions m_dark;
 };
 
 }  // namespace
@@ -251,8 +259,39 @@ std::string measurementsCsv(const scenes::SceneDesc& d, const SimulationResult& 
   return out;
 }
 
+void DarkPositions::add(std::size_t firstIndex, const double* power, std::size_t positions, std::size_t n2) {
+  for (std::size_t i = 0; i < positions; ++i) {
+    bool lit = false;
+    for (std::size_t k = 0; k < n2 && !lit; ++k) lit = power[i * n2 + k] > 0;
+    if (lit) continue;
+    if (count == 0 || firstIndex + i < first) first = firstIndex + i;
+    ++count;
+  }
+}
+
+void DarkPositions::add(const DarkPositions& other) {
+  if (other.count && (count == 0 || other.first < first)) first = other.first;
+  count += other.count;
+}
+
+DarkPositions darkPositions(const Eigen::MatrixXd& power) {
+  DarkPositions dark;
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows = power;
+  dark.add(0, rows.data(), std::size_t(rows.rows()), std::size_t(rows.cols()));
+  return dark;
+}
+
+std::string darkPositionsSentence(const scenes::SceneDesc& d, const DarkPositions& dark, std::size_t total, const Vec3& p) {
+  if (!dark.count) return "";
+  const double u = scenes::toMetres(1.0, d.units);
+  char t[256];
+  std::snprintf(t, sizeof t, "%zu of %zu sweep positions leave every receiver dark (the first: position %zu at (%.6g, %.6g, %.6g) %s)",
+                dark.count, total, dark.first, p.x() / u, p.y() / u, p.z() / u, scenes::unitName(d.units));
+  return t;
+}
+
 std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationModel model, double targetRelError,
-                               const raytrace::EnergyBudget& budget, const std::string& date) {
+                               const raytrace::EnergyBudget& budget, const std::string& date, const DarkPositions& dark) {
   const bool rt = model == scenes::SimulationModel::Raytrace;
   nlohmann::ordered_json meta;
   meta["scene"] = d.path;
@@ -279,6 +318,7 @@ std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationMod
   meta["positions"] = d.positions.size();
   meta["sensors"] = d.sensors.size();
   meta["rows"] = d.positions.size() * d.pairCount();
+  meta["dark_positions"] = {{"count", dark.count}, {"first", dark.count ? nlohmann::ordered_json(dark.first) : nlohmann::ordered_json()}};
   meta["glint_version"] = glintVersion();
   meta["date"] = date;
   return meta.dump(2) + "\n";
@@ -314,11 +354,12 @@ SimulateSummary simulateToFolder(const scenes::SceneDesc& scene, const SimulateO
   s.rows = d.positions.size() * d.pairCount();
   if (!isRoot()) return s;  // rank 0 writes the files
   s.budget = sink.budget();
+  s.dark = sink.dark();
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // measurements.csv and meta.json are published together.
   FileSet files;
   files.write((fs::path(out.folder) / "meta.json").string(),
-              simulationMetaJson(d, d.simulation.model, o.targetRelError, s.budget, utcNowIso8601()));
+              simulationMetaJson(d, d.simulation.model, o.targetRelError, s.budget, utcNowIso8601(), s.dark));
   files.adopt(sink.finishPartial(), csv);
   files.commit();
   sweep.finish();

@@ -88,6 +88,24 @@ TEST(Cli, VersionHelpAndUsage) {
   EXPECT_CONTAINS(missing.err, "no/such/scene.toml: cannot open scene file");
 }
 
+// A scene's warning is printed once by every command that reads the scene.
+TEST(Cli, SceneWarningsArePrintedOnce) {
+  std::string text = slurp(src("scenes/mouse4.toml"));
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"[9.0, 5.0, 0.0]", "[9.0, 2.0, 0.0]"},
+                                 {"[6.0, 10.0, 0.0]", "[6.0, 2.0, 0.0]"}, {"[2.0, 9.0, 0.0]", "[12.0, 2.0, 0.0]"}})
+    text.replace(text.find(from), from.size(), to);
+  const fs::path scene = writeScene("collinear.toml", text);
+  const std::string warning = "all emitters and receivers lie on one line";
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"check", scene.string()}, {"simulate", scene.string(), "--out", (scratch() / "collinear-sim").string()},
+        {"gap", scene.string(), "--out", (scratch() / "collinear-gap").string(), "--methods", "ml"}}) {
+    const Result r = glint(args);
+    std::size_t count = 0;
+    for (std::size_t at = r.err.find(warning); at != std::string::npos; at = r.err.find(warning, at + 1)) ++count;
+    EXPECT_EQ(count, 1u) << args[0] << ":\n" << r.err;
+  }
+}
+
 // `glint` alone and `glint help [CMD]` print the help; every --help ends with an example and
 // the document to read; mistyped commands, subcommands and flags get the nearest name.
 TEST(Cli, HelpExamplesAndDidYouMean) {

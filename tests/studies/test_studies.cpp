@@ -1,6 +1,7 @@
 // glint::studies: the journal, the sweep runner and its resume, the run fingerprint, the
 // in-memory simulation against the files of the command line, batch localisation.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -190,6 +191,58 @@ TEST(Simulate, InMemoryFileAndResumedRunsGiveTheSameBytes) {
   ASSERT_EQ(notices.size(), 1u);
   EXPECT_NE(notices[0].find("resume: 1 of 5 blocks"), std::string::npos) << notices[0];
   EXPECT_FALSE(fs::exists(cut / "measurements.csv.journal"));
+}
+
+// Positions where no receiver sees light are counted in meta.json (and by the in-memory
+// result), across a stopped and resumed run too. Reference: with 30-degree cones, a ball
+// whose every point is more than 30 degrees off every sensor's axis cannot be lit, and the
+// ball straight above F1 is (its mirror glint sends F1's light back to F1).
+TEST(Simulate, DarkPositionsAreCountedAcrossAResume) {
+  const fs::path dir = scratch("simulate-dark");
+  const scenes::SceneDesc d = scenes::parseSceneFile(
+      src("scenes/mouse4.toml"), {"emitter.cutoff_deg=30.0", "receiver.cutoff_deg=30.0", "simulation.samples=500",
+                                  "positions.grid={ min = [-40.0, 2.0, 3.0], max = [3.0, 2.0, 5.0], steps = [9, 1, 3] }"});
+  studies::SimulateOptions o;
+  o.model = scenes::SimulationModel::Raytrace;
+  const studies::SimulationResult mem = studies::simulate(d, o);
+  const studies::DarkPositions dark = studies::darkPositions(mem.power);
+  const double radius = 0.005, cutoff = 30.0 * M_PI / 180.0;
+  std::size_t provablyDark = 0;
+  for (std::size_t i = 0; i < d.positions.size(); ++i) {
+    const Vec3 p = d.positions.at(i);
+    bool outside = true;
+    for (const auto& sensor : d.sensors) {
+      const Vec3 v = p - sensor.position_m;
+      const double off = std::acos(v.normalized().dot(sensor.normal)) - std::asin(radius / v.norm());
+      outside = outside && off > cutoff;
+    }
+    provablyDark += outside;
+    if (outside) {
+      for (Eigen::Index k = 0; k < mem.power.cols(); ++k) EXPECT_EQ(mem.power(Eigen::Index(i), k), 0.0) << "position " << i;
+    }
+  }
+  ASSERT_GE(provablyDark, 10u);
+  EXPECT_GE(dark.count, provablyDark);
+  EXPECT_LT(dark.count, d.positions.size());  // the ball above F1 (x = 3 cm) is lit
+  EXPECT_EQ(dark.first, 0u);
+  studies::SimulateOptions stop = o;
+  stop.progress = [](std::size_t done, std::size_t) {
+    if (done >= 8) throw std::runtime_error("stopped");
+  };
+  EXPECT_THROW(studies::simulateToFolder(d, stop, {(dir / "cut").string(), false, 0, {}}), std::runtime_error);
+  std::vector<std::string> notices;
+  const studies::SimulateSummary s =
+      studies::simulateToFolder(d, o, {(dir / "cut").string(), true, 0, [&](const std::string& n) { notices.push_back(n); }});
+  ASSERT_EQ(notices.size(), 1u);
+  EXPECT_NE(notices[0].find("resume: "), std::string::npos) << notices[0];
+  EXPECT_EQ(s.dark.count, dark.count);
+  EXPECT_EQ(s.dark.first, dark.first);
+  const auto meta = nlohmann::json::parse(slurp(dir / "cut" / "meta.json"));
+  EXPECT_EQ(meta["dark_positions"]["count"].get<std::size_t>(), dark.count);
+  EXPECT_EQ(meta["dark_positions"]["first"].get<std::size_t>(), dark.first);
+  const std::string sentence = studies::darkPositionsSentence(d, dark, d.positions.size(), d.positions.at(dark.first));
+  EXPECT_NE(sentence.find(std::to_string(dark.count) + " of 27 sweep positions leave every receiver dark"), std::string::npos) << sentence;
+  EXPECT_NE(sentence.find("position 0 at (-40, 2, 3) cm"), std::string::npos) << sentence;
 }
 
 TEST(Localize, ArraysAndMeasurementFilesGiveTheSameEstimates) {

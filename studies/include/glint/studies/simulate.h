@@ -42,9 +42,26 @@ SimulationResult simulate(const scenes::SceneDesc& d, const SimulateOptions& o);
 // The measurement file of a result: the bytes `glint simulate` writes.
 std::string measurementsCsv(const scenes::SceneDesc& d, const SimulationResult& r);
 
+// The positions of a sweep where no receiver sees light: no pair's power is above zero, so
+// no localiser can place the object there.
+struct DarkPositions {
+  std::size_t count = 0;
+  std::size_t first = 0;  // the lowest such position index, when count > 0
+  // Adds the dark positions among `power` (positions x n^2, as BlockPowers and
+  // SimulationResult hold them), the first of which has index `firstIndex`.
+  void add(std::size_t firstIndex, const double* power, std::size_t positions, std::size_t n2);
+  void add(const DarkPositions& other);
+};
+// The dark positions of a (positions x n^2) power matrix, rows numbered from 0.
+DarkPositions darkPositions(const Eigen::MatrixXd& power);
+// "K of N sweep positions leave every receiver dark (the first: position I at (x, y, z) UNIT)"
+// for a sweep of `total` positions whose position `dark.first` is `first` (metres), in the
+// scene's unit; empty when none is dark.
+std::string darkPositionsSentence(const scenes::SceneDesc& d, const DarkPositions& dark, std::size_t total, const Vec3& first);
+
 // meta.json of a simulation (docs/measurements.md); `date` is an ISO 8601 UTC time.
 std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationModel model, double targetRelError,
-                               const raytrace::EnergyBudget& budget, const std::string& date);
+                               const raytrace::EnergyBudget& budget, const std::string& date, const DarkPositions& dark = {});
 
 // `glint simulate`: streams DIR/measurements.csv block by block (journal DIR/measurements.csv.journal,
 // --resume, MPI) and writes DIR/meta.json on rank 0. maps > 0 (raytrace) also writes the
@@ -59,6 +76,7 @@ struct SimulateSummary {
   std::string csv;             // the measurement file written
   std::size_t rows = 0;
   raytrace::EnergyBudget budget;
+  DarkPositions dark;          // rank 0: every position of the file, resumed blocks included
   double seconds = 0;
 };
 SimulateSummary simulateToFolder(const scenes::SceneDesc& d, const SimulateOptions& o, const SimulateToFolder& out);
