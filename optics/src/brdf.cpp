@@ -37,7 +37,7 @@ double PhongBrdf::eval(const Vec3& wi, const Vec3& wo) const {
   if (wi.z() <= 0.0 || wo.z() <= 0.0) return 0.0;
   const double c = wo.dot(reflectLocal(wi));
   if (c <= 0.0) return 0.0;
-  return reflectance * (exponent + 2.0) / (2.0 * kPi) * std::pow(c, exponent);
+  return reflectance * (exponent + 2.0) / (2.0 * kPi) * cosPower(c, exponent);
 }
 double PhongBrdf::pdf(const Vec3& wi, const Vec3& wo) const {
   if (wi.z() <= 0.0 || wo.z() <= 0.0) return 0.0;

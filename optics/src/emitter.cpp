@@ -51,7 +51,7 @@ double EmitterModel::intensity(double cosTheta) const {
   if (cosTheta < m_cosCutoff || cosTheta <= 0.0) return 0.0;
   if (m_pattern90) return m_intensity * 0.5 * (m_pattern->value(cosTheta) + m_pattern90->value(cosTheta));
   if (m_pattern) return m_intensity * m_pattern->value(cosTheta);
-  return m_intensity * std::pow(cosTheta, m_exponent);
+  return m_intensity * cosPower(cosTheta, m_exponent);
 }
 
 double EmitterModel::totalFlux_W() const {
@@ -99,7 +99,7 @@ EmitterDirectionSample EmitterModel::sampleDirection(double u1, double u2) const
 double EmitterModel::pdfDirection(double cosTheta) const {
   if (cosTheta < m_cosCutoff || cosTheta <= 0.0) return 0.0;
   if (m_pattern) return intensity(cosTheta) / m_intensity / (2.0 * kPi * m_norm);  // two planes: the azimuthal mean
-  return (m_exponent + 1.0) * std::pow(cosTheta, m_exponent) / (2.0 * kPi * m_norm);
+  return (m_exponent + 1.0) * cosPower(cosTheta, m_exponent) / (2.0 * kPi * m_norm);
 }
 
 Vec2 EmitterModel::samplePoint(double u1, double u2) const {

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "glint/optics/error.h"
+#include "glint/optics/sampling.h"
 #include "glint/optics/vec.h"
 
 namespace glint::optics {
@@ -43,7 +44,7 @@ double ReceiverModel::response(double cosPhi) const {
   if (cosPhi < m_cosCutoff || cosPhi <= 0.0) return 0.0;
   if (m_pattern90) return 0.5 * (m_pattern->value(cosPhi) + m_pattern90->value(cosPhi));
   if (m_pattern) return m_pattern->value(cosPhi);
-  return std::pow(cosPhi, m_exponent);
+  return cosPower(cosPhi, m_exponent);
 }
 
 std::string ReceiverModel::toString() const {

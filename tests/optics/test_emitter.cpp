@@ -2,6 +2,12 @@
 #include <gtest/gtest.h>
 
 #include "glint/optics/emitter.h"
+#include "glint/optics/sampling.h"
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
 #include "glint/optics/receiver.h"
 #include "glint/optics/rng.h"
 #include "test_util.h"
@@ -89,4 +95,18 @@ TEST(Receiver, ResponseAndPower) {
   // P = responsivity * A * E * cos^n(phi)
   EXPECT_NEAR(r.power(3.0, 0.8), 0.5 * 2e-6 * 3.0 * 0.64, 1e-18);
   EXPECT_NEAR(r.radius_m(), std::sqrt(2e-6 / kPi), 1e-15);
+}
+
+// The fast cosine power is std::pow's value, bit for bit, at the exponents it shortcuts (and
+// is std::pow elsewhere): outputs do not change with it.
+TEST(CosPower, EqualsStdPowBitForBit) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < 1000000; ++i) {
+    const double x = i < 8 ? std::vector<double>{0.0, 1.0, 1e-300, 5e-324, 0.5, 1e-160, 1e-155, 0.999999999999}[std::size_t(i)] : u(rng);
+    for (const double y : {0.0, 1.0, 2.0, 3.0, 0.5, 1.5, 7.25}) {
+      const double a = glint::optics::cosPower(x, y), b = std::pow(x, y);
+      ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << x << "^" << y << ": " << a << " vs " << b;
+    }
+  }
 }

@@ -7,6 +7,17 @@
 
 namespace glint::optics {
 
+// x^y for the cosine powers of emitters, receivers and lobes (x >= 0), with the exponents
+// that nearly every scene uses done without pow: y = 1 gives x and y = 0 gives 1, exactly
+// std::pow's values (IEEE 754: pow(x, 1) = x, pow(x, 0) = 1). Any other y: std::pow (not
+// x * x for y = 2: glibc's pow differs from the correctly rounded square by an ulp at times,
+// and outputs keep their bytes).
+inline double cosPower(double x, double y) {
+  if (y == 1.0) return x;
+  if (y == 0.0) return 1.0;
+  return std::pow(x, y);
+}
+
 // Concentric map of the unit square onto the unit disc (Shirley & Chiu 1997);
 // uniform density 1/pi on the disc.
 inline Vec2 sampleUniformDiscConcentric(double u1, double u2) {
@@ -50,7 +61,7 @@ inline Vec3 samplePowerCosine(double u1, double u2, double k) {
   return sphericalDirection(cosTheta, 2.0 * kPi * u2);
 }
 inline double powerCosinePdf(double cosTheta, double k) {
-  return cosTheta > 0.0 ? (k + 1.0) / (2.0 * kPi) * std::pow(cosTheta, k) : 0.0;
+  return cosTheta > 0.0 ? (k + 1.0) / (2.0 * kPi) * cosPower(cosTheta, k) : 0.0;
 }
 
 }  // namespace glint::optics
