@@ -1,5 +1,6 @@
-// glint bench trace SCENE [--samples N] [--threads T]: the simulator's ray throughput
-// against a bare rtcIntersect1 loop on the same Embree scene (docs/physics.md).
+// glint bench trace SCENE [--samples N] [--threads T]: the simulator's ray throughput, and
+// `efficiency`: the time of a bare rtcIntersect1 / rtcOccluded1 replay of the exact queries
+// of one position over the time glint took to trace it, one thread each (docs/physics.md).
 #include <iostream>
 
 #include "commands.h"
@@ -11,7 +12,7 @@ namespace glint::app {
 Action addBench(CLI::App& app) {
   auto* cmd = app.add_subcommand("bench", "Benchmarks");
   cmd->require_subcommand(1);
-  auto* tr = cmd->add_subcommand("trace", "Ray throughput of the simulator vs a bare Embree loop");
+  auto* tr = cmd->add_subcommand("trace", "Ray throughput of the simulator vs a bare Embree replay of its own queries");
   struct Opts {
     SceneArgs scene;
     std::int64_t samples = 200000;
@@ -36,6 +37,12 @@ Action addBench(CLI::App& app) {
     std::printf("trace_s_per_position_rebuilt %.6g\n", b.traceSecondsPerPositionRebuilt);
     std::printf("trace_rays_per_s %.6g\n", b.traceRaysPerS);
     std::printf("raw_rays_per_s %.6g\n", b.rawRaysPerS);
+    std::printf("bare_loop_ratio %.4g\n", b.bareLoopRatio);
+    std::printf("replay_queries %zu\n", b.replay.queries);
+    std::printf("replay_occlusion_queries %zu\n", b.replay.occlusionQueries);
+    std::printf("replay_mismatches %zu\n", b.replay.mismatches);
+    std::printf("replay_s_per_position %.6g\n", b.replay.replaySeconds);
+    std::printf("trace_s_per_position_1_thread %.6g\n", b.traceSecondsPerPosition1);
     std::printf("efficiency %.4g\n", b.efficiency);
     return kExitOk;
   };

@@ -141,7 +141,7 @@ Scene::~Scene() {
 
 Scene::Scene(Scene&& o) noexcept
     : m_device(o.m_device), m_scene(o.m_scene), m_meshes(std::move(o.m_meshes)), m_spheres(std::move(o.m_spheres)),
-      m_kind(std::move(o.m_kind)), m_instances(std::move(o.m_instances)), m_instanceOf(std::move(o.m_instanceOf)) {
+      m_kind(std::move(o.m_kind)), m_instances(std::move(o.m_instances)), m_instanceOf(std::move(o.m_instanceOf)), m_log(o.m_log) {
   o.m_scene = nullptr;
 }
 
@@ -155,6 +155,7 @@ Scene& Scene::operator=(Scene&& o) noexcept {
     m_kind = std::move(o.m_kind);
     m_instances = std::move(o.m_instances);
     m_instanceOf = std::move(o.m_instanceOf);
+    m_log = o.m_log;
     o.m_scene = nullptr;
   }
   return *this;
@@ -234,7 +235,9 @@ std::optional<Hit> Scene::intersect(const Vec3& o, const Vec3& d, double tmin, d
   rh.ray = makeRay(o, d, tmin, tmax);
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  if (m_log) m_log->push_back({rh.ray, false, false});
   if (!intersectRaw(rh)) return std::nullopt;
+  if (m_log) m_log->back().hit = true;
   Hit h;
   h.geomID = rh.hit.geomID;
   h.primID = rh.hit.primID;
@@ -262,11 +265,37 @@ std::optional<Hit> Scene::intersect(const Vec3& o, const Vec3& d, double tmin, d
   return h;
 }
 
+std::size_t Scene::replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches) const {
+  std::size_t hits = 0;
+  mismatches = 0;
+  for (const RecordedQuery& q : log) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    if (q.occlusion) {
+      RTCRay r = q.ray;
+      rtcOccluded1(m_scene, &ctx, &r);
+      hits += r.tfar < 0;
+      mismatches += (r.tfar < 0) != q.hit;
+    } else {
+      RTCRayHit rh{};
+      rh.ray = q.ray;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(m_scene, &ctx, &rh);
+      hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+      mismatches += (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) != q.hit;
+    }
+  }
+  return hits;
+}
+
 bool Scene::occluded(const Vec3& o, const Vec3& d, double tmin, double tmax) const {
   RTCRay r = makeRay(o, d, tmin, tmax);
+  if (m_log) m_log->push_back({r, true, false});
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   rtcOccluded1(m_scene, &ctx, &r);
+  if (m_log) m_log->back().hit = r.tfar < 0;
   return r.tfar < 0;
 }
 

@@ -45,6 +45,13 @@ struct Hit {
   unsigned geomID, primID;
 };
 
+// One Embree query of the transport, as it was made (for the replay benchmark).
+struct RecordedQuery {
+  RTCRay ray;
+  bool occlusion;  // rtcOccluded1; otherwise rtcIntersect1
+  bool hit;        // what the transport's query returned
+};
+
 class Scene {
 public:
   explicit Scene(const Device& device);
@@ -67,6 +74,13 @@ public:
 
   // Raw single-ray query (for the bare-throughput benchmark): true on a hit.
   bool intersectRaw(RTCRayHit& rh) const;
+  // Benchmarks: every later intersect and occluded call appends its ray to `log` (nullptr
+  // stops). Only for a scene queried by one thread.
+  void recordQueries(std::vector<RecordedQuery>* log) const { m_log = log; }
+  // The logged queries again, through bare rtcIntersect1 / rtcOccluded1 on this scene, in
+  // order; returns how many hit, and in `mismatches` how many did not do what they did when
+  // recorded (0 for a faithful replay).
+  std::size_t replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches) const;
 
   struct SphereData {
     Vec3 centre;
@@ -87,6 +101,7 @@ private:
   };
   std::vector<Instance> m_instances;                 // by instance geomID (sparse)
   std::vector<int> m_instanceOf;                     // per geomID: index into m_instances, or -1
+  mutable std::vector<RecordedQuery>* m_log = nullptr;
 };
 
 }  // namespace glint::raytrace

@@ -822,8 +822,21 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
     }
   };
 
-  // Runs in the current arena (the transport's, entered by simulate or simulateBlock).
-  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { task(k); });
+  // Runs in the current arena (the transport's, entered by simulate or simulateBlock); a
+  // benchmark's replay records the queries of a sequential run and replays them on this scene.
+  if (!I.opt.replay) {
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { task(k); });
+  } else {
+    std::vector<RecordedQuery> log;
+    pl.scene.recordQueries(&log);
+    for (std::size_t k = 0; k < n; ++k) task(k);
+    pl.scene.recordQueries(nullptr);
+    const auto t0 = std::chrono::steady_clock::now();
+    I.opt.replay->hits = pl.scene.replay(log, I.opt.replay->mismatches);
+    I.opt.replay->replaySeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    I.opt.replay->queries = log.size();
+    I.opt.replay->occlusionQueries = std::size_t(std::count_if(log.begin(), log.end(), [](const RecordedQuery& q) { return q.occlusion; }));
+  }
   // Pairs the electronics do not measure carry no reading (NaN, as in localizer::Measurements).
   for (std::size_t k = 0; k < n; ++k)
     for (std::size_t j = 0; j < n; ++j)
@@ -907,7 +920,18 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   arena.execute([&] { tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { bare(k); }); });
   const double bsecs = std::chrono::duration<double>(clock::now() - t0).count();
   b.rawRaysPerS = double(perEmitter * emitters) / bsecs;
-  b.efficiency = b.rawRaysPerS > 0 ? b.traceRaysPerS / b.rawRaysPerS : 0.0;
+  b.bareLoopRatio = b.rawRaysPerS > 0 ? b.traceRaysPerS / b.rawRaysPerS : 0.0;
+  // The honest figure: the exact queries of the position, traced by one thread, then
+  // replayed bare on the same scene (the replay run is not the timed one: recording costs).
+  {
+    TraceOptions ro = opt;
+    ro.threads = 1;
+    ro.replay = &b.replay;
+    const Transport t(scene, g, ro);
+    t.simulate(0, p0);
+    b.traceSecondsPerPosition1 = secs1;
+    b.efficiency = secs1 > 0 ? b.replay.replaySeconds / secs1 : 0.0;
+  }
   // What rebuilding the Embree scene for a position costs, against the tracing of it.
   const int builds = 20;
   const auto tb = clock::now();

@@ -597,10 +597,17 @@ TEST(CliRaytrace, TargetRelativeErrorIsReached) {
 TEST(CliBench, TracePrintsTheLines) {
   const Result r = glint({"bench", "trace", src("scenes/mouse4.toml"), "--set", "material.model=\"lambert\"", "--samples", "20000"});
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* key : {"trace_rays_per_s ", "raw_rays_per_s ", "thread_scaling ", "efficiency "}) EXPECT_CONTAINS(r.out, key);
-  // efficiency comes last.
+  for (const char* key : {"trace_rays_per_s ", "raw_rays_per_s ", "thread_scaling ", "efficiency ", "replay_queries "})
+    EXPECT_CONTAINS(r.out, key);
+  // efficiency comes last: the bare replay of the position's own queries over glint's trace of it.
   const auto last = r.out.substr(r.out.rfind('\n', r.out.size() - 2) + 1);
   EXPECT_EQ(last.rfind("efficiency ", 0), 0u) << last;
+  const double efficiency = std::stod(last.substr(11));
+  EXPECT_GT(efficiency, 0.0);
+  EXPECT_CONTAINS(r.out, "replay_mismatches 0\n");  // the replay makes the very queries of the trace
+  // The replay holds every query: at least one intersection per emitted sample (4 emitters x 20000).
+  const auto at = r.out.find("replay_queries ");
+  EXPECT_GE(std::stoll(r.out.substr(at + 15)), 80000);
 }
 
 TEST(CliRaytrace, EnergyBudgetCloses) {

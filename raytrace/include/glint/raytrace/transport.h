@@ -42,6 +42,14 @@
 
 namespace glint::raytrace {
 
+// Benchmarks (TraceOptions::replay): the Embree queries of one traced position, replayed
+// through a bare rtcIntersect1 / rtcOccluded1 loop on the same scene.
+struct QueryReplay {
+  std::size_t queries = 0, occlusionQueries = 0, hits = 0;
+  std::size_t mismatches = 0;  // replayed queries whose hit differs from the traced one (0: faithful)
+  double replaySeconds = 0;  // the bare loop over the recorded queries
+};
+
 struct TraceOptions {
   std::int64_t samples = 100000;  // the budget per (position, emitter)
   // > 0: stop adding fixed-size batches once every receiver of the emitter has a relative
@@ -60,6 +68,9 @@ struct TraceOptions {
   // 3.8 ms, the instance's two-level traversal about 18 % more tracing time, so instancing
   // pays below about 15000 samples per emitter. Auto chooses by that crossover.
   enum class Instancing { Auto, On, Off } instancing = Instancing::Auto;
+  // Benchmarks, with threads = 1: record every Embree query of a simulate() call and replay
+  // them on its scene before it is released (the replay is not part of the call's result).
+  QueryReplay* replay = nullptr;
   bool useInstancing() const {
     return instancing == Instancing::On || (instancing == Instancing::Auto && samples < 15000);
   }
@@ -149,12 +160,17 @@ struct PositionPowers {
 // same way (the emitter cones towards the object's bounding sphere), both with `threads`.
 struct TraceBench {
   std::int64_t rays = 0;
-  double traceRaysPerS = 0, rawRaysPerS = 0, efficiency = 0;
+  double traceRaysPerS = 0, rawRaysPerS = 0, efficiency = 0;  // efficiency: see replay below
   double traceRaysPerS1 = 0;  // the simulator with one thread
   // Rebuilding the scene per position (what the sweep does) against tracing one position.
   double buildSecondsPerPosition = 0, traceSecondsPerPosition = 0;
   double instanceSecondsPerPosition = 0;  // the same scene with the object instanced
   double traceSecondsPerPositionRebuilt = 0;  // tracing a rebuilt (not instanced) scene
+  // The queries of one position at one thread, replayed bare: efficiency = replay time /
+  // trace time (1 = glint adds nothing to Embree's own work).
+  QueryReplay replay;
+  double traceSecondsPerPosition1 = 0;  // the same position traced by one thread
+  double bareLoopRatio = 0;  // traceRaysPerS / rawRaysPerS: rawRaysPerS's loop generates its own rays
 };
 TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int threads);
 
