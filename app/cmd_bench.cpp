@@ -43,6 +43,12 @@ Action addBench(CLI::App& app) {
     std::printf("replay_mismatches %zu\n", b.replay.mismatches);
     std::printf("replay_s_per_position %.6g\n", b.replay.replaySeconds);
     std::printf("trace_s_per_position_1_thread %.6g\n", b.traceSecondsPerPosition1);
+    const raytrace::PrecisionCost& pc = b.precision;
+    if (pc.selfPairs) {
+      std::printf("precision_cost_median_self_pairs_s %.6g\n", pc.medianSelfCost);
+      std::printf("time_to_1pct_median_self_pairs_s %.6g\n", pc.medianSelfCost / 1e-4);
+    }
+    if (pc.pairs) std::printf("time_to_1pct_worst_pair_s %.6g (%s)\n", pc.worstCost / 1e-4, pc.worstPair.c_str());
     std::printf("efficiency %.4g\n", b.efficiency);
     return kExitOk;
   };

@@ -853,6 +853,28 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   return out;
 }
 
+PrecisionCost precisionCost(const scenes::SceneDesc& scene, const PositionPowers& pp, double seconds) {
+  PrecisionCost c;
+  const std::size_t n = scene.sensors.size();
+  std::vector<double> self;
+  for (std::size_t e = 0; e < n; ++e)
+    for (std::size_t r = 0; r < n; ++r) {
+      const PairPower& p = pp.pairs[e * n + r];
+      if (!(p.power > 0) || !(p.stderr_W > 0) || !std::isfinite(p.stderr_W)) continue;  // no Monte Carlo error to reduce
+      const double rel = p.stderr_W / p.power, cost = seconds * rel * rel;
+      ++c.pairs;
+      if (e == r) self.push_back(cost);
+      if (cost > c.worstCost) c.worstCost = cost, c.worstPair = scene.sensors[e].name + " -> " + scene.sensors[r].name;
+    }
+  if (!self.empty()) {
+    std::sort(self.begin(), self.end());
+    const std::size_t m = self.size();
+    c.medianSelfCost = m % 2 ? self[m / 2] : 0.5 * (self[m / 2 - 1] + self[m / 2]);
+    c.selfPairs = m;
+  }
+  return c;
+}
+
 TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int threads) {
   using clock = std::chrono::steady_clock;
   const scenes::ObjectGeometry g = scenes::buildObject(scene, 0);
@@ -862,13 +884,14 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   opt.seed = scene.simulation.seed;
   TraceBench b;
   const Vec3 p0 = scene.positions.at(0);
+  PositionPowers last;
   auto timeTrace = [&](int th, std::int64_t& rays) {
     opt.threads = th;
     const Transport t(scene, g, opt);
     t.simulate(0, p0);  // warm up (scene build, caches)
     const auto t0 = clock::now();
-    const PositionPowers pp = t.simulate(0, p0);
-    rays = pp.rays;
+    last = t.simulate(0, p0);
+    rays = last.rays;
     return std::chrono::duration<double>(clock::now() - t0).count();
   };
   std::int64_t rays = 0, rays1 = 0, raysR = 0;
@@ -877,6 +900,7 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   opt.instancing = TraceOptions::Instancing::On;
   const double secs = timeTrace(threads, rays);
   const double secs1 = timeTrace(1, rays1);
+  b.precision = precisionCost(scene, last, secs1);
   b.traceSecondsPerPositionRebuilt = secsRebuilt;
   b.rays = rays;
   b.traceRaysPerS = double(rays) / secs;

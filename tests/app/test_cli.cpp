@@ -597,7 +597,8 @@ TEST(CliRaytrace, TargetRelativeErrorIsReached) {
 TEST(CliBench, TracePrintsTheLines) {
   const Result r = glint({"bench", "trace", src("scenes/mouse4.toml"), "--set", "material.model=\"lambert\"", "--samples", "20000"});
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* key : {"trace_rays_per_s ", "raw_rays_per_s ", "thread_scaling ", "efficiency ", "replay_queries "})
+  for (const char* key : {"trace_rays_per_s ", "raw_rays_per_s ", "thread_scaling ", "efficiency ", "replay_queries ",
+                          "time_to_1pct_median_self_pairs_s ", "time_to_1pct_worst_pair_s "})
     EXPECT_CONTAINS(r.out, key);
   // efficiency comes last: the bare replay of the position's own queries over glint's trace of it.
   const auto last = r.out.substr(r.out.rfind('\n', r.out.size() - 2) + 1);

@@ -925,3 +925,38 @@ reflectance = 0.7
       EXPECT_TRUE(test::relNear(sum, p.pairs[k * 4 + j].power, 1e-9)) << k << j << ": " << sum << " vs " << p.pairs[k * 4 + j].power;
     }
 }
+
+// Time to precision: seconds x (stderr / power)^2 per pair; the median over the self pairs,
+// the worst pair by name; deterministic pairs (stderr 0) and dark ones left out.
+TEST(Transport, PrecisionCostIsTimeTimesRelativeVariance) {
+  const scenes::SceneDesc d = scenes::parseSceneString(R"(units = "cm"
+[[sensors]]
+name = "A"
+position = [0.0, 0.0, 0.0]
+[[sensors]]
+name = "B"
+position = [4.0, 0.0, 0.0]
+[[sensors]]
+name = "C"
+position = [0.0, 4.0, 0.0]
+[object]
+shape = "sphere"
+radius = 1.0
+position = [1.0, 1.0, 5.0]
+)",
+                                                       "t.toml");
+  raytrace::PositionPowers pp;
+  pp.pairs.assign(9, raytrace::PairPower{});
+  auto set = [&](std::size_t e, std::size_t r, double p, double se) { pp.pairs[e * 3 + r] = {p, se}; };
+  set(0, 0, 2.0, 0.02);   // rel 1e-2 -> cost 2 * 1e-4
+  set(1, 1, 1.0, 0.03);   // rel 3e-2 -> 2 * 9e-4
+  set(2, 2, 4.0, 0.0);    // deterministic: left out
+  set(0, 1, 1.0, 0.1);    // rel 0.1 -> 2 * 1e-2: the worst
+  set(1, 0, 0.0, 0.0);    // dark: left out
+  const raytrace::PrecisionCost c = raytrace::precisionCost(d, pp, 2.0);
+  EXPECT_EQ(c.pairs, 3u);
+  EXPECT_EQ(c.selfPairs, 2u);
+  EXPECT_NEAR(c.medianSelfCost, 0.5 * (2e-4 + 18e-4), 1e-15);
+  EXPECT_NEAR(c.worstCost, 2e-2, 1e-15);
+  EXPECT_EQ(c.worstPair, "A -> B");
+}

@@ -158,6 +158,17 @@ struct PositionPowers {
 // `glint bench trace`: (a) the simulator's ray throughput on position 0 of the scene and
 // (b) a bare loop of rtcIntersect1 on the same Embree scene with as many rays, drawn the
 // same way (the emitter cones towards the object's bounding sphere), both with `threads`.
+// Time to precision of a traced position: per pair, CPU seconds x (stderr / power)^2, which
+// does not depend on the sample count (the variance falls as 1/N), so cost / 1e-4 is the
+// time to a 1 % relative standard error. Pairs with no Monte Carlo error (stderr 0: the
+// deterministic estimators of mirrors) are left out.
+struct PrecisionCost {
+  std::size_t pairs = 0, selfPairs = 0;  // the pairs with a Monte Carlo error; of them (e, e)
+  double medianSelfCost = 0;             // the median over the self pairs, s
+  double worstCost = 0;                  // the largest over all pairs, s
+  std::string worstPair;                 // "E -> R"
+};
+
 struct TraceBench {
   std::int64_t rays = 0;
   double traceRaysPerS = 0, rawRaysPerS = 0, efficiency = 0;  // efficiency: see replay below
@@ -170,9 +181,12 @@ struct TraceBench {
   // trace time (1 = glint adds nothing to Embree's own work).
   QueryReplay replay;
   double traceSecondsPerPosition1 = 0;  // the same position traced by one thread
+  PrecisionCost precision;              // of that one-thread trace
   double bareLoopRatio = 0;  // traceRaysPerS / rawRaysPerS: rawRaysPerS's loop generates its own rays
 };
 TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int threads);
+// PrecisionCost of `pp`, traced in `seconds` of one thread.
+PrecisionCost precisionCost(const scenes::SceneDesc& scene, const PositionPowers& pp, double seconds);
 
 class Transport {
 public:
