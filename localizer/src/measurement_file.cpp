@@ -20,7 +20,6 @@
 #include <fstream>
 #include <istream>
 #include <iterator>
-#include <sstream>
 #include <string_view>
 #include <thread>
 #include <unordered_map>
@@ -140,10 +139,11 @@ namespace {
 // One pass over the rows of a measurement file.
 class RowReader {
 public:
+  // rowByRow: every line through row(), the reference the windows are tested against.
   RowReader(const std::string& path, const Array& array, const std::string& column, const Readout* readout,
-            const std::vector<std::string_view>& header)
+            const std::vector<std::string_view>& header, bool rowByRow)
       : m_path(path), m_array(array), m_column(column), m_readout(readout), m_header(header.size()),
-        m_col(Columns::of(header, path, column)), m_n(array.size()) {
+        m_col(Columns::of(header, path, column)), m_n(array.size()), m_rowByRow(rowByRow) {
     for (std::size_t i = 0; i < m_n; ++i) m_index.emplace(std::string_view(array.names[i]), int(i));
     m_out.hasTruth = m_col.hasTruth();
   }
@@ -170,7 +170,6 @@ public:
   // The sequential reader of one row: every check, in the order of the file format's contract.
   void row(const std::vector<std::string_view>& fields, std::size_t row);
   MeasurementSet finish();
-  bool m_rowByRow = false;  // every line through row(): the reference the windows are tested against
 
 private:
   std::string where(std::size_t row) const { return m_path + ":" + std::to_string(row) + ": "; }
@@ -189,6 +188,7 @@ private:
   std::size_t m_header;
   Columns m_col;
   std::size_t m_n;
+  bool m_rowByRow;
   std::unordered_map<std::string_view, int> m_index;  // sensor name -> index
   std::unordered_map<std::size_t, std::size_t> m_slot;  // position -> index into m_pos
   std::size_t m_lastPos = std::size_t(-1), m_lastSlot = 0;
@@ -443,19 +443,18 @@ MeasurementSet parseMeasurements(std::string_view text, const std::string& path,
   headerText.erase(std::remove(headerText.begin(), headerText.end(), '\r'), headerText.end());
   std::vector<std::string_view> fields;
   splitCsv(headerText, fields);
-  RowReader reader(path, array, column, readout, fields);
+  RowReader reader(path, array, column, readout, fields, window == 0);
   // Windows of about `window` bytes, each starting after a '\n', scanned `threads` at a time
   // in parallel and applied in file order: the result and the first message are those of
   // reading the rows one by one, for any thread count and window size.
-  reader.m_rowByRow = window == 0;
-  const std::size_t kWindow = window == 0 ? text.size() + 1 : window;
+  const std::size_t windowBytes = window == 0 ? text.size() + 1 : window;
   const std::size_t t = std::max<std::size_t>(1, threads > 0 ? std::size_t(threads) : std::thread::hardware_concurrency());
   std::vector<RowReader::Window> windows(t);
   std::size_t row = 2;
   while (at < text.size()) {
     std::vector<std::size_t> bounds{at};
     for (std::size_t k = 0; k < t && bounds.back() < text.size(); ++k) {
-      std::size_t next = std::min(text.size(), bounds.back() + kWindow);
+      std::size_t next = std::min(text.size(), bounds.back() + windowBytes);
       if (next < text.size()) {
         const std::size_t nl = text.find('\n', next - 1);
         next = nl == std::string_view::npos ? text.size() : nl + 1;

@@ -929,22 +929,9 @@ reflectance = 0.7
 // Time to precision: seconds x (stderr / power)^2 per pair; the median over the self pairs,
 // the worst pair by name; deterministic pairs (stderr 0) and dark ones left out.
 TEST(Transport, PrecisionCostIsTimeTimesRelativeVariance) {
-  const scenes::SceneDesc d = scenes::parseSceneString(R"(units = "cm"
-[[sensors]]
-name = "A"
-position = [0.0, 0.0, 0.0]
-[[sensors]]
-name = "B"
-position = [4.0, 0.0, 0.0]
-[[sensors]]
-name = "C"
-position = [0.0, 4.0, 0.0]
-[object]
-shape = "sphere"
-radius = 1.0
-position = [1.0, 1.0, 5.0]
-)",
-                                                       "t.toml");
+  scenes::SceneDesc d;  // precisionCost reads the sensors' names only
+  d.sensors.resize(3);
+  d.sensors[0].name = "A", d.sensors[1].name = "B", d.sensors[2].name = "C";
   raytrace::PositionPowers pp;
   pp.pairs.assign(9, raytrace::PairPower{});
   auto set = [&](std::size_t e, std::size_t r, double p, double se) { pp.pairs[e * 3 + r] = {p, se}; };
