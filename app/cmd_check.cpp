@@ -54,7 +54,10 @@ Action addCheck(CLI::App& app) {
     if (o.shape == scenes::ShapeKind::Mesh) std::printf(" \"%s\" (%s)", o.mesh.c_str(), o.meshPath.c_str());
     else std::printf(" radius %.6g m", o.radius_m);
     std::printf(", anchor %s, rotation %s deg\n", scenes::anchorName(o.anchor), vecStr(o.rotation_deg).c_str());
-    std::printf("material: %s, reflectance %.6g", scenes::materialName(d.material.model), d.material.reflectance);
+    const bool tabulated = d.material.model == scenes::MaterialModel::Measured || d.material.model == scenes::MaterialModel::Mixture;
+    if (tabulated) std::printf("material: %s", scenes::describe(d.material).c_str());
+    else std::printf("material: %s, reflectance %.6g", scenes::materialName(d.material.model), d.material.reflectance);
+    if (!d.material.name.empty()) std::printf(" ([materials.%s])", d.material.name.c_str());
     if (d.material.model == scenes::MaterialModel::Phong) std::printf(", exponent %.6g", d.material.exponent);
     if (d.material.model == scenes::MaterialModel::Cone)
       std::printf(", half-angle %.6g deg%s", d.material.halfAngle_deg, d.material.halfAngleAuto ? " (auto)" : "");

@@ -5,6 +5,7 @@ add_library(glint_optics
   src/emitter.cpp
   src/receiver.cpp
   src/brdf.cpp
+  src/measured.cpp
   src/error.cpp
   src/noise.cpp
   src/ideal.cpp

@@ -8,6 +8,7 @@ target_link_libraries(glint_scenes_assimp PRIVATE assimp::assimp glint_warnings)
 add_library(glint_scenes
   src/scene_desc.cpp
   src/scene_parser.cpp
+  src/material_parser.cpp
   src/shapes.cpp
   src/polyhedra.cpp
   src/mesh_io.cpp

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "glint/optics/error.h"
 #include "glint/optics/sampling.h"
 
 namespace glint::optics {
@@ -72,6 +73,55 @@ std::optional<BrdfSample> ConeBrdf::sample(const Vec3& wi, double u1, double u2)
   return BrdfSample{wo, uniformConePdf(cosMax), reflectance, false};
 }
 
+// Mixture -------------------------------------------------------------------------------
+MixtureBrdf MixtureBrdf::of(std::vector<Component> components) {
+  GLINT_CHECK(!components.empty(), "a mixture needs at least one component");
+  MixtureBrdf m;
+  m.components = std::move(components);
+  double total = 0.0, weights = 0.0;
+  for (const auto& c : m.components) {
+    GLINT_CHECK(c.weight > 0.0, "mixture weight " << c.weight);
+    const double rho = std::visit([](const auto& l) { return l.reflectance; }, c.lobe);
+    m.reflectance += c.weight * rho;
+    total += c.weight * rho;
+    weights += c.weight;
+  }
+  double acc = 0.0;
+  for (const auto& c : m.components) {
+    const double rho = std::visit([](const auto& l) { return l.reflectance; }, c.lobe);
+    acc += total > 0.0 ? c.weight * rho / total : c.weight / weights;
+    m.selectCdf.push_back(acc);
+  }
+  m.selectCdf.back() = 1.0;
+  return m;
+}
+double MixtureBrdf::eval(const Vec3& wi, const Vec3& wo) const {
+  double f = 0.0;
+  for (const auto& c : components) f += c.weight * std::visit([&](const auto& l) { return l.eval(wi, wo); }, c.lobe);
+  return f;
+}
+double MixtureBrdf::pdf(const Vec3& wi, const Vec3& wo) const {
+  double p = 0.0, prev = 0.0;
+  for (std::size_t k = 0; k < components.size(); ++k) {
+    const double q = selectCdf[k] - prev;
+    prev = selectCdf[k];
+    if (q > 0.0) p += q * std::visit([&](const auto& l) { return l.pdf(wi, wo); }, components[k].lobe);
+  }
+  return p;
+}
+std::optional<BrdfSample> MixtureBrdf::sample(const Vec3& wi, double u1, double u2) const {
+  if (wi.z() <= 0.0) return std::nullopt;
+  std::size_t k = 0;
+  while (k + 1 < components.size() && u1 >= selectCdf[k]) ++k;
+  const double lo = k == 0 ? 0.0 : selectCdf[k - 1];
+  const double v = std::min((u1 - lo) / (selectCdf[k] - lo), std::nextafter(1.0, 0.0));
+  const auto s = std::visit([&](const auto& l) { return l.sample(wi, v, u2); }, components[k].lobe);
+  if (!s) return std::nullopt;
+  const double p = pdf(wi, s->wo);
+  if (!(p > 0.0)) return std::nullopt;
+  return BrdfSample{s->wo, p, eval(wi, s->wo) * s->wo.z() / p, false};
+}
+
 // Dispatch helpers ----------------------------------------------------------------------
 double reflectance(const Brdf& b) {
   return std::visit([](const auto& m) { return m.reflectance; }, b);
@@ -89,6 +139,16 @@ std::string toString(const Brdf& b) {
           os << "Phong{rho=" << m.reflectance << ", k=" << m.exponent << "}";
         if constexpr (std::is_same_v<T, ConeBrdf>)
           os << "Cone{rho=" << m.reflectance << ", half_angle=" << radToDeg(m.halfAngle_rad) << " deg}";
+        if constexpr (std::is_same_v<T, MeasuredBrdf>)
+          os << "Measured{" << m.table->format() << " " << m.table->path() << ", albedo(0)=" << m.reflectance << "}";
+        if constexpr (std::is_same_v<T, MixtureBrdf>) {
+          os << "Mixture{";
+          for (std::size_t k = 0; k < m.components.size(); ++k) {
+            os << (k ? " + " : "") << m.components[k].weight << " ";
+            os << std::visit([](const auto& l) { return toString(Brdf(l)); }, m.components[k].lobe);
+          }
+          os << "}";
+        }
       },
       b);
   return os.str();

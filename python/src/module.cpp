@@ -117,18 +117,37 @@ py::list sensorsOf(const scenes::SceneDesc& d) {
   return out;
 }
 
+py::dict materialOf(const scenes::MaterialDesc& md) {
+  py::dict m;
+  m["model"] = scenes::materialName(md.model), m["reflectance"] = md.reflectance;
+  if (!md.name.empty()) m["name"] = md.name;
+  if (md.model == scenes::MaterialModel::Phong) m["exponent"] = md.exponent;
+  if (md.model == scenes::MaterialModel::Cone) m["half_angle_deg"] = md.halfAngle_deg;
+  if (md.model == scenes::MaterialModel::Measured) {
+    m["file"] = md.file, m["file_path"] = md.filePath, m["format"] = md.table->format();
+    m["albedo_max"] = md.table->albedoMax();
+  }
+  if (md.model == scenes::MaterialModel::Mixture) {
+    py::list c;
+    for (std::size_t k = 0; k < md.components.size(); ++k) {
+      py::dict e = materialOf(md.components[k]);
+      e["weight"] = md.weights[k];
+      c.append(e);
+    }
+    m["components"] = c;
+  }
+  return m;
+}
+
 py::dict objectOf(const scenes::SceneDesc& d) {
-  py::dict o, m;
+  py::dict o;
   const auto& ob = d.object;
   o["shape"] = scenes::shapeName(ob.shape);
   o["radius_m"] = ob.radius_m;
   o["mesh"] = ob.mesh, o["mesh_path"] = ob.meshPath;
   o["position_m"] = vec3(ob.position_m), o["rotation_deg"] = vec3(ob.rotation_deg);
   o["anchor"] = scenes::anchorName(ob.anchor);
-  m["model"] = scenes::materialName(d.material.model), m["reflectance"] = d.material.reflectance;
-  if (d.material.model == scenes::MaterialModel::Phong) m["exponent"] = d.material.exponent;
-  if (d.material.model == scenes::MaterialModel::Cone) m["half_angle_deg"] = d.material.halfAngle_deg;
-  o["material"] = m;
+  o["material"] = materialOf(d.material);
   return o;
 }
 

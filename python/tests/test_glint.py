@@ -282,3 +282,16 @@ def test_two_plane_patterns_are_exposed():
     rec = scene.sensors[0]["receiver"]
     assert rec["pattern"][1] == (45.0, 0.5) and rec["pattern_90"][1] == (30.0, 0.5)
     assert scene.sensors[0]["emitter"]["pattern_90"] is None
+
+
+def test_measured_and_mixture_materials_are_described():
+    m = glint.Scene.load(str(SRC / "scenes" / "mouse4-measured.toml")).object["material"]
+    assert m["model"] == "measured" and m["format"] == "csv" and m["file"] == "brdf/phong-k10.csv"
+    assert m["reflectance"] == pytest.approx(0.6, abs=0.01) and m["albedo_max"] >= m["reflectance"]
+    mix = glint.Scene.load(MOUSE4, overrides={
+        "material.model": "mixture",
+        "material.components": [{"model": "lambert", "reflectance": 0.5, "weight": 0.8},
+                                {"model": "phong", "reflectance": 0.6, "exponent": 30.0, "weight": 0.2}]})
+    c = mix.object["material"]["components"]
+    assert [x["model"] for x in c] == ["lambert", "phong"] and c[1]["exponent"] == 30.0 and c[0]["weight"] == 0.8
+    assert mix.object["material"]["reflectance"] == pytest.approx(0.52)

@@ -1,5 +1,6 @@
 #include "glint/scenes/scene_desc.h"
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 
 #include "glint/optics/error.h"
@@ -70,6 +71,8 @@ const char* materialName(MaterialModel m) {
     case MaterialModel::Mirror: return "mirror";
     case MaterialModel::Phong: return "phong";
     case MaterialModel::Cone: return "cone";
+    case MaterialModel::Measured: return "measured";
+    case MaterialModel::Mixture: return "mixture";
   }
   return "?";
 }
@@ -96,12 +99,57 @@ std::optional<optics::IdealModel> idealModelOf(SimulationModel m) {
   return std::nullopt;
 }
 
+std::string describe(const MaterialDesc& m) {
+  auto num = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.6g", v);
+    return std::string(b);
+  };
+  std::string s = materialName(m.model);
+  switch (m.model) {
+    case MaterialModel::Lambert:
+    case MaterialModel::Mirror: return s + " (reflectance " + num(m.reflectance) + ")";
+    case MaterialModel::Phong: return s + " (reflectance " + num(m.reflectance) + ", exponent " + num(m.exponent) + ")";
+    case MaterialModel::Cone:
+      return s + " (reflectance " + num(m.reflectance) + ", half-angle " + num(m.halfAngle_deg) + " deg)";
+    case MaterialModel::Measured:
+      return s + " (" + (m.table ? m.table->format() : "?") + " \"" + m.filePath + "\", albedo " + num(m.reflectance) +
+             " at normal incidence, up to " + num(m.table ? m.table->albedoMax() : 0.0) + ")";
+    case MaterialModel::Mixture: {
+      s += " of";
+      for (std::size_t k = 0; k < m.components.size(); ++k)
+        s += (k ? " + " : " ") + num(m.weights[k]) + " x " + describe(m.components[k]);
+      return s;
+    }
+  }
+  return s;
+}
+
 optics::Brdf MaterialDesc::brdf() const {
   switch (model) {
     case MaterialModel::Lambert: return optics::LambertBrdf{reflectance};
     case MaterialModel::Mirror: return optics::MirrorBrdf{reflectance};
     case MaterialModel::Phong: return optics::PhongBrdf{reflectance, exponent};
     case MaterialModel::Cone: return optics::ConeBrdf{reflectance, degToRad(halfAngle_deg)};
+    case MaterialModel::Measured:
+      GLINT_CHECK(table, "measured material without its table");
+      return optics::MeasuredBrdf{table, table->albedoNormal()};
+    case MaterialModel::Mixture: {
+      GLINT_CHECK(components.size() == weights.size() && !components.empty(), "mixture of " << components.size());
+      std::vector<optics::MixtureBrdf::Component> lobes;
+      for (std::size_t k = 0; k < components.size(); ++k) {
+        const optics::Brdf b = components[k].brdf();
+        std::optional<optics::Lobe> lobe;
+        std::visit(
+            [&](const auto& m) {
+              if constexpr (std::is_constructible_v<optics::Lobe, decltype(m)>) lobe = m;
+            },
+            b);
+        GLINT_CHECK(lobe, "mixture component " << k << " is " << optics::toString(b));
+        lobes.push_back({weights[k], *lobe});
+      }
+      return optics::MixtureBrdf::of(std::move(lobes));
+    }
   }
   return optics::MirrorBrdf{reflectance};
 }

@@ -12,9 +12,8 @@
 #include <set>
 #include <sstream>
 
-#define TOML_EXCEPTIONS 1
-#include <toml++/toml.h>
-
+#include "material_parser.h"
+#include "toml_reader.h"
 #include "glint/optics/error.h"
 #include "glint/scenes/polyhedra.h"
 #include "glint/scenes/shapes.h"
@@ -37,158 +36,8 @@ std::size_t editDistance(const std::string& a, const std::string& b) {
 
 namespace {
 
-std::string fmtNum(double v) {
-  std::ostringstream os;
-  os.precision(15);
-  os << v;
-  return os.str();
-}
+using namespace detail;
 
-const char* typeName(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::table: return "table";
-    case toml::node_type::array: return "array";
-    case toml::node_type::string: return "string";
-    case toml::node_type::integer: return "integer";
-    case toml::node_type::floating_point: return "float";
-    case toml::node_type::boolean: return "boolean";
-    case toml::node_type::date: return "date";
-    case toml::node_type::time: return "time";
-    case toml::node_type::date_time: return "date-time";
-    default: return "nothing";
-  }
-}
-
-std::string whereOf(const toml::source_region& src, const std::string& fallbackFile) {
-  const std::string path = src.path ? *src.path : fallbackFile;
-  if (path.rfind("--set ", 0) == 0) return path + ": ";
-  if (src.begin.line == 0) return path + ": ";
-  return path + ":" + std::to_string(src.begin.line) + ":" + std::to_string(src.begin.column) + ": ";
-}
-
-// The source of a node, or of the first of its descendants that has one: a table that a
-// --set created on its way to the value has none of its own, its value does.
-const toml::source_region& sourceOf(const toml::node& n) {
-  if (n.source().path) return n.source();
-  if (const toml::table* t = n.as_table())
-    for (auto&& [k, v] : *t)
-      if (const auto& src = sourceOf(v); src.path) return src;
-  if (const toml::array* a = n.as_array())
-    for (const auto& v : *a)
-      if (const auto& src = sourceOf(v); src.path) return src;
-  return n.source();
-}
-
-// Reads one TOML table: every key it may hold is declared up front, so unknown keys are
-// caught with a suggestion (STYLE.md: report every key nobody read).
-class TableReader {
-public:
-  TableReader(const toml::table& table, std::string prefix, std::string file,
-              std::initializer_list<const char*> allowed)
-      : TableReader(table, std::move(prefix), std::move(file), std::vector<const char*>(allowed)) {}
-  TableReader(const toml::table& table, std::string prefix, std::string file, const std::vector<const char*>& allowed)
-      : m_table(table), m_prefix(std::move(prefix)), m_file(std::move(file)) {
-    for (const char* k : allowed) m_allowed.emplace_back(k);
-    for (auto&& [key, node] : m_table) {
-      const std::string k(key.str());
-      if (std::find(m_allowed.begin(), m_allowed.end(), k) != m_allowed.end()) continue;
-      std::string best;
-      std::size_t bestD = 1000;
-      for (const auto& a : m_allowed) {
-        const std::size_t d = editDistance(k, a);
-        if (d < bestD) bestD = d, best = a;
-      }
-      // A key inserted by --set has no source of its own: use its value's.
-      const auto& src = key.source().path ? key.source() : sourceOf(node);
-      std::string msg = whereOf(src, m_file) + "unknown key " + name(k);
-      if (!best.empty() && bestD <= std::max<std::size_t>(2, k.size() / 3)) {
-        msg += " (did you mean " + name(best) + "?)";
-      } else {
-        msg += " (valid keys here:";
-        for (const auto& a : m_allowed) msg += " " + a;
-        msg += ")";
-      }
-      throw InputError(msg);
-    }
-  }
-
-  std::string name(const std::string& key) const { return m_prefix.empty() ? key : m_prefix + "." + key; }
-  const std::string& prefix() const { return m_prefix; }
-  const std::string& file() const { return m_file; }
-  const toml::table& table() const { return m_table; }
-  std::string whereTable() const { return whereOf(m_table.source(), m_file); }
-  std::string where(const toml::node& n) const { return whereOf(n.source(), m_file); }
-
-  const toml::node* get(const std::string& key) const { return m_table.get(key); }
-  bool has(const std::string& key) const { return get(key) != nullptr; }
-
-  [[noreturn]] void fail(const toml::node& n, const std::string& key, const std::string& what) const {
-    throw InputError(where(n) + name(key) + " " + what);
-  }
-  [[noreturn]] void missing(const std::string& key, const std::string& why = "") const {
-    throw InputError(whereTable() + name(key) + " is required" + (why.empty() ? "" : " (" + why + ")"));
-  }
-
-  const toml::node& require(const std::string& key, const std::string& why = "") const {
-    const toml::node* n = get(key);
-    if (!n) missing(key, why);
-    return *n;
-  }
-
-  double number(const toml::node& n, const std::string& key) const {
-    if (auto v = n.as_floating_point()) {
-      if (!std::isfinite(v->get())) fail(n, key, "must be finite (got " + fmtNum(v->get()) + ")");
-      return v->get();
-    }
-    if (auto v = n.as_integer()) return static_cast<double>(v->get());
-    fail(n, key, std::string("must be a number (got ") + typeName(n) + ")");
-  }
-  double number(const std::string& key, double def) const {
-    const toml::node* n = get(key);
-    return n ? number(*n, key) : def;
-  }
-  std::int64_t integer(const toml::node& n, const std::string& key) const {
-    if (auto v = n.as_integer()) return v->get();
-    fail(n, key, std::string("must be an integer (got ") + typeName(n) + ")");
-  }
-  std::string string(const toml::node& n, const std::string& key) const {
-    if (auto v = n.as_string()) return v->get();
-    fail(n, key, std::string("must be a string (got ") + typeName(n) + ")");
-  }
-  const toml::table& subtable(const toml::node& n, const std::string& key) const {
-    if (auto t = n.as_table()) return *t;
-    fail(n, key, std::string("must be a table (got ") + typeName(n) + ")");
-  }
-  Vec3 vec3(const toml::node& n, const std::string& key) const {
-    const toml::array* a = n.as_array();
-    if (!a) fail(n, key, std::string("must be an array of 3 numbers (got ") + typeName(n) + ")");
-    if (a->size() != 3) fail(n, key, "must have 3 components (got " + std::to_string(a->size()) + ")");
-    Vec3 v;
-    for (int i = 0; i < 3; ++i) v[i] = number(*a->get(static_cast<std::size_t>(i)), key + "[" + std::to_string(i) + "]");
-    return v;
-  }
-
-  // Range checks: "object.radius must be > 0 (got -1)".
-  void positive(const toml::node& n, const std::string& key, double v) const {
-    if (!(v > 0.0)) fail(n, key, "must be > 0 (got " + fmtNum(v) + ")");
-  }
-  void nonNegative(const toml::node& n, const std::string& key, double v) const {
-    if (!(v >= 0.0)) fail(n, key, "must be >= 0 (got " + fmtNum(v) + ")");
-  }
-  void inRange(const toml::node& n, const std::string& key, double v, double lo, bool loOpen, double hi,
-               bool hiOpen) const {
-    const bool ok = (loOpen ? v > lo : v >= lo) && (hiOpen ? v < hi : v <= hi);
-    if (!ok) {
-      fail(n, key, std::string("must be in ") + (loOpen ? "(" : "[") + fmtNum(lo) + ", " + fmtNum(hi) +
-                       (hiOpen ? ")" : "]") + " (got " + fmtNum(v) + ")");
-    }
-  }
-
-private:
-  const toml::table& m_table;
-  std::string m_prefix, m_file;
-  std::vector<std::string> m_allowed;
-};
 
 double unitFactor(LengthUnit u) {
   switch (u) {
@@ -385,7 +234,7 @@ struct Parser {
 
   void parse(const toml::table& root) {
     TableReader top(root, "", file,
-                    {"units", "emitter", "receiver", "sensors", "emitters", "receivers", "pairs", "object", "material", "positions", "simulation", "noise", "readout", "board", "cover", "gap", "calibration"});
+                    {"units", "emitter", "receiver", "sensors", "emitters", "receivers", "pairs", "object", "material", "materials", "positions", "simulation", "noise", "readout", "board", "cover", "gap", "calibration"});
     if (auto n = top.get("units")) {
       const std::string u = top.string(*n, "units");
       auto pu = parseLengthUnit(u);
@@ -414,6 +263,7 @@ struct Parser {
     parseReadout(top);
     parseBoard(top);
     parseCover(top);
+    warnUnusedMaterials();
   }
 
   void parseCover(const TableReader& top) {
@@ -458,29 +308,49 @@ struct Parser {
     out.cover = c;
   }
 
-  MaterialDesc material(const TableReader& r, MaterialDesc m) {
-    if (auto n = r.get("model")) {
-      const std::string model = r.string(*n, "model");
-      if (model == "lambert") m.model = MaterialModel::Lambert;
-      else if (model == "mirror") m.model = MaterialModel::Mirror;
-      else if (model == "phong") m.model = MaterialModel::Phong;
-      else if (model == "cone") m.model = MaterialModel::Cone;
-      else r.fail(*n, "model", "must be one of lambert, mirror, phong, cone (got \"" + model + "\")");
+  // The rules of the object's materials: "auto" cone angles from its polyhedron.
+  MaterialRules objectRules() const {
+    MaterialRules rules;
+    rules.sceneFile = file;
+    const ShapeKind k = out.object.shape;
+    if (k == ShapeKind::TrapezoidalIcositetrahedron || k == ShapeKind::PentagonalIcositetrahedron) {
+      rules.autoHalfAngle_deg = radToDeg(adjacentFaceNormalAngle(
+          k == ShapeKind::TrapezoidalIcositetrahedron ? Polyhedron::TrapezoidalIcositetrahedron : Polyhedron::PentagonalIcositetrahedron));
+    } else {
+      rules.autoUnavailable = std::string("= \"auto\" needs an icositetrahedron object (got shape = \"") + shapeName(k) + "\")";
     }
-    if (auto n = r.get("reflectance")) {
-      m.reflectance = r.number(*n, "reflectance");
-      r.inRange(*n, "reflectance", m.reflectance, 0.0, false, 1.0, false);
+    return rules;
+  }
+
+  // [materials.NAME] tables, each a material the object or the board names.
+  void parseNamedMaterials(const TableReader& top) {
+    const toml::node* mn = top.get("materials");
+    if (!mn) return;
+    const toml::table& t = top.subtable(*mn, "materials");
+    std::vector<std::string> names;
+    for (auto&& [k, v] : t) names.emplace_back(k.str());
+    std::vector<const char*> allowed;
+    for (const auto& n : names) allowed.push_back(n.c_str());
+    const TableReader all(t, "materials", file, allowed);
+    for (const auto& n : names) {
+      const TableReader r(all.subtable(*all.get(n), n), "materials." + n, file, materialKeys());
+      MaterialDesc m = detail::parseMaterial(r, MaterialDesc{}, objectRules(), out.warnings);
+      m.name = n;
+      m_named.emplace(n, std::move(m));
     }
-    if (auto n = r.get("exponent")) {
-      m.exponent = r.number(*n, "exponent");
-      r.nonNegative(*n, "exponent", m.exponent);
+  }
+
+  // A material given by name: one of the [materials.NAME] tables.
+  MaterialDesc namedMaterial(const TableReader& r, const toml::node& n, const std::string& key) {
+    const std::string name = r.string(n, key);
+    auto it = m_named.find(name);
+    if (it == m_named.end()) {
+      std::string known;
+      for (const auto& [k, v] : m_named) known += (known.empty() ? "" : ", ") + k;
+      r.fail(n, key, "names no [materials." + name + "] table" + (known.empty() ? std::string(" (the scene defines none)") : " (defined: " + known + ")"));
     }
-    if (auto n = r.get("half_angle_deg")) {
-      m.halfAngle_deg = r.number(*n, "half_angle_deg");
-      r.inRange(*n, "half_angle_deg", m.halfAngle_deg, 0.0, true, 90.0, true);
-    }
-    if (m.model == MaterialModel::Cone && !r.has("half_angle_deg")) r.missing("half_angle_deg", "model = \"cone\"");
-    return m;
+    m_used.insert(name);
+    return it->second;
   }
 
   void parseBoard(const TableReader& top) {
@@ -515,8 +385,15 @@ struct Parser {
     m.model = MaterialModel::Lambert;
     m.reflectance = 0.1;
     if (auto n = r.get("material")) {
-      TableReader mr(r.subtable(*n, "material"), "board.material", file, {"model", "reflectance", "exponent", "half_angle_deg"});
-      m = material(mr, m);
+      if (n->is_string()) {
+        m = namedMaterial(r, *n, "material");
+      } else {
+        TableReader mr(r.subtable(*n, "material"), "board.material", file, materialKeys());
+        MaterialRules rules;
+        rules.sceneFile = file;
+        rules.strict = false;
+        m = detail::parseMaterial(mr, m, rules, out.warnings);
+      }
     }
     b.material = m;
     out.board = b;
@@ -778,7 +655,11 @@ struct Parser {
     const toml::node* on = top.get("object");
     if (!on) throw InputError(file + ": object is required (an [object] table)");
     TableReader r(top.subtable(*on, "object"), "object", file,
-                  {"shape", "radius", "mesh", "mesh_units", "scale", "position", "rotation_deg", "anchor"});
+                  objectKeys());
+    m_objectMaterial = r.get("material");
+    if (m_objectMaterial && !m_objectMaterial->is_string()) {
+      r.fail(*m_objectMaterial, "material", std::string("must be the name of a [materials.NAME] table (got ") + typeName(*m_objectMaterial) + ")");
+    }
     ObjectDesc& o = out.object;
     const toml::node& shapeNode = r.require("shape");
     const std::string shape = r.string(shapeNode, "shape");
@@ -867,54 +748,30 @@ struct Parser {
     if (!probe) r.fail(mn, "mesh", "cannot open mesh file \"" + o.meshPath + "\"");
   }
 
+  // The object's material: object.material = "NAME" (a [materials.NAME] table) or the
+  // [material] table (default: a mirror of reflectance 1).
   void parseMaterial(const TableReader& top) {
-    MaterialDesc& m = out.material;
+    parseNamedMaterials(top);
     static const toml::table kEmpty;
     const toml::node* mn = top.get("material");
-    TableReader r(mn ? top.subtable(*mn, "material") : kEmpty, "material", file,
-                  {"model", "reflectance", "exponent", "half_angle_deg"});
-    std::string model = "mirror";
-    if (auto n = r.get("model")) {
-      model = r.string(*n, "model");
-      if (model == "lambert") m.model = MaterialModel::Lambert;
-      else if (model == "mirror") m.model = MaterialModel::Mirror;
-      else if (model == "phong") m.model = MaterialModel::Phong;
-      else if (model == "cone") m.model = MaterialModel::Cone;
-      else r.fail(*n, "model", "must be one of lambert, mirror, phong, cone (got \"" + model + "\")");
-    }
-    if (auto n = r.get("reflectance")) {
-      m.reflectance = r.number(*n, "reflectance");
-      r.inRange(*n, "reflectance", m.reflectance, 0.0, false, 1.0, false);
-    }
-    if (m.model == MaterialModel::Phong) {
-      const toml::node& n = r.require("exponent", "model = \"phong\"");
-      m.exponent = r.number(n, "exponent");
-      r.nonNegative(n, "exponent", m.exponent);
-    } else if (r.has("exponent")) {
-      out.warnings.push_back(r.where(*r.get("exponent")) + "material.exponent is ignored for model = \"" + model + "\"");
-    }
-    if (m.model == MaterialModel::Cone) {
-      const toml::node& n = r.require("half_angle_deg", "model = \"cone\"");
-      if (n.is_string()) {
-        const std::string s = r.string(n, "half_angle_deg");
-        if (s != "auto") r.fail(n, "half_angle_deg", "must be a number of degrees or \"auto\" (got \"" + s + "\")");
-        const ShapeKind k = out.object.shape;
-        if (k != ShapeKind::TrapezoidalIcositetrahedron && k != ShapeKind::PentagonalIcositetrahedron) {
-          r.fail(n, "half_angle_deg",
-                 std::string("= \"auto\" needs an icositetrahedron object (got shape = \"") + shapeName(k) + "\")");
-        }
-        m.halfAngleAuto = true;
-        m.halfAngle_deg = radToDeg(adjacentFaceNormalAngle(k == ShapeKind::TrapezoidalIcositetrahedron
-                                                               ? Polyhedron::TrapezoidalIcositetrahedron
-                                                               : Polyhedron::PentagonalIcositetrahedron));
-      } else {
-        m.halfAngle_deg = r.number(n, "half_angle_deg");
-        r.inRange(n, "half_angle_deg", m.halfAngle_deg, 0.0, true, 90.0, true);
+    if (m_objectMaterial) {
+      if (mn) {
+        std::string other = whereOf(m_objectMaterial->source(), file);
+        other.resize(other.size() - 2);
+        throw InputError(whereOf(sourceOf(*mn), file) + "[material] cannot be given together with object.material (" + other + ")");
       }
-    } else if (r.has("half_angle_deg")) {
-      out.warnings.push_back(r.where(*r.get("half_angle_deg")) + "material.half_angle_deg is ignored for model = \"" +
-                             model + "\"");
+      TableReader obj(top.subtable(*top.get("object"), "object"), "object", file, objectKeys());
+      out.material = namedMaterial(obj, *m_objectMaterial, "material");
+      return;
     }
+    TableReader r(mn ? top.subtable(*mn, "material") : kEmpty, "material", file, materialKeys());
+    out.material = detail::parseMaterial(r, out.material, objectRules(), out.warnings);
+  }
+
+  // Named materials nobody uses are probably a typo in a name.
+  void warnUnusedMaterials() {
+    for (const auto& [k, v] : m_named)
+      if (!m_used.count(k)) out.warnings.push_back(file + ": [materials." + k + "] is not used by the object or the board");
   }
 
   void parsePositions(const TableReader& top) {
@@ -1029,6 +886,14 @@ struct Parser {
   }
 
   bool m_havePosition = false;
+  const toml::node* m_objectMaterial = nullptr;         // object.material = "NAME"
+  std::map<std::string, MaterialDesc> m_named;          // [materials.NAME]
+  std::set<std::string> m_used;                         // the names the object or board used
+
+  static const std::vector<const char*>& objectKeys() {
+    static const std::vector<const char*> k{"shape", "radius", "mesh", "mesh_units", "scale", "position", "rotation_deg", "anchor", "material"};
+    return k;
+  }
   std::string m_objectWhere, m_positionsWhere;
 };
 

@@ -41,6 +41,11 @@ const fs::path& dir() {
     put("twice.csv", "position,emitter,receiver,power,power\n");
     put("pattern-order.csv", "angle_deg,value\n0,1\n20,0.5\n10,0.7\n");
     put("pattern-row.csv", "angle_deg,value\n0,1\n10;0.5\n");
+    put("named.toml", "units = \"cm\"\n[[sensors]]\nname = \"A\"\nposition = [0.0, 0.0, 0.0]\n[[sensors]]\nname = \"B\"\n"
+                      "position = [6.0, 1.0, 0.0]\n[[sensors]]\nname = \"C\"\nposition = [3.0, 7.0, 0.0]\n[object]\nshape = \"sphere\"\n"
+                      "radius = 0.5\nposition = [3.0, 3.0, 3.0]\nmaterial = \"nail\"\n[materials.nail]\nmodel = \"phong\"\nexponent = 20.0\n");
+    put("brdf-row.csv", "theta_in,theta_out,phi_diff,brdf\n0,0,0,0.2\n0,0,180,abc\n");
+    put("short.binary", std::string("\x5a\x00\x00\x00\x5a\x00\x00\x00\xb4\x00\x00\x00", 12) + std::string(64, '\0'));
     put("xonly.csv", "position,x,emitter,receiver,power\n");
     put("empty.csv", "");
     put("unknown.csv", H + "0,0.05,0.04,0.03,F1,G7,1.0,0\n");
@@ -102,6 +107,15 @@ const std::vector<Case>& cases() {
       {"E-SCENE-ON-SENSOR", {"check", "{S}/mouse4.toml", "--set", "positions.list=[[3.0,2.0,0.0]]"}, 2, "coincides with a sensor (F1)"},
       {"E-SCENE-OVERLAP", {"check", "{S}/mouse4.toml", "--set", "positions.list=[[5.0,4.0,3.0],[5.0,4.0,0.3]]"}, 2,
        "object: cuts the sensor plane at sweep position 1 (5, 4, 0.3) cm, reaching 0.2 cm below it"},
+      {"E-MATERIAL-CONFLICT", {"check", "{S}/mouse4-lambert.toml", "--set", "object.material=\"skin\"", "--set", "material={}"}, 2,
+       "[material] cannot be given together with object.material"},
+      {"E-MATERIAL-UNDEFINED", {"check", "{D}/named.toml", "--set", "object.material=\"skin\""}, 2, "object.material names no [materials.skin] table (defined: nail)"},
+      {"E-MATERIAL-MIXTURE", {"check", "{S}/mouse4.toml", "--set", "material.model=\"mixture\"", "--set",
+        "material.components=[{model=\"lambert\",reflectance=0.8,weight=1.0},{model=\"lambert\",reflectance=0.5,weight=0.5}]"}, 2,
+       "material.components reflect more light than they receive: the sum of weight x reflectance is 1.05"},
+      {"E-MATERIAL-TABLE", {"check", "{S}/mouse4-measured.toml", "--set", "material.file=\"{D}/brdf-row.csv\""}, 2, "brdf-row.csv:3: field 4 is not a number"},
+      {"E-MATERIAL-MERL", {"check", "{S}/mouse4-measured.toml", "--set", "material.file=\"{D}/short.binary\""}, 2,
+       "short.binary: not a MERL .binary BRDF: 76 bytes (expected 34992012"},
       {"E-SCENE-SET-SYNTAX", {"check", "{S}/mouse4.toml", "--set", "object.radius"}, 2, "--set object.radius: expected KEY=VALUE"},
       {"E-SCENE-SET-VALUE", {"check", "{S}/mouse4.toml", "--set", "object.shape=a\\d"}, 2, "the value is not a TOML value"},
       {"E-MESH-MISSING", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/nope.obj\""}, 2, "object.mesh cannot open mesh file"},

@@ -3,8 +3,12 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
+
+#include <unistd.h>
 
 #include "glint/optics/fresnel.h"
+#include "glint/optics/measured.h"
 #include "glint/raytrace/transport.h"
 #include "glint/scenes/scene_parser.h"
 #include "test_util.h"
@@ -297,7 +301,10 @@ reflectance = 0.7
           const double dA = R * R * std::sin(th) * (kPi / nt) * (2 * kPi / np);
           P += rho / kPi * ct * ci / (d1 * d1) * co * 1e-6 * cp / (d2 * d2) * dA;
         }
-      EXPECT_TRUE(agrees(r.p.pairs[k * 4 + j], P)) << "pair " << k << j;
+      const PairPower& p = r.p.pairs[k * 4 + j];
+      std::cout << "mixture pair " << k << j << ": " << p.power << " +- " << p.stderr_W << " vs " << P << " ("
+                << (p.power - P) / p.stderr_W << " sigma)\n";
+      EXPECT_TRUE(agrees(p, P)) << "pair " << k << j;
     }
 }
 
@@ -946,4 +953,97 @@ TEST(Transport, PrecisionCostIsTimeTimesRelativeVariance) {
   EXPECT_NEAR(c.medianSelfCost, 0.5 * (2e-4 + 18e-4), 1e-15);
   EXPECT_NEAR(c.worstCost, 2e-2, 1e-15);
   EXPECT_EQ(c.worstPair, "A -> B");
+}
+
+namespace {
+
+// P = int over a convex sphere of f(wi, wo) I0 cos(theta_e) cos(i) / d1^2 * cos(o) A cos(phi) / d2^2 dA
+// (single scattering only: a convex object), f in the local frame of the surface, by
+// midpoint quadrature in (theta, phi). Emitter and receiver exponents 1, A = 1e-6 m^2.
+double convexSphereQuadrature(const Vec3& c, double R, const Vec3& e, const Vec3& y,
+                              const std::function<double(const Vec3&, const Vec3&)>& f, int nt = 600, int np = 1200) {
+  double P = 0;
+  for (int a = 0; a < nt; ++a)
+    for (int b = 0; b < np; ++b) {
+      const double th = (a + 0.5) * kPi / nt, ph = (b + 0.5) * 2 * kPi / np;
+      const Vec3 n(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+      const Vec3 x = c + R * n;
+      const Vec3 v1 = e - x, v2 = y - x;
+      const double d1 = v1.norm(), d2 = v2.norm();
+      const double ci = n.dot(v1) / d1, co = n.dot(v2) / d2;
+      if (ci <= 0 || co <= 0) continue;
+      const double ct = Vec3::UnitZ().dot(-v1 / d1), cp = Vec3::UnitZ().dot(-v2 / d2);
+      if (ct <= 0 || cp <= 0) continue;
+      const optics::Frame fr(n);
+      const double dA = R * R * std::sin(th) * (kPi / nt) * (2 * kPi / np);
+      P += f(fr.toLocal(v1 / d1), fr.toLocal(v2 / d2)) * ct * ci / (d1 * d1) * co * 1e-6 * cp / (d2 * d2) * dA;
+    }
+  return P;
+}
+
+std::string sphereWithMaterial(const Vec3& c, const std::string& material) {
+  return std::string(kFourSensors) + R"(
+[emitter]
+exponent = 1.0
+[receiver]
+exponent = 1.0
+area = 1e-6
+[object]
+shape = "sphere"
+radius = 0.008
+position = )" + vec(c) + "\n" + material;
+}
+
+std::string tempPath(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("glint-transport-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
+}  // namespace
+
+TEST(Transport, MeasuredMerlBrdfGivesTheAnalyticPowers) {
+  // A MERL file written from Lambert, and one from Phong, traced on a sphere: the powers of
+  // the analytic BRDF (quadrature of that BRDF), within max(3 sigma, 0.2 %).
+  const Vec3 c(0.025, 0.03, 0.035);
+  const optics::Brdf lambert = optics::LambertBrdf{0.7}, phong = optics::PhongBrdf{0.8, 20.0};
+  for (const auto& [name, analytic] : {std::pair{"lambert", lambert}, std::pair{"phong", phong}}) {
+    const std::string file = tempPath(std::string(name) + ".binary");
+    optics::writeMerl(file, [&](const Vec3& wi, const Vec3& wo) { return optics::eval(analytic, wi, wo); });
+    const Traced r = run(sphereWithMaterial(c, "[material]\nmodel = \"measured\"\nfile = \"" + file + "\"\n"), 200000);
+    ASSERT_EQ(r.desc.material.model, scenes::MaterialModel::Measured);
+    const auto& s = r.desc.sensors;
+    for (std::size_t k = 0; k < 4; ++k)
+      for (std::size_t j : {std::size_t(0), std::size_t(2)}) {
+        const double P = convexSphereQuadrature(c, 0.008, s[k].position_m, s[j].position_m,
+                                                [&](const Vec3& wi, const Vec3& wo) { return optics::eval(analytic, wi, wo); });
+        const PairPower& p = r.p.pairs[k * 4 + j];
+        std::cout << name << " merl pair " << k << j << ": " << p.power << " +- " << p.stderr_W << " vs " << P << " ("
+                  << (p.power - P) / p.stderr_W << " sigma)\n";
+        EXPECT_TRUE(agrees(p, P)) << name << " pair " << k << j;
+      }
+  }
+}
+
+TEST(Transport, MixtureMaterialQuadrature) {
+  // Diffuse + glossy: 0.6 x Lambert 0.7 + 0.4 x Phong (0.8, k = 20), against the quadrature
+  // of that sum.
+  const Vec3 c(0.025, 0.03, 0.035);
+  const Traced r = run(sphereWithMaterial(c, R"([material]
+model = "mixture"
+components = [ { model = "lambert", reflectance = 0.7, weight = 0.6 },
+               { model = "phong", reflectance = 0.8, exponent = 20.0, weight = 0.4 } ]
+)"), 200000);
+  const optics::PhongBrdf phong{0.8, 20.0};
+  const auto& s = r.desc.sensors;
+  for (std::size_t k = 0; k < 4; ++k)
+    for (std::size_t j : {std::size_t(0), std::size_t(3)}) {
+      const double P = convexSphereQuadrature(c, 0.008, s[k].position_m, s[j].position_m, [&](const Vec3& wi, const Vec3& wo) {
+        return 0.6 * (wi.z() > 0 && wo.z() > 0 ? 0.7 / kPi : 0.0) + 0.4 * phong.eval(wi, wo);
+      });
+      const PairPower& p = r.p.pairs[k * 4 + j];
+      std::cout << "mixture pair " << k << j << ": " << p.power << " +- " << p.stderr_W << " vs " << P << " ("
+                << (p.power - P) / p.stderr_W << " sigma)\n";
+      EXPECT_TRUE(agrees(p, P)) << "pair " << k << j;
+    }
 }

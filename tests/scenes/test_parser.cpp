@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "glint/optics/error.h"
+#include "glint/optics/sampling.h"
 #include "glint/scenes/build.h"
 #include "glint/scenes/scene_parser.h"
 
@@ -307,4 +308,76 @@ TEST(Parser, ManySensors) {
   const SceneDesc d = parseSceneString(text, "many.toml");
   EXPECT_EQ(d.sensors.size(), 4000u);
   EXPECT_TRUE(d.warnings.empty());
+}
+
+TEST(Parser, NamedMaterialsMixturesAndMeasuredTables) {
+  const std::string named = std::string(kBase) + R"(material = "skin"
+[materials.skin]
+model = "mixture"
+components = [ { model = "lambert", reflectance = 0.5, weight = 0.8 },
+               { model = "phong", reflectance = 0.6, exponent = 30.0, weight = 0.2 } ]
+[materials.gloss]
+model = "phong"
+reflectance = 0.9
+exponent = 100.0
+[materials.spare]
+model = "lambert"
+[board]
+size = [10.0, 10.0]
+material = "gloss"
+)";
+  const SceneDesc d = parseSceneString(named, "t.toml");
+  EXPECT_EQ(d.material.model, MaterialModel::Mixture);
+  EXPECT_EQ(d.material.name, "skin");
+  ASSERT_EQ(d.material.components.size(), 2u);
+  EXPECT_EQ(d.material.components[1].model, MaterialModel::Phong);
+  EXPECT_DOUBLE_EQ(d.material.components[1].exponent, 30.0);
+  EXPECT_DOUBLE_EQ(d.material.weights[0], 0.8);
+  EXPECT_DOUBLE_EQ(d.material.reflectance, 0.8 * 0.5 + 0.2 * 0.6);
+  ASSERT_TRUE(d.board);
+  EXPECT_EQ(d.board->material.model, MaterialModel::Phong);
+  EXPECT_DOUBLE_EQ(d.board->material.exponent, 100.0);
+  const optics::Brdf brdf = d.material.brdf();
+  const auto* mix = std::get_if<optics::MixtureBrdf>(&brdf);
+  ASSERT_TRUE(mix);
+  EXPECT_EQ(mix->components.size(), 2u);
+  bool warned = false;
+  for (const auto& w : d.warnings) warned = warned || w.find("[materials.spare] is not used") != std::string::npos;
+  EXPECT_TRUE(warned);
+
+  EXPECT_CONTAINS(errorOf(named, {"object.material=\"skn\""}), "object.material names no [materials.skn] table (defined: gloss, skin, spare)");
+  EXPECT_CONTAINS(errorOf(named, {"material.model=\"lambert\""}), "[material] cannot be given together with object.material (bad.toml:");
+  EXPECT_CONTAINS(errorOf(named, {"object.material=1"}), "object.material must be the name of a [materials.NAME] table (got integer)");
+  EXPECT_CONTAINS(errorOf(named, {"materials.skin.components=[{model=\"mirror\",weight=1.0}]"}),
+                  "materials.skin.components[0].model must be lambert, phong, cone or measured");
+  EXPECT_CONTAINS(errorOf(named, {"materials.skin.components=[{model=\"lambert\",reflectance=0.5}]"}),
+                  "materials.skin.components[0].weight is required");
+  EXPECT_CONTAINS(errorOf(named, {"materials.skin.components=[{model=\"lambert\",weight=2.0,reflectance=0.6}]"}),
+                  "materials.skin.components reflect more light than they receive: the sum of weight x reflectance is 1.2");
+  EXPECT_CONTAINS(errorOf(named, {"materials.skin.components=[{model=\"lambert\",weight=0.5,reflectanc=0.6}]"}),
+                  "unknown key materials.skin.components[0].reflectanc (did you mean materials.skin.components[0].reflectance?)");
+  EXPECT_CONTAINS(errorOf(named, {"materials.skin.components=[]"}), "materials.skin.components must be a non-empty array");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[material]\nmodel = \"measured\"\n"), "material.file is required (model = \"measured\")");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[material]\nmodel = \"measured\"\nfile = \"no-such.csv\"\n"),
+                  "material.file cannot open");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[material]\nmodel = \"velvet\"\n"),
+                  "must be one of lambert, mirror, phong, cone, measured, mixture (got \"velvet\")");
+}
+
+TEST(Parser, ShippedMeasuredTableIsTheAnalyticPhong) {
+  // scenes/brdf/phong-k10.csv (scripts/make-brdf-table.py, an independent Python Phong) is
+  // glint's Phong (0.6, k = 10) at every grid node of the table.
+  const SceneDesc d = parseSceneFile(std::string(GLINT_SOURCE_DIR) + "/scenes/mouse4-measured.toml");
+  ASSERT_EQ(d.material.model, MaterialModel::Measured);
+  const optics::Brdf b = d.material.brdf();
+  const optics::PhongBrdf phong{0.6, 10.0};
+  const double peak = phong.eval(Vec3(0, 0, 1), Vec3(0, 0, 1));
+  for (int ti = 0; ti < 90; ti += 5)
+    for (int to = 0; to < 90; to += 5)
+      for (int pd = 0; pd <= 180; pd += 10) {
+        const Vec3 wi = optics::sphericalDirection(std::cos(degToRad(ti)), 0.3);
+        const Vec3 wo = optics::sphericalDirection(std::cos(degToRad(to)), 0.3 + degToRad(pd));
+        ASSERT_NEAR(optics::eval(b, wi, wo), phong.eval(wi, wo), 1e-12 * peak) << ti << " " << to << " " << pd;
+      }
+  EXPECT_NEAR(d.material.reflectance, 0.6, 0.01);  // albedo at normal incidence: rho for Phong
 }

@@ -16,13 +16,24 @@
 //            the whole cone is above it). Not reciprocal, by construction of "uniform
 //            intensity" (f carries 1/cos(theta_o)).
 //
+//   Measured: a table read from a file (measured.h): MERL .binary or a CSV grid, interpolated
+//            and importance-sampled by tabulated CDFs. Reciprocal when the table is.
+//   Mixture: f = sum_c w_c f_c over non-delta lobes (Lambert, Phong, Cone, Measured), e.g.
+//            diffuse + glossy skin. A lobe is sampled with probability proportional to
+//            w_c rho_c (w_c when every rho_c is 0) and the sample weighed by the whole
+//            mixture: weight = f cos(theta_o) / sum_c q_c pdf_c (one-sample MIS, Veach 1997
+//            ch. 9), so the estimator is unbiased whatever the selection.
+//
 // sample(wi, u1, u2) draws wo with the density pdf(wi, wo) (solid angle) and returns
 // weight = f cos(theta_o) / pdf; directions the lobe sends below the horizon are absorbed
 // (std::nullopt). The mirror is a delta: its sample is exact, pdf() and eval() are 0.
+#include <memory>
 #include <optional>
 #include <string>
 #include <variant>
+#include <vector>
 
+#include "glint/optics/measured.h"
 #include "glint/optics/vec.h"
 
 namespace glint::optics {
@@ -64,7 +75,33 @@ struct ConeBrdf {
   std::optional<BrdfSample> sample(const Vec3& wi, double u1, double u2) const;
 };
 
-using Brdf = std::variant<LambertBrdf, MirrorBrdf, PhongBrdf, ConeBrdf>;
+struct MeasuredBrdf {
+  std::shared_ptr<const MeasuredTable> table;
+  double reflectance = 0.0;  // the table's albedo at normal incidence (for reports)
+  double eval(const Vec3& wi, const Vec3& wo) const { return table->eval(wi, wo); }
+  double pdf(const Vec3& wi, const Vec3& wo) const { return table->pdf(wi, wo); }
+  std::optional<BrdfSample> sample(const Vec3& wi, double u1, double u2) const { return table->sample(wi, u1, u2); }
+};
+
+// The lobes a mixture can hold: the non-delta models.
+using Lobe = std::variant<LambertBrdf, PhongBrdf, ConeBrdf, MeasuredBrdf>;
+
+struct MixtureBrdf {
+  struct Component {
+    double weight = 1.0;  // > 0
+    Lobe lobe;
+  };
+  std::vector<Component> components;
+  std::vector<double> selectCdf;  // cumulative selection probabilities q_c (last = 1)
+  double reflectance = 0.0;       // sum_c w_c rho_c
+  // Components with their weights; InternalError when empty or a weight is not > 0.
+  static MixtureBrdf of(std::vector<Component> components);
+  double eval(const Vec3& wi, const Vec3& wo) const;
+  double pdf(const Vec3& wi, const Vec3& wo) const;
+  std::optional<BrdfSample> sample(const Vec3& wi, double u1, double u2) const;
+};
+
+using Brdf = std::variant<LambertBrdf, MirrorBrdf, PhongBrdf, ConeBrdf, MeasuredBrdf, MixtureBrdf>;
 
 inline double eval(const Brdf& b, const Vec3& wi, const Vec3& wo) {
   return std::visit([&](const auto& m) { return m.eval(wi, wo); }, b);

@@ -3,6 +3,7 @@
 // Parsing is not building (../shared/STYLE.md): this holds numbers in SI units, already
 // validated; meshes are loaded and transforms applied by build.h.
 #include <array>
+#include <memory>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -77,15 +78,25 @@ struct ObjectDesc {
   Anchor anchor = Anchor::Centroid;
 };
 
-enum class MaterialModel { Lambert, Mirror, Phong, Cone };
+enum class MaterialModel { Lambert, Mirror, Phong, Cone, Measured, Mixture };
 const char* materialName(MaterialModel m);
+struct MaterialDesc;
+// One line for reports: "phong (reflectance 0.8, exponent 20)", "measured (csv PATH, albedo
+// 0.6 at normal incidence, up to 0.61)", "mixture of 0.6 x lambert (reflectance 0.7) + ...".
+std::string describe(const MaterialDesc& m);
 
 struct MaterialDesc {
   MaterialModel model = MaterialModel::Mirror;
-  double reflectance = 1.0;
+  double reflectance = 1.0;     // measured: the table's albedo at normal incidence
   double exponent = 50.0;       // phong
   double halfAngle_deg = 0.0;   // cone (resolved when "auto")
   bool halfAngleAuto = false;
+  std::string file;             // measured: as written in the scene
+  std::string filePath;         // measured: resolved against the scene's folder
+  std::shared_ptr<const optics::MeasuredTable> table;  // measured: loaded by the parser
+  std::vector<MaterialDesc> components;  // mixture: the lobes (not mirror, not mixture)
+  std::vector<double> weights;           // mixture: w_c > 0, one per component
+  std::string name;             // the [materials.NAME] it came from ("" for [material])
   optics::Brdf brdf() const;
 };
 
