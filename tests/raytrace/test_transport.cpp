@@ -261,12 +261,34 @@ reflectance = 0.9
     }
 }
 
-TEST(Transport, LambertSphereQuadrature) {
-  // P = int over the sphere of (rho/pi) I(theta_e) cos(i) / d1^2 * cos(o) * A cos^n(phi) / d2^2 dA
-  // (a convex Lambert sphere: single scattering), by midpoint quadrature in (theta, phi).
-  const Vec3 c(0.025, 0.03, 0.035);
-  const double R = 0.008, rho = 0.7;
-  const std::string text = std::string(kFourSensors) + R"(
+namespace {
+
+// P = int over a convex sphere of f(wi, wo) I0 cos(theta_e) cos(i) / d1^2 * cos(o) A cos(phi) / d2^2 dA
+// (single scattering only: a convex object), f in the local frame of the surface, by
+// midpoint quadrature in (theta, phi). Emitter and receiver exponents 1, A = 1e-6 m^2.
+double convexSphereQuadrature(const Vec3& c, double R, const Vec3& e, const Vec3& y,
+                              const std::function<double(const Vec3&, const Vec3&)>& f, int nt = 600, int np = 1200) {
+  double P = 0;
+  for (int a = 0; a < nt; ++a)
+    for (int b = 0; b < np; ++b) {
+      const double th = (a + 0.5) * kPi / nt, ph = (b + 0.5) * 2 * kPi / np;
+      const Vec3 n(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+      const Vec3 x = c + R * n;
+      const Vec3 v1 = e - x, v2 = y - x;
+      const double d1 = v1.norm(), d2 = v2.norm();
+      const double ci = n.dot(v1) / d1, co = n.dot(v2) / d2;
+      if (ci <= 0 || co <= 0) continue;
+      const double ct = Vec3::UnitZ().dot(-v1 / d1), cp = Vec3::UnitZ().dot(-v2 / d2);
+      if (ct <= 0 || cp <= 0) continue;
+      const optics::Frame fr(n);
+      const double dA = R * R * std::sin(th) * (kPi / nt) * (2 * kPi / np);
+      P += f(fr.toLocal(v1 / d1), fr.toLocal(v2 / d2)) * ct * ci / (d1 * d1) * co * 1e-6 * cp / (d2 * d2) * dA;
+    }
+  return P;
+}
+
+std::string sphereWithMaterial(const Vec3& c, const std::string& material) {
+  return std::string(kFourSensors) + R"(
 [emitter]
 exponent = 1.0
 [receiver]
@@ -275,36 +297,29 @@ area = 1e-6
 [object]
 shape = "sphere"
 radius = 0.008
-position = )" + vec(c) + R"(
-[material]
-model = "lambert"
-reflectance = 0.7
-)";
-  const Traced r = run(text, 200000);
+position = )" + vec(c) + "\n" + material;
+}
+
+std::string tempPath(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("glint-transport-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
+}  // namespace
+
+TEST(Transport, LambertSphereQuadrature) {
+  // P = int over the sphere of (rho/pi) I(theta_e) cos(i) / d1^2 * cos(o) * A cos^n(phi) / d2^2 dA
+  // (a convex Lambert sphere: single scattering), by midpoint quadrature in (theta, phi).
+  const Vec3 c(0.025, 0.03, 0.035);
+  const double R = 0.008, rho = 0.7;
+  const Traced r = run(sphereWithMaterial(c, "[material]\nmodel = \"lambert\"\nreflectance = 0.7\n"), 200000);
   const auto& s = r.desc.sensors;
-  const int nt = 600, np = 1200;
   for (std::size_t k = 0; k < 4; ++k)
     for (std::size_t j : {std::size_t(0), std::size_t(2)}) {
-      const Vec3 e = s[k].position_m, y = s[j].position_m;
-      double P = 0;
-      for (int a = 0; a < nt; ++a)
-        for (int b = 0; b < np; ++b) {
-          const double th = (a + 0.5) * kPi / nt, ph = (b + 0.5) * 2 * kPi / np;
-          const Vec3 n(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
-          const Vec3 x = c + R * n;
-          const Vec3 v1 = e - x, v2 = y - x;
-          const double d1 = v1.norm(), d2 = v2.norm();
-          const double ci = n.dot(v1) / d1, co = n.dot(v2) / d2;
-          if (ci <= 0 || co <= 0) continue;
-          const double ct = Vec3::UnitZ().dot(-v1 / d1), cp = Vec3::UnitZ().dot(-v2 / d2);
-          if (ct <= 0 || cp <= 0) continue;
-          const double dA = R * R * std::sin(th) * (kPi / nt) * (2 * kPi / np);
-          P += rho / kPi * ct * ci / (d1 * d1) * co * 1e-6 * cp / (d2 * d2) * dA;
-        }
-      const PairPower& p = r.p.pairs[k * 4 + j];
-      std::cout << "mixture pair " << k << j << ": " << p.power << " +- " << p.stderr_W << " vs " << P << " ("
-                << (p.power - P) / p.stderr_W << " sigma)\n";
-      EXPECT_TRUE(agrees(p, P)) << "pair " << k << j;
+      const double P = convexSphereQuadrature(c, R, s[k].position_m, s[j].position_m,
+                                              [&](const Vec3& wi, const Vec3& wo) { return wi.z() > 0 && wo.z() > 0 ? rho / kPi : 0.0; });
+      EXPECT_TRUE(agrees(r.p.pairs[k * 4 + j], P)) << "pair " << k << j;
     }
 }
 
@@ -955,52 +970,6 @@ TEST(Transport, PrecisionCostIsTimeTimesRelativeVariance) {
   EXPECT_EQ(c.worstPair, "A -> B");
 }
 
-namespace {
-
-// P = int over a convex sphere of f(wi, wo) I0 cos(theta_e) cos(i) / d1^2 * cos(o) A cos(phi) / d2^2 dA
-// (single scattering only: a convex object), f in the local frame of the surface, by
-// midpoint quadrature in (theta, phi). Emitter and receiver exponents 1, A = 1e-6 m^2.
-double convexSphereQuadrature(const Vec3& c, double R, const Vec3& e, const Vec3& y,
-                              const std::function<double(const Vec3&, const Vec3&)>& f, int nt = 600, int np = 1200) {
-  double P = 0;
-  for (int a = 0; a < nt; ++a)
-    for (int b = 0; b < np; ++b) {
-      const double th = (a + 0.5) * kPi / nt, ph = (b + 0.5) * 2 * kPi / np;
-      const Vec3 n(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
-      const Vec3 x = c + R * n;
-      const Vec3 v1 = e - x, v2 = y - x;
-      const double d1 = v1.norm(), d2 = v2.norm();
-      const double ci = n.dot(v1) / d1, co = n.dot(v2) / d2;
-      if (ci <= 0 || co <= 0) continue;
-      const double ct = Vec3::UnitZ().dot(-v1 / d1), cp = Vec3::UnitZ().dot(-v2 / d2);
-      if (ct <= 0 || cp <= 0) continue;
-      const optics::Frame fr(n);
-      const double dA = R * R * std::sin(th) * (kPi / nt) * (2 * kPi / np);
-      P += f(fr.toLocal(v1 / d1), fr.toLocal(v2 / d2)) * ct * ci / (d1 * d1) * co * 1e-6 * cp / (d2 * d2) * dA;
-    }
-  return P;
-}
-
-std::string sphereWithMaterial(const Vec3& c, const std::string& material) {
-  return std::string(kFourSensors) + R"(
-[emitter]
-exponent = 1.0
-[receiver]
-exponent = 1.0
-area = 1e-6
-[object]
-shape = "sphere"
-radius = 0.008
-position = )" + vec(c) + "\n" + material;
-}
-
-std::string tempPath(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("glint-transport-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
-}
-
-}  // namespace
 
 TEST(Transport, MeasuredMerlBrdfGivesTheAnalyticPowers) {
   // A MERL file written from Lambert, and one from Phong, traced on a sphere: the powers of
