@@ -9,6 +9,8 @@ add_library(glint_scenes
   src/scene_desc.cpp
   src/scene_parser.cpp
   src/material_parser.cpp
+  src/overrides.cpp
+  src/scene_writer.cpp
   src/shapes.cpp
   src/polyhedra.cpp
   src/mesh_io.cpp

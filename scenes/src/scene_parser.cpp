@@ -897,76 +897,16 @@ struct Parser {
   std::string m_objectWhere, m_positionsWhere;
 };
 
-// --set KEY=VALUE: VALUE is a TOML value; a bare word that is not valid TOML is taken as a
-// string (so --set simulation.model=raytrace works without quotes).
-void applyOverride(toml::table& root, const std::string& arg) {
-  const std::string where = "--set " + arg;
-  const auto eq = arg.find('=');
-  if (eq == std::string::npos || eq == 0) throw InputError(where + ": expected KEY=VALUE");
-  const std::string key = arg.substr(0, eq);
-  const std::string value = arg.substr(eq + 1);
-  toml::table snippet;
-  try {
-    snippet = toml::parse("v = " + value, where);
-  } catch (const toml::parse_error& e) {
-    const bool bare = !value.empty() && value.find_first_of("[]{}\"'=#\n") == std::string::npos;
-    if (!bare) throw InputError(where + ": the value is not a TOML value (" + std::string(e.description()) + ")");
-    // A number TOML cannot hold (1e999) is not a string either.
-    char* end = nullptr;
-    const double num = std::strtod(value.c_str(), &end);
-    if (end && *end == '\0' && end != value.c_str())
-      throw InputError(where + ": " + value + " is not a finite number" + (std::isfinite(num) ? "" : " (it overflows a double)"));
-    // A bare word with a backslash is not a valid TOML string either (found by fuzz_scene:
-    // the uncaught parse error terminated glint).
-    try {
-      snippet = toml::parse("v = \"" + value + "\"", where);
-    } catch (const toml::parse_error& e2) {
-      throw InputError(where + ": the value is not a TOML value (" + std::string(e2.description()) + ")");
-    }
-  }
-  // Walk the dotted key; "sensors[1].name" indexes an array of tables.
-  std::vector<std::string> parts;
-  std::stringstream ss(key);
-  for (std::string p; std::getline(ss, p, '.');) {
-    if (p.empty()) throw InputError(where + ": empty component in key \"" + key + "\"");
-    parts.push_back(p);
-  }
-  toml::table* t = &root;
-  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    std::string p = parts[i];
-    std::optional<std::size_t> index;
-    if (auto lb = p.find('['); lb != std::string::npos && p.back() == ']') {
-      const std::string digits = p.substr(lb + 1, p.size() - lb - 2);
-      if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9)
-        throw InputError(where + ": bad index in \"" + p + "\" (an index is a whole number >= 0)");
-      index = std::stoul(digits);
-      p = p.substr(0, lb);
-    }
-    toml::node* n = t->get(p);
-    if (index) {
-      toml::array* a = n ? n->as_array() : nullptr;
-      if (!a || *index >= a->size() || !a->get(*index)->is_table()) {
-        throw InputError(where + ": " + p + "[" + std::to_string(*index) + "] is not a table of the scene");
-      }
-      t = a->get(*index)->as_table();
-      continue;
-    }
-    if (!n) {
-      t->insert(p, toml::table{});
-      n = t->get(p);
-    }
-    if (!n->is_table()) throw InputError(where + ": " + p + " is not a table");
-    t = n->as_table();
-  }
-  toml::node* v = snippet.get("v");
-  v->visit([&](auto& val) { t->insert_or_assign(parts.back(), std::move(val)); });
-}
-
 SceneDesc parseTable(toml::table& root, const std::string& path, const std::vector<std::string>& overrides) {
   for (const auto& o : overrides) applyOverride(root, o);
   Parser p;
   p.file = path;
-  p.parse(root);
+  KeyLedger ledger;
+  {
+    const KeyLedger::Scope scope(ledger);
+    p.parse(root);
+  }
+  ledger.check();
   p.out.path = path;
   p.out.overrides = overrides;
   return std::move(p.out);
@@ -992,35 +932,6 @@ SceneDesc parseSceneFile(const std::string& path, const std::vector<std::string>
   std::ostringstream text;
   text << in.rdbuf();
   return parseSceneString(text.str(), path, overrides);
-}
-
-std::string sceneWithSensors(const SceneDesc& d, const std::vector<std::string>& names, const std::vector<Vec3>& positions_m) {
-  toml::table root;
-  try {
-    root = toml::parse(d.source, d.path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(whereOf(e.source(), d.path) + "syntax error: " + std::string(e.description()));
-  }
-  for (const auto& o : d.overrides) applyOverride(root, o);
-  toml::array* sensors = root["sensors"].as_array();
-  GLINT_CHECK(sensors && !sensors->empty() && names.size() == positions_m.size(), "sensor count");
-  while (sensors->size() > names.size()) sensors->erase(sensors->end() - 1);
-  while (sensors->size() < names.size()) {
-    toml::table copy = *sensors->back().as_table();
-    sensors->push_back(std::move(copy));
-  }
-  const double unit = toMetres(1.0, d.units);
-  for (std::size_t i = 0; i < positions_m.size(); ++i) {
-    toml::table* t = sensors->get(i)->as_table();
-    const Vec3 v = positions_m[i] / unit;
-    // Rounded to 1e-9 of the unit: the file stays readable and the position exact to 1 nm.
-    auto r = [](double x) { return std::round(x * 1e9) / 1e9; };
-    t->insert_or_assign("position", toml::array{r(v.x()), r(v.y()), r(v.z())});
-    t->insert_or_assign("name", names[i]);
-  }
-  std::ostringstream out;
-  out << root << "\n";
-  return out.str();
 }
 
 }  // namespace glint::scenes

@@ -2,7 +2,9 @@
 // The TOML reader of the scene parser: typed reads of one table's keys with file:line:col in
 // every message, unknown keys caught with a suggestion (../shared/STYLE.md). Internal to
 // glint_scenes.
+#include <algorithm>
 #include <cmath>
+#include <deque>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -61,8 +63,53 @@ inline const toml::source_region& sourceOf(const toml::node& n) {
   return n.source();
 }
 
+// The keys the TableReaders of one parse looked up, per table (../shared/STYLE.md: report
+// every key nobody read; pbrt's ParsedParameter::lookedUp). A Scope installs a ledger for the
+// parse on this thread; check() then reports a key of a read table that no code looked at.
+class KeyLedger {
+public:
+  struct Entry {
+    const toml::table* table;
+    std::string prefix, file;
+    std::vector<std::string> read;
+  };
+  Entry& entry(const toml::table& t, const std::string& prefix, const std::string& file) {
+    for (auto& e : m_entries)
+      if (e.table == &t) return e;
+    m_entries.push_back(Entry{&t, prefix, file, {}});
+    return m_entries.back();
+  }
+  // InputError at the first key (in table order) of a read table that nothing looked up.
+  void check() const {
+    for (const auto& e : m_entries)
+      for (auto&& [key, node] : *e.table) {
+        const std::string k(key.str());
+        if (std::find(e.read.begin(), e.read.end(), k) != e.read.end()) continue;
+        const auto& src = key.source().path ? key.source() : sourceOf(node);
+        throw InputError(whereOf(src, e.file) + (e.prefix.empty() ? k : e.prefix + "." + k) +
+                         " is not used: glint reads no value from it in this scene");
+      }
+  }
+  static KeyLedger*& current() {
+    static thread_local KeyLedger* ledger = nullptr;
+    return ledger;
+  }
+  struct Scope {
+    explicit Scope(KeyLedger& l) : m_prev(current()) { current() = &l; }
+    ~Scope() { current() = m_prev; }
+    Scope(const Scope&) = delete;
+    Scope& operator=(const Scope&) = delete;
+
+  private:
+    KeyLedger* m_prev;
+  };
+
+private:
+  std::deque<Entry> m_entries;  // stable addresses
+};
+
 // Reads one TOML table: every key it may hold is declared up front, so unknown keys are
-// caught with a suggestion (STYLE.md: report every key nobody read).
+// caught with a suggestion; every key it looks up is recorded in the parse's KeyLedger.
 class TableReader {
 public:
   TableReader(const toml::table& table, std::string prefix, std::string file,
@@ -70,6 +117,7 @@ public:
       : TableReader(table, std::move(prefix), std::move(file), std::vector<const char*>(allowed)) {}
   TableReader(const toml::table& table, std::string prefix, std::string file, const std::vector<const char*>& allowed)
       : m_table(table), m_prefix(std::move(prefix)), m_file(std::move(file)) {
+    if (KeyLedger* l = KeyLedger::current()) m_ledger = &l->entry(m_table, m_prefix, m_file);
     for (const char* k : allowed) m_allowed.emplace_back(k);
     for (auto&& [key, node] : m_table) {
       const std::string k(key.str());
@@ -101,7 +149,12 @@ public:
   std::string whereTable() const { return whereOf(m_table.source(), m_file); }
   std::string where(const toml::node& n) const { return whereOf(n.source(), m_file); }
 
-  const toml::node* get(const std::string& key) const { return m_table.get(key); }
+  const toml::node* get(const std::string& key) const {
+    if (m_ledger && std::find(m_ledger->read.begin(), m_ledger->read.end(), key) == m_ledger->read.end()) {
+      m_ledger->read.push_back(key);
+    }
+    return m_table.get(key);
+  }
   bool has(const std::string& key) const { return get(key) != nullptr; }
 
   [[noreturn]] void fail(const toml::node& n, const std::string& key, const std::string& what) const {
@@ -170,7 +223,12 @@ private:
   const toml::table& m_table;
   std::string m_prefix, m_file;
   std::vector<std::string> m_allowed;
+  KeyLedger::Entry* m_ledger = nullptr;
 };
+
+// --set KEY=VALUE: VALUE is a TOML value; a bare word that is not valid TOML is taken as a
+// string (so --set simulation.model=raytrace works without quotes). InputError naming the flag.
+void applyOverride(toml::table& root, const std::string& arg);
 
 }  // namespace detail
 }  // namespace glint::scenes
