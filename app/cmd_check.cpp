@@ -54,6 +54,13 @@ Action addCheck(CLI::App& app) {
     if (o.shape == scenes::ShapeKind::Mesh) std::printf(" \"%s\" (%s)", o.mesh.c_str(), o.meshPath.c_str());
     else std::printf(" radius %.6g m", o.radius_m);
     std::printf(", anchor %s, rotation %s deg\n", scenes::anchorName(o.anchor), vecStr(o.rotation_deg).c_str());
+    if (o.posed()) {
+      std::string moved;
+      for (const auto& j : g.poseMoved) moved += (moved.empty() ? "" : ", ") + j;
+      std::printf("pose: %s%s; %zu joints moved: %s\n", o.poseName.c_str(),
+                  o.poseRotations_deg.empty() ? "" : (" + " + std::to_string(o.poseRotations_deg.size()) + " joint rotations").c_str(),
+                  g.poseMoved.size(), moved.empty() ? "none" : moved.c_str());
+    }
     const bool tabulated = d.material.model == scenes::MaterialModel::Measured || d.material.model == scenes::MaterialModel::Mixture;
     if (tabulated) std::printf("material: %s", scenes::describe(d.material).c_str());
     else std::printf("material: %s, reflectance %.6g", scenes::materialName(d.material.model), d.material.reflectance);

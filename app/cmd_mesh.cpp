@@ -8,6 +8,7 @@
 #include "glint/optics/error.h"
 #include "glint/scenes/build.h"
 #include "glint/scenes/mesh_io.h"
+#include "glint/scenes/pose.h"
 #include "glint/scenes/shapes.h"
 #include "glint/studies/files.h"
 
@@ -16,7 +17,7 @@ namespace glint::app {
 Action addMesh(CLI::App& app) {
   auto* cmd = app.add_subcommand("mesh", "Export a built-in shape or convert a mesh file (format from --out's extension)");
   struct Opts {
-    std::string shape, out;
+    std::string shape, out, pose;
     double radius = 1.0;
     int level = 4;
   };
@@ -32,21 +33,37 @@ Action addMesh(CLI::App& app) {
   cmd->add_option("--level", o->level, "Icosphere subdivision level of the sphere")
       ->capture_default_str()
       ->check(CLI::Range(0, 8));
-  footer(*cmd, "glint mesh hand:left --out hand.obj", "docs/scene-format.md");
+  cmd->add_option("--pose", o->pose,
+                  "Pose a skinned mesh (hand:left, hand:right, or a file with a skin): open | fist | point | pinch | flat");
+  footer(*cmd, "glint mesh hand:left --pose fist --out fist.obj", "docs/scene-format.md");
   return [o]() {
     scenes::TriangleMesh m;
     using scenes::ShapeKind;
+    for (const char* analytic : {"sphere", "disc", "trapezoidal-icositetrahedron", "pentagonal-icositetrahedron"})
+      if (!o->pose.empty() && o->shape == analytic)
+        throw InputError("--pose: " + o->shape + " has no skeleton (a pose needs a skinned mesh: hand:left, hand:right or a file)");
     if (o->shape == "sphere") m = scenes::builtinShapeMesh(ShapeKind::Sphere, o->radius, o->level);
     else if (o->shape == "disc") m = scenes::builtinShapeMesh(ShapeKind::Disc, o->radius);
     else if (o->shape == "trapezoidal-icositetrahedron")
       m = scenes::builtinShapeMesh(ShapeKind::TrapezoidalIcositetrahedron, o->radius);
     else if (o->shape == "pentagonal-icositetrahedron")
       m = scenes::builtinShapeMesh(ShapeKind::PentagonalIcositetrahedron, o->radius);
-    else if (o->shape == "hand:left" || o->shape == "hand:right") {
-      const std::string path = scenes::builtinHandPath(o->shape.substr(5));
+    else {
+      const bool hand = o->shape == "hand:left" || o->shape == "hand:right";
+      const std::string path = hand ? scenes::builtinHandPath(o->shape.substr(5)) : o->shape;
       m = scenes::loadMesh(path, "SHAPE " + o->shape);
-    } else {
-      m = scenes::loadMesh(o->shape, "SHAPE " + o->shape);
+      if (!o->pose.empty()) {
+        const scenes::SkinnedMesh skin = scenes::loadSkinnedMesh(path, "SHAPE " + o->shape);
+        const auto p = scenes::namedPose(o->pose, &skin);
+        if (!p) {
+          std::string known;
+          for (const auto& k : scenes::namedPoses()) known += (known.empty() ? "" : ", ") + k;
+          throw InputError("--pose: must be one of " + known + " (got \"" + o->pose + "\")");
+        }
+        std::vector<std::string> moved;
+        m = scenes::posedMesh(skin, *p, &moved);
+        std::cout << "mesh: pose " << o->pose << ": " << moved.size() << " joints moved\n";
+      }
     }
     // The file (and the files it refers to) through the checked writer, published together.
     studies::FileSet files;

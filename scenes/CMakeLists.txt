@@ -11,6 +11,7 @@ add_library(glint_scenes
   src/material_parser.cpp
   src/overrides.cpp
   src/scene_writer.cpp
+  src/pose.cpp
   src/shapes.cpp
   src/polyhedra.cpp
   src/mesh_io.cpp

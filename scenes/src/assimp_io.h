@@ -25,6 +25,21 @@ struct ReadResult {
   std::vector<Mesh> meshes;                     // triangulated, node transforms applied (Ok)
 };
 
+// A skinned mesh in its bind pose: the meshes joined, positions in world space exactly as
+// read() gives them (each mesh by its node's global transform), per-vertex joint weights
+// (compressed rows: weightStart[v] .. weightStart[v + 1] index weightJoint / weightValue),
+// and every bone's bind-pose global transform (the mesh node's global transform times the
+// inverse of the bone's offset matrix), row-major 4 x 4.
+struct SkinResult {
+  ReadResult::Status status = ReadResult::Ok;
+  std::string error;
+  Mesh mesh;
+  std::vector<std::string> jointNames;
+  std::vector<double> jointBind;  // 16 per joint
+  std::vector<std::uint32_t> weightStart, weightJoint;
+  std::vector<float> weightValue;
+};
+
 struct Plugin {
   int abi;
   // Reads `path` with no post-processing, checks every raw vertex is finite, then applies
@@ -34,8 +49,11 @@ struct Plugin {
   // to `file`, then re-imports it and returns the number of faces read back, or -1 with
   // assimp's message in error when the export fails.
   long (*write)(const Mesh& mesh, const std::string& format, const std::string& file, std::string& error);
+  // Reads `path` with its skin (aiProcess_Triangulate | JoinIdenticalVertices | SortByPType,
+  // the node transforms applied here as PreTransformVertices applies them).
+  void (*readSkin)(const std::string& path, SkinResult& out);
 };
-inline constexpr int kPluginAbi = 1;
+inline constexpr int kPluginAbi = 2;
 inline constexpr const char* kPluginSymbol = "glint_scenes_assimp_plugin";
 
 const Plugin& plugin();

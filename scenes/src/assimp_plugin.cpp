@@ -96,7 +96,61 @@ long write(const Mesh& mesh, const std::string& format, const std::string& file,
   return faces;
 }
 
-const Plugin kPlugin{kPluginAbi, &read, &write};
+void skinNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, SkinResult& out,
+              std::vector<std::vector<std::pair<std::uint32_t, float>>>& weights) {
+  const aiMatrix4x4 global = parent * node->mTransformation;
+  for (unsigned k = 0; k < node->mNumMeshes; ++k) {
+    const aiMesh* m = scene->mMeshes[node->mMeshes[k]];
+    if (!(m->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+    const auto base = static_cast<std::uint32_t>(out.mesh.positions.size() / 3);
+    for (unsigned v = 0; v < m->mNumVertices; ++v) {
+      const aiVector3D p = global * m->mVertices[v];
+      out.mesh.positions.insert(out.mesh.positions.end(), {p.x, p.y, p.z});
+    }
+    weights.resize(base + m->mNumVertices);
+    for (unsigned f = 0; f < m->mNumFaces; ++f) {
+      const aiFace& face = m->mFaces[f];
+      out.mesh.faceSizes.push_back(face.mNumIndices);
+      for (unsigned i = 0; i < face.mNumIndices; ++i) out.mesh.indices.push_back(base + face.mIndices[i]);
+    }
+    for (unsigned b = 0; b < m->mNumBones; ++b) {
+      const aiBone* bone = m->mBones[b];
+      const std::string name(bone->mName.C_Str());
+      std::uint32_t j = 0;
+      while (j < out.jointNames.size() && out.jointNames[j] != name) ++j;
+      if (j == out.jointNames.size()) {
+        out.jointNames.push_back(name);
+        aiMatrix4x4 inv = bone->mOffsetMatrix;
+        inv.Inverse();
+        const aiMatrix4x4 bind = global * inv;
+        for (unsigned r = 0; r < 4; ++r)
+          for (unsigned c = 0; c < 4; ++c) out.jointBind.push_back(double(bind[r][c]));
+      }
+      for (unsigned w = 0; w < bone->mNumWeights; ++w)
+        weights[base + bone->mWeights[w].mVertexId].push_back({j, bone->mWeights[w].mWeight});
+    }
+  }
+  for (unsigned c = 0; c < node->mNumChildren; ++c) skinNode(scene, node->mChildren[c], global, out, weights);
+}
+
+void readSkin(const std::string& path, SkinResult& out) {
+  Assimp::Importer importer;
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
+  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
+    out.status = ReadResult::CannotRead, out.error = importer.GetErrorString();
+    return;
+  }
+  std::vector<std::vector<std::pair<std::uint32_t, float>>> weights;
+  skinNode(scene, scene->mRootNode, aiMatrix4x4(), out, weights);
+  out.weightStart.push_back(0);
+  for (const auto& w : weights) {
+    for (const auto& [j, v] : w) out.weightJoint.push_back(j), out.weightValue.push_back(v);
+    out.weightStart.push_back(static_cast<std::uint32_t>(out.weightJoint.size()));
+  }
+}
+
+const Plugin kPlugin{kPluginAbi, &read, &write, &readSkin};
 
 }  // namespace
 

@@ -1,4 +1,5 @@
 #include "glint/scenes/build.h"
+#include "glint/scenes/pose.h"
 
 #include <algorithm>
 
@@ -32,6 +33,17 @@ TriangleMesh builtinShapeMesh(ShapeKind kind, double radius, int sphereLevel) {
   return {};
 }
 
+// The object's mesh in its pose: the named base pose, then the per-joint rotations.
+TriangleMesh posedObjectMesh(const ObjectDesc& o, std::vector<std::string>& moved) {
+  const SkinnedMesh skin = loadSkinnedMesh(o.meshPath, o.meshWhere);
+  const auto base = namedPose(o.poseName, &skin);
+  GLINT_CHECK(base, "pose " << o.poseName);
+  Pose p = *base;
+  if (!o.poseRotations_deg.empty()) p.name = "custom";
+  for (const auto& r : o.poseRotations_deg) p.rotations_deg.push_back(r);
+  return posedMesh(skin, p, &moved, o.poseWhere);
+}
+
 ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
   const ObjectDesc& o = scene.object;
   ObjectGeometry g;
@@ -41,6 +53,7 @@ ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
   if (o.shape == ShapeKind::Mesh) {
     MeshLoadReport rep;
     g.mesh = loadMesh(o.meshPath, o.meshWhere, &rep);
+    if (o.posed()) g.mesh = posedObjectMesh(o, g.poseMoved);
     const double s = o.meshUnit_m * o.scale;
     for (auto& v : g.mesh.vertices) v *= s;
     // Lengths glint can represent meaningfully: every vertex within 1e6 m (as scene lengths).

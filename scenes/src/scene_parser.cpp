@@ -16,6 +16,7 @@
 #include "toml_reader.h"
 #include "glint/optics/error.h"
 #include "glint/scenes/polyhedra.h"
+#include "glint/scenes/pose.h"
 #include "glint/scenes/shapes.h"
 
 namespace glint::scenes {
@@ -651,6 +652,44 @@ struct Parser {
   }
 
 
+  // object.pose = "NAME" or a table { base = "NAME", JOINT = [x, y, z] (degrees), ... }.
+  void parsePose(const TableReader& r) {
+    ObjectDesc& o = out.object;
+    const toml::node* pn = r.get("pose");
+    if (!pn) return;
+    o.poseWhere = r.where(*pn) + "object.";
+    auto named = [&](const TableReader& t, const toml::node& n, const std::string& key) {
+      const std::string name = t.string(n, key);
+      const auto& all = namedPoses();
+      if (std::find(all.begin(), all.end(), name) == all.end()) {
+        std::string known;
+        for (const auto& k : all) known += (known.empty() ? "" : ", ") + k;
+        t.fail(n, key, "must be one of " + known + " (got \"" + name + "\")");
+      }
+      return name;
+    };
+    if (pn->is_string()) {
+      o.poseName = named(r, *pn, "pose");
+      return;
+    }
+    const toml::table& t = r.subtable(*pn, "pose");
+    std::vector<std::string> keys;
+    for (auto&& [k, v] : t) keys.emplace_back(k.str());
+    std::vector<const char*> allowed;
+    for (const auto& k : keys) allowed.push_back(k.c_str());
+    const TableReader pr(t, "object.pose", file, allowed);
+    for (const auto& k : keys) {
+      const toml::node& n = *pr.get(k);
+      if (k == "base") {
+        o.poseName = named(pr, n, "base");
+        continue;
+      }
+      const Vec3 deg = pr.vec3(n, k);
+      if (!(deg.cwiseAbs().maxCoeff() <= 360.0)) pr.fail(n, k, "must be rotations within [-360, 360] degrees");
+      o.poseRotations_deg.push_back({k, deg});
+    }
+  }
+
   void parseObject(const TableReader& top) {
     const toml::node* on = top.get("object");
     if (!on) throw InputError(file + ": object is required (an [object] table)");
@@ -684,7 +723,7 @@ struct Parser {
       r.positive(rn, "radius", rad);
       o.radius_m = len(rad) * o.scale;
       sizeRange(r, rn, "radius", o.radius_m);
-      for (const char* k : {"mesh", "mesh_units"}) {
+      for (const char* k : {"mesh", "mesh_units", "pose"}) {
         if (r.has(k)) out.warnings.push_back(r.where(*r.get(k)) + r.name(k) + " is ignored for shape = \"" + shape + "\"");
       }
     } else {
@@ -692,6 +731,7 @@ struct Parser {
       o.mesh = r.string(mn, "mesh");
       o.meshWhere = r.where(mn) + "object.mesh";
       resolveMesh(r, mn);
+      parsePose(r);
       if (auto n = r.get("mesh_units")) {
         const std::string u = r.string(*n, "mesh_units");
         auto pu = parseLengthUnit(u);
@@ -891,7 +931,7 @@ struct Parser {
   std::set<std::string> m_used;                         // the names the object or board used
 
   static const std::vector<const char*>& objectKeys() {
-    static const std::vector<const char*> k{"shape", "radius", "mesh", "mesh_units", "scale", "position", "rotation_deg", "anchor", "material"};
+    static const std::vector<const char*> k{"shape", "radius", "mesh", "mesh_units", "scale", "position", "rotation_deg", "anchor", "material", "pose"};
     return k;
   }
   std::string m_objectWhere, m_positionsWhere;

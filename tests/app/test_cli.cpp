@@ -1081,3 +1081,42 @@ TEST(CliRobust, KilledGapStudyResumesToTheSameBytes) {
     EXPECT_EQ(slurp(killed / f), slurp(full / f)) << f;
   EXPECT_FALSE(fs::exists(journal));
 }
+
+TEST(Cli, EveryNamedHandPoseChecksTracesRendersAndExports) {
+  // Each named pose of the WebXR hand: glint check names it and the joints it moved; the
+  // posed mesh loads in the ray tracer (finite, positive powers) and in the renderer; glint
+  // mesh --pose exports it.
+  for (const char* pose : {"open", "fist", "point", "pinch", "flat"}) {
+    const std::string set = std::string("object.pose=\"") + pose + "\"";
+    const Result c = glint({"check", src("scenes/hand-left.toml"), "--set", set});
+    ASSERT_EQ(c.code, 0) << pose << "\n" << c.err;
+    if (std::string(pose) != "open") {
+      EXPECT_CONTAINS(c.out, std::string("pose: ") + pose + "; ");
+    }
+    const fs::path out = scratch() / (std::string("pose-") + pose);
+    const Result s = glint({"simulate", src("scenes/hand-left.toml"), "--set", set, "--model", "raytrace", "--set",
+                            "simulation.samples=2000", "--set", "positions={ list = [[5.5, 6.0, 9.0]] }", "--out", out.string(), "--quiet"});
+    ASSERT_EQ(s.code, 0) << pose << "\n" << s.err;
+    const auto rows = readCsv(out / "measurements.csv");
+    ASSERT_GT(rows.size(), 1u);
+    const auto col = std::find(rows[0].begin(), rows[0].end(), "power") - rows[0].begin();
+    for (std::size_t i = 1; i < rows.size(); ++i) {
+      const double p = std::stod(rows[i][std::size_t(col)]);
+      EXPECT_TRUE(std::isfinite(p) && p > 0) << pose << " row " << i;
+    }
+    const fs::path png = scratch() / (std::string("pose-") + pose + ".png");
+    const Result r = glint({"render", src("scenes/hand-left.toml"), "--set", set, "--out", png.string(), "--width", "64", "--height", "48"});
+    ASSERT_EQ(r.code, 0) << pose << "\n" << r.err;
+    EXPECT_GT(fs::file_size(png), 100u);
+  }
+  const fs::path obj = scratch() / "fist.obj";
+  const Result m = glint({"mesh", "hand:left", "--pose", "fist", "--out", obj.string()});
+  ASSERT_EQ(m.code, 0) << m.err;
+  EXPECT_CONTAINS(m.out, "mesh: pose fist: 20 joints moved");
+  EXPECT_CONTAINS(m.out, "2314 triangles");
+  EXPECT_EQ(glint({"mesh", "sphere", "--pose", "fist", "--out", obj.string()}).code, 2);
+  EXPECT_EQ(glint({"mesh", "hand:left", "--pose", "wave", "--out", obj.string()}).code, 2);
+  const Result bad = glint({"check", src("scenes/hand-left.toml"), "--set", "object.pose={\"thumbtip\"=[1.0,0.0,0.0]}"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_CONTAINS(bad.err, "object.pose names an unknown joint \"thumbtip\"");
+}

@@ -26,6 +26,7 @@ struct ObjectGeometry {
   Vec3 anchorLocal_m = Vec3::Zero();  // the anchor in the shape's own frame (before the shift)
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
   std::vector<std::string> warnings;
+  std::vector<std::string> poseMoved;  // the joints object.pose moved (empty: the rest pose)
 
   // Mesh placed with its reference point at `position`.
   TriangleMesh placed(const Vec3& position) const;

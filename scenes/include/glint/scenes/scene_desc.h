@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "glint/optics/brdf.h"
@@ -71,6 +72,13 @@ struct ObjectDesc {
   std::string mesh;                 // as written in the file ("hand:left" or a path)
   std::string meshPath;             // resolved file path (relative paths against the scene's folder)
   std::string meshWhere;            // "scene.toml:L:C: object.mesh", for errors found when loading
+  // object.pose (meshes with a skin, e.g. hand:left): a named pose ("open" = the rest pose,
+  // nothing posed) or per-joint rotations over a named `base`; resolved against the skeleton
+  // when the mesh is built (pose.h).
+  std::string poseName = "open";
+  std::vector<std::pair<std::string, Vec3>> poseRotations_deg;
+  std::string poseWhere;            // "scene.toml:L:C: object.", for errors found when posing
+  bool posed() const { return poseName != "open" || !poseRotations_deg.empty(); }
   double meshUnit_m = 1.0;          // metres per mesh-file unit
   double scale = 1.0;
   Vec3 position_m = Vec3::Zero();   // object.position
