@@ -2,7 +2,7 @@
 # The gap studies of docs/gap.md: every shipped study scene through `glint gap`, the diffuse
 # and glossy ones also through `glint calibrate` and `glint gap --calibrated`, and the sphere
 # radius sweep. Writes out/studies/<study>/ and out/studies/README.md (all summary tables).
-# About 3 minutes on two cores after the build (scripts/demo.sh or scripts/test.sh builds).
+# About 3 minutes on two cores (the hand poses included) after the build (scripts/demo.sh or scripts/test.sh builds).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 glint="${GLINT:-$root/build/app/glint}"
@@ -43,6 +43,13 @@ for r in 0.1 0.2 0.5 1.0 2.0; do
   study "radius-mirror-isotropic-$r" scenes/mouse4-lambert.toml no --set "object.radius=$r" --set 'material.model="mirror"' \
     --set emitter.exponent=0 --set receiver.exponent=0 \
     --set 'gap.grid={ min = [3.5, 3.5, 3.0], max = [7.5, 8.5, 6.0], steps = [5, 6, 4] }'
+done
+# Hand poses (scenes/hand-poses.toml): calibrated once on the open hand, every named pose
+# localised with that calibration and with the ideal models.
+mkdir -p "$out/hand-poses"
+"$glint" calibrate "$root/scenes/hand-poses.toml" --out "$out/hand-poses/open-model.json" --quiet
+for pose in open fist point pinch flat; do
+  study "hand-pose-$pose" scenes/hand-poses.toml no --set "object.pose=\"$pose\"" --calibrated "$out/hand-poses/open-model.json"
 done
 
 {

@@ -257,7 +257,8 @@ TEST(Cli, CheckSummary) {
 
 TEST(Cli, ShippedScenesLoadAndSimulate) {
   for (const char* s : {"mouse4.toml", "sphere.toml", "trapezoidal-icositetrahedron.toml",
-                        "pentagonal-icositetrahedron.toml", "hand-left.toml", "reference.toml", "mouse4-lambert.toml"}) {
+                        "pentagonal-icositetrahedron.toml", "hand-left.toml", "reference.toml", "mouse4-lambert.toml",
+                        "mouse4-measured.toml", "hand-poses.toml"}) {
     const Result c = glint({"check", src(std::string("scenes/") + s)});
     EXPECT_EQ(c.code, 0) << s << "\n" << c.err;
     const fs::path out = scratch() / (std::string("shipped_") + s);
@@ -1119,4 +1120,28 @@ TEST(Cli, EveryNamedHandPoseChecksTracesRendersAndExports) {
   const Result bad = glint({"check", src("scenes/hand-left.toml"), "--set", "object.pose={\"thumbtip\"=[1.0,0.0,0.0]}"});
   EXPECT_EQ(bad.code, 2);
   EXPECT_CONTAINS(bad.err, "object.pose names an unknown joint \"thumbtip\"");
+}
+
+TEST(Cli, HandPoseStudyCalibrationIsSpecificToThePose) {
+  // docs/gap.md, "Hand poses": a calibration made on the open hand localises the open hand to
+  // a few mm and a fist several times worse; the study scene takes every named pose.
+  const fs::path model = scratch() / "hand-open-model.json";
+  const Result c = glint({"calibrate", src("scenes/hand-poses.toml"), "--out", model.string(), "--quiet",
+                          "--set", "calibration.samples=20000"});
+  ASSERT_EQ(c.code, 0) << c.err;
+  auto calibratedRms = [&](const std::string& pose) {
+    const fs::path out = scratch() / ("hand-pose-study-" + pose);
+    const Result g = glint({"gap", src("scenes/hand-poses.toml"), "--set", "object.pose=\"" + pose + "\"", "--calibrated",
+                            model.string(), "--out", out.string(), "--quiet"});
+    EXPECT_EQ(g.code, 0) << g.err;
+    const auto j = nlohmann::json::parse(slurp(out / "summary.json"));
+    for (const auto& e : j["entries"])
+      if (e["input"] == "raytrace" && e["model"] == "calibrated") return e["error_m"]["rms"].get<double>();
+    ADD_FAILURE() << "no calibrated entry for " << pose;
+    return 0.0;
+  };
+  const double open = calibratedRms("open"), fist = calibratedRms("fist");
+  std::cout << "calibrated on the open hand: open " << open * 1e3 << " mm, fist " << fist * 1e3 << " mm\n";
+  EXPECT_LT(open, 0.005);
+  EXPECT_GT(fist, 3 * open);
 }
