@@ -1,4 +1,5 @@
 // glint check SCENE: validate a scene (and its mesh) and print a summary.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
@@ -69,6 +70,12 @@ Action addCheck(CLI::App& app) {
     if (d.material.model == scenes::MaterialModel::Cone)
       std::printf(", half-angle %.6g deg%s", d.material.halfAngle_deg, d.material.halfAngleAuto ? " (auto)" : "");
     std::printf("\n");
+    for (std::size_t k = 0; k < o.materialMap.size(); ++k) {
+      const auto& [part, m] = o.materialMap[k];
+      const auto count = std::count(g.triangleMaterial.begin(), g.triangleMaterial.end(), std::uint32_t(k + 1));
+      std::printf("  part \"%s\" (%zd triangles): [materials.%s] %s\n", part.c_str(), std::ptrdiff_t(count), m.name.c_str(),
+                  scenes::describe(m).c_str());
+    }
     std::printf("triangles: %zu%s\n", g.mesh.triangles.size(),
                 o.shape == scenes::ShapeKind::Sphere ? " (tessellation, level 4; the ray tracer uses the analytic sphere)" : "");
     const Vec3 p0 = d.positions.at(0);

@@ -77,16 +77,40 @@ struct Transport::Impl {
   const scenes::SceneDesc& desc;
   const scenes::ObjectGeometry& geom;
   TraceOptions opt;
-  optics::Brdf brdf;
+  // The object's materials: [0] the object's, [k + 1] object.materialMap[k]; triangle t of a
+  // mesh has brdfs[geom.triangleMaterial[t]] (brdfs[0] when that is empty).
+  std::vector<optics::Brdf> brdfs;
   Device device;
+  const optics::Brdf& objectBrdf(unsigned primID) const {
+    return geom.triangleMaterial.empty() ? brdfs[0] : brdfs[geom.triangleMaterial[primID]];
+  }
+  bool mirrorTriangle(std::size_t t) const {
+    return std::holds_alternative<optics::MirrorBrdf>(geom.triangleMaterial.empty() ? brdfs[0] : brdfs[geom.triangleMaterial[t]]);
+  }
+  // Some part of the object is a mirror: its single-bounce glints are deterministic (image
+  // sources), and the Monte Carlo leaves them out.
+  bool anyMirror() const {
+    if (geom.triangleMaterial.empty()) return std::holds_alternative<optics::MirrorBrdf>(brdfs[0]);
+    for (const auto m : geom.triangleMaterial)
+      if (std::holds_alternative<optics::MirrorBrdf>(brdfs[m])) return true;
+    return false;
+  }
   // Mesh objects: one prototype (rotated, anchor at the origin) instanced at every position.
   std::unique_ptr<Scene> prototype;
   double prototypeRadius = 0;
   std::unique_ptr<tbb::task_arena> arena;  // `threads` wide
 };
 
+namespace {
+std::vector<optics::Brdf> objectBrdfs(const scenes::SceneDesc& d) {
+  std::vector<optics::Brdf> b{d.material.brdf()};
+  for (const auto& [part, m] : d.object.materialMap) b.push_back(m.brdf());
+  return b;
+}
+}  // namespace
+
 Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry& geometry, TraceOptions options)
-    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, desc.material.brdf(), Device(), nullptr, 0.0,
+    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, objectBrdfs(desc), Device(), nullptr, 0.0,
                                          std::make_unique<tbb::task_arena>(options.threads > 0 ? options.threads
                                                                            : tbb::this_task_arena::max_concurrency())})) {
   if (geometry.shape != scenes::ShapeKind::Sphere && options.useInstancing()) {
@@ -275,7 +299,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   const auto& sensors = I.desc.sensors;
   const std::size_t n = sensors.size();
   const Placed pl = place(I.device, I.geom, position, I.desc.board, I.desc.cover, I.prototype.get(), I.prototypeRadius,
-                          std::holds_alternative<optics::MirrorBrdf>(I.brdf));
+                          I.anyMirror());
   const optics::Brdf boardBrdf = I.desc.board ? I.desc.board->material.brdf() : optics::Brdf(optics::LambertBrdf{0.0});
   // The elements with a receiver: lone emitters detect nothing.
   std::vector<std::size_t> rx;
@@ -284,8 +308,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   PositionPowers out;
   out.pairs.assign(n * n, PairPower{});
   out.samplesUsed.assign(n, 0);
-  const bool mirror = std::holds_alternative<optics::MirrorBrdf>(I.brdf);
-  const double rho = optics::reflectance(I.brdf);
+  const bool mirror = I.anyMirror();
+  const double rho = optics::reflectance(I.brdfs[0]);  // analytic shapes: one material
   // Ray offsets: Embree works in float (relative precision 6e-8 of the coordinates), so
   // secondary rays start 1e-5 of the object's size (or 1e-7 m) off the surface.
   const double scale = std::max({pl.radius, pl.centre.norm(), 1e-3});
@@ -467,7 +491,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       // Planar facets: image sources (disc analytic; meshes per triangle).
       for (const std::size_t j : rx) {
         const Vec3 y = sensors[j].receiverPosition();
-        auto facet = [&](const Vec3& nrm, const Vec3& a, const std::function<bool(const Vec3&)>& inside) {
+        auto facet = [&](const Vec3& nrm, const Vec3& a, double rhoF, const std::function<bool(const Vec3&)>& inside) {
           const double he = (e0 - a).dot(nrm), hy = (y - a).dot(nrm);
           if (he <= 0 || hy <= 0) return;
           const Vec3 ei = e0 - 2 * he * nrm;
@@ -485,17 +509,18 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
             if (pl.scene.occluded(e0, (g - e0) / d1, eps, d1 - eps)) return;
             if (pl.scene.occluded(y, (g - y) / d2, eps, d2 - eps)) return;
           }
-          det[j] += rho * I0 * f;
+          det[j] += rhoF * I0 * f;
         };
         if (pl.disc) {
-          facet(pl.discNormal, pl.discCentre, [&](const Vec3& g) { return (g - pl.discCentre).norm() <= pl.discRadius; });
+          facet(pl.discNormal, pl.discCentre, rho, [&](const Vec3& g) { return (g - pl.discCentre).norm() <= pl.discRadius; });
         } else {
           const auto& m = pl.mesh;
           for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+            if (!I.mirrorTriangle(t)) continue;  // the mesh's other parts: in the Monte Carlo below
             const Vec3 &A = m.vertices[m.triangles[t][0]], &B = m.vertices[m.triangles[t][1]],
                        &C = m.vertices[m.triangles[t][2]];
             const Vec3 nrm = (B - A).cross(C - A).normalized();
-            facet(nrm, A, [&](const Vec3& g) {
+            facet(nrm, A, optics::reflectance(I.objectBrdf(unsigned(t))), [&](const Vec3& g) {
               // Barycentric inside test (edges inclusive).
               const Vec3 n0 = (B - A).cross(g - A), n1 = (C - B).cross(g - B), n2 = (A - C).cross(g - C);
               return n0.dot(nrm) >= 0 && n1.dot(nrm) >= 0 && n2.dot(nrm) >= 0;
@@ -643,7 +668,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           continue;
         }
         const bool onBoard = pl.hasBoard && hit->geomID == pl.boardID;
-        const optics::Brdf& bsdf = onBoard ? boardBrdf : I.brdf;
+        const optics::Brdf& bsdf = onBoard ? boardBrdf : I.objectBrdf(hit->primID);
         const bool onObject = cells.count > 0 && !onBoard;
         curCell = -1;
         if (onObject) {

@@ -16,6 +16,7 @@ namespace glint::scenes::assimp_io {
 struct Mesh {
   std::vector<float> positions, normals;
   std::vector<std::uint32_t> faceSizes, indices;
+  std::string material;  // the name of the mesh's material in the file ("" when it has none)
 };
 
 struct ReadResult {
@@ -53,7 +54,7 @@ struct Plugin {
   // the node transforms applied here as PreTransformVertices applies them).
   void (*readSkin)(const std::string& path, SkinResult& out);
 };
-inline constexpr int kPluginAbi = 2;
+inline constexpr int kPluginAbi = 3;
 inline constexpr const char* kPluginSymbol = "glint_scenes_assimp_plugin";
 
 const Plugin& plugin();

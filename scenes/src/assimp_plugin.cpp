@@ -43,6 +43,7 @@ void read(const std::string& path, ReadResult& out) {
   for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
     const aiMesh* m = scene->mMeshes[mi];
     Mesh& o = out.meshes[mi];
+    if (m->mMaterialIndex < scene->mNumMaterials) o.material = scene->mMaterials[m->mMaterialIndex]->GetName().C_Str();
     for (unsigned v = 0; v < m->mNumVertices; ++v) {
       o.positions.insert(o.positions.end(), {m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z});
       if (m->HasNormals()) o.normals.insert(o.normals.end(), {m->mNormals[v].x, m->mNormals[v].y, m->mNormals[v].z});

@@ -33,6 +33,29 @@ TriangleMesh builtinShapeMesh(ShapeKind kind, double radius, int sphereLevel) {
   return {};
 }
 
+// object.material_map applied: each part of the mesh file to its material; an unmapped part,
+// or a map entry that names no part, is an input error listing the parts.
+std::vector<std::uint32_t> partMaterials(const ObjectDesc& o, const TriangleMesh& mesh) {
+  std::string parts;
+  for (const auto& p : mesh.partNames) parts += (parts.empty() ? "\"" : ", \"") + p + "\"";
+  std::vector<std::uint32_t> of(mesh.partNames.size());
+  for (std::size_t k = 0; k < mesh.partNames.size(); ++k) {
+    std::size_t m = 0;
+    while (m < o.materialMap.size() && o.materialMap[m].first != mesh.partNames[k]) ++m;
+    if (m == o.materialMap.size()) {
+      throw InputError(o.materialMapWhere + ": the mesh part \"" + mesh.partNames[k] + "\" of \"" + o.meshPath +
+                       "\" has no entry (the mesh's parts: " + parts + "; map each to a [materials.NAME] table)");
+    }
+    of[k] = std::uint32_t(m + 1);
+  }
+  for (const auto& [name, mat] : o.materialMap)
+    if (std::find(mesh.partNames.begin(), mesh.partNames.end(), name) == mesh.partNames.end())
+      throw InputError(o.materialMapWhere + ": \"" + name + "\" is not a part of the mesh \"" + o.meshPath + "\" (its parts: " + parts + ")");
+  std::vector<std::uint32_t> t(mesh.triangles.size());
+  for (std::size_t i = 0; i < t.size(); ++i) t[i] = of[mesh.part[i]];
+  return t;
+}
+
 // The object's mesh in its pose: the named base pose, then the per-joint rotations.
 TriangleMesh posedObjectMesh(const ObjectDesc& o, std::vector<std::string>& moved) {
   const SkinnedMesh skin = loadSkinnedMesh(o.meshPath, o.meshWhere);
@@ -54,6 +77,7 @@ ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
     MeshLoadReport rep;
     g.mesh = loadMesh(o.meshPath, o.meshWhere, &rep);
     if (o.posed()) g.mesh = posedObjectMesh(o, g.poseMoved);
+    if (!o.materialMap.empty()) g.triangleMaterial = partMaterials(o, g.mesh);
     const double s = o.meshUnit_m * o.scale;
     for (auto& v : g.mesh.vertices) v *= s;
     // Lengths glint can represent meaningfully: every vertex within 1e6 m (as scene lengths).

@@ -72,6 +72,9 @@ TriangleMesh loadMesh(const std::string& path, const std::string& where, MeshLoa
   for (std::size_t mi = 0; mi < file.meshes.size(); ++mi) {
     const assimp_io::Mesh& m = file.meshes[mi];
     const auto base = static_cast<std::uint32_t>(out.vertices.size());
+    const auto named = std::find(out.partNames.begin(), out.partNames.end(), m.material);
+    const auto part = static_cast<std::uint32_t>(named - out.partNames.begin());
+    if (named == out.partNames.end()) out.partNames.push_back(m.material);
     for (std::size_t v = 0; v < m.positions.size() / 3; ++v) {
       const Vec3 p(m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]);
       if (!std::isfinite(p.squaredNorm()))
@@ -100,6 +103,7 @@ TriangleMesh loadMesh(const std::string& path, const std::string& where, MeshLoa
         continue;
       }
       out.triangles.push_back(t);
+      out.part.push_back(part);
     }
   }
   if (out.triangles.empty()) {

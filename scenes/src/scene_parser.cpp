@@ -723,7 +723,7 @@ struct Parser {
       r.positive(rn, "radius", rad);
       o.radius_m = len(rad) * o.scale;
       sizeRange(r, rn, "radius", o.radius_m);
-      for (const char* k : {"mesh", "mesh_units", "pose"}) {
+      for (const char* k : {"mesh", "mesh_units", "pose", "material_map"}) {
         if (r.has(k)) out.warnings.push_back(r.where(*r.get(k)) + r.name(k) + " is ignored for shape = \"" + shape + "\"");
       }
     } else {
@@ -732,6 +732,7 @@ struct Parser {
       o.meshWhere = r.where(mn) + "object.mesh";
       resolveMesh(r, mn);
       parsePose(r);
+      m_materialMap = r.get("material_map");
       if (auto n = r.get("mesh_units")) {
         const std::string u = r.string(*n, "mesh_units");
         auto pu = parseLengthUnit(u);
@@ -790,8 +791,24 @@ struct Parser {
 
   // The object's material: object.material = "NAME" (a [materials.NAME] table) or the
   // [material] table (default: a mirror of reflectance 1).
+  // object.material_map = { PART = "NAME", ... }: the mesh file's parts to [materials.NAME].
+  void parseMaterialMap(const TableReader& top) {
+    if (!m_materialMap) return;
+    const TableReader obj(top.subtable(*top.get("object"), "object"), "object", file, objectKeys());
+    const toml::table& t = obj.subtable(*m_materialMap, "material_map");
+    std::vector<std::string> keys;
+    for (auto&& [k, v] : t) keys.emplace_back(k.str());
+    std::vector<const char*> allowed;
+    for (const auto& k : keys) allowed.push_back(k.c_str());
+    const TableReader mr(t, "object.material_map", file, allowed);
+    if (keys.empty()) obj.fail(*m_materialMap, "material_map", "must map at least one mesh part to a [materials.NAME] table");
+    for (const auto& k : keys) out.object.materialMap.push_back({k, namedMaterial(mr, *mr.get(k), k)});
+    out.object.materialMapWhere = obj.where(*m_materialMap) + "object.material_map";
+  }
+
   void parseMaterial(const TableReader& top) {
     parseNamedMaterials(top);
+    parseMaterialMap(top);
     static const toml::table kEmpty;
     const toml::node* mn = top.get("material");
     if (m_objectMaterial) {
@@ -927,11 +944,12 @@ struct Parser {
 
   bool m_havePosition = false;
   const toml::node* m_objectMaterial = nullptr;         // object.material = "NAME"
+  const toml::node* m_materialMap = nullptr;            // object.material_map
   std::map<std::string, MaterialDesc> m_named;          // [materials.NAME]
   std::set<std::string> m_used;                         // the names the object or board used
 
   static const std::vector<const char*>& objectKeys() {
-    static const std::vector<const char*> k{"shape", "radius", "mesh", "mesh_units", "scale", "position", "rotation_deg", "anchor", "material", "pose"};
+    static const std::vector<const char*> k{"shape", "radius", "mesh", "mesh_units", "scale", "position", "rotation_deg", "anchor", "material", "pose", "material_map"};
     return k;
   }
   std::string m_objectWhere, m_positionsWhere;

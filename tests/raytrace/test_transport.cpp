@@ -1016,3 +1016,53 @@ components = [ { model = "lambert", reflectance = 0.7, weight = 0.6 },
       EXPECT_TRUE(agrees(p, P)) << "pair " << k << j;
     }
 }
+
+TEST(Transport, TwoMaterialMeshIsTheSumOfItsParts) {
+  // An OBJ/MTL cube, three faces "shiny" and three "matt", mapped by object.material_map to a
+  // mirror and a Lambert material: on a convex object every path meets one face, so the
+  // powers are those of the mirror faces alone (matt black) plus those of the matt faces alone
+  // (shiny black), pair by pair.
+  const std::string dir = tempPath("cube");
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/cube.mtl") << "newmtl shiny\nKd 0.8 0.8 0.8\nnewmtl matt\nKd 0.5 0.5 0.5\n";
+  std::ofstream(dir + "/cube.obj") << "mtllib cube.mtl\n"
+                                      "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n"
+                                      "usemtl shiny\nf 1 4 3 2\nf 2 3 7 6\nf 3 4 8 7\n"
+                                      "usemtl matt\nf 5 6 7 8\nf 1 2 6 5\nf 1 5 8 4\n";
+  auto scene = [&](const char* shiny, const char* matt) {
+    return std::string(kFourSensors) + R"(
+[object]
+shape = "mesh"
+mesh = ")" + dir + R"(/cube.obj"
+scale = 0.02
+rotation_deg = [10.0, 15.0, 5.0]
+position = [0.03, 0.035, 0.055]
+material_map = { shiny = ")" + shiny + R"(", matt = ")" + matt + R"(" }
+[materials.mirror]
+model = "mirror"
+reflectance = 0.9
+[materials.lambert]
+model = "lambert"
+reflectance = 0.7
+[materials.black]
+model = "lambert"
+reflectance = 0.0
+)";
+  };
+  const Traced both = run(scene("mirror", "lambert"), 100000);
+  const Traced mirrorOnly = run(scene("mirror", "black"), 100000);
+  const Traced lambertOnly = run(scene("black", "lambert"), 100000);
+  int mirrorLit = 0, mattLit = 0;
+  for (std::size_t i = 0; i < 16; ++i) {
+    const PairPower &a = both.p.pairs[i], &m = mirrorOnly.p.pairs[i], &l = lambertOnly.p.pairs[i];
+    mirrorLit += m.power > 0, mattLit += l.power > 0;
+    const double sigma = std::sqrt(a.stderr_W * a.stderr_W + m.stderr_W * m.stderr_W + l.stderr_W * l.stderr_W);
+    EXPECT_NEAR(a.power, m.power + l.power, std::max(3 * sigma, 1e-9 * a.power)) << "pair " << i;
+    if (a.power > 0) std::cout << "pair " << i << ": " << (a.power - m.power - l.power) / std::max(sigma, 1e-300) << " sigma\n";
+  }
+  std::cout << "two-material cube: " << mirrorLit << " of 16 pairs see a mirror face's glint, " << mattLit
+            << " the matt faces; pair 0: " << both.p.pairs[0].power
+            << " = " << mirrorOnly.p.pairs[0].power << " + " << lambertOnly.p.pairs[0].power << "\n";
+  EXPECT_GT(mirrorLit, 0);
+  EXPECT_GT(mattLit, 0);
+}

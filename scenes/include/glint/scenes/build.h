@@ -27,6 +27,9 @@ struct ObjectGeometry {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
   std::vector<std::string> warnings;
   std::vector<std::string> poseMoved;  // the joints object.pose moved (empty: the rest pose)
+  // Per triangle of `mesh`: 0 = the object's material, k + 1 = object.materialMap[k]; empty
+  // when the whole object has the object's material.
+  std::vector<std::uint32_t> triangleMaterial;
 
   // Mesh placed with its reference point at `position`.
   TriangleMesh placed(const Vec3& position) const;

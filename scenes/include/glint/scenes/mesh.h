@@ -15,6 +15,10 @@ struct TriangleMesh {
   std::vector<Vec3> vertices;
   std::vector<std::array<std::uint32_t, 3>> triangles;
   std::vector<Vec3> normals;  // per vertex, or empty
+  // The file's material parts: partNames[part[t]] is the name (in the file: glTF, OBJ/MTL,
+  // PLY) of triangle t's material; both empty for built-in shapes.
+  std::vector<std::uint32_t> part;
+  std::vector<std::string> partNames;
 
   double area() const;
   // Area-weighted centroid of the surface.

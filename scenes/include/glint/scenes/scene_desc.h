@@ -66,26 +66,6 @@ const char* shapeName(ShapeKind kind);
 enum class Anchor { Centroid, Origin, BBoxCenter };
 const char* anchorName(Anchor a);
 
-struct ObjectDesc {
-  ShapeKind shape = ShapeKind::Sphere;
-  double radius_m = 0.0;            // sphere/disc radius or the polyhedra's circumradius (scale applied)
-  std::string mesh;                 // as written in the file ("hand:left" or a path)
-  std::string meshPath;             // resolved file path (relative paths against the scene's folder)
-  std::string meshWhere;            // "scene.toml:L:C: object.mesh", for errors found when loading
-  // object.pose (meshes with a skin, e.g. hand:left): a named pose ("open" = the rest pose,
-  // nothing posed) or per-joint rotations over a named `base`; resolved against the skeleton
-  // when the mesh is built (pose.h).
-  std::string poseName = "open";
-  std::vector<std::pair<std::string, Vec3>> poseRotations_deg;
-  std::string poseWhere;            // "scene.toml:L:C: object.", for errors found when posing
-  bool posed() const { return poseName != "open" || !poseRotations_deg.empty(); }
-  double meshUnit_m = 1.0;          // metres per mesh-file unit
-  double scale = 1.0;
-  Vec3 position_m = Vec3::Zero();   // object.position
-  Vec3 rotation_deg = Vec3::Zero(); // intrinsic X, then Y, then Z
-  Anchor anchor = Anchor::Centroid;
-};
-
 enum class MaterialModel { Lambert, Mirror, Phong, Cone, Measured, Mixture };
 const char* materialName(MaterialModel m);
 struct MaterialDesc;
@@ -107,6 +87,31 @@ struct MaterialDesc {
   std::string name;             // the [materials.NAME] it came from ("" for [material])
   optics::Brdf brdf() const;
 };
+
+struct ObjectDesc {
+  ShapeKind shape = ShapeKind::Sphere;
+  double radius_m = 0.0;            // sphere/disc radius or the polyhedra's circumradius (scale applied)
+  std::string mesh;                 // as written in the file ("hand:left" or a path)
+  std::string meshPath;             // resolved file path (relative paths against the scene's folder)
+  std::string meshWhere;            // "scene.toml:L:C: object.mesh", for errors found when loading
+  // object.pose (meshes with a skin, e.g. hand:left): a named pose ("open" = the rest pose,
+  // nothing posed) or per-joint rotations over a named `base`; resolved against the skeleton
+  // when the mesh is built (pose.h).
+  std::string poseName = "open";
+  std::vector<std::pair<std::string, Vec3>> poseRotations_deg;
+  std::string poseWhere;            // "scene.toml:L:C: object.", for errors found when posing
+  bool posed() const { return poseName != "open" || !poseRotations_deg.empty(); }
+  // object.material_map (meshes): the file's material parts by name -> [materials.NAME].
+  // Empty: the whole mesh has the object's material.
+  std::vector<std::pair<std::string, MaterialDesc>> materialMap;
+  std::string materialMapWhere;     // "scene.toml:L:C: object.material_map"
+  double meshUnit_m = 1.0;          // metres per mesh-file unit
+  double scale = 1.0;
+  Vec3 position_m = Vec3::Zero();   // object.position
+  Vec3 rotation_deg = Vec3::Zero(); // intrinsic X, then Y, then Z
+  Anchor anchor = Anchor::Centroid;
+};
+
 
 // [board]: the sensor plane as a finite rectangular plate (issue 4). Its top surface lies
 // `depth` below the sensors' plane (components stand on the board), centred under `center`,
