@@ -328,11 +328,8 @@ struct Parser {
     const toml::node* mn = top.get("materials");
     if (!mn) return;
     const toml::table& t = top.subtable(*mn, "materials");
-    std::vector<std::string> names;
-    for (auto&& [k, v] : t) names.emplace_back(k.str());
-    std::vector<const char*> allowed;
-    for (const auto& n : names) allowed.push_back(n.c_str());
-    const TableReader all(t, "materials", file, allowed);
+    const std::vector<std::string> names = TableReader::keysOf(t);
+    const TableReader all(t, "materials", file, names);
     for (const auto& n : names) {
       const TableReader r(all.subtable(*all.get(n), n), "materials." + n, file, materialKeys());
       MaterialDesc m = detail::parseMaterial(r, MaterialDesc{}, objectRules(), out.warnings);
@@ -673,11 +670,8 @@ struct Parser {
       return;
     }
     const toml::table& t = r.subtable(*pn, "pose");
-    std::vector<std::string> keys;
-    for (auto&& [k, v] : t) keys.emplace_back(k.str());
-    std::vector<const char*> allowed;
-    for (const auto& k : keys) allowed.push_back(k.c_str());
-    const TableReader pr(t, "object.pose", file, allowed);
+    const std::vector<std::string> keys = TableReader::keysOf(t);
+    const TableReader pr(t, "object.pose", file, keys);
     for (const auto& k : keys) {
       const toml::node& n = *pr.get(k);
       if (k == "base") {
@@ -796,11 +790,8 @@ struct Parser {
     if (!m_materialMap) return;
     const TableReader obj(top.subtable(*top.get("object"), "object"), "object", file, objectKeys());
     const toml::table& t = obj.subtable(*m_materialMap, "material_map");
-    std::vector<std::string> keys;
-    for (auto&& [k, v] : t) keys.emplace_back(k.str());
-    std::vector<const char*> allowed;
-    for (const auto& k : keys) allowed.push_back(k.c_str());
-    const TableReader mr(t, "object.material_map", file, allowed);
+    const std::vector<std::string> keys = TableReader::keysOf(t);
+    const TableReader mr(t, "object.material_map", file, keys);
     if (keys.empty()) obj.fail(*m_materialMap, "material_map", "must map at least one mesh part to a [materials.NAME] table");
     for (const auto& k : keys) out.object.materialMap.push_back({k, namedMaterial(mr, *mr.get(k), k)});
     out.object.materialMapWhere = obj.where(*m_materialMap) + "object.material_map";

@@ -116,9 +116,17 @@ public:
               std::initializer_list<const char*> allowed)
       : TableReader(table, std::move(prefix), std::move(file), std::vector<const char*>(allowed)) {}
   TableReader(const toml::table& table, std::string prefix, std::string file, const std::vector<const char*>& allowed)
-      : m_table(table), m_prefix(std::move(prefix)), m_file(std::move(file)) {
+      : TableReader(table, std::move(prefix), std::move(file), std::vector<std::string>(allowed.begin(), allowed.end())) {}
+  // A table whose keys are names the user chooses (materials, joints, mesh parts): pass
+  // keysOf(table) as `allowed`.
+  static std::vector<std::string> keysOf(const toml::table& t) {
+    std::vector<std::string> k;
+    for (auto&& [key, node] : t) k.emplace_back(key.str());
+    return k;
+  }
+  TableReader(const toml::table& table, std::string prefix, std::string file, std::vector<std::string> allowed)
+      : m_table(table), m_prefix(std::move(prefix)), m_file(std::move(file)), m_allowed(std::move(allowed)) {
     if (KeyLedger* l = KeyLedger::current()) m_ledger = &l->entry(m_table, m_prefix, m_file);
-    for (const char* k : allowed) m_allowed.emplace_back(k);
     for (auto&& [key, node] : m_table) {
       const std::string k(key.str());
       if (std::find(m_allowed.begin(), m_allowed.end(), k) != m_allowed.end()) continue;
