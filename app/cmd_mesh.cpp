@@ -51,15 +51,12 @@ Action addMesh(CLI::App& app) {
     else {
       const bool hand = o->shape == "hand:left" || o->shape == "hand:right";
       const std::string path = hand ? scenes::builtinHandPath(o->shape.substr(5)) : o->shape;
-      m = scenes::loadMesh(path, "SHAPE " + o->shape);
-      if (!o->pose.empty()) {
+      if (o->pose.empty()) {
+        m = scenes::loadMesh(path, "SHAPE " + o->shape);
+      } else {
         const scenes::SkinnedMesh skin = scenes::loadSkinnedMesh(path, "SHAPE " + o->shape);
         const auto p = scenes::namedPose(o->pose, &skin);
-        if (!p) {
-          std::string known;
-          for (const auto& k : scenes::namedPoses()) known += (known.empty() ? "" : ", ") + k;
-          throw InputError("--pose: must be one of " + known + " (got \"" + o->pose + "\")");
-        }
+        if (!p) throw InputError("--pose: must be one of " + scenes::namedPoseList() + " (got \"" + o->pose + "\")");
         std::vector<std::string> moved;
         m = scenes::posedMesh(skin, *p, &moved);
         std::cout << "mesh: pose " << o->pose << ": " << moved.size() << " joints moved\n";

@@ -85,20 +85,15 @@ struct Transport::Impl {
     return geom.triangleMaterial.empty() ? brdfs[0] : brdfs[geom.triangleMaterial[primID]];
   }
   bool mirrorTriangle(std::size_t t) const {
-    return std::holds_alternative<optics::MirrorBrdf>(geom.triangleMaterial.empty() ? brdfs[0] : brdfs[geom.triangleMaterial[t]]);
-  }
-  // Some part of the object is a mirror: its single-bounce glints are deterministic (image
-  // sources), and the Monte Carlo leaves them out.
-  bool anyMirror() const {
-    if (geom.triangleMaterial.empty()) return std::holds_alternative<optics::MirrorBrdf>(brdfs[0]);
-    for (const auto m : geom.triangleMaterial)
-      if (std::holds_alternative<optics::MirrorBrdf>(brdfs[m])) return true;
-    return false;
+    return std::holds_alternative<optics::MirrorBrdf>(objectBrdf(unsigned(t)));
   }
   // Mesh objects: one prototype (rotated, anchor at the origin) instanced at every position.
   std::unique_ptr<Scene> prototype;
   double prototypeRadius = 0;
   std::unique_ptr<tbb::task_arena> arena;  // `threads` wide
+  // Some part of the object is a mirror: its single-bounce glints are deterministic (image
+  // sources), and the Monte Carlo leaves them out.
+  bool anyMirror = false;
 };
 
 namespace {
@@ -113,6 +108,10 @@ Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry
     : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, objectBrdfs(desc), Device(), nullptr, 0.0,
                                          std::make_unique<tbb::task_arena>(options.threads > 0 ? options.threads
                                                                            : tbb::this_task_arena::max_concurrency())})) {
+  const auto& tm = geometry.triangleMaterial;
+  const auto& b = m_impl->brdfs;
+  m_impl->anyMirror = tm.empty() ? std::holds_alternative<optics::MirrorBrdf>(b[0])
+                                 : std::any_of(tm.begin(), tm.end(), [&](std::uint32_t m) { return std::holds_alternative<optics::MirrorBrdf>(b[m]); });
   if (geometry.shape != scenes::ShapeKind::Sphere && options.useInstancing()) {
     m_impl->prototype = std::make_unique<Scene>(m_impl->device);
     const scenes::TriangleMesh local = geometry.placed(Vec3::Zero());
@@ -299,7 +298,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   const auto& sensors = I.desc.sensors;
   const std::size_t n = sensors.size();
   const Placed pl = place(I.device, I.geom, position, I.desc.board, I.desc.cover, I.prototype.get(), I.prototypeRadius,
-                          I.anyMirror());
+                          I.anyMirror);
   const optics::Brdf boardBrdf = I.desc.board ? I.desc.board->material.brdf() : optics::Brdf(optics::LambertBrdf{0.0});
   // The elements with a receiver: lone emitters detect nothing.
   std::vector<std::size_t> rx;
@@ -308,7 +307,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   PositionPowers out;
   out.pairs.assign(n * n, PairPower{});
   out.samplesUsed.assign(n, 0);
-  const bool mirror = I.anyMirror();
+  const bool mirror = I.anyMirror;
   const double rho = optics::reflectance(I.brdfs[0]);  // analytic shapes: one material
   // Ray offsets: Embree works in float (relative precision 6e-8 of the coordinates), so
   // secondary rays start 1e-5 of the object's size (or 1e-7 m) off the surface.

@@ -33,6 +33,8 @@ TriangleMesh builtinShapeMesh(ShapeKind kind, double radius, int sphereLevel) {
   return {};
 }
 
+namespace {
+
 // object.material_map applied: each part of the mesh file to its material; an unmapped part,
 // or a map entry that names no part, is an input error listing the parts.
 std::vector<std::uint32_t> partMaterials(const ObjectDesc& o, const TriangleMesh& mesh) {
@@ -57,8 +59,8 @@ std::vector<std::uint32_t> partMaterials(const ObjectDesc& o, const TriangleMesh
 }
 
 // The object's mesh in its pose: the named base pose, then the per-joint rotations.
-TriangleMesh posedObjectMesh(const ObjectDesc& o, std::vector<std::string>& moved) {
-  const SkinnedMesh skin = loadSkinnedMesh(o.meshPath, o.meshWhere);
+TriangleMesh posedObjectMesh(const ObjectDesc& o, std::vector<std::string>& moved, MeshLoadReport& rep) {
+  const SkinnedMesh skin = loadSkinnedMesh(o.meshPath, o.meshWhere, &rep);
   const auto base = namedPose(o.poseName, &skin);
   GLINT_CHECK(base, "pose " << o.poseName);
   Pose p = *base;
@@ -66,6 +68,8 @@ TriangleMesh posedObjectMesh(const ObjectDesc& o, std::vector<std::string>& move
   for (const auto& r : o.poseRotations_deg) p.rotations_deg.push_back(r);
   return posedMesh(skin, p, &moved, o.poseWhere);
 }
+
+}  // namespace
 
 ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
   const ObjectDesc& o = scene.object;
@@ -75,8 +79,7 @@ ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
   g.rotation = rotationFromIntrinsicXYZ(o.rotation_deg);
   if (o.shape == ShapeKind::Mesh) {
     MeshLoadReport rep;
-    g.mesh = loadMesh(o.meshPath, o.meshWhere, &rep);
-    if (o.posed()) g.mesh = posedObjectMesh(o, g.poseMoved);
+    g.mesh = o.posed() ? posedObjectMesh(o, g.poseMoved, rep) : loadMesh(o.meshPath, o.meshWhere, &rep);
     if (!o.materialMap.empty()) g.triangleMaterial = partMaterials(o, g.mesh);
     const double s = o.meshUnit_m * o.scale;
     for (auto& v : g.mesh.vertices) v *= s;

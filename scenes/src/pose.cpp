@@ -129,10 +129,10 @@ int SkinnedMesh::jointIndex(const std::string& name) const {
   return it == joints.end() ? -1 : int(it - joints.begin());
 }
 
-SkinnedMesh loadSkinnedMesh(const std::string& path, const std::string& where) {
+SkinnedMesh loadSkinnedMesh(const std::string& path, const std::string& where, MeshLoadReport* report) {
   const std::string prefix = where.empty() ? path : where;
   SkinnedMesh s;
-  s.rest = loadMesh(path, where);
+  s.rest = loadMesh(path, where, report);
   assimp_io::SkinResult skin;
   assimp_io::plugin().readSkin(path, skin);
   if (skin.status != assimp_io::ReadResult::Ok) throw InputError(prefix + ": cannot read the skin of \"" + path + "\" (" + skin.error + ")");
@@ -182,6 +182,12 @@ bool Pose::isRest() const {
 const std::vector<std::string>& namedPoses() {
   static const std::vector<std::string> k{"open", "fist", "point", "pinch", "flat"};
   return k;
+}
+
+std::string namedPoseList() {
+  std::string s;
+  for (const auto& k : namedPoses()) s += (s.empty() ? "" : ", ") + k;
+  return s;
 }
 
 std::optional<Pose> namedPose(const std::string& name, const SkinnedMesh* skeleton) {

@@ -659,9 +659,7 @@ struct Parser {
       const std::string name = t.string(n, key);
       const auto& all = namedPoses();
       if (std::find(all.begin(), all.end(), name) == all.end()) {
-        std::string known;
-        for (const auto& k : all) known += (known.empty() ? "" : ", ") + k;
-        t.fail(n, key, "must be one of " + known + " (got \"" + name + "\")");
+        t.fail(n, key, "must be one of " + namedPoseList() + " (got \"" + name + "\")");
       }
       return name;
     };

@@ -22,6 +22,7 @@
 #include <Eigen/Dense>
 
 #include "glint/scenes/mesh.h"
+#include "glint/scenes/mesh_io.h"
 
 namespace glint::scenes {
 
@@ -35,9 +36,9 @@ struct SkinnedMesh {
   int jointIndex(const std::string& name) const;  // -1 when absent
 };
 
-// Reads the mesh and its skin; InputError (prefixed by `where`) when the file has no skin or
-// a rest vertex has no skinned counterpart.
-SkinnedMesh loadSkinnedMesh(const std::string& path, const std::string& where);
+// Reads the mesh (as loadMesh, with its report) and its skin; InputError (prefixed by `where`)
+// when the file has no skin or a rest vertex has no skinned counterpart.
+SkinnedMesh loadSkinnedMesh(const std::string& path, const std::string& where, MeshLoadReport* report = nullptr);
 
 struct Pose {
   std::string name = "open";                               // a named pose, or "custom"
@@ -48,6 +49,7 @@ struct Pose {
 // The named poses: open (the rest pose), fist, point (index straight, the rest curled),
 // pinch (thumb and index tips together), flat (fingers straightened along the metacarpals).
 const std::vector<std::string>& namedPoses();
+std::string namedPoseList();  // "open, fist, point, pinch, flat", for messages
 std::optional<Pose> namedPose(const std::string& name, const SkinnedMesh* skeleton = nullptr);
 // The kinematic parent of a WebXR hand joint ("" for the wrist or an unknown name).
 std::string jointParent(const std::string& joint);
