@@ -16,6 +16,35 @@ std::string vecStr(const Vec3& v) {
   std::snprintf(b, sizeof b, "(%.6g, %.6g, %.6g)", v.x(), v.y(), v.z());
   return b;
 }
+
+// An object's shape, pose and material (with its mesh parts' materials), as `glint check` prints them.
+void printObject(const std::string& label, const scenes::ObjectDesc& o, const scenes::MaterialDesc& material, const scenes::ObjectGeometry& g) {
+    std::printf("%s: %s", label.c_str(), scenes::shapeName(o.shape));
+    if (o.shape == scenes::ShapeKind::Mesh) std::printf(" \"%s\" (%s)", o.mesh.c_str(), o.meshPath.c_str());
+    else std::printf(" radius %.6g m", o.radius_m);
+    std::printf(", anchor %s, rotation %s deg\n", scenes::anchorName(o.anchor), vecStr(o.rotation_deg).c_str());
+    if (o.posed()) {
+      std::string moved;
+      for (const auto& j : g.poseMoved) moved += (moved.empty() ? "" : ", ") + j;
+      std::printf("pose: %s%s; %zu joints moved: %s\n", o.poseName.c_str(),
+                  o.poseRotations_deg.empty() ? "" : (" + " + std::to_string(o.poseRotations_deg.size()) + " joint rotations").c_str(),
+                  g.poseMoved.size(), moved.empty() ? "none" : moved.c_str());
+    }
+    const bool tabulated = material.model == scenes::MaterialModel::Measured || material.model == scenes::MaterialModel::Mixture;
+    if (tabulated) std::printf("material: %s", scenes::describe(material).c_str());
+    else std::printf("material: %s, reflectance %.6g", scenes::materialName(material.model), material.reflectance);
+    if (!material.name.empty()) std::printf(" ([materials.%s])", material.name.c_str());
+    if (material.model == scenes::MaterialModel::Phong) std::printf(", exponent %.6g", material.exponent);
+    if (material.model == scenes::MaterialModel::Cone)
+      std::printf(", half-angle %.6g deg%s", material.halfAngle_deg, material.halfAngleAuto ? " (auto)" : "");
+    std::printf("\n");
+    for (std::size_t k = 0; k < o.materialMap.size(); ++k) {
+      const auto& [part, m] = o.materialMap[k];
+      const auto count = std::count(g.triangleMaterial.begin(), g.triangleMaterial.end(), std::uint32_t(k + 1));
+      std::printf("  part \"%s\" (%zd triangles): [materials.%s] %s\n", part.c_str(), std::ptrdiff_t(count), m.name.c_str(),
+                  scenes::describe(m).c_str());
+    }
+}
 }  // namespace
 
 Action addCheck(CLI::App& app) {
@@ -51,37 +80,19 @@ Action addCheck(CLI::App& app) {
       std::printf("pairs: %zu measured (%s)\n", d.pairCount(),
                   d.pairMask.empty() ? "every emitter with every receiver" : "the scene's pairs list");
     const auto& o = d.object;
-    std::printf("object: %s", scenes::shapeName(o.shape));
-    if (o.shape == scenes::ShapeKind::Mesh) std::printf(" \"%s\" (%s)", o.mesh.c_str(), o.meshPath.c_str());
-    else std::printf(" radius %.6g m", o.radius_m);
-    std::printf(", anchor %s, rotation %s deg\n", scenes::anchorName(o.anchor), vecStr(o.rotation_deg).c_str());
-    if (o.posed()) {
-      std::string moved;
-      for (const auto& j : g.poseMoved) moved += (moved.empty() ? "" : ", ") + j;
-      std::printf("pose: %s%s; %zu joints moved: %s\n", o.poseName.c_str(),
-                  o.poseRotations_deg.empty() ? "" : (" + " + std::to_string(o.poseRotations_deg.size()) + " joint rotations").c_str(),
-                  g.poseMoved.size(), moved.empty() ? "none" : moved.c_str());
-    }
-    const bool tabulated = d.material.model == scenes::MaterialModel::Measured || d.material.model == scenes::MaterialModel::Mixture;
-    if (tabulated) std::printf("material: %s", scenes::describe(d.material).c_str());
-    else std::printf("material: %s, reflectance %.6g", scenes::materialName(d.material.model), d.material.reflectance);
-    if (!d.material.name.empty()) std::printf(" ([materials.%s])", d.material.name.c_str());
-    if (d.material.model == scenes::MaterialModel::Phong) std::printf(", exponent %.6g", d.material.exponent);
-    if (d.material.model == scenes::MaterialModel::Cone)
-      std::printf(", half-angle %.6g deg%s", d.material.halfAngle_deg, d.material.halfAngleAuto ? " (auto)" : "");
-    std::printf("\n");
-    for (std::size_t k = 0; k < o.materialMap.size(); ++k) {
-      const auto& [part, m] = o.materialMap[k];
-      const auto count = std::count(g.triangleMaterial.begin(), g.triangleMaterial.end(), std::uint32_t(k + 1));
-      std::printf("  part \"%s\" (%zd triangles): [materials.%s] %s\n", part.c_str(), std::ptrdiff_t(count), m.name.c_str(),
-                  scenes::describe(m).c_str());
-    }
+    printObject(d.objectList ? "tracked object: objects[" + std::to_string(d.trackedIndex) + "]" : std::string("object"), o, d.material, g);
     std::printf("triangles: %zu%s\n", g.mesh.triangles.size(),
                 o.shape == scenes::ShapeKind::Sphere ? " (tessellation, level 4; the ray tracer uses the analytic sphere)" : "");
     const Vec3 p0 = d.positions.at(0);
     const scenes::TriangleMesh placed = g.placed(p0);
     std::printf("bounding box at position 0: min %s m, max %s m, size %s m\n", vecStr(placed.bboxMin()).c_str(),
                 vecStr(placed.bboxMax()).c_str(), vecStr(placed.bboxMax() - placed.bboxMin()).c_str());
+    for (const auto& f : g.fixed) {
+      const scenes::FixedObjectDesc& fd = d.fixedObjects[f.index];
+      printObject("fixed object: objects[" + std::to_string(fd.index) + "]", fd.object, fd.material, *f.geometry);
+      std::printf("  at %s m: bounding box min %s m, max %s m\n", vecStr(f.position).c_str(), vecStr(f.mesh.bboxMin()).c_str(),
+                  vecStr(f.mesh.bboxMax()).c_str());
+    }
     if (d.positions.isGrid()) {
       const auto& st = d.positions.gridSteps();
       std::printf("positions: %zu (grid %lld x %lld x %lld from %s to %s m)\n", d.positions.size(),

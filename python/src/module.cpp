@@ -139,16 +139,32 @@ py::dict materialOf(const scenes::MaterialDesc& md) {
   return m;
 }
 
-py::dict objectOf(const scenes::SceneDesc& d) {
+py::dict objectOf(const scenes::ObjectDesc& ob, const scenes::MaterialDesc& material) {
   py::dict o;
-  const auto& ob = d.object;
   o["shape"] = scenes::shapeName(ob.shape);
   o["radius_m"] = ob.radius_m;
   o["mesh"] = ob.mesh, o["mesh_path"] = ob.meshPath;
   o["position_m"] = vec3(ob.position_m), o["rotation_deg"] = vec3(ob.rotation_deg);
   o["anchor"] = scenes::anchorName(ob.anchor);
-  o["material"] = materialOf(d.material);
+  o["material"] = materialOf(material);
   return o;
+}
+
+py::dict objectOf(const scenes::SceneDesc& d) {
+  py::dict o = objectOf(d.object, d.material);
+  o["index"] = d.trackedIndex;
+  return o;
+}
+
+// The fixed objects, each as objectOf with its index in [[objects]].
+py::list fixedObjectsOf(const scenes::SceneDesc& d) {
+  py::list l;
+  for (const auto& f : d.fixedObjects) {
+    py::dict o = objectOf(f.object, f.material);
+    o["index"] = f.index;
+    l.append(o);
+  }
+  return l;
 }
 
 std::vector<Vec3> allOf(const scenes::PositionSet& s) {
@@ -212,7 +228,10 @@ void bindScene(py::module_& m) {
       .def_property_readonly("sensors", [](const Scene& s) { return sensorsOf(*s.d); },
                              "The sensors: name, part (both, emitter or receiver), position_m, normal, emitter and receiver (None for the missing part; positions in metres).")
       .def_property_readonly("sensor_names", [](const Scene& s) { return studies::arrayOf(*s.d).names; })
-      .def_property_readonly("object", [](const Scene& s) { return objectOf(*s.d); }, "The object and its material.")
+      .def_property_readonly("object", [](const Scene& s) { return objectOf(*s.d); },
+                             "The tracked object and its material (index: its place in [[objects]], 0 for [object]).")
+      .def_property_readonly("fixed_objects", [](const Scene& s) { return fixedObjectsOf(*s.d); },
+                             "The fixed objects of [[objects]] (list of dicts as object, each with its index), in file order.")
       .def_property_readonly("positions", [](const Scene& s) { return vectors(allOf(s.d->positions)); },
                              "The sweep ([positions]) as a (P, 3) array in metres.")
       .def_property_readonly("gap_positions", [](const Scene& s) { return vectors(allOf(s.d->gapSweep())); },

@@ -29,9 +29,15 @@ std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes
     centre = 0.5 * (lo + hi);
     radius = 0.5 * (hi - lo).norm();
   }
+  // The fixed objects reflect by their own materials (geometry id 1 + f).
+  std::vector<optics::Brdf> brdfs{scene.material.brdf()};
+  for (const auto& fx : geometry.fixed) {
+    if (fx.geometry->shape == scenes::ShapeKind::Sphere) es.addSphere(fx.position, fx.geometry->radius_m);
+    else es.addMesh(fx.mesh);
+    brdfs.push_back(scene.fixedObjects[fx.index].material.brdf());
+  }
   es.commit();
   device.check("samplePaths");
-  const optics::Brdf brdf = scene.material.brdf();
   const scenes::PlaneRect plane = scenes::sensorPlaneRect(scene);
   const int maxBounces = int(std::max<std::int64_t>(1, scene.simulation.maxBounces));
   for (std::size_t k = 0; k < scene.sensors.size(); ++k) {
@@ -77,7 +83,7 @@ std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes
         Vec3 nrm = hit->normal;
         if (nrm.dot(w) > 0) nrm = -nrm;
         const optics::Frame f(nrm);
-        const auto bs = optics::sample(brdf, f.toLocal(-w), rng.uniform(), rng.uniform());
+        const auto bs = optics::sample(brdfs[std::min<std::size_t>(hit->geomID, brdfs.size() - 1)], f.toLocal(-w), rng.uniform(), rng.uniform());
         ++p.bounces;
         if (!bs || !(bs->weight > 0)) {
           alive = false;

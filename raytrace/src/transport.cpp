@@ -11,8 +11,10 @@
 #include <limits>
 #include <cstdio>
 #include <memory>
+#include <tuple>
 
 #include "glint/optics/brdf.h"
+#include "glint/optics/error.h"
 #include "glint/optics/fresnel.h"
 #include "glint/optics/rng.h"
 #include "glint/optics/streams.h"
@@ -94,24 +96,41 @@ struct Transport::Impl {
   // Some part of the object is a mirror: its single-bounce glints are deterministic (image
   // sources), and the Monte Carlo leaves them out.
   bool anyMirror = false;
+  // The fixed objects (geom.fixed): their materials as above, and whether any is a mirror.
+  std::vector<std::vector<optics::Brdf>> fixedBrdfs = {};
+  bool fixedMirror = false;
+  double fixedExtent = 0;  // the largest |x| of a fixed object's point, m
+  const optics::Brdf& fixedBrdf(std::size_t f, unsigned primID) const {
+    const auto& tm = geom.fixed[f].geometry->triangleMaterial;
+    return tm.empty() ? fixedBrdfs[f][0] : fixedBrdfs[f][tm[primID]];
+  }
 };
 
 namespace {
-std::vector<optics::Brdf> objectBrdfs(const scenes::SceneDesc& d) {
-  std::vector<optics::Brdf> b{d.material.brdf()};
-  for (const auto& [part, m] : d.object.materialMap) b.push_back(m.brdf());
+std::vector<optics::Brdf> objectBrdfs(const scenes::ObjectDesc& o, const scenes::MaterialDesc& material) {
+  std::vector<optics::Brdf> b{material.brdf()};
+  for (const auto& [part, m] : o.materialMap) b.push_back(m.brdf());
   return b;
+}
+bool anyMirrorOf(const std::vector<std::uint32_t>& tm, const std::vector<optics::Brdf>& b) {
+  auto isMirror = [](const optics::Brdf& x) { return std::holds_alternative<optics::MirrorBrdf>(x); };
+  return tm.empty() ? isMirror(b[0]) : std::any_of(tm.begin(), tm.end(), [&](std::uint32_t m) { return isMirror(b[m]); });
 }
 }  // namespace
 
 Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry& geometry, TraceOptions options)
-    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, objectBrdfs(desc), Device(), nullptr, 0.0,
+    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, objectBrdfs(desc.object, desc.material), Device(), nullptr, 0.0,
                                          std::make_unique<tbb::task_arena>(options.threads > 0 ? options.threads
                                                                            : tbb::this_task_arena::max_concurrency())})) {
-  const auto& tm = geometry.triangleMaterial;
-  const auto& b = m_impl->brdfs;
-  m_impl->anyMirror = tm.empty() ? std::holds_alternative<optics::MirrorBrdf>(b[0])
-                                 : std::any_of(tm.begin(), tm.end(), [&](std::uint32_t m) { return std::holds_alternative<optics::MirrorBrdf>(b[m]); });
+  m_impl->anyMirror = anyMirrorOf(geometry.triangleMaterial, m_impl->brdfs);
+  GLINT_CHECK(geometry.fixed.size() == desc.fixedObjects.size(), "the geometry's fixed objects are the scene's");
+  for (const auto& f : geometry.fixed) {
+    const scenes::FixedObjectDesc& fd = desc.fixedObjects[f.index];
+    m_impl->fixedBrdfs.push_back(objectBrdfs(fd.object, fd.material));
+    m_impl->fixedMirror = m_impl->fixedMirror || anyMirrorOf(f.geometry->triangleMaterial, m_impl->fixedBrdfs.back());
+    for (const auto& v : f.mesh.vertices) m_impl->fixedExtent = std::max(m_impl->fixedExtent, v.norm());
+    if (f.geometry->shape == scenes::ShapeKind::Sphere) m_impl->fixedExtent = std::max(m_impl->fixedExtent, f.position.norm() + f.geometry->radius_m);
+  }
   if (geometry.shape != scenes::ShapeKind::Sphere && options.useInstancing()) {
     m_impl->prototype = std::make_unique<Scene>(m_impl->device);
     const scenes::TriangleMesh local = geometry.placed(Vec3::Zero());
@@ -175,6 +194,15 @@ struct Placed {
   bool hasBoard = false;
   unsigned boardID = ~0u;
   Vec3 boardNormal = Vec3::UnitZ();
+  // The fixed objects: geometry id -> index in ObjectGeometry::fixed (-1: not a fixed object).
+  std::vector<int> fixedOf = {};
+  bool hasFixed() const { return !fixedOf.empty(); }
+  int fixedAt(unsigned geomID) const { return geomID < fixedOf.size() ? fixedOf[geomID] : -1; }
+  // Something besides the tracked object and the window reflects: the board or a fixed object.
+  bool others() const { return hasBoard || hasFixed(); }
+  // With fixed objects: the bounding spheres (centre, radius) of the tracked object, then of
+  // each fixed object.
+  std::vector<std::pair<Vec3, double>> bounds = {};
   // The cover: bottom face through coverBottom, top face through coverTop, normal coverN.
   bool hasCover = false;
   unsigned coverBottomID = ~0u, coverTopID = ~0u;
@@ -208,6 +236,22 @@ Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos
     double r = 0;
     for (const auto& v : p.mesh.vertices) r = std::max(r, (v - pos).norm());
     p.radius = r;
+  }
+  for (std::size_t f = 0; f < g.fixed.size(); ++f) {
+    const auto& fx = g.fixed[f];
+    const unsigned id = fx.geometry->shape == scenes::ShapeKind::Sphere ? p.scene.addSphere(fx.position, fx.geometry->radius_m)
+                                                                         : p.scene.addMesh(fx.mesh);
+    if (p.fixedOf.size() <= id) p.fixedOf.resize(id + 1, -1);
+    p.fixedOf[id] = int(f);
+    if (f == 0) p.bounds.push_back({p.centre, p.radius});
+    if (fx.geometry->shape == scenes::ShapeKind::Sphere) {
+      p.bounds.push_back({fx.position, fx.geometry->radius_m});
+    } else {
+      const Vec3 c = 0.5 * (fx.mesh.bboxMin() + fx.mesh.bboxMax());
+      double r = 0;
+      for (const auto& v : fx.mesh.vertices) r = std::max(r, (v - c).norm());
+      p.bounds.push_back({c, r});
+    }
   }
   if (board) {
     scenes::TriangleMesh b;
@@ -285,6 +329,105 @@ double glintIrradiance(const Vec3& c, double R, const scenes::SensorDesc& em, co
   return rho * I0 / (d1 * d1) * dt * ds / ((dt + d2) * (ds + d2));
 }
 
+// An emitter sample from point e when fixed objects are present: a one-sample mixture, chosen
+// by u3, of a uniform cone towards each bounding sphere (the emitter's own distribution when e
+// is inside that sphere) and, when the board or a window can be reached, the emitter's own
+// distribution; weighted by the balance heuristic, beta = I(w) / (mean of the components'
+// pdfs), so every direction in which the emitter shines and something can be hit is covered.
+std::pair<Vec3, double> launchTowards(const std::vector<std::pair<Vec3, double>>& bounds, bool withEmitter,
+                                      const scenes::SensorDesc& em, const Frame& emFrame, const Vec3& e, double u1, double u2,
+                                      double u3) {
+  const std::size_t nc = bounds.size() + (withEmitter ? 1 : 0);
+  const std::size_t pick = std::min(nc - 1, std::size_t(u3 * double(nc)));
+  struct Cone {
+    bool inside;
+    Frame frame;
+    double cosMax;
+  };
+  std::vector<Cone> cones;
+  cones.reserve(bounds.size());
+  for (const auto& [c, r] : bounds) {
+    const Vec3 toC = c - e;
+    const double dc = toC.norm();
+    const bool inside = !(dc > r * (1 + 1e-12));
+    cones.push_back({inside, Frame(inside ? em.normal : Vec3(toC / dc)),
+                     inside ? -1.0 : std::sqrt(std::max(0.0, 1.0 - (r / dc) * (r / dc)))});
+  }
+  Vec3 w;
+  if (pick < cones.size() && !cones[pick].inside) w = cones[pick].frame.toWorld(optics::sampleUniformCone(u1, u2, cones[pick].cosMax));
+  else w = emFrame.toWorld(em.emitter.sampleDirection(u1, u2).direction);
+  double pdf = withEmitter ? em.emitterPdf(w) : 0.0;
+  for (const Cone& c : cones) {
+    if (c.inside) pdf += em.emitterPdf(w);
+    else if (c.frame.toLocal(w).z() >= c.cosMax) pdf += optics::uniformConePdf(c.cosMax);
+  }
+  pdf /= double(nc);
+  return {w, pdf > 0 ? emitterIntensity(em, w) / pdf : 0.0};
+}
+
+// Both legs of a reflection at g (from e, to y) are unoccluded; they end on the reflector, so
+// they stop eps short of it (Embree is float).
+bool clearPath(const Scene& scene, const Vec3& e, const Vec3& g, const Vec3& y, double eps, std::int64_t& nrays) {
+  const double d1 = (g - e).norm(), d2 = (y - g).norm();
+  nrays += 2;
+  return !scene.occluded(e, (g - e) / d1, eps, d1 - eps) && !scene.occluded(y, (g - y) / d2, eps, d2 - eps);
+}
+
+// The image source of emitter point e in the plane (a, nrm) seen from y: the reflection point
+// g on the plane and the factor 1 / |y - e'|^2 relative to 1 / |y - g|^2 (transport.h).
+std::optional<std::pair<Vec3, double>> imagePoint(const Vec3& e, const Vec3& y, const Vec3& a, const Vec3& nrm) {
+  const double he = (e - a).dot(nrm), hy = (y - a).dot(nrm);
+  if (he <= 0 || hy <= 0) return std::nullopt;
+  const Vec3 ei = e - 2 * he * nrm;
+  const Vec3 g = ei + ((a - ei).dot(nrm) / (y - ei).dot(nrm)) * (y - ei);
+  return std::pair{g, (y - g).squaredNorm() / (y - ei).squaredNorm()};
+}
+
+// The single-bounce glints of the fixed objects' mirror parts, added to det: an analytic
+// sphere by its glint point and astigmatic ray tube, every mirror triangle of a mesh by its
+// image source; both legs shadow-tested against the whole scene.
+void fixedMirrorGlints(const scenes::ObjectGeometry& geom, const std::vector<std::vector<optics::Brdf>>& brdfs, const Placed& pl,
+                       const std::vector<scenes::SensorDesc>& sensors, std::size_t k, const std::vector<std::size_t>& rx,
+                       double eps, std::vector<double>& det, std::int64_t& nrays) {
+  const scenes::SensorDesc& em = sensors[k];
+  const Vec3 e = em.emitterPosition();
+  for (std::size_t f = 0; f < geom.fixed.size(); ++f) {
+    const auto& fx = geom.fixed[f];
+    const auto& tm = fx.geometry->triangleMaterial;
+    auto brdfOf = [&](std::size_t t) -> const optics::Brdf& { return tm.empty() ? brdfs[f][0] : brdfs[f][tm[t]]; };
+    for (const std::size_t j : rx) {
+      const auto& rs = sensors[j];
+      const Vec3 y = rs.receiverPosition();
+      if (fx.geometry->shape == scenes::ShapeKind::Sphere) {
+        if (!std::holds_alternative<optics::MirrorBrdf>(brdfs[f][0])) continue;
+        Vec3 g;
+        const double En = glintIrradiance(fx.position, fx.geometry->radius_m, em, e, y, optics::reflectance(brdfs[f][0]), &g);
+        if (En > 0 && clearPath(pl.scene, e, g, y, eps, nrays))
+          det[j] += rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * En * rs.receiverResponse((g - y).normalized());
+        continue;
+      }
+      const auto& m = fx.mesh;
+      for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+        if (!std::holds_alternative<optics::MirrorBrdf>(brdfOf(t))) continue;
+        const Vec3 &A = m.vertices[m.triangles[t][0]], &B = m.vertices[m.triangles[t][1]], &C = m.vertices[m.triangles[t][2]];
+        const Vec3 nrm = (B - A).cross(C - A).normalized();
+        // A disc reflects on its front (its wound normal) only; the other shapes on both sides.
+        for (const double side : {1.0, -1.0}) {
+          if (side < 0 && fx.geometry->shape == scenes::ShapeKind::Disc) break;
+          const auto ip = imagePoint(e, y, A, side * nrm);
+          if (!ip) continue;
+          const Vec3& g = ip->first;
+          const Vec3 n0 = (B - A).cross(g - A), n1 = (C - B).cross(g - B), n2 = (A - C).cross(g - C);
+          if (!(n0.dot(nrm) >= 0 && n1.dot(nrm) >= 0 && n2.dot(nrm) >= 0)) continue;
+          const double I0 = emitterIntensity(em, (g - e).normalized());
+          const double fr = receiverFactor(rs, g) * ip->second;
+          if (I0 > 0 && fr > 0 && clearPath(pl.scene, e, g, y, eps, nrays)) det[j] += optics::reflectance(brdfOf(t)) * I0 * fr;
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 
 PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& position) const {
@@ -311,7 +454,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   const double rho = optics::reflectance(I.brdfs[0]);  // analytic shapes: one material
   // Ray offsets: Embree works in float (relative precision 6e-8 of the coordinates), so
   // secondary rays start 1e-5 of the object's size (or 1e-7 m) off the surface.
-  const double scale = std::max({pl.radius, pl.centre.norm(), 1e-3});
+  const double scale = std::max({pl.radius, pl.centre.norm(), 1e-3, I.fixedExtent});
   const double eps = std::max(1e-5 * pl.radius, 2e-7 * scale);
 
   std::vector<std::int64_t> rays(n, 0);
@@ -389,6 +532,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         }
       }
     }
+    // The fixed mirrors' single-bounce glints (deterministic; under a window on the apertures).
+    if (I.fixedMirror && !pl.hasCover) fixedMirrorGlints(I.geom, I.fixedBrdfs, pl, sensors, k, rx, eps, det, nrays);
     const std::int64_t budget = std::max<std::int64_t>(1, I.opt.samples);
     const std::int64_t B = std::max<std::int64_t>(1, I.opt.batchSize);
     std::int64_t N = 0;  // samples drawn so far
@@ -423,14 +568,15 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           if (pl.analyticSphere) {
             Vec3 g;
             const double En = glintIrradiance(pl.centre, pl.radius, em, e0, y, rho, &g);
-            if (En > 0) E = En * std::max(0.0, grid.normal.dot((g - y).normalized()));
+            if (En > 0 && (!pl.hasFixed() || clearPath(pl.scene, e0, g, y, eps, nrays)))
+              E = En * std::max(0.0, grid.normal.dot((g - y).normalized()));
           } else if (pl.disc) {
             const double he = (e0 - pl.discCentre).dot(pl.discNormal), hy = (y - pl.discCentre).dot(pl.discNormal);
             if (he > 0 && hy > 0) {
               const Vec3 ei = e0 - 2 * he * pl.discNormal;
               const double sp = (pl.discCentre - ei).dot(pl.discNormal) / (y - ei).dot(pl.discNormal);
               const Vec3 g = ei + sp * (y - ei);
-              if ((g - pl.discCentre).norm() <= pl.discRadius) {
+              if ((g - pl.discCentre).norm() <= pl.discRadius && (!pl.hasFixed() || clearPath(pl.scene, e0, g, y, eps, nrays))) {
                 const double L = (y - ei).norm();
                 E = rho * emitterIntensity(em, (g - e0).normalized()) / (L * L) * std::max(0.0, grid.normal.dot((ei - y) / L));
               }
@@ -451,6 +597,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
             Vec3 g;
             double c = 0;
             const double En = glintIrradiance(pl.centre, pl.radius, em, e, y, rho, &g);
+            // Fixed objects may shadow either leg (nothing else can: the board is below).
+            if (En > 0 && pl.hasFixed() && !clearPath(pl.scene, e, g, y, eps, nrays)) continue;
             if (En > 0) {
               c = sensors[j].receiver.responsivity_A_W() * sensors[j].receiver.area_m2() * En *
                   sensors[j].receiverResponse((g - y).normalized());
@@ -465,7 +613,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         };
         // Deterministic glint; an emitter disc is averaged over sampled points (with a board the
         // Monte Carlo below needs the samples, and the glint uses the emitter's centre).
-        if (disc && !pl.hasBoard) {
+        if (disc && !pl.others()) {
           runBatches([&](optics::Rng& rng) {
             const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
             glintSample(e0 + emFrame.toWorld(Vec3(q.x(), q.y(), 0)), true);
@@ -473,7 +621,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         } else {
           glintSample(e0, false);
         }
-        if (pl.hasBoard) goto montecarlo;
+        if (pl.others()) goto montecarlo;
         for (const std::size_t j : rx) {
           PairPower& pp = out.pairs[k * n + j];
           if (disc) {
@@ -497,17 +645,12 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           const double s = (a - ei).dot(nrm) / (y - ei).dot(nrm);
           const Vec3 g = ei + s * (y - ei);
           if (!inside(g)) return;
-          const double d1 = (g - e0).norm(), d2 = (y - g).norm();
+          const double d1 = (g - e0).norm();
           const double I0 = emitterIntensity(em, (g - e0) / d1);
           if (I0 <= 0) return;
           const double f = receiverFactor(sensors[j], g) * (y - g).squaredNorm() / (y - ei).squaredNorm();
           if (f <= 0) return;
-          if (!pl.disc) {
-            nrays += 2;
-            // Both legs end on the facet: stop eps short of it (Embree is float).
-            if (pl.scene.occluded(e0, (g - e0) / d1, eps, d1 - eps)) return;
-            if (pl.scene.occluded(y, (g - y) / d2, eps, d2 - eps)) return;
-          }
+          if ((!pl.disc || pl.hasFixed()) && !clearPath(pl.scene, e0, g, y, eps, nrays)) return;
           det[j] += rhoF * I0 * f;
         };
         if (pl.disc) {
@@ -528,7 +671,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         }
       }
       // Convex shapes (disc, polyhedra) have no two-bounce chains; meshes may.
-      if (!pl.hasBoard && I.geom.shape != scenes::ShapeKind::Mesh) {
+      if (!pl.others() && I.geom.shape != scenes::ShapeKind::Mesh) {
         for (const std::size_t j : rx) out.pairs[k * n + j].power = det[j];
         return;
       }
@@ -565,11 +708,13 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       Vec3 w;
       double beta;
       const double u1 = rng.uniform(), u2 = rng.uniform();
-      if (dc > pl.radius * (1 + 1e-12)) {
+      if (pl.hasFixed()) {
+        std::tie(w, beta) = launchTowards(pl.bounds, pl.hasBoard || pl.hasCover, em, emFrame, e, u1, u2, rng.uniform());
+      } else if (dc > pl.radius * (1 + 1e-12)) {
         const double cosMax = std::sqrt(std::max(0.0, 1.0 - (pl.radius / dc) * (pl.radius / dc)));
         const Frame cf(toC / dc);
         // (A window bends rays: straight lines in the cone no longer cover the object.)
-        if (!pl.hasBoard && !pl.hasCover) {
+        if (!pl.others() && !pl.hasCover) {
           w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
           beta = emitterIntensity(em, w) / optics::uniformConePdf(cosMax);
         } else {
@@ -599,7 +744,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         // (Purely specular one-bounce paths are the deterministic terms above.)
         // Window-only chains after a diffuse vertex are next-event connections (through or off
         // the window), so a hit needs a mirror vertex since the last diffuse one.
-        if (lastSpecular && (hadDiffuse ? specSinceDiffuse >= 1 : specularCount >= (mirror && pl.hasCover ? 1 : 2))) {
+        if (lastSpecular && (hadDiffuse ? specSinceDiffuse >= 1 : specularCount >= ((mirror || I.fixedMirror) && pl.hasCover ? 1 : 2))) {
           const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
           for (const std::size_t j : rx) {
             const auto& rs = sensors[j];
@@ -667,8 +812,11 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
           continue;
         }
         const bool onBoard = pl.hasBoard && hit->geomID == pl.boardID;
-        const optics::Brdf& bsdf = onBoard ? boardBrdf : I.objectBrdf(hit->primID);
-        const bool onObject = cells.count > 0 && !onBoard;
+        const int fx = pl.fixedAt(hit->geomID);
+        const optics::Brdf& bsdf = onBoard ? boardBrdf : fx >= 0 ? I.fixedBrdf(std::size_t(fx), hit->primID) : I.objectBrdf(hit->primID);
+        const bool onObject = cells.count > 0 && !onBoard && fx < 0;
+        // The board and discs are one-sided: their backs absorb.
+        const bool oneSided = onBoard || (fx >= 0 ? I.geom.fixed[std::size_t(fx)].geometry->shape == scenes::ShapeKind::Disc : pl.disc);
         curCell = -1;
         if (onObject) {
           const std::size_t c = pl.analyticSphere ? cells.cellOf(hit->point - pl.centre) : std::size_t(hit->primID);
@@ -678,7 +826,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         Vec3 nrm = hit->normal;
         if (onBoard) nrm = pl.boardNormal;
         if (nrm.dot(w) > 0) {
-          if (pl.disc || onBoard) {  // the disc and the board are one-sided: their backs absorb
+          if (oneSided) {
             absorbed += beta;
             if (onObject) objAbsorbed += beta;
             break;

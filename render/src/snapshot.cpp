@@ -102,6 +102,7 @@ SceneExtent sceneExtent(const scenes::SceneDesc& scene, const scenes::ObjectGeom
   for (const auto& s : scene.sensors) add(s.emitterPosition()), add(s.receiverPosition());
   const scenes::TriangleMesh placed = geometry.placed(objectPosition);
   if (!placed.vertices.empty()) add(placed.bboxMin()), add(placed.bboxMax());
+  for (const auto& f : geometry.fixed) add(f.mesh.bboxMin()), add(f.mesh.bboxMax());
   const auto& ps = scene.positions;
   if (ps.isGrid()) {
     add(ps.gridMin_m()), add(ps.gridMax_m());
@@ -318,6 +319,21 @@ void addObject(const Painter& p, const scenes::TriangleMesh& m, const Overlays& 
   out.opaque.push_back(std::move(b));
 }
 
+// A fixed object (a distractor, a stand): drawn in its own neutral colour, never coloured by
+// the tracked object's values.
+void addFixedObject(const Painter& p, const scenes::TriangleMesh& m, Batches& out) {
+  Batch b;
+  const bool smooth = m.normals.size() == m.vertices.size();
+  for (const auto& tri : m.triangles) {
+    if (smooth) {
+      for (int k = 0; k < 3; ++k) p.B.vertex(b, m.vertices[tri[std::size_t(k)]], m.normals[tri[std::size_t(k)]], kFixedObjectColour, 1.0);
+    } else {
+      p.B.triangle(b, m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]], kFixedObjectColour, 1.0);
+    }
+  }
+  out.opaque.push_back(std::move(b));
+}
+
 // Markers: the true position and each estimate, joined by its error segment; the glint
 // points.
 void addMarkers(const Painter& p, const Overlays& ov, Batches& out) {
@@ -526,6 +542,7 @@ Image renderSnapshot(const scenes::SceneDesc& scene, const scenes::ObjectGeometr
   Batches batches;
   addBoardAndGlyphs(painter, batches);
   addObject(painter, placed, ov, batches);
+  for (const auto& f : geometry.fixed) addFixedObject(painter, f.mesh, batches);
   addMarkers(painter, ov, batches);
   addBoxAndAxes(painter, o, batches);
   addRaysAndCurves(painter, ov, batches);

@@ -72,7 +72,20 @@ TriangleMesh posedObjectMesh(const ObjectDesc& o, std::vector<std::string>& move
 }  // namespace
 
 ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
-  const ObjectDesc& o = scene.object;
+  ObjectGeometry g = buildObject(scene.object, scene.path + ": object", sphereLevel);
+  for (const FixedObjectDesc& f : scene.fixedObjects) {
+    ObjectGeometry::Fixed x;
+    x.index = g.fixed.size();
+    x.geometry = std::make_shared<const ObjectGeometry>(buildObject(f.object, f.where, sphereLevel));
+    x.position = f.object.position_m;
+    x.mesh = x.geometry->placed(x.position);
+    for (const auto& w : x.geometry->warnings) g.warnings.push_back(w);
+    g.fixed.push_back(std::move(x));
+  }
+  return g;
+}
+
+ObjectGeometry buildObject(const ObjectDesc& o, const std::string& where, int sphereLevel) {
   ObjectGeometry g;
   g.shape = o.shape;
   g.radius_m = o.radius_m;
@@ -102,7 +115,7 @@ ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
   }
   const double area = g.mesh.area();
   if (!(area > 0) || !std::isfinite(area)) {
-    throw InputError((o.shape == ShapeKind::Mesh ? o.meshWhere : scene.path + ": object") +
+    throw InputError((o.shape == ShapeKind::Mesh ? o.meshWhere : where) +
                      ": the object's surface area is " + std::to_string(area) +
                      " m^2 after mesh_units and scale: out of range");
   }

@@ -235,7 +235,7 @@ struct Parser {
 
   void parse(const toml::table& root) {
     TableReader top(root, "", file,
-                    {"units", "emitter", "receiver", "sensors", "emitters", "receivers", "pairs", "object", "material", "materials", "positions", "simulation", "noise", "readout", "board", "cover", "gap", "calibration"});
+                    {"units", "emitter", "receiver", "sensors", "emitters", "receivers", "pairs", "object", "objects", "material", "materials", "positions", "simulation", "noise", "readout", "board", "cover", "gap", "calibration"});
     if (auto n = top.get("units")) {
       const std::string u = top.string(*n, "units");
       auto pu = parseLengthUnit(u);
@@ -310,10 +310,10 @@ struct Parser {
   }
 
   // The rules of the object's materials: "auto" cone angles from its polyhedron.
-  MaterialRules objectRules() const {
+  MaterialRules objectRules() const { return objectRules(out.object.shape); }
+  MaterialRules objectRules(ShapeKind k) const {
     MaterialRules rules;
     rules.sceneFile = file;
-    const ShapeKind k = out.object.shape;
     if (k == ShapeKind::TrapezoidalIcositetrahedron || k == ShapeKind::PentagonalIcositetrahedron) {
       rules.autoHalfAngle_deg = radToDeg(adjacentFaceNormalAngle(
           k == ShapeKind::TrapezoidalIcositetrahedron ? Polyhedron::TrapezoidalIcositetrahedron : Polyhedron::PentagonalIcositetrahedron));
@@ -650,11 +650,10 @@ struct Parser {
 
 
   // object.pose = "NAME" or a table { base = "NAME", JOINT = [x, y, z] (degrees), ... }.
-  void parsePose(const TableReader& r) {
-    ObjectDesc& o = out.object;
+  void parsePose(const TableReader& r, ObjectDesc& o) {
     const toml::node* pn = r.get("pose");
     if (!pn) return;
-    o.poseWhere = r.where(*pn) + "object.";
+    o.poseWhere = r.where(*pn) + r.prefix() + ".";
     auto named = [&](const TableReader& t, const toml::node& n, const std::string& key) {
       const std::string name = t.string(n, key);
       const auto& all = namedPoses();
@@ -669,7 +668,7 @@ struct Parser {
     }
     const toml::table& t = r.subtable(*pn, "pose");
     const std::vector<std::string> keys = TableReader::keysOf(t);
-    const TableReader pr(t, "object.pose", file, keys);
+    const TableReader pr(t, r.name("pose"), file, keys);
     for (const auto& k : keys) {
       const toml::node& n = *pr.get(k);
       if (k == "base") {
@@ -682,16 +681,67 @@ struct Parser {
     }
   }
 
+  // [object], or [[objects]]: one tracked object (tracked = true, default the first) and the
+  // others fixed in the world at their position.
   void parseObject(const TableReader& top) {
     const toml::node* on = top.get("object");
-    if (!on) throw InputError(file + ": object is required (an [object] table)");
-    TableReader r(top.subtable(*on, "object"), "object", file,
-                  objectKeys());
-    m_objectMaterial = r.get("material");
-    if (m_objectMaterial && !m_objectMaterial->is_string()) {
-      r.fail(*m_objectMaterial, "material", std::string("must be the name of a [materials.NAME] table (got ") + typeName(*m_objectMaterial) + ")");
+    const toml::node* ln = top.get("objects");
+    if (on && ln) {
+      std::string other = whereOf(sourceOf(*on), file);
+      other.resize(other.size() - 2);
+      top.fail(*ln, "objects", "cannot be given together with [object] (" + other + "); use one of them");
     }
-    ObjectDesc& o = out.object;
+    if (!on && !ln) throw InputError(file + ": object is required (an [object] table or [[objects]] tables)");
+    if (on) {
+      const TableReader r(top.subtable(*on, "object"), "object", file, objectKeys());
+      m_entries.push_back(parseObjectTable(r, out.object));
+      m_objectWhere = r.whereTable();
+      return;
+    }
+    const toml::array* a = ln->as_array();
+    if (!a || !a->is_array_of_tables() || a->empty()) top.fail(*ln, "objects", "must be an array of tables ([[objects]])");
+    std::vector<ObjectDesc> objs(a->size());
+    std::optional<std::size_t> tracked;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      std::vector<const char*> keys = objectKeys();
+      keys.push_back("tracked");
+      const TableReader r(*a->get(i)->as_table(), "objects[" + std::to_string(i) + "]", file, keys);
+      m_entries.push_back(parseObjectTable(r, objs[i]));
+      const toml::node* tn = r.get("tracked");
+      if (!tn) continue;
+      if (!tn->is_boolean()) r.fail(*tn, "tracked", std::string("must be true or false (got ") + typeName(*tn) + ")");
+      if (!tn->as_boolean()->get()) continue;
+      if (tracked) r.fail(*tn, "tracked", "= true, but objects[" + std::to_string(*tracked) + "] is tracked already (one object is tracked)");
+      tracked = i;
+    }
+    out.objectList = true;
+    out.trackedIndex = tracked.value_or(0);
+    out.object = objs[out.trackedIndex];
+    m_objectWhere = m_entries[out.trackedIndex].where;
+    for (std::size_t i = 0; i < objs.size(); ++i) {
+      if (i == out.trackedIndex) continue;
+      if (!m_entries[i].havePosition) {
+        throw InputError(m_entries[i].where + m_entries[i].prefix + ".position is required (a fixed object stands at its position "
+                         "for the whole sweep; only the tracked object moves)");
+      }
+      out.fixedObjects.push_back(FixedObjectDesc{objs[i], MaterialDesc{}, i, m_entries[i].where + m_entries[i].prefix + "."});
+    }
+  }
+
+  // What parseMaterial needs of each object table after the named materials are known.
+  struct ObjectEntry {
+    const toml::table* table = nullptr;
+    std::string prefix, where;                // "objects[1]", "scene.toml:L:C: "
+    const toml::node* material = nullptr;     // PREFIX.material = "NAME"
+    const toml::node* materialMap = nullptr;  // PREFIX.material_map
+    bool havePosition = false;
+  };
+
+  ObjectEntry parseObjectTable(const TableReader& r, ObjectDesc& o) {
+    ObjectEntry e{&r.table(), r.prefix(), r.whereTable(), r.get("material"), nullptr, false};
+    if (e.material && !e.material->is_string()) {
+      r.fail(*e.material, "material", std::string("must be the name of a [materials.NAME] table (got ") + typeName(*e.material) + ")");
+    }
     const toml::node& shapeNode = r.require("shape");
     const std::string shape = r.string(shapeNode, "shape");
     if (shape == "sphere") o.shape = ShapeKind::Sphere;
@@ -721,21 +771,21 @@ struct Parser {
     } else {
       const toml::node& mn = r.require("mesh", "shape = \"mesh\"");
       o.mesh = r.string(mn, "mesh");
-      o.meshWhere = r.where(mn) + "object.mesh";
-      resolveMesh(r, mn);
-      parsePose(r);
-      m_materialMap = r.get("material_map");
+      o.meshWhere = r.where(mn) + r.name("mesh");
+      resolveMesh(r, mn, o);
+      parsePose(r, o);
+      e.materialMap = r.get("material_map");
       if (auto n = r.get("mesh_units")) {
         const std::string u = r.string(*n, "mesh_units");
         auto pu = parseLengthUnit(u);
         if (!pu) r.fail(*n, "mesh_units", "must be \"m\", \"cm\" or \"mm\" (got \"" + u + "\")");
         o.meshUnit_m = 1.0 / unitFactor(*pu);
       }
-      if (r.has("radius")) out.warnings.push_back(r.where(*r.get("radius")) + "object.radius is ignored for shape = \"mesh\"");
+      if (r.has("radius")) out.warnings.push_back(r.where(*r.get("radius")) + r.name("radius") + " is ignored for shape = \"mesh\"");
     }
     if (auto n = r.get("position")) {
       o.position_m = lenVec(r, *n, "position");
-      m_havePosition = true;
+      e.havePosition = true;
     }
     if (auto n = r.get("rotation_deg")) o.rotation_deg = r.vec3(*n, "rotation_deg");
     if (auto n = r.get("anchor")) {
@@ -745,7 +795,7 @@ struct Parser {
       else if (a == "bbox-center") o.anchor = Anchor::BBoxCenter;
       else r.fail(*n, "anchor", "must be one of centroid, origin, bbox-center (got \"" + a + "\")");
     }
-    m_objectWhere = r.whereTable();
+    return e;
   }
 
   // A mesh is read from a regular file: a FIFO would block the run, a folder is no mesh.
@@ -758,8 +808,7 @@ struct Parser {
       r.fail(mn, key, "\"" + path + "\" is not a regular file (a pipe or a device cannot be read as a " + key + ")");
   }
 
-  void resolveMesh(const TableReader& r, const toml::node& mn) {
-    ObjectDesc& o = out.object;
+  void resolveMesh(const TableReader& r, const toml::node& mn, ObjectDesc& o) {
     if (o.mesh.rfind("hand:", 0) == 0) {
       const std::string side = o.mesh.substr(5);
       if (side != "left" && side != "right") {
@@ -781,37 +830,50 @@ struct Parser {
     if (!probe) r.fail(mn, "mesh", "cannot open mesh file \"" + o.meshPath + "\"");
   }
 
-  // The object's material: object.material = "NAME" (a [materials.NAME] table) or the
+  // An object's material: PREFIX.material = "NAME" (a [materials.NAME] table) or the
   // [material] table (default: a mirror of reflectance 1).
-  // object.material_map = { PART = "NAME", ... }: the mesh file's parts to [materials.NAME].
-  void parseMaterialMap(const TableReader& top) {
-    if (!m_materialMap) return;
-    const TableReader obj(top.subtable(*top.get("object"), "object"), "object", file, objectKeys());
-    const toml::table& t = obj.subtable(*m_materialMap, "material_map");
+  // PREFIX.material_map = { PART = "NAME", ... }: the mesh file's parts to [materials.NAME].
+  void parseMaterialMap(const ObjectEntry& e, ObjectDesc& o) {
+    if (!e.materialMap) return;
+    const TableReader obj(*e.table, e.prefix, file, objectKeys());
+    const toml::table& t = obj.subtable(*e.materialMap, "material_map");
     const std::vector<std::string> keys = TableReader::keysOf(t);
-    const TableReader mr(t, "object.material_map", file, keys);
-    if (keys.empty()) obj.fail(*m_materialMap, "material_map", "must map at least one mesh part to a [materials.NAME] table");
-    for (const auto& k : keys) out.object.materialMap.push_back({k, namedMaterial(mr, *mr.get(k), k)});
-    out.object.materialMapWhere = obj.where(*m_materialMap) + "object.material_map";
+    const TableReader mr(t, obj.name("material_map"), file, keys);
+    if (keys.empty()) obj.fail(*e.materialMap, "material_map", "must map at least one mesh part to a [materials.NAME] table");
+    for (const auto& k : keys) o.materialMap.push_back({k, namedMaterial(mr, *mr.get(k), k)});
+    o.materialMapWhere = obj.where(*e.materialMap) + obj.name("material_map");
   }
 
   void parseMaterial(const TableReader& top) {
     parseNamedMaterials(top);
-    parseMaterialMap(top);
     static const toml::table kEmpty;
     const toml::node* mn = top.get("material");
-    if (m_objectMaterial) {
-      if (mn) {
-        std::string other = whereOf(m_objectMaterial->source(), file);
-        other.resize(other.size() - 2);
-        throw InputError(whereOf(sourceOf(*mn), file) + "[material] cannot be given together with object.material (" + other + ")");
-      }
-      TableReader obj(top.subtable(*top.get("object"), "object"), "object", file, objectKeys());
-      out.material = namedMaterial(obj, *m_objectMaterial, "material");
-      return;
+    const ObjectEntry& te = m_entries[out.trackedIndex];
+    if (!out.objectList && te.material && mn) {
+      std::string other = whereOf(te.material->source(), file);
+      other.resize(other.size() - 2);
+      throw InputError(whereOf(sourceOf(*mn), file) + "[material] cannot be given together with object.material (" + other + ")");
     }
-    TableReader r(mn ? top.subtable(*mn, "material") : kEmpty, "material", file, materialKeys());
-    out.material = detail::parseMaterial(r, out.material, objectRules(), out.warnings);
+    // [material]: the material of every object that names none.
+    const TableReader r(mn ? top.subtable(*mn, "material") : kEmpty, "material", file, materialKeys());
+    bool defaultUsed = false;
+    std::vector<std::string> again;  // the same table's warnings a second time
+    auto materialOf = [&](const ObjectEntry& e, ShapeKind shape) {
+      if (e.material) return namedMaterial(TableReader(*e.table, e.prefix, file, objectKeys()), *e.material, "material");
+      const bool first = !defaultUsed;
+      defaultUsed = true;
+      return detail::parseMaterial(r, MaterialDesc{}, objectRules(shape), first ? out.warnings : again);
+    };
+    parseMaterialMap(te, out.object);
+    out.material = materialOf(te, out.object.shape);
+    for (auto& f : out.fixedObjects) {
+      parseMaterialMap(m_entries[f.index], f.object);
+      f.material = materialOf(m_entries[f.index], f.object.shape);
+    }
+    if (mn && !defaultUsed) {
+      detail::parseMaterial(r, MaterialDesc{}, objectRules(), again);
+      out.warnings.push_back(whereOf(sourceOf(*mn), file) + "[material] is not used: every object names its material");
+    }
   }
 
   // Named materials nobody uses are probably a typo in a name.
@@ -824,8 +886,8 @@ struct Parser {
     const toml::node* pn = top.get("positions");
     m_positionsWhere = pn ? whereOf(pn->source(), file) : m_objectWhere;
     if (!pn) {
-      if (!m_havePosition) {
-        throw InputError(m_objectWhere + "object.position is required when there is no [positions] table");
+      if (!m_entries[out.trackedIndex].havePosition) {
+        throw InputError(m_objectWhere + m_entries[out.trackedIndex].prefix + ".position is required when there is no [positions] table");
       }
       out.positions = PositionSet::fromList({out.object.position_m});
       return;
@@ -931,9 +993,7 @@ struct Parser {
     }
   }
 
-  bool m_havePosition = false;
-  const toml::node* m_objectMaterial = nullptr;         // object.material = "NAME"
-  const toml::node* m_materialMap = nullptr;            // object.material_map
+  std::vector<ObjectEntry> m_entries;                   // [object], or each [[objects]] entry
   std::map<std::string, MaterialDesc> m_named;          // [materials.NAME]
   std::set<std::string> m_used;                         // the names the object or board used
 

@@ -97,8 +97,9 @@ void checkModelFor(const localizer::CalibratedModel& m, const localizer::Array& 
 
 namespace {
 
-std::vector<std::string> clearanceSentences(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g) {
-  std::vector<std::string> out;
+// Each finding, and what the user can do about it.
+std::vector<std::pair<std::string, const char*>> clearanceSentences(const scenes::SceneDesc& d, const scenes::ObjectGeometry& g) {
+  std::vector<std::pair<std::string, const char*>> out;
   const double u = scenes::toMetres(1.0, d.units);
   const std::string un = scenes::unitName(d.units);
   for (const auto& c : scenes::planeCuts(d, g)) {
@@ -108,7 +109,23 @@ std::vector<std::string> clearanceSentences(const scenes::SceneDesc& d, const sc
     std::snprintf(t, sizeof t, "%s: object: cuts the sensor plane at %s position %zu (%.6g, %.6g, %.6g) %s, reaching %.4g %s below it (%zu of the %zu %s positions do)",
                   d.path.c_str(), label.c_str(), c.index, c.position.x() / u, c.position.y() / u, c.position.z() / u, un.c_str(), c.depth_m / u,
                   un.c_str(), c.count, total, label.c_str());
-    out.emplace_back(t);
+    out.emplace_back(t, "raise the sweep");
+  }
+  for (const auto& c : scenes::fixedPlaneCuts(d, g)) {
+    const auto& f = d.fixedObjects[g.fixed[c.fixed].index];
+    char t[512];
+    std::snprintf(t, sizeof t, "%s: objects[%zu]: the fixed object cuts the sensor plane, reaching %.4g %s below it", d.path.c_str(),
+                  f.index, c.depth_m / u, un.c_str());
+    out.emplace_back(t, "raise the fixed object");
+  }
+  for (const auto& c : scenes::objectCuts(d, g)) {
+    const std::string label = c.sweep == "positions" ? "sweep" : "[" + c.sweep + "]";
+    const std::size_t total = (c.sweep == "gap" ? d.gapSweep() : c.sweep == "calibration" ? d.calibrationSweep() : d.positions).size();
+    char t[640];
+    std::snprintf(t, sizeof t, "%s: objects[%zu]: the tracked object cuts the fixed objects[%zu] at %s position %zu (%.6g, %.6g, %.6g) %s (%zu of the %zu %s positions do)",
+                  d.path.c_str(), d.trackedIndex, d.fixedObjects[g.fixed[c.fixed].index].index, label.c_str(), c.index, c.position.x() / u,
+                  c.position.y() / u, c.position.z() / u, un.c_str(), c.count, total, label.c_str());
+    out.emplace_back(t, "move the sweep or the fixed object");
   }
   return out;
 }
@@ -123,9 +140,12 @@ std::vector<std::string> sceneWarnings(const scenes::SceneDesc& d) {
 }
 
 std::vector<std::string> checkClearance(const scenes::SceneDesc& d, bool allowOverlap) {
-  const std::vector<std::string> cuts = clearanceSentences(d, scenes::buildObject(d, 0));
-  if (!cuts.empty() && !allowOverlap) throw InputError(cuts.front() + "; raise the sweep, or pass --allow-overlap to run it anyway");
-  return cuts;
+  const auto cuts = clearanceSentences(d, scenes::buildObject(d, 0));
+  if (!cuts.empty() && !allowOverlap)
+    throw InputError(cuts.front().first + "; " + cuts.front().second + ", or pass --allow-overlap to run it anyway");
+  std::vector<std::string> out;
+  for (const auto& c : cuts) out.push_back(c.first);
+  return out;
 }
 
 }  // namespace glint::studies

@@ -305,6 +305,10 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
   r.lengthUnit = scenes::unitName(d.units);
   r.seed = d.simulation.seed, r.samples = d.simulation.samples, r.maxBounces = d.simulation.maxBounces;
   r.shape = scenes::shapeName(d.object.shape), r.material = scenes::materialName(d.material.model);
+  for (const auto& f : d.fixedObjects) {
+    r.fixedObjects.push_back("objects[" + std::to_string(f.index) + "]: " + scenes::shapeName(f.object.shape) + " (" +
+                             scenes::materialName(f.material.model) + ")");
+  }
   r.layoutDiameter = array.diameter();
   r.sensors = array.names;
   r.positions = std::move(rt.positions);

@@ -196,6 +196,7 @@ std::string gapSummaryJson(const GapResult& r) {
   js["samples"] = r.samples;
   js["max_bounces"] = r.maxBounces;
   js["object"] = r.shape + ", " + r.material;
+  if (!r.fixedObjects.empty()) js["fixed_objects"] = r.fixedObjects;
   js["positions"] = np;
   js["layout_diameter_m"] = r.layoutDiameter;
   js["inputs"] = names(r.inputs);
@@ -261,7 +262,13 @@ std::string gapSummaryMarkdown(const GapResult& r) {
   const std::size_t np = r.positions.size();
   std::ostringstream md;
   md << "# Gap study: " << r.scene << "\n\n";
-  md << np << " positions, " << r.shape << " (" << r.material << "), " << r.samples << " samples per emitter, seed " << r.seed
+  md << np << " positions, " << r.shape << " (" << r.material << ")";
+  if (!r.fixedObjects.empty()) {
+    md << " beside " << r.fixedObjects.size() << " fixed object" << (r.fixedObjects.size() == 1 ? "" : "s") << " (";
+    for (std::size_t i = 0; i < r.fixedObjects.size(); ++i) md << (i ? "; " : "") << r.fixedObjects[i];
+    md << ")";
+  }
+  md << ", " << r.samples << " samples per emitter, seed " << r.seed
      << ". Errors in mm; "
      << "`vs surface` and `vs glint` measure the estimate against the nearest surface point and the mean glint point.\n\n";
   if (!r.gain.unknown())
@@ -431,6 +438,7 @@ void readSummary(const std::string& path, GapResult& r) {
     const auto comma = object.find(", ");
     r.shape = object.substr(0, comma);
     r.material = comma == std::string::npos ? "" : object.substr(comma + 2);
+    r.fixedObjects = j.value("fixed_objects", std::vector<std::string>{});
     r.layoutDiameter = j.value("layout_diameter_m", 0.0);
     for (const auto& e : j.at("entries")) {
       GapEntry g;

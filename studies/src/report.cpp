@@ -54,6 +54,11 @@ void sceneSection(std::ostringstream& h, const scenes::SceneDesc& d, const Vec3&
   if (d.object.shape == scenes::ShapeKind::Mesh) h << " (" << esc(d.object.mesh) << ")";
   else h << " of radius " << fmt(d.object.radius_m / unit) << " " << un;
   h << " with a " << scenes::materialName(d.material.model) << " surface (reflectance " << fmt(d.material.reflectance) << ")";
+  for (const auto& f : d.fixedObjects) {
+    const Vec3 fp = f.object.position_m / unit;
+    h << "; fixed beside it, objects[" << f.index << "]: a " << scenes::shapeName(f.object.shape) << " ("
+      << esc(scenes::describe(f.material)) << ") at (" << fmt(fp.x()) << ", " << fmt(fp.y()) << ", " << fmt(fp.z()) << ") " << un;
+  }
   h << "; " << d.positions.size() << " sweep position" << (d.positions.size() == 1 ? "" : "s") << ", the first at ("
     << fmt(pos.x() / unit) << ", " << fmt(pos.y() / unit) << ", " << fmt(pos.z() / unit) << ") " << un << ". Simulation: "
     << scenes::simulationModelName(d.simulation.model) << ", " << d.simulation.samples << " samples per emitter, "

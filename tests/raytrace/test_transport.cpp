@@ -1066,3 +1066,256 @@ reflectance = 0.0
   EXPECT_GT(mirrorLit, 0);
   EXPECT_GT(mattLit, 0);
 }
+
+namespace {
+
+// Two objects: a Lambert sphere (tracked) and a fixed Lambert plate beside it, facing it. No
+// sensor's line to either object passes the other (checked by the reference), so the only
+// coupling is their interreflection.
+constexpr double kBallR = 0.01, kBallRho = 0.6, kPlateRho = 0.5;
+const Vec3 kBallC(0, 0, 0.05);
+constexpr double kPlateX = 0.025, kPlateY0 = -0.02, kPlateY1 = 0.02, kPlateZ0 = 0.03, kPlateZ1 = 0.07;
+
+std::string ballAndPlate(const std::string& plateObj, std::int64_t seed) {
+  return R"(
+[[sensors]]
+name = "A"
+position = [0.0, 0.0, 0.0]
+[[sensors]]
+name = "B"
+position = [0.015, -0.005, 0.0]
+[[sensors]]
+name = "C"
+position = [0.005, 0.015, 0.0]
+[emitter]
+exponent = 1.0
+[receiver]
+exponent = 1.0
+area = 1e-6
+[materials.ball]
+model = "lambert"
+reflectance = 0.6
+[materials.plate]
+model = "lambert"
+reflectance = 0.5
+[[objects]]
+shape = "sphere"
+radius = 0.01
+material = "ball"
+[[objects]]
+shape = "mesh"
+mesh = ")" + plateObj + R"("
+anchor = "origin"
+position = [0.0, 0.0, 0.0]
+material = "plate"
+[positions]
+list = [)" + vec(kBallC) + R"(]
+[simulation]
+seed = )" + std::to_string(seed) + "\n";
+}
+
+// The reference, from first principles: Lambert surfaces exchange light as radiosity does,
+// M_i = rho_i (E0_i + sum_j M_j cos_i cos_j / (pi r_ij^2) A_j) (M the exitance, E0 the
+// emitter's irradiance I0 cos(theta_e) cos_i / d^2), and receiver j sees
+// P = sum_i M_i / pi * cos_o A_i * A cos(phi) / d^2. The single-scattering part (M = rho E0)
+// by fine midpoint quadrature; the interreflection (every order: the radiosity system solved
+// by iteration) on coarser patches, sphere (theta, phi) x plate (y, z). The sphere cannot see
+// itself and the plane cannot see itself, so only sphere <-> plate couples.
+struct BallPlateReference {
+  struct Patch {
+    Vec3 x, n;
+    double A, rho;
+  };
+  std::vector<Patch> ball, plate;
+  static std::vector<Patch> ballPatches(int nt, int np) {
+    std::vector<Patch> out;
+    for (int a = 0; a < nt; ++a)
+      for (int b = 0; b < np; ++b) {
+        const double th = (a + 0.5) * kPi / nt, ph = (b + 0.5) * 2 * kPi / np;
+        const Vec3 n(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+        out.push_back({kBallC + kBallR * n, n, kBallR * kBallR * std::sin(th) * (kPi / nt) * (2 * kPi / np), kBallRho});
+      }
+    return out;
+  }
+  static std::vector<Patch> platePatches(int ny, int nz) {
+    std::vector<Patch> out;
+    const double dy = (kPlateY1 - kPlateY0) / ny, dz = (kPlateZ1 - kPlateZ0) / nz;
+    for (int a = 0; a < ny; ++a)
+      for (int b = 0; b < nz; ++b)
+        out.push_back({Vec3(kPlateX, kPlateY0 + (a + 0.5) * dy, kPlateZ0 + (b + 0.5) * dz), Vec3(-1, 0, 0), dy * dz, kPlateRho});
+    return out;
+  }
+  // Does the open segment p -> q pass through the ball?
+  static bool throughBall(const Vec3& p, const Vec3& q) {
+    const Vec3 d = q - p;
+    const double t = std::clamp((kBallC - p).dot(d) / d.squaredNorm(), 0.0, 1.0);
+    return (p + t * d - kBallC).norm() < kBallR * (1 - 1e-9);
+  }
+  // The emitter's irradiance at a patch (sensor normals +z, I0 = 1 W/sr, exponent 1).
+  static double E0(const Patch& p, const Vec3& e, bool onBall) {
+    const Vec3 v = e - p.x;
+    const double d = v.norm(), ci = p.n.dot(v) / d, ct = -v.z() / d;
+    if (ci <= 0 || ct <= 0) return 0;
+    if (!onBall && throughBall(e, p.x)) ADD_FAILURE() << "the ball shadows the plate: the geometry is not the intended one";
+    return ct * ci / (d * d);
+  }
+  // The receiver's power per unit exitance of a patch (A = 1e-6 m^2, exponent 1).
+  static double G(const Patch& p, const Vec3& y) {
+    const Vec3 v = y - p.x;
+    const double d = v.norm(), co = p.n.dot(v) / d, cp = -v.z() / d;
+    if (co <= 0 || cp <= 0) return 0;
+    return co * p.A / kPi * 1e-6 * cp / (d * d);
+  }
+  static double single(const std::vector<Patch>& ps, const Vec3& e, const Vec3& y, bool onBall) {
+    double P = 0;
+    for (const auto& p : ps) P += p.rho * E0(p, e, onBall) * G(p, y);
+    return P;
+  }
+  // K[i * np + j]: cos_i cos_j / (pi r^2) between ball patch i and plate patch j (0 where they
+  // do not see each other: behind the ball's tangent plane or the plate's back).
+  std::vector<double> k;
+  void couple() {
+    const std::size_t np = plate.size();
+    k.assign(ball.size() * np, 0.0);
+    for (std::size_t i = 0; i < ball.size(); ++i)
+      for (std::size_t j = 0; j < np; ++j) {
+        const Vec3 v = plate[j].x - ball[i].x;
+        const double r2 = v.squaredNorm(), r = std::sqrt(r2);
+        const double ci = ball[i].n.dot(v) / r, cj = -plate[j].n.dot(v) / r;
+        if (ci > 0 && cj > 0) k[i * np + j] = ci * cj / (kPi * r2);
+      }
+  }
+  // The interreflected part: every order (the iteration converges geometrically, by about
+  // rho_b rho_p F_bp F_pb < 1e-2 per round, so 12 rounds leave < 1e-20), on the coarse patches.
+  double multiple(const Vec3& e, const Vec3& y) const {
+    const std::size_t nb = ball.size(), np = plate.size();
+    std::vector<double> Mb(nb), Mp(np), E0b(nb), E0p(np);
+    for (std::size_t i = 0; i < nb; ++i) E0b[i] = E0(ball[i], e, true), Mb[i] = kBallRho * E0b[i];
+    for (std::size_t j = 0; j < np; ++j) E0p[j] = E0(plate[j], e, false), Mp[j] = kPlateRho * E0p[j];
+    for (int it = 0; it < 12; ++it) {
+      std::vector<double> nb2(nb), np2(np);
+      for (std::size_t i = 0; i < nb; ++i) {
+        double s = 0;
+        for (std::size_t j = 0; j < np; ++j) s += k[i * np + j] * Mp[j] * plate[j].A;
+        nb2[i] = kBallRho * (E0b[i] + s);
+      }
+      for (std::size_t j = 0; j < np; ++j) {
+        double s = 0;
+        for (std::size_t i = 0; i < nb; ++i) s += k[i * np + j] * Mb[i] * ball[i].A;
+        np2[j] = kPlateRho * (E0p[j] + s);
+      }
+      Mb.swap(nb2), Mp.swap(np2);
+    }
+    double P = 0;
+    for (std::size_t i = 0; i < nb; ++i) P += (Mb[i] - kBallRho * E0b[i]) * G(ball[i], y);
+    for (std::size_t j = 0; j < np; ++j) P += (Mp[j] - kPlateRho * E0p[j]) * G(plate[j], y);
+    return P;
+  }
+};
+
+std::string plateObj() {
+  const std::string path = tempPath("plate.obj");
+  std::ofstream(path) << "v " << kPlateX << " " << kPlateY0 << " " << kPlateZ0 << "\nv " << kPlateX << " " << kPlateY1 << " "
+                      << kPlateZ0 << "\nv " << kPlateX << " " << kPlateY1 << " " << kPlateZ1 << "\nv " << kPlateX << " " << kPlateY0
+                      << " " << kPlateZ1 << "\nf 1 2 3\nf 1 3 4\n";
+  return path;
+}
+
+}  // namespace
+
+TEST(Transport, SphereAndFixedPlateWithTheirInterreflectionQuadrature) {
+  const Traced r = run(ballAndPlate(plateObj(), 3), 1000000);
+  BallPlateReference ref;
+  ref.ball = BallPlateReference::ballPatches(40, 80);
+  ref.plate = BallPlateReference::platePatches(40, 40);
+  ref.couple();
+  const auto fineBall = BallPlateReference::ballPatches(600, 1200), finePlate = BallPlateReference::platePatches(500, 500);
+  const auto& s = r.desc.sensors;
+  ASSERT_EQ(r.desc.fixedObjects.size(), 1u);
+  for (std::size_t k = 0; k < 3; ++k)
+    for (std::size_t j = 0; j < 3; ++j) {
+      const Vec3 e = s[k].position_m, y = s[j].position_m;
+      const double ball = BallPlateReference::single(fineBall, e, y, true), plate = BallPlateReference::single(finePlate, e, y, false);
+      const double inter = ref.multiple(e, y);
+      const double P = ball + plate + inter;
+      const PairPower& pp = r.p.pairs[k * 3 + j];
+      const double tol = std::max(3 * pp.stderr_W, 3e-3 * P);
+      EXPECT_NEAR(pp.power, P, tol) << "pair " << k << j << ": ball " << ball << ", plate " << plate << ", interreflection " << inter;
+      // The interreflection is resolved: leaving it out would fail.
+      EXPECT_GT(inter, 2 * tol) << "pair " << k << j;
+      if (k == j) {
+        std::cout << "pair " << k << j << ": traced " << pp.power << " +- " << pp.stderr_W << ", reference " << P << " (ball " << ball
+                  << ", plate " << plate << ", interreflection " << inter << "), " << (pp.power - P) / P * 100 << " %\n";
+      }
+    }
+}
+
+TEST(Transport, AFixedObjectShadowsTheDirectLinkExactly) {
+  // Three LEDs in the plane, a photodiode 2 cm above the origin facing down: the direct links
+  // are I0 cos(theta_e) A cos(phi) / d^2. A black fixed ball 2 mm in radius beside the link
+  // L1 -> PD, its centre 1.9 mm (blocks) or 2.1 mm (clear) from the line: L1's power is 0 or
+  // the direct value exactly; L2 and L3 are never touched. Everything black, so the powers
+  // are the deterministic direct terms alone.
+  auto scene = [](double offset_mm, const std::string& blocker) {
+    const double s = offset_mm / 10 / std::sqrt(2.0);
+    const Vec3 c(1 + s, 0, 1 + s);  // cm: the midpoint of the link moved along (1, 0, 1)
+    return R"(
+units = "cm"
+pairs = "all"
+[emitter]
+exponent = 1.0
+[receiver]
+area = 0.01
+exponent = 1.0
+[[receivers]]
+name = "PD"
+position = [0.0, 0.0, 2.0]
+normal = [0.0, 0.0, -1.0]
+[[emitters]]
+name = "L1"
+position = [2.0, 0.0, 0.0]
+[[emitters]]
+name = "L2"
+position = [-1.0, 1.7320508075688772, 0.0]
+[[emitters]]
+name = "L3"
+position = [-1.0, -1.7320508075688772, 0.0]
+[materials.black]
+model = "lambert"
+reflectance = 0.0
+[[objects]]
+shape = "sphere"
+radius = 0.5
+position = [0.0, 6.0, 6.0]
+material = "black"
+[[objects]]
+)" + blocker + "\nposition = " + vec(c) + R"(
+material = "black"
+)";
+  };
+  auto direct = [](const Vec3& e, const Vec3& y) {
+    const Vec3 v = y - e;
+    const double d = v.norm();
+    return (v.z() / d) * 1e-6 * (v.z() / d) / (d * d);  // I0 = 1 W/sr, A = 0.01 cm^2, both exponents 1
+  };
+  const Vec3 y(0, 0, 0.02);
+  const Vec3 leds[] = {Vec3(0.02, 0, 0), Vec3(-0.01, 0.017320508075688772, 0), Vec3(-0.01, -0.017320508075688772, 0)};
+  for (const std::string& blocker : {std::string("shape = \"sphere\"\nradius = 0.2"),
+                                    std::string("shape = \"trapezoidal-icositetrahedron\"\nradius = 0.2")}) {
+    for (const double offset : {1.9, 2.1, 30.0}) {
+      const Traced r = run(scene(offset, blocker), 1000);
+      ASSERT_EQ(r.desc.fixedObjects.size(), 1u);
+      const std::size_t pd = 3;  // the elements: [[emitters]] L1..L3, then [[receivers]] PD
+      for (std::size_t k = 1; k <= 3; ++k) {
+        const PairPower& p = r.p.pairs[(k - 1) * 4 + pd];
+        // The icositetrahedron's circumradius is 2 mm: its inradius is smaller, so at 1.9 mm it
+        // may or may not block; the ball's answer is exact either way.
+        const bool ball = blocker.find("\"sphere\"") != std::string::npos;
+        const double want = (k == 1 && offset < 2) ? 0.0 : direct(leds[k - 1], y);
+        if (k == 1 && offset < 2 && !ball) continue;
+        EXPECT_NEAR(p.power, want, 1e-12 * direct(leds[k - 1], y)) << blocker << ", offset " << offset << " mm, L" << k;
+        EXPECT_EQ(p.stderr_W, 0.0);
+      }
+    }
+  }
+}

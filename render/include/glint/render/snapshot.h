@@ -40,6 +40,7 @@ using Colour = std::array<double, 3>;  // linear 0..1 RGB as written to the imag
 inline constexpr Colour kEmitterColour{0.86, 0.10, 0.10};
 inline constexpr Colour kReceiverColour{0.10, 0.25, 0.90};
 inline constexpr Colour kObjectColour{0.90, 0.68, 0.22};
+inline constexpr Colour kFixedObjectColour{0.62, 0.66, 0.72};  // fixed objects: a cool grey
 inline constexpr Colour kGlintColour{0.00, 0.85, 0.95};
 
 // A pinhole camera, metres. fov is the vertical field of view.

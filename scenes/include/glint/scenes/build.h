@@ -9,6 +9,7 @@
 // is the reference point (centroid of the surface, the mesh origin, or the bounding-box
 // centre) and position is object.position or the sweep position.
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,16 @@ struct ObjectGeometry {
 
   // Mesh placed with its reference point at `position`.
   TriangleMesh placed(const Vec3& position) const;
+
+  // The scene's fixed objects (SceneDesc::fixedObjects, in order), placed in the world. Set
+  // on the tracked object's geometry by buildObject; empty on each fixed object's own.
+  struct Fixed {
+    std::size_t index = 0;                           // in SceneDesc::fixedObjects
+    std::shared_ptr<const ObjectGeometry> geometry;  // its local geometry (as above)
+    Vec3 position = Vec3::Zero();                    // where its reference point stands
+    TriangleMesh mesh;                               // geometry->placed(position)
+  };
+  std::vector<Fixed> fixed;
 };
 
 // The sweeps' clearance of the sensor plane (the plane of sensorPlaneRect, the side its
@@ -52,8 +63,35 @@ struct PlaneCut {
 };
 std::vector<PlaneCut> planeCuts(const SceneDesc& scene, const ObjectGeometry& geometry);
 
+// Fixed objects that reach below the sensor plane by more than 1e-9 m (they stand there for
+// the whole sweep): per fixed object (index in ObjectGeometry::fixed), how deep.
+struct FixedPlaneCut {
+  std::size_t fixed = 0;
+  double depth_m = 0;
+};
+std::vector<FixedPlaneCut> fixedPlaneCuts(const SceneDesc& scene, const ObjectGeometry& geometry);
+
+// The sweeps' overlaps of the tracked object with the fixed objects: per sweep (as planeCuts)
+// and fixed object, the positions at which their surfaces meet, the first of them by index.
+// Two analytic spheres by their radii; a sphere and a mesh by the distance from the centre to
+// the mesh's triangles; two meshes by exact segment-triangle tests of every edge of each
+// against the triangles of the other (two triangles that are not coplanar meet exactly when
+// an edge of one crosses the other). Surfaces that meet count; an object wholly inside
+// another does not (it cuts nothing). Positions whose bounding spheres are apart cost one test.
+struct ObjectCut {
+  std::string sweep;
+  std::size_t fixed = 0;
+  std::size_t count = 0;
+  std::size_t index = 0;
+  Vec3 position = Vec3::Zero();
+};
+std::vector<ObjectCut> objectCuts(const SceneDesc& scene, const ObjectGeometry& geometry);
+
 // `sphereLevel`: icosphere subdivision of the sphere's tessellation (analytic users ignore it).
+// The tracked object, with the fixed objects in ObjectGeometry::fixed.
 ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel = 4);
+// One object's own geometry (no fixed objects); `where` names it in errors about its surface.
+ObjectGeometry buildObject(const ObjectDesc& object, const std::string& where, int sphereLevel = 4);
 
 // Tessellation of a built-in shape with unit-free `radius` (for `glint mesh`).
 TriangleMesh builtinShapeMesh(ShapeKind kind, double radius, int sphereLevel = 4);

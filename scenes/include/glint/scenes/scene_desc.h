@@ -112,6 +112,14 @@ struct ObjectDesc {
   Anchor anchor = Anchor::Centroid;
 };
 
+// An [[objects]] entry that is not tracked: its placement (position, rotation_deg, anchor) is
+// where it stands for the whole sweep.
+struct FixedObjectDesc {
+  ObjectDesc object;
+  MaterialDesc material;
+  std::size_t index = 0;  // in [[objects]]
+  std::string where;      // "scene.toml:L:C: objects[i]." for errors found when building
+};
 
 // [board]: the sensor plane as a finite rectangular plate (issue 4). Its top surface lies
 // `depth` below the sensors' plane (components stand on the board), centred under `center`,
@@ -187,8 +195,14 @@ struct SceneDesc {
   }
   std::size_t pairCount() const;
   bool separateParts() const;  // some element is a lone emitter or receiver
+  // The tracked object: the one the sweep moves and the localisers estimate ([object], or the
+  // [[objects]] entry with tracked = true, default the first), and its material.
   ObjectDesc object;
   MaterialDesc material;
+  // The other [[objects]] entries, fixed in the world at their object.position, in file order.
+  std::vector<FixedObjectDesc> fixedObjects;
+  std::size_t trackedIndex = 0;   // the tracked object's index in [[objects]] (0 for [object])
+  bool objectList = false;        // the scene uses [[objects]]
   PositionSet positions;
   SimulationDesc simulation;
   std::optional<optics::NoiseModel> noise;  // [noise]: adds the measured column

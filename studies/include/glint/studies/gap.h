@@ -77,7 +77,9 @@ struct GapEntry {
 struct GapResult {
   bool complete = false;  // false on MPI ranks other than 0 (they only traced)
   // The run.
-  std::string scene, sceneSha256, shape, material;  // shape and material names
+  std::string scene, sceneSha256, shape, material;  // shape and material names (the tracked object)
+  // The fixed objects beside it, each "objects[I]: SHAPE (MATERIAL)"; empty for one object.
+  std::vector<std::string> fixedObjects;
   std::string lengthUnit;                           // the scene's length unit (m, cm, mm)
   std::vector<std::string> overrides;
   std::uint64_t seed = 0;
