@@ -30,5 +30,5 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/glintConfigVersion.cmake VE
                                  COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_BINARY_DIR}/glintConfig.cmake ${CMAKE_BINARY_DIR}/glintConfigVersion.cmake DESTINATION ${GLINT_CMAKE_DIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/glint/scenes FILES_MATCHING PATTERN "*.toml"
-        PATTERN "*.csv" PATTERN "include" EXCLUDE PATTERN "src" EXCLUDE)
+        PATTERN "*.csv" PATTERN "*.obj" PATTERN "include" EXCLUDE PATTERN "src" EXCLUDE)
 install(DIRECTORY ${GLINT_ASSET_DIR}/hands DESTINATION ${CMAKE_INSTALL_DATADIR}/glint/assets OPTIONAL)

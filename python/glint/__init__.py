@@ -101,7 +101,10 @@ class Scene:
     overrides = property(lambda self: self._core.overrides, doc="The overrides applied, as KEY=VALUE strings.")
     sensors = property(lambda self: self._core.sensors, doc="The sensors: name, position_m, normal, emitter, receiver.")
     sensor_names = property(lambda self: self._core.sensor_names, doc="The sensors' names, in order.")
-    object = property(lambda self: self._core.object, doc="The object: shape, radius_m, mesh, position_m, material...")
+    object = property(lambda self: self._core.object,
+                      doc="The tracked object: shape, radius_m, mesh, position_m, material..., index (in [[objects]]).")
+    fixed_objects = property(lambda self: self._core.fixed_objects,
+                             doc="The fixed objects of [[objects]], each a dict as `object` (with its index), in file order.")
     positions = property(lambda self: self._core.positions, doc="The sweep ([positions]), (P, 3) metres.")
     gap_positions = property(lambda self: self._core.gap_positions, doc="The gap study's sweep, (P, 3) metres.")
     calibration_positions = property(lambda self: self._core.calibration_positions, doc="The calibration sweep, (P, 3) metres.")

@@ -295,3 +295,18 @@ def test_measured_and_mixture_materials_are_described():
     c = mix.object["material"]["components"]
     assert [x["model"] for x in c] == ["lambert", "phong"] and c[1]["exponent"] == 30.0 and c[0]["weight"] == 0.8
     assert mix.object["material"]["reflectance"] == pytest.approx(0.52)
+
+
+def test_several_objects_are_described_and_traced():
+    path = str(SRC / "scenes" / "ball-and-bezel.toml")
+    scene = glint.Scene.load(path)
+    assert scene.object["shape"] == "sphere" and scene.object["index"] == 0
+    assert scene.object["material"]["name"] == "matt"
+    (bezel,) = scene.fixed_objects
+    assert bezel["index"] == 1 and bezel["shape"] == "mesh" and bezel["material"]["model"] == "phong"
+    assert bezel["position_m"] == pytest.approx((0.105, 0.0, 0.0))
+    near = scene.simulate(samples=4000).power
+    away = glint.Scene.load(path, overrides={"objects[1].position": [200.0, 0.0, 0.0]}).simulate(samples=4000).power
+    assert np.all(np.isfinite(near)) and (near > 1.05 * away).sum() >= 4
+    with pytest.raises(glint.InputError, match=r"objects\[0\]: the tracked object cuts the fixed objects\[1\]"):
+        glint.Scene.load(path, overrides={"objects[0].position": [11.0, 4.0, 0.6]})

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "glint/scenes/build.h"
+#include "glint/scenes/surface.h"
 
 namespace glint::scenes {
 
@@ -17,27 +18,6 @@ struct Box {
   void add(const Vec3& p) { lo = lo.cwiseMin(p), hi = hi.cwiseMax(p); }
   bool meets(const Box& o) const { return (lo.array() <= o.hi.array()).all() && (o.lo.array() <= hi.array()).all(); }
 };
-
-// The closest point of triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
-Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
-  const double den = 1.0 / (va + vb + vc);
-  return a + ab * (vb * den) + ac * (vc * den);
-}
 
 // Does the closed segment pq cross triangle abc (Moller-Trumbore, parallel segments excluded)?
 bool segmentCrosses(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
@@ -80,14 +60,18 @@ Box triangleBox(const TriangleMesh& m, std::size_t t) {
   return b;
 }
 
-// The sphere (c, r) and the mesh's surface meet.
+// The sphere (c, r) and the mesh's surface meet: some point of the mesh is nearer than r and
+// some (a vertex: the farthest point of a triangle is a vertex) farther.
 bool sphereMeetsMesh(const Vec3& c, double r, const TriangleMesh& m) {
+  double far = 0;
+  for (const auto& v : m.vertices) far = std::max(far, (v - c).norm());
+  if (!(far > r + kCutTolerance)) return false;
   Box reach;
   reach.add(c - Vec3::Constant(r)), reach.add(c + Vec3::Constant(r));
   for (std::size_t t = 0; t < m.triangles.size(); ++t) {
     if (!triangleBox(m, t).meets(reach)) continue;
     const auto& tri = m.triangles[t];
-    if ((closestOnTriangle(c, m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]]) - c).norm() < r - kCutTolerance) return true;
+    if ((closestPointOnTriangle(c, m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]]) - c).norm() < r - kCutTolerance) return true;
   }
   return false;
 }
@@ -116,7 +100,7 @@ bool edgesCross(const TriangleMesh& a, const TriangleMesh& b, const Box& common)
 
 bool bodiesMeet(const Body& x, const Body& y) {
   if ((x.centre - y.centre).norm() >= x.radius + y.radius) return false;
-  if (x.sphere && y.sphere) return true;
+  if (x.sphere && y.sphere) return (x.centre - y.centre).norm() > std::abs(x.radius - y.radius);
   if (x.sphere) return sphereMeetsMesh(x.centre, x.radius, *y.mesh);
   if (y.sphere) return sphereMeetsMesh(y.centre, y.radius, *x.mesh);
   if (!x.box.meets(y.box)) return false;

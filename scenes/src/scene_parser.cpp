@@ -703,9 +703,7 @@ struct Parser {
     std::vector<ObjectDesc> objs(a->size());
     std::optional<std::size_t> tracked;
     for (std::size_t i = 0; i < a->size(); ++i) {
-      std::vector<const char*> keys = objectKeys();
-      keys.push_back("tracked");
-      const TableReader r(*a->get(i)->as_table(), "objects[" + std::to_string(i) + "]", file, keys);
+      const TableReader r(*a->get(i)->as_table(), "objects[" + std::to_string(i) + "]", file, objectListKeys());
       m_entries.push_back(parseObjectTable(r, objs[i]));
       const toml::node* tn = r.get("tracked");
       if (!tn) continue;
@@ -835,7 +833,7 @@ struct Parser {
   // PREFIX.material_map = { PART = "NAME", ... }: the mesh file's parts to [materials.NAME].
   void parseMaterialMap(const ObjectEntry& e, ObjectDesc& o) {
     if (!e.materialMap) return;
-    const TableReader obj(*e.table, e.prefix, file, objectKeys());
+    const TableReader obj(*e.table, e.prefix, file, entryKeys());
     const toml::table& t = obj.subtable(*e.materialMap, "material_map");
     const std::vector<std::string> keys = TableReader::keysOf(t);
     const TableReader mr(t, obj.name("material_map"), file, keys);
@@ -859,7 +857,7 @@ struct Parser {
     bool defaultUsed = false;
     std::vector<std::string> again;  // the same table's warnings a second time
     auto materialOf = [&](const ObjectEntry& e, ShapeKind shape) {
-      if (e.material) return namedMaterial(TableReader(*e.table, e.prefix, file, objectKeys()), *e.material, "material");
+      if (e.material) return namedMaterial(TableReader(*e.table, e.prefix, file, entryKeys()), *e.material, "material");
       const bool first = !defaultUsed;
       defaultUsed = true;
       return detail::parseMaterial(r, MaterialDesc{}, objectRules(shape), first ? out.warnings : again);
@@ -997,6 +995,16 @@ struct Parser {
   std::map<std::string, MaterialDesc> m_named;          // [materials.NAME]
   std::set<std::string> m_used;                         // the names the object or board used
 
+  // The keys of an [[objects]] entry: those of [object] and `tracked`.
+  static const std::vector<const char*>& objectListKeys() {
+    static const std::vector<const char*> k = [] {
+      std::vector<const char*> v = objectKeys();
+      v.push_back("tracked");
+      return v;
+    }();
+    return k;
+  }
+  const std::vector<const char*>& entryKeys() const { return out.objectList ? objectListKeys() : objectKeys(); }
   static const std::vector<const char*>& objectKeys() {
     static const std::vector<const char*> k{"shape", "radius", "mesh", "mesh_units", "scale", "position", "rotation_deg", "anchor", "material", "pose", "material_map"};
     return k;

@@ -1145,3 +1145,53 @@ TEST(Cli, HandPoseStudyCalibrationIsSpecificToThePose) {
   EXPECT_LT(open, 0.005);
   EXPECT_GT(fist, 3 * open);
 }
+
+TEST(Cli, EveryCommandHandlesSeveralObjects) {
+  // scenes/ball-and-bezel.toml: a tracked ball and a fixed glossy bezel. Each command runs on
+  // it; the bezel's light is in the traced powers (moving the bezel away changes them) and in
+  // the picture, and the outputs name it.
+  const std::string scene = src("scenes/ball-and-bezel.toml");
+  const std::vector<std::string> away = {"--set", "objects[1].position=[200.0,0.0,0.0]"};
+  auto with = [](std::vector<std::string> a, const std::vector<std::string>& more) {
+    a.insert(a.end(), more.begin(), more.end());
+    return a;
+  };
+  const Result c = glint({"check", scene});
+  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_CONTAINS(c.out, "tracked object: objects[0]: sphere");
+  EXPECT_CONTAINS(c.out, "fixed object: objects[1]: mesh \"meshes/bezel.obj\"");
+  EXPECT_CONTAINS(c.out, "material: phong, reflectance 0.5 ([materials.gloss]), exponent 20");
+  const fs::path near = scratch() / "bezel-near", far = scratch() / "bezel-far";
+  const std::vector<std::string> sim = {"simulate", scene, "--set", "simulation.samples=4000", "--quiet"};
+  ASSERT_EQ(glint(with(sim, {"--out", near.string()})).code, 0);
+  ASSERT_EQ(glint(with(with(sim, away), {"--out", far.string()})).code, 0);
+  const auto a = readCsv(near / "measurements.csv"), b = readCsv(far / "measurements.csv");
+  ASSERT_EQ(a.size(), b.size());
+  const auto col = std::size_t(std::find(a[0].begin(), a[0].end(), "power") - a[0].begin());
+  int brighter = 0;
+  for (std::size_t i = 1; i < a.size(); ++i) brighter += std::stod(a[i][col]) > 1.05 * std::stod(b[i][col]);
+  EXPECT_GE(brighter, 4) << "the bezel's light reaches the photodiodes";
+  // The gap study and the calibration trace both objects; the summary names the fixed one.
+  const fs::path gap = scratch() / "bezel-gap";
+  const Result g = glint({"gap", scene, "--set", "simulation.samples=2000", "--set", "gap.grid.steps=[2,2,2]", "--out", gap.string(), "--quiet"});
+  ASSERT_EQ(g.code, 0) << g.err;
+  EXPECT_CONTAINS(slurp(gap / "summary.md"), "sphere (lambert) beside 1 fixed object (objects[1]: mesh (phong))");
+  EXPECT_EQ(nlohmann::json::parse(slurp(gap / "summary.json"))["fixed_objects"][0], "objects[1]: mesh (phong)");
+  const Result cal = glint({"calibrate", scene, "--set", "calibration.samples=1000", "--set", "calibration.grid.steps=[3,3,2]",
+                            "--out", (scratch() / "bezel-model.json").string(), "--quiet"});
+  EXPECT_EQ(cal.code, 0) << cal.err;
+  // The picture shows the bezel: without it (moved away) the pixels differ.
+  const fs::path png1 = scratch() / "bezel.png", png2 = scratch() / "no-bezel.png";
+  const std::vector<std::string> render = {"render", scene, "--width", "160", "--height", "120", "--supersample", "1", "--camera",
+                                           "eye=6.0,-14.0,12.0 target=6.0,6.0,1.0"};
+  ASSERT_EQ(glint(with(render, {"--out", png1.string()})).code, 0);
+  ASSERT_EQ(glint(with(with(render, away), {"--out", png2.string()})).code, 0);
+  EXPECT_NE(slurp(png1), slurp(png2));
+  for (const auto& cmd : std::vector<std::vector<std::string>>{
+           {"plot", "irradiance", scene, "--set", "simulation.samples=2000", "--out", (scratch() / "bezel-irr.png").string()},
+           {"plot", "layout", scene, "--out", (scratch() / "bezel-layout.png").string()},
+           {"layout", "analyze", scene, "--out", (scratch() / "bezel-layout").string()}}) {
+    const Result r = glint(cmd);
+    EXPECT_EQ(r.code, 0) << cmd[0] << " " << cmd[1] << "\n" << r.err;
+  }
+}

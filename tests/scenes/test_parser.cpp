@@ -381,3 +381,97 @@ TEST(Parser, ShippedMeasuredTableIsTheAnalyticPhong) {
       }
   EXPECT_NEAR(d.material.reflectance, 0.6, 0.01);  // albedo at normal incidence: rho for Phong
 }
+
+namespace {
+
+// The four sensors of kBase with [[objects]] instead of [object].
+std::string withObjects(const std::string& objects) {
+  std::string s = kBase;
+  s.resize(s.find("[object]"));
+  return s + objects;
+}
+
+}  // namespace
+
+TEST(Parser, SeveralObjectsTrackedAndFixed) {
+  const std::string text = withObjects(R"(
+[materials.matt]
+model = "lambert"
+reflectance = 0.6
+[material]
+model = "phong"
+reflectance = 0.4
+exponent = 10.0
+[[objects]]
+shape = "disc"
+radius = 2.0
+position = [5.0, 5.0, 8.0]
+rotation_deg = [180.0, 0.0, 0.0]
+[[objects]]
+shape = "sphere"
+radius = 0.5
+position = [5.0, 4.0, 3.0]
+material = "matt"
+tracked = true
+[[objects]]
+shape = "trapezoidal-icositetrahedron"
+radius = 1.0
+position = [12.0, 4.0, 3.0]
+material = "matt"
+)");
+  const SceneDesc d = parseSceneString(text, "t.toml");
+  EXPECT_TRUE(d.objectList);
+  EXPECT_EQ(d.trackedIndex, 1u);
+  EXPECT_EQ(d.object.shape, ShapeKind::Sphere);
+  EXPECT_EQ(d.material.model, MaterialModel::Lambert);
+  EXPECT_EQ(d.material.name, "matt");
+  ASSERT_EQ(d.fixedObjects.size(), 2u);
+  EXPECT_EQ(d.fixedObjects[0].index, 0u);
+  EXPECT_EQ(d.fixedObjects[0].object.shape, ShapeKind::Disc);
+  EXPECT_NEAR(d.fixedObjects[0].object.radius_m, 0.02, 1e-15);
+  EXPECT_EQ(d.fixedObjects[0].material.model, MaterialModel::Phong);  // no `material`: the [material] table
+  EXPECT_DOUBLE_EQ(d.fixedObjects[0].material.exponent, 10.0);
+  EXPECT_EQ(d.fixedObjects[1].index, 2u);
+  EXPECT_EQ(d.fixedObjects[1].material.name, "matt");
+  // Without [positions] the tracked object's position is the sweep.
+  ASSERT_EQ(d.positions.size(), 1u);
+  EXPECT_LT((d.positions.at(0) - Vec3(0.05, 0.04, 0.03)).norm(), 1e-15);
+  // The fixed objects are placed where they stand; the tracked one is built as [object] was.
+  const ObjectGeometry g = buildObject(d, 0);
+  ASSERT_EQ(g.fixed.size(), 2u);
+  EXPECT_EQ(g.shape, ShapeKind::Sphere);
+  for (const auto& v : g.fixed[0].mesh.vertices) EXPECT_NEAR(v.z(), 0.08, 1e-12);
+  const Vec3 c1 = 0.5 * (g.fixed[1].mesh.bboxMin() + g.fixed[1].mesh.bboxMax());
+  EXPECT_LT((c1 - Vec3(0.12, 0.04, 0.03)).norm(), 1e-12);
+  // The first entry is tracked when none says so; an override reaches an entry by index.
+  const SceneDesc d2 = parseSceneString(text, "t.toml", {"objects[1].tracked=false", "objects[0].position=[5.0,5.0,6.0]"});
+  EXPECT_EQ(d2.trackedIndex, 0u);
+  EXPECT_EQ(d2.object.shape, ShapeKind::Disc);
+  ASSERT_EQ(d2.fixedObjects.size(), 2u);
+  EXPECT_EQ(d2.fixedObjects[0].index, 1u);
+  EXPECT_EQ(d2.fixedObjects[0].object.shape, ShapeKind::Sphere);
+}
+
+TEST(ParserErrors, SeveralObjects) {
+  const std::string two = withObjects(R"([[objects]]
+shape = "sphere"
+radius = 0.5
+position = [5.0, 4.0, 3.0]
+[[objects]]
+shape = "sphere"
+radius = 0.5
+position = [9.0, 4.0, 3.0]
+)");
+  EXPECT_CONTAINS(errorOf(two, {"objects[1].radiuss=1.0"}), "unknown key objects[1].radiuss (did you mean objects[1].radius?)");
+  EXPECT_CONTAINS(errorOf(two, {"objects[1].radius=-1.0"}), "objects[1].radius must be > 0");
+  EXPECT_CONTAINS(errorOf(two, {"objects[1].tracked=1"}), "objects[1].tracked must be true or false (got integer)");
+  EXPECT_CONTAINS(errorOf(two, {"objects[0].tracked=true", "objects[1].tracked=true"}),
+                  "objects[1].tracked = true, but objects[0] is tracked already");
+  EXPECT_CONTAINS(errorOf(two, {"objects[1].material=\"skin\""}), "objects[1].material names no [materials.skin] table");
+  EXPECT_CONTAINS(errorOf(two, {"objects=[]"}), "objects must be an array of tables ([[objects]])");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[[objects]]\nshape = \"sphere\"\nradius = 1.0\nposition = [1.0, 1.0, 1.0]\n"),
+                  "objects cannot be given together with [object]");
+  std::string noPosition = two;
+  noPosition.erase(noPosition.rfind("position = [9.0, 4.0, 3.0]\n"));
+  EXPECT_CONTAINS(errorOf(noPosition), "bad.toml:18:1: objects[1].position is required (a fixed object stands at its position");
+}
