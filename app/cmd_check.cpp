@@ -20,8 +20,8 @@ std::string vecStr(const Vec3& v) {
 // An object's shape, pose and material (with its mesh parts' materials), as `glint check` prints them.
 void printObject(const std::string& label, const scenes::ObjectDesc& o, const scenes::MaterialDesc& material, const scenes::ObjectGeometry& g) {
     std::printf("%s: %s", label.c_str(), scenes::shapeName(o.shape));
-    if (o.shape == scenes::ShapeKind::Mesh) std::printf(" \"%s\" (%s)", o.mesh.c_str(), o.meshPath.c_str());
-    else std::printf(" radius %.6g m", o.radius_m);
+    if (scenes::isMesh(o.shape)) std::printf(" \"%s\" (%s)", o.mesh.c_str(), o.meshPath.c_str());
+    else std::printf(" radius %.6g m", o.radius_m());
     std::printf(", anchor %s, rotation %s deg\n", scenes::anchorName(o.anchor), vecStr(o.rotation_deg).c_str());
     if (o.posed()) {
       std::string moved;
@@ -82,7 +82,7 @@ Action addCheck(CLI::App& app) {
     const auto& o = d.object;
     printObject(d.objectList ? "tracked object: objects[" + std::to_string(d.trackedIndex) + "]" : std::string("object"), o, d.material, g);
     std::printf("triangles: %zu%s\n", g.mesh.triangles.size(),
-                o.shape == scenes::ShapeKind::Sphere ? " (tessellation, level 4; the ray tracer uses the analytic sphere)" : "");
+                scenes::isAnalyticSphere(o.shape) ? " (tessellation, level 4; the ray tracer uses the analytic sphere)" : "");
     const Vec3 p0 = d.positions.at(0);
     const scenes::TriangleMesh placed = g.placed(p0);
     std::printf("bounding box at position 0: min %s m, max %s m, size %s m\n", vecStr(placed.bboxMin()).c_str(),

@@ -38,16 +38,11 @@ Action addMesh(CLI::App& app) {
   footer(*cmd, "glint mesh hand:left --pose fist --out fist.obj", "docs/scene-format.md");
   return [o]() {
     scenes::TriangleMesh m;
-    using scenes::ShapeKind;
-    for (const char* analytic : {"sphere", "disc", "trapezoidal-icositetrahedron", "pentagonal-icositetrahedron"})
-      if (!o->pose.empty() && o->shape == analytic)
-        throw InputError("--pose: " + o->shape + " has no skeleton (a pose needs a skinned mesh: hand:left, hand:right or a file)");
-    if (o->shape == "sphere") m = scenes::builtinShapeMesh(ShapeKind::Sphere, o->radius, o->level);
-    else if (o->shape == "disc") m = scenes::builtinShapeMesh(ShapeKind::Disc, o->radius);
-    else if (o->shape == "trapezoidal-icositetrahedron")
-      m = scenes::builtinShapeMesh(ShapeKind::TrapezoidalIcositetrahedron, o->radius);
-    else if (o->shape == "pentagonal-icositetrahedron")
-      m = scenes::builtinShapeMesh(ShapeKind::PentagonalIcositetrahedron, o->radius);
+    // A built-in shape by its scene-file name ("mesh" is not one here: SHAPE is then a file).
+    const auto builtin = o->shape == "mesh" ? std::nullopt : scenes::shapeNamed(o->shape, o->radius);
+    if (builtin && !o->pose.empty())
+      throw InputError("--pose: " + o->shape + " has no skeleton (a pose needs a skinned mesh: hand:left, hand:right or a file)");
+    if (builtin) m = scenes::tessellate(*builtin, o->level);
     else {
       const bool hand = o->shape == "hand:left" || o->shape == "hand:right";
       const std::string path = hand ? scenes::builtinHandPath(o->shape.substr(5)) : o->shape;

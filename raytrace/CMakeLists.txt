@@ -4,6 +4,7 @@ add_library(glint_raytrace
   src/sweep.cpp
   src/embree.cpp
   src/transport.cpp
+  src/placed.cpp
   src/paths.cpp)
 add_library(glint::raytrace ALIAS glint_raytrace)
 target_include_directories(glint_raytrace PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

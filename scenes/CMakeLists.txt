@@ -17,6 +17,7 @@ add_library(glint_scenes
   src/mesh_io.cpp
   src/build.cpp
   src/overlap.cpp
+  src/shape.cpp
   src/surface.cpp)
 add_library(glint::scenes ALIAS glint_scenes)
 target_include_directories(glint_scenes PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

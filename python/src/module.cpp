@@ -142,7 +142,7 @@ py::dict materialOf(const scenes::MaterialDesc& md) {
 py::dict objectOf(const scenes::ObjectDesc& ob, const scenes::MaterialDesc& material) {
   py::dict o;
   o["shape"] = scenes::shapeName(ob.shape);
-  o["radius_m"] = ob.radius_m;
+  o["radius_m"] = ob.radius_m();
   o["mesh"] = ob.mesh, o["mesh_path"] = ob.meshPath;
   o["position_m"] = vec3(ob.position_m), o["rotation_deg"] = vec3(ob.rotation_deg);
   o["anchor"] = scenes::anchorName(ob.anchor);

@@ -8,6 +8,7 @@
 #include "glint/optics/streams.h"
 #include "glint/optics/sampling.h"
 #include "embree.h"
+#include "placed.h"
 
 namespace glint::raytrace {
 
@@ -16,28 +17,21 @@ std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes
   std::vector<TracedPath> out;
   if (perEmitter <= 0) return out;
   Device device;
-  Scene es(device);
-  Vec3 centre = position;
-  double radius = 0;
-  if (geometry.shape == scenes::ShapeKind::Sphere) {
-    es.addSphere(position, geometry.radius_m);
-    radius = geometry.radius_m;
-  } else {
-    const scenes::TriangleMesh m = geometry.placed(position);
-    es.addMesh(m);
-    const Vec3 lo = m.bboxMin(), hi = m.bboxMax();
-    centre = 0.5 * (lo + hi);
-    radius = 0.5 * (hi - lo).norm();
-  }
-  // The fixed objects reflect by their own materials (geometry id 1 + f).
-  std::vector<optics::Brdf> brdfs{scene.material.brdf()};
-  for (const auto& fx : geometry.fixed) {
-    if (fx.geometry->shape == scenes::ShapeKind::Sphere) es.addSphere(fx.position, fx.geometry->radius_m);
-    else es.addMesh(fx.mesh);
-    brdfs.push_back(scene.fixedObjects[fx.index].material.brdf());
-  }
-  es.commit();
+  // The transport's placement: the tracked object and the fixed objects (the board and the
+  // window are not drawn as path ends: paths that miss the objects end on the sensor plane).
+  const Placed pl = place(device, geometry, position);
+  const Scene& es = pl.scene;
+  const Vec3 centre = pl.centre;
+  const double radius = pl.radius;
   device.check("samplePaths");
+  // The materials by geometry: the tracked object's (its first), then each fixed object's.
+  std::vector<optics::Brdf> fixedBrdfs;
+  for (const auto& fx : geometry.fixed) fixedBrdfs.push_back(scene.fixedObjects[fx.index].material.brdf());
+  const optics::Brdf tracked = scene.material.brdf();
+  auto brdfOf = [&](unsigned geomID) -> const optics::Brdf& {
+    const int f = pl.fixedAt(geomID);
+    return f >= 0 ? fixedBrdfs[std::size_t(f)] : tracked;
+  };
   const scenes::PlaneRect plane = scenes::sensorPlaneRect(scene);
   const int maxBounces = int(std::max<std::int64_t>(1, scene.simulation.maxBounces));
   for (std::size_t k = 0; k < scene.sensors.size(); ++k) {
@@ -83,7 +77,7 @@ std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes
         Vec3 nrm = hit->normal;
         if (nrm.dot(w) > 0) nrm = -nrm;
         const optics::Frame f(nrm);
-        const auto bs = optics::sample(brdfs[std::min<std::size_t>(hit->geomID, brdfs.size() - 1)], f.toLocal(-w), rng.uniform(), rng.uniform());
+        const auto bs = optics::sample(brdfOf(hit->geomID), f.toLocal(-w), rng.uniform(), rng.uniform());
         ++p.bounces;
         if (!bs || !(bs->weight > 0)) {
           alive = false;

@@ -20,6 +20,7 @@
 #include "glint/optics/streams.h"
 #include "glint/optics/sampling.h"
 #include "embree.h"
+#include "placed.h"
 #include "glint/raytrace/sweep.h"
 
 namespace glint::raytrace {
@@ -129,9 +130,9 @@ Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry
     m_impl->fixedBrdfs.push_back(objectBrdfs(fd.object, fd.material));
     m_impl->fixedMirror = m_impl->fixedMirror || anyMirrorOf(f.geometry->triangleMaterial, m_impl->fixedBrdfs.back());
     for (const auto& v : f.mesh.vertices) m_impl->fixedExtent = std::max(m_impl->fixedExtent, v.norm());
-    if (f.geometry->shape == scenes::ShapeKind::Sphere) m_impl->fixedExtent = std::max(m_impl->fixedExtent, f.position.norm() + f.geometry->radius_m);
+    if (scenes::isAnalyticSphere(f.geometry->shape)) m_impl->fixedExtent = std::max(m_impl->fixedExtent, f.position.norm() + f.geometry->radius_m());
   }
-  if (geometry.shape != scenes::ShapeKind::Sphere && options.useInstancing()) {
+  if (!scenes::isAnalyticSphere(geometry.shape) && options.useInstancing()) {
     m_impl->prototype = std::make_unique<Scene>(m_impl->device);
     const scenes::TriangleMesh local = geometry.placed(Vec3::Zero());
     m_impl->prototype->addMesh(local);
@@ -154,7 +155,7 @@ Transport::~Transport() = default;
 
 ObjectCells ObjectCells::of(const scenes::ObjectGeometry& g, int nTheta, int nPhi) {
   ObjectCells c;
-  c.sphere = g.shape == scenes::ShapeKind::Sphere;
+  c.sphere = scenes::isAnalyticSphere(g.shape);
   if (c.sphere) c.nTheta = nTheta, c.nPhi = nPhi, c.count = std::size_t(nTheta) * std::size_t(nPhi);
   else c.count = g.mesh.triangles.size();
   return c;
@@ -181,111 +182,6 @@ double ObjectCells::area(std::size_t cell, double r, const scenes::TriangleMesh&
 }
 
 namespace {
-
-struct Placed {
-  Scene scene;
-  Vec3 centre;         // bounding sphere
-  double radius;
-  bool analyticSphere;
-  bool disc;
-  Vec3 discCentre, discNormal;  // disc faces discNormal (-z rotated)
-  double discRadius;
-  scenes::TriangleMesh mesh;    // placed mesh (for image sources)
-  bool hasBoard = false;
-  unsigned boardID = ~0u;
-  Vec3 boardNormal = Vec3::UnitZ();
-  // The fixed objects: geometry id -> index in ObjectGeometry::fixed (-1: not a fixed object).
-  std::vector<int> fixedOf = {};
-  bool hasFixed() const { return !fixedOf.empty(); }
-  int fixedAt(unsigned geomID) const { return geomID < fixedOf.size() ? fixedOf[geomID] : -1; }
-  // Something besides the tracked object and the window reflects: the board or a fixed object.
-  bool others() const { return hasBoard || hasFixed(); }
-  // With fixed objects: the bounding spheres (centre, radius) of the tracked object, then of
-  // each fixed object.
-  std::vector<std::pair<Vec3, double>> bounds = {};
-  // The cover: bottom face through coverBottom, top face through coverTop, normal coverN.
-  bool hasCover = false;
-  unsigned coverBottomID = ~0u, coverTopID = ~0u;
-  Vec3 coverN = Vec3::UnitZ(), coverBottom = Vec3::Zero(), coverTop = Vec3::Zero();
-  Vec3 coverU = Vec3::UnitX(), coverV = Vec3::UnitY();
-  double coverHalfW = 0, coverHalfL = 0, coverT = 0, coverIndex = 1;
-  bool insideCover(const Vec3& q) const {
-    const Vec3 d = q - coverBottom;
-    return std::abs(d.dot(coverU)) <= coverHalfW && std::abs(d.dot(coverV)) <= coverHalfL;
-  }
-};
-
-// The scene of one position. A mesh object is an instance of `prototype` when given (its
-// BVH is built once), else rebuilt here; the placed mesh is kept only when `needMesh`
-// (image sources of mirror facets).
-Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos,
-             const std::optional<scenes::BoardDesc>& board = std::nullopt,
-             const std::optional<scenes::CoverDesc>& cover = std::nullopt, const Scene* prototype = nullptr,
-             double prototypeRadius = 0, bool needMesh = true) {
-  Placed p{Scene(dev), pos, g.radius_m, g.shape == scenes::ShapeKind::Sphere, g.shape == scenes::ShapeKind::Disc,
-           pos, g.rotation * Vec3(0, 0, -1), g.radius_m, {}};
-  if (p.analyticSphere) {
-    p.scene.addSphere(pos, g.radius_m);
-  } else if (prototype) {
-    p.scene.addInstance(*prototype, pos);
-    p.radius = prototypeRadius;
-    if (needMesh) p.mesh = g.placed(pos);
-  } else {
-    p.mesh = g.placed(pos);
-    p.scene.addMesh(p.mesh);
-    double r = 0;
-    for (const auto& v : p.mesh.vertices) r = std::max(r, (v - pos).norm());
-    p.radius = r;
-  }
-  for (std::size_t f = 0; f < g.fixed.size(); ++f) {
-    const auto& fx = g.fixed[f];
-    const unsigned id = fx.geometry->shape == scenes::ShapeKind::Sphere ? p.scene.addSphere(fx.position, fx.geometry->radius_m)
-                                                                         : p.scene.addMesh(fx.mesh);
-    if (p.fixedOf.size() <= id) p.fixedOf.resize(id + 1, -1);
-    p.fixedOf[id] = int(f);
-    if (f == 0) p.bounds.push_back({p.centre, p.radius});
-    if (fx.geometry->shape == scenes::ShapeKind::Sphere) {
-      p.bounds.push_back({fx.position, fx.geometry->radius_m});
-    } else {
-      const Vec3 c = 0.5 * (fx.mesh.bboxMin() + fx.mesh.bboxMax());
-      double r = 0;
-      for (const auto& v : fx.mesh.vertices) r = std::max(r, (v - c).norm());
-      p.bounds.push_back({c, r});
-    }
-  }
-  if (board) {
-    scenes::TriangleMesh b;
-    const auto c = board->corners();
-    b.vertices.assign(c.begin(), c.end());
-    b.triangles = {{0, 1, 2}, {0, 2, 3}};
-    p.hasBoard = true;
-    p.boardID = p.scene.addMesh(b);
-    p.boardNormal = board->normal;
-  }
-  if (cover) {
-    const Frame f(cover->normal);
-    p.hasCover = true;
-    p.coverN = cover->normal;
-    p.coverU = f.toWorld(Vec3(1, 0, 0));
-    p.coverV = f.toWorld(Vec3(0, 1, 0));
-    p.coverHalfW = 0.5 * cover->width_m;
-    p.coverHalfL = 0.5 * cover->length_m;
-    p.coverT = cover->thickness_m;
-    p.coverIndex = cover->index;
-    p.coverBottom = cover->center_m + cover->elevation_m * cover->normal;
-    p.coverTop = p.coverBottom + cover->thickness_m * cover->normal;
-    for (int face = 0; face < 2; ++face) {
-      const Vec3 c = face == 0 ? p.coverBottom : p.coverTop;
-      const Vec3 u = p.coverHalfW * p.coverU, v = p.coverHalfL * p.coverV;
-      scenes::TriangleMesh m;
-      m.vertices = {c - u - v, c + u - v, c + u + v, c - u + v};
-      m.triangles = {{0, 1, 2}, {0, 2, 3}};
-      (face == 0 ? p.coverBottomID : p.coverTopID) = p.scene.addMesh(m);
-    }
-  }
-  p.scene.commit();
-  return p;
-}
 
 // Power of the connection from point x (outgoing direction towards y) into receiver j,
 // excluding the source term: resp A cos^n(phi) / d^2.
@@ -398,10 +294,10 @@ void fixedMirrorGlints(const scenes::ObjectGeometry& geom, const std::vector<std
     for (const std::size_t j : rx) {
       const auto& rs = sensors[j];
       const Vec3 y = rs.receiverPosition();
-      if (fx.geometry->shape == scenes::ShapeKind::Sphere) {
+      if (scenes::isAnalyticSphere(fx.geometry->shape)) {
         if (!std::holds_alternative<optics::MirrorBrdf>(brdfs[f][0])) continue;
         Vec3 g;
-        const double En = glintIrradiance(fx.position, fx.geometry->radius_m, em, e, y, optics::reflectance(brdfs[f][0]), &g);
+        const double En = glintIrradiance(fx.position, fx.geometry->radius_m(), em, e, y, optics::reflectance(brdfs[f][0]), &g);
         if (En > 0 && clearPath(pl.scene, e, g, y, eps, nrays))
           det[j] += rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * En * rs.receiverResponse((g - y).normalized());
         continue;
@@ -413,7 +309,7 @@ void fixedMirrorGlints(const scenes::ObjectGeometry& geom, const std::vector<std
         const Vec3 nrm = (B - A).cross(C - A).normalized();
         // A disc reflects on its front (its wound normal) only; the other shapes on both sides.
         for (const double side : {1.0, -1.0}) {
-          if (side < 0 && fx.geometry->shape == scenes::ShapeKind::Disc) break;
+          if (side < 0 && scenes::isOneSided(fx.geometry->shape)) break;
           const auto ip = imagePoint(e, y, A, side * nrm);
           if (!ip) continue;
           const Vec3& g = ip->first;
@@ -671,7 +567,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         }
       }
       // Convex shapes (disc, polyhedra) have no two-bounce chains; meshes may.
-      if (!pl.others() && I.geom.shape != scenes::ShapeKind::Mesh) {
+      if (!pl.others() && !scenes::isMesh(I.geom.shape)) {
         for (const std::size_t j : rx) out.pairs[k * n + j].power = det[j];
         return;
       }
@@ -816,7 +712,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
         const optics::Brdf& bsdf = onBoard ? boardBrdf : fx >= 0 ? I.fixedBrdf(std::size_t(fx), hit->primID) : I.objectBrdf(hit->primID);
         const bool onObject = cells.count > 0 && !onBoard && fx < 0;
         // The board and discs are one-sided: their backs absorb.
-        const bool oneSided = onBoard || (fx >= 0 ? I.geom.fixed[std::size_t(fx)].geometry->shape == scenes::ShapeKind::Disc : pl.disc);
+        const bool oneSided = onBoard || (fx >= 0 ? scenes::isOneSided(I.geom.fixed[std::size_t(fx)].geometry->shape) : pl.disc);
         curCell = -1;
         if (onObject) {
           const std::size_t c = pl.analyticSphere ? cells.cellOf(hit->point - pl.centre) : std::size_t(hit->primID);
@@ -1140,13 +1036,13 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   {
     Scene proto(dev);
     const scenes::TriangleMesh local = g.placed(Vec3::Zero());
-    if (g.shape != scenes::ShapeKind::Sphere) {
+    if (!scenes::isAnalyticSphere(g.shape)) {
       proto.addMesh(local);
       proto.commit();
     }
     const auto ti = clock::now();
     for (int i = 0; i < builds; ++i) {
-      const Placed q = place(dev, g, p0, scene.board, scene.cover, g.shape != scenes::ShapeKind::Sphere ? &proto : nullptr,
+      const Placed q = place(dev, g, p0, scene.board, scene.cover, !scenes::isAnalyticSphere(g.shape) ? &proto : nullptr,
                              pl.radius, false);
       (void)q;
     }

@@ -21,18 +21,6 @@ Eigen::Matrix3d rotationFromIntrinsicXYZ(const Vec3& a) {
       .toRotationMatrix();
 }
 
-TriangleMesh builtinShapeMesh(ShapeKind kind, double radius, int sphereLevel) {
-  switch (kind) {
-    case ShapeKind::Sphere: return icosphere(radius, sphereLevel);
-    case ShapeKind::Disc: return discMesh(radius);
-    case ShapeKind::TrapezoidalIcositetrahedron: return polyhedronMesh(Polyhedron::TrapezoidalIcositetrahedron, radius);
-    case ShapeKind::PentagonalIcositetrahedron: return polyhedronMesh(Polyhedron::PentagonalIcositetrahedron, radius);
-    case ShapeKind::Mesh: break;
-  }
-  GLINT_CHECK(false, "builtinShapeMesh(mesh)");
-  return {};
-}
-
 namespace {
 
 // object.material_map applied: each part of the mesh file to its material; an unmapped part,
@@ -88,9 +76,8 @@ ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
 ObjectGeometry buildObject(const ObjectDesc& o, const std::string& where, int sphereLevel) {
   ObjectGeometry g;
   g.shape = o.shape;
-  g.radius_m = o.radius_m;
   g.rotation = rotationFromIntrinsicXYZ(o.rotation_deg);
-  if (o.shape == ShapeKind::Mesh) {
+  if (isMesh(o.shape)) {
     MeshLoadReport rep;
     g.mesh = o.posed() ? posedObjectMesh(o, g.poseMoved, rep) : loadMesh(o.meshPath, o.meshWhere, &rep);
     if (!o.materialMap.empty()) g.triangleMaterial = partMaterials(o, g.mesh);
@@ -111,11 +98,11 @@ ObjectGeometry buildObject(const ObjectDesc& o, const std::string& where, int sp
                            " points/lines of \"" + o.meshPath + "\"");
     }
   } else {
-    g.mesh = builtinShapeMesh(o.shape, o.radius_m, sphereLevel);
+    g.mesh = tessellate(o.shape, sphereLevel);
   }
   const double area = g.mesh.area();
   if (!(area > 0) || !std::isfinite(area)) {
-    throw InputError((o.shape == ShapeKind::Mesh ? o.meshWhere : where) +
+    throw InputError((isMesh(o.shape) ? o.meshWhere : where) +
                      ": the object's surface area is " + std::to_string(area) +
                      " m^2 after mesh_units and scale: out of range");
   }
@@ -125,7 +112,7 @@ ObjectGeometry buildObject(const ObjectDesc& o, const std::string& where, int sp
     case Anchor::BBoxCenter: g.anchorLocal_m = 0.5 * (g.mesh.bboxMin() + g.mesh.bboxMax()); break;
   }
   // Analytic shapes are centred by construction: snap the anchor to the exact centre.
-  if (o.shape != ShapeKind::Mesh) g.anchorLocal_m = Vec3::Zero();
+  if (!isMesh(o.shape)) g.anchorLocal_m = Vec3::Zero();
   for (auto& v : g.mesh.vertices) v -= g.anchorLocal_m;
   return g;
 }
@@ -191,21 +178,10 @@ std::vector<PlaneCut> planeCuts(const SceneDesc& scene, const ObjectGeometry& ge
   const Vec3 n = rect.normal;
   // The object's lowest point below its reference point, along n (placement is
   // position + R v: the height of a placed point is (position - origin).n + (R v).n).
-  double low = 0;
-  if (geometry.shape == ShapeKind::Sphere) {
-    low = -geometry.radius_m;
-  } else {
-    low = std::numeric_limits<double>::infinity();
-    for (const Vec3& v : geometry.mesh.vertices) low = std::min(low, (geometry.rotation * v).dot(n));
-    if (!std::isfinite(low)) return {};
-  }
+  const double low = -reachAlong(geometry.shape, geometry.mesh, geometry.rotation, -n);
+  if (!std::isfinite(low)) return {};
   std::vector<PlaneCut> out;
-  std::vector<const PositionSet*> seen;
-  const std::pair<const char*, const PositionSet*> sweeps[] = {
-      {"positions", &scene.positions}, {"gap", &scene.gapSweep()}, {"calibration", &scene.calibrationSweep()}};
-  for (const auto& [name, ps] : sweeps) {
-    if (std::find(seen.begin(), seen.end(), ps) != seen.end()) continue;
-    seen.push_back(ps);
+  for (const auto& [name, ps] : scene.distinctSweeps()) {
     PlaneCut c = ps->isGrid() ? gridCut(*ps, rect.origin, n, low) : listCut(*ps, rect.origin, n, low);
     c.sweep = name;
     if (c.count) out.push_back(c);

@@ -110,9 +110,9 @@ bool bodiesMeet(const Body& x, const Body& y) {
 }
 
 Body fixedBody(const ObjectGeometry::Fixed& f) {
-  if (f.geometry->shape != ShapeKind::Sphere) return meshBody(f.mesh);
+  if (!isAnalyticSphere(f.geometry->shape)) return meshBody(f.mesh);
   Body b;
-  b.sphere = true, b.centre = f.position, b.radius = f.geometry->radius_m;
+  b.sphere = true, b.centre = f.position, b.radius = f.geometry->radius_m();
   return b;
 }
 
@@ -124,7 +124,7 @@ std::vector<FixedPlaneCut> fixedPlaneCuts(const SceneDesc& scene, const ObjectGe
   for (std::size_t f = 0; f < g.fixed.size(); ++f) {
     const auto& fx = g.fixed[f];
     double low = std::numeric_limits<double>::infinity();
-    if (fx.geometry->shape == ShapeKind::Sphere) low = (fx.position - rect.origin).dot(rect.normal) - fx.geometry->radius_m;
+    if (isAnalyticSphere(fx.geometry->shape)) low = (fx.position - rect.origin).dot(rect.normal) - fx.geometry->radius_m();
     else
       for (const Vec3& v : fx.mesh.vertices) low = std::min(low, (v - rect.origin).dot(rect.normal));
     if (low < -kCutTolerance) out.push_back({f, -low});
@@ -139,15 +139,10 @@ std::vector<ObjectCut> objectCuts(const SceneDesc& scene, const ObjectGeometry& 
   for (const auto& f : g.fixed) fixed.push_back(fixedBody(f));
   // The tracked object's bounding sphere about its reference point: placed only where it
   // reaches a fixed object's.
-  const bool sphere = g.shape == ShapeKind::Sphere;
+  const bool sphere = isAnalyticSphere(g.shape);
   const TriangleMesh local = sphere ? TriangleMesh{} : g.placed(Vec3::Zero());
   const Body localBody = sphere ? Body{} : meshBody(local);
-  std::vector<const PositionSet*> seen;
-  const std::pair<const char*, const PositionSet*> sweeps[] = {
-      {"positions", &scene.positions}, {"gap", &scene.gapSweep()}, {"calibration", &scene.calibrationSweep()}};
-  for (const auto& [name, ps] : sweeps) {
-    if (std::find(seen.begin(), seen.end(), ps) != seen.end()) continue;
-    seen.push_back(ps);
+  for (const auto& [name, ps] : scene.distinctSweeps()) {
     std::vector<ObjectCut> cuts(fixed.size());
     for (std::size_t i = 0; i < ps->size(); ++i) {
       const Vec3 p = ps->at(i);
@@ -155,7 +150,7 @@ std::vector<ObjectCut> objectCuts(const SceneDesc& scene, const ObjectGeometry& 
       Body tracked;
       tracked.sphere = sphere;
       tracked.centre = sphere ? p : Vec3(p + localBody.centre);
-      tracked.radius = sphere ? g.radius_m : localBody.radius;
+      tracked.radius = sphere ? g.radius_m() : localBody.radius;
       for (std::size_t f = 0; f < fixed.size(); ++f) {
         if ((tracked.centre - fixed[f].centre).norm() >= tracked.radius + fixed[f].radius) continue;
         if (!sphere && !tracked.mesh) {

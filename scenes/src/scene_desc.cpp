@@ -45,15 +45,12 @@ const char* unitName(LengthUnit unit) {
   return "?";
 }
 
-const char* shapeName(ShapeKind kind) {
-  switch (kind) {
-    case ShapeKind::Sphere: return "sphere";
-    case ShapeKind::Disc: return "disc";
-    case ShapeKind::TrapezoidalIcositetrahedron: return "trapezoidal-icositetrahedron";
-    case ShapeKind::PentagonalIcositetrahedron: return "pentagonal-icositetrahedron";
-    case ShapeKind::Mesh: return "mesh";
-  }
-  return "?";
+std::vector<std::pair<const char*, const PositionSet*>> SceneDesc::distinctSweeps() const {
+  std::vector<std::pair<const char*, const PositionSet*>> out;
+  const std::pair<const char*, const PositionSet*> all[] = {{"positions", &positions}, {"gap", &gapSweep()}, {"calibration", &calibrationSweep()}};
+  for (const auto& s : all)
+    if (std::none_of(out.begin(), out.end(), [&](const auto& o) { return o.second == s.second; })) out.push_back(s);
+  return out;
 }
 
 const char* anchorName(Anchor a) {

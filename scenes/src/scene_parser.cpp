@@ -311,12 +311,11 @@ struct Parser {
 
   // The rules of the object's materials: "auto" cone angles from its polyhedron.
   MaterialRules objectRules() const { return objectRules(out.object.shape); }
-  MaterialRules objectRules(ShapeKind k) const {
+  MaterialRules objectRules(const Shape& k) const {
     MaterialRules rules;
     rules.sceneFile = file;
-    if (k == ShapeKind::TrapezoidalIcositetrahedron || k == ShapeKind::PentagonalIcositetrahedron) {
-      rules.autoHalfAngle_deg = radToDeg(adjacentFaceNormalAngle(
-          k == ShapeKind::TrapezoidalIcositetrahedron ? Polyhedron::TrapezoidalIcositetrahedron : Polyhedron::PentagonalIcositetrahedron));
+    if (const auto a = adjacentFaceAngle(k)) {
+      rules.autoHalfAngle_deg = radToDeg(*a);
     } else {
       rules.autoUnavailable = std::string("= \"auto\" needs an icositetrahedron object (got shape = \"") + shapeName(k) + "\")";
     }
@@ -742,27 +741,20 @@ struct Parser {
     }
     const toml::node& shapeNode = r.require("shape");
     const std::string shape = r.string(shapeNode, "shape");
-    if (shape == "sphere") o.shape = ShapeKind::Sphere;
-    else if (shape == "disc") o.shape = ShapeKind::Disc;
-    else if (shape == "trapezoidal-icositetrahedron") o.shape = ShapeKind::TrapezoidalIcositetrahedron;
-    else if (shape == "pentagonal-icositetrahedron") o.shape = ShapeKind::PentagonalIcositetrahedron;
-    else if (shape == "mesh") o.shape = ShapeKind::Mesh;
-    else {
-      r.fail(shapeNode, "shape",
-             "must be one of sphere, disc, trapezoidal-icositetrahedron, pentagonal-icositetrahedron, mesh (got \"" +
-                 shape + "\")");
-    }
+    const auto named = shapeNamed(shape, 0.0);
+    if (!named) r.fail(shapeNode, "shape", "must be one of " + shapeNames() + " (got \"" + shape + "\")");
+    o.shape = *named;
     if (auto n = r.get("scale")) {
       o.scale = r.number(*n, "scale");
       r.positive(*n, "scale", o.scale);
       if (!(o.scale >= 1e-9 && o.scale <= 1e9)) r.fail(*n, "scale", "must be within 1e-9 and 1e9 (got " + fmtNum(o.scale) + ")");
     }
-    if (o.shape != ShapeKind::Mesh) {
+    if (!isMesh(o.shape)) {
       const toml::node& rn = r.require("radius", "shape = \"" + shape + "\"");
       const double rad = r.number(rn, "radius");
       r.positive(rn, "radius", rad);
-      o.radius_m = len(rad) * o.scale;
-      sizeRange(r, rn, "radius", o.radius_m);
+      o.shape = *shapeNamed(shape, len(rad) * o.scale);
+      sizeRange(r, rn, "radius", o.radius_m());
       for (const char* k : {"mesh", "mesh_units", "pose", "material_map"}) {
         if (r.has(k)) out.warnings.push_back(r.where(*r.get(k)) + r.name(k) + " is ignored for shape = \"" + shape + "\"");
       }
@@ -856,7 +848,7 @@ struct Parser {
     const TableReader r(mn ? top.subtable(*mn, "material") : kEmpty, "material", file, materialKeys());
     bool defaultUsed = false;
     std::vector<std::string> again;  // the same table's warnings a second time
-    auto materialOf = [&](const ObjectEntry& e, ShapeKind shape) {
+    auto materialOf = [&](const ObjectEntry& e, const Shape& shape) {
       if (e.material) return namedMaterial(TableReader(*e.table, e.prefix, file, entryKeys()), *e.material, "material");
       const bool first = !defaultUsed;
       defaultUsed = true;

@@ -79,10 +79,10 @@ Vec3 rangeSumMinimumOnTriangle(const Vec3& e, const Vec3& r, const Vec3& a, cons
 }
 
 SurfaceQuery::SurfaceQuery(const ObjectGeometry& g, const Vec3& position) {
-  if (g.shape == ShapeKind::Sphere) {
+  if (isAnalyticSphere(g.shape)) {
     m_sphere = true;
     m_centre = position;
-    m_radius = g.radius_m;
+    m_radius = g.radius_m();
   } else {
     m_mesh = g.placed(position);
   }

@@ -533,7 +533,7 @@ render::Overlays::ObjectColours objectIrradiance(const scenes::SceneDesc& d, con
       const Vec3 centroid = (mesh.vertices[std::size_t(tri[0])] + mesh.vertices[std::size_t(tri[1])] + mesh.vertices[std::size_t(tri[2])]) / 3.0;
       c = cells.cellOf(centroid - position);
     }
-    const double E = c < values.size() ? values[c] / cells.area(c, traced.radius_m, traced.mesh) : std::nan("");
+    const double E = c < values.size() ? values[c] / cells.area(c, traced.radius_m(), traced.mesh) : std::nan("");
     oc.perTriangle.push_back(E);
     if (E > 0) hi = std::max(hi, E);
   }

@@ -51,8 +51,8 @@ bool reusable(const scenes::SceneDesc& d, const fs::path& gapDir) {
 void sceneSection(std::ostringstream& h, const scenes::SceneDesc& d, const Vec3& pos, double unit, const std::string& un) {
   h << "<h2 id=\"scene\">Scene</h2>\n<p>" << d.sensors.size() << " sensors in the plane (lengths in " << un << "); the object is a "
     << scenes::shapeName(d.object.shape);
-  if (d.object.shape == scenes::ShapeKind::Mesh) h << " (" << esc(d.object.mesh) << ")";
-  else h << " of radius " << fmt(d.object.radius_m / unit) << " " << un;
+  if (scenes::isMesh(d.object.shape)) h << " (" << esc(d.object.mesh) << ")";
+  else h << " of radius " << fmt(d.object.radius_m() / unit) << " " << un;
   h << " with a " << scenes::materialName(d.material.model) << " surface (reflectance " << fmt(d.material.reflectance) << ")";
   for (const auto& f : d.fixedObjects) {
     const Vec3 fp = f.object.position_m / unit;

@@ -81,7 +81,22 @@ void Sweep::finish() {
 std::string sceneFingerprint(const scenes::SceneDesc& d) {
   std::string s = "scene " + sha256Hex(d.source) + " overrides";
   for (const auto& ov : d.overrides) s += " " + ov;
-  s += " mesh " + (d.object.shape == scenes::ShapeKind::Mesh ? sha256File(d.object.meshPath) : std::string("none"));
+  s += " mesh " + (scenes::isMesh(d.object.shape) ? sha256File(d.object.meshPath) : std::string("none"));
+  // The files the scene reads besides itself: the fixed objects' meshes, measured BRDF tables.
+  for (const auto& f : d.fixedObjects)
+    if (scenes::isMesh(f.object.shape)) s += " fixed-mesh " + std::to_string(f.index) + " " + sha256File(f.object.meshPath);
+  std::vector<const scenes::MaterialDesc*> materials{&d.material};
+  for (const auto& [part, m] : d.object.materialMap) materials.push_back(&m);
+  for (const auto& f : d.fixedObjects) {
+    materials.push_back(&f.material);
+    for (const auto& [part, m] : f.object.materialMap) materials.push_back(&m);
+  }
+  if (d.board) materials.push_back(&d.board->material);
+  for (std::size_t i = 0; i < materials.size(); ++i) {
+    const scenes::MaterialDesc& m = *materials[i];
+    for (const auto& c : m.components) materials.push_back(&c);
+    if (m.model == scenes::MaterialModel::Measured) s += " brdf " + sha256File(m.filePath);
+  }
   // Datasheet patterns as parsed (a pattern file's numbers, read once at parse time).
   for (const auto& sensor : d.sensors) {
     if (sensor.emitter.pattern()) s += " emitter " + sensor.name + " " + sha256Hex(sensor.emitter.pattern()->fingerprint());

@@ -132,7 +132,7 @@ TEST(Snapshot, GlintPointsAreCyanMarkers) {
   SnapshotOptions o;
   o.width = 1200, o.height = 900, o.labels = false, o.lobes = false;
   const Vec3 toEye = (defaultCamera(f.d, f.g, f.pos, 1200.0 / 900).eye - f.pos).normalized();
-  const Vec3 x = f.pos + f.g.radius_m * toEye;  // the ball's point nearest the camera
+  const Vec3 x = f.pos + f.g.radius_m() * toEye;  // the ball's point nearest the camera
   Overlays ov;
   ov.glints.push_back({"F1 -> F2", x});
   const Image img = renderSnapshot(f.d, f.g, f.pos, o, ov), plain = renderSnapshot(f.d, f.g, f.pos, o);

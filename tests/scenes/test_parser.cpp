@@ -55,7 +55,7 @@ TEST(Parser, UnitsAndDefaults) {
   ASSERT_EQ(d.sensors.size(), 4u);
   EXPECT_EQ(d.sensors[1].position_m, Vec3(0.09, 0.05, 0.0));
   EXPECT_EQ(d.object.position_m, Vec3(0.05, 0.04, 0.03));
-  EXPECT_DOUBLE_EQ(d.object.radius_m, 0.005);
+  EXPECT_DOUBLE_EQ(d.object.radius_m(), 0.005);
   EXPECT_EQ(d.sensors[0].normal, Vec3::UnitZ());
   EXPECT_DOUBLE_EQ(d.sensors[0].emitter.intensity_W_sr(), 1.0);
   EXPECT_DOUBLE_EQ(d.sensors[0].emitter.exponent(), 1.0);
@@ -109,7 +109,7 @@ list = [[5.0, 4.0, 3.0], [4.0, 3.5, 2.0]]
   const SceneDesc d = parseSceneString(text, "ok.toml",
                                        {"object.radius=0.3", "object.position=[7.0,8.0,4.0]", "simulation.model=raytrace",
                                         "sensors[2].name=\"G3\"", "simulation.seed=42"});
-  EXPECT_DOUBLE_EQ(d.object.radius_m, 0.003);
+  EXPECT_DOUBLE_EQ(d.object.radius_m(), 0.003);
   EXPECT_EQ(d.object.position_m, Vec3(0.07, 0.08, 0.04));
   EXPECT_EQ(d.simulation.model, SimulationModel::Raytrace);
   EXPECT_EQ(d.sensors[2].name, "G3");
@@ -422,13 +422,13 @@ material = "matt"
   const SceneDesc d = parseSceneString(text, "t.toml");
   EXPECT_TRUE(d.objectList);
   EXPECT_EQ(d.trackedIndex, 1u);
-  EXPECT_EQ(d.object.shape, ShapeKind::Sphere);
+  EXPECT_TRUE(std::holds_alternative<Sphere>(d.object.shape));
   EXPECT_EQ(d.material.model, MaterialModel::Lambert);
   EXPECT_EQ(d.material.name, "matt");
   ASSERT_EQ(d.fixedObjects.size(), 2u);
   EXPECT_EQ(d.fixedObjects[0].index, 0u);
-  EXPECT_EQ(d.fixedObjects[0].object.shape, ShapeKind::Disc);
-  EXPECT_NEAR(d.fixedObjects[0].object.radius_m, 0.02, 1e-15);
+  EXPECT_TRUE(std::holds_alternative<Disc>(d.fixedObjects[0].object.shape));
+  EXPECT_NEAR(d.fixedObjects[0].object.radius_m(), 0.02, 1e-15);
   EXPECT_EQ(d.fixedObjects[0].material.model, MaterialModel::Phong);  // no `material`: the [material] table
   EXPECT_DOUBLE_EQ(d.fixedObjects[0].material.exponent, 10.0);
   EXPECT_EQ(d.fixedObjects[1].index, 2u);
@@ -439,17 +439,17 @@ material = "matt"
   // The fixed objects are placed where they stand; the tracked one is built as [object] was.
   const ObjectGeometry g = buildObject(d, 0);
   ASSERT_EQ(g.fixed.size(), 2u);
-  EXPECT_EQ(g.shape, ShapeKind::Sphere);
+  EXPECT_TRUE(std::holds_alternative<Sphere>(g.shape));
   for (const auto& v : g.fixed[0].mesh.vertices) EXPECT_NEAR(v.z(), 0.08, 1e-12);
   const Vec3 c1 = 0.5 * (g.fixed[1].mesh.bboxMin() + g.fixed[1].mesh.bboxMax());
   EXPECT_LT((c1 - Vec3(0.12, 0.04, 0.03)).norm(), 1e-12);
   // The first entry is tracked when none says so; an override reaches an entry by index.
   const SceneDesc d2 = parseSceneString(text, "t.toml", {"objects[1].tracked=false", "objects[0].position=[5.0,5.0,6.0]"});
   EXPECT_EQ(d2.trackedIndex, 0u);
-  EXPECT_EQ(d2.object.shape, ShapeKind::Disc);
+  EXPECT_TRUE(std::holds_alternative<Disc>(d2.object.shape));
   ASSERT_EQ(d2.fixedObjects.size(), 2u);
   EXPECT_EQ(d2.fixedObjects[0].index, 1u);
-  EXPECT_EQ(d2.fixedObjects[0].object.shape, ShapeKind::Sphere);
+  EXPECT_TRUE(std::holds_alternative<Sphere>(d2.fixedObjects[0].object.shape));
 }
 
 TEST(ParserErrors, SeveralObjects) {

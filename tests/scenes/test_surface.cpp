@@ -19,8 +19,7 @@ double rangeSum(const Vec3& x, const Vec3& e, const Vec3& r) { return (x - e).no
 
 ObjectGeometry sphereGeometry(double R) {
   ObjectGeometry g;
-  g.shape = ShapeKind::Sphere;
-  g.radius_m = R;
+  g.shape = Sphere{R};
   g.mesh = icosphere(R, 5);
   return g;
 }
@@ -50,7 +49,7 @@ TEST(Surface, SphereGlintObeysTheReflectionLaw) {
 TEST(Surface, MeshGlintMatchesTheAnalyticSphere) {
   // The same query on a fine icosphere: within the tessellation's sagitta.
   ObjectGeometry mesh = sphereGeometry(0.005);
-  mesh.shape = ShapeKind::Mesh;
+  mesh.shape = MeshShape{};
   const ObjectGeometry an = sphereGeometry(0.005);
   const Vec3 c(0.05, 0.04, 0.03);
   const SurfaceQuery qa(an, c), qm(mesh, c);
@@ -160,7 +159,7 @@ TEST(Clearance, AGridIsCheckedInClosedFormAsNodeByNode) {
     std::size_t count = 0, deepest = 0;
     double depth = 0;
     for (std::size_t i = 0; i < d.positions.size(); ++i) {
-      const double h = (d.positions.at(i) - rect.origin).dot(rect.normal) - g.radius_m;
+      const double h = (d.positions.at(i) - rect.origin).dot(rect.normal) - g.radius_m();
       if (h >= -1e-9) continue;
       ++count;
       if (-h > depth) depth = -h, deepest = i;

@@ -153,6 +153,26 @@ TEST(Sweep, TheFingerprintCoversTheMeshFileBytes) {
   EXPECT_NE(before.find(studies::sha256Hex(slurp(dir / "scene.toml"))), std::string::npos);
 }
 
+TEST(Sweep, TheFingerprintCoversFixedMeshesAndMeasuredTables) {
+  // The other files a scene reads: a fixed object's mesh and a measured BRDF table (here a
+  // fixed object's material), each changed in place under an unchanged scene file.
+  const fs::path dir = scratch("fingerprint-files");
+  spit(dir / "plate.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  spit(dir / "skin.csv", slurp(src("scenes/brdf/phong-k10.csv")));
+  spit(dir / "scene.toml", slurp(src("scenes/ball-and-bezel.toml")));
+  const std::vector<std::string> set = {"objects[1].mesh=\"plate.obj\"", "materials.gloss={model=\"measured\",file=\"skin.csv\"}"};
+  auto fp = [&] { return studies::sceneFingerprint(scenes::parseSceneFile((dir / "scene.toml").string(), set)); };
+  const std::string before = fp();
+  spit(dir / "plate.obj", "v 0 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\n");
+  const std::string moved = fp();
+  EXPECT_NE(before, moved) << "a changed fixed mesh would resume stale blocks";
+  std::string table = slurp(dir / "skin.csv");
+  const std::size_t last = table.find_last_of("0123456789");
+  table[last] = table[last] == '9' ? '8' : char(table[last] + 1);  // one value a little off
+  spit(dir / "skin.csv", table);
+  EXPECT_NE(moved, fp()) << "a changed BRDF table would resume stale blocks";
+}
+
 // The simulation in memory, written as CSV, is the file the command line streams; a run
 // stopped after two blocks and resumed writes the same bytes, and a corrupted block of the
 // partial file is recomputed, not trusted.
@@ -334,7 +354,7 @@ TEST(Pictures, GlintPointsObeyTheReflectionLaw) {
   for (std::size_t k = 0; k < pts.size(); ++k) {
     const Vec3 x = pts[k].position, e = d.sensors[k / 4].emitterPosition(), r = d.sensors[k % 4].receiverPosition();
     EXPECT_EQ(pts[k].pair, d.sensors[k / 4].name + " -> " + d.sensors[k % 4].name);
-    EXPECT_NEAR((x - c).norm(), g.radius_m, 1e-12) << pts[k].pair;
+    EXPECT_NEAR((x - c).norm(), g.radius_m(), 1e-12) << pts[k].pair;
     const Vec3 bisector = ((e - x).normalized() + (r - x).normalized()).normalized();
     EXPECT_GT(bisector.dot((x - c).normalized()), 1 - 1e-10) << pts[k].pair;
   }

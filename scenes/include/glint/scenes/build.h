@@ -21,8 +21,8 @@ namespace glint::scenes {
 Eigen::Matrix3d rotationFromIntrinsicXYZ(const Vec3& angles_deg);
 
 struct ObjectGeometry {
-  ShapeKind shape = ShapeKind::Sphere;
-  double radius_m = 0.0;     // analytic radius (sphere, disc), circumradius (polyhedra)
+  Shape shape = Sphere{};    // the description's shape (shape.h)
+  double radius_m() const { return radiusOf(shape); }
   TriangleMesh mesh;         // local frame, metres, anchor at the origin
   Vec3 anchorLocal_m = Vec3::Zero();  // the anchor in the shape's own frame (before the shift)
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
@@ -93,7 +93,5 @@ ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel = 4);
 // One object's own geometry (no fixed objects); `where` names it in errors about its surface.
 ObjectGeometry buildObject(const ObjectDesc& object, const std::string& where, int sphereLevel = 4);
 
-// Tessellation of a built-in shape with unit-free `radius` (for `glint mesh`).
-TriangleMesh builtinShapeMesh(ShapeKind kind, double radius, int sphereLevel = 4);
 
 }  // namespace glint::scenes

@@ -16,6 +16,7 @@
 #include "glint/optics/noise.h"
 #include "glint/optics/receiver.h"
 #include "glint/optics/vec.h"
+#include "glint/scenes/shape.h"
 
 namespace glint::scenes {
 
@@ -60,8 +61,6 @@ struct SensorDesc {
   Vec3 receiverPosition() const { return position_m + receiverOffset_m; }
 };
 
-enum class ShapeKind { Sphere, Disc, TrapezoidalIcositetrahedron, PentagonalIcositetrahedron, Mesh };
-const char* shapeName(ShapeKind kind);
 
 enum class Anchor { Centroid, Origin, BBoxCenter };
 const char* anchorName(Anchor a);
@@ -89,8 +88,8 @@ struct MaterialDesc {
 };
 
 struct ObjectDesc {
-  ShapeKind shape = ShapeKind::Sphere;
-  double radius_m = 0.0;            // sphere/disc radius or the polyhedra's circumradius (scale applied)
+  Shape shape = Sphere{};           // with its radius (scale applied); MeshShape: the file below
+  double radius_m() const { return radiusOf(shape); }
   std::string mesh;                 // as written in the file ("hand:left" or a path)
   std::string meshPath;             // resolved file path (relative paths against the scene's folder)
   std::string meshWhere;            // "scene.toml:L:C: object.mesh", for errors found when loading
@@ -223,6 +222,9 @@ struct SceneDesc {
   std::optional<std::int64_t> calibrationSamples;
   const PositionSet& gapSweep() const { return gapPositions ? *gapPositions : positions; }
   const PositionSet& calibrationSweep() const { return calibrationPositions ? *calibrationPositions : positions; }
+  // The sweeps by name ("positions", "gap", "calibration"), each set once (a study without
+  // its own sweep uses [positions], which is then listed only as "positions").
+  std::vector<std::pair<const char*, const PositionSet*>> distinctSweeps() const;
   std::vector<std::string> overrides;  // the --set arguments applied, in order
   std::vector<std::string> warnings;   // non-fatal findings, each naming file and key
 };
