@@ -154,3 +154,49 @@ TEST(Overlap, MeshesByTheirEdgesAndAContainedObjectCutsNothing) {
   EXPECT_EQ(cuts[0].index, 1u);
   EXPECT_GE(want, 3u);
 }
+
+TEST(Shape, TheClosedSetOfShapesByName) {
+  // Every name the scene format has maps to its alternative and back; what the ray tracer asks
+  // of each (analytic, one-sided, convex) and the radius it keeps.
+  std::size_t names = 0;
+  for (const char* n : {"sphere", "disc", "trapezoidal-icositetrahedron", "pentagonal-icositetrahedron", "mesh"}) {
+    const auto s = shapeNamed(n, 0.25);
+    ASSERT_TRUE(s) << n;
+    EXPECT_STREQ(shapeName(*s), n);
+    EXPECT_NE(shapeNames().find(n), std::string::npos);
+    EXPECT_DOUBLE_EQ(radiusOf(*s), isMesh(*s) ? 0.0 : 0.25) << n;
+    EXPECT_EQ(isConvex(*s), !isMesh(*s)) << n;
+    EXPECT_EQ(adjacentFaceAngle(*s).has_value(), std::holds_alternative<PolyhedronShape>(*s)) << n;
+    ++names;
+  }
+  EXPECT_EQ(names, std::variant_size_v<Shape> + 1);  // the two icositetrahedra share PolyhedronShape
+  EXPECT_FALSE(shapeNamed("cube", 1.0));
+  EXPECT_TRUE(isAnalyticSphere(Sphere{1.0}) && !isAnalyticSphere(Disc{1.0}));
+  EXPECT_TRUE(isOneSided(Disc{1.0}) && !isOneSided(Sphere{1.0}));
+}
+
+TEST(Shape, ReachAndBoundsAgainstTheTessellation) {
+  // The analytic sphere reaches its radius in every direction (its icosphere, inscribed, no
+  // further); a polyhedron reaches exactly as far as its farthest vertex along the direction,
+  // checked against points sampled on its faces, none of which may go further.
+  const Eigen::Matrix3d R = rotationFromIntrinsicXYZ(Vec3(20, -35, 50));
+  const Shape ball = Sphere{0.3};
+  const TriangleMesh ico = tessellate(ball, 3);
+  const Shape poly = PolyhedronShape{Polyhedron::PentagonalIcositetrahedron, 0.3};
+  const TriangleMesh faces = tessellate(poly);
+  for (const Vec3& u : {Vec3(0, 0, 1), Vec3(1, 2, -2).normalized(), Vec3(-0.3, 0.1, 0.9).normalized()}) {
+    EXPECT_DOUBLE_EQ(reachAlong(ball, ico, R, u), 0.3);
+    for (const Vec3& v : ico.vertices) EXPECT_LE((R * v).dot(u), 0.3 + 1e-15);
+    const double reach = reachAlong(poly, faces, R, u);
+    double best = -1;
+    for (const auto& t : faces.triangles)
+      for (double a = 0; a <= 1; a += 0.125)
+        for (double b = 0; a + b <= 1; b += 0.125) {
+          const Vec3 x = faces.vertices[t[0]] + a * (faces.vertices[t[1]] - faces.vertices[t[0]]) + b * (faces.vertices[t[2]] - faces.vertices[t[0]]);
+          best = std::max(best, (R * x).dot(u));
+        }
+    EXPECT_NEAR(reach, best, 1e-12);  // the corners are among the samples
+  }
+  EXPECT_DOUBLE_EQ(boundingRadius(ball, ico), 0.3);
+  EXPECT_NEAR(boundingRadius(poly, faces), 0.3, 1e-12);  // the vertices lie on the circumsphere
+}
