@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <cstdio>
 #include <memory>
@@ -332,13 +331,704 @@ PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& positi
   return out;
 }
 
+namespace {
+
+// The inputs one traced position shares between its emitters' runs.
+struct PositionInputs {
+  const Transport::Impl& I;
+  const Placed& pl;
+  const std::vector<std::size_t>& rx;  // the elements with a receiver
+  std::size_t positionIndex = 0, n = 0;
+  optics::Brdf boardBrdf;
+  bool mirror = false;   // some part of the tracked object is a mirror
+  double rho = 0;        // analytic shapes: the one material's reflectance
+  double eps = 0;        // ray offsets off surfaces
+  MapGrid grid;
+  int res = 0;
+  ObjectCells cells;
+  double pixelArea = 1;
+  // Pixel centre (i, j) on the sensor plane.
+  Vec3 pixelCentre(int i, int j) const {
+    return grid.origin + (j + 0.5) / res * grid.width * grid.u + (i + 0.5) / res * grid.height * grid.v;
+  }
+};
+
+// One (position, emitter): the estimators in turn (transport.h), each adding to `det` (the
+// deterministic terms) or to `sum`/`sum2` (per-sample Monte Carlo contributions), then the
+// pair powers, the maps and the energy budget of the emitter's row of `out`.
+class EmitterRun {
+public:
+  EmitterRun(const PositionInputs& P, std::size_t k, PositionPowers& out)
+      : P(P), I(P.I), pl(P.pl), sensors(P.I.desc.sensors), em(sensors[k]), k(k), e0(em.emitterPosition()), emFrame(em.normal),
+        out(out), sum(P.n, 0.0), sum2(P.n, 0.0), det(P.n, 0.0) {}
+  // Every estimator the scene needs; `rays` gets the Embree queries made.
+  void run(EnergyBudget& budget, std::int64_t& rays);
+
+private:
+  void directLink();
+  void coverCrosstalk();
+  void mirrorMap();
+  // The tracked mirror's deterministic terms; false when they are the whole answer (the pair
+  // powers are then written), true when the Monte Carlo still has paths to trace.
+  bool mirrorTerms();
+  bool sphereGlint();
+  void facetImageSources();
+  // Runs `one(rng)` for the samples of batch after batch until the budget is spent or the
+  // relative-error target is met; one(rng) adds the sample's contributions into sum/sum2.
+  template <class One>
+  void runBatches(One&& one);
+  void monteCarlo(EnergyBudget& budget);
+  void writePairs();
+
+  friend class PathSampler;
+  const PositionInputs& P;
+  const Transport::Impl& I;
+  const Placed& pl;
+  const std::vector<scenes::SensorDesc>& sensors;
+  const scenes::SensorDesc& em;
+  const std::size_t k;
+  const Vec3 e0;
+  const Frame emFrame;
+  PositionPowers& out;
+  std::vector<double> sum, sum2, det;
+  std::int64_t N = 0;      // samples drawn so far
+  std::int64_t nrays = 0;  // a local counter, stored once at the end
+};
+
+void EmitterRun::run(EnergyBudget& budget, std::int64_t& rays) {
+  directLink();
+  coverCrosstalk();
+  // The fixed mirrors' single-bounce glints (deterministic; under a window on the apertures).
+  if (I.fixedMirror && !pl.hasCover) fixedMirrorGlints(I.geom, I.fixedBrdfs, pl, sensors, k, P.rx, P.eps, det, nrays);
+  if (P.res > 0 && P.mirror && !pl.hasCover) mirrorMap();
+  // Under a window a mirror's paths bend: they are all counted on the apertures instead.
+  if (!(P.mirror && !pl.hasCover) || mirrorTerms()) monteCarlo(budget);
+  rays = nrays;
+}
+
+void EmitterRun::directLink() {
+  for (const std::size_t j : P.rx) {
+    const Vec3 y = sensors[j].receiverPosition();
+    const Vec3 v = y - e0;
+    const double d = v.norm();
+    if (d <= 0) continue;
+    const double I0 = emitterIntensity(em, v / d);
+    if (I0 <= 0) continue;
+    const double f = receiverFactor(sensors[j], e0);
+    if (f <= 0) continue;
+    ++nrays;
+    if (pl.scene.occluded(e0, v / d, P.eps, d - P.eps)) continue;
+    det[j] += I0 * f;
+  }
+}
+
+// The cover's crosstalk: the emitter's light reflected back by the window's bottom face (an
+// image source with the Fresnel reflectance) and by its top face from inside, with up to
+// three internal round trips (plane-parallel slab paths, slabPath).
+void EmitterRun::coverCrosstalk() {
+  if (!pl.hasCover) return;
+  const double nc = pl.coverIndex;
+  const double he = (pl.coverBottom - e0).dot(pl.coverN);
+  for (const std::size_t j : P.rx) {
+    if (!(he > 0)) break;
+    const Vec3 y = sensors[j].receiverPosition();
+    const double hy = (pl.coverBottom - y).dot(pl.coverN);
+    if (hy <= 0) continue;
+    const Vec3 ei = e0 + 2 * he * pl.coverN;
+    const Vec3 g = ei + (he / (he + hy)) * (y - ei);
+    const double d1 = (g - e0).norm();
+    if (pl.insideCover(g)) {
+      const double R = optics::fresnelDielectric(he / d1, 1.0, nc);
+      const double I0 = emitterIntensity(em, (g - e0) / d1);
+      const double f = receiverFactor(sensors[j], g) * (y - g).squaredNorm() / (y - ei).squaredNorm();
+      det[j] += R * I0 * f;
+    }
+    Vec3 Dv = (y - e0) - (y - e0).dot(pl.coverN) * pl.coverN;
+    const double D = Dv.norm();
+    const Vec3 Dh = D > 0 ? Vec3(Dv / D) : pl.coverU;
+    for (int trip = 0; trip < 3; ++trip) {
+      const SlabPath sp = slabPath(he, hy, 2.0 * (trip + 1) * pl.coverT, D, nc);
+      const double ct = std::cos(sp.theta), st = std::sin(sp.theta);
+      const Vec3 w0 = ct * pl.coverN + st * Dh;
+      if (!pl.insideCover(e0 + (he / ct) * w0)) continue;
+      const double R = optics::fresnelDielectric(ct, 1.0, nc);
+      const double T = (1 - R) * (1 - R) * std::pow(R, 2 * trip + 1);
+      const double I0 = emitterIntensity(em, w0);
+      const auto& rs = sensors[j];
+      det[j] += I0 * T * sp.g * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(ct * pl.coverN - st * Dh);
+    }
+  }
+}
+
+// Deterministic reflected irradiance of the tracked mirror on the plane: E = E_n cos(incidence).
+void EmitterRun::mirrorMap() {
+  const int res = P.res;
+  const MapGrid& grid = P.grid;
+  std::vector<double>& map = out.maps[k];
+  for (int i = 0; i < res; ++i)
+    for (int j = 0; j < res; ++j) {
+      const Vec3 y = P.pixelCentre(i, j);
+      double E = 0;
+      if (pl.analyticSphere) {
+        Vec3 g;
+        const double En = glintIrradiance(pl.centre, pl.radius, em, e0, y, P.rho, &g);
+        if (En > 0 && (!pl.hasFixed() || clearPath(pl.scene, e0, g, y, P.eps, nrays)))
+          E = En * std::max(0.0, grid.normal.dot((g - y).normalized()));
+      } else if (pl.disc) {
+        const double he = (e0 - pl.discCentre).dot(pl.discNormal), hy = (y - pl.discCentre).dot(pl.discNormal);
+        if (he > 0 && hy > 0) {
+          const Vec3 ei = e0 - 2 * he * pl.discNormal;
+          const double sp = (pl.discCentre - ei).dot(pl.discNormal) / (y - ei).dot(pl.discNormal);
+          const Vec3 g = ei + sp * (y - ei);
+          if ((g - pl.discCentre).norm() <= pl.discRadius && (!pl.hasFixed() || clearPath(pl.scene, e0, g, y, P.eps, nrays))) {
+            const double L = (y - ei).norm();
+            E = P.rho * emitterIntensity(em, (g - e0).normalized()) / (L * L) * std::max(0.0, grid.normal.dot((ei - y) / L));
+          }
+        }
+      }
+      map[std::size_t(i * res + j)] = E;
+    }
+}
+
+bool EmitterRun::mirrorTerms() {
+  if (pl.analyticSphere) return sphereGlint();
+  facetImageSources();
+  // Convex shapes (disc, polyhedra) have no two-bounce chains; meshes may.
+  if (!pl.others() && !scenes::isMesh(I.geom.shape)) {
+    for (const std::size_t j : P.rx) out.pairs[k * P.n + j].power = det[j];
+    return false;
+  }
+  return true;
+}
+
+// The mirror sphere's glint; an emitter disc is averaged over sampled points (with a board or
+// fixed objects the Monte Carlo needs the samples, and the glint uses the emitter's centre).
+bool EmitterRun::sphereGlint() {
+  const bool disc = em.emitter.radius_m() > 0;
+  auto glintSample = [&](const Vec3& e, bool accumulate) {
+    for (const std::size_t j : P.rx) {
+      const Vec3 y = sensors[j].receiverPosition();
+      Vec3 g;
+      double c = 0;
+      const double En = glintIrradiance(pl.centre, pl.radius, em, e, y, P.rho, &g);
+      // Fixed objects may shadow either leg (nothing else can: the board is below).
+      if (En > 0 && pl.hasFixed() && !clearPath(pl.scene, e, g, y, P.eps, nrays)) continue;
+      if (En > 0) {
+        c = sensors[j].receiver.responsivity_A_W() * sensors[j].receiver.area_m2() * En * sensors[j].receiverResponse((g - y).normalized());
+      }
+      if (accumulate) {
+        sum[j] += c;
+        sum2[j] += c * c;
+      } else {
+        det[j] += c;
+      }
+    }
+  };
+  if (disc && !pl.others()) {
+    runBatches([&](optics::Rng& rng) {
+      const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
+      glintSample(e0 + emFrame.toWorld(Vec3(q.x(), q.y(), 0)), true);
+    });
+  } else {
+    glintSample(e0, false);
+  }
+  if (pl.others()) return true;
+  for (const std::size_t j : P.rx) {
+    PairPower& pp = out.pairs[k * P.n + j];
+    if (disc) {
+      const double mean = sum[j] / double(N);
+      const double var = std::max(0.0, sum2[j] / double(N) - mean * mean);
+      pp.power = det[j] + mean;
+      pp.stderr_W = N > 1 ? std::sqrt(var * double(N) / double(N - 1) / double(N)) : 0.0;
+    } else {
+      pp.power = det[j];
+    }
+  }
+  return false;
+}
+
+// Planar mirror facets: image sources (the disc analytic; meshes per mirror triangle).
+void EmitterRun::facetImageSources() {
+  for (const std::size_t j : P.rx) {
+    const Vec3 y = sensors[j].receiverPosition();
+    auto facet = [&](const Vec3& nrm, const Vec3& a, double rhoF, const auto& inside) {
+      const double he = (e0 - a).dot(nrm), hy = (y - a).dot(nrm);
+      if (he <= 0 || hy <= 0) return;
+      const Vec3 ei = e0 - 2 * he * nrm;
+      const double s = (a - ei).dot(nrm) / (y - ei).dot(nrm);
+      const Vec3 g = ei + s * (y - ei);
+      if (!inside(g)) return;
+      const double d1 = (g - e0).norm();
+      const double I0 = emitterIntensity(em, (g - e0) / d1);
+      if (I0 <= 0) return;
+      const double f = receiverFactor(sensors[j], g) * (y - g).squaredNorm() / (y - ei).squaredNorm();
+      if (f <= 0) return;
+      if ((!pl.disc || pl.hasFixed()) && !clearPath(pl.scene, e0, g, y, P.eps, nrays)) return;
+      det[j] += rhoF * I0 * f;
+    };
+    if (pl.disc) {
+      facet(pl.discNormal, pl.discCentre, P.rho, [&](const Vec3& g) { return (g - pl.discCentre).norm() <= pl.discRadius; });
+      continue;
+    }
+    const auto& m = pl.mesh;
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+      if (!I.mirrorTriangle(t)) continue;  // the mesh's other parts: in the Monte Carlo
+      const Vec3 &A = m.vertices[m.triangles[t][0]], &B = m.vertices[m.triangles[t][1]], &C = m.vertices[m.triangles[t][2]];
+      const Vec3 nrm = (B - A).cross(C - A).normalized();
+      facet(nrm, A, optics::reflectance(I.objectBrdf(unsigned(t))), [&](const Vec3& g) {
+        // Barycentric inside test (edges inclusive).
+        const Vec3 n0 = (B - A).cross(g - A), n1 = (C - B).cross(g - B), n2 = (A - C).cross(g - C);
+        return n0.dot(nrm) >= 0 && n1.dot(nrm) >= 0 && n2.dot(nrm) >= 0;
+      });
+    }
+  }
+}
+
+template <class One>
+void EmitterRun::runBatches(One&& one) {
+  const std::int64_t budget = std::max<std::int64_t>(1, I.opt.samples);
+  const std::int64_t B = std::max<std::int64_t>(1, I.opt.batchSize);
+  for (std::uint64_t b = 0; N < budget; ++b) {
+    optics::Rng rng(I.opt.seed, P.positionIndex, k, optics::streams::kTransportBatchBase + b);
+    const std::int64_t m = std::min(B, budget - N);
+    for (std::int64_t s = 0; s < m; ++s) one(rng);
+    N += m;
+    if (I.opt.targetRelError > 0 && N > 1) {
+      bool reached = true;
+      for (const std::size_t j : P.rx) {
+        if (!reached) break;
+        const double mean = sum[j] / double(N), var = std::max(0.0, sum2[j] / double(N) - mean * mean);
+        const double se = std::sqrt(var / double(N - 1));
+        if (mean > 0 && se > I.opt.targetRelError * (mean + det[j])) reached = false;
+      }
+      if (reached) break;
+    }
+  }
+  out.samplesUsed[k] = N;
+}
+
+// The Monte Carlo of one (position, emitter): paths from the emitter, traced with Embree, with
+// next-event connections at every diffuse vertex (multiple importance sampling against the
+// BRDF-sampled rays that hit an aperture), specular chains counted on the apertures, the
+// sensor-plane map splats, the window's faces as Fresnel vertices, and the object map and
+// energy budget bookkeeping (transport.h).
+class PathSampler {
+public:
+  explicit PathSampler(EmitterRun& r)
+      : R(r), P(r.P), I(r.I), pl(r.pl), sensors(r.sensors), em(r.em), eps(r.P.eps), contrib(r.P.n), cellSum(r.P.cells.count, 0.0),
+        cellSum2(r.P.cells.count, 0.0), detSum(r.I.opt.objectMaps ? r.P.n * r.P.cells.count : 0, 0.0) {}
+  void sample(optics::Rng& rng);
+  void finish(EnergyBudget& budget);
+
+private:
+  void launch(optics::Rng& rng);
+  void apertureHits(const std::optional<Hit>& hit);
+  void misApertureHits(const std::optional<Hit>& hit);
+  void splat(const std::optional<Hit>& hit);
+  // A window face: Fresnel reflection or refraction; false when the path ends (roulette).
+  bool windowFace(const Hit& hit, int bounce, optics::Rng& rng);
+  // A surface vertex: its connections and the next direction; false when the path ends.
+  bool surface(const Hit& hit, int bounce, optics::Rng& rng);
+  struct Vertex {
+    Vec3 x, nrm;
+    Frame f;
+    Vec3 wi;
+    const optics::Brdf& bsdf;
+  };
+  void connect(std::size_t j, const Vertex& v, optics::Rng& rng);
+  bool throughCover(std::size_t j, const Vertex& v, double a, double b);
+  void offCover(std::size_t j, const Vertex& v, double b);
+  void straight(std::size_t j, const Vertex& v, optics::Rng& rng);
+  void addContrib(std::size_t j, double v, long cell) {
+    contrib[j] += v;
+    if (cell >= 0 && !detSum.empty()) detSum[j * P.cells.count + std::size_t(cell)] += v;
+  }
+
+  EmitterRun& R;
+  const PositionInputs& P;
+  const Transport::Impl& I;
+  const Placed& pl;
+  const std::vector<scenes::SensorDesc>& sensors;
+  const scenes::SensorDesc& em;
+  const double eps;
+  // Over the samples.
+  std::vector<double> contrib;
+  double coneFlux = 0, absorbed = 0, escaped = 0, detected = 0;
+  // The object map: the flux arriving at each cell in this sample (cells touched), and the
+  // sums over the samples; where the detected light last reflected, per receiver and cell.
+  std::vector<std::pair<std::size_t, double>> arrivals;
+  std::vector<double> cellSum, cellSum2;
+  double objAbsorbed = 0, objReflected = 0;
+  std::vector<double> detSum;
+  // The current path.
+  long prevCell = -1, curCell = -1;  // the object cells of the previous and the current vertex (-1: not the object)
+  Vec3 o = Vec3::Zero(), w = Vec3::UnitZ();
+  double beta = 0;
+  bool hadDiffuse = false, lastSpecular = false;
+  int specularCount = 0, specSinceDiffuse = 0;  // mirror vertices of the object or board
+  double lastPdf = 0;  // BRDF pdf of the current segment when it left a diffuse vertex
+};
+
+void PathSampler::launch(optics::Rng& rng) {
+  const Vec3 e0 = R.e0;
+  Vec3 e = e0;
+  if (em.emitter.radius_m() > 0) {
+    const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
+    e = e0 + R.emFrame.toWorld(Vec3(q.x(), q.y(), 0));
+  }
+  const Vec3 toC = pl.centre - e;
+  const double dc = toC.norm();
+  const double u1 = rng.uniform(), u2 = rng.uniform();
+  if (pl.hasFixed()) {
+    std::tie(w, beta) = launchTowards(pl.bounds, pl.hasBoard || pl.hasCover, em, R.emFrame, e, u1, u2, rng.uniform());
+  } else if (dc > pl.radius * (1 + 1e-12)) {
+    const double cosMax = std::sqrt(std::max(0.0, 1.0 - (pl.radius / dc) * (pl.radius / dc)));
+    const Frame cf(toC / dc);
+    // (A window bends rays: straight lines in the cone no longer cover the object.)
+    if (!pl.others() && !pl.hasCover) {
+      w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
+      beta = emitterIntensity(em, w) / optics::uniformConePdf(cosMax);
+    } else {
+      // Keep the full cone where the board can be reached: the one-sample mixture of the
+      // cone towards the object and the emitter's own distribution (balance heuristic).
+      if (rng.uniform() < 0.5) w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
+      else w = R.emFrame.toWorld(em.emitter.sampleDirection(u1, u2).direction);
+      const double inCone = cf.toLocal(w).z() >= cosMax ? optics::uniformConePdf(cosMax) : 0.0;
+      const double pdf = 0.5 * inCone + 0.5 * em.emitterPdf(w);
+      beta = pdf > 0 ? emitterIntensity(em, w) / pdf : 0.0;
+    }
+  } else {
+    const auto ds = em.emitter.sampleDirection(u1, u2);
+    w = R.emFrame.toWorld(ds.direction);
+    beta = em.emitter.totalFlux_W();
+  }
+  o = e;
+  coneFlux += beta;
+}
+
+void PathSampler::sample(optics::Rng& rng) {
+  std::fill(contrib.begin(), contrib.end(), 0.0);
+  arrivals.clear();
+  prevCell = -1, curCell = -1;
+  launch(rng);
+  hadDiffuse = false, lastSpecular = false;
+  specularCount = 0, specSinceDiffuse = 0;
+  lastPdf = 0;
+  for (int bounce = 0; beta > 0; ++bounce) {
+    ++R.nrays;
+    const auto hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
+    apertureHits(hit);
+    if (bounce > 0 && !lastSpecular && lastPdf > 0) misApertureHits(hit);
+    if (P.res > 0 && bounce > 0 && (!P.mirror || hadDiffuse || pl.hasCover)) splat(hit);
+    if (!hit) {
+      escaped += beta;
+      break;
+    }
+    if (pl.hasCover && (hit->geomID == pl.coverBottomID || hit->geomID == pl.coverTopID)) {
+      if (!windowFace(*hit, bounce, rng)) break;
+      continue;
+    }
+    if (!surface(*hit, bounce, rng)) break;
+  }
+  for (const std::size_t j : P.rx) {
+    R.sum[j] += contrib[j];
+    R.sum2[j] += contrib[j] * contrib[j];
+    detected += contrib[j] / sensors[j].receiver.responsivity_A_W();
+  }
+  // A path can arrive at one cell more than once: the sample's value per cell first.
+  std::sort(arrivals.begin(), arrivals.end());
+  for (std::size_t a = 0; a < arrivals.size();) {
+    double v = 0;
+    const std::size_t c = arrivals[a].first;
+    for (; a < arrivals.size() && arrivals[a].first == c; ++a) v += arrivals[a].second;
+    cellSum[c] += v, cellSum2[c] += v * v;
+  }
+}
+
+// Specular chains after a diffuse vertex reach the receivers only by hitting their apertures
+// (discs of area A): P = resp * flux * cos^(n-1)(phi). (Purely specular one-bounce paths are
+// the deterministic terms.) Window-only chains after a diffuse vertex are next-event
+// connections (through or off the window), so a hit needs a mirror vertex since the last
+// diffuse one.
+void PathSampler::apertureHits(const std::optional<Hit>& hit) {
+  if (!(lastSpecular && (hadDiffuse ? specSinceDiffuse >= 1 : specularCount >= ((P.mirror || I.fixedMirror) && pl.hasCover ? 1 : 2))))
+    return;
+  const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
+  for (const std::size_t j : P.rx) {
+    const auto& rs = sensors[j];
+    const Vec3 y = rs.receiverPosition();
+    const double den = rs.normal.dot(w);
+    if (den >= 0) continue;  // arriving from behind
+    const double t = rs.normal.dot(y - o) / den;
+    if (!(t > eps && t < tmax)) continue;
+    if ((o + t * w - y).squaredNorm() > rs.receiver.area_m2() / kPi) continue;
+    const double cosPhi = -den;
+    addContrib(j, beta * rs.receiver.responsivity_A_W() * rs.receiverResponse(-w) / cosPhi, prevCell);
+  }
+}
+
+// The BRDF-sampled ray from the diffuse vertex o hits an aperture before anything else: the
+// MIS partner of the next-event connection, weight pB / (pB + pL).
+void PathSampler::misApertureHits(const std::optional<Hit>& hit) {
+  const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
+  for (const std::size_t j : P.rx) {
+    const auto& rs = sensors[j];
+    const double den = rs.normal.dot(w);
+    if (den >= 0) continue;
+    const double t = rs.normal.dot(rs.receiverPosition() - o) / den;
+    if (!(t > eps && t < tmax)) continue;
+    if ((o + t * w - rs.receiverPosition()).squaredNorm() > rs.receiver.area_m2() / kPi) continue;
+    if (pl.hasCover && (o - pl.coverTop).dot(pl.coverN) > 0 && (pl.coverBottom - rs.receiverPosition()).dot(pl.coverN) > 0)
+      continue;  // through the window: its connection has no MIS partner
+    const double cosPhi = -den;
+    const double pL = t * t / (rs.receiver.area_m2() * cosPhi);
+    const double wB = lastPdf / (lastPdf + pL);
+    addContrib(j, wB * beta * rs.receiver.responsivity_A_W() * rs.receiverResponse(-w) / cosPhi, prevCell);
+  }
+}
+
+// Reflected light crossing the sensor plane before it hits anything: splat it.
+void PathSampler::splat(const std::optional<Hit>& hit) {
+  const MapGrid& grid = P.grid;
+  const double den = grid.normal.dot(w);
+  if (den >= 0) return;
+  const double t = grid.normal.dot(grid.origin - o) / den;
+  if (!(t > 0 && (!hit || hit->t >= t - eps))) return;
+  const Vec3 q = o + t * w - grid.origin;
+  const double a = q.dot(grid.u) / grid.width, b = q.dot(grid.v) / grid.height;
+  if (a >= 0 && a < 1 && b >= 0 && b < 1) {
+    const std::size_t idx = std::size_t(int(b * P.res)) * std::size_t(P.res) + std::size_t(int(a * P.res));
+    R.out.maps[R.k][idx] += beta;  // normalised by N and the pixel area in finish()
+  }
+}
+
+// A window face: Fresnel reflection or refraction, chosen with probability R (weight 1).
+bool PathSampler::windowFace(const Hit& hit, int bounce, optics::Rng& rng) {
+  const Vec3 nf = hit.geomID == pl.coverTopID ? pl.coverN : Vec3(-pl.coverN);  // outward
+  const bool entering = w.dot(nf) < 0;
+  const double nI = entering ? 1.0 : pl.coverIndex, nT = entering ? pl.coverIndex : 1.0;
+  const double Rf = optics::fresnelDielectric(w.dot(nf), nI, nT);
+  const auto t = refractDirection(w, nf, nI, nT);
+  if (!t || rng.uniform() < Rf) w = w - 2 * w.dot(nf) * nf;
+  else w = t->normalized();
+  o = hit.point + eps * (w.dot(nf) > 0 ? nf : Vec3(-nf));
+  lastSpecular = true;
+  // Window vertices get four bounces of grace before the roulette.
+  return !(bounce + 1 >= I.opt.maxBounces + 4 && !survivesRoulette(rng, beta, absorbed));
+}
+
+bool PathSampler::surface(const Hit& hit, int bounce, optics::Rng& rng) {
+  const bool onBoard = pl.hasBoard && hit.geomID == pl.boardID;
+  const int fx = pl.fixedAt(hit.geomID);
+  const optics::Brdf& bsdf = onBoard ? P.boardBrdf : fx >= 0 ? I.fixedBrdf(std::size_t(fx), hit.primID) : I.objectBrdf(hit.primID);
+  const bool onObject = P.cells.count > 0 && !onBoard && fx < 0;
+  // The board and discs are one-sided: their backs absorb.
+  const bool oneSided = onBoard || (fx >= 0 ? scenes::isOneSided(I.geom.fixed[std::size_t(fx)].geometry->shape) : pl.disc);
+  curCell = -1;
+  if (onObject) {
+    const std::size_t c = pl.analyticSphere ? P.cells.cellOf(hit.point - pl.centre) : std::size_t(hit.primID);
+    arrivals.push_back({c, beta});
+    curCell = long(c);
+  }
+  Vec3 nrm = hit.normal;
+  if (onBoard) nrm = pl.boardNormal;
+  if (nrm.dot(w) > 0) {
+    if (oneSided) {
+      absorbed += beta;
+      if (onObject) objAbsorbed += beta;
+      return false;
+    }
+    nrm = -nrm;
+  }
+  const bool specular = optics::isDelta(bsdf);
+  hadDiffuse = hadDiffuse || !specular;
+  lastSpecular = specular;
+  specularCount += specular;
+  specSinceDiffuse = specular ? specSinceDiffuse + 1 : 0;
+  const Frame f(nrm);
+  const Vertex v{hit.point + eps * nrm, nrm, f, f.toLocal(-w), bsdf};
+  if (!specular)
+    for (const std::size_t j : P.rx) connect(j, v, rng);
+  const double v1 = rng.uniform(), v2 = rng.uniform();
+  const auto smp = optics::sample(bsdf, v.wi, v1, v2);
+  if (!smp) {
+    absorbed += beta;
+    if (onObject) objAbsorbed += beta;
+    return false;
+  }
+  absorbed += beta * (1.0 - smp->weight);
+  if (onObject) objAbsorbed += beta * (1.0 - smp->weight), objReflected += beta * smp->weight;
+  beta *= smp->weight;
+  w = f.toWorld(smp->wo);
+  o = v.x;
+  prevCell = curCell;
+  lastPdf = smp->pdf;  // 0 for a mirror: no MIS partner
+  return !(bounce + 1 >= I.opt.maxBounces && !survivesRoulette(rng, beta, absorbed));
+}
+
+// The next-event connections of diffuse vertex v to receiver j: through the window when v is
+// above its top face and the receiver below its bottom face (beside the window: the straight
+// line), or the straight line plus, below the window, its reflections.
+void PathSampler::connect(std::size_t j, const Vertex& v, optics::Rng& rng) {
+  const Vec3 y = sensors[j].receiverPosition();
+  const double a = pl.hasCover ? (v.x - pl.coverTop).dot(pl.coverN) : -1.0;
+  const double b = pl.hasCover ? (pl.coverBottom - y).dot(pl.coverN) : -1.0;
+  if (a > 0 && b > 0) {
+    if (throughCover(j, v, a, b)) return;
+  } else if (pl.hasCover && b > 0) {
+    offCover(j, v, b);
+  }
+  straight(j, v, rng);
+}
+
+// The refracted paths through the window with 0, 1, 2 internal round trips; false when the
+// first of them enters beside the window (the straight line is then the connection).
+bool PathSampler::throughCover(std::size_t j, const Vertex& v, double a, double b) {
+  const auto& rs = sensors[j];
+  const Vec3 y = rs.receiverPosition();
+  const Vec3 Dv = (y - v.x) - (y - v.x).dot(pl.coverN) * pl.coverN;
+  const double D = Dv.norm();
+  const Vec3 Dh = D > 0 ? Vec3(Dv / D) : pl.coverU;
+  for (int trip = 0; trip < 3; ++trip) {
+    const SlabPath sp = slabPath(a, b, (2 * trip + 1) * pl.coverT, D, pl.coverIndex);
+    const double ct = std::cos(sp.theta), st = std::sin(sp.theta);
+    const Vec3 wo = -ct * pl.coverN + st * Dh;  // from x down to the window
+    if (wo.dot(v.nrm) <= 0) continue;
+    const Vec3 entry = v.x + (a / ct) * wo;
+    if (!pl.insideCover(entry)) {
+      if (trip == 0) return false;
+      continue;
+    }
+    const double fr = optics::eval(v.bsdf, v.wi, v.f.toLocal(wo));
+    if (fr <= 0) continue;
+    const double Rf = optics::fresnelDielectric(ct, 1.0, pl.coverIndex);
+    const double T = (1 - Rf) * (1 - Rf) * std::pow(Rf, 2 * trip);
+    const double resp = rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(-wo);
+    if (resp <= 0) continue;
+    const Vec3 exitPt = y - (b / ct) * wo;
+    R.nrays += 2;
+    if (pl.scene.occluded(v.x, wo, eps, (entry - v.x).norm() - eps)) continue;
+    if (pl.scene.occluded(y, -wo, eps, (exitPt - y).norm() - eps)) continue;
+    addContrib(j, beta * fr * wo.dot(v.nrm) * T * sp.g * resp, curCell);
+  }
+  return true;
+}
+
+// Below the window: its reflections, as for the emitter's crosstalk (the bottom face as a
+// Fresnel image source, the top face from inside with internal round trips).
+void PathSampler::offCover(std::size_t j, const Vertex& v, double b) {
+  const auto& rs = sensors[j];
+  const Vec3 y = rs.receiverPosition();
+  const Vec3& x = v.x;
+  const double hx = (pl.coverBottom - x).dot(pl.coverN);
+  if (!(hx > 0)) return;
+  const Vec3 xi = x + 2 * hx * pl.coverN;
+  const Vec3 g = xi + (hx / (hx + b)) * (y - xi);
+  const Vec3 wo = (g - x).normalized();
+  if (pl.insideCover(g) && wo.dot(v.nrm) > 0) {
+    const double fr = optics::eval(v.bsdf, v.wi, v.f.toLocal(wo));
+    const double Rf = optics::fresnelDielectric(wo.dot(pl.coverN), 1.0, pl.coverIndex);
+    const double rf = receiverFactor(rs, g) * (y - g).squaredNorm() / (y - xi).squaredNorm();
+    if (fr > 0 && rf > 0) addContrib(j, beta * fr * wo.dot(v.nrm) * Rf * rf, curCell);
+  }
+  const Vec3 Dv = (y - x) - (y - x).dot(pl.coverN) * pl.coverN;
+  const double D = Dv.norm();
+  const Vec3 Dh = D > 0 ? Vec3(Dv / D) : pl.coverU;
+  for (int trip = 0; trip < 3; ++trip) {
+    const SlabPath sp = slabPath(hx, b, 2.0 * (trip + 1) * pl.coverT, D, pl.coverIndex);
+    const double ct = std::cos(sp.theta), st = std::sin(sp.theta);
+    const Vec3 up = ct * pl.coverN + st * Dh;
+    if (up.dot(v.nrm) <= 0 || !pl.insideCover(x + (hx / ct) * up)) continue;
+    const double fr = optics::eval(v.bsdf, v.wi, v.f.toLocal(up));
+    if (fr <= 0) continue;
+    const double Rf = optics::fresnelDielectric(ct, 1.0, pl.coverIndex);
+    const double T = (1 - Rf) * (1 - Rf) * std::pow(Rf, 2 * trip + 1);
+    addContrib(j, beta * fr * up.dot(v.nrm) * T * sp.g * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() *
+                      rs.receiverResponse(ct * pl.coverN - st * Dh),
+               curCell);
+  }
+}
+
+// A point drawn uniformly on the receiver's aperture disc (pdf 1/A), weighted against BRDF
+// sampling by the balance heuristic (the BRDF-sampled rays that hit the aperture carry the
+// complementary weight, misApertureHits).
+void PathSampler::straight(std::size_t j, const Vertex& v, optics::Rng& rng) {
+  const auto& rs = sensors[j];
+  const Vec3 y = rs.receiverPosition();
+  const Vec2 q = optics::sampleUniformDiscConcentric(rng.uniform(), rng.uniform()) * rs.receiver.radius_m();
+  const Frame rf(rs.normal);
+  const Vec3 yd = y + rf.toWorld(Vec3(q.x(), q.y(), 0));
+  const Vec3 dv = yd - v.x;
+  const double d = dv.norm();
+  const Vec3 wo = dv / d;
+  if (wo.dot(v.nrm) <= 0) return;
+  const double fr = optics::eval(v.bsdf, v.wi, v.f.toLocal(wo));
+  if (fr <= 0) return;
+  const double cosPhi = rs.normal.dot(-wo);
+  const double resp = rs.receiverResponse(-wo);
+  if (resp <= 0) return;
+  ++R.nrays;
+  if (pl.scene.occluded(v.x, wo, eps, d - eps)) return;
+  const double pL = d * d / (rs.receiver.area_m2() * cosPhi);
+  const double pB = optics::pdf(v.bsdf, v.wi, v.f.toLocal(wo));
+  const double wL = pL / (pL + pB);
+  addContrib(j, wL * beta * fr * wo.dot(v.nrm) * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * resp / (d * d), curCell);
+}
+
+// The object map, the sensor-plane maps' normalisation and the energy budget.
+void PathSampler::finish(EnergyBudget& b) {
+  const std::int64_t N = R.N;
+  const std::size_t count = P.cells.count;
+  if (!R.out.objectMaps.empty()) {
+    ObjectMap& om = R.out.objectMaps[R.k];
+    const double Nn = double(N);
+    om.samples = N;
+    om.incident.resize(count), om.incident2.resize(count);
+    for (std::size_t c = 0; c < count; ++c) om.incident[c] = cellSum[c] / Nn, om.incident2[c] = cellSum2[c] / Nn;
+    om.absorbed = objAbsorbed / Nn, om.reflected = objReflected / Nn;
+    om.detected.assign(P.n, {});
+    for (const std::size_t j : P.rx) {
+      om.detected[j].resize(count);
+      for (std::size_t c = 0; c < count; ++c) om.detected[j][c] = detSum[j * count + c] / Nn;
+    }
+  }
+  if (P.res > 0)
+    for (double& m : R.out.maps[R.k]) m /= double(N) * P.pixelArea;
+  const double Phi = em.emitter.totalFlux_W(), Nn = double(N);
+  b.valid = true;
+  b.emitted = Phi;
+  b.detected = detected / Nn;
+  b.absorbed = absorbed / Nn;
+  b.escaped = escaped / Nn + (Phi - coneFlux / Nn) - b.detected;
+}
+
+// Diffuse lobes (and, with a board or fixed objects, every path with a diffuse vertex): the
+// path sampler, then the pairs' powers and standard errors.
+void EmitterRun::monteCarlo(EnergyBudget& budget) {
+  PathSampler ps(*this);
+  runBatches([&](optics::Rng& rng) { ps.sample(rng); });
+  ps.finish(budget);
+  writePairs();
+}
+
+void EmitterRun::writePairs() {
+  for (const std::size_t j : P.rx) {
+    const double mean = sum[j] / double(N);
+    const double var = std::max(0.0, sum2[j] / double(N) - mean * mean);
+    PairPower& pp = out.pairs[k * P.n + j];
+    pp.power = det[j] + mean;
+    pp.stderr_W = N > 1 ? std::sqrt(var / double(N - 1)) : 0.0;
+  }
+}
+
+}  // namespace
+
 PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& position) const {
   const Impl& I = *m_impl;
   const auto& sensors = I.desc.sensors;
   const std::size_t n = sensors.size();
   const Placed pl = place(I.device, I.geom, position, I.desc.board, I.desc.cover, I.prototype.get(), I.prototypeRadius,
                           I.anyMirror);
-  const optics::Brdf boardBrdf = I.desc.board ? I.desc.board->material.brdf() : optics::Brdf(optics::LambertBrdf{0.0});
   // The elements with a receiver: lone emitters detect nothing.
   std::vector<std::size_t> rx;
   for (std::size_t j = 0; j < n; ++j)
@@ -346,548 +1036,23 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   PositionPowers out;
   out.pairs.assign(n * n, PairPower{});
   out.samplesUsed.assign(n, 0);
-  const bool mirror = I.anyMirror;
-  const double rho = optics::reflectance(I.brdfs[0]);  // analytic shapes: one material
   // Ray offsets: Embree works in float (relative precision 6e-8 of the coordinates), so
   // secondary rays start 1e-5 of the object's size (or 1e-7 m) off the surface.
   const double scale = std::max({pl.radius, pl.centre.norm(), 1e-3, I.fixedExtent});
-  const double eps = std::max(1e-5 * pl.radius, 2e-7 * scale);
-
+  const int res = I.opt.mapResolution;
+  const MapGrid grid = MapGrid::of(I.desc, res);
+  const PositionInputs P{I, pl, rx, positionIndex, n,
+                         I.desc.board ? I.desc.board->material.brdf() : optics::Brdf(optics::LambertBrdf{0.0}),
+                         I.anyMirror, optics::reflectance(I.brdfs[0]), std::max(1e-5 * pl.radius, 2e-7 * scale), grid, res,
+                         I.opt.objectMaps ? ObjectCells::of(I.geom) : ObjectCells{},
+                         res > 0 ? grid.width * grid.height / double(res * res) : 1.0};
+  if (res > 0) out.maps.assign(n, std::vector<double>(std::size_t(res) * std::size_t(res), 0.0));
+  if (I.opt.objectMaps) out.objectMaps.assign(n, ObjectMap{});
   std::vector<std::int64_t> rays(n, 0);
   std::vector<EnergyBudget> budgets(n);
-  const MapGrid grid = MapGrid::of(I.desc, I.opt.mapResolution);
-  const int res = I.opt.mapResolution;
-  if (res > 0) out.maps.assign(n, std::vector<double>(std::size_t(res) * std::size_t(res), 0.0));
-  const ObjectCells cells = I.opt.objectMaps ? ObjectCells::of(I.geom) : ObjectCells{};
-  if (I.opt.objectMaps) out.objectMaps.assign(n, ObjectMap{});
-  const double pixelArea = res > 0 ? grid.width * grid.height / double(res * res) : 1.0;
-  // Pixel centre (i, j) on the sensor plane.
-  auto pixelCentre = [&](int i, int j) {
-    return grid.origin + (j + 0.5) / res * grid.width * grid.u + (i + 0.5) / res * grid.height * grid.v;
-  };
   auto task = [&](std::size_t k) {
-    // A local counter, stored once at the end (adjacent rays[k] would share a cache line).
-    std::int64_t nrays = 0;
-    struct Store {
-      std::int64_t& dst;
-      const std::int64_t& src;
-      ~Store() { dst = src; }
-    } store{rays[k], nrays};
-    const scenes::SensorDesc& em = sensors[k];
-    if (!em.emits()) return;  // a lone receiver emits nothing
-    const Vec3 e0 = em.emitterPosition();
-    const Frame emFrame(em.normal);
-    std::vector<double> sum(n, 0.0), sum2(n, 0.0), det(n, 0.0);
-    // Direct line of sight.
-    for (const std::size_t j : rx) {
-      const Vec3 y = sensors[j].receiverPosition();
-      const Vec3 v = y - e0;
-      const double d = v.norm();
-      if (d <= 0) continue;
-      const double I0 = emitterIntensity(em, v / d);
-      if (I0 <= 0) continue;
-      const double f = receiverFactor(sensors[j], e0);
-      if (f <= 0) continue;
-      ++nrays;
-      if (pl.scene.occluded(e0, v / d, eps, d - eps)) continue;
-      det[j] += I0 * f;
-    }
-    // The cover's crosstalk: the emitter's light reflected back by the window's bottom face
-    // (an image source with the Fresnel reflectance) and by its top face from inside, with
-    // up to three internal round trips (plane-parallel slab paths, slabPath).
-    if (pl.hasCover) {
-      const double nc = pl.coverIndex;
-      const double he = (pl.coverBottom - e0).dot(pl.coverN);
-      for (const std::size_t j : rx) {
-        if (!(he > 0)) break;
-        const Vec3 y = sensors[j].receiverPosition();
-        const double hy = (pl.coverBottom - y).dot(pl.coverN);
-        if (hy <= 0) continue;
-        const Vec3 ei = e0 + 2 * he * pl.coverN;
-        const Vec3 g = ei + (he / (he + hy)) * (y - ei);
-        const double d1 = (g - e0).norm();
-        if (pl.insideCover(g)) {
-          const double R = optics::fresnelDielectric(he / d1, 1.0, nc);
-          const double I0 = emitterIntensity(em, (g - e0) / d1);
-          const double f = receiverFactor(sensors[j], g) * (y - g).squaredNorm() / (y - ei).squaredNorm();
-          det[j] += R * I0 * f;
-        }
-        Vec3 Dv = (y - e0) - (y - e0).dot(pl.coverN) * pl.coverN;
-        const double D = Dv.norm();
-        const Vec3 Dh = D > 0 ? Vec3(Dv / D) : pl.coverU;
-        for (int k = 0; k < 3; ++k) {
-          const SlabPath sp = slabPath(he, hy, 2.0 * (k + 1) * pl.coverT, D, nc);
-          const double ct = std::cos(sp.theta), st = std::sin(sp.theta);
-          const Vec3 w0 = ct * pl.coverN + st * Dh;
-          if (!pl.insideCover(e0 + (he / ct) * w0)) continue;
-          const double R = optics::fresnelDielectric(ct, 1.0, nc);
-          const double T = (1 - R) * (1 - R) * std::pow(R, 2 * k + 1);
-          const double I0 = emitterIntensity(em, w0);
-          const auto& rs = sensors[j];
-          det[j] += I0 * T * sp.g * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(ct * pl.coverN - st * Dh);
-        }
-      }
-    }
-    // The fixed mirrors' single-bounce glints (deterministic; under a window on the apertures).
-    if (I.fixedMirror && !pl.hasCover) fixedMirrorGlints(I.geom, I.fixedBrdfs, pl, sensors, k, rx, eps, det, nrays);
-    const std::int64_t budget = std::max<std::int64_t>(1, I.opt.samples);
-    const std::int64_t B = std::max<std::int64_t>(1, I.opt.batchSize);
-    std::int64_t N = 0;  // samples drawn so far
-    // Runs `one(rng)` for the samples of batch after batch until the budget is spent or the
-    // relative-error target is met; one(rng) adds the sample's contributions into sum/sum2.
-    auto runBatches = [&](const std::function<void(optics::Rng&)>& one) {
-      for (std::uint64_t b = 0; N < budget; ++b) {
-        optics::Rng rng(I.opt.seed, positionIndex, k, optics::streams::kTransportBatchBase + b);
-        const std::int64_t m = std::min(B, budget - N);
-        for (std::int64_t s = 0; s < m; ++s) one(rng);
-        N += m;
-        if (I.opt.targetRelError > 0 && N > 1) {
-          bool reached = true;
-          for (const std::size_t j : rx) {
-            if (!reached) break;
-            const double mean = sum[j] / double(N), var = std::max(0.0, sum2[j] / double(N) - mean * mean);
-            const double se = std::sqrt(var / double(N - 1));
-            if (mean > 0 && se > I.opt.targetRelError * (mean + det[j])) reached = false;
-          }
-          if (reached) break;
-        }
-      }
-      out.samplesUsed[k] = N;
-    };
-    if (res > 0 && mirror && !pl.hasCover) {
-      // Deterministic reflected irradiance on the plane: E = E_n cos(incidence).
-      std::vector<double>& map = out.maps[k];
-      for (int i = 0; i < res; ++i)
-        for (int j = 0; j < res; ++j) {
-          const Vec3 y = pixelCentre(i, j);
-          double E = 0;
-          if (pl.analyticSphere) {
-            Vec3 g;
-            const double En = glintIrradiance(pl.centre, pl.radius, em, e0, y, rho, &g);
-            if (En > 0 && (!pl.hasFixed() || clearPath(pl.scene, e0, g, y, eps, nrays)))
-              E = En * std::max(0.0, grid.normal.dot((g - y).normalized()));
-          } else if (pl.disc) {
-            const double he = (e0 - pl.discCentre).dot(pl.discNormal), hy = (y - pl.discCentre).dot(pl.discNormal);
-            if (he > 0 && hy > 0) {
-              const Vec3 ei = e0 - 2 * he * pl.discNormal;
-              const double sp = (pl.discCentre - ei).dot(pl.discNormal) / (y - ei).dot(pl.discNormal);
-              const Vec3 g = ei + sp * (y - ei);
-              if ((g - pl.discCentre).norm() <= pl.discRadius && (!pl.hasFixed() || clearPath(pl.scene, e0, g, y, eps, nrays))) {
-                const double L = (y - ei).norm();
-                E = rho * emitterIntensity(em, (g - e0).normalized()) / (L * L) * std::max(0.0, grid.normal.dot((ei - y) / L));
-              }
-            }
-          }
-          map[std::size_t(i * res + j)] = E;
-        }
-    }
-
-    // Under a window a mirror's paths bend: they are all counted on the apertures instead.
-    if (mirror && !pl.hasCover) {
-      if (pl.analyticSphere) {
-        // Deterministic glint; an emitter disc is averaged over N sampled points.
-        const bool disc = em.emitter.radius_m() > 0;
-        auto glintSample = [&](const Vec3& e, bool accumulate) {
-          for (const std::size_t j : rx) {
-            const Vec3 y = sensors[j].receiverPosition();
-            Vec3 g;
-            double c = 0;
-            const double En = glintIrradiance(pl.centre, pl.radius, em, e, y, rho, &g);
-            // Fixed objects may shadow either leg (nothing else can: the board is below).
-            if (En > 0 && pl.hasFixed() && !clearPath(pl.scene, e, g, y, eps, nrays)) continue;
-            if (En > 0) {
-              c = sensors[j].receiver.responsivity_A_W() * sensors[j].receiver.area_m2() * En *
-                  sensors[j].receiverResponse((g - y).normalized());
-            }
-            if (accumulate) {
-              sum[j] += c;
-              sum2[j] += c * c;
-            } else {
-              det[j] += c;
-            }
-          }
-        };
-        // Deterministic glint; an emitter disc is averaged over sampled points (with a board the
-        // Monte Carlo below needs the samples, and the glint uses the emitter's centre).
-        if (disc && !pl.others()) {
-          runBatches([&](optics::Rng& rng) {
-            const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
-            glintSample(e0 + emFrame.toWorld(Vec3(q.x(), q.y(), 0)), true);
-          });
-        } else {
-          glintSample(e0, false);
-        }
-        if (pl.others()) goto montecarlo;
-        for (const std::size_t j : rx) {
-          PairPower& pp = out.pairs[k * n + j];
-          if (disc) {
-            const double mean = sum[j] / double(N);
-            const double var = std::max(0.0, sum2[j] / double(N) - mean * mean);
-            pp.power = det[j] + mean;
-            pp.stderr_W = N > 1 ? std::sqrt(var * double(N) / double(N - 1) / double(N)) : 0.0;
-          } else {
-            pp.power = det[j];
-          }
-        }
-        return;
-      }
-      // Planar facets: image sources (disc analytic; meshes per triangle).
-      for (const std::size_t j : rx) {
-        const Vec3 y = sensors[j].receiverPosition();
-        auto facet = [&](const Vec3& nrm, const Vec3& a, double rhoF, const std::function<bool(const Vec3&)>& inside) {
-          const double he = (e0 - a).dot(nrm), hy = (y - a).dot(nrm);
-          if (he <= 0 || hy <= 0) return;
-          const Vec3 ei = e0 - 2 * he * nrm;
-          const double s = (a - ei).dot(nrm) / (y - ei).dot(nrm);
-          const Vec3 g = ei + s * (y - ei);
-          if (!inside(g)) return;
-          const double d1 = (g - e0).norm();
-          const double I0 = emitterIntensity(em, (g - e0) / d1);
-          if (I0 <= 0) return;
-          const double f = receiverFactor(sensors[j], g) * (y - g).squaredNorm() / (y - ei).squaredNorm();
-          if (f <= 0) return;
-          if ((!pl.disc || pl.hasFixed()) && !clearPath(pl.scene, e0, g, y, eps, nrays)) return;
-          det[j] += rhoF * I0 * f;
-        };
-        if (pl.disc) {
-          facet(pl.discNormal, pl.discCentre, rho, [&](const Vec3& g) { return (g - pl.discCentre).norm() <= pl.discRadius; });
-        } else {
-          const auto& m = pl.mesh;
-          for (std::size_t t = 0; t < m.triangles.size(); ++t) {
-            if (!I.mirrorTriangle(t)) continue;  // the mesh's other parts: in the Monte Carlo below
-            const Vec3 &A = m.vertices[m.triangles[t][0]], &B = m.vertices[m.triangles[t][1]],
-                       &C = m.vertices[m.triangles[t][2]];
-            const Vec3 nrm = (B - A).cross(C - A).normalized();
-            facet(nrm, A, optics::reflectance(I.objectBrdf(unsigned(t))), [&](const Vec3& g) {
-              // Barycentric inside test (edges inclusive).
-              const Vec3 n0 = (B - A).cross(g - A), n1 = (C - B).cross(g - B), n2 = (A - C).cross(g - C);
-              return n0.dot(nrm) >= 0 && n1.dot(nrm) >= 0 && n2.dot(nrm) >= 0;
-            });
-          }
-        }
-      }
-      // Convex shapes (disc, polyhedra) have no two-bounce chains; meshes may.
-      if (!pl.others() && !scenes::isMesh(I.geom.shape)) {
-        for (const std::size_t j : rx) out.pairs[k * n + j].power = det[j];
-        return;
-      }
-    }
-
-  montecarlo:
-    // Diffuse lobes (and, with a board, every path with a diffuse vertex): Monte Carlo with
-    // next-event connections at every diffuse vertex.
-    std::vector<double> contrib(n);
-    double coneFlux = 0, absorbed = 0, escaped = 0, detected = 0;
-    // The object map: the flux arriving at each cell in this sample (cells touched), and
-    // the sums over the samples.
-    std::vector<std::pair<std::size_t, double>> arrivals;
-    std::vector<double> cellSum(cells.count, 0.0), cellSum2(cells.count, 0.0);
-    double objAbsorbed = 0, objReflected = 0;
-    // Where the detected light last reflected: per receiver and cell (the cell of the vertex a
-    // contribution leaves from; -1: not the object).
-    std::vector<double> detSum(I.opt.objectMaps ? n * cells.count : 0, 0.0);
-    auto addContrib = [&](std::size_t j, double v, long cell) {
-      contrib[j] += v;
-      if (cell >= 0 && !detSum.empty()) detSum[j * cells.count + std::size_t(cell)] += v;
-    };
-    runBatches([&](optics::Rng& rng) {
-      std::fill(contrib.begin(), contrib.end(), 0.0);
-      arrivals.clear();
-      long prevCell = -1, curCell = -1;  // the object cells of the previous and the current vertex
-      Vec3 e = e0;
-      if (em.emitter.radius_m() > 0) {
-        const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
-        e = e0 + emFrame.toWorld(Vec3(q.x(), q.y(), 0));
-      }
-      const Vec3 toC = pl.centre - e;
-      const double dc = toC.norm();
-      Vec3 w;
-      double beta;
-      const double u1 = rng.uniform(), u2 = rng.uniform();
-      if (pl.hasFixed()) {
-        std::tie(w, beta) = launchTowards(pl.bounds, pl.hasBoard || pl.hasCover, em, emFrame, e, u1, u2, rng.uniform());
-      } else if (dc > pl.radius * (1 + 1e-12)) {
-        const double cosMax = std::sqrt(std::max(0.0, 1.0 - (pl.radius / dc) * (pl.radius / dc)));
-        const Frame cf(toC / dc);
-        // (A window bends rays: straight lines in the cone no longer cover the object.)
-        if (!pl.others() && !pl.hasCover) {
-          w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
-          beta = emitterIntensity(em, w) / optics::uniformConePdf(cosMax);
-        } else {
-          // Keep the full cone where the board can be reached: the one-sample mixture of the
-          // cone towards the object and the emitter's own distribution (balance heuristic).
-          if (rng.uniform() < 0.5) w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
-          else w = emFrame.toWorld(em.emitter.sampleDirection(u1, u2).direction);
-          const double inCone = cf.toLocal(w).z() >= cosMax ? optics::uniformConePdf(cosMax) : 0.0;
-          const double pdf = 0.5 * inCone + 0.5 * em.emitterPdf(w);
-          beta = pdf > 0 ? emitterIntensity(em, w) / pdf : 0.0;
-        }
-      } else {
-        const auto ds = em.emitter.sampleDirection(u1, u2);
-        w = emFrame.toWorld(ds.direction);
-        beta = em.emitter.totalFlux_W();
-      }
-      Vec3 o = e;
-      coneFlux += beta;
-      bool hadDiffuse = false, lastSpecular = false;
-      int specularCount = 0, specSinceDiffuse = 0;  // mirror vertices of the object or board
-      double lastPdf = 0;  // BRDF pdf of the current segment when it left a diffuse vertex
-      for (int bounce = 0; beta > 0; ++bounce) {
-        ++nrays;
-        const auto hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
-        // Specular chains after a diffuse vertex reach the receivers only by hitting their
-        // apertures (discs of area A): P = resp * flux * cos^(n-1)(phi).
-        // (Purely specular one-bounce paths are the deterministic terms above.)
-        // Window-only chains after a diffuse vertex are next-event connections (through or off
-        // the window), so a hit needs a mirror vertex since the last diffuse one.
-        if (lastSpecular && (hadDiffuse ? specSinceDiffuse >= 1 : specularCount >= ((mirror || I.fixedMirror) && pl.hasCover ? 1 : 2))) {
-          const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
-          for (const std::size_t j : rx) {
-            const auto& rs = sensors[j];
-            const Vec3 y = rs.receiverPosition();
-            const double den = rs.normal.dot(w);
-            if (den >= 0) continue;  // arriving from behind
-            const double t = rs.normal.dot(y - o) / den;
-            if (!(t > eps && t < tmax)) continue;
-            if ((o + t * w - y).squaredNorm() > rs.receiver.area_m2() / kPi) continue;
-            const double cosPhi = -den;
-            addContrib(j, beta * rs.receiver.responsivity_A_W() * rs.receiverResponse(-w) / cosPhi, prevCell);
-          }
-        }
-        if (bounce > 0 && !lastSpecular && lastPdf > 0) {
-          // The BRDF-sampled ray from the diffuse vertex o hits an aperture before anything else:
-          // the MIS partner of the next-event connection, weight pB / (pB + pL).
-          const double tmax = hit ? hit->t : std::numeric_limits<double>::infinity();
-          for (const std::size_t j : rx) {
-            const auto& rs = sensors[j];
-            const double den = rs.normal.dot(w);
-            if (den >= 0) continue;
-            const double t = rs.normal.dot(rs.receiverPosition() - o) / den;
-            if (!(t > eps && t < tmax)) continue;
-            if ((o + t * w - rs.receiverPosition()).squaredNorm() > rs.receiver.area_m2() / kPi) continue;
-            if (pl.hasCover && (o - pl.coverTop).dot(pl.coverN) > 0 && (pl.coverBottom - rs.receiverPosition()).dot(pl.coverN) > 0)
-              continue;  // through the window: its connection has no MIS partner
-            const double cosPhi = -den;
-            const double pL = t * t / (rs.receiver.area_m2() * cosPhi);
-            const double wB = lastPdf / (lastPdf + pL);
-            addContrib(j, wB * beta * rs.receiver.responsivity_A_W() * rs.receiverResponse(-w) / cosPhi, prevCell);
-          }
-        }
-        if (res > 0 && bounce > 0 && (!mirror || hadDiffuse || pl.hasCover)) {
-          // Reflected light crossing the sensor plane before it hits anything: splat it.
-          const double den = grid.normal.dot(w);
-          if (den < 0) {
-            const double t = grid.normal.dot(grid.origin - o) / den;
-            if (t > 0 && (!hit || hit->t >= t - eps)) {
-              const Vec3 q = o + t * w - grid.origin;
-              const double a = q.dot(grid.u) / grid.width, b = q.dot(grid.v) / grid.height;
-              if (a >= 0 && a < 1 && b >= 0 && b < 1) {
-                const std::size_t idx = std::size_t(int(b * res)) * std::size_t(res) + std::size_t(int(a * res));
-                out.maps[k][idx] += beta;  // normalised by N and the pixel area below
-              }
-            }
-          }
-        }
-        if (!hit) {
-          escaped += beta;
-          break;
-        }
-        if (pl.hasCover && (hit->geomID == pl.coverBottomID || hit->geomID == pl.coverTopID)) {
-          // A window face: Fresnel reflection or refraction, chosen with probability R (weight 1).
-          const Vec3 nf = hit->geomID == pl.coverTopID ? pl.coverN : Vec3(-pl.coverN);  // outward
-          const bool entering = w.dot(nf) < 0;
-          const double nI = entering ? 1.0 : pl.coverIndex, nT = entering ? pl.coverIndex : 1.0;
-          const double R = optics::fresnelDielectric(w.dot(nf), nI, nT);
-          const auto t = refractDirection(w, nf, nI, nT);
-          if (!t || rng.uniform() < R) w = w - 2 * w.dot(nf) * nf;
-          else w = t->normalized();
-          o = hit->point + eps * (w.dot(nf) > 0 ? nf : Vec3(-nf));
-          lastSpecular = true;
-          // Window vertices get four bounces of grace before the roulette.
-          if (bounce + 1 >= I.opt.maxBounces + 4 && !survivesRoulette(rng, beta, absorbed)) break;
-          continue;
-        }
-        const bool onBoard = pl.hasBoard && hit->geomID == pl.boardID;
-        const int fx = pl.fixedAt(hit->geomID);
-        const optics::Brdf& bsdf = onBoard ? boardBrdf : fx >= 0 ? I.fixedBrdf(std::size_t(fx), hit->primID) : I.objectBrdf(hit->primID);
-        const bool onObject = cells.count > 0 && !onBoard && fx < 0;
-        // The board and discs are one-sided: their backs absorb.
-        const bool oneSided = onBoard || (fx >= 0 ? scenes::isOneSided(I.geom.fixed[std::size_t(fx)].geometry->shape) : pl.disc);
-        curCell = -1;
-        if (onObject) {
-          const std::size_t c = pl.analyticSphere ? cells.cellOf(hit->point - pl.centre) : std::size_t(hit->primID);
-          arrivals.push_back({c, beta});
-          curCell = long(c);
-        }
-        Vec3 nrm = hit->normal;
-        if (onBoard) nrm = pl.boardNormal;
-        if (nrm.dot(w) > 0) {
-          if (oneSided) {
-            absorbed += beta;
-            if (onObject) objAbsorbed += beta;
-            break;
-          }
-          nrm = -nrm;
-        }
-        const bool specular = optics::isDelta(bsdf);
-        hadDiffuse = hadDiffuse || !specular;
-        lastSpecular = specular;
-        specularCount += specular;
-        specSinceDiffuse = specular ? specSinceDiffuse + 1 : 0;
-        const Frame f(nrm);
-        const Vec3 wi = f.toLocal(-w);
-        const Vec3 x = hit->point + eps * nrm;
-        for (const std::size_t j : rx) {
-          if (specular) break;
-          const auto& rs = sensors[j];
-          const Vec3 y = rs.receiverPosition();
-          // Through the cover when x is above its top face and y below its bottom face:
-          // the refracted paths with 0, 1, 2 internal round trips.
-          const double a = pl.hasCover ? (x - pl.coverTop).dot(pl.coverN) : -1.0;
-          const double b = pl.hasCover ? (pl.coverBottom - y).dot(pl.coverN) : -1.0;
-          if (a > 0 && b > 0) {
-            const Vec3 Dv = (y - x) - (y - x).dot(pl.coverN) * pl.coverN;
-            const double D = Dv.norm();
-            const Vec3 Dh = D > 0 ? Vec3(Dv / D) : pl.coverU;
-            for (int k = 0; k < 3; ++k) {
-              const SlabPath sp = slabPath(a, b, (2 * k + 1) * pl.coverT, D, pl.coverIndex);
-              const double ct = std::cos(sp.theta), st = std::sin(sp.theta);
-              const Vec3 wo = -ct * pl.coverN + st * Dh;  // from x down to the window
-              if (wo.dot(nrm) <= 0) continue;
-              const Vec3 entry = x + (a / ct) * wo;
-              if (!pl.insideCover(entry)) {
-                if (k == 0) goto straight;  // beside the window: the direct line
-                continue;
-              }
-              const double fr = optics::eval(bsdf, wi, f.toLocal(wo));
-              if (fr <= 0) continue;
-              const double R = optics::fresnelDielectric(ct, 1.0, pl.coverIndex);
-              const double T = (1 - R) * (1 - R) * std::pow(R, 2 * k);
-              const double resp = rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(-wo);
-              if (resp <= 0) continue;
-              const Vec3 exitPt = y - (b / ct) * wo;
-              nrays += 2;
-              if (pl.scene.occluded(x, wo, eps, (entry - x).norm() - eps)) continue;
-              if (pl.scene.occluded(y, -wo, eps, (exitPt - y).norm() - eps)) continue;
-              addContrib(j, beta * fr * wo.dot(nrm) * T * sp.g * resp, curCell);
-            }
-            continue;
-          }
-          // Below the window: also its reflections (as for the emitter's crosstalk above).
-          if (pl.hasCover && b > 0) {
-            const double hx = (pl.coverBottom - x).dot(pl.coverN);
-            if (hx > 0) {
-              const Vec3 xi = x + 2 * hx * pl.coverN;
-              const Vec3 g = xi + (hx / (hx + b)) * (y - xi);
-              const Vec3 wo = (g - x).normalized();
-              if (pl.insideCover(g) && wo.dot(nrm) > 0) {
-                const double fr = optics::eval(bsdf, wi, f.toLocal(wo));
-                const double R = optics::fresnelDielectric(wo.dot(pl.coverN), 1.0, pl.coverIndex);
-                const double rf = receiverFactor(rs, g) * (y - g).squaredNorm() / (y - xi).squaredNorm();
-                if (fr > 0 && rf > 0) addContrib(j, beta * fr * wo.dot(nrm) * R * rf, curCell);
-              }
-              const Vec3 Dv = (y - x) - (y - x).dot(pl.coverN) * pl.coverN;
-              const double D = Dv.norm();
-              const Vec3 Dh = D > 0 ? Vec3(Dv / D) : pl.coverU;
-              for (int k = 0; k < 3; ++k) {
-                const SlabPath sp = slabPath(hx, b, 2.0 * (k + 1) * pl.coverT, D, pl.coverIndex);
-                const double ct = std::cos(sp.theta), st = std::sin(sp.theta);
-                const Vec3 up = ct * pl.coverN + st * Dh;
-                if (up.dot(nrm) <= 0 || !pl.insideCover(x + (hx / ct) * up)) continue;
-                const double fr = optics::eval(bsdf, wi, f.toLocal(up));
-                if (fr <= 0) continue;
-                const double R = optics::fresnelDielectric(ct, 1.0, pl.coverIndex);
-                const double T = (1 - R) * (1 - R) * std::pow(R, 2 * k + 1);
-                addContrib(j, beta * fr * up.dot(nrm) * T * sp.g * rs.receiver.responsivity_A_W() *
-                              rs.receiver.area_m2() * rs.receiverResponse(ct * pl.coverN - st * Dh), curCell);
-              }
-            }
-          }
-        straight : {
-          // A point drawn uniformly on the receiver's aperture disc (pdf 1/A), weighted against
-          // BRDF sampling by the balance heuristic (multiple importance sampling: the BRDF-sampled
-          // rays that hit the aperture carry the complementary weight, below).
-          const Vec2 q = optics::sampleUniformDiscConcentric(rng.uniform(), rng.uniform()) * rs.receiver.radius_m();
-          const Frame rf(rs.normal);
-          const Vec3 yd = y + rf.toWorld(Vec3(q.x(), q.y(), 0));
-          const Vec3 v = yd - x;
-          const double d = v.norm();
-          const Vec3 wo = v / d;
-          if (wo.dot(nrm) <= 0) continue;
-          const double fr = optics::eval(bsdf, wi, f.toLocal(wo));
-          if (fr <= 0) continue;
-          const double cosPhi = rs.normal.dot(-wo);
-          const double resp = rs.receiverResponse(-wo);
-          if (resp <= 0) continue;
-          ++nrays;
-          if (pl.scene.occluded(x, wo, eps, d - eps)) continue;
-          const double pL = d * d / (rs.receiver.area_m2() * cosPhi);
-          const double pB = optics::pdf(bsdf, wi, f.toLocal(wo));
-          const double wL = pL / (pL + pB);
-          addContrib(j, wL * beta * fr * wo.dot(nrm) * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * resp / (d * d), curCell);
-        }
-        }
-        const double v1 = rng.uniform(), v2 = rng.uniform();
-        const auto smp = optics::sample(bsdf, wi, v1, v2);
-        if (!smp) {
-          absorbed += beta;
-          if (onObject) objAbsorbed += beta;
-          break;
-        }
-        absorbed += beta * (1.0 - smp->weight);
-        if (onObject) objAbsorbed += beta * (1.0 - smp->weight), objReflected += beta * smp->weight;
-        beta *= smp->weight;
-        w = f.toWorld(smp->wo);
-        o = x;
-        prevCell = curCell;
-        lastPdf = smp->pdf;  // 0 for a mirror: no MIS partner
-        if (bounce + 1 >= I.opt.maxBounces && !survivesRoulette(rng, beta, absorbed)) break;
-      }
-      for (const std::size_t j : rx) {
-        sum[j] += contrib[j];
-        sum2[j] += contrib[j] * contrib[j];
-        detected += contrib[j] / sensors[j].receiver.responsivity_A_W();
-      }
-      // A path can arrive at one cell more than once: the sample's value per cell first.
-      std::sort(arrivals.begin(), arrivals.end());
-      for (std::size_t a = 0; a < arrivals.size();) {
-        double v = 0;
-        const std::size_t c = arrivals[a].first;
-        for (; a < arrivals.size() && arrivals[a].first == c; ++a) v += arrivals[a].second;
-        cellSum[c] += v, cellSum2[c] += v * v;
-      }
-    });
-    if (!out.objectMaps.empty()) {
-      ObjectMap& om = out.objectMaps[k];
-      const double Nn = double(N);
-      om.samples = N;
-      om.incident.resize(cells.count), om.incident2.resize(cells.count);
-      for (std::size_t c = 0; c < cells.count; ++c) om.incident[c] = cellSum[c] / Nn, om.incident2[c] = cellSum2[c] / Nn;
-      om.absorbed = objAbsorbed / Nn, om.reflected = objReflected / Nn;
-      om.detected.assign(n, {});
-      for (const std::size_t j : rx) {
-        om.detected[j].resize(cells.count);
-        for (std::size_t c = 0; c < cells.count; ++c) om.detected[j][c] = detSum[j * cells.count + c] / Nn;
-      }
-    }
-    if (res > 0)
-      for (double& m : out.maps[k]) m /= double(N) * pixelArea;
-    {
-      EnergyBudget& b = budgets[k];
-      const double Phi = em.emitter.totalFlux_W(), Nn = double(N);
-      b.valid = true;
-      b.emitted = Phi;
-      b.detected = detected / Nn;
-      b.absorbed = absorbed / Nn;
-      b.escaped = escaped / Nn + (Phi - coneFlux / Nn) - b.detected;
-    }
-    for (const std::size_t j : rx) {
-      const double mean = sum[j] / double(N);
-      const double var = std::max(0.0, sum2[j] / double(N) - mean * mean);
-      PairPower& pp = out.pairs[k * n + j];
-      pp.power = det[j] + mean;
-      pp.stderr_W = N > 1 ? std::sqrt(var / double(N - 1)) : 0.0;
-    }
+    if (!sensors[k].emits()) return;  // a lone receiver emits nothing
+    EmitterRun(P, k, out).run(budgets[k], rays[k]);
   };
 
   // Runs in the current arena (the transport's, entered by simulate or simulateBlock); a

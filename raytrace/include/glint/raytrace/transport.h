@@ -31,7 +31,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -200,9 +199,10 @@ public:
   // as simulate() one by one.
   std::vector<PositionPowers> simulateBlock(std::size_t first, const std::vector<Vec3>& positions) const;
 
+  struct Impl;  // the transport's state (transport.cpp)
+
 private:
   PositionPowers simulateHere(std::size_t positionIndex, const Vec3& position) const;  // in the current arena
-  struct Impl;
   std::unique_ptr<Impl> m_impl;
 };
 
