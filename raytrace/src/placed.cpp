@@ -32,14 +32,7 @@ Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos
     if (p.fixedOf.size() <= id) p.fixedOf.resize(id + 1, -1);
     p.fixedOf[id] = int(f);
     if (f == 0) p.bounds.push_back({p.centre, p.radius});
-    if (scenes::isAnalyticSphere(fx.geometry->shape)) {
-      p.bounds.push_back({fx.position, fx.geometry->radius_m()});
-    } else {
-      const Vec3 c = 0.5 * (fx.mesh.bboxMin() + fx.mesh.bboxMax());
-      double r = 0;
-      for (const auto& v : fx.mesh.vertices) r = std::max(r, (v - c).norm());
-      p.bounds.push_back({c, r});
-    }
+    p.bounds.push_back({fx.boundCentre, fx.boundRadius});
   }
   if (board) {
     scenes::TriangleMesh b;

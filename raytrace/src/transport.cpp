@@ -260,6 +260,12 @@ std::pair<Vec3, double> launchTowards(const std::vector<std::pair<Vec3, double>>
   return {w, pdf > 0 ? emitterIntensity(em, w) / pdf : 0.0};
 }
 
+// The point g of triangle ABC's plane (unit normal nrm) lies in the triangle, edges inclusive.
+bool insideTriangle(const Vec3& A, const Vec3& B, const Vec3& C, const Vec3& nrm, const Vec3& g) {
+  const Vec3 n0 = (B - A).cross(g - A), n1 = (C - B).cross(g - B), n2 = (A - C).cross(g - C);
+  return n0.dot(nrm) >= 0 && n1.dot(nrm) >= 0 && n2.dot(nrm) >= 0;
+}
+
 // Both legs of a reflection at g (from e, to y) are unoccluded; they end on the reflector, so
 // they stop eps short of it (Embree is float).
 bool clearPath(const Scene& scene, const Vec3& e, const Vec3& g, const Vec3& y, double eps, std::int64_t& nrays) {
@@ -312,8 +318,7 @@ void fixedMirrorGlints(const scenes::ObjectGeometry& geom, const std::vector<std
           const auto ip = imagePoint(e, y, A, side * nrm);
           if (!ip) continue;
           const Vec3& g = ip->first;
-          const Vec3 n0 = (B - A).cross(g - A), n1 = (C - B).cross(g - B), n2 = (A - C).cross(g - C);
-          if (!(n0.dot(nrm) >= 0 && n1.dot(nrm) >= 0 && n2.dot(nrm) >= 0)) continue;
+          if (!insideTriangle(A, B, C, nrm, g)) continue;
           const double I0 = emitterIntensity(em, (g - e).normalized());
           const double fr = receiverFactor(rs, g) * ip->second;
           if (I0 > 0 && fr > 0 && clearPath(pl.scene, e, g, y, eps, nrays)) det[j] += optics::reflectance(brdfOf(t)) * I0 * fr;
@@ -575,11 +580,7 @@ void EmitterRun::facetImageSources() {
       if (!I.mirrorTriangle(t)) continue;  // the mesh's other parts: in the Monte Carlo
       const Vec3 &A = m.vertices[m.triangles[t][0]], &B = m.vertices[m.triangles[t][1]], &C = m.vertices[m.triangles[t][2]];
       const Vec3 nrm = (B - A).cross(C - A).normalized();
-      facet(nrm, A, optics::reflectance(I.objectBrdf(unsigned(t))), [&](const Vec3& g) {
-        // Barycentric inside test (edges inclusive).
-        const Vec3 n0 = (B - A).cross(g - A), n1 = (C - B).cross(g - B), n2 = (A - C).cross(g - C);
-        return n0.dot(nrm) >= 0 && n1.dot(nrm) >= 0 && n2.dot(nrm) >= 0;
-      });
+      facet(nrm, A, optics::reflectance(I.objectBrdf(unsigned(t))), [&](const Vec3& g) { return insideTriangle(A, B, C, nrm, g); });
     }
   }
 }

@@ -67,6 +67,12 @@ ObjectGeometry buildObject(const SceneDesc& scene, int sphereLevel) {
     x.geometry = std::make_shared<const ObjectGeometry>(buildObject(f.object, f.where, sphereLevel));
     x.position = f.object.position_m;
     x.mesh = x.geometry->placed(x.position);
+    if (isAnalyticSphere(x.geometry->shape)) {
+      x.boundCentre = x.position, x.boundRadius = x.geometry->radius_m();
+    } else {
+      x.boundCentre = 0.5 * (x.mesh.bboxMin() + x.mesh.bboxMax());
+      for (const auto& v : x.mesh.vertices) x.boundRadius = std::max(x.boundRadius, (v - x.boundCentre).norm());
+    }
     for (const auto& w : x.geometry->warnings) g.warnings.push_back(w);
     g.fixed.push_back(std::move(x));
   }

@@ -110,9 +110,13 @@ bool bodiesMeet(const Body& x, const Body& y) {
 }
 
 Body fixedBody(const ObjectGeometry::Fixed& f) {
-  if (!isAnalyticSphere(f.geometry->shape)) return meshBody(f.mesh);
   Body b;
-  b.sphere = true, b.centre = f.position, b.radius = f.geometry->radius_m();
+  b.sphere = isAnalyticSphere(f.geometry->shape);
+  b.centre = f.boundCentre, b.radius = f.boundRadius;
+  if (!b.sphere) {
+    b.mesh = &f.mesh;
+    for (const auto& v : f.mesh.vertices) b.box.add(v);
+  }
   return b;
 }
 

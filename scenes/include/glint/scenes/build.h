@@ -42,6 +42,10 @@ struct ObjectGeometry {
     std::shared_ptr<const ObjectGeometry> geometry;  // its local geometry (as above)
     Vec3 position = Vec3::Zero();                    // where its reference point stands
     TriangleMesh mesh;                               // geometry->placed(position)
+    // Its bounding sphere in the world: an analytic sphere itself, a mesh the sphere about its
+    // box's centre through its farthest vertex.
+    Vec3 boundCentre = Vec3::Zero();
+    double boundRadius = 0;
   };
   std::vector<Fixed> fixed;
 };
