@@ -140,7 +140,7 @@ Scene::~Scene() {
 }
 
 Scene::Scene(Scene&& o) noexcept
-    : m_device(o.m_device), m_scene(o.m_scene), m_meshes(std::move(o.m_meshes)), m_spheres(std::move(o.m_spheres)),
+    : m_device(o.m_device), m_scene(o.m_scene), m_meshes(std::move(o.m_meshes)), m_triangles(o.m_triangles), m_spheres(std::move(o.m_spheres)),
       m_kind(std::move(o.m_kind)), m_instances(std::move(o.m_instances)), m_instanceOf(std::move(o.m_instanceOf)), m_log(o.m_log) {
   o.m_scene = nullptr;
 }
@@ -151,6 +151,7 @@ Scene& Scene::operator=(Scene&& o) noexcept {
     m_device = o.m_device;
     m_scene = o.m_scene;
     m_meshes = std::move(o.m_meshes);
+    m_triangles = o.m_triangles;
     m_spheres = std::move(o.m_spheres);
     m_kind = std::move(o.m_kind);
     m_instances = std::move(o.m_instances);
@@ -161,24 +162,24 @@ Scene& Scene::operator=(Scene&& o) noexcept {
   return *this;
 }
 
-unsigned Scene::addMesh(const scenes::TriangleMesh& mesh) {
+unsigned Scene::addMesh(std::shared_ptr<const scenes::TriangleMesh> mesh) {
   RTCGeometry g = rtcNewGeometry(m_device->get(), RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* v = static_cast<float*>(
-      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.vertices.size()));
-  auto* idx = static_cast<unsigned*>(
-      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.triangles.size()));
-  m_device->check("rtcSetNewGeometryBuffer");
-  for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
-    for (int k = 0; k < 3; ++k) v[3 * i + std::size_t(k)] = float(mesh.vertices[i][k]);
-  for (std::size_t i = 0; i < mesh.triangles.size(); ++i)
-    for (int k = 0; k < 3; ++k) idx[3 * i + std::size_t(k)] = mesh.triangles[i][std::size_t(k)];
+      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh->vertices.size()));
+  static_assert(sizeof(std::array<std::uint32_t, 3>) == 3 * sizeof(unsigned), "triangles are packed index triples");
+  rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, mesh->triangles.data(), 0, 3 * sizeof(unsigned),
+                             mesh->triangles.size());
+  m_device->check("rtcSetGeometryBuffer");
+  for (std::size_t i = 0; i < mesh->vertices.size(); ++i)
+    for (int k = 0; k < 3; ++k) v[3 * i + std::size_t(k)] = float(mesh->vertices[i][k]);
   rtcCommitGeometry(g);
   const unsigned id = rtcAttachGeometry(m_scene, g);
   rtcReleaseGeometry(g);
   m_device->check("rtcAttachGeometry");
   if (m_kind.size() <= id) m_kind.resize(id + 1, 0);
   m_kind[id] = int(m_meshes.size());
-  m_meshes.push_back(mesh);
+  m_triangles += mesh->triangles.size();
+  m_meshes.push_back(std::move(mesh));
   return id;
 }
 
@@ -216,6 +217,10 @@ unsigned Scene::addInstance(const Scene& prototype, const Vec3& t) {
 }
 
 void Scene::commit() {
+  if (m_triangles >= kCompactTriangles) {
+    rtcSetSceneFlags(m_scene, rtcGetSceneFlags(m_scene) | RTC_SCENE_FLAG_COMPACT);
+    rtcSetSceneBuildQuality(m_scene, RTC_BUILD_QUALITY_MEDIUM);
+  }
   rtcCommitScene(m_scene);
   m_device->check("rtcCommitScene");
 }
@@ -245,7 +250,7 @@ std::optional<Hit> Scene::intersect(const Vec3& o, const Vec3& d, double tmin, d
   if (inst != RTC_INVALID_GEOMETRY_ID && inst < m_instanceOf.size() && m_instanceOf[inst] >= 0) {
     // A hit in an instance: refine on the prototype's triangle, moved by the translation.
     const Instance& in = m_instances[std::size_t(m_instanceOf[inst])];
-    const scenes::TriangleMesh& m = in.prototype->m_meshes[std::size_t(in.prototype->m_kind[h.geomID])];
+    const scenes::TriangleMesh& m = *in.prototype->m_meshes[std::size_t(in.prototype->m_kind[h.geomID])];
     refineOnTriangle(h, m, in.translation, o, d, rh.ray.tfar);
     h.geomID = inst;  // report the instance as the hit geometry of this scene
     return h;
@@ -260,7 +265,7 @@ std::optional<Hit> Scene::intersect(const Vec3& o, const Vec3& d, double tmin, d
     h.normal = (h.point - s.centre).normalized();
     h.point = s.centre + s.radius * h.normal;  // exactly on the sphere
   } else {
-    refineOnTriangle(h, m_meshes[std::size_t(m_kind[h.geomID])], Vec3::Zero(), o, d, rh.ray.tfar);
+    refineOnTriangle(h, *m_meshes[std::size_t(m_kind[h.geomID])], Vec3::Zero(), o, d, rh.ray.tfar);
   }
   return h;
 }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "glint/optics/vec.h"
+#include "glint/raytrace/transport.h"
 #include "glint/scenes/mesh.h"
 
 namespace glint::raytrace {
@@ -61,13 +62,25 @@ public:
   Scene(const Scene&) = delete;
   Scene& operator=(const Scene&) = delete;
 
-  unsigned addMesh(const scenes::TriangleMesh& mesh);  // geometry id
+  // A triangle mesh (its vertices and triangles; normals and parts are not read), shared
+  // with the scene: hits are refined on it in double precision, Embree gets a float copy of
+  // the vertices and reads the triangles' indices in place. Returns the geometry id.
+  unsigned addMesh(std::shared_ptr<const scenes::TriangleMesh> mesh);
+  unsigned addMesh(scenes::TriangleMesh mesh) { return addMesh(std::make_shared<const scenes::TriangleMesh>(std::move(mesh))); }
+  // The same for a mesh the caller keeps alive for as long as this scene (not copied).
+  unsigned addMeshRef(const scenes::TriangleMesh& mesh) { return addMesh(std::shared_ptr<const scenes::TriangleMesh>(std::shared_ptr<const void>(), &mesh)); }
   unsigned addSphere(const Vec3& centre, double radius);
   // An instance of a committed `prototype` (triangle meshes only) moved by `translation`:
   // the prototype's acceleration structure is built once and shared by every position.
   // \warning the prototype must outlive this scene.
   unsigned addInstance(const Scene& prototype, const Vec3& translation);
+  // Builds the BVH. At kCompactTriangles triangles or more, with Embree's compact layout
+  // (RTC_SCENE_FLAG_COMPACT) and medium build quality (no spatial splits), so that a mesh
+  // costs at most ~150 bytes per triangle: on a 1.3 M-triangle icosphere 0.70 of the peak
+  // memory of the high-quality build, a quarter of its build time, and 1.25x its tracing time
+  // (bench/mesh_memory.sh; docs/physics.md, "Instancing and mesh memory"). Below, high quality.
   void commit();
+  static constexpr std::size_t kCompactTriangles = InstancingCost::kCompactTriangles;
 
   std::optional<Hit> intersect(const Vec3& origin, const Vec3& dir, double tmin, double tmax) const;
   bool occluded(const Vec3& origin, const Vec3& dir, double tmin, double tmax) const;
@@ -92,7 +105,8 @@ public:
 private:
   const Device* m_device;
   RTCScene m_scene = nullptr;
-  std::vector<scenes::TriangleMesh> m_meshes;        // by mesh index
+  std::vector<std::shared_ptr<const scenes::TriangleMesh>> m_meshes;  // by mesh index
+  std::size_t m_triangles = 0;                       // in m_meshes
   std::vector<std::unique_ptr<SphereData>> m_spheres;
   std::vector<int> m_kind;                           // per geomID: mesh index >= 0, sphere -(index+1)
   struct Instance {

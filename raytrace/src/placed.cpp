@@ -6,6 +6,14 @@ namespace glint::raytrace {
 
 using optics::Frame;
 
+std::shared_ptr<const scenes::TriangleMesh> tracedSurface(const scenes::ObjectGeometry& g, const Vec3& pos) {
+  auto m = std::make_shared<scenes::TriangleMesh>();
+  m->vertices.reserve(g.mesh.vertices.size());
+  for (const auto& v : g.mesh.vertices) m->vertices.push_back(pos + g.rotation * v);
+  m->triangles = g.mesh.triangles;
+  return m;
+}
+
 Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos,
              const std::optional<scenes::BoardDesc>& board,
              const std::optional<scenes::CoverDesc>& cover, const Scene* prototype,
@@ -17,18 +25,18 @@ Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos
   } else if (prototype) {
     p.scene.addInstance(*prototype, pos);
     p.radius = prototypeRadius;
-    if (needMesh) p.mesh = g.placed(pos);
+    if (needMesh) p.mesh = tracedSurface(g, pos);
   } else {
-    p.mesh = g.placed(pos);
+    p.mesh = tracedSurface(g, pos);
     p.scene.addMesh(p.mesh);
     double r = 0;
-    for (const auto& v : p.mesh.vertices) r = std::max(r, (v - pos).norm());
+    for (const auto& v : p.mesh->vertices) r = std::max(r, (v - pos).norm());
     p.radius = r;
   }
   for (std::size_t f = 0; f < g.fixed.size(); ++f) {
     const auto& fx = g.fixed[f];
     const unsigned id = scenes::isAnalyticSphere(fx.geometry->shape) ? p.scene.addSphere(fx.position, fx.geometry->radius_m())
-                                                                         : p.scene.addMesh(fx.mesh);
+                                                                         : p.scene.addMeshRef(fx.mesh);
     if (p.fixedOf.size() <= id) p.fixedOf.resize(id + 1, -1);
     p.fixedOf[id] = int(f);
     if (f == 0) p.bounds.push_back({p.centre, p.radius});
@@ -40,7 +48,7 @@ Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos
     b.vertices.assign(c.begin(), c.end());
     b.triangles = {{0, 1, 2}, {0, 2, 3}};
     p.hasBoard = true;
-    p.boardID = p.scene.addMesh(b);
+    p.boardID = p.scene.addMesh(std::move(b));
     p.boardNormal = board->normal;
   }
   if (cover) {
@@ -61,7 +69,7 @@ Placed place(const Device& dev, const scenes::ObjectGeometry& g, const Vec3& pos
       scenes::TriangleMesh m;
       m.vertices = {c - u - v, c + u - v, c + u + v, c - u + v};
       m.triangles = {{0, 1, 2}, {0, 2, 3}};
-      (face == 0 ? p.coverBottomID : p.coverTopID) = p.scene.addMesh(m);
+      (face == 0 ? p.coverBottomID : p.coverTopID) = p.scene.addMesh(std::move(m));
     }
   }
   p.scene.commit();

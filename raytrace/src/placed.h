@@ -2,6 +2,7 @@
 // One traced position's Embree scene: the tracked object where the sweep puts it, the fixed
 // objects, the board and the window, with what the estimators need to know about each. The
 // one placement of the transport, `glint bench trace` and the path pictures (paths.h).
+#include <memory>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -23,7 +24,7 @@ struct Placed {
   bool disc;
   Vec3 discCentre, discNormal;  // disc faces discNormal (-z rotated)
   double discRadius;
-  scenes::TriangleMesh mesh;    // placed mesh (for image sources)
+  std::shared_ptr<const scenes::TriangleMesh> mesh;  // placed mesh (for image sources), or null
   bool hasBoard = false;
   unsigned boardID = ~0u;
   Vec3 boardNormal = Vec3::UnitZ();
@@ -47,6 +48,10 @@ struct Placed {
     return std::abs(d.dot(coverU)) <= coverHalfW && std::abs(d.dot(coverV)) <= coverHalfL;
   }
 };
+
+// The tracked object's surface placed at `pos`: its vertices (position + R v) and triangles,
+// what the ray tracer reads (no normals, no parts).
+std::shared_ptr<const scenes::TriangleMesh> tracedSurface(const scenes::ObjectGeometry& g, const Vec3& pos);
 
 // The scene of one position. A mesh object is an instance of `prototype` when given (its
 // BVH is built once), else rebuilt here; the placed mesh is kept only when `needMesh`

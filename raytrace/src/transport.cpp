@@ -131,13 +131,24 @@ Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry
     for (const auto& v : f.mesh.vertices) m_impl->fixedExtent = std::max(m_impl->fixedExtent, v.norm());
     if (scenes::isAnalyticSphere(f.geometry->shape)) m_impl->fixedExtent = std::max(m_impl->fixedExtent, f.position.norm() + f.geometry->radius_m());
   }
-  if (!scenes::isAnalyticSphere(geometry.shape) && options.useInstancing()) {
+  std::size_t emitters = 0;
+  for (const auto& s : desc.sensors) emitters += s.emits();
+  const bool instance = options.instancing == TraceOptions::Instancing::On ||
+                        (options.instancing == TraceOptions::Instancing::Auto &&
+                         instancingPays(geometry.mesh.triangles.size(), options.samples, emitters));
+  if (!scenes::isAnalyticSphere(geometry.shape) && instance) {
     m_impl->prototype = std::make_unique<Scene>(m_impl->device);
-    const scenes::TriangleMesh local = geometry.placed(Vec3::Zero());
+    const auto local = tracedSurface(geometry, Vec3::Zero());
+    for (const auto& v : local->vertices) m_impl->prototypeRadius = std::max(m_impl->prototypeRadius, v.norm());
     m_impl->prototype->addMesh(local);
     m_impl->prototype->commit();
-    for (const auto& v : local.vertices) m_impl->prototypeRadius = std::max(m_impl->prototypeRadius, v.norm());
   }
+}
+
+bool instancingPays(std::size_t triangles, std::int64_t samples, std::size_t emitters) {
+  using C = InstancingCost;
+  const double beta = triangles >= C::kCompactTriangles ? C::kCompactBuildSecondsPerTriangle : C::kBuildSecondsPerTriangle;
+  return beta * double(triangles) >= C::kInstanceSecondsPerEmitterSample * double(samples) * double(emitters);
 }
 
 std::vector<PositionPowers> Transport::simulateBlock(std::size_t first, const std::vector<Vec3>& positions) const {
@@ -575,7 +586,7 @@ void EmitterRun::facetImageSources() {
       facet(pl.discNormal, pl.discCentre, P.rho, [&](const Vec3& g) { return (g - pl.discCentre).norm() <= pl.discRadius; });
       continue;
     }
-    const auto& m = pl.mesh;
+    const auto& m = *pl.mesh;
     for (std::size_t t = 0; t < m.triangles.size(); ++t) {
       if (!I.mirrorTriangle(t)) continue;  // the mesh's other parts: in the Monte Carlo
       const Vec3 &A = m.vertices[m.triangles[t][0]], &B = m.vertices[m.triangles[t][1]], &C = m.vertices[m.triangles[t][2]];
@@ -1201,9 +1212,8 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   // The same with the object instanced from a prototype built once (what the sweep does).
   {
     Scene proto(dev);
-    const scenes::TriangleMesh local = g.placed(Vec3::Zero());
     if (!scenes::isAnalyticSphere(g.shape)) {
-      proto.addMesh(local);
+      proto.addMesh(tracedSurface(g, Vec3::Zero()));
       proto.commit();
     }
     const auto ti = clock::now();

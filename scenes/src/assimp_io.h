@@ -44,7 +44,8 @@ struct SkinResult {
 struct Plugin {
   int abi;
   // Reads `path` with no post-processing, checks every raw vertex is finite, then applies
-  // aiProcess_Triangulate | PreTransformVertices | JoinIdenticalVertices | SortByPType.
+  // aiProcess_Triangulate | PreTransformVertices | SortByPType, and joins the vertices equal
+  // bit for bit in position and normal (numbered by first occurrence).
   void (*read)(const std::string& path, ReadResult& out);
   // Exports `mesh` (triangles) as assimp's `format` ("obj", "stl", "ply", "glb2", "gltf2")
   // to `file`, then re-imports it and returns the number of faces read back, or -1 with

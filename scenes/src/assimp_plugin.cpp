@@ -4,7 +4,10 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <memory>
 
 #include "assimp_io.h"
@@ -12,6 +15,54 @@
 namespace glint::scenes::assimp_io {
 
 namespace {
+
+// Vertices equal in every attribute glint reads (position and normal, bit for bit) become
+// one, numbered in the order of their first occurrence; faces are re-indexed. Formats that
+// repeat a corner per face (STL, assimp's OBJ) come back indexed. Memory: two indices per
+// vertex (assimp's JoinIdenticalVertices keeps a ~270-byte record per vertex).
+void joinIdenticalVertices(Mesh& o) {
+  const std::size_t nv = o.positions.size() / 3;
+  const bool normals = !o.normals.empty();
+  auto key = [&](std::uint32_t v) {
+    std::array<std::uint32_t, 6> k{};
+    std::memcpy(k.data(), &o.positions[3 * std::size_t(v)], 3 * sizeof(float));
+    if (normals) std::memcpy(k.data() + 3, &o.normals[3 * std::size_t(v)], 3 * sizeof(float));
+    return k;
+  };
+  std::vector<std::uint32_t> order(nv);
+  for (std::size_t v = 0; v < nv; ++v) order[v] = std::uint32_t(v);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    const auto ka = key(a), kb = key(b);
+    return ka != kb ? ka < kb : a < b;
+  });
+  // first[v]: the first vertex equal to v (the head of its run in `order`).
+  std::vector<std::uint32_t> first(nv);
+  for (std::size_t i = 0; i < nv;) {
+    std::size_t j = i + 1;
+    while (j < nv && key(order[j]) == key(order[i])) ++j;
+    for (std::size_t k = i; k < j; ++k) first[order[k]] = order[i];
+    i = j;
+  }
+  bool unique = true;
+  for (std::size_t v = 0; v < nv && unique; ++v) unique = first[v] == v;
+  if (unique) return;
+  order.clear(), order.shrink_to_fit();
+  // The new number of each kept vertex, in order; every other takes its first's.
+  std::uint32_t kept = 0;
+  for (std::size_t v = 0; v < nv; ++v) {
+    if (first[v] == v) {
+      std::copy_n(o.positions.begin() + std::ptrdiff_t(3 * v), 3, o.positions.begin() + std::ptrdiff_t(3 * std::size_t(kept)));
+      if (normals) std::copy_n(o.normals.begin() + std::ptrdiff_t(3 * v), 3, o.normals.begin() + std::ptrdiff_t(3 * std::size_t(kept)));
+      first[v] = kept++;
+    } else {
+      first[v] = first[first[v]];
+    }
+  }
+  o.positions.resize(3 * std::size_t(kept)), o.positions.shrink_to_fit();
+  if (normals) o.normals.resize(3 * std::size_t(kept)), o.normals.shrink_to_fit();
+  for (auto& i : o.indices)
+    if (i < nv) i = first[i];  // an index out of range stays out of range (the caller rejects it)
+}
 
 void read(const std::string& path, ReadResult& out) {
   Assimp::Importer importer;
@@ -33,26 +84,35 @@ void read(const std::string& path, ReadResult& out) {
       }
     }
   }
-  scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_PreTransformVertices |
-                                       aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
+  scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_PreTransformVertices | aiProcess_SortByPType);
   if (!scene) {
     out.status = ReadResult::CannotProcess, out.error = importer.GetErrorString();
     return;
   }
   out.meshes.resize(scene->mNumMeshes);
   for (unsigned mi = 0; mi < scene->mNumMeshes; ++mi) {
-    const aiMesh* m = scene->mMeshes[mi];
+    aiMesh* m = scene->mMeshes[mi];
     Mesh& o = out.meshes[mi];
     if (m->mMaterialIndex < scene->mNumMaterials) o.material = scene->mMaterials[m->mMaterialIndex]->GetName().C_Str();
+    o.positions.reserve(3 * std::size_t(m->mNumVertices));
+    if (m->HasNormals()) o.normals.reserve(3 * std::size_t(m->mNumVertices));
     for (unsigned v = 0; v < m->mNumVertices; ++v) {
       o.positions.insert(o.positions.end(), {m->mVertices[v].x, m->mVertices[v].y, m->mVertices[v].z});
       if (m->HasNormals()) o.normals.insert(o.normals.end(), {m->mNormals[v].x, m->mNormals[v].y, m->mNormals[v].z});
     }
+    o.faceSizes.reserve(m->mNumFaces);
+    o.indices.reserve(3 * std::size_t(m->mNumFaces));
     for (unsigned f = 0; f < m->mNumFaces; ++f) {
       const aiFace& face = m->mFaces[f];
       o.faceSizes.push_back(face.mNumIndices);
       o.indices.insert(o.indices.end(), face.mIndices, face.mIndices + face.mNumIndices);
     }
+    // This mesh's copy is made: free assimp's before the next (a face costs assimp ~48 bytes).
+    delete[] m->mFaces, m->mFaces = nullptr, m->mNumFaces = 0;
+    delete[] m->mVertices, m->mVertices = nullptr;
+    delete[] m->mNormals, m->mNormals = nullptr;
+    m->mNumVertices = 0;
+    joinIdenticalVertices(o);
   }
 }
 

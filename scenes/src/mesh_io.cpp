@@ -69,8 +69,12 @@ TriangleMesh loadMesh(const std::string& path, const std::string& where, MeshLoa
   TriangleMesh out;
   MeshLoadReport rep;
   const bool allNormals = std::all_of(file.meshes.begin(), file.meshes.end(), [](const assimp_io::Mesh& m) { return !m.normals.empty(); });
+  std::size_t nv = 0, nf = 0;
+  for (const auto& m : file.meshes) nv += m.positions.size() / 3, nf += m.faceSizes.size();
+  out.vertices.reserve(nv), out.triangles.reserve(nf), out.part.reserve(nf);
+  if (allNormals) out.normals.reserve(nv);
   for (std::size_t mi = 0; mi < file.meshes.size(); ++mi) {
-    const assimp_io::Mesh& m = file.meshes[mi];
+    assimp_io::Mesh& m = file.meshes[mi];
     const auto base = static_cast<std::uint32_t>(out.vertices.size());
     const auto named = std::find(out.partNames.begin(), out.partNames.end(), m.material);
     const auto part = static_cast<std::uint32_t>(named - out.partNames.begin());
@@ -105,7 +109,9 @@ TriangleMesh loadMesh(const std::string& path, const std::string& where, MeshLoa
       out.triangles.push_back(t);
       out.part.push_back(part);
     }
+    m = assimp_io::Mesh{};  // converted: its memory goes before the next mesh's
   }
+  out.triangles.shrink_to_fit(), out.part.shrink_to_fit();
   if (out.triangles.empty()) {
     throw InputError(prefix + ": mesh \"" + path + "\" has no (non-degenerate) triangles");
   }

@@ -723,6 +723,52 @@ model = "lambert"
   for (std::size_t i = 0; i < 16; ++i) EXPECT_TRUE(test::relNear(res[1].pairs[i].power, res[0].pairs[i].power, 1e-6)) << i;
 }
 
+TEST(Transport, InstancingFollowsItsCostModel) {
+  // The model: instance when beta(T) T >= phi S E (transport.h, InstancingCost). Its
+  // crossover moves with the triangles and the samples, and the compact build (cheaper per
+  // triangle) moves it down.
+  using C = InstancingCost;
+  auto crossover = [](std::size_t T, std::size_t E) {
+    const double beta = T >= C::kCompactTriangles ? C::kCompactBuildSecondsPerTriangle : C::kBuildSecondsPerTriangle;
+    return beta * double(T) / (C::kInstanceSecondsPerEmitterSample * double(E));
+  };
+  for (const std::size_t T : {48ul, 2314ul, 20480ul, 199999ul, 200000ul, 1310720ul})
+    for (const std::size_t E : {1ul, 4ul}) {
+      const double s = crossover(T, E);
+      EXPECT_TRUE(instancingPays(T, std::int64_t(std::floor(0.99 * s)), E)) << T << " " << E;
+      EXPECT_FALSE(instancingPays(T, std::int64_t(std::ceil(1.01 * s)), E)) << T << " " << E;
+    }
+  // The hand (2314 triangles, four emitters; measured crossover 5000-8600 samples per emitter).
+  EXPECT_TRUE(instancingPays(2314, 5000, 4));
+  EXPECT_FALSE(instancingPays(2314, 20000, 4));
+  // 1.3 M triangles: instanced at every sample count a study uses.
+  EXPECT_TRUE(instancingPays(1310720, 200000, 4));
+  // Auto traces exactly as the mode the model picks.
+  const std::string text = std::string(kFourSensors) + R"(
+[object]
+shape = "pentagonal-icositetrahedron"
+radius = 0.01
+position = [0.02, 0.03, 0.03]
+rotation_deg = [10.0, 20.0, 30.0]
+[material]
+model = "lambert"
+)";
+  scenes::SceneDesc d = scenes::parseSceneString(text, "t.toml");
+  const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
+  for (const std::int64_t samples : {200, 20000}) {
+    const bool pays = instancingPays(g.mesh.triangles.size(), samples, 4);
+    EXPECT_EQ(pays, samples == 200);
+    PositionPowers res[2];
+    for (int k = 0; k < 2; ++k) {
+      TraceOptions o;
+      o.samples = samples;
+      o.instancing = k ? TraceOptions::Instancing::Auto : (pays ? TraceOptions::Instancing::On : TraceOptions::Instancing::Off);
+      res[k] = Transport(d, g, o).simulate(0, d.positions.at(0));
+    }
+    for (std::size_t i = 0; i < 16; ++i) EXPECT_EQ(res[1].pairs[i].power, res[0].pairs[i].power) << samples << " " << i;
+  }
+}
+
 TEST(Transport, NarrowPhongLobeQuadrature) {
   // A glossy sphere (Phong k = 1000, lobe ~2.6 degrees): next-event connections to the
   // aperture and BRDF-sampled hits, combined by MIS, against quadrature over a patch around

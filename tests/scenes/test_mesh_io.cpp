@@ -46,6 +46,35 @@ TEST(MeshIo, RoundTripEveryFormat) {
     }
 }
 
+TEST(MeshIo, CornersEqualInPositionAndNormalAreOneVertex) {
+  // An OBJ lists each face's corners by index; assimp's importer gives every corner its own
+  // vertex. Corners equal bit for bit in position and normal come back as one vertex,
+  // numbered in the order they first appear; corners that differ in either stay apart.
+  const fs::path d = tmpDir();
+  std::ofstream(d / "quad.obj") << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+  const TriangleMesh quad = loadMesh((d / "quad.obj").string(), "");
+  ASSERT_EQ(quad.vertices.size(), 4u);
+  ASSERT_EQ(quad.triangles.size(), 2u);
+  EXPECT_EQ(quad.triangles[0], (std::array<std::uint32_t, 3>{0, 1, 2}));
+  EXPECT_EQ(quad.triangles[1], (std::array<std::uint32_t, 3>{0, 2, 3}));
+  EXPECT_EQ(quad.vertices[3], Vec3(0, 1, 0));
+  // The same corner (0, 0, 0) with two normals: two vertices.
+  std::ofstream(d / "crease.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\nvn 1 0 0\n"
+                                     "f 1//1 2//1 3//1\nf 1//2 3//2 4//2\n";
+  EXPECT_EQ(loadMesh((d / "crease.obj").string(), "").vertices.size(), 6u);
+  // A smooth icosphere through OBJ: its own vertex count, every triangle on its corners.
+  const TriangleMesh src = icosphere(0.01, 2);
+  const fs::path p = d / "smooth.obj";
+  for (const auto& [name, bytes] : exportMeshFiles(src, p.string())) std::ofstream(d / name, std::ios::binary) << bytes;
+  const TriangleMesh back = loadMesh(p.string(), "");
+  EXPECT_EQ(back.vertices.size(), src.vertices.size());
+  ASSERT_EQ(back.triangles.size(), src.triangles.size());
+  for (std::size_t t = 0; t < src.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR((back.vertices[back.triangles[t][std::size_t(k)]] - src.vertices[src.triangles[t][std::size_t(k)]]).norm(), 0.0, 1e-7);
+    }
+}
+
 TEST(MeshIo, HandAssetInBindPose) {
   for (const char* side : {"left", "right"}) {
     const std::string path = builtinHandPath(side);

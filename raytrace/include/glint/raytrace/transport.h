@@ -62,18 +62,32 @@ struct TraceOptions {
   int threads = 0;  // 0: all hardware threads
   int mapResolution = 0;  // > 0: also the sensor-plane irradiance maps (MapGrid)
   bool objectMaps = false;  // also the flux arriving on each cell of the object (ObjectCells)
-  // Mesh objects: instance one prototype BVH at every position, or rebuild the scene for each
-  // position. Measured on the hand (2314 triangles, `glint bench trace`): a rebuild costs
-  // 3.8 ms, the instance's two-level traversal about 18 % more tracing time, so instancing
-  // pays below about 15000 samples per emitter. Auto chooses by that crossover.
+  // Mesh objects: instance one prototype BVH at every position (On), rebuild the scene for
+  // each position (Off), or choose by the cost model (Auto; instancingPays).
   enum class Instancing { Auto, On, Off } instancing = Instancing::Auto;
   // Benchmarks, with threads = 1: record every Embree query of a simulate() call and replay
   // them on its scene before it is released (the replay is not part of the call's result).
   QueryReplay* replay = nullptr;
-  bool useInstancing() const {
-    return instancing == Instancing::On || (instancing == Instancing::Auto && samples < 15000);
-  }
 };
+
+// The instancing cost model (docs/physics.md, "Instancing"). Rebuilding a position's scene
+// costs a BVH build, beta(T) T seconds for T triangles; instancing one prototype costs the
+// two-level traversal, a fraction of the tracing: phi seconds per emitter sample. Instancing
+// pays when beta(T) T >= phi S E (S samples per emitter, E emitters). beta and phi are fitted
+// on this project's 2-core machine to `bench/instancing.sh` (icospheres of 1280 to 1.3 M
+// triangles and the hand, one thread; medians of three): beta = 2.0e-6 s below Scene's
+// compact threshold (high-quality build; measured 1.8-2.6e-6), 0.35e-6 s at and above it
+// (compact, medium quality; 0.35-0.36e-6), phi = 1.5e-7 s (0.8-4.3e-7, growing with T). The
+// modelled crossover is within a factor 1.6 of the measured one from 2314 to 327680
+// triangles (3 at 1.3 M, where the model instances up to 0.76 M samples per emitter against
+// 0.26 M measured). The prototype's own build, paid once per sweep, is left out.
+struct InstancingCost {
+  static constexpr double kBuildSecondsPerTriangle = 2.0e-6;
+  static constexpr double kCompactBuildSecondsPerTriangle = 0.35e-6;
+  static constexpr double kInstanceSecondsPerEmitterSample = 1.5e-7;
+  static constexpr std::size_t kCompactTriangles = 200000;  // Scene::commit's compact layout from here
+};
+bool instancingPays(std::size_t triangles, std::int64_t samples, std::size_t emitters);
 
 // The sensor plane's irradiance map grid over scenes::sensorPlaneRect: the board's rectangle,
 // or without a board the sensors' bounding rectangle with half its size added on every side
