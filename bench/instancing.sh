@@ -18,41 +18,13 @@ s1="${3:-2000}"
 s2="${4:-100000}"
 repeats="${5:-3}"
 glint="$build/app/glint"
+# shellcheck source=bench/mesh_scene.sh
+source "$root/bench/mesh_scene.sh"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 for ((L = 3; L <= level; ++L)); do
   "$glint" mesh sphere --level "$L" --radius 2 --out "$work/sphere$L.glb" >/dev/null
-  cat >"$work/sphere$L.toml" <<EOF
-units = "cm"
-[emitter]
-intensity = 1.0
-exponent = 1.0
-[receiver]
-area = 0.01
-exponent = 1.0
-[[sensors]]
-name = "F1"
-position = [3.0, 2.0, 0.0]
-[[sensors]]
-name = "F2"
-position = [9.0, 5.0, 0.0]
-[[sensors]]
-name = "F3"
-position = [6.0, 10.0, 0.0]
-[[sensors]]
-name = "F4"
-position = [2.0, 9.0, 0.0]
-[object]
-shape = "mesh"
-mesh = "sphere$L.glb"
-mesh_units = "cm"
-position = [5.0, 6.0, 4.0]
-[material]
-model = "lambert"
-reflectance = 0.6
-[simulation]
-model = "raytrace"
-EOF
+  mesh_scene "sphere$L.glb" >"$work/sphere$L.toml"
 done
 /usr/bin/python3 - "$glint" "$work" "$level" "$s1" "$s2" "$root/scenes/hand-left.toml" "$repeats" <<'PY'
 import statistics, subprocess, sys

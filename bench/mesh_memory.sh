@@ -12,51 +12,22 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${1:-$root/build}"
 level="${2:-8}"
 glint="$build/app/glint"
+# shellcheck source=bench/mesh_scene.sh
+source "$root/bench/mesh_scene.sh"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 for f in glb ply obj; do
   "$glint" mesh sphere --level "$level" --radius 2 --out "$work/big.$f" >/dev/null
   "$glint" mesh sphere --level 1 --radius 2 --out "$work/small.$f" >/dev/null
+  mesh_scene "big.$f" >"$work/big.$f.toml"
+  mesh_scene "small.$f" >"$work/small.$f.toml"
 done
 /usr/bin/python3 - "$glint" "$work" "$level" <<'PY'
 import os, subprocess, sys
 glint, work, level = sys.argv[1], sys.argv[2], int(sys.argv[3])
 triangles = lambda L: 20 * 4 ** L
-scene = """units = "cm"
-[emitter]
-intensity = 1.0
-exponent = 1.0
-[receiver]
-area = 0.01
-exponent = 1.0
-[[sensors]]
-name = "F1"
-position = [3.0, 2.0, 0.0]
-[[sensors]]
-name = "F2"
-position = [9.0, 5.0, 0.0]
-[[sensors]]
-name = "F3"
-position = [6.0, 10.0, 0.0]
-[[sensors]]
-name = "F4"
-position = [2.0, 9.0, 0.0]
-[object]
-shape = "mesh"
-mesh = "{mesh}"
-mesh_units = "cm"
-position = [5.0, 6.0, 4.0]
-[material]
-model = "lambert"
-reflectance = 0.6
-[simulation]
-model = "raytrace"
-samples = 2000
-"""
 def peak_kb(mesh):
-    path = os.path.join(work, "scene.toml")
-    with open(path, "w") as f:
-        f.write(scene.format(mesh=mesh))
+    path = os.path.join(work, f"{mesh}.toml")
     p = subprocess.Popen([glint, "simulate", path, "--out", os.path.join(work, "out"), "--threads", "1"],
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, status, usage = os.wait4(p.pid, 0)  # this child's own peak RSS (kB on Linux)

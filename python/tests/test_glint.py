@@ -57,6 +57,7 @@ def test_simulate_to_csv_gives_the_bytes_of_glint_simulate(tmp_path, scene, over
     if sim.energy_budget is not None:
         assert sim.energy_budget["emitted_W"] == meta["energy_budget"]["emitted_W"]
         assert sim.energy_budget["detected_W"] == meta["energy_budget"]["detected_W"]
+        assert sum(sim.energy_budget["non_finite_samples"]) == meta["non_finite_samples"]["total"] == 0
     if scene == LAMBERT:
         assert sim.measured is not None and np.all(np.isfinite(sim.measured))
 

@@ -651,7 +651,14 @@ private:
   bool throughCover(std::size_t j, const Vertex& v, double a, double b);
   void offCover(std::size_t j, const Vertex& v, double b);
   void straight(std::size_t j, const Vertex& v, optics::Rng& rng);
+  // v when finite; otherwise the sample is marked and false.
+  bool finite(double v) {
+    if (std::isfinite(v)) return true;
+    bad = true;
+    return false;
+  }
   void addContrib(std::size_t j, double v, long cell) {
+    if (!finite(v)) return;
     contrib[j] += v;
     if (cell >= 0 && !detSum.empty()) detSum[j * P.cells.count + std::size_t(cell)] += v;
   }
@@ -666,6 +673,8 @@ private:
   // Over the samples.
   std::vector<double> contrib;
   double coneFlux = 0, absorbed = 0, escaped = 0, detected = 0;
+  std::int64_t drawn = 0, nonFinite = 0;  // samples, and those that met a non-finite value
+  bool bad = false;                       // the current sample did
   // The object map: the flux arriving at each cell in this sample (cells touched), and the
   // sums over the samples; where the detected light last reflected, per receiver and cell.
   std::vector<std::pair<std::size_t, double>> arrivals;
@@ -714,6 +723,8 @@ void PathSampler::launch(optics::Rng& rng) {
     w = R.emFrame.toWorld(ds.direction);
     beta = em.emitter.totalFlux_W();
   }
+  if (I.opt.faultNonFiniteEvery > 0 && drawn % I.opt.faultNonFiniteEvery == 0) beta = std::nan("");
+  if (!finite(beta)) beta = 0;
   o = e;
   coneFlux += beta;
 }
@@ -737,11 +748,13 @@ void PathSampler::sample(optics::Rng& rng) {
       break;
     }
     if (pl.hasCover && (hit->geomID == pl.coverBottomID || hit->geomID == pl.coverTopID)) {
-      if (!windowFace(*hit, bounce, rng)) break;
+      if (!windowFace(*hit, bounce, rng) || !finite(beta)) break;
       continue;
     }
-    if (!surface(*hit, bounce, rng)) break;
+    if (!surface(*hit, bounce, rng) || !finite(beta)) break;
   }
+  ++drawn;
+  if (bad) ++nonFinite, bad = false;
   for (const std::size_t j : P.rx) {
     R.sum[j] += contrib[j];
     R.sum2[j] += contrib[j] * contrib[j];
@@ -868,6 +881,7 @@ bool PathSampler::surface(const Hit& hit, int bounce, optics::Rng& rng) {
     if (onObject) objAbsorbed += beta;
     return false;
   }
+  if (!finite(smp->weight)) return false;
   absorbed += beta * (1.0 - smp->weight);
   if (onObject) objAbsorbed += beta * (1.0 - smp->weight), objReflected += beta * smp->weight;
   beta *= smp->weight;
@@ -1008,6 +1022,7 @@ void PathSampler::finish(EnergyBudget& b) {
     for (double& m : R.out.maps[R.k]) m /= double(N) * P.pixelArea;
   const double Phi = em.emitter.totalFlux_W(), Nn = double(N);
   b.valid = true;
+  if (nonFinite > 0) b.nonFinite.assign(P.n, 0), b.nonFinite[R.k] = nonFinite;
   b.emitted = Phi;
   b.detected = detected / Nn;
   b.absorbed = absorbed / Nn;
@@ -1087,14 +1102,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
     for (std::size_t j = 0; j < n; ++j)
       if (!I.desc.measured(k, j)) out.pairs[k * n + j] = {std::nan(""), std::nan("")};
   for (auto r : rays) out.rays += r;
-  for (const auto& b : budgets) {
-    if (!b.valid) continue;
-    out.budget.valid = true;
-    out.budget.emitted += b.emitted;
-    out.budget.absorbed += b.absorbed;
-    out.budget.escaped += b.escaped;
-    out.budget.detected += b.detected;
-  }
+  for (const auto& b : budgets) out.budget.add(b);
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "glint/optics/error.h"
 #include "glint/raytrace/sweep.h"
@@ -177,19 +178,31 @@ private:
     std::string digest;
     raytrace::EnergyBudget budget;
     DarkPositions dark;  // the block's
+    // "END DIGEST VALID EMITTED ABSORBED ESCAPED DETECTED DARK FIRST M C1 .. CM": the counts
+    // are the budget's non-finite samples per sensor.
     std::string pack() const {
       char b[320];
-      std::snprintf(b, sizeof b, "%llu %s %d %a %a %a %a %zu %zu", static_cast<unsigned long long>(end), digest.c_str(),
-                    budget.valid ? 1 : 0, budget.emitted, budget.absorbed, budget.escaped, budget.detected, dark.count, dark.first);
-      return b;
+      std::snprintf(b, sizeof b, "%llu %s %d %a %a %a %a %zu %zu %zu", static_cast<unsigned long long>(end), digest.c_str(),
+                    budget.valid ? 1 : 0, budget.emitted, budget.absorbed, budget.escaped, budget.detected, dark.count, dark.first,
+                    budget.nonFinite.size());
+      std::string s = b;
+      for (const auto c : budget.nonFinite) s += " " + std::to_string(c);
+      return s;
     }
     static bool parse(const std::string& s, Record& r) {
       unsigned long long end = 0;
       char digest[65] = {0};
-      int valid = 0;
-      if (std::sscanf(s.c_str(), "%llu %64s %d %la %la %la %la %zu %zu", &end, digest, &valid, &r.budget.emitted, &r.budget.absorbed,
-                      &r.budget.escaped, &r.budget.detected, &r.dark.count, &r.dark.first) != 9)
+      int valid = 0, used = 0;
+      std::size_t m = 0;
+      if (std::sscanf(s.c_str(), "%llu %64s %d %la %la %la %la %zu %zu %zu%n", &end, digest, &valid, &r.budget.emitted, &r.budget.absorbed,
+                      &r.budget.escaped, &r.budget.detected, &r.dark.count, &r.dark.first, &m, &used) != 10 || m > 65535)
         return false;
+      std::istringstream rest(s.substr(std::size_t(used)));
+      r.budget.nonFinite.assign(m, 0);
+      for (auto& c : r.budget.nonFinite)
+        if (!(rest >> c) || c < 0) return false;
+      std::string extra;
+      if (rest >> extra) return false;
       r.end = end, r.digest = digest, r.budget.valid = valid != 0;
       return true;
     }
@@ -290,6 +303,17 @@ std::string darkPositionsSentence(const scenes::SceneDesc& d, const DarkPosition
   return t;
 }
 
+namespace {
+nlohmann::ordered_json nonFiniteJson(const scenes::SceneDesc& d, const raytrace::EnergyBudget& budget) {
+  nlohmann::ordered_json per = nlohmann::ordered_json::object();
+  for (std::size_t k = 0; k < d.sensors.size(); ++k)
+    if (d.sensors[k].emits()) per[d.sensors[k].name] = k < budget.nonFinite.size() ? budget.nonFinite[k] : 0;
+  return {{"scope", "Monte Carlo samples that met a NaN or an infinity, per emitter: the value was dropped, never summed"},
+          {"total", budget.nonFiniteTotal()},
+          {"per_emitter", per}};
+}
+}  // namespace
+
 std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationModel model, double targetRelError,
                                const raytrace::EnergyBudget& budget, const std::string& date, const DarkPositions& dark) {
   const bool rt = model == scenes::SimulationModel::Raytrace;
@@ -314,6 +338,7 @@ std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationMod
       meta["energy_budget"] = nullptr;  // deterministic (mirror) estimators
     }
     meta["max_bounces"] = d.simulation.maxBounces;
+    meta["non_finite_samples"] = nonFiniteJson(d, budget);
   }
   meta["positions"] = d.positions.size();
   meta["sensors"] = d.sensors.size();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 
@@ -115,15 +116,17 @@ std::string runFingerprint(const std::string& kind, const scenes::SceneDesc& d, 
 // ---- BlockPowers ------------------------------------------------------------------------
 
 std::string BlockPowers::pack() const {
-  const std::uint64_t n = power.size();
+  const std::uint64_t n = power.size(), m = budget.nonFinite.size();
   const double b[4] = {budget.emitted, budget.absorbed, budget.escaped, budget.detected};
-  std::string s(sizeof n + 2 * n * sizeof(double) + sizeof b + 1, '\0');
+  std::string s(sizeof n + 2 * n * sizeof(double) + sizeof b + 1 + sizeof m + m * sizeof(std::int64_t), '\0');
   char* p = s.data();
   std::memcpy(p, &n, sizeof n), p += sizeof n;
   std::memcpy(p, power.data(), n * sizeof(double)), p += n * sizeof(double);
   std::memcpy(p, stderr_.data(), n * sizeof(double)), p += n * sizeof(double);
   std::memcpy(p, b, sizeof b), p += sizeof b;
-  *p = budget.valid ? 1 : 0;
+  *p++ = budget.valid ? 1 : 0;
+  std::memcpy(p, &m, sizeof m), p += sizeof m;
+  if (m) std::memcpy(p, budget.nonFinite.data(), m * sizeof(std::int64_t));
   return s;
 }
 
@@ -133,8 +136,12 @@ BlockPowers BlockPowers::unpack(const std::string& bytes) {
   GLINT_CHECK(bytes.size() >= sizeof n, "block of " << bytes.size() << " bytes");
   std::memcpy(&n, bytes.data(), sizeof n);
   const double* b = nullptr;
-  GLINT_CHECK(n < (1ull << 40) && bytes.size() == sizeof n + 2 * n * sizeof(double) + 4 * sizeof(double) + 1,
-              "block of " << bytes.size() << " bytes for " << n << " values");
+  const std::size_t fixed = sizeof n + 2 * n * sizeof(double) + 4 * sizeof(double) + 1;
+  std::uint64_t m = 0;
+  GLINT_CHECK(n < (1ull << 40) && bytes.size() >= fixed + sizeof m, "block of " << bytes.size() << " bytes for " << n << " values");
+  std::memcpy(&m, bytes.data() + fixed, sizeof m);
+  GLINT_CHECK(m < (1ull << 20) && bytes.size() == fixed + sizeof m + m * sizeof(std::int64_t),
+              "block of " << bytes.size() << " bytes for " << n << " values and " << m << " counts");
   const char* p = bytes.data() + sizeof n;
   out.power.resize(n), out.stderr_.resize(n);
   std::memcpy(out.power.data(), p, n * sizeof(double)), p += n * sizeof(double);
@@ -144,6 +151,8 @@ BlockPowers BlockPowers::unpack(const std::string& bytes) {
   b = v;
   out.budget.emitted = b[0], out.budget.absorbed = b[1], out.budget.escaped = b[2], out.budget.detected = b[3];
   out.budget.valid = *p != 0;
+  out.budget.nonFinite.resize(m);
+  if (m) std::memcpy(out.budget.nonFinite.data(), bytes.data() + fixed + sizeof m, m * sizeof(std::int64_t));
   return out;
 }
 
@@ -210,13 +219,7 @@ BlockPowers PowerSource::block(std::size_t first, std::size_t count) const {
   const std::vector<raytrace::PositionPowers> results = m_transport->simulateBlock(std::size_t(m_offset + first), ps);
   for (std::size_t i = 0; i < count; ++i) {
     const raytrace::PositionPowers& pp = results[i];
-    if (pp.budget.valid) {
-      out.budget.valid = true;
-      out.budget.emitted += pp.budget.emitted;
-      out.budget.absorbed += pp.budget.absorbed;
-      out.budget.escaped += pp.budget.escaped;
-      out.budget.detected += pp.budget.detected;
-    }
+    out.budget.add(pp.budget);
     for (std::size_t k = 0; k < n2; ++k) out.power[i * n2 + k] = pp.pairs[k].power, out.stderr_[i * n2 + k] = pp.pairs[k].stderr_W;
     if (m_onPosition) m_onPosition(first + i, pp);
   }
@@ -300,6 +303,8 @@ raytrace::TraceOptions traceOptionsOf(const scenes::SceneDesc& d, std::int64_t s
   t.maxBounces = int(d.simulation.maxBounces);
   t.seed = d.simulation.seed;
   t.threads = threads;
+  // Fault injection for the tests of the non-finite count (TraceOptions::faultNonFiniteEvery).
+  if (const char* every = std::getenv("GLINT_FAULT_NONFINITE_EVERY")) t.faultNonFiniteEvery = std::atoll(every);
   return t;
 }
 

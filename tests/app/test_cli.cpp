@@ -983,6 +983,12 @@ TEST(CliLayout, OptimizeImprovesTheCrlbAndRunsGapRms) {
 // ---- issue 8: never lose a result ----
 
 TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
+  // Every 5th Monte Carlo sample is poisoned with a NaN (fault injection): its count per
+  // emitter must survive the kill through the journal like the energy budget.
+  struct FaultEnv {
+    FaultEnv() { ::setenv("GLINT_FAULT_NONFINITE_EVERY", "5", 1); }
+    ~FaultEnv() { ::unsetenv("GLINT_FAULT_NONFINITE_EVERY"); }
+  } faults;
   const std::string grid = "positions.grid={ min = [3.0, 3.0, 2.0], max = [8.0, 9.0, 6.0], steps = [6, 7, 5] }";
   std::vector<std::string> args = {"simulate", src("scenes/mouse4-lambert.toml"), "--set", grid, "--set", "simulation.samples=6000",
                                    "--threads", "1", "--quiet", "--out"};
@@ -1029,6 +1035,12 @@ TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
   EXPECT_EQ(slurp(killed / "measurements.csv"), slurp(full / "measurements.csv"));
   auto m1 = nlohmann::json::parse(slurp(full / "meta.json")), m2 = nlohmann::json::parse(slurp(killed / "meta.json"));
   EXPECT_EQ(m1["energy_budget"], m2["energy_budget"]);
+  // 210 positions x 6000 samples, every 5th poisoned: 252000 per emitter, none in the outputs.
+  EXPECT_EQ(m1["non_finite_samples"], m2["non_finite_samples"]);
+  EXPECT_EQ(m2["non_finite_samples"]["total"], 4 * 252000);
+  for (const char* e : {"F1", "F2", "F3", "F4"}) EXPECT_EQ(m2["non_finite_samples"]["per_emitter"][e], 252000) << e;
+  EXPECT_EQ(slurp(killed / "measurements.csv").find("nan"), std::string::npos);
+  EXPECT_CONTAINS(r.err, "Monte Carlo samples met a NaN or an infinity");
   EXPECT_FALSE(fs::exists(journal));
   EXPECT_FALSE(fs::exists(killed / "measurements.csv.partial"));
   // A journal of another run is refused, naming the file.

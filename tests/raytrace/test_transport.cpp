@@ -698,10 +698,8 @@ index = 1.5
     }
 }
 
-TEST(Transport, InstancingMatchesRebuilding) {
-  // The same rays through an instanced prototype or a rebuilt mesh: the same powers (hits are
-  // refined in double on the same triangles).
-  const std::string text = std::string(kFourSensors) + R"(
+// A Lambert polyhedron (a mesh of 48 triangles), turned about every axis.
+constexpr const char* kTurnedPolyhedron = R"(
 [object]
 shape = "pentagonal-icositetrahedron"
 radius = 0.01
@@ -710,6 +708,11 @@ rotation_deg = [10.0, 20.0, 30.0]
 [material]
 model = "lambert"
 )";
+
+TEST(Transport, InstancingMatchesRebuilding) {
+  // The same rays through an instanced prototype or a rebuilt mesh: the same powers (hits are
+  // refined in double on the same triangles).
+  const std::string text = std::string(kFourSensors) + kTurnedPolyhedron;
   scenes::SceneDesc d = scenes::parseSceneString(text, "t.toml");
   const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
   PositionPowers res[2];
@@ -744,15 +747,7 @@ TEST(Transport, InstancingFollowsItsCostModel) {
   // 1.3 M triangles: instanced at every sample count a study uses.
   EXPECT_TRUE(instancingPays(1310720, 200000, 4));
   // Auto traces exactly as the mode the model picks.
-  const std::string text = std::string(kFourSensors) + R"(
-[object]
-shape = "pentagonal-icositetrahedron"
-radius = 0.01
-position = [0.02, 0.03, 0.03]
-rotation_deg = [10.0, 20.0, 30.0]
-[material]
-model = "lambert"
-)";
+  const std::string text = std::string(kFourSensors) + kTurnedPolyhedron;
   scenes::SceneDesc d = scenes::parseSceneString(text, "t.toml");
   const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
   for (const std::int64_t samples : {200, 20000}) {
@@ -766,6 +761,43 @@ model = "lambert"
       res[k] = Transport(d, g, o).simulate(0, d.positions.at(0));
     }
     for (std::size_t i = 0; i < 16; ++i) EXPECT_EQ(res[1].pairs[i].power, res[0].pairs[i].power) << samples << " " << i;
+  }
+}
+
+TEST(Transport, NonFiniteSamplesAreCountedPerEmitterAndDropped) {
+  // Every 4th sample's launch throughput is NaN (fault injection): each emitter counts
+  // ceil(N / 4) of them, nothing non-finite reaches a power, a standard error or the energy
+  // budget, and the self pairs (no direct link: all Monte Carlo) keep 3/4 of the clean
+  // run's power, the poisoned samples counting as dark ones.
+  const std::string text = std::string(kFourSensors) + R"(
+[object]
+shape = "sphere"
+radius = 0.01
+position = [0.02, 0.03, 0.03]
+[material]
+model = "lambert"
+reflectance = 0.6
+)";
+  const scenes::SceneDesc d = scenes::parseSceneString(text, "t.toml");
+  const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
+  TraceOptions o;
+  o.samples = 40001;
+  const PositionPowers clean = Transport(d, g, o).simulate(0, d.positions.at(0));
+  EXPECT_EQ(clean.budget.nonFiniteTotal(), 0);
+  o.faultNonFiniteEvery = 4;
+  const PositionPowers bad = Transport(d, g, o).simulate(0, d.positions.at(0));
+  ASSERT_EQ(bad.budget.nonFinite.size(), 4u);
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_EQ(bad.budget.nonFinite[k], 10001) << k;
+  for (const auto& p : bad.pairs) {
+    EXPECT_TRUE(std::isfinite(p.power) && std::isfinite(p.stderr_W));
+  }
+  for (const double v : {bad.budget.emitted, bad.budget.absorbed, bad.budget.escaped, bad.budget.detected}) {
+    EXPECT_TRUE(std::isfinite(v));
+  }
+  for (std::size_t k = 0; k < 4; ++k) {
+    const PairPower &c = clean.pairs[k * 5], &b = bad.pairs[k * 5];
+    ASSERT_GT(c.power, 0);
+    EXPECT_NEAR(b.power, 0.75 * c.power, 5 * std::hypot(b.stderr_W, 0.75 * c.stderr_W)) << k;
   }
 }
 

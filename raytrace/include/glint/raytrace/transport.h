@@ -65,6 +65,9 @@ struct TraceOptions {
   // Mesh objects: instance one prototype BVH at every position (On), rebuild the scene for
   // each position (Off), or choose by the cost model (Auto; instancingPays).
   enum class Instancing { Auto, On, Off } instancing = Instancing::Auto;
+  // Fault injection (tests): with k > 0, the launch throughput of every k-th Monte Carlo
+  // sample of each (position, emitter), counting from the first, is NaN.
+  std::int64_t faultNonFiniteEvery = 0;
   // Benchmarks, with threads = 1: record every Embree query of a simulate() call and replay
   // them on its scene before it is released (the replay is not part of the call's result).
   QueryReplay* replay = nullptr;
@@ -148,10 +151,21 @@ struct PairPower {
 struct EnergyBudget {
   double emitted = 0, absorbed = 0, escaped = 0, detected = 0;
   bool valid = false;  // false for deterministic (mirror) estimators
+  // Per sensor index (as emitter): the Monte Carlo samples that met a NaN or an infinity (in a
+  // path's throughput, a connection, a BRDF weight). That value is dropped, never summed: the
+  // path ends there, and the sample keeps what it had added while finite. Empty: none.
+  std::vector<std::int64_t> nonFinite = {};
   void add(const EnergyBudget& o) {
+    if (nonFinite.size() < o.nonFinite.size()) nonFinite.resize(o.nonFinite.size(), 0);
+    for (std::size_t k = 0; k < o.nonFinite.size(); ++k) nonFinite[k] += o.nonFinite[k];
     if (!o.valid) return;
     valid = true;
     emitted += o.emitted, absorbed += o.absorbed, escaped += o.escaped, detected += o.detected;
+  }
+  std::int64_t nonFiniteTotal() const {
+    std::int64_t t = 0;
+    for (const auto c : nonFinite) t += c;
+    return t;
   }
   double closure() const { return emitted > 0 ? std::abs(emitted - absorbed - escaped - detected) / emitted : 0.0; }
 };
