@@ -197,6 +197,12 @@ std::string gapSummaryJson(const GapResult& r) {
   js["max_bounces"] = r.maxBounces;
   js["object"] = r.shape + ", " + r.material;
   if (!r.fixedObjects.empty()) js["fixed_objects"] = r.fixedObjects;
+  {
+    std::int64_t total = 0;
+    auto per = nlohmann::ordered_json::object();
+    for (const auto& [name, count] : r.nonFinite) per[name] = count, total += count;
+    js["non_finite_samples"] = {{"total", total}, {"per_emitter", per}};
+  }
   js["positions"] = np;
   js["layout_diameter_m"] = r.layoutDiameter;
   js["inputs"] = names(r.inputs);
@@ -439,6 +445,9 @@ void readSummary(const std::string& path, GapResult& r) {
     r.shape = object.substr(0, comma);
     r.material = comma == std::string::npos ? "" : object.substr(comma + 2);
     r.fixedObjects = j.value("fixed_objects", std::vector<std::string>{});
+    if (j.contains("non_finite_samples") && j.at("non_finite_samples").contains("per_emitter"))
+      for (const auto& item : j.at("non_finite_samples").at("per_emitter").items())
+        r.nonFinite.emplace_back(item.key(), item.value().get<std::int64_t>());
     r.layoutDiameter = j.value("layout_diameter_m", 0.0);
     for (const auto& e : j.at("entries")) {
       GapEntry g;

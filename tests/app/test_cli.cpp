@@ -982,13 +982,17 @@ TEST(CliLayout, OptimizeImprovesTheCrlbAndRunsGapRms) {
 
 // ---- issue 8: never lose a result ----
 
+// Fault injection for a test's lifetime: every 5th Monte Carlo sample of each (position,
+// emitter) has a NaN throughput (TraceOptions::faultNonFiniteEvery).
+struct NonFiniteFaults {
+  NonFiniteFaults() { ::setenv("GLINT_FAULT_NONFINITE_EVERY", "5", 1); }
+  ~NonFiniteFaults() { ::unsetenv("GLINT_FAULT_NONFINITE_EVERY"); }
+};
+
 TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
   // Every 5th Monte Carlo sample is poisoned with a NaN (fault injection): its count per
   // emitter must survive the kill through the journal like the energy budget.
-  struct FaultEnv {
-    FaultEnv() { ::setenv("GLINT_FAULT_NONFINITE_EVERY", "5", 1); }
-    ~FaultEnv() { ::unsetenv("GLINT_FAULT_NONFINITE_EVERY"); }
-  } faults;
+  const NonFiniteFaults faults;
   const std::string grid = "positions.grid={ min = [3.0, 3.0, 2.0], max = [8.0, 9.0, 6.0], steps = [6, 7, 5] }";
   std::vector<std::string> args = {"simulate", src("scenes/mouse4-lambert.toml"), "--set", grid, "--set", "simulation.samples=6000",
                                    "--threads", "1", "--quiet", "--out"};
@@ -1052,6 +1056,7 @@ TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
 }
 
 TEST(CliRobust, KilledGapStudyResumesToTheSameBytes) {
+  const NonFiniteFaults faults;  // their counts come back from the journal too
   // glint gap journals the traced blocks in DIR/gap.journal; --resume keeps them.
   const std::vector<std::string> base = {"gap", src("scenes/mouse4-lambert.toml"), "--set", "simulation.samples=8000", "--threads", "1",
                                          "--quiet", "--out"};
@@ -1092,6 +1097,10 @@ TEST(CliRobust, KilledGapStudyResumesToTheSameBytes) {
   EXPECT_CONTAINS(r.err, "resume: ");
   for (const char* f : {"gap.csv", "gap.npy", "pairs.csv", "summary.json", "summary.md"})
     EXPECT_EQ(slurp(killed / f), slurp(full / f)) << f;
+  // 120 gap positions x 8000 samples, every 5th poisoned: 192000 per emitter.
+  const auto summary = nlohmann::json::parse(slurp(killed / "summary.json"));
+  EXPECT_EQ(summary["non_finite_samples"]["total"], 4 * 192000);
+  EXPECT_EQ(summary["non_finite_samples"]["per_emitter"]["F3"], 192000);
   EXPECT_FALSE(fs::exists(journal));
 }
 

@@ -80,6 +80,9 @@ struct GapResult {
   std::string scene, sceneSha256, shape, material;  // shape and material names (the tracked object)
   // The fixed objects beside it, each "objects[I]: SHAPE (MATERIAL)"; empty for one object.
   std::vector<std::string> fixedObjects;
+  // Per emitter (name, count): the traced samples that met a NaN or an infinity, dropped
+  // (raytrace::EnergyBudget::nonFinite); summary.json non_finite_samples.
+  std::vector<std::pair<std::string, std::int64_t>> nonFinite;
   std::string lengthUnit;                           // the scene's length unit (m, cm, mm)
   std::vector<std::string> overrides;
   std::uint64_t seed = 0;
