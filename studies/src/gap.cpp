@@ -305,8 +305,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
   r.lengthUnit = scenes::unitName(d.units);
   r.seed = d.simulation.seed, r.samples = d.simulation.samples, r.maxBounces = d.simulation.maxBounces;
   r.shape = scenes::shapeName(d.object.shape), r.material = scenes::materialName(d.material.model);
-  for (std::size_t k = 0; k < d.sensors.size(); ++k)
-    if (d.sensors[k].emits()) r.nonFinite.emplace_back(d.sensors[k].name, k < rt.budget.nonFinite.size() ? rt.budget.nonFinite[k] : 0);
+  r.nonFinite = nonFinitePerEmitter(d, rt.budget);
   for (const auto& f : d.fixedObjects) {
     r.fixedObjects.push_back("objects[" + std::to_string(f.index) + "]: " + scenes::shapeName(f.object.shape) + " (" +
                              scenes::materialName(f.material.model) + ")");

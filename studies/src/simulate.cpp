@@ -306,8 +306,7 @@ std::string darkPositionsSentence(const scenes::SceneDesc& d, const DarkPosition
 namespace {
 nlohmann::ordered_json nonFiniteJson(const scenes::SceneDesc& d, const raytrace::EnergyBudget& budget) {
   nlohmann::ordered_json per = nlohmann::ordered_json::object();
-  for (std::size_t k = 0; k < d.sensors.size(); ++k)
-    if (d.sensors[k].emits()) per[d.sensors[k].name] = k < budget.nonFinite.size() ? budget.nonFinite[k] : 0;
+  for (const auto& [name, count] : nonFinitePerEmitter(d, budget)) per[name] = count;
   return {{"scope", "Monte Carlo samples that met a NaN or an infinity, per emitter: the value was dropped, never summed"},
           {"total", budget.nonFiniteTotal()},
           {"per_emitter", per}};

@@ -308,6 +308,13 @@ raytrace::TraceOptions traceOptionsOf(const scenes::SceneDesc& d, std::int64_t s
   return t;
 }
 
+std::vector<std::pair<std::string, std::int64_t>> nonFinitePerEmitter(const scenes::SceneDesc& d, const raytrace::EnergyBudget& budget) {
+  std::vector<std::pair<std::string, std::int64_t>> out;
+  for (std::size_t k = 0; k < d.sensors.size(); ++k)
+    if (d.sensors[k].emits()) out.emplace_back(d.sensors[k].name, k < budget.nonFinite.size() ? budget.nonFinite[k] : 0);
+  return out;
+}
+
 SweepPowers tracePositions(const scenes::SceneDesc& d, const scenes::PositionSet& positions, std::uint64_t streamOffset,
                            std::int64_t samples, int threads, const ProgressFn& progress) {
   const PowerSource source(d, positions, streamOffset, scenes::SimulationModel::Raytrace, traceOptionsOf(d, samples, threads));

@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "glint/raytrace/transport.h"
@@ -131,6 +132,10 @@ SweepPowers runPowers(const PowerSource& source, Sweep& sweep);
 // The trace options of the scene's [simulation] (samples, bounces, seed) with `samples` per
 // emitter and `threads`.
 raytrace::TraceOptions traceOptionsOf(const scenes::SceneDesc& d, std::int64_t samples, int threads);
+
+// The budget's non-finite sample counts (raytrace::EnergyBudget::nonFinite) as (name, count)
+// for every emitter of the scene, in the scene's order (0 where the budget has none).
+std::vector<std::pair<std::string, std::int64_t>> nonFinitePerEmitter(const scenes::SceneDesc& d, const raytrace::EnergyBudget& budget);
 
 // Traced powers of every position of `positions` into memory, without a journal.
 SweepPowers tracePositions(const scenes::SceneDesc& d, const scenes::PositionSet& positions, std::uint64_t streamOffset,
