@@ -49,6 +49,11 @@ Action addBench(CLI::App& app) {
       std::printf("time_to_1pct_median_self_pairs_s %.6g\n", pc.medianSelfCost / 1e-4);
     }
     if (pc.pairs) std::printf("time_to_1pct_worst_pair_s %.6g (%s)\n", pc.worstCost / 1e-4, pc.worstPair.c_str());
+    const raytrace::PrecisionCost& pi = b.precisionIndependent;
+    if (pc.selfPairs && pi.selfPairs) {
+      std::printf("precision_cost_median_self_pairs_independent_s %.6g\n", pi.medianSelfCost);
+      std::printf("precision_gain_vs_independent %.4g\n", pc.medianSelfCost > 0 ? pi.medianSelfCost / pc.medianSelfCost : 0.0);
+    }
     std::printf("efficiency %.4g\n", b.efficiency);
     return kExitOk;
   };

@@ -70,6 +70,8 @@ def test_overrides_as_python_values_or_set_strings():
     assert a.object["radius_m"] == pytest.approx(0.003) and a.object["radius_m"] == b.object["radius_m"]
     np.testing.assert_array_equal(a.object["position_m"], b.object["position_m"])
     assert a.simulation == b.simulation and a.simulation["seed"] == 7
+    assert a.simulation["sampler"] == "sobol"
+    assert glint.Scene.load(MOUSE4, overrides={"simulation.sampler": "independent"}).simulation["sampler"] == "independent"
     np.testing.assert_array_equal(a.positions, [[0.07, 0.08, 0.04]])
     assert a.units == "cm" and a.sensor_names == ["F1", "F2", "F3", "F4"]
     s = glint.Scene.from_toml(Path(MOUSE4).read_text(), path=MOUSE4)

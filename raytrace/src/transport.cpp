@@ -16,6 +16,7 @@
 #include "glint/optics/error.h"
 #include "glint/optics/fresnel.h"
 #include "glint/optics/rng.h"
+#include "glint/optics/sobol.h"
 #include "glint/optics/streams.h"
 #include "glint/optics/sampling.h"
 #include "embree.h"
@@ -145,6 +146,35 @@ Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry
   }
 }
 
+double studentFactor95(std::int64_t dof) {
+  // t_(nu, 0.975): the table for nu <= 30, above it the expansion of Abramowitz and Stegun
+  // 26.7.5 in 1/nu (error below 1e-5 at nu = 31).
+  static constexpr double kT[31] = {0,     12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+                                    2.201, 2.179,  2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080,
+                                    2.074, 2.069,  2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
+  constexpr double z = 1.959963984540054;
+  if (dof < 1) return 1.0;
+  if (dof <= 30) return kT[dof] / z;
+  const double n = double(dof), z2 = z * z;
+  const double t = z + z * (z2 + 1) / (4 * n) + z * ((5 * z2 + 16) * z2 + 3) / (96 * n * n) +
+                   z * (((3 * z2 + 19) * z2 + 17) * z2 - 15) / (384 * n * n * n) +
+                   z * ((((79 * z2 + 776) * z2 + 1482) * z2 - 1920) * z2 - 945) / (92160 * n * n * n * n);
+  return t / z;
+}
+
+BatchPlan BatchPlan::of(const TraceOptions& o) {
+  BatchPlan p;
+  p.budget = std::max<std::int64_t>(1, o.samples);
+  p.batchSize = std::max<std::int64_t>(1, o.batchSize);
+  if (o.sampler == optics::SampleStream::Kind::Independent) return p;
+  const std::int64_t per = std::clamp<std::int64_t>((p.budget + kMinBatches - 1) / kMinBatches, 1, p.batchSize);
+  p.equal = true;
+  p.count = (p.budget + per - 1) / per;
+  p.base = p.budget / p.count, p.extra = p.budget % p.count;
+  p.minBatchesToStop = std::min(kMinBatches, p.count);
+  return p;
+}
+
 bool instancingPays(std::size_t triangles, std::int64_t samples, std::size_t emitters) {
   using C = InstancingCost;
   const double beta = triangles >= C::kCompactTriangles ? C::kCompactBuildSecondsPerTriangle : C::kBuildSecondsPerTriangle;
@@ -204,7 +234,7 @@ double receiverFactor(const scenes::SensorDesc& s, const Vec3& x) {
 
 // Russian roulette with survival 1/2: a survivor's weight doubles. The budget books the killed
 // flux, and the survivor's gain negatively, as absorbed (zero in expectation).
-bool survivesRoulette(optics::Rng& rng, double& beta, double& absorbed) {
+bool survivesRoulette(optics::SampleStream& rng, double& beta, double& absorbed) {
   if (rng.uniform() >= 0.5) {
     absorbed += beta;
     return false;
@@ -376,7 +406,7 @@ class EmitterRun {
 public:
   EmitterRun(const PositionInputs& P, std::size_t k, PositionPowers& out)
       : P(P), I(P.I), pl(P.pl), sensors(P.I.desc.sensors), em(sensors[k]), k(k), e0(em.emitterPosition()), emFrame(em.normal),
-        out(out), sum(P.n, 0.0), sum2(P.n, 0.0), det(P.n, 0.0) {}
+        out(out), sum(P.n, 0.0), sum2(P.n, 0.0), det(P.n, 0.0), batchSum(P.n, 0.0), batchSum2(P.n, 0.0) {}
   // Every estimator the scene needs; `rays` gets the Embree queries made.
   void run(EnergyBudget& budget, std::int64_t& rays);
 
@@ -389,8 +419,9 @@ private:
   bool mirrorTerms();
   bool sphereGlint();
   void facetImageSources();
-  // Runs `one(rng)` for the samples of batch after batch until the budget is spent or the
-  // relative-error target is met; one(rng) adds the sample's contributions into sum/sum2.
+  // Runs `one(draws)` for the samples of batch after batch (BatchPlan) until the budget is
+  // spent or the relative-error target is met; one(draws) adds the sample's contributions into
+  // sum/sum2, and each batch's mean is booked into batchSum/batchSum2.
   template <class One>
   void runBatches(One&& one);
   void monteCarlo(EnergyBudget& budget);
@@ -406,8 +437,13 @@ private:
   const Vec3 e0;
   const Frame emFrame;
   PositionPowers& out;
+  // The standard error of receiver j's Monte Carlo mean: of the samples (Independent), or
+  // of the batch means (Sobol: the batches are independent randomisations).
+  double stderrOf(std::size_t j) const;
   std::vector<double> sum, sum2, det;
+  std::vector<double> batchSum, batchSum2;  // over the batches: the batch means and their squares
   std::int64_t N = 0;      // samples drawn so far
+  std::int64_t batches = 0;
   std::int64_t nrays = 0;  // a local counter, stored once at the end
 };
 
@@ -541,7 +577,7 @@ bool EmitterRun::sphereGlint() {
     }
   };
   if (disc && !pl.others()) {
-    runBatches([&](optics::Rng& rng) {
+    runBatches([&](optics::SampleStream& rng) {
       const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
       glintSample(e0 + emFrame.toWorld(Vec3(q.x(), q.y(), 0)), true);
     });
@@ -552,10 +588,8 @@ bool EmitterRun::sphereGlint() {
   for (const std::size_t j : P.rx) {
     PairPower& pp = out.pairs[k * P.n + j];
     if (disc) {
-      const double mean = sum[j] / double(N);
-      const double var = std::max(0.0, sum2[j] / double(N) - mean * mean);
-      pp.power = det[j] + mean;
-      pp.stderr_W = N > 1 ? std::sqrt(var * double(N) / double(N - 1) / double(N)) : 0.0;
+      pp.power = det[j] + sum[j] / double(N);
+      pp.stderr_W = stderrOf(j);
     } else {
       pp.power = det[j];
     }
@@ -598,25 +632,44 @@ void EmitterRun::facetImageSources() {
 
 template <class One>
 void EmitterRun::runBatches(One&& one) {
-  const std::int64_t budget = std::max<std::int64_t>(1, I.opt.samples);
-  const std::int64_t B = std::max<std::int64_t>(1, I.opt.batchSize);
-  for (std::uint64_t b = 0; N < budget; ++b) {
+  const BatchPlan plan = BatchPlan::of(I.opt);
+  std::vector<double> start(P.n, 0.0);
+  for (std::uint64_t b = 0; N < plan.budget; ++b) {
     optics::Rng rng(I.opt.seed, P.positionIndex, k, optics::streams::kTransportBatchBase + b);
-    const std::int64_t m = std::min(B, budget - N);
-    for (std::int64_t s = 0; s < m; ++s) one(rng);
+    optics::SampleStream draws(rng, I.opt.sampler);
+    const std::int64_t m = plan.size(b, N);
+    for (const std::size_t j : P.rx) start[j] = sum[j];
+    for (std::int64_t s = 0; s < m; ++s) {
+      draws.startSample(std::uint32_t(s));
+      one(draws);
+    }
     N += m;
-    if (I.opt.targetRelError > 0 && N > 1) {
+    ++batches;
+    for (const std::size_t j : P.rx) {
+      const double mb = (sum[j] - start[j]) / double(m);
+      batchSum[j] += mb, batchSum2[j] += mb * mb;
+    }
+    if (I.opt.targetRelError > 0 && N > 1 && batches >= plan.minBatchesToStop) {
       bool reached = true;
       for (const std::size_t j : P.rx) {
         if (!reached) break;
-        const double mean = sum[j] / double(N), var = std::max(0.0, sum2[j] / double(N) - mean * mean);
-        const double se = std::sqrt(var / double(N - 1));
-        if (mean > 0 && se > I.opt.targetRelError * (mean + det[j])) reached = false;
+        const double mean = sum[j] / double(N);
+        if (mean > 0 && stderrOf(j) > I.opt.targetRelError * (mean + det[j])) reached = false;
       }
       if (reached) break;
     }
   }
   out.samplesUsed[k] = N;
+}
+
+double EmitterRun::stderrOf(std::size_t j) const {
+  if (I.opt.sampler == optics::SampleStream::Kind::Independent) {
+    const double mean = sum[j] / double(N), var = std::max(0.0, sum2[j] / double(N) - mean * mean);
+    return N > 1 ? std::sqrt(var / double(N - 1)) : 0.0;
+  }
+  if (batches < 2) return 0.0;
+  const double K = double(batches), mean = batchSum[j] / K;
+  return std::sqrt(std::max(0.0, batchSum2[j] / K - mean * mean) / (K - 1)) * studentFactor95(batches - 1);
 }
 
 // The Monte Carlo of one (position, emitter): paths from the emitter, traced with Embree, with
@@ -629,28 +682,28 @@ public:
   explicit PathSampler(EmitterRun& r)
       : R(r), P(r.P), I(r.I), pl(r.pl), sensors(r.sensors), em(r.em), eps(r.P.eps), contrib(r.P.n), cellSum(r.P.cells.count, 0.0),
         cellSum2(r.P.cells.count, 0.0), detSum(r.I.opt.objectMaps ? r.P.n * r.P.cells.count : 0, 0.0) {}
-  void sample(optics::Rng& rng);
+  void sample(optics::SampleStream& rng);
   void finish(EnergyBudget& budget);
 
 private:
-  void launch(optics::Rng& rng);
+  void launch(optics::SampleStream& rng);
   void apertureHits(const std::optional<Hit>& hit);
   void misApertureHits(const std::optional<Hit>& hit);
   void splat(const std::optional<Hit>& hit);
   // A window face: Fresnel reflection or refraction; false when the path ends (roulette).
-  bool windowFace(const Hit& hit, int bounce, optics::Rng& rng);
+  bool windowFace(const Hit& hit, int bounce, optics::SampleStream& rng);
   // A surface vertex: its connections and the next direction; false when the path ends.
-  bool surface(const Hit& hit, int bounce, optics::Rng& rng);
+  bool surface(const Hit& hit, int bounce, optics::SampleStream& rng);
   struct Vertex {
     Vec3 x, nrm;
     Frame f;
     Vec3 wi;
     const optics::Brdf& bsdf;
   };
-  void connect(std::size_t j, const Vertex& v, optics::Rng& rng);
+  void connect(std::size_t j, const Vertex& v, optics::SampleStream& rng);
   bool throughCover(std::size_t j, const Vertex& v, double a, double b);
   void offCover(std::size_t j, const Vertex& v, double b);
-  void straight(std::size_t j, const Vertex& v, optics::Rng& rng);
+  void straight(std::size_t j, const Vertex& v, optics::SampleStream& rng);
   // v when finite; otherwise the sample is marked and false.
   bool finite(double v) {
     if (std::isfinite(v)) return true;
@@ -690,7 +743,7 @@ private:
   double lastPdf = 0;  // BRDF pdf of the current segment when it left a diffuse vertex
 };
 
-void PathSampler::launch(optics::Rng& rng) {
+void PathSampler::launch(optics::SampleStream& rng) {
   const Vec3 e0 = R.e0;
   Vec3 e = e0;
   if (em.emitter.radius_m() > 0) {
@@ -729,7 +782,7 @@ void PathSampler::launch(optics::Rng& rng) {
   coneFlux += beta;
 }
 
-void PathSampler::sample(optics::Rng& rng) {
+void PathSampler::sample(optics::SampleStream& rng) {
   std::fill(contrib.begin(), contrib.end(), 0.0);
   arrivals.clear();
   prevCell = -1, curCell = -1;
@@ -828,7 +881,7 @@ void PathSampler::splat(const std::optional<Hit>& hit) {
 }
 
 // A window face: Fresnel reflection or refraction, chosen with probability R (weight 1).
-bool PathSampler::windowFace(const Hit& hit, int bounce, optics::Rng& rng) {
+bool PathSampler::windowFace(const Hit& hit, int bounce, optics::SampleStream& rng) {
   const Vec3 nf = hit.geomID == pl.coverTopID ? pl.coverN : Vec3(-pl.coverN);  // outward
   const bool entering = w.dot(nf) < 0;
   const double nI = entering ? 1.0 : pl.coverIndex, nT = entering ? pl.coverIndex : 1.0;
@@ -842,7 +895,7 @@ bool PathSampler::windowFace(const Hit& hit, int bounce, optics::Rng& rng) {
   return !(bounce + 1 >= I.opt.maxBounces + 4 && !survivesRoulette(rng, beta, absorbed));
 }
 
-bool PathSampler::surface(const Hit& hit, int bounce, optics::Rng& rng) {
+bool PathSampler::surface(const Hit& hit, int bounce, optics::SampleStream& rng) {
   const bool onBoard = pl.hasBoard && hit.geomID == pl.boardID;
   const int fx = pl.fixedAt(hit.geomID);
   const optics::Brdf& bsdf = onBoard ? P.boardBrdf : fx >= 0 ? I.fixedBrdf(std::size_t(fx), hit.primID) : I.objectBrdf(hit.primID);
@@ -895,7 +948,7 @@ bool PathSampler::surface(const Hit& hit, int bounce, optics::Rng& rng) {
 // The next-event connections of diffuse vertex v to receiver j: through the window when v is
 // above its top face and the receiver below its bottom face (beside the window: the straight
 // line), or the straight line plus, below the window, its reflections.
-void PathSampler::connect(std::size_t j, const Vertex& v, optics::Rng& rng) {
+void PathSampler::connect(std::size_t j, const Vertex& v, optics::SampleStream& rng) {
   const Vec3 y = sensors[j].receiverPosition();
   const double a = pl.hasCover ? (v.x - pl.coverTop).dot(pl.coverN) : -1.0;
   const double b = pl.hasCover ? (pl.coverBottom - y).dot(pl.coverN) : -1.0;
@@ -978,7 +1031,7 @@ void PathSampler::offCover(std::size_t j, const Vertex& v, double b) {
 // A point drawn uniformly on the receiver's aperture disc (pdf 1/A), weighted against BRDF
 // sampling by the balance heuristic (the BRDF-sampled rays that hit the aperture carry the
 // complementary weight, misApertureHits).
-void PathSampler::straight(std::size_t j, const Vertex& v, optics::Rng& rng) {
+void PathSampler::straight(std::size_t j, const Vertex& v, optics::SampleStream& rng) {
   const auto& rs = sensors[j];
   const Vec3 y = rs.receiverPosition();
   const Vec2 q = optics::sampleUniformDiscConcentric(rng.uniform(), rng.uniform()) * rs.receiver.radius_m();
@@ -1033,18 +1086,16 @@ void PathSampler::finish(EnergyBudget& b) {
 // path sampler, then the pairs' powers and standard errors.
 void EmitterRun::monteCarlo(EnergyBudget& budget) {
   PathSampler ps(*this);
-  runBatches([&](optics::Rng& rng) { ps.sample(rng); });
+  runBatches([&](optics::SampleStream& rng) { ps.sample(rng); });
   ps.finish(budget);
   writePairs();
 }
 
 void EmitterRun::writePairs() {
   for (const std::size_t j : P.rx) {
-    const double mean = sum[j] / double(N);
-    const double var = std::max(0.0, sum2[j] / double(N) - mean * mean);
     PairPower& pp = out.pairs[k * P.n + j];
-    pp.power = det[j] + mean;
-    pp.stderr_W = N > 1 ? std::sqrt(var / double(N - 1)) : 0.0;
+    pp.power = det[j] + sum[j] / double(N);
+    pp.stderr_W = stderrOf(j);
   }
 }
 
@@ -1154,6 +1205,10 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   const double secs = timeTrace(threads, rays);
   const double secs1 = timeTrace(1, rays1);
   b.precision = precisionCost(scene, last, secs1);
+  opt.sampler = optics::SampleStream::Kind::Independent;  // the same estimators on independent draws
+  std::int64_t raysI = 0;
+  b.precisionIndependent = precisionCost(scene, last, timeTrace(1, raysI));
+  opt.sampler = TraceOptions{}.sampler;
   b.traceSecondsPerPositionRebuilt = secsRebuilt;
   b.rays = rays;
   b.traceRaysPerS = double(rays) / secs;

@@ -83,6 +83,10 @@ const char* simulationModelName(SimulationModel m) {
   return "?";
 }
 
+const char* samplerName(optics::SampleStream::Kind k) {
+  return k == optics::SampleStream::Kind::Sobol ? "sobol" : "independent";
+}
+
 std::optional<SimulationModel> parseSimulationModel(const std::string& s) {
   if (s == "ideal-sum") return SimulationModel::IdealSum;
   if (s == "ideal-product") return SimulationModel::IdealProduct;

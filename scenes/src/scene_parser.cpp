@@ -954,7 +954,7 @@ struct Parser {
     static const toml::table kEmpty;
     const toml::node* sn = top.get("simulation");
     TableReader r(sn ? top.subtable(*sn, "simulation") : kEmpty, "simulation", file,
-                  {"model", "gain", "samples", "max_bounces", "seed"});
+                  {"model", "gain", "samples", "max_bounces", "seed", "sampler"});
     SimulationDesc& s = out.simulation;
     if (auto n = r.get("model")) {
       const std::string m = r.string(*n, "model");
@@ -975,6 +975,12 @@ struct Parser {
     if (auto n = r.get("max_bounces")) {
       s.maxBounces = r.integer(*n, "max_bounces");
       if (s.maxBounces < 0) r.fail(*n, "max_bounces", "must be >= 0 (got " + std::to_string(s.maxBounces) + ")");
+    }
+    if (auto n = r.get("sampler")) {
+      const std::string m = r.string(*n, "sampler");
+      if (m == "sobol") s.sampler = optics::SampleStream::Kind::Sobol;
+      else if (m == "independent") s.sampler = optics::SampleStream::Kind::Independent;
+      else r.fail(*n, "sampler", "must be sobol or independent (got \"" + m + "\")");
     }
     if (auto n = r.get("seed")) {
       const std::int64_t seed = r.integer(*n, "seed");

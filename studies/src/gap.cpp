@@ -304,6 +304,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
   r.scene = d.path, r.sceneSha256 = sha256Hex(d.source), r.overrides = d.overrides;
   r.lengthUnit = scenes::unitName(d.units);
   r.seed = d.simulation.seed, r.samples = d.simulation.samples, r.maxBounces = d.simulation.maxBounces;
+  r.sampler = scenes::samplerName(d.simulation.sampler);
   r.shape = scenes::shapeName(d.object.shape), r.material = scenes::materialName(d.material.model);
   r.nonFinite = nonFinitePerEmitter(d, rt.budget);
   for (const auto& f : d.fixedObjects) {

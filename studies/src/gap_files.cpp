@@ -195,6 +195,7 @@ std::string gapSummaryJson(const GapResult& r) {
   js["seed"] = r.seed;
   js["samples"] = r.samples;
   js["max_bounces"] = r.maxBounces;
+  js["sampler"] = r.sampler;
   js["object"] = r.shape + ", " + r.material;
   if (!r.fixedObjects.empty()) js["fixed_objects"] = r.fixedObjects;
   {
@@ -440,6 +441,7 @@ void readSummary(const std::string& path, GapResult& r) {
     r.seed = j.value("seed", std::uint64_t(0));
     r.samples = j.value("samples", std::int64_t(0));
     r.maxBounces = j.value("max_bounces", std::int64_t(0));
+    r.sampler = j.value("sampler", "");
     const std::string object = j.value("object", "");
     const auto comma = object.find(", ");
     r.shape = object.substr(0, comma);

@@ -543,11 +543,7 @@ render::Overlays::ObjectColours objectIrradiance(const scenes::SceneDesc& d, con
 }
 
 render::Figure irradianceMapPlot(const scenes::SceneDesc& d, std::size_t index, int res, int threads, int width, int height) {
-  raytrace::TraceOptions to;
-  to.samples = d.simulation.samples;
-  to.maxBounces = int(d.simulation.maxBounces);
-  to.seed = d.simulation.seed;
-  to.threads = threads;
+  raytrace::TraceOptions to = traceOptionsOf(d, d.simulation.samples, threads);
   to.mapResolution = res;
   const auto geometry = scenes::buildObject(d);
   const raytrace::Transport t(d, geometry, to);

@@ -337,6 +337,7 @@ std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationMod
       meta["energy_budget"] = nullptr;  // deterministic (mirror) estimators
     }
     meta["max_bounces"] = d.simulation.maxBounces;
+    meta["sampler"] = scenes::samplerName(d.simulation.sampler);
     meta["non_finite_samples"] = nonFiniteJson(d, budget);
   }
   meta["positions"] = d.positions.size();

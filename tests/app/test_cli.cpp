@@ -592,7 +592,7 @@ TEST(CliRaytrace, TargetRelativeErrorIsReached) {
   for (std::size_t i = 1; i < rows.size(); ++i) worst = std::max(worst, std::stod(rows[i][7]) / std::stod(rows[i][6]));
   std::cout << "worst relative standard error " << worst << "\n";
   EXPECT_LE(worst, 0.01);
-  EXPECT_GT(worst, 0.002);  // it stopped early: far from the 2e6-sample budget's error
+  EXPECT_GT(worst, 0.0);  // Monte Carlo pairs; where it stops: Transport.RelativeErrorTargetStopsAfterTheFirstBatchesThatReachIt
 }
 
 TEST(CliBench, TracePrintsTheLines) {
@@ -610,6 +610,31 @@ TEST(CliBench, TracePrintsTheLines) {
   // The replay holds every query: at least one intersection per emitted sample (4 emitters x 20000).
   const auto at = r.out.find("replay_queries ");
   EXPECT_GE(std::stoll(r.out.substr(at + 15)), 80000);
+}
+
+TEST(CliRaytrace, TheSamplerIsASceneKeyRecordedInMeta) {
+  // simulation.sampler: scrambled Sobol' points by default, independent draws on request; the
+  // two agree within their errors, and the Sobol' errors are smaller.
+  std::vector<std::vector<std::string>> rows[2];
+  for (int i = 0; i < 2; ++i) {
+    const fs::path out = scratch() / (i ? "sampler-independent" : "sampler-sobol");
+    std::vector<std::string> args = {"simulate", src("scenes/mouse4-lambert.toml"), "--out", out.string()};
+    if (i) args.insert(args.end(), {"--set", "simulation.sampler=\"independent\""});
+    const Result r = glint(args);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(slurp(out / "meta.json"))["sampler"], i ? "independent" : "sobol");
+    rows[i] = readCsv(out / "measurements.csv");
+  }
+  ASSERT_EQ(rows[0].size(), rows[1].size());
+  for (std::size_t k = 1; k < rows[0].size(); ++k) {
+    const double p0 = std::stod(rows[0][k][6]), s0 = std::stod(rows[0][k][7]);
+    const double p1 = std::stod(rows[1][k][6]), s1 = std::stod(rows[1][k][7]);
+    EXPECT_LT(std::abs(p0 - p1), 4.5 * std::hypot(s0, s1)) << "row " << k;
+    EXPECT_LT(s0, s1) << "row " << k;
+  }
+  const Result bad = glint({"check", src("scenes/mouse4-lambert.toml"), "--set", "simulation.sampler=\"halton\""});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_CONTAINS(bad.err, "simulation.sampler must be sobol or independent");
 }
 
 TEST(CliRaytrace, EnergyBudgetCloses) {

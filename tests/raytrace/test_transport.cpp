@@ -30,7 +30,8 @@ struct Traced {
   PositionPowers p;
 };
 
-Traced run(const std::string& text, std::int64_t samples = 100000, std::uint64_t seed = 7, int threads = 0) {
+Traced run(const std::string& text, std::int64_t samples = 100000, std::uint64_t seed = 7, int threads = 0,
+           optics::SampleStream::Kind sampler = optics::SampleStream::Kind::Sobol) {
   Traced r{scenes::parseSceneString(text, "test.toml"), {}};
   const scenes::ObjectGeometry g = scenes::buildObject(r.desc, 0);
   TraceOptions o;
@@ -38,6 +39,7 @@ Traced run(const std::string& text, std::int64_t samples = 100000, std::uint64_t
   o.seed = seed;
   o.maxBounces = 4;
   o.threads = threads;
+  o.sampler = sampler;
   const Transport t(r.desc, g, o);
   r.p = t.simulate(0, r.desc.positions.at(0));
   return r;
@@ -323,35 +325,101 @@ TEST(Transport, LambertSphereQuadrature) {
     }
 }
 
-TEST(Transport, StandardErrorsAreHonest) {
-  // Over 100 seeds x 16 pairs, the 95 % interval (1.96 sigma) covers the quadrature reference
-  // 93-97 % of the time (1600 intervals: the binomial spread is 0.5 %).
-  const Vec3 c(0.025, 0.03, 0.035);
-  const std::string text = std::string(kFourSensors) + R"(
-[object]
-shape = "sphere"
-radius = 0.008
-position = )" + vec(c) + R"(
-[material]
-model = "lambert"
-reflectance = 0.7
-)";
-  // Reference: a long run (the quadrature test checks the estimator's mean).
-  const Traced ref = run(text, 4000000, 999);
+namespace {
+
+// Over 100 seeds x the pairs, the fraction of 95 % intervals (1.96 sigma, the reference's own
+// error included) that cover the reference.
+double coverage(const std::string& text, const Traced& ref, std::int64_t samples, optics::SampleStream::Kind sampler) {
   int covered = 0, total = 0;
   for (std::uint64_t seed = 1; seed <= 100; ++seed) {
-    const Traced r = run(text, 2000, seed);
-    for (std::size_t i = 0; i < 16; ++i) {
-      const double ci = 1.96 * std::sqrt(r.p.pairs[i].stderr_W * r.p.pairs[i].stderr_W +
-                                         ref.p.pairs[i].stderr_W * ref.p.pairs[i].stderr_W);
+    const Traced r = run(text, samples, seed, 0, sampler);
+    for (std::size_t i = 0; i < r.p.pairs.size(); ++i) {
+      if (!(ref.p.pairs[i].stderr_W > 0)) continue;  // a deterministic pair
+      const double ci = 1.96 * std::hypot(r.p.pairs[i].stderr_W, ref.p.pairs[i].stderr_W);
       covered += std::abs(r.p.pairs[i].power - ref.p.pairs[i].power) <= ci;
       ++total;
     }
   }
-  const double frac = double(covered) / total;
-  std::cout << "95 % intervals covering the reference: " << 100 * frac << " %\n";
-  EXPECT_GE(frac, 0.93);
-  EXPECT_LE(frac, 0.97);
+  return total > 0 ? double(covered) / total : 0.0;
+}
+
+const std::string kCoverageSphere = std::string(kFourSensors) + R"(
+[object]
+shape = "sphere"
+radius = 0.008
+position = [0.025, 0.03, 0.035]
+[material]
+model = "lambert"
+reflectance = 0.7
+)";
+
+}  // namespace
+
+TEST(Transport, StandardErrorsAreHonest) {
+  // Over 100 seeds x 16 pairs, the 95 % interval (1.96 sigma) covers the reference 93-97 % of
+  // the time (1600 intervals: the binomial spread is 0.5 %), for independent draws (errors
+  // from the samples) and for scrambled Sobol' points (errors from 32 batch means: a 1.96-sigma
+  // interval of a t distribution with 31 degrees of freedom covers 94.1 %).
+  // Reference: a long run (the quadrature test checks the estimator's mean).
+  const Traced ref = run(kCoverageSphere, 400000, 999);
+  for (const auto kind : {optics::SampleStream::Kind::Independent, optics::SampleStream::Kind::Sobol}) {
+    const double frac = coverage(kCoverageSphere, ref, 2000, kind);
+    const char* name = kind == optics::SampleStream::Kind::Sobol ? "sobol" : "independent";
+    std::cout << name << ": 95 % intervals covering the reference: " << 100 * frac << " %\n";
+    EXPECT_GE(frac, 0.93) << name;
+    EXPECT_LE(frac, 0.97) << name;
+  }
+}
+
+TEST(Transport, StandardErrorsAreHonestWithInterreflectionsAndEmitterDiscs) {
+  // The path tracer's multi-bounce paths (a Lambert sphere low over a Lambert board: light
+  // goes back and forth between them) and the mirror sphere's glint averaged over an emitter
+  // disc (its own Monte Carlo): Sobol' points, 100 seeds, 93-97 % coverage each.
+  const std::string board = kCoverageSphere + "[board]\nsize = [0.2, 0.2]\ncenter = [0.02, 0.03, -0.001]\n"
+                                              "material = { model = \"lambert\", reflectance = 0.5 }\n";
+  const std::string disc = std::string(kFourSensors) + R"(
+[emitter]
+radius = 0.004
+[object]
+shape = "sphere"
+radius = 0.008
+position = [0.025, 0.03, 0.035]
+[material]
+model = "mirror"
+reflectance = 0.9
+)";
+  for (const auto& [name, text, samples] : {std::tuple<const char*, std::string, std::int64_t>{"board", board, 800},
+                                            {"emitter disc glint", disc, 1000}}) {
+    const Traced ref = run(text, samples * 25, 999);
+    const double frac = coverage(text, ref, samples, optics::SampleStream::Kind::Sobol);
+    std::cout << name << ": 95 % intervals covering the reference: " << 100 * frac << " %\n";
+    EXPECT_GE(frac, 0.93) << name;
+    EXPECT_LE(frac, 0.97) << name;
+  }
+}
+
+TEST(Transport, SobolPointsAreCloserToTheQuadratureThanIndependentDraws) {
+  // The same budget on the Lambert sphere of LambertSphereQuadrature: the scrambled Sobol'
+  // points' errors against the quadrature are smaller, and so are their standard errors.
+  const Vec3 c(0.025, 0.03, 0.035);
+  const std::string text = sphereWithMaterial(c, "[material]\nmodel = \"lambert\"\nreflectance = 0.7\n");
+  const Traced q = run(text, 20000, 3, 0, optics::SampleStream::Kind::Sobol);
+  const Traced m = run(text, 20000, 3, 0, optics::SampleStream::Kind::Independent);
+  double errQ = 0, errM = 0, seQ = 0, seM = 0;
+  for (std::size_t k = 0; k < 4; ++k)
+    for (std::size_t j = 0; j < 4; ++j) {
+      const double P = convexSphereQuadrature(c, 0.008, q.desc.sensors[k].position_m, q.desc.sensors[j].position_m,
+                                              [](const Vec3& wi, const Vec3& wo) { return wi.z() > 0 && wo.z() > 0 ? 0.7 / kPi : 0.0; });
+      const auto& a = q.p.pairs[k * 4 + j];
+      const auto& b = m.p.pairs[k * 4 + j];
+      EXPECT_TRUE(agrees(a, P)) << k << j;
+      errQ += std::pow((a.power - P) / P, 2), errM += std::pow((b.power - P) / P, 2);
+      seQ += std::pow(a.stderr_W / P, 2), seM += std::pow(b.stderr_W / P, 2);
+    }
+  std::cout << "rms relative error: sobol " << std::sqrt(errQ / 16) << ", independent " << std::sqrt(errM / 16)
+            << "; rms relative standard error: sobol " << std::sqrt(seQ / 16) << ", independent " << std::sqrt(seM / 16) << "\n";
+  EXPECT_LT(errQ, errM);
+  EXPECT_LT(seQ, seM / 25);  // five times smaller standard errors at least
 }
 
 TEST(Transport, GlintPointObeysTheReflectionLaw) {
@@ -1048,6 +1116,78 @@ TEST(Transport, PrecisionCostIsTimeTimesRelativeVariance) {
   EXPECT_EQ(c.worstPair, "A -> B");
 }
 
+
+TEST(Transport, BatchPlansAndStudentFactor) {
+  TraceOptions o;
+  o.samples = 100000, o.batchSize = 4096;
+  BatchPlan p = BatchPlan::of(o);  // Sobol': 32 batches of 3125
+  EXPECT_EQ(p.count, 32);
+  std::int64_t n = 0;
+  for (std::uint64_t b = 0; b < std::uint64_t(p.count); ++b) {
+    EXPECT_EQ(p.size(b, n), 3125);
+    n += p.size(b, n);
+  }
+  EXPECT_EQ(n, 100000);
+  o.samples = 1000003;  // batches of at most 4096, sizes within one sample of each other
+  p = BatchPlan::of(o);
+  n = 0;
+  std::int64_t lo = o.samples, hi = 0;
+  for (std::uint64_t b = 0; b < std::uint64_t(p.count); ++b) {
+    const std::int64_t m = p.size(b, n);
+    lo = std::min(lo, m), hi = std::max(hi, m), n += m;
+  }
+  EXPECT_EQ(n, o.samples);
+  EXPECT_LE(hi, 4096);
+  EXPECT_LE(hi - lo, 1);
+  o.samples = 10;  // fewer samples than kMinBatches: one per batch
+  p = BatchPlan::of(o);
+  EXPECT_EQ(p.count, 10);
+  EXPECT_EQ(p.size(3, 3), 1);
+  o.sampler = optics::SampleStream::Kind::Independent, o.samples = 10000;  // batchSize, the last partial
+  p = BatchPlan::of(o);
+  EXPECT_EQ(p.size(0, 0), 4096);
+  EXPECT_EQ(p.size(2, 8192), 10000 - 8192);
+  // Student's t_(nu, 0.975) (tables: 2.042 at 30, 2.021 at 40, 2.000 at 60, 1.980 at 120).
+  const double z = 1.959963984540054;
+  EXPECT_NEAR(studentFactor95(30) * z, 2.042, 1e-3);
+  EXPECT_NEAR(studentFactor95(31) * z, 2.0395, 1e-3);
+  EXPECT_NEAR(studentFactor95(40) * z, 2.021, 1e-3);
+  EXPECT_NEAR(studentFactor95(60) * z, 2.000, 1e-3);
+  EXPECT_NEAR(studentFactor95(120) * z, 1.980, 1e-3);
+  EXPECT_NEAR(studentFactor95(1000000), 1.0, 1e-5);
+}
+
+TEST(Transport, RelativeErrorTargetStopsAfterTheFirstBatchesThatReachIt) {
+  // Sobol' points: the target is checked from the 32nd batch on; a loose target stops there,
+  // a target a third of the error reached there stops later, before the budget, and the
+  // errors are at or below their targets.
+  const std::string text = sphereWithMaterial(Vec3(0.025, 0.03, 0.035), "[material]\nmodel = \"lambert\"\nreflectance = 0.7\n");
+  Traced r{scenes::parseSceneString(text, "test.toml"), {}};
+  const scenes::ObjectGeometry g = scenes::buildObject(r.desc, 0);  // the transport keeps a reference
+  auto traced = [&](double target) {
+    TraceOptions o;
+    o.samples = 1024 * 4000, o.batchSize = 1024, o.targetRelError = target;
+    return Transport(r.desc, g, o).simulate(0, r.desc.positions.at(0));
+  };
+  double worst = 0;
+  double target = 1e-2;
+  for (int pass = 0; pass < 2; ++pass) {
+    const PositionPowers p = traced(target);
+    for (std::size_t k = 0; k < 4; ++k) {
+      const std::int64_t used = p.samplesUsed[k];
+      EXPECT_EQ(used % 1024, 0) << used;
+      if (pass == 0) EXPECT_EQ(used, 32 * 1024) << k;
+      else EXPECT_GT(used, 32 * 1024) << k;
+      EXPECT_LT(used, 1024 * 4000) << k;
+      for (std::size_t j = 0; j < 4; ++j) {
+        const auto& pp = p.pairs[k * 4 + j];
+        EXPECT_LE(pp.stderr_W, target * pp.power) << k << j;
+        if (pass == 0) worst = std::max(worst, pp.stderr_W / pp.power);
+      }
+    }
+    target = worst / 3;
+  }
+}
 
 TEST(Transport, MeasuredMerlBrdfGivesTheAnalyticPowers) {
   // A MERL file written from Lambert, and one from Phong, traced on a sphere: the powers of

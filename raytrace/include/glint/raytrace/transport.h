@@ -24,10 +24,11 @@
 //   by BRDF sampling; Russian roulette with survival 1/2 after max_bounces (unbiased).
 // Emitter discs (radius > 0) are sampled uniformly over their area in the diffuse and glint
 // estimators; the direct and image-source terms use the emitter centre.
-// Standard errors: the sample standard deviation of the per-sample contributions / sqrt(N);
-// deterministic terms have none.
-// Randomness: one PCG stream per (seed, position, emitter): the result does not depend on
-// the thread count.
+// Standard errors: with scrambled Sobol' points (TraceOptions::sampler, optics/sobol.h), that
+// of the independent batch means (BatchPlan); with independent draws, the sample standard
+// deviation of the per-sample contributions / sqrt(N); deterministic terms have none.
+// Randomness: one PCG stream per (seed, position, emitter, batch), which also seeds the
+// batch's scrambles: the result does not depend on the thread count.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -35,6 +36,7 @@
 #include <optional>
 #include <vector>
 
+#include "glint/optics/sobol.h"
 #include "glint/scenes/build.h"
 #include "glint/scenes/surface.h"
 #include "glint/scenes/scene_desc.h"
@@ -57,6 +59,10 @@ struct TraceOptions {
   // (seed, position, emitter, b + 1), so the batches do not depend on timing or threads.
   double targetRelError = 0.0;
   std::int64_t batchSize = 4096;
+  // The Monte Carlo draws (optics/sobol.h): padded Owen-scrambled Sobol' points, an independent
+  // randomisation per batch, standard errors from the spread of the batch means (BatchPlan); or
+  // independent PCG draws, standard errors from the spread of the samples.
+  optics::SampleStream::Kind sampler = optics::SampleStream::Kind::Sobol;
   int maxBounces = 4;
   std::uint64_t seed = 1;
   int threads = 0;  // 0: all hardware threads
@@ -72,6 +78,30 @@ struct TraceOptions {
   // them on its scene before it is released (the replay is not part of the call's result).
   QueryReplay* replay = nullptr;
 };
+
+// The batches of one (position, emitter), each its own stream (seed, position, emitter, b + 1).
+// Independent draws: batches of batchSize, the last one partial. Sobol': the budget split
+// into batches of nearly equal size (they differ by at most one sample), at most batchSize
+// each and at least kMinBatches of them (fewer only when the budget is smaller, with one
+// sample each); the relative-error target is checked from the kMinBatches-th batch on. The
+// standard error of K batch means has K - 1 degrees of freedom: PairPower::stderr_W is it
+// times studentFactor95(K - 1), so that power +- 1.96 stderr_W is a 95 % interval (the
+// factor is 1.041 at K = 32, 1.0 in the limit).
+struct BatchPlan {
+  static constexpr std::int64_t kMinBatches = 32;
+  std::int64_t budget = 1, batchSize = 1;  // Independent: the batch size
+  std::int64_t count = 1, base = 1, extra = 0;  // Sobol': count batches, the first `extra` of base + 1
+  bool equal = false;
+  std::int64_t minBatchesToStop = 1;
+  static BatchPlan of(const TraceOptions& o);
+  // The size of batch b when `drawn` samples have been drawn before it.
+  std::int64_t size(std::uint64_t b, std::int64_t drawn) const {
+    return equal ? base + (std::int64_t(b) < extra ? 1 : 0) : std::min(batchSize, budget - drawn);
+  }
+};
+
+// t_(dof, 0.975) / z_0.975: Student's 95 % quantile over the normal one (1 for dof < 1).
+double studentFactor95(std::int64_t dof);
 
 // The instancing cost model (docs/physics.md, "Instancing"). Rebuilding a position's scene
 // costs a BVH build, beta(T) T seconds for T triangles; instancing one prototype costs the
@@ -138,6 +168,9 @@ struct ObjectMap {
   std::int64_t samples = 0;
 };
 
+// Monte Carlo pairs: stderr_W is the standard error of the power, and with Sobol' points the
+// batch means' standard error scaled to the normal quantile (BatchPlan): power +- 1.96 stderr_W
+// is a 95 % interval either way. 0 for deterministic estimators.
 struct PairPower {
   double power = 0, stderr_W = 0;
 };
@@ -209,6 +242,11 @@ struct TraceBench {
   QueryReplay replay;
   double traceSecondsPerPosition1 = 0;  // the same position traced by one thread
   PrecisionCost precision;              // of that one-thread trace
+  // The same position traced by one thread with independent draws (TraceOptions::sampler):
+  // the baseline of the scrambled Sobol' points' gain, precision / precisionIndependent. With
+  // Sobol' points the cost falls with the sample count (the variance falls faster than 1/N),
+  // so the gain holds for the bench's --samples.
+  PrecisionCost precisionIndependent;
   double bareLoopRatio = 0;  // traceRaysPerS / rawRaysPerS: rawRaysPerS's loop generates its own rays
 };
 TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int threads);

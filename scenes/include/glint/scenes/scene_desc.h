@@ -15,6 +15,7 @@
 #include "glint/optics/ideal.h"
 #include "glint/optics/noise.h"
 #include "glint/optics/receiver.h"
+#include "glint/optics/sobol.h"
 #include "glint/optics/vec.h"
 #include "glint/scenes/shape.h"
 
@@ -155,7 +156,10 @@ struct SimulationDesc {
   std::int64_t samples = 100000;
   std::int64_t maxBounces = 4;
   std::uint64_t seed = 1;
+  // raytrace: the Monte Carlo draws (raytrace::TraceOptions::sampler): "sobol" or "independent".
+  optics::SampleStream::Kind sampler = optics::SampleStream::Kind::Sobol;
 };
+const char* samplerName(optics::SampleStream::Kind k);
 
 // The sweep: a list, or a grid with x varying fastest, then y, then z
 // (index = ix + nx (iy + ny iz)). A step count of 1 on an axis places that axis at min.

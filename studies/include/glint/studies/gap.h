@@ -87,6 +87,7 @@ struct GapResult {
   std::vector<std::string> overrides;
   std::uint64_t seed = 0;
   std::int64_t samples = 0, maxBounces = 0;
+  std::string sampler;  // raytrace::TraceOptions::sampler: "sobol" or "independent"
   double layoutDiameter = 0;
   std::vector<std::string> sensors;  // names
   std::vector<Vec3> positions;
