@@ -26,20 +26,19 @@ double relativeSingularValue(const Eigen::MatrixXd& J) {
 }
 
 Eigen::MatrixXd idealLogJacobian(const Array& a, ForwardModel model, const Vec3& p, bool gainUnknown, const PairMask& pairs) {
-  std::vector<Eigen::RowVector4d> rows;
+  const Eigen::Index k = gainUnknown ? 4 : 3;
+  Eigen::MatrixXd J(Eigen::Index(a.size() * a.size()), k);
+  Eigen::Index rows = 0;
   for (std::size_t e = 0; e < a.size(); ++e)
     for (std::size_t r = 0; r < a.size(); ++r) {
       if (!pairs(e, r)) continue;
       Vec3 df;
       const double f = optics::idealPowerGradient(model, p, a.emitters[e], a.receivers[r], df);
-      Eigen::RowVector4d row;
-      row.head<3>() = (df / f).transpose();
-      row(3) = 1.0;
-      rows.push_back(row);
+      J.row(rows).head<3>() = (df / f).transpose();
+      if (k == 4) J(rows, 3) = 1.0;
+      ++rows;
     }
-  const Eigen::Index k = gainUnknown ? 4 : 3;
-  Eigen::MatrixXd J(Eigen::Index(rows.size()), k);
-  for (std::size_t i = 0; i < rows.size(); ++i) J.row(Eigen::Index(i)) = rows[i].head(k);
+  J.conservativeResize(rows, k);
   return J;
 }
 

@@ -20,11 +20,13 @@ Estimate locateTrilateration(const Array& a, const Measurements& m, const Option
   const PlaneFrame frame = PlaneFrame::of(a);
   if (!frame.planar) return Estimate::fail(Status::Degenerate, "the array is not planar");
   if (frame.collinear) return Estimate::fail(Status::Degenerate, "the sensors are collinear");
-  const PairW w = PairW::of(m, o.noise);
+  // w = P^(-1/2) of each usable self pair (PairW::directed's diagonal).
   std::vector<Vec2> s;
   std::vector<double> ww;
+  s.reserve(a.size()), ww.reserve(a.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
-    const double wi = w.directed(Eigen::Index(i), Eigen::Index(i));
+    if (!m.usable(i, i)) continue;
+    const double wi = 1.0 / std::sqrt(m.power(Eigen::Index(i), Eigen::Index(i)));
     if (!std::isfinite(wi)) continue;
     s.push_back(frame.toLocal(a.sensor(i)).head<2>());
     ww.push_back(wi);

@@ -38,7 +38,28 @@ bool Array::colocated(double tol) const {
   return true;
 }
 
-double Array::diameter() const {
+namespace {
+
+// The last array's geometry seen by this thread: the localisers ask for the plane frame and the
+// diameter at every position of a batch, and the array rarely changes. The key is the
+// coordinates themselves (a NaN never matches: such an array is computed every time).
+struct GeometryCache {
+  std::vector<Vec3> emitters, receivers;
+  bool hasDiameter = false, hasFrame = false;
+  double diameter = 0;
+  PlaneFrame frame;
+  bool holds(const Array& a) {
+    if (emitters == a.emitters && receivers == a.receivers) return true;
+    emitters = a.emitters, receivers = a.receivers, hasDiameter = hasFrame = false;
+    return false;
+  }
+};
+GeometryCache& geometryCache() {
+  thread_local GeometryCache c;
+  return c;
+}
+
+double computeDiameter(const std::vector<Vec3>& emitters, const std::vector<Vec3>& receivers) {
   // sqrt is monotonic and correctly rounded: the largest norm is the root of the largest square.
   double d2 = 0;
   auto widest = [&d2](const std::vector<Vec3>& u, const std::vector<Vec3>& v) {
@@ -49,12 +70,22 @@ double Array::diameter() const {
   return std::sqrt(d2);
 }
 
+}  // namespace
+
+double Array::diameter() const {
+  GeometryCache& c = geometryCache();
+  if (c.holds(*this) && c.hasDiameter) return c.diameter;
+  c.diameter = computeDiameter(emitters, receivers), c.hasDiameter = true;
+  return c.diameter;
+}
+
 bool Measurements::usable(std::size_t e, std::size_t r) const {
   const double p = power(static_cast<Eigen::Index>(e), static_cast<Eigen::Index>(r));
   return std::isfinite(p) && p > 0;
 }
 
-PlaneFrame PlaneFrame::of(const Array& a) {
+namespace {
+PlaneFrame computeFrame(const Array& a) {
   PlaneFrame f;
   std::vector<Vec3> pts(a.emitters);
   pts.insert(pts.end(), a.receivers.begin(), a.receivers.end());
@@ -84,6 +115,17 @@ PlaneFrame PlaneFrame::of(const Array& a) {
   f.collinear = es.eigenvalues()(1) <= 1e-18 * std::max(es.eigenvalues()(2), 1e-300);
   return f;
 }
+}  // namespace
+
+PlaneFrame PlaneFrame::of(const Array& a) {
+  GeometryCache& c = geometryCache();
+  if (c.holds(a) && c.hasFrame) return c.frame;
+  const PlaneFrame f = computeFrame(a);
+  GeometryCache& again = geometryCache();  // computeFrame asked for the diameter: the same entry
+  again.frame = f, again.hasFrame = true;
+  return f;
+}
+
 
 PairW PairW::of(const Measurements& m, const std::optional<NoiseModel>& noise) {
   const auto n = m.power.rows();

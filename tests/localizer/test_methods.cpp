@@ -4,6 +4,7 @@
 
 #include "common.h"
 #include "glint/localizer/crlb.h"
+#include "glint/localizer/frame.h"
 
 #include <Eigen/Geometry>
 
@@ -291,4 +292,21 @@ TEST(Methods, DenormalKnownGainIsNotOk) {
       EXPECT_TRUE(e.position.allFinite()) << meth.name;
     }
   }
+}
+
+TEST(ArrayGeometry, FrameAndDiameterFollowTheArrayTheyAreAskedFor) {
+  // The plane frame and the diameter are remembered per thread for the last array: asking
+  // for another array, or for the same one moved, gives that array's values.
+  const Array flat = test::colocated({{0, 0, 0}, {0.1, 0, 0}, {0, 0.1, 0}});
+  const Array tilted = test::colocated({{0, 0, 0}, {0.2, 0, 0.2}, {0, 0.1, 0}});
+  for (int pass = 0; pass < 2; ++pass) {
+    EXPECT_NEAR(flat.diameter(), std::sqrt(0.02), 1e-15);
+    EXPECT_NEAR(PlaneFrame::of(flat).R.row(2).dot(Vec3::UnitZ()), 1.0, 1e-12);
+    EXPECT_NEAR(tilted.diameter(), std::sqrt(0.2 * 0.2 + 0.1 * 0.1 + 0.2 * 0.2), 1e-15);
+    EXPECT_NEAR(std::abs(PlaneFrame::of(tilted).R.row(2).dot(Vec3(-1, 0, 1).normalized())), 1.0, 1e-12);
+  }
+  Array moved = flat;
+  moved.emitters[1].x() = moved.receivers[1].x() = 0.3;
+  EXPECT_NEAR(moved.diameter(), std::sqrt(0.09 + 0.01), 1e-15);
+  EXPECT_NEAR(PlaneFrame::of(moved).origin.x(), (0.3) / 3, 1e-15);
 }
