@@ -603,3 +603,16 @@ TEST(Gap, ThreeColocatedSensorsAreUnidentifiableUntilTheGainIsKnown) {
     }
   EXPECT_NE(studies::gapSummaryJson(k).find("\"gain\": \"known\""), std::string::npos);
 }
+
+TEST(Journal, TheSamplerIsPartOfTheRunsIdentity) {
+  // A journal written with independent draws is not resumed by a Sobol' run (nor the reverse):
+  // their blocks would mix two estimators' values.
+  const std::string toml = "[[sensors]]\nname = \"A\"\nposition = [0.0, 0.0, 0.0]\n[[sensors]]\nname = \"B\"\nposition = [0.03, 0.0, 0.0]\n"
+                           "[[sensors]]\nname = \"C\"\nposition = [0.0, 0.03, 0.0]\n[object]\nshape = \"sphere\"\nradius = 0.01\n"
+                           "position = [0.0, 0.0, 0.05]\n[material]\nmodel = \"lambert\"\nreflectance = 0.5\n";
+  const scenes::SceneDesc sobol = scenes::parseSceneString(toml, "s.toml");
+  const scenes::SceneDesc independent = scenes::parseSceneString(toml, "s.toml", {"simulation.sampler=\"independent\""});
+  EXPECT_EQ(studies::traceOptionsOf(independent, 10, 1).sampler, optics::SampleStream::Kind::Independent);
+  EXPECT_EQ(studies::traceOptionsOf(sobol, 10, 1).sampler, optics::SampleStream::Kind::Sobol);
+  EXPECT_NE(studies::runFingerprint("simulate", sobol, 10), studies::runFingerprint("simulate", independent, 10));
+}
