@@ -89,9 +89,11 @@ EmitterDirectionSample EmitterModel::sampleDirection(double u1, double u2) const
     return {d, pdfDirectionLocal(d)};
   }
   // Invert the CDF of cos(theta): F(c) = (1 - c^(m+1)) / (1 - cos^(m+1) theta_c), or the
-  // pattern's tabulated CDF.
-  const double cosTheta =
-      m_pattern ? m_pattern->sampleMu(u1, m_cosCutoff) : std::pow(1.0 - u1 * m_norm, 1.0 / (m_exponent + 1.0));
+  // pattern's tabulated CDF; the (m + 1)-th root is a square root for the common m = 1.
+  const double x = 1.0 - u1 * m_norm;
+  const double cosTheta = m_pattern           ? m_pattern->sampleMu(u1, m_cosCutoff)
+                          : m_exponent == 1.0 ? std::sqrt(x)
+                                              : std::pow(x, 1.0 / (m_exponent + 1.0));
   const Vec3 d = sphericalDirection(cosTheta, 2.0 * kPi * u2);
   return {d, pdfDirection(d.z())};
 }

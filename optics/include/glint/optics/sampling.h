@@ -57,7 +57,7 @@ inline double uniformConePdf(double cosMax) { return 1.0 / (2.0 * kPi * (1.0 - c
 
 // Power-cosine lobe cos^k(alpha) about +z over the hemisphere, pdf = (k+1)/(2 pi) cos^k.
 inline Vec3 samplePowerCosine(double u1, double u2, double k) {
-  const double cosTheta = std::pow(u1, 1.0 / (k + 1.0));
+  const double cosTheta = k == 1.0 ? std::sqrt(u1) : std::pow(u1, 1.0 / (k + 1.0));
   return sphericalDirection(cosTheta, 2.0 * kPi * u2);
 }
 inline double powerCosinePdf(double cosTheta, double k) {
