@@ -106,13 +106,14 @@ TEST(Sobol, BatchPointsAreUniformAndThePairsUncorrelated) {
 }
 
 TEST(Sobol, APureFunctionOfTheBatchStreamWithPcgPastThePairs) {
-  const auto a = batchDraws(Rng(5, 6, 7, 8), 50, 40), b = batchDraws(Rng(5, 6, 7, 8), 50, 40);
+  const int dims = 2 * SampleStream::kPairs + 8;
+  const auto a = batchDraws(Rng(5, 6, 7, 8), 50, dims), b = batchDraws(Rng(5, 6, 7, 8), 50, dims);
   EXPECT_EQ(a, b);
-  EXPECT_NE(a, batchDraws(Rng(5, 6, 7, 9), 50, 40));
+  EXPECT_NE(a, batchDraws(Rng(5, 6, 7, 9), 50, dims));
   // Draws past the padded pairs continue the batch's PCG stream after the seeds.
   Rng rng(5, 6, 7, 8);
   for (int i = 0; i < 3 * SampleStream::kPairs; ++i) rng.nextU32();
-  for (int d = 2 * SampleStream::kPairs; d < 40; ++d) EXPECT_EQ(a[0][std::size_t(d)], rng.uniform());
+  for (int d = 2 * SampleStream::kPairs; d < dims; ++d) EXPECT_EQ(a[0][std::size_t(d)], rng.uniform());
   // Independent draws are the PCG stream itself.
   Rng r1(5, 6, 7, 8), r2(5, 6, 7, 8);
   SampleStream ind(r1, SampleStream::Kind::Independent);

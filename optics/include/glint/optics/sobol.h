@@ -76,7 +76,7 @@ constexpr std::uint32_t reversedSobolDim1(std::uint32_t i) {
 // sample i of it.
 class SampleStream {
 public:
-  static constexpr int kPairs = 16;  // padded pairs: the first 32 draws of a sample
+  static constexpr int kPairs = 64;  // padded pairs: the first 128 draws of a sample (12 bounces of 4 receivers)
   enum class Kind { Independent, Sobol };
   // Sobol: the scramble seeds are the first 3 kPairs 32-bit draws of `rng`.
   SampleStream(Rng& rng, Kind kind) : m_rng(rng), m_qmc(kind == Kind::Sobol) {
