@@ -406,7 +406,7 @@ class EmitterRun {
 public:
   EmitterRun(const PositionInputs& P, std::size_t k, PositionPowers& out)
       : P(P), I(P.I), pl(P.pl), sensors(P.I.desc.sensors), em(sensors[k]), k(k), e0(em.emitterPosition()), emFrame(em.normal),
-        out(out), sum(P.n, 0.0), sum2(P.n, 0.0), det(P.n, 0.0), batchSum(P.n, 0.0), batchSum2(P.n, 0.0) {}
+        out(out), sum(P.n, 0.0), sum2(P.n, 0.0), det(P.n, 0.0), batchMean(P.n, 0.0), batchM2(P.n, 0.0) {}
   // Every estimator the scene needs; `rays` gets the Embree queries made.
   void run(EnergyBudget& budget, std::int64_t& rays);
 
@@ -421,7 +421,7 @@ private:
   void facetImageSources();
   // Runs `one(draws)` for the samples of batch after batch (BatchPlan) until the budget is
   // spent or the relative-error target is met; one(draws) adds the sample's contributions into
-  // sum/sum2, and each batch's mean is booked into batchSum/batchSum2.
+  // sum/sum2, and each batch's mean is booked into batchMean/batchM2.
   template <class One>
   void runBatches(One&& one);
   void monteCarlo(EnergyBudget& budget);
@@ -441,7 +441,7 @@ private:
   // of the batch means (Sobol: the batches are independent randomisations).
   double stderrOf(std::size_t j) const;
   std::vector<double> sum, sum2, det;
-  std::vector<double> batchSum, batchSum2;  // over the batches: the batch means and their squares
+  std::vector<double> batchMean, batchM2;  // over the batches: the mean of the batch means, their squared deviations
   std::int64_t N = 0;      // samples drawn so far
   std::int64_t batches = 0;
   std::int64_t nrays = 0;  // a local counter, stored once at the end
@@ -645,9 +645,10 @@ void EmitterRun::runBatches(One&& one) {
     }
     N += m;
     ++batches;
-    for (const std::size_t j : P.rx) {
-      const double mb = (sum[j] - start[j]) / double(m);
-      batchSum[j] += mb, batchSum2[j] += mb * mb;
+    for (const std::size_t j : P.rx) {  // Welford's update: no cancellation when the means agree closely
+      const double mb = (sum[j] - start[j]) / double(m), delta = mb - batchMean[j];
+      batchMean[j] += delta / double(batches);
+      batchM2[j] += delta * (mb - batchMean[j]);
     }
     if (I.opt.targetRelError > 0 && N > 1 && batches >= plan.minBatchesToStop) {
       bool reached = true;
@@ -668,8 +669,8 @@ double EmitterRun::stderrOf(std::size_t j) const {
     return N > 1 ? std::sqrt(var / double(N - 1)) : 0.0;
   }
   if (batches < 2) return 0.0;
-  const double K = double(batches), mean = batchSum[j] / K;
-  return std::sqrt(std::max(0.0, batchSum2[j] / K - mean * mean) / (K - 1)) * studentFactor95(batches - 1);
+  const double K = double(batches);
+  return std::sqrt(std::max(0.0, batchM2[j]) / (K - 1) / K) * studentFactor95(batches - 1);
 }
 
 // The Monte Carlo of one (position, emitter): paths from the emitter, traced with Embree, with
