@@ -28,8 +28,21 @@ tags=$(grep -o '<img ' "$html" | wc -l)
 # The flags the machine notes ask for: no sandbox as root, no GPU, no network chatter.
 flags=(--headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking
        --disable-component-update --disable-sync --disable-dev-shm-usage --allow-file-access-from-files)
-timeout 120 "$chromium" "${flags[@]}" --user-data-dir="$work/ud1" --virtual-time-budget=10000 --enable-logging=stderr --v=0 \
-  --dump-dom "file://$html" >"$work/dom.html" 2>"$work/chromium1.log" || { cat "$work/chromium1.log" >&2; exit 1; }
+# Chromium on a loaded VM at times hangs in its start-up (the zygote never answers): a run the
+# 120 s timeout kills is retried once with a fresh profile; any other failure fails the test.
+chromium_run() {  # OUT ERR PROFILE ARGS...
+  local out=$1 err=$2 profile=$3 rc=0 attempt
+  shift 3
+  for attempt in 1 2; do
+    rc=0
+    timeout 120 "$chromium" "${flags[@]}" --user-data-dir="$profile.$attempt" "$@" >"$out" 2>"$err" || rc=$?
+    [ "$rc" -eq 124 ] || return "$rc"
+    echo "report_chromium: chromium timed out (attempt $attempt)" >&2
+  done
+  return "$rc"
+}
+chromium_run "$work/dom.html" "$work/chromium1.log" "$work/ud1" --virtual-time-budget=10000 --enable-logging=stderr --v=0 \
+  --dump-dom "file://$html" || { cat "$work/chromium1.log" >&2; exit 1; }
 # The page writes nothing to the console: any console message (an error, an uncaught
 # exception, a resource it may not load) is a failure.
 if grep -q ":CONSOLE" "$work/chromium1.log"; then
@@ -41,8 +54,8 @@ case "$body" in
   *"data-images=\"$tags\""*"data-missing-images=\"0\""*) ;;
   *) echo "report_chromium: images missing or the page did not finish loading" >&2; exit 1 ;;
 esac
-timeout 120 "$chromium" "${flags[@]}" --user-data-dir="$work/ud2" --window-size=1300,2400 --hide-scrollbars --virtual-time-budget=10000 \
-  --screenshot="$work/shot.png" "file://$html" >"$work/chromium2.log" 2>&1 || { cat "$work/chromium2.log" >&2; exit 1; }
+chromium_run "$work/chromium2.log" "$work/chromium2.err" "$work/ud2" --window-size=1300,2400 --hide-scrollbars \
+  --virtual-time-budget=10000 --screenshot="$work/shot.png" "file://$html" || { cat "$work/chromium2.log" "$work/chromium2.err" >&2; exit 1; }
 size=$(stat -c %s "$work/shot.png")
 magic=$(head -c 8 "$work/shot.png" | od -An -tx1 | tr -d ' \n')
 echo "report_chromium: screenshot $size bytes"
