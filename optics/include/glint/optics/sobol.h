@@ -96,7 +96,6 @@ public:
     m_second = double(reverseBits32(laineKarrasPermutation(detail::reversedSobolDim1(i), s[2]))) * 0x1.0p-32;
     return double(reverseBits32(laineKarrasPermutation(i, s[1]))) * 0x1.0p-32;
   }
-  bool quasiRandom() const { return m_qmc; }
 
 private:
   Rng& m_rng;
