@@ -94,7 +94,7 @@ EmitterDirectionSample EmitterModel::sampleDirection(double u1, double u2) const
   const double cosTheta = m_pattern           ? m_pattern->sampleMu(u1, m_cosCutoff)
                           : m_exponent == 1.0 ? std::sqrt(x)
                                               : std::pow(x, 1.0 / (m_exponent + 1.0));
-  const Vec3 d = sphericalDirection(cosTheta, 2.0 * kPi * u2);
+  const Vec3 d = sphericalDirectionTurns(cosTheta, u2);
   return {d, pdfDirection(d.z())};
 }
 

@@ -682,7 +682,10 @@ class PathSampler {
 public:
   explicit PathSampler(EmitterRun& r)
       : R(r), P(r.P), I(r.I), pl(r.pl), sensors(r.sensors), em(r.em), eps(r.P.eps), contrib(r.P.n), cellSum(r.P.cells.count, 0.0),
-        cellSum2(r.P.cells.count, 0.0), detSum(r.I.opt.objectMaps ? r.P.n * r.P.cells.count : 0, 0.0) {}
+        cellSum2(r.P.cells.count, 0.0), detSum(r.I.opt.objectMaps ? r.P.n * r.P.cells.count : 0, 0.0) {
+    rxFrame.reserve(sensors.size());
+    for (const auto& s : sensors) rxFrame.emplace_back(s.normal), rxRadius.push_back(s.receiver.radius_m());
+  }
   void sample(optics::SampleStream& rng);
   void finish(EnergyBudget& budget);
 
@@ -724,6 +727,8 @@ private:
   const std::vector<scenes::SensorDesc>& sensors;
   const scenes::SensorDesc& em;
   const double eps;
+  std::vector<Frame> rxFrame;    // per element: the frame of its normal (its aperture disc's plane)
+  std::vector<double> rxRadius;  // and its aperture's radius
   // Over the samples.
   std::vector<double> contrib;
   double coneFlux = 0, absorbed = 0, escaped = 0, detected = 0;
@@ -1035,9 +1040,8 @@ void PathSampler::offCover(std::size_t j, const Vertex& v, double b) {
 void PathSampler::straight(std::size_t j, const Vertex& v, optics::SampleStream& rng) {
   const auto& rs = sensors[j];
   const Vec3 y = rs.receiverPosition();
-  const Vec2 q = optics::sampleUniformDiscConcentric(rng.uniform(), rng.uniform()) * rs.receiver.radius_m();
-  const Frame rf(rs.normal);
-  const Vec3 yd = y + rf.toWorld(Vec3(q.x(), q.y(), 0));
+  const Vec2 q = optics::sampleUniformDiscConcentric(rng.uniform(), rng.uniform()) * rxRadius[j];
+  const Vec3 yd = y + rxFrame[j].toWorld(Vec3(q.x(), q.y(), 0));
   const Vec3 dv = yd - v.x;
   const double d = dv.norm();
   const Vec3 wo = dv / d;
