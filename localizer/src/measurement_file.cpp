@@ -15,11 +15,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <condition_variable>
 #include <cstring>
 #include <exception>
 #include <fstream>
 #include <istream>
 #include <iterator>
+#include <mutex>
 #include <string_view>
 #include <thread>
 #include <unordered_map>
@@ -96,6 +98,15 @@ bool parseNumber(std::string_view s, double& out) {
 
 std::string str(std::string_view v) { return std::string(v); }
 
+// a == b, short fields compared byte by byte in place (no call to memcmp).
+inline bool sameText(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  if (a.size() > 24) return a == b;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i] != b[i]) return false;
+  return true;
+}
+
 }  // namespace
 
 namespace {
@@ -145,6 +156,7 @@ public:
       : m_path(path), m_array(array), m_column(column), m_readout(readout), m_header(header.size()),
         m_col(Columns::of(header, path, column)), m_n(array.size()), m_rowByRow(rowByRow) {
     for (std::size_t i = 0; i < m_n; ++i) m_index.emplace(std::string_view(array.names[i]), int(i));
+    for (std::size_t i = 0; i < m_n; ++i) m_names.emplace_back(array.names[i]);
     m_out.hasTruth = m_col.hasTruth();
   }
   // A window of lines read without touching the reader's state (safe on several threads):
@@ -174,6 +186,11 @@ public:
 private:
   std::string where(std::size_t row) const { return m_path + ":" + std::to_string(row) + ": "; }
   int indexOf(std::string_view name) const {
+    if (m_n <= kLinear) {  // a few names: compared in turn, no hashing
+      for (std::size_t i = 0; i < m_n; ++i)
+        if (sameText(m_names[i], name)) return int(i);
+      return -1;
+    }
     const auto it = m_index.find(name);
     return it == m_index.end() ? -1 : it->second;
   }
@@ -189,6 +206,8 @@ private:
   Columns m_col;
   std::size_t m_n;
   bool m_rowByRow;
+  static constexpr std::size_t kLinear = 16;
+  std::vector<std::string_view> m_names;              // the sensors' names, by index
   std::unordered_map<std::string_view, int> m_index;  // sensor name -> index
   std::unordered_map<std::size_t, std::size_t> m_slot;  // position -> index into m_pos
   std::size_t m_lastPos = std::size_t(-1), m_lastSlot = 0;
@@ -303,12 +322,22 @@ bool RowReader::scanRow(const std::vector<std::string_view>& f, Entry& x, const 
   if (m_col.hasTruth() && !(f[m_col.xyz[0]].empty() && f[m_col.xyz[1]].empty() && f[m_col.xyz[2]].empty())) {
     x.hasTruth = true;
     const std::string_view* before = previous && previous->hasTruth && previous->pos == x.pos ? lastXyz : nullptr;
-    for (int k = 0; k < 3; ++k) {
-      const std::string_view fx = f[m_col.xyz[k]];
-      if (before && fx == before[k]) {
-        x.truth[k] = previous->truth[k];  // the same text parses to the same number
-      } else if (!parseNumber(fx, x.truth[k]) || !std::isfinite(x.truth[k])) {
-        return false;
+    // x, y, z side by side in the row: one comparison of the text "x,y,z" with the row before.
+    const bool adjacent = m_col.xyz[1] == m_col.xyz[0] + 1 && m_col.xyz[2] == m_col.xyz[0] + 2;
+    const std::string_view& fx0 = f[m_col.xyz[0]];
+    const std::string_view& fz = f[m_col.xyz[2]];
+    if (before && adjacent &&
+        std::string_view(fx0.data(), std::size_t(fz.data() + fz.size() - fx0.data())) ==
+            std::string_view(before[0].data(), std::size_t(before[2].data() + before[2].size() - before[0].data()))) {
+      for (int k = 0; k < 3; ++k) x.truth[k] = previous->truth[k];  // the same text parses to the same numbers
+    } else {
+      for (int k = 0; k < 3; ++k) {
+        const std::string_view fx = f[m_col.xyz[k]];
+        if (before && sameText(fx, before[k])) {
+          x.truth[k] = previous->truth[k];  // the same text parses to the same number
+        } else if (!parseNumber(fx, x.truth[k]) || !std::isfinite(x.truth[k])) {
+          return false;
+        }
       }
     }
     for (int k = 0; k < 3; ++k) lastXyz[k] = f[m_col.xyz[k]];
@@ -433,6 +462,77 @@ private:
   bool m_regular = false;
 };
 
+// The windows [bounds[k], bounds[k+1]) scanned by `threads` helper threads into a ring of
+// 2 `threads` windows while the calling thread applies them in file order as each is ready (the
+// first line of the file's rows being row 2): the result and the first message are those of
+// reading the rows one by one, for any thread count and window size.
+void scanAndApply(RowReader& reader, std::string_view text, const std::vector<std::size_t>& bounds, std::size_t threads) {
+  const std::size_t count = bounds.size() - 1, ring = 2 * threads;
+  std::vector<RowReader::Window> windows(ring);
+  std::vector<std::exception_ptr> failed(ring);
+  std::vector<char> ready(ring, 0);
+  std::mutex mu;
+  std::condition_variable cv;
+  std::size_t next = 0, applied = 0;  // the next window to scan; the windows applied
+  bool stop = false;
+  auto helper = [&] {
+    for (;;) {
+      std::size_t k = 0;
+      {
+        std::unique_lock lock(mu);
+        cv.wait(lock, [&] { return stop || next >= count || next < applied + ring; });
+        if (stop || next >= count) return;
+        k = next++;
+      }
+      RowReader::Window& w = windows[k % ring];
+      w.entries.clear(), w.lines = 0;  // the memory is kept
+      std::exception_ptr e;
+      try {
+        reader.scan(text, bounds[k], bounds[k + 1], w);
+      } catch (...) {
+        e = std::current_exception();  // std::bad_alloc: rethrown by the caller
+      }
+      {
+        const std::lock_guard lock(mu);
+        failed[k % ring] = e, ready[k % ring] = 1;
+      }
+      cv.notify_all();
+    }
+  };
+  std::vector<std::thread> pool;
+  struct Joiner {  // on every way out: the helpers told to stop and joined
+    std::vector<std::thread>& pool;
+    std::mutex& mu;
+    std::condition_variable& cv;
+    bool& stop;
+    ~Joiner() {
+      {
+        const std::lock_guard lock(mu);
+        stop = true;
+      }
+      cv.notify_all();
+      for (auto& h : pool) h.join();
+    }
+  } joiner{pool, mu, cv, stop};
+  for (std::size_t i = 0; i < threads; ++i) pool.emplace_back(helper);
+  std::size_t row = 2;
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::size_t slot = k % ring;
+    {
+      std::unique_lock lock(mu);
+      cv.wait(lock, [&] { return ready[slot] != 0; });
+    }
+    if (failed[slot]) std::rethrow_exception(failed[slot]);
+    reader.apply(text, windows[slot], row);
+    row += windows[slot].lines;
+    {
+      const std::lock_guard lock(mu);
+      ready[slot] = 0, ++applied;
+    }
+    cv.notify_all();
+  }
+}
+
 MeasurementSet parseMeasurements(std::string_view text, const std::string& path, const Array& array, const std::string& column,
                                  const Readout* readout, int threads, std::size_t window = std::size_t(4) << 20) {
   std::size_t at = 0;
@@ -444,44 +544,29 @@ MeasurementSet parseMeasurements(std::string_view text, const std::string& path,
   std::vector<std::string_view> fields;
   splitCsv(headerText, fields);
   RowReader reader(path, array, column, readout, fields, window == 0);
-  // Windows of about `window` bytes, each starting after a '\n', scanned `threads` at a time
-  // in parallel and applied in file order: the result and the first message are those of
-  // reading the rows one by one, for any thread count and window size.
+  // Windows of about `window` bytes, each starting after a '\n'.
   const std::size_t windowBytes = window == 0 ? text.size() + 1 : window;
+  std::vector<std::size_t> bounds{at};
+  while (bounds.back() < text.size()) {
+    std::size_t next = std::min(text.size(), bounds.back() + windowBytes);
+    if (next < text.size()) {
+      const std::size_t nl = text.find('\n', next - 1);
+      next = nl == std::string_view::npos ? text.size() : nl + 1;
+    }
+    bounds.push_back(next);
+  }
   const std::size_t t = std::max<std::size_t>(1, threads > 0 ? std::size_t(threads) : std::thread::hardware_concurrency());
-  std::vector<RowReader::Window> windows(t);
-  std::size_t row = 2;
-  while (at < text.size()) {
-    std::vector<std::size_t> bounds{at};
-    for (std::size_t k = 0; k < t && bounds.back() < text.size(); ++k) {
-      std::size_t next = std::min(text.size(), bounds.back() + windowBytes);
-      if (next < text.size()) {
-        const std::size_t nl = text.find('\n', next - 1);
-        next = nl == std::string_view::npos ? text.size() : nl + 1;
-      }
-      bounds.push_back(next);
+  if (t == 1 || bounds.size() <= 2) {
+    RowReader::Window w;
+    std::size_t row = 2;
+    for (std::size_t k = 0; k + 1 < bounds.size(); ++k) {
+      w.entries.clear(), w.lines = 0;  // the memory is kept
+      reader.scan(text, bounds[k], bounds[k + 1], w);
+      reader.apply(text, w, row);
+      row += w.lines;
     }
-    const std::size_t count = bounds.size() - 1;
-    for (std::size_t k = 0; k < count; ++k) windows[k].entries.clear(), windows[k].lines = 0;  // the memory is kept
-    std::vector<std::thread> helpers;
-    std::vector<std::exception_ptr> failed(count);
-    for (std::size_t k = 1; k < count; ++k)
-      helpers.emplace_back([&, k] {
-        try {
-          reader.scan(text, bounds[k], bounds[k + 1], windows[k]);
-        } catch (...) {
-          failed[k] = std::current_exception();  // std::bad_alloc: rethrown below
-        }
-      });
-    reader.scan(text, bounds[0], bounds[1], windows[0]);
-    for (auto& h : helpers) h.join();
-    for (const auto& f : failed)
-      if (f) std::rethrow_exception(f);
-    for (std::size_t k = 0; k < count; ++k) {
-      reader.apply(text, windows[k], row);
-      row += windows[k].lines;
-    }
-    at = bounds.back();
+  } else {
+    scanAndApply(reader, text, bounds, t);
   }
   return reader.finish();
 }
