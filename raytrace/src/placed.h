@@ -34,6 +34,10 @@ struct Placed {
   int fixedAt(unsigned geomID) const { return geomID < fixedOf.size() ? fixedOf[geomID] : -1; }
   // Something besides the tracked object and the window reflects: the board or a fixed object.
   bool others() const { return hasBoard || hasFixed(); }
+  // The tracked object is an analytic sphere and nothing else is in the scene: a ray that
+  // leaves its surface from outside into the outer half-space of the tangent plane hits
+  // nothing (a convex body lies behind each of its tangent planes), so no query is needed.
+  bool loneConvex() const { return analyticSphere && !others() && !hasCover; }
   // With fixed objects: the bounding spheres (centre, radius) of the tracked object, then of
   // each fixed object.
   std::vector<std::pair<Vec3, double>> bounds = {};

@@ -703,6 +703,7 @@ private:
     Frame f;
     Vec3 wi;
     const optics::Brdf& bsdf;
+    bool clear;  // a ray from x into nrm's half-space hits nothing (Placed::loneConvex, hit from outside)
   };
   void connect(std::size_t j, const Vertex& v, optics::SampleStream& rng);
   bool throughCover(std::size_t j, const Vertex& v, double a, double b);
@@ -745,6 +746,7 @@ private:
   Vec3 o = Vec3::Zero(), w = Vec3::UnitZ();
   double beta = 0;
   bool hadDiffuse = false, lastSpecular = false;
+  bool escapes = false;  // the current segment provably hits nothing (Vertex::clear): no query
   int specularCount = 0, specSinceDiffuse = 0;  // mirror vertices of the object or board
   double lastPdf = 0;  // BRDF pdf of the current segment when it left a diffuse vertex
 };
@@ -793,12 +795,15 @@ void PathSampler::sample(optics::SampleStream& rng) {
   arrivals.clear();
   prevCell = -1, curCell = -1;
   launch(rng);
-  hadDiffuse = false, lastSpecular = false;
+  hadDiffuse = false, lastSpecular = false, escapes = false;
   specularCount = 0, specSinceDiffuse = 0;
   lastPdf = 0;
   for (int bounce = 0; beta > 0; ++bounce) {
-    ++R.nrays;
-    const auto hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
+    std::optional<Hit> hit;
+    if (!escapes) {
+      ++R.nrays;
+      hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
+    }
     apertureHits(hit);
     if (bounce > 0 && !lastSpecular && lastPdf > 0) misApertureHits(hit);
     if (P.res > 0 && bounce > 0 && (!P.mirror || hadDiffuse || pl.hasCover)) splat(hit);
@@ -916,7 +921,8 @@ bool PathSampler::surface(const Hit& hit, int bounce, optics::SampleStream& rng)
   }
   Vec3 nrm = hit.normal;
   if (onBoard) nrm = pl.boardNormal;
-  if (nrm.dot(w) > 0) {
+  const bool fromOutside = nrm.dot(w) <= 0;
+  if (!fromOutside) {
     if (oneSided) {
       absorbed += beta;
       if (onObject) objAbsorbed += beta;
@@ -930,7 +936,7 @@ bool PathSampler::surface(const Hit& hit, int bounce, optics::SampleStream& rng)
   specularCount += specular;
   specSinceDiffuse = specular ? specSinceDiffuse + 1 : 0;
   const Frame f(nrm);
-  const Vertex v{hit.point + eps * nrm, nrm, f, f.toLocal(-w), bsdf};
+  const Vertex v{hit.point + eps * nrm, nrm, f, f.toLocal(-w), bsdf, fromOutside && pl.loneConvex()};
   if (!specular)
     for (const std::size_t j : P.rx) connect(j, v, rng);
   const double v1 = rng.uniform(), v2 = rng.uniform();
@@ -946,6 +952,7 @@ bool PathSampler::surface(const Hit& hit, int bounce, optics::SampleStream& rng)
   beta *= smp->weight;
   w = f.toWorld(smp->wo);
   o = v.x;
+  escapes = v.clear && smp->wo.z() > 0;
   prevCell = curCell;
   lastPdf = smp->pdf;  // 0 for a mirror: no MIS partner
   return !(bounce + 1 >= I.opt.maxBounces && !survivesRoulette(rng, beta, absorbed));
@@ -1051,8 +1058,10 @@ void PathSampler::straight(std::size_t j, const Vertex& v, optics::SampleStream&
   const double cosPhi = rs.normal.dot(-wo);
   const double resp = rs.receiverResponse(-wo);
   if (resp <= 0) return;
-  ++R.nrays;
-  if (pl.scene.occluded(v.x, wo, eps, d - eps)) return;
+  if (!v.clear) {
+    ++R.nrays;
+    if (pl.scene.occluded(v.x, wo, eps, d - eps)) return;
+  }
   const double pL = d * d / (rs.receiver.area_m2() * cosPhi);
   const double pB = optics::pdf(v.bsdf, v.wi, v.f.toLocal(wo));
   const double wL = pL / (pL + pB);

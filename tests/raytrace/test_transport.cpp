@@ -519,6 +519,19 @@ reflectance = 0.7
   }
 }
 
+TEST(Transport, ALoneSphereQueriesOnlyItsPrimaryRays) {
+  // Nothing but an analytic sphere: a connection or a bounce leaves it from outside into the
+  // outer half-space of the tangent plane, where a convex body has nothing (Placed::loneConvex),
+  // so a path makes one query, its primary ray; beside a board every segment is queried. (The
+  // values are checked by LambertSphereQuadrature and BlackBoardChangesNothing.)
+  const std::int64_t n = 20000;
+  const Traced a = run(kCoverageSphere, n);
+  EXPECT_GE(a.p.rays, 4 * n);
+  EXPECT_LE(a.p.rays, 4 * n + 64);
+  const Traced b = run(kCoverageSphere + "[board]\nsize = [0.3, 0.3]\nmaterial = { model = \"lambert\", reflectance = 0.0 }\n", n);
+  EXPECT_GT(b.p.rays, 2 * 4 * n);
+}
+
 TEST(Transport, CornerReflectorTwoBounceChain) {
   // A 90-degree dihedral mirror (edge along x at height H, faces opening downwards): the
   // two-bounce path returns through the edge's point reflection e'' = (x, -y, 2H - z),

@@ -37,7 +37,12 @@ public:
     m_t = Vec3(b, sign + n.y() * n.y() * a, -n.y());
   }
   Vec3 toLocal(const Vec3& v) const { return Vec3(v.dot(m_s), v.dot(m_t), v.dot(m_n)); }
-  Vec3 toWorld(const Vec3& v) const { return m_s * v.x() + m_t * v.y() + m_n * v.z(); }
+  // Written out component by component (the sums in the order of m_s x + m_t y + m_n z): a
+  // call-free expression in the samplers' inner loops.
+  Vec3 toWorld(const Vec3& v) const {
+    return Vec3(m_s.x() * v.x() + m_t.x() * v.y() + m_n.x() * v.z(), m_s.y() * v.x() + m_t.y() * v.y() + m_n.y() * v.z(),
+                m_s.z() * v.x() + m_t.z() * v.y() + m_n.z() * v.z());
+  }
   const Vec3& normal() const { return m_n; }
 
 private:
