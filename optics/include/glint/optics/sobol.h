@@ -87,7 +87,7 @@ public:
   // Pair p of sample i: i' = nestedUniformScramble(i, s0), the point
   // (nestedUniformScramble(sobolDim0(i'), s1), nestedUniformScramble(sobolDim1(i'), s2)),
   // written with sobolDim0 = reverseBits32 folded into the scrambles' reversals.
-  double uniform() {
+  [[gnu::always_inline]] double uniform() {
     if (!m_qmc || m_dim >= 2 * kPairs) return m_rng.uniform();
     const int d = m_dim++;
     if (d & 1) return m_second;
