@@ -265,14 +265,32 @@ double glintIrradiance(const Vec3& c, double R, const scenes::SensorDesc& em, co
   return rho * I0 / (d1 * d1) * dt * ds / ((dt + d2) * (ds + d2));
 }
 
+// The radius of a cone's target, the bounding sphere (c, r) seen from the emitter point e, with
+// the window taken into account: a plane-parallel slab of thickness t and index n shifts a ray
+// that crosses it at angle theta to its normal sideways by t (tan theta - tan theta_t), so the
+// directions from e that reach the sphere through the window are those of a sphere wider by
+// that shift at the cone's edge (theta capped at 85 degrees). Only the variance depends on it:
+// the emitter's own distribution in the mixtures covers every direction.
+double coneRadius(const Placed& pl, const Vec3& e, const Vec3& c, double r) {
+  if (!pl.hasCover) return r;
+  const Vec3 toC = c - e;
+  const double dc = toC.norm();
+  if (!(dc > r)) return r;
+  const double cosC = std::min(1.0, std::abs(toC.dot(pl.coverN)) / dc);
+  const double theta = std::min(std::acos(cosC) + std::asin(r / dc), 85.0 * kPi / 180.0);
+  const double st = std::min(0.999, std::sin(theta) / pl.coverIndex);  // sin theta_t
+  return r + std::max(0.0, pl.coverT * (std::tan(theta) - st / std::sqrt(1.0 - st * st)));
+}
+
 // An emitter sample from point e when fixed objects are present: a one-sample mixture, chosen
 // by u3, of a uniform cone towards each bounding sphere (the emitter's own distribution when e
-// is inside that sphere) and, when the board or a window can be reached, the emitter's own
+// is inside that sphere; coneRadius under a window) and, when the board or a window can be reached, the emitter's own
 // distribution; weighted by the balance heuristic, beta = I(w) / (mean of the components'
 // pdfs), so every direction in which the emitter shines and something can be hit is covered.
-std::pair<Vec3, double> launchTowards(const std::vector<std::pair<Vec3, double>>& bounds, bool withEmitter,
-                                      const scenes::SensorDesc& em, const Frame& emFrame, const Vec3& e, double u1, double u2,
-                                      double u3) {
+std::pair<Vec3, double> launchTowards(const Placed& pl, const scenes::SensorDesc& em, const Frame& emFrame, const Vec3& e, double u1,
+                                      double u2, double u3) {
+  const auto& bounds = pl.bounds;
+  const bool withEmitter = pl.hasBoard || pl.hasCover;
   const std::size_t nc = bounds.size() + (withEmitter ? 1 : 0);
   const std::size_t pick = std::min(nc - 1, std::size_t(u3 * double(nc)));
   struct Cone {
@@ -282,7 +300,8 @@ std::pair<Vec3, double> launchTowards(const std::vector<std::pair<Vec3, double>>
   };
   std::vector<Cone> cones;
   cones.reserve(bounds.size());
-  for (const auto& [c, r] : bounds) {
+  for (const auto& [c, r0] : bounds) {
+    const double r = coneRadius(pl, e, c, r0);
     const Vec3 toC = c - e;
     const double dc = toC.norm();
     const bool inside = !(dc > r * (1 + 1e-12));
@@ -762,9 +781,9 @@ void PathSampler::launch(optics::SampleStream& rng) {
   const double dc = toC.norm();
   const double u1 = rng.uniform(), u2 = rng.uniform();
   if (pl.hasFixed()) {
-    std::tie(w, beta) = launchTowards(pl.bounds, pl.hasBoard || pl.hasCover, em, R.emFrame, e, u1, u2, rng.uniform());
-  } else if (dc > pl.radius * (1 + 1e-12)) {
-    const double cosMax = std::sqrt(std::max(0.0, 1.0 - (pl.radius / dc) * (pl.radius / dc)));
+    std::tie(w, beta) = launchTowards(pl, em, R.emFrame, e, u1, u2, rng.uniform());
+  } else if (const double rc = coneRadius(pl, e, pl.centre, pl.radius); dc > rc * (1 + 1e-12)) {
+    const double cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
     const Frame cf(toC / dc);
     // (A window bends rays: straight lines in the cone no longer cover the object.)
     if (!pl.others() && !pl.hasCover) {

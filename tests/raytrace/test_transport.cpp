@@ -398,6 +398,54 @@ reflectance = 0.9
   }
 }
 
+TEST(Transport, StandardErrorsAreHonestThroughAWindowAndOnAGlossyLobe) {
+  // The estimators the two tests above leave out: refracted next-event connections through a
+  // window (with Fresnel window vertices), the light a mirror sends through a window counted on
+  // the apertures, and a glossy Phong lobe, where the aperture connections and the
+  // BRDF-sampled aperture hits share the estimate by MIS. Sobol' points, 100 seeds, 93-97 %.
+  // The last two are rare-event estimators (a path must meet a 1 cm^2 aperture), skewed at small
+  // counts: their intervals reach 95 % from a few thousand samples per emitter (at 3200, 83 % and
+  // 91 %). Under the window the emitter's cone must allow for the window's sideways shift
+  // (coneRadius): without it the window's intervals cover 65 % at 640 samples.
+  const std::string window = kCoverageSphere + "[cover]\nelevation = 0.004\nthickness = 0.003\nindex = 1.5\n";
+  const std::string mirror = std::string(kFourSensors) + R"(
+[receiver]
+area = 1e-4
+[object]
+shape = "sphere"
+radius = 0.01
+position = [0.02, 0.03, 0.04]
+[material]
+model = "mirror"
+reflectance = 0.9
+[cover]
+elevation = 0.005
+thickness = 0.002
+index = 1.5
+)";
+  const std::string glossy = std::string(kFourSensors) + R"(
+[receiver]
+area = 1e-4
+[object]
+shape = "sphere"
+radius = 0.008
+position = [0.025, 0.03, 0.035]
+[material]
+model = "phong"
+reflectance = 0.7
+exponent = 50
+)";
+  for (const auto& [name, text, samples] : {std::tuple<const char*, std::string, std::int64_t>{"window", window, 640},
+                                            {"mirror under a window", mirror, 32000},
+                                            {"glossy", glossy, 6400}}) {
+    const Traced ref = run(text, samples * 25, 999);
+    const double frac = coverage(text, ref, samples, optics::SampleStream::Kind::Sobol);
+    std::cout << name << ": 95 % intervals covering the reference: " << 100 * frac << " %\n";
+    EXPECT_GE(frac, 0.93) << name;
+    EXPECT_LE(frac, 0.97) << name;
+  }
+}
+
 TEST(Transport, SobolPointsAreCloserToTheQuadratureThanIndependentDraws) {
   // The same budget on the Lambert sphere of LambertSphereQuadrature: the scrambled Sobol'
   // points' errors against the quadrature are smaller, and so are their standard errors.
