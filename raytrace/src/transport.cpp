@@ -283,10 +283,11 @@ double coneRadius(const Placed& pl, const Vec3& e, const Vec3& c, double r) {
 }
 
 // An emitter sample from point e when fixed objects are present: a one-sample mixture, chosen
-// by u3, of a uniform cone towards each bounding sphere (the emitter's own distribution when e
-// is inside that sphere; coneRadius under a window) and, when the board or a window can be reached, the emitter's own
-// distribution; weighted by the balance heuristic, beta = I(w) / (mean of the components'
-// pdfs), so every direction in which the emitter shines and something can be hit is covered.
+// by u3, of a uniform cone towards each bounding sphere (widened under a window, coneRadius;
+// the emitter's own distribution when e is inside it) and, when the board or a window can be
+// reached, the emitter's own distribution; weighted by the balance heuristic, beta = I(w) /
+// (mean of the components' pdfs), so every direction in which the emitter shines and something
+// can be hit is covered.
 std::pair<Vec3, double> launchTowards(const Placed& pl, const scenes::SensorDesc& em, const Frame& emFrame, const Vec3& e, double u1,
                                       double u2, double u3) {
   const auto& bounds = pl.bounds;
