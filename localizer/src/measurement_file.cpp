@@ -155,9 +155,12 @@ public:
             const std::vector<std::string_view>& header, bool rowByRow)
       : m_path(path), m_array(array), m_column(column), m_readout(readout), m_header(header.size()),
         m_col(Columns::of(header, path, column)), m_n(array.size()), m_rowByRow(rowByRow) {
-    for (std::size_t i = 0; i < m_n; ++i) m_index.emplace(std::string_view(array.names[i]), int(i));
-    for (std::size_t i = 0; i < m_n; ++i) m_names.emplace_back(array.names[i]);
+    for (std::size_t i = 0; i < m_n; ++i) {
+      m_names.emplace_back(array.names[i]);
+      m_index.emplace(m_names.back(), int(i));
+    }
     m_out.hasTruth = m_col.hasTruth();
+    m_xyzAdjacent = m_col.hasTruth() && m_col.xyz[1] == m_col.xyz[0] + 1 && m_col.xyz[2] == m_col.xyz[0] + 2;
   }
   // A window of lines read without touching the reader's state (safe on several threads):
   // every line either a Entry::clean row, fully parsed and with nothing to report, or one
@@ -206,6 +209,7 @@ private:
   Columns m_col;
   std::size_t m_n;
   bool m_rowByRow;
+  bool m_xyzAdjacent = false;  // columns x, y, z side by side: the text "x,y,z" is one span of a row
   static constexpr std::size_t kLinear = 16;
   std::vector<std::string_view> m_names;              // the sensors' names, by index
   std::unordered_map<std::string_view, int> m_index;  // sensor name -> index
@@ -323,10 +327,9 @@ bool RowReader::scanRow(const std::vector<std::string_view>& f, Entry& x, const 
     x.hasTruth = true;
     const std::string_view* before = previous && previous->hasTruth && previous->pos == x.pos ? lastXyz : nullptr;
     // x, y, z side by side in the row: one comparison of the text "x,y,z" with the row before.
-    const bool adjacent = m_col.xyz[1] == m_col.xyz[0] + 1 && m_col.xyz[2] == m_col.xyz[0] + 2;
     const std::string_view& fx0 = f[m_col.xyz[0]];
     const std::string_view& fz = f[m_col.xyz[2]];
-    if (before && adjacent &&
+    if (before && m_xyzAdjacent &&
         std::string_view(fx0.data(), std::size_t(fz.data() + fz.size() - fx0.data())) ==
             std::string_view(before[0].data(), std::size_t(before[2].data() + before[2].size() - before[0].data()))) {
       for (int k = 0; k < 3; ++k) x.truth[k] = previous->truth[k];  // the same text parses to the same numbers

@@ -353,6 +353,30 @@ model = "lambert"
 reflectance = 0.7
 )";
 
+// Sobol' points, 100 seeds of `samples` per emitter against a run of 25 times as many: the 95 %
+// intervals cover the reference 93-97 % of the time.
+void expectHonestIntervals(const char* name, const std::string& text, std::int64_t samples) {
+  const Traced ref = run(text, samples * 25, 999);
+  const double frac = coverage(text, ref, samples, optics::SampleStream::Kind::Sobol);
+  std::cout << name << ": 95 % intervals covering the reference: " << 100 * frac << " %\n";
+  EXPECT_GE(frac, 0.93) << name;
+  EXPECT_LE(frac, 0.97) << name;
+}
+
+// A mirror sphere over 000's layout with 1 cm^2 apertures (its light under a window reaches the
+// receivers only by hitting them).
+const std::string kMirrorSphereWideApertures = std::string(kFourSensors) + R"(
+[receiver]
+area = 1e-4
+[object]
+shape = "sphere"
+radius = 0.01
+position = [0.02, 0.03, 0.04]
+[material]
+model = "mirror"
+reflectance = 0.9
+)";
+
 }  // namespace
 
 TEST(Transport, StandardErrorsAreHonest) {
@@ -388,14 +412,8 @@ position = [0.025, 0.03, 0.035]
 model = "mirror"
 reflectance = 0.9
 )";
-  for (const auto& [name, text, samples] : {std::tuple<const char*, std::string, std::int64_t>{"board", board, 800},
-                                            {"emitter disc glint", disc, 1000}}) {
-    const Traced ref = run(text, samples * 25, 999);
-    const double frac = coverage(text, ref, samples, optics::SampleStream::Kind::Sobol);
-    std::cout << name << ": 95 % intervals covering the reference: " << 100 * frac << " %\n";
-    EXPECT_GE(frac, 0.93) << name;
-    EXPECT_LE(frac, 0.97) << name;
-  }
+  expectHonestIntervals("board", board, 800);
+  expectHonestIntervals("emitter disc glint", disc, 1000);
 }
 
 TEST(Transport, StandardErrorsAreHonestThroughAWindowAndOnAGlossyLobe) {
@@ -408,21 +426,7 @@ TEST(Transport, StandardErrorsAreHonestThroughAWindowAndOnAGlossyLobe) {
   // 91 %). Under the window the emitter's cone must allow for the window's sideways shift
   // (coneRadius): without it the window's intervals cover 65 % at 640 samples.
   const std::string window = kCoverageSphere + "[cover]\nelevation = 0.004\nthickness = 0.003\nindex = 1.5\n";
-  const std::string mirror = std::string(kFourSensors) + R"(
-[receiver]
-area = 1e-4
-[object]
-shape = "sphere"
-radius = 0.01
-position = [0.02, 0.03, 0.04]
-[material]
-model = "mirror"
-reflectance = 0.9
-[cover]
-elevation = 0.005
-thickness = 0.002
-index = 1.5
-)";
+  const std::string mirror = kMirrorSphereWideApertures + "[cover]\nelevation = 0.005\nthickness = 0.002\nindex = 1.5\n";
   const std::string glossy = std::string(kFourSensors) + R"(
 [receiver]
 area = 1e-4
@@ -435,15 +439,9 @@ model = "phong"
 reflectance = 0.7
 exponent = 50
 )";
-  for (const auto& [name, text, samples] : {std::tuple<const char*, std::string, std::int64_t>{"window", window, 640},
-                                            {"mirror under a window", mirror, 32000},
-                                            {"glossy", glossy, 6400}}) {
-    const Traced ref = run(text, samples * 25, 999);
-    const double frac = coverage(text, ref, samples, optics::SampleStream::Kind::Sobol);
-    std::cout << name << ": 95 % intervals covering the reference: " << 100 * frac << " %\n";
-    EXPECT_GE(frac, 0.93) << name;
-    EXPECT_LE(frac, 0.97) << name;
-  }
+  expectHonestIntervals("window", window, 640);
+  expectHonestIntervals("mirror under a window", mirror, 32000);
+  expectHonestIntervals("glossy", glossy, 6400);
 }
 
 TEST(Transport, SobolPointsAreCloserToTheQuadratureThanIndependentDraws) {
@@ -987,17 +985,7 @@ TEST(Transport, MirrorSphereUnderAWindowByApertureHits) {
   // Under a window a mirror's light is counted on the apertures. With an index-1 window the
   // result must be the deterministic glint's (the aperture average differs from its centre
   // value by about (r/d)^2 ~ 1 % here).
-  const std::string base = std::string(kFourSensors) + R"(
-[receiver]
-area = 1e-4
-[object]
-shape = "sphere"
-radius = 0.01
-position = [0.02, 0.03, 0.04]
-[material]
-model = "mirror"
-reflectance = 0.9
-)";
+  const std::string& base = kMirrorSphereWideApertures;
   const Traced det = run(base, 1000);
   const Traced mc = run(base + "[cover]\nelevation = 0.005\nthickness = 0.002\nindex = 1.0\n", 2000000);
   for (std::size_t i = 0; i < 16; ++i) {
