@@ -43,6 +43,11 @@ Action addBench(CLI::App& app) {
     std::printf("replay_mismatches %zu\n", b.replay.mismatches);
     std::printf("replay_s_per_position %.6g\n", b.replay.replaySeconds);
     std::printf("trace_s_per_position_1_thread %.6g\n", b.traceSecondsPerPosition1);
+    // What the efficiency is made of: the queries per path, and glint's own time per query.
+    std::printf("replay_paths %lld\n", static_cast<long long>(b.replayPaths));
+    if (b.replayPaths > 0) std::printf("queries_per_path %.4g\n", double(b.replay.queries) / double(b.replayPaths));
+    if (b.replay.queries > 0)
+      std::printf("own_ns_per_query %.4g\n", 1e9 * (b.traceSecondsPerPosition1 - b.replay.replaySeconds) / double(b.replay.queries));
     const raytrace::PrecisionCost& pc = b.precision;
     if (pc.selfPairs) {
       std::printf("precision_cost_median_self_pairs_s %.6g\n", pc.medianSelfCost);
@@ -54,7 +59,8 @@ Action addBench(CLI::App& app) {
       std::printf("precision_cost_median_self_pairs_independent_s %.6g\n", pi.medianSelfCost);
       std::printf("precision_gain_vs_independent %.4g\n", pc.medianSelfCost > 0 ? pi.medianSelfCost / pc.medianSelfCost : 0.0);
     }
-    std::printf("efficiency %.4g\n", b.efficiency);
+    if (b.replay.queries > 0) std::printf("efficiency %.4g\n", b.efficiency);
+    else std::printf("efficiency n/a (no Embree query: a lone analytic sphere is intersected in double precision)\n");
     return kExitOk;
   };
 }

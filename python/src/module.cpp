@@ -79,7 +79,7 @@ py::dict budgetDict(const raytrace::EnergyBudget& b) {
   py::dict d;
   d["emitted_W"] = b.emitted, d["absorbed_W"] = b.absorbed, d["escaped_W"] = b.escaped, d["detected_W"] = b.detected;
   d["relative_closure"] = b.closure();
-  // Monte Carlo samples that met a NaN or an infinity (dropped), by sensor index as emitter;
+  // Monte Carlo samples and deterministic terms that met a NaN or an infinity (dropped), by sensor index as emitter;
   // an empty list: none.
   d["non_finite_samples"] = py::cast(b.nonFinite);
   return d;

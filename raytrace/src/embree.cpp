@@ -270,6 +270,19 @@ std::optional<Hit> Scene::intersect(const Vec3& o, const Vec3& d, double tmin, d
   return h;
 }
 
+std::optional<Hit> Scene::intersectSphere(unsigned geomID, const Vec3& o, const Vec3& d, double tmin, double tmax) const {
+  const SphereData& s = sphere(geomID);
+  const double t = sphereHit(s.centre, s.radius, o, d, tmin, tmax);
+  if (!std::isfinite(t)) return std::nullopt;
+  Hit h;
+  h.geomID = geomID;
+  h.primID = 0;
+  h.t = t;
+  h.normal = (o + t * d - s.centre).normalized();
+  h.point = s.centre + s.radius * h.normal;
+  return h;
+}
+
 std::size_t Scene::replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches) const {
   std::size_t hits = 0;
   mismatches = 0;

@@ -83,6 +83,12 @@ public:
   static constexpr std::size_t kCompactTriangles = InstancingCost::kCompactTriangles;
 
   std::optional<Hit> intersect(const Vec3& origin, const Vec3& dir, double tmin, double tmax) const;
+  // Analytic sphere geomID alone, in double precision and without Embree (for a scene that
+  // holds nothing else): the smallest t in (tmin, tmax), the point put exactly on the sphere,
+  // its outward normal, primID 0. intersect() reports the same hit, except where Embree's
+  // float copy of the ray classifies a grazing ray differently (within float rounding of the
+  // tangent); not recorded by recordQueries (no Embree query is made).
+  std::optional<Hit> intersectSphere(unsigned geomID, const Vec3& origin, const Vec3& dir, double tmin, double tmax) const;
   bool occluded(const Vec3& origin, const Vec3& dir, double tmin, double tmax) const;
 
   // Raw single-ray query (for the bare-throughput benchmark): true on a hit.

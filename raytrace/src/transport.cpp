@@ -345,12 +345,28 @@ std::optional<std::pair<Vec3, double>> imagePoint(const Vec3& e, const Vec3& y, 
   return std::pair{g, (y - g).squaredNorm() / (y - ei).squaredNorm()};
 }
 
+// The deterministic terms of one (position, emitter), per receiver: a NaN or an infinity is
+// dropped and counted (EnergyBudget::nonFinite), never summed. `poison` (fault injection,
+// TraceOptions::faultNonFiniteTerms) replaces every term by NaN before the check.
+struct Terms {
+  std::vector<double> v;
+  std::int64_t dropped = 0;
+  bool poison = false;
+  Terms(std::size_t n, bool poison) : v(n, 0.0), poison(poison) {}
+  void add(std::size_t j, double x) {
+    if (poison) x = std::nan("");
+    if (std::isfinite(x)) v[j] += x;
+    else ++dropped;
+  }
+  double operator[](std::size_t j) const { return v[j]; }
+};
+
 // The single-bounce glints of the fixed objects' mirror parts, added to det: an analytic
 // sphere by its glint point and astigmatic ray tube, every mirror triangle of a mesh by its
 // image source; both legs shadow-tested against the whole scene.
 void fixedMirrorGlints(const scenes::ObjectGeometry& geom, const std::vector<std::vector<optics::Brdf>>& brdfs, const Placed& pl,
                        const std::vector<scenes::SensorDesc>& sensors, std::size_t k, const std::vector<std::size_t>& rx,
-                       double eps, std::vector<double>& det, std::int64_t& nrays) {
+                       double eps, Terms& det, std::int64_t& nrays) {
   const scenes::SensorDesc& em = sensors[k];
   const Vec3 e = em.emitterPosition();
   for (std::size_t f = 0; f < geom.fixed.size(); ++f) {
@@ -365,7 +381,7 @@ void fixedMirrorGlints(const scenes::ObjectGeometry& geom, const std::vector<std
         Vec3 g;
         const double En = glintIrradiance(fx.position, fx.geometry->radius_m(), em, e, y, optics::reflectance(brdfs[f][0]), &g);
         if (En > 0 && clearPath(pl.scene, e, g, y, eps, nrays))
-          det[j] += rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * En * rs.receiverResponse((g - y).normalized());
+          det.add(j, rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * En * rs.receiverResponse((g - y).normalized()));
         continue;
       }
       const auto& m = fx.mesh;
@@ -382,7 +398,7 @@ void fixedMirrorGlints(const scenes::ObjectGeometry& geom, const std::vector<std
           if (!insideTriangle(A, B, C, nrm, g)) continue;
           const double I0 = emitterIntensity(em, (g - e).normalized());
           const double fr = receiverFactor(rs, g) * ip->second;
-          if (I0 > 0 && fr > 0 && clearPath(pl.scene, e, g, y, eps, nrays)) det[j] += optics::reflectance(brdfOf(t)) * I0 * fr;
+          if (I0 > 0 && fr > 0 && clearPath(pl.scene, e, g, y, eps, nrays)) det.add(j, optics::reflectance(brdfOf(t)) * I0 * fr);
         }
       }
     }
@@ -426,7 +442,7 @@ class EmitterRun {
 public:
   EmitterRun(const PositionInputs& P, std::size_t k, PositionPowers& out)
       : P(P), I(P.I), pl(P.pl), sensors(P.I.desc.sensors), em(sensors[k]), k(k), e0(em.emitterPosition()), emFrame(em.normal),
-        out(out), sum(P.n, 0.0), sum2(P.n, 0.0), det(P.n, 0.0), batchMean(P.n, 0.0), batchM2(P.n, 0.0) {}
+        out(out), sum(P.n, 0.0), sum2(P.n, 0.0), det(P.n, P.I.opt.faultNonFiniteTerms), batchMean(P.n, 0.0), batchM2(P.n, 0.0) {}
   // Every estimator the scene needs; `rays` gets the Embree queries made.
   void run(EnergyBudget& budget, std::int64_t& rays);
 
@@ -460,7 +476,8 @@ private:
   // The standard error of receiver j's Monte Carlo mean: of the samples (Independent), or
   // of the batch means (Sobol: the batches are independent randomisations).
   double stderrOf(std::size_t j) const;
-  std::vector<double> sum, sum2, det;
+  std::vector<double> sum, sum2;
+  Terms det;
   std::vector<double> batchMean, batchM2;  // over the batches: the mean of the batch means, their squared deviations
   std::int64_t N = 0;      // samples drawn so far
   std::int64_t batches = 0;
@@ -475,6 +492,10 @@ void EmitterRun::run(EnergyBudget& budget, std::int64_t& rays) {
   if (P.res > 0 && P.mirror && !pl.hasCover) mirrorMap();
   // Under a window a mirror's paths bend: they are all counted on the apertures instead.
   if (!(P.mirror && !pl.hasCover) || mirrorTerms()) monteCarlo(budget);
+  if (det.dropped > 0) {
+    budget.nonFinite.resize(std::max(budget.nonFinite.size(), P.n), 0);
+    budget.nonFinite[k] += det.dropped;
+  }
   rays = nrays;
 }
 
@@ -490,7 +511,7 @@ void EmitterRun::directLink() {
     if (f <= 0) continue;
     ++nrays;
     if (pl.scene.occluded(e0, v / d, P.eps, d - P.eps)) continue;
-    det[j] += I0 * f;
+    det.add(j, I0 * f);
   }
 }
 
@@ -513,7 +534,7 @@ void EmitterRun::coverCrosstalk() {
       const double R = optics::fresnelDielectric(he / d1, 1.0, nc);
       const double I0 = emitterIntensity(em, (g - e0) / d1);
       const double f = receiverFactor(sensors[j], g) * (y - g).squaredNorm() / (y - ei).squaredNorm();
-      det[j] += R * I0 * f;
+      det.add(j, R * I0 * f);
     }
     Vec3 Dv = (y - e0) - (y - e0).dot(pl.coverN) * pl.coverN;
     const double D = Dv.norm();
@@ -527,7 +548,7 @@ void EmitterRun::coverCrosstalk() {
       const double T = (1 - R) * (1 - R) * std::pow(R, 2 * trip + 1);
       const double I0 = emitterIntensity(em, w0);
       const auto& rs = sensors[j];
-      det[j] += I0 * T * sp.g * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(ct * pl.coverN - st * Dh);
+      det.add(j, I0 * T * sp.g * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(ct * pl.coverN - st * Dh));
     }
   }
 }
@@ -589,10 +610,11 @@ bool EmitterRun::sphereGlint() {
         c = sensors[j].receiver.responsivity_A_W() * sensors[j].receiver.area_m2() * En * sensors[j].receiverResponse((g - y).normalized());
       }
       if (accumulate) {
+        if (!std::isfinite(c)) ++det.dropped, c = 0;
         sum[j] += c;
         sum2[j] += c * c;
       } else {
-        det[j] += c;
+        det.add(j, c);
       }
     }
   };
@@ -634,7 +656,7 @@ void EmitterRun::facetImageSources() {
       const double f = receiverFactor(sensors[j], g) * (y - g).squaredNorm() / (y - ei).squaredNorm();
       if (f <= 0) return;
       if ((!pl.disc || pl.hasFixed()) && !clearPath(pl.scene, e0, g, y, P.eps, nrays)) return;
-      det[j] += rhoF * I0 * f;
+      det.add(j, rhoF * I0 * f);
     };
     if (pl.disc) {
       facet(pl.discNormal, pl.discCentre, P.rho, [&](const Vec3& g) { return (g - pl.discCentre).norm() <= pl.discRadius; });
@@ -748,6 +770,7 @@ private:
   const std::vector<scenes::SensorDesc>& sensors;
   const scenes::SensorDesc& em;
   const double eps;
+  const bool lone = pl.loneConvex();  // the analytic sphere alone: rays meet it without Embree
   std::vector<Frame> rxFrame;    // per element: the frame of its normal (its aperture disc's plane)
   std::vector<double> rxRadius;  // and its aperture's radius
   // Over the samples.
@@ -822,7 +845,8 @@ void PathSampler::sample(optics::SampleStream& rng) {
     std::optional<Hit> hit;
     if (!escapes) {
       ++R.nrays;
-      hit = pl.scene.intersect(o, w, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
+      const double tmin = bounce == 0 ? 0.0 : eps, tmax = std::numeric_limits<double>::infinity();
+      hit = lone ? pl.scene.intersectSphere(0, o, w, tmin, tmax) : pl.scene.intersect(o, w, tmin, tmax);
     }
     apertureHits(hit);
     if (bounce > 0 && !lastSpecular && lastPdf > 0) misApertureHits(hit);
@@ -956,7 +980,7 @@ bool PathSampler::surface(const Hit& hit, int bounce, optics::SampleStream& rng)
   specularCount += specular;
   specSinceDiffuse = specular ? specSinceDiffuse + 1 : 0;
   const Frame f(nrm);
-  const Vertex v{hit.point + eps * nrm, nrm, f, f.toLocal(-w), bsdf, fromOutside && pl.loneConvex()};
+  const Vertex v{hit.point + eps * nrm, nrm, f, f.toLocal(-w), bsdf, fromOutside && lone};
   if (!specular)
     for (const std::size_t j : P.rx) connect(j, v, rng);
   const double v1 = rng.uniform(), v2 = rng.uniform();
@@ -1294,7 +1318,7 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
     ro.threads = 1;
     ro.replay = &b.replay;
     const Transport t(scene, g, ro);
-    t.simulate(0, p0);
+    for (const std::int64_t m : t.simulate(0, p0).samplesUsed) b.replayPaths += m;
     b.traceSecondsPerPosition1 = secs1;
     b.efficiency = secs1 > 0 ? b.replay.replaySeconds / secs1 : 0.0;
   }

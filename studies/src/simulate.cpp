@@ -307,7 +307,7 @@ namespace {
 nlohmann::ordered_json nonFiniteJson(const scenes::SceneDesc& d, const raytrace::EnergyBudget& budget) {
   nlohmann::ordered_json per = nlohmann::ordered_json::object();
   for (const auto& [name, count] : nonFinitePerEmitter(d, budget)) per[name] = count;
-  return {{"scope", "Monte Carlo samples that met a NaN or an infinity, per emitter: the value was dropped, never summed"},
+  return {{"scope", "Monte Carlo samples and deterministic terms that met a NaN or an infinity, per emitter: the value was dropped, never summed"},
           {"total", budget.nonFiniteTotal()},
           {"per_emitter", per}};
 }

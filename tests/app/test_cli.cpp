@@ -596,7 +596,13 @@ TEST(CliRaytrace, TargetRelativeErrorIsReached) {
 }
 
 TEST(CliBench, TracePrintsTheLines) {
-  const Result r = glint({"bench", "trace", src("scenes/mouse4.toml"), "--set", "material.model=\"lambert\"", "--samples", "20000"});
+  // With a board (every segment an Embree query); the lone sphere makes none.
+  const Result alone = glint({"bench", "trace", src("scenes/mouse4.toml"), "--set", "material.model=\"lambert\"", "--samples", "2000"});
+  ASSERT_EQ(alone.code, 0) << alone.err;
+  EXPECT_CONTAINS(alone.out, "replay_queries 0\n");
+  EXPECT_CONTAINS(alone.out, "\nefficiency n/a (no Embree query");
+  const Result r = glint({"bench", "trace", src("scenes/mouse4.toml"), "--set", "material.model=\"lambert\"", "--set",
+                          "board={ size = [30.0, 30.0], material = { model = \"lambert\", reflectance = 0.1 } }", "--samples", "20000"});
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* key : {"trace_rays_per_s ", "raw_rays_per_s ", "thread_scaling ", "efficiency ", "replay_queries ",
                           "time_to_1pct_median_self_pairs_s ", "time_to_1pct_worst_pair_s "})
@@ -609,7 +615,14 @@ TEST(CliBench, TracePrintsTheLines) {
   EXPECT_CONTAINS(r.out, "replay_mismatches 0\n");  // the replay makes the very queries of the trace
   // The replay holds every query: at least one intersection per emitted sample (4 emitters x 20000).
   const auto at = r.out.find("replay_queries ");
-  EXPECT_GE(std::stoll(r.out.substr(at + 15)), 80000);
+  const long long queries = std::stoll(r.out.substr(at + 15));
+  EXPECT_GE(queries, 80000);
+  // queries_per_path: the replay's queries over the position's paths (4 emitters x 20000).
+  EXPECT_CONTAINS(r.out, "replay_paths 80000\n");
+  const auto qp = r.out.find("queries_per_path ");
+  ASSERT_NE(qp, std::string::npos);
+  EXPECT_NEAR(std::stod(r.out.substr(qp + 17)), double(queries) / 80000.0, 1e-3 * double(queries) / 80000.0);
+  EXPECT_CONTAINS(r.out, "own_ns_per_query ");
 }
 
 TEST(CliRaytrace, TheSamplerIsASceneKeyRecordedInMeta) {

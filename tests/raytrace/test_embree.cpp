@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "embree.h"  // the module's own wrapper (raytrace/src)
+#include "glint/optics/rng.h"
+#include "glint/optics/sampling.h"
 #include "glint/scenes/shapes.h"
 #include "test_util.h"
 
@@ -26,6 +28,48 @@ TEST(Embree, SphereHitIsExact) {
   EXPECT_TRUE(s.occluded(o, d, 0.0, 1.0));
   EXPECT_FALSE(s.occluded(o, d, 0.0, 0.5 * h->t));
   EXPECT_FALSE(s.intersect(o, -d, 0.0, 1.0));
+}
+
+TEST(Embree, TheLoneSphereIsMetWithoutEmbreeAsWithIt) {
+  // intersectSphere (no Embree query) against intersect (Embree's float ray, refined in
+  // double): the same hits on rays from outside, from the surface outwards and inwards, and
+  // at grazing incidence the answer of the exact geometry, written here independently: a ray
+  // whose distance from the centre is R (1 - 1e-9) hits, one at R (1 + 1e-9) misses.
+  Device dev;
+  Scene s(dev);
+  const Vec3 c(0.05, 0.04, 0.03);
+  const double R = 0.02;
+  const unsigned id = s.addSphere(c, R);
+  s.commit();
+  std::vector<RecordedQuery> log;
+  s.recordQueries(&log);
+  optics::Rng rng(7, 0, 0, 0);
+  int hits = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Vec3 o = i % 2 ? Vec3(rng.uniform() * 0.1, rng.uniform() * 0.1, 0.0)
+                         : Vec3(c + (R + 1e-7) * optics::sampleUniformCone(rng.uniform(), rng.uniform(), -1.0));
+    const Vec3 d = optics::sampleUniformCone(rng.uniform(), rng.uniform(), -1.0);
+    const double tmin = i % 2 ? 0.0 : 1e-7;
+    const auto a = s.intersectSphere(id, o, d, tmin, 1.0), b = s.intersect(o, d, tmin, 1.0);
+    ASSERT_EQ(bool(a), bool(b)) << i;
+    if (!a) continue;
+    ++hits;
+    EXPECT_EQ(a->geomID, b->geomID);
+    EXPECT_EQ(a->primID, b->primID);
+    EXPECT_NEAR(a->t, b->t, 1e-12) << i;
+    EXPECT_NEAR((a->point - b->point).norm(), 0.0, 1e-12) << i;
+    EXPECT_NEAR((a->point - c).norm(), R, 1e-16);
+    EXPECT_NEAR(a->normal.dot((a->point - c) / R), 1.0, 1e-14);
+  }
+  EXPECT_GT(hits, 4000);
+  const std::size_t queried = log.size();
+  EXPECT_EQ(queried, 20000u);  // intersect's only: intersectSphere makes no Embree query
+  for (const double side : {-1.0, 1.0}) {
+    const Vec3 o = c + Vec3(-0.5, R * (1 + side * 1e-9), 0.0), d = Vec3::UnitX();
+    EXPECT_EQ(bool(s.intersectSphere(id, o, d, 0.0, 1.0)), side < 0) << side;
+  }
+  EXPECT_EQ(log.size(), queried);
+  s.recordQueries(nullptr);
 }
 
 TEST(Embree, TriangleHitInDouble) {

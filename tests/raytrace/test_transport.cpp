@@ -568,14 +568,27 @@ reflectance = 0.7
 TEST(Transport, ALoneSphereQueriesOnlyItsPrimaryRays) {
   // Nothing but an analytic sphere: a connection or a bounce leaves it from outside into the
   // outer half-space of the tangent plane, where a convex body has nothing (Placed::loneConvex),
-  // so a path makes one query, its primary ray; beside a board every segment is queried. (The
-  // values are checked by LambertSphereQuadrature and BlackBoardChangesNothing.)
+  // so a path traces one ray, its primary ray, and that without Embree (Scene::intersectSphere):
+  // the recorded Embree queries are none. Beside a board every segment is an Embree query.
+  // (The values are checked by LambertSphereQuadrature and BlackBoardChangesNothing.)
   const std::int64_t n = 20000;
-  const Traced a = run(kCoverageSphere, n);
-  EXPECT_GE(a.p.rays, 4 * n);
-  EXPECT_LE(a.p.rays, 4 * n + 64);
-  const Traced b = run(kCoverageSphere + "[board]\nsize = [0.3, 0.3]\nmaterial = { model = \"lambert\", reflectance = 0.0 }\n", n);
-  EXPECT_GT(b.p.rays, 2 * 4 * n);
+  const std::string board = "[board]\nsize = [0.3, 0.3]\nmaterial = { model = \"lambert\", reflectance = 0.0 }\n";
+  QueryReplay q[2];
+  PositionPowers p[2];
+  for (int i = 0; i < 2; ++i) {
+    const scenes::SceneDesc d = scenes::parseSceneString(kCoverageSphere + (i ? board : ""), "t.toml");
+    TraceOptions o;
+    o.samples = n;
+    o.threads = 1;
+    o.replay = &q[i];
+    p[i] = Transport(d, scenes::buildObject(d, 0), o).simulate(0, d.positions.at(0));
+  }
+  EXPECT_GE(p[0].rays, 4 * n);
+  EXPECT_LE(p[0].rays, 4 * n + 64);
+  EXPECT_EQ(q[0].queries, 0u);
+  EXPECT_GT(p[1].rays, 2 * 4 * n);
+  EXPECT_EQ(q[1].queries, std::size_t(p[1].rays));
+  EXPECT_EQ(q[1].mismatches, 0u);
 }
 
 TEST(Transport, CornerReflectorTwoBounceChain) {
@@ -925,6 +938,63 @@ reflectance = 0.6
     const PairPower &c = clean.pairs[k * 5], &b = bad.pairs[k * 5];
     ASSERT_GT(c.power, 0);
     EXPECT_NEAR(b.power, 0.75 * c.power, 5 * std::hypot(b.stderr_W, 0.75 * c.stderr_W)) << k;
+  }
+}
+
+TEST(Transport, NonFiniteDeterministicTermsAreCountedPerEmitterAndDropped) {
+  // Every deterministic term is NaN (fault injection). A mirror sphere's pairs are its glints
+  // alone: each emitter drops one term per receiver and every power is 0, not NaN. Under a
+  // window a Lambert sphere's pairs are the crosstalk (deterministic) plus the Monte Carlo:
+  // the crosstalk is dropped and counted, the Monte Carlo part stays as it was, bit for bit.
+  const std::string mirror = std::string(kFourSensors) + R"(
+[object]
+shape = "sphere"
+radius = 0.01
+position = [0.02, 0.03, 0.03]
+[material]
+model = "mirror"
+reflectance = 0.9
+)";
+  const std::string window = std::string(kFourSensors) + R"(
+[object]
+shape = "sphere"
+radius = 0.01
+position = [0.02, 0.03, 0.04]
+[material]
+model = "lambert"
+reflectance = 0.6
+[cover]
+elevation = 0.004
+thickness = 0.003
+index = 1.5
+)";
+  for (const bool lambert : {false, true}) {
+    const std::string& text = lambert ? window : mirror;
+    const scenes::SceneDesc d = scenes::parseSceneString(text, "t.toml");
+    const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
+    TraceOptions o;
+    o.samples = 4096;
+    const PositionPowers clean = Transport(d, g, o).simulate(0, d.positions.at(0));
+    EXPECT_EQ(clean.budget.nonFiniteTotal(), 0);
+    o.faultNonFiniteTerms = true;
+    const PositionPowers bad = Transport(d, g, o).simulate(0, d.positions.at(0));
+    ASSERT_EQ(bad.budget.nonFinite.size(), 4u) << lambert;
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (lambert) EXPECT_GE(bad.budget.nonFinite[k], 4) << k;  // a crosstalk term per receiver at least
+      else EXPECT_EQ(bad.budget.nonFinite[k], 4) << k;
+    }
+    for (std::size_t i = 0; i < 16; ++i) {
+      const PairPower &c = clean.pairs[i], &b = bad.pairs[i];
+      ASSERT_TRUE(std::isfinite(b.power) && std::isfinite(b.stderr_W)) << lambert << " " << i;
+      if (!lambert) {
+        EXPECT_GT(c.power, 0) << i;
+        EXPECT_EQ(b.power, 0.0) << i;
+      } else {
+        EXPECT_EQ(b.stderr_W, c.stderr_W) << i;  // the same Monte Carlo
+        EXPECT_LT(b.power, c.power) << i;        // less the crosstalk
+        EXPECT_GT(b.power, 0) << i;
+      }
+    }
   }
 }
 

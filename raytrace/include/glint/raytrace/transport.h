@@ -74,6 +74,9 @@ struct TraceOptions {
   // Fault injection (tests): with k > 0, the launch throughput of every k-th Monte Carlo
   // sample of each (position, emitter), counting from the first, is NaN.
   std::int64_t faultNonFiniteEvery = 0;
+  // Fault injection (tests): every deterministic term (direct link, cover crosstalk, glints,
+  // image sources) is NaN.
+  bool faultNonFiniteTerms = false;
   // Benchmarks, with threads = 1: record every Embree query of a simulate() call and replay
   // them on its scene before it is released (the replay is not part of the call's result).
   QueryReplay* replay = nullptr;
@@ -185,7 +188,8 @@ struct EnergyBudget {
   double emitted = 0, absorbed = 0, escaped = 0, detected = 0;
   bool valid = false;  // false for deterministic (mirror) estimators
   // Per sensor index (as emitter): the Monte Carlo samples that met a NaN or an infinity (in a
-  // path's throughput, a connection, a BRDF weight). That value is dropped, never summed: the
+  // path's throughput, a connection, a BRDF weight), and the deterministic terms (direct link,
+  // crosstalk, glint, image source) that were one. That value is dropped, never summed: the
   // path ends there, and the sample keeps what it had added while finite. Empty: none.
   std::vector<std::int64_t> nonFinite = {};
   void add(const EnergyBudget& o) {
@@ -240,6 +244,7 @@ struct TraceBench {
   // The queries of one position at one thread, replayed bare: efficiency = replay time /
   // trace time (1 = glint adds nothing to Embree's own work).
   QueryReplay replay;
+  std::int64_t replayPaths = 0;         // the Monte Carlo paths of that position (all emitters)
   double traceSecondsPerPosition1 = 0;  // the same position traced by one thread
   PrecisionCost precision;              // of that one-thread trace
   // The same position traced by one thread with independent draws (TraceOptions::sampler):
