@@ -24,7 +24,7 @@ inline double cosPower(double x, double y) {
 struct SinCos {
   double sin, cos;
 };
-inline SinCos sinCosQuarterPi(double x) {
+[[gnu::always_inline]] inline SinCos sinCosQuarterPi(double x) {
   // Estrin's scheme (pairs, then powers z^2, z^4 of z = x^2): a short chain of dependent steps.
   const double z = x * x, z2 = z * z, z4 = z2 * z2;
   const double s = (-1.0 / 6.0 + z * (1.0 / 120.0)) + z2 * (-1.0 / 5040.0 + z * (1.0 / 362880.0)) +
@@ -41,7 +41,7 @@ inline SinCos sinCosQuarterPi(double x) {
 
 // sin and cos of 2 pi u for 0 <= u < 2^29: the nearest quarter turn q is taken out exactly
 // (4u - q is exact), the rest, |4u - q| <= 1/2, is at most pi/4 (sinCosQuarterPi).
-inline SinCos sinCosTurns(double u) {
+[[gnu::always_inline]] inline SinCos sinCosTurns(double u) {
   const double x = 4.0 * u;
   const int q = int(x + 0.5);
   const SinCos a = sinCosQuarterPi((x - double(q)) * (kPi / 2.0));
@@ -55,7 +55,7 @@ inline SinCos sinCosTurns(double u) {
 
 // Concentric map of the unit square onto the unit disc (Shirley & Chiu 1997);
 // uniform density 1/pi on the disc.
-inline Vec2 sampleUniformDiscConcentric(double u1, double u2) {
+[[gnu::always_inline]] inline Vec2 sampleUniformDiscConcentric(double u1, double u2) {
   const double a = 2.0 * u1 - 1.0, b = 2.0 * u2 - 1.0;
   if (a == 0.0 && b == 0.0) return Vec2(0, 0);
   if (std::abs(a) > std::abs(b)) {
@@ -72,7 +72,7 @@ inline Vec3 sphericalDirection(double cosTheta, double phi) {
   return Vec3(sinTheta * std::cos(phi), sinTheta * std::sin(phi), cosTheta);
 }
 // The same with azimuth 2 pi u, 0 <= u <= 1 (sinCosTurns: no call to sin or cos).
-inline Vec3 sphericalDirectionTurns(double cosTheta, double u) {
+[[gnu::always_inline]] inline Vec3 sphericalDirectionTurns(double cosTheta, double u) {
   const double sinTheta = std::sqrt(std::max(0.0, 1.0 - cosTheta * cosTheta));
   const SinCos a = sinCosTurns(u);
   return Vec3(sinTheta * a.cos, sinTheta * a.sin, cosTheta);
@@ -87,7 +87,7 @@ inline Vec3 sampleCosineHemisphere(double u1, double u2) {
 
 // Uniform over the cone of directions within angle acos(cosMax) of +z,
 // pdf = 1 / (2 pi (1 - cosMax)).
-inline Vec3 sampleUniformCone(double u1, double u2, double cosMax) {
+[[gnu::always_inline]] inline Vec3 sampleUniformCone(double u1, double u2, double cosMax) {
   const double cosTheta = 1.0 - u1 * (1.0 - cosMax);
   return sphericalDirectionTurns(cosTheta, u2);
 }

@@ -29,17 +29,17 @@ namespace optics {
 class Frame {
 public:
   Frame() : m_s(1, 0, 0), m_t(0, 1, 0), m_n(0, 0, 1) {}
-  explicit Frame(const Vec3& n) : m_n(n) {
+  [[gnu::always_inline]] explicit Frame(const Vec3& n) : m_n(n) {
     const double sign = std::copysign(1.0, n.z());
     const double a = -1.0 / (sign + n.z());
     const double b = n.x() * n.y() * a;
     m_s = Vec3(1.0 + sign * n.x() * n.x() * a, sign * b, -sign * n.x());
     m_t = Vec3(b, sign + n.y() * n.y() * a, -n.y());
   }
-  Vec3 toLocal(const Vec3& v) const { return Vec3(v.dot(m_s), v.dot(m_t), v.dot(m_n)); }
+  [[gnu::always_inline]] Vec3 toLocal(const Vec3& v) const { return Vec3(v.dot(m_s), v.dot(m_t), v.dot(m_n)); }
   // Written out component by component (the sums in the order of m_s x + m_t y + m_n z): a
   // call-free expression in the samplers' inner loops.
-  Vec3 toWorld(const Vec3& v) const {
+  [[gnu::always_inline]] Vec3 toWorld(const Vec3& v) const {
     return Vec3(m_s.x() * v.x() + m_t.x() * v.y() + m_n.x() * v.z(), m_s.y() * v.x() + m_t.y() * v.y() + m_n.y() * v.z(),
                 m_s.z() * v.x() + m_t.z() * v.y() + m_n.z() * v.z());
   }
