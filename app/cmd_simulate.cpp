@@ -60,7 +60,7 @@ Action addSimulate(CLI::App& app) {
     if (const std::string dark = studies::darkPositionsSentence(d, s.dark, d.positions.size(), d.positions.at(s.dark.first)); !dark.empty())
       std::cerr << "warning: simulate: " << dark << " (meta.json dark_positions)\n";
     if (const std::int64_t bad = s.budget.nonFiniteTotal(); bad > 0)
-      std::cerr << "warning: simulate: " << bad << " Monte Carlo samples met a NaN or an infinity; those values were dropped "
+      std::cerr << "warning: simulate: " << bad << " Monte Carlo samples or deterministic terms met a NaN or an infinity; those values were dropped "
                 << "(meta.json non_finite_samples, per emitter)\n";
     return kExitOk;
   };

@@ -307,6 +307,7 @@ raytrace::TraceOptions traceOptionsOf(const scenes::SceneDesc& d, std::int64_t s
   t.threads = threads;
   // Fault injection for the tests of the non-finite count (TraceOptions::faultNonFiniteEvery).
   if (const char* every = std::getenv("GLINT_FAULT_NONFINITE_EVERY")) t.faultNonFiniteEvery = std::atoll(every);
+  t.faultNonFiniteTerms = std::getenv("GLINT_FAULT_NONFINITE_TERMS") != nullptr;  // TraceOptions::faultNonFiniteTerms
   return t;
 }
 

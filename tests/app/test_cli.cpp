@@ -1082,7 +1082,7 @@ TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
   EXPECT_EQ(m2["non_finite_samples"]["total"], 4 * 252000);
   for (const char* e : {"F1", "F2", "F3", "F4"}) EXPECT_EQ(m2["non_finite_samples"]["per_emitter"][e], 252000) << e;
   EXPECT_EQ(slurp(killed / "measurements.csv").find("nan"), std::string::npos);
-  EXPECT_CONTAINS(r.err, "Monte Carlo samples met a NaN or an infinity");
+  EXPECT_CONTAINS(r.err, "Monte Carlo samples or deterministic terms met a NaN or an infinity");
   EXPECT_FALSE(fs::exists(journal));
   EXPECT_FALSE(fs::exists(killed / "measurements.csv.partial"));
   // A journal of another run is refused, naming the file.
@@ -1091,6 +1091,25 @@ TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
   const Result bad = glint(with(killed, true));
   EXPECT_EQ(bad.code, 2);
   EXPECT_CONTAINS(bad.err, "measurements.csv.journal: written by another run");
+}
+
+TEST(CliRobust, NonFiniteDeterministicTermsAreDroppedAndCounted) {
+  // Every deterministic term NaN (fault injection): the mirror ball's pairs are its glints
+  // alone, so each of the 4 emitters drops one per receiver at each of the 2 positions; the
+  // file holds zeros, not NaN, meta.json counts them, and the run warns (exit 0).
+  ::setenv("GLINT_FAULT_NONFINITE_TERMS", "1", 1);
+  const fs::path out = scratch() / "nonfinite-terms";
+  const Result r = glint({"simulate", src("scenes/mouse4.toml"), "--model", "raytrace", "--set", "positions.list=[[5.0, 4.0, 4.0], [6.0, 5.0, 3.0]]",
+                          "--out", out.string()});
+  ::unsetenv("GLINT_FAULT_NONFINITE_TERMS");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_CONTAINS(r.err, "32 Monte Carlo samples or deterministic terms met a NaN or an infinity");
+  const auto m = nlohmann::json::parse(slurp(out / "meta.json"));
+  EXPECT_EQ(m["non_finite_samples"]["total"], 32);
+  for (const char* e : {"F1", "F2", "F3", "F4"}) EXPECT_EQ(m["non_finite_samples"]["per_emitter"][e], 8) << e;
+  const auto rows = readCsv(out / "measurements.csv");
+  ASSERT_EQ(rows.size(), 33u);
+  for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_EQ(std::stod(rows[i][6]), 0.0) << i;
 }
 
 TEST(CliRobust, KilledGapStudyResumesToTheSameBytes) {
