@@ -45,7 +45,10 @@ Action addBench(CLI::App& app) {
     std::printf("trace_s_per_position_1_thread %.6g\n", b.traceSecondsPerPosition1);
     // What the efficiency is made of: the queries per path, and glint's own time per query.
     std::printf("replay_paths %lld\n", static_cast<long long>(b.replayPaths));
-    if (b.replayPaths > 0) std::printf("queries_per_path %.4g\n", double(b.replay.queries) / double(b.replayPaths));
+    if (b.replayPaths > 0) {
+      std::printf("queries_per_path %.4g\n", double(b.replay.queries) / double(b.replayPaths));
+      std::printf("trace_ns_per_path %.4g\n", 1e9 * b.traceSecondsPerPosition1 / double(b.replayPaths));
+    }
     if (b.replay.queries > 0)
       std::printf("own_ns_per_query %.4g\n", 1e9 * (b.traceSecondsPerPosition1 - b.replay.replaySeconds) / double(b.replay.queries));
     const raytrace::PrecisionCost& pc = b.precision;

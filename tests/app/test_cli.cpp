@@ -601,6 +601,7 @@ TEST(CliBench, TracePrintsTheLines) {
   ASSERT_EQ(alone.code, 0) << alone.err;
   EXPECT_CONTAINS(alone.out, "replay_queries 0\n");
   EXPECT_CONTAINS(alone.out, "\nefficiency n/a (no Embree query");
+  EXPECT_CONTAINS(alone.out, "\ntrace_ns_per_path ");  // the figure that is left: the one-thread time per path
   const Result r = glint({"bench", "trace", src("scenes/mouse4.toml"), "--set", "material.model=\"lambert\"", "--set",
                           "board={ size = [30.0, 30.0], material = { model = \"lambert\", reflectance = 0.1 } }", "--samples", "20000"});
   ASSERT_EQ(r.code, 0) << r.err;
