@@ -946,28 +946,8 @@ TEST(Transport, NonFiniteDeterministicTermsAreCountedPerEmitterAndDropped) {
   // alone: each emitter drops one term per receiver and every power is 0, not NaN. Under a
   // window a Lambert sphere's pairs are the crosstalk (deterministic) plus the Monte Carlo:
   // the crosstalk is dropped and counted, the Monte Carlo part stays as it was, bit for bit.
-  const std::string mirror = std::string(kFourSensors) + R"(
-[object]
-shape = "sphere"
-radius = 0.01
-position = [0.02, 0.03, 0.03]
-[material]
-model = "mirror"
-reflectance = 0.9
-)";
-  const std::string window = std::string(kFourSensors) + R"(
-[object]
-shape = "sphere"
-radius = 0.01
-position = [0.02, 0.03, 0.04]
-[material]
-model = "lambert"
-reflectance = 0.6
-[cover]
-elevation = 0.004
-thickness = 0.003
-index = 1.5
-)";
+  const std::string mirror = sphereWithMaterial(Vec3(0.02, 0.03, 0.03), "[material]\nmodel = \"mirror\"\nreflectance = 0.9\n");
+  const std::string window = kCoverageSphere + "[cover]\nelevation = 0.004\nthickness = 0.003\nindex = 1.5\n";
   for (const bool lambert : {false, true}) {
     const std::string& text = lambert ? window : mirror;
     const scenes::SceneDesc d = scenes::parseSceneString(text, "t.toml");
