@@ -59,6 +59,14 @@ double sphereHit(const Vec3& c, double r, const Vec3& o, const Vec3& d, double t
   return std::nan("");
 }
 
+// The hit at distance t of ray (o, d) on sphere s: its point put exactly on the sphere, and the
+// outward normal.
+void onSphere(Hit& h, const Scene::SphereData& s, const Vec3& o, const Vec3& d, double t) {
+  h.t = t;
+  h.normal = (o + t * d - s.centre).normalized();
+  h.point = s.centre + s.radius * h.normal;
+}
+
 void sphereBounds(const RTCBoundsFunctionArguments* args) {
   const auto* s = static_cast<const Scene::SphereData*>(args->geometryUserPtr);
   const float pad = static_cast<float>(s->radius * 1e-6);
@@ -260,10 +268,7 @@ std::optional<Hit> Scene::intersect(const Vec3& o, const Vec3& d, double tmin, d
     // Recompute in double; accept a float-boundary miss by falling back to Embree's t.
     double t = sphereHit(s.centre, s.radius, o, d, tmin * 0.5, std::isfinite(tmax) ? tmax * (1 + 1e-6) : tmax);
     if (!std::isfinite(t)) t = rh.ray.tfar;
-    h.t = t;
-    h.point = o + t * d;
-    h.normal = (h.point - s.centre).normalized();
-    h.point = s.centre + s.radius * h.normal;  // exactly on the sphere
+    onSphere(h, s, o, d, t);
   } else {
     refineOnTriangle(h, *m_meshes[std::size_t(m_kind[h.geomID])], Vec3::Zero(), o, d, rh.ray.tfar);
   }
@@ -277,9 +282,7 @@ std::optional<Hit> Scene::intersectSphere(unsigned geomID, const Vec3& o, const 
   Hit h;
   h.geomID = geomID;
   h.primID = 0;
-  h.t = t;
-  h.normal = (o + t * d - s.centre).normalized();
-  h.point = s.centre + s.radius * h.normal;
+  onSphere(h, s, o, d, t);
   return h;
 }
 
