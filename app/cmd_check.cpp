@@ -101,10 +101,11 @@ Action addCheck(CLI::App& app) {
     } else {
       std::printf("positions: %zu (list; first %s m)\n", d.positions.size(), vecStr(p0).c_str());
     }
-    std::printf("simulation: %s, gain %.6g, samples %lld, max_bounces %lld, seed %llu, sampler %s\n",
+    std::printf("simulation: %s, gain %.6g, samples %lld, max_bounces %lld, seed %llu, sampler %s%s\n",
                 scenes::simulationModelName(d.simulation.model), d.simulation.gain,
                 static_cast<long long>(d.simulation.samples), static_cast<long long>(d.simulation.maxBounces),
-                static_cast<unsigned long long>(d.simulation.seed), scenes::samplerName(d.simulation.sampler));
+                static_cast<unsigned long long>(d.simulation.seed), scenes::samplerName(d.simulation.sampler),
+                d.simulation.bidirectional ? ", estimator bidirectional" : "");
     const studies::SceneIdentifiability id = studies::identifiabilityOf(d);
     std::printf("identifiability (sum model): gain unknown: %s\n", studies::identifiabilityLine(id.unknownGain).c_str());
     std::printf("identifiability (sum model): gain known: %s\n", studies::identifiabilityLine(id.knownGain).c_str());

@@ -54,4 +54,10 @@ std::string ReceiverModel::toString() const {
   return os.str();
 }
 
+EmitterModel responseAsSource(const ReceiverModel& r) {
+  if (!r.pattern()) return EmitterModel(1.0, r.exponent(), r.cutoff_rad(), 0.0);
+  auto copy = [](const AngularPattern* p) { return p ? std::make_shared<const AngularPattern>(*p) : nullptr; };
+  return EmitterModel(1.0, copy(r.pattern()), r.cutoff_rad(), 0.0, copy(r.pattern90()));
+}
+
 }  // namespace glint::optics

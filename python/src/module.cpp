@@ -248,9 +248,10 @@ void bindScene(py::module_& m) {
             o["model"] = scenes::simulationModelName(s.d->simulation.model), o["gain"] = s.d->simulation.gain;
             o["samples"] = s.d->simulation.samples, o["max_bounces"] = s.d->simulation.maxBounces, o["seed"] = s.d->simulation.seed;
             o["sampler"] = scenes::samplerName(s.d->simulation.sampler);
+            o["estimator"] = scenes::estimatorName(s.d->simulation.bidirectional);
             return o;
           },
-          "[simulation]: model, gain, samples, max_bounces, seed, sampler.")
+          "[simulation]: model, gain, samples, max_bounces, seed, sampler, estimator.")
       .def_property_readonly("has_noise", [](const Scene& s) { return s.d->noise.has_value(); }, "True when the scene has [noise].")
       .def("check", [](const Scene& s) { return studies::sceneWarnings(*s.d); },
            "Builds the object (loads the mesh) and returns every warning of the scene and the mesh.")

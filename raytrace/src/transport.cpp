@@ -105,6 +105,14 @@ struct Transport::Impl {
     const auto& tm = geom.fixed[f].geometry->triangleMaterial;
     return tm.empty() ? fixedBrdfs[f][0] : fixedBrdfs[f][tm[primID]];
   }
+  // The bidirectional estimator: per element, its receiver's response as a source
+  // (optics::responseAsSource), and the pdf of its draws for a unit world direction w.
+  std::vector<optics::EmitterModel> responseSources = {};
+  double responsePdf(std::size_t j, const Vec3& w) const {
+    const scenes::SensorDesc& s = desc.sensors[j];
+    const optics::EmitterModel& src = responseSources[j];
+    return src.asymmetric() ? src.pdfDirectionLocal(Frame(s.normal).toLocal(w)) : src.pdfDirection(s.normal.dot(w));
+  }
 };
 
 namespace {
@@ -131,6 +139,12 @@ Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry
     m_impl->fixedMirror = m_impl->fixedMirror || anyMirrorOf(f.geometry->triangleMaterial, m_impl->fixedBrdfs.back());
     for (const auto& v : f.mesh.vertices) m_impl->fixedExtent = std::max(m_impl->fixedExtent, v.norm());
     if (scenes::isAnalyticSphere(f.geometry->shape)) m_impl->fixedExtent = std::max(m_impl->fixedExtent, f.position.norm() + f.geometry->radius_m());
+  }
+  if (options.bidirectional) {
+    const std::string why = scenes::bidirectionalObstacle(desc);
+    GLINT_CHECK(why.empty() && !options.objectMaps, "the bidirectional estimator cannot trace this scene: " +
+                                                        (why.empty() ? std::string("object maps are per emitter") : why));
+    for (const auto& s : desc.sensors) m_impl->responseSources.push_back(optics::responseAsSource(s.receiver));
   }
   std::size_t emitters = 0;
   for (const auto& s : desc.sensors) emitters += s.emits();
@@ -435,14 +449,113 @@ struct PositionInputs {
   }
 };
 
+// The surface a ray met: its BRDF, whether only its front reflects (the board and discs: their
+// backs absorb), and its normal as wound (the board's: its plane's).
+struct SurfaceAt {
+  const optics::Brdf& bsdf;
+  bool oneSided, onBoard;
+  int fixed;  // Placed::fixedAt: the fixed object's index, -1 when it is not one
+  Vec3 nrm;
+};
+SurfaceAt surfaceAt(const PositionInputs& P, const Hit& hit) {
+  const Placed& pl = P.pl;
+  const bool onBoard = pl.hasBoard && hit.geomID == pl.boardID;
+  const int fx = pl.fixedAt(hit.geomID);
+  const optics::Brdf& bsdf = onBoard ? P.boardBrdf : fx >= 0 ? P.I.fixedBrdf(std::size_t(fx), hit.primID) : P.I.objectBrdf(hit.primID);
+  const bool oneSided = onBoard || (fx >= 0 ? scenes::isOneSided(P.I.geom.fixed[std::size_t(fx)].geometry->shape) : pl.disc);
+  return {bsdf, oneSided, onBoard, fx, onBoard ? pl.boardNormal : hit.normal};
+}
+
+// A surface vertex of a path as the bidirectional estimator's weights need it: the point (off
+// the surface, as traced), the normal on the path's side, the BRDF.
+struct PathVertex {
+  Vec3 x, nrm;
+  const optics::Brdf* bsdf;
+};
+
+// The BRDF pdf (solid angle) at v of drawing the direction towards `to` when the path arrived
+// from `from`.
+double bsdfPdf(const PathVertex& v, const Vec3& from, const Vec3& to) {
+  const Frame f(v.nrm);
+  return optics::pdf(*v.bsdf, f.toLocal((from - v.x).normalized()), f.toLocal((to - v.x).normalized()));
+}
+
+// The solid-angle density of PathSampler::launch drawing the direction w from the emitter point
+// e (scenes without fixed objects or a window, as the bidirectional estimator traces them).
+double launchPdf(const Placed& pl, const scenes::SensorDesc& em, const Vec3& e, const Vec3& w) {
+  const Vec3 toC = pl.centre - e;
+  const double dc = toC.norm(), rc = coneRadius(pl, e, pl.centre, pl.radius);
+  if (!(dc > rc * (1 + 1e-12))) return em.emitterPdf(w);
+  const double cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
+  const double inCone = Frame(toC / dc).toLocal(w).z() >= cosMax ? optics::uniformConePdf(cosMax) : 0.0;
+  return pl.others() ? 0.5 * inCone + 0.5 * em.emitterPdf(w) : inCone;
+}
+
+// The balance-heuristic weights (transport.h, bidirectional) of the three strategies that make
+// the path e, at(0)..at(m - 1), y (emitter k's point e, the vertices from the emitter on, y on
+// receiver j's aperture): the emitter's next-event connection, its BRDF-sampled ray hitting the
+// aperture, the receiver's connection to the emitter. Each density is taken per unit area of
+// e, x_1..x_m and y; the factors every strategy shares (1 / A_e, 1 / A_j, the interior edges'
+// 1 / d^2, the roulette) are left out. All 0 when no strategy makes the path.
+struct Strategies {
+  double nee = 0, hit = 0, rev = 0;
+};
+template <class At>
+Strategies strategies(const PositionInputs& P, std::size_t k, const Vec3& e, At&& at, std::size_t m, std::size_t j, const Vec3& y) {
+  const scenes::SensorDesc& rs = P.I.desc.sensors[j];
+  const PathVertex& x1 = at(0);
+  const PathVertex& xm = at(m - 1);
+  Vec3 d0 = x1.x - e, dy = xm.x - y;
+  const double l0 = d0.squaredNorm(), ly = dy.squaredNorm();
+  d0 /= std::sqrt(l0), dy /= std::sqrt(ly);
+  const double cosY = rs.normal.dot(dy);
+  if (!(cosY > 0)) return {};
+  double pe = launchPdf(P.pl, P.I.desc.sensors[k], e, d0) * std::max(0.0, -d0.dot(x1.nrm)) / l0;  // x_1 from e
+  double pr = P.I.responsePdf(j, dy) * std::max(0.0, -dy.dot(xm.nrm)) / ly;                       // x_m from y
+  for (std::size_t i = 0; i + 1 < m; ++i) {
+    const PathVertex& a = at(i);
+    const PathVertex& c = at(i + 1);
+    const Vec3 ac = (c.x - a.x).normalized();
+    pe *= bsdfPdf(a, i == 0 ? e : at(i - 1).x, c.x) * std::max(0.0, -ac.dot(c.nrm));
+    pr *= bsdfPdf(c, i + 2 < m ? at(i + 2).x : y, a.x) * std::max(0.0, ac.dot(a.nrm));
+  }
+  const double pL = ly / (rs.receiver.area_m2() * cosY);  // the connection's solid-angle density at x_m
+  const double hit = pe * bsdfPdf(xm, m >= 2 ? at(m - 2).x : e, y) / pL;
+  if (P.I.opt.receiverSideOnly) return {0.0, 0.0, pr > 0 ? 1.0 : 0.0};
+  const double total = pe + hit + pr;
+  if (!(total > 0) || !std::isfinite(total)) return {};
+  return {pe / total, hit / total, pr / total};
+}
+
+// The Monte Carlo sums of one run (an emitter's paths over its receivers, or a receiver's over
+// its emitters), index by index, and over its batches (BatchPlan), batch b drawing from the
+// stream (seed, position, stream, batchBase + b).
+struct BatchSums {
+  std::vector<double> sum, sum2;
+  std::vector<double> batchMean, batchM2;  // over the batches: the mean of the batch means, their squared deviations
+  std::int64_t N = 0;                      // samples drawn so far
+  std::int64_t batches = 0;
+  explicit BatchSums(std::size_t n) : sum(n, 0.0), sum2(n, 0.0), batchMean(n, 0.0), batchM2(n, 0.0) {}
+  // The standard error of index j's mean: of the samples (Independent), or of the batch means
+  // (Sobol: the batches are independent randomisations).
+  double stderrOf(std::size_t j, optics::SampleStream::Kind kind) const;
+  // Runs `one(draws)` for the samples of batch after batch until the budget is spent or every
+  // index of `idx` with a positive mean has a standard error at or below targetRelError times
+  // (mean + floor(j)); one(draws) adds the sample's contributions into sum/sum2, and each
+  // batch's mean is booked into batchMean/batchM2.
+  template <class One, class Floor>
+  void run(const TraceOptions& opt, std::uint64_t position, std::uint64_t stream, std::uint64_t batchBase,
+           const std::vector<std::size_t>& idx, Floor&& floor, One&& one);
+};
+
 // One (position, emitter): the estimators in turn (transport.h), each adding to `det` (the
-// deterministic terms) or to `sum`/`sum2` (per-sample Monte Carlo contributions), then the
+// deterministic terms) or to `mc.sum`/`mc.sum2` (per-sample Monte Carlo contributions), then the
 // pair powers, the maps and the energy budget of the emitter's row of `out`.
 class EmitterRun {
 public:
   EmitterRun(const PositionInputs& P, std::size_t k, PositionPowers& out)
       : P(P), I(P.I), pl(P.pl), sensors(P.I.desc.sensors), em(sensors[k]), k(k), e0(em.emitterPosition()), emFrame(em.normal),
-        out(out), sum(P.n, 0.0), sum2(P.n, 0.0), det(P.n, P.I.opt.faultNonFiniteTerms), batchMean(P.n, 0.0), batchM2(P.n, 0.0) {}
+        out(out), mc(P.n), det(P.n, P.I.opt.faultNonFiniteTerms) {}
   // Every estimator the scene needs; `rays` gets the Embree queries made.
   void run(EnergyBudget& budget, std::int64_t& rays);
 
@@ -455,11 +568,12 @@ private:
   bool mirrorTerms();
   bool sphereGlint();
   void facetImageSources();
-  // Runs `one(draws)` for the samples of batch after batch (BatchPlan) until the budget is
-  // spent or the relative-error target is met; one(draws) adds the sample's contributions into
-  // sum/sum2, and each batch's mean is booked into batchMean/batchM2.
+  // BatchSums::run on the emitter's streams, the deterministic terms as the floor.
   template <class One>
-  void runBatches(One&& one);
+  void runBatches(One&& one) {
+    mc.run(I.opt, P.positionIndex, k, optics::streams::kTransportBatchBase, P.rx, [&](std::size_t j) { return det[j]; }, one);
+    out.samplesUsed[k] = mc.N;
+  }
   void monteCarlo(EnergyBudget& budget);
   void writePairs();
 
@@ -473,14 +587,9 @@ private:
   const Vec3 e0;
   const Frame emFrame;
   PositionPowers& out;
-  // The standard error of receiver j's Monte Carlo mean: of the samples (Independent), or
-  // of the batch means (Sobol: the batches are independent randomisations).
-  double stderrOf(std::size_t j) const;
-  std::vector<double> sum, sum2;
+  double stderrOf(std::size_t j) const { return mc.stderrOf(j, I.opt.sampler); }
+  BatchSums mc;
   Terms det;
-  std::vector<double> batchMean, batchM2;  // over the batches: the mean of the batch means, their squared deviations
-  std::int64_t N = 0;      // samples drawn so far
-  std::int64_t batches = 0;
   std::int64_t nrays = 0;  // a local counter, stored once at the end
 };
 
@@ -611,8 +720,8 @@ bool EmitterRun::sphereGlint() {
       }
       if (accumulate) {
         if (!std::isfinite(c)) ++det.dropped, c = 0;
-        sum[j] += c;
-        sum2[j] += c * c;
+        mc.sum[j] += c;
+        mc.sum2[j] += c * c;
       } else {
         det.add(j, c);
       }
@@ -630,7 +739,7 @@ bool EmitterRun::sphereGlint() {
   for (const std::size_t j : P.rx) {
     PairPower& pp = out.pairs[k * P.n + j];
     if (disc) {
-      pp.power = det[j] + sum[j] / double(N);
+      pp.power = det[j] + mc.sum[j] / double(mc.N);
       pp.stderr_W = stderrOf(j);
     } else {
       pp.power = det[j];
@@ -672,41 +781,41 @@ void EmitterRun::facetImageSources() {
   }
 }
 
-template <class One>
-void EmitterRun::runBatches(One&& one) {
-  const BatchPlan plan = BatchPlan::of(I.opt);
-  std::vector<double> start(P.n, 0.0);
+template <class One, class Floor>
+void BatchSums::run(const TraceOptions& opt, std::uint64_t position, std::uint64_t stream, std::uint64_t batchBase,
+                    const std::vector<std::size_t>& idx, Floor&& floor, One&& one) {
+  const BatchPlan plan = BatchPlan::of(opt);
+  std::vector<double> start(sum.size(), 0.0);
   for (std::uint64_t b = 0; N < plan.budget; ++b) {
-    optics::Rng rng(I.opt.seed, P.positionIndex, k, optics::streams::kTransportBatchBase + b);
-    optics::SampleStream draws(rng, I.opt.sampler);
+    optics::Rng rng(opt.seed, position, stream, batchBase + b);
+    optics::SampleStream draws(rng, opt.sampler);
     const std::int64_t m = plan.size(b, N);
-    for (const std::size_t j : P.rx) start[j] = sum[j];
+    for (const std::size_t j : idx) start[j] = sum[j];
     for (std::int64_t s = 0; s < m; ++s) {
       draws.startSample(std::uint32_t(s));
       one(draws);
     }
     N += m;
     ++batches;
-    for (const std::size_t j : P.rx) {  // Welford's update: no cancellation when the means agree closely
+    for (const std::size_t j : idx) {  // Welford's update: no cancellation when the means agree closely
       const double mb = (sum[j] - start[j]) / double(m), delta = mb - batchMean[j];
       batchMean[j] += delta / double(batches);
       batchM2[j] += delta * (mb - batchMean[j]);
     }
-    if (I.opt.targetRelError > 0 && N > 1 && batches >= plan.minBatchesToStop) {
+    if (opt.targetRelError > 0 && N > 1 && batches >= plan.minBatchesToStop) {
       bool reached = true;
-      for (const std::size_t j : P.rx) {
+      for (const std::size_t j : idx) {
         if (!reached) break;
         const double mean = sum[j] / double(N);
-        if (mean > 0 && stderrOf(j) > I.opt.targetRelError * (mean + det[j])) reached = false;
+        if (mean > 0 && stderrOf(j, opt.sampler) > opt.targetRelError * (mean + floor(j))) reached = false;
       }
       if (reached) break;
     }
   }
-  out.samplesUsed[k] = N;
 }
 
-double EmitterRun::stderrOf(std::size_t j) const {
-  if (I.opt.sampler == optics::SampleStream::Kind::Independent) {
+double BatchSums::stderrOf(std::size_t j, optics::SampleStream::Kind kind) const {
+  if (kind == optics::SampleStream::Kind::Independent) {
     const double mean = sum[j] / double(N), var = std::max(0.0, sum2[j] / double(N) - mean * mean);
     return N > 1 ? std::sqrt(var / double(N - 1)) : 0.0;
   }
@@ -792,6 +901,13 @@ private:
   bool escapes = false;  // the current segment provably hits nothing (Vertex::clear): no query
   int specularCount = 0, specSinceDiffuse = 0;  // mirror vertices of the object or board
   double lastPdf = 0;  // BRDF pdf of the current segment when it left a diffuse vertex
+  // The bidirectional estimator: the path's emitter point and vertices, for the weights.
+  const bool bidir = I.opt.bidirectional;
+  Vec3 eAt = Vec3::Zero();
+  std::vector<PathVertex> verts;
+  Strategies strategiesTo(std::size_t j, const Vec3& y) const {
+    return strategies(P, R.k, eAt, [&](std::size_t i) -> const PathVertex& { return verts[i]; }, verts.size(), j, y);
+  }
 };
 
 void PathSampler::launch(optics::SampleStream& rng) {
@@ -830,12 +946,14 @@ void PathSampler::launch(optics::SampleStream& rng) {
   if (I.opt.faultNonFiniteEvery > 0 && drawn % I.opt.faultNonFiniteEvery == 0) beta = std::nan("");
   if (!finite(beta)) beta = 0;
   o = e;
+  eAt = e;
   coneFlux += beta;
 }
 
 void PathSampler::sample(optics::SampleStream& rng) {
   std::fill(contrib.begin(), contrib.end(), 0.0);
   arrivals.clear();
+  verts.clear();
   prevCell = -1, curCell = -1;
   launch(rng);
   hadDiffuse = false, lastSpecular = false, escapes = false;
@@ -864,8 +982,8 @@ void PathSampler::sample(optics::SampleStream& rng) {
   ++drawn;
   if (bad) ++nonFinite, bad = false;
   for (const std::size_t j : P.rx) {
-    R.sum[j] += contrib[j];
-    R.sum2[j] += contrib[j] * contrib[j];
+    R.mc.sum[j] += contrib[j];
+    R.mc.sum2[j] += contrib[j] * contrib[j];
     detected += contrib[j] / sensors[j].receiver.responsivity_A_W();
   }
   // A path can arrive at one cell more than once: the sample's value per cell first.
@@ -915,7 +1033,7 @@ void PathSampler::misApertureHits(const std::optional<Hit>& hit) {
       continue;  // through the window: its connection has no MIS partner
     const double cosPhi = -den;
     const double pL = t * t / (rs.receiver.area_m2() * cosPhi);
-    const double wB = lastPdf / (lastPdf + pL);
+    const double wB = bidir ? strategiesTo(j, o + t * w).hit : lastPdf / (lastPdf + pL);
     addContrib(j, wB * beta * rs.receiver.responsivity_A_W() * rs.receiverResponse(-w) / cosPhi, prevCell);
   }
 }
@@ -951,23 +1069,19 @@ bool PathSampler::windowFace(const Hit& hit, int bounce, optics::SampleStream& r
 }
 
 bool PathSampler::surface(const Hit& hit, int bounce, optics::SampleStream& rng) {
-  const bool onBoard = pl.hasBoard && hit.geomID == pl.boardID;
-  const int fx = pl.fixedAt(hit.geomID);
-  const optics::Brdf& bsdf = onBoard ? P.boardBrdf : fx >= 0 ? I.fixedBrdf(std::size_t(fx), hit.primID) : I.objectBrdf(hit.primID);
-  const bool onObject = P.cells.count > 0 && !onBoard && fx < 0;
-  // The board and discs are one-sided: their backs absorb.
-  const bool oneSided = onBoard || (fx >= 0 ? scenes::isOneSided(I.geom.fixed[std::size_t(fx)].geometry->shape) : pl.disc);
+  const SurfaceAt sa = surfaceAt(P, hit);
+  const optics::Brdf& bsdf = sa.bsdf;
+  const bool onObject = P.cells.count > 0 && !sa.onBoard && sa.fixed < 0;
   curCell = -1;
   if (onObject) {
     const std::size_t c = pl.analyticSphere ? P.cells.cellOf(hit.point - pl.centre) : std::size_t(hit.primID);
     arrivals.push_back({c, beta});
     curCell = long(c);
   }
-  Vec3 nrm = hit.normal;
-  if (onBoard) nrm = pl.boardNormal;
+  Vec3 nrm = sa.nrm;
   const bool fromOutside = nrm.dot(w) <= 0;
   if (!fromOutside) {
-    if (oneSided) {
+    if (sa.oneSided) {
       absorbed += beta;
       if (onObject) objAbsorbed += beta;
       return false;
@@ -981,6 +1095,7 @@ bool PathSampler::surface(const Hit& hit, int bounce, optics::SampleStream& rng)
   specSinceDiffuse = specular ? specSinceDiffuse + 1 : 0;
   const Frame f(nrm);
   const Vertex v{hit.point + eps * nrm, nrm, f, f.toLocal(-w), bsdf, fromOutside && lone};
+  if (bidir) verts.push_back({v.x, nrm, &bsdf});
   if (!specular)
     for (const std::size_t j : P.rx) connect(j, v, rng);
   const double v1 = rng.uniform(), v2 = rng.uniform();
@@ -1108,13 +1223,13 @@ void PathSampler::straight(std::size_t j, const Vertex& v, optics::SampleStream&
   }
   const double pL = d * d / (rs.receiver.area_m2() * cosPhi);
   const double pB = optics::pdf(v.bsdf, v.wi, v.f.toLocal(wo));
-  const double wL = pL / (pL + pB);
+  const double wL = bidir ? strategiesTo(j, yd).nee : pL / (pL + pB);
   addContrib(j, wL * beta * fr * wo.dot(v.nrm) * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * resp / (d * d), curCell);
 }
 
 // The object map, the sensor-plane maps' normalisation and the energy budget.
 void PathSampler::finish(EnergyBudget& b) {
-  const std::int64_t N = R.N;
+  const std::int64_t N = R.mc.N;
   const std::size_t count = P.cells.count;
   if (!R.out.objectMaps.empty()) {
     ObjectMap& om = R.out.objectMaps[R.k];
@@ -1152,8 +1267,147 @@ void EmitterRun::monteCarlo(EnergyBudget& budget) {
 void EmitterRun::writePairs() {
   for (const std::size_t j : P.rx) {
     PairPower& pp = out.pairs[k * P.n + j];
-    pp.power = det[j] + sum[j] / double(N);
+    pp.power = det[j] + mc.sum[j] / double(mc.N);
     pp.stderr_W = stderrOf(j);
+  }
+}
+
+// The receiver-side paths of receiver j (transport.h, bidirectional): a point uniform on the
+// aperture, a direction in proportion to the response, BRDF sampling with the emitter side's
+// roulette, and at every vertex a connection to each emitter weighted by Strategies::rev.
+class ReceiverSampler {
+public:
+  ReceiverSampler(const PositionInputs& P, std::size_t j, const std::vector<std::size_t>& emitters)
+      : P(P), pl(P.pl), sensors(P.I.desc.sensors), rs(sensors[j]), j(j), emitters(emitters), rxFrame(rs.normal),
+        contrib(P.n, 0.0) {
+    for (const auto& s : sensors) emFrame.emplace_back(s.normal);
+  }
+  // One sample: its contribution to each emitter's pair added into sums.sum / sums.sum2.
+  void sample(optics::SampleStream& rng, BatchSums& sums);
+  std::int64_t nrays = 0, nonFinite = 0;
+
+private:
+  // The connection of the last vertex (its frame f, wPrev the local direction back along the
+  // path) to emitter k; `clear`: nothing can block it (Placed::loneConvex, hit from outside).
+  void connect(std::size_t k, const Frame& f, const Vec3& wPrev, bool clear, optics::SampleStream& rng);
+  const PositionInputs& P;
+  const Placed& pl;
+  const std::vector<scenes::SensorDesc>& sensors;
+  const scenes::SensorDesc& rs;
+  const std::size_t j;
+  const std::vector<std::size_t>& emitters;
+  const Frame rxFrame;
+  std::vector<Frame> emFrame;
+  const bool lone = pl.loneConvex();
+  std::vector<double> contrib;
+  std::vector<PathVertex> verts;  // from the receiver on
+  Vec3 y = Vec3::Zero();
+  double T = 0;  // the throughput: what the receiver reports per unit radiance along the path
+  bool bad = false;
+};
+
+void ReceiverSampler::sample(optics::SampleStream& rng, BatchSums& sums) {
+  std::fill(contrib.begin(), contrib.end(), 0.0);
+  verts.clear();
+  const Vec2 q = optics::sampleUniformDiscConcentric(rng.uniform(), rng.uniform()) * rs.receiver.radius_m();
+  y = rs.receiverPosition() + rxFrame.toWorld(Vec3(q.x(), q.y(), 0));
+  const double u1 = rng.uniform(), u2 = rng.uniform();
+  const auto ds = P.I.responseSources[j].sampleDirection(u1, u2);
+  Vec3 w = rxFrame.toWorld(ds.direction), o = y;
+  T = ds.pdf > 0 ? rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(w) / ds.pdf : 0.0;
+  double roulette = 0;  // the roulette's balance (the receiver side keeps no energy budget)
+  for (int bounce = 0; T > 0; ++bounce) {
+    ++nrays;
+    const double inf = std::numeric_limits<double>::infinity();
+    const auto hit = lone ? pl.scene.intersectSphere(0, o, w, P.eps, inf) : pl.scene.intersect(o, w, P.eps, inf);
+    if (!hit) break;
+    const SurfaceAt sa = surfaceAt(P, *hit);
+    Vec3 nrm = sa.nrm;
+    const bool fromOutside = nrm.dot(w) <= 0;
+    if (!fromOutside) {
+      if (sa.oneSided) break;
+      nrm = -nrm;
+    }
+    const Frame f(nrm);
+    verts.push_back({hit->point + P.eps * nrm, nrm, &sa.bsdf});
+    const Vec3 wPrev = f.toLocal(-w);
+    for (const std::size_t k : emitters) connect(k, f, wPrev, fromOutside && lone, rng);
+    const double v1 = rng.uniform(), v2 = rng.uniform();
+    const auto smp = optics::sample(sa.bsdf, wPrev, v1, v2);
+    if (!smp) break;
+    if (!std::isfinite(smp->weight)) {
+      bad = true;
+      break;
+    }
+    T *= smp->weight;
+    w = f.toWorld(smp->wo);
+    o = verts.back().x;
+    if (fromOutside && lone && smp->wo.z() > 0) break;  // leaves the lone convex object: nothing to hit
+    if (bounce + 1 >= P.I.opt.maxBounces && !survivesRoulette(rng, T, roulette)) break;
+  }
+  if (bad) ++nonFinite, bad = false;
+  for (const std::size_t k : emitters) sums.sum[k] += contrib[k], sums.sum2[k] += contrib[k] * contrib[k];
+}
+
+void ReceiverSampler::connect(std::size_t k, const Frame& f, const Vec3& wPrev, bool clear, optics::SampleStream& rng) {
+  const scenes::SensorDesc& em = sensors[k];
+  Vec3 e = em.emitterPosition();
+  if (em.emitter.radius_m() > 0) {
+    const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
+    e += emFrame[k].toWorld(Vec3(q.x(), q.y(), 0));
+  }
+  const PathVertex& v = verts.back();
+  const Vec3 dv = e - v.x;
+  const double d = dv.norm();
+  const Vec3 we = dv / d;
+  const double cosX = we.dot(v.nrm);
+  if (!(cosX > 0)) return;
+  const double fr = optics::eval(*v.bsdf, f.toLocal(we), wPrev);  // light from e, seen back along the path
+  const double I = em.emitterIntensity(-we);
+  if (!(fr > 0) || !(I > 0)) return;
+  if (!clear) {
+    ++nrays;
+    if (pl.scene.occluded(v.x, we, P.eps, d - P.eps)) return;
+  }
+  const std::size_t m = verts.size();
+  const Strategies st = strategies(P, k, e, [&](std::size_t i) -> const PathVertex& { return verts[m - 1 - i]; }, m, j, y);
+  const double c = st.rev * T * fr * cosX * I / (d * d);
+  if (std::isfinite(c)) contrib[k] += c;
+  else bad = true;
+}
+
+// The bidirectional estimator's receiver side for one position: every receiver's paths on its
+// own streams (seed, position, receiver, kReceiverBatchBase + b), their means added to the
+// emitter side's pairs and their variances to the pairs' (independent streams), the detected
+// flux moved from `escaped` to `detected` in the budget. `parallel`: receivers at once.
+void addReceiverPaths(const PositionInputs& P, PositionPowers& out, bool parallel) {
+  const auto& sensors = P.I.desc.sensors;
+  std::vector<std::size_t> emitters;
+  for (std::size_t k = 0; k < P.n; ++k)
+    if (sensors[k].emits()) emitters.push_back(k);
+  std::vector<BatchSums> sums(P.n, BatchSums(P.n));
+  std::vector<std::int64_t> rays(P.n, 0), bad(P.n, 0);
+  auto task = [&](std::size_t j) {
+    ReceiverSampler rsm(P, j, emitters);
+    sums[j].run(P.I.opt, P.positionIndex, j, optics::streams::kReceiverBatchBase, emitters, [](std::size_t) { return 0.0; },
+                [&](optics::SampleStream& rng) { rsm.sample(rng, sums[j]); });
+    rays[j] = rsm.nrays, bad[j] = rsm.nonFinite;
+  };
+  if (parallel) tbb::parallel_for(std::size_t(0), P.rx.size(), [&](std::size_t i) { task(P.rx[i]); });
+  else for (const std::size_t j : P.rx) task(j);
+  out.receiverSamplesUsed.assign(P.n, 0);
+  for (const std::size_t j : P.rx) {
+    out.receiverSamplesUsed[j] = sums[j].N;
+    out.rays += rays[j];
+    if (bad[j] > 0) out.budget.nonFinite.resize(std::max(out.budget.nonFinite.size(), P.n), 0), out.budget.nonFinite[j] += bad[j];
+    for (const std::size_t k : emitters) {
+      PairPower& pp = out.pairs[k * P.n + j];
+      const double mean = sums[j].sum[k] / double(sums[j].N), se = sums[j].stderrOf(k, P.I.opt.sampler);
+      pp.power += mean;
+      pp.stderr_W = std::sqrt(pp.stderr_W * pp.stderr_W + se * se);
+      const double flux = mean / sensors[j].receiver.responsivity_A_W();
+      out.budget.detected += flux, out.budget.escaped -= flux;
+    }
   }
 }
 
@@ -1195,10 +1449,12 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   // benchmark's replay records the queries of a sequential run and replays them on this scene.
   if (!I.opt.replay) {
     tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { task(k); });
+    if (I.opt.bidirectional) addReceiverPaths(P, out, true);
   } else {
     std::vector<RecordedQuery> log;
     pl.scene.recordQueries(&log);
     for (std::size_t k = 0; k < n; ++k) task(k);
+    if (I.opt.bidirectional) addReceiverPaths(P, out, false);
     pl.scene.recordQueries(nullptr);
     const auto t0 = std::chrono::steady_clock::now();
     I.opt.replay->hits = pl.scene.replay(log, I.opt.replay->mismatches);

@@ -87,6 +87,30 @@ const char* samplerName(optics::SampleStream::Kind k) {
   return k == optics::SampleStream::Kind::Sobol ? "sobol" : "independent";
 }
 
+const char* estimatorName(bool bidirectional) { return bidirectional ? "bidirectional" : "emitter"; }
+
+namespace {
+bool reciprocalDiffuse(const MaterialDesc& m) {
+  if (m.model == MaterialModel::Mixture)
+    return std::all_of(m.components.begin(), m.components.end(), [](const MaterialDesc& c) { return reciprocalDiffuse(c); });
+  return m.model == MaterialModel::Lambert || m.model == MaterialModel::Phong;
+}
+}  // namespace
+
+std::string bidirectionalObstacle(const SceneDesc& d) {
+  auto material = [](const MaterialDesc& m, const std::string& what) {
+    return reciprocalDiffuse(m) ? std::string() : what + " is " + describe(m) + " (needs lambert, phong or a mixture of them)";
+  };
+  if (d.cover) return "the scene has a [cover] window";
+  if (!d.fixedObjects.empty()) return "the scene has fixed [[objects]]";
+  if (auto s = material(d.material, "the object's material"); !s.empty()) return s;
+  for (const auto& [part, m] : d.object.materialMap)
+    if (auto s = material(m, "material_map part \"" + part + "\""); !s.empty()) return s;
+  if (d.board)
+    if (auto s = material(d.board->material, "the board's material"); !s.empty()) return s;
+  return "";
+}
+
 std::optional<SimulationModel> parseSimulationModel(const std::string& s) {
   if (s == "ideal-sum") return SimulationModel::IdealSum;
   if (s == "ideal-product") return SimulationModel::IdealProduct;

@@ -265,6 +265,9 @@ struct Parser {
     parseBoard(top);
     parseCover(top);
     warnUnusedMaterials();
+    if (out.simulation.bidirectional)
+      if (const std::string why = bidirectionalObstacle(out); !why.empty())
+        throw InputError(out.simulation.estimatorWhere + ": bidirectional needs reciprocal diffuse surfaces only, but " + why);
   }
 
   void parseCover(const TableReader& top) {
@@ -954,7 +957,7 @@ struct Parser {
     static const toml::table kEmpty;
     const toml::node* sn = top.get("simulation");
     TableReader r(sn ? top.subtable(*sn, "simulation") : kEmpty, "simulation", file,
-                  {"model", "gain", "samples", "max_bounces", "seed", "sampler"});
+                  {"model", "gain", "samples", "max_bounces", "seed", "sampler", "estimator"});
     SimulationDesc& s = out.simulation;
     if (auto n = r.get("model")) {
       const std::string m = r.string(*n, "model");
@@ -981,6 +984,12 @@ struct Parser {
       if (m == "sobol") s.sampler = optics::SampleStream::Kind::Sobol;
       else if (m == "independent") s.sampler = optics::SampleStream::Kind::Independent;
       else r.fail(*n, "sampler", "must be sobol or independent (got \"" + m + "\")");
+    }
+    if (auto n = r.get("estimator")) {
+      const std::string m = r.string(*n, "estimator");
+      if (m == "bidirectional") s.bidirectional = true;
+      else if (m != "emitter") r.fail(*n, "estimator", "must be emitter or bidirectional (got \"" + m + "\")");
+      s.estimatorWhere = r.where(*n) + r.name("estimator");
     }
     if (auto n = r.get("seed")) {
       const std::int64_t seed = r.integer(*n, "seed");

@@ -514,6 +514,7 @@ render::Overlays::ObjectColours objectIrradiance(const scenes::SceneDesc& d, con
                               "materials; a mirror has deterministic terms only (use lambert, phong or cone)");
   raytrace::TraceOptions to = traceOptionsOf(d, d.simulation.samples, threads);
   to.objectMaps = true;
+  to.bidirectional = false;  // the object map is the emitter side's (raytrace::ObjectMap)
   const scenes::ObjectGeometry traced = scenes::buildObject(d, 0);
   const raytrace::PositionPowers pp = raytrace::Transport(d, traced, to).simulate(index, position);
   const raytrace::ObjectCells cells = raytrace::ObjectCells::of(traced);

@@ -63,7 +63,7 @@ void sceneSection(std::ostringstream& h, const scenes::SceneDesc& d, const Vec3&
     << fmt(pos.x() / unit) << ", " << fmt(pos.y() / unit) << ", " << fmt(pos.z() / unit) << ") " << un << ". Simulation: "
     << scenes::simulationModelName(d.simulation.model) << ", " << d.simulation.samples << " samples per emitter, "
     << d.simulation.maxBounces << " bounces, seed " << d.simulation.seed << ", " << scenes::samplerName(d.simulation.sampler)
-    << " sampler. The gap study has " << d.gapSweep().size()
+    << " sampler" << (d.simulation.bidirectional ? ", bidirectional estimator" : "") << ". The gap study has " << d.gapSweep().size()
     << " positions.";
   if (d.board)
     h << " A " << fmt(d.board->width_m / unit) << " x " << fmt(d.board->height_m / unit) << " " << un << " board ("

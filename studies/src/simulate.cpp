@@ -338,6 +338,7 @@ std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationMod
     }
     meta["max_bounces"] = d.simulation.maxBounces;
     meta["sampler"] = scenes::samplerName(d.simulation.sampler);
+    meta["estimator"] = scenes::estimatorName(d.simulation.bidirectional);
     meta["non_finite_samples"] = nonFiniteJson(d, budget);
   }
   meta["positions"] = d.positions.size();

@@ -110,8 +110,8 @@ std::string sceneFingerprint(const scenes::SceneDesc& d) {
 
 std::string runFingerprint(const std::string& kind, const scenes::SceneDesc& d, std::int64_t samples) {
   return kind + " " + sceneFingerprint(d) + " seed " + std::to_string(d.simulation.seed) + " samples " + std::to_string(samples) +
-         " bounces " + std::to_string(d.simulation.maxBounces) + " sampler " + scenes::samplerName(d.simulation.sampler) + " glint " +
-         glintVersion();
+         " bounces " + std::to_string(d.simulation.maxBounces) + " sampler " + scenes::samplerName(d.simulation.sampler) +
+         (d.simulation.bidirectional ? " estimator bidirectional" : "") + " glint " + glintVersion();
 }
 
 // ---- BlockPowers ------------------------------------------------------------------------
@@ -304,6 +304,7 @@ raytrace::TraceOptions traceOptionsOf(const scenes::SceneDesc& d, std::int64_t s
   t.maxBounces = int(d.simulation.maxBounces);
   t.seed = d.simulation.seed;
   t.sampler = d.simulation.sampler;
+  t.bidirectional = d.simulation.bidirectional;
   t.threads = threads;
   // Fault injection for the tests of the non-finite count (TraceOptions::faultNonFiniteEvery).
   if (const char* every = std::getenv("GLINT_FAULT_NONFINITE_EVERY")) t.faultNonFiniteEvery = std::atoll(every);

@@ -30,8 +30,10 @@ struct Traced {
   PositionPowers p;
 };
 
+// The scene's [simulation] estimator decides bidirectional; receiverOnly: its receiver side
+// alone (TraceOptions::receiverSideOnly).
 Traced run(const std::string& text, std::int64_t samples = 100000, std::uint64_t seed = 7, int threads = 0,
-           optics::SampleStream::Kind sampler = optics::SampleStream::Kind::Sobol) {
+           optics::SampleStream::Kind sampler = optics::SampleStream::Kind::Sobol, bool receiverOnly = false) {
   Traced r{scenes::parseSceneString(text, "test.toml"), {}};
   const scenes::ObjectGeometry g = scenes::buildObject(r.desc, 0);
   TraceOptions o;
@@ -40,6 +42,8 @@ Traced run(const std::string& text, std::int64_t samples = 100000, std::uint64_t
   o.maxBounces = 4;
   o.threads = threads;
   o.sampler = sampler;
+  o.bidirectional = r.desc.simulation.bidirectional;
+  o.receiverSideOnly = receiverOnly;
   const Transport t(r.desc, g, o);
   r.p = t.simulate(0, r.desc.positions.at(0));
   return r;
@@ -329,10 +333,11 @@ namespace {
 
 // Over 100 seeds x the pairs, the fraction of 95 % intervals (1.96 sigma, the reference's own
 // error included) that cover the reference.
-double coverage(const std::string& text, const Traced& ref, std::int64_t samples, optics::SampleStream::Kind sampler) {
+double coverage(const std::string& text, const Traced& ref, std::int64_t samples, optics::SampleStream::Kind sampler,
+                bool receiverOnly = false) {
   int covered = 0, total = 0;
   for (std::uint64_t seed = 1; seed <= 100; ++seed) {
-    const Traced r = run(text, samples, seed, 0, sampler);
+    const Traced r = run(text, samples, seed, 0, sampler, receiverOnly);
     for (std::size_t i = 0; i < r.p.pairs.size(); ++i) {
       if (!(ref.p.pairs[i].stderr_W > 0)) continue;  // a deterministic pair
       const double ci = 1.96 * std::hypot(r.p.pairs[i].stderr_W, ref.p.pairs[i].stderr_W);
@@ -355,9 +360,9 @@ reflectance = 0.7
 
 // Sobol' points, 100 seeds of `samples` per emitter against a run of 25 times as many: the 95 %
 // intervals cover the reference 93-97 % of the time.
-void expectHonestIntervals(const char* name, const std::string& text, std::int64_t samples) {
+void expectHonestIntervals(const char* name, const std::string& text, std::int64_t samples, bool receiverOnly = false) {
   const Traced ref = run(text, samples * 25, 999);
-  const double frac = coverage(text, ref, samples, optics::SampleStream::Kind::Sobol);
+  const double frac = coverage(text, ref, samples, optics::SampleStream::Kind::Sobol, receiverOnly);
   std::cout << name << ": 95 % intervals covering the reference: " << 100 * frac << " %\n";
   EXPECT_GE(frac, 0.93) << name;
   EXPECT_LE(frac, 0.97) << name;
@@ -478,28 +483,33 @@ TEST(Transport, GlintPointObeysTheReflectionLaw) {
   EXPECT_NEAR((a + b).normalized().cross(n).norm(), 0.0, 1e-10);
 }
 
-TEST(Transport, LambertBoardQuadrature) {
-  // Sensors 2 cm above a Lambert plate, facing it; the object far away. The plate's light:
-  // P = int (rho/pi) I0 cos(theta_e) cos(i) / d1^2 * cos(o) * A cos(phi) / d2^2 dA.
-  const std::string text = kOverABoard;
-  const Traced r = run(text, 400000);
-  const auto& s = r.desc.sensors;
+namespace {
+// kOverABoard's plate light for emitter point e and receiver point y: P = int (rho/pi) I0
+// cos(theta_e) cos(i) / d1^2 * cos(o) * A cos(phi) / d2^2 dA by midpoint quadrature (the
+// emitter's cos(theta_e) and the receiver's cos(phi) as given: cos(i) and cos(o) here).
+double lambertBoardQuadrature(const Vec3& e, const Vec3& y) {
   const int nx = 800, ny = 640;
-  for (std::size_t k = 0; k < 3; ++k)
-    for (std::size_t j = 0; j < 3; ++j) {
-      const Vec3 e = s[k].position_m, y = s[j].position_m;
-      double P = 0;
-      const double dx = 0.2 / nx, dy = 0.16 / ny;
-      for (int a = 0; a < nx; ++a)
-        for (int b = 0; b < ny; ++b) {
-          const Vec3 x(0.01 - 0.1 + (a + 0.5) * dx, 0.02 - 0.08 + (b + 0.5) * dy, -0.02);
-          const Vec3 v1 = e - x, v2 = y - x;
-          const double d1 = v1.norm(), d2 = v2.norm();
-          const double ci = v1.z() / d1, co = v2.z() / d2;  // board normal +z; sensors face -z
-          P += 0.5 / kPi * ci * ci / (d1 * d1) * co * 1e-6 * co / (d2 * d2) * dx * dy;
-        }
-      EXPECT_TRUE(agrees(r.p.pairs[k * 3 + j], P)) << "pair " << k << j;
+  double P = 0;
+  const double dx = 0.2 / nx, dy = 0.16 / ny;
+  for (int a = 0; a < nx; ++a)
+    for (int b = 0; b < ny; ++b) {
+      const Vec3 x(0.01 - 0.1 + (a + 0.5) * dx, 0.02 - 0.08 + (b + 0.5) * dy, -0.02);
+      const Vec3 v1 = e - x, v2 = y - x;
+      const double d1 = v1.norm(), d2 = v2.norm();
+      const double ci = v1.z() / d1, co = v2.z() / d2;  // board normal +z; sensors face -z
+      P += 0.5 / kPi * ci * ci / (d1 * d1) * co * 1e-6 * co / (d2 * d2) * dx * dy;
     }
+  return P;
+}
+}  // namespace
+
+TEST(Transport, LambertBoardQuadrature) {
+  // Sensors 2 cm above a Lambert plate, facing it; the object far away.
+  const Traced r = run(kOverABoard, 400000);
+  const auto& s = r.desc.sensors;
+  for (std::size_t k = 0; k < 3; ++k)
+    for (std::size_t j = 0; j < 3; ++j)
+      EXPECT_TRUE(agrees(r.p.pairs[k * 3 + j], lambertBoardQuadrature(s[k].position_m, s[j].position_m))) << "pair " << k << j;
 }
 
 // Two-plane patterns (optics/pattern.h) on the emitters and receivers over the Lambert plate:
@@ -1635,4 +1645,151 @@ material = "black"
       }
     }
   }
+}
+
+// ---- The bidirectional estimator (transport.h): receiver-side paths weighted against the
+// emitter side's by the balance heuristic. Each reference below is the same analytic
+// quadrature the emitter side is held to; the receiver side alone (receiverSideOnly) must meet
+// it by itself, so that neither side's error can hide behind a small weight.
+
+namespace {
+const char* kBidirectional = "\n[simulation]\nestimator = \"bidirectional\"\n";
+}  // namespace
+
+TEST(Transport, BidirectionalLambertSphereQuadrature) {
+  // Every pair of the four sensors under a convex Lambert sphere: single scattering.
+  const Vec3 c(0.025, 0.03, 0.035);
+  const std::string text = sphereWithMaterial(c, "[material]\nmodel = \"lambert\"\nreflectance = 0.7\n") + kBidirectional;
+  for (const bool receiverOnly : {false, true}) {
+    const Traced r = run(text, 200000, 7, 0, optics::SampleStream::Kind::Sobol, receiverOnly);
+    ASSERT_TRUE(r.desc.simulation.bidirectional);
+    const auto& s = r.desc.sensors;
+    for (std::size_t k = 0; k < 4; ++k)
+      for (std::size_t j = 0; j < 4; ++j) {
+        const double P = convexSphereQuadrature(c, 0.008, s[k].position_m, s[j].position_m,
+                                                [](const Vec3& wi, const Vec3& wo) { return wi.z() > 0 && wo.z() > 0 ? 0.7 / kPi : 0.0; });
+        EXPECT_TRUE(agrees(r.p.pairs[k * 4 + j], P)) << (receiverOnly ? "receiver side" : "both sides") << ", pair " << k << j;
+      }
+    EXPECT_EQ(r.p.receiverSamplesUsed, std::vector<std::int64_t>(4, 200000));
+  }
+}
+
+TEST(Transport, BidirectionalPhongSphereQuadrature) {
+  // A glossy sphere (normalised Phong, k = 20): three strategies share each path (the
+  // emitter's connection, its BRDF-sampled aperture hit, the receiver's connection).
+  const Vec3 c(0.025, 0.03, 0.035);
+  const double rho = 0.8, k = 20;
+  const std::string text = std::string(kFourSensors) + "[receiver]\narea = 4e-6\n[object]\nshape = \"sphere\"\nradius = 0.008\nposition = " +
+                           vec(c) + "\n[material]\nmodel = \"phong\"\nreflectance = 0.8\nexponent = 20.0\n" + kBidirectional;
+  auto phong = [&](const Vec3& wi, const Vec3& wo) {
+    const double ca = wo.dot(Vec3(-wi.x(), -wi.y(), wi.z()));
+    return wi.z() > 0 && wo.z() > 0 && ca > 0 ? rho * (k + 2) / (2 * kPi) * std::pow(ca, k) : 0.0;
+  };
+  for (const bool receiverOnly : {false, true}) {
+    const Traced r = run(text, 200000, 7, 0, optics::SampleStream::Kind::Sobol, receiverOnly);
+    const auto& s = r.desc.sensors;
+    for (std::size_t e = 0; e < 4; ++e)
+      for (std::size_t j = 0; j < 4; ++j) {
+        const double P = 4.0 * convexSphereQuadrature(c, 0.008, s[e].position_m, s[j].position_m, phong, 1200, 2400);  // A = 4e-6
+        EXPECT_TRUE(agrees(r.p.pairs[e * 4 + j], P)) << (receiverOnly ? "receiver side" : "both sides") << ", pair " << e << j;
+      }
+  }
+}
+
+TEST(Transport, BidirectionalLambertBoardQuadrature) {
+  // The plate under the sensors: the emitter side's launch is the mixture of the cone towards
+  // the object and the emitter's own distribution (the weights must use it), the receiver
+  // side's paths start on apertures facing the plate.
+  const std::string text = kOverABoard + kBidirectional;
+  for (const bool receiverOnly : {false, true}) {
+    const Traced r = run(text, 200000, 7, 0, optics::SampleStream::Kind::Sobol, receiverOnly);
+    const auto& s = r.desc.sensors;
+    for (std::size_t k = 0; k < 3; ++k)
+      for (std::size_t j = 0; j < 3; ++j)
+        EXPECT_TRUE(agrees(r.p.pairs[k * 3 + j], lambertBoardQuadrature(s[k].position_m, s[j].position_m)))
+            << (receiverOnly ? "receiver side" : "both sides") << ", pair " << k << j;
+  }
+}
+
+TEST(Transport, BidirectionalTwoPlaneReceiversAreSampledByTheirResponse) {
+  // Receivers with a cos^1 / cos^6 two-plane datasheet over the plate: the receiver side draws
+  // its directions in proportion to that response (optics::responseAsSource), and the weights
+  // use its pdf; the reference composes the planes by azimuth (from the world x axis).
+  auto table = [](double m) {
+    std::string t = "[";
+    for (int a = 0; a <= 88; a += 2) t += (a ? ", [" : "[") + fmt(a) + ", " + fmt(std::pow(std::cos(degToRad(a)), m)) + "]";
+    return t + "]";
+  };
+  const std::string text = "[receiver]\npattern = " + table(1) + "\npattern_90 = " + table(6) + "\n" + kOverABoard + kBidirectional;
+  auto planes = [](double c, const Vec3& v, double m0, double m90) {
+    const double r2 = v.x() * v.x() + v.y() * v.y(), c2 = r2 > 0 ? v.x() * v.x() / r2 : 0.5;
+    return std::pow(c, m0) * c2 + std::pow(c, m90) * (1 - c2);
+  };
+  for (const bool receiverOnly : {false, true}) {
+    const Traced r = run(text, 200000, 7, 0, optics::SampleStream::Kind::Sobol, receiverOnly);
+    ASSERT_TRUE(r.desc.sensors[0].receiver.asymmetric());
+    const auto& s = r.desc.sensors;
+    for (std::size_t k = 0; k < 3; k += 2)
+      for (std::size_t j = 0; j < 3; ++j) {
+        const Vec3 e = s[k].position_m, y = s[j].position_m;
+        double P = 0;
+        const int nx = 800, ny = 640;
+        const double dx = 0.2 / nx, dy = 0.16 / ny;
+        for (int a = 0; a < nx; ++a)
+          for (int b = 0; b < ny; ++b) {
+            const Vec3 x(0.01 - 0.1 + (a + 0.5) * dx, 0.02 - 0.08 + (b + 0.5) * dy, -0.02);
+            const Vec3 v1 = e - x, v2 = y - x;
+            const double d1 = v1.norm(), d2 = v2.norm();
+            const double ci = v1.z() / d1, co = v2.z() / d2;
+            P += 0.5 / kPi * ci * ci / (d1 * d1) * co * 1e-6 * planes(co, x - y, 1, 6) / (d2 * d2) * dx * dy;
+          }
+        EXPECT_TRUE(agrees(r.p.pairs[k * 3 + j], P)) << (receiverOnly ? "receiver side" : "both sides") << ", pair " << k << j;
+      }
+  }
+}
+
+TEST(Transport, BidirectionalStandardErrorsAreHonest) {
+  // Sobol' points, 100 seeds, 93-97 % coverage, for both sides combined and for the receiver
+  // side alone: the convex sphere, and the sphere low over a Lambert board lit by emitter discs
+  // (multi-bounce paths between them, the launch mixture, the emitter point sampled by both).
+  const std::string sphere = kCoverageSphere + kBidirectional;
+  const std::string board = kCoverageSphere + "[emitter]\nradius = 0.003\n[board]\nsize = [0.2, 0.2]\ncenter = [0.02, 0.03, -0.001]\n"
+                                              "material = { model = \"lambert\", reflectance = 0.5 }\n" + kBidirectional;
+  expectHonestIntervals("bidirectional sphere", sphere, 2000);
+  expectHonestIntervals("bidirectional board", board, 800);
+  // Alone, the receiver side is a rarer-event estimator (a cosine-distributed direction from an
+  // aperture meets the sphere ~10 % of the time): it needs more samples for its batch means to
+  // be normal (at 2000 and 800 samples, 92.5 % and 87 %; at 8000 on the sphere, 93.7 %).
+  expectHonestIntervals("receiver side, sphere", sphere, 16000, true);
+  expectHonestIntervals("receiver side, board", board, 6400, true);
+}
+
+TEST(Transport, BidirectionalAgreesWithTheEmitterSideOnAMeshOverABoard) {
+  // Interreflections on a many-faced Lambert polyhedron over a Lambert board (up to the
+  // roulette): the two estimators, each unbiased, agree within 4 combined sigma on every pair,
+  // and the bidirectional one gives the same bytes for 1 and 2 threads.
+  const std::string text = std::string(kFourSensors) + R"(
+[object]
+shape = "trapezoidal-icositetrahedron"
+radius = 0.012
+position = [0.02, 0.03, 0.02]
+[material]
+model = "lambert"
+reflectance = 0.8
+[board]
+size = [0.2, 0.2]
+center = [0.02, 0.03, -0.001]
+material = { model = "lambert", reflectance = 0.6 }
+)";
+  const Traced a = run(text, 100000);
+  const Traced b = run(text + kBidirectional, 100000, 7, 1);
+  const Traced b2 = run(text + kBidirectional, 100000, 7, 2);
+  for (std::size_t i = 0; i < 16; ++i) {
+    const PairPower &p = a.p.pairs[i], &q = b.p.pairs[i];
+    EXPECT_NEAR(p.power, q.power, 4 * std::hypot(p.stderr_W, q.stderr_W)) << i;
+    EXPECT_EQ(q.power, b2.p.pairs[i].power) << i;
+    EXPECT_EQ(q.stderr_W, b2.p.pairs[i].stderr_W) << i;
+  }
+  EXPECT_LT(b.p.budget.closure(), 1e-12);
+  EXPECT_GT(b.p.rays, a.p.rays);  // the receiver side's queries are counted
 }

@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "glint/optics/emitter.h"
 #include "glint/optics/pattern.h"
 #include "glint/optics/vec.h"
 
@@ -59,5 +60,11 @@ private:
   std::shared_ptr<const AngularPattern> m_pattern;
   std::shared_ptr<const AngularPattern> m_pattern90;
 };
+
+// The response as a source of unit on-axis intensity: intensityLocal(d) = responseLocal(d) for
+// every direction d of the frame (cos^n, a pattern or two planes, with the cutoff), so its
+// sampleDirection draws directions in proportion to the response (pdf = response / its
+// integral over the hemisphere): the receiver side of the bidirectional estimator.
+EmitterModel responseAsSource(const ReceiverModel& r);
 
 }  // namespace glint::optics

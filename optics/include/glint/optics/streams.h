@@ -11,6 +11,8 @@
 // batch domains (the `batch` argument) within a (seed, position, emitter) stream:
 //   1 .. 2^40 - 1        the transport's Monte Carlo batches (batch b of the sampler is b + 1)
 //   2^40 + r             the [noise] reading of receiver r (raytrace::noisyReading)
+//   2^41 + b             batch b of the bidirectional estimator's receiver-side paths (the
+//                        `emitter` argument is then the receiver's sensor index)
 //   0xFFFF0001           the light paths drawn for pictures (raytrace/paths.h; below 2^40 but
 //                        far beyond any batch count the budget allows)
 // other uses (not tied to a sweep position):
@@ -28,6 +30,7 @@ inline constexpr std::uint64_t kIntensityMapPositions = 3ull << 32;
 // The first batch of the transport's sampler: batch b draws from stream batch b + 1.
 inline constexpr std::uint64_t kTransportBatchBase = 1;
 inline constexpr std::uint64_t kNoiseBatchBase = 1ull << 40;
+inline constexpr std::uint64_t kReceiverBatchBase = 1ull << 41;
 inline constexpr std::uint64_t kPathsBatch = 0xFFFF0001ull;
 
 inline constexpr std::uint64_t kLayoutStartBatch = 0x1a70u;

@@ -24,6 +24,23 @@
 //   by BRDF sampling; Russian roulette with survival 1/2 after max_bounces (unbiased).
 // Emitter discs (radius > 0) are sampled uniformly over their area in the diffuse and glint
 // estimators; the direct and image-source terms use the emitter centre.
+// - bidirectional (TraceOptions::bidirectional; scenes whose surfaces are all reciprocal and
+//   diffuse, scenes::bidirectionalObstacle): receiver j also starts paths of its own, a point
+//   uniform on its aperture (pdf 1/A) and a direction drawn in proportion to its response
+//   (cos^n or its datasheet pattern), throughput resp A R(w) / pdf(w), traced by BRDF sampling
+//   with the same Russian roulette; at every vertex x a connection to each emitter k (a point
+//   uniform on its disc), f cos(theta_x) I_k(w_ex) / d^2 with a shadow ray. A path e, x_1..x_m, y
+//   is then made by three strategies: the emitter's next-event connection (area density
+//   p_e(x_1) prod_i p_B(x_i -> x_i+1) / A), its BRDF-sampled ray hitting the aperture, and the
+//   receiver's connection (p_r(x_m) prod_i p_B(x_i+1 -> x_i) / A, the BRDF pdfs of the path
+//   read backwards); each strategy's contribution carries its balance-heuristic weight (Veach
+//   1997, ch. 10, eq. 10.9 with n_s = 1: the emitter and the receiver draw the same budget),
+//   the weights computed from the same vertices by both sides, so they sum to 1 on every path
+//   and the estimate stays unbiased whichever side stopped first. (The roulette's survival
+//   factors are the same for both connections of an m-vertex path and cancel; the aperture
+//   hit keeps its weight relative to the emitter's connection, p_B / p_L, as without the
+//   receiver side.) The pair's power adds the receiver-side mean, its variance the receiver
+//   side's (independent streams, optics/streams.h).
 // Standard errors: with scrambled Sobol' points (TraceOptions::sampler, optics/sobol.h), that
 // of the independent batch means (BatchPlan); with independent draws, the sample standard
 // deviation of the per-sample contributions / sqrt(N); deterministic terms have none.
@@ -71,6 +88,14 @@ struct TraceOptions {
   // Mesh objects: instance one prototype BVH at every position (On), rebuild the scene for
   // each position (Off), or choose by the cost model (Auto; instancingPays).
   enum class Instancing { Auto, On, Off } instancing = Instancing::Auto;
+  // Also trace paths from the receivers and weigh both sides by multiple importance sampling
+  // (the bidirectional estimator above; InternalError for a scene bidirectionalObstacle refuses
+  // or with objectMaps). The relative-error target then applies to each side's share.
+  bool bidirectional = false;
+  // Tests: the bidirectional estimator with its weights set to the receiver's connection alone
+  // (1 where it can make the path, the emitter side's Monte Carlo weighted 0, its deterministic
+  // terms kept): the receiver side as an estimator by itself.
+  bool receiverSideOnly = false;
   // Fault injection (tests): with k > 0, the launch throughput of every k-th Monte Carlo
   // sample of each (position, emitter), counting from the first, is NaN.
   std::int64_t faultNonFiniteEvery = 0;
@@ -187,7 +212,8 @@ struct PairPower {
 struct EnergyBudget {
   double emitted = 0, absorbed = 0, escaped = 0, detected = 0;
   bool valid = false;  // false for deterministic (mirror) estimators
-  // Per sensor index (as emitter): the Monte Carlo samples that met a NaN or an infinity (in a
+  // Per sensor index (as emitter, and with the bidirectional estimator as receiver too): the
+  // Monte Carlo samples that met a NaN or an infinity (in a
   // path's throughput, a connection, a BRDF weight), and the deterministic terms (direct link,
   // crosstalk, glint, image source) that were one. That value is dropped, never summed: the
   // path ends there, and the sample keeps what it had added while finite. Empty: none.
@@ -212,6 +238,7 @@ struct PositionPowers {
   EnergyBudget budget;
   std::vector<PairPower> pairs;
   std::vector<std::int64_t> samplesUsed;  // per emitter (0 for deterministic estimators)
+  std::vector<std::int64_t> receiverSamplesUsed;  // per receiver, with TraceOptions::bidirectional
   std::int64_t rays = 0;                  // intersection + occlusion queries made
   // With mapResolution > 0: per emitter, res x res reflected irradiance (W/m^2, row-major) on
   // the sensor plane: light that left the object (or board) after at least one reflection.

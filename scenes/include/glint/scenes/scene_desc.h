@@ -158,8 +158,13 @@ struct SimulationDesc {
   std::uint64_t seed = 1;
   // raytrace: the Monte Carlo draws (raytrace::TraceOptions::sampler): "sobol" or "independent".
   optics::SampleStream::Kind sampler = optics::SampleStream::Kind::Sobol;
+  // raytrace: "emitter" (paths from the emitters) or "bidirectional" (also paths from the
+  // receivers' apertures, combined by multiple importance sampling; raytrace/transport.h).
+  bool bidirectional = false;
+  std::string estimatorWhere;  // "scene.toml:L:C: simulation.estimator" when the key is given
 };
 const char* samplerName(optics::SampleStream::Kind k);
+const char* estimatorName(bool bidirectional);
 
 // The sweep: a list, or a grid with x varying fastest, then y, then z
 // (index = ix + nx (iy + ny iz)). A step count of 1 on an axis places that axis at min.
@@ -232,6 +237,12 @@ struct SceneDesc {
   std::vector<std::string> overrides;  // the --set arguments applied, in order
   std::vector<std::string> warnings;   // non-fatal findings, each naming file and key
 };
+
+// Why the bidirectional estimator cannot trace this scene ("" when it can): its receiver-side
+// paths need reciprocal, non-delta reflection everywhere (lambert, phong, or mixtures of
+// them: a path traced backwards meets the same BRDF), no window and no fixed objects (whose
+// launch mixtures it does not weigh).
+std::string bidirectionalObstacle(const SceneDesc& d);
 
 // The rectangle of the sensor plane that maps and pictures show: the board's top face lifted
 // to the sensors' plane, or without a board the sensors' bounding rectangle with half its size
