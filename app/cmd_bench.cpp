@@ -56,11 +56,24 @@ Action addBench(CLI::App& app) {
       std::printf("precision_cost_median_self_pairs_s %.6g\n", pc.medianSelfCost);
       std::printf("time_to_1pct_median_self_pairs_s %.6g\n", pc.medianSelfCost / 1e-4);
     }
-    if (pc.pairs) std::printf("time_to_1pct_worst_pair_s %.6g (%s)\n", pc.worstCost / 1e-4, pc.worstPair.c_str());
+    if (pc.pairs) {
+      std::printf("precision_cost_median_all_pairs_s %.6g\n", pc.medianCost);
+      std::printf("time_to_1pct_worst_pair_s %.6g (%s)\n", pc.worstCost / 1e-4, pc.worstPair.c_str());
+    }
     const raytrace::PrecisionCost& pi = b.precisionIndependent;
     if (pc.selfPairs && pi.selfPairs) {
       std::printf("precision_cost_median_self_pairs_independent_s %.6g\n", pi.medianSelfCost);
       std::printf("precision_gain_vs_independent %.4g\n", pc.medianSelfCost > 0 ? pi.medianSelfCost / pc.medianSelfCost : 0.0);
+    }
+    // The bidirectional estimator on the same position, one thread (the lines above are the
+    // emitter side's, whatever the scene's simulation.estimator).
+    const raytrace::PrecisionCost& pb = b.precisionBidirectional;
+    if (!b.bidirectionalObstacle.empty()) {
+      std::printf("bidirectional n/a (%s)\n", b.bidirectionalObstacle.c_str());
+    } else if (pb.pairs) {
+      if (pb.selfPairs) std::printf("precision_cost_median_self_pairs_bidirectional_s %.6g\n", pb.medianSelfCost);
+      std::printf("precision_cost_median_all_pairs_bidirectional_s %.6g\n", pb.medianCost);
+      std::printf("time_to_1pct_worst_pair_bidirectional_s %.6g (%s)\n", pb.worstCost / 1e-4, pb.worstPair.c_str());
     }
     if (b.replay.queries > 0) std::printf("efficiency %.4g\n", b.efficiency);
     else std::printf("efficiency n/a (no Embree query: a lone analytic sphere is intersected in double precision)\n");

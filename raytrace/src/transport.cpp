@@ -480,15 +480,29 @@ double bsdfPdf(const PathVertex& v, const Vec3& from, const Vec3& to) {
   return optics::pdf(*v.bsdf, f.toLocal((from - v.x).normalized()), f.toLocal((to - v.x).normalized()));
 }
 
-// The solid-angle density of PathSampler::launch drawing the direction w from the emitter point
-// e (scenes without fixed objects or a window, as the bidirectional estimator traces them).
-double launchPdf(const Placed& pl, const scenes::SensorDesc& em, const Vec3& e, const Vec3& w) {
+// The launch of a path from a point e of an emitter or a receiver aperture in scenes without
+// fixed objects or a window (PathSampler::launch; ReceiverSampler): when e is outside the
+// object's bounding sphere, a uniform cone towards it, in a one-sample mixture (u3 < 1/2 the
+// cone) with the part's own distribution when the board can be reached; inside it, the own
+// distribution alone. `own` draws from that distribution (a local direction of `frame`).
+template <class Own>
+Vec3 launchDirection(const Placed& pl, const Vec3& e, const Frame& frame, double u1, double u2, optics::SampleStream& rng, Own&& own) {
   const Vec3 toC = pl.centre - e;
   const double dc = toC.norm(), rc = coneRadius(pl, e, pl.centre, pl.radius);
-  if (!(dc > rc * (1 + 1e-12))) return em.emitterPdf(w);
+  if (!(dc > rc * (1 + 1e-12))) return frame.toWorld(own(u1, u2));
+  const double cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
+  const Frame cf(toC / dc);
+  if (!pl.others() || rng.uniform() < 0.5) return cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
+  return frame.toWorld(own(u1, u2));
+}
+// Its solid-angle density for the direction w, `ownPdf` the own distribution's there.
+double launchPdf(const Placed& pl, const Vec3& e, const Vec3& w, double ownPdf) {
+  const Vec3 toC = pl.centre - e;
+  const double dc = toC.norm(), rc = coneRadius(pl, e, pl.centre, pl.radius);
+  if (!(dc > rc * (1 + 1e-12))) return ownPdf;
   const double cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
   const double inCone = Frame(toC / dc).toLocal(w).z() >= cosMax ? optics::uniformConePdf(cosMax) : 0.0;
-  return pl.others() ? 0.5 * inCone + 0.5 * em.emitterPdf(w) : inCone;
+  return pl.others() ? 0.5 * inCone + 0.5 * ownPdf : inCone;
 }
 
 // The balance-heuristic weights (transport.h, bidirectional) of the three strategies that make
@@ -510,8 +524,9 @@ Strategies strategies(const PositionInputs& P, std::size_t k, const Vec3& e, At&
   d0 /= std::sqrt(l0), dy /= std::sqrt(ly);
   const double cosY = rs.normal.dot(dy);
   if (!(cosY > 0)) return {};
-  double pe = launchPdf(P.pl, P.I.desc.sensors[k], e, d0) * std::max(0.0, -d0.dot(x1.nrm)) / l0;  // x_1 from e
-  double pr = P.I.responsePdf(j, dy) * std::max(0.0, -dy.dot(xm.nrm)) / ly;                       // x_m from y
+  const double ownE = P.I.desc.sensors[k].emitterPdf(d0), ownR = P.I.responsePdf(j, dy);
+  double pe = launchPdf(P.pl, e, d0, ownE) * std::max(0.0, -d0.dot(x1.nrm)) / l0;  // x_1 from e
+  double pr = launchPdf(P.pl, y, dy, ownR) * std::max(0.0, -dy.dot(xm.nrm)) / ly;  // x_m from y
   for (std::size_t i = 0; i + 1 < m; ++i) {
     const PathVertex& a = at(i);
     const PathVertex& c = at(i + 1);
@@ -1312,9 +1327,11 @@ void ReceiverSampler::sample(optics::SampleStream& rng, BatchSums& sums) {
   const Vec2 q = optics::sampleUniformDiscConcentric(rng.uniform(), rng.uniform()) * rs.receiver.radius_m();
   y = rs.receiverPosition() + rxFrame.toWorld(Vec3(q.x(), q.y(), 0));
   const double u1 = rng.uniform(), u2 = rng.uniform();
-  const auto ds = P.I.responseSources[j].sampleDirection(u1, u2);
-  Vec3 w = rxFrame.toWorld(ds.direction), o = y;
-  T = ds.pdf > 0 ? rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(w) / ds.pdf : 0.0;
+  const optics::EmitterModel& src = P.I.responseSources[j];
+  Vec3 w = launchDirection(pl, y, rxFrame, u1, u2, rng, [&](double a, double b) { return src.sampleDirection(a, b).direction; });
+  Vec3 o = y;
+  const double pdf = launchPdf(pl, y, w, P.I.responsePdf(j, w));
+  T = pdf > 0 ? rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(w) / pdf : 0.0;
   double roulette = 0;  // the roulette's balance (the receiver side keeps no energy budget)
   for (int bounce = 0; T > 0; ++bounce) {
     ++nrays;
@@ -1474,22 +1491,24 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
 PrecisionCost precisionCost(const scenes::SceneDesc& scene, const PositionPowers& pp, double seconds) {
   PrecisionCost c;
   const std::size_t n = scene.sensors.size();
-  std::vector<double> self;
+  std::vector<double> self, all;
   for (std::size_t e = 0; e < n; ++e)
     for (std::size_t r = 0; r < n; ++r) {
       const PairPower& p = pp.pairs[e * n + r];
       if (!(p.power > 0) || !(p.stderr_W > 0) || !std::isfinite(p.stderr_W)) continue;  // no Monte Carlo error to reduce
       const double rel = p.stderr_W / p.power, cost = seconds * rel * rel;
       ++c.pairs;
+      all.push_back(cost);
       if (e == r) self.push_back(cost);
       if (cost > c.worstCost) c.worstCost = cost, c.worstPair = scene.sensors[e].name + " -> " + scene.sensors[r].name;
     }
-  if (!self.empty()) {
-    std::sort(self.begin(), self.end());
-    const std::size_t m = self.size();
-    c.medianSelfCost = m % 2 ? self[m / 2] : 0.5 * (self[m / 2 - 1] + self[m / 2]);
-    c.selfPairs = m;
-  }
+  auto median = [](std::vector<double>& v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t m = v.size();
+    return m == 0 ? 0.0 : m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
+  };
+  c.medianSelfCost = median(self), c.selfPairs = self.size();
+  c.medianCost = median(all);
   return c;
 }
 
@@ -1523,6 +1542,13 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   std::int64_t raysI = 0;
   b.precisionIndependent = precisionCost(scene, last, timeTrace(1, raysI));
   opt.sampler = TraceOptions{}.sampler;
+  b.bidirectionalObstacle = scenes::bidirectionalObstacle(scene);
+  if (b.bidirectionalObstacle.empty()) {
+    opt.bidirectional = true;
+    std::int64_t raysB = 0;
+    b.precisionBidirectional = precisionCost(scene, last, timeTrace(1, raysB));
+    opt.bidirectional = false;
+  }
   b.traceSecondsPerPositionRebuilt = secsRebuilt;
   b.rays = rays;
   b.traceRaysPerS = double(rays) / secs;

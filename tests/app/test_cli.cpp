@@ -624,6 +624,13 @@ TEST(CliBench, TracePrintsTheLines) {
   ASSERT_NE(qp, std::string::npos);
   EXPECT_NEAR(std::stod(r.out.substr(qp + 17)), double(queries) / 80000.0, 1e-3 * double(queries) / 80000.0);
   EXPECT_CONTAINS(r.out, "own_ns_per_query ");
+  // The bidirectional estimator's figures beside the emitter side's; n/a where it cannot trace.
+  for (const char* key : {"precision_cost_median_all_pairs_s ", "precision_cost_median_self_pairs_bidirectional_s ",
+                          "precision_cost_median_all_pairs_bidirectional_s ", "time_to_1pct_worst_pair_bidirectional_s "})
+    EXPECT_CONTAINS(r.out, key);
+  const Result mirror = glint({"bench", "trace", src("scenes/mouse4.toml"), "--samples", "2000"});
+  ASSERT_EQ(mirror.code, 0) << mirror.err;
+  EXPECT_CONTAINS(mirror.out, "\nbidirectional n/a (the object's material is mirror");
 }
 
 TEST(CliRaytrace, TheSamplerIsASceneKeyRecordedInMeta) {
@@ -649,6 +656,45 @@ TEST(CliRaytrace, TheSamplerIsASceneKeyRecordedInMeta) {
   const Result bad = glint({"check", src("scenes/mouse4-lambert.toml"), "--set", "simulation.sampler=\"halton\""});
   EXPECT_EQ(bad.code, 2);
   EXPECT_CONTAINS(bad.err, "simulation.sampler must be sobol or independent");
+}
+
+TEST(CliRaytrace, TheBidirectionalEstimatorIsASceneKeyRecordedInMeta) {
+  // simulation.estimator = "bidirectional" on the Lambert sphere: the same powers as the emitter
+  // side within their errors, recorded in meta.json, the energy budget still closing, the same
+  // bytes for any thread count; refused (exit 2, file, line and key) where it cannot trace.
+  std::vector<std::vector<std::string>> rows[3];
+  for (int i = 0; i < 3; ++i) {
+    const fs::path out = scratch() / ("estimator-" + std::to_string(i));
+    std::vector<std::string> args = {"simulate", src("scenes/mouse4-lambert.toml"), "--out", out.string(), "--threads", i == 2 ? "1" : "2"};
+    if (i) args.insert(args.end(), {"--set", "simulation.estimator=\"bidirectional\""});
+    const Result r = glint(args);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto meta = nlohmann::json::parse(slurp(out / "meta.json"));
+    EXPECT_EQ(meta["estimator"], i ? "bidirectional" : "emitter");
+    EXPECT_LT(meta["energy_budget"]["relative_closure"].get<double>(), 1e-9);
+    rows[i] = readCsv(out / "measurements.csv");
+  }
+  ASSERT_EQ(rows[0].size(), rows[1].size());
+  for (std::size_t k = 1; k < rows[0].size(); ++k) {
+    const double p0 = std::stod(rows[0][k][6]), s0 = std::stod(rows[0][k][7]);
+    const double p1 = std::stod(rows[1][k][6]), s1 = std::stod(rows[1][k][7]);
+    EXPECT_GT(s1, 0.0) << "row " << k;
+    EXPECT_LT(std::abs(p0 - p1), 4.5 * std::hypot(s0, s1)) << "row " << k;
+    EXPECT_EQ(rows[1][k], rows[2][k]) << "row " << k;  // 2 threads and 1
+  }
+  const Result check = glint({"check", src("scenes/mouse4-lambert.toml"), "--set", "simulation.estimator=\"bidirectional\""});
+  EXPECT_EQ(check.code, 0) << check.err;
+  EXPECT_CONTAINS(check.out, ", estimator bidirectional\n");
+  const Result bad = glint({"check", src("scenes/mouse4-lambert.toml"), "--set", "simulation.estimator=\"camera\""});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_CONTAINS(bad.err, "simulation.estimator must be emitter or bidirectional");
+  // The mirror ball: named by the key, in the file, line and column of the override.
+  const fs::path none = scratch() / "estimator-mirror";
+  const Result mirror = glint({"simulate", src("scenes/mouse4.toml"), "--model", "raytrace", "--set",
+                               "simulation.estimator=\"bidirectional\"", "--out", none.string()});
+  EXPECT_EQ(mirror.code, 2);
+  EXPECT_CONTAINS(mirror.err, "simulation.estimator: bidirectional needs reciprocal diffuse surfaces only, but the object's material is mirror");
+  EXPECT_FALSE(fs::exists(none));
 }
 
 TEST(CliRaytrace, EnergyBudgetCloses) {

@@ -6,8 +6,10 @@
 
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <random>
 #include <vector>
+#include "glint/optics/pattern.h"
 #include "glint/optics/receiver.h"
 #include "glint/optics/rng.h"
 #include "test_util.h"
@@ -95,6 +97,55 @@ TEST(Receiver, ResponseAndPower) {
   // P = responsivity * A * E * cos^n(phi)
   EXPECT_NEAR(r.power(3.0, 0.8), 0.5 * 2e-6 * 3.0 * 0.64, 1e-18);
   EXPECT_NEAR(r.radius_m(), std::sqrt(2e-6 / kPi), 1e-15);
+}
+
+// responseAsSource: a source whose intensity is the receiver's response, for cos^n with a
+// cutoff, a datasheet table and two planes (the receiver side of the bidirectional estimator
+// draws its directions from it); its pdf integrates to 1 over the hemisphere (midpoint
+// quadrature), and its sampler follows that pdf, azimuth included (chi-square).
+TEST(Receiver, ResponseAsSourceIsTheResponse) {
+  std::vector<std::pair<double, double>> t0, t90;
+  for (int a = 0; a <= 80; a += 5) {
+    t0.push_back({double(a), std::pow(std::cos(degToRad(a)), 1.5)});
+    t90.push_back({double(a), std::pow(std::cos(degToRad(a)), 7.0)});
+  }
+  const auto p0 = std::make_shared<const AngularPattern>(AngularPattern::fromTable(t0, "t0"));
+  const auto p90 = std::make_shared<const AngularPattern>(AngularPattern::fromTable(t90, "t90"));
+  const std::vector<ReceiverModel> receivers = {ReceiverModel(1e-6, 3.0, degToRad(60.0), 0.5), ReceiverModel(1e-6, p0, kPi / 2, 0.5),
+                                                ReceiverModel(1e-6, p0, p90, degToRad(75.0), 0.5)};
+  Rng rng(test::testSeed(), 7, 0);
+  int idx = 0;
+  for (const ReceiverModel& r : receivers) {
+    const EmitterModel src = responseAsSource(r);
+    for (int i = 0; i < 2000; ++i) {
+      const double z = rng.uniform(), ph = 2 * kPi * rng.uniform(), s = std::sqrt(1 - z * z);
+      const Vec3 d(s * std::cos(ph), s * std::sin(ph), z);
+      EXPECT_NEAR(src.intensityLocal(d), r.responseLocal(d), 1e-14) << r.toString() << " at z " << z;
+    }
+    const int nt = 400, np = 400;
+    double total = 0;
+    for (int a = 0; a < nt; ++a)
+      for (int b = 0; b < np; ++b) {
+        const double th = (a + 0.5) * (kPi / 2) / nt, ph = (b + 0.5) * 2 * kPi / np;
+        const Vec3 d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+        total += src.pdfDirectionLocal(d) * std::sin(th) * (kPi / 2 / nt) * (2 * kPi / np);
+      }
+    EXPECT_NEAR(total, 1.0, 2e-3) << r.toString();
+    test::DirectionBins bins{24, 24, kPi / 2, [](const Vec3& w) { return w; }, [](const Vec3& w) { return w; }};
+    const int n = 300000;
+    std::vector<double> obs(24 * 24, 0.0);
+    Rng draws(test::testSeed(), 8, static_cast<std::uint64_t>(idx++));
+    for (int i = 0; i < n; ++i) {
+      const auto smp = src.sampleDirection(draws.uniform(), draws.uniform());
+      ASSERT_NEAR(smp.pdf, src.pdfDirectionLocal(smp.direction), 1e-9 * smp.pdf);
+      const int bin = bins.binOf(smp.direction);
+      if (bin >= 0) obs[static_cast<std::size_t>(bin)] += 1;
+    }
+    const auto exp = bins.expected([&](const Vec3& w) { return src.pdfDirectionLocal(w); }, n, 8);
+    const auto res = test::chi2Test(obs, exp, n);
+    std::cout << "response as source " << r.toString() << ": " << res.summary() << "\n";
+    EXPECT_GT(res.pValue, 0.01 / 3) << res.summary();
+  }
 }
 
 // The fast cosine power is std::pow's value, bit for bit, at the exponents it shortcuts (and

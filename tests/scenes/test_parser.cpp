@@ -475,3 +475,26 @@ position = [9.0, 4.0, 3.0]
   noPosition.erase(noPosition.rfind("position = [9.0, 4.0, 3.0]\n"));
   EXPECT_CONTAINS(errorOf(noPosition), "bad.toml:18:1: objects[1].position is required (a fixed object stands at its position");
 }
+
+TEST(ParserErrors, TheBidirectionalEstimatorNamesWhatItCannotTrace) {
+  // simulation.estimator: "emitter" (the default) or "bidirectional", which needs reciprocal
+  // diffuse surfaces (lambert, phong, mixtures of them), no window and no fixed objects; a
+  // refusal names the key where it was given.
+  const std::string sim = "[simulation]\nmodel = \"raytrace\"\nestimator = \"bidirectional\"\n";
+  const std::string lambert = "[material]\nmodel = \"lambert\"\nreflectance = 0.5\n";
+  EXPECT_FALSE(parseSceneString(std::string(kBase) + lambert, "ok.toml").simulation.bidirectional);
+  EXPECT_TRUE(parseSceneString(std::string(kBase) + lambert + sim, "ok.toml").simulation.bidirectional);
+  EXPECT_TRUE(parseSceneString(std::string(kBase) + "[material]\nmodel = \"phong\"\nreflectance = 0.5\nexponent = 20.0\n" + sim, "ok.toml")
+                  .simulation.bidirectional);
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + sim),
+                  "bad.toml:20:13: simulation.estimator: bidirectional needs reciprocal diffuse surfaces only, but the object's "
+                  "material is mirror");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + lambert + sim + "[cover]\nelevation = 0.4\nthickness = 0.2\nindex = 1.5\n"),
+                  "bad.toml:23:13: simulation.estimator: bidirectional needs reciprocal diffuse surfaces only, but the scene has a "
+                  "[cover] window");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + lambert, {"simulation.estimator=\"bidirectional\"", "board.size=[30.0, 30.0]",
+                                                         "board.material={ model = \"mirror\" }"}),
+                  "simulation.estimator: bidirectional needs reciprocal diffuse surfaces only, but the board's material is mirror");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + lambert + "[simulation]\nestimator = \"light\"\n"),
+                  "bad.toml:22:13: simulation.estimator must be emitter or bidirectional (got \"light\")");
+}

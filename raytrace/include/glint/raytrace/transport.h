@@ -26,8 +26,10 @@
 // estimators; the direct and image-source terms use the emitter centre.
 // - bidirectional (TraceOptions::bidirectional; scenes whose surfaces are all reciprocal and
 //   diffuse, scenes::bidirectionalObstacle): receiver j also starts paths of its own, a point
-//   uniform on its aperture (pdf 1/A) and a direction drawn in proportion to its response
-//   (cos^n or its datasheet pattern), throughput resp A R(w) / pdf(w), traced by BRDF sampling
+//   uniform on its aperture (pdf 1/A) and a direction drawn as the emitters draw theirs: a
+//   uniform cone towards the object's bounding sphere, mixed half and half with directions in
+//   proportion to the response (cos^n or its datasheet pattern) when the board can be reached,
+//   the response alone from inside the sphere; throughput resp A R(w) / pdf(w), traced by BRDF sampling
 //   with the same Russian roulette; at every vertex x a connection to each emitter k (a point
 //   uniform on its disc), f cos(theta_x) I_k(w_ex) / d^2 with a shadow ray. A path e, x_1..x_m, y
 //   is then made by three strategies: the emitter's next-event connection (area density
@@ -256,6 +258,7 @@ struct PositionPowers {
 struct PrecisionCost {
   std::size_t pairs = 0, selfPairs = 0;  // the pairs with a Monte Carlo error; of them (e, e)
   double medianSelfCost = 0;             // the median over the self pairs, s
+  double medianCost = 0;                 // the median over all of them, s
   double worstCost = 0;                  // the largest over all pairs, s
   std::string worstPair;                 // "E -> R"
 };
@@ -279,6 +282,11 @@ struct TraceBench {
   // Sobol' points the cost falls with the sample count (the variance falls faster than 1/N),
   // so the gain holds for the bench's --samples.
   PrecisionCost precisionIndependent;
+  // The same position traced by one thread with the bidirectional estimator
+  // (TraceOptions::bidirectional), when the scene allows it; otherwise why not
+  // (scenes::bidirectionalObstacle).
+  PrecisionCost precisionBidirectional;
+  std::string bidirectionalObstacle;
   double bareLoopRatio = 0;  // traceRaysPerS / rawRaysPerS: rawRaysPerS's loop generates its own rays
 };
 TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int threads);
