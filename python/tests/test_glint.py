@@ -313,3 +313,18 @@ def test_several_objects_are_described_and_traced():
     assert np.all(np.isfinite(near)) and (near > 1.05 * away).sum() >= 4
     with pytest.raises(glint.InputError, match=r"objects\[0\]: the tracked object cuts the fixed objects\[1\]"):
         glint.Scene.load(path, overrides={"objects[0].position": [11.0, 4.0, 0.6]})
+
+
+def test_the_bidirectional_estimator_from_python():
+    # simulation.estimator as an override: the bidirectional powers agree with the emitter
+    # side's within their errors, and a scene it cannot trace (a mirror) is an InputError
+    # naming the key.
+    emitter = glint.Scene.load(LAMBERT).simulate(model="raytrace", samples=4000, threads=1)
+    scene = glint.Scene.load(LAMBERT, overrides={"simulation.estimator": "bidirectional"})
+    assert scene.simulation["estimator"] == "bidirectional"
+    both = scene.simulate(model="raytrace", samples=4000, threads=1)
+    assert np.all(np.isfinite(both.power)) and np.all(both.stderr > 0)
+    assert np.all(np.abs(both.power - emitter.power) < 4.5 * np.hypot(both.stderr, emitter.stderr))
+    assert both.energy_budget["relative_closure"] < 1e-9
+    with pytest.raises(glint.InputError, match="simulation.estimator: bidirectional needs reciprocal diffuse"):
+        glint.Scene.load(MOUSE4, overrides={"simulation.estimator": "bidirectional"})

@@ -1319,6 +1319,7 @@ private:
   Vec3 y = Vec3::Zero();
   double T = 0;  // the throughput: what the receiver reports per unit radiance along the path
   bool bad = false;
+  std::int64_t drawn = 0;
 };
 
 void ReceiverSampler::sample(optics::SampleStream& rng, BatchSums& sums) {
@@ -1332,6 +1333,9 @@ void ReceiverSampler::sample(optics::SampleStream& rng, BatchSums& sums) {
   Vec3 o = y;
   const double pdf = launchPdf(pl, y, w, P.I.responsePdf(j, w));
   T = pdf > 0 ? rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * rs.receiverResponse(w) / pdf : 0.0;
+  if (P.I.opt.faultNonFiniteEvery > 0 && drawn % P.I.opt.faultNonFiniteEvery == 0) T = std::nan("");
+  ++drawn;
+  if (!std::isfinite(T)) bad = true, T = 0;
   double roulette = 0;  // the roulette's balance (the receiver side keeps no energy budget)
   for (int bounce = 0; T > 0; ++bounce) {
     ++nrays;

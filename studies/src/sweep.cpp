@@ -314,8 +314,11 @@ raytrace::TraceOptions traceOptionsOf(const scenes::SceneDesc& d, std::int64_t s
 
 std::vector<std::pair<std::string, std::int64_t>> nonFinitePerEmitter(const scenes::SceneDesc& d, const raytrace::EnergyBudget& budget) {
   std::vector<std::pair<std::string, std::int64_t>> out;
-  for (std::size_t k = 0; k < d.sensors.size(); ++k)
-    if (d.sensors[k].emits()) out.emplace_back(d.sensors[k].name, k < budget.nonFinite.size() ? budget.nonFinite[k] : 0);
+  for (std::size_t k = 0; k < d.sensors.size(); ++k) {
+    const std::int64_t c = k < budget.nonFinite.size() ? budget.nonFinite[k] : 0;
+    // A lone receiver appears when the bidirectional estimator's receiver side met one.
+    if (d.sensors[k].emits() || c > 0) out.emplace_back(d.sensors[k].name, c);
+  }
   return out;
 }
 

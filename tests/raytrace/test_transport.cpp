@@ -930,24 +930,29 @@ reflectance = 0.6
 )";
   const scenes::SceneDesc d = scenes::parseSceneString(text, "t.toml");
   const scenes::ObjectGeometry g = scenes::buildObject(d, 0);
-  TraceOptions o;
-  o.samples = 40001;
-  const PositionPowers clean = Transport(d, g, o).simulate(0, d.positions.at(0));
-  EXPECT_EQ(clean.budget.nonFiniteTotal(), 0);
-  o.faultNonFiniteEvery = 4;
-  const PositionPowers bad = Transport(d, g, o).simulate(0, d.positions.at(0));
-  ASSERT_EQ(bad.budget.nonFinite.size(), 4u);
-  for (std::size_t k = 0; k < 4; ++k) EXPECT_EQ(bad.budget.nonFinite[k], 10001) << k;
-  for (const auto& p : bad.pairs) {
-    EXPECT_TRUE(std::isfinite(p.power) && std::isfinite(p.stderr_W));
-  }
-  for (const double v : {bad.budget.emitted, bad.budget.absorbed, bad.budget.escaped, bad.budget.detected}) {
-    EXPECT_TRUE(std::isfinite(v));
-  }
-  for (std::size_t k = 0; k < 4; ++k) {
-    const PairPower &c = clean.pairs[k * 5], &b = bad.pairs[k * 5];
-    ASSERT_GT(c.power, 0);
-    EXPECT_NEAR(b.power, 0.75 * c.power, 5 * std::hypot(b.stderr_W, 0.75 * c.stderr_W)) << k;
+  // The bidirectional estimator's receiver side is poisoned the same way: each sensor then
+  // counts its emitter's and its receiver's poisoned samples.
+  for (const bool bidirectional : {false, true}) {
+    TraceOptions o;
+    o.samples = 40001;
+    o.bidirectional = bidirectional;
+    const PositionPowers clean = Transport(d, g, o).simulate(0, d.positions.at(0));
+    EXPECT_EQ(clean.budget.nonFiniteTotal(), 0);
+    o.faultNonFiniteEvery = 4;
+    const PositionPowers bad = Transport(d, g, o).simulate(0, d.positions.at(0));
+    ASSERT_EQ(bad.budget.nonFinite.size(), 4u);
+    for (std::size_t k = 0; k < 4; ++k) EXPECT_EQ(bad.budget.nonFinite[k], bidirectional ? 20002 : 10001) << k;
+    for (const auto& p : bad.pairs) {
+      EXPECT_TRUE(std::isfinite(p.power) && std::isfinite(p.stderr_W));
+    }
+    for (const double v : {bad.budget.emitted, bad.budget.absorbed, bad.budget.escaped, bad.budget.detected}) {
+      EXPECT_TRUE(std::isfinite(v));
+    }
+    for (std::size_t k = 0; k < 4; ++k) {
+      const PairPower &c = clean.pairs[k * 5], &b = bad.pairs[k * 5];
+      ASSERT_GT(c.power, 0);
+      EXPECT_NEAR(b.power, 0.75 * c.power, 5 * std::hypot(b.stderr_W, 0.75 * c.stderr_W)) << k << " " << bidirectional;
+    }
   }
 }
 

@@ -99,7 +99,8 @@ struct TraceOptions {
   // terms kept): the receiver side as an estimator by itself.
   bool receiverSideOnly = false;
   // Fault injection (tests): with k > 0, the launch throughput of every k-th Monte Carlo
-  // sample of each (position, emitter), counting from the first, is NaN.
+  // sample of each (position, emitter), counting from the first, is NaN (and of each
+  // (position, receiver) of the bidirectional estimator's receiver side).
   std::int64_t faultNonFiniteEvery = 0;
   // Fault injection (tests): every deterministic term (direct link, cover crosstalk, glints,
   // image sources) is NaN.

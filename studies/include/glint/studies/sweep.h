@@ -129,12 +129,13 @@ struct SweepPowers {
 // all ranks go on with the same data.
 SweepPowers runPowers(const PowerSource& source, Sweep& sweep);
 
-// The trace options of the scene's [simulation] (samples, bounces, seed) with `samples` per
-// emitter and `threads`.
+// The trace options of the scene's [simulation] (samples, bounces, seed, sampler, estimator)
+// with `samples` per emitter and `threads`.
 raytrace::TraceOptions traceOptionsOf(const scenes::SceneDesc& d, std::int64_t samples, int threads);
 
 // The budget's non-finite sample counts (raytrace::EnergyBudget::nonFinite) as (name, count)
-// for every emitter of the scene, in the scene's order (0 where the budget has none).
+// for every emitter of the scene, in the scene's order (0 where the budget has none), and for
+// a lone receiver whose receiver-side samples (the bidirectional estimator) met one.
 std::vector<std::pair<std::string, std::int64_t>> nonFinitePerEmitter(const scenes::SceneDesc& d, const raytrace::EnergyBudget& budget);
 
 // Traced powers of every position of `positions` into memory, without a journal.
