@@ -485,9 +485,11 @@ TEST(Transport, GlintPointObeysTheReflectionLaw) {
 
 namespace {
 // kOverABoard's plate light for emitter point e and receiver point y: P = int (rho/pi) I0
-// cos(theta_e) cos(i) / d1^2 * cos(o) * A cos(phi) / d2^2 dA by midpoint quadrature (the
-// emitter's cos(theta_e) and the receiver's cos(phi) as given: cos(i) and cos(o) here).
-double lambertBoardQuadrature(const Vec3& e, const Vec3& y) {
+// I(theta_e) cos(i) / d1^2 * cos(o) * A R(phi) / d2^2 dA by midpoint quadrature, with
+// intensity(cos, x - e) and response(cos, x - y) the parts' angular factors for the cosine to
+// their axis and the direction to x (the sensors face the plate: cos(theta_e) = cos(i)).
+template <class Intensity, class Response>
+double boardQuadrature(const Vec3& e, const Vec3& y, Intensity&& intensity, Response&& response) {
   const int nx = 800, ny = 640;
   double P = 0;
   const double dx = 0.2 / nx, dy = 0.16 / ny;
@@ -497,9 +499,14 @@ double lambertBoardQuadrature(const Vec3& e, const Vec3& y) {
       const Vec3 v1 = e - x, v2 = y - x;
       const double d1 = v1.norm(), d2 = v2.norm();
       const double ci = v1.z() / d1, co = v2.z() / d2;  // board normal +z; sensors face -z
-      P += 0.5 / kPi * ci * ci / (d1 * d1) * co * 1e-6 * co / (d2 * d2) * dx * dy;
+      P += 0.5 / kPi * intensity(ci, x - e) * ci / (d1 * d1) * co * 1e-6 * response(co, x - y) / (d2 * d2) * dx * dy;
     }
   return P;
+}
+// Both parts cos^1.
+double lambertBoardQuadrature(const Vec3& e, const Vec3& y) {
+  auto cosine = [](double c, const Vec3&) { return c; };
+  return boardQuadrature(e, y, cosine, cosine);
 }
 }  // namespace
 
@@ -517,40 +524,36 @@ TEST(Transport, LambertBoardQuadrature) {
 // receivers, each exact at its table's nodes and between them; the reference composes the
 // planes by azimuth itself, v = v0 cos^2 phi + v90 sin^2 phi, with phi measured from the world
 // x axis (the local x axis of the parts' frame for a -z normal).
+namespace {
+// A datasheet table of cos^m every 2 degrees from 0 to 88.
+std::string cosineTable(double m) {
+  std::string t = "[";
+  for (int a = 0; a <= 88; a += 2) t += (a ? ", [" : "[") + fmt(a) + ", " + fmt(std::pow(std::cos(degToRad(a)), m)) + "]";
+  return t + "]";
+}
+// The two-plane pattern cos^m0 (plane 0, the world x axis) and cos^m90 at the cosine c and
+// the direction v from the part: v0 cos^2 phi + v90 sin^2 phi.
+double twoPlanes(double c, const Vec3& v, double m0, double m90) {
+  const double r2 = v.x() * v.x() + v.y() * v.y(), c2 = r2 > 0 ? v.x() * v.x() / r2 : 0.5;
+  return std::pow(c, m0) * c2 + std::pow(c, m90) * (1 - c2);
+}
+}  // namespace
+
 TEST(Transport, TwoPlanePatternsOverALambertBoardQuadrature) {
-  auto table = [](double m) {
-    std::string t = "[";
-    for (int a = 0; a <= 88; a += 2) t += (a ? ", [" : "[") + fmt(a) + ", " + fmt(std::pow(std::cos(degToRad(a)), m)) + "]";
-    return t + "]";
-  };
+  auto table = cosineTable;
   const std::string text = "[emitter]\npattern = " + table(1) + "\npattern_90 = " + table(8) + "\n[receiver]\npattern = " + table(1) +
                            "\npattern_90 = " + table(4) + "\n" + kOverABoard;
   const Traced r = run(text, 400000);
   ASSERT_TRUE(r.desc.sensors[0].emitter.asymmetric() && r.desc.sensors[0].receiver.asymmetric());
   const auto& s = r.desc.sensors;
-  const int nx = 800, ny = 640;
-  auto planes = [](double c, const Vec3& v, double m0, double m90) {
-    const double r2 = v.x() * v.x() + v.y() * v.y(), c2 = r2 > 0 ? v.x() * v.x() / r2 : 0.5;
-    return std::pow(c, m0) * c2 + std::pow(c, m90) * (1 - c2);
-  };
   double asymmetry = 0;
   for (std::size_t k = 0; k < 3; ++k)
     for (std::size_t j = 0; j < 3; ++j) {
       const Vec3 e = s[k].position_m, y = s[j].position_m;
-      double P = 0, Psym = 0;
-      const double dx = 0.2 / nx, dy = 0.16 / ny;
-      for (int a = 0; a < nx; ++a)
-        for (int b = 0; b < ny; ++b) {
-          const Vec3 x(0.01 - 0.1 + (a + 0.5) * dx, 0.02 - 0.08 + (b + 0.5) * dy, -0.02);
-          const Vec3 v1 = e - x, v2 = y - x;
-          const double d1 = v1.norm(), d2 = v2.norm();
-          const double ci = v1.z() / d1, co = v2.z() / d2;  // board normal +z; sensors face -z
-          const double I = planes(ci, x - e, 1, 8), R = planes(co, x - y, 1, 4);
-          P += 0.5 / kPi * I * ci / (d1 * d1) * co * 1e-6 * R / (d2 * d2) * dx * dy;
-          Psym += 0.5 / kPi * ci * ci / (d1 * d1) * co * 1e-6 * co / (d2 * d2) * dx * dy;
-        }
+      const double P = boardQuadrature(e, y, [](double c, const Vec3& v) { return twoPlanes(c, v, 1, 8); },
+                                       [](double c, const Vec3& v) { return twoPlanes(c, v, 1, 4); });
       EXPECT_TRUE(agrees(r.p.pairs[k * 3 + j], P)) << "pair " << k << j;
-      asymmetry = std::max(asymmetry, std::abs(P / Psym - 1));
+      asymmetry = std::max(asymmetry, std::abs(P / lambertBoardQuadrature(e, y) - 1));
     }
   EXPECT_GT(asymmetry, 0.2);  // the planes matter: a test a symmetric pattern would fail
 }
@@ -1720,34 +1723,15 @@ TEST(Transport, BidirectionalTwoPlaneReceiversAreSampledByTheirResponse) {
   // Receivers with a cos^1 / cos^6 two-plane datasheet over the plate: the receiver side draws
   // its directions in proportion to that response (optics::responseAsSource), and the weights
   // use its pdf; the reference composes the planes by azimuth (from the world x axis).
-  auto table = [](double m) {
-    std::string t = "[";
-    for (int a = 0; a <= 88; a += 2) t += (a ? ", [" : "[") + fmt(a) + ", " + fmt(std::pow(std::cos(degToRad(a)), m)) + "]";
-    return t + "]";
-  };
-  const std::string text = "[receiver]\npattern = " + table(1) + "\npattern_90 = " + table(6) + "\n" + kOverABoard + kBidirectional;
-  auto planes = [](double c, const Vec3& v, double m0, double m90) {
-    const double r2 = v.x() * v.x() + v.y() * v.y(), c2 = r2 > 0 ? v.x() * v.x() / r2 : 0.5;
-    return std::pow(c, m0) * c2 + std::pow(c, m90) * (1 - c2);
-  };
+  const std::string text = "[receiver]\npattern = " + cosineTable(1) + "\npattern_90 = " + cosineTable(6) + "\n" + kOverABoard + kBidirectional;
   for (const bool receiverOnly : {false, true}) {
     const Traced r = run(text, 200000, 7, 0, optics::SampleStream::Kind::Sobol, receiverOnly);
     ASSERT_TRUE(r.desc.sensors[0].receiver.asymmetric());
     const auto& s = r.desc.sensors;
     for (std::size_t k = 0; k < 3; k += 2)
       for (std::size_t j = 0; j < 3; ++j) {
-        const Vec3 e = s[k].position_m, y = s[j].position_m;
-        double P = 0;
-        const int nx = 800, ny = 640;
-        const double dx = 0.2 / nx, dy = 0.16 / ny;
-        for (int a = 0; a < nx; ++a)
-          for (int b = 0; b < ny; ++b) {
-            const Vec3 x(0.01 - 0.1 + (a + 0.5) * dx, 0.02 - 0.08 + (b + 0.5) * dy, -0.02);
-            const Vec3 v1 = e - x, v2 = y - x;
-            const double d1 = v1.norm(), d2 = v2.norm();
-            const double ci = v1.z() / d1, co = v2.z() / d2;
-            P += 0.5 / kPi * ci * ci / (d1 * d1) * co * 1e-6 * planes(co, x - y, 1, 6) / (d2 * d2) * dx * dy;
-          }
+        const double P = boardQuadrature(s[k].position_m, s[j].position_m, [](double c, const Vec3&) { return c; },
+                                         [](double c, const Vec3& v) { return twoPlanes(c, v, 1, 6); });
         EXPECT_TRUE(agrees(r.p.pairs[k * 3 + j], P)) << (receiverOnly ? "receiver side" : "both sides") << ", pair " << k << j;
       }
   }
