@@ -476,8 +476,13 @@ struct PathVertex {
 // The BRDF pdf (solid angle) at v of drawing the direction towards `to` when the path arrived
 // from `from`.
 double bsdfPdf(const PathVertex& v, const Vec3& from, const Vec3& to) {
+  const Vec3 wo = (to - v.x).normalized();
+  if (std::holds_alternative<optics::LambertBrdf>(*v.bsdf)) {  // cos(theta_o) / pi, optics/brdf.h
+    const double ci = v.nrm.dot(from - v.x), co = v.nrm.dot(wo);
+    return ci > 0 && co > 0 ? co * kInvPi : 0.0;
+  }
   const Frame f(v.nrm);
-  return optics::pdf(*v.bsdf, f.toLocal((from - v.x).normalized()), f.toLocal((to - v.x).normalized()));
+  return optics::pdf(*v.bsdf, f.toLocal((from - v.x).normalized()), f.toLocal(wo));
 }
 
 // The launch of a path from a point e of an emitter or a receiver aperture in scenes without
@@ -501,7 +506,7 @@ double launchPdf(const Placed& pl, const Vec3& e, const Vec3& w, double ownPdf) 
   const double dc = toC.norm(), rc = coneRadius(pl, e, pl.centre, pl.radius);
   if (!(dc > rc * (1 + 1e-12))) return ownPdf;
   const double cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
-  const double inCone = Frame(toC / dc).toLocal(w).z() >= cosMax ? optics::uniformConePdf(cosMax) : 0.0;
+  const double inCone = toC.dot(w) >= cosMax * dc ? optics::uniformConePdf(cosMax) : 0.0;
   return pl.others() ? 0.5 * inCone + 0.5 * ownPdf : inCone;
 }
 
