@@ -305,6 +305,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
   r.lengthUnit = scenes::unitName(d.units);
   r.seed = d.simulation.seed, r.samples = d.simulation.samples, r.maxBounces = d.simulation.maxBounces;
   r.sampler = scenes::samplerName(d.simulation.sampler);
+  r.estimator = scenes::estimatorName(d.simulation.bidirectional);
   r.shape = scenes::shapeName(d.object.shape), r.material = scenes::materialName(d.material.model);
   r.nonFinite = nonFinitePerEmitter(d, rt.budget);
   for (const auto& f : d.fixedObjects) {

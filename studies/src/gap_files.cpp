@@ -196,6 +196,7 @@ std::string gapSummaryJson(const GapResult& r) {
   js["samples"] = r.samples;
   js["max_bounces"] = r.maxBounces;
   js["sampler"] = r.sampler;
+  js["estimator"] = r.estimator;
   js["object"] = r.shape + ", " + r.material;
   if (!r.fixedObjects.empty()) js["fixed_objects"] = r.fixedObjects;
   {
@@ -442,6 +443,7 @@ void readSummary(const std::string& path, GapResult& r) {
     r.samples = j.value("samples", std::int64_t(0));
     r.maxBounces = j.value("max_bounces", std::int64_t(0));
     r.sampler = j.value("sampler", "");
+    r.estimator = j.value("estimator", "emitter");  // summaries written before the key: the emitter side
     const std::string object = j.value("object", "");
     const auto comma = object.find(", ");
     r.shape = object.substr(0, comma);

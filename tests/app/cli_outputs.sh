@@ -6,7 +6,7 @@
 # move changed no byte), re-recorded only for outputs whose content was meant to change:
 # crlb.csv (GDOP always, the note column, the bound from the QR factor of J), layout
 # analyze/optimize and fig10 (that CRLB; the identifiability of the layout), check's stdout
-# (its identifiability lines), simulate's meta.json (its non-finite scope, its estimator key), the gap summaries (the gain setting, each entry's status
+# (its identifiability lines), simulate's meta.json (its non-finite scope, its estimator key), the gap summaries (the gain setting, the estimator, each entry's status
 # counts, the status named in an empty row, the scene's length_unit) and the calibrated models (their gain). Wall times and dates are the only parts left out (meta.json's
 # "date", the lines that report seconds).
 set -euo pipefail

@@ -695,6 +695,12 @@ TEST(CliRaytrace, TheBidirectionalEstimatorIsASceneKeyRecordedInMeta) {
   EXPECT_EQ(mirror.code, 2);
   EXPECT_CONTAINS(mirror.err, "simulation.estimator: bidirectional needs reciprocal diffuse surfaces only, but the object's material is mirror");
   EXPECT_FALSE(fs::exists(none));
+  // The gap study traces with the scene's estimator and records it.
+  const fs::path gap = scratch() / "estimator-gap";
+  const Result g = glint({"gap", src("scenes/mouse4-lambert.toml"), "--out", gap.string(), "--set", "simulation.samples=500", "--set",
+                          "simulation.estimator=\"bidirectional\""});
+  ASSERT_EQ(g.code, 0) << g.err;
+  EXPECT_EQ(nlohmann::json::parse(slurp(gap / "summary.json"))["estimator"], "bidirectional");
 }
 
 TEST(CliRaytrace, EnergyBudgetCloses) {

@@ -88,6 +88,7 @@ struct GapResult {
   std::uint64_t seed = 0;
   std::int64_t samples = 0, maxBounces = 0;
   std::string sampler;  // raytrace::TraceOptions::sampler: "sobol" or "independent"
+  std::string estimator;  // simulation.estimator: "emitter" or "bidirectional"
   double layoutDiameter = 0;
   std::vector<std::string> sensors;  // names
   std::vector<Vec3> positions;
