@@ -99,7 +99,7 @@ bool reciprocalDiffuse(const MaterialDesc& m) {
 
 std::string bidirectionalObstacle(const SceneDesc& d) {
   auto material = [](const MaterialDesc& m, const std::string& what) {
-    return reciprocalDiffuse(m) ? std::string() : what + " is " + describe(m) + " (needs lambert, phong or a mixture of them)";
+    return reciprocalDiffuse(m) ? std::string() : what + " is " + describe(m);
   };
   if (d.cover) return "the scene has a [cover] window";
   if (!d.fixedObjects.empty()) return "the scene has fixed [[objects]]";

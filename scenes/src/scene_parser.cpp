@@ -267,7 +267,7 @@ struct Parser {
     warnUnusedMaterials();
     if (out.simulation.bidirectional)
       if (const std::string why = bidirectionalObstacle(out); !why.empty())
-        throw InputError(out.simulation.estimatorWhere + ": bidirectional needs reciprocal diffuse surfaces only, but " + why);
+        throw InputError(out.simulation.estimatorWhere + ": bidirectional needs reciprocal diffuse surfaces (lambert, phong or mixtures of them), no [cover] and no fixed [[objects]], but " + why);
   }
 
   void parseCover(const TableReader& top) {

@@ -693,7 +693,8 @@ TEST(CliRaytrace, TheBidirectionalEstimatorIsASceneKeyRecordedInMeta) {
   const Result mirror = glint({"simulate", src("scenes/mouse4.toml"), "--model", "raytrace", "--set",
                                "simulation.estimator=\"bidirectional\"", "--out", none.string()});
   EXPECT_EQ(mirror.code, 2);
-  EXPECT_CONTAINS(mirror.err, "simulation.estimator: bidirectional needs reciprocal diffuse surfaces only, but the object's material is mirror");
+  EXPECT_CONTAINS(mirror.err, "simulation.estimator: bidirectional needs reciprocal diffuse surfaces (lambert, phong or mixtures of "
+                              "them), no [cover] and no fixed [[objects]], but the object's material is mirror");
   EXPECT_FALSE(fs::exists(none));
   // The gap study traces with the scene's estimator and records it.
   const fs::path gap = scratch() / "estimator-gap";

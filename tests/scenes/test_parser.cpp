@@ -487,14 +487,15 @@ TEST(ParserErrors, TheBidirectionalEstimatorNamesWhatItCannotTrace) {
   EXPECT_TRUE(parseSceneString(std::string(kBase) + "[material]\nmodel = \"phong\"\nreflectance = 0.5\nexponent = 20.0\n" + sim, "ok.toml")
                   .simulation.bidirectional);
   EXPECT_CONTAINS(errorOf(std::string(kBase) + sim),
-                  "bad.toml:20:13: simulation.estimator: bidirectional needs reciprocal diffuse surfaces only, but the object's "
-                  "material is mirror");
+                  "bad.toml:20:13: simulation.estimator: bidirectional needs reciprocal diffuse surfaces (lambert, phong or "
+                  "mixtures of them), no [cover] and no fixed [[objects]], but the object's material is mirror");
   EXPECT_CONTAINS(errorOf(std::string(kBase) + lambert + sim + "[cover]\nelevation = 0.4\nthickness = 0.2\nindex = 1.5\n"),
-                  "bad.toml:23:13: simulation.estimator: bidirectional needs reciprocal diffuse surfaces only, but the scene has a "
-                  "[cover] window");
+                  "bad.toml:23:13: simulation.estimator: bidirectional needs reciprocal diffuse surfaces (lambert, phong or "
+                  "mixtures of them), no [cover] and no fixed [[objects]], but the scene has a [cover] window");
   EXPECT_CONTAINS(errorOf(std::string(kBase) + lambert, {"simulation.estimator=\"bidirectional\"", "board.size=[30.0, 30.0]",
                                                          "board.material={ model = \"mirror\" }"}),
-                  "simulation.estimator: bidirectional needs reciprocal diffuse surfaces only, but the board's material is mirror");
+                  "simulation.estimator: bidirectional needs reciprocal diffuse surfaces (lambert, phong or mixtures of them), no "
+                  "[cover] and no fixed [[objects]], but the board's material is mirror");
   EXPECT_CONTAINS(errorOf(std::string(kBase) + lambert + "[simulation]\nestimator = \"light\"\n"),
                   "bad.toml:22:13: simulation.estimator must be emitter or bidirectional (got \"light\")");
 }
