@@ -72,6 +72,9 @@ name = "D"
 position = [-0.02, 0.05, 0.0]
 )";
 
+// Appended to a scene: the bidirectional estimator (transport.h).
+const char* kBidirectional = "\n[simulation]\nestimator = \"bidirectional\"\n";
+
 // Three sensors 2 cm above a Lambert plate, facing it; the object far away.
 const std::string kOverABoard = R"(
 [[sensors]]
@@ -1331,25 +1334,29 @@ TEST(Transport, MeasuredMerlBrdfGivesTheAnalyticPowers) {
 
 TEST(Transport, MixtureMaterialQuadrature) {
   // Diffuse + glossy: 0.6 x Lambert 0.7 + 0.4 x Phong (0.8, k = 20), against the quadrature
-  // of that sum.
+  // of that sum; with the emitter estimator and the bidirectional one (the mixture's pdf in
+  // both sides' weights).
   const Vec3 c(0.025, 0.03, 0.035);
-  const Traced r = run(sphereWithMaterial(c, R"([material]
+  const std::string text = sphereWithMaterial(c, R"([material]
 model = "mixture"
 components = [ { model = "lambert", reflectance = 0.7, weight = 0.6 },
                { model = "phong", reflectance = 0.8, exponent = 20.0, weight = 0.4 } ]
-)"), 200000);
+)");
   const optics::PhongBrdf phong{0.8, 20.0};
-  const auto& s = r.desc.sensors;
-  for (std::size_t k = 0; k < 4; ++k)
-    for (std::size_t j : {std::size_t(0), std::size_t(3)}) {
-      const double P = convexSphereQuadrature(c, 0.008, s[k].position_m, s[j].position_m, [&](const Vec3& wi, const Vec3& wo) {
-        return 0.6 * (wi.z() > 0 && wo.z() > 0 ? 0.7 / kPi : 0.0) + 0.4 * phong.eval(wi, wo);
-      });
-      const PairPower& p = r.p.pairs[k * 4 + j];
-      std::cout << "mixture pair " << k << j << ": " << p.power << " +- " << p.stderr_W << " vs " << P << " ("
-                << (p.power - P) / p.stderr_W << " sigma)\n";
-      EXPECT_TRUE(agrees(p, P)) << "pair " << k << j;
-    }
+  for (const std::string& extra : {std::string(), std::string(kBidirectional)}) {
+    const Traced r = run(text + extra, 200000);
+    const auto& s = r.desc.sensors;
+    for (std::size_t k = 0; k < 4; ++k)
+      for (std::size_t j : {std::size_t(0), std::size_t(3)}) {
+        const double P = convexSphereQuadrature(c, 0.008, s[k].position_m, s[j].position_m, [&](const Vec3& wi, const Vec3& wo) {
+          return 0.6 * (wi.z() > 0 && wo.z() > 0 ? 0.7 / kPi : 0.0) + 0.4 * phong.eval(wi, wo);
+        });
+        const PairPower& p = r.p.pairs[k * 4 + j];
+        std::cout << scenes::estimatorName(r.desc.simulation.bidirectional) << " mixture pair " << k << j << ": " << p.power << " +- "
+                  << p.stderr_W << " vs " << P << " (" << (p.power - P) / p.stderr_W << " sigma)\n";
+        EXPECT_TRUE(agrees(p, P)) << scenes::estimatorName(r.desc.simulation.bidirectional) << " pair " << k << j;
+      }
+  }
 }
 
 TEST(Transport, TwoMaterialMeshIsTheSumOfItsParts) {
@@ -1659,10 +1666,6 @@ material = "black"
 // emitter side's by the balance heuristic. Each reference below is the same analytic
 // quadrature the emitter side is held to; the receiver side alone (receiverSideOnly) must meet
 // it by itself, so that neither side's error can hide behind a small weight.
-
-namespace {
-const char* kBidirectional = "\n[simulation]\nestimator = \"bidirectional\"\n";
-}  // namespace
 
 TEST(Transport, BidirectionalLambertSphereQuadrature) {
   // Every pair of the four sensors under a convex Lambert sphere: single scattering.
