@@ -489,7 +489,11 @@ double bsdfPdf(const PathVertex& v, const Vec3& from, const Vec3& to) {
 // fixed objects or a window (PathSampler::launch; ReceiverSampler): when e is outside the
 // object's bounding sphere, a uniform cone towards it, in a one-sample mixture (u3 < 1/2 the
 // cone) with the part's own distribution when the board can be reached; inside it, the own
-// distribution alone. `own` draws from that distribution (a local direction of `frame`).
+// distribution alone. `own` draws from that distribution (a local direction of `frame`). The
+// selector makes the integrand discontinuous in u3, which costs the scrambled Sobol' points
+// much of their gain: mixing the cone with the response for a receiver alone in the scene made
+// the Lambert sphere's time to precision ~400x worse (independent draws were unaffected), so
+// the mixture is kept to where the board needs it.
 template <class Own>
 Vec3 launchDirection(const Placed& pl, const Vec3& e, const Frame& frame, double u1, double u2, optics::SampleStream& rng, Own&& own) {
   const Vec3 toC = pl.centre - e;
