@@ -1282,6 +1282,10 @@ void PathSampler::finish(EnergyBudget& b) {
 // Diffuse lobes (and, with a board or fixed objects, every path with a diffuse vertex): the
 // path sampler, then the pairs' powers and standard errors.
 void EmitterRun::monteCarlo(EnergyBudget& budget) {
+  if (I.opt.receiverSideOnly) {  // the emitter side's weights are all 0: its paths would add nothing
+    for (const std::size_t j : P.rx) out.pairs[k * P.n + j] = {det[j], 0.0};
+    return;
+  }
   PathSampler ps(*this);
   runBatches([&](optics::SampleStream& rng) { ps.sample(rng); });
   ps.finish(budget);

@@ -1671,16 +1671,17 @@ TEST(Transport, BidirectionalLambertSphereQuadrature) {
   // Every pair of the four sensors under a convex Lambert sphere: single scattering.
   const Vec3 c(0.025, 0.03, 0.035);
   const std::string text = sphereWithMaterial(c, "[material]\nmodel = \"lambert\"\nreflectance = 0.7\n") + kBidirectional;
+  const scenes::SceneDesc d = scenes::parseSceneString(text, "test.toml");
+  std::vector<double> ref;
+  for (std::size_t k = 0; k < 4; ++k)
+    for (std::size_t j = 0; j < 4; ++j)
+      ref.push_back(convexSphereQuadrature(c, 0.008, d.sensors[k].position_m, d.sensors[j].position_m,
+                                           [](const Vec3& wi, const Vec3& wo) { return wi.z() > 0 && wo.z() > 0 ? 0.7 / kPi : 0.0; }));
   for (const bool receiverOnly : {false, true}) {
     const Traced r = run(text, 200000, 7, 0, optics::SampleStream::Kind::Sobol, receiverOnly);
     ASSERT_TRUE(r.desc.simulation.bidirectional);
-    const auto& s = r.desc.sensors;
-    for (std::size_t k = 0; k < 4; ++k)
-      for (std::size_t j = 0; j < 4; ++j) {
-        const double P = convexSphereQuadrature(c, 0.008, s[k].position_m, s[j].position_m,
-                                                [](const Vec3& wi, const Vec3& wo) { return wi.z() > 0 && wo.z() > 0 ? 0.7 / kPi : 0.0; });
-        EXPECT_TRUE(agrees(r.p.pairs[k * 4 + j], P)) << (receiverOnly ? "receiver side" : "both sides") << ", pair " << k << j;
-      }
+    for (std::size_t i = 0; i < 16; ++i)
+      EXPECT_TRUE(agrees(r.p.pairs[i], ref[i])) << (receiverOnly ? "receiver side" : "both sides") << ", pair " << i / 4 << i % 4;
     EXPECT_EQ(r.p.receiverSamplesUsed, std::vector<std::int64_t>(4, 200000));
   }
 }
@@ -1696,14 +1697,15 @@ TEST(Transport, BidirectionalPhongSphereQuadrature) {
     const double ca = wo.dot(Vec3(-wi.x(), -wi.y(), wi.z()));
     return wi.z() > 0 && wo.z() > 0 && ca > 0 ? rho * (k + 2) / (2 * kPi) * std::pow(ca, k) : 0.0;
   };
+  const scenes::SceneDesc d = scenes::parseSceneString(text, "test.toml");
+  std::vector<double> ref;
+  for (std::size_t e = 0; e < 4; ++e)
+    for (std::size_t j = 0; j < 4; ++j)  // A = 4e-6
+      ref.push_back(4.0 * convexSphereQuadrature(c, 0.008, d.sensors[e].position_m, d.sensors[j].position_m, phong, 900, 1800));
   for (const bool receiverOnly : {false, true}) {
     const Traced r = run(text, 200000, 7, 0, optics::SampleStream::Kind::Sobol, receiverOnly);
-    const auto& s = r.desc.sensors;
-    for (std::size_t e = 0; e < 4; ++e)
-      for (std::size_t j = 0; j < 4; ++j) {
-        const double P = 4.0 * convexSphereQuadrature(c, 0.008, s[e].position_m, s[j].position_m, phong, 1200, 2400);  // A = 4e-6
-        EXPECT_TRUE(agrees(r.p.pairs[e * 4 + j], P)) << (receiverOnly ? "receiver side" : "both sides") << ", pair " << e << j;
-      }
+    for (std::size_t i = 0; i < 16; ++i)
+      EXPECT_TRUE(agrees(r.p.pairs[i], ref[i])) << (receiverOnly ? "receiver side" : "both sides") << ", pair " << i / 4 << i % 4;
   }
 }
 

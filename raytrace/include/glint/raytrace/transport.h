@@ -96,7 +96,7 @@ struct TraceOptions {
   bool bidirectional = false;
   // Tests: the bidirectional estimator with its weights set to the receiver's connection alone
   // (1 where it can make the path, the emitter side's Monte Carlo weighted 0, its deterministic
-  // terms kept): the receiver side as an estimator by itself.
+  // terms kept, its paths not traced; no energy budget): the receiver side as an estimator by itself.
   bool receiverSideOnly = false;
   // Fault injection (tests): with k > 0, the launch throughput of every k-th Monte Carlo
   // sample of each (position, emitter), counting from the first, is NaN (and of each
