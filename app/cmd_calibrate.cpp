@@ -53,9 +53,8 @@ Action addCalibrate(CLI::App& app) {
     co.progress = progressBar(o->quiet);
     co.notice = noticePrinter();
     co.journal = o->out + ".journal";
-    studies::createParentFolder(o->out, "--out");
-    std::optional<studies::OutputLock> lock;  // one writer of MODEL and its journal (rank 0 writes)
-    if (studies::isRoot()) lock.emplace(studies::OutputLock::file(o->out));
+    // One writer of MODEL and its journal (rank 0 writes).
+    const studies::OutputFolder folder(o->out, "--out", studies::isRoot(), studies::OutputFolder::Kind::File);
     co.resume = o->resume;
     const studies::CalibrationResult r = studies::runCalibration(d, co);
     if (!studies::isRoot()) return kExitOk;  // MPI: the other ranks only traced

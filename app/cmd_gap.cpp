@@ -63,9 +63,7 @@ Action addGap(CLI::App& app) {
       go.calibratedFile = o->calibrated;
     }
     if (go.gain.unknown()) printIdentifiability(d);
-    studies::createFolder(o->out, "--out");
-    std::optional<studies::OutputLock> lock;  // one writer per folder, for the whole run (rank 0 writes)
-    if (studies::isRoot()) lock.emplace(studies::OutputLock::folder(o->out));
+    const studies::OutputFolder folder(o->out, "--out", studies::isRoot());  // one writer, for the whole run (rank 0 writes)
     go.threads = o->threads;
     go.maxMemory = maxMemoryOf(o->maxMemory);
     go.progress = progressBar(o->quiet);

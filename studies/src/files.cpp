@@ -5,6 +5,7 @@
 #include <signal.h>
 #include <sys/file.h>
 #include <sys/random.h>
+#include <sys/stat.h>
 #include <sys/statvfs.h>
 #include <unistd.h>
 
@@ -14,6 +15,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -254,11 +256,19 @@ namespace {
 // The locks this process holds: a nested lock of the same file is shared, not refused.
 struct HeldLock {
   int fd = -1, count = 0;
+  bool created = false;  // this process created the lock file
 };
 std::mutex g_locksMutex;
 std::map<std::string, HeldLock>& heldLocks() {
   static std::map<std::string, HeldLock> m;
   return m;
+}
+
+// True when fd is still the file at `path` (a lock file removed and made anew in between is
+// another file: its flock would not exclude anyone).
+bool sameFile(int fd, const std::string& path) {
+  struct stat a {}, b {};
+  return ::fstat(fd, &a) == 0 && ::stat(path.c_str(), &b) == 0 && a.st_dev == b.st_dev && a.st_ino == b.st_ino;
 }
 }  // namespace
 
@@ -269,20 +279,30 @@ OutputLock::OutputLock(const std::string& lockFile, const std::string& what) {
   std::lock_guard<std::mutex> g(g_locksMutex);
   HeldLock& h = heldLocks()[m_key];
   if (h.count++ > 0) return;
-  h.fd = ::open(lockFile.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
-  if (h.fd < 0) {
-    const std::string msg = osError(lockFile, "cannot create the lock file");
-    heldLocks().erase(m_key);
-    throw std::runtime_error(msg);
-  }
-  if (::flock(h.fd, LOCK_EX | LOCK_NB) != 0) {
-    char buf[32] = {0};
-    const ssize_t n = ::pread(h.fd, buf, sizeof buf - 1, 0);
-    const std::string pid = n > 0 ? std::string(buf, std::size_t(n)) : std::string("?");
-    ::close(h.fd);
-    heldLocks().erase(m_key);
-    throw std::runtime_error(what + ": another glint run (pid " + pid.substr(0, pid.find_first_of(" \n")) +
-                             ") is writing there; wait for it or choose another output");
+  for (int attempt = 0;; ++attempt) {
+    h.created = true;
+    h.fd = ::open(lockFile.c_str(), O_RDWR | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (h.fd < 0 && errno == EEXIST) {
+      h.created = false;
+      h.fd = ::open(lockFile.c_str(), O_RDWR | O_NOFOLLOW | O_CLOEXEC);
+    }
+    if (h.fd < 0 && errno == ENOENT && attempt < 100) continue;  // removed between the two opens
+    if (h.fd < 0) {
+      const std::string msg = osError(lockFile, "cannot create the lock file");
+      heldLocks().erase(m_key);
+      throw std::runtime_error(msg);
+    }
+    if (::flock(h.fd, LOCK_EX | LOCK_NB) != 0) {
+      char buf[32] = {0};
+      const ssize_t n = ::pread(h.fd, buf, sizeof buf - 1, 0);
+      const std::string pid = n > 0 ? std::string(buf, std::size_t(n)) : std::string("?");
+      ::close(h.fd);
+      heldLocks().erase(m_key);
+      throw std::runtime_error(what + ": another glint run (pid " + pid.substr(0, pid.find_first_of(" \n")) +
+                               ") is writing there; wait for it or choose another output");
+    }
+    if (sameFile(h.fd, lockFile) || attempt >= 100) break;
+    ::close(h.fd);  // the file was removed by the run that held it: lock the one there now
   }
   const std::string pid = std::to_string(::getpid()) + "\n";
   if (::ftruncate(h.fd, 0) != 0 || ::pwrite(h.fd, pid.data(), pid.size(), 0) != ssize_t(pid.size())) {
@@ -290,19 +310,63 @@ OutputLock::OutputLock(const std::string& lockFile, const std::string& what) {
   }
 }
 
-OutputLock::~OutputLock() {
+OutputLock::~OutputLock() { release(false); }
+
+void OutputLock::release(bool removeCreated) {
+  if (m_key.empty()) return;
   std::lock_guard<std::mutex> g(g_locksMutex);
   auto it = heldLocks().find(m_key);
-  if (it == heldLocks().end() || --it->second.count > 0) return;
+  if (it == heldLocks().end() || --it->second.count > 0) {
+    m_key.clear();
+    return;
+  }
+  // Removed while still held, so no other run can lock the old file and believe it alone.
+  if (removeCreated && it->second.created) ::unlink(m_key.c_str());
   ::close(it->second.fd);  // releases the flock
   heldLocks().erase(it);
+  m_key.clear();
 }
+
+void OutputLock::discard() { release(true); }
 
 OutputLock OutputLock::folder(const std::string& dir) { return OutputLock((fs::path(dir) / ".glint.lock").string(), dir); }
 
 OutputLock OutputLock::file(const std::string& path) {
   const fs::path p(path);
   return OutputLock((p.parent_path() / ("." + p.filename().string() + ".glint.lock")).string(), path);
+}
+
+OutputFolder::OutputFolder(const std::string& path, const std::string& flag, bool lock, Kind kind)
+    : m_exceptions(std::uncaught_exceptions()) {
+  const std::string dir = kind == Kind::File ? fs::path(path).parent_path().string() : path;
+  std::error_code ec;
+  fs::path top = fs::absolute(dir.empty() ? "." : dir, ec).lexically_normal();
+  if (!top.has_filename()) top = top.parent_path();  // "out/" is "out"
+  for (fs::path p = top; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+    m_created.push_back(p);  // deepest first
+    if (p == p.parent_path()) break;
+  }
+  try {
+    if (!dir.empty()) createFolder(dir, flag);
+    if (lock) m_lock.emplace(kind == Kind::File ? OutputLock::file(path) : OutputLock::folder(dir));
+  } catch (...) {
+    removeCreated();
+    throw;
+  }
+}
+
+OutputFolder::~OutputFolder() {
+  if (std::uncaught_exceptions() <= m_exceptions) return;  // the lock is released as it is
+  if (m_lock) m_lock->discard();
+  removeCreated();
+}
+
+void OutputFolder::removeCreated() noexcept {
+  for (const fs::path& p : m_created) {
+    std::error_code ec;
+    if (!fs::is_directory(p, ec) || !fs::is_empty(p, ec) || ec) return;  // something was written there
+    fs::remove(p, ec);
+  }
 }
 
 namespace {

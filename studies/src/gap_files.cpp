@@ -363,8 +363,7 @@ GapResult runGapToFolder(const scenes::SceneDesc& d, const GapOptions& o, const 
 }
 
 void writeGapFiles(const scenes::SceneDesc& d, const GapResult& r, const std::string& dir) {
-  createFolder(dir, "--out");
-  const OutputLock lock = OutputLock::folder(dir);
+  const OutputFolder folder(dir, "--out");
   FileSet files;
   addGapFiles(files, d, r, dir);
   files.commit();

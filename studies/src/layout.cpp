@@ -138,8 +138,7 @@ LayoutAnalysis analyzeLayout(const scenes::SceneDesc& d) {
 
 void writeLayoutFiles(const LayoutAnalysis& L, const std::string& dir) {
   using Json = nlohmann::ordered_json;
-  createFolder(dir, "--out");
-  const OutputLock lock = OutputLock::folder(dir);
+  const OutputFolder folder(dir, "--out");
   Json js;
   js["scene"] = L.scene;
   js["sensors"] = L.names.size();

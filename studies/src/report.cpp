@@ -422,8 +422,7 @@ void printPdf(const fs::path& html, const fs::path& pdf) {
 ReportSummary writeReport(const scenes::SceneDesc& d, const std::string& folder, const ReportOptions& o) {
   if (o.figures == render::PlotFormat::Pdf) throw InputError("--figures pdf: a web page cannot show PDF images (use png or svg)");
   const fs::path dir(folder);
-  createFolder(folder, "--out");
-  const OutputLock lock = OutputLock::folder(folder);
+  const OutputFolder out(folder, "--out");
   ReportSummary sum;
 
   // 1. The gap study: reuse or run.

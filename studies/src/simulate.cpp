@@ -354,9 +354,7 @@ SimulateSummary simulateToFolder(const scenes::SceneDesc& scene, const SimulateO
   const scenes::SceneDesc d = withSimulateOptions(scene, o);
   const bool rt = d.simulation.model == scenes::SimulationModel::Raytrace;
   if (out.maps > 0 && !rt) throw InputError("--maps needs --model raytrace (or simulation.model = \"raytrace\")");
-  createFolder(out.folder, "--out");
-  std::optional<OutputLock> lock;  // rank 0 writes; the other MPI ranks only compute
-  if (isRoot()) lock.emplace(OutputLock::folder(out.folder));
+  const OutputFolder folder(out.folder, "--out", isRoot());  // rank 0 writes; the other MPI ranks only compute
   // About 100 bytes a row (and 22 more for the noisy reading); the blocks keep memory small.
   const double rows = double(d.positions.size()) * double(d.sensors.size() * d.sensors.size());
   checkResources("glint simulate (" + std::to_string(d.positions.size()) + " positions)", 0, rows * (d.noise ? 122 : 100), out.folder,

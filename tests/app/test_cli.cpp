@@ -1147,6 +1147,38 @@ TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
   EXPECT_CONTAINS(bad.err, "measurements.csv.journal: written by another run");
 }
 
+TEST(CliRobust, ARefusedRunLeavesNoFolderAndNoLockBehind) {
+  // Refused before they write (too little disk, too much memory): exit 2, and the folders
+  // the run created (parents included) and its lock file are gone again; a folder that was
+  // there stays, empty. Runs that write keep their folder.
+  const std::string huge = "{ min = [1.0, 1.0, 1.0], max = [2.0, 2.0, 2.0], steps = [2000, 2000, 2000] }";
+  const std::string m4 = src("scenes/mouse4.toml");
+  const fs::path base = scratch() / "refused";
+  fs::create_directories(base / "there");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"simulate", m4, "--set", "positions.grid=" + huge, "--out", "{O}"}, "free: free some space"},
+      {{"simulate", m4, "--model", "raytrace", "--set", "positions.grid=" + huge, "--out", "{O}/"}, "free: free some space"},
+      {{"gap", m4, "--set", "gap.grid=" + huge, "--out", "{O}"}, "of memory, more than the limit"},
+      {{"calibrate", m4, "--set", "calibration.grid=" + huge, "--out", "{O}/model.json"}, "of memory, more than the limit"},
+  };
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    for (const fs::path& out : {base / ("new" + std::to_string(k)) / "a" / "b", base / "there"}) {
+      std::vector<std::string> args = cases[k].first;
+      for (auto& a : args)
+        if (const auto p = a.find("{O}"); p != std::string::npos) a.replace(p, 3, out.string());
+      const Result r = glint(args);
+      EXPECT_EQ(r.code, 2) << args[0] << " " << out << ": " << r.err;
+      EXPECT_CONTAINS(r.err, cases[k].second);
+    }
+    EXPECT_FALSE(fs::exists(base / ("new" + std::to_string(k)))) << cases[k].first[0] << " left its folders";
+    ASSERT_TRUE(fs::is_directory(base / "there"));
+    EXPECT_TRUE(fs::is_empty(base / "there")) << cases[k].first[0] << " left a file in a folder that was there";
+  }
+  const fs::path ok = base / "ok" / "sim";
+  ASSERT_EQ(glint({"simulate", m4, "--out", ok.string(), "--quiet"}).code, 0);
+  EXPECT_TRUE(fs::exists(ok / "measurements.csv"));
+}
+
 TEST(CliRobust, NonFiniteDeterministicTermsAreDroppedAndCounted) {
   // Every deterministic term NaN (fault injection): the mirror ball's pairs are its glints
   // alone, so each of the 4 emitters drops one per receiver at each of the 2 positions; the

@@ -6,6 +6,7 @@
 // naming the path and the OS error and leaves nothing under the final name. Temporaries left
 // by a killed run are removed by the next write of the same file.
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -71,9 +72,35 @@ public:
   OutputLock& operator=(const OutputLock&) = delete;
   static OutputLock folder(const std::string& dir);
   static OutputLock file(const std::string& path);  // DIR/.NAME.glint.lock for DIR/NAME and its journal
+  // Releases the lock and, when this process created the lock file and holds it alone,
+  // removes the file first (still locked, so no other run locks the removed file).
+  void discard();
 
 private:
+  void release(bool removeCreated);
   std::string m_key;
+};
+
+// The output folder of one run: created with its parents when missing (see createFolder)
+// and locked when `lock` is set (MPI rank 0 writes, the others do not lock): the folder
+// (OutputLock::folder), or with Kind::File one file of it, `path` naming the file
+// (OutputLock::file; its parent is the folder). When the run leaves by an exception, what it created and left empty goes again: the
+// lock file, then the folders it created, deepest first, as long as they are empty. So a run
+// refused before it wrote (too little disk, too much memory, a bad value found late)
+// leaves nothing behind; a failed run's journal keeps its folder for --resume.
+class OutputFolder {
+public:
+  enum class Kind { Folder, File };
+  OutputFolder(const std::string& path, const std::string& flag, bool lock = true, Kind kind = Kind::Folder);
+  ~OutputFolder();
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+
+private:
+  void removeCreated() noexcept;
+  int m_exceptions;
+  std::vector<std::filesystem::path> m_created;  // deepest first
+  std::optional<OutputLock> m_lock;
 };
 
 std::string sha256Hex(std::string_view bytes);
