@@ -49,18 +49,12 @@ Spread spreadAt(const std::vector<const TriCurve*>& set, double c) {
   return {mean, s};
 }
 
-Estimate triangleMethod(const Array& a, const Measurements& m, const Options& o, bool selfPairs) {
-  const std::size_t n = a.size();
-  if (n < 3) return Estimate::fail(Status::Insufficient, "fewer than three sensors");
-  const PlaneFrame frame = PlaneFrame::of(a);
-  if (!frame.planar) return Estimate::fail(Status::Degenerate, "the array is not planar");
-  if (frame.collinear) return Estimate::fail(Status::Degenerate, "the sensors are collinear");
-  const PairW w = PairW::of(m, o.noise);
-  std::vector<Vec2> s(n);
-  for (std::size_t i = 0; i < n; ++i) s[i] = frame.toLocal(a.sensor(i)).head<2>();
-
+// The curve of every triangle of sensors (plane coordinates s) whose three pairs are measured,
+// with its admissible range of c; `anyTriangle` tells whether any triple was not collinear.
+std::vector<TriCurve> triangleCurves(const std::vector<Vec2>& s, const PairW& w, bool selfPairs, bool& anyTriangle) {
+  const std::size_t n = s.size();
   std::vector<TriCurve> curves;
-  bool anyTriangle = false;
+  anyTriangle = false;
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = i + 1; j < n; ++j)
       for (std::size_t k = j + 1; k < n; ++k) {
@@ -78,6 +72,62 @@ Estimate triangleMethod(const Array& a, const Measurements& m, const Options& o,
         }
         curves.push_back(tc);
       }
+  return curves;
+}
+
+// The gain c (and its triangles) of least spread over the regions of equally many admissible
+// triangles: a scan of 96 steps in ln c on each region, then golden section around its best
+// point.
+std::pair<double, std::vector<const TriCurve*>> leastSpreadGain(const std::vector<TriCurve>& curves,
+                                                                const std::map<std::vector<int>, std::pair<double, double>>& regions) {
+  double bestF = std::numeric_limits<double>::infinity(), bestC = 0;
+  std::vector<const TriCurve*> bestSet;
+  for (const auto& [idx, range] : regions) {
+    std::vector<const TriCurve*> set;
+    for (int k : idx) set.push_back(&curves[static_cast<std::size_t>(k)]);
+    const double l0 = std::log(range.first), l1 = std::log(range.second);
+    auto F = [&](double l) { return spreadAt(set, std::exp(l)).sumSq; };
+    const int nScan = 96;
+    int bi = 0;
+    double bf = std::numeric_limits<double>::infinity();
+    for (int i = 0; i <= nScan; ++i) {
+      const double f = F(l0 + (l1 - l0) * i / nScan);
+      if (f < bf) bf = f, bi = i;
+    }
+    // Golden section on the bracket around the best scan point.
+    double a0 = l0 + (l1 - l0) * std::max(0, bi - 1) / nScan, b0 = l0 + (l1 - l0) * std::min(nScan, bi + 1) / nScan;
+    const double g = (std::sqrt(5.0) - 1) / 2;
+    double x1 = b0 - g * (b0 - a0), x2 = a0 + g * (b0 - a0), f1 = F(x1), f2 = F(x2);
+    for (int it = 0; it < 200 && (b0 - a0) > 1e-15 * std::max(1.0, std::abs(a0)); ++it) {
+      if (f1 <= f2) {
+        b0 = x2, x2 = x1, f2 = f1, x1 = b0 - g * (b0 - a0), f1 = F(x1);
+      } else {
+        a0 = x1, x1 = x2, f1 = f2, x2 = a0 + g * (b0 - a0), f2 = F(x2);
+      }
+    }
+    const double lbest = f1 <= f2 ? x1 : x2;
+    const double fb = std::min({f1, f2, bf});
+    if (fb < bestF) {
+      bestF = fb;
+      bestC = std::exp(fb == bf && bf < std::min(f1, f2) ? l0 + (l1 - l0) * bi / nScan : lbest);
+      bestSet = set;
+    }
+  }
+  return {bestC, bestSet};
+}
+
+Estimate triangleMethod(const Array& a, const Measurements& m, const Options& o, bool selfPairs) {
+  const std::size_t n = a.size();
+  if (n < 3) return Estimate::fail(Status::Insufficient, "fewer than three sensors");
+  const PlaneFrame frame = PlaneFrame::of(a);
+  if (!frame.planar) return Estimate::fail(Status::Degenerate, "the array is not planar");
+  if (frame.collinear) return Estimate::fail(Status::Degenerate, "the sensors are collinear");
+  const PairW w = PairW::of(m, o.noise);
+  std::vector<Vec2> s(n);
+  for (std::size_t i = 0; i < n; ++i) s[i] = frame.toLocal(a.sensor(i)).head<2>();
+
+  bool anyTriangle = false;
+  const std::vector<TriCurve> curves = triangleCurves(s, w, selfPairs, anyTriangle);
   if (!anyTriangle) return Estimate::fail(Status::Degenerate, "every triple of sensors is collinear");
   if (curves.empty()) return Estimate::fail(Status::Insufficient, "no triangle has all its pairs measured");
 
@@ -143,39 +193,7 @@ Estimate triangleMethod(const Array& a, const Measurements& m, const Options& o,
   }
   if (best < 2) return Estimate::fail(Status::Inadmissible, "fewer than two triangles are admissible at any common gain");
 
-  double bestF = std::numeric_limits<double>::infinity(), bestC = 0;
-  std::vector<const TriCurve*> bestSet;
-  for (const auto& [idx, range] : regions) {
-    std::vector<const TriCurve*> set;
-    for (int k : idx) set.push_back(&curves[static_cast<std::size_t>(k)]);
-    const double l0 = std::log(range.first), l1 = std::log(range.second);
-    auto F = [&](double l) { return spreadAt(set, std::exp(l)).sumSq; };
-    const int nScan = 96;
-    int bi = 0;
-    double bf = std::numeric_limits<double>::infinity();
-    for (int i = 0; i <= nScan; ++i) {
-      const double f = F(l0 + (l1 - l0) * i / nScan);
-      if (f < bf) bf = f, bi = i;
-    }
-    // Golden section on the bracket around the best scan point.
-    double a0 = l0 + (l1 - l0) * std::max(0, bi - 1) / nScan, b0 = l0 + (l1 - l0) * std::min(nScan, bi + 1) / nScan;
-    const double g = (std::sqrt(5.0) - 1) / 2;
-    double x1 = b0 - g * (b0 - a0), x2 = a0 + g * (b0 - a0), f1 = F(x1), f2 = F(x2);
-    for (int it = 0; it < 200 && (b0 - a0) > 1e-15 * std::max(1.0, std::abs(a0)); ++it) {
-      if (f1 <= f2) {
-        b0 = x2, x2 = x1, f2 = f1, x1 = b0 - g * (b0 - a0), f1 = F(x1);
-      } else {
-        a0 = x1, x1 = x2, f1 = f2, x2 = a0 + g * (b0 - a0), f2 = F(x2);
-      }
-    }
-    const double lbest = f1 <= f2 ? x1 : x2;
-    const double fb = std::min({f1, f2, bf});
-    if (fb < bestF) {
-      bestF = fb;
-      bestC = std::exp(fb == bf && bf < std::min(f1, f2) ? l0 + (l1 - l0) * bi / nScan : lbest);
-      bestSet = set;
-    }
-  }
+  const auto [bestC, bestSet] = leastSpreadGain(curves, regions);
   return finish(bestSet, bestC);
 }
 
