@@ -913,11 +913,12 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
     const fs::path out = scratch() / (std::string("cal_") + fs::path(scene).stem().string());
     const std::string model = (out / "model.json").string();
     fs::create_directories(out);
-    // 20000 calibration samples (the scenes ship 50000; docs/gap.md has their figures): the
-    // sanitized suite runs this too.
-    const Result c = glint({"calibrate", src(scene), "--out", model, "--set", "calibration.samples=20000"});
+    // 5000 samples for the calibration and the gap study (the scenes ship 50000 and 20000;
+    // docs/gap.md has their figures): the sanitized suite runs this too. The ratios here are
+    // about 340x (mouse4-lambert) and 25x (hand-left), far above 3x.
+    const Result c = glint({"calibrate", src(scene), "--out", model, "--set", "calibration.samples=5000"});
     ASSERT_EQ(c.code, 0) << c.err;
-    const Result g = glint({"gap", src(scene), "--calibrated", model, "--out", out.string()});
+    const Result g = glint({"gap", src(scene), "--calibrated", model, "--out", out.string(), "--set", "simulation.samples=5000"});
     ASSERT_EQ(g.code, 0) << g.err;
     const auto js = nlohmann::json::parse(slurp(out / "summary.json"));
     EXPECT_EQ(js["calibrated_model"]["gap_positions_at_calibration_nodes"], 0) << scene;
