@@ -356,8 +356,10 @@ OutputFolder::OutputFolder(const std::string& path, const std::string& flag, boo
 }
 
 OutputFolder::~OutputFolder() {
-  if (std::uncaught_exceptions() <= m_exceptions) return;  // the lock is released as it is
-  if (m_lock) m_lock->discard();
+  // On success the lock is released as it is; a rank that does not write leaves the folder
+  // to the one that does.
+  if (std::uncaught_exceptions() <= m_exceptions || !m_lock) return;
+  m_lock->discard();
   removeCreated();
 }
 

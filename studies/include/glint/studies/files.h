@@ -84,9 +84,10 @@ private:
 // The output folder of one run: created with its parents when missing (see createFolder)
 // and locked when `lock` is set (MPI rank 0 writes, the others do not lock): the folder
 // (OutputLock::folder), or with Kind::File one file of it, `path` naming the file
-// (OutputLock::file; its parent is the folder). When the run leaves by an exception, what it created and left empty goes again: the
-// lock file, then the folders it created, deepest first, as long as they are empty. So a run
-// refused before it wrote (too little disk, too much memory, a bad value found late)
+// (OutputLock::file; its parent is the folder). When a locking run leaves by an exception,
+// what it created and left empty goes again: the lock file, then the folders it created,
+// deepest first, as long as they are empty (a rank that does not lock removes nothing). So a
+// run refused before it wrote (too little disk, too much memory, a bad value found late)
 // leaves nothing behind; a failed run's journal keeps its folder for --resume.
 class OutputFolder {
 public:
