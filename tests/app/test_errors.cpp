@@ -204,6 +204,16 @@ std::string quote(const std::string& s) {
   return q + "'";
 }
 
+// Every path below `d` (files and folders), the commands' .err captures left out.
+std::set<std::string> entriesBelow(const fs::path& d) {
+  std::set<std::string> s;
+  for (const auto& e : fs::recursive_directory_iterator(d)) {
+    const std::string rel = fs::relative(e.path(), d).string();
+    if (rel.size() < 4 || rel.compare(rel.size() - 4, 4, ".err") != 0) s.insert(rel);
+  }
+  return s;
+}
+
 class ErrorCatalogue : public ::testing::TestWithParam<Case> {};
 
 }  // namespace
@@ -223,6 +233,7 @@ TEST_P(ErrorCatalogue, ExitCodeAndMessage) {
   }
   const fs::path err = dir() / (std::string(c.id) + ".err");
   cmd += " >/dev/null 2>" + quote(err.string());
+  const std::set<std::string> before = entriesBelow(dir());
   const int st = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(st)) << c.id << ": crashed";
   const std::string e = slurp(err);
@@ -231,6 +242,12 @@ TEST_P(ErrorCatalogue, ExitCodeAndMessage) {
   // Bad input writes nothing: no output files appear for the failing cases with --out.
   if (std::string(c.id) == "E-CLI-MAPS") {
     EXPECT_FALSE(fs::exists(dir() / "maps")) << "a usage error creates no --out folder";
+  }
+  // A failed command leaves nothing behind: no file, no folder, no lock file.
+  if (c.code != 0) {
+    for (const std::string& e : entriesBelow(dir())) {
+      EXPECT_TRUE(before.count(e)) << c.id << " left " << e;
+    }
   }
   if (c.code == 2) {
     EXPECT_FALSE(fs::exists(dir() / "maps" / "measurements.csv"));
