@@ -336,6 +336,31 @@ OutputLock OutputLock::file(const std::string& path) {
   return OutputLock((p.parent_path() / ("." + p.filename().string() + ".glint.lock")).string(), path);
 }
 
+namespace {
+// The entries of folder `dir` (none when it cannot be read); never throws.
+std::vector<fs::directory_entry> entriesOf(const fs::path& dir) noexcept {
+  std::vector<fs::directory_entry> v;
+  try {
+    std::error_code ec;
+    for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) v.push_back(*it);
+  } catch (...) {
+    v.clear();  // out of memory: remove nothing
+  }
+  return v;
+}
+
+// The folders among `entries` (not links), each removed with the empty folders inside it
+// when they are empty, deepest first.
+void removeEmptyFolders(const std::vector<fs::directory_entry>& entries) noexcept {
+  for (const auto& e : entries) {
+    std::error_code ec;
+    if (e.is_symlink(ec) || !e.is_directory(ec)) continue;
+    removeEmptyFolders(entriesOf(e.path()));
+    if (fs::is_empty(e.path(), ec) && !ec) fs::remove(e.path(), ec);
+  }
+}
+}  // namespace
+
 OutputFolder::OutputFolder(const std::string& path, const std::string& flag, bool lock, Kind kind)
     : m_exceptions(std::uncaught_exceptions()) {
   const std::string dir = kind == Kind::File ? fs::path(path).parent_path().string() : path;
@@ -346,6 +371,8 @@ OutputFolder::OutputFolder(const std::string& path, const std::string& flag, boo
     m_created.push_back(p);  // deepest first
     if (p == p.parent_path()) break;
   }
+  m_dir = fs::path(dir.empty() ? "." : dir);
+  for (const auto& e : entriesOf(m_dir)) m_before.insert(e.path().filename().string());
   try {
     if (!dir.empty()) createFolder(dir, flag);
     if (lock) m_lock.emplace(kind == Kind::File ? OutputLock::file(path) : OutputLock::folder(dir));
@@ -363,7 +390,13 @@ OutputFolder::~OutputFolder() {
   removeCreated();
 }
 
+
 void OutputFolder::removeCreated() noexcept {
+  // The folders that appeared in the output folder during the run are the run's own (the
+  // lock kept other runs out): removed while empty, with the empty ones inside them.
+  std::vector<fs::directory_entry> appeared = entriesOf(m_dir);
+  std::erase_if(appeared, [&](const fs::directory_entry& e) { return m_before.count(e.path().filename().string()) > 0; });
+  removeEmptyFolders(appeared);
   for (const fs::path& p : m_created) {
     std::error_code ec;
     if (!fs::is_directory(p, ec) || !fs::is_empty(p, ec) || ec) return;  // something was written there

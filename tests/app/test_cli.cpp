@@ -1150,8 +1150,8 @@ TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
 
 TEST(CliRobust, ARefusedRunLeavesNoFolderAndNoLockBehind) {
   // Refused before they write (too little disk, too much memory): exit 2, and the folders
-  // the run created (parents included) and its lock file are gone again; a folder that was
-  // there stays, empty. Runs that write keep their folder.
+  // the run created (parents and subfolders included) and its lock file are gone again; a
+  // folder that was there stays, empty. Runs that write keep their folder.
   const std::string huge = "{ min = [1.0, 1.0, 1.0], max = [2.0, 2.0, 2.0], steps = [2000, 2000, 2000] }";
   const std::string m4 = src("scenes/mouse4.toml");
   const fs::path base = scratch() / "refused";
@@ -1161,6 +1161,8 @@ TEST(CliRobust, ARefusedRunLeavesNoFolderAndNoLockBehind) {
       {{"simulate", m4, "--model", "raytrace", "--set", "positions.grid=" + huge, "--out", "{O}/"}, "free: free some space"},
       {{"gap", m4, "--set", "gap.grid=" + huge, "--out", "{O}"}, "of memory, more than the limit"},
       {{"calibrate", m4, "--set", "calibration.grid=" + huge, "--out", "{O}/model.json"}, "of memory, more than the limit"},
+      // The report makes its gap/ folder before its study is refused.
+      {{"report", m4, "--set", "gap.grid=" + huge, "--out", "{O}", "--quiet"}, "of memory, more than the limit"},
   };
   for (std::size_t k = 0; k < cases.size(); ++k) {
     for (const fs::path& out : {base / ("new" + std::to_string(k)) / "a" / "b", base / "there"}) {

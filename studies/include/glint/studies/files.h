@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -85,8 +86,9 @@ private:
 // and locked when `lock` is set (MPI rank 0 writes, the others do not lock): the folder
 // (OutputLock::folder), or with Kind::File one file of it, `path` naming the file
 // (OutputLock::file; its parent is the folder). When a locking run leaves by an exception,
-// what it created and left empty goes again: the lock file, then the folders it created,
-// deepest first, as long as they are empty (a rank that does not lock removes nothing). So a
+// what it created and left empty goes again: the lock file, the empty folders that appeared
+// in the output folder during the run, then the folders it created, deepest first, as long
+// as they are empty (a rank that does not lock removes nothing). So a
 // run refused before it wrote (too little disk, too much memory, a bad value found late)
 // leaves nothing behind; a failed run's journal keeps its folder for --resume.
 class OutputFolder {
@@ -101,6 +103,8 @@ private:
   void removeCreated() noexcept;
   int m_exceptions;
   std::vector<std::filesystem::path> m_created;  // deepest first
+  std::filesystem::path m_dir;                    // the output folder
+  std::set<std::string> m_before;                 // the names in it when the run began
   std::optional<OutputLock> m_lock;
 };
 
