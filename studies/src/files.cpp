@@ -377,7 +377,7 @@ OutputFolder::OutputFolder(const std::string& path, const std::string& flag, boo
     if (!dir.empty()) createFolder(dir, flag);
     if (lock) m_lock.emplace(kind == Kind::File ? OutputLock::file(path) : OutputLock::folder(dir));
   } catch (...) {
-    removeCreated();
+    removeCreated(false);  // a run holding the lock may be making its folders there
     throw;
   }
 }
@@ -387,16 +387,17 @@ OutputFolder::~OutputFolder() {
   // to the one that does.
   if (std::uncaught_exceptions() <= m_exceptions || !m_lock) return;
   m_lock->discard();
-  removeCreated();
+  removeCreated(true);
 }
 
-
-void OutputFolder::removeCreated() noexcept {
-  // The folders that appeared in the output folder during the run are the run's own (the
-  // lock kept other runs out): removed while empty, with the empty ones inside them.
-  std::vector<fs::directory_entry> appeared = entriesOf(m_dir);
-  std::erase_if(appeared, [&](const fs::directory_entry& e) { return m_before.count(e.path().filename().string()) > 0; });
-  removeEmptyFolders(appeared);
+void OutputFolder::removeCreated(bool appeared) noexcept {
+  // The folders that appeared in the output folder while the run held its lock are the run's
+  // own: removed while empty, with the empty ones inside them.
+  if (appeared) {
+    std::vector<fs::directory_entry> mine = entriesOf(m_dir);
+    std::erase_if(mine, [&](const fs::directory_entry& e) { return m_before.count(e.path().filename().string()) > 0; });
+    removeEmptyFolders(mine);
+  }
   for (const fs::path& p : m_created) {
     std::error_code ec;
     if (!fs::is_directory(p, ec) || !fs::is_empty(p, ec) || ec) return;  // something was written there

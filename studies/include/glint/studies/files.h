@@ -100,7 +100,7 @@ public:
   OutputFolder& operator=(const OutputFolder&) = delete;
 
 private:
-  void removeCreated() noexcept;
+  void removeCreated(bool appeared) noexcept;  // appeared: also the folders made in the output folder
   int m_exceptions;
   std::vector<std::filesystem::path> m_created;  // deepest first
   std::filesystem::path m_dir;                    // the output folder
