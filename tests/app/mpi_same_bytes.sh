@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 8: `mpirun -np 2 glint simulate|gap|calibrate` writes the same bytes as one process.
+# `mpirun -np 2 glint simulate|gap|calibrate` writes the same bytes as one process (both estimators).
 # Usage: mpi_same_bytes.sh GLINT MPIEXEC SOURCE_DIR
 set -euo pipefail
 glint=$1 mpiexec=$2 src=$3
@@ -18,6 +18,17 @@ same "$tmp/one/measurements.csv" "$tmp/two/measurements.csv"
 "$glint" simulate "$scene" --set "$grid" --model ideal-sum --out "$tmp/one_ideal" --quiet
 mpi simulate "$scene" --set "$grid" --model ideal-sum --out "$tmp/two_ideal" --quiet
 same "$tmp/one_ideal/measurements.csv" "$tmp/two_ideal/measurements.csv"
+
+# The bidirectional estimator (the receivers' paths on their own streams) on the hand over a board.
+hand="$src/scenes/hand-left.toml"
+bidir=(--model raytrace --set simulation.estimator=bidirectional --set simulation.samples=1000
+       --set 'positions.grid={ min = [5.0, 5.5, 7.0], max = [6.0, 6.5, 13.0], steps = [2, 2, 3] }')  # 3 blocks of 4
+"$glint" simulate "$hand" "${bidir[@]}" --out "$tmp/one_bidir" --quiet
+mpi simulate "$hand" "${bidir[@]}" --out "$tmp/two_bidir" --quiet
+same "$tmp/one_bidir/measurements.csv" "$tmp/two_bidir/measurements.csv"
+grep -v '"date"' "$tmp/one_bidir/meta.json" > "$tmp/one_bidir/meta.nodate"
+grep -v '"date"' "$tmp/two_bidir/meta.json" > "$tmp/two_bidir/meta.nodate"
+same "$tmp/one_bidir/meta.nodate" "$tmp/two_bidir/meta.nodate"
 
 "$glint" gap "$scene" --set simulation.samples=1000 --out "$tmp/gap1" --quiet
 mpi gap "$scene" --set simulation.samples=1000 --out "$tmp/gap2" --quiet
