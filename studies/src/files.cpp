@@ -371,8 +371,11 @@ OutputFolder::OutputFolder(const std::string& path, const std::string& flag, boo
     m_created.push_back(p);  // deepest first
     if (p == p.parent_path()) break;
   }
-  m_dir = fs::path(dir.empty() ? "." : dir);
-  for (const auto& e : entriesOf(m_dir)) m_before.insert(e.path().filename().string());
+  // A folder output's own folder is the run's while it holds the lock; a file's parent is not.
+  if (kind == Kind::Folder) {
+    m_dir = fs::path(dir);
+    for (const auto& e : entriesOf(m_dir)) m_before.insert(e.path().filename().string());
+  }
   try {
     if (!dir.empty()) createFolder(dir, flag);
     if (lock) m_lock.emplace(kind == Kind::File ? OutputLock::file(path) : OutputLock::folder(dir));
@@ -393,7 +396,7 @@ OutputFolder::~OutputFolder() {
 void OutputFolder::removeCreated(bool appeared) noexcept {
   // The folders that appeared in the output folder while the run held its lock are the run's
   // own: removed while empty, with the empty ones inside them.
-  if (appeared) {
+  if (appeared && !m_dir.empty()) {
     std::vector<fs::directory_entry> mine = entriesOf(m_dir);
     std::erase_if(mine, [&](const fs::directory_entry& e) { return m_before.count(e.path().filename().string()) > 0; });
     removeEmptyFolders(mine);

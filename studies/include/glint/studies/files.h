@@ -87,7 +87,7 @@ private:
 // (OutputLock::folder), or with Kind::File one file of it, `path` naming the file
 // (OutputLock::file; its parent is the folder). When a locking run leaves by an exception,
 // what it created and left empty goes again: the lock file, the empty folders that appeared
-// in the output folder during the run, then the folders it created, deepest first, as long
+// in a Kind::Folder output folder during the run, then the folders it created, deepest first, as long
 // as they are empty (a rank that does not lock removes nothing). So a
 // run refused before it wrote (too little disk, too much memory, a bad value found late)
 // leaves nothing behind; a failed run's journal keeps its folder for --resume.
@@ -103,7 +103,7 @@ private:
   void removeCreated(bool appeared) noexcept;  // appeared: also the folders made in the output folder
   int m_exceptions;
   std::vector<std::filesystem::path> m_created;  // deepest first
-  std::filesystem::path m_dir;                    // the output folder
+  std::filesystem::path m_dir;                    // the output folder (Kind::Folder; else empty)
   std::set<std::string> m_before;                 // the names in it when the run began
   std::optional<OutputLock> m_lock;
 };
