@@ -76,7 +76,7 @@ Action addBench(CLI::App& app) {
       std::printf("time_to_1pct_worst_pair_bidirectional_s %.6g (%s)\n", pb.worstCost / 1e-4, pb.worstPair.c_str());
     }
     if (b.replay.queries > 0) std::printf("efficiency %.4g\n", b.efficiency);
-    else std::printf("efficiency n/a (no Embree query: a lone analytic sphere is intersected in double precision)\n");
+    else std::printf("efficiency n/a (the position made no query)\n");
     return kExitOk;
   };
 }

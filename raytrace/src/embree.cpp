@@ -1,5 +1,6 @@
 #include "embree.h"
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -278,6 +279,7 @@ std::optional<Hit> Scene::intersect(const Vec3& o, const Vec3& d, double tmin, d
 std::optional<Hit> Scene::intersectSphere(unsigned geomID, const Vec3& o, const Vec3& d, double tmin, double tmax) const {
   const SphereData& s = sphere(geomID);
   const double t = sphereHit(s.centre, s.radius, o, d, tmin, tmax);
+  if (m_log) m_log->push_back({makeRay(o, d, tmin, tmax), false, std::isfinite(t)});
   if (!std::isfinite(t)) return std::nullopt;
   Hit h;
   h.geomID = geomID;
@@ -286,15 +288,45 @@ std::optional<Hit> Scene::intersectSphere(unsigned geomID, const Vec3& o, const 
   return h;
 }
 
-std::size_t Scene::replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches) const {
+RTCScene Scene::nativeCopy() const {
+  RTCScene copy = rtcNewScene(m_device->get());
+  m_device->check("rtcNewScene(replay)");
+  rtcSetSceneFlags(copy, rtcGetSceneFlags(m_scene));
+  rtcSetSceneBuildQuality(copy, m_triangles >= kCompactTriangles ? RTC_BUILD_QUALITY_MEDIUM : RTC_BUILD_QUALITY_HIGH);
+  for (unsigned id = 0; id < m_kind.size(); ++id) {
+    if (!isSphere(id)) {
+      rtcAttachGeometryByID(copy, rtcGetGeometry(m_scene, id), id);
+      continue;
+    }
+    const SphereData& s = sphere(id);
+    RTCGeometry g = rtcNewGeometry(m_device->get(), RTC_GEOMETRY_TYPE_SPHERE_POINT);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), 1));
+    m_device->check("rtcSetNewGeometryBuffer(sphere point)");
+    v[0] = float(s.centre.x());
+    v[1] = float(s.centre.y());
+    v[2] = float(s.centre.z());
+    v[3] = float(s.radius);
+    rtcCommitGeometry(g);
+    rtcAttachGeometryByID(copy, g, id);
+    rtcReleaseGeometry(g);
+  }
+  rtcCommitScene(copy);
+  m_device->check("rtcCommitScene(replay)");
+  return copy;
+}
+
+std::size_t Scene::replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches, double& seconds) const {
+  // Spheres as Embree's own primitive, so that every replayed query is Embree's work alone.
+  const RTCScene target = m_spheres.empty() ? m_scene : nativeCopy();
   std::size_t hits = 0;
   mismatches = 0;
+  const auto t0 = std::chrono::steady_clock::now();
   for (const RecordedQuery& q : log) {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     if (q.occlusion) {
       RTCRay r = q.ray;
-      rtcOccluded1(m_scene, &ctx, &r);
+      rtcOccluded1(target, &ctx, &r);
       hits += r.tfar < 0;
       mismatches += (r.tfar < 0) != q.hit;
     } else {
@@ -302,11 +334,13 @@ std::size_t Scene::replay(const std::vector<RecordedQuery>& log, std::size_t& mi
       rh.ray = q.ray;
       rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      rtcIntersect1(m_scene, &ctx, &rh);
+      rtcIntersect1(target, &ctx, &rh);
       hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
       mismatches += (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) != q.hit;
     }
   }
+  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (target != m_scene) rtcReleaseScene(target);
   return hits;
 }
 

@@ -87,7 +87,7 @@ public:
   // holds nothing else): the smallest t in (tmin, tmax), the point put exactly on the sphere,
   // its outward normal, primID 0. intersect() reports the same hit, except where Embree's
   // float copy of the ray classifies a grazing ray differently (within float rounding of the
-  // tangent); not recorded by recordQueries (no Embree query is made).
+  // tangent). recordQueries logs it as the rtcIntersect1 query it stands for.
   std::optional<Hit> intersectSphere(unsigned geomID, const Vec3& origin, const Vec3& dir, double tmin, double tmax) const;
   bool occluded(const Vec3& origin, const Vec3& dir, double tmin, double tmax) const;
 
@@ -96,10 +96,14 @@ public:
   // Benchmarks: every later intersect and occluded call appends its ray to `log` (nullptr
   // stops). Only for a scene queried by one thread.
   void recordQueries(std::vector<RecordedQuery>* log) const { m_log = log; }
-  // The logged queries again, through bare rtcIntersect1 / rtcOccluded1 on this scene, in
-  // order; returns how many hit, and in `mismatches` how many did not do what they did when
-  // recorded (0 for a faithful replay).
-  std::size_t replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches) const;
+  // The logged queries again, through bare rtcIntersect1 / rtcOccluded1 in order, on this
+  // scene with each analytic sphere as Embree's own sphere primitive
+  // (RTC_GEOMETRY_TYPE_SPHERE_POINT, float) instead of glint's double-precision user geometry,
+  // so that the replay is Embree's work alone. Returns how many hit; `mismatches`: how many did
+  // not do what they did when recorded (0 for a faithful replay; a float sphere may class a
+  // ray within float rounding of its tangent differently); `seconds`: the loop's time (the
+  // copy's build excluded).
+  std::size_t replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches, double& seconds) const;
 
   struct SphereData {
     Vec3 centre;
@@ -109,6 +113,9 @@ public:
   const SphereData& sphere(unsigned geomID) const;
 
 private:
+  // A new committed scene holding this one's meshes and instances, and its spheres as
+  // RTC_GEOMETRY_TYPE_SPHERE_POINT, under the same geometry ids (the caller releases it).
+  RTCScene nativeCopy() const;
   const Device* m_device;
   RTCScene m_scene = nullptr;
   std::vector<std::shared_ptr<const scenes::TriangleMesh>> m_meshes;  // by mesh index

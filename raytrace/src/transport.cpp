@@ -1490,9 +1490,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
     for (std::size_t k = 0; k < n; ++k) task(k);
     if (I.opt.bidirectional) addReceiverPaths(P, out, false);
     pl.scene.recordQueries(nullptr);
-    const auto t0 = std::chrono::steady_clock::now();
-    I.opt.replay->hits = pl.scene.replay(log, I.opt.replay->mismatches);
-    I.opt.replay->replaySeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    I.opt.replay->hits = pl.scene.replay(log, I.opt.replay->mismatches, I.opt.replay->replaySeconds);
     I.opt.replay->queries = log.size();
     I.opt.replay->occlusionQueries = std::size_t(std::count_if(log.begin(), log.end(), [](const RecordedQuery& q) { return q.occlusion; }));
   }

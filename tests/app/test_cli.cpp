@@ -596,12 +596,18 @@ TEST(CliRaytrace, TargetRelativeErrorIsReached) {
 }
 
 TEST(CliBench, TracePrintsTheLines) {
-  // With a board (every segment an Embree query); the lone sphere makes none.
+  // The lone sphere: one query per path, its primary ray, met in double precision without
+  // Embree and replayed on Embree's own sphere primitive (4 emitters x 2000 samples).
   const Result alone = glint({"bench", "trace", src("scenes/mouse4.toml"), "--set", "material.model=\"lambert\"", "--samples", "2000"});
   ASSERT_EQ(alone.code, 0) << alone.err;
-  EXPECT_CONTAINS(alone.out, "replay_queries 0\n");
-  EXPECT_CONTAINS(alone.out, "\nefficiency n/a (no Embree query");
-  EXPECT_CONTAINS(alone.out, "\ntrace_ns_per_path ");  // the figure that is left: the one-thread time per path
+  EXPECT_CONTAINS(alone.out, "\nreplay_queries 8000\n");
+  EXPECT_CONTAINS(alone.out, "\nreplay_occlusion_queries 0\n");
+  EXPECT_CONTAINS(alone.out, "\nqueries_per_path 1\n");
+  EXPECT_CONTAINS(alone.out, "\ntrace_ns_per_path ");
+  const auto lastAlone = alone.out.substr(alone.out.rfind('\n', alone.out.size() - 2) + 1);
+  ASSERT_EQ(lastAlone.rfind("efficiency ", 0), 0u) << lastAlone;
+  EXPECT_GT(std::stod(lastAlone.substr(11)), 0.0);
+  // With a board (every segment an Embree query).
   const Result r = glint({"bench", "trace", src("scenes/mouse4.toml"), "--set", "material.model=\"lambert\"", "--set",
                           "board={ size = [30.0, 30.0], material = { model = \"lambert\", reflectance = 0.1 } }", "--samples", "20000"});
   ASSERT_EQ(r.code, 0) << r.err;

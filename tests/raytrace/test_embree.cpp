@@ -2,6 +2,8 @@
 // occlusion, and errors turned into exceptions.
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "embree.h"  // the module's own wrapper (raytrace/src)
 #include "glint/optics/rng.h"
 #include "glint/optics/sampling.h"
@@ -31,7 +33,7 @@ TEST(Embree, SphereHitIsExact) {
 }
 
 TEST(Embree, TheLoneSphereIsMetWithoutEmbreeAsWithIt) {
-  // intersectSphere (no Embree query) against intersect (Embree's float ray, refined in
+  // intersectSphere (no Embree query made) against intersect (Embree's float ray, refined in
   // double): the same hits on rays from outside, from the surface outwards and inwards, and
   // at grazing incidence the answer of the exact geometry, written here independently: a ray
   // whose distance from the centre is R (1 - 1e-9) hits, one at R (1 + 1e-9) misses.
@@ -62,14 +64,28 @@ TEST(Embree, TheLoneSphereIsMetWithoutEmbreeAsWithIt) {
     EXPECT_NEAR(a->normal.dot((a->point - c) / R), 1.0, 1e-14);
   }
   EXPECT_GT(hits, 4000);
-  const std::size_t queried = log.size();
-  EXPECT_EQ(queried, 20000u);  // intersect's only: intersectSphere makes no Embree query
+  // Both are recorded as the same rtcIntersect1 query, with the same answer.
+  ASSERT_EQ(log.size(), 40000u);
+  for (std::size_t i = 0; i < log.size(); i += 2) {
+    const RTCRay &a = log[i].ray, &b = log[i + 1].ray;
+    EXPECT_EQ(std::memcmp(&a, &b, sizeof(RTCRay)), 0) << i;
+    EXPECT_EQ(log[i].hit, log[i + 1].hit) << i;
+    EXPECT_FALSE(log[i].occlusion);
+  }
   for (const double side : {-1.0, 1.0}) {
     const Vec3 o = c + Vec3(-0.5, R * (1 + side * 1e-9), 0.0), d = Vec3::UnitX();
     EXPECT_EQ(bool(s.intersectSphere(id, o, d, 0.0, 1.0)), side < 0) << side;
   }
-  EXPECT_EQ(log.size(), queried);
+  EXPECT_EQ(log.size(), 40002u);
   s.recordQueries(nullptr);
+  // The replay makes them on Embree's own float sphere: the same answers but for rays within
+  // float rounding of the tangent (the two grazing rays above, 1e-9 R from it).
+  std::size_t mismatches = 0;
+  double seconds = -1;
+  const std::size_t replayed = s.replay(log, mismatches, seconds);
+  EXPECT_LE(mismatches, 2u + 2u);
+  EXPECT_NEAR(double(replayed), 2.0 * hits + 1, 4.0);
+  EXPECT_GE(seconds, 0.0);
 }
 
 TEST(Embree, TriangleHitInDouble) {

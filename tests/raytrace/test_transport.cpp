@@ -584,8 +584,9 @@ reflectance = 0.7
 TEST(Transport, ALoneSphereQueriesOnlyItsPrimaryRays) {
   // Nothing but an analytic sphere: a connection or a bounce leaves it from outside into the
   // outer half-space of the tangent plane, where a convex body has nothing (Placed::loneConvex),
-  // so a path traces one ray, its primary ray, and that without Embree (Scene::intersectSphere):
-  // the recorded Embree queries are none. Beside a board every segment is an Embree query.
+  // so a path traces one ray, its primary ray, and that without Embree (Scene::intersectSphere),
+  // which the benchmark records as the rtcIntersect1 query it stands for and replays on
+  // Embree's own sphere primitive. Beside a board every segment is an Embree query.
   // (The values are checked by LambertSphereQuadrature and BlackBoardChangesNothing.)
   const std::int64_t n = 20000;
   const std::string board = "[board]\nsize = [0.3, 0.3]\nmaterial = { model = \"lambert\", reflectance = 0.0 }\n";
@@ -601,10 +602,17 @@ TEST(Transport, ALoneSphereQueriesOnlyItsPrimaryRays) {
   }
   EXPECT_GE(p[0].rays, 4 * n);
   EXPECT_LE(p[0].rays, 4 * n + 64);
-  EXPECT_EQ(q[0].queries, 0u);
+  EXPECT_EQ(q[0].queries, std::size_t(p[0].rays));
+  EXPECT_EQ(q[0].occlusionQueries, 0u);
   EXPECT_GT(p[1].rays, 2 * 4 * n);
   EXPECT_EQ(q[1].queries, std::size_t(p[1].rays));
-  EXPECT_EQ(q[1].mismatches, 0u);
+  // Embree's float sphere decides as glint's double one did, but for rays within float
+  // rounding of its tangent; every primary ray is aimed at the sphere, so nearly all hit.
+  for (const QueryReplay& r : q) {
+    EXPECT_LE(r.mismatches, r.queries / 10000) << r.mismatches << " of " << r.queries;
+    EXPECT_GT(r.replaySeconds, 0.0);
+  }
+  EXPECT_GE(q[0].hits, q[0].queries * 9 / 10);
 }
 
 TEST(Transport, CornerReflectorTwoBounceChain) {
