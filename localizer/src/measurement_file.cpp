@@ -26,22 +26,12 @@
 #include <thread>
 #include <unordered_map>
 
+#include "csv_row.h"
 #include "glint/optics/error.h"
 
 namespace glint::localizer {
 
 namespace {
-
-// Splits a line (no '\n'; every '\r' already removed) at commas into `out`.
-void splitCsv(std::string_view line, std::vector<std::string_view>& out) {
-  out.clear();
-  for (;;) {
-    const auto comma = line.find(',');
-    out.push_back(line.substr(0, comma));
-    if (comma == std::string_view::npos) return;
-    line.remove_prefix(comma + 1);
-  }
-}
 
 // The next line of `text` from `at` (getline's: up to '\n', which is consumed), or false at the end.
 bool nextLine(std::string_view text, std::size_t& at, std::string_view& line) {
@@ -53,36 +43,8 @@ bool nextLine(std::string_view text, std::size_t& at, std::string_view& line) {
   return true;
 }
 
-// The next line of `text` from `at` split at commas into `out` in one pass, every '\r' left
-// out (a line holding one is split again from a copy in `scratch`); `blank`: the line is
-// empty or "\r". False at the end of the text.
-bool nextRow(std::string_view text, std::size_t& at, std::vector<std::string_view>& out, std::string& scratch, bool& blank) {
-  if (at >= text.size()) return false;
-  out.clear();
-  const char* const begin = text.data() + at;
-  const char* const end = text.data() + text.size();
-  const char* p = begin;
-  const char* field = p;
-  bool cr = false;
-  for (; p != end && *p != '\n'; ++p) {
-    if (*p == ',') {
-      out.emplace_back(field, std::size_t(p - field));
-      field = p + 1;
-    } else if (*p == '\r') {
-      cr = true;
-    }
-  }
-  out.emplace_back(field, std::size_t(p - field));
-  const std::string_view line(begin, std::size_t(p - begin));
-  at = p == end ? text.size() : std::size_t(p - text.data()) + 1;
-  blank = line.empty() || line == "\r";
-  if (cr && !blank) {
-    scratch.assign(line.begin(), line.end());
-    scratch.erase(std::remove(scratch.begin(), scratch.end(), '\r'), scratch.end());
-    splitCsv(scratch, out);
-  }
-  return true;
-}
+using detail::nextRow;
+using detail::splitCsv;
 
 // strtod's syntax (nan and inf accepted, so they can be reported and left out), nothing partial.
 bool parseNumber(std::string_view s, double& out) {
