@@ -1490,7 +1490,13 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
     for (std::size_t k = 0; k < n; ++k) task(k);
     if (I.opt.bidirectional) addReceiverPaths(P, out, false);
     pl.scene.recordQueries(nullptr);
-    I.opt.replay->hits = pl.scene.replay(log, I.opt.replay->mismatches, I.opt.replay->replaySeconds);
+    // The least of three replays, as the bench takes the least of three traces.
+    I.opt.replay->replaySeconds = std::numeric_limits<double>::infinity();
+    for (int rep = 0; rep < 3; ++rep) {
+      double secs = 0;
+      I.opt.replay->hits = pl.scene.replay(log, I.opt.replay->mismatches, secs);
+      I.opt.replay->replaySeconds = std::min(I.opt.replay->replaySeconds, secs);
+    }
     I.opt.replay->queries = log.size();
     I.opt.replay->occlusionQueries = std::size_t(std::count_if(log.begin(), log.end(), [](const RecordedQuery& q) { return q.occlusion; }));
   }
@@ -1537,14 +1543,20 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   TraceBench b;
   const Vec3 p0 = scene.positions.at(0);
   PositionPowers last;
+  // The least of three timed runs after a warm-up (scene build, caches): other work on the
+  // machine only ever adds time, so the least is the closest to the trace's own.
   auto timeTrace = [&](int th, std::int64_t& rays) {
     opt.threads = th;
     const Transport t(scene, g, opt);
-    t.simulate(0, p0);  // warm up (scene build, caches)
-    const auto t0 = clock::now();
-    last = t.simulate(0, p0);
+    t.simulate(0, p0);
+    double best = std::numeric_limits<double>::infinity();
+    for (int rep = 0; rep < 3; ++rep) {
+      const auto t0 = clock::now();
+      last = t.simulate(0, p0);
+      best = std::min(best, std::chrono::duration<double>(clock::now() - t0).count());
+    }
     rays = last.rays;
-    return std::chrono::duration<double>(clock::now() - t0).count();
+    return best;
   };
   std::int64_t rays = 0, rays1 = 0, raysR = 0;
   opt.instancing = TraceOptions::Instancing::Off;

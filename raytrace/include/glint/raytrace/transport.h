@@ -67,7 +67,7 @@ namespace glint::raytrace {
 struct QueryReplay {
   std::size_t queries = 0, occlusionQueries = 0, hits = 0;
   std::size_t mismatches = 0;  // replayed queries whose hit differs from the traced one (0: faithful)
-  double replaySeconds = 0;  // the bare loop over the recorded queries
+  double replaySeconds = 0;  // the bare loop over the recorded queries (the least of three)
 };
 
 struct TraceOptions {
@@ -264,6 +264,7 @@ struct PrecisionCost {
   std::string worstPair;                 // "E -> R"
 };
 
+// Every time is the least of three runs after a warm-up (benchTrace).
 struct TraceBench {
   std::int64_t rays = 0;
   double traceRaysPerS = 0, rawRaysPerS = 0, efficiency = 0;  // efficiency: see replay below
