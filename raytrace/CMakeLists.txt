@@ -11,3 +11,8 @@ target_include_directories(glint_raytrace PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRE
 target_link_libraries(glint_raytrace
   PUBLIC glint::scenes glint::optics
   PRIVATE embree TBB::tbb glint_warnings)
+# The tracer's per-sample calls into its own functions (the scene's queries, the sensors'
+# patterns) bind within the library, so GCC may inline them: nobody interposes them.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(glint_raytrace PRIVATE -fno-semantic-interposition)
+endif()
