@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 
 namespace glint::raytrace {
@@ -289,8 +290,9 @@ std::optional<Hit> Scene::intersectSphere(unsigned geomID, const Vec3& o, const 
 }
 
 RTCScene Scene::nativeCopy() const {
-  RTCScene copy = rtcNewScene(m_device->get());
+  std::unique_ptr<RTCSceneTy, void (*)(RTCScene)> owned(rtcNewScene(m_device->get()), &rtcReleaseScene);
   m_device->check("rtcNewScene(replay)");
+  const RTCScene copy = owned.get();
   rtcSetSceneFlags(copy, rtcGetSceneFlags(m_scene));
   rtcSetSceneBuildQuality(copy, m_triangles >= kCompactTriangles ? RTC_BUILD_QUALITY_MEDIUM : RTC_BUILD_QUALITY_HIGH);
   for (unsigned id = 0; id < m_kind.size(); ++id) {
@@ -312,12 +314,13 @@ RTCScene Scene::nativeCopy() const {
   }
   rtcCommitScene(copy);
   m_device->check("rtcCommitScene(replay)");
-  return copy;
+  return owned.release();
 }
 
 std::size_t Scene::replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches, double& seconds) const {
   // Spheres as Embree's own primitive, so that every replayed query is Embree's work alone.
-  const RTCScene target = m_spheres.empty() ? m_scene : nativeCopy();
+  const std::unique_ptr<RTCSceneTy, void (*)(RTCScene)> copy(m_spheres.empty() ? nullptr : nativeCopy(), &rtcReleaseScene);
+  const RTCScene target = copy ? copy.get() : m_scene;
   std::size_t hits = 0;
   mismatches = 0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -340,7 +343,6 @@ std::size_t Scene::replay(const std::vector<RecordedQuery>& log, std::size_t& mi
     }
   }
   seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (target != m_scene) rtcReleaseScene(target);
   return hits;
 }
 
