@@ -865,6 +865,15 @@ public:
   void finish(EnergyBudget& budget);
 
 private:
+  // The cone from emitter point e around the object's bounding sphere (widened under a
+  // window, coneRadius): its half-angle's cosine, frame and uniform pdf; `outside`: e is
+  // outside the sphere (otherwise the emitter's own distribution is sampled).
+  struct Cone {
+    bool outside = false;
+    double cosMax = 1, pdf = 0;
+    Frame frame;
+  };
+  Cone coneFrom(const Vec3& e) const;
   void launch(optics::SampleStream& rng);
   void apertureHits(const std::optional<Hit>& hit);
   void misApertureHits(const std::optional<Hit>& hit);
@@ -904,6 +913,7 @@ private:
   const scenes::SensorDesc& em;
   const double eps;
   const bool lone = pl.loneConvex();  // the analytic sphere alone: rays meet it without Embree
+  const Cone coneFromE0 = coneFrom(R.e0);  // a point emitter's, the same for every sample
   std::vector<Frame> rxFrame;    // per element: the frame of its normal (its aperture disc's plane)
   std::vector<double> rxRadius;  // and its aperture's radius
   // Over the samples.
@@ -934,6 +944,19 @@ private:
   }
 };
 
+PathSampler::Cone PathSampler::coneFrom(const Vec3& e) const {
+  Cone c;
+  const Vec3 toC = pl.centre - e;
+  const double dc = toC.norm();
+  const double rc = coneRadius(pl, e, pl.centre, pl.radius);
+  c.outside = dc > rc * (1 + 1e-12);
+  if (!c.outside) return c;
+  c.cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
+  c.frame = Frame(toC / dc);
+  c.pdf = optics::uniformConePdf(c.cosMax);
+  return c;
+}
+
 void PathSampler::launch(optics::SampleStream& rng) {
   const Vec3 e0 = R.e0;
   Vec3 e = e0;
@@ -941,24 +964,22 @@ void PathSampler::launch(optics::SampleStream& rng) {
     const Vec2 q = em.emitter.samplePoint(rng.uniform(), rng.uniform());
     e = e0 + R.emFrame.toWorld(Vec3(q.x(), q.y(), 0));
   }
-  const Vec3 toC = pl.centre - e;
-  const double dc = toC.norm();
   const double u1 = rng.uniform(), u2 = rng.uniform();
   if (pl.hasFixed()) {
     std::tie(w, beta) = launchTowards(pl, em, R.emFrame, e, u1, u2, rng.uniform());
-  } else if (const double rc = coneRadius(pl, e, pl.centre, pl.radius); dc > rc * (1 + 1e-12)) {
-    const double cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
-    const Frame cf(toC / dc);
+  } else if (const Cone cone = em.emitter.radius_m() > 0 ? coneFrom(e) : coneFromE0; cone.outside) {
+    const double cosMax = cone.cosMax;
+    const Frame& cf = cone.frame;
     // (A window bends rays: straight lines in the cone no longer cover the object.)
     if (!pl.others() && !pl.hasCover) {
       w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
-      beta = emitterIntensity(em, w) / optics::uniformConePdf(cosMax);
+      beta = emitterIntensity(em, w) / cone.pdf;
     } else {
       // Keep the full cone where the board can be reached: the one-sample mixture of the
       // cone towards the object and the emitter's own distribution (balance heuristic).
       if (rng.uniform() < 0.5) w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
       else w = R.emFrame.toWorld(em.emitter.sampleDirection(u1, u2).direction);
-      const double inCone = cf.toLocal(w).z() >= cosMax ? optics::uniformConePdf(cosMax) : 0.0;
+      const double inCone = cf.toLocal(w).z() >= cosMax ? cone.pdf : 0.0;
       const double pdf = 0.5 * inCone + 0.5 * em.emitterPdf(w);
       beta = pdf > 0 ? emitterIntensity(em, w) / pdf : 0.0;
     }
