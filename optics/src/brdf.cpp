@@ -13,20 +13,6 @@ namespace {
 Vec3 aroundAxis(const Vec3& axis, const Vec3& local) { return Frame(axis).toWorld(local); }
 }  // namespace
 
-// Lambert -------------------------------------------------------------------------------
-double LambertBrdf::eval(const Vec3& wi, const Vec3& wo) const {
-  return (wi.z() > 0.0 && wo.z() > 0.0) ? reflectance * kInvPi : 0.0;
-}
-double LambertBrdf::pdf(const Vec3& wi, const Vec3& wo) const {
-  return (wi.z() > 0.0 && wo.z() > 0.0) ? wo.z() * kInvPi : 0.0;
-}
-std::optional<BrdfSample> LambertBrdf::sample(const Vec3& wi, double u1, double u2) const {
-  if (wi.z() <= 0.0) return std::nullopt;
-  const Vec3 wo = sampleCosineHemisphere(u1, u2);
-  if (wo.z() <= 0.0) return std::nullopt;
-  return BrdfSample{wo, wo.z() * kInvPi, reflectance, false};
-}
-
 // Mirror --------------------------------------------------------------------------------
 std::optional<BrdfSample> MirrorBrdf::sample(const Vec3& wi, double, double) const {
   if (wi.z() <= 0.0) return std::nullopt;
@@ -126,8 +112,6 @@ std::optional<BrdfSample> MixtureBrdf::sample(const Vec3& wi, double u1, double 
 double reflectance(const Brdf& b) {
   return std::visit([](const auto& m) { return m.reflectance; }, b);
 }
-bool isDelta(const Brdf& b) { return std::holds_alternative<MirrorBrdf>(b); }
-
 std::string toString(const Brdf& b) {
   std::ostringstream os;
   std::visit(

@@ -47,13 +47,6 @@ double EmitterModel::exponentFromHalfAngle(double halfAngle_rad) {
   return -std::log(2.0) / std::log(std::cos(halfAngle_rad));
 }
 
-double EmitterModel::intensity(double cosTheta) const {
-  if (cosTheta < m_cosCutoff || cosTheta <= 0.0) return 0.0;
-  if (m_pattern90) return m_intensity * 0.5 * (m_pattern->value(cosTheta) + m_pattern90->value(cosTheta));
-  if (m_pattern) return m_intensity * m_pattern->value(cosTheta);
-  return m_intensity * cosPower(cosTheta, m_exponent);
-}
-
 double EmitterModel::totalFlux_W() const {
   if (m_pattern) return 2.0 * kPi * m_intensity * m_norm;
   return 2.0 * kPi * m_intensity * m_norm / (m_exponent + 1.0);

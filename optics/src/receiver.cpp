@@ -40,13 +40,6 @@ double ReceiverModel::responseLocal(const Vec3& d) const {
 
 double ReceiverModel::radius_m() const { return std::sqrt(m_area / kPi); }
 
-double ReceiverModel::response(double cosPhi) const {
-  if (cosPhi < m_cosCutoff || cosPhi <= 0.0) return 0.0;
-  if (m_pattern90) return 0.5 * (m_pattern->value(cosPhi) + m_pattern90->value(cosPhi));
-  if (m_pattern) return m_pattern->value(cosPhi);
-  return cosPower(cosPhi, m_exponent);
-}
-
 std::string ReceiverModel::toString() const {
   std::ostringstream os;
   os << "Receiver{A=" << m_area << " m2, n=" << m_exponent << ", cutoff=" << radToDeg(m_cutoff)

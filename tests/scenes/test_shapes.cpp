@@ -1,5 +1,6 @@
 // Sphere tessellation and the disc.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
 
@@ -68,8 +69,9 @@ position = [6.0, 10.0, 0.0]
 }
 
 std::string plateFile() {
-  // A 20 x 20 cm square at z = 0 (mesh units cm), centred on its origin.
-  const std::string path = ::testing::TempDir() + "overlap-plate.obj";
+  // A 20 x 20 cm square at z = 0 (mesh units cm), centred on its origin; a file of this
+  // process (ctest runs the tests that read it side by side, each in its own process).
+  const std::string path = ::testing::TempDir() + "overlap-plate-" + std::to_string(::getpid()) + ".obj";
   std::ofstream(path) << "v -10 -10 0\nv 10 -10 0\nv 10 10 0\nv -10 10 0\nf 1 2 3\nf 1 3 4\n";
   return path;
 }

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "glint/optics/measured.h"
+#include "glint/optics/sampling.h"
 #include "glint/optics/vec.h"
 
 namespace glint::optics {
@@ -47,9 +48,14 @@ struct BrdfSample {
 
 struct LambertBrdf {
   double reflectance = 0.5;
-  double eval(const Vec3& wi, const Vec3& wo) const;
-  double pdf(const Vec3& wi, const Vec3& wo) const;
-  std::optional<BrdfSample> sample(const Vec3& wi, double u1, double u2) const;
+  double eval(const Vec3& wi, const Vec3& wo) const { return (wi.z() > 0.0 && wo.z() > 0.0) ? reflectance * kInvPi : 0.0; }
+  double pdf(const Vec3& wi, const Vec3& wo) const { return (wi.z() > 0.0 && wo.z() > 0.0) ? wo.z() * kInvPi : 0.0; }
+  std::optional<BrdfSample> sample(const Vec3& wi, double u1, double u2) const {
+    if (wi.z() <= 0.0) return std::nullopt;
+    const Vec3 wo = sampleCosineHemisphere(u1, u2);
+    if (wo.z() <= 0.0) return std::nullopt;
+    return BrdfSample{wo, wo.z() * kInvPi, reflectance, false};
+  }
 };
 
 struct MirrorBrdf {
@@ -113,7 +119,7 @@ inline std::optional<BrdfSample> sample(const Brdf& b, const Vec3& wi, double u1
   return std::visit([&](const auto& m) { return m.sample(wi, u1, u2); }, b);
 }
 double reflectance(const Brdf& b);
-bool isDelta(const Brdf& b);
+inline bool isDelta(const Brdf& b) { return std::holds_alternative<MirrorBrdf>(b); }
 std::string toString(const Brdf& b);
 
 }  // namespace glint::optics

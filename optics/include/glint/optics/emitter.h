@@ -21,6 +21,7 @@
 #include <string>
 
 #include "glint/optics/pattern.h"
+#include "glint/optics/sampling.h"
 
 #include "glint/optics/vec.h"
 
@@ -57,7 +58,12 @@ public:
   double pdfDirectionLocal(const Vec3& d) const;
 
   // I(theta) in W/sr for a direction with cos(theta) = cosTheta to the axis.
-  double intensity(double cosTheta) const;
+  double intensity(double cosTheta) const {
+    if (cosTheta < m_cosCutoff || cosTheta <= 0.0) return 0.0;
+    if (m_pattern90) return m_intensity * 0.5 * (m_pattern->value(cosTheta) + m_pattern90->value(cosTheta));
+    if (m_pattern) return m_intensity * m_pattern->value(cosTheta);
+    return m_intensity * cosPower(cosTheta, m_exponent);
+  }
   // Phi in W, closed form above.
   double totalFlux_W() const;
   // Fraction of the flux inside the cone cos(theta) >= cosLimit (clamped to the cutoff).

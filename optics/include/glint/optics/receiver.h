@@ -12,6 +12,7 @@
 
 #include "glint/optics/emitter.h"
 #include "glint/optics/pattern.h"
+#include "glint/optics/sampling.h"
 #include "glint/optics/vec.h"
 
 namespace glint::optics {
@@ -43,7 +44,12 @@ public:
   double radius_m() const;
 
   // Angular response cos^n(phi) (0 beyond the cutoff), dimensionless.
-  double response(double cosPhi) const;
+  double response(double cosPhi) const {
+    if (cosPhi < m_cosCutoff || cosPhi <= 0.0) return 0.0;
+    if (m_pattern90) return 0.5 * (m_pattern->value(cosPhi) + m_pattern90->value(cosPhi));
+    if (m_pattern) return m_pattern->value(cosPhi);
+    return cosPower(cosPhi, m_exponent);
+  }
   // Reported power for a beam of normal irradiance E at cos(phi) = cosPhi.
   double power(double irradianceNormal_W_m2, double cosPhi) const {
     return m_responsivity * m_area * irradianceNormal_W_m2 * response(cosPhi);
