@@ -1,5 +1,6 @@
 #include "embree.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -317,32 +318,36 @@ RTCScene Scene::nativeCopy() const {
   return owned.release();
 }
 
-std::size_t Scene::replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches, double& seconds) const {
+std::size_t Scene::replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches, double& seconds, int repeats) const {
   // Spheres as Embree's own primitive, so that every replayed query is Embree's work alone.
   const std::unique_ptr<RTCSceneTy, void (*)(RTCScene)> copy(m_spheres.empty() ? nullptr : nativeCopy(), &rtcReleaseScene);
   const RTCScene target = copy ? copy.get() : m_scene;
   std::size_t hits = 0;
-  mismatches = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (const RecordedQuery& q : log) {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    if (q.occlusion) {
-      RTCRay r = q.ray;
-      rtcOccluded1(target, &ctx, &r);
-      hits += r.tfar < 0;
-      mismatches += (r.tfar < 0) != q.hit;
-    } else {
-      RTCRayHit rh{};
-      rh.ray = q.ray;
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      rtcIntersect1(target, &ctx, &rh);
-      hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-      mismatches += (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) != q.hit;
+  seconds = std::numeric_limits<double>::infinity();
+  for (int rep = 0; rep < std::max(1, repeats); ++rep) {
+    hits = 0;
+    mismatches = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (const RecordedQuery& q : log) {
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      if (q.occlusion) {
+        RTCRay r = q.ray;
+        rtcOccluded1(target, &ctx, &r);
+        hits += r.tfar < 0;
+        mismatches += (r.tfar < 0) != q.hit;
+      } else {
+        RTCRayHit rh{};
+        rh.ray = q.ray;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        rtcIntersect1(target, &ctx, &rh);
+        hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        mismatches += (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) != q.hit;
+      }
     }
+    seconds = std::min(seconds, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
-  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return hits;
 }
 

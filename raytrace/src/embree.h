@@ -101,9 +101,9 @@ public:
   // (RTC_GEOMETRY_TYPE_SPHERE_POINT, float) instead of glint's double-precision user geometry,
   // so that the replay is Embree's work alone. Returns how many hit; `mismatches`: how many did
   // not do what they did when recorded (0 for a faithful replay; a float sphere may class a
-  // ray within float rounding of its tangent differently); `seconds`: the loop's time (the
-  // copy's build excluded).
-  std::size_t replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches, double& seconds) const;
+  // ray within float rounding of its tangent differently); `seconds`: the loop's time, the
+  // least of `repeats` loops over the same copy (its build excluded).
+  std::size_t replay(const std::vector<RecordedQuery>& log, std::size_t& mismatches, double& seconds, int repeats = 1) const;
 
   struct SphereData {
     Vec3 centre;

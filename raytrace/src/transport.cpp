@@ -1512,12 +1512,7 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
     if (I.opt.bidirectional) addReceiverPaths(P, out, false);
     pl.scene.recordQueries(nullptr);
     // The least of three replays, as the bench takes the least of three traces.
-    I.opt.replay->replaySeconds = std::numeric_limits<double>::infinity();
-    for (int rep = 0; rep < 3; ++rep) {
-      double secs = 0;
-      I.opt.replay->hits = pl.scene.replay(log, I.opt.replay->mismatches, secs);
-      I.opt.replay->replaySeconds = std::min(I.opt.replay->replaySeconds, secs);
-    }
+    I.opt.replay->hits = pl.scene.replay(log, I.opt.replay->mismatches, I.opt.replay->replaySeconds, 3);
     I.opt.replay->queries = log.size();
     I.opt.replay->occlusionQueries = std::size_t(std::count_if(log.begin(), log.end(), [](const RecordedQuery& q) { return q.occlusion; }));
   }
