@@ -39,9 +39,9 @@ worst = 0.0
 for fmt in ("glb", "ply", "obj"):
     small, big = peak_kb(f"small.{fmt}"), peak_kb(f"big.{fmt}")
     per = (big - small) * 1024 / (triangles(level) - triangles(1))
-    worst = max(worst, per) if fmt != "obj" else worst
+    worst = max(worst, per)
     print(f"mesh_memory: {fmt:4s} {triangles(level):8d} triangles: peak RSS {big / 1024:7.1f} MB "
           f"(80 triangles: {small / 1024:5.1f} MB) -> {per:6.1f} bytes/triangle")
-print(f"mesh_bytes_per_triangle {worst:.1f}  (the worst of glb and ply; OBJ is assimp's importer's own cost)")
+print(f"mesh_bytes_per_triangle {worst:.1f}  (the worst of glb, ply and obj)")
 print("mesh_memory: target (<= 150 bytes/triangle):", "met" if worst <= 150 else "NOT met")
 PY

@@ -1,7 +1,7 @@
 # glint::scenes — scene files (toml++), shapes, mesh import/export. assimp is linked only by
 # the plugin libglint_scenes_assimp.so, opened with dlopen when a mesh file is read or written
 # (src/assimp_io.h): scenes without meshes start without mapping assimp.
-add_library(glint_scenes_assimp MODULE src/assimp_plugin.cpp)
+add_library(glint_scenes_assimp MODULE src/assimp_plugin.cpp src/obj_reader.cpp)
 set_target_properties(glint_scenes_assimp PROPERTIES PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(glint_scenes_assimp PRIVATE assimp::assimp glint_warnings)
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# libFuzzer harnesses with AddressSanitizer and UndefinedBehaviorSanitizer (issue 8):
+# libFuzzer harnesses with AddressSanitizer and UndefinedBehaviorSanitizer:
 #   scripts/fuzz.sh [SECONDS=30]
 # builds tests/fuzz with clang into build-fuzz (the libraries too, instrumented), runs each
 # harness for SECONDS from the seed corpus in tests/fuzz/corpus (copied: the repository's
@@ -21,7 +21,7 @@ artifacts="$build/artifacts"
 mkdir -p "$artifacts"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 status=0
-for h in scene measurements localizers journal; do
+for h in scene obj measurements localizers journal; do
   mkdir -p "$work/$h"
   cp "$GLINT_ROOT/tests/fuzz/corpus/$h/"* "$work/$h/"
   log="$work/$h.log"

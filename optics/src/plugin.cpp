@@ -30,6 +30,7 @@ const void* openPlugin(const std::string& what, const std::vector<std::string>& 
       tried += "\n  " + path + ": " + (why ? why : "cannot be opened");
       continue;
     }
+    // Every plugin's entry point has exactly this type (a call through another is undefined).
     using Entry = const void* (*)();
     const auto entry = reinterpret_cast<Entry>(dlsym(h, symbol));
     const void* table = entry ? entry() : nullptr;

@@ -173,6 +173,6 @@ const Plugin kPlugin{kPluginAbi, &draw, &info};
 
 }  // namespace glint::render::gl
 
-extern "C" __attribute__((visibility("default"))) const glint::render::gl::Plugin* glint_render_gl_plugin() {
+extern "C" __attribute__((visibility("default"))) const void* glint_render_gl_plugin() {
   return &glint::render::gl::kPlugin;
 }

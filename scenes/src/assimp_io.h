@@ -24,6 +24,7 @@ struct ReadResult {
   std::string error;                            // assimp's message (CannotRead, CannotProcess)
   std::size_t badMesh = 0, badVertex = 0;       // the first non-finite vertex of the raw file (NonFinite)
   std::vector<Mesh> meshes;                     // triangulated, node transforms applied (Ok)
+  bool streamed = false;                        // read by the streaming OBJ reader (obj_reader.h), not by assimp
 };
 
 // A skinned mesh in its bind pose: the meshes joined, positions in world space exactly as
@@ -45,7 +46,8 @@ struct Plugin {
   int abi;
   // Reads `path` with no post-processing, checks every raw vertex is finite, then applies
   // aiProcess_Triangulate | PreTransformVertices | SortByPType, and joins the vertices equal
-  // bit for bit in position and normal (numbered by first occurrence).
+  // bit for bit in position and normal (numbered by first occurrence). An OBJ file of the
+  // common form is read by the streaming reader instead (obj_reader.h), with the same result.
   void (*read)(const std::string& path, ReadResult& out);
   // Exports `mesh` (triangles) as assimp's `format` ("obj", "stl", "ply", "glb2", "gltf2")
   // to `file`, then re-imports it and returns the number of faces read back, or -1 with
@@ -54,8 +56,13 @@ struct Plugin {
   // Reads `path` with its skin (aiProcess_Triangulate | JoinIdenticalVertices | SortByPType,
   // the node transforms applied here as PreTransformVertices applies them).
   void (*readSkin)(const std::string& path, SkinResult& out);
+  // read() with assimp's importer for every format (the streaming OBJ reader's reference).
+  void (*readAssimp)(const std::string& path, ReadResult& out);
+  // read() with the streaming OBJ reader alone: false, with `out` untouched, for a file it
+  // leaves to assimp.
+  bool (*readObj)(const std::string& path, ReadResult& out);
 };
-inline constexpr int kPluginAbi = 3;
+inline constexpr int kPluginAbi = 4;
 inline constexpr const char* kPluginSymbol = "glint_scenes_assimp_plugin";
 
 const Plugin& plugin();

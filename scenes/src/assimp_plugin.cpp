@@ -5,12 +5,14 @@
 #include <assimp/scene.h>
 
 #include <algorithm>
+#include <cctype>
 #include <array>
 #include <cmath>
 #include <cstring>
 #include <memory>
 
 #include "assimp_io.h"
+#include "obj_reader.h"
 
 namespace glint::scenes::assimp_io {
 
@@ -64,7 +66,7 @@ void joinIdenticalVertices(Mesh& o) {
     if (i < nv) i = first[i];  // an index out of range stays out of range (the caller rejects it)
 }
 
-void read(const std::string& path, ReadResult& out) {
+void readAssimp(const std::string& path, ReadResult& out) {
   Assimp::Importer importer;
   // Keep points and lines out of the triangle lists; do not let assimp drop degenerates
   // silently (the caller counts them).
@@ -114,6 +116,18 @@ void read(const std::string& path, ReadResult& out) {
     m->mNumVertices = 0;
     joinIdenticalVertices(o);
   }
+}
+
+bool readObj(const std::string& path, ReadResult& out) {
+  if (!readObjCommon(path, out)) return false;
+  joinIdenticalVertices(out.meshes.front());
+  return true;
+}
+
+void read(const std::string& path, ReadResult& out) {
+  std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".obj" || !readObj(path, out)) readAssimp(path, out);
 }
 
 long write(const Mesh& mesh, const std::string& format, const std::string& file, std::string& error) {
@@ -211,12 +225,12 @@ void readSkin(const std::string& path, SkinResult& out) {
   }
 }
 
-const Plugin kPlugin{kPluginAbi, &read, &write, &readSkin};
+const Plugin kPlugin{kPluginAbi, &read, &write, &readSkin, &readAssimp, &readObj};
 
 }  // namespace
 
 }  // namespace glint::scenes::assimp_io
 
-extern "C" __attribute__((visibility("default"))) const glint::scenes::assimp_io::Plugin* glint_scenes_assimp_plugin() {
+extern "C" __attribute__((visibility("default"))) const void* glint_scenes_assimp_plugin() {
   return &glint::scenes::assimp_io::kPlugin;
 }

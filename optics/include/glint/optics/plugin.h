@@ -1,9 +1,9 @@
 #pragma once
 // Plugins: parts of glint that need a heavy library (OSMesa and its LLVM, assimp) are built
 // as shared modules and opened with dlopen the first time they are used, so a command that
-// needs neither starts without mapping them. A plugin exports one extern "C" function
-// returning a pointer to its table of entry points; the table's first member is an ABI
-// number the caller checks.
+// needs neither starts without mapping them. A plugin exports one extern "C" function of type
+// `const void* ()` returning a pointer to its table of entry points; the table's first member
+// is an ABI number the caller checks.
 #include <exception>
 #include <mutex>
 #include <stdexcept>
