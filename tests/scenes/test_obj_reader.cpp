@@ -22,12 +22,18 @@ using glint::scenes::assimp_io::plugin;
 
 namespace {
 
-fs::path tmpDir() {
-  const fs::path d = fs::temp_directory_path() / ("glint_test_obj_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  std::ofstream(d / "lib.mtl") << "newmtl skin\nKd 0.6 0.5 0.4\nnewmtl metal\nKd 0.9 0.9 0.9\n";
-  return d;
-}
+// A folder of the test's own (with a material library), removed afterwards.
+struct TempDir {
+  fs::path path = fs::temp_directory_path() / ("glint_test_obj_" + std::to_string(::getpid()));
+  TempDir() {
+    fs::create_directories(path);
+    std::ofstream(path / "lib.mtl") << "newmtl skin\nKd 0.6 0.5 0.4\nnewmtl metal\nKd 0.9 0.9 0.9\n";
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
 
 bool sameBits(const std::vector<float>& a, const std::vector<float>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
@@ -111,7 +117,8 @@ ReadResult readWith(void (*reader)(const std::string&, ReadResult&), const fs::p
 }  // namespace
 
 TEST(ObjReader, ReadsCommonFilesAsAssimpDoes) {
-  const fs::path d = tmpDir();
+  const TempDir tmp;
+  const fs::path& d = tmp.path;
   std::mt19937 g(20261221);
   for (int k = 0; k < 300; ++k) {
     const std::string text = commonObj(g);
@@ -126,7 +133,8 @@ TEST(ObjReader, ReadsCommonFilesAsAssimpDoes) {
 }
 
 TEST(ObjReader, LeavesEveryOtherFileToAssimp) {
-  const fs::path d = tmpDir();
+  const TempDir tmp;
+  const fs::path& d = tmp.path;
   const std::string v = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
   using namespace std::string_literals;
   const std::string others[] = {
@@ -169,7 +177,8 @@ TEST(ObjReader, LeavesEveryOtherFileToAssimp) {
 TEST(ObjReader, ReadsTheExportersOwnFiles) {
   // glint's OBJ export (assimp's exporter: mtllib, usemtl, v, vn and v//n faces) is of the
   // reader's form.
-  const fs::path d = tmpDir();
+  const TempDir tmp;
+  const fs::path& d = tmp.path;
   const fs::path p = d / "exported.obj";
   std::ofstream(p) << "mtllib lib.mtl\n# 3 vertex positions\nv 0 0 0\nv 1 0 0\nv 0 1 0\n\nvn 0 0 1\nusemtl skin\nf  1//1 2//1 3//1\n";
   const ReadResult ours = readWith(plugin().read, p), ref = readWith(plugin().readAssimp, p);
