@@ -164,7 +164,8 @@ struct Parse {
   bool anyVt = false;
   int form = -1;  // the corners' form: bit 0 a texture index, bit 1 a normal index
   PairIds pairs;
-  std::vector<std::uint32_t> faces;  // pair ids, three per face
+  std::vector<std::uint32_t> faces;   // the corners' pair ids, face after face
+  std::vector<std::size_t> quadAt;    // where in `faces` each quadrilateral starts
   std::string naming;                // the o, g, usemtl and mtllib lines, in order
 
   bool vector3(const std::array<std::string_view, 5>& tok, std::size_t n, std::vector<float>& to) {
@@ -221,9 +222,12 @@ struct Parse {
       return (n == 3 || n == 4) && ++vt;
     }
     if (key == "f") {
-      std::uint32_t id[3];
-      if (n != 4 || !corner(tok[1], id[0]) || !corner(tok[2], id[1]) || !corner(tok[3], id[2])) return false;
-      faces.insert(faces.end(), id, id + 3);
+      std::uint32_t id[4];
+      if (n != 4 && n != 5) return false;
+      for (std::size_t c = 0; c + 1 < n; ++c)
+        if (!corner(tok[c + 1], id[c])) return false;
+      if (n == 5) quadAt.push_back(faces.size());
+      faces.insert(faces.end(), id, id + (n - 1));
       return true;
     }
     if (key == "s") return true;
@@ -264,9 +268,36 @@ bool meshMaterial(const std::string& path, const std::string& naming, std::strin
   return true;
 }
 
-// The mesh of a parse whose every index is in range: a vertex per pair id.
-Mesh buildMesh(Parse& p) {
-  Mesh m;
+// True when every corner c of the quadrilateral q0 q1 q2 q3 (positions by pair id) has an angle
+// between its two edges, summed over the two halves the diagonal from c splits it into, at
+// least 0.01 rad below pi, and its edges and diagonal are not short beside each other. assimp's
+// triangulation looks for a corner whose sum exceeds pi (in float) and, finding none, cuts
+// the quadrilateral along q0 q2; a quadrilateral for which its float arithmetic could decide
+// otherwise is left to assimp.
+bool clearlyConvex(const std::vector<float>& pos, const std::uint32_t* q) {
+  double p[4][3];
+  for (int i = 0; i < 4; ++i)
+    for (int k = 0; k < 3; ++k) p[i][k] = pos[3 * std::size_t(q[i]) + std::size_t(k)];
+  for (int i = 0; i < 4; ++i) {
+    double u[3][3], len[3];
+    for (int e = 0; e < 3; ++e) {
+      const int j = (i + 3 - e) % 4;  // the previous corner, the opposite one, the next one
+      double n2 = 0;
+      for (int k = 0; k < 3; ++k) u[e][k] = p[j][k] - p[i][k], n2 += u[e][k] * u[e][k];
+      len[e] = std::sqrt(n2);
+      if (!(len[e] > 0)) return false;
+      for (double& x : u[e]) x /= len[e];
+    }
+    if (*std::min_element(len, len + 3) < 1e-3 * *std::max_element(len, len + 3)) return false;
+    auto angle = [&](int a, int b) { return std::acos(std::clamp(u[a][0] * u[b][0] + u[a][1] * u[b][1] + u[a][2] * u[b][2], -1.0, 1.0)); };
+    if (!(angle(0, 1) + angle(2, 1) < 3.14159265358979323846 - 0.01)) return false;
+  }
+  return true;
+}
+
+// The mesh of a parse whose every index is in range: a vertex per pair id, a quadrilateral cut
+// along its first diagonal; false for a quadrilateral that is not clearly convex.
+bool buildMesh(Parse& p, Mesh& m) {
   const std::vector<std::uint64_t> pairs = p.pairs.release();
   const bool normals = p.form & 2;
   m.positions.reserve(3 * pairs.size());
@@ -277,9 +308,25 @@ Mesh buildMesh(Parse& p) {
     if (normals) m.normals.insert(m.normals.end(), p.vn.begin() + std::ptrdiff_t(3 * b), p.vn.begin() + std::ptrdiff_t(3 * b + 3));
   }
   p.v = {}, p.vn = {};
-  m.indices = std::move(p.faces);
+  if (p.quadAt.empty()) {
+    m.indices = std::move(p.faces);
+  } else {
+    m.indices.reserve(p.faces.size() + 2 * p.quadAt.size());
+    std::size_t q = 0;
+    for (std::size_t at = 0; at < p.faces.size();) {
+      const std::uint32_t* c = p.faces.data() + at;
+      if (q < p.quadAt.size() && p.quadAt[q] == at) {
+        if (!clearlyConvex(m.positions, c)) return false;
+        m.indices.insert(m.indices.end(), {c[0], c[1], c[2], c[0], c[2], c[3]});
+        at += 4, ++q;
+      } else {
+        m.indices.insert(m.indices.end(), c, c + 3);
+        at += 3;
+      }
+    }
+  }
   m.faceSizes.assign(m.indices.size() / 3, 3);
-  return m;
+  return true;
 }
 
 }  // namespace
@@ -301,7 +348,8 @@ bool readObjCommon(const std::string& path, ReadResult& out) {
   if (std::size_t(p.maxV) >= p.v.size() / 3 || ((p.form & 2) && std::size_t(p.maxVn) >= p.vn.size() / 3)) return false;
   std::string material;
   if (!meshMaterial(path, p.naming, material)) return false;
-  Mesh m = buildMesh(p);
+  Mesh m;
+  if (!buildMesh(p, m)) return false;
   m.material = std::move(material);
   out = ReadResult{};
   out.streamed = true;

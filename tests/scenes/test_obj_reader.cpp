@@ -90,13 +90,28 @@ std::string commonObj(std::mt19937& g) {
   for (int i = 0; i < ((form & 1) || pick(3) == 0 ? nt : 0); ++i) head.push_back(vec("vt", 2 + pick(2)));
   for (int i = pick(4); i > 0; --i) head.insert(head.begin() + pick(int(head.size()) + 1), std::string(naming[pick(int(std::size(naming)))]) + eol);
   for (int i = pick(3); i > 0; --i) head.insert(head.begin() + pick(int(head.size()) + 1), pick(2) ? "# a comment" + eol : eol);
+  // Convex quadrilaterals (perturbed rectangles, tilted out of their plane a little), each
+  // of its own four vertices after the others.
+  const int nq = pick(2) ? pick(6) : 0;
+  std::vector<std::string> quadV;
+  for (int q = 0; q < nq; ++q) {
+    std::uniform_real_distribution<double> u(-0.1, 0.1);
+    const double x0 = u(g) * 10, y0 = u(g) * 10, w = 0.5 + std::abs(u(g)) * 10, h = 0.5 + std::abs(u(g)) * 10;
+    const double xy[4][2] = {{x0, y0}, {x0 + w, y0}, {x0 + w, y0 + h}, {x0, y0 + h}};
+    for (const auto& c : xy) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g", c[0] + u(g), c[1] + u(g), u(g));
+      head.push_back(buf + eol);
+    }
+  }
   std::string s;
   for (const auto& l : head) s += l;
   const int nf = 1 + pick(40);
-  for (int f = 0; f < nf; ++f) {
+  for (int f = 0; f < nf + nq; ++f) {
     s += "f";
-    for (int c = 0; c < 3; ++c) {
-      s += sep[pick(3)] + std::to_string(1 + pick(nv));
+    const int q = f - nf, start = pick(4);  // a quadrilateral from any of its corners, in order
+    for (int c = 0; c < (q >= 0 ? 4 : 3); ++c) {
+      s += sep[pick(3)] + std::to_string(q >= 0 ? nv + 4 * q + (start + c) % 4 + 1 : 1 + pick(nv));
       if (form == 1) s += "/" + std::to_string(1 + pick(nt));
       if (form == 2) s += "//" + std::to_string(1 + pick(nn));
       if (form == 3) s += "/" + std::to_string(1 + pick(nt)) + "/" + std::to_string(1 + pick(nn));
@@ -138,7 +153,9 @@ TEST(ObjReader, LeavesEveryOtherFileToAssimp) {
   const std::string v = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
   using namespace std::string_literals;
   const std::string others[] = {
-      "f 1 2 3 4\n",                      // a quad: assimp triangulates it
+      "v 0.3 0.3 0\nf 1 2 5 4\n",          // a concave quadrilateral
+      "v 1 1 1e-9\nf 1 2 3 5\n",           // a quadrilateral with two corners 1e-9 apart
+      "f 1 2 3 4 4\n",                    // a polygon of five corners
       "f -4 -3 -2\n",                     // relative indices
       "f 1 2 3\nl 1 2\n",                 // a line
       "f 1 2 3\nusemtl skin\nf 1 3 4\n",  // a second material after the first face
@@ -187,4 +204,17 @@ TEST(ObjReader, ReadsTheExportersOwnFiles) {
   ASSERT_EQ(ours.meshes.size(), 1u);
   EXPECT_EQ(ours.meshes[0].material, "skin");
   EXPECT_EQ(ours.meshes[0].positions.size(), 9u);
+}
+
+TEST(ObjReader, CutsAConvexQuadrilateralAsAssimpDoes) {
+  // The unit square from its third corner: assimp's triangulation cuts it along the diagonal
+  // from the face's first corner.
+  const TempDir tmp;
+  const fs::path p = tmp.path / "quad.obj";
+  std::ofstream(p) << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 3 4 1 2\n";
+  const ReadResult ours = readWith(plugin().read, p), ref = readWith(plugin().readAssimp, p);
+  ASSERT_TRUE(ours.streamed);
+  EXPECT_EQ(difference(ours, ref), "");
+  ASSERT_EQ(ours.meshes.size(), 1u);
+  EXPECT_EQ(ours.meshes[0].indices, (std::vector<std::uint32_t>{0, 1, 2, 0, 2, 3}));
 }
