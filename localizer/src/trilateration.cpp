@@ -10,20 +10,36 @@
 // the least-squares solution; z >= 0 follows from the mean of d_i^2 - |p_xy - s_i|^2.
 #include <Eigen/Dense>
 #include <cmath>
+#include <vector>
 
 #include "glint/localizer/frame.h"
 #include "glint/localizer/methods.h"
 
 namespace glint::localizer {
 
+namespace {
+
+// A thread's arrays for the solve, kept from one call to the next: a batch of positions
+// allocates nothing after its first (the arithmetic is that of fresh arrays).
+struct Work {
+  std::vector<Vec2> s;
+  std::vector<double> ww;
+  Eigen::MatrixXd A;
+  Eigen::VectorXd b, scale, x;
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr;
+};
+
+}  // namespace
+
 Estimate locateTrilateration(const Array& a, const Measurements& m, const Options& o) {
   const PlaneFrame frame = PlaneFrame::of(a);
   if (!frame.planar) return Estimate::fail(Status::Degenerate, "the array is not planar");
   if (frame.collinear) return Estimate::fail(Status::Degenerate, "the sensors are collinear");
   // w = P^(-1/2) of each usable self pair (PairW::directed's diagonal).
-  std::vector<Vec2> s;
-  std::vector<double> ww;
-  s.reserve(a.size()), ww.reserve(a.size());
+  thread_local Work w;
+  std::vector<Vec2>& s = w.s;
+  std::vector<double>& ww = w.ww;
+  s.clear(), ww.clear();
   for (std::size_t i = 0; i < a.size(); ++i) {
     if (!m.usable(i, i)) continue;
     const double wi = 1.0 / std::sqrt(m.power(Eigen::Index(i), Eigen::Index(i)));
@@ -38,8 +54,10 @@ Estimate locateTrilateration(const Array& a, const Measurements& m, const Option
   }
   const std::size_t n = s.size(), last = n - 1;
   const int cols = known ? 2 : 3;
-  Eigen::MatrixXd A(Eigen::Index(n - 1), cols);
-  Eigen::VectorXd b(Eigen::Index(n - 1));
+  Eigen::MatrixXd& A = w.A;
+  Eigen::VectorXd& b = w.b;
+  A.resize(Eigen::Index(n - 1), cols);
+  b.resize(Eigen::Index(n - 1));
   const double uKnown = known ? *o.gain : 0.0;
   for (std::size_t i = 0; i < last; ++i) {
     const auto r = Eigen::Index(i);
@@ -52,12 +70,15 @@ Estimate locateTrilateration(const Array& a, const Measurements& m, const Option
   }
   // Columns equilibrated first: the gain column scales with 1/P, so the rank test must not
   // depend on the unit of the powers.
-  const Eigen::VectorXd scale = A.colwise().norm().cwiseMax(1e-300).cwiseInverse().transpose();
+  Eigen::VectorXd& scale = w.scale;
+  scale = A.colwise().norm().cwiseMax(1e-300).cwiseInverse().transpose();
   A = A * scale.asDiagonal();
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr = w.qr;
+  qr.compute(A);
   qr.setThreshold(1e-10);
   if (qr.rank() < cols) return Estimate::fail(Status::Degenerate, "the trilateration system is rank deficient");
-  const Eigen::VectorXd x = scale.asDiagonal() * qr.solve(b);
+  Eigen::VectorXd& x = w.x;
+  x = scale.asDiagonal() * qr.solve(b);
   const double u = known ? uKnown : x(2);
   if (!(u > 0)) return Estimate::fail(Status::Inadmissible, "the estimated gain is not positive");
   const Vec2 pxy(x(0), x(1));
