@@ -160,8 +160,6 @@ class PairIds {
 struct Parse {
   std::vector<float> v, vn;
   std::size_t vt = 0;
-  std::uint32_t maxV = 0, maxVn = 0, maxVt = 0;  // the largest index of each kind in a corner
-  bool anyVt = false;
   int form = -1;  // the corners' form: bit 0 a texture index, bit 1 a normal index
   PairIds pairs;
   std::vector<std::uint32_t> faces;   // the corners' pair ids, face after face
@@ -193,8 +191,8 @@ struct Parse {
     form = f;
     std::uint32_t a = 0, t1 = 0, b = 0;
     if (!parseIndex(part[0], a) || ((f & 1) && !parseIndex(part[1], t1)) || ((f & 2) && !parseIndex(part[2], b))) return false;
-    if (f & 1) maxVt = std::max(maxVt, t1), anyVt = true;
-    maxV = std::max(maxV, a), maxVn = std::max(maxVn, b);
+    // Only lines read so far (assimp resolves an index at the end of the file).
+    if (std::size_t(a) >= v.size() / 3 || ((f & 1) && std::size_t(t1) >= vt) || ((f & 2) && std::size_t(b) >= vn.size() / 3)) return false;
     id = pairs.id(a, b);
     return true;
   }
@@ -295,8 +293,8 @@ bool clearlyConvex(const std::vector<float>& pos, const std::uint32_t* q) {
   return true;
 }
 
-// The mesh of a parse whose every index is in range: a vertex per pair id, a quadrilateral cut
-// along its first diagonal; false for a quadrilateral that is not clearly convex.
+// The mesh of a parse: a vertex per pair id, a quadrilateral cut along its first diagonal;
+// false for a quadrilateral that is not clearly convex.
 bool buildMesh(Parse& p, Mesh& m) {
   const std::vector<std::uint64_t> pairs = p.pairs.release();
   const bool normals = p.form & 2;
@@ -343,9 +341,7 @@ bool readObjCommon(const std::string& path, ReadResult& out) {
   while (ok && lines.next(s)) ok = p.line(s);
   ok = ok && !lines.failed();
   std::fclose(f);
-  if (!ok || p.faces.empty() || (p.anyVt && p.maxVt >= p.vt)) return false;
-  // Every index in range (assimp throws on one out of range, and then reports that).
-  if (std::size_t(p.maxV) >= p.v.size() / 3 || ((p.form & 2) && std::size_t(p.maxVn) >= p.vn.size() / 3)) return false;
+  if (!ok || p.faces.empty()) return false;
   std::string material;
   if (!meshMaterial(path, p.naming, material)) return false;
   Mesh m;

@@ -12,8 +12,8 @@ namespace glint::scenes::assimp_io {
 
 // Reads `path` when every line of it is one of: blank; a comment; `v x y z`; `vn x y z`;
 // `vt u v [w]`; `s ...`; `f` with three corners, or four of a clearly convex quadrilateral,
-// of one form for the whole file (`v`, `v/t`, `v//n` or `v/t/n`, positive 1-based indices,
-// every index in range, every v and vn finite);
+// of one form for the whole file (`v`, `v/t`, `v//n` or `v/t/n`, positive 1-based indices
+// of lines above the face, every v and vn finite);
 // or, before the first face only, `o`, `g`, `usemtl` and `mtllib` lines. The numbers are
 // parsed by assimp's own fast_atof. The mesh's material name is the one assimp gives the
 // mesh of those naming lines over a stand-in triangle (the same material library found the

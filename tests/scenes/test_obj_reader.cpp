@@ -161,6 +161,7 @@ TEST(ObjReader, LeavesEveryOtherFileToAssimp) {
       "f 1 2 3\nusemtl skin\nf 1 3 4\n",  // a second material after the first face
       "f 1 2 3\ng other\nf 1 3 4\n",      // a second group
       "f 1 2 5\n",                        // an index out of range (assimp reports it)
+      "f 1 2 5\nv 2 2 2\n",               // an index of a vertex below the face
       "v 1e50 0 0\nf 1 2 3\n",            // a vertex that overflows a float
       "f 01 2 3\n",                       // a leading zero
       "v 1 2\nf 1 2 3\n",                 // two components
