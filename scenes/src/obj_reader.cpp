@@ -133,7 +133,6 @@ class PairIds {
     keys_ = {}, ids_ = {};
     return pairs;
   }
-  std::uint32_t size() const { return count_; }
 
  private:
   static constexpr std::uint32_t kEmpty = 0xffffffffu;
@@ -342,11 +341,8 @@ bool readObjCommon(const std::string& path, ReadResult& out) {
   ok = ok && !lines.failed();
   std::fclose(f);
   if (!ok || p.faces.empty()) return false;
-  std::string material;
-  if (!meshMaterial(path, p.naming, material)) return false;
   Mesh m;
-  if (!buildMesh(p, m)) return false;
-  m.material = std::move(material);
+  if (!buildMesh(p, m) || !meshMaterial(path, p.naming, m.material)) return false;
   out = ReadResult{};
   out.streamed = true;
   out.meshes.push_back(std::move(m));
