@@ -6,6 +6,7 @@ model of 000 eq. 1, land from the hand's reference point?
     PYTHONPATH=build/python /usr/bin/python3 python/examples/hand_height.py [--samples N] [--out FIG.png]
 """
 import argparse
+import os
 
 import matplotlib
 
@@ -16,7 +17,8 @@ import numpy as np
 import glint
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-parser.add_argument("--scene", default="scenes/hand-left.toml")
+# The shipped scene, found from this file, so the example runs from any folder.
+parser.add_argument("--scene", default=os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scenes", "hand-left.toml")))
 parser.add_argument("--samples", type=int, default=20000, help="Monte Carlo samples per emitter and height")
 parser.add_argument("--heights", type=int, default=11, help="heights from 6 to 16 cm")
 parser.add_argument("--out", default="hand-height.png")
