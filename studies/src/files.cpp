@@ -312,7 +312,7 @@ OutputLock::OutputLock(const std::string& lockFile, const std::string& what) {
 
 OutputLock::~OutputLock() { release(false); }
 
-void OutputLock::release(bool removeCreated) {
+void OutputLock::release(bool onlyCreated) {
   if (m_key.empty()) return;
   std::lock_guard<std::mutex> g(g_locksMutex);
   auto it = heldLocks().find(m_key);
@@ -320,8 +320,10 @@ void OutputLock::release(bool removeCreated) {
     m_key.clear();
     return;
   }
-  // Removed while still held, so no other run can lock the old file and believe it alone.
-  if (removeCreated && it->second.created) ::unlink(m_key.c_str());
+  // Removed while still held, so no other run can lock the old file and believe it alone (a
+  // run that opened it meanwhile finds it gone once locked, and locks the path anew); a file
+  // that is no longer the one held (removed by hand, made anew by another run) stays.
+  if ((!onlyCreated || it->second.created) && sameFile(it->second.fd, m_key)) ::unlink(m_key.c_str());
   ::close(it->second.fd);  // releases the flock
   heldLocks().erase(it);
   m_key.clear();
@@ -386,7 +388,7 @@ OutputFolder::OutputFolder(const std::string& path, const std::string& flag, boo
 }
 
 OutputFolder::~OutputFolder() {
-  // On success the lock is released as it is; a rank that does not write leaves the folder
+  // On success the lock is released (and its file removed); a rank that does not write leaves the folder
   // to the one that does.
   if (std::uncaught_exceptions() <= m_exceptions || !m_lock) return;
   m_lock->discard();

@@ -250,6 +250,8 @@ TEST(Faults, TwoRunsIntoOneFolder) {
   ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
   EXPECT_EQ(slurp(d / "measurements.csv"), slurp(ref / "measurements.csv")) << "the first run's bytes";
   EXPECT_NE(slurp(d / "meta.json").find("\"seed\": 1"), std::string::npos);
+  EXPECT_FALSE(fs::exists(d / ".glint.lock")) << "the lock file ends with the run that held it";
+  EXPECT_FALSE(fs::exists(ref / ".glint.lock"));
 }
 
 // Killed, the journal's last record cut, resumed and killed again, cut again, resumed to
@@ -261,6 +263,7 @@ TEST(Faults, KilledTwiceWithTheJournalCutBetween) {
   std::vector<std::string> resume = sweepArgs(d);
   resume.push_back("--resume");
   ASSERT_TRUE(killAfter(sweepArgs(d), journal, 2));
+  EXPECT_TRUE(fs::exists(d / ".glint.lock")) << "a killed run cannot remove its lock file";
   std::string j = slurp(journal);
   fs::resize_file(journal, j.size() - 7);  // cut inside the last record
   ASSERT_TRUE(killAfter(resume, journal, 5));
@@ -271,6 +274,7 @@ TEST(Faults, KilledTwiceWithTheJournalCutBetween) {
   EXPECT_EQ(slurp(d / "measurements.csv"), slurp(ref / "measurements.csv"));
   EXPECT_EQ(slurp(d / "meta.json").substr(0, 200), slurp(ref / "meta.json").substr(0, 200));
   EXPECT_FALSE(fs::exists(journal));
+  EXPECT_FALSE(fs::exists(d / ".glint.lock")) << "the run that completes removes the killed runs' lock file";
 }
 
 // Each corruption of a killed run's journal or partial file: the resumed run restarts from

@@ -114,6 +114,43 @@ struct TextSink : studies::SweepSink {
 };
 }  // namespace
 
+// The lock file lives as long as its lock: removed when the last nested lock of the process
+// ends, kept when it is no longer the file locked (removed by hand and made anew meanwhile),
+// and a failed run (discard) removes only a lock file it created.
+TEST(OutputLock, TheLockFileGoesWithTheLock) {
+  const fs::path d = scratch("lock");
+  const fs::path lockFile = d / ".glint.lock";
+  {
+    studies::OutputLock outer = studies::OutputLock::folder(d.string());
+    ASSERT_TRUE(fs::exists(lockFile));
+    { studies::OutputLock inner = studies::OutputLock::folder(d.string()); }
+    EXPECT_TRUE(fs::exists(lockFile)) << "a nested lock's end keeps the outer one's file";
+  }
+  EXPECT_FALSE(fs::exists(lockFile));
+  {
+    studies::OutputLock l = studies::OutputLock::folder(d.string());
+    fs::remove(lockFile);
+    std::ofstream(lockFile) << "another run's\n";
+  }
+  EXPECT_TRUE(fs::exists(lockFile)) << "not the file that was locked: left to its owner";
+  {
+    studies::OutputLock l = studies::OutputLock::folder(d.string());  // the existing file, not created
+    l.discard();
+  }
+  EXPECT_TRUE(fs::exists(lockFile)) << "a failed run leaves a lock file it found";
+  fs::remove(lockFile);
+  {
+    studies::OutputLock l = studies::OutputLock::folder(d.string());
+    l.discard();
+  }
+  EXPECT_FALSE(fs::exists(lockFile)) << "a failed run removes the lock file it created";
+  {
+    studies::OutputLock l = studies::OutputLock::file((d / "model.json").string());
+    EXPECT_TRUE(fs::exists(d / ".model.json.glint.lock"));
+  }
+  EXPECT_FALSE(fs::exists(d / ".model.json.glint.lock"));
+}
+
 TEST(Sweep, AnInterruptedRunResumesFromItsLastVerifiedBlock) {
   const fs::path dir = scratch("sweep");
   studies::SweepPlan plan;

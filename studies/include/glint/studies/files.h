@@ -61,9 +61,10 @@ void createParentFolder(const std::string& file, const std::string& flag);
 void refuseLink(const std::string& path);
 
 // One writer per output: an exclusive lock (flock) on a lock file, held until destruction,
-// whose text is the holder's pid. A second run (another process) gets std::runtime_error
-// "WHAT: another glint run (pid N) is writing there". Nested locks of one file in one
-// process are shared. Only MPI rank 0 writes, so only rank 0 takes the lock.
+// whose text is the holder's pid; the destructor removes the lock file (while still holding
+// it) unless it is no longer the file locked. A second run (another process) gets
+// std::runtime_error "WHAT: another glint run (pid N) is writing there". Nested locks of one
+// file in one process are shared. Only MPI rank 0 writes, so only rank 0 takes the lock.
 class OutputLock {
 public:
   OutputLock(const std::string& lockFile, const std::string& what);
@@ -73,12 +74,12 @@ public:
   OutputLock& operator=(const OutputLock&) = delete;
   static OutputLock folder(const std::string& dir);
   static OutputLock file(const std::string& path);  // DIR/.NAME.glint.lock for DIR/NAME and its journal
-  // Releases the lock and, when this process created the lock file and holds it alone,
-  // removes the file first (still locked, so no other run locks the removed file).
+  // Releases the lock as the destructor does, but removes the lock file only when this
+  // process created it (a failed run leaves the folder as it found it).
   void discard();
 
 private:
-  void release(bool removeCreated);
+  void release(bool onlyCreated);
   std::string m_key;
 };
 
