@@ -4,7 +4,9 @@
 // function of its batch's PCG stream.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <vector>
 
@@ -138,4 +140,32 @@ TEST(Sobol, TheStreamIsTheScrambledPointsOfItsDefinition) {
       EXPECT_EQ(s.uniform(), nestedUniformScramble(sobolDim1(j), sd[p][2]) * 0x1.0p-32) << i << " " << p;
     }
   }
+}
+
+TEST(Sobol, EightPairsAtOnceAreTheDefinitionOnEveryPath) {
+  // detail::fillPairsScalar against the definition, and the AVX2 version (where the processor
+  // has it) against the scalar one bit for bit, over random indices and seeds.
+  Rng rng(21, 22, 23, 24);
+  int avx2 = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const std::uint32_t i = trial < 64 ? std::uint32_t(trial) : rng.nextU32();
+    std::uint32_t s0[detail::kBlockPairs], s1[detail::kBlockPairs], s2[detail::kBlockPairs];
+    for (int k = 0; k < detail::kBlockPairs; ++k) {
+      s0[k] = trial == 1 ? 0xffffffffu : rng.nextU32();
+      s1[k] = trial == 2 ? 0u : rng.nextU32();
+      s2[k] = rng.nextU32();
+    }
+    double a[2 * detail::kBlockPairs], b[2 * detail::kBlockPairs];
+    detail::fillPairsScalar(reverseBits32(i), s0, s1, s2, a);
+    for (int k = 0; k < detail::kBlockPairs; ++k) {
+      const std::uint32_t j = nestedUniformScramble(i, s0[k]);
+      ASSERT_EQ(a[2 * k], nestedUniformScramble(sobolDim0(j), s1[k]) * 0x1.0p-32) << i << " " << k;
+      ASSERT_EQ(a[2 * k + 1], nestedUniformScramble(sobolDim1(j), s2[k]) * 0x1.0p-32) << i << " " << k;
+    }
+    if (!detail::fillPairsAvx2(reverseBits32(i), s0, s1, s2, b)) continue;
+    ++avx2;
+    for (int d = 0; d < 2 * detail::kBlockPairs; ++d) ASSERT_EQ(std::bit_cast<std::uint64_t>(a[d]), std::bit_cast<std::uint64_t>(b[d])) << i << " " << d;
+  }
+  RecordProperty("avx2_blocks_compared", avx2);
+  std::printf("AVX2 blocks compared with the scalar ones: %d\n", avx2);
 }

@@ -69,6 +69,17 @@ inline constexpr RevDim1Table kRevDim1{};
 constexpr std::uint32_t reversedSobolDim1(std::uint32_t i) {
   return kRevDim1.t[0][i & 255u] ^ kRevDim1.t[1][(i >> 8) & 255u] ^ kRevDim1.t[2][(i >> 16) & 255u] ^ kRevDim1.t[3][i >> 24];
 }
+
+// Eight consecutive pairs of one sample at once: with r = reverseBits32(i) for sample i and
+// the pairs' seeds s0[k], s1[k], s2[k] (k < 8), out[2k] and out[2k + 1] are pair k's two
+// coordinates (SampleStream::uniform's formula). fillPairs uses the AVX2 version where the
+// processor has AVX2 and the scalar one otherwise: integer arithmetic and exact conversions,
+// so both give the same bits.
+constexpr int kBlockPairs = 8;
+void fillPairs(std::uint32_t r, const std::uint32_t* s0, const std::uint32_t* s1, const std::uint32_t* s2, double* out);
+void fillPairsScalar(std::uint32_t r, const std::uint32_t* s0, const std::uint32_t* s1, const std::uint32_t* s2, double* out);
+// False (and out untouched) where the processor has no AVX2.
+bool fillPairsAvx2(std::uint32_t r, const std::uint32_t* s0, const std::uint32_t* s1, const std::uint32_t* s2, double* out);
 }  // namespace detail
 
 // The draws of Monte Carlo samples: independent PCG draws (Independent), or the padded
@@ -81,29 +92,32 @@ public:
   // Sobol: the scramble seeds are the first 3 kPairs 32-bit draws of `rng`.
   SampleStream(Rng& rng, Kind kind) : m_rng(rng), m_qmc(kind == Kind::Sobol) {
     if (m_qmc)
-      for (auto& s : m_seeds) s = {rng.nextU32(), rng.nextU32(), rng.nextU32()};
+      for (std::size_t p = 0; p < kPairs; ++p) m_s0[p] = rng.nextU32(), m_s1[p] = rng.nextU32(), m_s2[p] = rng.nextU32();
   }
   void startSample(std::uint32_t index) { m_reversedIndex = reverseBits32(index), m_dim = 0; }
   // Pair p of sample i: i' = nestedUniformScramble(i, s0), the point
   // (nestedUniformScramble(sobolDim0(i'), s1), nestedUniformScramble(sobolDim1(i'), s2)),
-  // written with sobolDim0 = reverseBits32 folded into the scrambles' reversals.
+  // written with sobolDim0 = reverseBits32 folded into the scrambles' reversals; computed
+  // eight pairs at a time (detail::fillPairs) as the draws reach them.
   [[gnu::always_inline]] double uniform() {
     if (!m_qmc || m_dim >= 2 * kPairs) return m_rng.uniform();
     const int d = m_dim++;
-    if (d & 1) return m_second;
-    const auto& s = m_seeds[std::size_t(d >> 1)];
-    const std::uint32_t i = reverseBits32(laineKarrasPermutation(m_reversedIndex, s[0]));
-    m_second = double(reverseBits32(laineKarrasPermutation(detail::reversedSobolDim1(i), s[2]))) * 0x1.0p-32;
-    return double(reverseBits32(laineKarrasPermutation(i, s[1]))) * 0x1.0p-32;
+    constexpr int kBlock = 2 * detail::kBlockPairs;
+    if (d % kBlock == 0) {
+      const std::size_t p = std::size_t(d / 2);
+      detail::fillPairs(m_reversedIndex, &m_s0[p], &m_s1[p], &m_s2[p], m_block.data());
+    }
+    return m_block[std::size_t(d % kBlock)];
   }
 
 private:
+  static_assert(kPairs % detail::kBlockPairs == 0);
   Rng& m_rng;
   bool m_qmc;
-  std::array<std::array<std::uint32_t, 3>, kPairs> m_seeds{};
+  std::array<std::uint32_t, kPairs> m_s0{}, m_s1{}, m_s2{};  // pair p's seeds: the 3p-th to (3p + 2)-th draws
   std::uint32_t m_reversedIndex = 0;
   int m_dim = 0;
-  double m_second = 0;
+  alignas(32) std::array<double, 2 * detail::kBlockPairs> m_block{};  // the current eight pairs
 };
 
 }  // namespace glint::optics
