@@ -132,7 +132,8 @@ TEST(Sobol, TheStreamIsTheScrambledPointsOfItsDefinition) {
   std::uint32_t sd[SampleStream::kPairs][3];
   for (auto& p : sd)
     for (auto& v : p) v = seeds.nextU32();
-  for (std::uint32_t i : {0u, 1u, 2u, 77u, 4095u, 123456u, 0xfffffffu}) {
+  // In order, by jumps, repeated, backwards and across the wrap of the next index.
+  for (std::uint32_t i : {0u, 1u, 2u, 77u, 4095u, 123456u, 0xfffffffu, 0xffffffffu, 0u, 5u, 5u, 4u, 5u}) {
     s.startSample(i);
     for (int p = 0; p < SampleStream::kPairs; ++p) {
       const std::uint32_t j = nestedUniformScramble(i, sd[p][0]);

@@ -94,7 +94,16 @@ public:
     if (m_qmc)
       for (std::size_t p = 0; p < kPairs; ++p) m_s0[p] = rng.nextU32(), m_s1[p] = rng.nextU32(), m_s2[p] = rng.nextU32();
   }
-  void startSample(std::uint32_t index) { m_reversedIndex = reverseBits32(index), m_dim = 0; }
+  // The next sample's first eight pairs are computed here too (samples usually follow in
+  // order), so that their latency passes while this sample is traced.
+  void startSample(std::uint32_t index) {
+    m_reversedIndex = reverseBits32(index), m_dim = 0;
+    if (!m_qmc) return;
+    if (m_ahead && m_aheadIndex == index) m_cur = 1 - m_cur;
+    else detail::fillPairs(m_reversedIndex, &m_s0[0], &m_s1[0], &m_s2[0], m_block[std::size_t(m_cur)].data());
+    m_ahead = true, m_aheadIndex = index + 1;
+    detail::fillPairs(reverseBits32(m_aheadIndex), &m_s0[0], &m_s1[0], &m_s2[0], m_block[std::size_t(1 - m_cur)].data());
+  }
   // Pair p of sample i: i' = nestedUniformScramble(i, s0), the point
   // (nestedUniformScramble(sobolDim0(i'), s1), nestedUniformScramble(sobolDim1(i'), s2)),
   // written with sobolDim0 = reverseBits32 folded into the scrambles' reversals; computed
@@ -103,11 +112,12 @@ public:
     if (!m_qmc || m_dim >= 2 * kPairs) return m_rng.uniform();
     const int d = m_dim++;
     constexpr int kBlock = 2 * detail::kBlockPairs;
-    if (d % kBlock == 0) {
+    auto& block = m_block[std::size_t(m_cur)];
+    if (d % kBlock == 0 && d > 0) {  // the first eight pairs are startSample's
       const std::size_t p = std::size_t(d / 2);
-      detail::fillPairs(m_reversedIndex, &m_s0[p], &m_s1[p], &m_s2[p], m_block.data());
+      detail::fillPairs(m_reversedIndex, &m_s0[p], &m_s1[p], &m_s2[p], block.data());
     }
-    return m_block[std::size_t(d % kBlock)];
+    return block[std::size_t(d % kBlock)];
   }
 
 private:
@@ -117,7 +127,12 @@ private:
   std::array<std::uint32_t, kPairs> m_s0{}, m_s1{}, m_s2{};  // pair p's seeds: the 3p-th to (3p + 2)-th draws
   std::uint32_t m_reversedIndex = 0;
   int m_dim = 0;
-  alignas(32) std::array<double, 2 * detail::kBlockPairs> m_block{};  // the current eight pairs
+  // The current sample's current eight pairs (m_block[m_cur]) and the next sample's first
+  // eight (the other, when m_ahead: sample m_aheadIndex's).
+  alignas(32) std::array<std::array<double, 2 * detail::kBlockPairs>, 2> m_block{};
+  int m_cur = 0;
+  bool m_ahead = false;
+  std::uint32_t m_aheadIndex = 0;
 };
 
 }  // namespace glint::optics
