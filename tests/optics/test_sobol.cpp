@@ -132,6 +132,14 @@ TEST(Sobol, TheStreamIsTheScrambledPointsOfItsDefinition) {
   std::uint32_t sd[SampleStream::kPairs][3];
   for (auto& p : sd)
     for (auto& v : p) v = seeds.nextU32();
+  // Before any startSample: sample 0.
+  {
+    Rng r2(11, 12, 13, 14);
+    SampleStream fresh(r2, SampleStream::Kind::Sobol);
+    const std::uint32_t j = nestedUniformScramble(0u, sd[0][0]);
+    EXPECT_EQ(fresh.uniform(), nestedUniformScramble(sobolDim0(j), sd[0][1]) * 0x1.0p-32);
+    EXPECT_EQ(fresh.uniform(), nestedUniformScramble(sobolDim1(j), sd[0][2]) * 0x1.0p-32);
+  }
   // In order, by jumps, repeated, backwards and across the wrap of the next index.
   for (std::uint32_t i : {0u, 1u, 2u, 77u, 4095u, 123456u, 0xfffffffu, 0xffffffffu, 0u, 5u, 5u, 4u, 5u}) {
     s.startSample(i);

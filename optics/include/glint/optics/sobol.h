@@ -89,10 +89,12 @@ class SampleStream {
 public:
   static constexpr int kPairs = 64;  // padded pairs: the first 128 draws of a sample (12 bounces of 4 receivers)
   enum class Kind { Independent, Sobol };
-  // Sobol: the scramble seeds are the first 3 kPairs 32-bit draws of `rng`.
+  // Sobol: the scramble seeds are the first 3 kPairs 32-bit draws of `rng`. The stream
+  // starts at sample 0.
   SampleStream(Rng& rng, Kind kind) : m_rng(rng), m_qmc(kind == Kind::Sobol) {
-    if (m_qmc)
-      for (std::size_t p = 0; p < kPairs; ++p) m_s0[p] = rng.nextU32(), m_s1[p] = rng.nextU32(), m_s2[p] = rng.nextU32();
+    if (!m_qmc) return;
+    for (std::size_t p = 0; p < kPairs; ++p) m_s0[p] = rng.nextU32(), m_s1[p] = rng.nextU32(), m_s2[p] = rng.nextU32();
+    startSample(0);
   }
   // The next sample's first eight pairs are computed here too (samples usually follow in
   // order), so that their latency passes while this sample is traced.
