@@ -860,6 +860,7 @@ public:
         cellSum2(r.P.cells.count, 0.0), detSum(r.I.opt.objectMaps ? r.P.n * r.P.cells.count : 0, 0.0) {
     rxFrame.reserve(sensors.size());
     for (const auto& s : sensors) rxFrame.emplace_back(s.normal), rxRadius.push_back(s.receiver.radius_m());
+    aims.resize(r.P.rx.size());
   }
   void sample(optics::SampleStream& rng);
   void finish(EnergyBudget& budget);
@@ -893,6 +894,18 @@ private:
   bool throughCover(std::size_t j, const Vertex& v, double a, double b);
   void offCover(std::size_t j, const Vertex& v, double b);
   void straight(std::size_t j, const Vertex& v, optics::SampleStream& rng);
+  // The straight connection in two steps: aim draws the aperture point and its direction,
+  // land weighs it, tests the occlusion and adds it. straightAll does every receiver's aim
+  // before any land: the same draws in the same order and the same arithmetic as straight()
+  // for one receiver after the other, with the receivers' square roots and divisions free
+  // to overlap.
+  struct Aim {
+    Vec3 yd, wo;
+    double d = 0;
+  };
+  Aim aim(std::size_t j, const Vertex& v, optics::SampleStream& rng) const;
+  void land(std::size_t j, const Vertex& v, const Aim& a);
+  void straightAll(const Vertex& v, optics::SampleStream& rng);
   // v when finite; otherwise the sample is marked and false.
   bool finite(double v) {
     if (std::isfinite(v)) return true;
@@ -916,6 +929,7 @@ private:
   const Cone coneFromE0 = coneFrom(R.e0);  // a point emitter's, the same for every sample
   std::vector<Frame> rxFrame;    // per element: the frame of its normal (its aperture disc's plane)
   std::vector<double> rxRadius;  // and its aperture's radius
+  std::vector<Aim> aims;         // straightAll's, one per receiver
   // Over the samples.
   std::vector<double> contrib;
   double coneFlux = 0, absorbed = 0, escaped = 0, detected = 0;
@@ -1141,8 +1155,12 @@ bool PathSampler::surface(const Hit& hit, int bounce, optics::SampleStream& rng)
   const Frame f(nrm);
   const Vertex v{hit.point + eps * nrm, nrm, f, f.toLocal(-w), bsdf, fromOutside && lone};
   if (bidir) verts.push_back({v.x, nrm, &bsdf});
-  if (!specular)
+  if (specular) {
+  } else if (pl.hasCover) {
     for (const std::size_t j : P.rx) connect(j, v, rng);
+  } else {
+    straightAll(v, rng);  // connect() without a window
+  }
   const double v1 = rng.uniform(), v2 = rng.uniform();
   const auto smp = optics::sample(bsdf, v.wi, v1, v2);
   if (!smp) {
@@ -1248,14 +1266,22 @@ void PathSampler::offCover(std::size_t j, const Vertex& v, double b) {
 // A point drawn uniformly on the receiver's aperture disc (pdf 1/A), weighted against BRDF
 // sampling by the balance heuristic (the BRDF-sampled rays that hit the aperture carry the
 // complementary weight, misApertureHits).
-void PathSampler::straight(std::size_t j, const Vertex& v, optics::SampleStream& rng) {
-  const auto& rs = sensors[j];
-  const Vec3 y = rs.receiverPosition();
+void PathSampler::straight(std::size_t j, const Vertex& v, optics::SampleStream& rng) { land(j, v, aim(j, v, rng)); }
+
+PathSampler::Aim PathSampler::aim(std::size_t j, const Vertex& v, optics::SampleStream& rng) const {
   const Vec2 q = optics::sampleUniformDiscConcentric(rng.uniform(), rng.uniform()) * rxRadius[j];
-  const Vec3 yd = y + rxFrame[j].toWorld(Vec3(q.x(), q.y(), 0));
-  const Vec3 dv = yd - v.x;
-  const double d = dv.norm();
-  const Vec3 wo = dv / d;
+  Aim a;
+  a.yd = sensors[j].receiverPosition() + rxFrame[j].toWorld(Vec3(q.x(), q.y(), 0));
+  const Vec3 dv = a.yd - v.x;
+  a.d = dv.norm();
+  a.wo = dv / a.d;
+  return a;
+}
+
+void PathSampler::land(std::size_t j, const Vertex& v, const Aim& a) {
+  const auto& rs = sensors[j];
+  const Vec3& wo = a.wo;
+  const double d = a.d;
   if (wo.dot(v.nrm) <= 0) return;
   const double fr = optics::eval(v.bsdf, v.wi, v.f.toLocal(wo));
   if (fr <= 0) return;
@@ -1268,8 +1294,13 @@ void PathSampler::straight(std::size_t j, const Vertex& v, optics::SampleStream&
   }
   const double pL = d * d / (rs.receiver.area_m2() * cosPhi);
   const double pB = optics::pdf(v.bsdf, v.wi, v.f.toLocal(wo));
-  const double wL = bidir ? strategiesTo(j, yd).nee : pL / (pL + pB);
+  const double wL = bidir ? strategiesTo(j, a.yd).nee : pL / (pL + pB);
   addContrib(j, wL * beta * fr * wo.dot(v.nrm) * rs.receiver.responsivity_A_W() * rs.receiver.area_m2() * resp / (d * d), curCell);
+}
+
+void PathSampler::straightAll(const Vertex& v, optics::SampleStream& rng) {
+  for (std::size_t i = 0; i < P.rx.size(); ++i) aims[i] = aim(P.rx[i], v, rng);
+  for (std::size_t i = 0; i < P.rx.size(); ++i) land(P.rx[i], v, aims[i]);
 }
 
 // The object map, the sensor-plane maps' normalisation and the energy budget.
