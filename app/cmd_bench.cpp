@@ -48,6 +48,8 @@ Action addBench(CLI::App& app) {
     if (b.replayPaths > 0) {
       std::printf("queries_per_path %.4g\n", double(b.replay.queries) / double(b.replayPaths));
       std::printf("trace_ns_per_path %.4g\n", 1e9 * b.traceSecondsPerPosition1 / double(b.replayPaths));
+      // The same paths on independent PCG draws: what the scrambled Sobol' points add.
+      std::printf("trace_ns_per_path_independent %.4g\n", 1e9 * b.traceSecondsPerPositionIndependent1 / double(b.replayPaths));
     }
     if (b.replay.queries > 0)
       std::printf("own_ns_per_query %.4g\n", 1e9 * (b.traceSecondsPerPosition1 - b.replay.replaySeconds) / double(b.replay.queries));

@@ -1614,7 +1614,8 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   b.precision = precisionCost(scene, last, secs1);
   opt.sampler = optics::SampleStream::Kind::Independent;  // the same estimators on independent draws
   std::int64_t raysI = 0;
-  b.precisionIndependent = precisionCost(scene, last, timeTrace(1, raysI));
+  b.traceSecondsPerPositionIndependent1 = timeTrace(1, raysI);
+  b.precisionIndependent = precisionCost(scene, last, b.traceSecondsPerPositionIndependent1);
   opt.sampler = TraceOptions{}.sampler;
   b.bidirectionalObstacle = scenes::bidirectionalObstacle(scene);
   if (b.bidirectionalObstacle.empty()) {

@@ -630,6 +630,9 @@ TEST(CliBench, TracePrintsTheLines) {
   ASSERT_NE(qp, std::string::npos);
   EXPECT_NEAR(std::stod(r.out.substr(qp + 17)), double(queries) / 80000.0, 1e-3 * double(queries) / 80000.0);
   EXPECT_CONTAINS(r.out, "own_ns_per_query ");
+  const auto ti = r.out.find("\ntrace_ns_per_path_independent ");
+  ASSERT_NE(ti, std::string::npos);
+  EXPECT_GT(std::stod(r.out.substr(ti + 31)), 0.0);
   // The bidirectional estimator's figures beside the emitter side's; n/a where it cannot trace.
   for (const char* key : {"precision_cost_median_all_pairs_s ", "precision_cost_median_self_pairs_bidirectional_s ",
                           "precision_cost_median_all_pairs_bidirectional_s ", "time_to_1pct_worst_pair_bidirectional_s "})
