@@ -48,7 +48,7 @@ Action addBench(CLI::App& app) {
     if (b.replayPaths > 0) {
       std::printf("queries_per_path %.4g\n", double(b.replay.queries) / double(b.replayPaths));
       std::printf("trace_ns_per_path %.4g\n", 1e9 * b.traceSecondsPerPosition1 / double(b.replayPaths));
-      // The same paths on independent PCG draws: what the scrambled Sobol' points add.
+      // The same position traced on independent PCG draws: the difference is the scrambled Sobol' points' cost.
       std::printf("trace_ns_per_path_independent %.4g\n", 1e9 * b.traceSecondsPerPositionIndependent1 / double(b.replayPaths));
     }
     if (b.replay.queries > 0)

@@ -284,7 +284,7 @@ struct TraceBench {
   // Sobol' points the cost falls with the sample count (the variance falls faster than 1/N),
   // so the gain holds for the bench's --samples.
   PrecisionCost precisionIndependent;
-  // Its time: the same paths on PCG draws, so that the scrambled points' own cost is
+  // Its time: the same estimators on PCG draws, so that the scrambled points' own cost is
   // traceSecondsPerPosition1 - traceSecondsPerPositionIndependent1.
   double traceSecondsPerPositionIndependent1 = 0;
   // The same position traced by one thread with the bidirectional estimator
