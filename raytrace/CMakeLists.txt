@@ -1,6 +1,7 @@
-# glint::raytrace — Embree device/scene, Monte Carlo transport (issue 4), sweeps and the
+# glint::raytrace — Embree device/scene, Monte Carlo transport, sweeps and the
 # measurement file writer. Only this module links Embree.
 add_library(glint_raytrace
+  src/launch.cpp
   src/sweep.cpp
   src/embree.cpp
   src/transport.cpp

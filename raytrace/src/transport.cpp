@@ -20,6 +20,7 @@
 #include "glint/optics/streams.h"
 #include "glint/optics/sampling.h"
 #include "embree.h"
+#include "launch.h"
 #include "placed.h"
 #include "glint/raytrace/sweep.h"
 
@@ -279,62 +280,6 @@ double glintIrradiance(const Vec3& c, double R, const scenes::SensorDesc& em, co
   return rho * I0 / (d1 * d1) * dt * ds / ((dt + d2) * (ds + d2));
 }
 
-// The radius of a cone's target, the bounding sphere (c, r) seen from the emitter point e, with
-// the window taken into account: a plane-parallel slab of thickness t and index n shifts a ray
-// that crosses it at angle theta to its normal sideways by t (tan theta - tan theta_t), so the
-// directions from e that reach the sphere through the window are those of a sphere wider by
-// that shift at the cone's edge (theta capped at 85 degrees). Only the variance depends on it:
-// the emitter's own distribution in the mixtures covers every direction.
-double coneRadius(const Placed& pl, const Vec3& e, const Vec3& c, double r) {
-  if (!pl.hasCover) return r;
-  const Vec3 toC = c - e;
-  const double dc = toC.norm();
-  if (!(dc > r)) return r;
-  const double cosC = std::min(1.0, std::abs(toC.dot(pl.coverN)) / dc);
-  const double theta = std::min(std::acos(cosC) + std::asin(r / dc), 85.0 * kPi / 180.0);
-  const double st = std::min(0.999, std::sin(theta) / pl.coverIndex);  // sin theta_t
-  return r + std::max(0.0, pl.coverT * (std::tan(theta) - st / std::sqrt(1.0 - st * st)));
-}
-
-// An emitter sample from point e when fixed objects are present: a one-sample mixture, chosen
-// by u3, of a uniform cone towards each bounding sphere (widened under a window, coneRadius;
-// the emitter's own distribution when e is inside it) and, when the board or a window can be
-// reached, the emitter's own distribution; weighted by the balance heuristic, beta = I(w) /
-// (mean of the components' pdfs), so every direction in which the emitter shines and something
-// can be hit is covered.
-std::pair<Vec3, double> launchTowards(const Placed& pl, const scenes::SensorDesc& em, const Frame& emFrame, const Vec3& e, double u1,
-                                      double u2, double u3) {
-  const auto& bounds = pl.bounds;
-  const bool withEmitter = pl.hasBoard || pl.hasCover;
-  const std::size_t nc = bounds.size() + (withEmitter ? 1 : 0);
-  const std::size_t pick = std::min(nc - 1, std::size_t(u3 * double(nc)));
-  struct Cone {
-    bool inside;
-    Frame frame;
-    double cosMax;
-  };
-  std::vector<Cone> cones;
-  cones.reserve(bounds.size());
-  for (const auto& [c, r0] : bounds) {
-    const double r = coneRadius(pl, e, c, r0);
-    const Vec3 toC = c - e;
-    const double dc = toC.norm();
-    const bool inside = !(dc > r * (1 + 1e-12));
-    cones.push_back({inside, Frame(inside ? em.normal : Vec3(toC / dc)),
-                     inside ? -1.0 : std::sqrt(std::max(0.0, 1.0 - (r / dc) * (r / dc)))});
-  }
-  Vec3 w;
-  if (pick < cones.size() && !cones[pick].inside) w = cones[pick].frame.toWorld(optics::sampleUniformCone(u1, u2, cones[pick].cosMax));
-  else w = emFrame.toWorld(em.emitter.sampleDirection(u1, u2).direction);
-  double pdf = withEmitter ? em.emitterPdf(w) : 0.0;
-  for (const Cone& c : cones) {
-    if (c.inside) pdf += em.emitterPdf(w);
-    else if (c.frame.toLocal(w).z() >= c.cosMax) pdf += optics::uniformConePdf(c.cosMax);
-  }
-  pdf /= double(nc);
-  return {w, pdf > 0 ? emitterIntensity(em, w) / pdf : 0.0};
-}
-
 // The point g of triangle ABC's plane (unit normal nrm) lies in the triangle, edges inclusive.
 bool insideTriangle(const Vec3& A, const Vec3& B, const Vec3& C, const Vec3& nrm, const Vec3& g) {
   const Vec3 n0 = (B - A).cross(g - A), n1 = (C - B).cross(g - B), n2 = (A - C).cross(g - C);
@@ -483,35 +428,6 @@ double bsdfPdf(const PathVertex& v, const Vec3& from, const Vec3& to) {
   }
   const Frame f(v.nrm);
   return optics::pdf(*v.bsdf, f.toLocal((from - v.x).normalized()), f.toLocal(wo));
-}
-
-// The launch of a path from a point e of an emitter or a receiver aperture in scenes without
-// fixed objects or a window (PathSampler::launch; ReceiverSampler): when e is outside the
-// object's bounding sphere, a uniform cone towards it, in a one-sample mixture (u3 < 1/2 the
-// cone) with the part's own distribution when the board can be reached; inside it, the own
-// distribution alone. `own` draws from that distribution (a local direction of `frame`). The
-// selector makes the integrand discontinuous in u3, which costs the scrambled Sobol' points
-// much of their gain: mixing the cone with the response for a receiver alone in the scene made
-// the Lambert sphere's time to precision ~400x worse (independent draws were unaffected), so
-// the mixture is kept to where the board needs it.
-template <class Own>
-Vec3 launchDirection(const Placed& pl, const Vec3& e, const Frame& frame, double u1, double u2, optics::SampleStream& rng, Own&& own) {
-  const Vec3 toC = pl.centre - e;
-  const double dc = toC.norm(), rc = coneRadius(pl, e, pl.centre, pl.radius);
-  if (!(dc > rc * (1 + 1e-12))) return frame.toWorld(own(u1, u2));
-  const double cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
-  const Frame cf(toC / dc);
-  if (!pl.others() || rng.uniform() < 0.5) return cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
-  return frame.toWorld(own(u1, u2));
-}
-// Its solid-angle density for the direction w, `ownPdf` the own distribution's there.
-double launchPdf(const Placed& pl, const Vec3& e, const Vec3& w, double ownPdf) {
-  const Vec3 toC = pl.centre - e;
-  const double dc = toC.norm(), rc = coneRadius(pl, e, pl.centre, pl.radius);
-  if (!(dc > rc * (1 + 1e-12))) return ownPdf;
-  const double cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
-  const double inCone = toC.dot(w) >= cosMax * dc ? optics::uniformConePdf(cosMax) : 0.0;
-  return pl.others() ? 0.5 * inCone + 0.5 * ownPdf : inCone;
 }
 
 // The balance-heuristic weights (transport.h, bidirectional) of the three strategies that make
@@ -866,15 +782,6 @@ public:
   void finish(EnergyBudget& budget);
 
 private:
-  // The cone from emitter point e around the object's bounding sphere (widened under a
-  // window, coneRadius): its half-angle's cosine, frame and uniform pdf; `outside`: e is
-  // outside the sphere (otherwise the emitter's own distribution is sampled).
-  struct Cone {
-    bool outside = false;
-    double cosMax = 1, pdf = 0;
-    Frame frame;
-  };
-  Cone coneFrom(const Vec3& e) const;
   void launch(optics::SampleStream& rng);
   void apertureHits(const std::optional<Hit>& hit);
   void misApertureHits(const std::optional<Hit>& hit);
@@ -926,7 +833,8 @@ private:
   const scenes::SensorDesc& em;
   const double eps;
   const bool lone = pl.loneConvex();  // the analytic sphere alone: rays meet it without Embree
-  const Cone coneFromE0 = coneFrom(R.e0);  // a point emitter's, the same for every sample
+  const LaunchCone coneFromE0 = launchCone(pl, R.e0);  // a point emitter's, the same for every sample
+  std::vector<TowardsCone> towards;  // launchTowards' buffer
   std::vector<Frame> rxFrame;    // per element: the frame of its normal (its aperture disc's plane)
   std::vector<double> rxRadius;  // and its aperture's radius
   std::vector<Aim> aims;         // straightAll's, one per receiver
@@ -958,19 +866,6 @@ private:
   }
 };
 
-PathSampler::Cone PathSampler::coneFrom(const Vec3& e) const {
-  Cone c;
-  const Vec3 toC = pl.centre - e;
-  const double dc = toC.norm();
-  const double rc = coneRadius(pl, e, pl.centre, pl.radius);
-  c.outside = dc > rc * (1 + 1e-12);
-  if (!c.outside) return c;
-  c.cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
-  c.frame = Frame(toC / dc);
-  c.pdf = optics::uniformConePdf(c.cosMax);
-  return c;
-}
-
 void PathSampler::launch(optics::SampleStream& rng) {
   const Vec3 e0 = R.e0;
   Vec3 e = e0;
@@ -979,29 +874,8 @@ void PathSampler::launch(optics::SampleStream& rng) {
     e = e0 + R.emFrame.toWorld(Vec3(q.x(), q.y(), 0));
   }
   const double u1 = rng.uniform(), u2 = rng.uniform();
-  if (pl.hasFixed()) {
-    std::tie(w, beta) = launchTowards(pl, em, R.emFrame, e, u1, u2, rng.uniform());
-  } else if (const Cone cone = em.emitter.radius_m() > 0 ? coneFrom(e) : coneFromE0; cone.outside) {
-    const double cosMax = cone.cosMax;
-    const Frame& cf = cone.frame;
-    // (A window bends rays: straight lines in the cone no longer cover the object.)
-    if (!pl.others() && !pl.hasCover) {
-      w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
-      beta = emitterIntensity(em, w) / cone.pdf;
-    } else {
-      // Keep the full cone where the board can be reached: the one-sample mixture of the
-      // cone towards the object and the emitter's own distribution (balance heuristic).
-      if (rng.uniform() < 0.5) w = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
-      else w = R.emFrame.toWorld(em.emitter.sampleDirection(u1, u2).direction);
-      const double inCone = cf.toLocal(w).z() >= cosMax ? cone.pdf : 0.0;
-      const double pdf = 0.5 * inCone + 0.5 * em.emitterPdf(w);
-      beta = pdf > 0 ? emitterIntensity(em, w) / pdf : 0.0;
-    }
-  } else {
-    const auto ds = em.emitter.sampleDirection(u1, u2);
-    w = R.emFrame.toWorld(ds.direction);
-    beta = em.emitter.totalFlux_W();
-  }
+  if (pl.hasFixed()) std::tie(w, beta) = launchTowards(pl, em, R.emFrame, e, u1, u2, rng.uniform(), towards);
+  else std::tie(w, beta) = launchAround(pl, em, R.emFrame, em.emitter.radius_m() > 0 ? launchCone(pl, e) : coneFromE0, u1, u2, rng);
   if (I.opt.faultNonFiniteEvery > 0 && drawn % I.opt.faultNonFiniteEvery == 0) beta = std::nan("");
   if (!finite(beta)) beta = 0;
   o = e;
