@@ -99,11 +99,10 @@ double launchTowardsPdf(const Placed& pl, const scenes::SensorDesc& em, const Ve
 }
 
 double launchPdf(const Placed& pl, const Vec3& e, const Vec3& w, double ownPdf) {
+  const LaunchCone cone = launchCone(pl, e);
+  if (!cone.outside) return ownPdf;
   const Vec3 toC = pl.centre - e;
-  const double dc = toC.norm(), rc = coneRadius(pl, e, pl.centre, pl.radius);
-  if (!(dc > rc * (1 + 1e-12))) return ownPdf;
-  const double cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
-  const double inCone = toC.dot(w) >= cosMax * dc ? optics::uniformConePdf(cosMax) : 0.0;
+  const double inCone = toC.dot(w) >= cone.cosMax * toC.norm() ? cone.pdf : 0.0;
   return pl.others() ? 0.5 * inCone + 0.5 * ownPdf : inCone;
 }
 

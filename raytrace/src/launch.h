@@ -71,12 +71,9 @@ double launchTowardsPdf(const Placed& pl, const scenes::SensorDesc& em, const Ve
 // distribution's there.
 template <class Own>
 Vec3 launchDirection(const Placed& pl, const Vec3& e, const Frame& frame, double u1, double u2, optics::SampleStream& rng, Own&& own) {
-  const Vec3 toC = pl.centre - e;
-  const double dc = toC.norm(), rc = coneRadius(pl, e, pl.centre, pl.radius);
-  if (!(dc > rc * (1 + 1e-12))) return frame.toWorld(own(u1, u2));
-  const double cosMax = std::sqrt(std::max(0.0, 1.0 - (rc / dc) * (rc / dc)));
-  const Frame cf(toC / dc);
-  if (!pl.others() || rng.uniform() < 0.5) return cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
+  const LaunchCone cone = launchCone(pl, e);
+  if (!cone.outside) return frame.toWorld(own(u1, u2));
+  if (!pl.others() || rng.uniform() < 0.5) return cone.frame.toWorld(optics::sampleUniformCone(u1, u2, cone.cosMax));
   return frame.toWorld(own(u1, u2));
 }
 double launchPdf(const Placed& pl, const Vec3& e, const Vec3& w, double ownPdf);

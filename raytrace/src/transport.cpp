@@ -1029,11 +1029,11 @@ bool PathSampler::surface(const Hit& hit, int bounce, optics::SampleStream& rng)
   const Frame f(nrm);
   const Vertex v{hit.point + eps * nrm, nrm, f, f.toLocal(-w), bsdf, fromOutside && lone};
   if (bidir) verts.push_back({v.x, nrm, &bsdf});
-  if (specular) {
-  } else if (pl.hasCover) {
-    for (const std::size_t j : P.rx) connect(j, v, rng);
-  } else {
-    straightAll(v, rng);  // connect() without a window
+  if (!specular) {
+    if (pl.hasCover)
+      for (const std::size_t j : P.rx) connect(j, v, rng);
+    else
+      straightAll(v, rng);  // connect() without a window
   }
   const double v1 = rng.uniform(), v2 = rng.uniform();
   const auto smp = optics::sample(bsdf, v.wi, v1, v2);
