@@ -8,6 +8,7 @@
 #include "glint/optics/streams.h"
 #include "glint/optics/sampling.h"
 #include "embree.h"
+#include "launch.h"
 #include "placed.h"
 
 namespace glint::raytrace {
@@ -21,8 +22,6 @@ std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes
   // window are not drawn as path ends: paths that miss the objects end on the sensor plane).
   const Placed pl = place(device, geometry, position);
   const Scene& es = pl.scene;
-  const Vec3 centre = pl.centre;
-  const double radius = pl.radius;
   device.check("samplePaths");
   // The materials by geometry: the tracked object's (its first), then each fixed object's.
   std::vector<optics::Brdf> fixedBrdfs;
@@ -38,13 +37,9 @@ std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes
     const auto& s = scene.sensors[k];
     if (!s.emits()) continue;
     const Vec3 e = s.emitterPosition();
-    const Vec3 toC = centre - e;
-    const double dc = toC.norm();
-    // Inside the bounding sphere (a large mesh close to the board) the cone would be the
-    // whole sphere: draw from the emitter's own pattern instead (flux weight Phi / N).
-    const bool cone = dc > radius * (1 + 1e-12);
-    const double cosMax = cone ? std::sqrt(std::max(0.0, 1.0 - (radius / dc) * (radius / dc))) : -1.0;
-    const optics::Frame cf(cone ? Vec3(toC / dc) : s.normal);
+    // The cone towards the tracked object; inside its bounding sphere (a large mesh close to
+    // the board) the emitter's own pattern instead (flux weight Phi / N).
+    const LaunchCone cone = launchCone(pl, e);
     const optics::Frame ef(s.normal);
     optics::Rng rng(scene.simulation.seed, positionIndex, k, optics::streams::kPathsBatch);
     for (int i = 0; i < perEmitter; ++i) {
@@ -54,9 +49,9 @@ std::vector<TracedPath> samplePaths(const scenes::SceneDesc& scene, const scenes
       const double u1 = rng.uniform(), u2 = rng.uniform();
       Vec3 w0;
       double beta;
-      if (cone) {
-        w0 = cf.toWorld(optics::sampleUniformCone(u1, u2, cosMax));
-        beta = s.emitterIntensity(w0) / optics::uniformConePdf(cosMax) / perEmitter;
+      if (cone.outside) {
+        w0 = cone.frame.toWorld(optics::sampleUniformCone(u1, u2, cone.cosMax));
+        beta = s.emitterIntensity(w0) / cone.pdf / perEmitter;
       } else {
         w0 = ef.toWorld(s.emitter.sampleDirection(u1, u2).direction);
         beta = s.emitter.totalFlux_W() / perEmitter;
