@@ -7,10 +7,14 @@ set_target_properties(glint_python PROPERTIES
   OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/glint)
 target_link_libraries(glint_python PRIVATE glint::studies glint_warnings)
-# The package's Python files beside the module.
-add_custom_command(TARGET glint_python POST_BUILD
+# The package's Python files beside the module, copied again whenever they change.
+add_custom_command(
+  OUTPUT ${CMAKE_BINARY_DIR}/python/glint/__init__.py
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/glint/__init__.py
-          ${CMAKE_BINARY_DIR}/python/glint/__init__.py)
+          ${CMAKE_BINARY_DIR}/python/glint/__init__.py
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/glint/__init__.py)
+add_custom_target(glint_python_files ALL DEPENDS ${CMAKE_BINARY_DIR}/python/glint/__init__.py)
+add_dependencies(glint_python glint_python_files)
 
 # site-packages below the install prefix, e.g. lib/python3.11/site-packages.
 execute_process(

@@ -125,7 +125,7 @@ class Scene:
         relative standard error is at most this. threads: 0 uses every core; the result does
         not depend on it. The same numbers as `glint simulate` (Simulation.to_csv writes its bytes).
         """
-        return self._core._simulate(model, samples, float(target_rel_error), int(threads))
+        return self._core._simulate(model, samples, float(target_rel_error), _threads(threads))
 
     def __repr__(self):
         return f"glint.Scene({self.path!r}, {len(self.sensor_names)} sensors, {len(self.positions)} positions)"

@@ -179,6 +179,8 @@ def test_bad_scenes_raise_input_error_with_the_location_of_the_cli(tmp_path):
         glint.localize(glint.Scene.load(MOUSE4), np.ones((3, 3)))
     with pytest.raises(glint.InputError, match="threads"):
         glint.localize(glint.Scene.load(MOUSE4), np.ones((4, 4)), threads=-1)
+    with pytest.raises(glint.InputError, match="threads"):
+        glint.Scene.load(MOUSE4).simulate(threads=-1)
 
 
 def test_an_object_cutting_the_sensor_plane_is_the_input_error_of_the_cli():
