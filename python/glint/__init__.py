@@ -261,7 +261,7 @@ def calibrate(scene: Scene, form: str = "table", samples: Optional[int] = None, 
 
 
 def crlb(scene: Scene, positions=None, noise: str = "rel=0.01", gain: str = "unknown", model: str = "sum") -> dict:
-    """The Cramer-Rao bound of the position (docs/localizers.md) at `positions` ((P, 3) metres;
+    """The Cramer-Rao bound of the position (docs/localizers.md) at `positions` ((P, 3) finite metres;
     default: the sweep) for Gaussian noise on the powers ("rel=X" or "abs=X"), the gain
     "unknown" or "known", under model "sum" or "product".
 

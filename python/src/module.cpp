@@ -11,6 +11,7 @@
 
 #include <memory>
 #include <optional>
+#include <sstream>
 
 #include "glint/localizer/calibrated.h"
 #include "glint/optics/error.h"
@@ -199,7 +200,15 @@ std::vector<Vec3> positionsArg(const std::optional<Array>& a, const scenes::Posi
   if (info.ndim != 2 || info.shape[1] != 3) throw InputError("positions: expected shape (P, 3) in metres");
   std::vector<Vec3> v;
   const double* p = static_cast<const double*>(info.ptr);
-  for (py::ssize_t i = 0; i < info.shape[0]; ++i) v.emplace_back(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+  for (py::ssize_t i = 0; i < info.shape[0]; ++i) {
+    v.emplace_back(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+    if (!v.back().allFinite()) {
+      std::ostringstream msg;
+      msg << "positions[" << i << "]: expected finite coordinates in metres (got [" << p[3 * i] << ", " << p[3 * i + 1] << ", "
+          << p[3 * i + 2] << "])";
+      throw InputError(msg.str());
+    }
+  }
   return v;
 }
 

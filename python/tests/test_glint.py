@@ -181,6 +181,8 @@ def test_bad_scenes_raise_input_error_with_the_location_of_the_cli(tmp_path):
         glint.localize(glint.Scene.load(MOUSE4), np.ones((4, 4)), threads=-1)
     with pytest.raises(glint.InputError, match="threads"):
         glint.Scene.load(MOUSE4).simulate(threads=-1)
+    with pytest.raises(glint.InputError, match=r"positions\[1\]: expected finite"):
+        glint.crlb(glint.Scene.load(MOUSE4), positions=[[0.05, 0.04, 0.03], [0.05, np.nan, 0.03]])
 
 
 def test_an_object_cutting_the_sensor_plane_is_the_input_error_of_the_cli():
