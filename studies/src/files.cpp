@@ -93,7 +93,9 @@ void removeStaleTemporaries(const fs::path& target) {
 // A fresh temporary beside `target` (O_EXCL, never through a link), open for writing.
 std::pair<std::string, int> createTemporary(const std::string& target) {
   const fs::path t(target);
-  if (!t.parent_path().empty() && !fs::exists(t.parent_path())) createParentFolder(target, "output");
+  std::error_code isDir;
+  if (fs::is_directory(t, isDir)) throw InputError(target + ": is a folder, not a file (name the file to write)");
+  if (!t.parent_path().empty() && !fs::is_directory(t.parent_path(), isDir)) createParentFolder(target, "output");
   removeStaleTemporaries(t);
   for (int attempt = 0; attempt < 16; ++attempt) {
     const fs::path tmp = t.parent_path() / ("." + t.filename().string() + ".tmp." + std::to_string(::getpid()) + "." + randomHex());
@@ -232,7 +234,23 @@ std::string npyBytes(const std::vector<std::size_t>& shape, const std::int64_t* 
   return npyHeader(shape, "<i8") + std::string(reinterpret_cast<const char*>(data), count(shape) * sizeof(std::int64_t));
 }
 
+namespace {
+// The nearest existing path at or above `from` must be a folder: a file there is the input's
+// fault, an InputError "flag named: F is a file, not a folder" (F left out when it is `named`).
+void refuseFileOnTheWay(const fs::path& from, const std::string& flag, const std::string& named) {
+  std::error_code ec;
+  for (fs::path p = from; !p.empty(); p = p.parent_path()) {
+    if (fs::exists(p, ec)) {
+      if (fs::is_directory(p, ec)) return;
+      throw InputError(flag + " " + named + ": " + (p == fs::path(named) ? std::string("is") : p.string() + " is") + " a file, not a folder");
+    }
+    if (p == p.parent_path()) return;
+  }
+}
+}  // namespace
+
 void createFolder(const std::string& dir, const std::string& flag) {
+  refuseFileOnTheWay(dir, flag, dir);
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error(flag + " " + dir + ": cannot create folder (" + ec.message() + ")");
@@ -241,6 +259,7 @@ void createFolder(const std::string& dir, const std::string& flag) {
 void createParentFolder(const std::string& file, const std::string& flag) {
   const auto parent = fs::path(file).parent_path();
   if (parent.empty()) return;
+  refuseFileOnTheWay(parent, flag, file);
   std::error_code ec;
   fs::create_directories(parent, ec);
   if (ec) throw std::runtime_error(flag + " " + file + ": cannot create folder (" + ec.message() + ")");
@@ -367,6 +386,9 @@ OutputFolder::OutputFolder(const std::string& path, const std::string& flag, boo
     : m_exceptions(std::uncaught_exceptions()) {
   const std::string dir = kind == Kind::File ? fs::path(path).parent_path().string() : path;
   std::error_code ec;
+  if (kind == Kind::File && fs::is_directory(path, ec))
+    throw InputError(flag + " " + path + ": is a folder, not a file (name the file to write)");
+  if (kind == Kind::File) refuseFileOnTheWay(dir, flag, path);
   fs::path top = fs::absolute(dir.empty() ? "." : dir, ec).lexically_normal();
   if (!top.has_filename()) top = top.parent_path();  // "out/" is "out"
   for (fs::path p = top; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {

@@ -165,6 +165,8 @@ const std::vector<Case>& cases() {
       {"E-RESOURCE-MEMORY", {"gap", "{S}/mouse4.toml", "--set", "gap.grid={ min = [1.0, 1.0, 1.0], max = [2.0, 2.0, 2.0], steps = [1000, 1000, 1000] }", "--out", "{D}/gapmem"}, 2, "of memory, more than the limit"},
       {"E-RESOURCE-DISK", {"simulate", "{S}/mouse4.toml", "--set", "positions.grid={ min = [1.0, 1.0, 1.0], max = [2.0, 2.0, 2.0], steps = [2000, 2000, 2000] }", "--out", "{D}/simdisk"}, 2, "free: free some space or write elsewhere"},
       {"E-RUN-READ-ONLY", {"crlb", "{S}/mouse4.toml", "--out", "/proc/crlb.csv"}, 1, "/proc/crlb.csv: cannot write"},
+      {"E-OUT-FOLDER", {"crlb", "{S}/mouse4.toml", "--out", "{D}"}, 2, ": is a folder, not a file (name the file to write)"},
+      {"E-OUT-FILE", {"simulate", "{S}/mouse4.toml", "--out", "{D}/empty.csv/run"}, 2, "empty.csv is a file, not a folder"},
       {"E-CLI-METHOD", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--method", "magic"}, 2, "--method: unknown method \"magic\""},
       {"E-CLI-MODEL", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "cubic"}, 2, "--model cubic: expected sum, product or a calibrated model file"},
       {"E-CLI-NOISE", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--noise", "loud"}, 2, "--noise loud: expected rel=NUMBER or abs=NUMBER"},
