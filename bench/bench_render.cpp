@@ -1,4 +1,4 @@
-// Issue 6: the time of a 1920x1080 OSMesa snapshot of the hand scene (scenes/hand-left.toml,
+// The time of a 1920x1080 OSMesa snapshot of the hand scene (scenes/hand-left.toml,
 // 2314 triangles, four lobes, labels), with the default 3x3 supersampling and without it;
 // and the 1600x1200 default of the worked example. Each iteration makes its own context,
 // renders, reads back, filters and labels (what `glint render` does, less the PNG file).

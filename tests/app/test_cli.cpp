@@ -425,7 +425,7 @@ TEST(Cli, EmptyAndNonFiniteMeshesAreInputErrors) {
 
 TEST(CliLocalize, RecoversTheTruthFromIdealMeasurements) {
   // simulate a grid, then localize it: every method lands on the truth; estimates.csv's
-  // header and layout are the contract of issue 3.
+  // header and layout are the contract of docs/localizers.md.
   const fs::path out = scratch() / "loc";
   const Result s = glint({"simulate", src("scenes/mouse4.toml"), "--set", "simulation.gain=0.37", "--set",
                           "positions.grid={ min = [2.0, 2.0, 1.5], max = [8.0, 8.0, 6.0], steps = [3, 3, 2] }", "--out",
@@ -798,7 +798,7 @@ TEST(Cli, AbsurdMagnitudesAreInputErrors) {
   EXPECT_FALSE(fs::exists(scratch() / "absurd" / "measurements.csv"));
 }
 
-// ---- issue 5: the gap study ----
+// ---- the gap study ----
 
 namespace {
 std::map<std::string, std::size_t> columns(const std::vector<std::string>& header) {
@@ -916,7 +916,7 @@ TEST(CliGap, RaytracedPowersAreThoseOfSimulate) {
 }
 
 TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
-  // Acceptance of issue 5: on positions not in the calibration sweep, the calibrated
+  // On positions not in the calibration sweep, the calibrated
   // localiser's RMS error is at least 3x lower than the best ideal-model method's.
   for (const char* scene : {"scenes/mouse4-lambert.toml", "scenes/hand-left.toml"}) {
     const fs::path out = scratch() / (std::string("cal_") + fs::path(scene).stem().string());
@@ -963,7 +963,7 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
   EXPECT_EQ(glint({"calibrate", src("scenes/mouse4-lambert.toml"), "--form", "spline", "--out", (scratch() / "y.json").string()}).code, 2);
 }
 
-// ---- issue 7: layout analysis and optimisation ----
+// ---- layout analysis and optimisation ----
 
 TEST(CliLayout, SquareIsDegenerateAndFig3NearlySo) {
   const fs::path out = scratch() / "layout_square";
@@ -1082,7 +1082,7 @@ TEST(CliLayout, OptimizeImprovesTheCrlbAndRunsGapRms) {
   EXPECT_EQ(glint({"layout", "optimize", src("scenes/mouse4.toml"), "--board", "1,1;11,1;11,11", "--objective", "best"}).code, 2);
 }
 
-// ---- issue 8: never lose a result ----
+// ---- never lose a result ----
 
 // Fault injection for a test's lifetime: every 5th Monte Carlo sample of each (position,
 // emitter) has a NaN throughput (TraceOptions::faultNonFiniteEvery).

@@ -1,4 +1,4 @@
-// The catalogue of input errors (issue 8, docs/errors.md): every error glint detects, run
+// The catalogue of input errors (docs/errors.md): every error glint detects, run
 // through the command line, with its exit code and message. A test checks that the
 // catalogue in the docs and this table list the same ids.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Issue 6 through the command line: `glint render` (size, determinism, overlays), every plot
+// Pictures through the command line: `glint render` (size, determinism, overlays), every plot
 // (produced, not blank, expected size) and `glint report` (every image it names exists; the
 // gap study is reused). The headless-Chromium check of the report is report_chromium.sh.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// libFuzzer harness (issue 8): every localiser fed arbitrary measurement vectors (any
+// libFuzzer harness: every localiser fed arbitrary measurement vectors (any
 // doubles: NaN, inf, negative, denormal, huge), arbitrary sensor layouts (3 to 8 sensors,
 // possibly collinear or coincident) and options. No method may crash or throw; an `ok`
 // estimate must be finite.

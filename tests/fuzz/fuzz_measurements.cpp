@@ -1,4 +1,4 @@
-// libFuzzer harness (issue 8): the measurement-file reader on arbitrary text, for a fixed
+// libFuzzer harness: the measurement-file reader on arbitrary text, for a fixed
 // four-sensor array. Bad input must be an InputError naming the file and row.
 #include <cmath>
 #include <cstddef>

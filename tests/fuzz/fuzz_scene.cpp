@@ -1,4 +1,4 @@
-// libFuzzer harness (issue 8): the scene parser on arbitrary text, with arbitrary --set
+// libFuzzer harness: the scene parser on arbitrary text, with arbitrary --set
 // overrides taken from the input's tail. Bad input must be an InputError, never a crash, a
 // hang, a leak or a sanitizer report.
 #include <cstddef>

@@ -1,4 +1,4 @@
-// The calibrated forward model (issue 5): interpolation, fitting, the file format and
+// The calibrated forward model: interpolation, fitting, the file format and
 // maximum likelihood against it, on data whose answer is known.
 #include <gtest/gtest.h>
 

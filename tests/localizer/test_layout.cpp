@@ -1,4 +1,4 @@
-// Layout geometry (issue 7): circumcentres and 000 eq. 20, the intersection curves' tangents
+// Layout geometry: circumcentres and 000 eq. 20, the intersection curves' tangents
 // (Lemma 11), and the uncertainty measures of 004.
 #include <gtest/gtest.h>
 

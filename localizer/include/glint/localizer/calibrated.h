@@ -1,5 +1,5 @@
 #pragma once
-// A calibrated forward model (issue 5): each pair's power over the working volume, learned
+// A calibrated forward model: each pair's power over the working volume, learned
 // from a ray-traced calibration sweep, and maximum likelihood against it. It replaces the
 // ideal model of 000 eq. 1 where that model is wrong (cos^m cones, the glint off a finite
 // object, a hand) while keeping the unknown common gain g of 000 Section IV.

@@ -1,5 +1,5 @@
 #pragma once
-// Where to put the sensors (issue 7): the geometry of 000 Section IX and of Ebrahimian and
+// Where to put the sensors: the geometry of 000 Section IX and of Ebrahimian and
 // Scholtz (004), all in the sensors' plane frame or in 3-D world coordinates (metres, or any
 // consistent unit: nothing here depends on the unit).
 #include <array>

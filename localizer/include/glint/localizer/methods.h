@@ -1,5 +1,5 @@
 #pragma once
-// The localisers (issue 3). Every method takes the array, one position's measurements and
+// The localisers. Every method takes the array, one position's measurements and
 // the options, and returns an Estimate; none throws on bad numbers (a status says why).
 //
 // Conventions shared by all methods:

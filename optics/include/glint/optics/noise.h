@@ -1,5 +1,5 @@
 #pragma once
-// The photodiode reading model (issue 4, the optional [noise] table of the scene).
+// The photodiode reading model (the optional [noise] table of the scene).
 //
 // A reading integrates for t seconds. With the optical signal P (W, the noise-free power of
 // the measurement file divided by the receiver's responsivity), the ambient optical power

@@ -1,5 +1,5 @@
 #pragma once
-// A sample of light paths for pictures (`glint render --show rays`, issue 6). Not an
+// A sample of light paths for pictures (`glint render --show rays`). Not an
 // estimator: it shows where the emitters' light goes, drawn the way the transport's Monte
 // Carlo estimator starts (transport.h): emitter directions uniform over the cone that holds
 // the object's bounding sphere, with flux weight I(w) / (pdf N) (from the emitter's own

@@ -1,5 +1,5 @@
 #pragma once
-// Monte Carlo light transport from the emitters' cos^m cones to the receivers (issue 4).
+// Monte Carlo light transport from the emitters' cos^m cones to the receivers.
 //
 // Power reported by receiver j for emitter k, with the object at one sweep position:
 //   P_kj = direct_kj + specular_kj + diffuse_kj

@@ -1,7 +1,7 @@
 #pragma once
 // 8-bit RGBA images (straight alpha, row 0 at the top) and their PNG files (libpng).
 // PNG output is a pure function of the pixels: no time chunk, fixed zlib settings, so the
-// same image gives the same bytes (issue 6: "the same command gives the same bytes").
+// same image gives the same bytes (the same command gives the same bytes).
 #include <cstdint>
 #include <cstdio>
 #include <string>

@@ -1,5 +1,5 @@
 #pragma once
-// Off-screen scene snapshots (issue 6, `glint render`): OSMesa (Mesa's llvmpipe, an OpenGL
+// Off-screen scene snapshots (`glint render`): OSMesa (Mesa's llvmpipe, an OpenGL
 // 3.3 core-profile context, no display, no GPU) draws the board, the sensors' glyphs, the
 // emitters' radiation patterns, the object and the requested overlays; the picture is
 // rendered at `supersample` times the size and box-filtered down (SSAA); names are written

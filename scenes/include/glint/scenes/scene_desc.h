@@ -121,7 +121,7 @@ struct FixedObjectDesc {
   std::string where;      // "scene.toml:L:C: objects[i]." for errors found when building
 };
 
-// [board]: the sensor plane as a finite rectangular plate (issue 4). Its top surface lies
+// [board]: the sensor plane as a finite rectangular plate. Its top surface lies
 // `depth` below the sensors' plane (components stand on the board), centred under `center`,
 // facing `normal` (default: the first sensor's normal), with its own material.
 struct BoardDesc {
@@ -136,7 +136,7 @@ struct BoardDesc {
 
 // [cover]: an IR window, a clear plane-parallel slab of refractive index `index`, whose bottom
 // surface lies `elevation` above the sensors' plane, `thickness` thick, a `width` x `length`
-// rectangle centred over `center` (issue 4).
+// rectangle centred over `center`.
 struct CoverDesc {
   double elevation_m = 0, thickness_m = 0, index = 1.5;
   double width_m = 1.0, length_m = 1.0;
@@ -224,7 +224,7 @@ struct SceneDesc {
   std::optional<Readout> readout;
   std::optional<BoardDesc> board;           // [board]
   std::optional<CoverDesc> cover;           // [cover]
-  // [gap] and [calibration] (issue 5): the sweeps of `glint gap` and `glint calibrate`; when
+  // [gap] and [calibration]: the sweeps of `glint gap` and `glint calibrate`; when
   // absent both use `positions`. calibrationSamples overrides simulation.samples for calibrate.
   std::optional<PositionSet> gapPositions;
   std::optional<PositionSet> calibrationPositions;

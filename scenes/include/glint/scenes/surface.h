@@ -1,5 +1,5 @@
 #pragma once
-// Geometric queries on the object's surface at one sweep position (issue 5, the gap study):
+// Geometric queries on the object's surface at one sweep position (the gap study):
 // the surface point nearest to a point, and the glint point of an emitter/receiver pair.
 //
 // Glint point of a pair (e, r): the surface point x minimising the range sum |x - e| + |x - r|,
