@@ -80,7 +80,9 @@ Action addLocalize(CLI::App& app) {
     const std::string out = o->out.empty() ? (std::filesystem::path(o->measurements).parent_path() / "estimates.csv").string() : o->out;
     const studies::LocalizeResult r = studies::localizeSet(array, set, lo);
     studies::FileSet files;
-    files.write(out, studies::estimatesCsv(r, lo.threads));
+    const std::size_t estimates = files.begin(out);
+    studies::writeEstimatesCsv(r, lo.threads, [&](std::string_view part) { files.append(estimates, part); });
+    files.end(estimates);
     if (!o->ellipsoids.empty()) {
       std::string warning;
       files.write(o->ellipsoids, studies::ellipsoidsCsv(array, set, lo.options, o->bound, &warning));

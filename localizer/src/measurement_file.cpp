@@ -160,6 +160,8 @@ private:
     return it == m_index.end() ? -1 : it->second;
   }
   std::size_t slotOf(std::size_t pos);
+  void reserveLike(std::size_t bytes, std::size_t span);
+  bool m_reserved = false;
   std::size_t position(std::string_view fp, std::size_t row) const;
   bool scanRow(const std::vector<std::string_view>& f, Entry& x, const Entry* previous, std::string_view (&lastXyz)[3]) const;
 
@@ -371,13 +373,31 @@ void RowReader::apply(std::string_view text, const Window& w, std::size_t row) {
     m.power(x.e, x.r) = x.value;
     m.stderr_(x.e, x.r) = x.se;
   }
+  if (!m_reserved && !w.entries.empty()) reserveLike(text.size(), w.entries.back().at - w.entries.front().at + 1);
+}
+
+// Room for the positions of a file of `bytes` bytes with as many per byte as the `span` bytes
+// read so far: the arrays do not grow (and copy) as the rows come. Only a hint: they still
+// grow when the file has more.
+void RowReader::reserveLike(std::size_t bytes, std::size_t span) {
+  m_reserved = true;
+  const double factor = std::min(1e9, double(bytes) / double(std::max<std::size_t>(1, span)));
+  const std::size_t expected = std::size_t(std::min(double(std::size_t(1) << 28), double(m_pos.size()) * factor * 1.05)) + 16;
+  m_pos.reserve(expected);
+  m_data.reserve(expected);
+  m_seen.reserve(expected * m_n * m_n);
+  m_slot.reserve(expected);
 }
 
 MeasurementSet RowReader::finish() {
+  if (std::is_sorted(m_pos.begin(), m_pos.end())) {  // in file order: the arrays as they are
+    m_out.positions = std::move(m_pos);
+    m_out.data = std::move(m_data);
+    return std::move(m_out);
+  }
   std::vector<std::size_t> order(m_pos.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  if (!std::is_sorted(m_pos.begin(), m_pos.end()))
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return m_pos[a] < m_pos[b]; });
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return m_pos[a] < m_pos[b]; });
   m_out.positions.reserve(order.size());
   m_out.data.reserve(order.size());
   for (const std::size_t k : order) {

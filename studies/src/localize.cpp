@@ -1,11 +1,14 @@
 #include "glint/studies/localize.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <memory>
+#include <mutex>
 #include <sstream>
 
 #include "glint/localizer/hanebeck_set.h"
@@ -170,25 +173,52 @@ void appendEstimateRows(std::string& text, const LocalizeResult& r, bool truth, 
 
 }  // namespace
 
-std::string estimatesCsv(const LocalizeResult& r, int threads) {
+void writeEstimatesCsv(const LocalizeResult& r, int threads, const std::function<void(std::string_view)>& write) {
   // Readings without the truth (a real board's) get no truth and no error columns.
   const bool truth = std::any_of(r.truth.begin(), r.truth.end(), [](const auto& t) { return t.has_value(); });
-  std::string text = std::string("position,method,status,x,y,z,scale,residual") + (truth ? ",true_x,true_y,true_z,error" : "") + "\n";
-  // Blocks of positions formatted in parallel, joined in order: the same bytes for any thread count.
+  write(std::string("position,method,status,x,y,z,scale,residual") + (truth ? ",true_x,true_y,true_z,error" : "") + "\n");
+  // Blocks of positions formatted in parallel and written in order: the same bytes for any
+  // thread count. A block's buffer goes back to the pool once written.
   constexpr std::size_t kBlock = 4096;
   const std::size_t blocks = (r.positions.size() + kBlock - 1) / kBlock;
-  std::vector<std::string> parts(blocks);
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  std::vector<std::unique_ptr<std::string>> owned;
+  std::vector<std::string*> free;
+  std::mutex mu;
+  std::size_t next = 0;
+  auto source = [&](tbb::flow_control& fc) -> std::size_t {
+    if (next >= blocks) fc.stop();
+    return next++;
+  };
+  auto format = [&](std::size_t b) {
+    std::string* text = nullptr;
+    {
+      const std::lock_guard lock(mu);
+      if (free.empty()) owned.push_back(std::make_unique<std::string>()), free.push_back(owned.back().get());
+      text = free.back();
+      free.pop_back();
+    }
+    text->clear();
+    text->reserve(kBlock * r.methods.size() * 200);
+    appendEstimateRows(*text, r, truth, b * kBlock, std::min(r.positions.size(), (b + 1) * kBlock));
+    return text;
+  };
+  auto sink = [&](std::string* text) {
+    write(*text);
+    const std::lock_guard lock(mu);
+    free.push_back(text);
+  };
   arena.execute([&] {
-    tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
-      parts[b].reserve(kBlock * r.methods.size() * 200);
-      appendEstimateRows(parts[b], r, truth, b * kBlock, std::min(r.positions.size(), (b + 1) * kBlock));
-    });
+    tbb::parallel_pipeline(std::size_t(2 * arena.max_concurrency()),
+                           tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order, source) &
+                               tbb::make_filter<std::size_t, std::string*>(tbb::filter_mode::parallel, format) &
+                               tbb::make_filter<std::string*, void>(tbb::filter_mode::serial_in_order, sink));
   });
-  std::size_t size = text.size();
-  for (const auto& p : parts) size += p.size();
-  text.reserve(size);
-  for (const auto& p : parts) text += p;
+}
+
+std::string estimatesCsv(const LocalizeResult& r, int threads) {
+  std::string text;
+  writeEstimatesCsv(r, threads, [&](std::string_view part) { text += part; });
   return text;
 }
 

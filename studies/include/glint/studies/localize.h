@@ -2,7 +2,9 @@
 // The localisers over many positions (measurement files or arrays), Hanebeck's error set and
 // the Cramer-Rao bound over a sweep, with their files (docs/localizers.md).
 #include <optional>
+#include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "glint/localizer/calibrated.h"
@@ -57,6 +59,10 @@ LocalizeResult localizeArrays(const localizer::Array& a, const Eigen::MatrixXd& 
 // last four only when some position has the truth). Formatted by `threads` threads (0: all);
 // the bytes do not depend on it.
 std::string estimatesCsv(const LocalizeResult& r, int threads = 0);
+// The same bytes handed to `write` in order, piece by piece (the header, then blocks of
+// positions formatted on `threads` threads into a few reused buffers): the file is written
+// without the whole text in memory. An exception from `write` ends it and is rethrown.
+void writeEstimatesCsv(const LocalizeResult& r, int threads, const std::function<void(std::string_view)>& write);
 
 // Hanebeck's error set Omega with d_point, d_plane and the hypothesis (001 eqs. 14-19) at
 // every position, as ellipsoids.csv; `warning` gets the reason when the first position has
