@@ -325,6 +325,57 @@ TEST(Localize, ArraysAndMeasurementFilesGiveTheSameEstimates) {
   for (const auto& e : fromFile.estimates) EXPECT_EQ(e.status, localizer::Status::Ok);
 }
 
+// estimates.csv written piece by piece: the pieces in order are the whole file for any thread
+// count (several blocks of 4096 positions, the last one short), and a failing writer stops it.
+TEST(Localize, EstimatesAreWrittenInOrderForAnyThreadCount) {
+  studies::LocalizeResult r;
+  r.methods = {"a", "b"};
+  const std::size_t count = 3 * 4096 + 17;
+  r.truth.resize(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    r.positions.push_back(2 * i + 1);
+    r.truth[i] = Vec3(0.001 * double(i), 0.5, 0.25);
+    for (int k = 0; k < 2; ++k) {
+      localizer::Estimate e;
+      e.status = (i + std::size_t(k)) % 7 == 0 ? localizer::Status::Failed : localizer::Status::Ok;
+      e.position = Vec3(0.001 * double(i) + 1e-7 * k, 0.5, 0.25 + 1e-9 * double(i));
+      e.scale = 1.0 + double(i), e.residual = 1e-3 * double(k);
+      r.estimates.push_back(e);
+    }
+  }
+  // The reference: one row after the other, formatted here.
+  std::string expected = "position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error\n";
+  for (std::size_t i = 0; i < count; ++i)
+    for (std::size_t k = 0; k < 2; ++k) {
+      const localizer::Estimate& e = r.estimates[i * 2 + k];
+      expected += std::to_string(r.positions[i]) + "," + r.methods[k] + "," + localizer::statusName(e.status) + ",";
+      if (e.status == localizer::Status::Ok)
+        expected += studies::num(e.position.x()) + "," + studies::num(e.position.y()) + "," + studies::num(e.position.z()) + "," +
+                    studies::num(e.scale) + "," + studies::num(e.residual);
+      else
+        expected += ",,,,";
+      const Vec3& t = *r.truth[i];
+      expected += "," + studies::num(t.x()) + "," + studies::num(t.y()) + "," + studies::num(t.z()) + ",";
+      if (e.status == localizer::Status::Ok) expected += studies::num((e.position - t).norm());
+      expected += "\n";
+    }
+  for (const int threads : {1, 2, 3, 0}) {
+    std::string text;
+    int pieces = 0;
+    studies::writeEstimatesCsv(r, threads, [&](std::string_view part) { text += part, ++pieces; });
+    EXPECT_EQ(pieces, 1 + 4) << threads;  // the header and four blocks
+    EXPECT_TRUE(text == expected) << threads;
+    EXPECT_TRUE(studies::estimatesCsv(r, threads) == expected) << threads;
+  }
+  int calls = 0;
+  EXPECT_THROW(studies::writeEstimatesCsv(r, 2,
+                                          [&](std::string_view) {
+                                            if (++calls == 3) throw std::runtime_error("disk full");
+                                          }),
+               std::runtime_error);
+  EXPECT_EQ(calls, 3);
+}
+
 TEST(Registry, TheClosedFormsSayWhatTheySupport) {
   const localizer::Method* ml = localizer::findMethod("ml");
   ASSERT_NE(ml, nullptr);
