@@ -377,16 +377,17 @@ void RowReader::apply(std::string_view text, const Window& w, std::size_t row) {
 }
 
 // Room for the positions of a file of `bytes` bytes with as many per byte as the `span` bytes
-// read so far: the arrays do not grow (and copy) as the rows come. Only a hint: they still
-// grow when the file has more.
+// read so far, so that the arrays do not grow (and copy) as the rows come; never more than
+// the file can hold (a row takes at least 8 bytes), nor a table of pairs seen larger than
+// the file. Only a hint: the arrays still grow when the file has more.
 void RowReader::reserveLike(std::size_t bytes, std::size_t span) {
   m_reserved = true;
-  const double factor = std::min(1e9, double(bytes) / double(std::max<std::size_t>(1, span)));
-  const std::size_t expected = std::size_t(std::min(double(std::size_t(1) << 28), double(m_pos.size()) * factor * 1.05)) + 16;
+  const double perByte = double(m_pos.size()) / double(std::max<std::size_t>(1, span));
+  const std::size_t expected = std::size_t(std::min(perByte * double(bytes) * 1.05, double(bytes) / 8.0)) + 16;
   m_pos.reserve(expected);
   m_data.reserve(expected);
-  m_seen.reserve(expected * m_n * m_n);
   m_slot.reserve(expected);
+  if (double(expected) * double(m_n) * double(m_n) <= 4.0 * double(bytes)) m_seen.reserve(expected * m_n * m_n);
 }
 
 MeasurementSet RowReader::finish() {
