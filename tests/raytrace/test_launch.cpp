@@ -96,28 +96,14 @@ void checkSampler(const std::string& what, const MuPhiBins& bins, const std::fun
   EXPECT_NEAR(res.expectedTotal, 1.0, 2e-3) << what << ": the density's integral over the sphere";
 }
 
-constexpr const char* kScene = R"(
-units = "cm"
-[emitter]
-intensity = 0.01
-exponent = 3.0
-[[sensors]]
-name = "F1"
-position = [3.0, 2.0, 0.0]
-[[sensors]]
-name = "F2"
-position = [9.0, 5.0, 0.0]
-[[sensors]]
-name = "F3"
-position = [6.0, 10.0, 0.0]
-[object]
-shape = "sphere"
-radius = 2.0
-position = [5.0, 4.0, 4.0]
-)";
+// The benchmark's Lambert sphere (radius 2 cm, centre 4 cm up over mouse4's layout) with a
+// cos^3 emitter, so that the weights I(w) / pdf(w) are not constant over the cone.
+scenes::SceneDesc launchScene() {
+  return scenes::parseSceneFile(std::string(GLINT_SOURCE_DIR) + "/bench/scenes/sphere-lambert.toml", {"emitter.exponent=3.0"});
+}
 
 struct LaunchScene {
-  scenes::SceneDesc d = scenes::parseSceneString(kScene, "t.toml");
+  scenes::SceneDesc d = launchScene();
   Device dev;
   Placed pl = place(dev, scenes::buildObject(d, 0), Vec3(0.05, 0.04, 0.04));
   const scenes::SensorDesc& em = d.sensors[0];
