@@ -90,11 +90,18 @@ void removeStaleTemporaries(const fs::path& target) {
   }
 }
 
+// An output file's name that is an existing folder is the input's fault; `named` is how the
+// message names it (the flag and the path, or the path).
+void refuseFolderAsFile(const std::string& path, const std::string& named) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw InputError(named + ": is a folder, not a file (name the file to write)");
+}
+
 // A fresh temporary beside `target` (O_EXCL, never through a link), open for writing.
 std::pair<std::string, int> createTemporary(const std::string& target) {
   const fs::path t(target);
+  refuseFolderAsFile(target, target);
   std::error_code isDir;
-  if (fs::is_directory(t, isDir)) throw InputError(target + ": is a folder, not a file (name the file to write)");
   if (!t.parent_path().empty() && !fs::is_directory(t.parent_path(), isDir)) createParentFolder(target, "output");
   removeStaleTemporaries(t);
   for (int attempt = 0; attempt < 16; ++attempt) {
@@ -386,9 +393,10 @@ OutputFolder::OutputFolder(const std::string& path, const std::string& flag, boo
     : m_exceptions(std::uncaught_exceptions()) {
   const std::string dir = kind == Kind::File ? fs::path(path).parent_path().string() : path;
   std::error_code ec;
-  if (kind == Kind::File && fs::is_directory(path, ec))
-    throw InputError(flag + " " + path + ": is a folder, not a file (name the file to write)");
-  if (kind == Kind::File) refuseFileOnTheWay(dir, flag, path);
+  if (kind == Kind::File) {
+    refuseFolderAsFile(path, flag + " " + path);
+    refuseFileOnTheWay(dir, flag, path);
+  }
   fs::path top = fs::absolute(dir.empty() ? "." : dir, ec).lexically_normal();
   if (!top.has_filename()) top = top.parent_path();  // "out/" is "out"
   for (fs::path p = top; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
