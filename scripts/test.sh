@@ -19,6 +19,10 @@ if [ "${1:-}" = "--sanitize" ]; then
          "-DCMAKE_CXX_FLAGS=-O1 -g1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined")
   export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
   export LSAN_OPTIONS="suppressions=$GLINT_ROOT/tests/lsan.supp:print_suppressions=0"
+  # llvmpipe rasterises on the calling thread: LeakSanitizer's exit check stops every thread,
+  # and its tracer can crash (signal 11) on the OpenGL stack's worker threads as they exit.
+  # The pictures are the same bytes with any LP_NUM_THREADS.
+  export LP_NUM_THREADS=0
 else
   extra=(-DCMAKE_BUILD_TYPE=Release)
 fi
