@@ -1454,6 +1454,83 @@ PrecisionCost precisionCost(const scenes::SceneDesc& scene, const PositionPowers
   return c;
 }
 
+namespace {
+
+// Rays per second of a bare loop that draws its own rays: `rays` in all, shared evenly by the
+// emitters, uniform in the cone from each emitter to the object's bounding sphere, through
+// rtcIntersect1 only. It includes the ray generation (TraceBench::bareLoopRatio).
+double bareGeneratingLoopRaysPerS(const scenes::SceneDesc& scene, const Placed& pl, std::uint64_t seed,
+                                  std::int64_t rays, int threads) {
+  const std::size_t n = scene.sensors.size();
+  std::int64_t emitters = 0;
+  for (const auto& s : scene.sensors) emitters += s.emits();
+  const std::int64_t perEmitter = std::max<std::int64_t>(1, rays / std::max<std::int64_t>(1, emitters));
+  std::vector<std::int64_t> hits(n, 0);
+  auto bare = [&](std::size_t k) {
+    const scenes::SensorDesc& em = scene.sensors[k];
+    if (!em.emits()) return;
+    const Vec3 e = em.emitterPosition();
+    const Vec3 toC = pl.centre - e;
+    const double dc = toC.norm();
+    const double cosMax = std::sqrt(std::max(0.0, 1.0 - (pl.radius / dc) * (pl.radius / dc)));
+    const Frame f(toC / dc);
+    optics::Rng rng(seed, 0, k, optics::streams::kBenchBatch);
+    for (std::int64_t s = 0; s < perEmitter; ++s) {
+      const Vec3 w = f.toWorld(optics::sampleUniformCone(rng.uniform(), rng.uniform(), cosMax));
+      RTCRayHit rh{};
+      rh.ray.org_x = float(e.x());
+      rh.ray.org_y = float(e.y());
+      rh.ray.org_z = float(e.z());
+      rh.ray.dir_x = float(w.x());
+      rh.ray.dir_y = float(w.y());
+      rh.ray.dir_z = float(w.z());
+      rh.ray.tnear = 0;
+      rh.ray.tfar = std::numeric_limits<float>::infinity();
+      rh.ray.mask = 0xffffffffu;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      hits[k] += pl.scene.intersectRaw(rh);
+    }
+  };
+  tbb::task_arena arena(threads > 0 ? threads : tbb::this_task_arena::max_concurrency());
+  const auto t0 = std::chrono::steady_clock::now();
+  arena.execute([&] { tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { bare(k); }); });
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return double(perEmitter * emitters) / secs;
+}
+
+// What placing the object for a position costs: the Embree scene rebuilt from scratch
+// (b.buildSecondsPerPosition), and with the object instanced from a prototype built once, as
+// the sweep does (b.instanceSecondsPerPosition); the mean of 20 placements each.
+void timePlacement(TraceBench& b, const Device& dev, const scenes::ObjectGeometry& g, const Vec3& p0,
+                   const scenes::SceneDesc& scene, double radius) {
+  using clock = std::chrono::steady_clock;
+  // What rebuilding the Embree scene for a position costs, against the tracing of it.
+  const int builds = 20;
+  const auto tb = clock::now();
+  for (int i = 0; i < builds; ++i) {
+    const Placed q = place(dev, g, p0, scene.board, scene.cover);
+    (void)q;
+  }
+  b.buildSecondsPerPosition = std::chrono::duration<double>(clock::now() - tb).count() / builds;
+  // The same with the object instanced from a prototype built once (what the sweep does).
+  {
+    Scene proto(dev);
+    if (!scenes::isAnalyticSphere(g.shape)) {
+      proto.addMesh(tracedSurface(g, Vec3::Zero()));
+      proto.commit();
+    }
+    const auto ti = clock::now();
+    for (int i = 0; i < builds; ++i) {
+      const Placed q = place(dev, g, p0, scene.board, scene.cover, !scenes::isAnalyticSphere(g.shape) ? &proto : nullptr,
+                             radius, false);
+      (void)q;
+    }
+    b.instanceSecondsPerPosition = std::chrono::duration<double>(clock::now() - ti).count() / builds;
+  }
+}
+
+}  // namespace
+
 TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int threads) {
   using clock = std::chrono::steady_clock;
   const scenes::ObjectGeometry g = scenes::buildObject(scene, 0);
@@ -1502,45 +1579,9 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
   b.rays = rays;
   b.traceRaysPerS = double(rays) / secs;
   b.traceRaysPerS1 = double(rays1) / secs1;
-  // The bare loop: the same number of rays, drawn from the emitters towards the bounding
-  // sphere, through rtcIntersect1 only.
   const Device dev;
   const Placed pl = place(dev, g, p0, scene.board, scene.cover);
-  const std::size_t n = scene.sensors.size();
-  std::int64_t emitters = 0;
-  for (const auto& s : scene.sensors) emitters += s.emits();
-  const std::int64_t perEmitter = std::max<std::int64_t>(1, rays / std::max<std::int64_t>(1, emitters));
-  std::vector<std::int64_t> hits(n, 0);
-  auto bare = [&](std::size_t k) {
-    const scenes::SensorDesc& em = scene.sensors[k];
-    if (!em.emits()) return;
-    const Vec3 e = em.emitterPosition();
-    const Vec3 toC = pl.centre - e;
-    const double dc = toC.norm();
-    const double cosMax = std::sqrt(std::max(0.0, 1.0 - (pl.radius / dc) * (pl.radius / dc)));
-    const Frame f(toC / dc);
-    optics::Rng rng(opt.seed, 0, k, optics::streams::kBenchBatch);
-    for (std::int64_t s = 0; s < perEmitter; ++s) {
-      const Vec3 w = f.toWorld(optics::sampleUniformCone(rng.uniform(), rng.uniform(), cosMax));
-      RTCRayHit rh{};
-      rh.ray.org_x = float(e.x());
-      rh.ray.org_y = float(e.y());
-      rh.ray.org_z = float(e.z());
-      rh.ray.dir_x = float(w.x());
-      rh.ray.dir_y = float(w.y());
-      rh.ray.dir_z = float(w.z());
-      rh.ray.tnear = 0;
-      rh.ray.tfar = std::numeric_limits<float>::infinity();
-      rh.ray.mask = 0xffffffffu;
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      hits[k] += pl.scene.intersectRaw(rh);
-    }
-  };
-  tbb::task_arena arena(threads > 0 ? threads : tbb::this_task_arena::max_concurrency());
-  const auto t0 = clock::now();
-  arena.execute([&] { tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) { bare(k); }); });
-  const double bsecs = std::chrono::duration<double>(clock::now() - t0).count();
-  b.rawRaysPerS = double(perEmitter * emitters) / bsecs;
+  b.rawRaysPerS = bareGeneratingLoopRaysPerS(scene, pl, opt.seed, rays, threads);
   b.bareLoopRatio = b.rawRaysPerS > 0 ? b.traceRaysPerS / b.rawRaysPerS : 0.0;
   // The honest figure: the exact queries of the position, traced by one thread, then
   // replayed bare on the same scene (the replay run is not the timed one: recording costs).
@@ -1553,29 +1594,7 @@ TraceBench benchTrace(const scenes::SceneDesc& scene, std::int64_t samples, int 
     b.traceSecondsPerPosition1 = secs1;
     b.efficiency = secs1 > 0 ? b.replay.replaySeconds / secs1 : 0.0;
   }
-  // What rebuilding the Embree scene for a position costs, against the tracing of it.
-  const int builds = 20;
-  const auto tb = clock::now();
-  for (int i = 0; i < builds; ++i) {
-    const Placed q = place(dev, g, p0, scene.board, scene.cover);
-    (void)q;
-  }
-  b.buildSecondsPerPosition = std::chrono::duration<double>(clock::now() - tb).count() / builds;
-  // The same with the object instanced from a prototype built once (what the sweep does).
-  {
-    Scene proto(dev);
-    if (!scenes::isAnalyticSphere(g.shape)) {
-      proto.addMesh(tracedSurface(g, Vec3::Zero()));
-      proto.commit();
-    }
-    const auto ti = clock::now();
-    for (int i = 0; i < builds; ++i) {
-      const Placed q = place(dev, g, p0, scene.board, scene.cover, !scenes::isAnalyticSphere(g.shape) ? &proto : nullptr,
-                             pl.radius, false);
-      (void)q;
-    }
-    b.instanceSecondsPerPosition = std::chrono::duration<double>(clock::now() - ti).count() / builds;
-  }
+  timePlacement(b, dev, g, p0, scene, pl.radius);
   b.traceSecondsPerPosition = secs;
   return b;
 }
