@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 import os
 from typing import Iterable, Mapping, Optional, Sequence, Union
 
@@ -177,10 +178,9 @@ class Estimates:
 
 
 def _threads(threads) -> int:
-    t = int(threads)
-    if t < 0:
-        raise InputError(f"threads: must be 0 (every core) or a thread count (got {threads})")
-    return t
+    if isinstance(threads, bool) or not isinstance(threads, numbers.Integral) or threads < 0:
+        raise InputError(f"threads: must be 0 (every core) or a thread count (got {threads!r})")
+    return int(threads)
 
 
 def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]] = "ml", gain: Optional[float] = None,
@@ -189,7 +189,8 @@ def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]]
     """The localisers of the papers on readings, vectorised over positions (docs/localizers.md).
 
     power, stderr: (P, N, N) arrays [position, emitter, receiver] (or (N, N) for one position);
-    NaN marks a missing reading. method: a name (spheroid, sphere, hanebeck, trilateration,
+    NaN marks a missing reading, and in stderr an unknown error (else finite and >= 0, or an
+    InputError). method: a name (spheroid, sphere, hanebeck, trilateration,
     selig, ml) giving one Estimates, or a list of names / "all" giving {name: Estimates}.
     gain: the known gain, else it is estimated. model: "sum" (000 eq. 1, default), "product"
     (eq. 2), or a CalibratedModel (or its file): maximum likelihood against it.

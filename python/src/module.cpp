@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include <memory>
@@ -73,6 +74,23 @@ Eigen::MatrixXd flat(const Array& a, std::size_t n, const char* name) {
   const double* p = static_cast<const double*>(info.ptr);
   for (py::ssize_t i = 0; i < rows; ++i)
     for (py::ssize_t k = 0; k < nn; ++k) m(i, k) = p[i * nn + k];
+  return m;
+}
+
+// The stderr argument of localize: the shape of power; NaN is an unknown error (the empty
+// stderr field of a measurement file), anything else a finite non-negative number, as the
+// measurement reader requires.
+Eigen::MatrixXd standardErrors(const Array& a, std::size_t n) {
+  Eigen::MatrixXd m = flat(a, n, "stderr");
+  for (Eigen::Index i = 0; i < m.rows(); ++i)
+    for (Eigen::Index k = 0; k < m.cols(); ++k) {
+      const double v = m(i, k);
+      if (std::isnan(v) || (v >= 0 && std::isfinite(v))) continue;
+      std::ostringstream msg;
+      msg << "stderr[" << i << ", " << k / Eigen::Index(n) << ", " << k % Eigen::Index(n)
+          << "]: expected a non-negative standard error, or NaN for an unknown one (got " << v << ")";
+      throw InputError(msg.str());
+    }
   return m;
 }
 
@@ -362,7 +380,7 @@ void bindLocalize(py::module_& m) {
         const localizer::Array a = studies::arrayOf(*s.d);
         const Eigen::MatrixXd P = flat(power, a.size(), "power");
         std::optional<Eigen::MatrixXd> E;
-        if (stderr_) E = flat(*stderr_, a.size(), "stderr");
+        if (stderr_) E = standardErrors(*stderr_, a.size());
         studies::LocalizeOptions o;
         o.options = localizerOptions(gain, model, noise);
         o.methods = studies::chooseMethods("method", methods);

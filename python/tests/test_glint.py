@@ -181,6 +181,21 @@ def test_bad_scenes_raise_input_error_with_the_location_of_the_cli(tmp_path):
         glint.localize(glint.Scene.load(MOUSE4), np.ones((4, 4)), threads=-1)
     with pytest.raises(glint.InputError, match="threads"):
         glint.Scene.load(MOUSE4).simulate(threads=-1)
+    for not_a_count in (1.5, True, "2"):
+        with pytest.raises(glint.InputError, match="threads"):
+            glint.localize(glint.Scene.load(MOUSE4), np.ones((4, 4)), threads=not_a_count)
+
+
+def test_localize_takes_the_standard_errors_the_measurement_reader_takes():
+    scene = glint.Scene.load(MOUSE4)
+    power = scene.simulate().power
+    se = 0.01 * power
+    se[0, 1, 2] = np.nan  # unknown: the empty stderr field of a measurement file
+    assert glint.localize(scene, power, se).status[0] == "ok"
+    for bad in (-1e-9, np.inf):
+        se[0, 2, 3] = bad
+        with pytest.raises(glint.InputError, match=r"stderr\[0, 2, 3\]: expected a non-negative standard error"):
+            glint.localize(scene, power, se)
     with pytest.raises(glint.InputError, match=r"positions\[1\]: expected finite"):
         glint.crlb(glint.Scene.load(MOUSE4), positions=[[0.05, 0.04, 0.03], [0.05, np.nan, 0.03]])
 
