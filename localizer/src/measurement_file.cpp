@@ -73,6 +73,19 @@ inline bool sameText(std::string_view a, std::string_view b) {
 
 namespace {
 
+// For the wrong-header message: a header name that is `name` with spaces or tabs around it
+// (names are matched exactly).
+std::string paddedName(const std::vector<std::string_view>& header, const std::string& name) {
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    std::string_view h = header[i];
+    while (!h.empty() && (h.front() == ' ' || h.front() == '\t')) h.remove_prefix(1);
+    while (!h.empty() && (h.back() == ' ' || h.back() == '\t')) h.remove_suffix(1);
+    if (h == name && h.size() != header[i].size())
+      return "; column " + std::to_string(i + 1) + " is \"" + std::string(header[i]) + "\": names are matched exactly, without trimming spaces";
+  }
+  return "";
+}
+
 // Where each column is (npos: absent), from the header's names.
 struct Columns {
   static constexpr std::size_t kNone = std::size_t(-1);
@@ -97,7 +110,7 @@ struct Columns {
                                    {"receiver", c.receiver}, {column, c.value}})
       if (at == kNone)
         throw InputError(where + "wrong header: no column \"" + name + "\" (required: position, emitter, receiver, " + column +
-                         "; optional: x, y, z, stderr)");
+                         "; optional: x, y, z, stderr)" + paddedName(header, name));
     const int truth = (c.xyz[0] != kNone) + (c.xyz[1] != kNone) + (c.xyz[2] != kNone);
     if (truth != 0 && truth != 3) throw InputError(where + "the truth needs all three columns x, y, z (or none)");
     return c;
