@@ -640,7 +640,11 @@ void bindRender(py::module_& m) {
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "glint's C++ core (use the glint package).";
-  py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
+  auto inputError = py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
+  inputError.attr("__doc__") =
+      "Bad input (a ValueError): the message names the file, line, column and key, or the argument, as the command line's "
+      "exit-2 message does (docs/errors.md).";
+  inputError.attr("__module__") = "glint";  // tracebacks say glint.InputError, the name users catch
   m.attr("__version__") = studies::glintVersion();
   bindScene(m);
   bindSimulation(m);

@@ -243,6 +243,7 @@ def test_python_runs_while_a_trace_runs():
 
 def test_help_and_docstrings():
     assert glint.__doc__ and "numpy" in glint.__doc__
+    assert "docs/errors.md" in glint.InputError.__doc__
     for name in glint.__all__:
         obj = getattr(glint, name)
         if callable(obj) and name != "InputError":
