@@ -94,6 +94,13 @@ Eigen::MatrixXd standardErrors(const Array& a, std::size_t n) {
   return m;
 }
 
+// One output file, as the command line writes its --out FILE: its folders made, the file
+// locked against another writer, written to a temporary, synced and renamed into place.
+void writeOutputFile(const std::filesystem::path& path, std::string_view bytes) {
+  const studies::OutputFolder out(path.string(), "path", true, studies::OutputFolder::Kind::File);
+  studies::writeFileAtomically(path.string(), bytes);
+}
+
 py::dict budgetDict(const raytrace::EnergyBudget& b) {
   py::dict d;
   d["emitted_W"] = b.emitted, d["absorbed_W"] = b.absorbed, d["escaped_W"] = b.escaped, d["detected_W"] = b.detected;
@@ -330,10 +337,10 @@ void bindSimulation(py::module_& m) {
            "The measurement file as text: the bytes `glint simulate` writes.")
       .def(
           "to_csv",
-          [](const Simulation& s, const std::filesystem::path& path) {
-            studies::writeFileAtomically(path.string(), studies::measurementsCsv(*s.d, s.r));
-          },
-          py::arg("path"), "Writes the measurement file (atomically): the bytes of `glint simulate`'s measurements.csv.");
+          [](const Simulation& s, const std::filesystem::path& path) { writeOutputFile(path, studies::measurementsCsv(*s.d, s.r)); },
+          py::arg("path"),
+          "Writes the measurement file (atomically, refusing another writer of it: BlockingIOError): the bytes of `glint simulate`'s "
+          "measurements.csv.");
 }
 
 localizer::Options localizerOptions(std::optional<double> gain, const std::string& model, std::optional<std::string> noise) {
@@ -423,10 +430,8 @@ void bindCalibration(py::module_& m) {
       .def("json", [](const Calibration& c) { return localizer::calibratedModelJson(c.model); }, "The model file's text.")
       .def(
           "save",
-          [](const Calibration& c, const std::filesystem::path& path) {
-            studies::writeFileAtomically(path.string(), localizer::calibratedModelJson(c.model));
-          },
-          py::arg("path"), "Writes the model file (the bytes `glint calibrate --out` writes).")
+          [](const Calibration& c, const std::filesystem::path& path) { writeOutputFile(path, localizer::calibratedModelJson(c.model)); },
+          py::arg("path"), "Writes the model file (the bytes `glint calibrate --out` writes; atomically, as Simulation.to_csv).")
       .def(
           "log_power",
           [](const Calibration& c, const Array& positions) {
@@ -645,6 +650,17 @@ PYBIND11_MODULE(_core, m) {
       "Bad input (a ValueError): the message names the file, line, column and key, or the argument, as the command line's "
       "exit-2 message does (docs/errors.md).";
   inputError.attr("__module__") = "glint";  // tracebacks say glint.InputError, the name users catch
+  // A runtime failure of the operating system (a full disk, an output folder that cannot be
+  // written or that another run holds) is Python's OSError with its errno: OSError(errno,
+  // message) picks the subclass (FileNotFoundError, PermissionError, BlockingIOError, ...).
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const OsError& e) {
+      py::object err = py::reinterpret_steal<py::object>(PyObject_CallFunction(PyExc_OSError, "is", e.code(), e.what()));
+      if (err) PyErr_SetObject(reinterpret_cast<PyObject*>(Py_TYPE(err.ptr())), err.ptr());
+    }
+  });
   m.attr("__version__") = studies::glintVersion();
   bindScene(m);
   bindSimulation(m);

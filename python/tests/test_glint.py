@@ -2,6 +2,8 @@
 errors (run by ctest with PYTHONPATH at the build's python/ and GLINT_EXE, GLINT_SOURCE_DIR set)."""
 
 import csv
+import errno
+import fcntl
 import json
 import os
 import subprocess
@@ -184,6 +186,27 @@ def test_bad_scenes_raise_input_error_with_the_location_of_the_cli(tmp_path):
     for not_a_count in (1.5, True, "2"):
         with pytest.raises(glint.InputError, match="threads"):
             glint.localize(glint.Scene.load(MOUSE4), np.ones((4, 4)), threads=not_a_count)
+
+
+def test_runtime_failures_are_oserror_with_the_errno(tmp_path):
+    sim = glint.Scene.load(MOUSE4).simulate()
+    # A folder that cannot be made (procfs takes no new entries, even from root).
+    with pytest.raises(FileNotFoundError) as e:
+        sim.to_csv("/proc/glint-test/m.csv")
+    assert e.value.errno == errno.ENOENT and "/proc/glint-test" in str(e.value)
+    # Another writer holds the file: the command line's exit 1, here BlockingIOError.
+    fd = os.open(tmp_path / ".m.csv.glint.lock", os.O_RDWR | os.O_CREAT)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        os.write(fd, b"4242\n")
+        with pytest.raises(BlockingIOError, match=r"another glint run \(pid 4242\) is writing there"):
+            sim.to_csv(tmp_path / "m.csv")
+        assert not (tmp_path / "m.csv").exists()
+    finally:
+        os.close(fd)
+    sim.to_csv(tmp_path / "m.csv")
+    assert (tmp_path / "m.csv").read_text() == sim.csv()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.csv"]  # no temporary, no lock left
 
 
 def test_localize_takes_the_standard_errors_the_measurement_reader_takes():

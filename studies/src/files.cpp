@@ -32,8 +32,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string osError(const std::string& path, const char* what) {
-  return path + ": " + what + " (" + std::strerror(errno) + ")";
+OsError osError(const std::string& path, const char* what) {
+  const int e = errno;
+  return OsError(path + ": " + what + " (" + std::strerror(e) + ")", e);
 }
 
 // Writes all of `bytes` to fd (retrying short writes); false on failure with errno set.
@@ -108,9 +109,9 @@ std::pair<std::string, int> createTemporary(const std::string& target) {
     const fs::path tmp = t.parent_path() / ("." + t.filename().string() + ".tmp." + std::to_string(::getpid()) + "." + randomHex());
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
     if (fd >= 0) return {tmp.string(), fd};
-    if (errno != EEXIST) throw std::runtime_error(osError(target, "cannot write"));
+    if (errno != EEXIST) throw osError(target, "cannot write");
   }
-  throw std::runtime_error(osError(target, "cannot create a temporary file"));
+  throw osError(target, "cannot create a temporary file");
 }
 
 // Syncs and closes a temporary; on failure removes it and throws naming the target.
@@ -121,7 +122,7 @@ void finishTemporary(const std::string& tmp, int fd, const std::string& target, 
     std::error_code ec;
     fs::remove(tmp, ec);
     errno = err;
-    throw std::runtime_error(osError(target, "write failed"));
+    throw osError(target, "write failed");
   }
 }
 
@@ -134,10 +135,10 @@ std::string writeTemporary(const std::string& target, std::string_view bytes) {
 
 void renameInto(const std::string& tmp, const std::string& target) {
   if (std::rename(tmp.c_str(), target.c_str()) != 0) {
-    const std::string msg = osError(target, "cannot rename the finished file into place");
+    const OsError err = osError(target, "cannot rename the finished file into place");
     std::error_code ec;
     fs::remove(tmp, ec);
-    throw std::runtime_error(msg);
+    throw err;
   }
   syncFolder(fs::path(target).parent_path());
 }
@@ -170,7 +171,7 @@ void FileSet::append(std::size_t file, std::string_view bytes) {
     ::close(p.fd);
     p.fd = -1;
     errno = err;
-    throw std::runtime_error(osError(p.target, "write failed"));
+    throw osError(p.target, "write failed");
   }
 }
 
@@ -191,12 +192,12 @@ void FileSet::commit() {
   m_pending.clear();
   for (std::size_t i = 0; i < pending.size(); ++i) {
     if (std::rename(pending[i].tmp.c_str(), pending[i].target.c_str()) == 0) continue;
-    const std::string msg = osError(pending[i].target, "cannot rename the finished file into place");
+    const OsError err = osError(pending[i].target, "cannot rename the finished file into place");
     for (std::size_t k = i; k < pending.size(); ++k) {
       std::error_code ec;
       if (!pending[k].adopted) fs::remove(pending[k].tmp, ec);
     }
-    throw std::runtime_error(msg);
+    throw err;
   }
   std::vector<fs::path> folders;
   for (const auto& p : pending) {
@@ -260,7 +261,7 @@ void createFolder(const std::string& dir, const std::string& flag) {
   refuseFileOnTheWay(dir, flag, dir);
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw std::runtime_error(flag + " " + dir + ": cannot create folder (" + ec.message() + ")");
+  if (ec) throw OsError(flag + " " + dir + ": cannot create folder (" + ec.message() + ")", ec.value());
 }
 
 void createParentFolder(const std::string& file, const std::string& flag) {
@@ -269,13 +270,13 @@ void createParentFolder(const std::string& file, const std::string& flag) {
   refuseFileOnTheWay(parent, flag, file);
   std::error_code ec;
   fs::create_directories(parent, ec);
-  if (ec) throw std::runtime_error(flag + " " + file + ": cannot create folder (" + ec.message() + ")");
+  if (ec) throw OsError(flag + " " + file + ": cannot create folder (" + ec.message() + ")", ec.value());
 }
 
 void refuseLink(const std::string& path) {
   std::error_code ec;
   if (fs::is_symlink(fs::symlink_status(path, ec)))
-    throw std::runtime_error(path + ": is a symbolic link (glint writes its own files, never through a link)");
+    throw OsError(path + ": is a symbolic link (glint writes its own files, never through a link)", ELOOP);
 }
 
 namespace {
@@ -314,9 +315,9 @@ OutputLock::OutputLock(const std::string& lockFile, const std::string& what) {
     }
     if (h.fd < 0 && errno == ENOENT && attempt < 100) continue;  // removed between the two opens
     if (h.fd < 0) {
-      const std::string msg = osError(lockFile, "cannot create the lock file");
+      const OsError err = osError(lockFile, "cannot create the lock file");
       heldLocks().erase(m_key);
-      throw std::runtime_error(msg);
+      throw err;
     }
     if (::flock(h.fd, LOCK_EX | LOCK_NB) != 0) {
       char buf[32] = {0};
@@ -324,8 +325,9 @@ OutputLock::OutputLock(const std::string& lockFile, const std::string& what) {
       const std::string pid = n > 0 ? std::string(buf, std::size_t(n)) : std::string("?");
       ::close(h.fd);
       heldLocks().erase(m_key);
-      throw std::runtime_error(what + ": another glint run (pid " + pid.substr(0, pid.find_first_of(" \n")) +
-                               ") is writing there; wait for it or choose another output");
+      throw OsError(what + ": another glint run (pid " + pid.substr(0, pid.find_first_of(" \n")) +
+                        ") is writing there; wait for it or choose another output",
+                    EWOULDBLOCK);
     }
     if (sameFile(h.fd, lockFile) || attempt >= 100) break;
     ::close(h.fd);  // the file was removed by the run that held it: lock the one there now

@@ -5,6 +5,8 @@
 // where it came from ("scene.toml:12:5: object.radius must be > 0 (got -1)"). Only app/
 // turns it into a message and exit code 2; no library calls exit().
 //
+// OsError: a runtime failure of the operating system (exit code 1 in app/).
+//
 // GLINT_CHECK: a broken invariant of the code itself, with the values printed; it throws
 // InternalError (exit code 1 in app/).
 #include <sstream>
@@ -16,6 +18,19 @@ namespace glint {
 class InputError : public std::runtime_error {
 public:
   explicit InputError(const std::string& message) : std::runtime_error(message) {}
+};
+
+// A runtime failure of the operating system: a file or folder that cannot be created or
+// written, a full disk, an output another run holds. The message names the path and the
+// reason; code() is the errno. app/ exits 1 as for every runtime failure; Python raises
+// OSError with that errno (FileNotFoundError, PermissionError, ... as the errno says).
+class OsError : public std::runtime_error {
+public:
+  OsError(const std::string& message, int code) : std::runtime_error(message), m_code(code) {}
+  int code() const noexcept { return m_code; }
+
+private:
+  int m_code;
 };
 
 class InternalError : public std::logic_error {
