@@ -302,6 +302,7 @@ std::string calibratedModelJson(const CalibratedModel& m) {
 }
 
 CalibratedModel loadCalibratedModel(const std::string& path) {
+  refuseFolderAsInput(path, "calibrated model file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open calibrated model");
   nlohmann::json j;

@@ -584,6 +584,7 @@ namespace glint::localizer {
 
 MeasurementSet readMeasurementFile(const std::string& path, const Array& array, const std::string& column, const Readout* readout,
                                    int threads) {
+  refuseFolderAsInput(path, "measurement file");
   const MappedFile file(path);
   if (file.regular()) return parseMeasurements(file.text(), path, array, column, readout, threads);
   std::ifstream in(path);

@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <unordered_set>
 
+#include "glint/optics/error.h"
+
 namespace glint::render {
 
 Image::Image(int w, int h, Rgba fill) : width(w), height(h), rgba(std::size_t(w) * std::size_t(h) * 4) {
@@ -116,6 +118,7 @@ std::string pngBytes(const Image& img) {
 }
 
 Image readPng(const std::string& path) {
+  refuseFolderAsInput(path, "PNG file");
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw std::runtime_error(path + ": cannot open");
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);

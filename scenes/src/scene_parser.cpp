@@ -1049,6 +1049,7 @@ SceneDesc parseSceneString(const std::string& text, const std::string& path, con
 }
 
 SceneDesc parseSceneFile(const std::string& path, const std::vector<std::string>& overrides) {
+  refuseFolderAsInput(path, "scene file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open scene file");
   std::ostringstream text;

@@ -71,6 +71,7 @@ const std::vector<Case>& cases() {
   static const std::vector<Case> c = {
       // Scene file.
       {"E-SCENE-MISSING", {"check", "{D}/no_such.toml"}, 2, "no_such.toml: cannot open scene file"},
+      {"E-SCENE-FOLDER", {"check", "{D}"}, 2, ": is a folder, not a scene file"},
       {"E-SCENE-SYNTAX", {"check", "{D}/syntax.toml"}, 2, "syntax.toml:1:7: syntax error"},
       {"E-SCENE-UNKNOWN-KEY", {"check", "{S}/mouse4.toml", "--set", "object.radiuss=1.0"}, 2, "unknown key object.radiuss (did you mean object.radius?)"},
       {"E-SCENE-TYPE", {"check", "{S}/mouse4.toml", "--set", "object.radius=\"big\""}, 2, "object.radius must be a number (got string)"},
@@ -139,6 +140,7 @@ const std::vector<Case>& cases() {
       {"E-MESH-DEGENERATE", {"check", "{S}/mouse4.toml", "--set", "object.shape=\"mesh\"", "--set", "object.mesh=\"{D}/flat.obj\""}, 2, "has no (non-degenerate) triangles"},
       // Measurement file.
       {"E-MEAS-MISSING", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/none.csv"}, 2, "none.csv: cannot open measurement file"},
+      {"E-MEAS-FOLDER", {"localize", "{S}/mouse4.toml", "--measurements", "{D}"}, 2, ": is a folder, not a measurement file"},
       {"E-MEAS-EMPTY", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/empty.csv"}, 2, "empty.csv:1: empty file (expected the header)"},
       {"E-MEAS-HEADER", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/badheader.csv"}, 2, "badheader.csv:1: wrong header: no column \"position\""},
       {"E-MEAS-COLUMN-TWICE", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/twice.csv"}, 2, "twice.csv:1: the header names column \"power\" twice"},
@@ -154,6 +156,7 @@ const std::vector<Case>& cases() {
       // Calibrated model.
       {"E-MODEL-NOT-JSON", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "{D}/notjson.json"}, 2, "notjson.json: not a JSON file"},
       {"E-MODEL-FORMAT", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "{D}/othermodel.json"}, 2, "othermodel.json: format: not a glint calibrated model"},
+      {"E-MODEL-FOLDER", {"localize", "{S}/mouse4.toml", "--measurements", "{D}/nanneg.csv", "--model", "{D}"}, 2, ": is a folder, not a calibrated model file"},
       // Command line.
       {"E-CLI-UNKNOWN-COMMAND", {"simulat", "{S}/mouse4.toml"}, 2, "glint: unknown command simulat (did you mean simulate?)"},
       {"E-CLI-UNKNOWN-OPTION", {"simulate", "{S}/mouse4.toml", "--thread", "2"}, 2, "glint simulate: unknown option --thread (did you mean --threads?)"},

@@ -38,6 +38,11 @@ public:
   explicit InternalError(const std::string& message) : std::logic_error(message) {}
 };
 
+// InputError "PATH: is a folder, not a WHAT" when `path` names a folder: a folder opens as a
+// stream and then reads as nothing or fails mid-way, never as a file's content. Anything else
+// (a missing file, a pipe) is left to the reader.
+void refuseFolderAsInput(const std::string& path, const std::string& what);
+
 [[noreturn]] void checkFailed(const char* expr, const char* file, int line, const std::string& detail);
 
 }  // namespace glint
