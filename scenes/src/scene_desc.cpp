@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+
 #include "glint/optics/error.h"
 
 namespace glint::scenes {
@@ -186,6 +188,33 @@ std::array<Vec3, 4> BoardDesc::corners() const {
   return {c - u - v, c + u - v, c + u + v, c - u + v};
 }
 
+Vec3 sensorPlaneNormal(const std::vector<SensorDesc>& sensors) {
+  GLINT_CHECK(!sensors.empty(), "a scene without sensors");
+  const Vec3 first = sensors.front().normal;
+  Vec3 centroid = Vec3::Zero(), mean = Vec3::Zero();
+  for (const auto& s : sensors) centroid += s.position_m, mean += s.normal;
+  centroid /= double(sensors.size());
+  double spread = 0, off = 0;
+  for (const auto& s : sensors) {
+    spread = std::max(spread, (s.position_m - centroid).norm());
+    off = std::max(off, std::abs((s.position_m - centroid).dot(first)));
+  }
+  if (off <= 1e-9 * spread) return first;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& s : sensors) cov += (s.position_m - centroid) * (s.position_m - centroid).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);  // eigenvalues ascending
+  const Eigen::Vector3d lambda = eig.eigenvalues();
+  if (!(lambda(1) > 1e-18 * lambda(2))) return mean.norm() > 1e-9 * double(sensors.size()) ? Vec3(mean.normalized()) : first;
+  Vec3 n = eig.eigenvectors().col(0).normalized();
+  const double side = n.dot(mean);
+  if (std::abs(side) > 1e-9 * double(sensors.size())) {
+    if (side < 0) n = -n;
+  } else if (std::abs(n.z()) > 1e-12 ? n.z() < 0 : std::abs(n.x()) > 1e-12 ? n.x() < 0 : n.y() < 0) {
+    n = -n;
+  }
+  return n;
+}
+
 PlaneRect sensorPlaneRect(const SceneDesc& scene) {
   PlaneRect g;
   if (scene.board) {
@@ -206,7 +235,7 @@ PlaneRect sensorPlaneRect(const SceneDesc& scene) {
   }
   const Vec3 size = (hi - lo).cwiseMax(Vec3::Constant(0.02));
   const Vec3 centre = 0.5 * (lo + hi);
-  g.normal = scene.sensors.front().normal;
+  g.normal = sensorPlaneNormal(scene.sensors);
   const optics::Frame f(g.normal);
   g.u = f.toWorld(Vec3(1, 0, 0));
   g.v = f.toWorld(Vec3(0, 1, 0));

@@ -300,7 +300,7 @@ struct Parser {
     for (const auto& s : out.sensors) ctr += s.position_m;
     c.center_m = out.board ? out.board->center_m : ctr / double(out.sensors.size());
     if (auto n = r.get("center")) c.center_m = lenVec(r, *n, "center");
-    c.normal = out.sensors.front().normal;
+    c.normal = sensorPlaneNormal(out.sensors);
     if (auto n = r.get("normal")) {
       c.normal = unitVector(r, *n, "normal");
     }
@@ -372,7 +372,7 @@ struct Parser {
     for (const auto& s : out.sensors) c += s.position_m;
     b.center_m = c / double(out.sensors.size());
     if (auto n = r.get("center")) b.center_m = lenVec(r, *n, "center");
-    b.normal = out.sensors.front().normal;
+    b.normal = sensorPlaneNormal(out.sensors);
     if (auto n = r.get("normal")) {
       b.normal = unitVector(r, *n, "normal");
     }

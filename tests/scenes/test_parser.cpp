@@ -191,6 +191,54 @@ TEST(ParserErrors, NonPlanarSensorsWarn) {
   EXPECT_CONTAINS(d.warnings[0], "not all in one plane");
 }
 
+// The sensors' plane is the plane of their positions, whatever way one of them is tilted: the
+// board under them, the window above them and the overlap check follow the plane, not the
+// first sensor's axis.
+TEST(Parser, TheSensorPlaneIsThePlaneOfThePositionsNotTheFirstAxis) {
+  const std::string board = "[board]\nsize = [12.0, 12.0]\n[cover]\nelevation = 0.2\nthickness = 0.1\n";
+  const SceneDesc flat = parseSceneString(std::string(kBase) + board, "flat.toml");
+  EXPECT_EQ(flat.board->normal, Vec3::UnitZ());  // exactly the common normal
+  EXPECT_EQ(sensorPlaneRect(flat).normal, Vec3::UnitZ());
+  // F1 tilted 30 deg towards +x: the positions still lie in z = 0.
+  const std::vector<std::string> tilt = {"sensors[0].normal=[0.5, 0.0, 0.8660254037844386]"};
+  const SceneDesc t = parseSceneString(std::string(kBase) + board, "tilt.toml", tilt);
+  EXPECT_NEAR((t.sensors[0].normal - Vec3(0.5, 0, std::sqrt(0.75))).norm(), 0, 1e-15);
+  EXPECT_NEAR((t.board->normal - Vec3::UnitZ()).norm(), 0, 1e-12);
+  EXPECT_NEAR((t.cover->normal - Vec3::UnitZ()).norm(), 0, 1e-12);
+  for (const auto& s : t.sensors) EXPECT_NEAR((s.position_m - t.board->center_m).dot(t.board->normal), 0, 1e-12);  // on the board
+  const SceneDesc noBoard = parseSceneString(kBase, "tilt.toml", tilt);
+  EXPECT_NEAR((sensorPlaneRect(noBoard).normal - Vec3::UnitZ()).norm(), 0, 1e-12);
+  // The overlap check measures heights from that plane: a ball 1 cm up at x = 1 cm clears it
+  // (measured from F1's tilted axis it would reach 1.6 cm below).
+  const scenes::SceneDesc low = parseSceneString(kBase, "low.toml", {tilt[0], "object.position=[1.0, 4.0, 1.0]"});
+  EXPECT_TRUE(planeCuts(low, buildObject(low, 0)).empty());
+  // Sensors facing down from a ceiling: the plane's normal faces down with them.
+  std::vector<std::string> down;
+  for (int i = 0; i < 4; ++i) down.push_back("sensors[" + std::to_string(i) + "].normal=[0.0, 0.0, -1.0]");
+  down.push_back("object.position=[5.0, 4.0, -3.0]");
+  down.push_back("sensors[0].normal=[0.0, 0.3, -0.9539392014169456]");  // the plane's fit, oriented by the normals
+  EXPECT_NEAR((sensorPlaneRect(parseSceneString(kBase, "down.toml", down)).normal + Vec3::UnitZ()).norm(), 0, 1e-12);
+  // A board tilted 20 deg about x, its sensors facing out of it: that plane.
+  const Vec3 m(0, -std::sin(20 * kPi / 180), std::cos(20 * kPi / 180));
+  std::vector<std::string> slope;
+  const double xy[4][2] = {{3, 2}, {9, 5}, {6, 10}, {2, 9}};
+  char buf[160];
+  for (int i = 0; i < 4; ++i) {
+    const double z = -m.y() / m.z() * xy[i][1];  // on the plane (p . m = 0)
+    std::snprintf(buf, sizeof buf, "sensors[%d].position=[%.17g, %.17g, %.17g]", i, xy[i][0], xy[i][1], z);
+    slope.push_back(buf);
+    std::snprintf(buf, sizeof buf, "sensors[%d].normal=[%.17g, %.17g, %.17g]", i, i == 1 ? 0.3 : 0.0, m.y(), m.z());
+    slope.push_back(buf);
+  }
+  slope.push_back("object.position=[5.0, 4.0, 8.0]");
+  EXPECT_NEAR((sensorPlaneRect(parseSceneString(kBase, "slope.toml", slope)).normal - m).norm(), 0, 1e-12);
+  // Collinear positions fix no plane: the mean of the normals.
+  std::vector<SensorDesc> line(3);
+  for (int i = 0; i < 3; ++i) line[std::size_t(i)].position_m = Vec3(0.01 * i, 0, 0);
+  line[0].normal = Vec3(0.6, 0, 0.8);
+  EXPECT_NEAR((sensorPlaneNormal(line) - Vec3(0.6, 0, 2.8).normalized()).norm(), 0, 1e-15);
+}
+
 TEST(ParserErrors, EmptyGrid) {
   const auto e = errorOf(std::string(kBase) +
                          "[positions]\ngrid = { min = [0.0, 0.0, 1.0], max = [1.0, 1.0, 2.0], steps = [2, 0, 2] }\n");

@@ -244,6 +244,15 @@ struct SceneDesc {
 // launch mixtures it does not weigh).
 std::string bidirectionalObstacle(const SceneDesc& d);
 
+// The normal of the sensors' plane: the plane through the sensor positions (least squares),
+// on the side the sensors' normals face on average (towards world +z, then +x, when they
+// face along it). Exactly the first sensor's normal when the positions lie in the plane
+// normal to it (within 1e-9 of their spread): the common board of sensors facing one way.
+// Positions that fix no plane (fewer than three, or collinear) give the mean of the normals.
+// A tilted sensor tilts its own axis, not the board: this is the default normal of [board]
+// and [cover] and the plane of sensorPlaneRect without a board.
+Vec3 sensorPlaneNormal(const std::vector<SensorDesc>& sensors);
+
 // The rectangle of the sensor plane that maps and pictures show: the board's top face lifted
 // to the sensors' plane, or without a board the sensors' bounding rectangle with half its size
 // added on every side (at least 2 cm across). Axis-aligned (u = x) when the plane is the xy
