@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -315,6 +316,16 @@ LayoutOptimizeResult optimizeSensorLayout(const scenes::SceneDesc& d0, const Lay
   opt.minSpacing = o.minSpacing_m;
   for (const auto& p : r.initial) r.startOutsideBoard = r.startOutsideBoard || o.board.signedDistance(p) < 0;
   const OptimizeResult res = optimizeLayout(r.initial, o.board, f, opt, o.progress);
+  if (!std::isfinite(res.objective)) {
+    char spacing[64];
+    std::snprintf(spacing, sizeof spacing, "%.6g %s", o.minSpacing_m / scenes::toMetres(1.0, d.units), scenes::unitName(d.units));
+    throw InputError(res.feasibleLayouts == 0
+                         ? "--board: no layout of " + std::to_string(r.initial.size()) + " sensors at least " + spacing +
+                               " apart was found inside the board (the start, " + std::to_string(opt.restarts) +
+                               " random starts and the optimiser's runs); a larger board, a smaller --min-spacing or fewer --sensors"
+                         : "--objective " + std::string(layoutObjectiveName(o.objective)) + " is infinite for every layout found inside --board (" +
+                               std::to_string(res.feasibleLayouts) + " scored)");
+  }
   r.best = res.best;
   r.objective = res.objective;
   r.initialObjective = res.initialObjective;

@@ -40,6 +40,47 @@ Vec2 Polygon::bboxMax() const {
   return m;
 }
 
+namespace {
+
+// Twice the signed area of (a, b, c): > 0 counter-clockwise, 0 collinear (exact arithmetic on
+// the parsed doubles' products, as the orientation predicates of a simple-polygon test).
+double orient(const Vec2& a, const Vec2& b, const Vec2& c) { return (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x(); }
+
+// c on the closed segment [a, b], given orient(a, b, c) == 0.
+bool onSegment(const Vec2& a, const Vec2& b, const Vec2& c) {
+  return std::min(a.x(), b.x()) <= c.x() && c.x() <= std::max(a.x(), b.x()) && std::min(a.y(), b.y()) <= c.y() &&
+         c.y() <= std::max(a.y(), b.y());
+}
+
+bool segmentsMeet(const Vec2& p1, const Vec2& p2, const Vec2& q1, const Vec2& q2) {
+  const double d1 = orient(q1, q2, p1), d2 = orient(q1, q2, p2), d3 = orient(p1, p2, q1), d4 = orient(p1, p2, q2);
+  if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) return true;
+  return (d1 == 0 && onSegment(q1, q2, p1)) || (d2 == 0 && onSegment(q1, q2, p2)) || (d3 == 0 && onSegment(p1, p2, q1)) ||
+         (d4 == 0 && onSegment(p1, p2, q2));
+}
+
+// Why the closed polygon v is not simple ("" when it is): a repeated vertex, two edges that
+// meet other than at their shared vertex, or an edge that folds back onto the next. Inside
+// and outside (Polygon::signedDistance) mean nothing for an outline that crosses itself.
+std::string selfIntersection(const std::vector<Vec2>& v) {
+  const std::size_t n = v.size();
+  auto vertex = [](std::size_t i) { return "vertex " + std::to_string(i + 1); };
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t j = (i + 1) % n, k = (i + 2) % n;
+    if (v[i] == v[j]) return vertex(j) + " repeats " + vertex(i);
+    if (orient(v[i], v[j], v[k]) == 0 && (v[j] - v[i]).dot(v[k] - v[j]) < 0) return "the outline folds back at " + vertex(j);
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 2; j < n; ++j) {
+      if (i == 0 && j == n - 1) continue;  // adjacent through the closing edge
+      if (segmentsMeet(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]))
+        return "the outline crosses itself (the edge from " + vertex(i) + " meets the edge from " + vertex(j) + ")";
+    }
+  return "";
+}
+
+}  // namespace
+
 Polygon parsePolygon(const std::string& text, double unit_m, const std::string& flag) {
   Polygon poly;
   std::stringstream ss(text);
@@ -58,11 +99,13 @@ Polygon parsePolygon(const std::string& text, double unit_m, const std::string& 
       throw InputError(flag + " " + text + ": expected \"x1,y1;x2,y2;x3,y3...\" (bad vertex \"" + item + "\")");
     }
   }
+  if (poly.v.size() > 3 && poly.v.back() == poly.v.front()) poly.v.pop_back();  // closed by repeating the first vertex
   if (poly.v.size() < 3) throw InputError(flag + " " + text + ": a polygon needs at least 3 vertices");
   double area = 0;
   for (std::size_t i = 0, j = poly.v.size() - 1; i < poly.v.size(); j = i++)
     area += poly.v[j].x() * poly.v[i].y() - poly.v[i].x() * poly.v[j].y();
   if (!(std::abs(area) > 0)) throw InputError(flag + " " + text + ": the polygon has no area");
+  if (const std::string why = selfIntersection(poly.v); !why.empty()) throw InputError(flag + " " + text + ": " + why);
   return poly;
 }
 
@@ -86,7 +129,10 @@ double objectiveThunk(unsigned n2, const double* x, double*, void* data) {
   auto* c = static_cast<Ctx*>(data);
   ++c->evaluations;
   const double f = (*c->objective)(unpack(x, n2 / 2));
-  return std::isfinite(f) ? f : 1e300;
+  // A non-finite objective (a singular Fisher matrix: coincident sensors) scores 1e30, far
+  // above any layout's and small enough that COBYLA's linear models of it stay finite (at
+  // 1e300 their differences overflow to inf and NaN, on which COBYLA never returns).
+  return std::isfinite(f) ? f : 1e30;
 }
 
 // Constraints g <= 0: every point inside the board, every pair at least minSpacing apart.
@@ -118,7 +164,8 @@ OptimizeResult optimizeLayout(const std::vector<Vec2>& initial, const Polygon& b
   OptimizeResult best;
   best.initialObjective = objective(initial);
   best.best = initial;
-  best.objective = feasible(initial, board, o.minSpacing) ? best.initialObjective : std::numeric_limits<double>::infinity();
+  best.objective = std::numeric_limits<double>::infinity();
+  if (feasible(initial, board, o.minSpacing)) best.objective = best.initialObjective, ++best.feasibleLayouts;
   const Vec2 lo = board.bboxMin(), hi = board.bboxMax();
   const double size = (hi - lo).norm();
   const unsigned m = unsigned(n + n * (n - 1) / 2);
@@ -189,6 +236,7 @@ OptimizeResult optimizeLayout(const std::vector<Vec2>& initial, const Polygon& b
     const std::vector<Vec2> s = unpack(x.data(), n);
     // Constraints hold to COBYLA's tolerance (1e-9 of the board's size).
     if (feasible(s, board, o.minSpacing - 1e-8 * size, 1e-8 * size)) {
+      ++best.feasibleLayouts;
       const double fs = objective(s);
       if (fs < best.objective) best.objective = fs, best.best = s;
     }

@@ -180,6 +180,8 @@ const std::vector<Case>& cases() {
       {"E-CLI-MODELS", {"gap", "{S}/mouse4.toml", "--models", "cubic", "--out", "{D}/gap"}, 2, "--models: unknown model \"cubic\""},
       {"E-CLI-FORM", {"calibrate", "{S}/mouse4.toml", "--out", "{D}/m.json", "--form", "spline"}, 2, "--form spline: expected table or parametric"},
       {"E-CLI-BOARD", {"layout", "optimize", "{S}/mouse4.toml", "--board", "1,1"}, 2, "--board 1,1: a polygon needs at least 3 vertices"},
+      {"E-CLI-BOARD-CROSSES", {"layout", "optimize", "{S}/mouse4.toml", "--board", "0,0;10,10;10,0;0,5"}, 2, "the outline crosses itself (the edge from vertex 1 meets the edge from vertex 3)"},
+      {"E-LAYOUT-NO-FIT", {"layout", "optimize", "{S}/mouse4.toml", "--board", "0,0;0.4,0;0,0.4", "--global-evaluations", "0", "--restarts", "1", "--out", "{D}/fit.toml"}, 2, "--board: no layout of 4 sensors at least 0.5 cm apart was found inside the board"},
       {"E-CLI-SHAPE", {"mesh", "cube", "--out", "{D}/c.obj"}, 2, "SHAPE cube: cannot read mesh"},
       {"E-CLI-CAMERA", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--camera", "eye=1,2"}, 2, "--camera eye=1,2: expected three comma-separated numbers"},
       {"E-CLI-SUPERSAMPLE", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--width", "8000", "--supersample", "3"}, 2, "exceeds llvmpipe's 16384 pixels"},

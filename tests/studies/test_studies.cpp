@@ -15,6 +15,8 @@
 #include "glint/studies/files.h"
 #include "glint/studies/gap.h"
 #include "glint/studies/journal.h"
+#include "glint/studies/layout.h"
+#include "glint/studies/layout_opt.h"
 #include "glint/studies/pictures.h"
 #include "glint/studies/localize.h"
 #include "glint/studies/simulate.h"
@@ -703,4 +705,64 @@ TEST(Journal, TheSamplerIsPartOfTheRunsIdentity) {
   EXPECT_EQ(studies::traceOptionsOf(independent, 10, 1).sampler, optics::SampleStream::Kind::Independent);
   EXPECT_EQ(studies::traceOptionsOf(sobol, 10, 1).sampler, optics::SampleStream::Kind::Sobol);
   EXPECT_NE(studies::runFingerprint("simulate", sobol, 10), studies::runFingerprint("simulate", independent, 10));
+}
+
+// A board outline is a simple polygon: inside and outside mean nothing for one that crosses
+// itself. Each case is named by the vertex where it fails.
+TEST(Layout, TheBoardOutlineIsASimplePolygon) {
+  using studies::parsePolygon;
+  auto errorOf = [](const std::string& text) {
+    try {
+      parsePolygon(text, 0.01, "--board");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("<no error>");
+  };
+  EXPECT_EQ(parsePolygon("0,0;10,0;10,10;0,10", 0.01, "--board").v.size(), 4u);
+  EXPECT_EQ(parsePolygon("0,0;10,0;10,10;0,10;0,0", 0.01, "--board").v.size(), 4u);  // closed by repeating the first
+  EXPECT_EQ(parsePolygon("0,0;10,0;10,10;5,3;0,10", 0.01, "--board").v.size(), 5u);  // non-convex is fine
+  EXPECT_EQ(errorOf("0,0;10,10;10,0;0,5"), "--board 0,0;10,10;10,0;0,5: the outline crosses itself (the edge from vertex 1 meets "
+                                           "the edge from vertex 3)");
+  EXPECT_EQ(errorOf("0,0;10,0;5,0;0,10"), "--board 0,0;10,0;5,0;0,10: the outline folds back at vertex 2");
+  EXPECT_EQ(errorOf("0,0;10,0;10,0;0,10"), "--board 0,0;10,0;10,0;0,10: vertex 3 repeats vertex 2");
+  // Two squares touching at a corner (a figure eight through (10, 10)); the same with the
+  // upper square's left side running down along the lower one's right side.
+  EXPECT_NE(errorOf("0,0;10,0;10,10;20,10;20,20;10,20;10,10;0,10").find("crosses itself"), std::string::npos);
+  EXPECT_NE(errorOf("0,0;10,0;10,10;20,10;20,20;10,20;10,5;0,10").find("crosses itself"), std::string::npos);
+  // A narrow neck is not a crossing: (10, 11) passes 1 cm above the corner (10, 10).
+  EXPECT_EQ(parsePolygon("0,0;10,0;10,10;20,10;20,20;10,20;10,11;0,10", 0.01, "--board").v.size(), 8u);
+}
+
+// A board that cannot hold the sensors with their spacing is an input error, not an
+// "optimised" scene with an infinite objective.
+TEST(Layout, ABoardTooSmallForTheSensorsIsAnInputError) {
+  using namespace studies;
+  const scenes::SceneDesc d = scenes::parseSceneFile(GLINT_SOURCE_DIR "/scenes/mouse4.toml");
+  LayoutOptimizeOptions o;
+  o.board = parsePolygon("0,0;0.4,0;0,0.4", 0.01, "--board");  // holds two sensors 0.5 cm apart, not four
+  o.minSpacing_m = 0.005;
+  o.optimizer.restarts = 2;
+  o.optimizer.maxEvaluations = 50;
+  try {
+    optimizeSensorLayout(d, o);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("--board: no layout of 4 sensors at least 0.5 cm apart was found inside the board", 0), 0u)
+        << e.what();
+  }
+  o.board = parsePolygon("0,0;12,0;12,12;0,12", 0.01, "--board");
+  const LayoutOptimizeResult r = optimizeSensorLayout(d, o);
+  EXPECT_TRUE(std::isfinite(r.objective));
+  EXPECT_LE(r.objective, r.initialObjective);
+  // A 1 cm triangle holds them (two corners and two points inside), but the scene's layout,
+  // clamped into its bounding box, puts all four on one point, where the CRLB is infinite:
+  // the optimiser still returns, with a layout that keeps the board and the spacing.
+  o.board = parsePolygon("0,0;1,0;0,1", 0.01, "--board");
+  const LayoutOptimizeResult t = optimizeSensorLayout(d, o);
+  ASSERT_TRUE(std::isfinite(t.objective));
+  for (std::size_t i = 0; i < t.best.size(); ++i) {
+    EXPECT_GE(o.board.signedDistance(t.best[i]), -1e-9);
+    for (std::size_t j = 0; j < i; ++j) EXPECT_GE((t.best[i] - t.best[j]).norm(), 0.005 - 1e-9);
+  }
 }

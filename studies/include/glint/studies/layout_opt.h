@@ -22,7 +22,9 @@ struct Polygon {
   Vec2 bboxMin() const;
   Vec2 bboxMax() const;
 };
-// "x1,y1;x2,y2;..." in the given unit (metres per unit); InputError naming `flag` otherwise.
+// "x1,y1;x2,y2;..." in the given unit (metres per unit), closed from the last vertex to the
+// first (a last vertex that repeats the first is dropped): a simple polygon (no repeated
+// vertex, no crossing edges); InputError naming `flag` otherwise.
 Polygon parsePolygon(const std::string& text, double unit_m, const std::string& flag);
 
 struct OptimizeOptions {
@@ -35,9 +37,10 @@ struct OptimizeOptions {
 };
 
 struct OptimizeResult {
-  std::vector<Vec2> best;
-  double objective = 0, initialObjective = 0;
+  std::vector<Vec2> best;  // the given layout when no feasible layout scored a finite objective
+  double objective = 0, initialObjective = 0;  // objective: infinite in that case
   int evaluations = 0;
+  int feasibleLayouts = 0;  // the layouts scored that were inside the board with the spacing
 };
 
 using LayoutObjectiveFn = std::function<double(const std::vector<Vec2>&)>;
