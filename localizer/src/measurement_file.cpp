@@ -28,6 +28,7 @@
 
 #include "csv_row.h"
 #include "glint/optics/error.h"
+#include "glint/optics/memory.h"
 
 namespace glint::localizer {
 
@@ -401,6 +402,9 @@ void RowReader::reserveLike(std::size_t bytes, std::size_t span) {
   m_data.reserve(expected);
   m_slot.reserve(expected);
   if (double(expected) * double(m_n) * double(m_n) <= 4.0 * double(bytes)) m_seen.reserve(expected * m_n * m_n);
+  adviseHugePages(m_pos);
+  adviseHugePages(m_data);
+  adviseHugePages(m_seen);
 }
 
 MeasurementSet RowReader::finish() {

@@ -14,6 +14,7 @@
 #include "glint/localizer/hanebeck_set.h"
 #include "glint/localizer/methods.h"
 #include "glint/optics/error.h"
+#include "glint/optics/memory.h"
 #include "glint/studies/files.h"
 
 namespace glint::studies {
@@ -92,6 +93,10 @@ LocalizeResult run(const localizer::Array& a, std::size_t count, const At& at, c
   const std::vector<localizer::Method> methods = runMethods(o);
   LocalizeResult r;
   for (const auto& m : methods) r.methods.push_back(m.name);
+  r.truth.reserve(count);
+  r.estimates.reserve(count * methods.size());
+  adviseHugePages(r.truth);
+  adviseHugePages(r.estimates);
   r.truth.resize(count);
   r.estimates.resize(count * methods.size());
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
