@@ -85,7 +85,7 @@ Action addPlot(CLI::App& app) {
   cr->add_option("--gain", o->gain, "unknown (default) or known");
   cr->add_option("--model", o->crlbModel, "sum (default) or product");
   for (auto* c : {in, ir}) addThreads(*c, o->threads);
-  ir->add_option("--position", o->position, "Sweep position (default 0)");
+  ir->add_option("--position", o->position, "Sweep position (default 0)")->check(atLeast(0));
   ir->add_option("--res", o->res, "Map resolution (default 64)")->check(CLI::Range(2, 1024));
   la->add_option("--point", o->point, "x,y,z in scene units: the curves' point (default: the first sweep position)");
   ga->add_option("DIR", o->dir, "A glint gap output folder (gap.csv)")->required();
@@ -132,7 +132,9 @@ Action addPlot(CLI::App& app) {
     } else if (ir->parsed()) {
       if (d.simulation.model != scenes::SimulationModel::Raytrace)
         throw InputError(d.path + ": simulation.model: irradiance maps need \"raytrace\" (use --set simulation.model=raytrace)");
-      if (o->position >= d.positions.size()) throw InputError("--position " + std::to_string(o->position) + ": out of range");
+      if (o->position >= d.positions.size())
+        throw InputError("--position " + std::to_string(o->position) + ": the scene has " + std::to_string(d.positions.size()) +
+                         " sweep positions (0.." + std::to_string(d.positions.size() - 1) + ")");
       fig = irradianceMapPlot(d, o->position, o->res, o->threads, w, h);
     } else if (cr->parsed()) {
       CrlbOptions co;

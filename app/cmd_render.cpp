@@ -40,7 +40,7 @@ Action addRender(CLI::App& app) {
       ->expected(1, 4);
   cmd->add_option("--fov", o->fov, "Vertical field of view in degrees (the same as --camera fov=DEG; default 35)")
       ->check(CLI::Range(1.0, 170.0));
-  cmd->add_option("--position", o->position, "Which sweep position to show (default 0)");
+  cmd->add_option("--position", o->position, "Which sweep position to show (default 0)")->check(atLeast(0));
   cmd->add_option("--supersample", o->supersample, "Supersampling factor per axis (default 3; 1 = off)")->check(CLI::Range(1, 4));
   cmd->add_option("--background", o->background, "white, black, #rrggbb or r,g,b");
   cmd->add_option("--show", o->show, "Overlays: rays, spheroid, curves, estimates, glints (every measured pair's glint point), all (comma list)");

@@ -187,6 +187,7 @@ const std::vector<Case>& cases() {
       {"E-CLI-SUPERSAMPLE", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--width", "8000", "--supersample", "3"}, 2, "exceeds llvmpipe's 16384 pixels"},
       {"E-CLI-SHOW", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--show", "glow"}, 2, "--show: unknown overlay \"glow\""},
       {"E-CLI-POSITION", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--position", "7"}, 2, "--position 7: the scene has 1 sweep positions"},
+      {"E-CLI-POSITION-NEGATIVE", {"plot", "irradiance", "{S}/mouse4-lambert.toml", "--out", "{D}/s.png", "--position", "-1"}, 2, "--position: must be >= 0 (got -1)"},
       {"E-CLI-PAIR", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--show", "spheroid", "--pair", "F1,F9"}, 2, "--pair F1,F9: no sensor named \"F9\""},
       {"E-CLI-COLOUR", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--background", "mauve"}, 2, "--background mauve: expected white, black, #rrggbb or r,g,b"},
       {"E-CLI-SIZE", {"plot", "layout", "{S}/mouse4.toml", "--out", "{D}/l.png", "--size", "big"}, 2, "--size big: expected WIDTHxHEIGHT"},
