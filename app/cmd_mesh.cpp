@@ -45,6 +45,8 @@ Action addMesh(CLI::App& app) {
     if (builtin) m = scenes::tessellate(*builtin, o->level);
     else {
       const bool hand = o->shape == "hand:left" || o->shape == "hand:right";
+      if (!hand && o->shape.rfind("hand:", 0) == 0 && !std::filesystem::exists(o->shape))
+        throw InputError("SHAPE " + o->shape + ": an unknown built-in asset (built-ins: hand:left, hand:right)");
       const std::string path = hand ? scenes::builtinHandPath(o->shape.substr(5)) : o->shape;
       if (o->pose.empty()) {
         m = scenes::loadMesh(path, "SHAPE " + o->shape);

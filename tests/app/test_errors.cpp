@@ -183,6 +183,7 @@ const std::vector<Case>& cases() {
       {"E-CLI-BOARD-CROSSES", {"layout", "optimize", "{S}/mouse4.toml", "--board", "0,0;10,10;10,0;0,5"}, 2, "the outline crosses itself (the edge from vertex 1 meets the edge from vertex 3)"},
       {"E-LAYOUT-NO-FIT", {"layout", "optimize", "{S}/mouse4.toml", "--board", "0,0;0.4,0;0,0.4", "--global-evaluations", "0", "--restarts", "1", "--out", "{D}/fit.toml"}, 2, "--board: no layout of 4 sensors at least 0.5 cm apart was found inside the board"},
       {"E-CLI-SHAPE", {"mesh", "cube", "--out", "{D}/c.obj"}, 2, "SHAPE cube: cannot read mesh"},
+      {"E-CLI-SHAPE-ASSET", {"mesh", "hand:middle", "--out", "{D}/h.obj"}, 2, "SHAPE hand:middle: an unknown built-in asset (built-ins: hand:left, hand:right)"},
       {"E-CLI-CAMERA", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--camera", "eye=1,2"}, 2, "--camera eye=1,2: expected three comma-separated numbers"},
       {"E-CLI-SUPERSAMPLE", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--width", "8000", "--supersample", "3"}, 2, "exceeds llvmpipe's 16384 pixels"},
       {"E-CLI-SHOW", {"render", "{S}/mouse4.toml", "--out", "{D}/s.png", "--show", "glow"}, 2, "--show: unknown overlay \"glow\""},
