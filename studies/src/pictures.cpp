@@ -936,8 +936,14 @@ render::Figure gapCdfFigure(const GapResult& gap, const std::string& input) {
   render::Figure f(1500, 1000);
   auto& a = f.axes(0, 0.06, 1, 0.94);
   a.limits(0, top, 0, 1.05);
-  std::vector<std::string> methods, models;
+  std::vector<std::string> methods, models, estimated;  // estimated: the methods with an estimate anywhere
+  for (const auto& c : curves)
+    if (!c.err.empty() && std::find(estimated.begin(), estimated.end(), c.method) == estimated.end()) estimated.push_back(c.method);
   for (const auto& c : curves) {
+    if (c.err.empty()) {  // no estimate under this model: no line, and the legend says so when none has one
+      if (std::find(methods.begin(), methods.end(), c.method) == methods.end()) methods.push_back(c.method);
+      continue;
+    }
     std::vector<double> x{0}, y{0};  // the empirical distribution as a staircase
     for (std::size_t k = 0; k < c.err.size(); ++k) {
       x.push_back(c.err[k]), y.push_back(double(k) / n);
@@ -949,7 +955,10 @@ render::Figure gapCdfFigure(const GapResult& gap, const std::string& input) {
     if (std::find(methods.begin(), methods.end(), c.method) == methods.end()) methods.push_back(c.method);
     if (c.method != "calibrated" && std::find(models.begin(), models.end(), c.model) == models.end()) models.push_back(c.model);
   }
-  for (const auto& m : methods) a.line({}, {}, render::methodStyle(m).colour, 2.0, m);
+  for (const auto& m : methods) {
+    const bool none = std::find(estimated.begin(), estimated.end(), m) == estimated.end();
+    a.line({}, {}, render::methodStyle(m).colour, 2.0, none ? m + " (no estimate)" : m);
+  }
   for (const auto& m : models) a.line({}, {}, {0.1, 0.1, 0.1}, render::modelStyle(m).width, m + " model", render::modelStyle(m).dashed);
   a.legendCorner(2);
   a.labels("error (mm)", "fraction of positions within");

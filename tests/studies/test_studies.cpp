@@ -480,6 +480,9 @@ TEST(Pictures, TheCumulativeErrorShowsEachModelInItsLineStyle) {
   auto has = [](const std::vector<std::string>& v, const std::string& s) { return std::find(v.begin(), v.end(), s) != v.end(); };
   EXPECT_TRUE(has(bothTexts, "sum model") && has(bothTexts, "product model") && has(bothTexts, "selig"));
   EXPECT_TRUE(has(sumTexts, "sum model") && !has(sumTexts, "product model"));
+  // On a mirror ball hanebeck never gives an estimate (the readings are inadmissible for it):
+  // the legend says so rather than naming a line that is not there.
+  EXPECT_TRUE(has(bothTexts, "hanebeck (no estimate)") && !has(bothTexts, "hanebeck")) << ::testing::PrintToString(bothTexts);
 }
 
 // pairs.csv reads back (readGapPairs) as the study's powers, and its exponent is the least-
