@@ -1,8 +1,15 @@
 #include "glint/optics/error.h"
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 
 namespace glint {
+
+OsError OsError::fromErrno(const std::string& path, const char* what) {
+  const int e = errno;  // before anything below can change it
+  return OsError(path + ": " + what + " (" + std::strerror(e) + ")", e);
+}
 
 void refuseFolderAsInput(const std::string& path, const std::string& what) {
   std::error_code ec;

@@ -32,11 +32,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-OsError osError(const std::string& path, const char* what) {
-  const int e = errno;
-  return OsError(path + ": " + what + " (" + std::strerror(e) + ")", e);
-}
-
 // Writes all of `bytes` to fd (retrying short writes); false on failure with errno set.
 bool writeAll(int fd, std::string_view bytes) {
   const char* p = bytes.data();
@@ -109,9 +104,9 @@ std::pair<std::string, int> createTemporary(const std::string& target) {
     const fs::path tmp = t.parent_path() / ("." + t.filename().string() + ".tmp." + std::to_string(::getpid()) + "." + randomHex());
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
     if (fd >= 0) return {tmp.string(), fd};
-    if (errno != EEXIST) throw osError(target, "cannot write");
+    if (errno != EEXIST) throw OsError::fromErrno(target, "cannot write");
   }
-  throw osError(target, "cannot create a temporary file");
+  throw OsError::fromErrno(target, "cannot create a temporary file");
 }
 
 // Syncs and closes a temporary; on failure removes it and throws naming the target.
@@ -122,7 +117,7 @@ void finishTemporary(const std::string& tmp, int fd, const std::string& target, 
     std::error_code ec;
     fs::remove(tmp, ec);
     errno = err;
-    throw osError(target, "write failed");
+    throw OsError::fromErrno(target, "write failed");
   }
 }
 
@@ -135,7 +130,7 @@ std::string writeTemporary(const std::string& target, std::string_view bytes) {
 
 void renameInto(const std::string& tmp, const std::string& target) {
   if (std::rename(tmp.c_str(), target.c_str()) != 0) {
-    const OsError err = osError(target, "cannot rename the finished file into place");
+    const OsError err = OsError::fromErrno(target, "cannot rename the finished file into place");
     std::error_code ec;
     fs::remove(tmp, ec);
     throw err;
@@ -171,7 +166,7 @@ void FileSet::append(std::size_t file, std::string_view bytes) {
     ::close(p.fd);
     p.fd = -1;
     errno = err;
-    throw osError(p.target, "write failed");
+    throw OsError::fromErrno(p.target, "write failed");
   }
 }
 
@@ -192,7 +187,7 @@ void FileSet::commit() {
   m_pending.clear();
   for (std::size_t i = 0; i < pending.size(); ++i) {
     if (std::rename(pending[i].tmp.c_str(), pending[i].target.c_str()) == 0) continue;
-    const OsError err = osError(pending[i].target, "cannot rename the finished file into place");
+    const OsError err = OsError::fromErrno(pending[i].target, "cannot rename the finished file into place");
     for (std::size_t k = i; k < pending.size(); ++k) {
       std::error_code ec;
       if (!pending[k].adopted) fs::remove(pending[k].tmp, ec);
@@ -315,7 +310,7 @@ OutputLock::OutputLock(const std::string& lockFile, const std::string& what) {
     }
     if (h.fd < 0 && errno == ENOENT && attempt < 100) continue;  // removed between the two opens
     if (h.fd < 0) {
-      const OsError err = osError(lockFile, "cannot create the lock file");
+      const OsError err = OsError::fromErrno(lockFile, "cannot create the lock file");
       heldLocks().erase(m_key);
       throw err;
     }

@@ -70,7 +70,7 @@ void Journal::openForAppend(long offset) {
   if (m_fd >= 0) ::close(m_fd);
   m_fd = ::open(m_path.c_str(), O_WRONLY | O_NOFOLLOW | O_CLOEXEC);
   if (m_fd < 0 || ::ftruncate(m_fd, offset) != 0 || ::lseek(m_fd, offset, SEEK_SET) != offset)
-    throw OsError(m_path + ": cannot write the journal (" + std::strerror(errno) + ")", errno);
+    throw OsError::fromErrno(m_path, "cannot write the journal");
 }
 
 void Journal::keep(std::size_t count) {
@@ -84,7 +84,7 @@ void Journal::keep(std::size_t count) {
 void Journal::restart() {
   if (m_fd >= 0) ::close(m_fd);
   m_fd = ::open(m_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
-  if (m_fd < 0) throw OsError(m_path + ": cannot write the journal (" + std::strerror(errno) + ")", errno);
+  if (m_fd < 0) throw OsError::fromErrno(m_path, "cannot write the journal");
   m_resumed = false;
   m_payloads.clear();
   m_ends.clear();
@@ -105,10 +105,10 @@ void Journal::writeSynced(const std::string& bytes) {
   while (left > 0) {
     const ssize_t w = ::write(m_fd, p, left);
     if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) throw OsError(m_path + ": cannot write the journal (" + std::strerror(errno) + ")", errno);
+    if (w <= 0) throw OsError::fromErrno(m_path, "cannot write the journal");
     p += w, left -= std::size_t(w);
   }
-  if (::fdatasync(m_fd) != 0) throw OsError(m_path + ": cannot sync the journal (" + std::strerror(errno) + ")", errno);
+  if (::fdatasync(m_fd) != 0) throw OsError::fromErrno(m_path, "cannot sync the journal");
 }
 
 void Journal::finish() {

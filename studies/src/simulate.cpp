@@ -134,14 +134,14 @@ public:
     if (firstBlock == 0) {
       m_budget = {}, m_dark = {};
       m_fd = ::open(m_partial.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
-      if (m_fd < 0) throw OsError(m_partial + ": cannot write (" + std::string(std::strerror(errno)) + ")", errno);
+      if (m_fd < 0) throw OsError::fromErrno(m_partial, "cannot write");
       m_end = 0;
       append(raytrace::measurementHeader(m_d) + "\n");
       return;
     }
     m_fd = ::open(m_partial.c_str(), O_WRONLY | O_NOFOLLOW | O_CLOEXEC);
     if (m_fd < 0 || ::ftruncate(m_fd, off_t(m_end)) != 0 || ::lseek(m_fd, off_t(m_end), SEEK_SET) != off_t(m_end))
-      throw OsError(m_partial + ": cannot write (" + std::string(std::strerror(errno)) + ")", errno);
+      throw OsError::fromErrno(m_partial, "cannot write");
   }
 
   std::string consume(std::size_t b, const std::string& bytes) override {
@@ -161,7 +161,7 @@ public:
     const bool ok = ::fsync(m_fd) == 0;
     const bool closed = ::close(m_fd) == 0;
     m_fd = -1;
-    if (!ok || !closed) throw OsError(m_partial + ": write failed (" + std::string(std::strerror(errno)) + ")", errno);
+    if (!ok || !closed) throw OsError::fromErrno(m_partial, "write failed");
     return m_partial;
   }
   const raytrace::EnergyBudget& budget() const { return m_budget; }
@@ -213,10 +213,10 @@ private:
     while (left > 0) {
       const ssize_t w = ::write(m_fd, p, left);
       if (w < 0 && errno == EINTR) continue;
-      if (w <= 0) throw OsError(m_partial + ": write failed (" + std::string(std::strerror(errno)) + ")", errno);
+      if (w <= 0) throw OsError::fromErrno(m_partial, "write failed");
       p += w, left -= std::size_t(w);
     }
-    if (::fdatasync(m_fd) != 0) throw OsError(m_partial + ": write failed (" + std::string(std::strerror(errno)) + ")", errno);
+    if (::fdatasync(m_fd) != 0) throw OsError::fromErrno(m_partial, "write failed");
     m_end += text.size();
   }
   const scenes::SceneDesc& m_d;

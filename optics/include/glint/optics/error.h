@@ -27,6 +27,8 @@ public:
 class OsError : public std::runtime_error {
 public:
   OsError(const std::string& message, int code) : std::runtime_error(message), m_code(code) {}
+  // "PATH: WHAT (the reason errno names)", with the errno of the call that just failed.
+  static OsError fromErrno(const std::string& path, const char* what);
   int code() const noexcept { return m_code; }
 
 private:
