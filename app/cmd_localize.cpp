@@ -60,10 +60,9 @@ Action addLocalize(CLI::App& app) {
     if (o->model == "sum" || o->model == "product") lo.options.model = parseModel(o->model);
     else if (std::filesystem::exists(o->model)) cal = studies::loadModelFor(o->model, array);
     else throw InputError("--model " + o->model + ": expected sum, product or a calibrated model file (no such file)");
-    const studies::GainSetting gain = studies::parseGain("--gain", o->gain.empty() ? "unknown" : o->gain);
-    if (cal && !o->gain.empty()) cal->gainKnown = false;  // the flag, not the model, says what is known
-    if (gain.kind == studies::GainSetting::Kind::Value) lo.options.gain = gain.value;
-    if (gain.kind == studies::GainSetting::Kind::Known) lo.options.gain = cal ? 1.0 : d.simulation.gain;
+    std::optional<studies::GainSetting> gain;
+    if (!o->gain.empty()) gain = studies::parseGain("--gain", o->gain);
+    studies::applyGain(gain, d.simulation.gain, cal ? &*cal : nullptr, lo.options);
     if (!o->noise.empty()) lo.options.noise = studies::parseNoise("--noise", o->noise);
     if (o->column != "power" && o->column != "measured") throw InputError("--column " + o->column + ": expected power or measured");
     lo.methods = studies::chooseMethods(o->methods.flag(), o->methods.value());

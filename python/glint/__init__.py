@@ -183,7 +183,20 @@ def _threads(threads) -> int:
     return int(threads)
 
 
-def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]] = "ml", gain: Optional[float] = None,
+def _gain_text(gain, values: bool = True) -> Optional[str]:
+    """gain as the command line's --gain takes it: "unknown", "known" or (values) a number."""
+    if gain is None:
+        return None
+    if isinstance(gain, str):
+        return gain
+    if values and isinstance(gain, numbers.Real) and not isinstance(gain, bool):
+        return repr(float(gain))
+    expected = "unknown, known or a positive number" if values else "unknown or known"
+    raise InputError(f"gain: expected {expected} (got {gain!r})")
+
+
+def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]] = "ml",
+             gain: Union[str, float, None] = None,
              model: Union[str, CalibratedModel, os.PathLike, None] = None, noise: Optional[str] = None,
              threads: int = 0):
     """The localisers of the papers on readings, vectorised over positions (docs/localizers.md).
@@ -192,7 +205,9 @@ def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]]
     NaN marks a missing reading, and in stderr an unknown error (else finite and >= 0, or an
     InputError). method: a name (spheroid, sphere, hanebeck, trilateration,
     selig, ml) giving one Estimates, or a list of names / "all" giving {name: Estimates}.
-    gain: the known gain, else it is estimated. model: "sum" (000 eq. 1, default), "product"
+    gain: as `glint localize --gain`: "unknown" (estimated with the position), "known" (the
+    scene's simulation.gain; 1 against a calibrated model) or the gain's value; None (default):
+    unknown, or known for a model calibrated with the gain known. model: "sum" (000 eq. 1, default), "product"
     (eq. 2), or a CalibratedModel (or its file): maximum likelihood against it.
     noise: "rel=X" or "abs=X" for the weights (default: stderr). The numbers of `glint localize`.
     """
@@ -204,7 +219,7 @@ def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]]
         cal, model = CalibratedModel.load(os.fspath(model)), "sum"
     out = _core._localize(scene._core, np.asarray(power, dtype=np.float64),
                           None if stderr is None else np.asarray(stderr, dtype=np.float64), methods,
-                          gain, model or "sum", cal, noise, _threads(threads))
+                          _gain_text(gain), model or "sum", cal, noise, _threads(threads))
     results = {d["method"]: Estimates(d) for d in out}
     if isinstance(method, str) and method != "all":
         return next(iter(results.values()))
@@ -227,8 +242,8 @@ def gap(scene: Scene, methods: Union[str, Sequence[str]] = "all", models: Sequen
     if calibrated is not None and not isinstance(calibrated, CalibratedModel):
         cal_file = os.fspath(calibrated)
         calibrated = CalibratedModel.load(cal_file)
-    gain = gain if isinstance(gain, str) else repr(float(gain))
-    return _core._gap(scene._core, names, list(models), calibrated, cal_file, gain, _threads(threads))
+    return _core._gap(scene._core, names, list(models), calibrated, cal_file, _gain_text(gain) or "unknown",
+                      _threads(threads))
 
 
 GapResult.summary = property(lambda self: json.loads(self._summary_json()),
@@ -258,7 +273,7 @@ def calibrate(scene: Scene, form: str = "table", samples: Optional[int] = None, 
     --gain`, recorded in the model). The model of `glint calibrate`: .save(path)
     writes its bytes; pass it to localize(model=...) or gap(calibrated=...).
     """
-    return _core._calibrate(scene._core, form, samples, gain, _threads(threads))
+    return _core._calibrate(scene._core, form, samples, _gain_text(gain, values=False) or "unknown", _threads(threads))
 
 
 def crlb(scene: Scene, positions=None, noise: str = "rel=0.01", gain: str = "unknown", model: str = "sum") -> dict:

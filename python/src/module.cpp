@@ -343,12 +343,8 @@ void bindSimulation(py::module_& m) {
           "measurements.csv.");
 }
 
-localizer::Options localizerOptions(std::optional<double> gain, const std::string& model, std::optional<std::string> noise) {
+localizer::Options localizerOptions(const std::string& model, std::optional<std::string> noise) {
   localizer::Options o;
-  if (gain) {
-    if (!(*gain > 0) || !std::isfinite(*gain)) throw InputError("gain: expected a positive number");
-    o.gain = *gain;
-  }
   const auto im = optics::parseIdealModel(model);
   if (!im) throw InputError("model: expected sum, product or a calibrated model (got \"" + model + "\")");
   o.model = *im;
@@ -382,16 +378,23 @@ py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k) {
 void bindLocalize(py::module_& m) {
   m.def(
       "_localize",
-      [](const Scene& s, const Array& power, std::optional<Array> stderr_, std::vector<std::string> methods, std::optional<double> gain,
-         const std::string& model, const Calibration* cal, std::optional<std::string> noise, int threads) {
+      [](const Scene& s, const Array& power, std::optional<Array> stderr_, std::vector<std::string> methods,
+         std::optional<std::string> gain, const std::string& model, const Calibration* cal, std::optional<std::string> noise,
+         int threads) {
         const localizer::Array a = studies::arrayOf(*s.d);
         const Eigen::MatrixXd P = flat(power, a.size(), "power");
         std::optional<Eigen::MatrixXd> E;
         if (stderr_) E = standardErrors(*stderr_, a.size());
         studies::LocalizeOptions o;
-        o.options = localizerOptions(gain, model, noise);
+        o.options = localizerOptions(model, noise);
+        // The gain as `glint localize --gain` takes it; the caller's model is not changed.
+        std::optional<studies::GainSetting> g;
+        if (gain) g = studies::parseGain("gain", *gain);
+        std::optional<localizer::CalibratedModel> calGain;
+        if (cal && g) calGain = cal->model;
+        studies::applyGain(g, s.d->simulation.gain, calGain ? &*calGain : nullptr, o.options);
         o.methods = studies::chooseMethods("method", methods);
-        o.calibrated = cal ? &cal->model : nullptr;
+        o.calibrated = calGain ? &*calGain : cal ? &cal->model : nullptr;
         o.threads = threads;
         if (cal) studies::checkModelFor(cal->model, a, "model");
         studies::LocalizeResult r;

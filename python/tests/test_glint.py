@@ -292,7 +292,20 @@ def test_three_colocated_sensors_are_unidentifiable_until_the_gain_is_known():
     r = glint.gap(scene, methods="ml", models=["sum"], gain="known")
     ideal = [e for e in r.summary["entries"] if e["input"] == "ideal"][0]
     assert r.summary["gain"] == "known" and ideal["ok_fraction"] == 1.0 and ideal["error_m"]["max"] < 1e-9
-    assert glint.calibrate(scene, samples=500, gain="known").json().count('"gain": "known"') == 1
+    model = glint.calibrate(scene, samples=500, gain="known")
+    assert model.json().count('"gain": "known"') == 1
+    # gain= takes what --gain takes: "known" is the scene's simulation.gain (1 against a model),
+    # "unknown" is estimated even against a model calibrated with the gain known.
+    assert list(glint.localize(scene, sim.power, method="ml", gain="known")["status"]) == ["ok"]
+    assert list(glint.localize(scene, sim.power, method="ml", gain="unknown")["status"]) == ["unidentifiable"]
+    assert list(glint.localize(scene, sim.power, model=model, gain="unknown").status) == ["unidentifiable"]
+    assert list(glint.localize(scene, sim.power, model=model).status) == ["ok"]  # the model's default, unchanged
+    assert list(glint.localize(scene, sim.power, model=model, gain="known").status) == ["ok"]
+    for bad in (True, "kn", -1.0, float("nan"), [1.0]):
+        with pytest.raises(glint.InputError, match="gain"):
+            glint.localize(scene, sim.power, method="ml", gain=bad)
+    with pytest.raises(glint.InputError, match="gain: expected unknown or known"):
+        glint.calibrate(scene, gain=1.0)
 
 
 def test_separate_emitters_and_receivers():

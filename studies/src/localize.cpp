@@ -64,6 +64,14 @@ GainSetting parseGain(const std::string& flag, const std::string& text, bool all
   return g;
 }
 
+void applyGain(const std::optional<GainSetting>& given, double sceneGain, localizer::CalibratedModel* cal,
+               localizer::Options& o) {
+  if (!given) return;
+  if (cal) cal->gainKnown = false;  // the setting, not the model, says what is known
+  if (given->kind == GainSetting::Kind::Value) o.gain = given->value;
+  if (given->kind == GainSetting::Kind::Known) o.gain = cal ? 1.0 : sceneGain;
+}
+
 namespace {
 
 // The methods of a run: the calibrated model alone, or the chosen methods.

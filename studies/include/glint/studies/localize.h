@@ -33,6 +33,14 @@ struct GainSetting {
 // finite number.
 GainSetting parseGain(const std::string& flag, const std::string& text, bool allowValue = true);
 
+// What a localisation is told of the gain (`glint localize --gain`, Python localize(gain=)).
+// `given` empty: the default, unknown, or known (1) for a model calibrated with the gain known.
+// Unknown: estimated, against a calibrated model too (its gainKnown is cleared). Known: the
+// scene's simulation.gain, or 1 against a calibrated model (its powers include the gain).
+// Value: that gain. Sets o.gain; `cal` (may be null) is the model localised against.
+void applyGain(const std::optional<GainSetting>& given, double sceneGain, localizer::CalibratedModel* cal,
+               localizer::Options& o);
+
 struct LocalizeOptions {
   std::vector<const localizer::Method*> methods;          // empty: all
   localizer::Options options;                             // model, gain, noise
