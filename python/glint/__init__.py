@@ -262,6 +262,12 @@ def _gap_iter(self):
 
 GapResult.__getitem__ = _gap_getitem
 GapResult.__iter__ = _gap_iter
+GapResult.__repr__ = lambda self: (f"glint.GapResult({len(self.positions)} positions, inputs {self.inputs}, "
+                                   f"models {self.models}, {len(self.methods)} methods)")
+Simulation.__repr__ = lambda self: (f"glint.Simulation({self.model!r}, {len(self.positions)} positions, "
+                                    f"{self.power.shape[1]} sensors, {self.samples} samples)")
+CalibratedModel.__repr__ = lambda self: (f"glint.CalibratedModel({self.form!r}, {len(self.sensor_names)} sensors, "
+                                         f"{self.usable_pairs} usable pairs)")
 
 
 def calibrate(scene: Scene, form: str = "table", samples: Optional[int] = None, gain: str = "unknown",

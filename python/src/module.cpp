@@ -418,6 +418,8 @@ void bindCalibration(py::module_& m) {
           [](const std::filesystem::path& path) {
             auto c = std::make_shared<Calibration>();
             c->model = localizer::loadCalibratedModel(path.string());
+            const std::size_t n = c->model.size();
+            for (std::size_t k = 0; k < n * n; ++k) c->usable += c->model.usable(k);
             return c;
           },
           py::arg("path"), "Reads a model file written by `glint calibrate` or CalibratedModel.save.")

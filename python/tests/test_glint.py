@@ -384,3 +384,14 @@ def test_the_bidirectional_estimator_from_python():
     assert both.energy_budget["relative_closure"] < 1e-9
     with pytest.raises(glint.InputError, match="simulation.estimator: bidirectional needs reciprocal diffuse"):
         glint.Scene.load(MOUSE4, overrides={"simulation.estimator": "bidirectional"})
+
+
+def test_results_say_what_they_hold(tmp_path):
+    scene = glint.Scene.load(MOUSE4, overrides={"simulation.samples": 300})
+    assert repr(scene.simulate()) == "glint.Simulation('ideal-sum', 1 positions, 4 sensors, 300 samples)"
+    model = glint.calibrate(scene, samples=300)
+    model.save(tmp_path / "m.json")
+    loaded = glint.CalibratedModel.load(tmp_path / "m.json")
+    assert loaded.usable_pairs == model.usable_pairs == 16  # counted from the file when loaded
+    assert repr(loaded) == repr(model) == "glint.CalibratedModel('table', 4 sensors, 16 usable pairs)"
+    assert repr(glint.gap(scene, methods="ml", models=["sum"])).startswith("glint.GapResult(120 positions, inputs ['ideal', 'raytrace']")
