@@ -59,6 +59,9 @@ Action addSimulate(CLI::App& app) {
       std::cout << "simulate: " << s.seconds << " s, " << double(d.positions.size()) / s.seconds << " positions/s\n";
     if (const std::string dark = studies::darkPositionsSentence(d, s.dark, d.positions.size(), d.positions.at(s.dark.first)); !dark.empty())
       std::cerr << "warning: simulate: " << dark << " (meta.json dark_positions)\n";
+    if (const std::string miss = studies::targetMissesSentence(d, s.misses, s.rows, so.targetRelError,
+                                                                      so.samples.value_or(d.simulation.samples)); !miss.empty())
+      std::cerr << "warning: simulate: " << miss << " (meta.json target_rel_error_missed)\n";
     if (const std::int64_t bad = s.budget.nonFiniteTotal(); bad > 0)
       std::cerr << "warning: simulate: " << bad << " Monte Carlo samples or deterministic terms met a NaN or an infinity; those values were dropped "
                 << "(meta.json non_finite_samples, per emitter)\n";

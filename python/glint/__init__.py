@@ -28,6 +28,7 @@ import json
 import math
 import numbers
 import os
+import warnings
 from typing import Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -123,10 +124,14 @@ class Scene:
         model: "ideal-sum" (000 eq. 1), "ideal-product" (eq. 2) or "raytrace" (default: the
         scene's simulation.model). samples: Monte Carlo samples per emitter and position
         (default: simulation.samples). target_rel_error > 0 adds batches until every receiver's
-        relative standard error is at most this. threads: 0 uses every core; the result does
+        relative standard error is at most this (a RuntimeWarning, and .target_rel_error_missed,
+        say which rows the samples left above it). threads: 0 uses every core; the result does
         not depend on it. The same numbers as `glint simulate` (Simulation.to_csv writes its bytes).
         """
-        return self._core._simulate(model, samples, float(target_rel_error), _threads(threads))
+        sim = self._core._simulate(model, samples, float(target_rel_error), _threads(threads))
+        if sim._target_warning:
+            warnings.warn(sim._target_warning, RuntimeWarning, stacklevel=2)
+        return sim
 
     def __repr__(self):
         return f"glint.Scene({self.path!r}, {len(self.sensor_names)} sensors, {len(self.positions)} positions)"

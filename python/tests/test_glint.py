@@ -395,3 +395,15 @@ def test_results_say_what_they_hold(tmp_path):
     assert loaded.usable_pairs == model.usable_pairs == 16  # counted from the file when loaded
     assert repr(loaded) == repr(model) == "glint.CalibratedModel('table', 4 sensors, 16 usable pairs)"
     assert repr(glint.gap(scene, methods="ml", models=["sum"])).startswith("glint.GapResult(120 positions, inputs ['ideal', 'raytrace']")
+
+
+def test_a_missed_target_rel_error_warns_and_is_the_meta_json_of_glint_simulate(tmp_path):
+    run_ok("simulate", LAMBERT, "--target-rel-error", "0.001", "--out", tmp_path, "--quiet")
+    meta = json.loads((tmp_path / "meta.json").read_text())
+    scene = glint.Scene.load(LAMBERT)
+    with pytest.warns(RuntimeWarning, match=r"rows are above --target-rel-error 0.001"):
+        sim = scene.simulate(target_rel_error=0.001)
+    assert sim.target_rel_error_missed == meta["target_rel_error_missed"] and sim.target_rel_error_missed["rows"] > 0
+    rel = sim.stderr / sim.power
+    assert int((rel > 0.001).sum()) == sim.target_rel_error_missed["rows"]
+    assert scene.simulate().target_rel_error_missed is None

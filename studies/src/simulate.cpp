@@ -99,8 +99,8 @@ void writeMapFiles(const scenes::SceneDesc& d, const raytrace::MapGrid& grid, co
 // trusts exactly the bytes that verify.
 class CsvSink : public SweepSink {
 public:
-  CsvSink(const scenes::SceneDesc& d, std::string path, std::size_t block)
-      : m_d(d), m_path(std::move(path)), m_partial(m_path + ".partial"), m_block(block) {}
+  CsvSink(const scenes::SceneDesc& d, std::string path, std::size_t block, double targetRelError)
+      : m_d(d), m_path(std::move(path)), m_partial(m_path + ".partial"), m_block(block), m_target(targetRelError) {}
   ~CsvSink() override {
     if (m_fd >= 0) ::close(m_fd);
   }
@@ -123,6 +123,7 @@ public:
       if (!in.read(bytes.data(), std::streamsize(bytes.size())) || sha256Hex(bytes) != rec.digest) break;
       m_budget.add(rec.budget);
       m_dark.add(rec.dark);
+      m_misses.add(rec.misses);
       end = rec.end;
     }
     m_end = end;
@@ -132,7 +133,7 @@ public:
   void begin(std::size_t firstBlock) override {
     refuseLink(m_partial);
     if (firstBlock == 0) {
-      m_budget = {}, m_dark = {};
+      m_budget = {}, m_dark = {}, m_misses = {};
       m_fd = ::open(m_partial.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
       if (m_fd < 0) throw OsError::fromErrno(m_partial, "cannot write");
       m_end = 0;
@@ -153,7 +154,10 @@ public:
     DarkPositions dark;
     dark.add(b * m_block, bp.power.data(), n2 ? bp.power.size() / n2 : 0, n2);
     m_dark.add(dark);
-    return Record{m_end, sha256Hex(text), bp.budget, dark}.pack();
+    TargetMisses misses;
+    misses.add(b * m_block, bp.power.data(), bp.stderr_.data(), n2 ? bp.power.size() / n2 : 0, n2, m_target);
+    m_misses.add(misses);
+    return Record{m_end, sha256Hex(text), bp.budget, dark, misses}.pack();
   }
 
   // Syncs and closes the partial file: it is complete, ready to be renamed into place.
@@ -166,6 +170,7 @@ public:
   }
   const raytrace::EnergyBudget& budget() const { return m_budget; }
   const DarkPositions& dark() const { return m_dark; }
+  const TargetMisses& misses() const { return m_misses; }
   void abandon() override {
     if (m_fd >= 0) ::close(m_fd), m_fd = -1;
     std::error_code ec;
@@ -177,14 +182,15 @@ private:
     std::uint64_t end = 0;
     std::string digest;
     raytrace::EnergyBudget budget;
-    DarkPositions dark;  // the block's
-    // "END DIGEST VALID EMITTED ABSORBED ESCAPED DETECTED DARK FIRST M C1 .. CM": the counts
-    // are the budget's non-finite samples per sensor.
+    DarkPositions dark;    // the block's
+    TargetMisses misses;   // the block's
+    // "END DIGEST VALID EMITTED ABSORBED ESCAPED DETECTED DARK FIRST MISSES WORST WPOS WPAIR M
+    // C1 .. CM": the counts are the budget's non-finite samples per sensor.
     std::string pack() const {
-      char b[320];
-      std::snprintf(b, sizeof b, "%llu %s %d %a %a %a %a %zu %zu %zu", static_cast<unsigned long long>(end), digest.c_str(),
-                    budget.valid ? 1 : 0, budget.emitted, budget.absorbed, budget.escaped, budget.detected, dark.count, dark.first,
-                    budget.nonFinite.size());
+      char b[400];
+      std::snprintf(b, sizeof b, "%llu %s %d %a %a %a %a %zu %zu %zu %a %zu %zu %zu", static_cast<unsigned long long>(end),
+                    digest.c_str(), budget.valid ? 1 : 0, budget.emitted, budget.absorbed, budget.escaped, budget.detected, dark.count,
+                    dark.first, misses.count, misses.worst, misses.position, misses.pair, budget.nonFinite.size());
       std::string s = b;
       for (const auto c : budget.nonFinite) s += " " + std::to_string(c);
       return s;
@@ -194,8 +200,10 @@ private:
       char digest[65] = {0};
       int valid = 0, used = 0;
       std::size_t m = 0;
-      if (std::sscanf(s.c_str(), "%llu %64s %d %la %la %la %la %zu %zu %zu%n", &end, digest, &valid, &r.budget.emitted, &r.budget.absorbed,
-                      &r.budget.escaped, &r.budget.detected, &r.dark.count, &r.dark.first, &m, &used) != 10 || m > 65535)
+      if (std::sscanf(s.c_str(), "%llu %64s %d %la %la %la %la %zu %zu %zu %la %zu %zu %zu%n", &end, digest, &valid, &r.budget.emitted,
+                      &r.budget.absorbed, &r.budget.escaped, &r.budget.detected, &r.dark.count, &r.dark.first, &r.misses.count,
+                      &r.misses.worst, &r.misses.position, &r.misses.pair, &m, &used) != 14 ||
+          m > 65535 || !(r.misses.worst >= 0))
         return false;
       std::istringstream rest(s.substr(std::size_t(used)));
       r.budget.nonFinite.assign(m, 0);
@@ -226,6 +234,8 @@ private:
   std::uint64_t m_end = 0;
   raytrace::EnergyBudget m_budget;
   DarkPositions m_dark;
+  double m_target;
+  TargetMisses m_misses;
 };
 
 }  // namespace
@@ -248,6 +258,10 @@ SimulationResult simulate(const scenes::SceneDesc& scene, const SimulateOptions&
   r.power = std::move(sp.power);
   r.stderr_ = std::move(sp.stderr_);
   r.budget = sp.budget;
+  if (d.simulation.model == scenes::SimulationModel::Raytrace) {
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> p = r.power, e = r.stderr_;
+    r.misses.add(0, p.data(), e.data(), std::size_t(p.rows()), std::size_t(p.cols()), o.targetRelError);
+  }
   if (d.noise) {
     const std::size_t n = r.sensors;
     r.measured = Eigen::MatrixXd(r.power.rows(), r.power.cols());
@@ -303,6 +317,40 @@ std::string darkPositionsSentence(const scenes::SceneDesc& d, const DarkPosition
   return t;
 }
 
+void TargetMisses::add(std::size_t firstIndex, const double* power, const double* stderr_, std::size_t positions, std::size_t n2,
+                       double targetRelError) {
+  if (!(targetRelError > 0)) return;
+  TargetMisses block;
+  for (std::size_t i = 0; i < positions; ++i)
+    for (std::size_t k = 0; k < n2; ++k) {
+      const double p = power[i * n2 + k], se = stderr_[i * n2 + k];
+      if (!(p > 0) || !(se > targetRelError * p)) continue;
+      ++block.count;
+      if (se / p > block.worst) block.worst = se / p, block.position = firstIndex + i, block.pair = k;
+    }
+  add(block);
+}
+
+void TargetMisses::add(const TargetMisses& o) {
+  if (!o.count) return;
+  const bool better = count == 0 || o.worst > worst || (o.worst == worst && std::pair(o.position, o.pair) < std::pair(position, pair));
+  if (better) worst = o.worst, position = o.position, pair = o.pair;
+  count += o.count;
+}
+
+std::string targetMissesSentence(const scenes::SceneDesc& d, const TargetMisses& m, std::size_t rows, double targetRelError,
+                                 std::int64_t samples) {
+  if (!m.count) return "";
+  const std::size_t n = d.sensors.size();
+  char t[512];
+  std::snprintf(t, sizeof t,
+                "%zu of %zu rows are above --target-rel-error %.6g: their samples (simulation.samples = %lld per emitter) ran out first "
+                "(the worst: stderr/power %.6g at position %zu, %s -> %s); raise --samples",
+                m.count, rows, targetRelError, static_cast<long long>(samples), m.worst, m.position,
+                d.sensors.at(m.pair / n).name.c_str(), d.sensors.at(m.pair % n).name.c_str());
+  return t;
+}
+
 namespace {
 nlohmann::ordered_json nonFiniteJson(const scenes::SceneDesc& d, const raytrace::EnergyBudget& budget) {
   nlohmann::ordered_json per = nlohmann::ordered_json::object();
@@ -314,7 +362,8 @@ nlohmann::ordered_json nonFiniteJson(const scenes::SceneDesc& d, const raytrace:
 }  // namespace
 
 std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationModel model, double targetRelError,
-                               const raytrace::EnergyBudget& budget, const std::string& date, const DarkPositions& dark) {
+                               const raytrace::EnergyBudget& budget, const std::string& date, const DarkPositions& dark,
+                               const TargetMisses& misses) {
   const bool rt = model == scenes::SimulationModel::Raytrace;
   nlohmann::ordered_json meta;
   meta["scene"] = d.path;
@@ -326,6 +375,16 @@ std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationMod
   if (rt) {
     meta["samples"] = d.simulation.samples;
     meta["target_rel_error"] = targetRelError;
+    if (targetRelError > 0) {
+      const std::size_t n = d.sensors.size();
+      nlohmann::ordered_json worst;  // null when every row reached the target
+      if (misses.count)
+        worst = {{"position", misses.position}, {"emitter", d.sensors.at(misses.pair / n).name},
+                 {"receiver", d.sensors.at(misses.pair % n).name}, {"rel_error", misses.worst}};
+      meta["target_rel_error_missed"] = {{"rows", misses.count}, {"worst", worst}};
+    } else {
+      meta["target_rel_error_missed"] = nullptr;  // no target
+    }
     if (budget.valid) {
       meta["energy_budget"] = {{"scope", "Monte Carlo paths (diffuse materials), all positions and emitters"},
                                {"emitted_W", budget.emitted},
@@ -371,7 +430,7 @@ SimulateSummary simulateToFolder(const scenes::SceneDesc& scene, const SimulateO
   const std::string kind = std::string("simulate model ") + scenes::simulationModelName(d.simulation.model) + " target " +
                            std::to_string(o.targetRelError) + " maps " + std::to_string(out.maps);
   Sweep sweep(source.plan(runFingerprint(kind, d, d.simulation.samples), csv + ".journal", out.resume, o.progress, out.notice));
-  CsvSink sink(d, csv, source.blockSize());
+  CsvSink sink(d, csv, source.blockSize(), rt ? o.targetRelError : 0.0);
   sweep.run([&](std::size_t first, std::size_t count) { return source.block(first, count).pack(); }, sink);
   SimulateSummary s;
   s.csv = csv;
@@ -379,11 +438,12 @@ SimulateSummary simulateToFolder(const scenes::SceneDesc& scene, const SimulateO
   if (!isRoot()) return s;  // rank 0 writes the files
   s.budget = sink.budget();
   s.dark = sink.dark();
+  s.misses = sink.misses();
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // measurements.csv and meta.json are published together.
   FileSet files;
   files.write((fs::path(out.folder) / "meta.json").string(),
-              simulationMetaJson(d, d.simulation.model, o.targetRelError, s.budget, utcNowIso8601(), s.dark));
+              simulationMetaJson(d, d.simulation.model, o.targetRelError, s.budget, utcNowIso8601(), s.dark, s.misses));
   files.adopt(sink.finishPartial(), csv);
   files.commit();
   sweep.finish();

@@ -593,6 +593,40 @@ TEST(CliRaytrace, TargetRelativeErrorIsReached) {
   std::cout << "worst relative standard error " << worst << "\n";
   EXPECT_LE(worst, 0.01);
   EXPECT_GT(worst, 0.0);  // Monte Carlo pairs; where it stops: Transport.RelativeErrorTargetStopsAfterTheFirstBatchesThatReachIt
+  const auto meta = nlohmann::json::parse(slurp(out / "meta.json"));
+  EXPECT_EQ(meta["target_rel_error_missed"]["rows"], 0);
+  EXPECT_TRUE(meta["target_rel_error_missed"]["worst"].is_null());
+  EXPECT_EQ(r.err.find("target-rel-error"), std::string::npos) << r.err;
+}
+
+TEST(CliRaytrace, ATargetTheSamplesDoNotReachIsReported) {
+  // 20000 samples per emitter cannot bring every Lambert pair to 0.1 %: the rows that stay above
+  // it are counted in meta.json, with the worst, and a warning says so (the run is still exit 0:
+  // the rows hold honest standard errors).
+  const fs::path out = scratch() / "target_missed";
+  const Result r = glint({"simulate", src("scenes/mouse4-lambert.toml"), "--target-rel-error", "0.001", "--quiet", "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto rows = readCsv(out / "measurements.csv");
+  std::size_t above = 0, worstRow = 0;
+  double worst = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const double rel = std::stod(rows[i][7]) / std::stod(rows[i][6]);
+    above += rel > 0.001;
+    if (rel > worst) worst = rel, worstRow = i;
+  }
+  ASSERT_GT(above, 0u) << "the samples reached the target: the test needs a harder one";
+  const auto miss = nlohmann::json::parse(slurp(out / "meta.json"))["target_rel_error_missed"];
+  EXPECT_EQ(miss["rows"], above);
+  EXPECT_EQ(miss["worst"]["position"], std::stoi(rows[worstRow][0]));
+  EXPECT_EQ(miss["worst"]["emitter"], rows[worstRow][4]);
+  EXPECT_EQ(miss["worst"]["receiver"], rows[worstRow][5]);
+  EXPECT_NEAR(miss["worst"]["rel_error"].get<double>(), worst, 1e-12 * worst);  // the CSV holds 15 digits
+  EXPECT_CONTAINS(r.err, "warning: simulate: " + std::to_string(above) + " of 16 rows are above --target-rel-error 0.001");
+  EXPECT_CONTAINS(r.err, "(simulation.samples = 20000 per emitter)");
+  // Without a target there is nothing to miss.
+  const fs::path plain = scratch() / "target_none";
+  ASSERT_EQ(glint({"simulate", src("scenes/mouse4-lambert.toml"), "--quiet", "--out", plain.string()}).code, 0);
+  EXPECT_TRUE(nlohmann::json::parse(slurp(plain / "meta.json"))["target_rel_error_missed"].is_null());
 }
 
 TEST(CliBench, TracePrintsTheLines) {
@@ -1096,8 +1130,9 @@ TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
   // emitter must survive the kill through the journal like the energy budget.
   const NonFiniteFaults faults;
   const std::string grid = "positions.grid={ min = [3.0, 3.0, 2.0], max = [8.0, 9.0, 6.0], steps = [6, 7, 5] }";
+  // A target the 6000 samples miss: the rows above it are journalled with the blocks.
   std::vector<std::string> args = {"simulate", src("scenes/mouse4-lambert.toml"), "--set", grid, "--set", "simulation.samples=6000",
-                                   "--threads", "1", "--quiet", "--out"};
+                                   "--target-rel-error", "0.002", "--threads", "1", "--quiet", "--out"};
   const fs::path full = scratch() / "resume_full", killed = scratch() / "resume_killed";
   auto with = [&](const fs::path& out, bool resume) {
     std::vector<std::string> a = args;
@@ -1143,6 +1178,8 @@ TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
   EXPECT_EQ(m1["energy_budget"], m2["energy_budget"]);
   // 210 positions x 6000 samples, every 5th poisoned: 252000 per emitter, none in the outputs.
   EXPECT_EQ(m1["non_finite_samples"], m2["non_finite_samples"]);
+  EXPECT_GT(m1["target_rel_error_missed"]["rows"].get<int>(), 0);
+  EXPECT_EQ(m1["target_rel_error_missed"], m2["target_rel_error_missed"]);
   EXPECT_EQ(m2["non_finite_samples"]["total"], 4 * 252000);
   for (const char* e : {"F1", "F2", "F3", "F4"}) EXPECT_EQ(m2["non_finite_samples"]["per_emitter"][e], 252000) << e;
   EXPECT_EQ(slurp(killed / "measurements.csv").find("nan"), std::string::npos);

@@ -24,6 +24,19 @@ struct SimulateOptions {
 // The scene with the options applied (model, samples), as the simulation sees it.
 scenes::SceneDesc withSimulateOptions(const scenes::SceneDesc& d, const SimulateOptions& o);
 
+// The rows of a ray-traced sweep whose standard error is above targetRelError times their
+// power: the samples (simulation.samples per emitter) ran out before --target-rel-error was
+// reached. Rows without power (dark, or not measured) have no relative error and are not counted.
+struct TargetMisses {
+  std::size_t count = 0;
+  double worst = 0;                  // the largest stderr / power among them
+  std::size_t position = 0, pair = 0;  // where it is: the position index, emitter * n + receiver
+  // Adds the rows of `power` and `stderr_` (positions x n2, as BlockPowers holds them), the
+  // first of which is position `firstIndex`. Merging in any order gives the same result.
+  void add(std::size_t firstIndex, const double* power, const double* stderr_, std::size_t positions, std::size_t n2,
+           double targetRelError);
+  void add(const TargetMisses& other);
+};
 struct SimulationResult {
   scenes::SimulationModel model = scenes::SimulationModel::IdealSum;
   std::int64_t samples = 0;
@@ -33,6 +46,7 @@ struct SimulationResult {
   Eigen::MatrixXd power, stderr_;        // positions x sensors^2, row-major over (emitter, receiver), W
   std::optional<Eigen::MatrixXd> measured;  // the [noise] readings, same layout
   raytrace::EnergyBudget budget;         // raytrace, diffuse materials
+  TargetMisses misses;                   // raytrace with targetRelError > 0
   double seconds = 0;
 };
 
@@ -59,9 +73,15 @@ DarkPositions darkPositions(const Eigen::MatrixXd& power);
 // scene's unit; empty when none is dark.
 std::string darkPositionsSentence(const scenes::SceneDesc& d, const DarkPositions& dark, std::size_t total, const Vec3& first);
 
+// "K of R rows are above --target-rel-error X: ... (the worst: W at position I, E -> R)" for a
+// run of `samples` per emitter, or empty when none is.
+std::string targetMissesSentence(const scenes::SceneDesc& d, const TargetMisses& m, std::size_t rows, double targetRelError,
+                                 std::int64_t samples);
+
 // meta.json of a simulation (docs/measurements.md); `date` is an ISO 8601 UTC time.
 std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationModel model, double targetRelError,
-                               const raytrace::EnergyBudget& budget, const std::string& date, const DarkPositions& dark = {});
+                               const raytrace::EnergyBudget& budget, const std::string& date, const DarkPositions& dark = {},
+                               const TargetMisses& misses = {});
 
 // `glint simulate`: streams DIR/measurements.csv block by block (journal DIR/measurements.csv.journal,
 // --resume, MPI) and writes DIR/meta.json on rank 0. maps > 0 (raytrace) also writes the
@@ -77,6 +97,7 @@ struct SimulateSummary {
   std::size_t rows = 0;
   raytrace::EnergyBudget budget;
   DarkPositions dark;          // rank 0: every position of the file, resumed blocks included
+  TargetMisses misses;         // rank 0, likewise
   double seconds = 0;
 };
 SimulateSummary simulateToFolder(const scenes::SceneDesc& d, const SimulateOptions& o, const SimulateToFolder& out);
