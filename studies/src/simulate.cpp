@@ -382,8 +382,6 @@ std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationMod
         worst = {{"position", misses.position}, {"emitter", d.sensors.at(misses.pair / n).name},
                  {"receiver", d.sensors.at(misses.pair % n).name}, {"rel_error", misses.worst}};
       meta["target_rel_error_missed"] = {{"rows", misses.count}, {"worst", worst}};
-    } else {
-      meta["target_rel_error_missed"] = nullptr;  // no target
     }
     if (budget.valid) {
       meta["energy_budget"] = {{"scope", "Monte Carlo paths (diffuse materials), all positions and emitters"},

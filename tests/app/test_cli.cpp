@@ -626,7 +626,7 @@ TEST(CliRaytrace, ATargetTheSamplesDoNotReachIsReported) {
   // Without a target there is nothing to miss.
   const fs::path plain = scratch() / "target_none";
   ASSERT_EQ(glint({"simulate", src("scenes/mouse4-lambert.toml"), "--quiet", "--out", plain.string()}).code, 0);
-  EXPECT_TRUE(nlohmann::json::parse(slurp(plain / "meta.json"))["target_rel_error_missed"].is_null());
+  EXPECT_FALSE(nlohmann::json::parse(slurp(plain / "meta.json")).contains("target_rel_error_missed"));
 }
 
 TEST(CliBench, TracePrintsTheLines) {
