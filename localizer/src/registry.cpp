@@ -11,6 +11,28 @@ namespace glint::localizer {
 
 bool Method::supports(ForwardModel m) const { return std::find(models.begin(), models.end(), m) != models.end(); }
 
+namespace {
+
+// Both forward models are linear in the gain (000 eqs. 1, 2: P = g f(p)), so readings, their
+// standard errors, an absolute noise and a known gain scaled by one factor locate the same
+// point with the gain scaled by it. Readings near the ends of the doubles (their largest beyond
+// 2^+-kFar) are brought to O(1) by a power of two, which is exact, so that the methods'
+// squares and products neither overflow nor underflow; other readings are left as they are.
+constexpr int kFar = 256;
+
+// The even power of two of the largest usable reading when that is beyond 2^+-kFar, else 0.
+int farExponent(const Array& a, const Measurements& m) {
+  double top = 0;
+  for (std::size_t e = 0; e < a.size(); ++e)
+    for (std::size_t r = 0; r < a.size(); ++r)
+      if (m.usable(e, r)) top = std::max(top, m.power(Eigen::Index(e), Eigen::Index(r)));
+  if (!(top > 0) || !std::isfinite(top)) return 0;
+  const int k = std::ilogb(top);
+  return std::abs(k) > kFar ? k & ~1 : 0;
+}
+
+}  // namespace
+
 Estimate Method::locate(const Array& a, const Measurements& m, const Options& o) const {
   if (!supports(o.model)) return Estimate::fail(Status::Unsupported, "the closed forms assume the sum model");
   if (colocatedOnly && !a.parts.empty()) {
@@ -32,6 +54,17 @@ Estimate Method::locate(const Array& a, const Measurements& m, const Options& o)
                     name.c_str(), apart);
       return Estimate::fail(Status::Unsupported, buf);
     }
+  }
+  if (const int k = farExponent(a, m); k != 0) {
+    Measurements near = m;
+    near.power = m.power.unaryExpr([k](double v) { return std::ldexp(v, -k); });
+    near.stderr_ = m.stderr_.unaryExpr([k](double v) { return std::ldexp(v, -k); });
+    Options on = o;
+    if (on.gain) on.gain = std::ldexp(*on.gain, -k);
+    if (on.noise) on.noise->abs = std::ldexp(on.noise->abs, -k);
+    Estimate e = locate(a, near, on);
+    if (e.status == Status::Ok) e.scale = std::ldexp(e.scale, k);  // residuals and covariances are not in power units
+    return e;
   }
   Estimate e = run(a, m, o);
   // An estimate is a finite position with a finite, positive gain (readings near the edge of

@@ -280,6 +280,34 @@ TEST(Methods, ExtremeReadingsNeverCrash) {
   }
 }
 
+TEST(Methods, ReadingsOfAnyScaleLocateThePointTheyLocateAtOne) {
+  // P = g f(p) (000 eqs. 1, 2): readings scaled by any factor locate the same point, with the
+  // gain scaled by it. Near the ends of the doubles the closed forms' squares overflow: at
+  // 1e300 spheroid and sphere answered `ok` 10 mm from the point; at 1e-300 most methods
+  // gave up.
+  const Array a = test::colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}});
+  const Vec3 p(0.05, 0.04, 0.03);
+  for (const double g : {1e-300, std::ldexp(1.0, -1000), 1e-250, 1e-3, 1e250, 1e300, std::ldexp(1.0, 1000)}) {
+    Measurements m = test::idealMeasurements(a, p, g);
+    m.stderr_ = 0.01 * m.power;  // the weights scale with the readings
+    for (const bool known : {false, true}) {
+      Options o;
+      if (known) o.gain = g;
+      for (const auto& meth : methods()) {
+        const Estimate e = meth.locate(a, m, o);
+        ASSERT_EQ(e.status, Status::Ok) << meth.name << " gain " << g << (known ? " known" : "") << ": " << e.note;
+        EXPECT_LT((e.position - p).norm(), 1e-9) << meth.name << " gain " << g << (known ? " known" : "");
+        EXPECT_NEAR(e.scale / g, 1.0, 1e-8) << meth.name << " gain " << g;
+      }
+    }
+    Options abs;  // an absolute noise is in the readings' unit
+    abs.noise = NoiseModel{0.0, 0.01 * g};
+    const Estimate e = findMethod("ml")->locate(a, m, abs);
+    ASSERT_EQ(e.status, Status::Ok) << "ml, noise abs, gain " << g << ": " << e.note;
+    EXPECT_LT((e.position - p).norm(), 1e-9) << "ml, noise abs, gain " << g;
+  }
+}
+
 TEST(Methods, DenormalKnownGainIsNotOk) {
   // fuzz_localizers (tests/fuzz/corpus/localizers/crash-ok-nonfinite.bin): a known gain of
   // 8e-320 made hanebeck's ranges overflow, and it returned `ok` with a NaN position.
