@@ -87,6 +87,16 @@ std::string paddedName(const std::vector<std::string_view>& header, const std::s
   return "";
 }
 
+// A header of one field that holds another delimiter: a file separated by ';' (a spreadsheet
+// in a locale with decimal commas) or by tabs.
+std::string otherDelimiter(const std::vector<std::string_view>& header) {
+  if (header.size() != 1) return "";
+  for (const auto& [c, name] : {std::pair<char, const char*>{';', "semicolons"}, {'\t', "tabs"}})
+    if (header[0].find(c) != std::string_view::npos)
+      return std::string("; the header has no comma but ") + name + ": the file must be comma-separated, with '.' as the decimal point";
+  return "";
+}
+
 // Where each column is (npos: absent), from the header's names.
 struct Columns {
   static constexpr std::size_t kNone = std::size_t(-1);
@@ -111,7 +121,7 @@ struct Columns {
                                    {"receiver", c.receiver}, {column, c.value}})
       if (at == kNone)
         throw InputError(where + "wrong header: no column \"" + name + "\" (required: position, emitter, receiver, " + column +
-                         "; optional: x, y, z, stderr)" + paddedName(header, name));
+                         "; optional: x, y, z, stderr)" + paddedName(header, name) + otherDelimiter(header));
     const int truth = (c.xyz[0] != kNone) + (c.xyz[1] != kNone) + (c.xyz[2] != kNone);
     if (truth != 0 && truth != 3) throw InputError(where + "the truth needs all three columns x, y, z (or none)");
     return c;

@@ -56,6 +56,10 @@ TEST(MeasurementFile, InputErrorsNameFileAndRow) {
   EXPECT_CONTAINS(errorOf(write("hs.csv", "position, emitter, receiver, power\n")),
                   "hs.csv:1: wrong header: no column \"emitter\" (required: position, emitter, receiver, power; optional: x, y, z, "
                   "stderr); column 2 is \" emitter\": names are matched exactly, without trimming spaces");
+  EXPECT_CONTAINS(errorOf(write("semi.csv", "position;emitter;receiver;power\n0;A;A;1,5\n")),
+                  "semi.csv:1: wrong header: no column \"position\" (required: position, emitter, receiver, power; optional: x, y, z, "
+                  "stderr); the header has no comma but semicolons: the file must be comma-separated, with '.' as the decimal point");
+  EXPECT_CONTAINS(errorOf(write("tab.csv", "position\temitter\treceiver\tpower\n")), "the header has no comma but tabs");
   EXPECT_CONTAINS(errorOf(write("h2.csv", "position,emitter,receiver,power,power\n")), "h2.csv:1: the header names column \"power\" twice");
   EXPECT_CONTAINS(errorOf(write("h3.csv", "position,x,emitter,receiver,power\n")), "h3.csv:1: the truth needs all three columns x, y, z");
   EXPECT_CONTAINS(errorOf(write("e.csv", "")), "e.csv:1: empty file");
