@@ -296,10 +296,14 @@ render::Camera parseCamera(const std::vector<std::string>& tokens, const render:
     std::string w;
     while (in >> w) items.push_back(w);
   }
+  std::vector<std::string> seen;
   for (const auto& it : items) {
     const auto eq = it.find('=');
     if (eq == std::string::npos) throw InputError("--camera " + it + ": expected KEY=VALUE (eye, target, up, fov)");
     const std::string key = it.substr(0, eq), val = it.substr(eq + 1);
+    if (std::find(seen.begin(), seen.end(), key) != seen.end())
+      throw InputError("--camera " + it + ": " + key + " is given twice (the camera takes each of eye, target, up, fov once)");
+    seen.push_back(key);
     if (key == "fov") {
       c.fov_deg = parseNumber("--camera fov", val);
       if (!(c.fov_deg > 0.5 && c.fov_deg < 170)) throw InputError("--camera fov=" + val + ": must be in (0.5, 170) degrees");

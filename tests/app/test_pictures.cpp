@@ -303,6 +303,12 @@ TEST(CliRender, FovIsTheCamerasFieldOfView) {
   EXPECT_NE(slurp(a), slurp(c));
   EXPECT_EQ(with({"--out", c.string(), "--fov", "60", "--camera", "fov=30"}).code, 2);
   EXPECT_EQ(with({"--out", c.string(), "--fov", "0.5"}).code, 2);
+  // A key given twice is refused, not silently the last one.
+  const fs::path d = scratch() / "fov4.png";
+  const auto twice = with({"--out", d.string(), "--camera", "eye=5,4,20", "target=5,4,0", "eye=1,1,1"});
+  EXPECT_EQ(twice.code, 2);
+  EXPECT_NE(twice.err.find("--camera eye=1,1,1: eye is given twice"), std::string::npos) << twice.err;
+  EXPECT_FALSE(fs::exists(d));
 }
 
 TEST(CliRender, RayColoursHaveAColourBar) {
