@@ -16,12 +16,12 @@ import numpy as np
 
 import glint
 
-parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0].replace("\n", " "))
 # The shipped scene, found from this file, so the example runs from any folder.
-parser.add_argument("--scene", default=os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scenes", "hand-left.toml")))
+parser.add_argument("--scene", help="the scene file (default: the shipped scenes/hand-left.toml)", default=os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scenes", "hand-left.toml")))
 parser.add_argument("--samples", type=int, default=20000, help="Monte Carlo samples per emitter and height")
 parser.add_argument("--heights", type=int, default=11, help="heights from 6 to 16 cm")
-parser.add_argument("--out", default="hand-height.png")
+parser.add_argument("--out", default="hand-height.png", help="the figure (PNG)")
 args = parser.parse_args()
 
 # The scene file, with the sweep replaced by a column of heights (cm, the file's unit).
