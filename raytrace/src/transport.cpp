@@ -128,10 +128,43 @@ bool anyMirrorOf(const std::vector<std::uint32_t>& tm, const std::vector<optics:
 }
 }  // namespace
 
-Transport::Transport(const scenes::SceneDesc& desc, const scenes::ObjectGeometry& geometry, TraceOptions options)
-    : m_impl(std::make_unique<Impl>(Impl{desc, geometry, options, objectBrdfs(desc.object, desc.material), Device(), nullptr, 0.0,
+// The sensors' centroid rounded to whole metres (Transport::m_origin).
+Vec3 tracingOrigin(const scenes::SceneDesc& d) {
+  Vec3 c = Vec3::Zero();
+  for (const auto& s : d.sensors) c += s.position_m;
+  if (!d.sensors.empty()) c /= double(d.sensors.size());
+  return Vec3(std::round(c.x()), std::round(c.y()), std::round(c.z()));
+}
+
+std::shared_ptr<const scenes::SceneDesc> movedScene(const scenes::SceneDesc& d, const Vec3& o) {
+  if (o.isZero()) return nullptr;
+  auto m = std::make_shared<scenes::SceneDesc>(d);
+  for (auto& s : m->sensors) s.position_m -= o;
+  if (m->board) m->board->center_m -= o;
+  if (m->cover) m->cover->center_m -= o;
+  m->object.position_m -= o;
+  for (auto& f : m->fixedObjects) f.object.position_m -= o;
+  return m;
+}
+
+std::shared_ptr<const scenes::ObjectGeometry> movedGeometry(const scenes::ObjectGeometry& g, const Vec3& o) {
+  if (o.isZero()) return nullptr;
+  auto m = std::make_shared<scenes::ObjectGeometry>(g);  // the tracked object's mesh is in its own frame
+  for (auto& f : m->fixed) {
+    f.position -= o, f.boundCentre -= o;
+    for (auto& v : f.mesh.vertices) v -= o;
+  }
+  return m;
+}
+
+Transport::Transport(const scenes::SceneDesc& sceneDesc, const scenes::ObjectGeometry& sceneGeometry, TraceOptions options)
+    : m_origin(tracingOrigin(sceneDesc)), m_desc(movedScene(sceneDesc, m_origin)), m_geom(movedGeometry(sceneGeometry, m_origin)),
+      m_impl(std::make_unique<Impl>(Impl{m_desc ? *m_desc : sceneDesc, m_geom ? *m_geom : sceneGeometry, options,
+                                         objectBrdfs(sceneDesc.object, sceneDesc.material), Device(), nullptr, 0.0,
                                          std::make_unique<tbb::task_arena>(options.threads > 0 ? options.threads
                                                                            : tbb::this_task_arena::max_concurrency())})) {
+  const scenes::SceneDesc& desc = m_impl->desc;
+  const scenes::ObjectGeometry& geometry = m_impl->geom;
   m_impl->anyMirror = anyMirrorOf(geometry.triangleMaterial, m_impl->brdfs);
   GLINT_CHECK(geometry.fixed.size() == desc.fixedObjects.size(), "the geometry's fixed objects are the scene's");
   for (const auto& f : geometry.fixed) {
@@ -201,7 +234,8 @@ std::vector<PositionPowers> Transport::simulateBlock(std::size_t first, const st
   // Positions and, inside each, emitters in parallel in this transport's arena; every result
   // goes to its own slot, so the order of work does not matter.
   m_impl->arena->execute([&] {
-    tbb::parallel_for(std::size_t(0), positions.size(), [&](std::size_t i) { out[i] = simulateHere(first + i, positions[i]); });
+    tbb::parallel_for(std::size_t(0), positions.size(),
+                      [&](std::size_t i) { out[i] = simulateHere(first + i, positions[i] - m_origin); });
   });
   return out;
 }
@@ -368,7 +402,7 @@ void fixedMirrorGlints(const scenes::ObjectGeometry& geom, const std::vector<std
 
 PositionPowers Transport::simulate(std::size_t positionIndex, const Vec3& position) const {
   PositionPowers out;
-  m_impl->arena->execute([&] { out = simulateHere(positionIndex, position); });
+  m_impl->arena->execute([&] { out = simulateHere(positionIndex, position - m_origin); });
   return out;
 }
 

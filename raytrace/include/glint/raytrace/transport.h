@@ -314,6 +314,14 @@ public:
 
 private:
   PositionPowers simulateHere(std::size_t positionIndex, const Vec3& position) const;  // in the current arena
+  // Embree intersects in float (6e-8 of the coordinates) and the ray offsets grow with the
+  // coordinates, so a scene far from the origin is traced in a frame moved by m_origin: the
+  // sensors' centroid rounded to whole metres (zero, and no copies, for a scene within half
+  // a metre of the origin). m_desc and m_geom are the moved scene and geometry when it is not
+  // zero. Powers, maps and budgets do not depend on the frame.
+  Vec3 m_origin = Vec3::Zero();
+  std::shared_ptr<const scenes::SceneDesc> m_desc;
+  std::shared_ptr<const scenes::ObjectGeometry> m_geom;
   std::unique_ptr<Impl> m_impl;
 };
 
