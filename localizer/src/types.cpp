@@ -45,12 +45,13 @@ namespace {
 // coordinates themselves (a NaN never matches: such an array is computed every time).
 struct GeometryCache {
   std::vector<Vec3> emitters, receivers;
+  Vec3 facing = Vec3::Zero();
   bool hasDiameter = false, hasFrame = false;
   double diameter = 0;
   PlaneFrame frame;
   bool holds(const Array& a) {
-    if (emitters == a.emitters && receivers == a.receivers) return true;
-    emitters = a.emitters, receivers = a.receivers, hasDiameter = hasFrame = false;
+    if (emitters == a.emitters && receivers == a.receivers && facing == a.facing) return true;
+    emitters = a.emitters, receivers = a.receivers, facing = a.facing, hasDiameter = hasFrame = false;
     return false;
   }
 };
@@ -100,7 +101,12 @@ PlaneFrame computeFrame(const Array& a) {
   Vec3 n = es.eigenvectors().col(0);
   Vec3 u = es.eigenvectors().col(2);
   const double diam = a.diameter();
-  if (n.z() < -1e-12 || (std::abs(n.z()) <= 1e-12 && (n.x() < 0 || (n.x() == 0 && n.y() < 0)))) n = -n;
+  const double side = n.dot(a.facing);
+  if (std::abs(side) > 1e-9 * a.facing.norm()) {
+    if (side < 0) n = -n;
+  } else if (n.z() < -1e-12 || (std::abs(n.z()) <= 1e-12 && (n.x() < 0 || (n.x() == 0 && n.y() < 0)))) {
+    n = -n;
+  }
   // Prefer the world x axis projected into the plane as local x, for readable frames.
   Vec3 ex = Vec3::UnitX() - Vec3::UnitX().dot(n) * n;
   if (ex.norm() < 1e-6) ex = u;

@@ -407,3 +407,16 @@ def test_a_missed_target_rel_error_warns_and_is_the_meta_json_of_glint_simulate(
     rel = sim.stderr / sim.power
     assert int((rel > 0.001).sum()) == sim.target_rel_error_missed["rows"]
     assert scene.simulate().target_rel_error_missed is None
+
+
+def test_sensors_on_a_ceiling_locate_the_object_below_them():
+    # The sensors face down (-z) and the ball is 3 cm below them: every localiser answers
+    # below, on the side the sensors face (it answered the mirror image above).
+    down = {f"sensors[{i}].normal": [0.0, 0.0, -1.0] for i in range(4)}
+    down |= {"object.position": [5.0, 4.0, -3.0], "gap": {"list": [[5.0, 4.0, -3.0]]},
+             "calibration": {"grid": {"min": [3.0, 3.0, -6.0], "max": [8.0, 9.0, -2.0], "steps": [2, 2, 2]}}}
+    scene = glint.Scene.load(MOUSE4, overrides=down)
+    sim = scene.simulate()
+    for name, est in glint.localize(scene, sim.power, method="all").items():
+        assert est.status[0] == "ok", name
+        np.testing.assert_allclose(est.position[0], [0.05, 0.04, -0.03], atol=1e-9, err_msg=name)

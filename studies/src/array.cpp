@@ -15,6 +15,7 @@ localizer::Array arrayOf(const scenes::SceneDesc& d) {
     a.names.push_back(s.name);
     a.emitters.push_back(s.emitterPosition());
     a.receivers.push_back(s.receiverPosition());
+    a.facing += s.normal;
   }
   if (d.separateParts()) {
     for (const auto& s : d.sensors)

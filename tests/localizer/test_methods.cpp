@@ -308,6 +308,40 @@ TEST(Methods, ReadingsOfAnyScaleLocateThePointTheyLocateAtOne) {
   }
 }
 
+TEST(Methods, TheSolutionIsOnTheSideTheSensorsFace) {
+  // The readings of a point and of its mirror image in the array's plane are the same; the
+  // sensors' side (Array::facing) picks it. A board on a ceiling faces down, one in a laptop's
+  // lid faces sideways: before, every method put the object behind them, on the +z side.
+  const std::vector<Vec3> flat = {{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}};
+  struct Case {
+    Eigen::Matrix3d turn;  // applied to the flat layout, its +z axis and the point above it
+    const char* what;
+  };
+  const Case cases[] = {{Eigen::Matrix3d::Identity(), "facing up"},
+                        {Eigen::AngleAxisd(kPi, Vec3::UnitX()).toRotationMatrix(), "on a ceiling"},
+                        {Eigen::AngleAxisd(kPi / 2, Vec3::UnitX()).toRotationMatrix(), "on a wall, facing -y"},
+                        {Eigen::AngleAxisd(-kPi / 2, Vec3::UnitY()).toRotationMatrix(), "on a wall, facing -x"},
+                        {Eigen::AngleAxisd(2.5, Vec3(1, 2, 3).normalized()).toRotationMatrix(), "tilted"}};
+  for (const Case& c : cases) {
+    std::vector<Vec3> pts;
+    for (const Vec3& q : flat) pts.push_back(c.turn * q);
+    Array a = test::colocated(pts);
+    a.facing = c.turn * Vec3(0.0, 0.0, 2.0);  // any length
+    const Vec3 p = c.turn * Vec3(0.05, 0.04, 0.03);
+    const Measurements m = test::idealMeasurements(a, p, 1.0);
+    for (const auto& meth : methods()) {
+      const Estimate e = meth.locate(a, m, Options{});
+      ASSERT_EQ(e.status, Status::Ok) << meth.name << " " << c.what << ": " << e.note;
+      EXPECT_LT((e.position - p).norm(), 1e-9) << meth.name << " " << c.what << ": " << toString(e.position) << " for " << toString(p);
+    }
+  }
+  // An array that does not say which side it faces: the +z side (000's convention).
+  const Array down = test::colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}});
+  const Estimate e = findMethod("ml")->locate(down, test::idealMeasurements(down, Vec3(0.05, 0.04, -0.03), 1.0), Options{});
+  ASSERT_EQ(e.status, Status::Ok) << e.note;
+  EXPECT_LT((e.position - Vec3(0.05, 0.04, 0.03)).norm(), 1e-9) << toString(e.position);
+}
+
 TEST(Methods, DenormalKnownGainIsNotOk) {
   // fuzz_localizers (tests/fuzz/corpus/localizers/crash-ok-nonfinite.bin): a known gain of
   // 8e-320 made hanebeck's ranges overflow, and it returned `ok` with a NaN position.

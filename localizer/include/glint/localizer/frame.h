@@ -6,8 +6,9 @@
 
 namespace glint::localizer {
 
-// Origin at the centroid of the emitter and receiver positions, z along the plane normal
-// (oriented towards world +z; towards +x, then +y if the plane is vertical).
+// Origin at the centroid of the emitter and receiver positions, z along the plane normal,
+// oriented to the side the sensors face (Array::facing); when the array does not say, or
+// faces along its plane, towards world +z (towards +x, then +y if the plane is vertical).
 struct PlaneFrame {
   Vec3 origin = Vec3::Zero();
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // rows: local axes in world coordinates

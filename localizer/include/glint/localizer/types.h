@@ -26,6 +26,9 @@ struct Array {
   std::vector<Vec3> receivers;
   std::vector<Part> parts;                 // empty: every element is Both
   std::vector<unsigned char> pairs;        // size()^2, row-major (emitter, receiver); empty: all
+  // The side the sensors face (the sum of their axes; any length): the localisers' solutions
+  // lie on it (PlaneFrame). Zero: not known, and the world +z side is taken.
+  Vec3 facing = Vec3::Zero();
   std::size_t size() const { return names.size(); }
   bool emits(std::size_t i) const { return parts.empty() || parts[i] != Part::Receiver; }
   bool receives(std::size_t i) const { return parts.empty() || parts[i] != Part::Emitter; }
