@@ -132,9 +132,7 @@ Action addPlot(CLI::App& app) {
     } else if (ir->parsed()) {
       if (d.simulation.model != scenes::SimulationModel::Raytrace)
         throw InputError(d.path + ": simulation.model: irradiance maps need \"raytrace\" (use --set simulation.model=raytrace)");
-      if (o->position >= d.positions.size())
-        throw InputError("--position " + std::to_string(o->position) + ": the scene has " + std::to_string(d.positions.size()) +
-                         " sweep positions (0.." + std::to_string(d.positions.size() - 1) + ")");
+      studies::checkSweepIndex("--position", o->position, d);
       fig = irradianceMapPlot(d, o->position, o->res, o->threads, w, h);
     } else if (cr->parsed()) {
       CrlbOptions co;

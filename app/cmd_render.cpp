@@ -58,9 +58,7 @@ Action addRender(CLI::App& app) {
     if (render::plotFormatOf(o->out) != render::PlotFormat::Png)
       throw InputError("--out " + o->out + ": snapshots are raster images written as .png");
     const scenes::SceneDesc d = o->scene.load();
-    if (o->position >= d.positions.size())
-      throw InputError("--position " + std::to_string(o->position) + ": the scene has " + std::to_string(d.positions.size()) +
-                       " sweep positions (0.." + std::to_string(d.positions.size() - 1) + ")");
+    studies::checkSweepIndex("--position", o->position, d);
     if (std::max(o->width, o->height) * o->supersample > 16384)
       throw InputError("--supersample " + std::to_string(o->supersample) + ": the supersampled image (" +
                        std::to_string(o->width * o->supersample) + "x" + std::to_string(o->height * o->supersample) +

@@ -621,8 +621,7 @@ void bindRender(py::module_& m) {
       [](const Scene& s, int width, int height, std::vector<std::string> camera, std::vector<std::string> show, std::size_t position,
          int supersample, const std::string& background, bool lobes, bool labels, std::optional<std::string> pair, int rays, int threads) {
         const scenes::SceneDesc& d = *s.d;
-        if (position >= d.positions.size())
-          throw InputError("position " + std::to_string(position) + ": the scene has " + std::to_string(d.positions.size()) + " sweep positions");
+        studies::checkSweepIndex("position", position, d);
         if (width < 16 || height < 16 || width > 8192 || height > 8192) throw InputError("width, height: 16 to 8192 pixels");
         if (supersample < 1 || supersample > 4 || std::max(width, height) * supersample > 16384)
           throw InputError("supersample: 1 to 4, and the supersampled image within 16384 pixels");

@@ -288,6 +288,12 @@ LayoutPanel layoutPanelOf(const scenes::SceneDesc& d, const Vec3& point, const s
   return p;
 }
 
+void checkSweepIndex(const std::string& flag, std::size_t index, const scenes::SceneDesc& d) {
+  if (index < d.positions.size()) return;
+  throw InputError(flag + " " + std::to_string(index) + ": the scene has " + std::to_string(d.positions.size()) + " sweep positions (0.." +
+                   std::to_string(d.positions.size() - 1) + ")");
+}
+
 render::Camera parseCamera(const std::vector<std::string>& tokens, const render::Camera& base, scenes::LengthUnit unit) {
   render::Camera c = base;
   std::vector<std::string> items;

@@ -63,6 +63,9 @@ std::vector<render::Overlays::GlintPoint> glintPoints(const scenes::SceneDesc& d
 // intersection curves pass from the true position).
 double curvesMiss(const std::vector<std::vector<Vec3>>& curves, const Vec3& point);
 
+// InputError "FLAG I: the scene has N sweep positions (0..N-1)" unless index < the sweep's size.
+void checkSweepIndex(const std::string& flag, std::size_t index, const scenes::SceneDesc& d);
+
 // Parses --camera tokens "eye=x,y,z target=x,y,z up=x,y,z fov=deg" (lengths in the scene's
 // unit; keys not given keep the default camera's values).
 render::Camera parseCamera(const std::vector<std::string>& tokens, const render::Camera& base, scenes::LengthUnit unit);
