@@ -101,6 +101,16 @@ void writeOutputFile(const std::filesystem::path& path, std::string_view bytes) 
   studies::writeFileAtomically(path.string(), bytes);
 }
 
+// Ctrl-C in Python: the sweeps report progress between blocks, on the thread that called
+// them (studies/sweep.h), with the GIL released; a KeyboardInterrupt (or whatever the signal
+// handler raised) stops the sweep there and reaches the caller.
+studies::ProgressFn interruptible() {
+  return [](std::size_t, std::size_t) {
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+  };
+}
+
 py::dict budgetDict(const raytrace::EnergyBudget& b) {
   py::dict d;
   d["emitted_W"] = b.emitted, d["absorbed_W"] = b.absorbed, d["escaped_W"] = b.escaped, d["detected_W"] = b.detected;
@@ -298,6 +308,7 @@ void bindScene(py::module_& m) {
               if (!o.model) throw InputError("model: expected ideal-sum, ideal-product or raytrace (got \"" + *model + "\")");
             }
             o.samples = samples, o.targetRelError = target, o.threads = threads;
+            o.progress = interruptible();
             auto sim = std::make_shared<Simulation>();
             sim->d = std::make_shared<const scenes::SceneDesc>(studies::withSimulateOptions(*s.d, o));
             py::gil_scoped_release release;
@@ -480,6 +491,7 @@ void bindCalibration(py::module_& m) {
         o.form = form == "table" ? localizer::CalibratedModel::Form::Table : localizer::CalibratedModel::Form::Parametric;
         o.gainKnown = gainKnown;
         o.threads = threads;
+        o.progress = interruptible();
         auto c = std::make_shared<Calibration>();
         py::gil_scoped_release release;
         studies::CalibrationResult r = studies::runCalibration(d, o);
@@ -544,6 +556,7 @@ void bindGap(py::module_& m) {
           o.calibratedFile = calFile;
         }
         o.threads = threads;
+        o.progress = interruptible();
         auto g = std::make_shared<Gap>();
         g->d = s.d;
         py::gil_scoped_release release;

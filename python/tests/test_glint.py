@@ -420,3 +420,33 @@ def test_sensors_on_a_ceiling_locate_the_object_below_them():
     for name, est in glint.localize(scene, sim.power, method="all").items():
         assert est.status[0] == "ok", name
         np.testing.assert_allclose(est.position[0], [0.05, 0.04, -0.03], atol=1e-9, err_msg=name)
+
+
+def test_ctrl_c_stops_a_long_simulation():
+    # The sweeps check for signals between blocks of positions (the GIL is released while
+    # they trace): Ctrl-C raises KeyboardInterrupt in the caller instead of tracing on.
+    import signal
+    import sys
+    import textwrap
+    child = textwrap.dedent(f"""
+        import signal, sys
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        import glint
+        scene = glint.Scene.load({HAND!r}, overrides={{"simulation.model": "raytrace", "simulation.samples": 20000,
+            "positions": {{"grid": {{"min": [5.5, 6.0, 7.0], "max": [5.5, 6.0, 15.0], "steps": [1, 1, 4000]}}}}}})
+        print("tracing", flush=True)
+        try:
+            scene.simulate(threads=1)
+            print("finished", flush=True)
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+        """)
+    p = subprocess.Popen([sys.executable, "-c", child], stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "tracing"
+        time.sleep(0.5)
+        p.send_signal(signal.SIGINT)
+        assert p.stdout.readline().strip() == "interrupted"
+        assert p.wait(timeout=120) == 0
+    finally:
+        p.kill()
