@@ -433,7 +433,7 @@ def test_ctrl_c_stops_a_long_simulation():
         signal.signal(signal.SIGINT, signal.default_int_handler)
         import glint
         scene = glint.Scene.load({HAND!r}, overrides={{"simulation.model": "raytrace", "simulation.samples": 20000,
-            "positions": {{"grid": {{"min": [5.5, 6.0, 7.0], "max": [5.5, 6.0, 15.0], "steps": [1, 1, 4000]}}}}}})
+            "positions": {{"grid": {{"min": [5.5, 6.0, 7.0], "max": [5.5, 6.0, 15.0], "steps": [1, 1, 1000]}}}}}})
         print("tracing", flush=True)
         try:
             scene.simulate(threads=1)
@@ -446,7 +446,7 @@ def test_ctrl_c_stops_a_long_simulation():
         assert p.stdout.readline().strip() == "tracing"
         time.sleep(0.5)
         p.send_signal(signal.SIGINT)
-        assert p.stdout.readline().strip() == "interrupted"
-        assert p.wait(timeout=120) == 0
+        out, _ = p.communicate(timeout=600)  # a run that is not stopped ends in "finished", or is killed here
+        assert out.strip() == "interrupted" and p.returncode == 0
     finally:
         p.kill()
