@@ -126,7 +126,6 @@ bool anyMirrorOf(const std::vector<std::uint32_t>& tm, const std::vector<optics:
   auto isMirror = [](const optics::Brdf& x) { return std::holds_alternative<optics::MirrorBrdf>(x); };
   return tm.empty() ? isMirror(b[0]) : std::any_of(tm.begin(), tm.end(), [&](std::uint32_t m) { return isMirror(b[m]); });
 }
-}  // namespace
 
 // The sensors' centroid rounded to whole metres (Transport::m_origin).
 Vec3 tracingOrigin(const scenes::SceneDesc& d) {
@@ -156,6 +155,7 @@ std::shared_ptr<const scenes::ObjectGeometry> movedGeometry(const scenes::Object
   }
   return m;
 }
+}  // namespace
 
 Transport::Transport(const scenes::SceneDesc& sceneDesc, const scenes::ObjectGeometry& sceneGeometry, TraceOptions options)
     : m_origin(tracingOrigin(sceneDesc)), m_desc(movedScene(sceneDesc, m_origin)), m_geom(movedGeometry(sceneGeometry, m_origin)),
