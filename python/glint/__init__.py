@@ -269,6 +269,10 @@ GapResult.__getitem__ = _gap_getitem
 GapResult.__iter__ = _gap_iter
 GapResult.__repr__ = lambda self: (f"glint.GapResult({len(self.positions)} positions, inputs {self.inputs}, "
                                    f"models {self.models}, {len(self.methods)} methods)")
+Simulation.target_rel_error_missed = property(
+    lambda self: None if self._target_rel_error_missed_json is None else json.loads(self._target_rel_error_missed_json),
+    doc="With target_rel_error: the rows the samples left above it ({'rows', 'worst'}: meta.json's "
+        "target_rel_error_missed); None without a target.")
 Simulation.__repr__ = lambda self: (f"glint.Simulation({self.model!r}, {len(self.positions)} positions, "
                                     f"{self.power.shape[1]} sensors, {self.samples} samples)")
 CalibratedModel.__repr__ = lambda self: (f"glint.CalibratedModel({self.form!r}, {len(self.sensor_names)} sensors, "

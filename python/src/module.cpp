@@ -344,22 +344,11 @@ void bindSimulation(py::module_& m) {
             return budgetDict(s.r.budget);
           },
           "The Monte Carlo energy budget (diffuse materials, all positions and emitters), or None.")
-      .def_property_readonly(
-          "target_rel_error_missed",
-          [](const Simulation& s) -> py::object {
-            if (!(s.r.targetRelError > 0) || s.r.model != scenes::SimulationModel::Raytrace) return py::none();
-            const std::size_t n = s.r.sensors;
-            py::dict d, worst;
-            d["rows"] = s.r.misses.count;
-            if (s.r.misses.count) {
-              worst["position"] = s.r.misses.position, worst["emitter"] = s.d->sensors.at(s.r.misses.pair / n).name;
-              worst["receiver"] = s.d->sensors.at(s.r.misses.pair % n).name, worst["rel_error"] = s.r.misses.worst;
-            }
-            d["worst"] = s.r.misses.count ? py::object(worst) : py::object(py::none());
-            return d;
-          },
-          "With target_rel_error: the rows the samples left above it ({'rows', 'worst'}: meta.json's "
-          "target_rel_error_missed); None without a target.")
+      .def_property_readonly("_target_rel_error_missed_json",
+                             [](const Simulation& s) -> py::object {
+                               if (!(s.r.targetRelError > 0) || s.r.model != scenes::SimulationModel::Raytrace) return py::none();
+                               return py::str(s.r.misses.json(*s.d));
+                             })
       .def_property_readonly("_target_warning",
                              [](const Simulation& s) {
                                return studies::targetMissesSentence(*s.d, s.r.misses, s.r.positions.size() * s.d->pairCount(),

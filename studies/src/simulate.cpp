@@ -258,10 +258,7 @@ SimulationResult simulate(const scenes::SceneDesc& scene, const SimulateOptions&
   r.power = std::move(sp.power);
   r.stderr_ = std::move(sp.stderr_);
   r.budget = sp.budget;
-  if (d.simulation.model == scenes::SimulationModel::Raytrace) {
-    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> p = r.power, e = r.stderr_;
-    r.misses.add(0, p.data(), e.data(), std::size_t(p.rows()), std::size_t(p.cols()), o.targetRelError);
-  }
+  if (d.simulation.model == scenes::SimulationModel::Raytrace) r.misses = TargetMisses::of(r.power, r.stderr_, o.targetRelError);
   if (d.noise) {
     const std::size_t n = r.sensors;
     r.measured = Eigen::MatrixXd(r.power.rows(), r.power.cols());
@@ -317,18 +314,41 @@ std::string darkPositionsSentence(const scenes::SceneDesc& d, const DarkPosition
   return t;
 }
 
-void TargetMisses::add(std::size_t firstIndex, const double* power, const double* stderr_, std::size_t positions, std::size_t n2,
-                       double targetRelError) {
-  if (!(targetRelError > 0)) return;
+namespace {
+// The rows (i, k) of `positions` x n2 readings above the target; at(i, k) gives (power, stderr).
+template <class At>
+TargetMisses missesOf(std::size_t firstIndex, std::size_t positions, std::size_t n2, double targetRelError, At&& at) {
   TargetMisses block;
+  if (!(targetRelError > 0)) return block;
   for (std::size_t i = 0; i < positions; ++i)
     for (std::size_t k = 0; k < n2; ++k) {
-      const double p = power[i * n2 + k], se = stderr_[i * n2 + k];
+      const auto [p, se] = at(i, k);
       if (!(p > 0) || !(se > targetRelError * p)) continue;
       ++block.count;
       if (se / p > block.worst) block.worst = se / p, block.position = firstIndex + i, block.pair = k;
     }
-  add(block);
+  return block;
+}
+}  // namespace
+
+void TargetMisses::add(std::size_t firstIndex, const double* power, const double* stderr_, std::size_t positions, std::size_t n2,
+                       double targetRelError) {
+  add(missesOf(firstIndex, positions, n2, targetRelError,
+               [&](std::size_t i, std::size_t k) { return std::pair(power[i * n2 + k], stderr_[i * n2 + k]); }));
+}
+
+TargetMisses TargetMisses::of(const Eigen::MatrixXd& power, const Eigen::MatrixXd& stderr_, double targetRelError) {
+  return missesOf(0, std::size_t(power.rows()), std::size_t(power.cols()), targetRelError, [&](std::size_t i, std::size_t k) {
+    return std::pair(power(Eigen::Index(i), Eigen::Index(k)), stderr_(Eigen::Index(i), Eigen::Index(k)));
+  });
+}
+
+std::string TargetMisses::json(const scenes::SceneDesc& d) const {
+  const std::size_t n = d.sensors.size();
+  nlohmann::ordered_json w;  // null when every row reached the target
+  if (count)
+    w = {{"position", position}, {"emitter", d.sensors.at(pair / n).name}, {"receiver", d.sensors.at(pair % n).name}, {"rel_error", worst}};
+  return nlohmann::ordered_json{{"rows", count}, {"worst", w}}.dump();
 }
 
 void TargetMisses::add(const TargetMisses& o) {
@@ -375,14 +395,7 @@ std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationMod
   if (rt) {
     meta["samples"] = d.simulation.samples;
     meta["target_rel_error"] = targetRelError;
-    if (targetRelError > 0) {
-      const std::size_t n = d.sensors.size();
-      nlohmann::ordered_json worst;  // null when every row reached the target
-      if (misses.count)
-        worst = {{"position", misses.position}, {"emitter", d.sensors.at(misses.pair / n).name},
-                 {"receiver", d.sensors.at(misses.pair % n).name}, {"rel_error", misses.worst}};
-      meta["target_rel_error_missed"] = {{"rows", misses.count}, {"worst", worst}};
-    }
+    if (targetRelError > 0) meta["target_rel_error_missed"] = nlohmann::ordered_json::parse(misses.json(d));
     if (budget.valid) {
       meta["energy_budget"] = {{"scope", "Monte Carlo paths (diffuse materials), all positions and emitters"},
                                {"emitted_W", budget.emitted},

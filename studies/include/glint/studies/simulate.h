@@ -36,6 +36,11 @@ struct TargetMisses {
   void add(std::size_t firstIndex, const double* power, const double* stderr_, std::size_t positions, std::size_t n2,
            double targetRelError);
   void add(const TargetMisses& other);
+  // The same over a (positions x n2) power and stderr pair of matrices, rows numbered from 0.
+  static TargetMisses of(const Eigen::MatrixXd& power, const Eigen::MatrixXd& stderr_, double targetRelError);
+  // meta.json's target_rel_error_missed: {"rows": K, "worst": {"position", "emitter",
+  // "receiver", "rel_error"} or null}, the names those of `d`'s sensors.
+  std::string json(const scenes::SceneDesc& d) const;
 };
 struct SimulationResult {
   scenes::SimulationModel model = scenes::SimulationModel::IdealSum;
