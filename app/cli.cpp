@@ -70,9 +70,9 @@ CLI::Validator bound(double lo, bool open) {
   std::snprintf(name, sizeof name, open ? ">%g" : ">=%g", lo);
   return CLI::Validator(
       [lo, open](std::string& s) -> std::string {
-        char* end = nullptr;
-        const double v = std::strtod(s.c_str(), &end);
-        if (s.empty() || *end != '\0' || !std::isfinite(v)) return "must be a finite number (got " + s + ")";
+        const std::optional<double> number = studies::finiteNumber(s);
+        if (!number) return "must be a finite number (got " + s + ")";
+        const double v = *number;
         if (open ? !(v > lo) : !(v >= lo)) {
           char b[64];
           std::snprintf(b, sizeof b, "must be %s %g (got %s)", open ? ">" : ">=", lo, s.c_str());

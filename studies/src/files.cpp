@@ -494,6 +494,15 @@ std::string formatBytes(double b) {
   return s;
 }
 
+std::optional<double> finiteNumber(const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  // strtod sets ERANGE both for an overflow (an infinity: refused below) and for an underflow,
+  // whose result is the nearest subnormal or zero: a number, kept.
+  if (end == text.c_str() || end != text.c_str() + text.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
 double parseBytes(const std::string& flag, const std::string& text) {
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);

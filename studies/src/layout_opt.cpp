@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "glint/optics/error.h"
+#include "glint/studies/files.h"
 #include "glint/optics/rng.h"
 #include "glint/optics/streams.h"
 
@@ -86,18 +87,15 @@ Polygon parsePolygon(const std::string& text, double unit_m, const std::string& 
   std::stringstream ss(text);
   for (std::string item; std::getline(ss, item, ';');) {
     const auto comma = item.find(',');
-    try {
-      if (comma == std::string::npos) throw std::invalid_argument("no comma");
-      std::size_t u1 = 0, u2 = 0;
-      const std::string xs = item.substr(0, comma), ys = item.substr(comma + 1);
-      const double x = std::stod(xs, &u1), y = std::stod(ys, &u2);
-      if (xs.find_first_not_of(' ', u1) != std::string::npos || ys.find_first_not_of(' ', u2) != std::string::npos ||
-          !std::isfinite(x) || !std::isfinite(y))
-        throw std::invalid_argument("trailing");
-      poly.v.emplace_back(x * unit_m, y * unit_m);
-    } catch (const std::exception&) {
-      throw InputError(flag + " " + text + ": expected \"x1,y1;x2,y2;x3,y3...\" (bad vertex \"" + item + "\")");
-    }
+    // Blanks may stand around each number.
+    auto number = [&](std::string s) {
+      s.erase(s.find_last_not_of(' ') + 1);
+      return finiteNumber(s);
+    };
+    const auto x = comma == std::string::npos ? std::nullopt : number(item.substr(0, comma));
+    const auto y = comma == std::string::npos ? std::nullopt : number(item.substr(comma + 1));
+    if (!x || !y) throw InputError(flag + " " + text + ": expected \"x1,y1;x2,y2;x3,y3...\" (bad vertex \"" + item + "\")");
+    poly.v.emplace_back(*x * unit_m, *y * unit_m);
   }
   if (poly.v.size() > 3 && poly.v.back() == poly.v.front()) poly.v.pop_back();  // closed by repeating the first vertex
   if (poly.v.size() < 3) throw InputError(flag + " " + text + ": a polygon needs at least 3 vertices");

@@ -23,15 +23,10 @@ localizer::NoiseModel parseNoise(const std::string& flag, const std::string& tex
   localizer::NoiseModel n;
   const auto eq = text.find('=');
   const std::string kind = text.substr(0, eq == std::string::npos ? 0 : eq);
-  double v = 0;
-  try {
-    std::size_t used = 0;
-    v = std::stod(text.substr(eq + 1), &used);
-    if (used != text.size() - eq - 1) throw std::invalid_argument("trailing");
-  } catch (const std::exception&) {
-    throw InputError(flag + " " + text + ": expected rel=NUMBER or abs=NUMBER");
-  }
-  if (!(v > 0) || !std::isfinite(v)) throw InputError(flag + " " + text + ": the noise level must be > 0");
+  const std::optional<double> number = finiteNumber(text.substr(eq + 1));
+  if (!number) throw InputError(flag + " " + text + ": expected rel=NUMBER or abs=NUMBER");
+  const double v = *number;
+  if (!(v > 0)) throw InputError(flag + " " + text + ": the noise level must be > 0");
   if (kind == "rel") n.rel = v;
   else if (kind == "abs") n.abs = v;
   else throw InputError(flag + " " + text + ": expected rel=NUMBER or abs=NUMBER");
@@ -53,13 +48,9 @@ GainSetting parseGain(const std::string& flag, const std::string& text, bool all
   }
   const std::string expected = allowValue ? "expected unknown, known or a positive number" : "expected unknown or known";
   if (!allowValue) throw InputError(flag + " " + text + ": " + expected);
-  try {
-    std::size_t used = 0;
-    g.value = std::stod(text, &used);
-    if (used != text.size() || !(g.value > 0) || !std::isfinite(g.value)) throw std::invalid_argument("bad");
-  } catch (const std::exception&) {
-    throw InputError(flag + " " + text + ": " + expected);
-  }
+  const std::optional<double> number = finiteNumber(text);
+  if (!number || !(*number > 0)) throw InputError(flag + " " + text + ": " + expected);
+  g.value = *number;
   g.kind = GainSetting::Kind::Value;
   return g;
 }

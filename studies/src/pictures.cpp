@@ -40,14 +40,9 @@ std::vector<std::string> splitOn(const std::string& s, char c) {
 }
 
 double parseNumber(const std::string& flag, const std::string& text) {
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(text, &used);
-    if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument("x");
-    return v;
-  } catch (const std::exception&) {
-    throw InputError(flag + ": \"" + text + "\" is not a finite number");
-  }
+  const std::optional<double> v = finiteNumber(text);
+  if (!v) throw InputError(flag + ": \"" + text + "\" is not a finite number");
+  return *v;
 }
 
 // The intersection curve of every sensor triangle through the readings (000 Sections V-VI:

@@ -769,3 +769,28 @@ TEST(Layout, ABoardTooSmallForTheSensorsIsAnInputError) {
     for (std::size_t j = 0; j < i; ++j) EXPECT_GE((t.best[i] - t.best[j]).norm(), 0.005 - 1e-9);
   }
 }
+
+// Every number flag reads its text the same way: strtod's syntax, the whole text, a finite
+// value; an underflow is the number it rounds to (a subnormal), not an error.
+TEST(Flags, NumbersAreReadWholeAndFiniteSubnormalsIncluded) {
+  using studies::finiteNumber;
+  EXPECT_EQ(finiteNumber("0.25"), 0.25);
+  EXPECT_EQ(finiteNumber(" 3"), 3.0);
+  EXPECT_EQ(finiteNumber("+2e-3"), 2e-3);
+  EXPECT_EQ(finiteNumber("1e-320"), 1e-320);
+  EXPECT_GT(*finiteNumber("1e-320"), 0.0);
+  EXPECT_EQ(finiteNumber("4.9e-324"), std::numeric_limits<double>::denorm_min());
+  EXPECT_EQ(finiteNumber("1e-400"), 0.0);  // rounds to zero: a number, refused by the bounds of each flag
+  for (const char* bad : {"", " ", "1e999", "-1e999", "nan", "inf", "1,5", "1.5 ", "2x", "abs=1"})
+    EXPECT_EQ(finiteNumber(bad), std::nullopt) << '"' << bad << '"';
+  EXPECT_EQ(finiteNumber(std::string("1\0" "5", 3)), std::nullopt);  // no text hidden behind a NUL
+
+  const studies::GainSetting g = studies::parseGain("--gain", "1e-320");
+  EXPECT_EQ(g.kind, studies::GainSetting::Kind::Value);
+  EXPECT_EQ(g.value, 1e-320);
+  EXPECT_EQ(studies::parseNoise("--noise", "abs=1e-320").abs, 1e-320);
+  for (const char* bad : {"0", "1e-400", "-1", "1e999", "nan"})
+    EXPECT_THROW(studies::parseGain("--gain", bad), InputError) << bad;
+  EXPECT_THROW(studies::parseNoise("--noise", "abs=1e-400"), InputError);
+  EXPECT_EQ(studies::parsePolygon(" 0 , 0 ; 10,0;10,10 ", 0.01, "--board").v.size(), 3u);
+}

@@ -134,4 +134,9 @@ void checkResources(const std::string& what, double memoryBytes, double diskByte
 std::string formatBytes(double bytes);
 double parseBytes(const std::string& flag, const std::string& text);
 
+// The whole of `text` as a finite double in strtod's syntax (leading blanks allowed, nothing
+// after the number), subnormal values included; nullopt for anything else (empty, trailing
+// text, NaN, an infinity, a value beyond the range of a double).
+std::optional<double> finiteNumber(const std::string& text);
+
 }  // namespace glint::studies
