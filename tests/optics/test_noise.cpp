@@ -33,6 +33,60 @@ TEST(Noise, PoissonChi2) {
   }
 }
 
+// The log pmf against the direct form where that is accurate (small means), and against the
+// Poisson distribution's own moments at means where the direct form is off by whole units:
+// a Riemann sum over a grid of step about sqrt(lambda) / 64 (the pmf is smooth on that scale, and
+// the sum of a smooth bell converges faster than any power of the step) must give total
+// probability 1, mean lambda and variance lambda.
+TEST(Noise, PoissonLogPmfIsAccurateAtAnyMean) {
+  for (double lambda : {0.5, 3.0, 29.5, 30.0, 1000.0, 1e5}) {
+    const double sd = std::sqrt(lambda);
+    for (double k = std::max(0.0, std::floor(lambda - 8 * sd)); k <= lambda + 8 * sd + 20; k += 1) {
+      const double direct = -lambda + k * std::log(lambda) - std::lgamma(k + 1.0);
+      const double tol = 1e-15 * (std::abs(k * std::log(lambda)) + lambda + std::lgamma(k + 1.0)) + 1e-13;
+      ASSERT_NEAR(optics::logPoissonPmf(k, lambda), direct, tol) << "lambda " << lambda << " k " << k;
+    }
+  }
+  for (double lambda : {1e9, 1e12, 1e15, 1e17}) {
+    // A power-of-two step on multiples of itself: every k of the grid is a double exactly
+    // (their spacing is 16 at 1e17).
+    const double sd = std::sqrt(lambda), step = std::exp2(std::floor(std::log2(sd / 64)));
+    double p0 = 0, p1 = 0, p2 = 0;
+    for (double k = std::floor((lambda - 12 * sd) / step) * step; k <= lambda + 12 * sd; k += step) {
+      const double p = std::exp(optics::logPoissonPmf(k, lambda)) * step, z = (k - lambda) / sd;
+      p0 += p, p1 += p * z, p2 += p * z * z;
+    }
+    EXPECT_NEAR(p0, 1.0, 1e-9) << lambda;
+    EXPECT_NEAR(p1, 0.0, 1e-6) << lambda;  // the mean, in standard deviations
+    EXPECT_NEAR(p2, 1.0, 1e-6) << lambda;  // the variance / lambda
+  }
+}
+
+// PTRS at means a long integration on a bright aperture reaches (1e15 electrons: 1 mW for
+// 0.3 s): chi-square against the normal law, which the Poisson law of such a mean matches to
+// its skewness 1/sqrt(lambda) <= 3e-5, far below what 2e5 draws resolve; and the variance.
+TEST(Noise, PoissonChi2AtHugeMeans) {
+  int stream = 0;
+  for (double lambda : {1e9, 1e12, 1e15, 1e17}) {
+    Rng rng(test::testSeed(), 703, std::uint64_t(stream++));
+    const int n = 200000, nb = 50;
+    const double sd = std::sqrt(lambda);
+    auto cdf = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+    std::vector<double> obs(nb, 0.0), exp(nb, 0.0);
+    double s2 = 0;
+    for (int i = 0; i < n; ++i) {
+      const double z = (samplePoisson(rng, lambda) - lambda) / sd;
+      s2 += z * z;
+      if (z >= -5 && z < 5) obs[std::size_t((z + 5) / 10 * nb)] += 1;
+    }
+    for (int b = 0; b < nb; ++b) exp[std::size_t(b)] = n * (cdf(-5 + 10.0 * (b + 1) / nb) - cdf(-5 + 10.0 * b / nb));
+    const auto r = test::chi2Test(obs, exp, n);
+    std::cout << "poisson lambda=" << lambda << ": " << r.summary() << ", variance / lambda " << s2 / n << "\n";
+    EXPECT_GT(r.pValue, 0.01 / 4) << "lambda " << lambda << ": " << r.summary();
+    EXPECT_NEAR(s2 / n, 1.0, 5 * std::sqrt(2.0 / n)) << lambda;
+  }
+}
+
 TEST(Noise, NormalChi2) {
   Rng rng(test::testSeed(), 701, 0);
   const int n = 400000, nb = 80;

@@ -22,8 +22,15 @@ namespace glint::optics {
 inline constexpr double kElementaryCharge_C = 1.602176634e-19;
 
 // Poisson variate with mean lambda: multiplication method below 30, Hörmann's transformed
-// rejection (PTRS, 1993) above. Exact for every lambda >= 0.
+// rejection (PTRS, 1993) above, whose acceptance test compares against logPoissonPmf. Exact
+// for every lambda >= 0 (up to the spacing of doubles beyond 2^53).
 double samplePoisson(Rng& rng, double lambda);
+// ln(lambda^k e^-lambda / k!) for an integer k >= 0 and lambda > 0, accurate to rounding at
+// any size: Loader's saddle-point form -stirlerr(k) - bd0(k, lambda) - ln(2 pi k) / 2
+// (C. Loader, "Fast and accurate computation of binomial probabilities", 2000). The direct
+// form k ln(lambda) - lambda - lgamma(k + 1) loses |k ln(lambda)| * 1e-16 to cancellation:
+// a whole unit of the log at lambda = 1e15.
+double logPoissonPmf(double k, double lambda);
 // Standard normal variate (Box-Muller, one of the pair).
 double sampleStandardNormal(Rng& rng);
 
