@@ -150,6 +150,15 @@ Estimate locateSelig(const Array& a, const Measurements& m, const Options& o) {
   const bool known = o.gain.has_value();
   const std::size_t need = (known ? 3 : 4) + (frame.planar ? 0 : 1);
   if (centres.size() < need) return Estimate::fail(Status::Insufficient, "selig needs " + std::to_string(need) + " self-pair readings");
+  // The pentaspherical coordinates mix lengths, squared lengths and ones: the centres are
+  // taken in units of L, the power of two nearest their RMS distance from the frame's origin
+  // (exact), so that the eigenproblem and its tolerances do not depend on the array's size
+  // (range^2 = u beta then holds with u / L^2).
+  double rms = 0;
+  for (const Vec3& c : centres) rms += c.squaredNorm();
+  rms = std::sqrt(rms / double(centres.size()));
+  const double L = rms > 0 && std::isfinite(rms) ? std::exp2(std::round(std::log2(rms))) : 1.0;
+  for (Vec3& c : centres) c /= L;
   // range^2 = u beta: beta is rescaled to order one (u by the inverse factor) so that the
   // eigenproblem does not depend on the unit of the powers.
   std::vector<double> sorted = beta;
@@ -157,14 +166,14 @@ Estimate locateSelig(const Array& a, const Measurements& m, const Options& o) {
   const double k = sorted[sorted.size() / 2] > 0 ? sorted[sorted.size() / 2] : 1.0;
   for (double& b : beta) b /= k;
   std::optional<double> gain;
-  if (o.gain) gain = *o.gain * k;
+  if (o.gain) gain = *o.gain * k / (L * L);
   const auto s = seligPentaspherical(centres, beta, gain, frame.planar);
   if (!s) return Estimate::fail(Status::Inadmissible, "no real generalised eigenvector gives a point with a positive gain");
   Estimate e;
   e.status = Status::Ok;
-  e.position = frame.toWorld(s->position);
-  e.scale = s->u / k;
-  e.residual = std::sqrt(std::max(0.0, s->phi));
+  e.position = frame.toWorld(L * s->position);
+  e.scale = s->u * (L * L) / k;
+  e.residual = std::sqrt(std::max(0.0, s->phi)) * (L * L);  // m^2: phi is in units of L^4
   if (!e.position.allFinite()) return Estimate::fail(Status::Failed, "non-finite estimate");
   return e;
 }

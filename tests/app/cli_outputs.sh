@@ -7,7 +7,9 @@
 # crlb.csv (GDOP always, the note column, the bound from the QR factor of J), layout
 # analyze/optimize and fig10 (that CRLB; the identifiability of the layout), check's stdout
 # (its identifiability lines), simulate's meta.json (its non-finite scope, its estimator key), the gap summaries (the gain setting, the estimator, each entry's status
-# counts, the status named in an empty row, the scene's length_unit) and the calibrated models (their gain). Wall times and dates are the only parts left out (meta.json's
+# counts, the status named in an empty row, the scene's length_unit), the calibrated models (their gain) and selig's estimates
+# (its eigenproblem in units of the array's size: on ideal readings 10x closer to the point,
+# Methods.ArraysOfAnySizeLocateToTheSameRelativeAccuracy). Wall times and dates are the only parts left out (meta.json's
 # "date", the lines that report seconds).
 set -euo pipefail
 glint=$1

@@ -308,6 +308,52 @@ TEST(Methods, ReadingsOfAnyScaleLocateThePointTheyLocateAtOne) {
   }
 }
 
+TEST(Methods, ArraysOfAnySizeLocateToTheSameRelativeAccuracy) {
+  // The ideal models have no length scale of their own: 000's layout shrunk to a chip (0.3 um
+  // across) or grown to a hall locates its point to the same relative accuracy. Selig's
+  // pentaspherical coordinates mix lengths, their squares and ones; in metres they lost
+  // accuracy at small sizes (2e-8 of the size at 1e-5 of 000's layout, 1e-14 elsewhere), and
+  // their tolerances had a length scale (the admissible z^2 < 0).
+  const std::vector<Vec3> layout = {{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}};
+  const Vec3 p0(0.05, 0.04, 0.03);
+  auto scaled = [&](double f) {
+    std::vector<Vec3> pts;
+    for (const Vec3& q : layout) pts.push_back(f * q);
+    return test::colocated(pts);
+  };
+  for (const double f : {1e-5, std::ldexp(1.0, -10), 0.37, 1.0, 1e3, 1e5}) {
+    const Array a = scaled(f);
+    const Measurements m = test::idealMeasurements(a, f * p0, 1.0);
+    for (const bool known : {false, true}) {
+      Options o;
+      if (known) o.gain = 1.0;
+      for (const auto& meth : methods()) {
+        const Estimate e = meth.locate(a, m, o);
+        ASSERT_EQ(e.status, Status::Ok) << meth.name << " size " << f << (known ? " known" : "") << ": " << e.note;
+        EXPECT_LT((e.position - f * p0).norm() / f, 1e-10) << meth.name << " size " << f << (known ? " known" : "");
+        EXPECT_NEAR(e.scale, 1.0, 1e-8) << meth.name << " size " << f;
+      }
+    }
+  }
+  // Scaled by a power of two, Selig's problem is the same problem in other units: the same
+  // digits, scaled.
+  const Array a0 = scaled(1.0), a1 = scaled(std::ldexp(1.0, -20));
+  const Estimate e0 = findMethod("selig")->locate(a0, test::idealMeasurements(a0, p0, 1.0), Options{});
+  const Estimate e1 = findMethod("selig")->locate(a1, test::idealMeasurements(a1, std::ldexp(1.0, -20) * p0, 1.0), Options{});
+  ASSERT_EQ(e1.status, Status::Ok) << e1.note;
+  EXPECT_EQ(std::ldexp(1.0, 20) * e1.position, e0.position);
+  EXPECT_EQ(e1.scale, e0.scale);
+  // Readings off the model (one 5 % high): the residual, in m^2, scales with the size squared.
+  Measurements m0 = test::idealMeasurements(a0, p0, 1.0), m1 = test::idealMeasurements(a1, std::ldexp(1.0, -20) * p0, 1.0);
+  m0.power(1, 1) *= 1.05;
+  m1.power(1, 1) *= 1.05;
+  const Estimate r0 = findMethod("selig")->locate(a0, m0, Options{}), r1 = findMethod("selig")->locate(a1, m1, Options{});
+  ASSERT_EQ(r0.status, Status::Ok) << r0.note;
+  EXPECT_GT(r0.residual, 1e-6);
+  EXPECT_EQ(std::ldexp(r1.residual, 40), r0.residual);
+  EXPECT_EQ(std::ldexp(1.0, 20) * r1.position, r0.position);
+}
+
 TEST(Methods, TheSolutionIsOnTheSideTheSensorsFace) {
   // The readings of a point and of its mirror image in the array's plane are the same; the
   // sensors' side (Array::facing) picks it. A board on a ceiling faces down, one in a laptop's
