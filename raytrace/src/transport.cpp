@@ -1421,8 +1421,9 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
   out.pairs.assign(n * n, PairPower{});
   out.samplesUsed.assign(n, 0);
   // Ray offsets: Embree works in float (relative precision 6e-8 of the coordinates), so
-  // secondary rays start 1e-5 of the object's size (or 1e-7 m) off the surface.
-  const double scale = std::max({pl.radius, pl.centre.norm(), 1e-3, I.fixedExtent});
+  // secondary rays start 1e-5 of the object's size, at least 2e-7 of the scene's extent, off
+  // the surface; no length of their own, so a scene of any size traces alike.
+  const double scale = std::max({pl.radius, pl.centre.norm(), I.fixedExtent});
   const int res = I.opt.mapResolution;
   const MapGrid grid = MapGrid::of(I.desc, res);
   const PositionInputs P{I, pl, rx, positionIndex, n,

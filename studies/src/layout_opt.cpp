@@ -10,9 +10,9 @@
 #include <sstream>
 
 #include "glint/optics/error.h"
-#include "glint/studies/files.h"
 #include "glint/optics/rng.h"
 #include "glint/optics/streams.h"
+#include "glint/studies/files.h"
 
 namespace glint::studies {
 

@@ -1843,3 +1843,48 @@ center = )" + at(0.02, 0.03, 0) + "\n";
   }
   EXPECT_NEAR(here.p.budget.detected, there.p.budget.detected, 1e-6 * here.p.budget.detected);
 }
+
+// Light transport has no length scale: every length of the scene times f, and the apertures'
+// areas times f^2, give the same powers (each path's solid angles are the same). The ray
+// offsets had a floor of 2e-10 m (2e-7 of 1 mm): at 1e-4 of this scene (a ball of 0.8 um)
+// that was 1e-5 of its radius, and the powers moved by 1e-4.
+TEST(Transport, PowersDoNotDependOnTheScenesSize) {
+  auto scene = [](double f) {
+    auto at = [&](double x, double y, double z) { return vec(f * Vec3(x, y, z)); };
+    auto len = [&](double x) { return fmt(f * x); };
+    return "[receiver]\narea = " + fmt(1e-6 * f * f) + "\n[[sensors]]\nname = \"A\"\nposition = " + at(0, 0, 0) +
+           "\n[[sensors]]\nname = \"B\"\nposition = " + at(0.06, 0.01, 0) + "\n[[sensors]]\nname = \"C\"\nposition = " +
+           at(0.03, 0.07, 0) + "\n[[sensors]]\nname = \"D\"\nposition = " + at(-0.02, 0.05, 0) + R"(
+[materials.matt]
+model = "lambert"
+reflectance = 0.6
+[materials.gloss]
+model = "phong"
+reflectance = 0.5
+exponent = 20.0
+[[objects]]
+shape = "sphere"
+material = "matt"
+radius = )" + len(0.008) + "\nposition = " + at(0.02, 0.03, 0.03) + R"(
+[[objects]]
+shape = "sphere"
+material = "gloss"
+radius = )" + len(0.006) + "\nposition = " + at(0.05, 0.05, 0.02) + R"(
+[board]
+material = { model = "lambert", reflectance = 0.3 }
+size = )" + "[" + len(0.2) + ", " + len(0.2) + "]\ndepth = " + len(1e-4) + "\ncenter = " + at(0.02, 0.03, 0) + R"(
+[cover]
+elevation = )" + len(0.004) + "\nthickness = " + len(0.002) + "\ncenter = " + at(0.02, 0.03, 0) + "\n";
+  };
+  const Traced one = run(scene(1.0), 20000);
+  for (const double f : {1e-4, 1e3}) {
+    const Traced other = run(scene(f), 20000);
+    ASSERT_EQ(one.p.pairs.size(), other.p.pairs.size());
+    for (std::size_t i = 0; i < one.p.pairs.size(); ++i) {
+      const PairPower &a = one.p.pairs[i], &b = other.p.pairs[i];
+      ASSERT_GT(a.stderr_W, 0.0) << i;
+      EXPECT_NEAR(b.power / a.power, 1.0, 1e-9) << "pair " << i << " at size " << f;
+      EXPECT_NEAR(b.stderr_W / a.stderr_W, 1.0, 1e-6) << "pair " << i << " at size " << f;
+    }
+  }
+}
