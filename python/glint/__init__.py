@@ -221,7 +221,10 @@ def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]]
     if isinstance(model, CalibratedModel):
         cal, model = model, "sum"
     elif model is not None and model not in ("sum", "product"):
-        cal, model = CalibratedModel.load(os.fspath(model)), "sum"
+        path = os.fspath(model)
+        if not os.path.exists(path):
+            raise InputError(f'model: expected "sum", "product", a CalibratedModel or the path of its file (no file {path!r})')
+        cal, model = CalibratedModel.load(path), "sum"
     out = _core._localize(scene._core, np.asarray(power, dtype=np.float64),
                           None if stderr is None else np.asarray(stderr, dtype=np.float64), methods,
                           _gain_text(gain), model or "sum", cal, noise, _threads(threads))

@@ -640,7 +640,7 @@ void bindRender(py::module_& m) {
           py::gil_scoped_release release;
           const scenes::ObjectGeometry g = scenes::buildObject(d);
           const Vec3 pos = d.positions.at(position);
-          if (!camera.empty()) so.camera = studies::parseCamera(camera, render::defaultCamera(d, g, pos, double(width) / height), d.units);
+          if (!camera.empty()) so.camera = studies::parseCamera(camera, render::defaultCamera(d, g, pos, double(width) / height), d.units, "camera");
           render::Overlays ov;
           if (req.rays || req.spheroid || req.curves || req.estimates)
             ov = studies::makeOverlays(d, g, position, pos, studies::readingsAt(d, position, pos, threads), req);

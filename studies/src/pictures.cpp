@@ -289,7 +289,8 @@ void checkSweepIndex(const std::string& flag, std::size_t index, const scenes::S
                    std::to_string(d.positions.size() - 1) + ")");
 }
 
-render::Camera parseCamera(const std::vector<std::string>& tokens, const render::Camera& base, scenes::LengthUnit unit) {
+render::Camera parseCamera(const std::vector<std::string>& tokens, const render::Camera& base, scenes::LengthUnit unit,
+                           const std::string& flag) {
   render::Camera c = base;
   std::vector<std::string> items;
   for (const auto& t : tokens) {
@@ -300,30 +301,30 @@ render::Camera parseCamera(const std::vector<std::string>& tokens, const render:
   std::vector<std::string> seen;
   for (const auto& it : items) {
     const auto eq = it.find('=');
-    if (eq == std::string::npos) throw InputError("--camera " + it + ": expected KEY=VALUE (eye, target, up, fov)");
+    if (eq == std::string::npos) throw InputError(flag + " " + it + ": expected KEY=VALUE (eye, target, up, fov)");
     const std::string key = it.substr(0, eq), val = it.substr(eq + 1);
     if (std::find(seen.begin(), seen.end(), key) != seen.end())
-      throw InputError("--camera " + it + ": " + key + " is given twice (the camera takes each of eye, target, up, fov once)");
+      throw InputError(flag + " " + it + ": " + key + " is given twice (the camera takes each of eye, target, up, fov once)");
     seen.push_back(key);
     if (key == "fov") {
-      c.fov_deg = parseNumber("--camera fov", val);
-      if (!(c.fov_deg > 0.5 && c.fov_deg < 170)) throw InputError("--camera fov=" + val + ": must be in (0.5, 170) degrees");
+      c.fov_deg = parseNumber(flag + " fov", val);
+      if (!(c.fov_deg > 0.5 && c.fov_deg < 170)) throw InputError(flag + " fov=" + val + ": must be in (0.5, 170) degrees");
       continue;
     }
     if (key == "eye") {
-      c.eye = parsePoint("--camera " + it, val, unit);
+      c.eye = parsePoint(flag + " " + it, val, unit);
     } else if (key == "target") {
-      c.target = parsePoint("--camera " + it, val, unit);
+      c.target = parsePoint(flag + " " + it, val, unit);
     } else if (key == "up") {
-      const Vec3 v = parsePoint("--camera " + it, val, scenes::LengthUnit::Metre);
-      if (!(v.norm() > 0)) throw InputError("--camera up=" + val + ": must not be zero");
+      const Vec3 v = parsePoint(flag + " " + it, val, scenes::LengthUnit::Metre);
+      if (!(v.norm() > 0)) throw InputError(flag + " up=" + val + ": must not be zero");
       c.up = v.normalized();
     } else {
-      throw InputError("--camera " + it + ": unknown key \"" + key + "\" (eye, target, up, fov)");
+      throw InputError(flag + " " + it + ": unknown key \"" + key + "\" (eye, target, up, fov)");
     }
   }
-  if (!((c.eye - c.target).norm() > 0)) throw InputError("--camera: eye and target coincide");
-  if (!((c.target - c.eye).normalized().cross(c.up).norm() > 1e-6)) throw InputError("--camera: up is parallel to the view direction");
+  if (!((c.eye - c.target).norm() > 0)) throw InputError(flag + ": eye and target coincide");
+  if (!((c.target - c.eye).normalized().cross(c.up).norm() > 1e-6)) throw InputError(flag + ": up is parallel to the view direction");
   return c;
 }
 

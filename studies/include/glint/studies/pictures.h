@@ -67,8 +67,9 @@ double curvesMiss(const std::vector<std::vector<Vec3>>& curves, const Vec3& poin
 void checkSweepIndex(const std::string& flag, std::size_t index, const scenes::SceneDesc& d);
 
 // Parses --camera tokens "eye=x,y,z target=x,y,z up=x,y,z fov=deg" (lengths in the scene's
-// unit; keys not given keep the default camera's values).
-render::Camera parseCamera(const std::vector<std::string>& tokens, const render::Camera& base, scenes::LengthUnit unit);
+// unit; keys not given keep the default camera's values); errors name `flag`.
+render::Camera parseCamera(const std::vector<std::string>& tokens, const render::Camera& base, scenes::LengthUnit unit,
+                           const std::string& flag = "--camera");
 // "x,y,z" in the scene's unit, as metres; InputError naming `flag` otherwise.
 Vec3 parsePoint(const std::string& flag, const std::string& text, scenes::LengthUnit unit);
 // "white", "black", "#rrggbb" or "r,g,b" (0..1).
