@@ -37,7 +37,14 @@ double noisyReading(const scenes::SceneDesc& scene, std::size_t position, std::s
   // Its own stream per reading (optics/streams.h).
   optics::Rng rng(scene.simulation.seed, position, e, optics::streams::kNoiseBatchBase + r);
   const auto& rec = scene.sensors[r].receiver;
-  return scene.noise->measure(rng, power, rec.area_m2(), rec.responsivity_A_W());
+  const double m = scene.noise->measure(rng, power, rec.area_m2(), rec.responsivity_A_W());
+  // Finite only while the electron count is: extreme [noise] and receiver values together
+  // can overflow it (bad input: the same scene fails again).
+  if (!std::isfinite(m) && std::isfinite(power))
+    throw InputError(scene.path + ": [noise]: the reading of " + scene.sensors[e].name + " -> " + scene.sensors[r].name + " at position " +
+                     std::to_string(position) + " is not a finite number (its electron count overflows a double): lower " +
+                     "noise.integration_time_s or noise.responsivity, or raise receiver.responsivity");
+  return m;
 }
 
 std::string rowText(const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e, std::size_t r,

@@ -428,27 +428,33 @@ struct Parser {
                   {"integration_time_s", "responsivity", "shot", "ambient_irradiance_W_m2", "dark_current_A",
                    "read_noise_e", "adc_bits", "adc_full_scale_W"});
     optics::NoiseModel m;
+    // Magnitudes within which the electron count (R (P + E A) + I_d) t / q and the reading
+    // stay finite for every power the scene can produce (an integration time of 1e300 s made
+    // every reading NaN).
     if (auto n = r.get("integration_time_s")) {
       m.integrationTime_s = r.number(*n, "integration_time_s");
       r.positive(*n, "integration_time_s", m.integrationTime_s);
+      magnitude(r, *n, "integration_time_s", m.integrationTime_s, 1e-15, 1e9, "s");
     }
     if (auto n = r.get("responsivity")) {
       m.photodiodeResponsivity_A_W = r.number(*n, "responsivity");
       r.positive(*n, "responsivity", m.photodiodeResponsivity_A_W);
+      magnitude(r, *n, "responsivity", m.photodiodeResponsivity_A_W, 1e-30, 1e30, "A/W");
     }
     if (auto n = r.get("shot")) {
       if (!n->is_boolean()) r.fail(*n, "shot", std::string("must be true or false (got ") + typeName(*n) + ")");
       m.shot = n->as_boolean()->get();
     }
-    auto nonneg = [&](const char* key, double& v) {
+    auto nonneg = [&](const char* key, double& v, const char* unit) {
       if (auto n = r.get(key)) {
         v = r.number(*n, key);
         r.nonNegative(*n, key, v);
+        if (v > 1e30) r.fail(*n, key, "is out of range (" + fmtNum(v) + " " + unit + "; must be at most 1e+30 " + unit + ")");
       }
     };
-    nonneg("ambient_irradiance_W_m2", m.ambientIrradiance_W_m2);
-    nonneg("dark_current_A", m.darkCurrent_A);
-    nonneg("read_noise_e", m.readNoise_e);
+    nonneg("ambient_irradiance_W_m2", m.ambientIrradiance_W_m2, "W/m^2");
+    nonneg("dark_current_A", m.darkCurrent_A, "A");
+    nonneg("read_noise_e", m.readNoise_e, "electrons");
     if (auto n = r.get("adc_bits")) {
       const auto b = r.integer(*n, "adc_bits");
       if (b < 0 || b > 32) r.fail(*n, "adc_bits", "must be in [0, 32] (got " + std::to_string(b) + ")");
@@ -457,6 +463,7 @@ struct Parser {
     if (auto n = r.get("adc_full_scale_W")) {
       m.adcFullScale_W = r.number(*n, "adc_full_scale_W");
       r.positive(*n, "adc_full_scale_W", m.adcFullScale_W);
+      magnitude(r, *n, "adc_full_scale_W", m.adcFullScale_W, 1e-30, 1e30, "W");
     }
     if (m.adcBits > 0 && !(m.adcFullScale_W > 0)) r.missing("adc_full_scale_W", "adc_bits > 0");
     out.noise = m;

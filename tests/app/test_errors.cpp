@@ -81,6 +81,7 @@ const std::vector<Case>& cases() {
       {"E-SCENE-MAGNITUDE-AREA", {"check", "{S}/mouse4.toml", "--set", "receiver.area=1e-320"}, 2, "receiver.area is out of range"},
       {"E-SCENE-MAGNITUDE-INTENSITY", {"check", "{S}/mouse4.toml", "--set", "emitter.intensity=1e308"}, 2, "emitter.intensity is out of range"},
       {"E-SCENE-MAGNITUDE-GAIN", {"check", "{S}/mouse4.toml", "--set", "simulation.gain=1e308"}, 2, "simulation.gain is out of range"},
+      {"E-SCENE-MAGNITUDE-NOISE", {"check", "{S}/mouse4-lambert.toml", "--set", "noise.integration_time_s=1e300"}, 2, "noise.integration_time_s is out of range"},
       {"E-SCENE-PATTERN", {"check", "{S}/hand-left.toml", "--set", "emitter.pattern=[[5.0,1.0],[10.0,0.5]]"}, 2, "the first angle must be 0 deg"},
       {"E-SCENE-PATTERN-FILE", {"check", "{S}/hand-left.toml", "--set", "receiver.pattern=\"{D}/pattern-order.csv\""}, 2, "pattern-order.csv: row 3 (10 deg, 0.7): angles must increase strictly"},
       {"E-SCENE-PATTERN-ROW", {"check", "{S}/hand-left.toml", "--set", "receiver.pattern=\"{D}/pattern-row.csv\""}, 2, "pattern-row.csv:3: expected angle_deg,value"},

@@ -132,3 +132,30 @@ TEST(Noise, ReadingMomentsAndAdc) {
   EXPECT_DOUBLE_EQ(a.measure(rng, 9e-9, A, 1.0), 4e-9);
   EXPECT_DOUBLE_EQ(a.measure(rng, -1e-9, A, 1.0), 0.0);
 }
+
+// At the corners of the [noise] ranges (docs/errors.md, E-SCENE-MAGNITUDE-NOISE), for powers
+// up to 1e224 W (the largest gain at the nearest allowed distance), the electron count and the
+// reading stay finite; only a receiver responsivity far below 1 besides can overflow them
+// (raytrace::noisyReading says so: Sweep.ANoisyReadingThatOverflowsIsAnInputError).
+TEST(Noise, ReadingsAreFiniteAtTheCornersOfTheScenesRanges) {
+  NoiseModel big;
+  big.integrationTime_s = 1e9;
+  big.photodiodeResponsivity_A_W = 1e30;
+  big.ambientIrradiance_W_m2 = 1e30;
+  big.darkCurrent_A = 1e30;
+  big.readNoise_e = 1e30;
+  NoiseModel small;
+  small.integrationTime_s = 1e-15;
+  small.photodiodeResponsivity_A_W = 1e-30;
+  Rng rng(test::testSeed(), 704, 0);
+  for (const NoiseModel& m : {big, small})
+    for (const double P : {1e224, 1.0, 1e-300})
+      for (const double A : {1e-24, 1e12})
+        for (const double resp : {1.0, 1e30}) {
+          const double x = m.measure(rng, P, A, resp);
+          EXPECT_TRUE(std::isfinite(x)) << "t " << m.integrationTime_s << " P " << P << " A " << A << " responsivity " << resp;
+        }
+  const double k = samplePoisson(rng, 6e281);
+  EXPECT_TRUE(std::isfinite(k));
+  EXPECT_NEAR(k / 6e281, 1.0, 1e-12);
+}

@@ -10,6 +10,7 @@
 
 #include "glint/localizer/registry.h"
 #include "glint/optics/error.h"
+#include "glint/raytrace/sweep.h"
 #include "glint/scenes/scene_parser.h"
 #include "glint/studies/array.h"
 #include "glint/studies/files.h"
@@ -793,4 +794,23 @@ TEST(Flags, NumbersAreReadWholeAndFiniteSubnormalsIncluded) {
     EXPECT_THROW(studies::parseGain("--gain", bad), InputError) << bad;
   EXPECT_THROW(studies::parseNoise("--noise", "abs=1e-400"), InputError);
   EXPECT_EQ(studies::parsePolygon(" 0 , 0 ; 10,0;10,10 ", 0.01, "--board").v.size(), 3u);
+}
+
+// The [noise] ranges keep every electron count finite unless a receiver's responsivity far
+// below 1 divides a huge power besides: that reading is bad input naming the pair and the
+// position, never a NaN in measurements.csv.
+TEST(Sweep, ANoisyReadingThatOverflowsIsAnInputError) {
+  const std::string toml = "[receiver]\nresponsivity = 1e-30\n[[sensors]]\nname = \"A\"\nposition = [0.0, 0.0, 0.0]\n"
+                           "[[sensors]]\nname = \"B\"\nposition = [0.03, 0.0, 0.0]\n[[sensors]]\nname = \"C\"\n"
+                           "position = [0.0, 0.03, 0.0]\n[object]\nshape = \"sphere\"\nradius = 0.01\nposition = [0.0, 0.0, 0.05]\n"
+                           "[noise]\nintegration_time_s = 1e9\nresponsivity = 1e30\n";
+  const scenes::SceneDesc d = scenes::parseSceneString(toml, "n.toml");
+  EXPECT_TRUE(std::isfinite(raytrace::noisyReading(d, 0, 0, 1, 1e-60)));
+  try {
+    raytrace::noisyReading(d, 3, 0, 1, 1e224);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("n.toml: [noise]: the reading of A -> B at position 3 is not a finite number"), std::string::npos)
+        << e.what();
+  }
 }
