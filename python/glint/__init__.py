@@ -223,7 +223,7 @@ def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]]
     elif model is not None and model not in ("sum", "product"):
         path = os.fspath(model)
         if not os.path.exists(path):
-            raise InputError(f'model: expected "sum", "product", a CalibratedModel or the path of its file (no file {path!r})')
+            raise InputError(f"model {path}: expected sum, product or a calibrated model file (no such file)")
         cal, model = CalibratedModel.load(path), "sum"
     out = _core._localize(scene._core, np.asarray(power, dtype=np.float64),
                           None if stderr is None else np.asarray(stderr, dtype=np.float64), methods,

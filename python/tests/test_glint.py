@@ -187,7 +187,7 @@ def test_bad_scenes_raise_input_error_with_the_location_of_the_cli(tmp_path):
         with pytest.raises(glint.InputError, match="threads"):
             glint.localize(glint.Scene.load(MOUSE4), np.ones((4, 4)), threads=not_a_count)
     # Python's errors name Python's arguments, not the command line's flags.
-    with pytest.raises(glint.InputError, match=r"^model: expected \"sum\", \"product\", a CalibratedModel"):
+    with pytest.raises(glint.InputError, match=r"^model cubic: expected sum, product or a calibrated model file \(no such file\)$"):
         glint.localize(glint.Scene.load(MOUSE4), np.ones((4, 4)), model="cubic")
     for camera, message in (("eye=1,2", r"^camera eye=1,2: expected three"), ("eye=1,2,3 eye=1,2,4", r"^camera eye=1,2,4: eye is given twice"),
                             ({"fov": 200}, r"^camera fov=200: must be in"), ("zoom=2", r"^camera zoom=2: unknown key")):
