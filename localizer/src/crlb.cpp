@@ -1,8 +1,10 @@
 #include "glint/localizer/crlb.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "glint/localizer/identifiability.h"
 #include "glint/optics/ideal.h"
@@ -15,6 +17,17 @@ Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, c
   const auto rows = Eigen::Index(a.pairCount());  // the measured pairs only
   Eigen::MatrixXd J(rows, d);  // rows: d(g f) / d(p, log g) / sigma
   Eigen::MatrixXd D(rows, 3);  // rows: d(range sum) / dp
+  // The sigmas in units of 2^ks, the power of two nearest the largest (exact): 1 / sigma stays
+  // finite for any noise level (an abs noise of 1e-320 W made it infinite).
+  std::vector<double> sigmas;
+  for (Eigen::Index e = 0; e < n; ++e)
+    for (Eigen::Index r = 0; r < n; ++r)
+      if (a.measures(std::size_t(e), std::size_t(r))) {
+        Vec3 df;
+        sigmas.push_back(noise.sigma(gain * optics::idealPowerGradient(model, p, a.emitters[std::size_t(e)], a.receivers[std::size_t(r)], df)));
+      }
+  const double sigmaMax = sigmas.empty() ? 1.0 : *std::max_element(sigmas.begin(), sigmas.end());
+  const int ks = sigmaMax > 0 && std::isfinite(sigmaMax) ? std::ilogb(sigmaMax) : 0;
   Eigen::Index row = 0;
   for (Eigen::Index e = 0; e < n; ++e)
     for (Eigen::Index r = 0; r < n; ++r) {
@@ -23,12 +36,19 @@ Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, c
       const Vec3& pr = a.receivers[std::size_t(r)];
       Vec3 df;
       const double f = optics::idealPowerGradient(model, p, pe, pr, df);
-      const double power = gain * f, sigma = noise.sigma(power);
+      const double power = gain * f, sigma = std::ldexp(noise.sigma(power), -ks);
       J.block<1, 3>(row, 0) = (gain * df / sigma).transpose();
       if (gainUnknown) J(row, 3) = power / sigma;  // d(g f)/d(log g)
       D.row(row) = ((p - pe).normalized() + (p - pr).normalized()).transpose();
       ++row;
     }
+  // J / 2^k, 2^k the power of two nearest its largest entry: exact, and its column norms and
+  // QR neither overflow nor underflow for any noise level (at rel = 1e-155 the squares of the
+  // entries overflowed, and the Fisher matrix was called rank-deficient). With the sigmas'
+  // scale, the covariance is 2^(2 ks - 2 k) times the inverse of (J / 2^k)^T (J / 2^k).
+  const double big = J.allFinite() ? J.cwiseAbs().maxCoeff() : 0.0;
+  const int k = big > 0 && std::isfinite(big) ? std::ilogb(big) : 0;
+  J = J * std::ldexp(1.0, -k);
   Crlb c;
   // GDOP: the range sums' geometry alone, whatever the gain.
   if (relativeSingularValue(D) >= kRankThreshold) c.gdop = std::sqrt((D.transpose() * D).inverse().trace());
@@ -43,10 +63,11 @@ Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, c
   const Eigen::MatrixXd R = qr.matrixQR().topRows(d).triangularView<Eigen::Upper>();
   const Eigen::MatrixXd Rinv = R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(d, d));
   const Eigen::MatrixXd inv = Rinv * Rinv.transpose();
-  c.cov = inv.topLeftCorner<3, 3>();
-  c.sqrtTrace = std::sqrt(std::max(0.0, c.cov.trace()));
+  c.cov = inv.topLeftCorner<3, 3>() * std::ldexp(1.0, 2 * (ks - k));
+  c.sqrtTrace = std::ldexp(std::sqrt(std::max(0.0, inv.topLeftCorner<3, 3>().trace())), ks - k);
   c.ok = c.cov.allFinite() && std::isfinite(c.sqrtTrace);
-  if (!c.ok) c.note = "singular Fisher matrix: non-finite inverse";
+  if (!c.ok)
+    c.note = inv.allFinite() ? "the bound is beyond the range of a double (the noise is too large)" : "singular Fisher matrix: non-finite inverse";
   return c;
 }
 

@@ -221,6 +221,43 @@ TEST(Crlb, KnownGainIsTighterAndSchurComplementHolds) {
                             2 * cramerRao(a, p, ForwardModel::Sum, 1.0, a1, true).sqrtTrace, 1e-10));
 }
 
+TEST(Crlb, TheBoundScalesWithTheNoiseAtAnyLevel) {
+  // The bound is linear in sigma (F scales as 1 / sigma^2) at any noise level a double can
+  // hold: at rel = 1e-155 the squares of the Jacobian's entries overflowed and the Fisher matrix
+  // was called rank-deficient; at abs = 1e-320 W, 1 / sigma was infinite.
+  const Array a = test::mouse4();
+  const Vec3 p(5, 4, 3);
+  for (const bool unknownGain : {true, false}) {
+    NoiseModel one;
+    one.rel = 1.0;
+    const Crlb ref = cramerRao(a, p, ForwardModel::Sum, 1.0, one, unknownGain);
+    ASSERT_TRUE(ref.ok) << ref.note;
+    for (const double rel : {1e-160, 1e-155, 1e-100, 0.01, 1e100, 1e150}) {
+      NoiseModel nm;
+      nm.rel = rel;
+      const Crlb c = cramerRao(a, p, ForwardModel::Sum, 1.0, nm, unknownGain);
+      ASSERT_TRUE(c.ok) << "rel " << rel << ": " << c.note;
+      EXPECT_NEAR(c.sqrtTrace / (rel * ref.sqrtTrace), 1.0, 1e-12) << "rel " << rel;
+      if (rel >= 1e-100) {
+        EXPECT_NEAR(c.cov(0, 0) / (rel * rel * ref.cov(0, 0)), 1.0, 1e-12) << "rel " << rel;
+      }
+    }
+    NoiseModel abs1, tiny;
+    abs1.abs = 1.0;
+    tiny.abs = 1e-200;
+    const Crlb c1 = cramerRao(a, p, ForwardModel::Sum, 1.0, abs1, unknownGain);
+    const Crlb ct = cramerRao(a, p, ForwardModel::Sum, 1.0, tiny, unknownGain);
+    ASSERT_TRUE(ct.ok) << ct.note;
+    EXPECT_NEAR(ct.sqrtTrace / (1e-200 * c1.sqrtTrace), 1.0, 1e-12);
+    // A covariance beyond the doubles is said to be, not called singular.
+    NoiseModel huge;
+    huge.abs = 1e200;
+    const Crlb ch = cramerRao(a, p, ForwardModel::Sum, 1.0, huge, unknownGain);
+    EXPECT_FALSE(ch.ok);
+    EXPECT_EQ(ch.note.find("singular"), std::string::npos) << ch.note;
+  }
+}
+
 TEST(Methods, TiltedAndShiftedArray) {
   // The closed forms work in the array's plane frame: a tilted, shifted array gives the same
   // recovery (the object on the side the plane's normal points to, here +z of the tilt).
