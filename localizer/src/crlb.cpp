@@ -17,17 +17,11 @@ Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, c
   const auto rows = Eigen::Index(a.pairCount());  // the measured pairs only
   Eigen::MatrixXd J(rows, d);  // rows: d(g f) / d(p, log g) / sigma
   Eigen::MatrixXd D(rows, 3);  // rows: d(range sum) / dp
-  // The sigmas in units of 2^ks, the power of two nearest the largest (exact): 1 / sigma stays
-  // finite for any noise level (an abs noise of 1e-320 W made it infinite).
-  std::vector<double> sigmas;
-  for (Eigen::Index e = 0; e < n; ++e)
-    for (Eigen::Index r = 0; r < n; ++r)
-      if (a.measures(std::size_t(e), std::size_t(r))) {
-        Vec3 df;
-        sigmas.push_back(noise.sigma(gain * optics::idealPowerGradient(model, p, a.emitters[std::size_t(e)], a.receivers[std::size_t(r)], df)));
-      }
-  const double sigmaMax = sigmas.empty() ? 1.0 : *std::max_element(sigmas.begin(), sigmas.end());
-  const int ks = sigmaMax > 0 && std::isfinite(sigmaMax) ? std::ilogb(sigmaMax) : 0;
+  // The rows' powers, gradients and sigmas; the sigmas are then taken in units of 2^ks, the
+  // power of two nearest the largest (exact), so that 1 / sigma stays finite for any noise
+  // level (an abs noise of 1e-320 W made it infinite).
+  std::vector<double> power(static_cast<std::size_t>(rows)), sigma(static_cast<std::size_t>(rows));
+  Eigen::MatrixXd G(rows, 3);  // rows: d(g f) / dp
   Eigen::Index row = 0;
   for (Eigen::Index e = 0; e < n; ++e)
     for (Eigen::Index r = 0; r < n; ++r) {
@@ -36,12 +30,19 @@ Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, c
       const Vec3& pr = a.receivers[std::size_t(r)];
       Vec3 df;
       const double f = optics::idealPowerGradient(model, p, pe, pr, df);
-      const double power = gain * f, sigma = std::ldexp(noise.sigma(power), -ks);
-      J.block<1, 3>(row, 0) = (gain * df / sigma).transpose();
-      if (gainUnknown) J(row, 3) = power / sigma;  // d(g f)/d(log g)
+      power[std::size_t(row)] = gain * f;
+      sigma[std::size_t(row)] = noise.sigma(gain * f);
+      G.row(row) = (gain * df).transpose();
       D.row(row) = ((p - pe).normalized() + (p - pr).normalized()).transpose();
       ++row;
     }
+  const double sigmaMax = sigma.empty() ? 1.0 : *std::max_element(sigma.begin(), sigma.end());
+  const int ks = sigmaMax > 0 && std::isfinite(sigmaMax) ? std::ilogb(sigmaMax) : 0;
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    const double s = std::ldexp(sigma[std::size_t(i)], -ks);
+    J.block<1, 3>(i, 0) = G.row(i) / s;
+    if (gainUnknown) J(i, 3) = power[std::size_t(i)] / s;  // d(g f)/d(log g)
+  }
   // J / 2^k, 2^k the power of two nearest its largest entry: exact, and its column norms and
   // QR neither overflow nor underflow for any noise level (at rel = 1e-155 the squares of the
   // entries overflowed, and the Fisher matrix was called rank-deficient). With the sigmas'

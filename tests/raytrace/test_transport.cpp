@@ -1796,65 +1796,14 @@ material = { model = "lambert", reflectance = 0.6 }
   EXPECT_GT(b.p.rays, a.p.rays);  // the receiver side's queries are counted
 }
 
-// Powers do not depend on where the scene stands: moved 1 km (every position of the file:
-// sensors, board, window, the tracked object and a fixed one), a scene with a Lambert ball, a
-// glossy fixed ball, a board and a window gives the powers it gives at the origin, to a tenth
-// of their standard errors. Embree intersects in float; traced where it stands, the moved
-// scene's hits and ray offsets were 6e-5 m coarse and its powers off by 20 standard errors.
-TEST(Transport, PowersDoNotDependOnWhereTheSceneStands) {
-  auto scene = [](const Vec3& o) {
-    auto at = [&](double x, double y, double z) { return vec(Vec3(x, y, z) + o); };
-    return "[[sensors]]\nname = \"A\"\nposition = " + at(0, 0, 0) + "\n[[sensors]]\nname = \"B\"\nposition = " + at(0.06, 0.01, 0) +
-           "\n[[sensors]]\nname = \"C\"\nposition = " + at(0.03, 0.07, 0) + "\n[[sensors]]\nname = \"D\"\nposition = " +
-           at(-0.02, 0.05, 0) + R"(
-[materials.matt]
-model = "lambert"
-reflectance = 0.6
-[materials.gloss]
-model = "phong"
-reflectance = 0.5
-exponent = 20.0
-[[objects]]
-shape = "sphere"
-radius = 0.008
-material = "matt"
-position = )" + at(0.02, 0.03, 0.03) + R"(
-[[objects]]
-shape = "sphere"
-radius = 0.006
-material = "gloss"
-position = )" + at(0.05, 0.05, 0.02) + R"(
-[board]
-size = [0.2, 0.2]
-center = )" + at(0.02, 0.03, 0) + R"(
-material = { model = "lambert", reflectance = 0.3 }
-[cover]
-elevation = 0.004
-thickness = 0.002
-center = )" + at(0.02, 0.03, 0) + "\n";
-  };
-  const Traced here = run(scene(Vec3::Zero()), 20000), there = run(scene(Vec3(1000.0, -700.0, 300.0)), 20000);
-  ASSERT_EQ(here.p.pairs.size(), there.p.pairs.size());
-  for (std::size_t i = 0; i < here.p.pairs.size(); ++i) {
-    const PairPower &a = here.p.pairs[i], &b = there.p.pairs[i];
-    ASSERT_GT(a.stderr_W, 0.0) << i;
-    EXPECT_LE(std::abs(a.power - b.power), 0.1 * a.stderr_W) << "pair " << i << ": " << a.power << " here, " << b.power << " 1 km away";
-    EXPECT_NEAR(a.stderr_W, b.stderr_W, 0.01 * a.stderr_W) << i;
-  }
-  EXPECT_NEAR(here.p.budget.detected, there.p.budget.detected, 1e-6 * here.p.budget.detected);
-}
-
-// Light transport has no length scale: every length of the scene times f, and the apertures'
-// areas times f^2, give the same powers (each path's solid angles are the same). The ray
-// offsets had a floor of 2e-10 m (2e-7 of 1 mm): at 1e-4 of this scene (a ball of 0.8 um)
-// that was 1e-5 of its radius, and the powers moved by 1e-4.
-TEST(Transport, PowersDoNotDependOnTheScenesSize) {
-  auto scene = [](double f) {
-    auto at = [&](double x, double y, double z) { return vec(f * Vec3(x, y, z)); };
-    auto len = [&](double x) { return fmt(f * x); };
-    return "[receiver]\narea = " + fmt(1e-6 * f * f) + "\n[[sensors]]\nname = \"A\"\nposition = " + at(0, 0, 0) +
-           "\n[[sensors]]\nname = \"B\"\nposition = " + at(0.06, 0.01, 0) + "\n[[sensors]]\nname = \"C\"\nposition = " +
-           at(0.03, 0.07, 0) + "\n[[sensors]]\nname = \"D\"\nposition = " + at(-0.02, 0.05, 0) + R"(
+// A Lambert ball, a glossy fixed ball, a board and a window over four sensors: the scene's
+// lengths times f, moved by o (metres), its apertures' areas times f^2.
+std::string ballsBoardAndWindow(const Vec3& o, double f) {
+  auto at = [&](double x, double y, double z) { return vec(f * Vec3(x, y, z) + o); };
+  auto len = [&](double x) { return fmt(f * x); };
+  return "[receiver]\narea = " + fmt(1e-6 * f * f) + "\n[[sensors]]\nname = \"A\"\nposition = " + at(0, 0, 0) +
+         "\n[[sensors]]\nname = \"B\"\nposition = " + at(0.06, 0.01, 0) + "\n[[sensors]]\nname = \"C\"\nposition = " +
+         at(0.03, 0.07, 0) + "\n[[sensors]]\nname = \"D\"\nposition = " + at(-0.02, 0.05, 0) + R"(
 [materials.matt]
 model = "lambert"
 reflectance = 0.6
@@ -1875,7 +1824,32 @@ material = { model = "lambert", reflectance = 0.3 }
 size = )" + "[" + len(0.2) + ", " + len(0.2) + "]\ndepth = " + len(1e-4) + "\ncenter = " + at(0.02, 0.03, 0) + R"(
 [cover]
 elevation = )" + len(0.004) + "\nthickness = " + len(0.002) + "\ncenter = " + at(0.02, 0.03, 0) + "\n";
-  };
+}
+
+// Powers do not depend on where the scene stands: moved 1 km (every position of the file:
+// sensors, board, window, the tracked object and a fixed one), a scene with a Lambert ball, a
+// glossy fixed ball, a board and a window gives the powers it gives at the origin, to a tenth
+// of their standard errors. Embree intersects in float; traced where it stands, the moved
+// scene's hits and ray offsets were 6e-5 m coarse and its powers off by 20 standard errors.
+TEST(Transport, PowersDoNotDependOnWhereTheSceneStands) {
+  auto scene = [](const Vec3& o) { return ballsBoardAndWindow(o, 1.0); };
+  const Traced here = run(scene(Vec3::Zero()), 20000), there = run(scene(Vec3(1000.0, -700.0, 300.0)), 20000);
+  ASSERT_EQ(here.p.pairs.size(), there.p.pairs.size());
+  for (std::size_t i = 0; i < here.p.pairs.size(); ++i) {
+    const PairPower &a = here.p.pairs[i], &b = there.p.pairs[i];
+    ASSERT_GT(a.stderr_W, 0.0) << i;
+    EXPECT_LE(std::abs(a.power - b.power), 0.1 * a.stderr_W) << "pair " << i << ": " << a.power << " here, " << b.power << " 1 km away";
+    EXPECT_NEAR(a.stderr_W, b.stderr_W, 0.01 * a.stderr_W) << i;
+  }
+  EXPECT_NEAR(here.p.budget.detected, there.p.budget.detected, 1e-6 * here.p.budget.detected);
+}
+
+// Light transport has no length scale: every length of the scene times f, and the apertures'
+// areas times f^2, give the same powers (each path's solid angles are the same). The ray
+// offsets had a floor of 2e-10 m (2e-7 of 1 mm): at 1e-4 of this scene (a ball of 0.8 um)
+// that was 1e-5 of its radius, and the powers moved by 1e-4.
+TEST(Transport, PowersDoNotDependOnTheScenesSize) {
+  auto scene = [](double f) { return ballsBoardAndWindow(Vec3::Zero(), f); };
   const Traced one = run(scene(1.0), 20000);
   for (const double f : {1e-4, 1e3}) {
     const Traced other = run(scene(f), 20000);
