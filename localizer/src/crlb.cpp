@@ -6,6 +6,7 @@
 #include <limits>
 #include <vector>
 
+#include "glint/localizer/frame.h"
 #include "glint/localizer/identifiability.h"
 #include "glint/optics/ideal.h"
 
@@ -36,8 +37,7 @@ Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, c
       D.row(row) = ((p - pe).normalized() + (p - pr).normalized()).transpose();
       ++row;
     }
-  const double sigmaMax = sigma.empty() ? 1.0 : *std::max_element(sigma.begin(), sigma.end());
-  const int ks = sigmaMax > 0 && std::isfinite(sigmaMax) ? std::ilogb(sigmaMax) : 0;
+  const int ks = exponentOfLargest(sigma);
   for (Eigen::Index i = 0; i < rows; ++i) {
     const double s = std::ldexp(sigma[std::size_t(i)], -ks);
     J.block<1, 3>(i, 0) = G.row(i) / s;

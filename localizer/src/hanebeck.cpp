@@ -20,6 +20,7 @@
 // solve gives r_k and c for the weights of a second, weighted solve.
 #include <Eigen/Dense>
 #include <cmath>
+#include <vector>
 
 #include "glint/localizer/frame.h"
 #include "glint/localizer/methods.h"
@@ -30,7 +31,7 @@ namespace {
 struct Row {
   std::size_t emitter, receiver;
   Vec2 C, e;
-  double w, sigmaW;
+  double w, sigmaW;  // sigmaW: in units of 2^kp (below)
 };
 }  // namespace
 
@@ -43,6 +44,9 @@ Estimate locateHanebeck(const Array& a, const Measurements& m, const Options& o)
   std::vector<Row> rows;
   std::vector<int> col(n, -1);
   int nEm = 0;
+  // The weights are relative (normalised to the largest): the sigmas in units of 2^kp, and
+  // below, the range sums' sigmas in units of 2^ks.
+  const int kp = exponentOfLargest(std::span<const double>(pw.sigmaPower.data(), std::size_t(pw.sigmaPower.size())));
   for (std::size_t k = 0; k < n; ++k)
     for (std::size_t j = 0; j < n; ++j) {
       const double wv = pw.directed(Eigen::Index(k), Eigen::Index(j));
@@ -51,7 +55,7 @@ Estimate locateHanebeck(const Array& a, const Measurements& m, const Options& o)
       const Vec2 ek = frame.toLocal(a.emitters[k]).head<2>(), rj = frame.toLocal(a.receivers[j]).head<2>();
       const double sp = pw.sigmaPower(Eigen::Index(k), Eigen::Index(j));
       const double p = m.power(Eigen::Index(k), Eigen::Index(j));
-      rows.push_back({k, j, rj - ek, ek, wv, std::isfinite(sp) ? 0.5 * sp * std::pow(p, -1.5) : std::nan("")});
+      rows.push_back({k, j, rj - ek, ek, wv, std::isfinite(sp) ? 0.5 * std::ldexp(sp, -kp) * std::pow(p, -1.5) : std::nan("")});
     }
   const bool known = o.gain.has_value();
   if (!known && nEm < 4) return Estimate::fail(Status::Insufficient, "an unknown gain needs four or more emitters");
@@ -91,9 +95,12 @@ Estimate locateHanebeck(const Array& a, const Measurements& m, const Options& o)
   auto uOf = [&](const Eigen::VectorXd& v) { return known ? uKnown : v(cols - 1); };
   if (haveSigma && uOf(*x) > 0) {
     const double c = std::sqrt(uOf(*x));
+    std::vector<double> sigmaW;
+    for (const auto& r : rows) sigmaW.push_back(r.sigmaW);
+    const int ks = exponentOfLargest(sigmaW);
     for (std::size_t i = 0; i < rows.size(); ++i) {
       const Row& r = rows[i];
-      const double rk = (*x)(2 + col[r.emitter]) / c, R = c * r.w, sR = c * r.sigmaW;
+      const double rk = (*x)(2 + col[r.emitter]) / c, R = c * r.w, sR = c * std::ldexp(r.sigmaW, -ks);
       const double d = std::max(std::abs(R - rk), 1e-12 * a.diameter());
       wts(Eigen::Index(i)) = 1.0 / (4 * d * d * sR * sR);
     }

@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "glint/localizer/frame.h"
 #include "glint/localizer/lm.h"
@@ -85,6 +86,12 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
       if (!(s > 0)) s = 0.01 * p;
       pr.obs.push_back({a.emitters[std::size_t(e)], a.receivers[std::size_t(r)], p, s});
     }
+  // The sigmas in units of 2^ks (exact): the residuals, the cost and the Fisher matrix stay
+  // within the doubles at any noise level; the residual and the covariance are scaled back.
+  std::vector<double> sigmas;
+  for (const auto& ob : pr.obs) sigmas.push_back(ob.sigma);
+  const int ks = exponentOfLargest(sigmas);
+  for (auto& ob : pr.obs) ob.sigma = std::ldexp(ob.sigma, -ks);
   // As many readings as unknowns is enough (an exactly determined system: residual 0).
   if (int(pr.obs.size()) < pr.dim()) return Estimate::fail(Status::Insufficient, "too few usable pairs for ml");
   const PlaneFrame frame = PlaneFrame::of(a);
@@ -150,7 +157,7 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
   e.status = Status::Ok;
   e.position = frame.toWorld(local);
   e.scale = pr.gainOf(best.x);
-  e.residual = std::sqrt(best.cost / static_cast<double>(pr.obs.size()));
+  e.residual = std::ldexp(std::sqrt(best.cost / static_cast<double>(pr.obs.size())), -ks);
   // Covariance from the Fisher matrix J^T J of the normalised residuals (the gain, when
   // unknown, is marginalised by taking the position block of the inverse).
   {
@@ -159,7 +166,7 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
     pr.eval(best.x, r, J);
     Eigen::FullPivLU<Eigen::MatrixXd> lu(J.transpose() * J);
     if (lu.isInvertible()) {
-      const Eigen::Matrix3d cov = lu.inverse().topLeftCorner<3, 3>();
+      const Eigen::Matrix3d cov = std::ldexp(1.0, ks) * lu.inverse().topLeftCorner<3, 3>() * std::ldexp(1.0, ks);
       if (cov.allFinite()) e.covariance = cov;
     }
   }

@@ -1,4 +1,5 @@
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 
 #include "glint/localizer/frame.h"
@@ -133,6 +134,13 @@ PlaneFrame PlaneFrame::of(const Array& a) {
 }
 
 
+int exponentOfLargest(std::span<const double> xs) {
+  double big = 0;
+  for (const double x : xs)
+    if (std::isfinite(x) && x > big) big = x;
+  return big > 0 ? std::ilogb(big) : 0;
+}
+
 PairW PairW::of(const Measurements& m, const std::optional<NoiseModel>& noise) {
   const auto n = m.power.rows();
   PairW w;
@@ -157,8 +165,15 @@ PairW PairW::of(const Measurements& m, const std::optional<NoiseModel>& noise) {
       if (a && b && i != j) {
         const double si = w.sigmaPower(i, j), sj = w.sigmaPower(j, i);
         if (std::isfinite(si) && std::isfinite(sj) && si > 0 && sj > 0) {
-          const double wi = 1 / (si * si), wj = 1 / (sj * sj);
-          p = (wi * m.power(i, j) + wj * m.power(j, i)) / (wi + wj);
+          // Inverse-variance weights in units of the larger sigma: the larger weight is in
+          // (1/4, 1]; a ratio of sigmas beyond the doubles leaves the better reading alone.
+          const double big = std::max(si, sj);
+          const int k = exponentOfLargest(std::span<const double>(&big, 1));
+          const double wi = 1 / (std::ldexp(si, -k) * std::ldexp(si, -k));
+          const double wj = 1 / (std::ldexp(sj, -k) * std::ldexp(sj, -k));
+          if (!std::isfinite(wi)) p = m.power(i, j);
+          else if (!std::isfinite(wj)) p = m.power(j, i);
+          else p = (wi * m.power(i, j) + wj * m.power(j, i)) / (wi + wj);
         } else {
           p = 0.5 * (m.power(i, j) + m.power(j, i));
         }

@@ -391,6 +391,63 @@ TEST(Methods, ArraysOfAnySizeLocateToTheSameRelativeAccuracy) {
   EXPECT_EQ(std::ldexp(1.0, 20) * r1.position, r0.position);
 }
 
+TEST(Methods, TheEstimatesDoNotDependOnTheNoisesScale) {
+  // The weights are relative: sigmas multiplied by 2^j give the same estimates, digit for
+  // digit, and ml's residual (normalised by sigma) scaled by 2^-j, at any j the doubles hold.
+  // Before, 1 / sigma^2 overflowed at --noise rel=1e-170 or abs=1e-320: spheroid said
+  // `insufficient`, ml `failed`, and hanebeck's second solve was silently skipped.
+  const Array a = test::colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}});
+  Measurements m = test::idealMeasurements(a, Vec3(0.05, 0.04, 0.03), 1.0);
+  for (Eigen::Index e = 0; e < 4; ++e)
+    for (Eigen::Index r = 0; r < 4; ++r) m.power(e, r) *= 1 + 1e-3 * std::sin(double(7 * e + 3 * r + 1));
+  for (const bool relative : {true, false}) {
+    auto noiseAt = [&](int j) {
+      NoiseModel nm;
+      (relative ? nm.rel : nm.abs) = std::ldexp(relative ? 0.01 : 1e-3, j);
+      Options o;
+      o.noise = nm;
+      return o;
+    };
+    for (const auto& meth : methods()) {
+      const Estimate e0 = meth.locate(a, m, noiseAt(0));
+      ASSERT_EQ(e0.status, Status::Ok) << meth.name << ": " << e0.note;
+      for (const int j : {-1000, -560, -200, 200, 450, 900}) {
+        const double sigmaMax = std::ldexp(relative ? 0.01 * m.power.maxCoeff() : 1e-3, j);
+        if (!(sigmaMax < 1e300) || !(std::ldexp(relative ? 0.01 * m.power.minCoeff() : 1e-3, j) > 1e-300)) continue;
+        const Estimate e = meth.locate(a, m, noiseAt(j));
+        const std::string what = meth.name + (relative ? " rel" : " abs") + " 2^" + std::to_string(j);
+        ASSERT_EQ(e.status, Status::Ok) << what << ": " << e.note;
+        EXPECT_EQ(e.position, e0.position) << what;
+        EXPECT_EQ(e.scale, e0.scale) << what;
+        EXPECT_EQ(meth.name == "ml" ? std::ldexp(e.residual, j) : e.residual, e0.residual) << what;
+      }
+    }
+  }
+  // Sigmas at the ends of the doubles (subnormal, or 1e-300 against 1e-2 in the two directions
+  // of one pair): the weighted pair is the better reading, and every method still locates.
+  // (Readings of 1e-18 W, so that ml's normalised residual, ~1e-22 W / sigma, is a double.)
+  Measurements faint = m;
+  faint.power *= 1e-20;
+  for (const auto& meth : methods()) {
+    Options o;
+    o.noise = NoiseModel{0.0, 1e-22};
+    const Estimate e0 = meth.locate(a, faint, o);
+    ASSERT_EQ(e0.status, Status::Ok) << meth.name << ": " << e0.note;
+    for (const double abs : {1e-320, 1e300}) {
+      o.noise = NoiseModel{0.0, abs};
+      const Estimate e = meth.locate(a, faint, o);
+      ASSERT_EQ(e.status, Status::Ok) << meth.name << " abs " << abs << ": " << e.note;
+      EXPECT_LT((e.position - e0.position).norm(), 1e-9) << meth.name << " abs " << abs;
+    }
+  }
+  m.stderr_.setConstant(1e-2);
+  m.stderr_(0, 1) = 1e-300;
+  const PairW w = PairW::of(m, std::nullopt);
+  EXPECT_EQ(w.combined(0, 1), 1 / std::sqrt(m.power(0, 1)));
+  EXPECT_EQ(w.combined(1, 0), w.combined(0, 1));
+  ASSERT_TRUE(w.combined.allFinite());
+}
+
 TEST(Methods, TheSolutionIsOnTheSideTheSensorsFace) {
   // The readings of a point and of its mirror image in the array's plane are the same; the
   // sensors' side (Array::facing) picks it. A board on a ceiling faces down, one in a laptop's

@@ -1,6 +1,7 @@
 #pragma once
 // The plane frame of a sensor array, and the per-position quantities every closed form uses.
 #include <optional>
+#include <span>
 
 #include "glint/localizer/types.h"
 
@@ -26,5 +27,11 @@ struct PairW {
   Eigen::MatrixXd sigmaPower; // sigma of each directed reading (NaN: unknown)
   static PairW of(const Measurements& m, const std::optional<NoiseModel>& noise);
 };
+
+// ilogb of the largest finite positive value in xs (0 if there is none). Dividing by 2 to
+// that power is exact and brings the largest to [1, 2): the weights 1 / sigma^2 computed from
+// sigmas so scaled neither overflow nor underflow at any noise level, and where nothing
+// overflows they have the digits of the unscaled ones (a power of two commutes with rounding).
+int exponentOfLargest(std::span<const double> xs);
 
 }  // namespace glint::localizer
