@@ -570,17 +570,20 @@ void bindCrlbLayout(py::module_& m) {
         const py::ssize_t np = py::ssize_t(r.positions.size());
         Array cov({np, py::ssize_t(3), py::ssize_t(3)}), st(np), gdop(np);
         py::array_t<bool> ok(np);
+        py::list notes;
         auto c = cov.mutable_unchecked<3>();
         for (py::ssize_t i = 0; i < np; ++i) {
           const auto& b = r.bounds[std::size_t(i)];
           for (int a = 0; a < 3; ++a)
             for (int q = 0; q < 3; ++q) c(i, a, q) = b.ok ? b.cov(a, q) : NAN;
           st.mutable_at(i) = b.ok ? b.sqrtTrace : NAN;
-          gdop.mutable_at(i) = b.ok && std::isfinite(b.gdop) ? b.gdop : NAN;
+          gdop.mutable_at(i) = std::isfinite(b.gdop) ? b.gdop : NAN;  // crlb.csv's gdop: the geometry alone
           ok.mutable_at(i) = b.ok;
+          notes.append(b.note);
         }
         py::dict d;
         d["positions"] = vectors(r.positions), d["cov"] = cov, d["sqrt_trace"] = st, d["gdop"] = gdop, d["ok"] = ok;
+        d["note"] = py::array(notes);
         return d;
       },
       py::arg("scene"), py::arg("positions"), py::arg("noise"), py::arg("gain_unknown"), py::arg("model"));

@@ -144,6 +144,17 @@ def test_crlb_and_layout_equal_the_command_line(tmp_path):
     rows = list(csv.DictReader(open(tmp_path / "crlb.csv")))
     assert [r["sqrt_trace"] for r in rows] == [g15(v) for v in c["sqrt_trace"]]
     assert c["cov"].shape == (len(rows), 3, 3)
+    # Where the Fisher matrix is singular (1led-4pd's mirror planes, the gain unknown) the
+    # bound is missing with its reason, and the GDOP, which the geometry alone fixes, is not.
+    one = "scenes/1led-4pd.toml"
+    on_planes = "positions={list=[[0.0, 0.8, 3.0], [0.5, 0.0, 3.0], [0.5, 0.8, 3.0]]}"
+    run_ok("crlb", SRC / one, "--set", on_planes, "--out", tmp_path / "planes.csv")
+    rows = list(csv.DictReader(open(tmp_path / "planes.csv")))
+    c = glint.crlb(glint.Scene.load(SRC / one, overrides=[on_planes]))
+    assert [r["gdop"] for r in rows] == [g15(v) for v in c["gdop"]]
+    assert [r["note"] for r in rows] == list(c["note"])
+    assert list(c["ok"]) == [False, False, True] and rows[0]["note"].startswith("singular Fisher matrix")
+    assert all(r["sqrt_trace"] == "" for r in rows[:2]) and np.isnan(c["sqrt_trace"][:2]).all()
     run_ok("layout", "analyze", MOUSE4, "--out", tmp_path / "lay")
     lay = glint.layout_analyze(glint.Scene.load(MOUSE4), out=tmp_path / "lay2")
     np.testing.assert_array_equal(lay["measures"], np.load(tmp_path / "lay" / "layout.npy"))
