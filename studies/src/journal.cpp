@@ -51,6 +51,11 @@ Journal::Journal(const std::string& path, std::string fingerprint, bool resume) 
   if (resume && std::filesystem::exists(path)) {
     std::ifstream in(path, std::ios::binary);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    // A head cut short (a run killed, or out of space, while writing it) holds no record.
+    if (text.size() < m_head.size() && m_head.compare(0, text.size(), text) == 0) {
+      restart();
+      return;
+    }
     if (text.compare(0, m_head.size(), m_head) != 0)
       throw InputError(path + ": written by another run (scene, mesh, overrides or options differ): delete it or run without --resume");
     readRecords(text, m_head.size(), m_payloads, m_ends);
@@ -89,7 +94,15 @@ void Journal::restart() {
   m_payloads.clear();
   m_ends.clear();
   m_next = 0;
-  writeSynced(m_head);
+  try {
+    writeSynced(m_head);
+  } catch (...) {
+    // Nothing of the run is in it: the file goes (a run that fails leaves no empty journal).
+    ::close(m_fd), m_fd = -1;
+    std::error_code ec;
+    std::filesystem::remove(m_path, ec);
+    throw;
+  }
 }
 
 void Journal::append(const std::string& payload) {

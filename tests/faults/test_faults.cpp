@@ -154,7 +154,7 @@ std::vector<Case> writingCommands() {
 // either had the room (exit 0, the reference bytes) or exits 1 naming the OS error, with
 // nothing under a final name and no temporary left behind.
 TEST(Faults, FullDiskAndFailingFsyncForEveryCommandThatWrites) {
-  int cases = 0;
+  int cases = 0, resumed = 0;
   for (const Case& c : writingCommands()) {
     const fs::path ref = scratch() / ("ref-" + c.name);
     const Result r = glint(withDir(c.args, ref));
@@ -183,9 +183,23 @@ TEST(Faults, FullDiskAndFailingFsyncForEveryCommandThatWrites) {
           << c.name << " " << bytes << ": " << f.err;
       for (const auto& [n, b] : expected) EXPECT_FALSE(got.count(n) && n.find(".journal") == std::string::npos) << c.name << " " << bytes << ": " << n << " exists";
       for (const auto& [n, b] : got) EXPECT_EQ(n.find(".tmp."), std::string::npos) << c.name << " " << bytes << ": temporary " << n << " left";
+      // A journal left behind is for --resume: with the room back, the resumed run completes
+      // with the reference bytes (an empty journal, left by a head that did not fit, was
+      // "written by another run").
+      bool journal = false;
+      for (const auto& [n, b] : got) journal = journal || n.find(".journal") != std::string::npos;
+      const bool resumable = c.name.rfind("simulate", 0) == 0 || c.name == "gap" || c.name == "calibrate";
+      if (journal && resumable) {
+        std::vector<std::string> again = withDir(c.args, d);
+        again.push_back("--resume");
+        const Result res = glint(again);
+        EXPECT_EQ(res.code, 0) << c.name << " " << bytes << " resumed: " << res.err;
+        EXPECT_EQ(filesBelow(d), expected) << c.name << " " << bytes << " resumed";
+        ++resumed;
+      }
     }
   }
-  std::cout << cases << " full-disk and fsync cases\n";
+  std::cout << cases << " full-disk and fsync cases, " << resumed << " journals resumed\n";
 }
 
 namespace {

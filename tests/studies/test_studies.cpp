@@ -89,6 +89,18 @@ TEST(Journal, KeepsVerifiedRecordsAndDropsACutOne) {
   bytes[bytes.find("first")] = 'F';
   spit(j, bytes);
   EXPECT_EQ(studies::Journal(j.string(), "run A", true).payloads().size(), 0u);
+  // A journal cut inside its head (a run killed, or out of space, while writing it) holds
+  // nothing: resuming starts it afresh instead of calling it another run's.
+  const std::string head = slurp(j).substr(0, std::string("glint-journal 2\nrun A\n").size());
+  for (const std::size_t cut : {std::size_t(0), std::size_t(5), head.size() - 1}) {
+    spit(j, head.substr(0, cut));
+    studies::Journal r(j.string(), "run A", true);
+    EXPECT_FALSE(r.resumed()) << cut;
+    EXPECT_EQ(r.payloads().size(), 0u) << cut;
+    r.append("first");
+    EXPECT_EQ(slurp(j).substr(0, head.size()), head) << cut;
+  }
+  EXPECT_EQ(studies::Journal(j.string(), "run A", true).payloads().size(), 1u);
   // Another run's journal is an input error naming the file.
   try {
     studies::Journal r(j.string(), "run B", true);

@@ -18,8 +18,9 @@ class Journal {
 public:
   // Opens `path`. With `resume` and an existing file, its fingerprint must equal
   // `fingerprint` (else InputError: "written by another run") and its verified records are
-  // in payloads(); otherwise the file is (re)started. Newlines in the fingerprint become
-  // spaces. InputError when it cannot be written.
+  // in payloads(); otherwise the file is (re)started, as it is when it holds no more than a
+  // prefix of the head (a run stopped while writing it). Newlines in the fingerprint become
+  // spaces. OsError when it cannot be written; a head that cannot be written removes the file.
   Journal(const std::string& path, std::string fingerprint, bool resume);
   ~Journal();
   Journal(const Journal&) = delete;
