@@ -139,7 +139,8 @@ class Scene:
 
 class Estimates:
     """One localiser's estimates over positions: position (P, 3) metres (NaN where not ok),
-    status (P,) strings, residual (P,), scale (P,) (the estimated gain)."""
+    status (P,) strings, residual (P,), scale (P,) (the estimated gain), and notes: {position
+    index: why} for every position that is not ok (estimates.csv has the status only)."""
 
     def __init__(self, d):
         self.method = d["method"]
@@ -147,6 +148,7 @@ class Estimates:
         self.status = d["status"]
         self.residual = d["residual"]
         self.scale = d["scale"]
+        self.notes = d["notes"]
 
     @property
     def ok(self) -> np.ndarray:

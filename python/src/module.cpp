@@ -390,9 +390,12 @@ py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k) {
     const char* name = localizer::statusName(e.status);
     for (std::size_t c = 0; c < kWidth; ++c) chars[i * kWidth + c] = *name ? char32_t(*name++) : U'\0';
   }
+  py::dict notes;  // why, at each position that is not ok
+  for (std::size_t i = 0; i < np; ++i)
+    if (const localizer::Estimate& e = r.at(i, k); e.status != localizer::Status::Ok) notes[py::int_(i)] = e.note;
   py::dict d;
   d["method"] = r.methods[k];
-  d["position"] = pos, d["status"] = status, d["residual"] = residual, d["scale"] = scale;
+  d["position"] = pos, d["status"] = status, d["residual"] = residual, d["scale"] = scale, d["notes"] = notes;
   return d;
 }
 

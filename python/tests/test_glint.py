@@ -117,6 +117,16 @@ def test_localize_on_arrays_equals_glint_localize(tmp_path):
     one = glint.localize(scene, power[0], stderr[0], method="ml", threads=1)
     assert one.position.shape == (1, 3) and one.status[0] == est["ml"].status[0]
     np.testing.assert_array_equal(one.position[0], est["ml"].position[0])
+    # Why a position is not ok: notes, by position index (estimates.csv has the status only).
+    for e in est.values():
+        assert sorted(e.notes) == [i for i in range(len(power)) if e.status[i] != "ok"]
+    closed = glint.localize(scene, power[:2], method="spheroid", model="product")
+    assert list(closed.status) == ["unsupported"] * 2
+    assert closed.notes == {0: "the closed forms assume the sum model", 1: "the closed forms assume the sum model"}
+    few = power[:1].copy()
+    few[0, 1:, :] = np.nan  # one reading left (F1 -> F1) for ml's four unknowns
+    few[0, 0, 1:] = np.nan
+    assert glint.localize(scene, few, method="ml").notes == {0: "too few usable pairs for ml"}
 
 
 def test_gap_equals_the_summary_json_of_glint_gap(tmp_path):
