@@ -96,14 +96,20 @@ Polygon parsePolygon(const std::string& text, double unit_m, const std::string& 
     const auto y = comma == std::string::npos ? std::nullopt : number(item.substr(comma + 1));
     if (!x || !y) throw InputError(flag + " " + text + ": expected \"x1,y1;x2,y2;x3,y3...\" (bad vertex \"" + item + "\")");
     poly.v.emplace_back(*x * unit_m, *y * unit_m);
+    // The scene's range of positions (docs/scene-format.md): the layout written inside the
+    // board must load again.
+    if (!(poly.v.back().cwiseAbs().maxCoeff() <= 1e6))
+      throw InputError(flag + " " + text + ": vertex " + std::to_string(poly.v.size()) + " (" + item +
+                       ") is out of range (components must be within 1e6 m, got " + num(poly.v.back().cwiseAbs().maxCoeff()) + " m)");
   }
   if (poly.v.size() > 3 && poly.v.back() == poly.v.front()) poly.v.pop_back();  // closed by repeating the first vertex
   if (poly.v.size() < 3) throw InputError(flag + " " + text + ": a polygon needs at least 3 vertices");
+  // A crossing outline first: a bow tie's signed area cancels, but "no area" would mislead.
+  if (const std::string why = selfIntersection(poly.v); !why.empty()) throw InputError(flag + " " + text + ": " + why);
   double area = 0;
   for (std::size_t i = 0, j = poly.v.size() - 1; i < poly.v.size(); j = i++)
     area += poly.v[j].x() * poly.v[i].y() - poly.v[i].x() * poly.v[j].y();
   if (!(std::abs(area) > 0)) throw InputError(flag + " " + text + ": the polygon has no area");
-  if (const std::string why = selfIntersection(poly.v); !why.empty()) throw InputError(flag + " " + text + ": " + why);
   return poly;
 }
 

@@ -748,6 +748,15 @@ TEST(Layout, TheBoardOutlineIsASimplePolygon) {
   EXPECT_NE(errorOf("0,0;10,0;10,10;20,10;20,20;10,20;10,5;0,10").find("crosses itself"), std::string::npos);
   // A narrow neck is not a crossing: (10, 11) passes 1 cm above the corner (10, 10).
   EXPECT_EQ(parsePolygon("0,0;10,0;10,10;20,10;20,20;10,20;10,11;0,10", 0.01, "--board").v.size(), 8u);
+  // A bow tie crosses itself (its signed area cancels: it was called "no area").
+  EXPECT_EQ(errorOf("0,0;10,10;10,0;0,10"), "--board 0,0;10,10;10,0;0,10: the outline crosses itself (the edge from vertex 1 meets "
+                                            "the edge from vertex 3)");
+  EXPECT_EQ(errorOf("0,0;10,0;20,0"), "--board 0,0;10,0;20,0: the outline folds back at vertex 3");  // along a line
+  // Within the scenes' range of positions (1e6 m): a layout optimised on a larger board was
+  // written with a sensor at 1000 km, a scene file glint then refused to read.
+  EXPECT_EQ(errorOf("0,0;1e9,0;0,1e9"), "--board 0,0;1e9,0;0,1e9: vertex 2 (1e9,0) is out of range (components must be within 1e6 m, "
+                                        "got 10000000 m)");
+  EXPECT_EQ(parsePolygon("0,0;1e8,0;0,1e8", 0.01, "--board").v.size(), 3u);
 }
 
 // A board that cannot hold the sensors with their spacing is an input error, not an
