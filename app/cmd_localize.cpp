@@ -75,6 +75,9 @@ Action addLocalize(CLI::App& app) {
     const localizer::MeasurementSet set =
         localizer::readMeasurementFile(o->measurements, array, o->column, readout ? &*readout : nullptr, o->threads);
     printWarnings(set.notes);
+    if (set.unnamed)
+      std::cerr << "warning: " << o->measurements << ": " << set.unnamed << " more readings left out (the first "
+                << localizer::MeasurementSet::kNamedNotes << " are named above)\n";
     if (set.saturated) std::cerr << "localize: " << set.saturated << " saturated readings left out\n";
     const std::string out = o->out.empty() ? (std::filesystem::path(o->measurements).parent_path() / "estimates.csv").string() : o->out;
     const studies::LocalizeResult r = studies::localizeSet(array, set, lo);

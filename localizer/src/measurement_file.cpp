@@ -174,6 +174,11 @@ public:
 
 private:
   std::string where(std::size_t row) const { return m_path + ":" + std::to_string(row) + ": "; }
+  // The first kNamedNotes rows left out are named; the rest are counted.
+  void leftOut(std::string note) {
+    if (m_out.notes.size() < MeasurementSet::kNamedNotes) m_out.notes.push_back(std::move(note));
+    else ++m_out.unnamed;
+  }
   int indexOf(std::string_view name) const {
     if (m_n <= kLinear) {  // a few names: compared in turn, no hashing
       for (std::size_t i = 0; i < m_n; ++i)
@@ -283,15 +288,15 @@ void RowReader::row(const std::vector<std::string_view>& f, std::size_t row) {
       ++m_out.saturated;
       char sat[32];
       std::snprintf(sat, sizeof sat, "%.15g", m_readout->saturation);
-      m_out.notes.push_back(where(row) + "left out: " + m_column + " = " + str(fv) + " counts (saturated: the readout saturates at " + sat + ")");
+      leftOut(where(row) + "left out: " + m_column + " = " + str(fv) + " counts (saturated: the readout saturates at " + sat + ")");
       return;
     }
     value = (value - m_readout->offset) * m_readout->wattsPerCount;
     se *= m_readout->wattsPerCount;
   }
   if (!std::isfinite(value) || value <= 0) {
-    m_out.notes.push_back(where(row) + "left out: " + m_column + " = " + str(fv) + (m_readout ? " counts" : "") + " (not a positive finite " +
-                          (m_readout ? "power after the readout)" : "number)"));
+    leftOut(where(row) + "left out: " + m_column + " = " + str(fv) + (m_readout ? " counts" : "") + " (not a positive finite " +
+            (m_readout ? "power after the readout)" : "number)"));
     return;
   }
   m.power(e, r) = value;

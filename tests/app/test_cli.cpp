@@ -477,6 +477,21 @@ TEST(CliLocalize, BadMeasurementFilesExit2AndWriteNothing) {
   EXPECT_CONTAINS(r.err, "nan.csv:3: left out");
   const auto rows = readCsv(dir / "nan.est.csv");
   for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_EQ(rows[i][2], "insufficient");
+  // A mostly dark sweep: the first 20 rows left out are named, the rest counted in one line.
+  {
+    std::ofstream dark(dir / "dark.csv");
+    dark << header;
+    const char* names[] = {"F1", "F2", "F3", "F4"};
+    for (int p = 0; p < 3; ++p)
+      for (int e = 0; e < 4; ++e)
+        for (int q = 0; q < 4; ++q) dark << p << ",0.05,0.04,0.03," << names[e] << "," << names[q] << ",0,0\n";
+  }
+  const Result dk = glint({"localize", src("scenes/mouse4.toml"), "--measurements", (dir / "dark.csv").string(), "--out",
+                           (dir / "dark.est.csv").string()});
+  EXPECT_EQ(dk.code, 0) << dk.err;
+  EXPECT_CONTAINS(dk.err, "dark.csv:21: left out: power = 0");
+  EXPECT_EQ(dk.err.find("dark.csv:22: left out"), std::string::npos) << dk.err;
+  EXPECT_CONTAINS(dk.err, "dark.csv: 28 more readings left out (the first 20 are named above)");
   EXPECT_EQ(glint({"localize", src("scenes/mouse4.toml"), "--measurements", (dir / "nan.csv").string(), "--method", "magic"}).code, 2);
   EXPECT_EQ(glint({"localize", src("scenes/mouse4.toml"), "--measurements", (dir / "nan.csv").string(), "--gain", "-3"}).code, 2);
 }

@@ -22,8 +22,10 @@ namespace glint::localizer {
 struct MeasurementSet {
   std::vector<std::size_t> positions;  // position indices, ascending
   std::vector<Measurements> data;      // same order
-  std::vector<std::string> notes;      // rows left out, each naming the file and row
+  std::vector<std::string> notes;      // rows left out, each naming the file and row (the first kNamedNotes)
+  std::size_t unnamed = 0;             // rows left out beyond those (a mostly dark sweep has thousands)
   std::size_t saturated = 0;           // readings left out at or above the readout's saturation
+  static constexpr std::size_t kNamedNotes = 20;
   bool hasTruth = false;               // the file has x, y, z columns
 };
 
