@@ -34,6 +34,8 @@ void Sweep::run(const BlockWork& work, SweepSink& sink) {
         m_journal = std::make_unique<Journal>(
             m_plan.journal, m_plan.fingerprint + " positions " + std::to_string(total) + " block " + std::to_string(block),
             m_plan.resume && exists);
+        if (m_plan.resume && exists && !m_journal->resumed() && m_plan.notice)
+          m_plan.notice("resume: " + m_plan.journal + " holds no block (its run stopped while starting it): starting from the beginning");
         if (m_journal->resumed()) {
           have = std::min(blocks, sink.restore(m_journal->payloads()));
           m_journal->keep(have);

@@ -194,6 +194,7 @@ TEST(Faults, FullDiskAndFailingFsyncForEveryCommandThatWrites) {
         again.push_back("--resume");
         const Result res = glint(again);
         EXPECT_EQ(res.code, 0) << c.name << " " << bytes << " resumed: " << res.err;
+        EXPECT_NE(res.err.find("resume: "), std::string::npos) << c.name << " " << bytes << " resumed: says nothing of the journal: " << res.err;
         EXPECT_EQ(filesBelow(d), expected) << c.name << " " << bytes << " resumed";
         ++resumed;
       }
