@@ -435,6 +435,9 @@ def test_a_missed_target_rel_error_warns_and_is_the_meta_json_of_glint_simulate(
     rel = sim.stderr / sim.power
     assert int((rel > 0.001).sum()) == sim.target_rel_error_missed["rows"]
     assert scene.simulate().target_rel_error_missed is None
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(glint.InputError, match=r"target_rel_error must be a finite number >= 0 \(got (-1|nan|inf)\)"):
+            scene.simulate(target_rel_error=bad)
 
 
 def test_sensors_on_a_ceiling_locate_the_object_below_them():

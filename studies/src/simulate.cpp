@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -30,8 +31,11 @@ scenes::SceneDesc withSimulateOptions(const scenes::SceneDesc& d, const Simulate
     if (*o.samples < 1) throw InputError("samples must be >= 1 (got " + std::to_string(*o.samples) + ")");
     s.simulation.samples = *o.samples;
   }
-  if (!(o.targetRelError >= 0) || !std::isfinite(o.targetRelError))
-    throw InputError("target relative error must be >= 0 (got " + std::to_string(o.targetRelError) + ")");
+  if (!(o.targetRelError >= 0) || !std::isfinite(o.targetRelError)) {
+    char got[32];
+    std::snprintf(got, sizeof got, "%.15g", o.targetRelError);
+    throw InputError(std::string("target_rel_error must be a finite number >= 0 (got ") + got + ")");
+  }
   return s;
 }
 
