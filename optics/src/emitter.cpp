@@ -44,7 +44,10 @@ EmitterModel::EmitterModel(double intensity_W_sr, std::shared_ptr<const AngularP
 }
 
 double EmitterModel::exponentFromHalfAngle(double halfAngle_rad) {
-  return -std::log(2.0) / std::log(std::cos(halfAngle_rad));
+  // ln cos t = ln(1 - 2 sin^2(t/2)), without the cancellation of 1 - cos t: log(cos t) is 0
+  // below t ~ 1e-8 rad (m = -inf) and loses digits below a degree.
+  const double s = std::sin(0.5 * halfAngle_rad);
+  return -std::log(2.0) / std::log1p(-2.0 * s * s);
 }
 
 double EmitterModel::totalFlux_W() const {

@@ -28,6 +28,10 @@ AngularPattern AngularPattern::fromTable(const std::vector<std::pair<double, dou
     if (a > 90.0) throw InputError(row + ": angles must be at most 90 deg");
     if (v < 0.0) throw InputError(row + ": values must be >= 0");
     if (i == 0 && !(v > 0.0)) throw InputError(row + ": the value on the axis must be > 0");
+    // The pattern lives in cos(angle): two angles must have different cosines in doubles.
+    if (i > 0 && !(std::cos(a * kPi / 180.0) < std::cos(t[i - 1].first * kPi / 180.0)))
+      throw InputError(row + ": too close to the previous angle (the same cos(angle) in double precision)");
+    if (!std::isfinite(v / t.front().second)) throw InputError(row + ": the value relative to the axis's is beyond the doubles");
   }
   AngularPattern p;
   const double v0 = t.front().second;

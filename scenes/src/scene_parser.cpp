@@ -152,6 +152,14 @@ struct Parser {
     return spec.has("pattern_90") ? pattern(spec, *spec.get("pattern_90"), "pattern_90") : nullptr;
   }
 
+  // A table pattern is normalised over its cone (a receiver's too: the bidirectional
+  // estimator samples it), so the cone must have a solid angle in doubles.
+  template <class Pick>
+  static void patternCone(const Pick& pick, double cutoff) {
+    if (auto [t, n] = pick("cutoff_deg"); n && !(std::cos(degToRad(cutoff)) < 1.0))
+      t->fail(*n, "cutoff_deg", "leaves the pattern no solid angle (cos(cutoff) is 1 in double precision; got " + fmtNum(cutoff) + ")");
+  }
+
   optics::EmitterModel emitter(const TableReader* own, const TableReader& defaults) {
     auto pick = [&](const char* key) { return pickKey(own, defaults, key); };
     for (const TableReader* t : {own, &defaults}) {
@@ -175,6 +183,7 @@ struct Parser {
       const double h = spec->number(n, "half_angle_deg");
       spec->inRange(n, "half_angle_deg", h, 0.0, true, 90.0, true);
       m = optics::EmitterModel::exponentFromHalfAngle(degToRad(h));
+      if (!std::isfinite(m)) spec->fail(n, "half_angle_deg", "is too small: the exponent m = -ln 2 / ln cos(half angle) is beyond the doubles (got " + fmtNum(h) + ")");
     }
     double i0 = 1.0, cutoff = 90.0, radius = 0.0;
     if (auto [t, n] = pick("intensity"); n) {
@@ -191,8 +200,10 @@ struct Parser {
       t->nonNegative(*n, "radius", radius);
       if (radius > 0) sizeRange(*t, *n, "radius", len(radius));
     }
-    if (spec->has("pattern"))
+    if (spec->has("pattern")) {
+      patternCone(pick, cutoff);
       return optics::EmitterModel(i0, pattern(*spec, *spec->get("pattern")), degToRad(cutoff), len(radius), plane90(*spec));
+    }
     return optics::EmitterModel(i0, m, degToRad(cutoff), len(radius));
   }
 
@@ -227,6 +238,7 @@ struct Parser {
       magnitude(*t, *node, "responsivity", resp, 1e-30, 1e30, "A/W");
     }
     if (spec->has("pattern")) {
+      patternCone(pick, cutoff);
       if (auto p90 = plane90(*spec)) return optics::ReceiverModel(a, pattern(*spec, *spec->get("pattern")), p90, degToRad(cutoff), resp);
       return optics::ReceiverModel(a, pattern(*spec, *spec->get("pattern")), degToRad(cutoff), resp);
     }

@@ -34,8 +34,16 @@ TEST(Emitter, HalfAngleGivesHalfIntensity) {
     const EmitterModel e(2.0, m, kPi / 2, 0.0);
     EXPECT_TRUE(test::relNear(e.intensity(std::cos(degToRad(h))), 1.0, 1e-12)) << "half angle " << h;
   }
-  // 60 degrees: cos = 1/2, so m = 1 exactly (a Lambertian LED).
+  // 60 degrees: cos = 1/2, so m = 1 exactly (a Lambertian LED); 45: cos^2 = 1/2, m = 2.
   EXPECT_NEAR(EmitterModel::exponentFromHalfAngle(degToRad(60.0)), 1.0, 1e-12);
+  EXPECT_NEAR(EmitterModel::exponentFromHalfAngle(degToRad(45.0)), 2.0, 1e-15);
+  // Narrow beams against the series -ln cos t = t^2/2 + t^4/12 + t^6/45 (its next term is
+  // 2e-17 of the sum at t = 2e-3 rad): ln(cos t) lost the digits of 1 - cos t (3e-7 relative
+  // at 1e-3 deg) and was 0 below 1e-8 rad, m = -inf, which failed an internal check (exit 1).
+  for (double h : {0.1, 1e-3, 1e-7, 1e-12}) {
+    const double t = degToRad(h), series = t * t / 2 + std::pow(t, 4) / 12 + std::pow(t, 6) / 45;
+    EXPECT_TRUE(test::relNear(EmitterModel::exponentFromHalfAngle(t), std::log(2.0) / series, 1e-13)) << "half angle " << h;
+  }
 }
 
 TEST(Emitter, NothingBeyondCutoff) {

@@ -127,6 +127,11 @@ TEST(Pattern, BadTablesAreInputErrors) {
   EXPECT_NE(errorOf({{0, 0}, {10, 0.5}}).find("axis must be > 0"), std::string::npos);
   EXPECT_NE(errorOf({{0, 1}, {10, NAN}}).find("finite"), std::string::npos);
   EXPECT_NE(errorOf({{0, 1}, {10, NAN}}).find("p.csv: row 2"), std::string::npos);
+  // The pattern lives in cos(angle): rows whose cosines are equal in doubles, and values whose
+  // ratio to the axis's overflows, were accepted and failed an internal check later (exit 1).
+  EXPECT_EQ(errorOf({{0, 1}, {1e-7, 0}}), "p.csv: row 2 (1e-07 deg, 0): too close to the previous angle (the same cos(angle) in double precision)");
+  EXPECT_EQ(errorOf({{0, 1e-300}, {10, 1e300}}), "p.csv: row 2 (10 deg, 1e+300): the value relative to the axis's is beyond the doubles");
+  EXPECT_EQ(errorOf({{0, 1}, {1e-5, 0}}), "<no error>");  // cos(1e-5 deg) = 1 - 1.5e-14: resolved
 }
 
 // Two planes (pattern.h): v(mu, phi) = v0 cos^2 phi + v90 sin^2 phi.

@@ -251,6 +251,20 @@ TEST(ParserErrors, ExponentAndHalfAngle) {
   EXPECT_CONTAINS(e, "bad.toml:20:18: emitter.half_angle_deg cannot be given together with emitter.exponent");
 }
 
+TEST(ParserErrors, BeamsTheDoublesCannotHold) {
+  // A half angle whose exponent overflows, and a table pattern's cone with no solid angle
+  // (its normalisation failed an internal check: exit 1 instead of 2).
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[emitter]\nhalf_angle_deg = 1e-300\n"),
+                  "bad.toml:19:18: emitter.half_angle_deg is too small: the exponent m = -ln 2 / ln cos(half angle) is beyond the doubles");
+  EXPECT_NO_THROW(parseSceneString(std::string(kBase) + "[emitter]\nhalf_angle_deg = 1e-9\n", "ok.toml"));
+  const std::string beam = "pattern = [[0.0, 1.0], [10.0, 0.5], [20.0, 0.0]]\ncutoff_deg = 1e-9\n";
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[emitter]\n" + beam),
+                  "emitter.cutoff_deg leaves the pattern no solid angle (cos(cutoff) is 1 in double precision; got 1e-09)");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[receiver]\n" + beam),
+                  "receiver.cutoff_deg leaves the pattern no solid angle (cos(cutoff) is 1 in double precision; got 1e-09)");
+  EXPECT_NO_THROW(parseSceneString(std::string(kBase) + "[emitter]\nexponent = 1.0\ncutoff_deg = 1e-9\n", "ok.toml"));
+}
+
 TEST(ParserErrors, OverrideErrorsNameTheFlag) {
   EXPECT_CONTAINS(errorOf(kBase, {"object.radius=-1"}), "--set object.radius=-1: object.radius must be > 0 (got -1)");
   EXPECT_CONTAINS(errorOf(kBase, {"object.radiuss=1"}), "--set object.radiuss=1: unknown key object.radiuss");
