@@ -152,6 +152,17 @@ struct Parser {
     return spec.has("pattern_90") ? pattern(spec, *spec.get("pattern_90"), "pattern_90") : nullptr;
   }
 
+  // cutoff_deg in (0, 90], and not 0 in radians (5e-324 deg is).
+  template <class Pick>
+  static double cutoffDeg(const Pick& pick) {
+    auto [t, n] = pick("cutoff_deg");
+    if (!n) return 90.0;
+    const double c = t->number(*n, "cutoff_deg");
+    t->inRange(*n, "cutoff_deg", c, 0.0, true, 90.0, false);
+    if (!(degToRad(c) > 0)) t->fail(*n, "cutoff_deg", "must be in (0, 90] (got " + fmtNum(c) + ": 0 in radians)");
+    return c;
+  }
+
   // A table pattern is normalised over its cone (a receiver's too: the bidirectional
   // estimator samples it), so the cone must have a solid angle in doubles.
   template <class Pick>
@@ -191,10 +202,7 @@ struct Parser {
       t->positive(*n, "intensity", i0);
       magnitude(*t, *n, "intensity", i0, 1e-30, 1e30, "W/sr");
     }
-    if (auto [t, n] = pick("cutoff_deg"); n) {
-      cutoff = t->number(*n, "cutoff_deg");
-      t->inRange(*n, "cutoff_deg", cutoff, 0.0, true, 90.0, false);
-    }
+    cutoff = cutoffDeg(pick);
     if (auto [t, n] = pick("radius"); n) {
       radius = t->number(*n, "radius");
       t->nonNegative(*n, "radius", radius);
@@ -228,10 +236,7 @@ struct Parser {
       n = spec->number(node, "exponent");
       spec->nonNegative(node, "exponent", n);
     }
-    if (auto [t, node] = pick("cutoff_deg"); node) {
-      cutoff = t->number(*node, "cutoff_deg");
-      t->inRange(*node, "cutoff_deg", cutoff, 0.0, true, 90.0, false);
-    }
+    cutoff = cutoffDeg(pick);
     if (auto [t, node] = pick("responsivity"); node) {
       resp = t->number(*node, "responsivity");
       t->positive(*node, "responsivity", resp);

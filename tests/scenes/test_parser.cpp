@@ -263,6 +263,10 @@ TEST(ParserErrors, BeamsTheDoublesCannotHold) {
   EXPECT_CONTAINS(errorOf(std::string(kBase) + "[receiver]\n" + beam),
                   "receiver.cutoff_deg leaves the pattern no solid angle (cos(cutoff) is 1 in double precision; got 1e-09)");
   EXPECT_NO_THROW(parseSceneString(std::string(kBase) + "[emitter]\nexponent = 1.0\ncutoff_deg = 1e-9\n", "ok.toml"));
+  // A cutoff that is 0 in radians (it passed the range check in degrees).
+  for (const char* part : {"emitter", "receiver"})
+    EXPECT_CONTAINS(errorOf(std::string(kBase) + "[" + part + "]\ncutoff_deg = 5e-324\n"),
+                    std::string(part) + ".cutoff_deg must be in (0, 90] (got 4.94065645841247e-324: 0 in radians)");
 }
 
 TEST(ParserErrors, OverrideErrorsNameTheFlag) {
