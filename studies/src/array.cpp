@@ -27,6 +27,16 @@ localizer::Array arrayOf(const scenes::SceneDesc& d) {
   return a;
 }
 
+ArrayPlane::ArrayPlane(const localizer::Array& a) : m_frame(localizer::PlaneFrame::of(a)), m_tolerance(1e-6 * a.diameter()) {}
+
+bool ArrayPlane::holds(const Vec3& p) const { return m_frame.planar && std::abs(m_frame.toLocal(p).z()) <= m_tolerance; }
+
+std::string inPlaneSentence(const std::string& what, std::size_t inPlane, std::size_t ok) {
+  return what + ": " + std::to_string(inPlane) + " of its " + std::to_string(ok) +
+         " estimates lie in the array's plane (within 1e-6 of its size), where no object above the sensors can be: the "
+         "readings fall off faster than the model allows, and its best point is on the plane";
+}
+
 std::vector<Vec3> sensorNormals(const scenes::SceneDesc& d) {
   std::vector<Vec3> n;
   for (const auto& s : d.sensors) n.push_back(s.normal);

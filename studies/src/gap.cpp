@@ -200,13 +200,14 @@ void intensityGap(const scenes::SceneDesc& d, const localizer::Array& array, Gap
 // The per-entry samples of the summary, gathered chunk by chunk in position order.
 struct EntrySamples {
   bool run = false;
-  std::size_t ok = 0;
+  std::size_t ok = 0, inPlane = 0;
   std::vector<std::size_t> statuses = std::vector<std::size_t>(std::size(localizer::kStatuses), 0);
   std::vector<double> err, surf, glint, nearest;
   Vec3 bias = Vec3::Zero();
 };
 
-void gather(const GapResult& r, const std::vector<GapRow>& rows, std::size_t count, std::vector<EntrySamples>& acc) {
+void gather(const GapResult& r, const ArrayPlane& plane, const std::vector<GapRow>& rows, std::size_t count,
+            std::vector<EntrySamples>& acc) {
   const std::size_t nI = r.inputs.size(), nM = r.models.size(), nK = r.methods.size();
   for (std::size_t i = 0; i < count; ++i)
     for (std::size_t e = 0; e < nI * nM * nK; ++e) {
@@ -215,6 +216,7 @@ void gather(const GapResult& r, const std::vector<GapRow>& rows, std::size_t cou
       ++a.statuses[std::size_t(row.est.status)];
       if (row.est.status != localizer::Status::Ok) continue;
       ++a.ok;
+      a.inPlane += plane.holds(row.est.position);
       a.err.push_back(row.err.norm()), a.surf.push_back(row.surf.norm()), a.glint.push_back(row.glint.norm());
       a.nearest.push_back(row.glintNearest);
       a.bias += row.err;
@@ -231,7 +233,7 @@ void summarise(GapResult& r, const std::vector<EntrySamples>& acc) {
         GapEntry e;
         e.input = gapInputName(r.inputs[in]), e.model = r.models[mo].name(), e.method = r.methods[me];
         e.positions = np;
-        e.ok = a.ok;
+        e.ok = a.ok, e.inPlane = a.inPlane;
         e.statuses = a.statuses;
         e.bias = e.ok ? Vec3(a.bias / double(e.ok)) : Vec3::Constant(NAN);
         e.err = GapStats::of(a.err), e.surf = GapStats::of(a.surf), e.glint = GapStats::of(a.glint), e.nearest = GapStats::of(a.nearest);
@@ -335,6 +337,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
   const std::size_t perPosition = r.inputs.size() * r.models.size() * r.methods.size();
   if (!stream) r.rows.reserve(r.positions.size() * perPosition);
   std::vector<EntrySamples> acc(perPosition);
+  const ArrayPlane plane(array);
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
   // Chunks of positions, localised in parallel; their rows go to the stream (and are dropped)
   // or to the result.
@@ -347,7 +350,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
     });
     if (first == 0)
       for (std::size_t e = 0; e < perPosition; ++e) acc[e].run = rows[e].present && rows[e].est.status != localizer::Status::Unsupported;
-    gather(r, rows, count, acc);
+    gather(r, plane, rows, count, acc);
     if (stream) stream->rows(r, rows, first, count);
     else std::move(rows.begin(), rows.end(), std::back_inserter(r.rows));
   }
@@ -355,6 +358,17 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
   summarise(r, acc);
   r.complete = true;
   return r;
+}
+
+std::string inPlaneWarning(const GapResult& r) {
+  std::string list;
+  for (const auto& e : r.entries)
+    if (e.inPlane)
+      list += (list.empty() ? "" : ", ") + e.method + " (" + e.input + ", " + e.model + ") " + std::to_string(e.inPlane) + " of " +
+              std::to_string(e.ok);
+  if (list.empty()) return "";
+  return "ok estimates in the array's plane (within 1e-6 of its size), where no object above the sensors can be: " + list +
+         " (the readings fall off faster than the model allows)";
 }
 
 }  // namespace glint::studies

@@ -15,6 +15,7 @@
 #include "glint/localizer/methods.h"
 #include "glint/optics/error.h"
 #include "glint/optics/memory.h"
+#include "glint/studies/array.h"
 #include "glint/studies/files.h"
 
 namespace glint::studies {
@@ -278,6 +279,18 @@ std::string crlbCsv(const CrlbResult& r) {
     text << "," << (std::isfinite(c.gdop) ? num(c.gdop) : std::string()) << "," << csvField(c.note) << "\n";
   }
   return text.str();
+}
+
+std::vector<std::string> inPlaneWarnings(const localizer::Array& a, const LocalizeResult& r) {
+  const ArrayPlane plane(a);
+  std::vector<std::string> out;
+  for (std::size_t k = 0; k < r.methods.size(); ++k) {
+    std::size_t ok = 0, in = 0;
+    for (std::size_t i = 0; i < r.positions.size(); ++i)
+      if (const auto& e = r.at(i, k); e.status == localizer::Status::Ok) ++ok, in += plane.holds(e.position);
+    if (in) out.push_back(inPlaneSentence(r.methods[k], in, ok));
+  }
+  return out;
 }
 
 }  // namespace glint::studies

@@ -246,6 +246,7 @@ void warningsSection(std::ostringstream& h, const scenes::SceneDesc& d, const Ga
     if (!parts.empty())
       item(e.method + " (" + e.input + " input, " + e.model + " model): no estimate at " + std::to_string(e.positions - e.ok) + " of " +
            std::to_string(e.positions) + " positions (" + parts + ")");
+    if (e.inPlane) item(inPlaneSentence(e.method + " (" + e.input + " input, " + e.model + " model)", e.inPlane, e.ok));
   }
   std::map<std::size_t, bool> lit;
   for (const auto& r : pairs.rows) lit[r.position] = lit[r.position] || r.power > 0;

@@ -683,6 +683,52 @@ TEST(Gap, ControlRowsOfEveryShippedSceneAreExact) {
   }
 }
 
+// Estimates in the array's plane are named: a Lambert ball under eq. 1 puts ml's best point
+// on the sensors' plane (|z| ~ 1e-9 m), with status ok, at most positions.
+TEST(Gap, EstimatesInTheArraysPlaneAreCounted) {
+  // The plane test itself, on a tilted array: 1e-6 of the diameter from the plane.
+  localizer::Array a;
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(0.7, Vec3(1, 2, 0).normalized()).toRotationMatrix();
+  for (const Vec3& q : {Vec3(0.03, 0.02, 0), Vec3(0.09, 0.05, 0), Vec3(0.06, 0.10, 0), Vec3(0.02, 0.09, 0)}) {
+    a.names.push_back("S"), a.emitters.push_back(turn * q), a.receivers.push_back(turn * q);
+  }
+  const studies::ArrayPlane plane(a);
+  const double tol = 1e-6 * a.diameter();
+  const Vec3 up = turn * Vec3::UnitZ(), inside = turn * Vec3(0.05, 0.04, 0);
+  EXPECT_TRUE(plane.holds(inside + 0.9 * tol * up));
+  EXPECT_TRUE(plane.holds(inside - 0.9 * tol * up));
+  EXPECT_FALSE(plane.holds(inside + 1.1 * tol * up));
+  // localize: one warning per method that has such estimates.
+  studies::LocalizeResult r;
+  r.methods = {"selig", "ml"};
+  r.positions = {0, 1};
+  auto est = [&](const Vec3& p) {
+    localizer::Estimate e;
+    e.status = localizer::Status::Ok, e.position = p;
+    return e;
+  };
+  r.estimates = {est(inside + 0.03 * up), est(inside + 1e-9 * up), est(inside + 0.02 * up), est(inside + 0.04 * up)};
+  const auto w = studies::inPlaneWarnings(a, r);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].rfind("ml: 1 of its 2 estimates lie in the array's plane", 0), 0u) << w[0];
+  // The gap study on mouse4-lambert's ray-traced readings.
+  const scenes::SceneDesc d = scenes::parseSceneFile(
+      src("scenes/mouse4-lambert.toml"), {"simulation.samples=2000", "gap.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 6.0, 4.0], steps = [2, 2, 2] }"});
+  studies::GapOptions o;
+  o.methods = {localizer::findMethod("ml"), localizer::findMethod("selig")};
+  const studies::GapResult g = studies::runGap(d, o);
+  ASSERT_TRUE(g.complete);
+  std::size_t mlIn = 0;
+  for (const auto& e : g.entries) {
+    if (e.input == "ideal" || e.method == "selig") {
+      EXPECT_EQ(e.inPlane, 0u) << e.method << " " << e.input;
+    }
+    if (e.input == "raytrace" && e.method == "ml" && e.model == "sum") mlIn = e.inPlane;
+  }
+  EXPECT_GT(mlIn, 4u);
+  EXPECT_NE(studies::inPlaneWarning(g).find("ml (raytrace, sum) " + std::to_string(mlIn) + " of 8"), std::string::npos) << studies::inPlaneWarning(g);
+}
+
 // Three co-located sensors: with the gain unknown no row is ok (the summary says
 // unidentifiable); told the gain (--gain known), ml and the closed forms are exact.
 TEST(Gap, ThreeColocatedSensorsAreUnidentifiableUntilTheGainIsKnown) {

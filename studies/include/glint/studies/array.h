@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "glint/localizer/calibrated.h"
+#include "glint/localizer/frame.h"
 #include "glint/localizer/identifiability.h"
 #include "glint/localizer/registry.h"
 #include "glint/localizer/types.h"
@@ -14,6 +15,22 @@
 namespace glint::studies {
 
 localizer::Array arrayOf(const scenes::SceneDesc& d);
+
+// Where a planar array's localisers put estimates that are no position above the sensors:
+// within 1e-6 of the array's diameter of its plane. They return |z| (a point and its mirror
+// image read alike), so readings that fall off faster than the model allows (a Lambert ball
+// under eq. 1) have their best point there, with status ok.
+class ArrayPlane {
+public:
+  explicit ArrayPlane(const localizer::Array& a);
+  bool holds(const Vec3& p) const;
+
+private:
+  localizer::PlaneFrame m_frame;
+  double m_tolerance;
+};
+// "WHAT: N of its OK estimates lie in the array's plane ..." (a warning's text).
+std::string inPlaneSentence(const std::string& what, std::size_t inPlane, std::size_t ok);
 std::vector<Vec3> sensorNormals(const scenes::SceneDesc& d);
 
 // The best common gain of a position for an ideal model: least squares in ln P, i.e. the

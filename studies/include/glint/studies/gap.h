@@ -68,6 +68,7 @@ struct GapStats {
 struct GapEntry {
   std::string input, model, method;
   std::size_t positions = 0, ok = 0;
+  std::size_t inPlane = 0;             // of the ok, the estimates in the array's plane (ArrayPlane)
   std::vector<std::size_t> statuses;   // positions per localizer::Status (kStatuses order)
   GapStats err, surf, glint, nearest;  // metres
   Vec3 bias = Vec3::Constant(NAN);     // mean of estimate - truth over the ok positions
@@ -182,5 +183,9 @@ struct GapPairs {
 GapPairs readGapPairs(const std::string& dir);
 // The same from a study in memory (what pairs.csv is written from).
 GapPairs gapPairsOf(const scenes::SceneDesc& d, const GapResult& r);
+
+// One line naming every entry with ok estimates in the array's plane (GapEntry::inPlane), or
+// "" when none has any.
+std::string inPlaneWarning(const GapResult& r);
 
 }  // namespace glint::studies

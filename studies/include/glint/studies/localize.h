@@ -63,6 +63,9 @@ LocalizeResult localizeSet(const localizer::Array& a, const localizer::Measureme
 LocalizeResult localizeArrays(const localizer::Array& a, const Eigen::MatrixXd& power, const Eigen::MatrixXd* stderr_,
                               const LocalizeOptions& o);
 
+// One warning per method with ok estimates in the array's plane (ArrayPlane, array.h).
+std::vector<std::string> inPlaneWarnings(const localizer::Array& a, const LocalizeResult& r);
+
 // estimates.csv: position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error (the
 // last four only when some position has the truth). Formatted by `threads` threads (0: all);
 // the bytes do not depend on it.
