@@ -140,7 +140,9 @@ class Scene:
 class Estimates:
     """One localiser's estimates over positions: position (P, 3) metres (NaN where not ok),
     status (P,) strings, residual (P,), scale (P,) (the estimated gain), and notes: {position
-    index: why} for every position that is not ok (estimates.csv has the status only)."""
+    index: why} for every position that is not ok (estimates.csv has the status only), and
+    in_plane (P,) bool: the ok estimates in the array's plane (within 1e-6 of its size), where
+    no object above the sensors can be (a RuntimeWarning counts them, as glint localize does)."""
 
     def __init__(self, d):
         self.method = d["method"]
@@ -149,6 +151,7 @@ class Estimates:
         self.residual = d["residual"]
         self.scale = d["scale"]
         self.notes = d["notes"]
+        self.in_plane = d["in_plane"]
 
     @property
     def ok(self) -> np.ndarray:
@@ -227,9 +230,11 @@ def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]]
         if not os.path.exists(path):
             raise InputError(f"model {path}: expected sum, product or a calibrated model file (no such file)")
         cal, model = CalibratedModel.load(path), "sum"
-    out = _core._localize(scene._core, np.asarray(power, dtype=np.float64),
-                          None if stderr is None else np.asarray(stderr, dtype=np.float64), methods,
-                          _gain_text(gain), model or "sum", cal, noise, _threads(threads))
+    out, in_plane = _core._localize(scene._core, np.asarray(power, dtype=np.float64),
+                                    None if stderr is None else np.asarray(stderr, dtype=np.float64), methods,
+                                    _gain_text(gain), model or "sum", cal, noise, _threads(threads))
+    for w in in_plane:
+        warnings.warn(w, RuntimeWarning, stacklevel=2)
     results = {d["method"]: Estimates(d) for d in out}
     if isinstance(method, str) and method != "all":
         return next(iter(results.values()))
@@ -252,8 +257,11 @@ def gap(scene: Scene, methods: Union[str, Sequence[str]] = "all", models: Sequen
     if calibrated is not None and not isinstance(calibrated, CalibratedModel):
         cal_file = os.fspath(calibrated)
         calibrated = CalibratedModel.load(cal_file)
-    return _core._gap(scene._core, names, list(models), calibrated, cal_file, _gain_text(gain) or "unknown",
-                      _threads(threads))
+    r = _core._gap(scene._core, names, list(models), calibrated, cal_file, _gain_text(gain) or "unknown",
+                   _threads(threads))
+    if r._in_plane_warning:
+        warnings.warn("gap: " + r._in_plane_warning, RuntimeWarning, stacklevel=2)
+    return r
 
 
 GapResult.summary = property(lambda self: json.loads(self._summary_json()),

@@ -373,9 +373,10 @@ localizer::Options localizerOptions(const std::string& model, std::optional<std:
   return o;
 }
 
-py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k) {
+py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k, const studies::ArrayPlane& plane) {
   const std::size_t np = r.positions.size();
   Array pos({py::ssize_t(np), py::ssize_t(3)}), residual(np), scale(np);
+  py::array_t<bool> inPlane{py::ssize_t(np)};
   // Statuses as a numpy "<U16" array, written in place (no Python object per position).
   constexpr std::size_t kWidth = 16;
   py::array status(py::dtype("<U16"), std::vector<py::ssize_t>{py::ssize_t(np)});
@@ -387,6 +388,7 @@ py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k) {
     for (int c = 0; c < 3; ++c) p(py::ssize_t(i), c) = ok ? e.position[c] : NAN;
     residual.mutable_at(py::ssize_t(i)) = ok ? e.residual : NAN;
     scale.mutable_at(py::ssize_t(i)) = ok ? e.scale : NAN;
+    inPlane.mutable_at(py::ssize_t(i)) = ok && plane.holds(e.position);
     const char* name = localizer::statusName(e.status);
     for (std::size_t c = 0; c < kWidth; ++c) chars[i * kWidth + c] = *name ? char32_t(*name++) : U'\0';
   }
@@ -396,6 +398,7 @@ py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k) {
   py::dict d;
   d["method"] = r.methods[k];
   d["position"] = pos, d["status"] = status, d["residual"] = residual, d["scale"] = scale, d["notes"] = notes;
+  d["in_plane"] = inPlane;
   return d;
 }
 
@@ -427,8 +430,9 @@ void bindLocalize(py::module_& m) {
           r = studies::localizeArrays(a, P, E ? &*E : nullptr, o);
         }
         py::list out;
-        for (std::size_t k = 0; k < r.methods.size(); ++k) out.append(estimatesDict(r, k));
-        return out;
+        const studies::ArrayPlane plane(a);
+        for (std::size_t k = 0; k < r.methods.size(); ++k) out.append(estimatesDict(r, k, plane));
+        return py::make_tuple(out, studies::inPlaneWarnings(a, r));
       },
       py::arg("scene"), py::arg("power"), py::arg("stderr"), py::arg("methods"), py::arg("gain"), py::arg("model"), py::arg("calibrated"),
       py::arg("noise"), py::arg("threads"));
@@ -525,6 +529,7 @@ void bindGap(py::module_& m) {
       .def_property_readonly("stderr", [](const Gap& g) { return cube(g.r.stderr_, g.r.sensors.size()); },
                              "The standard errors of the ray-traced powers (P, N, N).")
       .def("_summary_json", [](const Gap& g) { return studies::gapSummaryJson(g.r); })
+      .def_property_readonly("_in_plane_warning", [](const Gap& g) { return studies::inPlaneWarning(g.r); })
       .def("summary_markdown", [](const Gap& g) { return studies::gapSummaryMarkdown(g.r); }, "summary.md's text.")
       .def(
           "write", [](const Gap& g, const std::filesystem::path& dir) { studies::writeGapFiles(*g.d, g.r, dir.string()); }, py::arg("dir"),

@@ -9,6 +9,7 @@ import os
 import subprocess
 import threading
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -127,6 +128,29 @@ def test_localize_on_arrays_equals_glint_localize(tmp_path):
     few[0, 1:, :] = np.nan  # one reading left (F1 -> F1) for ml's four unknowns
     few[0, 0, 1:] = np.nan
     assert glint.localize(scene, few, method="ml").notes == {0: "too few usable pairs for ml"}
+
+
+def test_estimates_in_the_arrays_plane_are_marked_and_warned_as_on_the_command_line(tmp_path):
+    small = "gap.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 6.0, 4.0], steps = [2, 2, 2] }"
+    scene = glint.Scene.load(LAMBERT, overrides=["simulation.samples=2000", small, "positions.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 6.0, 4.0], steps = [2, 2, 2] }"])
+    sim = scene.simulate()
+    with pytest.warns(RuntimeWarning, match=r"^ml: \d+ of its 8 estimates lie in the array's plane"):
+        est = glint.localize(scene, sim.power, sim.stderr, method=["ml", "selig"])
+    ml = est["ml"]
+    assert ml.in_plane.dtype == bool and ml.in_plane.any() and not est["selig"].in_plane.any()
+    np.testing.assert_array_less(np.abs(ml.position[ml.in_plane, 2]), 1e-6 * 0.1)
+    assert not ml.in_plane[~ml.ok].any()
+    sim.to_csv(tmp_path / "m.csv")
+    r = run_ok("localize", LAMBERT, "--set", "positions.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 6.0, 4.0], steps = [2, 2, 2] }",
+               "--measurements", tmp_path / "m.csv", "--methods", "ml,selig", "--out", tmp_path / "e.csv")
+    assert f"warning: ml: {int(ml.in_plane.sum())} of its {int(ml.ok.sum())} estimates lie in the array's plane" in r.stderr
+    with pytest.warns(RuntimeWarning, match=r"gap: ok estimates in the array's plane .*ml \(raytrace, sum\)"):
+        glint.gap(scene, methods=["ml", "selig"], models=["sum"])
+    # An ideal sweep has none: no warning.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        m4 = glint.Scene.load(MOUSE4)
+        glint.localize(m4, m4.simulate().power, method="all")
 
 
 def test_gap_equals_the_summary_json_of_glint_gap(tmp_path):
