@@ -66,14 +66,19 @@ Action addCheck(CLI::App& app) {
         else std::snprintf(b, sizeof b, "%s %.6g", letter, exponent);
         return std::string(b);
       };
-      char em[256] = "", re[256] = "";
+      // The values that are not the defaults' (an emitting disc, a receiver cutoff, a responsivity).
+      char disc[48] = "", rcut[48] = "", resp[48] = "";
+      if (s.emitter.radius_m() > 0) std::snprintf(disc, sizeof disc, ", disc radius %.6g m", s.emitter.radius_m());
+      if (radToDeg(s.receiver.cutoff_rad()) < 90 - 1e-9) std::snprintf(rcut, sizeof rcut, ", cutoff %.6g deg", radToDeg(s.receiver.cutoff_rad()));
+      if (s.receiver.responsivity_A_W() != 1.0) std::snprintf(resp, sizeof resp, ", %.6g A/W", s.receiver.responsivity_A_W());
+      char em[320] = "", re[320] = "";
       if (s.emits())
-        std::snprintf(em, sizeof em, "emitter %s m (I0 %.6g W/sr, %s, cutoff %.6g deg)", vecStr(s.emitterPosition()).c_str(),
+        std::snprintf(em, sizeof em, "emitter %s m (I0 %.6g W/sr, %s, cutoff %.6g deg%s)", vecStr(s.emitterPosition()).c_str(),
                       s.emitter.intensity_W_sr(), spec("m", s.emitter.exponent(), s.emitter.pattern(), s.emitter.pattern90()).c_str(),
-                      radToDeg(s.emitter.cutoff_rad()));
+                      radToDeg(s.emitter.cutoff_rad()), disc);
       if (s.receives())
-        std::snprintf(re, sizeof re, "receiver %s m (A %.6g m2, %s)", vecStr(s.receiverPosition()).c_str(), s.receiver.area_m2(),
-                      spec("n", s.receiver.exponent(), s.receiver.pattern(), s.receiver.pattern90()).c_str());
+        std::snprintf(re, sizeof re, "receiver %s m (A %.6g m2, %s%s%s)", vecStr(s.receiverPosition()).c_str(), s.receiver.area_m2(),
+                      spec("n", s.receiver.exponent(), s.receiver.pattern(), s.receiver.pattern90()).c_str(), rcut, resp);
       std::printf("  %-8s %s%s%s\n", s.name.c_str(), em, s.emits() && s.receives() ? "  " : "", re);
     }
     if (d.separateParts() || !d.pairMask.empty())

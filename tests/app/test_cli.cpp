@@ -253,6 +253,13 @@ TEST(Cli, CheckSummary) {
   EXPECT_CONTAINS(r.out, "triangles: 5120");
   EXPECT_CONTAINS(r.out, "bounding box at position 0: min (0.045, 0.035, 0.025) m, max (0.055, 0.045, 0.035) m");
   EXPECT_CONTAINS(r.out, "positions: 1");
+  EXPECT_EQ(r.out.find("disc radius"), std::string::npos);  // the defaults are not repeated
+  // The values a user set beside the defaults: the emitting disc, the receiver's cutoff and responsivity.
+  const Result s = glint({"check", src("scenes/mouse4.toml"), "--set", "emitter.radius=0.1", "--set", "receiver.cutoff_deg=60.0", "--set",
+                          "receiver.responsivity=0.6"});
+  ASSERT_EQ(s.code, 0) << s.err;
+  EXPECT_CONTAINS(s.out, "cutoff 90 deg, disc radius 0.001 m)");
+  EXPECT_CONTAINS(s.out, "(A 1e-06 m2, n 1, cutoff 60 deg, 0.6 A/W)");
 }
 
 TEST(Cli, ShippedScenesLoadAndSimulate) {
