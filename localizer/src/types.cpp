@@ -167,8 +167,7 @@ PairW PairW::of(const Measurements& m, const std::optional<NoiseModel>& noise) {
         if (std::isfinite(si) && std::isfinite(sj) && si > 0 && sj > 0) {
           // Inverse-variance weights in units of the larger sigma: the larger weight is in
           // (1/4, 1]; a ratio of sigmas beyond the doubles leaves the better reading alone.
-          const double big = std::max(si, sj);
-          const int k = exponentOfLargest(std::span<const double>(&big, 1));
+          const int k = std::ilogb(std::max(si, sj));
           const double wi = 1 / (std::ldexp(si, -k) * std::ldexp(si, -k));
           const double wj = 1 / (std::ldexp(sj, -k) * std::ldexp(sj, -k));
           if (!std::isfinite(wi)) p = m.power(i, j);
