@@ -80,7 +80,7 @@ Action addGap(CLI::App& app) {
               << " models x " << r.methods.size() << " methods -> " << o->out << "/summary.md (" << r.traceSeconds << " s tracing)\n";
     const studies::DarkPositions dark = studies::darkPositions(r.power);
     if (dark.count) std::cerr << "warning: gap: " << studies::darkPositionsSentence(d, dark, r.positions.size(), r.positions[dark.first]) << "\n";
-    if (const std::string w = studies::inPlaneWarning(r); !w.empty()) std::cerr << "warning: gap: " << w << "\n";
+    for (const std::string& w : studies::gapWarnings(r)) std::cerr << "warning: gap: " << w << "\n";
     return kExitOk;
   };
 }

@@ -46,6 +46,13 @@ bool CalibratedModel::usable(std::size_t pair) const {
 
 Vec3 CalibratedModel::clamp(const Vec3& p) const { return p.cwiseMax(lo).cwiseMin(hi); }
 
+bool CalibratedModel::onFace(const Vec3& p) const {
+  const double tol = 1e-9 * (hi - lo).norm();
+  for (int a = 0; a < 3; ++a)
+    if (hi[a] > lo[a] && (std::abs(p[a] - lo[a]) <= tol || std::abs(p[a] - hi[a]) <= tol)) return true;
+  return false;
+}
+
 double CalibratedModel::parametricLogPower(std::size_t pair, const Vec3& p, Vec3* grad) const {
   const std::size_t n = size();
   {

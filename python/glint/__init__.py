@@ -142,7 +142,10 @@ class Estimates:
     status (P,) strings, residual (P,), scale (P,) (the estimated gain), and notes: {position
     index: why} for every position that is not ok (estimates.csv has the status only), and
     in_plane (P,) bool: the ok estimates in the array's plane (within 1e-6 of its size), where
-    no object above the sensors can be (a RuntimeWarning counts them, as glint localize does)."""
+    no object above the sensors can be (a RuntimeWarning counts them, as glint localize does),
+    and on_box_face (P,) bool: against a calibrated model, the ok estimates on a face of its
+    box, where the localiser holds them because the model does not extrapolate (their readings
+    may come from outside the calibration sweep; a RuntimeWarning counts them too)."""
 
     def __init__(self, d):
         self.method = d["method"]
@@ -152,6 +155,7 @@ class Estimates:
         self.scale = d["scale"]
         self.notes = d["notes"]
         self.in_plane = d["in_plane"]
+        self.on_box_face = d["on_box_face"]
 
     @property
     def ok(self) -> np.ndarray:
@@ -230,10 +234,10 @@ def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]]
         if not os.path.exists(path):
             raise InputError(f"model {path}: expected sum, product or a calibrated model file (no such file)")
         cal, model = CalibratedModel.load(path), "sum"
-    out, in_plane = _core._localize(scene._core, np.asarray(power, dtype=np.float64),
+    out, notices = _core._localize(scene._core, np.asarray(power, dtype=np.float64),
                                     None if stderr is None else np.asarray(stderr, dtype=np.float64), methods,
                                     _gain_text(gain), model or "sum", cal, noise, _threads(threads))
-    for w in in_plane:
+    for w in notices:
         warnings.warn(w, RuntimeWarning, stacklevel=2)
     results = {d["method"]: Estimates(d) for d in out}
     if isinstance(method, str) and method != "all":
@@ -259,8 +263,8 @@ def gap(scene: Scene, methods: Union[str, Sequence[str]] = "all", models: Sequen
         calibrated = CalibratedModel.load(cal_file)
     r = _core._gap(scene._core, names, list(models), calibrated, cal_file, _gain_text(gain) or "unknown",
                    _threads(threads))
-    if r._in_plane_warning:
-        warnings.warn("gap: " + r._in_plane_warning, RuntimeWarning, stacklevel=2)
+    for w in r._warnings:
+        warnings.warn("gap: " + w, RuntimeWarning, stacklevel=2)
     return r
 
 

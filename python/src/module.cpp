@@ -373,10 +373,12 @@ localizer::Options localizerOptions(const std::string& model, std::optional<std:
   return o;
 }
 
-py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k, const studies::ArrayPlane& plane) {
+// cal: the model the run was against (its method's ok estimates on the box's faces are marked).
+py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k, const studies::ArrayPlane& plane,
+                       const localizer::CalibratedModel* cal) {
   const std::size_t np = r.positions.size();
   Array pos({py::ssize_t(np), py::ssize_t(3)}), residual(np), scale(np);
-  py::array_t<bool> inPlane{py::ssize_t(np)};
+  py::array_t<bool> inPlane{py::ssize_t(np)}, onFace{py::ssize_t(np)};
   // Statuses as a numpy "<U16" array, written in place (no Python object per position).
   constexpr std::size_t kWidth = 16;
   py::array status(py::dtype("<U16"), std::vector<py::ssize_t>{py::ssize_t(np)});
@@ -389,6 +391,7 @@ py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k, const st
     residual.mutable_at(py::ssize_t(i)) = ok ? e.residual : NAN;
     scale.mutable_at(py::ssize_t(i)) = ok ? e.scale : NAN;
     inPlane.mutable_at(py::ssize_t(i)) = ok && plane.holds(e.position);
+    onFace.mutable_at(py::ssize_t(i)) = ok && cal && cal->onFace(e.position);
     const char* name = localizer::statusName(e.status);
     for (std::size_t c = 0; c < kWidth; ++c) chars[i * kWidth + c] = *name ? char32_t(*name++) : U'\0';
   }
@@ -398,7 +401,7 @@ py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k, const st
   py::dict d;
   d["method"] = r.methods[k];
   d["position"] = pos, d["status"] = status, d["residual"] = residual, d["scale"] = scale, d["notes"] = notes;
-  d["in_plane"] = inPlane;
+  d["in_plane"] = inPlane, d["on_box_face"] = onFace;
   return d;
 }
 
@@ -431,8 +434,8 @@ void bindLocalize(py::module_& m) {
         }
         py::list out;
         const studies::ArrayPlane plane(a);
-        for (std::size_t k = 0; k < r.methods.size(); ++k) out.append(estimatesDict(r, k, plane));
-        return py::make_tuple(out, studies::inPlaneWarnings(a, r));
+        for (std::size_t k = 0; k < r.methods.size(); ++k) out.append(estimatesDict(r, k, plane, o.calibrated));
+        return py::make_tuple(out, studies::localizeWarnings(a, o.calibrated, r));
       },
       py::arg("scene"), py::arg("power"), py::arg("stderr"), py::arg("methods"), py::arg("gain"), py::arg("model"), py::arg("calibrated"),
       py::arg("noise"), py::arg("threads"));
@@ -529,7 +532,7 @@ void bindGap(py::module_& m) {
       .def_property_readonly("stderr", [](const Gap& g) { return cube(g.r.stderr_, g.r.sensors.size()); },
                              "The standard errors of the ray-traced powers (P, N, N).")
       .def("_summary_json", [](const Gap& g) { return studies::gapSummaryJson(g.r); })
-      .def_property_readonly("_in_plane_warning", [](const Gap& g) { return studies::inPlaneWarning(g.r); })
+      .def_property_readonly("_warnings", [](const Gap& g) { return studies::gapWarnings(g.r); })
       .def("summary_markdown", [](const Gap& g) { return studies::gapSummaryMarkdown(g.r); }, "summary.md's text.")
       .def(
           "write", [](const Gap& g, const std::filesystem::path& dir) { studies::writeGapFiles(*g.d, g.r, dir.string()); }, py::arg("dir"),

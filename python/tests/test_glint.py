@@ -153,6 +153,26 @@ def test_estimates_in_the_arrays_plane_are_marked_and_warned_as_on_the_command_l
         glint.localize(m4, m4.simulate().power, method="all")
 
 
+def test_calibrated_estimates_on_the_box_faces_are_marked_and_warned_as_on_the_command_line(tmp_path):
+    box = "calibration.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 6.0, 4.0], steps = [3, 3, 2] }"
+    sweep = "positions.list=[[4.5, 4.5, 3.5], [4.5, 4.5, 6.5]]"  # a cell centre, and 2.5 cm above the box
+    scene = glint.Scene.load(MOUSE4, overrides=[box, sweep])
+    model = glint.calibrate(scene)
+    model.save(tmp_path / "model.json")
+    sim = scene.simulate(model="raytrace")
+    with pytest.warns(RuntimeWarning, match=r"^calibrated: 1 of its 2 estimates lie on a face of the calibrated box \(x 0.04 .. 0.06"):
+        est = glint.localize(scene, sim.power, sim.stderr, model=model)
+    assert est.on_box_face.dtype == bool and est.on_box_face.tolist() == [False, True]
+    assert est.position[1, 2] == pytest.approx(0.04, abs=1e-12)
+    sim.to_csv(tmp_path / "m.csv")
+    r = run_ok("localize", MOUSE4, "--set", box, "--set", sweep, "--measurements", tmp_path / "m.csv", "--model",
+               tmp_path / "model.json", "--out", tmp_path / "e.csv")
+    line = next(l for l in r.stderr.splitlines() if "calibrated box" in l)
+    assert line.startswith("warning: calibrated: 1 of its 2 estimates lie on a face of the calibrated box")
+    # The ideal laws' estimates are never marked.
+    assert not glint.localize(scene, sim.power, sim.stderr, method="selig").on_box_face.any()
+
+
 def test_gap_equals_the_summary_json_of_glint_gap(tmp_path):
     run_ok("calibrate", MOUSE4, "--out", tmp_path / "model.json", "--quiet")
     run_ok("gap", MOUSE4, "--out", tmp_path / "gap", "--calibrated", tmp_path / "model.json", "--quiet")

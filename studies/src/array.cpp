@@ -37,6 +37,14 @@ std::string inPlaneSentence(const std::string& what, std::size_t inPlane, std::s
          "readings fall off faster than the model allows, and its best point is on the plane";
 }
 
+std::string boxFaceSentence(const std::string& what, const Vec3& lo, const Vec3& hi, std::size_t onFace, std::size_t ok) {
+  char box[200];
+  std::snprintf(box, sizeof box, "x %.6g .. %.6g, y %.6g .. %.6g, z %.6g .. %.6g m", lo.x(), hi.x(), lo.y(), hi.y(), lo.z(), hi.z());
+  return what + ": " + std::to_string(onFace) + " of its " + std::to_string(ok) + " estimates lie on a face of the calibrated box (" +
+         box + "), where the localiser holds them because the model does not extrapolate: their readings may come from outside "
+         "the calibration sweep";
+}
+
 std::vector<Vec3> sensorNormals(const scenes::SceneDesc& d) {
   std::vector<Vec3> n;
   for (const auto& s : d.sensors) n.push_back(s.normal);

@@ -200,14 +200,14 @@ void intensityGap(const scenes::SceneDesc& d, const localizer::Array& array, Gap
 // The per-entry samples of the summary, gathered chunk by chunk in position order.
 struct EntrySamples {
   bool run = false;
-  std::size_t ok = 0, inPlane = 0;
+  std::size_t ok = 0, inPlane = 0, onBoxFace = 0;
   std::vector<std::size_t> statuses = std::vector<std::size_t>(std::size(localizer::kStatuses), 0);
   std::vector<double> err, surf, glint, nearest;
   Vec3 bias = Vec3::Zero();
 };
 
-void gather(const GapResult& r, const ArrayPlane& plane, const std::vector<GapRow>& rows, std::size_t count,
-            std::vector<EntrySamples>& acc) {
+void gather(const GapResult& r, const ArrayPlane& plane, const localizer::CalibratedModel* cal, const std::vector<GapRow>& rows,
+            std::size_t count, std::vector<EntrySamples>& acc) {
   const std::size_t nI = r.inputs.size(), nM = r.models.size(), nK = r.methods.size();
   for (std::size_t i = 0; i < count; ++i)
     for (std::size_t e = 0; e < nI * nM * nK; ++e) {
@@ -217,6 +217,7 @@ void gather(const GapResult& r, const ArrayPlane& plane, const std::vector<GapRo
       if (row.est.status != localizer::Status::Ok) continue;
       ++a.ok;
       a.inPlane += plane.holds(row.est.position);
+      if (cal && r.models[(e / nK) % nM].calibrated) a.onBoxFace += cal->onFace(row.est.position);
       a.err.push_back(row.err.norm()), a.surf.push_back(row.surf.norm()), a.glint.push_back(row.glint.norm());
       a.nearest.push_back(row.glintNearest);
       a.bias += row.err;
@@ -233,7 +234,7 @@ void summarise(GapResult& r, const std::vector<EntrySamples>& acc) {
         GapEntry e;
         e.input = gapInputName(r.inputs[in]), e.model = r.models[mo].name(), e.method = r.methods[me];
         e.positions = np;
-        e.ok = a.ok, e.inPlane = a.inPlane;
+        e.ok = a.ok, e.inPlane = a.inPlane, e.onBoxFace = a.onBoxFace;
         e.statuses = a.statuses;
         e.bias = e.ok ? Vec3(a.bias / double(e.ok)) : Vec3::Constant(NAN);
         e.err = GapStats::of(a.err), e.surf = GapStats::of(a.surf), e.glint = GapStats::of(a.glint), e.nearest = GapStats::of(a.nearest);
@@ -329,6 +330,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
     r.calibratedFile = o.calibratedFile;
     r.calibratedForm = o.calibrated->form == localizer::CalibratedModel::Form::Table ? "table" : "parametric";
     r.calibratedProvenance = o.calibrated->provenance;
+    r.calibratedLo = o.calibrated->lo, r.calibratedHi = o.calibrated->hi;
     r.atCalibrationNodes = calibrationNodes(*o.calibrated, r.positions);
   }
   for (const auto* m : methods) r.methods.push_back(m->name);
@@ -350,7 +352,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
     });
     if (first == 0)
       for (std::size_t e = 0; e < perPosition; ++e) acc[e].run = rows[e].present && rows[e].est.status != localizer::Status::Unsupported;
-    gather(r, plane, rows, count, acc);
+    gather(r, plane, cal, rows, count, acc);
     if (stream) stream->rows(r, rows, first, count);
     else std::move(rows.begin(), rows.end(), std::back_inserter(r.rows));
   }
@@ -369,6 +371,15 @@ std::string inPlaneWarning(const GapResult& r) {
   if (list.empty()) return "";
   return "ok estimates in the array's plane (within 1e-6 of its size), where no object above the sensors can be: " + list +
          " (the readings fall off faster than the model allows)";
+}
+
+std::vector<std::string> gapWarnings(const GapResult& r) {
+  std::vector<std::string> out;
+  if (std::string w = inPlaneWarning(r); !w.empty()) out.push_back(std::move(w));
+  for (const auto& e : r.entries)
+    if (e.onBoxFace)
+      out.push_back(boxFaceSentence(e.method + " (" + e.input + ", " + e.model + ")", r.calibratedLo, r.calibratedHi, e.onBoxFace, e.ok));
+  return out;
 }
 
 }  // namespace glint::studies

@@ -66,13 +66,15 @@ void applyGain(const std::optional<GainSetting>& given, double sceneGain, locali
 
 namespace {
 
+constexpr const char* kCalibratedMethod = "calibrated";  // the method column of a run against a calibrated model
+
 // The methods of a run: the calibrated model alone, or the chosen methods.
 std::vector<localizer::Method> runMethods(const LocalizeOptions& o) {
   std::vector<localizer::Method> out;
   if (o.calibrated) {
     const localizer::CalibratedModel* cm = o.calibrated;
     localizer::Method m;
-    m.name = "calibrated";
+    m.name = kCalibratedMethod;
     m.run = [cm](const localizer::Array& a, const localizer::Measurements& ms, const localizer::Options& op) {
       return localizer::locateCalibrated(*cm, a, ms, op);
     };
@@ -289,6 +291,18 @@ std::vector<std::string> inPlaneWarnings(const localizer::Array& a, const Locali
     for (std::size_t i = 0; i < r.positions.size(); ++i)
       if (const auto& e = r.at(i, k); e.status == localizer::Status::Ok) ++ok, in += plane.holds(e.position);
     if (in) out.push_back(inPlaneSentence(r.methods[k], in, ok));
+  }
+  return out;
+}
+
+std::vector<std::string> localizeWarnings(const localizer::Array& a, const localizer::CalibratedModel* cal, const LocalizeResult& r) {
+  std::vector<std::string> out = inPlaneWarnings(a, r);
+  for (std::size_t k = 0; cal && k < r.methods.size(); ++k) {
+    if (r.methods[k] != kCalibratedMethod) continue;
+    std::size_t ok = 0, onFace = 0;
+    for (std::size_t i = 0; i < r.positions.size(); ++i)
+      if (const auto& e = r.at(i, k); e.status == localizer::Status::Ok) ++ok, onFace += cal->onFace(e.position);
+    if (onFace) out.push_back(boxFaceSentence(r.methods[k], cal->lo, cal->hi, onFace, ok));
   }
   return out;
 }

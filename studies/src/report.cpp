@@ -247,6 +247,8 @@ void warningsSection(std::ostringstream& h, const scenes::SceneDesc& d, const Ga
       item(e.method + " (" + e.input + " input, " + e.model + " model): no estimate at " + std::to_string(e.positions - e.ok) + " of " +
            std::to_string(e.positions) + " positions (" + parts + ")");
     if (e.inPlane) item(inPlaneSentence(e.method + " (" + e.input + " input, " + e.model + " model)", e.inPlane, e.ok));
+    if (e.onBoxFace)
+      item(boxFaceSentence(e.method + " (" + e.input + " input, " + e.model + " model)", gap.calibratedLo, gap.calibratedHi, e.onBoxFace, e.ok));
   }
   std::map<std::size_t, bool> lit;
   for (const auto& r : pairs.rows) lit[r.position] = lit[r.position] || r.power > 0;

@@ -234,3 +234,35 @@ TEST(Calibrated, UnidentifiableLayoutsAndModelsAreNeverOk) {
   const Estimate f = locateCalibrated(flat, four, same, Options{});
   EXPECT_EQ(f.status, Status::Unidentifiable) << statusName(f.status) << " " << f.note;
 }
+
+// The model does not extrapolate: readings from outside the calibrated box give an ok estimate
+// held on the face it was left through, which onFace marks; estimates inside are not marked.
+TEST(Calibrated, EstimatesOfPositionsOutsideTheBoxAreHeldOnItsFaces) {
+  const Array a = layoutM();
+  const Grid g{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {6, 7, 5}};
+  auto ideal = [&a](std::size_t e, std::size_t r, const Vec3& p) { return optics::idealPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0); };
+  const CalibratedModel c = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ideal), g.lo, g.hi, g.steps);
+  // onFace: the six faces within 1e-9 of the diagonal, not the inside, not a flat axis.
+  const double diag = (g.hi - g.lo).norm();
+  EXPECT_TRUE(c.onFace(Vec3(0.05, 0.05, 0.06)));
+  EXPECT_TRUE(c.onFace(Vec3(0.03 + 0.5e-9 * diag, 0.05, 0.04)));
+  EXPECT_FALSE(c.onFace(Vec3(0.03 + 2e-9 * diag, 0.05, 0.04)));
+  EXPECT_FALSE(c.onFace(Vec3(0.05, 0.05, 0.04)));
+  CalibratedModel slab = c;
+  slab.hi.z() = slab.lo.z();  // a calibration at one height: z is no face
+  EXPECT_FALSE(slab.onFace(Vec3(0.05, 0.05, 0.02)));
+  EXPECT_TRUE(slab.onFace(Vec3(0.08, 0.05, 0.02)));
+  struct Case {
+    Vec3 truth;
+    int axis;      // the coordinate held on a face (-1: none)
+    double value;  // there
+  };
+  for (const Case& k : {Case{{0.05, 0.05, 0.04}, -1, 0}, Case{{0.05, 0.05, 0.09}, 2, 0.06}, Case{{0.01, 0.05, 0.04}, 0, 0.03},
+                        Case{{0.05, 0.12, 0.04}, 1, 0.09}}) {
+    const Estimate e = locateCalibrated(c, a, test::idealMeasurements(a, k.truth, 2.0), Options{});
+    ASSERT_EQ(e.status, Status::Ok) << e.note;
+    EXPECT_EQ(c.onFace(e.position), k.axis >= 0) << e.position.transpose();
+    if (k.axis >= 0) EXPECT_NEAR(e.position[k.axis], k.value, 1e-9 * diag) << e.position.transpose();
+    else EXPECT_LT((e.position - k.truth).norm(), 1e-4);
+  }
+}

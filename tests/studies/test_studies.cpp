@@ -12,7 +12,9 @@
 #include "glint/optics/error.h"
 #include "glint/raytrace/sweep.h"
 #include "glint/scenes/scene_parser.h"
+#include "glint/optics/ideal.h"
 #include "glint/studies/array.h"
+#include "glint/studies/calibrate.h"
 #include "glint/studies/files.h"
 #include "glint/studies/gap.h"
 #include "glint/studies/journal.h"
@@ -727,6 +729,50 @@ TEST(Gap, EstimatesInTheArraysPlaneAreCounted) {
   }
   EXPECT_GT(mlIn, 4u);
   EXPECT_NE(studies::inPlaneWarning(g).find("ml (raytrace, sum) " + std::to_string(mlIn) + " of 8"), std::string::npos) << studies::inPlaneWarning(g);
+}
+
+// Against a calibrated model, the ok estimates held on a face of its box are counted and
+// named: by localize (one warning for the calibrated column) and by the gap study (per entry).
+TEST(Gap, EstimatesOnTheCalibratedBoxsFacesAreCounted) {
+  // The gap positions: a cell centre of the calibration grid, and 2.5 cm above its box.
+  const scenes::SceneDesc d = scenes::parseSceneFile(
+      src("scenes/mouse4.toml"), {"calibration.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 6.0, 4.0], steps = [3, 3, 2] }",
+                                  "gap.grid={ min = [4.5, 4.5, 3.5], max = [4.5, 4.5, 6.5], steps = [1, 1, 2] }"});
+  studies::GapOptions o;
+  o.methods = {localizer::findMethod("ml")};
+  o.calibrated = studies::runCalibration(d, {}).model;
+  const localizer::CalibratedModel& cal = *o.calibrated;
+  const studies::GapResult g = studies::runGap(d, o);
+  ASSERT_TRUE(g.complete);
+  // The gap study: the calibrated entry counts the estimate above the box, the ideal laws none.
+  std::size_t calibrated = 0;
+  for (const auto& e : g.entries) {
+    if (e.model != "calibrated") {
+      EXPECT_EQ(e.onBoxFace, 0u) << e.method << " " << e.input << " " << e.model;
+    } else {
+      ++calibrated;
+      EXPECT_EQ(e.ok, 2u) << e.input;
+      EXPECT_EQ(e.onBoxFace, 1u) << e.input;
+    }
+  }
+  EXPECT_EQ(calibrated, 1u);  // ml on the ray-traced input (mouse4 has no [noise] for a noisy one)
+  const auto gw = studies::gapWarnings(g);
+  EXPECT_TRUE(std::any_of(gw.begin(), gw.end(), [](const std::string& s) {
+    return s.rfind("ml (raytrace, calibrated): 1 of its 2 estimates lie on a face of the calibrated box", 0) == 0;
+  })) << (gw.empty() ? "no warnings" : gw.back());
+  // localize on the same ray-traced readings: one warning for the calibrated column.
+  const localizer::Array a = studies::arrayOf(d);
+  studies::LocalizeOptions lo;
+  lo.calibrated = &cal;
+  const studies::LocalizeResult r = studies::localizeArrays(a, g.power, &g.stderr_, lo);
+  ASSERT_EQ(r.ok, 2u);
+  EXPECT_FALSE(cal.onFace(r.at(0, 0).position)) << r.at(0, 0).position.transpose();
+  EXPECT_NEAR(r.at(1, 0).position.z(), 0.04, 1e-12);
+  const auto w = studies::localizeWarnings(a, &cal, r);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].rfind("calibrated: 1 of its 2 estimates lie on a face of the calibrated box (x 0.04 .. 0.06, y 0.04 .. 0.06, z 0.03 .. 0.04 m)", 0), 0u)
+      << w[0];
+  EXPECT_TRUE(studies::localizeWarnings(a, nullptr, r).empty());
 }
 
 // Three co-located sensors: with the gain unknown no row is ok (the summary says

@@ -50,6 +50,10 @@ struct CalibratedModel {
   // L_er(p) = ln P_er(p) and its gradient in p (p clamped into the box first).
   double logPower(std::size_t pair, const Vec3& p, Vec3* grad = nullptr) const;
   Vec3 clamp(const Vec3& p) const;
+  // p lies on a face of the box that a position can leave it through (an axis with hi > lo),
+  // within 1e-9 of the box's diagonal: where locateCalibrated holds an estimate whose descent
+  // points outwards, since the model does not extrapolate.
+  bool onFace(const Vec3& p) const;
   // The parametric law alone (both forms have it), at p as given.
   double parametricLogPower(std::size_t pair, const Vec3& p, Vec3* grad) const;
 };

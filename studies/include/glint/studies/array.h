@@ -31,6 +31,9 @@ private:
 };
 // "WHAT: N of its OK estimates lie in the array's plane ..." (a warning's text).
 std::string inPlaneSentence(const std::string& what, std::size_t inPlane, std::size_t ok);
+// "WHAT: N of its OK estimates lie on a face of the calibrated box (...)" (a warning's text):
+// the estimates localizer::CalibratedModel::onFace holds there; lo, hi: the box (m).
+std::string boxFaceSentence(const std::string& what, const Vec3& lo, const Vec3& hi, std::size_t onFace, std::size_t ok);
 std::vector<Vec3> sensorNormals(const scenes::SceneDesc& d);
 
 // The best common gain of a position for an ideal model: least squares in ln P, i.e. the

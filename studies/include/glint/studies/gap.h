@@ -69,6 +69,7 @@ struct GapEntry {
   std::string input, model, method;
   std::size_t positions = 0, ok = 0;
   std::size_t inPlane = 0;             // of the ok, the estimates in the array's plane (ArrayPlane)
+  std::size_t onBoxFace = 0;           // the calibrated model's: of the ok, those on a face of its box (CalibratedModel::onFace)
   std::vector<std::size_t> statuses;   // positions per localizer::Status (kStatuses order)
   GapStats err, surf, glint, nearest;  // metres
   Vec3 bias = Vec3::Constant(NAN);     // mean of estimate - truth over the ok positions
@@ -114,6 +115,7 @@ struct GapResult {
   std::vector<GapEntry> entries;       // one per (input, model, method) that ran
   // The calibrated model, when given.
   std::string calibratedFile, calibratedForm, calibratedProvenance;
+  Vec3 calibratedLo = Vec3::Zero(), calibratedHi = Vec3::Zero();  // its box (m)
   std::size_t atCalibrationNodes = 0;
   double traceSeconds = 0;
   std::string journal;  // the traced blocks' journal, until the outputs are written
@@ -187,5 +189,8 @@ GapPairs gapPairsOf(const scenes::SceneDesc& d, const GapResult& r);
 // One line naming every entry with ok estimates in the array's plane (GapEntry::inPlane), or
 // "" when none has any.
 std::string inPlaneWarning(const GapResult& r);
+// Every warning of a study's estimates: inPlaneWarning, then one sentence per calibrated entry
+// with ok estimates on a face of the calibrated box (GapEntry::onBoxFace, boxFaceSentence).
+std::vector<std::string> gapWarnings(const GapResult& r);
 
 }  // namespace glint::studies

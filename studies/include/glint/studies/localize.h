@@ -65,6 +65,9 @@ LocalizeResult localizeArrays(const localizer::Array& a, const Eigen::MatrixXd& 
 
 // One warning per method with ok estimates in the array's plane (ArrayPlane, array.h).
 std::vector<std::string> inPlaneWarnings(const localizer::Array& a, const LocalizeResult& r);
+// Every warning of a result: inPlaneWarnings, then, when `cal` (the model of method
+// "calibrated") is given, its ok estimates on a face of the calibrated box (boxFaceSentence).
+std::vector<std::string> localizeWarnings(const localizer::Array& a, const localizer::CalibratedModel* cal, const LocalizeResult& r);
 
 // estimates.csv: position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error (the
 // last four only when some position has the truth). Formatted by `threads` threads (0: all);
