@@ -843,6 +843,89 @@ TEST(CliRaytrace, IrradianceMaps) {
   EXPECT_EQ(glint({"simulate", src("scenes/mouse4.toml"), "--maps", "32", "--out", out2.string()}).code, 2);
 }
 
+namespace {
+// Gauss-Legendre nodes and weights on [-1, 1] (Newton on P_n from Chebyshev guesses).
+void gaussLegendre(int n, std::vector<double>& x, std::vector<double>& w) {
+  x.assign(std::size_t(n), 0), w.assign(std::size_t(n), 0);
+  for (int i = 0; i < n; ++i) {
+    double z = std::cos(kPiForTest * (i + 0.75) / (n + 0.5)), dp = 0;
+    for (int it = 0; it < 100; ++it) {
+      double p0 = 1, p1 = z;
+      for (int k = 2; k <= n; ++k) {
+        const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
+        p0 = p1, p1 = p2;
+      }
+      dp = n * (z * p1 - p0) / (z * z - 1);
+      const double dz = p1 / dp;
+      z -= dz;
+      if (std::abs(dz) < 1e-15) break;
+    }
+    x[std::size_t(i)] = z, w[std::size_t(i)] = 2 / ((1 - z * z) * dp * dp);
+  }
+}
+}  // namespace
+
+TEST(CliRaytrace, LambertIrradianceMapIsTheQuadratureOfTheSpheresRadiance) {
+  // mouse4-lambert: F1 (I0 cos theta, 0.01 W/sr, at (3, 2, 0) cm) lights a Lambert sphere
+  // (albedo 0.5, radius 0.5 cm, centre (5, 4, 3) cm). The map's flux over each quadrant of the
+  // sensor-plane rectangle (sum of E times the pixel area) against the quadrature of the
+  // sphere's radiance rho E_in / pi over the quadrant: cos at the sphere times cos at the plane
+  // over the squared distance, midpoint on the sphere (in cos theta and phi, 150 x 300) and
+  // 12 x 12 Gauss-Legendre points on the quadrant. Spread over seeds at 200000 samples: 0.4 %
+  // of the total and 1.6 % of a quadrant.
+  const fs::path out = scratch() / "maps_lambert_reference";
+  const Result r = glint({"simulate", src("scenes/mouse4-lambert.toml"), "--samples", "200000", "--maps", "8", "--quiet", "--out", out.string()});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto meta = nlohmann::json::parse(slurp(out / "maps" / "pos0_F1.json"));
+  const auto m = readNpy(out / "maps" / "pos0_F1.npy");
+  ASSERT_EQ(m.size(), 64u);
+  ASSERT_EQ(meta["u"], nlohmann::json::parse("[1.0, 0.0, 0.0]"));
+  ASSERT_EQ(meta["v"], nlohmann::json::parse("[0.0, 1.0, 0.0]"));
+  const double ox = meta["origin_m"][0], oy = meta["origin_m"][1], W = meta["width_m"], H = meta["height_m"];
+  const double c[3] = {0.05, 0.04, 0.03}, R = 0.005, rho = 0.5, I0 = 0.01, e[3] = {0.03, 0.02, 0.0};
+  struct Patch {
+    double x[3], n[3], L;  // point, normal, radiance times area (W / sr)
+  };
+  std::vector<Patch> sphere;
+  const int nt = 150, np = 300;
+  for (int i = 0; i < nt; ++i)
+    for (int j = 0; j < np; ++j) {
+      const double ct = 1 - 2 * (i + 0.5) / nt, st = std::sqrt(1 - ct * ct), ph = 2 * kPiForTest * (j + 0.5) / np;
+      Patch p{{0, 0, 0}, {st * std::cos(ph), st * std::sin(ph), ct}, 0};
+      double d[3], dd = 0, cin = 0;
+      for (int k = 0; k < 3; ++k) p.x[k] = c[k] + R * p.n[k], d[k] = p.x[k] - e[k], dd += d[k] * d[k];
+      for (int k = 0; k < 3; ++k) cin -= d[k] * p.n[k];
+      const double ce = d[2] / std::sqrt(dd);
+      cin /= std::sqrt(dd);
+      if (ce <= 0 || cin <= 0) continue;
+      p.L = rho / kPiForTest * I0 * ce * cin / dd * (4 * kPiForTest * R * R / (nt * np));
+      sphere.push_back(p);
+    }
+  std::vector<double> gx, gw;
+  gaussLegendre(12, gx, gw);
+  double total = 0, totalMap = 0, quadrant[2][2], quadrantMap[2][2];
+  for (int qi = 0; qi < 2; ++qi)
+    for (int qj = 0; qj < 2; ++qj) {
+      double q = 0;
+      for (std::size_t a = 0; a < gx.size(); ++a)
+        for (std::size_t b = 0; b < gx.size(); ++b) {
+          const double y[3] = {ox + (qj + (gx[b] + 1) / 2) * W / 2, oy + (qi + (gx[a] + 1) / 2) * H / 2, 0};
+          for (const Patch& p : sphere) {
+            const double d[3] = {p.x[0] - y[0], p.x[1] - y[1], p.x[2] - y[2]}, dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            const double co = -(d[0] * p.n[0] + d[1] * p.n[1] + d[2] * p.n[2]), cy = d[2];
+            if (co > 0 && cy > 0) q += gw[a] * gw[b] / 4 * (W / 2) * (H / 2) * p.L * co * cy / (dd * dd);
+          }
+        }
+      double mq = 0;
+      for (int i = 4 * qi; i < 4 * qi + 4; ++i)
+        for (int j = 4 * qj; j < 4 * qj + 4; ++j) mq += m[std::size_t(i * 8 + j)] * W * H / 64;
+      quadrant[qi][qj] = q, quadrantMap[qi][qj] = mq, total += q, totalMap += mq;
+    }
+  EXPECT_NEAR(totalMap / total, 1.0, 0.015) << totalMap << " W against " << total << " W";
+  for (int qi = 0; qi < 2; ++qi)
+    for (int qj = 0; qj < 2; ++qj) EXPECT_NEAR(quadrantMap[qi][qj] / quadrant[qi][qj], 1.0, 0.05) << "quadrant " << qi << " " << qj;
+}
+
 TEST(Cli, AbsurdMagnitudesAreInputErrors) {
   // Lengths beyond 1e6 m or sizes below 1e-12 m are input errors naming the key, not crashes.
   for (const char* set : {"object.radius=1e-300", "object.radius=1e300", "object.position=[1e300,0,0]", "object.scale=1e-320",
