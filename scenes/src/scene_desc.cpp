@@ -38,6 +38,13 @@ std::optional<LengthUnit> parseLengthUnit(const std::string& s) {
   return std::nullopt;
 }
 
+std::string pointIn(const Vec3& p_m, LengthUnit unit) {
+  const double u = toMetres(1.0, unit);
+  char t[128];
+  std::snprintf(t, sizeof t, "(%.6g, %.6g, %.6g) %s", p_m.x() / u, p_m.y() / u, p_m.z() / u, unitName(unit));
+  return t;
+}
+
 const char* unitName(LengthUnit unit) {
   switch (unit) {
     case LengthUnit::Metre: return "m";

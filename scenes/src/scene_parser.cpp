@@ -488,11 +488,12 @@ struct Parser {
 
   // The ideal models are singular where the reference point sits on an emitter or a
   // receiver; such a sweep is bad input. Grids are checked by the nearest node.
-  void checkPositionsAvoidSensors() { checkAvoidSensors(out.positions, m_positionsWhere); }
-  void checkAvoidSensors(const PositionSet& ps, const std::string& where) {
+  void checkPositionsAvoidSensors() { checkAvoidSensors(out.positions, m_positionsWhere, m_positionsKey); }
+  // key: the sweep's table ("positions", "gap", "calibration"), or object.position.
+  void checkAvoidSensors(const PositionSet& ps, const std::string& where, const std::string& key) {
     auto fail = [&](std::size_t i, const SensorDesc& s) {
-      throw InputError(where + "position " + std::to_string(i) + " " + toString(ps.at(i)) +
-                       " m coincides with a sensor (" + s.name + "): the models are singular there");
+      throw InputError(where + key + ": position " + std::to_string(i) + " " + pointIn(ps.at(i), out.units) + " coincides with a sensor (" +
+                       s.name + "): the models are singular there");
     };
     for (const auto& s : out.sensors)
       for (const Vec3& q : {s.emitterPosition(), s.receiverPosition()}) {
@@ -902,6 +903,7 @@ struct Parser {
   void parsePositions(const TableReader& top) {
     const toml::node* pn = top.get("positions");
     m_positionsWhere = pn ? whereOf(pn->source(), file) : m_objectWhere;
+    m_positionsKey = pn ? "positions" : m_entries[out.trackedIndex].prefix + ".position";
     if (!pn) {
       if (!m_entries[out.trackedIndex].havePosition) {
         throw InputError(m_objectWhere + m_entries[out.trackedIndex].prefix + ".position is required when there is no [positions] table");
@@ -919,7 +921,7 @@ struct Parser {
     if (const toml::node* gn = top.get("gap")) {
       TableReader r(top.subtable(*gn, "gap"), "gap", file, {"list", "grid"});
       out.gapPositions = positionSet(r);
-      checkAvoidSensors(*out.gapPositions, whereOf(gn->source(), file));
+      checkAvoidSensors(*out.gapPositions, whereOf(gn->source(), file), "gap");
     }
     if (const toml::node* cn = top.get("calibration")) {
       TableReader r(top.subtable(*cn, "calibration"), "calibration", file, {"list", "grid", "samples"});
@@ -930,7 +932,7 @@ struct Parser {
       }
       if (r.has("list") || r.has("grid")) {
         out.calibrationPositions = positionSet(r);
-        checkAvoidSensors(*out.calibrationPositions, whereOf(cn->source(), file));
+        checkAvoidSensors(*out.calibrationPositions, whereOf(cn->source(), file), "calibration");
       }
     }
   }
@@ -1040,7 +1042,7 @@ struct Parser {
     static const std::vector<const char*> k{"shape", "radius", "mesh", "mesh_units", "scale", "position", "rotation_deg", "anchor", "material", "pose", "material_map"};
     return k;
   }
-  std::string m_objectWhere, m_positionsWhere;
+  std::string m_objectWhere, m_positionsWhere, m_positionsKey;
 };
 
 SceneDesc parseTable(toml::table& root, const std::string& path, const std::vector<std::string>& overrides) {

@@ -210,7 +210,7 @@ BlockPowers PowerSource::block(std::size_t first, std::size_t count) const {
         const double P = raytrace::idealPower(m_d, model, p, k / n, k % n);
         // A position on top of a sensor makes the model singular: not a number to write.
         if (!std::isfinite(P))
-          throw InputError(m_d.path + ": position " + std::to_string(first + i) + " " + toString(p) +
+          throw InputError(m_d.path + ": position " + std::to_string(first + i) + " " + scenes::pointIn(p, m_d.units) +
                            " coincides with a sensor: the ideal model is singular there");
         out.power[i * n2 + k] = P;
       }

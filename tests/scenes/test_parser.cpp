@@ -348,7 +348,11 @@ samples = 5000
   EXPECT_CONTAINS(errorOf(std::string(kBase) + "[calibration]\ngrid = { min = [0.0, 0.0, 1.0], max = [1.0, 1.0, 1.0], steps = [0, 1, 1] }\n"),
                   "calibration.grid.steps[0] must be >= 1");
   EXPECT_CONTAINS(errorOf(std::string(kBase) + "[calibration]\nsamples = 0\n"), "bad.toml:19:11: calibration.samples must be >= 1");
-  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[gap]\nlist = [[3.0, 2.0, 0.0]]\n"), "coincides with a sensor (F1)");
+  // A sweep position on a sensor: the sweep's key, and the position in the scene's unit.
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[gap]\nlist = [[5.0, 4.0, 3.0], [3.0, 2.0, 0.0]]\n"),
+                  "bad.toml:18:1: gap: position 1 (3, 2, 0) cm coincides with a sensor (F1)");
+  EXPECT_CONTAINS(errorOf(std::string(kBase) + "[calibration]\ngrid = { min = [1.0, 0.0, 0.0], max = [3.0, 2.0, 1.0], steps = [3, 2, 2] }\n"),
+                  ": calibration: position 5 (3, 2, 0) cm coincides with a sensor (F1)");
 }
 
 // Normals are scaled before they are normalised: huge or tiny components neither overflow

@@ -26,6 +26,8 @@ enum class LengthUnit { Metre, Centimetre, Millimetre };
 // 1000, which is correctly rounded, so "5 cm" becomes exactly the double nearest 0.05).
 double toMetres(double value, LengthUnit unit);
 const char* unitName(LengthUnit unit);
+// A point given in metres, written in `unit` for a message: "(3, 2, 0) cm" (%.6g).
+std::string pointIn(const Vec3& p_m, LengthUnit unit);
 // "m", "cm" or "mm"; nullopt otherwise.
 std::optional<LengthUnit> parseLengthUnit(const std::string& s);
 
