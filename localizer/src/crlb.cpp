@@ -37,6 +37,14 @@ Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, c
       D.row(row) = ((p - pe).normalized() + (p - pr).normalized()).transpose();
       ++row;
     }
+  // On an emitter or a receiver the model is infinite (eq. 2, or eq. 1 for a co-located
+  // sensor) or its gradient undefined (a cone point of |p - e|).
+  if (!std::all_of(power.begin(), power.end(), [](double v) { return std::isfinite(v); }) || !G.allFinite()) {
+    Crlb c;
+    c.gdop = std::numeric_limits<double>::quiet_NaN();
+    c.note = "the position coincides with an emitter or a receiver: the model is singular there";
+    return c;
+  }
   const int ks = exponentOfLargest(sigma);
   for (Eigen::Index i = 0; i < rows; ++i) {
     const double s = std::ldexp(sigma[std::size_t(i)], -ks);

@@ -220,6 +220,14 @@ TEST(Identifiability, CrlbGivesGdopAndSaysWhyTheBoundIsMissing) {
   EXPECT_TRUE(k.ok);
   EXPECT_EQ(k.gdop, c.gdop);
   EXPECT_TRUE(k.note.empty());
+  // On a sensor the model is singular (eq. 1 of a co-located sensor is infinite there; eq. 2
+  // at any emitter or receiver), and the note says so, not "rank-deficient".
+  for (const ForwardModel m : {ForwardModel::Sum, ForwardModel::Product}) {
+    const Crlb on = cramerRao(kTri, kTri.emitters[1], m, 1.0, noise, false);
+    EXPECT_FALSE(on.ok);
+    EXPECT_TRUE(std::isnan(on.gdop));
+    EXPECT_EQ(on.note, "the position coincides with an emitter or a receiver: the model is singular there");
+  }
 }
 
 // The Cholesky shortcut never says "full rank" where the SVD would not: on matrices made
