@@ -336,6 +336,17 @@ void bindSimulation(py::module_& m) {
       .def_property_readonly("model", [](const Simulation& s) { return std::string(scenes::simulationModelName(s.r.model)); },
                              "The simulation model used: ideal-sum, ideal-product or raytrace.")
       .def_property_readonly("samples", [](const Simulation& s) { return s.r.samples; }, "Monte Carlo samples per emitter and position.")
+      .def_property_readonly(
+          "samples_used",
+          [](const Simulation& s) -> py::object {
+            const raytrace::EnergyBudget& b = s.r.budget;
+            if (b.sampleRuns == 0) return py::none();
+            py::dict d;
+            d["runs"] = b.sampleRuns, d["total"] = b.samples, d["min"] = b.samplesMin, d["max"] = b.samplesMax;
+            return d;
+          },
+          "The Monte Carlo samples drawn (meta.json's samples_used): runs (position and emitter, and position and receiver "
+          "with the bidirectional estimator), total, min and max per run; None when nothing was sampled.")
       .def_property_readonly("seconds", [](const Simulation& s) { return s.r.seconds; }, "Wall time of the simulation.")
       .def_property_readonly(
           "energy_budget",

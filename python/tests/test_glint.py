@@ -61,6 +61,17 @@ def test_simulate_to_csv_gives_the_bytes_of_glint_simulate(tmp_path, scene, over
         assert sim.energy_budget["emitted_W"] == meta["energy_budget"]["emitted_W"]
         assert sim.energy_budget["detected_W"] == meta["energy_budget"]["detected_W"]
         assert sum(sim.energy_budget["non_finite_samples"]) == meta["non_finite_samples"]["total"] == 0
+    # The samples drawn: meta.json's record, every run at the budget (no target error here).
+    if model == "raytrace":
+        used = meta["samples_used"]
+        if sim.samples_used is None:
+            assert used is None and scene == MOUSE4  # the mirror ball alone: deterministic terms only
+        else:
+            assert {k: used[k] for k in ("runs", "total", "min", "max")} == sim.samples_used
+            assert used["min"] == used["max"] == sim.samples and used["total"] == used["runs"] * sim.samples
+            assert used["runs"] == len(sim.positions) * n
+    else:
+        assert "samples_used" not in meta and sim.samples_used is None
     if scene == LAMBERT:
         assert sim.measured is not None and np.all(np.isfinite(sim.measured))
 

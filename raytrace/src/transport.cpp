@@ -1462,6 +1462,8 @@ PositionPowers Transport::simulateHere(std::size_t positionIndex, const Vec3& po
       if (!I.desc.measured(k, j)) out.pairs[k * n + j] = {std::nan(""), std::nan("")};
   for (auto r : rays) out.rays += r;
   for (const auto& b : budgets) out.budget.add(b);
+  for (const std::int64_t m : out.samplesUsed) out.budget.addRun(m);
+  for (const std::int64_t m : out.receiverSamplesUsed) out.budget.addRun(m);
   return out;
 }
 

@@ -188,13 +188,16 @@ private:
     raytrace::EnergyBudget budget;
     DarkPositions dark;    // the block's
     TargetMisses misses;   // the block's
-    // "END DIGEST VALID EMITTED ABSORBED ESCAPED DETECTED DARK FIRST MISSES WORST WPOS WPAIR M
-    // C1 .. CM": the counts are the budget's non-finite samples per sensor.
+    // "END DIGEST VALID EMITTED ABSORBED ESCAPED DETECTED DARK FIRST MISSES WORST WPOS WPAIR RUNS
+    // SAMPLES SMIN SMAX M C1 .. CM": RUNS .. SMAX the budget's samples drawn, the counts the
+    // budget's non-finite samples per sensor.
     std::string pack() const {
-      char b[400];
-      std::snprintf(b, sizeof b, "%llu %s %d %a %a %a %a %zu %zu %zu %a %zu %zu %zu", static_cast<unsigned long long>(end),
+      char b[480];
+      std::snprintf(b, sizeof b, "%llu %s %d %a %a %a %a %zu %zu %zu %a %zu %zu %lld %lld %lld %lld %zu", static_cast<unsigned long long>(end),
                     digest.c_str(), budget.valid ? 1 : 0, budget.emitted, budget.absorbed, budget.escaped, budget.detected, dark.count,
-                    dark.first, misses.count, misses.worst, misses.position, misses.pair, budget.nonFinite.size());
+                    dark.first, misses.count, misses.worst, misses.position, misses.pair, static_cast<long long>(budget.sampleRuns),
+                    static_cast<long long>(budget.samples), static_cast<long long>(budget.samplesMin),
+                    static_cast<long long>(budget.samplesMax), budget.nonFinite.size());
       std::string s = b;
       for (const auto c : budget.nonFinite) s += " " + std::to_string(c);
       return s;
@@ -204,11 +207,14 @@ private:
       char digest[65] = {0};
       int valid = 0, used = 0;
       std::size_t m = 0;
-      if (std::sscanf(s.c_str(), "%llu %64s %d %la %la %la %la %zu %zu %zu %la %zu %zu %zu%n", &end, digest, &valid, &r.budget.emitted,
-                      &r.budget.absorbed, &r.budget.escaped, &r.budget.detected, &r.dark.count, &r.dark.first, &r.misses.count,
-                      &r.misses.worst, &r.misses.position, &r.misses.pair, &m, &used) != 14 ||
-          m > 65535 || !(r.misses.worst >= 0))
+      long long runs = 0, samples = 0, smin = 0, smax = 0;
+      if (std::sscanf(s.c_str(), "%llu %64s %d %la %la %la %la %zu %zu %zu %la %zu %zu %lld %lld %lld %lld %zu%n", &end, digest, &valid,
+                      &r.budget.emitted, &r.budget.absorbed, &r.budget.escaped, &r.budget.detected, &r.dark.count, &r.dark.first,
+                      &r.misses.count, &r.misses.worst, &r.misses.position, &r.misses.pair, &runs, &samples, &smin, &smax, &m,
+                      &used) != 18 ||
+          m > 65535 || !(r.misses.worst >= 0) || runs < 0 || samples < runs || smin < 0 || smax < smin || (runs > 0) != (smin > 0))
         return false;
+      r.budget.sampleRuns = runs, r.budget.samples = samples, r.budget.samplesMin = smin, r.budget.samplesMax = smax;
       std::istringstream rest(s.substr(std::size_t(used)));
       r.budget.nonFinite.assign(m, 0);
       for (auto& c : r.budget.nonFinite)
@@ -376,6 +382,18 @@ std::string targetMissesSentence(const scenes::SceneDesc& d, const TargetMisses&
 }
 
 namespace {
+// The Monte Carlo samples drawn (raytrace::EnergyBudget); null when nothing was sampled (the
+// deterministic estimators of a mirror alone).
+nlohmann::ordered_json samplesUsedJson(const raytrace::EnergyBudget& b) {
+  if (b.sampleRuns == 0) return nullptr;
+  return {{"scope", "Monte Carlo samples drawn per position and emitter (and per position and receiver with the bidirectional "
+                    "estimator): their runs, total, fewest and most"},
+          {"runs", b.sampleRuns},
+          {"total", b.samples},
+          {"min", b.samplesMin},
+          {"max", b.samplesMax}};
+}
+
 nlohmann::ordered_json nonFiniteJson(const scenes::SceneDesc& d, const raytrace::EnergyBudget& budget) {
   nlohmann::ordered_json per = nlohmann::ordered_json::object();
   for (const auto& [name, count] : nonFinitePerEmitter(d, budget)) per[name] = count;
@@ -398,6 +416,7 @@ std::string simulationMetaJson(const scenes::SceneDesc& d, scenes::SimulationMod
   meta["seed"] = d.simulation.seed;
   if (rt) {
     meta["samples"] = d.simulation.samples;
+    meta["samples_used"] = samplesUsedJson(budget);
     meta["target_rel_error"] = targetRelError;
     if (targetRelError > 0) meta["target_rel_error_missed"] = nlohmann::ordered_json::parse(misses.json(d));
     if (budget.valid) {

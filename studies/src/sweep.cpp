@@ -121,13 +121,15 @@ std::string runFingerprint(const std::string& kind, const scenes::SceneDesc& d, 
 std::string BlockPowers::pack() const {
   const std::uint64_t n = power.size(), m = budget.nonFinite.size();
   const double b[4] = {budget.emitted, budget.absorbed, budget.escaped, budget.detected};
-  std::string s(sizeof n + 2 * n * sizeof(double) + sizeof b + 1 + sizeof m + m * sizeof(std::int64_t), '\0');
+  const std::int64_t used[4] = {budget.sampleRuns, budget.samples, budget.samplesMin, budget.samplesMax};
+  std::string s(sizeof n + 2 * n * sizeof(double) + sizeof b + 1 + sizeof used + sizeof m + m * sizeof(std::int64_t), '\0');
   char* p = s.data();
   std::memcpy(p, &n, sizeof n), p += sizeof n;
   std::memcpy(p, power.data(), n * sizeof(double)), p += n * sizeof(double);
   std::memcpy(p, stderr_.data(), n * sizeof(double)), p += n * sizeof(double);
   std::memcpy(p, b, sizeof b), p += sizeof b;
   *p++ = budget.valid ? 1 : 0;
+  std::memcpy(p, used, sizeof used), p += sizeof used;
   std::memcpy(p, &m, sizeof m), p += sizeof m;
   if (m) std::memcpy(p, budget.nonFinite.data(), m * sizeof(std::int64_t));
   return s;
@@ -139,7 +141,7 @@ BlockPowers BlockPowers::unpack(const std::string& bytes) {
   GLINT_CHECK(bytes.size() >= sizeof n, "block of " << bytes.size() << " bytes");
   std::memcpy(&n, bytes.data(), sizeof n);
   const double* b = nullptr;
-  const std::size_t fixed = sizeof n + 2 * n * sizeof(double) + 4 * sizeof(double) + 1;
+  const std::size_t fixed = sizeof n + 2 * n * sizeof(double) + 4 * sizeof(double) + 1 + 4 * sizeof(std::int64_t);
   std::uint64_t m = 0;
   GLINT_CHECK(n < (1ull << 40) && bytes.size() >= fixed + sizeof m, "block of " << bytes.size() << " bytes for " << n << " values");
   std::memcpy(&m, bytes.data() + fixed, sizeof m);
@@ -153,7 +155,10 @@ BlockPowers BlockPowers::unpack(const std::string& bytes) {
   std::memcpy(v, p, sizeof v), p += sizeof v;
   b = v;
   out.budget.emitted = b[0], out.budget.absorbed = b[1], out.budget.escaped = b[2], out.budget.detected = b[3];
-  out.budget.valid = *p != 0;
+  out.budget.valid = *p++ != 0;
+  std::int64_t used[4];
+  std::memcpy(used, p, sizeof used);
+  out.budget.sampleRuns = used[0], out.budget.samples = used[1], out.budget.samplesMin = used[2], out.budget.samplesMax = used[3];
   out.budget.nonFinite.resize(m);
   if (m) std::memcpy(out.budget.nonFinite.data(), bytes.data() + fixed + sizeof m, m * sizeof(std::int64_t));
   return out;

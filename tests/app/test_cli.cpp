@@ -619,6 +619,14 @@ TEST(CliRaytrace, TargetRelativeErrorIsReached) {
   EXPECT_EQ(meta["target_rel_error_missed"]["rows"], 0);
   EXPECT_TRUE(meta["target_rel_error_missed"]["worst"].is_null());
   EXPECT_EQ(r.err.find("target-rel-error"), std::string::npos) << r.err;
+  // The samples the target took: one run per emitter, each stopped well below the budget.
+  const auto& used = meta["samples_used"];
+  EXPECT_EQ(used["runs"], 4);
+  EXPECT_GE(used["min"].get<std::int64_t>(), 1);
+  EXPECT_LE(used["min"].get<std::int64_t>(), used["max"].get<std::int64_t>());
+  EXPECT_LT(used["max"].get<std::int64_t>(), 2000000);
+  EXPECT_LE(used["total"].get<std::int64_t>(), 4 * used["max"].get<std::int64_t>());
+  EXPECT_GE(used["total"].get<std::int64_t>(), 4 * used["min"].get<std::int64_t>());
 }
 
 TEST(CliRaytrace, ATargetTheSamplesDoNotReachIsReported) {
@@ -1281,6 +1289,8 @@ TEST(CliRobust, KilledSweepResumesToTheSameBytes) {
   EXPECT_EQ(slurp(killed / "measurements.csv"), slurp(full / "measurements.csv"));
   auto m1 = nlohmann::json::parse(slurp(full / "meta.json")), m2 = nlohmann::json::parse(slurp(killed / "meta.json"));
   EXPECT_EQ(m1["energy_budget"], m2["energy_budget"]);
+  EXPECT_EQ(m1["samples_used"], m2["samples_used"]);  // the journal's records carry the samples drawn
+  EXPECT_EQ(m2["samples_used"]["runs"], 4 * 210);
   // 210 positions x 6000 samples, every 5th poisoned: 252000 per emitter, none in the outputs.
   EXPECT_EQ(m1["non_finite_samples"], m2["non_finite_samples"]);
   EXPECT_GT(m1["target_rel_error_missed"]["rows"].get<int>(), 0);

@@ -48,6 +48,7 @@
 // deviation of the per-sample contributions / sqrt(N); deterministic terms have none.
 // Randomness: one PCG stream per (seed, position, emitter, batch), which also seeds the
 // batch's scrambles: the result does not depend on the thread count.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -221,9 +222,22 @@ struct EnergyBudget {
   // crosstalk, glint, image source) that were one. That value is dropped, never summed: the
   // path ends there, and the sample keeps what it had added while finite. Empty: none.
   std::vector<std::int64_t> nonFinite = {};
+  // The Monte Carlo samples drawn: runs (position and emitter, or with the bidirectional
+  // estimator position and receiver, that drew any), their total, and the fewest and most of
+  // one run (equal to simulation.samples unless a target relative error stopped runs early).
+  std::int64_t sampleRuns = 0, samples = 0, samplesMin = 0, samplesMax = 0;
+  void addRun(std::int64_t n) {
+    if (n <= 0) return;
+    samplesMin = sampleRuns ? std::min(samplesMin, n) : n, samplesMax = std::max(samplesMax, n);
+    ++sampleRuns, samples += n;
+  }
   void add(const EnergyBudget& o) {
     if (nonFinite.size() < o.nonFinite.size()) nonFinite.resize(o.nonFinite.size(), 0);
     for (std::size_t k = 0; k < o.nonFinite.size(); ++k) nonFinite[k] += o.nonFinite[k];
+    if (o.sampleRuns > 0) {
+      samplesMin = sampleRuns ? std::min(samplesMin, o.samplesMin) : o.samplesMin, samplesMax = std::max(samplesMax, o.samplesMax);
+      sampleRuns += o.sampleRuns, samples += o.samples;
+    }
     if (!o.valid) return;
     valid = true;
     emitted += o.emitted, absorbed += o.absorbed, escaped += o.escaped, detected += o.detected;
