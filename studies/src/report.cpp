@@ -70,14 +70,22 @@ void sceneSection(std::ostringstream& h, const scenes::SceneDesc& d, const Vec3&
       << scenes::materialName(d.board->material.model) << ").";
   if (d.cover) h << " An IR window of index " << fmt(d.cover->index) << ", " << fmt(d.cover->thickness_m / unit) << " " << un << " thick.";
   h << "</p>\n<table>\n<tr><th>sensor</th><th>position (" << un << ")</th><th>emitter I0 (W/sr)</th><th>m</th><th>cutoff (deg)</th>"
-       "<th>receiver area (m^2)</th><th>n</th><th>responsivity (A/W)</th></tr>\n";
+       "<th>receiver area (m^2)</th><th>n</th><th>cutoff (deg)</th><th>responsivity (A/W)</th></tr>\n";
+  // A lone emitter has no receiver columns and a lone receiver no emitter columns ("-").
   for (const auto& sd : d.sensors) {
     const Vec3 p = sd.position_m / unit;
-    h << "<tr><td>" << esc(sd.name) << "</td><td>(" << fmt(p.x()) << ", " << fmt(p.y()) << ", " << fmt(p.z()) << ")</td><td>"
-      << fmt(sd.emitter.intensity_W_sr()) << "</td><td>"
-      << (sd.emitter.pattern() ? std::string("table") : fmt(sd.emitter.exponent())) << "</td><td>"
-      << fmt(radToDeg(sd.emitter.cutoff_rad())) << "</td><td>" << fmt(sd.receiver.area_m2()) << "</td><td>"
-      << (sd.receiver.pattern() ? std::string("table") : fmt(sd.receiver.exponent())) << "</td><td>" << fmt(sd.receiver.responsivity_A_W()) << "</td></tr>\n";
+    h << "<tr><td>" << esc(sd.name) << "</td><td>(" << fmt(p.x()) << ", " << fmt(p.y()) << ", " << fmt(p.z()) << ")</td>";
+    if (sd.emits())
+      h << "<td>" << fmt(sd.emitter.intensity_W_sr()) << "</td><td>" << (sd.emitter.pattern() ? std::string("table") : fmt(sd.emitter.exponent()))
+        << "</td><td>" << fmt(radToDeg(sd.emitter.cutoff_rad())) << "</td>";
+    else
+      h << "<td>-</td><td>-</td><td>-</td>";
+    if (sd.receives())
+      h << "<td>" << fmt(sd.receiver.area_m2()) << "</td><td>" << (sd.receiver.pattern() ? std::string("table") : fmt(sd.receiver.exponent()))
+        << "</td><td>" << fmt(radToDeg(sd.receiver.cutoff_rad())) << "</td><td>" << fmt(sd.receiver.responsivity_A_W()) << "</td>";
+    else
+      h << "<td>-</td><td>-</td><td>-</td><td>-</td>";
+    h << "</tr>\n";
   }
   h << "</table>\n";
 }

@@ -182,6 +182,25 @@ TEST(CliReport, WritesEveryImageItNamesAndReusesTheGapStudy) {
   EXPECT_EQ(r.out.find("reusing"), std::string::npos) << r.out;
 }
 
+TEST(CliReport, TheSceneTableShowsOnlyThePartsASensorHas) {
+  // tri-1pd: three lone LEDs and a lone photodiode. A lone LED has no receiver columns, the
+  // photodiode no emitter columns; a co-located sensor (mouse4) has both, cutoffs included.
+  const fs::path d = scratch() / "report_parts";
+  Result r = clitest::glint({"report", src("scenes/tri-1pd.toml"), "--out", d.string(), "--width", "400"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::string html = slurp(d / "report.html");
+  EXPECT_NE(html.find("<tr><td>L1</td><td>(2, 0, 0)</td><td>1</td><td>1</td><td>90</td><td>-</td><td>-</td><td>-</td><td>-</td></tr>"),
+            std::string::npos) << html.substr(0, 3000);
+  EXPECT_NE(html.find("<tr><td>PD</td><td>(0, 0, 0)</td><td>-</td><td>-</td><td>-</td><td>1e-06</td><td>1</td><td>90</td><td>1</td></tr>"),
+            std::string::npos);
+  const fs::path m = scratch() / "report_both";
+  r = clitest::glint({"report", src("scenes/mouse4.toml"), "--out", m.string(), "--width", "400"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  html = slurp(m / "report.html");
+  EXPECT_NE(html.find("<tr><td>F1</td><td>(3, 2, 0)</td><td>1</td><td>1</td><td>90</td><td>1e-06</td><td>1</td><td>90</td><td>1</td></tr>"),
+            std::string::npos) << html.substr(0, 3000);
+}
+
 namespace {
 
 // The fill colours of the histogram bars (cairo writes them as "fill:rgb(R%,G%,B%);fill-opacity:0.75").
