@@ -47,16 +47,27 @@ bool nextLine(std::string_view text, std::size_t& at, std::string_view& line) {
 using detail::nextRow;
 using detail::splitCsv;
 
-// strtod's syntax (nan and inf accepted, so they can be reported and left out), nothing partial.
+// The field without trailing blanks (spaces and tabs): strtod and strtoull skip the leading
+// ones, so a number padded on either side reads alike.
+std::string withoutTrailingBlanks(std::string_view s) {
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return std::string(s);
+}
+
+// Empty, or blanks only: an optional field (stderr, x, y, z) that holds no value.
+bool blank(std::string_view s) { return s.find_first_not_of(" \t") == std::string_view::npos; }
+
+// strtod's syntax (nan and inf accepted, so they can be reported and left out) with blanks on
+// either side, nothing partial.
 bool parseNumber(std::string_view s, double& out) {
   if (s.empty()) return false;
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
   if (ec == std::errc() && end == s.data() + s.size()) return true;
-  const std::string copy(s);  // strtod needs a terminator
+  const std::string copy = withoutTrailingBlanks(s);  // strtod needs a terminator
   char* stop = nullptr;
   errno = 0;
   out = std::strtod(copy.c_str(), &stop);
-  return stop == copy.c_str() + copy.size();
+  return !copy.empty() && stop == copy.c_str() + copy.size();
 }
 
 std::string str(std::string_view v) { return std::string(v); }
@@ -229,13 +240,14 @@ std::size_t RowReader::slotOf(std::size_t pos) {
 std::size_t RowReader::position(std::string_view fp, std::size_t row) const {
   unsigned long long pos = 0;
   const auto [stop, ec] = std::from_chars(fp.data(), fp.data() + fp.size(), pos);
-  if (ec != std::errc() || stop != fp.data() + fp.size()) {  // strtoull's syntax and its messages
-    const std::string copy(fp);
+  if (ec != std::errc() || stop != fp.data() + fp.size()) {  // strtoull's syntax (blanks on either side) and its messages
+    const std::string copy = withoutTrailingBlanks(fp);
+    const std::size_t first = copy.find_first_not_of(" \t");
     char* end = nullptr;
     errno = 0;
     pos = std::strtoull(copy.c_str(), &end, 10);
-    if (copy.empty() || end != copy.c_str() + copy.size() || copy[0] == '-' || copy[0] == '+')
-      throw InputError(where(row) + "position \"" + copy + "\" is not a non-negative integer");
+    if (first == std::string::npos || end != copy.c_str() + copy.size() || copy[first] == '-' || copy[first] == '+')
+      throw InputError(where(row) + "position \"" + str(fp) + "\" is not a non-negative integer");
     if (errno == ERANGE) pos = ~0ull;
   }
   // Indices are exact in the double of the Python side and far below any sweep glint makes.
@@ -260,7 +272,7 @@ void RowReader::row(const std::vector<std::string_view>& f, std::size_t row) {
   if (seen) throw InputError(where(row) + "duplicate row for position " + str(fp) + ", " + str(fe) + " -> " + str(fr));
   seen = 1;
   std::optional<Vec3> truth;
-  if (m_col.hasTruth() && !(f[m_col.xyz[0]].empty() && f[m_col.xyz[1]].empty() && f[m_col.xyz[2]].empty())) {
+  if (m_col.hasTruth() && !(blank(f[m_col.xyz[0]]) && blank(f[m_col.xyz[1]]) && blank(f[m_col.xyz[2]]))) {
     Vec3 t;
     for (int k = 0; k < 3; ++k) {
       const std::string_view fx = f[m_col.xyz[k]];
@@ -274,7 +286,7 @@ void RowReader::row(const std::vector<std::string_view>& f, std::size_t row) {
   if (!parseNumber(fv, value)) throw InputError(where(row) + m_column + " \"" + str(fv) + "\" is not a number");
   if (m_col.stderr_ != Columns::kNone) {
     const std::string_view fs = f[m_col.stderr_];
-    if (!fs.empty() && (!parseNumber(fs, se) || !(se >= 0) || !std::isfinite(se)))
+    if (!blank(fs) && (!parseNumber(fs, se) || !(se >= 0) || !std::isfinite(se)))
       throw InputError(where(row) + "stderr \"" + str(fs) + "\" is not a non-negative number");
   }
   Measurements& m = m_data[slot];
@@ -316,7 +328,7 @@ bool RowReader::scanRow(const std::vector<std::string_view>& f, Entry& x, const 
   const int e = indexOf(f[m_col.emitter]), r = indexOf(f[m_col.receiver]);
   if (e < 0 || r < 0 || e > 0xffff || r > 0xffff || !m_array.emits(std::size_t(e)) || !m_array.receives(std::size_t(r))) return false;
   x.e = std::uint16_t(e), x.r = std::uint16_t(r);
-  if (m_col.hasTruth() && !(f[m_col.xyz[0]].empty() && f[m_col.xyz[1]].empty() && f[m_col.xyz[2]].empty())) {
+  if (m_col.hasTruth() && !(blank(f[m_col.xyz[0]]) && blank(f[m_col.xyz[1]]) && blank(f[m_col.xyz[2]]))) {
     x.hasTruth = true;
     const std::string_view* before = previous && previous->hasTruth && previous->pos == x.pos ? lastXyz : nullptr;
     // x, y, z side by side in the row: one comparison of the text "x,y,z" with the row before.
@@ -341,7 +353,7 @@ bool RowReader::scanRow(const std::vector<std::string_view>& f, Entry& x, const 
   if (!parseNumber(f[m_col.value], x.value)) return false;
   if (m_col.stderr_ != Columns::kNone) {
     const std::string_view fs = f[m_col.stderr_];
-    if (!fs.empty() && (!parseNumber(fs, x.se) || !(x.se >= 0) || !std::isfinite(x.se))) return false;
+    if (!blank(fs) && (!parseNumber(fs, x.se) || !(x.se >= 0) || !std::isfinite(x.se))) return false;
   }
   if (m_readout) {
     if (x.value >= m_readout->saturation) return false;

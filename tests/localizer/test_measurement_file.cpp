@@ -92,6 +92,25 @@ TEST(MeasurementFile, ByteOrderMarkAndCrLf) {
   EXPECT_DOUBLE_EQ(s.data[0].power(0, 1), 2.5e-3);
 }
 
+// Numbers padded with blanks (spaces, tabs) on either side read as without them, as strtod
+// reads the leading ones; names are matched exactly, and anything else after a number is an
+// error.
+TEST(MeasurementFile, NumbersPaddedWithBlanksReadAlike) {
+  const std::string p = write("pad.csv", std::string(kHeader) + " 0 ,0.1 , 0.2,\t0.3\t,S0,S1,2.5e-3 ,\t1e-5 \n" +
+                                             "0\t,0.1,0.2,0.3,S1,S0, 3.5e-3\t, \n");
+  const MeasurementSet s = readMeasurementFile(p, abc());
+  ASSERT_EQ(s.positions, (std::vector<std::size_t>{0}));
+  ASSERT_TRUE(s.data[0].truth.has_value());
+  EXPECT_EQ(*s.data[0].truth, Vec3(0.1, 0.2, 0.3));
+  EXPECT_EQ(s.data[0].power(0, 1), 2.5e-3);
+  EXPECT_EQ(s.data[0].stderr_(0, 1), 1e-5);
+  EXPECT_EQ(s.data[0].power(1, 0), 3.5e-3);
+  EXPECT_CONTAINS(errorOf(write("padx.csv", std::string(kHeader) + "0,0.1,0.2,0.3,S0,S1,2.5e-3 x,0\n")), "padx.csv:2: power \"2.5e-3 x\" is not a number");
+  EXPECT_CONTAINS(errorOf(write("padb.csv", std::string(kHeader) + "0,0.1,0.2,0.3,S0,S1, \t,0\n")), "padb.csv:2: power \" \t\" is not a number");
+  EXPECT_CONTAINS(errorOf(write("padp.csv", std::string(kHeader) + " +0,0.1,0.2,0.3,S0,S1,1,0\n")), "padp.csv:2: position \" +0\" is not a non-negative integer");
+  EXPECT_CONTAINS(errorOf(write("padn.csv", std::string(kHeader) + "0,0.1,0.2,0.3,S0 ,S1,1,0\n")), "padn.csv:2: emitter \"S0 \"");
+}
+
 // A real board's file: only the four required columns, rows in any order, pairs missing (a
 // dead channel) and, with a readout, ADC counts with a saturated reading: the same estimate as
 // the complete file without those pairs.
