@@ -139,6 +139,9 @@ std::vector<double> niceTicks(double lo, double hi, int target) {
   const double p = std::pow(10.0, std::floor(std::log10(raw)));
   const double f = raw / p;
   const double step = (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * p;
+  // A range within a few thousand ulps of its ends has no step whose multiples the doubles
+  // count (k + 1 == k beyond 2^53): one tick in the middle.
+  if (!(step > 0) || std::max(std::abs(lo), std::abs(hi)) / step > 1e12) return {0.5 * lo + 0.5 * hi};
   for (double k = std::ceil(lo / step - 1e-9); k * step <= hi + step * 1e-9; k += 1) t.push_back(k * step);
   return t;
 }

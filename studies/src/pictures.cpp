@@ -358,6 +358,7 @@ std::optional<Slice> parseSlice(const std::string& text, scenes::LengthUnit unit
   Slice s;
   s.axis = text[0];
   s.level = scenes::toMetres(parseNumber("--slice", text.substr(2)), unit);
+  if (!(std::abs(s.level) <= 1e6)) throw InputError("--slice " + text + ": out of range (within 1e6 m, as the scene's positions)");
   return s;
 }
 
@@ -379,11 +380,15 @@ namespace {
 
 // The cells of a slice: the sensor-plane rectangle across, 0.15x to 1.5x the sweep's height
 // up; axes hu (across) and hv (up the picture) of the held axis ax; g has the extent in scene
-// units and no values yet; pts the cell centres (metres), row by row.
+// units and no values yet; pts the cell centres (metres), row by row; above: whether each lies
+// above the sensors' plane (the side its normal faces), where an object can be.
 struct SliceCells {
   int ax = 2, hu = 0, hv = 1;
   std::vector<Vec3> pts;
+  std::vector<char> above;
   render::Grid2 g;
+  // v, with NaN (no value, drawn grey) at the cells on or below the sensors' plane.
+  double valueAt(std::size_t i, double v) const { return above[i] ? v : std::nan(""); }
 };
 
 SliceCells sliceCells(const scenes::SceneDesc& d, const Slice& s) {
@@ -413,6 +418,13 @@ SliceCells sliceCells(const scenes::SceneDesc& d, const Slice& s) {
   g.nx = g.ny = n;
   const double unit = scenes::toMetres(1.0, d.units);
   g.x0 = lo[hu] / unit, g.x1 = hi[hu] / unit, g.y0 = lo[hv] / unit, g.y1 = hi[hv] / unit;
+  for (const Vec3& p : pts) c.above.push_back((p - rect.origin).dot(rect.normal) > 0);
+  if (std::none_of(c.above.begin(), c.above.end(), [](char a) { return a != 0; })) {
+    char t[160];
+    std::snprintf(t, sizeof t, "slice %c = %.6g %s lies on or below the sensors' plane, where no object can be", s.axis, s.level / unit,
+                  scenes::unitName(d.units));
+    throw InputError(d.path + ": " + t);
+  }
   return c;
 }
 
@@ -430,15 +442,22 @@ render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int rec
   if (d.simulation.model == scenes::SimulationModel::Raytrace) {
     const SweepPowers sp =
         tracePositions(d, scenes::PositionSet::fromList(pts), optics::streams::kIntensityMapPositions, d.simulation.samples, threads);
-    for (std::size_t i = 0; i < pts.size(); ++i) g.v.push_back(sp.power(Eigen::Index(i), Eigen::Index(k)));
+    for (std::size_t i = 0; i < pts.size(); ++i) g.v.push_back(cells.valueAt(i, sp.power(Eigen::Index(i), Eigen::Index(k))));
   } else {
     const optics::IdealModel model = *scenes::idealModelOf(d.simulation.model);
-    for (const auto& p : pts) g.v.push_back(raytrace::idealPower(d, model, p, std::size_t(emitter), std::size_t(receiver)));
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      g.v.push_back(cells.valueAt(i, raytrace::idealPower(d, model, pts[i], std::size_t(emitter), std::size_t(receiver))));
   }
   double vmin = 1e300, vmax = 0;
   for (double v : g.v)
     if (v > 0 && std::isfinite(v)) vmin = std::min(vmin, v), vmax = std::max(vmax, v);  // a cell on a sensor is infinite
-  if (!(vmax > 0)) vmin = 1e-12, vmax = 1e-11;
+  if (!(vmax > 0)) {
+    char t[200];
+    std::snprintf(t, sizeof t, "slice %c = %.6g %s: %s -> %s has no power at any cell above the sensors' plane (every cell is dark)",
+                  s.axis, s.level / unit, scenes::unitName(d.units), d.sensors[std::size_t(emitter)].name.c_str(),
+                  d.sensors[std::size_t(receiver)].name.c_str());
+    throw InputError(d.path + ": " + t);
+  }
   if (vmax <= vmin) vmax = vmin * 10;
   render::Figure f(width, height);
   auto& a = f.axes(0, 0.04, 1, 0.96, true);
@@ -468,9 +487,10 @@ CrlbMaps crlbMaps(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions&
   CrlbMaps m;
   m.sqrtTrace = m.gdop = cells.g;
   const CrlbResult r = crlbOver(arrayOf(d), cells.pts, o);
-  for (const auto& b : r.bounds) {
-    m.sqrtTrace.v.push_back(b.ok && std::isfinite(b.sqrtTrace) ? b.sqrtTrace : std::nan(""));
-    m.gdop.v.push_back(std::isfinite(b.gdop) ? b.gdop : std::nan(""));
+  for (std::size_t i = 0; i < r.bounds.size(); ++i) {
+    const auto& b = r.bounds[i];
+    m.sqrtTrace.v.push_back(cells.valueAt(i, b.ok && std::isfinite(b.sqrtTrace) ? b.sqrtTrace : std::nan("")));
+    m.gdop.v.push_back(cells.valueAt(i, std::isfinite(b.gdop) ? b.gdop : std::nan("")));
   }
   return m;
 }

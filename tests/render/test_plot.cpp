@@ -52,6 +52,16 @@ TEST(Plot, NiceTicks) {
   EXPECT_GE(u.front(), -3.7);
   EXPECT_LE(u.back(), 12.2);
   EXPECT_TRUE(niceTicks(1, 1).empty());
+  // Ranges a few ulps wide (a log colour scale over powers equal to 1e-13, a slice far above
+  // the sensors): no step the doubles can count; one tick, between the ends (the loop ran
+  // forever, k + 1 == k).
+  for (const auto& [lo, hi] : {std::pair{-26.4, -26.4 + 4e-14}, std::pair{1e16, 1e16 + 4}, std::pair{-1e300, std::nextafter(-1e300, 0.0)}}) {
+    const auto one = niceTicks(lo, hi, 6);
+    ASSERT_EQ(one.size(), 1u) << lo;
+    EXPECT_GE(one[0], lo);
+    EXPECT_LE(one[0], hi);
+  }
+  EXPECT_EQ(niceTicks(1e6, 1e6 + 10, 5).size(), 6u);  // wide enough: the usual steps
 }
 
 TEST(Plot, HeatmapWithColourbarContoursAndLegendIsDrawnAtItsSize) {
