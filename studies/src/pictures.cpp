@@ -311,14 +311,14 @@ render::Camera parseCamera(const std::vector<std::string>& tokens, const render:
       if (!(c.fov_deg > 0.5 && c.fov_deg < 170)) throw InputError(flag + " fov=" + val + ": must be in (0.5, 170) degrees");
       continue;
     }
-    if (key == "eye") {
-      c.eye = parsePoint(flag + " " + it, val, unit);
-    } else if (key == "target") {
-      c.target = parsePoint(flag + " " + it, val, unit);
+    if (key == "eye" || key == "target") {
+      const Vec3 v = parsePoint(flag + " " + it, val, unit);
+      if (!(v.cwiseAbs().maxCoeff() <= 1e6)) throw InputError(flag + " " + it + ": out of range (within 1e6 m, as the scene's positions)");
+      (key == "eye" ? c.eye : c.target) = v;
     } else if (key == "up") {
       const Vec3 v = parsePoint(flag + " " + it, val, scenes::LengthUnit::Metre);
-      if (!(v.norm() > 0)) throw InputError(flag + " up=" + val + ": must not be zero");
-      c.up = v.normalized();
+      if (!(v.cwiseAbs().maxCoeff() > 0)) throw InputError(flag + " up=" + val + ": must not be zero");
+      c.up = v.stableNormalized();  // any magnitude a double holds
     } else {
       throw InputError(flag + " " + it + ": unknown key \"" + key + "\" (eye, target, up, fov)");
     }

@@ -328,6 +328,15 @@ TEST(CliRender, FovIsTheCamerasFieldOfView) {
   EXPECT_EQ(twice.code, 2);
   EXPECT_NE(twice.err.find("--camera eye=1,1,1: eye is given twice"), std::string::npos) << twice.err;
   EXPECT_FALSE(fs::exists(d));
+  // A point beyond the scene's range is named (it was "up is parallel to the view direction");
+  // an up of any magnitude a double holds is a direction: 1e308 is the default +z, 1e-320 too.
+  const auto far = with({"--out", d.string(), "--camera", "eye=1e308,0,0"});
+  EXPECT_EQ(far.code, 2);
+  EXPECT_NE(far.err.find("--camera eye=1e308,0,0: out of range (within 1e6 m"), std::string::npos) << far.err;
+  ASSERT_EQ(with({"--out", a.string(), "--camera", "up=0,0,1e308"}).code, 0);
+  ASSERT_EQ(with({"--out", b.string(), "--camera", "up=0,0,1e-320"}).code, 0);
+  EXPECT_EQ(slurp(a), slurp(c));
+  EXPECT_EQ(slurp(b), slurp(c));
 }
 
 TEST(CliRender, RayColoursHaveAColourBar) {
