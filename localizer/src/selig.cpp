@@ -172,7 +172,7 @@ Estimate locateSelig(const Array& a, const Measurements& m, const Options& o) {
   Estimate e;
   e.status = Status::Ok;
   e.position = frame.toWorld(L * s->position);
-  e.scale = s->u * (L * L) / k;
+  e.scale = known ? *o.gain : s->u * (L * L) / k;  // the known gain as given (u carries it scaled)
   e.residual = std::sqrt(std::max(0.0, s->phi)) * (L * L);  // m^2: phi is in units of L^4
   if (!e.position.allFinite()) return Estimate::fail(Status::Failed, "non-finite estimate");
   return e;

@@ -148,7 +148,9 @@ Estimate triangleMethod(const Array& a, const Measurements& m, const Options& o,
     for (const auto& t : curves)
       if (t.cRange && c >= t.cRange->first * (1 - 1e-12) && c <= t.cRange->second * (1 + 1e-12)) set.push_back(&t);
     if (set.empty()) return Estimate::fail(Status::Inadmissible, "no triangle's curve is real at the known gain");
-    return finish(set, c);
+    Estimate e = finish(set, c);
+    if (e.status == Status::Ok) e.scale = *o.gain;  // as given (c * c may differ in the last bit)
+    return e;
   }
 
   // Unknown gain: needs at least two triangles (four sensors).

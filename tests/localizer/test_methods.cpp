@@ -512,3 +512,22 @@ TEST(ArrayGeometry, FrameAndDiameterFollowTheArrayTheyAreAskedFor) {
   EXPECT_NEAR(moved.diameter(), std::sqrt(0.09 + 0.01), 1e-15);
   EXPECT_NEAR(PlaneFrame::of(moved).origin.x(), (0.3) / 3, 1e-15);
 }
+
+// A known gain is the scale every method reports, as given: exactly, at any magnitude of the
+// readings (selig carried it through its unit scaling, 1e-320 came back as 1.034e-320), and
+// the positions are the gain-1 ones to 1e-9 of the array.
+TEST(Methods, AKnownGainIsReportedAsGiven) {
+  const Array a = test::colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}});
+  const Vec3 p(0.05, 0.04, 0.03);
+  for (const double g : {1e-290, 3.7, 1e290}) {
+    const Measurements m = test::idealMeasurements(a, p, g);
+    Options o;
+    o.gain = g;
+    for (const auto& meth : methods()) {
+      const Estimate e = meth.locate(a, m, o);
+      ASSERT_EQ(e.status, Status::Ok) << meth.name << " g " << g << ": " << e.note;
+      EXPECT_EQ(e.scale, g) << meth.name;
+      EXPECT_LT((e.position - p).norm(), 1e-9) << meth.name << " g " << g;
+    }
+  }
+}
