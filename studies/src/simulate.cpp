@@ -188,12 +188,15 @@ private:
     raytrace::EnergyBudget budget;
     DarkPositions dark;    // the block's
     TargetMisses misses;   // the block's
-    // "END DIGEST VALID EMITTED ABSORBED ESCAPED DETECTED DARK FIRST MISSES WORST WPOS WPAIR RUNS
-    // SAMPLES SMIN SMAX M C1 .. CM": RUNS .. SMAX the budget's samples drawn, the counts the
-    // budget's non-finite samples per sensor.
+    // "s2 END DIGEST VALID EMITTED ABSORBED ESCAPED DETECTED DARK FIRST MISSES WORST WPOS WPAIR
+    // RUNS SAMPLES SMIN SMAX M C1 .. CM": RUNS .. SMAX the budget's samples drawn, the counts the
+    // budget's non-finite samples per sensor. "s2" names the layout: a record of another one
+    // does not parse, and its block is traced again.
+    static constexpr const char* kLayout = "s2 ";
     std::string pack() const {
       char b[480];
-      std::snprintf(b, sizeof b, "%llu %s %d %a %a %a %a %zu %zu %zu %a %zu %zu %lld %lld %lld %lld %zu", static_cast<unsigned long long>(end),
+      std::snprintf(b, sizeof b, "%s%llu %s %d %a %a %a %a %zu %zu %zu %a %zu %zu %lld %lld %lld %lld %zu", kLayout,
+                    static_cast<unsigned long long>(end),
                     digest.c_str(), budget.valid ? 1 : 0, budget.emitted, budget.absorbed, budget.escaped, budget.detected, dark.count,
                     dark.first, misses.count, misses.worst, misses.position, misses.pair, static_cast<long long>(budget.sampleRuns),
                     static_cast<long long>(budget.samples), static_cast<long long>(budget.samplesMin),
@@ -202,7 +205,9 @@ private:
       for (const auto c : budget.nonFinite) s += " " + std::to_string(c);
       return s;
     }
-    static bool parse(const std::string& s, Record& r) {
+    static bool parse(const std::string& full, Record& r) {
+      if (full.rfind(kLayout, 0) != 0) return false;
+      const std::string s = full.substr(std::strlen(kLayout));
       unsigned long long end = 0;
       char digest[65] = {0};
       int valid = 0, used = 0;

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include <openssl/evp.h>
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -35,6 +37,19 @@ std::string slurp(const fs::path& p) {
 }
 
 void spit(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary) << bytes; }
+// SHA-256 of bytes in lower-case hex (a journal record's digest).
+std::string sha256Of(const std::string& bytes) {
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int n = 0;
+  EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr);
+  std::string hex;
+  for (unsigned int i = 0; i < n; ++i) {
+    char h[3];
+    std::snprintf(h, sizeof h, "%02x", md[i]);
+    hex += h;
+  }
+  return hex;
+}
 
 fs::path scratch() {
   static const fs::path d = [] {
@@ -323,6 +338,33 @@ TEST(Faults, CorruptedJournalsAndPartialFilesAreNotTrusted) {
          j[p + 3] = j[p + 3] == '9' ? '8' : char(j[p + 3] + 1);
          spit(d / "measurements.csv.journal", j);
        }},
+      {"journal-older-layout", [&](const fs::path& d) {
+         // Every record rewritten, with a valid length and digest, as the layout before the
+         // samples drawn (no "s2", no RUNS SAMPLES SMIN SMAX): none is trusted, each block is
+         // traced again, and meta.json's counts are the reference's.
+         const std::string j = slurp(d / "measurements.csv.journal");
+         std::size_t at = j.find('\n', j.find('\n') + 1) + 1;  // after the magic and the fingerprint
+         std::string out = j.substr(0, at);
+         while (at < j.size()) {
+           const std::size_t e = j.find('\n', at);
+           std::istringstream head(j.substr(at, e - at));
+           std::string b, sha;
+           std::size_t index = 0, length = 0;
+           head >> b >> index >> length >> sha;
+           std::istringstream fields(j.substr(e + 1, length));
+           std::vector<std::string> tok;
+           for (std::string w; fields >> w;) tok.push_back(w);
+           ASSERT_GE(tok.size(), 19u);
+           ASSERT_EQ(tok[0], "s2");
+           tok.erase(tok.begin() + 14, tok.begin() + 18);
+           tok.erase(tok.begin());
+           std::string old;
+           for (const auto& w : tok) old += (old.empty() ? "" : " ") + w;
+           out += "B " + std::to_string(index) + " " + std::to_string(old.size()) + " " + sha256Of(old) + "\n" + old + "\n";
+           at = e + 1 + length + 1;
+         }
+         spit(d / "measurements.csv.journal", out);
+       }},
       {"partial-byte", [&](const fs::path& d) { flipIn(d / "measurements.csv.partial", 30); }},
       {"partial-truncated", [&](const fs::path& d) {
          const auto size = fs::file_size(d / "measurements.csv.partial");
@@ -339,6 +381,14 @@ TEST(Faults, CorruptedJournalsAndPartialFilesAreNotTrusted) {
     ASSERT_EQ(r.code, 0) << c.name << ": " << r.err;
     EXPECT_NE(r.err.find("resume: "), std::string::npos) << c.name;
     EXPECT_EQ(slurp(d / "measurements.csv"), want) << c.name;
+    const auto meta = [](const fs::path& dir) {
+      std::string m = slurp(dir / "meta.json");
+      return m.substr(0, m.find("\"date\""));  // the date is the run's own
+    };
+    EXPECT_EQ(meta(d), meta(ref)) << c.name;
+    if (c.name == "journal-older-layout") {
+      EXPECT_NE(r.err.find("resume: 0 of"), std::string::npos) << r.err;
+    }
   }
   // The gap study's journal: a flipped byte in a record.
   const std::string grid = "gap.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 6.0, 5.0], steps = [3, 3, 2] }";
