@@ -118,12 +118,17 @@ std::string runFingerprint(const std::string& kind, const scenes::SceneDesc& d, 
 
 // ---- BlockPowers ------------------------------------------------------------------------
 
+// The layout of BlockPowers::pack: "GBP2" (the samples drawn after the budget).
+constexpr char kBlockLayout[8] = {'G', 'B', 'P', '2', 0, 0, 0, 0};
+
 std::string BlockPowers::pack() const {
   const std::uint64_t n = power.size(), m = budget.nonFinite.size();
   const double b[4] = {budget.emitted, budget.absorbed, budget.escaped, budget.detected};
   const std::int64_t used[4] = {budget.sampleRuns, budget.samples, budget.samplesMin, budget.samplesMax};
-  std::string s(sizeof n + 2 * n * sizeof(double) + sizeof b + 1 + sizeof used + sizeof m + m * sizeof(std::int64_t), '\0');
+  std::string s(sizeof kBlockLayout + sizeof n + 2 * n * sizeof(double) + sizeof b + 1 + sizeof used + sizeof m + m * sizeof(std::int64_t),
+                '\0');
   char* p = s.data();
+  std::memcpy(p, kBlockLayout, sizeof kBlockLayout), p += sizeof kBlockLayout;
   std::memcpy(p, &n, sizeof n), p += sizeof n;
   std::memcpy(p, power.data(), n * sizeof(double)), p += n * sizeof(double);
   std::memcpy(p, stderr_.data(), n * sizeof(double)), p += n * sizeof(double);
@@ -135,10 +140,12 @@ std::string BlockPowers::pack() const {
   return s;
 }
 
-BlockPowers BlockPowers::unpack(const std::string& bytes) {
+BlockPowers BlockPowers::unpack(const std::string& tagged) {
   BlockPowers out;
   std::uint64_t n = 0;
-  GLINT_CHECK(bytes.size() >= sizeof n, "block of " << bytes.size() << " bytes");
+  GLINT_CHECK(tagged.size() >= sizeof kBlockLayout + sizeof n && std::memcmp(tagged.data(), kBlockLayout, sizeof kBlockLayout) == 0,
+              "block of " << tagged.size() << " bytes without the layout tag");
+  const std::string_view bytes(tagged.data() + sizeof kBlockLayout, tagged.size() - sizeof kBlockLayout);
   std::memcpy(&n, bytes.data(), sizeof n);
   const double* b = nullptr;
   const std::size_t fixed = sizeof n + 2 * n * sizeof(double) + 4 * sizeof(double) + 1 + 4 * sizeof(std::int64_t);

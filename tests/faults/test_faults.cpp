@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -405,6 +406,40 @@ TEST(Faults, CorruptedJournalsAndPartialFilesAreNotTrusted) {
   const Result r = glint(resume);
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"gap.csv", "gap.npy", "pairs.csv"}) EXPECT_EQ(slurp(gd / f), slurp(gref / f)) << f;
+  // Its records rewritten, with valid lengths and digests, in the block layout before the
+  // layout tag and the samples drawn: none is trusted, every block is traced again.
+  const fs::path go = scratch() / "gap-older-layout";
+  ASSERT_TRUE(killAfter(gapArgs(go), go / "gap.journal", 2));
+  {
+    const std::string j = slurp(go / "gap.journal");
+    std::size_t at = j.find('\n', j.find('\n') + 1) + 1;
+    std::string out = j.substr(0, at);
+    int records = 0;
+    while (at < j.size()) {
+      const std::size_t e = j.find('\n', at);
+      std::istringstream head(j.substr(at, e - at));
+      std::string b, sha;
+      std::size_t index = 0, length = 0;
+      head >> b >> index >> length >> sha;
+      const std::string payload = j.substr(e + 1, length);
+      ASSERT_EQ(payload.substr(0, 4), "GBP2");
+      std::uint64_t n = 0;
+      std::memcpy(&n, payload.data() + 8, sizeof n);
+      const std::size_t valid = 8 + 8 + 2 * n * 8 + 4 * 8;  // the budget's valid byte
+      const std::string old = payload.substr(8, valid + 1 - 8) + payload.substr(valid + 1 + 32);
+      out += "B " + std::to_string(index) + " " + std::to_string(old.size()) + " " + sha256Of(old) + "\n" + old + "\n";
+      at = e + 1 + length + 1;
+      ++records;
+    }
+    ASSERT_GE(records, 2);
+    spit(go / "gap.journal", out);
+  }
+  std::vector<std::string> resumeOld = gapArgs(go);
+  resumeOld.push_back("--resume");
+  const Result ro = glint(resumeOld);
+  ASSERT_EQ(ro.code, 0) << ro.err;
+  EXPECT_NE(ro.err.find("resume: 0 of"), std::string::npos) << ro.err;
+  for (const char* f : {"gap.csv", "gap.npy", "pairs.csv"}) EXPECT_EQ(slurp(go / f), slurp(gref / f)) << f;
 }
 
 // A mesh replaced between kill and resume: the journal belongs to another run (exit 2), and

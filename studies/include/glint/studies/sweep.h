@@ -83,6 +83,9 @@ std::string runFingerprint(const std::string& kind, const scenes::SceneDesc& d, 
 struct BlockPowers {
   std::vector<double> power, stderr_;  // positions x n^2
   raytrace::EnergyBudget budget;       // summed over the block's positions in order
+  // The bytes of a journal record and of an MPI message: a layout tag, then the values.
+  // unpack throws InternalError on bytes of another layout or size (a journal's reader then
+  // trusts the record no further).
   std::string pack() const;
   static BlockPowers unpack(const std::string& bytes);
 };
