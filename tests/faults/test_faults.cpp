@@ -52,6 +52,29 @@ std::string sha256Of(const std::string& bytes) {
   return hex;
 }
 
+// Rewrites every record of the journal at `path` (glint-journal 2: the magic and fingerprint
+// lines, then "B INDEX LENGTH SHA256\n" PAYLOAD "\n") with the payload `rewrite` makes of it,
+// its length and digest valid; returns how many records it rewrote.
+int rewriteJournalRecords(const fs::path& path, const std::function<std::string(const std::string&)>& rewrite) {
+  const std::string j = slurp(path);
+  std::size_t at = j.find('\n', j.find('\n') + 1) + 1;  // after the magic and the fingerprint
+  std::string out = j.substr(0, at);
+  int records = 0;
+  while (at < j.size()) {
+    const std::size_t e = j.find('\n', at);
+    std::istringstream head(j.substr(at, e - at));
+    std::string b, sha;
+    std::size_t index = 0, length = 0;
+    head >> b >> index >> length >> sha;
+    const std::string payload = rewrite(j.substr(e + 1, length));
+    out += "B " + std::to_string(index) + " " + std::to_string(payload.size()) + " " + sha256Of(payload) + "\n" + payload + "\n";
+    at = e + 1 + length + 1;
+    ++records;
+  }
+  spit(path, out);
+  return records;
+}
+
 fs::path scratch() {
   static const fs::path d = [] {
     const fs::path p = fs::temp_directory_path() / ("glint_test_faults_" + std::to_string(::getpid()));
@@ -343,28 +366,20 @@ TEST(Faults, CorruptedJournalsAndPartialFilesAreNotTrusted) {
          // Every record rewritten, with a valid length and digest, as the layout before the
          // samples drawn (no "s2", no RUNS SAMPLES SMIN SMAX): none is trusted, each block is
          // traced again, and meta.json's counts are the reference's.
-         const std::string j = slurp(d / "measurements.csv.journal");
-         std::size_t at = j.find('\n', j.find('\n') + 1) + 1;  // after the magic and the fingerprint
-         std::string out = j.substr(0, at);
-         while (at < j.size()) {
-           const std::size_t e = j.find('\n', at);
-           std::istringstream head(j.substr(at, e - at));
-           std::string b, sha;
-           std::size_t index = 0, length = 0;
-           head >> b >> index >> length >> sha;
-           std::istringstream fields(j.substr(e + 1, length));
+         const int records = rewriteJournalRecords(d / "measurements.csv.journal", [](const std::string& payload) {
+           std::istringstream fields(payload);
            std::vector<std::string> tok;
            for (std::string w; fields >> w;) tok.push_back(w);
-           ASSERT_GE(tok.size(), 19u);
-           ASSERT_EQ(tok[0], "s2");
+           EXPECT_GE(tok.size(), 19u);
+           EXPECT_EQ(tok[0], "s2");
+           if (tok.size() < 19) return payload;
            tok.erase(tok.begin() + 14, tok.begin() + 18);
            tok.erase(tok.begin());
            std::string old;
            for (const auto& w : tok) old += (old.empty() ? "" : " ") + w;
-           out += "B " + std::to_string(index) + " " + std::to_string(old.size()) + " " + sha256Of(old) + "\n" + old + "\n";
-           at = e + 1 + length + 1;
-         }
-         spit(d / "measurements.csv.journal", out);
+           return old;
+         });
+         EXPECT_GE(records, 1);
        }},
       {"partial-byte", [&](const fs::path& d) { flipIn(d / "measurements.csv.partial", 30); }},
       {"partial-truncated", [&](const fs::path& d) {
@@ -410,30 +425,14 @@ TEST(Faults, CorruptedJournalsAndPartialFilesAreNotTrusted) {
   // layout tag and the samples drawn: none is trusted, every block is traced again.
   const fs::path go = scratch() / "gap-older-layout";
   ASSERT_TRUE(killAfter(gapArgs(go), go / "gap.journal", 2));
-  {
-    const std::string j = slurp(go / "gap.journal");
-    std::size_t at = j.find('\n', j.find('\n') + 1) + 1;
-    std::string out = j.substr(0, at);
-    int records = 0;
-    while (at < j.size()) {
-      const std::size_t e = j.find('\n', at);
-      std::istringstream head(j.substr(at, e - at));
-      std::string b, sha;
-      std::size_t index = 0, length = 0;
-      head >> b >> index >> length >> sha;
-      const std::string payload = j.substr(e + 1, length);
-      ASSERT_EQ(payload.substr(0, 4), "GBP2");
-      std::uint64_t n = 0;
-      std::memcpy(&n, payload.data() + 8, sizeof n);
-      const std::size_t valid = 8 + 8 + 2 * n * 8 + 4 * 8;  // the budget's valid byte
-      const std::string old = payload.substr(8, valid + 1 - 8) + payload.substr(valid + 1 + 32);
-      out += "B " + std::to_string(index) + " " + std::to_string(old.size()) + " " + sha256Of(old) + "\n" + old + "\n";
-      at = e + 1 + length + 1;
-      ++records;
-    }
-    ASSERT_GE(records, 2);
-    spit(go / "gap.journal", out);
-  }
+  const int records = rewriteJournalRecords(go / "gap.journal", [](const std::string& payload) {
+    EXPECT_EQ(payload.substr(0, 4), "GBP2");
+    std::uint64_t n = 0;
+    std::memcpy(&n, payload.data() + 8, sizeof n);
+    const std::size_t valid = 8 + 8 + 2 * n * 8 + 4 * 8;  // the budget's valid byte
+    return payload.substr(8, valid + 1 - 8) + payload.substr(valid + 1 + 32);
+  });
+  ASSERT_GE(records, 2);
   std::vector<std::string> resumeOld = gapArgs(go);
   resumeOld.push_back("--resume");
   const Result ro = glint(resumeOld);
