@@ -23,6 +23,9 @@ struct ReadResult {
   enum Status { Ok, CannotRead, NonFinite, CannotProcess } status = Ok;
   std::string error;                            // assimp's message (CannotRead, CannotProcess)
   std::size_t badMesh = 0, badVertex = 0;       // the first non-finite vertex of the raw file (NonFinite)
+  double badAt[3] = {0, 0, 0};                  // its coordinates, as read
+  std::size_t badLine = 0;                      // an OBJ file's 1-based line of it (streaming reader), else 0
+  std::string badText;                          // that line (at most 80 characters)
   std::vector<Mesh> meshes;                     // triangulated, node transforms applied (Ok)
   bool streamed = false;                        // read by the streaming OBJ reader (obj_reader.h), not by assimp
 };

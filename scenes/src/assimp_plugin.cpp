@@ -82,6 +82,7 @@ void readAssimp(const std::string& path, ReadResult& out) {
       const aiVector3D& p = m->mVertices[v];
       if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
         out.status = ReadResult::NonFinite, out.badMesh = mi, out.badVertex = v;
+        out.badAt[0] = p.x, out.badAt[1] = p.y, out.badAt[2] = p.z;
         return;
       }
     }
@@ -120,7 +121,7 @@ void readAssimp(const std::string& path, ReadResult& out) {
 
 bool readObj(const std::string& path, ReadResult& out) {
   if (!readObjCommon(path, out)) return false;
-  joinIdenticalVertices(out.meshes.front());
+  if (out.status == ReadResult::Ok) joinIdenticalVertices(out.meshes.front());
   return true;
 }
 

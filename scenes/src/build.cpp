@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "glint/optics/error.h"
@@ -92,9 +93,12 @@ ObjectGeometry buildObject(const ObjectDesc& o, const std::string& where, int sp
     // Lengths glint can represent meaningfully: every vertex within 1e6 m (as scene lengths).
     double far = 0;
     for (const auto& v : g.mesh.vertices) far = std::max(far, v.cwiseAbs().maxCoeff());
-    if (!(far <= 1e6))
-      throw InputError(o.meshWhere + ": mesh \"" + o.meshPath + "\" is out of range (a vertex " + std::to_string(far) +
+    if (!(far <= 1e6)) {
+      char d[32];
+      std::snprintf(d, sizeof d, "%.6g", far);
+      throw InputError(o.meshWhere + ": mesh \"" + o.meshPath + "\" is out of range (a vertex " + d +
                        " m from its origin after mesh_units and scale; lengths must be within 1e6 m)");
+    }
     if (rep.droppedDegenerate > 0) {
       g.warnings.push_back(o.meshWhere + ": dropped " + std::to_string(rep.droppedDegenerate) +
                            " degenerate (zero-area) triangles of \"" + o.meshPath + "\"");

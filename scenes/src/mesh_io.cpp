@@ -9,6 +9,7 @@
 #include <iterator>
 #include <stdexcept>
 #include <cstdlib>
+#include <cstdio>
 #include <cstring>
 #include <memory>
 
@@ -54,6 +55,23 @@ const assimp_io::Plugin& assimp_io::plugin() {
   return pluginTable<Plugin>("scenes: the mesh reader (assimp)", &assimpPluginPaths, kPluginSymbol, kPluginAbi);
 }
 
+namespace {
+
+// Where the first non-finite vertex is: an OBJ file's line, else its coordinates and its index
+// in the mesh as assimp imports it (a vertex per face corner for some formats).
+std::string nonFiniteMessage(const std::string& prefix, const std::string& path, const assimp_io::ReadResult& file) {
+  std::string s = prefix + ": mesh \"" + path + "\" has a non-finite vertex";
+  if (file.badLine > 0) return s + " at " + path + ":" + std::to_string(file.badLine) + " (\"" + file.badText + "\")";
+  auto num = [](double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.6g", std::isnan(x) ? 0.0 : x);
+    return std::isnan(x) ? std::string("nan") : std::string(b);  // without the sign %g gives a NaN
+  };
+  return s + " (" + num(file.badAt[0]) + ", " + num(file.badAt[1]) + ", " + num(file.badAt[2]) + "): vertex " + std::to_string(file.badVertex) + " of mesh " + std::to_string(file.badMesh) + " as assimp imports it";
+}
+
+}  // namespace
+
 TriangleMesh loadMesh(const std::string& path, const std::string& where, MeshLoadReport* report) {
   const std::string prefix = where.empty() ? path : where;
   checkGlbSizes(path, prefix);
@@ -61,9 +79,7 @@ TriangleMesh loadMesh(const std::string& path, const std::string& where, MeshLoa
   assimp_io::plugin().read(path, file);
   if (file.status == assimp_io::ReadResult::CannotRead)
     throw InputError(prefix + ": cannot read mesh \"" + path + "\" (" + file.error + ")");
-  if (file.status == assimp_io::ReadResult::NonFinite)
-    throw InputError(prefix + ": mesh \"" + path + "\" has a non-finite vertex (mesh " + std::to_string(file.badMesh) +
-                     ", vertex " + std::to_string(file.badVertex) + ")");
+  if (file.status == assimp_io::ReadResult::NonFinite) throw InputError(nonFiniteMessage(prefix, path, file));
   if (file.status == assimp_io::ReadResult::CannotProcess)
     throw InputError(prefix + ": cannot process mesh \"" + path + "\" (" + file.error + ")");
   TriangleMesh out;

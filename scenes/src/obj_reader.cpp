@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <string_view>
 #include <vector>
 
@@ -23,7 +24,7 @@ namespace glint::scenes::assimp_io {
 namespace {
 
 // The file's lines, read 1 MiB at a time: '\n' and '\r' both end a line (as in assimp's
-// stream buffer), so a CRLF file has an empty line after each.
+// stream buffer), so a CRLF file has an empty line after each (number() does not count it).
 class Lines {
  public:
   explicit Lines(std::FILE* f) : f_(f), buf_(std::size_t(1) << 20) {}
@@ -38,12 +39,15 @@ class Lines {
       if (p != e) {
         line = std::string_view(s, std::size_t(p - s));
         at_ = std::size_t(p - buf_.data()) + 1;
+        if (!(p == s && *p == '\n' && lastEnd_ == '\r')) ++number_;  // CRLF ends one line
+        lastEnd_ = *p;
         return true;
       }
       if (eof_) {
         if (s == e) return false;
         line = std::string_view(s, std::size_t(e - s));
         at_ = end_;
+        ++number_, lastEnd_ = '\0';
         return true;
       }
       std::memmove(buf_.data(), s, std::size_t(e - s));
@@ -55,11 +59,15 @@ class Lines {
     }
   }
   bool failed() const { return failed_; }
+  // The 1-based number of the line last returned, as an editor numbers it (the empty line
+  // between a CR and its LF is not counted).
+  std::size_t number() const { return number_; }
 
  private:
   std::FILE* f_;
   std::vector<char> buf_;
-  std::size_t at_ = 0, end_ = 0;
+  std::size_t at_ = 0, end_ = 0, number_ = 0;
+  char lastEnd_ = '\0';
   bool eof_ = false, failed_ = false;
 };
 
@@ -72,12 +80,21 @@ struct NumberError {
   explicit NumberError(A&&...) {}
 };
 
+bool equalsNoCase(std::string_view a, std::string_view b) {
+  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) { return (x | 0x20) == y; });
+}
+
 // A decimal number of the strict form [+-]d+[.d*][(e|E)[+-]d+] (at most 18 integer and 3
-// exponent digits: assimp's integer reader cannot overflow on it), parsed by assimp's
-// fast_atof as its OBJ parser parses it.
+// exponent digits: assimp's integer reader cannot overflow on it), or one of fast_atof's
+// words [+-]nan, [+-]inf, [+-]infinity (any case), parsed by assimp's fast_atof as its OBJ
+// parser parses it.
 bool parseNumber(std::string_view t, float& out) {
   if (t.empty() || t.size() > 64) return false;
   std::size_t i = (t[0] == '+' || t[0] == '-') ? 1 : 0;
+  const std::string_view word = t.substr(i);
+  if (equalsNoCase(word, "nan")) return out = std::numeric_limits<float>::quiet_NaN(), true;
+  if (equalsNoCase(word, "inf") || equalsNoCase(word, "infinity"))
+    return out = (t[0] == '-' ? -1.0f : 1.0f) * std::numeric_limits<float>::infinity(), true;
   const std::size_t i0 = i;
   while (i < t.size() && isDigit(t[i])) ++i;
   if (i == i0 || i - i0 > 18) return false;
@@ -164,13 +181,32 @@ struct Parse {
   std::vector<std::uint32_t> faces;   // the corners' pair ids, face after face
   std::vector<std::size_t> quadAt;    // where in `faces` each quadrilateral starts
   std::string naming;                // the o, g, usemtl and mtllib lines, in order
+  std::size_t lineNo = 0;            // the 1-based number of the line being read (Lines::number)
+  // The `v` lines with a NaN or an infinity (vertex index, line, text), and the first of them
+  // that a face uses (assimp imports only the vertices faces use).
+  struct Bad {
+    std::uint32_t vertex;
+    std::size_t line;
+    std::string text;
+  };
+  std::vector<Bad> bad;
+  std::size_t firstUsedBad = kNone;  // an index into bad
+  static constexpr std::size_t kNone = ~std::size_t(0);
 
-  bool vector3(const std::array<std::string_view, 5>& tok, std::size_t n, std::vector<float>& to) {
+  bool vector3(const std::array<std::string_view, 5>& tok, std::size_t n, std::vector<float>& to, std::string_view s) {
     float x, y, z;
     if (n != 4 || !parseNumber(tok[1], x) || !parseNumber(tok[2], y) || !parseNumber(tok[3], z)) return false;
-    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) return false;
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
+      if (&to != &v) return false;  // a normal: left to assimp's reading
+      bad.push_back({std::uint32_t(v.size() / 3), lineNo, std::string(s.substr(0, 80))});
+    }
     to.insert(to.end(), {x, y, z});
     return true;
+  }
+  void noteUse(std::uint32_t a) {
+    if (bad.empty() || std::isfinite(v[3 * std::size_t(a)] + v[3 * std::size_t(a) + 1] + v[3 * std::size_t(a) + 2])) return;
+    const auto it = std::lower_bound(bad.begin(), bad.end(), a, [](const Bad& b, std::uint32_t x) { return b.vertex < x; });
+    if (firstUsedBad == kNone || it->line < bad[firstUsedBad].line) firstUsedBad = std::size_t(it - bad.begin());
   }
   bool corner(std::string_view t, std::uint32_t& id) {
     std::array<std::string_view, 3> part{};
@@ -192,6 +228,7 @@ struct Parse {
     if (!parseIndex(part[0], a) || ((f & 1) && !parseIndex(part[1], t1)) || ((f & 2) && !parseIndex(part[2], b))) return false;
     // Only lines read so far (assimp resolves an index at the end of the file).
     if (std::size_t(a) >= v.size() / 3 || ((f & 1) && std::size_t(t1) >= vt) || ((f & 2) && std::size_t(b) >= vn.size() / 3)) return false;
+    noteUse(a);
     id = pairs.id(a, b);
     return true;
   }
@@ -210,8 +247,8 @@ struct Parse {
       ++n, at = e;
     }
     const std::string_view key = tok[0];
-    if (key == "v") return vector3(tok, n, v);
-    if (key == "vn") return vector3(tok, n, vn);
+    if (key == "v") return vector3(tok, n, v, s);
+    if (key == "vn") return vector3(tok, n, vn, s);
     if (key == "vt") {
       float x;
       for (std::size_t i = 1; i < std::min(n, tok.size()); ++i)
@@ -337,10 +374,17 @@ bool readObjCommon(const std::string& path, ReadResult& out) {
   Lines lines(f);
   std::string_view s;
   bool ok = true;
-  while (ok && lines.next(s)) ok = p.line(s);
+  while (ok && lines.next(s)) p.lineNo = lines.number(), ok = p.line(s);
   ok = ok && !lines.failed();
   std::fclose(f);
   if (!ok || p.faces.empty()) return false;
+  if (p.firstUsedBad != Parse::kNone) {
+    const Parse::Bad& b = p.bad[p.firstUsedBad];
+    out = ReadResult{};
+    out.status = ReadResult::NonFinite, out.badVertex = b.vertex, out.badLine = b.line, out.badText = b.text;
+    for (int k = 0; k < 3; ++k) out.badAt[k] = p.v[3 * std::size_t(b.vertex) + std::size_t(k)];
+    return true;
+  }
   Mesh m;
   if (!buildMesh(p, m) || !meshMaterial(path, p.naming, m.material)) return false;
   out = ReadResult{};

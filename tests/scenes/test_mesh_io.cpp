@@ -123,12 +123,14 @@ TEST(MeshIo, BadFilesAreInputErrors) {
       EXPECT_NE(std::string(e.what()).find("scene.toml:3:8: object.mesh"), std::string::npos) << e.what();
     }
   }
-  for (const char* name : {"nan.stl", "inf.obj"}) {
+  // An OBJ file's line is named; another format's vertex by its coordinates.
+  for (const auto& [name, where] : {std::pair{"nan.stl", "(nan, "}, std::pair{"inf.obj", "inf.obj:3 (\"v 1e999 1 0\")"}}) {
     try {
       loadMesh((d / name).string(), "w");
       ADD_FAILURE() << name << ": non-finite vertex accepted";
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find("non-finite vertex"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
     }
   }
   MeshLoadReport rep;

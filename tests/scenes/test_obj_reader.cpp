@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -162,7 +163,6 @@ TEST(ObjReader, LeavesEveryOtherFileToAssimp) {
       "f 1 2 3\ng other\nf 1 3 4\n",      // a second group
       "f 1 2 5\n",                        // an index out of range (assimp reports it)
       "f 1 2 5\nv 2 2 2\n",               // an index of a vertex below the face
-      "v 1e50 0 0\nf 1 2 3\n",            // a vertex that overflows a float
       "f 01 2 3\n",                       // a leading zero
       "v 1 2\nf 1 2 3\n",                 // two components
       "v 1 2 3 0.5 0.5 0.5\nf 1 2 3\n",   // a vertex colour
@@ -218,4 +218,39 @@ TEST(ObjReader, CutsAConvexQuadrilateralAsAssimpDoes) {
   EXPECT_EQ(difference(ours, ref), "");
   ASSERT_EQ(ours.meshes.size(), 1u);
   EXPECT_EQ(ours.meshes[0].indices, (std::vector<std::uint32_t>{0, 1, 2, 0, 2, 3}));
+}
+
+TEST(ObjReader, NamesTheLineOfANonFiniteVertexAFaceUses) {
+  // A vertex that overflows a float or is spelt as fast_atof's nan / inf: assimp imports only
+  // the vertices faces use, so an unused one changes nothing; a used one is the file's error,
+  // named by its line (CRLF counted as one line end).
+  const TempDir tmp;
+  const fs::path p = tmp.path / "bad.obj";
+  struct Case {
+    std::string text;
+    std::size_t line;  // 0: no error
+    std::string lineText;
+  };
+  const Case cases[] = {
+      {"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1e50 0 0\nf 1 2 3\n", 0, ""},
+      {"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1e50 0 0\nf 1 2 3\nf 1 2 4\n", 4, "v 1e50 0 0"},
+      {"v 0 0 0\r\nv 1 0 0\r\n# c\r\nv nan 0 1\r\nv 0 1 0\r\nf 1 2 4\r\nf 1 3 4\r\n", 4, "v nan 0 1"},
+      {"v 0 0 0\nv -INF 0 0\nv 0 1 0\nv 1 +Infinity 0\nf 1 4 3\nf 1 2 3\n", 2, "v -INF 0 0"},
+      {"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt nan 0\nf 1/1 2/1 3/1\n", 0, ""},
+  };
+  for (const Case& c : cases) {
+    std::ofstream(p, std::ios::binary) << c.text;
+    const ReadResult ours = readWith(plugin().read, p), ref = readWith(plugin().readAssimp, p);
+    if (c.line == 0) {
+      EXPECT_TRUE(ours.streamed) << c.text;
+      EXPECT_EQ(ref.status, ReadResult::Ok) << c.text;
+      EXPECT_EQ(difference(ours, ref), "") << c.text;
+    } else {
+      EXPECT_EQ(ref.status, ReadResult::NonFinite) << c.text;
+      EXPECT_EQ(ours.status, ReadResult::NonFinite) << c.text;
+      EXPECT_EQ(ours.badLine, c.line) << c.text;
+      EXPECT_EQ(ours.badText, c.lineText) << c.text;
+      EXPECT_FALSE(std::isfinite(ours.badAt[0] + ours.badAt[1] + ours.badAt[2])) << c.text;
+    }
+  }
 }
