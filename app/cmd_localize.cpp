@@ -82,6 +82,7 @@ Action addLocalize(CLI::App& app) {
     const std::string out = o->out.empty() ? (std::filesystem::path(o->measurements).parent_path() / "estimates.csv").string() : o->out;
     const studies::LocalizeResult r = studies::localizeSet(array, set, lo);
     for (const std::string& w : studies::localizeWarnings(array, lo.calibrated, r)) std::cerr << "warning: " << w << "\n";
+    for (const std::string& w : studies::statusNotes(r)) std::cerr << "note: " << w << "\n";
     studies::FileSet files;
     const std::size_t estimates = files.begin(out);
     studies::writeEstimatesCsv(r, lo.threads, [&](std::string_view part) { files.append(estimates, part); });

@@ -20,6 +20,7 @@
 // solve gives r_k and c for the weights of a second, weighted solve.
 #include <Eigen/Dense>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "glint/localizer/frame.h"
@@ -58,7 +59,9 @@ Estimate locateHanebeck(const Array& a, const Measurements& m, const Options& o)
       rows.push_back({k, j, rj - ek, ek, wv, std::isfinite(sp) ? 0.5 * std::ldexp(sp, -kp) * std::pow(p, -1.5) : std::nan("")});
     }
   const bool known = o.gain.has_value();
-  if (!known && nEm < 4) return Estimate::fail(Status::Insufficient, "an unknown gain needs four or more emitters");
+  if (!known && nEm < 4)
+    return Estimate::fail(Status::Insufficient, "an unknown gain needs usable readings of four or more emitters (" + std::to_string(nEm) +
+                                                    (nEm == 1 ? " has any)" : " have any)"));
   const int cols = 2 + nEm + (known ? 0 : 1);
   if (int(rows.size()) < cols) return Estimate::fail(Status::Insufficient, "too few usable pairs for hanebeck");
   const double uKnown = known ? *o.gain : 0.0;

@@ -149,7 +149,7 @@ Estimate locateSelig(const Array& a, const Measurements& m, const Options& o) {
   }
   const bool known = o.gain.has_value();
   const std::size_t need = (known ? 3 : 4) + (frame.planar ? 0 : 1);
-  if (centres.size() < need) return Estimate::fail(Status::Insufficient, "selig needs " + std::to_string(need) + " self-pair readings");
+  if (centres.size() < need) return Estimate::fail(Status::Insufficient, "selig needs " + std::to_string(need) + " usable self-pair readings");
   // The pentaspherical coordinates mix lengths, squared lengths and ones: the centres are
   // taken in units of L, the power of two nearest their RMS distance from the frame's origin
   // (exact), so that the eigenproblem and its tolerances do not depend on the array's size

@@ -129,7 +129,7 @@ Estimate triangleMethod(const Array& a, const Measurements& m, const Options& o,
   bool anyTriangle = false;
   const std::vector<TriCurve> curves = triangleCurves(s, w, selfPairs, anyTriangle);
   if (!anyTriangle) return Estimate::fail(Status::Degenerate, "every triple of sensors is collinear");
-  if (curves.empty()) return Estimate::fail(Status::Insufficient, "no triangle has all its pairs measured");
+  if (curves.empty()) return Estimate::fail(Status::Insufficient, "no triangle has a usable reading on each of its pairs");
 
   auto finish = [&](const std::vector<const TriCurve*>& set, double c) {
     const Spread sp = spreadAt(set, c);

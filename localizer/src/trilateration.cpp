@@ -50,7 +50,7 @@ Estimate locateTrilateration(const Array& a, const Measurements& m, const Option
   const bool known = o.gain.has_value();
   const std::size_t need = known ? 3 : 4;
   if (s.size() < need) {
-    return Estimate::fail(Status::Insufficient, "trilateration needs " + std::to_string(need) + " self-pair readings");
+    return Estimate::fail(Status::Insufficient, "trilateration needs " + std::to_string(need) + " usable self-pair readings");
   }
   const std::size_t n = s.size(), last = n - 1;
   const int cols = known ? 2 : 3;

@@ -77,6 +77,24 @@ Eigen::MatrixXd flat(const Array& a, std::size_t n, const char* name) {
   return m;
 }
 
+// The readings of power that are neither NaN (missing) nor a positive finite number: left out
+// by the localisers, as the measurement reader leaves them out. Empty when there are none.
+std::string leftOutReadings(const Eigen::MatrixXd& power, std::size_t n) {
+  std::size_t count = 0;
+  Eigen::Index fi = 0, fk = 0;
+  for (Eigen::Index i = 0; i < power.rows(); ++i)
+    for (Eigen::Index k = 0; k < power.cols(); ++k)
+      if (const double v = power(i, k); !std::isnan(v) && !(std::isfinite(v) && v > 0))
+        if (count++ == 0) fi = i, fk = k;
+  if (count == 0) return "";
+  std::ostringstream msg;
+  msg.precision(15);
+  msg << "power: " << count << (count == 1 ? " reading is" : " readings are")
+      << " not a positive finite number and left out, as glint localize leaves them out (the first: power[" << fi << ", "
+      << fk / Eigen::Index(n) << ", " << fk % Eigen::Index(n) << "] = " << power(fi, fk) << ")";
+  return msg.str();
+}
+
 // The stderr argument of localize: the shape of power; NaN is an unknown error (the empty
 // stderr field of a measurement file), anything else a finite non-negative number, as the
 // measurement reader requires.
@@ -446,7 +464,9 @@ void bindLocalize(py::module_& m) {
         py::list out;
         const studies::ArrayPlane plane(a);
         for (std::size_t k = 0; k < r.methods.size(); ++k) out.append(estimatesDict(r, k, plane, o.calibrated));
-        return py::make_tuple(out, studies::localizeWarnings(a, o.calibrated, r));
+        std::vector<std::string> notices = studies::localizeWarnings(a, o.calibrated, r);
+        if (std::string w = leftOutReadings(P, a.size()); !w.empty()) notices.insert(notices.begin(), std::move(w));
+        return py::make_tuple(out, notices);
       },
       py::arg("scene"), py::arg("power"), py::arg("stderr"), py::arg("methods"), py::arg("gain"), py::arg("model"), py::arg("calibrated"),
       py::arg("noise"), py::arg("threads"));

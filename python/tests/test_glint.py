@@ -306,6 +306,25 @@ def test_localize_takes_the_standard_errors_the_measurement_reader_takes():
         glint.crlb(glint.Scene.load(MOUSE4), positions=[[0.05, 0.04, 0.03], [0.05, np.nan, 0.03]])
 
 
+def test_readings_that_are_not_positive_finite_are_left_out_with_a_warning():
+    # As glint localize leaves such rows out (and names them): the estimate of the rest.
+    scene = glint.Scene.load(MOUSE4)
+    power = scene.simulate().power
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        clean = glint.localize(scene, power, method="ml")
+    bad = power.copy()
+    bad[0, 1, 2], bad[0, 2, 3], bad[0, 3, 3] = -1e-3, np.inf, 0.0
+    with pytest.warns(RuntimeWarning, match=r"^power: 3 readings are not a positive finite number and left out, .*"
+                                            r"\(the first: power\[0, 1, 2\] = -0.001\)"):
+        e = glint.localize(scene, bad, method="ml")
+    assert e.status[0] == "ok"
+    assert np.allclose(e.position, clean.position, atol=1e-9)
+    missing = bad.copy()
+    missing[0, 1, 2], missing[0, 2, 3], missing[0, 3, 3] = np.nan, np.nan, np.nan
+    assert np.array_equal(glint.localize(scene, missing, method="ml").position, e.position)
+
+
 def test_an_object_cutting_the_sensor_plane_is_the_input_error_of_the_cli():
     low = ["positions.list=[[5.0,4.0,3.0],[5.0,4.0,0.3]]"]
     r = cli("check", MOUSE4, "--set", low[0])

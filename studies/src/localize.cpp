@@ -307,4 +307,44 @@ std::vector<std::string> localizeWarnings(const localizer::Array& a, const local
   return out;
 }
 
+std::vector<std::string> statusNotes(const LocalizeResult& r, std::size_t perMethod) {
+  std::vector<std::string> out;
+  const std::size_t np = r.positions.size();
+  for (std::size_t k = 0; k < r.methods.size(); ++k) {
+    struct Group {
+      localizer::Status status;
+      const std::string* note;
+      std::vector<std::size_t> at;  // the first few position indices
+      std::size_t count = 0;
+    };
+    std::vector<Group> groups;
+    for (std::size_t i = 0; i < np; ++i) {
+      const localizer::Estimate& e = r.at(i, k);
+      if (e.status == localizer::Status::Ok) continue;
+      auto g = std::find_if(groups.begin(), groups.end(), [&](const Group& x) { return x.status == e.status && *x.note == e.note; });
+      if (g == groups.end()) g = groups.insert(groups.end(), Group{e.status, &e.note, {}, 0});
+      if (g->at.size() < 3) g->at.push_back(r.positions[i]);
+      ++g->count;
+    }
+    std::stable_sort(groups.begin(), groups.end(), [](const Group& a, const Group& b) { return a.count > b.count; });
+    for (std::size_t gi = 0; gi < groups.size(); ++gi) {
+      const Group& g = groups[gi];
+      if (gi == perMethod) {
+        std::size_t rest = 0;
+        for (std::size_t j = gi; j < groups.size(); ++j) rest += groups[j].count;
+        const std::size_t reasons = groups.size() - gi;
+        out.push_back(r.methods[k] + ": " + std::to_string(rest) + (rest == 1 ? " more estimate" : " more estimates") + " not ok, for " +
+                      std::to_string(reasons) + (reasons == 1 ? " other reason" : " other reasons"));
+        break;
+      }
+      std::string at = g.count == 1 ? " (position " : " (positions ";
+      for (std::size_t j = 0; j < g.at.size(); ++j) at += (j ? ", " : "") + std::to_string(g.at[j]);
+      at += g.count > g.at.size() ? ", ...)" : ")";
+      out.push_back(r.methods[k] + ": " + std::to_string(g.count) + " of " + std::to_string(np) + " estimates " +
+                    localizer::statusName(g.status) + at + (g.note->empty() ? std::string() : ": " + *g.note));
+    }
+  }
+  return out;
+}
+
 }  // namespace glint::studies

@@ -499,6 +499,10 @@ TEST(CliLocalize, BadMeasurementFilesExit2AndWriteNothing) {
   EXPECT_CONTAINS(dk.err, "dark.csv:21: left out: power = 0");
   EXPECT_EQ(dk.err.find("dark.csv:22: left out"), std::string::npos) << dk.err;
   EXPECT_CONTAINS(dk.err, "dark.csv: 28 more readings left out (the first 20 are named above)");
+  // Why no method has an estimate: one note per method and reason, with the positions.
+  EXPECT_CONTAINS(dk.err, "note: hanebeck: 3 of 3 estimates insufficient (positions 0, 1, 2): an unknown gain needs usable readings of "
+                          "four or more emitters (0 have any)");
+  EXPECT_CONTAINS(dk.err, "note: ml: 3 of 3 estimates insufficient (positions 0, 1, 2): too few usable pairs for ml");
   EXPECT_EQ(glint({"localize", src("scenes/mouse4.toml"), "--measurements", (dir / "nan.csv").string(), "--method", "magic"}).code, 2);
   EXPECT_EQ(glint({"localize", src("scenes/mouse4.toml"), "--measurements", (dir / "nan.csv").string(), "--gain", "-3"}).code, 2);
 }

@@ -775,6 +775,37 @@ TEST(Gap, EstimatesOnTheCalibratedBoxsFacesAreCounted) {
   EXPECT_TRUE(studies::localizeWarnings(a, nullptr, r).empty());
 }
 
+// The estimates that are not ok, grouped by status and note, the most frequent first, named
+// by their position indices; at most perMethod groups, a last line counting the rest.
+TEST(Localize, StatusNotesGroupTheEstimatesThatAreNotOk) {
+  studies::LocalizeResult r;
+  r.methods = {"hanebeck", "ml"};
+  auto est = [](localizer::Status s, const char* note) {
+    localizer::Estimate e;
+    e.status = s, e.note = note;
+    return e;
+  };
+  const auto ok = est(localizer::Status::Ok, ""), zz = est(localizer::Status::Inadmissible, "z^2 < 0");
+  const auto gain = est(localizer::Status::Inadmissible, "the gain is not positive");
+  const auto few = est(localizer::Status::Insufficient, "too few"), failed = est(localizer::Status::Failed, "no convergence");
+  r.positions = {3, 5, 8, 13, 21, 34};
+  r.estimates = {zz, ok, gain, ok, zz, ok, zz, few, zz, failed, few, gain};  // [position][method]
+  EXPECT_EQ(studies::statusNotes(r), (std::vector<std::string>{
+                                         "hanebeck: 4 of 6 estimates inadmissible (positions 3, 8, 13, ...): z^2 < 0",
+                                         "hanebeck: 1 of 6 estimates inadmissible (position 5): the gain is not positive",
+                                         "hanebeck: 1 of 6 estimates insufficient (position 34): too few",
+                                         "ml: 1 of 6 estimates insufficient (position 13): too few",
+                                         "ml: 1 of 6 estimates failed (position 21): no convergence",
+                                         "ml: 1 of 6 estimates inadmissible (position 34): the gain is not positive",
+                                     }));
+  const auto two = studies::statusNotes(r, 2);
+  ASSERT_EQ(two.size(), 6u);
+  EXPECT_EQ(two[2], "hanebeck: 1 more estimate not ok, for 1 other reason");
+  EXPECT_EQ(studies::statusNotes(r, 1)[1], "hanebeck: 2 more estimates not ok, for 2 other reasons");
+  r.estimates.assign(12, ok);
+  EXPECT_TRUE(studies::statusNotes(r).empty());
+}
+
 // Three co-located sensors: with the gain unknown no row is ok (the summary says
 // unidentifiable); told the gain (--gain known), ml and the closed forms are exact.
 TEST(Gap, ThreeColocatedSensorsAreUnidentifiableUntilTheGainIsKnown) {

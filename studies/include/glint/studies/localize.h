@@ -68,6 +68,11 @@ std::vector<std::string> inPlaneWarnings(const localizer::Array& a, const Locali
 // Every warning of a result: inPlaneWarnings, then, when `cal` (the model of method
 // "calibrated") is given, its ok estimates on a face of the calibrated box (boxFaceSentence).
 std::vector<std::string> localizeWarnings(const localizer::Array& a, const localizer::CalibratedModel* cal, const LocalizeResult& r);
+// Why the estimates that are not ok are not: per method, its (status, note) groups, the most
+// frequent first and at most `perMethod` of them (a last clause counts the rest), e.g.
+// "hanebeck: 3 of 10 estimates insufficient (positions 0, 4, 7): an unknown gain needs ...".
+// Empty when every estimate is ok.
+std::vector<std::string> statusNotes(const LocalizeResult& r, std::size_t perMethod = 3);
 
 // estimates.csv: position,method,status,x,y,z,scale,residual,true_x,true_y,true_z,error (the
 // last four only when some position has the truth). Formatted by `threads` threads (0: all);
