@@ -90,14 +90,31 @@ std::vector<std::vector<Vec3>> triangleCurves(const localizer::Array& a, const l
   return out;
 }
 
+// The sensors projected on the plot's axes (hu, hv). Sensors whose labels would fall within
+// 1e-3 of the array's extent of each other (a side view of a symmetric layout) share one
+// label, "L2, L3", so that no name is drawn over another.
 void markSensors(render::Axes& ax, const scenes::SceneDesc& d, int hu, int hv, double unit, int emitter, int receiver) {
+  struct Label {
+    double u, v;
+    std::string text;
+  };
+  std::vector<Label> labels;
+  double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+  for (const auto& s : d.sensors)
+    for (const Vec3& p : {Vec3(s.emitterPosition() / unit), Vec3(s.receiverPosition() / unit)})
+      for (int a = 0; a < 2; ++a) lo[a] = std::min(lo[a], p[a ? hv : hu]), hi[a] = std::max(hi[a], p[a ? hv : hu]);
+  const double tol = 1e-3 * std::max(hi[0] - lo[0], hi[1] - lo[1]);
   for (std::size_t k = 0; k < d.sensors.size(); ++k) {
     const Vec3 e = d.sensors[k].emitterPosition() / unit, r = d.sensors[k].receiverPosition() / unit;
     const bool hiE = int(k) == emitter, hiR = int(k) == receiver;
     if (d.sensors[k].receives()) ax.points({r[hu]}, {r[hv]}, render::Marker::Square, render::kReceiverColour, hiR ? 13 : 9);
     if (d.sensors[k].emits()) ax.points({e[hu]}, {e[hv]}, render::Marker::Circle, render::kEmitterColour, hiE ? 10 : 6);
-    ax.text(e[hu], e[hv], "  " + d.sensors[k].name, {0, 0, 0});
+    const auto same = std::find_if(labels.begin(), labels.end(),
+                                   [&](const Label& l) { return std::abs(l.u - e[hu]) <= tol && std::abs(l.v - e[hv]) <= tol; });
+    if (same != labels.end()) same->text += ", " + d.sensors[k].name;
+    else labels.push_back({e[hu], e[hv], d.sensors[k].name});
   }
+  for (const Label& l : labels) ax.text(l.u, l.v, "  " + l.text, {0, 0, 0});
 }
 
 }  // namespace

@@ -75,7 +75,19 @@ TEST(PlotLayout, IntensityCrlbAndLayoutPlots) {
     o.gain = d.simulation.gain;
     o.gainUnknown = false;
     EXPECT_EQ(layoutProblems(studies::crlbMapPlot(d, s, o, 1800, 820)), "") << rel << " crlb";
+    // Side views: tri-1pd's L2 and L3 (x = -1 cm) project onto one point of a y slice, and
+    // 1led-4pd's photodiodes pairwise onto points of either; their names share a label.
+    for (const char axis : {'x', 'y'}) {
+      studies::Slice side = s;
+      side.axis = axis, side.level = 0.05;
+      EXPECT_EQ(layoutProblems(studies::crlbMapPlot(d, side, o, 1800, 820)), "") << rel << " crlb " << axis;
+      EXPECT_EQ(layoutProblems(studies::intensityMapPlot(d, int(e), int(r), side, 1, 1400, 1050)), "") << rel << " intensity " << axis;
+    }
   }
+  const scenes::SceneDesc tri = scene("scenes/tri-1pd.toml");
+  studies::Slice side{'y', 0.05, 7};
+  const auto boxes = studies::crlbMapPlot(tri, side, {}, 1800, 820).textBoxes();
+  EXPECT_EQ(std::count_if(boxes.begin(), boxes.end(), [](const auto& b) { return b.text == "  L2, L3"; }), 2) << "one per panel";
 }
 
 TEST(PlotLayout, IrradianceMaps) {
