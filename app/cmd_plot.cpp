@@ -141,7 +141,9 @@ Action addPlot(CLI::App& app) {
       if (o->crlbModel != "sum" && o->crlbModel != "product") throw InputError("--model " + o->crlbModel + ": expected sum or product");
       co.model = o->crlbModel == "sum" ? localizer::ForwardModel::Sum : localizer::ForwardModel::Product;
       co.gain = d.simulation.gain;
-      fig = crlbMapPlot(d, sliceOf(d, o->slice, o->grid), co, w, h);
+      std::vector<std::string> warnings;
+      fig = crlbMapPlot(d, sliceOf(d, o->slice, o->grid), co, w, h, &warnings);
+      for (const std::string& x : warnings) std::cerr << "warning: plot crlb: " << x << "\n";
     } else if (la->parsed()) {
       const Vec3 p = o->point.empty() ? d.positions.at(0) : parsePoint("--point", o->point, d.units);
       fig = layoutPlot({layoutPanelOf(d, p, d.path)}, scenes::toMetres(1.0, d.units), scenes::unitName(d.units), w, h);

@@ -504,15 +504,22 @@ CrlbMaps crlbMaps(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions&
   CrlbMaps m;
   m.sqrtTrace = m.gdop = cells.g;
   const CrlbResult r = crlbOver(arrayOf(d), cells.pts, o);
+  bool anyTrace = false, anyGdop = false;
+  std::string firstNote;
   for (std::size_t i = 0; i < r.bounds.size(); ++i) {
     const auto& b = r.bounds[i];
     m.sqrtTrace.v.push_back(cells.valueAt(i, b.ok && std::isfinite(b.sqrtTrace) ? b.sqrtTrace : std::nan("")));
     m.gdop.v.push_back(cells.valueAt(i, std::isfinite(b.gdop) ? b.gdop : std::nan("")));
+    anyTrace |= std::isfinite(m.sqrtTrace.v.back()), anyGdop |= std::isfinite(m.gdop.v.back());
+    if (firstNote.empty() && !b.note.empty()) firstNote = b.note;
   }
+  if (!anyTrace) m.sqrtTraceNote = firstNote.empty() ? "no finite bound" : firstNote;
+  if (!anyGdop) m.gdopNote = firstNote.empty() ? "no finite GDOP" : firstNote;
   return m;
 }
 
-render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o, int width, int height) {
+render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o, int width, int height,
+                           std::vector<std::string>* warnings) {
   const CrlbMaps m = crlbMaps(d, s, o);
   const SliceCells cells = sliceCells(d, Slice{s.axis, s.level, 2});  // the axes only
   const double unit = scenes::toMetres(1.0, d.units);
@@ -535,7 +542,11 @@ render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const Crl
     a.heatmap(g, render::Colormap::Viridis, vmin, vmax, panels[k].second, true);
     markSensors(a, d, cells.hu, cells.hv, unit, -1, -1);
     a.labels(std::string(1, char('x' + cells.hu)) + " (" + u + ")", std::string(1, char('x' + cells.hv)) + " (" + u + ")");
-    a.title(k == 0 ? "Cramer-Rao bound of the position" : "Geometric dilution of precision");
+    const std::string& why = k == 0 ? m.sqrtTraceNote : m.gdopNote;
+    const char* name = k == 0 ? "Cramer-Rao bound" : "GDOP";
+    a.title(!why.empty() ? std::string(name) + ": all singular"
+                         : k == 0 ? "Cramer-Rao bound of the position" : "Geometric dilution of precision");
+    if (!why.empty() && warnings) warnings->push_back(std::string("the ") + name + " is missing at every cell of the slice: " + why);
   }
   char t[240];
   char noise[64];

@@ -88,6 +88,22 @@ TEST(PlotLayout, IntensityCrlbAndLayoutPlots) {
   studies::Slice side{'y', 0.05, 7};
   const auto boxes = studies::crlbMapPlot(tri, side, {}, 1800, 820).textBoxes();
   EXPECT_EQ(std::count_if(boxes.begin(), boxes.end(), [](const auto& b) { return b.text == "  L2, L3"; }), 2) << "one per panel";
+  // tri-1pd with the gain unknown: 3 pairs for 4 unknowns, no bound anywhere; the panel says so.
+  studies::CrlbOptions unknown;
+  unknown.noise.rel = 0.01;
+  std::vector<std::string> warnings;
+  for (const auto& [w, h] : {std::pair{1800, 820}, std::pair{800, 600}}) {
+    warnings.clear();
+    const render::Figure f = studies::crlbMapPlot(tri, studies::defaultSlice(tri), unknown, w, h, &warnings);
+    EXPECT_EQ(layoutProblems(f), "") << w;
+    const auto t = f.textBoxes();
+    EXPECT_TRUE(std::any_of(t.begin(), t.end(), [](const auto& b) { return b.text == "Cramer-Rao bound: all singular"; })) << w;
+  }
+  EXPECT_EQ(warnings, (std::vector<std::string>{
+                          "the Cramer-Rao bound is missing at every cell of the slice: singular Fisher matrix: 3 pairs for 4 unknowns"}));
+  warnings.clear();
+  studies::crlbMapPlot(scene("scenes/mouse4.toml"), studies::defaultSlice(scene("scenes/mouse4.toml")), unknown, 800, 600, &warnings);
+  EXPECT_TRUE(warnings.empty()) << warnings.front();
 }
 
 TEST(PlotLayout, IrradianceMaps) {

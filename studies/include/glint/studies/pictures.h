@@ -92,10 +92,16 @@ render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int rec
 // Jacobian) is singular.
 struct CrlbMaps {
   render::Grid2 sqrtTrace, gdop;
+  // Why a map has no value at any cell (the library's note at the first cell, e.g. "singular
+  // Fisher matrix: 3 pairs for 4 unknowns"); empty when some cell has one.
+  std::string sqrtTraceNote, gdopNote;
 };
 CrlbMaps crlbMaps(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o);
 // Both maps side by side, log colour scales, sensors marked.
-render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o, int width, int height);
+// A panel with no value at any cell says why across it, and the sentence is appended to
+// `warnings` when given.
+render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o, int width, int height,
+                           std::vector<std::string>* warnings = nullptr);
 // The irradiance (W/m^2) that `emitter` puts on each triangle of the drawn object mesh at a
 // sweep position, from the ray tracer's object map (raytrace::ObjectMap: direct light, light
 // from the board and the window, and interreflections), for render::Overlays::objectColours
