@@ -11,7 +11,8 @@ add_library(glint_optics
   src/ideal.cpp
   src/pattern.cpp
   src/plugin.cpp
-  src/sobol.cpp)
+  src/sobol.cpp
+  src/special.cpp)
 add_library(glint::optics ALIAS glint_optics)
 target_include_directories(glint_optics PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_include_directories(glint_optics SYSTEM PUBLIC $<BUILD_INTERFACE:${PCG_INCLUDE_DIR}>)

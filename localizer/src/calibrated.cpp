@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "glint/optics/error.h"
+#include "glint/optics/special.h"
 
 namespace glint::localizer {
 
@@ -473,6 +474,7 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
   pr.model = &model;
   pr.gainUnknown = !o.gain.has_value() && !model.gainKnown;
   pr.logGain = o.gain ? std::log(*o.gain) : 0.0;
+  bool sigmaAssumed = false;  // some reading's sigma is the 1 % default (no chi^2 then)
   for (std::size_t e = 0; e < n; ++e)
     for (std::size_t r = 0; r < n; ++r) {
       const std::size_t k = e * n + r;
@@ -482,6 +484,7 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
       double rel = 0.01;
       if (o.noise) rel = o.noise->sigma(P) / P;
       else if (std::isfinite(se) && se > 0) rel = se / P;
+      else sigmaAssumed = true;
       const double cal = model.relError.empty() ? 0.0 : model.relError[k];
       const double s2 = rel * rel + cal * cal;
       pr.obs.push_back({k, std::log(P), 1.0 / std::max(s2, 1e-24)});
@@ -536,6 +539,7 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
   e.position = best.head<3>();
   e.scale = std::exp(pr.gainUnknown ? best(3) : pr.logGain);
   e.residual = std::sqrt(bestCost / double(pr.obs.size()));
+  if (const int dof = int(pr.obs.size()) - dim; dof > 0 && !sigmaAssumed) e.fitP = optics::chiSquareSurvival(bestCost, dof);
   Eigen::VectorXd r;
   Eigen::MatrixXd J;
   pr.eval(best, r, J);

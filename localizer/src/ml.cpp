@@ -14,6 +14,7 @@
 #include "glint/localizer/lm.h"
 #include "glint/localizer/methods.h"
 #include "glint/optics/ideal.h"
+#include "glint/optics/special.h"
 
 namespace glint::localizer {
 
@@ -76,6 +77,7 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
   pr.gainUnknown = !o.gain.has_value();
   pr.knownGain = o.gain.value_or(1.0);
   const auto n = Eigen::Index(a.size());
+  bool sigmaAssumed = false;  // some sigma is the 1 % default (no chi^2 then)
   for (Eigen::Index e = 0; e < n; ++e)
     for (Eigen::Index r = 0; r < n; ++r) {
       if (!m.usable(std::size_t(e), std::size_t(r))) continue;
@@ -83,7 +85,8 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
       double s = 0.01 * p;
       if (o.noise) s = o.noise->sigma(p);
       else if (std::isfinite(m.stderr_(e, r)) && m.stderr_(e, r) > 0) s = m.stderr_(e, r);
-      if (!(s > 0)) s = 0.01 * p;
+      else sigmaAssumed = true;
+      if (!(s > 0)) s = 0.01 * p, sigmaAssumed = true;
       pr.obs.push_back({a.emitters[std::size_t(e)], a.receivers[std::size_t(r)], p, s});
     }
   // The sigmas in units of 2^ks (exact): the residuals, the cost and the Fisher matrix stay
@@ -158,6 +161,8 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
   e.position = frame.toWorld(local);
   e.scale = pr.gainOf(best.x);
   e.residual = std::ldexp(std::sqrt(best.cost / static_cast<double>(pr.obs.size())), -ks);
+  if (const int dof = int(pr.obs.size()) - pr.dim(); dof > 0 && !sigmaAssumed)
+    e.fitP = optics::chiSquareSurvival(std::ldexp(best.cost, -2 * ks), dof);
   // Covariance from the Fisher matrix J^T J of the normalised residuals (the gain, when
   // unknown, is marginalised by taking the position block of the inverse).
   {

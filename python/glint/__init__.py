@@ -145,7 +145,11 @@ class Estimates:
     no object above the sensors can be (a RuntimeWarning counts them, as glint localize does),
     and on_box_face (P,) bool: against a calibrated model, the ok estimates on a face of its
     box, where the localiser holds them because the model does not extrapolate (their readings
-    may come from outside the calibration sweep; a RuntimeWarning counts them too)."""
+    may come from outside the calibration sweep; a RuntimeWarning counts them too), and fit_p
+    (P,): for ml and calibrated, the goodness of fit, P(chi^2 >= the estimate's sum of squared
+    normalised residuals) over the readings less the unknowns (NaN where not ok, for the other
+    methods, for an exactly determined fit, or when a sigma was the 1 % default: no stderr
+    and no noise); a RuntimeWarning counts the fits below 0.001, as glint localize does."""
 
     def __init__(self, d):
         self.method = d["method"]
@@ -156,6 +160,7 @@ class Estimates:
         self.notes = d["notes"]
         self.in_plane = d["in_plane"]
         self.on_box_face = d["on_box_face"]
+        self.fit_p = d["fit_p"]
 
     @property
     def ok(self) -> np.ndarray:

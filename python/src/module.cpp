@@ -406,7 +406,7 @@ localizer::Options localizerOptions(const std::string& model, std::optional<std:
 py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k, const studies::ArrayPlane& plane,
                        const localizer::CalibratedModel* cal) {
   const std::size_t np = r.positions.size();
-  Array pos({py::ssize_t(np), py::ssize_t(3)}), residual(np), scale(np);
+  Array pos({py::ssize_t(np), py::ssize_t(3)}), residual(np), scale(np), fitP(np);
   py::array_t<bool> inPlane{py::ssize_t(np)}, onFace{py::ssize_t(np)};
   // Statuses as a numpy "<U16" array, written in place (no Python object per position).
   constexpr std::size_t kWidth = 16;
@@ -419,6 +419,7 @@ py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k, const st
     for (int c = 0; c < 3; ++c) p(py::ssize_t(i), c) = ok ? e.position[c] : NAN;
     residual.mutable_at(py::ssize_t(i)) = ok ? e.residual : NAN;
     scale.mutable_at(py::ssize_t(i)) = ok ? e.scale : NAN;
+    fitP.mutable_at(py::ssize_t(i)) = ok ? e.fitP : NAN;
     inPlane.mutable_at(py::ssize_t(i)) = ok && plane.holds(e.position);
     onFace.mutable_at(py::ssize_t(i)) = ok && cal && cal->onFace(e.position);
     const char* name = localizer::statusName(e.status);
@@ -430,7 +431,7 @@ py::dict estimatesDict(const studies::LocalizeResult& r, std::size_t k, const st
   py::dict d;
   d["method"] = r.methods[k];
   d["position"] = pos, d["status"] = status, d["residual"] = residual, d["scale"] = scale, d["notes"] = notes;
-  d["in_plane"] = inPlane, d["on_box_face"] = onFace;
+  d["in_plane"] = inPlane, d["on_box_face"] = onFace, d["fit_p"] = fitP;
   return d;
 }
 

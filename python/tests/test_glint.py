@@ -5,6 +5,7 @@ import csv
 import errno
 import fcntl
 import json
+import math
 import os
 import subprocess
 import threading
@@ -323,6 +324,32 @@ def test_readings_that_are_not_positive_finite_are_left_out_with_a_warning():
     missing = bad.copy()
     missing[0, 1, 2], missing[0, 2, 3], missing[0, 3, 3] = np.nan, np.nan, np.nan
     assert np.array_equal(glint.localize(scene, missing, method="ml").position, e.position)
+
+
+def test_the_goodness_of_fit_of_ml_is_the_chi_square_of_its_residual():
+    # Ideal readings with Gaussian noise of their standard errors: fit_p is P(chi^2_12 >= 16 r^2)
+    # (16 readings, 4 unknowns) and not small; ray-traced Lambert readings under the sum model:
+    # fit_p ~ 0 and a RuntimeWarning, as glint localize warns.
+    scene = glint.Scene.load(MOUSE4)
+    clean = scene.simulate().power
+    rng = np.random.default_rng(7)
+    se = 1e-3 * clean
+    noisy = clean + se * rng.standard_normal(clean.shape)
+    e = glint.localize(scene, noisy, se, method=["ml", "selig"])
+    ml = e["ml"]
+    chi2 = 16 * ml.residual[0] ** 2
+    # Q(6, chi2 / 2) in closed form: exp(-y) * sum_{k<6} y^k / k!
+    y = chi2 / 2
+    q = np.exp(-y) * sum(y ** k / math.factorial(k) for k in range(6))
+    assert ml.fit_p[0] == pytest.approx(q, rel=1e-10)
+    assert np.isnan(e["selig"].fit_p[0])
+    assert np.isnan(glint.localize(scene, clean, method="ml").fit_p[0])  # no stderr: the 1 % default
+    lam = glint.Scene.load(MOUSE4.replace("mouse4.toml", "mouse4-lambert.toml"),
+                           overrides={"simulation.model": "raytrace", "simulation.samples": 2000})
+    sim = lam.simulate()
+    with pytest.warns(RuntimeWarning, match=r"ml: 1 of its 1 estimates fit their readings worse than the standard errors allow"):
+        far = glint.localize(lam, sim.power, sim.stderr, method="ml")
+    assert far.fit_p[0] < 1e-3
 
 
 def test_an_object_cutting_the_sensor_plane_is_the_input_error_of_the_cli():

@@ -295,8 +295,23 @@ std::vector<std::string> inPlaneWarnings(const localizer::Array& a, const Locali
   return out;
 }
 
+std::vector<std::string> fitWarnings(const LocalizeResult& r) {
+  std::vector<std::string> out;
+  for (std::size_t k = 0; k < r.methods.size(); ++k) {
+    std::size_t tested = 0, misfit = 0;
+    for (std::size_t i = 0; i < r.positions.size(); ++i)
+      if (const auto& e = r.at(i, k); e.status == localizer::Status::Ok && std::isfinite(e.fitP)) ++tested, misfit += e.fitP < kMisfitP;
+    if (misfit == 0 || !(double(misfit) > 10 * kMisfitP * double(tested))) continue;
+    out.push_back(r.methods[k] + ": " + std::to_string(misfit) + " of its " + std::to_string(tested) +
+                  " estimates fit their readings worse than the standard errors allow (chi-square p < 0.001 over the readings less "
+                  "the unknowns; chance gives 0.1 %): the model assumed does not describe these readings within their errors");
+  }
+  return out;
+}
+
 std::vector<std::string> localizeWarnings(const localizer::Array& a, const localizer::CalibratedModel* cal, const LocalizeResult& r) {
   std::vector<std::string> out = inPlaneWarnings(a, r);
+  for (std::string& w : fitWarnings(r)) out.push_back(std::move(w));
   for (std::size_t k = 0; cal && k < r.methods.size(); ++k) {
     if (r.methods[k] != kCalibratedMethod) continue;
     std::size_t ok = 0, onFace = 0;

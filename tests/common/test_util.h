@@ -13,6 +13,8 @@
 #include <iostream>
 #include <vector>
 
+#include "glint/optics/special.h"
+
 namespace glint::test {
 
 inline std::uint64_t testSeed() {
@@ -40,36 +42,9 @@ inline ::testing::AssertionResult relNear(double got, double want, double tol) {
                                        << " > tolerance " << tol;
 }
 
-// Regularised upper incomplete gamma Q(a, x) (Numerical Recipes 6.2: series for x < a+1,
-// Lentz continued fraction otherwise).
-inline double gammaQ(double a, double x) {
-  if (x <= 0.0) return 1.0;
-  const double gln = std::lgamma(a);
-  if (x < a + 1.0) {
-    double ap = a, sum = 1.0 / a, del = sum;
-    for (int n = 0; n < 100000; ++n) {
-      ap += 1.0;
-      del *= x / ap;
-      sum += del;
-      if (std::abs(del) < std::abs(sum) * 1e-15) break;
-    }
-    return 1.0 - sum * std::exp(-x + a * std::log(x) - gln);
-  }
-  double b = x + 1.0 - a, c = 1.0 / 1e-300, d = 1.0 / b, h = d;
-  for (int i = 1; i < 100000; ++i) {
-    const double an = -i * (i - a);
-    b += 2.0;
-    d = an * d + b;
-    if (std::abs(d) < 1e-300) d = 1e-300;
-    c = b + an / c;
-    if (std::abs(c) < 1e-300) c = 1e-300;
-    d = 1.0 / d;
-    const double del = d * c;
-    h *= del;
-    if (std::abs(del - 1.0) < 1e-15) break;
-  }
-  return std::exp(-x + a * std::log(x) - gln) * h;
-}
+// Q(a, x), the regularised upper incomplete gamma function (tests/optics/test_special.cpp
+// checks it against closed forms).
+using glint::optics::gammaQ;
 
 struct Chi2Result {
   double chi2 = 0.0;

@@ -141,6 +141,44 @@ TEST(Calibrated, ParametricFitRecoversItsOwnLawAndLocalisesExactly) {
   EXPECT_LT((locateCalibrated(m, a, meas, known).position - p).norm(), 1e-8);
 }
 
+TEST(Calibrated, GoodnessOfFitIsUniformOnReadingsOfTheModel) {
+  // Readings of a parametric law with Gaussian noise of the standard errors they carry,
+  // localised against that law: ln P has sigma = stderr / P to first order, the minimised cost
+  // is chi^2 with 16 - 4 degrees of freedom and fitP is uniform. Without standard errors: NaN.
+  const Array a = layoutM();
+  CalibratedModel law;
+  law.form = CalibratedModel::Form::Parametric;
+  law.names = a.names, law.emitters = a.emitters, law.receivers = a.receivers, law.normals = up(4);
+  law.lo = Vec3(0.03, 0.03, 0.02), law.hi = Vec3(0.08, 0.09, 0.06);
+  law.aE = 1.3, law.aR = 0.7, law.kSum = 1.1, law.kProd = 1.4, law.bPhase = 0.6;
+  law.constant.resize(16);
+  for (std::size_t k = 0; k < 16; ++k) law.constant[k] = -10.0 + 0.1 * double(k);
+  const Vec3 p(0.052, 0.061, 0.037);
+  optics::Rng rng(test::testSeed(), 311, 0);
+  const double rel = 1e-3;
+  const int trials = 1000;
+  int below[3] = {0, 0, 0};
+  Measurements m(4);
+  for (int t = 0; t < trials; ++t) {
+    for (std::size_t k = 0; k < 16; ++k) {
+      const double P = 2.0 * std::exp(law.logPower(k, p));
+      const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
+      const double xi = std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
+      m.power(Eigen::Index(k / 4), Eigen::Index(k % 4)) = P * (1 + rel * xi);
+      m.stderr_(Eigen::Index(k / 4), Eigen::Index(k % 4)) = rel * P;
+    }
+    const Estimate e = locateCalibrated(law, a, m, Options{});
+    ASSERT_EQ(e.status, Status::Ok) << e.note;
+    ASSERT_TRUE(std::isfinite(e.fitP));
+    below[0] += e.fitP < 0.05, below[1] += e.fitP < 0.5, below[2] += e.fitP < 0.95;
+  }
+  const double q[3] = {0.05, 0.5, 0.95};
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(double(below[k]) / trials, q[k], 4 * std::sqrt(q[k] * (1 - q[k]) / trials)) << "P(fitP < " << q[k] << ")";
+  m.stderr_.setZero();
+  EXPECT_TRUE(std::isnan(locateCalibrated(law, a, m, Options{}).fitP));
+}
+
 TEST(Calibrated, FileRoundTripAndBadFiles) {
   namespace fs = std::filesystem;
   const Array a = layoutM();

@@ -5,6 +5,7 @@
 #include "common.h"
 #include "glint/localizer/crlb.h"
 #include "glint/localizer/frame.h"
+#include "glint/optics/special.h"
 
 #include <Eigen/Geometry>
 
@@ -187,6 +188,48 @@ TEST(Methods, MaximumLikelihoodAttainsTheCramerRaoBound) {
               << " m, ratio " << rms / bound.sqrtTrace << ", GDOP " << bound.gdop << "\n";
     EXPECT_NEAR(rms / bound.sqrtTrace, 1.0, 0.10);
   }
+}
+
+TEST(Methods, MlsGoodnessOfFitIsUniformUnderItsModelAndSmallOffIt) {
+  // Readings of the sum model with Gaussian noise of the standard errors they carry: the
+  // minimised sum of squared normalised residuals is chi^2 with readings - unknowns degrees of
+  // freedom (to first order in the noise), so fitP is uniform. Readings of the product model
+  // fitted with the sum model: fitP ~ 0. No standard errors (the 1 % default): no fitP.
+  const Array a = test::colocated({{0.03, 0.02, 0}, {0.09, 0.05, 0}, {0.06, 0.10, 0}, {0.02, 0.09, 0}});
+  const Vec3 p(0.05, 0.04, 0.03);
+  const double rel = 1e-3, gain = 3.0;
+  optics::Rng rng(test::testSeed(), 310, 0);
+  const Measurements clean = test::idealMeasurements(a, p, gain);
+  const int trials = 2000;
+  int below[3] = {0, 0, 0};  // fitP < 0.05, 0.5, 0.95
+  for (int t = 0; t < trials; ++t) {
+    Measurements m = clean;
+    for (Eigen::Index e = 0; e < m.power.rows(); ++e)
+      for (Eigen::Index r = 0; r < m.power.cols(); ++r)
+        m.stderr_(e, r) = rel * clean.power(e, r), m.power(e, r) += m.stderr_(e, r) * gaussian(rng);
+    const Estimate est = locateMaximumLikelihood(a, m, Options{});
+    ASSERT_EQ(est.status, Status::Ok) << est.note;
+    ASSERT_TRUE(std::isfinite(est.fitP));
+    const double chi2 = 16 * est.residual * est.residual;  // 16 readings, 4 unknowns
+    EXPECT_NEAR(est.fitP, optics::chiSquareSurvival(chi2, 12), 1e-12);
+    below[0] += est.fitP < 0.05, below[1] += est.fitP < 0.5, below[2] += est.fitP < 0.95;
+  }
+  const double q[3] = {0.05, 0.5, 0.95};
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(double(below[k]) / trials, q[k], 4 * std::sqrt(q[k] * (1 - q[k]) / trials)) << "P(fitP < " << q[k] << ")";
+  // Off the model.
+  Measurements prod = test::idealMeasurements(a, p, gain, ForwardModel::Product);
+  for (Eigen::Index e = 0; e < 4; ++e)
+    for (Eigen::Index r = 0; r < 4; ++r) prod.stderr_(e, r) = 0.01 * prod.power(e, r);
+  const Estimate off = locateMaximumLikelihood(a, prod, Options{});
+  ASSERT_EQ(off.status, Status::Ok) << off.note;
+  EXPECT_LT(off.fitP, 1e-6);
+  // The 1 % default, and an exactly determined fit (four readings, four unknowns).
+  EXPECT_TRUE(std::isnan(locateMaximumLikelihood(a, clean, Options{}).fitP));
+  Measurements four = prod;
+  for (Eigen::Index k = 4; k < 16; ++k) four.power(k / 4, k % 4) = std::nan("");
+  const Estimate exact = locateMaximumLikelihood(a, four, Options{});
+  EXPECT_TRUE(std::isnan(exact.fitP)) << exact.fitP;
 }
 
 TEST(Methods, MlCovarianceIsTheFisherBound) {

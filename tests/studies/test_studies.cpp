@@ -806,6 +806,31 @@ TEST(Localize, StatusNotesGroupTheEstimatesThatAreNotOk) {
   EXPECT_TRUE(studies::statusNotes(r).empty());
 }
 
+// A method's fits below p = 0.001 are warned of when they are more than ten times what chance
+// gives; estimates without a goodness of fit (NaN) are not counted.
+TEST(Localize, FitWarningsCountTheMisfitsBeyondChance) {
+  studies::LocalizeResult r;
+  r.methods = {"ml", "selig"};
+  auto est = [](double fitP) {
+    localizer::Estimate e;
+    e.status = localizer::Status::Ok, e.fitP = fitP;
+    return e;
+  };
+  const double nan = std::nan("");
+  for (std::size_t i = 0; i < 5000; ++i) {
+    r.positions.push_back(i);
+    r.estimates.push_back(est(i < 40 ? 1e-5 : 0.5));  // ml: 40 misfits of 5000, 8 times chance
+    r.estimates.push_back(est(nan));
+  }
+  EXPECT_TRUE(studies::fitWarnings(r).empty());
+  for (std::size_t i = 40; i < 60; ++i) r.estimates[2 * i] = est(1e-9);  // 60 of 5000: 12 times chance
+  const auto w = studies::fitWarnings(r);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].rfind("ml: 60 of its 5000 estimates fit their readings worse than the standard errors allow", 0), 0u) << w[0];
+  r.estimates[1] = est(1e-9);  // one selig estimate of 1 with a goodness of fit
+  EXPECT_EQ(studies::fitWarnings(r).size(), 2u);
+}
+
 // Three co-located sensors: with the gain unknown no row is ok (the summary says
 // unidentifiable); told the gain (--gain known), ml and the closed forms are exact.
 TEST(Gap, ThreeColocatedSensorsAreUnidentifiableUntilTheGainIsKnown) {

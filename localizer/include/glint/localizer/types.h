@@ -3,6 +3,7 @@
 // it takes positions and a measurement matrix, never a scene or a ray tracer, so it runs on
 // measurements from a real sensor.
 #include <Eigen/Core>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -88,6 +89,11 @@ struct Estimate {
   double residual = 0.0;         // the method's own misfit (documented per method)
   std::string note;              // why a non-ok status was given
   std::optional<Eigen::Matrix3d> covariance;  // ml: position block of the inverse Fisher matrix (m^2)
+  // ml and calibrated: the goodness of fit, P(chi^2_dof >= the sum of the squared normalised
+  // residuals at the estimate), dof = usable readings - unknowns. NaN for the other methods,
+  // when dof = 0, or when a sigma was the 1 % default rather than the noise model or the
+  // reading's standard error (the sum is then no chi^2).
+  double fitP = std::numeric_limits<double>::quiet_NaN();
   static Estimate fail(Status s, std::string why) {
     Estimate e;
     e.status = s;

@@ -65,8 +65,13 @@ LocalizeResult localizeArrays(const localizer::Array& a, const Eigen::MatrixXd& 
 
 // One warning per method with ok estimates in the array's plane (ArrayPlane, array.h).
 std::vector<std::string> inPlaneWarnings(const localizer::Array& a, const LocalizeResult& r);
-// Every warning of a result: inPlaneWarnings, then, when `cal` (the model of method
-// "calibrated") is given, its ok estimates on a face of the calibrated box (boxFaceSentence).
+// One warning per method whose ok estimates with a goodness of fit (Estimate::fitP: ml and
+// calibrated, with the sigmas of a noise model or of the readings) fail it at p < kMisfitP
+// ten times more often than chance would.
+constexpr double kMisfitP = 1e-3;
+std::vector<std::string> fitWarnings(const LocalizeResult& r);
+// Every warning of a result: inPlaneWarnings, fitWarnings, then, when `cal` (the model of
+// method "calibrated") is given, its ok estimates on a face of the calibrated box (boxFaceSentence).
 std::vector<std::string> localizeWarnings(const localizer::Array& a, const localizer::CalibratedModel* cal, const LocalizeResult& r);
 // Why the estimates that are not ok are not: per method, its (status, note) groups, the most
 // frequent first and at most `perMethod` of them (a last clause counts the rest), e.g.
