@@ -40,6 +40,18 @@ struct Grid {
   }
 };
 
+// A parametric law over 000's layout (a: layoutM()) with exponents and constants of its own.
+CalibratedModel parametricLaw(const Array& a) {
+  CalibratedModel law;
+  law.form = CalibratedModel::Form::Parametric;
+  law.names = a.names, law.emitters = a.emitters, law.receivers = a.receivers, law.normals = up(4);
+  law.lo = Vec3(0.03, 0.03, 0.02), law.hi = Vec3(0.08, 0.09, 0.06);
+  law.aE = 1.3, law.aR = 0.7, law.kSum = 1.1, law.kProd = 1.4, law.bPhase = 0.6;
+  law.constant.resize(16);
+  for (std::size_t k = 0; k < 16; ++k) law.constant[k] = -10.0 + 0.1 * double(k);
+  return law;
+}
+
 CalibrationData sample(const Array& a, const std::vector<Vec3>& ps, const std::function<double(std::size_t, std::size_t, const Vec3&)>& power) {
   const std::size_t n = a.size();
   CalibrationData d;
@@ -112,13 +124,7 @@ TEST(Calibrated, TableLocalisesOffNodePositions) {
 
 TEST(Calibrated, ParametricFitRecoversItsOwnLawAndLocalisesExactly) {
   const Array a = layoutM();
-  CalibratedModel truth;
-  truth.form = CalibratedModel::Form::Parametric;
-  truth.names = a.names, truth.emitters = a.emitters, truth.receivers = a.receivers, truth.normals = up(4);
-  truth.lo = Vec3(0.03, 0.03, 0.02), truth.hi = Vec3(0.08, 0.09, 0.06);
-  truth.aE = 1.3, truth.aR = 0.7, truth.kSum = 1.1, truth.kProd = 1.4, truth.bPhase = 0.6;
-  truth.constant.resize(16);
-  for (std::size_t k = 0; k < 16; ++k) truth.constant[k] = -10.0 + 0.1 * double(k);
+  const CalibratedModel truth = parametricLaw(a);
   const Grid g{truth.lo, truth.hi, {4, 4, 3}};
   const CalibratedModel m = fitCalibratedParametric(
       a, up(4), sample(a, g.nodes(), [&](std::size_t e, std::size_t r, const Vec3& p) { return std::exp(truth.logPower(e * 4 + r, p)); }));
@@ -146,13 +152,7 @@ TEST(Calibrated, GoodnessOfFitIsUniformOnReadingsOfTheModel) {
   // localised against that law: ln P has sigma = stderr / P to first order, the minimised cost
   // is chi^2 with 16 - 4 degrees of freedom and fitP is uniform. Without standard errors: NaN.
   const Array a = layoutM();
-  CalibratedModel law;
-  law.form = CalibratedModel::Form::Parametric;
-  law.names = a.names, law.emitters = a.emitters, law.receivers = a.receivers, law.normals = up(4);
-  law.lo = Vec3(0.03, 0.03, 0.02), law.hi = Vec3(0.08, 0.09, 0.06);
-  law.aE = 1.3, law.aR = 0.7, law.kSum = 1.1, law.kProd = 1.4, law.bPhase = 0.6;
-  law.constant.resize(16);
-  for (std::size_t k = 0; k < 16; ++k) law.constant[k] = -10.0 + 0.1 * double(k);
+  const CalibratedModel law = parametricLaw(a);
   const Vec3 p(0.052, 0.061, 0.037);
   optics::Rng rng(test::testSeed(), 311, 0);
   const double rel = 1e-3;
