@@ -58,6 +58,12 @@ Action addCheck(CLI::App& app) {
     printWarnings(g.warnings);
     std::printf("scene: %s (units %s)\n", d.path.c_str(), scenes::unitName(d.units));
     std::printf("sensors: %zu\n", d.sensors.size());
+    // Names padded to the longest (at least 8), counted in UTF-8 code points, not bytes.
+    auto width = [](const std::string& t) {
+      return std::size_t(std::count_if(t.begin(), t.end(), [](char c) { return (static_cast<unsigned char>(c) & 0xC0) != 0x80; }));
+    };
+    std::size_t nameWidth = 8;
+    for (const auto& s : d.sensors) nameWidth = std::max(nameWidth, width(s.name));
     for (const auto& s : d.sensors) {
       auto spec = [](const char* letter, double exponent, const optics::AngularPattern* p, const optics::AngularPattern* p90 = nullptr) {
         char b[96];
@@ -79,7 +85,8 @@ Action addCheck(CLI::App& app) {
       if (s.receives())
         std::snprintf(re, sizeof re, "receiver %s m (A %.6g m2, %s%s%s)", vecStr(s.receiverPosition()).c_str(), s.receiver.area_m2(),
                       spec("n", s.receiver.exponent(), s.receiver.pattern(), s.receiver.pattern90()).c_str(), rcut, resp);
-      std::printf("  %-8s %s%s%s\n", s.name.c_str(), em, s.emits() && s.receives() ? "  " : "", re);
+      const std::string name = s.name + std::string(nameWidth - width(s.name), ' ');
+      std::printf("  %s %s%s%s\n", name.c_str(), em, s.emits() && s.receives() ? "  " : "", re);
     }
     if (d.separateParts() || !d.pairMask.empty())
       std::printf("pairs: %zu measured (%s)\n", d.pairCount(),

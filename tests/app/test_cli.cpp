@@ -260,6 +260,19 @@ TEST(Cli, CheckSummary) {
   ASSERT_EQ(s.code, 0) << s.err;
   EXPECT_CONTAINS(s.out, "cutoff 90 deg, disc radius 0.001 m)");
   EXPECT_CONTAINS(s.out, "(A 1e-06 m2, n 1, cutoff 60 deg, 0.6 A/W)");
+  // The sensor column is as wide as the longest name, counted in characters (UTF-8 "Ä1" is 3
+  // bytes): every emitter column starts at one character offset.
+  const Result u = glint({"check", src("scenes/mouse4.toml"), "--set", "sensors[0].name=\"Ä1\"", "--set",
+                          "sensors[1].name=\"photodiode-2\""});
+  ASSERT_EQ(u.code, 0) << u.err;
+  std::vector<std::size_t> at;
+  std::stringstream lines(u.out);
+  for (std::string l; std::getline(lines, l);)
+    if (const std::size_t e = l.find(" emitter ("); e != std::string::npos)
+      at.push_back(std::size_t(std::count_if(l.begin(), l.begin() + std::ptrdiff_t(e), [](char c) { return (static_cast<unsigned char>(c) & 0xC0) != 0x80; })));
+  ASSERT_EQ(at.size(), 4u) << u.out;
+  for (const std::size_t a : at) EXPECT_EQ(a, at[0]) << u.out;
+  EXPECT_EQ(at[0], 2 + std::string("photodiode-2").size()) << u.out;
 }
 
 TEST(Cli, ShippedScenesLoadAndSimulate) {
