@@ -81,7 +81,9 @@ Action addLocalize(CLI::App& app) {
     if (set.saturated) std::cerr << "localize: " << set.saturated << " saturated readings left out\n";
     const std::string out = o->out.empty() ? (std::filesystem::path(o->measurements).parent_path() / "estimates.csv").string() : o->out;
     const studies::LocalizeResult r = studies::localizeSet(array, set, lo);
-    for (const std::string& w : studies::localizeWarnings(array, lo.calibrated, r)) std::cerr << "warning: " << w << "\n";
+    // The stderr column is the error of the power column: it tests the fit of no other column.
+    const bool fitTest = o->column == "power" || !o->noise.empty();
+    for (const std::string& w : studies::localizeWarnings(array, lo.calibrated, r, fitTest)) std::cerr << "warning: " << w << "\n";
     for (const std::string& w : studies::statusNotes(r)) std::cerr << "note: " << w << "\n";
     studies::FileSet files;
     const std::size_t estimates = files.begin(out);

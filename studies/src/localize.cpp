@@ -309,9 +309,11 @@ std::vector<std::string> fitWarnings(const LocalizeResult& r) {
   return out;
 }
 
-std::vector<std::string> localizeWarnings(const localizer::Array& a, const localizer::CalibratedModel* cal, const LocalizeResult& r) {
+std::vector<std::string> localizeWarnings(const localizer::Array& a, const localizer::CalibratedModel* cal, const LocalizeResult& r,
+                                          bool fitTest) {
   std::vector<std::string> out = inPlaneWarnings(a, r);
-  for (std::string& w : fitWarnings(r)) out.push_back(std::move(w));
+  if (fitTest)
+    for (std::string& w : fitWarnings(r)) out.push_back(std::move(w));
   for (std::size_t k = 0; cal && k < r.methods.size(); ++k) {
     if (r.methods[k] != kCalibratedMethod) continue;
     std::size_t ok = 0, onFace = 0;

@@ -581,6 +581,27 @@ TEST(CliPaper, Hanebeck) {
   EXPECT_EQ(rows, 4);
 }
 
+TEST(CliLocalize, TheFitIsTestedOnTheColumnTheStderrDescribes) {
+  // Ray-traced Lambert readings under the sum model: ml misfits its power column's standard
+  // errors (a warning); the stderr column is not the error of the measured column ([noise]),
+  // so that column gets no goodness-of-fit warning unless --noise gives the sigmas.
+  const fs::path dir = scratch() / "fit_test";
+  const Result sim = glint({"simulate", src("scenes/mouse4-lambert.toml"), "--set", "simulation.model=\"raytrace\"", "--set",
+                            "simulation.samples=2000", "--out", dir.string()});
+  ASSERT_EQ(sim.code, 0) << sim.err;
+  const std::string csv = (dir / "measurements.csv").string(), misfit = "estimates fit their readings worse than the standard errors allow";
+  const Result power = glint({"localize", src("scenes/mouse4-lambert.toml"), "--measurements", csv, "--methods", "ml"});
+  ASSERT_EQ(power.code, 0) << power.err;
+  EXPECT_CONTAINS(power.err, "warning: ml: 1 of its 1 " + misfit);
+  const Result measured = glint({"localize", src("scenes/mouse4-lambert.toml"), "--measurements", csv, "--methods", "ml", "--column", "measured"});
+  ASSERT_EQ(measured.code, 0) << measured.err;
+  EXPECT_EQ(measured.err.find(misfit), std::string::npos) << measured.err;
+  const Result noise = glint({"localize", src("scenes/mouse4-lambert.toml"), "--measurements", csv, "--methods", "ml", "--column", "measured",
+                              "--noise", "rel=1e-6"});
+  ASSERT_EQ(noise.code, 0) << noise.err;
+  EXPECT_CONTAINS(noise.err, misfit);
+}
+
 TEST(CliLocalize, Ellipsoids) {
   const fs::path out = scratch() / "ell";
   ASSERT_EQ(glint({"simulate", src("scenes/mouse4.toml"), "--out", out.string()}).code, 0);

@@ -70,9 +70,12 @@ std::vector<std::string> inPlaneWarnings(const localizer::Array& a, const Locali
 // ten times more often than chance would.
 constexpr double kMisfitP = 1e-3;
 std::vector<std::string> fitWarnings(const LocalizeResult& r);
-// Every warning of a result: inPlaneWarnings, fitWarnings, then, when `cal` (the model of
+// Every warning of a result: inPlaneWarnings, fitWarnings (unless the sigmas are not the
+// readings' errors: `fitTest` false, e.g. a measurement file's stderr column, which is the
+// error of its power column, weighting another column), then, when `cal` (the model of
 // method "calibrated") is given, its ok estimates on a face of the calibrated box (boxFaceSentence).
-std::vector<std::string> localizeWarnings(const localizer::Array& a, const localizer::CalibratedModel* cal, const LocalizeResult& r);
+std::vector<std::string> localizeWarnings(const localizer::Array& a, const localizer::CalibratedModel* cal, const LocalizeResult& r,
+                                          bool fitTest = true);
 // Why the estimates that are not ok are not: per method, its (status, note) groups, the most
 // frequent first and at most `perMethod` of them (a last clause counts the rest), e.g.
 // "hanebeck: 3 of 10 estimates insufficient (positions 0, 4, 7): an unknown gain needs ...".
