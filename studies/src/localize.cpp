@@ -5,6 +5,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <unordered_map>
 #include <charconv>
 #include <cmath>
 #include <memory>
@@ -335,13 +336,15 @@ std::vector<std::string> statusNotes(const LocalizeResult& r, std::size_t perMet
       std::size_t count = 0;
     };
     std::vector<Group> groups;
+    std::unordered_map<std::string, std::size_t> index;  // status and note -> group (notes may name numbers)
     for (std::size_t i = 0; i < np; ++i) {
       const localizer::Estimate& e = r.at(i, k);
       if (e.status == localizer::Status::Ok) continue;
-      auto g = std::find_if(groups.begin(), groups.end(), [&](const Group& x) { return x.status == e.status && *x.note == e.note; });
-      if (g == groups.end()) g = groups.insert(groups.end(), Group{e.status, &e.note, {}, 0});
-      if (g->at.size() < 3) g->at.push_back(r.positions[i]);
-      ++g->count;
+      const auto [it, added] = index.try_emplace(std::string(localizer::statusName(e.status)) + '\n' + e.note, groups.size());
+      if (added) groups.push_back(Group{e.status, &e.note, {}, 0});
+      Group& g = groups[it->second];
+      if (g.at.size() < 3) g.at.push_back(r.positions[i]);
+      ++g.count;
     }
     std::stable_sort(groups.begin(), groups.end(), [](const Group& a, const Group& b) { return a.count > b.count; });
     for (std::size_t gi = 0; gi < groups.size(); ++gi) {
