@@ -341,7 +341,12 @@ render::Camera parseCamera(const std::vector<std::string>& tokens, const render:
     }
   }
   if (!((c.eye - c.target).norm() > 0)) throw InputError(flag + ": eye and target coincide");
-  if (!((c.target - c.eye).normalized().cross(c.up).norm() > 1e-6)) throw InputError(flag + ": up is parallel to the view direction");
+  const Vec3 view = (c.target - c.eye).normalized();
+  // A view along the default up (a top view) without an up of the user's: +y up (north up,
+  // as a map), else +x.
+  if (std::find(seen.begin(), seen.end(), "up") == seen.end() && !(view.cross(c.up).norm() > 1e-6))
+    c.up = std::abs(view.y()) < 0.9 ? Vec3::UnitY() : Vec3::UnitX();
+  if (!(view.cross(c.up).norm() > 1e-6)) throw InputError(flag + ": up is parallel to the view direction");
   return c;
 }
 

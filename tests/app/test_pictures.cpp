@@ -337,6 +337,15 @@ TEST(CliRender, FovIsTheCamerasFieldOfView) {
   ASSERT_EQ(with({"--out", b.string(), "--camera", "up=0,0,1e-320"}).code, 0);
   EXPECT_EQ(slurp(a), slurp(c));
   EXPECT_EQ(slurp(b), slurp(c));
+  // A top view without an up of the user's takes +y as up (the image of up=0,1,0); with up
+  // along the view it is refused.
+  const fs::path top = scratch() / "top.png", north = scratch() / "north.png";
+  ASSERT_EQ(with({"--out", top.string(), "--camera", "eye=5,4,20", "target=5,4,0"}).code, 0);
+  ASSERT_EQ(with({"--out", north.string(), "--camera", "eye=5,4,20", "target=5,4,0", "up=0,1,0"}).code, 0);
+  EXPECT_EQ(slurp(top), slurp(north));
+  const auto along = with({"--out", d.string(), "--camera", "eye=5,4,20", "target=5,4,0", "up=0,0,-2"});
+  EXPECT_EQ(along.code, 2);
+  EXPECT_NE(along.err.find("--camera: up is parallel to the view direction"), std::string::npos) << along.err;
 }
 
 TEST(CliRender, RayColoursHaveAColourBar) {
