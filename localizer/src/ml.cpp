@@ -82,10 +82,9 @@ Estimate locateMaximumLikelihood(const Array& a, const Measurements& m, const Op
     for (Eigen::Index r = 0; r < n; ++r) {
       if (!m.usable(std::size_t(e), std::size_t(r))) continue;
       const double p = m.power(e, r);
-      double s = 0.01 * p;
+      double s = 0;
       if (o.noise) s = o.noise->sigma(p);
       else if (std::isfinite(m.stderr_(e, r)) && m.stderr_(e, r) > 0) s = m.stderr_(e, r);
-      else sigmaAssumed = true;
       if (!(s > 0)) s = 0.01 * p, sigmaAssumed = true;
       pr.obs.push_back({a.emitters[std::size_t(e)], a.receivers[std::size_t(r)], p, s});
     }

@@ -193,14 +193,15 @@ struct Parse {
   std::size_t firstUsedBad = kNone;  // an index into bad
   static constexpr std::size_t kNone = ~std::size_t(0);
 
-  bool vector3(const std::array<std::string_view, 5>& tok, std::size_t n, std::vector<float>& to, std::string_view s) {
+  // A `v` line (position) or a `vn` line; a non-finite normal leaves the file to assimp.
+  bool vector3(const std::array<std::string_view, 5>& tok, std::size_t n, bool position, std::string_view s) {
     float x, y, z;
     if (n != 4 || !parseNumber(tok[1], x) || !parseNumber(tok[2], y) || !parseNumber(tok[3], z)) return false;
     if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
-      if (&to != &v) return false;  // a normal: left to assimp's reading
+      if (!position) return false;
       bad.push_back({std::uint32_t(v.size() / 3), lineNo, std::string(s.substr(0, 80))});
     }
-    to.insert(to.end(), {x, y, z});
+    (position ? v : vn).insert((position ? v : vn).end(), {x, y, z});
     return true;
   }
   void noteUse(std::uint32_t a) {
@@ -247,8 +248,8 @@ struct Parse {
       ++n, at = e;
     }
     const std::string_view key = tok[0];
-    if (key == "v") return vector3(tok, n, v, s);
-    if (key == "vn") return vector3(tok, n, vn, s);
+    if (key == "v") return vector3(tok, n, true, s);
+    if (key == "vn") return vector3(tok, n, false, s);
     if (key == "vt") {
       float x;
       for (std::size_t i = 1; i < std::min(n, tok.size()); ++i)

@@ -509,17 +509,20 @@ CrlbMaps crlbMaps(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions&
   CrlbMaps m;
   m.sqrtTrace = m.gdop = cells.g;
   const CrlbResult r = crlbOver(arrayOf(d), cells.pts, o);
-  bool anyTrace = false, anyGdop = false;
-  std::string firstNote;
   for (std::size_t i = 0; i < r.bounds.size(); ++i) {
     const auto& b = r.bounds[i];
     m.sqrtTrace.v.push_back(cells.valueAt(i, b.ok && std::isfinite(b.sqrtTrace) ? b.sqrtTrace : std::nan("")));
     m.gdop.v.push_back(cells.valueAt(i, std::isfinite(b.gdop) ? b.gdop : std::nan("")));
-    anyTrace |= std::isfinite(m.sqrtTrace.v.back()), anyGdop |= std::isfinite(m.gdop.v.back());
-    if (firstNote.empty() && !b.note.empty()) firstNote = b.note;
   }
-  if (!anyTrace) m.sqrtTraceNote = firstNote.empty() ? "no finite bound" : firstNote;
-  if (!anyGdop) m.gdopNote = firstNote.empty() ? "no finite GDOP" : firstNote;
+  // A map with no value: the note of its first cell above the sensors' plane.
+  auto why = [&](const render::Grid2& g, const char* none) -> std::string {
+    if (std::any_of(g.v.begin(), g.v.end(), [](double v) { return std::isfinite(v); })) return "";
+    for (std::size_t i = 0; i < r.bounds.size(); ++i)
+      if (cells.above[i] && !r.bounds[i].note.empty()) return r.bounds[i].note;
+    return none;
+  };
+  m.sqrtTraceNote = why(m.sqrtTrace, "no finite bound");
+  m.gdopNote = why(m.gdop, "no finite GDOP");
   return m;
 }
 
