@@ -321,7 +321,8 @@ def crlb(scene: Scene, positions=None, noise: str = "rel=0.01", gain: str = "unk
     Returns {"positions", "cov" (P, 3, 3) m^2, "sqrt_trace" (P,) m, "gdop" (P,), "ok" (P,),
     "note" (P,) str}: crlb.csv's columns. cov and sqrt_trace are NaN where ok is False; gdop
     depends on the geometry alone and is NaN only where the range sums do not fix the
-    position; note says why either is missing ("" when neither is).
+    position or the position is on or below a planar array's plane (where no object can be);
+    note says why either is missing ("" when neither is).
     """
     if gain not in ("unknown", "known"):
         raise InputError(f"gain: expected unknown or known (got {gain!r})")

@@ -221,6 +221,11 @@ def test_crlb_and_layout_equal_the_command_line(tmp_path):
     assert [r["note"] for r in rows] == list(c["note"])
     assert list(c["ok"]) == [False, False, True] and rows[0]["note"].startswith("singular Fisher matrix")
     assert all(r["sqrt_trace"] == "" for r in rows[:2]) and np.isnan(c["sqrt_trace"][:2]).all()
+    # Below the sensors' plane no object can be: no bound, no GDOP, and the reason.
+    below = glint.crlb(scene, positions=[[0.05, 0.05, 0.04], [0.05, 0.05, -0.04], [0.05, 0.05, 0.0]])
+    assert list(below["ok"]) == [True, False, False]
+    assert np.isfinite(below["gdop"][0]) and np.isnan(below["gdop"][1:]).all()
+    assert list(below["note"][1:]) == ["on or below the sensors' plane, where no object can be"] * 2
     run_ok("layout", "analyze", MOUSE4, "--out", tmp_path / "lay")
     lay = glint.layout_analyze(glint.Scene.load(MOUSE4), out=tmp_path / "lay2")
     np.testing.assert_array_equal(lay["measures"], np.load(tmp_path / "lay" / "layout.npy"))

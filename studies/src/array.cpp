@@ -31,6 +31,10 @@ ArrayPlane::ArrayPlane(const localizer::Array& a) : m_frame(localizer::PlaneFram
 
 bool ArrayPlane::holds(const Vec3& p) const { return m_frame.planar && std::abs(m_frame.toLocal(p).z()) <= m_tolerance; }
 
+bool ArrayPlane::onOrBehind(const Vec3& p) const {
+  return m_frame.planar && !m_frame.collinear && m_frame.toLocal(p).z() <= m_tolerance;
+}
+
 std::string inPlaneSentence(const std::string& what, std::size_t inPlane, std::size_t ok) {
   return what + ": " + std::to_string(inPlane) + " of its " + std::to_string(ok) +
          " estimates lie in the array's plane (within 1e-6 of its size), where no object above the sensors can be: the "

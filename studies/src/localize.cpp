@@ -263,7 +263,17 @@ std::string ellipsoidsCsv(const localizer::Array& a, const localizer::Measuremen
 CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& positions, const CrlbOptions& o) {
   CrlbResult r;
   r.positions = positions;
-  for (const Vec3& p : positions) r.bounds.push_back(localizer::cramerRao(a, p, o.model, o.gain, o.noise, o.gainUnknown));
+  const ArrayPlane plane(a);
+  for (const Vec3& p : positions) {
+    if (plane.onOrBehind(p)) {
+      localizer::Crlb none;
+      none.gdop = std::nan("");
+      none.note = "on or below the sensors' plane, where no object can be";
+      r.bounds.push_back(std::move(none));
+      continue;
+    }
+    r.bounds.push_back(localizer::cramerRao(a, p, o.model, o.gain, o.noise, o.gainUnknown));
+  }
   return r;
 }
 

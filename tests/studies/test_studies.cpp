@@ -731,6 +731,42 @@ TEST(Gap, EstimatesInTheArraysPlaneAreCounted) {
   EXPECT_NE(studies::inPlaneWarning(g).find("ml (raytrace, sum) " + std::to_string(mlIn) + " of 8"), std::string::npos) << studies::inPlaneWarning(g);
 }
 
+// The bound at a position on or below a planar array's plane, where no object can be, is
+// refused with its reason (the ideal model reads a point and its mirror image alike, so
+// cramerRao alone gives the mirror image's bound there); above the plane, and for an array
+// with no plane, crlbOver is cramerRao.
+TEST(Crlb, RefusesPositionsOnOrBelowTheSensorsPlane) {
+  localizer::Array a;
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(0.7, Vec3(1, 2, 0).normalized()).toRotationMatrix();
+  for (const Vec3& q : {Vec3(0.03, 0.02, 0), Vec3(0.09, 0.05, 0), Vec3(0.06, 0.10, 0), Vec3(0.02, 0.09, 0)})
+    a.names.push_back("S"), a.emitters.push_back(turn * q), a.receivers.push_back(turn * q);
+  const Vec3 up = turn * Vec3::UnitZ(), inside = turn * Vec3(0.05, 0.04, 0);
+  a.facing = up;
+  studies::CrlbOptions o;
+  o.noise = studies::parseNoise("noise", "rel=0.01");
+  const Vec3 above = inside + 0.03 * up, below = inside - 0.03 * up;
+  const auto r = studies::crlbOver(a, {above, below, inside}, o);
+  ASSERT_EQ(r.bounds.size(), 3u);
+  const auto direct = localizer::cramerRao(a, above, o.model, o.gain, o.noise, o.gainUnknown);
+  ASSERT_TRUE(direct.ok);
+  EXPECT_TRUE(r.bounds[0].ok);
+  EXPECT_EQ(r.bounds[0].sqrtTrace, direct.sqrtTrace);
+  EXPECT_EQ(r.bounds[0].gdop, direct.gdop);
+  EXPECT_TRUE(localizer::cramerRao(a, below, o.model, o.gain, o.noise, o.gainUnknown).ok);  // the mirror image's
+  for (int i : {1, 2}) {
+    EXPECT_FALSE(r.bounds[i].ok) << i;
+    EXPECT_TRUE(std::isnan(r.bounds[i].gdop)) << i;
+    EXPECT_EQ(r.bounds[i].note, "on or below the sensors' plane, where no object can be") << i;
+  }
+  const std::string csv = studies::crlbCsv(r);
+  EXPECT_NE(csv.find(",,,,,,,,\"on or below the sensors' plane"), std::string::npos) << csv;
+  // One element raised off the plane: no plane, no side, the bound everywhere.
+  a.emitters[0] += 0.01 * up, a.receivers[0] += 0.01 * up;
+  const auto off = studies::crlbOver(a, {below}, o);
+  EXPECT_EQ(off.bounds[0].ok, localizer::cramerRao(a, below, o.model, o.gain, o.noise, o.gainUnknown).ok);
+  EXPECT_EQ(off.bounds[0].note, localizer::cramerRao(a, below, o.model, o.gain, o.noise, o.gainUnknown).note);
+}
+
 // Against a calibrated model, the ok estimates held on a face of its box are counted and
 // named: by localize (one warning for the calibrated column) and by the gap study (per entry).
 TEST(Gap, EstimatesOnTheCalibratedBoxsFacesAreCounted) {

@@ -24,6 +24,9 @@ class ArrayPlane {
 public:
   explicit ArrayPlane(const localizer::Array& a);
   bool holds(const Vec3& p) const;
+  // p lies in the plane (holds) or on the side the sensors do not face, where no object can
+  // be; false for a non-planar or collinear array, whose side is not defined.
+  bool onOrBehind(const Vec3& p) const;
 
 private:
   localizer::PlaneFrame m_frame;

@@ -107,6 +107,8 @@ struct CrlbResult {
   std::vector<Vec3> positions;
   std::vector<localizer::Crlb> bounds;
 };
+// localizer::cramerRao at every position; a position on or below a planar array's plane
+// (ArrayPlane::onOrBehind) gets no bound and no GDOP, with the note saying so.
 CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& positions, const CrlbOptions& o);
 // crlb.csv: position,x,y,z,crlb_xx,crlb_xy,crlb_xz,crlb_yy,crlb_yz,crlb_zz,sqrt_trace,gdop
 std::string crlbCsv(const CrlbResult& r);
