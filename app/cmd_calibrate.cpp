@@ -64,6 +64,7 @@ Action addCalibrate(CLI::App& app) {
               << " positions x " << r.samples << " samples -> " << o->out << "\n";
     std::cout << "calibrate: parametric fit aE " << p.aE << ", aR " << p.aR << ", k_sum " << p.kSum << ", k_product " << p.kProd
               << ", b_phase " << p.bPhase << ", RMS ln-residual (positive readings) " << r.parametricRmsLnResidual << "\n";
+    std::cout << "calibrate: " << studies::modelErrorSentence(r) << "\n";
     return kExitOk;
   };
 }

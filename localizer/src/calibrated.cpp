@@ -275,6 +275,49 @@ CalibratedModel fitCalibratedParametric(const Array& a, const std::vector<Vec3>&
   return m;
 }
 
+std::vector<Vec3> heldOutPositions(const Vec3& lo, const Vec3& hi, std::size_t count) {
+  const double phi = 1.2207440846057596;  // x^4 = x + 1
+  const double a[3] = {1 / phi, 1 / (phi * phi), 1 / (phi * phi * phi)};
+  std::vector<Vec3> out;
+  out.reserve(count);
+  for (std::size_t i = 1; i <= count; ++i) {
+    Vec3 p;
+    for (int ax = 0; ax < 3; ++ax) {
+      const double u = std::fmod(0.5 + double(i) * a[ax], 1.0);
+      p[ax] = hi[ax] > lo[ax] ? lo[ax] + u * (hi[ax] - lo[ax]) : lo[ax];
+    }
+    out.push_back(p);
+  }
+  return out;
+}
+
+void setModelError(CalibratedModel& m, const CalibrationData& d, bool inSample, std::size_t fitted) {
+  const std::size_t pairs = m.size() * m.size();
+  m.modelError.assign(pairs, 0.0);
+  std::vector<double> res2(pairs, 0.0), mc2(pairs, 0.0);
+  std::vector<std::size_t> cnt(pairs, 0);
+  std::size_t observations = 0;
+  for (std::size_t k = 0; k < pairs; ++k) {
+    if (!m.usable(k)) continue;
+    for (std::size_t i = 0; i < d.positions.size(); ++i) {
+      const double P = d.power(Eigen::Index(i), Eigen::Index(k)), s = d.stderr_(Eigen::Index(i), Eigen::Index(k));
+      if (!(P > 0) || !std::isfinite(P)) continue;
+      const double r = m.logPower(k, d.positions[i]) - std::log(P);
+      if (!std::isfinite(r)) continue;
+      res2[k] += r * r, ++cnt[k];
+      if (std::isfinite(s) && s > 0) mc2[k] += (s / P) * (s / P);
+    }
+    observations += cnt[k];
+  }
+  const double dof = inSample && observations > fitted ? double(observations) / double(observations - fitted) : 1.0;
+  for (std::size_t k = 0; k < pairs; ++k) {
+    if (cnt[k] == 0) continue;
+    const double c = double(cnt[k]);
+    const double cal = inSample || m.relError.empty() ? 0.0 : m.relError[k];
+    m.modelError[k] = std::sqrt(std::max(0.0, dof * res2[k] / c - mc2[k] / c - cal * cal));
+  }
+}
+
 // ---- file format ----
 
 std::string calibratedModelJson(const CalibratedModel& m) {
@@ -299,7 +342,8 @@ std::string calibratedModelJson(const CalibratedModel& m) {
   const std::size_t n = m.size();
   for (std::size_t k = 0; k < n * n; ++k) {
     ordered_json p = {{"emitter", m.names[k / n]}, {"receiver", m.names[k % n]}, {"usable", m.usable(k)},
-                      {"rel_stderr", m.relError.empty() ? 0.0 : m.relError[k]}};
+                      {"rel_stderr", m.relError.empty() ? 0.0 : m.relError[k]},
+                      {"rel_model_error", m.modelError.empty() ? 0.0 : m.modelError[k]}};
     if (m.usable(k)) {
       p["constant"] = m.constant[k];
       if (m.form == CalibratedModel::Form::Table) p["log_power_residual"] = m.table[k];
@@ -392,6 +436,7 @@ CalibratedModel loadCalibratedModel(const std::string& path) {
   const auto& pairs = get(j, "pairs");
   if (!pairs.is_array() || pairs.size() != n * n) fail("pairs", "must hold n^2 = " + std::to_string(n * n) + " pairs");
   m.relError.assign(n * n, 0.0);
+  m.modelError.assign(n * n, 0.0);
   std::size_t usable = 0;
   for (std::size_t k = 0; k < n * n; ++k) {
     const std::string key = "pairs[" + std::to_string(k) + "]";
@@ -399,6 +444,10 @@ CalibratedModel loadCalibratedModel(const std::string& path) {
     if (get(p, "emitter") != m.names[k / n] || get(p, "receiver") != m.names[k % n])
       fail(key, "must be the pair " + m.names[k / n] + "->" + m.names[k % n] + " (emitters outer, receivers inner)");
     if (p.contains("rel_stderr")) m.relError[k] = num(p["rel_stderr"], key + ".rel_stderr");
+    if (p.contains("rel_model_error")) {
+      m.modelError[k] = num(p["rel_model_error"], key + ".rel_model_error");
+      if (m.modelError[k] < 0) fail(key + ".rel_model_error", "must be >= 0");
+    }
     const auto& u = get(p, "usable");
     if (!u.is_boolean()) fail(key + ".usable", "must be true or false");
     if (!u.get<bool>()) continue;
@@ -425,6 +474,7 @@ namespace {
 struct CalObs {
   std::size_t pair;
   double y, w;  // ln reading, weight 1/sigma_rel^2
+  double wFit;  // the goodness of fit's weight: 1/(sigma_rel^2 + the pair's model error^2)
 };
 
 struct CalProblem {
@@ -486,8 +536,9 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
       else if (std::isfinite(se) && se > 0) rel = se / P;
       else sigmaAssumed = true;
       const double cal = model.relError.empty() ? 0.0 : model.relError[k];
+      const double mod = model.modelError.empty() ? 0.0 : model.modelError[k];
       const double s2 = rel * rel + cal * cal;
-      pr.obs.push_back({k, std::log(P), 1.0 / std::max(s2, 1e-24)});
+      pr.obs.push_back({k, std::log(P), 1.0 / std::max(s2, 1e-24), 1.0 / std::max(s2 + mod * mod, 1e-24)});
     }
   const int dim = pr.gainUnknown ? 4 : 3;
   if (int(pr.obs.size()) < dim) return Estimate::fail(Status::Insufficient, "too few usable pairs for the calibrated model");
@@ -539,10 +590,14 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
   e.position = best.head<3>();
   e.scale = std::exp(pr.gainUnknown ? best(3) : pr.logGain);
   e.residual = std::sqrt(bestCost / double(pr.obs.size()));
-  if (const int dof = int(pr.obs.size()) - dim; dof > 0 && !sigmaAssumed) e.fitP = optics::chiSquareSurvival(bestCost, dof);
   Eigen::VectorXd r;
   Eigen::MatrixXd J;
   pr.eval(best, r, J);
+  if (const int dof = int(pr.obs.size()) - dim; dof > 0 && !sigmaAssumed) {
+    double chi2 = 0;  // the residuals against every error the model knows of, its own included
+    for (std::size_t i = 0; i < pr.obs.size(); ++i) chi2 += r(Eigen::Index(i)) * r(Eigen::Index(i)) * pr.obs[i].wFit / pr.obs[i].w;
+    e.fitP = optics::chiSquareSurvival(chi2, dof);
+  }
   if (const double rs = relativeSingularValue(J); rs < kRankThreshold)
     return Estimate::fail(Status::Unidentifiable, rankDeficiencyNote("calibrated model", rs));
   Eigen::FullPivLU<Eigen::MatrixXd> lu(J.transpose() * J);

@@ -495,6 +495,19 @@ void bindCalibration(py::module_& m) {
       .def_property_readonly("samples", [](const Calibration& c) { return c.samples; }, "Samples per emitter of the calibration sweep (0 when loaded).")
       .def_property_readonly("parametric_rms_ln_residual", [](const Calibration& c) { return c.parametricRms; },
                              "How well eq. 1 with cosines (the parametric form) describes the calibration data.")
+      .def_property_readonly(
+          "model_error",
+          [](const Calibration& c) {
+            const std::size_t n = c.model.size();
+            Array out({py::ssize_t(n), py::ssize_t(n)});
+            for (std::size_t k = 0; k < n * n; ++k)
+              out.mutable_at(py::ssize_t(k / n), py::ssize_t(k % n)) =
+                  !c.model.usable(k) ? NAN : c.model.modelError.empty() ? 0.0 : c.model.modelError[k];
+            return out;
+          },
+          "(N, N) [emitter, receiver]: each pair's relative error of the model that the Monte Carlo errors do not explain "
+          "(the model file's rel_model_error: held-out positions for the table, the fit's residuals for the parametric "
+          "form); NaN for pairs the model cannot use.")
       .def("json", [](const Calibration& c) { return localizer::calibratedModelJson(c.model); }, "The model file's text.")
       .def(
           "save",

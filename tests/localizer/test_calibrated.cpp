@@ -11,6 +11,7 @@
 #include "common.h"
 #include "glint/localizer/calibrated.h"
 #include "glint/optics/error.h"
+#include "glint/optics/special.h"
 
 using namespace glint;
 using namespace glint::localizer;
@@ -179,6 +180,128 @@ TEST(Calibrated, GoodnessOfFitIsUniformOnReadingsOfTheModel) {
   EXPECT_TRUE(std::isnan(locateCalibrated(law, a, m, Options{}).fitP));
 }
 
+// The held-out positions: inside the box, on no node plane of any grid, and spread over it.
+TEST(Calibrated, HeldOutPositionsFillTheBoxOffTheNodePlanes) {
+  const Vec3 lo(0.03, 0.03, 0.02), hi(0.08, 0.09, 0.06);
+  const auto ps = heldOutPositions(lo, hi, 64);
+  ASSERT_EQ(ps.size(), 64u);
+  int octant[8] = {};
+  for (const Vec3& p : ps) {
+    for (int ax = 0; ax < 3; ++ax) {
+      const double u = (p[ax] - lo[ax]) / (hi[ax] - lo[ax]);
+      EXPECT_GT(u, 0.0);
+      EXPECT_LT(u, 1.0);
+      for (int steps = 2; steps <= 12; ++steps) {  // node planes of grids of 2..12 steps
+        const double t = u * (steps - 1);
+        EXPECT_GT(std::abs(t - std::round(t)), 1e-4) << "axis " << ax << ", " << steps << " steps";
+      }
+    }
+    ++octant[((p.x() - lo.x()) > 0.5 * (hi.x() - lo.x())) + 2 * ((p.y() - lo.y()) > 0.5 * (hi.y() - lo.y())) +
+             4 * ((p.z() - lo.z()) > 0.5 * (hi.z() - lo.z()))];
+  }
+  for (int o = 0; o < 8; ++o) EXPECT_GE(octant[o], 4) << "octant " << o;  // 8 expected in each
+  const auto flat = heldOutPositions(lo, Vec3(0.08, 0.09, 0.02), 5);
+  for (const Vec3& p : flat) EXPECT_EQ(p.z(), 0.02);
+}
+
+// modelError from held-out readings is the table's interpolation error: against the RMS of
+// the true ln-error over 20000 random points of the box (a field outside the parametric
+// family, so the table has something to interpolate), noise-free and with noise whose
+// stderr the readings carry; the calibration's own relError is taken out in quadrature.
+TEST(Calibrated, HeldOutModelErrorIsTheTablesInterpolationError) {
+  const Array a = layoutM();
+  const Grid g{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {6, 7, 5}};
+  auto ripple = [&](std::size_t e, std::size_t r, const Vec3& p) {
+    return optics::idealPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0) *
+           (1.0 + 0.3 * std::sin(2 * M_PI * p.x() / 0.08 + double(e)) * std::cos(2 * M_PI * p.y() / 0.10 + double(r)));
+  };
+  CalibratedModel w = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ripple), g.lo, g.hi, g.steps);
+  optics::Rng rng(test::testSeed(), 17, 0, 0);
+  std::vector<double> truth(16, 0.0);
+  const int dense = 20000;
+  for (int t = 0; t < dense; ++t) {
+    const Vec3 p = g.lo + Vec3(rng.uniform(), rng.uniform(), rng.uniform()).cwiseProduct(g.hi - g.lo);
+    for (std::size_t k = 0; k < 16; ++k) truth[k] += std::pow(w.logPower(k, p) - std::log(ripple(k / 4, k % 4, p)), 2) / dense;
+  }
+  const auto ho = heldOutPositions(g.lo, g.hi, 64);
+  CalibrationData clean = sample(a, ho, ripple);
+  w.relError.assign(16, 0.0);
+  setModelError(w, clean);
+  CalibrationData noisy = clean;
+  const double rel = 0.004;  // about the interpolation error
+  for (Eigen::Index i = 0; i < noisy.power.rows(); ++i)
+    for (Eigen::Index k = 0; k < 16; ++k) {
+      const double u1 = std::max(rng.uniform(), 1e-300), u2 = rng.uniform();
+      noisy.power(i, k) *= std::exp(rel * std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2));
+      noisy.stderr_(i, k) = rel * noisy.power(i, k);
+    }
+  CalibratedModel wn = w;
+  setModelError(wn, noisy);
+  double worst = 0;
+  for (std::size_t k = 0; k < 16; ++k) {
+    const double t = std::sqrt(truth[k]);
+    ASSERT_GT(t, 1e-3) << k;
+    EXPECT_NEAR(w.modelError[k], t, 0.2 * t) << "pair " << k;
+    EXPECT_NEAR(wn.modelError[k], t, 0.45 * t) << "pair " << k << " (noisy)";
+    worst = std::max(worst, std::abs(w.modelError[k] / t - 1));
+  }
+  std::cout << "held-out model error vs the dense truth: worst relative difference " << worst << "\n";
+  CalibratedModel wc = w;
+  wc.relError.assign(16, 0.002);
+  setModelError(wc, clean);
+  for (std::size_t k = 0; k < 16; ++k)
+    EXPECT_NEAR(wc.modelError[k] * wc.modelError[k], w.modelError[k] * w.modelError[k] - 0.002 * 0.002, 1e-15) << k;
+  // The parametric form's in-sample error: 0 on its own law, the ripple's size off it.
+  const CalibratedModel law = parametricLaw(a);
+  auto ofLaw = [&](std::size_t e, std::size_t r, const Vec3& p) { return std::exp(law.logPower(e * 4 + r, p)); };
+  const CalibrationData exact = sample(a, g.nodes(), ofLaw);
+  CalibratedModel pm = fitCalibratedParametric(a, up(4), exact);
+  setModelError(pm, exact, true, 16 + 5);
+  for (std::size_t k = 0; k < 16; ++k) EXPECT_LT(pm.modelError[k], 1e-7) << k;
+  const CalibrationData off = sample(a, g.nodes(), ripple);
+  CalibratedModel po = fitCalibratedParametric(a, up(4), off);
+  setModelError(po, off, true, 16 + 5);
+  for (std::size_t k = 0; k < 16; ++k) EXPECT_GT(po.modelError[k], 0.01) << k;
+}
+
+// The goodness of fit tests the residuals against the model's error too; the estimate, whose
+// weights leave it out, is the same.
+TEST(Calibrated, GoodnessOfFitCountsTheModelsOwnError) {
+  const Array a = layoutM();
+  const Grid g{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {6, 7, 5}};
+  auto ripple = [&](std::size_t e, std::size_t r, const Vec3& p) {
+    return optics::idealPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0) *
+           (1.0 + 0.3 * std::sin(2 * M_PI * p.x() / 0.08 + double(e)) * std::cos(2 * M_PI * p.y() / 0.10 + double(r)));
+  };
+  CalibratedModel w = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ripple), g.lo, g.hi, g.steps);
+  w.relError.assign(16, 1e-4);
+  CalibratedModel wm = w;
+  setModelError(wm, sample(a, heldOutPositions(g.lo, g.hi, 64), ripple));
+  const Vec3 p(0.0537, 0.0462, 0.0391);  // inside a cell
+  Measurements m(4);
+  const double rel = 1e-4;
+  for (std::size_t k = 0; k < 16; ++k) {
+    m.power(Eigen::Index(k / 4), Eigen::Index(k % 4)) = ripple(k / 4, k % 4, p);
+    m.stderr_(Eigen::Index(k / 4), Eigen::Index(k % 4)) = rel * ripple(k / 4, k % 4, p);
+  }
+  const Estimate e0 = locateCalibrated(w, a, m, Options{}), e1 = locateCalibrated(wm, a, m, Options{});
+  ASSERT_EQ(e0.status, Status::Ok) << e0.note;
+  ASSERT_EQ(e1.status, Status::Ok) << e1.note;
+  EXPECT_EQ(e0.position, e1.position);
+  EXPECT_EQ(e0.scale, e1.scale);
+  double chi2 = 0, chi2Noise = 0;
+  for (std::size_t k = 0; k < 16; ++k) {
+    const double d = std::log(ripple(k / 4, k % 4, p)) - std::log(e1.scale) - wm.logPower(k, e1.position);
+    chi2 += d * d / (rel * rel + 1e-8 + wm.modelError[k] * wm.modelError[k]);
+    chi2Noise += d * d / (rel * rel + 1e-8);
+  }
+  EXPECT_NEAR(e1.fitP, optics::chiSquareSurvival(chi2, 12), 1e-9);
+  EXPECT_NEAR(e0.fitP, optics::chiSquareSurvival(chi2Noise, 12), 1e-9);
+  std::cout << "fitP of noise-free readings off the nodes: " << e0.fitP << " without the model error, " << e1.fitP << " with it\n";
+  EXPECT_LT(e0.fitP, 1e-3);  // the interpolation error alone fails the test...
+  EXPECT_GT(e1.fitP, 0.01);  // ...and is what the model error accounts for
+}
+
 TEST(Calibrated, FileRoundTripAndBadFiles) {
   namespace fs = std::filesystem;
   const Array a = layoutM();
@@ -227,6 +350,7 @@ TEST(Calibrated, FileRoundTripAndBadFiles) {
   bad("\"steps\"", "\"stepz\"", "steps is required");
   bad("\"receiver\": \"S1\"", "\"receiver\": \"S9\"", "pairs[1]");
   bad("\"box_max_m\": [", "\"box_max_m\": [-1,", "box_max_m");
+  bad("\"rel_model_error\": 0", "\"rel_model_error\": -1", "pairs[0].rel_model_error must be >= 0");
   try {
     loadCalibratedModel((dir / "none.json").string());
     ADD_FAILURE();

@@ -38,6 +38,9 @@ struct CalibratedModel {
   std::array<int, 3> steps{1, 1, 1};          // table nodes per axis (x fastest)
   std::vector<std::vector<double>> table;     // per pair: ln P - parametric at the nodes, or empty (unusable)
   std::vector<double> relError;               // per pair: RMS relative standard error of the calibration powers
+  // per pair: the model's relative error that the Monte Carlo errors do not explain (the
+  // table's interpolation, the parametric law's misfit; setModelError); empty or 0: none known
+  std::vector<double> modelError;
   std::vector<double> constant;               // c_er of the parametric law (NaN: unusable)
   double aE = 0, aR = 0, kSum = 2, kProd = 0, bPhase = 0;
   // The gain is known (glint calibrate --gain known): readings are in the calibration's units,
@@ -71,6 +74,22 @@ CalibratedModel fitCalibratedTable(const Array& a, const std::vector<Vec3>& norm
 // Parametric form: any set of positions; lo..hi is their bounding box.
 CalibratedModel fitCalibratedParametric(const Array& a, const std::vector<Vec3>& normals, const CalibrationData& data);
 
+// The positions at which a table model is checked against readings it was not fitted to:
+// `count` points of Roberts' R3 sequence, frac(1/2 + i a) for i = 1..count with
+// a = (1/phi, 1/phi^2, 1/phi^3) and phi = 1.2207... the positive root of x^4 = x + 1, mapped
+// into the box lo..hi. The steps are irrational, so no point lies on a node plane of the
+// grid; an axis with lo = hi holds lo.
+std::vector<Vec3> heldOutPositions(const Vec3& lo, const Vec3& hi, std::size_t count);
+
+// m.modelError from readings m was not fitted to (held out; the table form's check): per
+// usable pair, over the positions where the pair saw light,
+//   sqrt(max(0, mean (ln P_model - ln P)^2 - mean (stderr / P)^2 - relError^2)),
+// the ln-error the readings' and the calibration's Monte Carlo errors do not explain. With
+// inSample (the parametric form's own fitted readings, `fitted` unknowns over `observations`
+// readings in all) the mean square is scaled by observations / (observations - fitted) and
+// relError is not subtracted again. 0 for a pair with no such position.
+void setModelError(CalibratedModel& m, const CalibrationData& readings, bool inSample = false, std::size_t fitted = 0);
+
 // JSON file "glint-calibrated-model" version 1 (docs/gap.md). Loading validates every field
 // and throws InputError "FILE: key: ..." on bad input.
 CalibratedModel loadCalibratedModel(const std::string& path);
@@ -79,7 +98,11 @@ std::string calibratedModelJson(const CalibratedModel& m);
 // Maximum likelihood against the model: readings P_er ~ g P_er(p) with relative errors,
 // least squares on ln P over (p, ln g) (g unknown unless o.gain, which is then the factor
 // relative to the calibration), each residual weighted by 1/(sigma_meas^2 + sigma_cal^2) in
-// relative terms (sigma_meas from o.noise, else the stderr column, else 1 %). Started from
+// relative terms (sigma_meas from o.noise, else the stderr column, else 1 %; sigma_cal the
+// pair's relError). The goodness of fit (Estimate::fitP) divides the same residuals by
+// sigma_meas^2 + sigma_cal^2 + sigma_model^2 (the pair's modelError): the readings are
+// tested against every error the model knows of. (Weighting the fit by it too makes it
+// less accurate: docs/gap.md.) Started from
 // the best nodes of a grid over the box, Levenberg-Marquardt kept inside the box.
 // residual: RMS of the normalised log residuals. The array must be the model's (same names,
 // same order).
