@@ -186,11 +186,21 @@ def test_calibrated_estimates_on_the_box_faces_are_marked_and_warned_as_on_the_c
 
 
 def test_gap_equals_the_summary_json_of_glint_gap(tmp_path):
-    run_ok("calibrate", MOUSE4, "--out", tmp_path / "model.json", "--quiet")
+    r = run_ok("calibrate", MOUSE4, "--out", tmp_path / "model.json", "--quiet")
     run_ok("gap", MOUSE4, "--out", tmp_path / "gap", "--calibrated", tmp_path / "model.json", "--quiet")
     scene = glint.Scene.load(MOUSE4)
     model = glint.calibrate(scene)
     assert model.json() == (tmp_path / "model.json").read_text()
+    # The model's error off its nodes: the file's rel_model_error, per pair.
+    pairs = json.loads(model.json())["pairs"]
+    err = model.model_error
+    assert err.shape == (4, 4) and (err > 0).all()
+    assert err.ravel().tolist() == [p["rel_model_error"] for p in pairs]
+    assert glint.CalibratedModel.load(tmp_path / "model.json").model_error.tolist() == err.tolist()
+    worst = np.unravel_index(np.argmax(err), err.shape)
+    names = model.sensor_names
+    assert (f"calibrate: model error beyond the Monte Carlo (52 held-out positions): RMS {np.sqrt(np.mean(err ** 2)):.3g}, "
+            f"largest {err.max():.3g} ({names[worst[0]]}->{names[worst[1]]}) in ln P over the usable pairs") in r.stdout
     r = glint.gap(scene, calibrated=str(tmp_path / "model.json"))
     assert r.summary == json.loads((tmp_path / "gap" / "summary.json").read_text())
     array, summary = r
