@@ -41,13 +41,13 @@ CalibrationResult runCalibration(const scenes::SceneDesc& d, const CalibrateOpti
   const bool table = o.form == Form::Table;
   if (table && !sweep.isGrid())
     throw InputError(d.path + ": calibration: --form table needs a grid sweep ([calibration] grid or [positions] grid)");
-  checkResources("the calibration of " + std::to_string(sweep.size()) + " positions",
-                 double(sweep.size()) * double(d.sensors.size() * d.sensors.size()) * 64, 0, "", o.maxMemory);
-  CalibrationResult r;
-  r.samples = d.calibrationSamples.value_or(d.simulation.samples);
   // The table is checked on held-out positions traced after the nodes (the nodes' streams
   // and powers are those of the grid alone).
   const std::size_t nodes = sweep.size(), heldOut = table ? heldOutCount(nodes) : 0;
+  checkResources("the calibration of " + std::to_string(nodes + heldOut) + " positions",
+                 double(nodes + heldOut) * double(d.sensors.size() * d.sensors.size()) * 64, 0, "", o.maxMemory);
+  CalibrationResult r;
+  r.samples = d.calibrationSamples.value_or(d.simulation.samples);
   std::vector<Vec3> all;
   all.reserve(nodes + heldOut);
   for (std::size_t i = 0; i < nodes; ++i) all.push_back(sweep.at(i));
@@ -77,7 +77,7 @@ CalibrationResult runCalibration(const scenes::SceneDesc& d, const CalibrateOpti
   }
   r.model.provenance = "glint " + glintVersion() + " calibrate " + d.path + " (sha256 " + sha256Hex(d.source) + "), seed " +
                        std::to_string(d.simulation.seed) + ", " + std::to_string(r.samples) + " samples, " +
-                       std::to_string(sweep.size()) + " positions, streams from 2^32";
+                       std::to_string(nodes) + " positions" + (heldOut ? " + " + std::to_string(heldOut) + " held out" : std::string()) + ", streams from 2^32";
   r.model.gainKnown = o.gainKnown;
   for (std::size_t k = 0; k < a.size() * a.size(); ++k) r.usable += r.model.usable(k);
   const std::size_t need = o.gainKnown ? 3 : 4;  // the unknowns: the position, and the gain unless known
