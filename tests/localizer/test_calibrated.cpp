@@ -64,6 +64,16 @@ CalibrationData sample(const Array& a, const std::vector<Vec3>& ps, const std::f
   return d;
 }
 
+// A field outside the parametric family (eq. 1 with a 30 % ripple over 8 cm), and the 1 cm
+// grid over 000's working volume it is tabulated on.
+std::function<double(std::size_t, std::size_t, const Vec3&)> rippleField(const Array& a) {
+  return [a](std::size_t e, std::size_t r, const Vec3& p) {
+    return optics::idealPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0) *
+           (1.0 + 0.3 * std::sin(2 * M_PI * p.x() / 0.08 + double(e)) * std::cos(2 * M_PI * p.y() / 0.10 + double(r)));
+  };
+}
+Grid rippleGrid() { return Grid{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {6, 7, 5}}; }
+
 }  // namespace
 
 TEST(Calibrated, TableReproducesNodesAndInterpolatesSmoothlyWithTheRightGradient) {
@@ -210,11 +220,8 @@ TEST(Calibrated, HeldOutPositionsFillTheBoxOffTheNodePlanes) {
 // stderr the readings carry; the calibration's own relError is taken out in quadrature.
 TEST(Calibrated, HeldOutModelErrorIsTheTablesInterpolationError) {
   const Array a = layoutM();
-  const Grid g{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {6, 7, 5}};
-  auto ripple = [&](std::size_t e, std::size_t r, const Vec3& p) {
-    return optics::idealPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0) *
-           (1.0 + 0.3 * std::sin(2 * M_PI * p.x() / 0.08 + double(e)) * std::cos(2 * M_PI * p.y() / 0.10 + double(r)));
-  };
+  const Grid g = rippleGrid();
+  const auto ripple = rippleField(a);
   CalibratedModel w = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ripple), g.lo, g.hi, g.steps);
   optics::Rng rng(test::testSeed(), 17, 0, 0);
   std::vector<double> truth(16, 0.0);
@@ -268,11 +275,8 @@ TEST(Calibrated, HeldOutModelErrorIsTheTablesInterpolationError) {
 // weights leave it out, is the same.
 TEST(Calibrated, GoodnessOfFitCountsTheModelsOwnError) {
   const Array a = layoutM();
-  const Grid g{{0.03, 0.03, 0.02}, {0.08, 0.09, 0.06}, {6, 7, 5}};
-  auto ripple = [&](std::size_t e, std::size_t r, const Vec3& p) {
-    return optics::idealPower(ForwardModel::Sum, p, a.emitters[e], a.receivers[r], 1.0) *
-           (1.0 + 0.3 * std::sin(2 * M_PI * p.x() / 0.08 + double(e)) * std::cos(2 * M_PI * p.y() / 0.10 + double(r)));
-  };
+  const Grid g = rippleGrid();
+  const auto ripple = rippleField(a);
   CalibratedModel w = fitCalibratedTable(a, up(4), sample(a, g.nodes(), ripple), g.lo, g.hi, g.steps);
   w.relError.assign(16, 1e-4);
   CalibratedModel wm = w;
