@@ -94,4 +94,17 @@ double NoiseModel::measure(Rng& rng, double power, double area_m2, double receiv
   return measured;
 }
 
+double NoiseModel::sigma(double power, double area_m2, double receiverResponsivity) const {
+  const double q = kElementaryCharge_C, t = integrationTime_s, R = photodiodeResponsivity_A_W;
+  const double nSig = R * (std::max(power, 0.0) / receiverResponsivity) * t / q;
+  const double nBg = (R * ambientIrradiance_W_m2 * area_m2 + darkCurrent_A) * t / q;
+  const double electrons = std::sqrt((shot ? nSig + nBg : 0.0) + readNoise_e * readNoise_e);
+  double s = electrons * (q / (R * t)) * receiverResponsivity;
+  if (adcBits > 0 && adcFullScale_W > 0) {
+    const double step = adcFullScale_W / (std::ldexp(1.0, adcBits) - 1.0);
+    s = std::sqrt(s * s + step * step / 12.0);
+  }
+  return s;
+}
+
 }  // namespace glint::optics

@@ -47,6 +47,12 @@ double noisyReading(const scenes::SceneDesc& scene, std::size_t position, std::s
   return m;
 }
 
+double noisySigma(const scenes::SceneDesc& scene, std::size_t r, double power) {
+  GLINT_CHECK(scene.noise.has_value(), "noisySigma without [noise]");
+  const auto& rec = scene.sensors[r].receiver;
+  return scene.noise->sigma(power, rec.area_m2(), rec.responsivity_A_W());
+}
+
 std::string rowText(const scenes::SceneDesc& scene, std::size_t position, const Vec3& p, std::size_t e, std::size_t r,
                     double power, double stderr_W) {
   if (!scene.measured(e, r)) return {};  // a pair the electronics do not measure has no row

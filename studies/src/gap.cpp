@@ -125,7 +125,10 @@ void localizeAt(const scenes::SceneDesc& d, const scenes::ObjectGeometry& geom, 
         } else {
           P = r.power(Eigen::Index(i), Eigen::Index(k));
           s = r.stderr_(Eigen::Index(i), Eigen::Index(k));
-          if (input == GapInput::Noisy) P = raytrace::noisyReading(d, i, k / n, k % n, P);
+          if (input == GapInput::Noisy) {  // weighted by its noise and the Monte Carlo error together
+            s = std::hypot(s, raytrace::noisySigma(d, k % n, P));
+            P = raytrace::noisyReading(d, i, k / n, k % n, P);
+          }
         }
         m.power(e, rr) = (P > 0 && std::isfinite(P)) ? P : std::nan("");
         m.stderr_(e, rr) = s;

@@ -123,6 +123,10 @@ TEST(Noise, ReadingMomentsAndAdc) {
   const double wantVar = (Nsig + Nbg + 50.0 * 50.0) * k * k;
   EXPECT_NEAR(mean, P, 5 * std::sqrt(wantVar / n));
   EXPECT_TRUE(test::relNear(var, wantVar, 0.02));
+  EXPECT_TRUE(test::relNear(m.sigma(P, A, 1.0) * m.sigma(P, A, 1.0), wantVar, 1e-12));
+  EXPECT_TRUE(test::relNear(m.sigma(-P, A, 1.0), m.sigma(0.0, A, 1.0), 0.0));
+  // sigma scales with the receiver's responsivity as the reading does.
+  EXPECT_TRUE(test::relNear(m.sigma(3 * P, A, 3.0), 3 * m.sigma(P, A, 1.0), 1e-12));
   // ADC: 8 bits over 4 nW, values clamp at 0 and full scale and fall on the levels.
   NoiseModel a;
   a.shot = false;
@@ -131,6 +135,20 @@ TEST(Noise, ReadingMomentsAndAdc) {
   EXPECT_DOUBLE_EQ(a.measure(rng, 1e-9, A, 1.0), std::round(1e-9 / 4e-9 * 255) / 255 * 4e-9);
   EXPECT_DOUBLE_EQ(a.measure(rng, 9e-9, A, 1.0), 4e-9);
   EXPECT_DOUBLE_EQ(a.measure(rng, -1e-9, A, 1.0), 0.0);
+  // With noise over several steps, the quantised reading's variance is sigma's: the noise's
+  // plus step^2 / 12.
+  NoiseModel adc = m;
+  adc.adcBits = 8;
+  adc.adcFullScale_W = 4e-9;
+  double t = 0, t2 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = adc.measure(rng, 2e-9, A, 1.0);
+    t += x, t2 += x * x;
+  }
+  const double qVar = t2 / n - (t / n) * (t / n), step = 4e-9 / 255;
+  EXPECT_GT(m.sigma(2e-9, A, 1.0), 3 * step);
+  EXPECT_TRUE(test::relNear(adc.sigma(2e-9, A, 1.0) * adc.sigma(2e-9, A, 1.0), m.sigma(2e-9, A, 1.0) * m.sigma(2e-9, A, 1.0) + step * step / 12, 1e-12));
+  EXPECT_TRUE(test::relNear(qVar, adc.sigma(2e-9, A, 1.0) * adc.sigma(2e-9, A, 1.0), 0.03)) << qVar;
 }
 
 // At the corners of the [noise] ranges (docs/errors.md, E-SCENE-MAGNITUDE-NOISE), for powers

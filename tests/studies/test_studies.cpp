@@ -13,6 +13,7 @@
 #include "glint/raytrace/sweep.h"
 #include "glint/scenes/scene_parser.h"
 #include "glint/optics/ideal.h"
+#include "glint/optics/noise.h"
 #include "glint/studies/array.h"
 #include "glint/studies/calibrate.h"
 #include "glint/studies/files.h"
@@ -765,6 +766,50 @@ TEST(Crlb, RefusesPositionsOnOrBelowTheSensorsPlane) {
   const auto off = studies::crlbOver(a, {below}, o);
   EXPECT_EQ(off.bounds[0].ok, localizer::cramerRao(a, below, o.model, o.gain, o.noise, o.gainUnknown).ok);
   EXPECT_EQ(off.bounds[0].note, localizer::cramerRao(a, below, o.model, o.gain, o.noise, o.gainUnknown).note);
+}
+
+// The gap study's noisy input carries the reading's noise as its standard error: ml on it is
+// ml on the [noise] readings weighted by sqrt(stderr^2 + sigma^2), sigma the shot and read
+// noise of the photodiode reading model (optics/noise.h; its formula written out here).
+TEST(Gap, TheNoisyInputIsWeightedByTheReadingsNoise) {
+  const scenes::SceneDesc d = scenes::parseSceneFile(
+      src("scenes/mouse4-lambert.toml"), {"simulation.samples=2000", "gap.grid={ min = [4.0, 4.0, 3.0], max = [6.0, 6.0, 4.0], steps = [2, 1, 1] }"});
+  ASSERT_TRUE(d.noise.has_value());
+  studies::GapOptions o;
+  o.methods = {localizer::findMethod("ml")};
+  o.models = {optics::IdealModel::Sum};
+  const studies::GapResult g = studies::runGap(d, o);
+  ASSERT_TRUE(g.complete);
+  const std::size_t in = std::size_t(std::find(g.inputs.begin(), g.inputs.end(), studies::GapInput::Noisy) - g.inputs.begin());
+  ASSERT_LT(in, g.inputs.size());
+  const localizer::Array a = studies::arrayOf(d);
+  const std::size_t n = a.size();
+  const optics::NoiseModel& nm = *d.noise;
+  for (std::size_t i = 0; i < g.positions.size(); ++i) {
+    localizer::Measurements m(n);
+    double worstRatio = 0;
+    for (std::size_t k = 0; k < n * n; ++k) {
+      const double P = g.power(Eigen::Index(i), Eigen::Index(k)), se = g.stderr_(Eigen::Index(i), Eigen::Index(k));
+      const auto& rec = d.sensors[k % n].receiver;
+      const double q = optics::kElementaryCharge_C, t = nm.integrationTime_s, R = nm.photodiodeResponsivity_A_W;
+      const double electrons = R * (P / rec.responsivity_A_W() + nm.ambientIrradiance_W_m2 * rec.area_m2()) * t / q + nm.darkCurrent_A * t / q;
+      const double written = std::sqrt(electrons + nm.readNoise_e * nm.readNoise_e) * q / (R * t) * rec.responsivity_A_W();
+      const double sigma = nm.sigma(P, rec.area_m2(), rec.responsivity_A_W());
+      EXPECT_NEAR(sigma, written, 1e-12 * written);
+      const double reading = raytrace::noisyReading(d, i, k / n, k % n, P);
+      m.power(Eigen::Index(k / n), Eigen::Index(k % n)) = reading > 0 ? reading : std::nan("");
+      m.stderr_(Eigen::Index(k / n), Eigen::Index(k % n)) = std::hypot(se, sigma);
+      worstRatio = std::max(worstRatio, sigma / se);
+    }
+    EXPECT_GT(worstRatio, 10.0) << "the reading's noise dominates the Monte Carlo error";
+    localizer::Options opt;
+    opt.model = localizer::ForwardModel::Sum;
+    const localizer::Estimate want = localizer::findMethod("ml")->locate(a, m, opt);
+    const localizer::Estimate& got = g.row(i, in, 0, 0).est;
+    ASSERT_EQ(got.status, want.status) << i;
+    EXPECT_EQ(got.position, want.position) << i;
+    EXPECT_EQ(got.fitP, want.fitP) << i;
+  }
 }
 
 // Against a calibrated model, the ok estimates held on a face of its box are counted and

@@ -47,6 +47,12 @@ struct NoiseModel {
   // One noisy reading for the noise-free `power` (W times the receiver's responsivity) of a
   // receiver with aperture area_m2 and responsivity receiverResponsivity.
   double measure(Rng& rng, double power, double area_m2, double receiverResponsivity) const;
+  // The standard deviation of measure()'s reading of `power` (W-equivalent, as measure):
+  //     sqrt(shot (N_sig + N_bg) + sigma_read^2) q / (R_pd t) * responsivity_receiver,
+  // with, when the ADC quantises, its step^2 / 12 added to the variance (the uniform-error
+  // approximation: good where the noise spans several steps; the clamps at 0 and full scale
+  // are left out). A negative power counts as 0.
+  double sigma(double power, double area_m2, double receiverResponsivity) const;
 };
 
 }  // namespace glint::optics

@@ -28,6 +28,8 @@ std::string rowText(const scenes::SceneDesc& scene, std::size_t position, const 
 // The scene's [noise] reading of `power` for (position, emitter e, receiver r): a pure function
 // of (seed, position, e, r), the `measured` column of the measurement file.
 double noisyReading(const scenes::SceneDesc& scene, std::size_t position, std::size_t e, std::size_t r, double power);
+// The standard deviation of that reading for receiver r (optics::NoiseModel::sigma).
+double noisySigma(const scenes::SceneDesc& scene, std::size_t r, double power);
 
 // One formatted row (no newline), as written to the file.
 std::string formatMeasurementRow(std::size_t position, const Vec3& p, const std::string& emitter,
