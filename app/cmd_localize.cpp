@@ -1,5 +1,5 @@
 // glint localize SCENE --measurements FILE [--methods M,...] [--model sum|product|MODEL.json]
-//                      [--gain unknown|known|VALUE] [--column power|measured] [--noise rel=X|abs=X] [--out FILE]
+//                      [--gain unknown|known|VALUE] [--column power|measured] [--noise rel=X|abs=X|scene] [--out FILE]
 // glint crlb SCENE [--noise rel=X|abs=X] [--gain unknown|known] [--model sum|product] [--out FILE]
 // The localisers and the Cramer-Rao bound (docs/localizers.md): studies/localize.h.
 #include <filesystem>
@@ -43,7 +43,9 @@ Action addLocalize(CLI::App& app) {
                   "unknown, known (the scene's simulation.gain; 1 against a calibrated model) or the gain VALUE (W m^2 for sum); "
                   "default unknown, or known for a model calibrated with --gain known")->capture_default_str();
   cmd->add_option("--column", o->column, "Which reading to use: power or measured")->capture_default_str();
-  cmd->add_option("--noise", o->noise, "Noise model for the weights: rel=X or abs=X (default: the stderr column)");
+  cmd->add_option("--noise", o->noise,
+                  "Noise model for the weights: rel=X, abs=X, or scene (the scene's [noise] at each reading, with its stderr); "
+                  "default: the stderr column");
   cmd->add_option("--out", o->out, "Output file (default: estimates.csv beside the measurement file)");
   cmd->add_option("--ellipsoids", o->ellipsoids,
                   "Also write Hanebeck's error set Omega, d_point, d_plane and the point/plane hypothesis (001 eqs. 14-19)");
@@ -63,7 +65,9 @@ Action addLocalize(CLI::App& app) {
     std::optional<studies::GainSetting> gain;
     if (!o->gain.empty()) gain = studies::parseGain("--gain", o->gain);
     studies::applyGain(gain, d.simulation.gain, cal ? &*cal : nullptr, lo.options);
-    if (!o->noise.empty()) lo.options.noise = studies::parseNoise("--noise", o->noise);
+    studies::NoiseChoice noise;
+    if (!o->noise.empty()) noise = studies::parseNoiseChoice("--noise", o->noise, d);
+    lo.options.noise = noise.model;
     if (o->column != "power" && o->column != "measured") throw InputError("--column " + o->column + ": expected power or measured");
     lo.methods = studies::chooseMethods(o->methods.flag(), o->methods.value());
     lo.calibrated = cal ? &*cal : nullptr;
@@ -72,8 +76,9 @@ Action addLocalize(CLI::App& app) {
     if (d.readout)
       readout = localizer::Readout{d.readout->offsetCounts, d.readout->wattsPerCount,
                                    d.readout->saturationCounts.value_or(std::numeric_limits<double>::infinity())};
-    const localizer::MeasurementSet set =
+    localizer::MeasurementSet set =
         localizer::readMeasurementFile(o->measurements, array, o->column, readout ? &*readout : nullptr, o->threads);
+    if (noise.scene) studies::weighBySceneNoise(d, set);
     printWarnings(set.notes);
     if (set.unnamed)
       std::cerr << "warning: " << o->measurements << ": " << set.unnamed << " more readings left out (the first "
@@ -82,7 +87,7 @@ Action addLocalize(CLI::App& app) {
     const std::string out = o->out.empty() ? (std::filesystem::path(o->measurements).parent_path() / "estimates.csv").string() : o->out;
     const studies::LocalizeResult r = studies::localizeSet(array, set, lo);
     // The stderr column is the error of the power column: it tests the fit of no other column.
-    const bool fitTest = o->column == "power" || !o->noise.empty();
+    const bool fitTest = o->column == "power" || noise.given();
     for (const std::string& w : studies::localizeWarnings(array, lo.calibrated, r, fitTest)) std::cerr << "warning: " << w << "\n";
     for (const std::string& w : studies::statusNotes(r)) std::cerr << "note: " << w << "\n";
     studies::FileSet files;

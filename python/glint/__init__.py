@@ -228,7 +228,9 @@ def localize(scene: Scene, power, stderr=None, method: Union[str, Sequence[str]]
     scene's simulation.gain; 1 against a calibrated model) or the gain's value; None (default):
     unknown, or known for a model calibrated with the gain known. model: "sum" (000 eq. 1, default), "product"
     (eq. 2), or a CalibratedModel (or its file): maximum likelihood against it.
-    noise: "rel=X" or "abs=X" for the weights (default: stderr). The numbers of `glint localize`.
+    noise: "rel=X" or "abs=X" for the weights (default: stderr), or "scene": each reading's
+    standard error from the scene's [noise] model at the reading, in quadrature with stderr
+    (`glint localize --noise scene`). The numbers of `glint localize`.
     """
     methods = [method] if isinstance(method, str) and method != "all" else (["all"] if method == "all" else list(method))
     cal = None

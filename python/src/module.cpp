@@ -393,12 +393,12 @@ void bindSimulation(py::module_& m) {
           "measurements.csv.");
 }
 
-localizer::Options localizerOptions(const std::string& model, std::optional<std::string> noise) {
+localizer::Options localizerOptions(const std::string& model, const studies::NoiseChoice& noise) {
   localizer::Options o;
   const auto im = optics::parseIdealModel(model);
   if (!im) throw InputError("model: expected sum, product or a calibrated model (got \"" + model + "\")");
   o.model = *im;
-  if (noise) o.noise = studies::parseNoise("noise", *noise);
+  o.noise = noise.model;
   return o;
 }
 
@@ -445,8 +445,14 @@ void bindLocalize(py::module_& m) {
         const Eigen::MatrixXd P = flat(power, a.size(), "power");
         std::optional<Eigen::MatrixXd> E;
         if (stderr_) E = standardErrors(*stderr_, a.size());
+        studies::NoiseChoice nc;
+        if (noise) nc = studies::parseNoiseChoice("noise", *noise, *s.d);
+        if (nc.scene) {
+          if (!E) E = Eigen::MatrixXd::Zero(P.rows(), P.cols());
+          studies::weighBySceneNoise(*s.d, P, *E);
+        }
         studies::LocalizeOptions o;
-        o.options = localizerOptions(model, noise);
+        o.options = localizerOptions(model, nc);
         // The gain as `glint localize --gain` takes it; the caller's model is not changed.
         std::optional<studies::GainSetting> g;
         if (gain) g = studies::parseGain("gain", *gain);

@@ -322,6 +322,37 @@ def test_localize_takes_the_standard_errors_the_measurement_reader_takes():
         glint.crlb(glint.Scene.load(MOUSE4), positions=[[0.05, 0.04, 0.03], [0.05, np.nan, 0.03]])
 
 
+def test_localize_weighs_by_the_scenes_noise_as_glint_localize_does(tmp_path):
+    # noise="scene": each reading's sigma from the scene's [noise] at the reading, in
+    # quadrature with stderr; the numbers of `glint localize --noise scene` on the same file.
+    grid = "positions.grid={ min = [3.0, 3.0, 2.5], max = [8.0, 9.0, 6.0], steps = [4, 4, 2] }"
+    sets = ["--set", grid, "--set", "simulation.gain=5e-11"]
+    run_ok("simulate", LAMBERT, *sets, "--model", "ideal-sum", "--out", tmp_path, "--quiet")
+    run_ok("localize", LAMBERT, *sets, "--measurements", tmp_path / "measurements.csv", "--column", "measured",
+           "--noise", "scene", "--methods", "ml", "--out", tmp_path / "est.csv")
+    scene = glint.Scene.load(LAMBERT, overrides=[grid, "simulation.gain=5e-11"])
+    rows = list(csv.DictReader(open(tmp_path / "measurements.csv")))
+    names = scene.sensor_names
+    n = len(names)
+    measured = np.full((32, n, n), np.nan)
+    for r in rows:
+        measured[int(r["position"]), names.index(r["emitter"]), names.index(r["receiver"])] = float(r["measured"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # in-plane estimates, counted as the CLI does
+        est = glint.localize(scene, measured, method="ml", noise="scene")
+        plain = glint.localize(scene, measured, method="ml")
+    for r in csv.DictReader(open(tmp_path / "est.csv")):
+        i = int(r["position"])
+        assert est.status[i] == r["status"]
+        assert [g15(v) for v in est.position[i]] == [r["x"], r["y"], r["z"]]
+        assert g15(est.residual[i]) == r["residual"]
+    assert np.isfinite(est.fit_p[est.ok]).all() and np.isnan(plain.fit_p).all()
+    with pytest.raises(glint.InputError, match=r"noise scene: .*mouse4.toml has no \[noise\] table"):
+        glint.localize(glint.Scene.load(MOUSE4), measured, method="ml", noise="scene")
+    with pytest.raises(glint.InputError, match=r"expected rel=NUMBER, abs=NUMBER or scene"):
+        glint.localize(scene, measured, method="ml", noise="shot")
+
+
 def test_readings_that_are_not_positive_finite_are_left_out_with_a_warning():
     # As glint localize leaves such rows out (and names them): the estimate of the rest.
     scene = glint.Scene.load(MOUSE4)

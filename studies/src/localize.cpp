@@ -16,6 +16,7 @@
 #include "glint/localizer/methods.h"
 #include "glint/optics/error.h"
 #include "glint/optics/memory.h"
+#include "glint/raytrace/sweep.h"
 #include "glint/studies/array.h"
 #include "glint/studies/files.h"
 
@@ -33,6 +34,41 @@ localizer::NoiseModel parseNoise(const std::string& flag, const std::string& tex
   else if (kind == "abs") n.abs = v;
   else throw InputError(flag + " " + text + ": expected rel=NUMBER or abs=NUMBER");
   return n;
+}
+
+NoiseChoice parseNoiseChoice(const std::string& flag, const std::string& text, const scenes::SceneDesc& d) {
+  NoiseChoice c;
+  if (text != "scene") {
+    if (text.rfind("rel=", 0) != 0 && text.rfind("abs=", 0) != 0)
+      throw InputError(flag + " " + text + ": expected rel=NUMBER, abs=NUMBER or scene");
+    c.model = parseNoise(flag, text);
+    return c;
+  }
+  if (!d.noise)
+    throw InputError(flag + " scene: " + d.path + " has no [noise] table to weigh the readings by (docs/scene-format.md)");
+  c.scene = true;
+  return c;
+}
+
+double sceneNoiseSigma(const scenes::SceneDesc& d, std::size_t r, double reading, double se) {
+  const double s = raytrace::noisySigma(d, r, reading);
+  return std::isfinite(se) && se > 0 ? std::hypot(se, s) : s;
+}
+
+void weighBySceneNoise(const scenes::SceneDesc& d, localizer::MeasurementSet& set) {
+  for (localizer::Measurements& m : set.data)
+    for (Eigen::Index e = 0; e < m.power.rows(); ++e)
+      for (Eigen::Index r = 0; r < m.power.cols(); ++r)
+        if (std::isfinite(m.power(e, r))) m.stderr_(e, r) = sceneNoiseSigma(d, std::size_t(r), m.power(e, r), m.stderr_(e, r));
+}
+
+void weighBySceneNoise(const scenes::SceneDesc& d, const Eigen::MatrixXd& power, Eigen::MatrixXd& stderr_) {
+  const auto n = Eigen::Index(d.sensors.size());
+  GLINT_CHECK(power.cols() == n * n && stderr_.rows() == power.rows() && stderr_.cols() == power.cols(),
+              "weighBySceneNoise: shapes");
+  for (Eigen::Index i = 0; i < power.rows(); ++i)
+    for (Eigen::Index k = 0; k < power.cols(); ++k)
+      if (std::isfinite(power(i, k))) stderr_(i, k) = sceneNoiseSigma(d, std::size_t(k % n), power(i, k), stderr_(i, k));
 }
 
 std::string GainSetting::text() const {

@@ -600,6 +600,22 @@ TEST(CliLocalize, TheFitIsTestedOnTheColumnTheStderrDescribes) {
                               "--noise", "rel=1e-6"});
   ASSERT_EQ(noise.code, 0) << noise.err;
   EXPECT_CONTAINS(noise.err, misfit);
+  // The scene's own [noise] gives the measured column its sigmas: the sum law misfits the
+  // Lambert readings by far more than that noise allows.
+  const Result scene = glint({"localize", src("scenes/mouse4-lambert.toml"), "--measurements", csv, "--methods", "ml", "--column", "measured",
+                              "--noise", "scene", "--out", (dir / "scene.csv").string()});
+  ASSERT_EQ(scene.code, 0) << scene.err;
+  EXPECT_CONTAINS(scene.err, misfit);
+  // A scene without [noise] has no noise to weigh by: an input error, nothing written.
+  const Result none = glint({"localize", src("scenes/mouse4.toml"), "--measurements", csv, "--methods", "ml", "--noise", "scene",
+                             "--out", (dir / "none.csv").string()});
+  EXPECT_EQ(none.code, 2) << none.err;
+  EXPECT_CONTAINS(none.err, "--noise scene: ");
+  EXPECT_CONTAINS(none.err, "mouse4.toml has no [noise] table");
+  EXPECT_FALSE(fs::exists(dir / "none.csv"));
+  const Result bad = glint({"localize", src("scenes/mouse4-lambert.toml"), "--measurements", csv, "--noise", "shot"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_CONTAINS(bad.err, "--noise shot: expected rel=NUMBER, abs=NUMBER or scene");
 }
 
 TEST(CliLocalize, Ellipsoids) {

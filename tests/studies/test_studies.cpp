@@ -343,6 +343,71 @@ TEST(Localize, ArraysAndMeasurementFilesGiveTheSameEstimates) {
   for (const auto& e : fromFile.estimates) EXPECT_EQ(e.status, localizer::Status::Ok);
 }
 
+// `--noise scene`: each reading's standard error is the [noise] model's sigma at the reading
+// (the shot and read noise formula written out here) in quadrature with its stderr. On exact
+// ideal-sum powers read through that noise, ml under the sum law then has a chi^2 minimum, so
+// its fitP is uniform on [0, 1] (Kolmogorov-Smirnov at the 1 % level); weighted by the stderr
+// column alone (0 for exact powers) it falls back to the 1 % default and has no fitP.
+TEST(Localize, SceneNoiseWeighsEachReadingByItsNoise) {
+  // A gain that puts the readings ~100 read-and-shot sigmas above the noise (about 1 %).
+  const scenes::SceneDesc d = scenes::parseSceneFile(
+      src("scenes/mouse4-lambert.toml"),
+      {"positions.grid={ min = [3.0, 3.0, 2.5], max = [8.0, 9.0, 6.0], steps = [8, 8, 4] }", "simulation.gain=5e-11"});
+  ASSERT_TRUE(d.noise.has_value());
+  studies::SimulateOptions so;
+  so.model = scenes::SimulationModel::IdealSum;
+  const studies::SimulationResult sim = studies::simulate(d, so);
+  const localizer::Array a = studies::arrayOf(d);
+  const std::size_t n = a.size();
+  localizer::MeasurementSet set = localizer::readMeasurementText(studies::measurementsCsv(d, sim), "m.csv", a, "measured");
+  ASSERT_EQ(set.data.size(), 256u);
+  const localizer::MeasurementSet unweighted = set;
+  studies::weighBySceneNoise(d, set);
+  const optics::NoiseModel& nm = *d.noise;
+  double relNoise = 0;
+  for (const localizer::Measurements& m : set.data)
+    for (std::size_t k = 0; k < n * n; ++k) {
+      const double P = m.power(Eigen::Index(k / n), Eigen::Index(k % n));
+      if (!std::isfinite(P)) continue;
+      const auto& rec = d.sensors[k % n].receiver;
+      const double q = optics::kElementaryCharge_C, t = nm.integrationTime_s, R = nm.photodiodeResponsivity_A_W;
+      const double electrons = R * (P / rec.responsivity_A_W() + nm.ambientIrradiance_W_m2 * rec.area_m2()) * t / q + nm.darkCurrent_A * t / q;
+      const double written = std::sqrt(electrons + nm.readNoise_e * nm.readNoise_e) * q / (R * t) * rec.responsivity_A_W();
+      EXPECT_NEAR(m.stderr_(Eigen::Index(k / n), Eigen::Index(k % n)), written, 1e-12 * written);
+      relNoise = std::max(relNoise, written / P);
+    }
+  EXPECT_GT(relNoise, 1e-3) << "the test needs noise well above the solver's tolerance";
+  EXPECT_LT(relNoise, 0.1);
+  EXPECT_DOUBLE_EQ(studies::sceneNoiseSigma(d, 0, 1e-9, 3e-11), std::hypot(3e-11, studies::sceneNoiseSigma(d, 0, 1e-9, 0)));
+  EXPECT_EQ(studies::sceneNoiseSigma(d, 0, -1e-9, std::nan("")), studies::sceneNoiseSigma(d, 0, 0.0, 0.0)) << "a negative reading counts as 0";
+
+  studies::LocalizeOptions o;
+  o.methods = {localizer::findMethod("ml")};
+  std::vector<double> p;
+  for (const localizer::Estimate& e : studies::localizeSet(a, set, o).estimates) {
+    ASSERT_EQ(e.status, localizer::Status::Ok);
+    p.push_back(e.fitP);
+  }
+  std::sort(p.begin(), p.end());
+  double ks = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    ks = std::max({ks, std::abs(p[i] - double(i) / double(p.size())), std::abs(p[i] - double(i + 1) / double(p.size()))});
+  EXPECT_LT(ks, 1.63 / std::sqrt(double(p.size()))) << "fitP is not uniform: KS distance " << ks;
+  for (const localizer::Estimate& e : studies::localizeSet(a, unweighted, o).estimates) EXPECT_TRUE(std::isnan(e.fitP));
+
+  EXPECT_TRUE(studies::parseNoiseChoice("--noise", "scene", d).scene);
+  EXPECT_DOUBLE_EQ(studies::parseNoiseChoice("--noise", "rel=0.02", d).model->rel, 0.02);
+  const scenes::SceneDesc quiet = scenes::parseSceneFile(src("scenes/mouse4.toml"));
+  try {
+    studies::parseNoiseChoice("--noise", "scene", quiet);
+    ADD_FAILURE() << "no [noise] table, no scene noise";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("has no [noise] table"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("mouse4.toml"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(studies::parseNoiseChoice("--noise", "shot", d), InputError);
+}
+
 // estimates.csv written piece by piece: the pieces in order are the whole file for any thread
 // count (several blocks of 4096 positions, the last one short), and a failing writer stops it.
 TEST(Localize, EstimatesAreWrittenInOrderForAnyThreadCount) {

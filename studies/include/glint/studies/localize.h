@@ -11,11 +11,33 @@
 #include "glint/localizer/crlb.h"
 #include "glint/localizer/measurement_file.h"
 #include "glint/localizer/registry.h"
+#include "glint/scenes/scene_desc.h"
 
 namespace glint::studies {
 
 // "rel=X" (sigma = X P) or "abs=X" (W); InputError naming `flag` otherwise.
 localizer::NoiseModel parseNoise(const std::string& flag, const std::string& text);
+
+// The weights of `glint localize --noise` (and Python's `noise=`): rel=X, abs=X, or "scene",
+// the scene's own [noise] reading model (sceneNoiseSigma). InputError naming `flag` for any
+// other text, and for "scene" when the scene has no [noise] table.
+struct NoiseChoice {
+  std::optional<localizer::NoiseModel> model;  // rel= or abs=
+  bool scene = false;                          // the scene's [noise]
+  bool given() const { return model || scene; }
+};
+NoiseChoice parseNoiseChoice(const std::string& flag, const std::string& text, const scenes::SceneDesc& d);
+
+// The standard error of a reading of receiver r under the scene's [noise]:
+// optics::NoiseModel::sigma (shot and read noise, the ADC step) evaluated at the reading
+// itself, the one value a real sensor's software has (a negative reading counts as 0), in
+// quadrature with the reading's own standard error `se` (a simulated power's Monte Carlo
+// error, which a noisy reading drawn around it carries too; NaN or 0: none).
+double sceneNoiseSigma(const scenes::SceneDesc& d, std::size_t r, double reading, double se);
+// Every finite reading's stderr replaced by sceneNoiseSigma: of a measurement set, or of
+// (positions x n^2) arrays as localizeArrays takes them (stderr sized to power).
+void weighBySceneNoise(const scenes::SceneDesc& d, localizer::MeasurementSet& set);
+void weighBySceneNoise(const scenes::SceneDesc& d, const Eigen::MatrixXd& power, Eigen::MatrixXd& stderr_);
 
 // What the localisers are told of the common gain g (docs/localizers.md, "--gain"):
 //   unknown  estimated with the position (the default; 000's r)
