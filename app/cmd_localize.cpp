@@ -1,6 +1,6 @@
 // glint localize SCENE --measurements FILE [--methods M,...] [--model sum|product|MODEL.json]
 //                      [--gain unknown|known|VALUE] [--column power|measured] [--noise rel=X|abs=X|scene] [--out FILE]
-// glint crlb SCENE [--noise rel=X|abs=X] [--gain unknown|known] [--model sum|product] [--out FILE]
+// glint crlb SCENE [--noise rel=X|abs=X|scene] [--gain unknown|known] [--model sum|product|MODEL.json] [--out FILE]
 // The localisers and the Cramer-Rao bound (docs/localizers.md): studies/localize.h.
 #include <filesystem>
 #include <iostream>
@@ -110,25 +110,35 @@ Action addCrlb(CLI::App& app) {
   auto* cmd = app.add_subcommand("crlb", "Cramer-Rao bound of the position at every sweep position");
   struct Opts {
     SceneArgs scene;
-    std::string noise = "rel=0.01", gain = "unknown", model = "sum", out = "crlb.csv";
+    std::string noise = "rel=0.01", gain, model = "sum", out = "crlb.csv";
   };
   auto o = std::make_shared<Opts>();
   o->scene.add(*cmd);
-  cmd->add_option("--noise", o->noise, "Gaussian noise on the powers: rel=X (sigma = X P) or abs=X (W)")->capture_default_str();
-  cmd->add_option("--gain", o->gain, "unknown (Schur complement) or known")->capture_default_str();
-  cmd->add_option("--model", o->model, "sum or product")->capture_default_str();
+  cmd->add_option("--noise", o->noise,
+                  "Gaussian noise on the powers: rel=X (sigma = X P), abs=X (W), or scene (the scene's [noise] at each mean power)")
+      ->capture_default_str();
+  cmd->add_option("--gain", o->gain, "unknown (Schur complement) or known; default unknown, or known for a model calibrated with --gain known");
+  cmd->add_option("--model", o->model, "sum, product, or a calibrated model file (glint calibrate): the bound against its powers")
+      ->capture_default_str();
   cmd->add_option("--out", o->out, "Output CSV")->capture_default_str();
   footer(*cmd, "glint crlb scenes/mouse4.toml --noise rel=0.01 --out crlb.csv", "docs/localizers.md");
   return [o]() {
     const scenes::SceneDesc d = o->scene.load();
+    const localizer::Array array = studies::arrayOf(d);
     studies::CrlbOptions co;
-    co.noise = studies::parseNoise("--noise", o->noise);
-    co.gainUnknown = studies::parseGain("--gain", o->gain, false).unknown();
-    co.model = parseModel(o->model);
+    const studies::NoiseChoice noise = studies::parseNoiseChoice("--noise", o->noise, d);
+    if (noise.model) co.noise = *noise.model;
+    else co.sigma = studies::sceneReadingSigma(d);
+    std::optional<localizer::CalibratedModel> cal;
+    if (o->model == "sum" || o->model == "product") co.model = parseModel(o->model);
+    else if (std::filesystem::exists(o->model)) cal = studies::loadModelFor(o->model, array);
+    else throw InputError("--model " + o->model + ": expected sum, product or a calibrated model file (no such file)");
+    co.calibrated = cal ? &*cal : nullptr;
+    co.gainUnknown = o->gain.empty() ? !(cal && cal->gainKnown) : studies::parseGain("--gain", o->gain, false).unknown();
     co.gain = d.simulation.gain;
     std::vector<Vec3> positions;
     for (std::size_t i = 0; i < d.positions.size(); ++i) positions.push_back(d.positions.at(i));
-    studies::writeFileAtomically(o->out, studies::crlbCsv(studies::crlbOver(studies::arrayOf(d), positions, co)));
+    studies::writeFileAtomically(o->out, studies::crlbCsv(studies::crlbOver(array, positions, co)));
     std::cout << "crlb: " << d.positions.size() << " positions -> " << o->out << "\n";
     return kExitOk;
   };

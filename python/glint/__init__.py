@@ -315,10 +315,14 @@ def calibrate(scene: Scene, form: str = "table", samples: Optional[int] = None, 
     return _core._calibrate(scene._core, form, samples, _gain_text(gain, values=False) or "unknown", _threads(threads))
 
 
-def crlb(scene: Scene, positions=None, noise: str = "rel=0.01", gain: str = "unknown", model: str = "sum") -> dict:
+def crlb(scene: Scene, positions=None, noise: str = "rel=0.01", gain: Optional[str] = None,
+         model: Union[str, "CalibratedModel", os.PathLike] = "sum") -> dict:
     """The Cramer-Rao bound of the position (docs/localizers.md) at `positions` ((P, 3) finite metres;
-    default: the sweep) for Gaussian noise on the powers ("rel=X" or "abs=X"), the gain
-    "unknown" or "known", under model "sum" or "product".
+    default: the sweep) for Gaussian noise on the powers ("rel=X", "abs=X", or "scene": the
+    scene's [noise] reading model at each mean power), the gain "unknown" or "known" (None:
+    unknown, or known for a model calibrated with the gain known), under model "sum" or
+    "product" (the scene's simulation.gain times eq. 1 or 2) or a CalibratedModel (or its
+    file): the bound against its powers, inside its box only. `glint crlb`'s numbers.
 
     Returns {"positions", "cov" (P, 3, 3) m^2, "sqrt_trace" (P,) m, "gdop" (P,), "ok" (P,),
     "note" (P,) str}: crlb.csv's columns. cov and sqrt_trace are NaN where ok is False; gdop
@@ -326,10 +330,18 @@ def crlb(scene: Scene, positions=None, noise: str = "rel=0.01", gain: str = "unk
     position or the position is on or below a planar array's plane (where no object can be);
     note says why either is missing ("" when neither is).
     """
-    if gain not in ("unknown", "known"):
+    if gain not in (None, "unknown", "known"):
         raise InputError(f"gain: expected unknown or known (got {gain!r})")
+    cal = None
+    if isinstance(model, CalibratedModel):
+        cal, model = model, "sum"
+    elif model not in ("sum", "product"):
+        path = os.fspath(model)
+        if not os.path.exists(path):
+            raise InputError(f"model {path}: expected sum, product or a calibrated model file (no such file)")
+        cal, model = CalibratedModel.load(path), "sum"
     pos = None if positions is None else np.asarray(positions, dtype=np.float64)
-    return _core._crlb(scene._core, pos, noise, gain == "unknown", model)
+    return _core._crlb(scene._core, pos, noise, None if gain is None else gain == "unknown", model, cal)
 
 
 def layout_analyze(scene: Scene, out: Union[str, os.PathLike, None] = None) -> dict:

@@ -620,15 +620,22 @@ void bindGap(py::module_& m) {
 void bindCrlbLayout(py::module_& m) {
   m.def(
       "_crlb",
-      [](const Scene& s, std::optional<Array> positions, const std::string& noise, bool gainUnknown, const std::string& model) {
+      [](const Scene& s, std::optional<Array> positions, const std::string& noise, std::optional<bool> gainUnknown, const std::string& model,
+         const Calibration* cal) {
         studies::CrlbOptions o;
-        o.noise = studies::parseNoise("noise", noise);
-        o.gainUnknown = gainUnknown;
+        const studies::NoiseChoice nc = studies::parseNoiseChoice("noise", noise, *s.d);
+        if (nc.model) o.noise = *nc.model;
+        else o.sigma = studies::sceneReadingSigma(*s.d);
+        const localizer::Array a = studies::arrayOf(*s.d);
+        if (cal) studies::checkModelFor(cal->model, a, "model");
+        o.calibrated = cal ? &cal->model : nullptr;
+        // As glint crlb --gain: unknown by default, known for a model calibrated with the gain known.
+        o.gainUnknown = gainUnknown.value_or(!(cal && cal->model.gainKnown));
         const auto im = optics::parseIdealModel(model);
-        if (!im) throw InputError("model: expected sum or product (got \"" + model + "\")");
+        if (!im) throw InputError("model: expected sum, product or a calibrated model (got \"" + model + "\")");
         o.model = *im;
         o.gain = s.d->simulation.gain;
-        const studies::CrlbResult r = studies::crlbOver(studies::arrayOf(*s.d), positionsArg(positions, s.d->positions), o);
+        const studies::CrlbResult r = studies::crlbOver(a, positionsArg(positions, s.d->positions), o);
         const py::ssize_t np = py::ssize_t(r.positions.size());
         Array cov({np, py::ssize_t(3), py::ssize_t(3)}), st(np), gdop(np);
         py::array_t<bool> ok(np);
@@ -648,7 +655,7 @@ void bindCrlbLayout(py::module_& m) {
         d["note"] = py::array(notes);
         return d;
       },
-      py::arg("scene"), py::arg("positions"), py::arg("noise"), py::arg("gain_unknown"), py::arg("model"));
+      py::arg("scene"), py::arg("positions"), py::arg("noise"), py::arg("gain_unknown"), py::arg("model"), py::arg("calibrated"));
   m.def(
       "_layout_analyze",
       [](const Scene& s, std::optional<std::string> out) {

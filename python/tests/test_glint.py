@@ -243,6 +243,27 @@ def test_crlb_and_layout_equal_the_command_line(tmp_path):
         assert (tmp_path / "lay" / f).read_bytes() == (tmp_path / "lay2" / f).read_bytes(), f
 
 
+def test_crlb_against_a_calibrated_model_at_the_scenes_noise_equals_the_command_line(tmp_path):
+    sets = ["--set", "calibration.samples=2000", "--set", "calibration.grid.steps=[4,4,3]"]
+    run_ok("calibrate", LAMBERT, *sets, "--out", tmp_path / "model.json", "--quiet")
+    grid = "positions.grid={ min = [4.0, 4.0, 3.0], max = [7.0, 8.0, 7.0], steps = [3, 3, 3] }"  # z = 7 cm: outside the box
+    run_ok("crlb", LAMBERT, "--set", grid, "--model", tmp_path / "model.json", "--noise", "scene", "--out", tmp_path / "crlb.csv")
+    scene = glint.Scene.load(LAMBERT, overrides=[grid])
+    rows = list(csv.DictReader(open(tmp_path / "crlb.csv")))
+    for model in (tmp_path / "model.json", glint.CalibratedModel.load(tmp_path / "model.json")):
+        c = glint.crlb(scene, noise="scene", model=model)
+        assert [r["sqrt_trace"] for r in rows] == [g15(v) for v in c["sqrt_trace"]]
+        assert [r["note"] for r in rows] == list(c["note"])
+    outside = c["positions"][:, 2] > 0.06 + 1e-12
+    assert outside.sum() == 9 and not c["ok"][outside].any() and c["ok"][~outside].all()
+    assert set(c["note"][outside]) == {"outside the calibrated box, where the model is not known"}
+    # Known gain: a smaller bound (one unknown fewer), as the Schur complement says.
+    known = glint.crlb(scene, noise="scene", model=tmp_path / "model.json", gain="known")
+    assert (known["sqrt_trace"][~outside] < c["sqrt_trace"][~outside]).all()
+    with pytest.raises(glint.InputError, match=r"noise scene: .*mouse4.toml has no \[noise\] table"):
+        glint.crlb(glint.Scene.load(MOUSE4), noise="scene")
+
+
 @pytest.mark.parametrize("show", [[], ["estimates", "curves"]])
 def test_render_gives_the_pixels_of_glint_render(tmp_path, show):
     args = ["render", MOUSE4, "--out", tmp_path / "r.png", "--width", 320, "--height", 240]

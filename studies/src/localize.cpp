@@ -55,6 +55,11 @@ double sceneNoiseSigma(const scenes::SceneDesc& d, std::size_t r, double reading
   return std::isfinite(se) && se > 0 ? std::hypot(se, s) : s;
 }
 
+localizer::SigmaOfReading sceneReadingSigma(const scenes::SceneDesc& d) {
+  GLINT_CHECK(d.noise.has_value(), "sceneReadingSigma without [noise]");
+  return [&d](std::size_t r, double P) { return sceneNoiseSigma(d, r, P, 0.0); };
+}
+
 void weighBySceneNoise(const scenes::SceneDesc& d, localizer::MeasurementSet& set) {
   for (localizer::Measurements& m : set.data)
     for (Eigen::Index e = 0; e < m.power.rows(); ++e)
@@ -308,7 +313,10 @@ CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& position
       r.bounds.push_back(std::move(none));
       continue;
     }
-    r.bounds.push_back(localizer::cramerRao(a, p, o.model, o.gain, o.noise, o.gainUnknown));
+    const localizer::SigmaOfReading sigma = o.sigma ? o.sigma : [&](std::size_t, double P) { return o.noise.sigma(P); };
+    r.bounds.push_back(o.calibrated ? localizer::cramerRaoCalibrated(*o.calibrated, a, p, sigma, o.gainUnknown)
+                       : o.sigma    ? localizer::cramerRao(a, p, o.model, o.gain, o.sigma, o.gainUnknown)
+                                    : localizer::cramerRao(a, p, o.model, o.gain, o.noise, o.gainUnknown));
   }
   return r;
 }

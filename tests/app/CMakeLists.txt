@@ -1,6 +1,6 @@
 glint_add_test(test_cli
   SOURCES test_cli.cpp test_identifiability_cli.cpp test_patterns_cli.cpp
-  LIBS nlohmann_json::nlohmann_json)
+  LIBS nlohmann_json::nlohmann_json Eigen3::Eigen)
 target_compile_definitions(test_cli PRIVATE GLINT_EXE="$<TARGET_FILE:glint>" GLINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_cli glint)
 

@@ -10,7 +10,9 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numeric>
 #include <set>
+#include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 #include <cstring>
 #include <sstream>
@@ -1148,6 +1150,47 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
       EXPECT_EQ(est[i][1], "calibrated");
       EXPECT_EQ(est[i][2], "ok");
     }
+  }
+  // The bound against the calibrated model at the scene's own [noise], at the gap positions:
+  // the calibrated localiser's errors on the gap's noisy input are as large as it says. For an
+  // efficient unbiased estimator e^T C^-1 e is chi^2 with 3 degrees of freedom (mean 3, median
+  // 2.37); the model's own interpolation error may add a little.
+  {
+    const fs::path out = scratch() / "cal_mouse4-lambert";
+    const Result b = glint({"crlb", src("scenes/mouse4-lambert.toml"), "--set",
+                            "positions.grid={ min = [3.5, 3.5, 2.5], max = [7.5, 8.5, 5.5], steps = [5, 6, 4] }", "--model",
+                            (out / "model.json").string(), "--noise", "scene", "--out", (out / "crlb.csv").string()});
+    ASSERT_EQ(b.code, 0) << b.err;
+    const auto bound = readCsv(out / "crlb.csv"), gap = readCsv(out / "gap.csv");
+    ASSERT_EQ(bound.size(), 121u);
+    std::vector<double> m2;
+    for (std::size_t i = 1; i < gap.size(); ++i) {
+      if (gap[i][1] != "noisy" || gap[i][2] != "calibrated" || gap[i][4] != "ok") continue;
+      const auto& c = bound[std::size_t(std::stoul(gap[i][0])) + 1];
+      for (int a = 0; a < 3; ++a) ASSERT_NEAR(std::stod(c[std::size_t(1 + a)]), std::stod(gap[i][std::size_t(10 + a)]), 1e-12);
+      Eigen::Matrix3d C;
+      C << std::stod(c[4]), std::stod(c[5]), std::stod(c[6]), std::stod(c[5]), std::stod(c[7]), std::stod(c[8]), std::stod(c[6]),
+          std::stod(c[8]), std::stod(c[9]);
+      const Eigen::Vector3d e(std::stod(gap[i][13]), std::stod(gap[i][14]), std::stod(gap[i][15]));
+      m2.push_back(e.dot(C.ldlt().solve(e)));
+    }
+    ASSERT_EQ(m2.size(), 120u);
+    std::sort(m2.begin(), m2.end());
+    const double mean = std::accumulate(m2.begin(), m2.end(), 0.0) / double(m2.size()), median = 0.5 * (m2[59] + m2[60]);
+    std::cout << "calibrated, noisy input: mean e^T C^-1 e " << mean << ", median " << median << " (chi^2_3: 3, 2.37)\n";
+    EXPECT_GT(mean, 2.3);
+    EXPECT_LT(mean, 4.5);
+    EXPECT_GT(median, 1.7);
+    EXPECT_LT(median, 3.2);
+    const Result outside = glint({"crlb", src("scenes/mouse4-lambert.toml"), "--model", (out / "model.json").string(), "--noise", "scene",
+                                  "--set", "positions.grid={ min = [5.0, 5.0, 9.0], max = [5.0, 5.0, 9.0], steps = [1, 1, 1] }",
+                                  "--out", (out / "outside.csv").string()});
+    ASSERT_EQ(outside.code, 0) << outside.err;
+    EXPECT_CONTAINS(slurp(out / "outside.csv"), "outside the calibrated box, where the model is not known");
+    const Result quiet = glint({"crlb", src("scenes/mouse4.toml"), "--noise", "scene", "--out", (out / "quiet.csv").string()});
+    EXPECT_EQ(quiet.code, 2);
+    EXPECT_CONTAINS(quiet.err, "mouse4.toml has no [noise] table");
+    EXPECT_FALSE(fs::exists(out / "quiet.csv"));
   }
   // A model of another layout, or no model at all, is an input error.
   const std::string model = (scratch() / "cal_mouse4-lambert" / "model.json").string();

@@ -10,6 +10,9 @@
 
 #include "common.h"
 #include "glint/localizer/calibrated.h"
+#include "glint/localizer/crlb.h"
+
+#include <Eigen/LU>
 #include "glint/optics/error.h"
 #include "glint/optics/special.h"
 
@@ -431,4 +434,58 @@ TEST(Calibrated, EstimatesOfPositionsOutsideTheBoxAreHeldOnItsFaces) {
     if (k.axis >= 0) EXPECT_NEAR(e.position[k.axis], k.value, 1e-9 * diag) << e.position.transpose();
     else EXPECT_LT((e.position - k.truth).norm(), 1e-4);
   }
+}
+
+// The bound against a calibrated model is the Fisher bound of its powers. Reference 1: a
+// parametric law that is eq. 1 (c = ln g, aE = aR = kProd = bPhase = 0, kSum = 2) gives
+// cramerRao's bound for the sum model at gain g, through two separate gradient codes.
+// Reference 2: on a rippled table, the Fisher matrix written out here from central
+// differences of ln P and a per-receiver reading law, inverted by LU.
+TEST(Calibrated, CramerRaoBoundIsTheFisherBoundOfTheModelsPowers) {
+  const Array a = layoutM();
+  const Vec3 p(0.0537, 0.0462, 0.0391);  // inside a cell
+  // A reading law that differs per receiver (shot-like in P plus a floor): sigma(r, P).
+  const SigmaOfReading sigma = [](std::size_t r, double P) { return std::sqrt(1e-4 * (1.0 + double(r)) * P * 1e-9 + 1e-26); };
+  CalibratedModel eq1;
+  eq1.form = CalibratedModel::Form::Parametric;
+  eq1.names = a.names, eq1.emitters = a.emitters, eq1.receivers = a.receivers, eq1.normals = up(4);
+  eq1.lo = Vec3(0.03, 0.03, 0.02), eq1.hi = Vec3(0.08, 0.09, 0.06);
+  eq1.aE = eq1.aR = eq1.kProd = eq1.bPhase = 0, eq1.kSum = 2;
+  const double g = 3e-11;
+  eq1.constant.assign(16, std::log(g));
+  for (const bool unknown : {true, false}) {
+    const Crlb want = cramerRao(a, p, ForwardModel::Sum, g, sigma, unknown);
+    const Crlb got = cramerRaoCalibrated(eq1, a, p, sigma, unknown);
+    ASSERT_TRUE(want.ok && got.ok) << want.note << " / " << got.note;
+    EXPECT_LT((got.cov - want.cov).norm(), 1e-9 * want.cov.norm()) << unknown;
+    EXPECT_NEAR(got.sqrtTrace, want.sqrtTrace, 1e-9 * want.sqrtTrace);
+    EXPECT_NEAR(got.gdop, want.gdop, 1e-12 * want.gdop);
+  }
+
+  const Grid gr = rippleGrid();
+  const auto ripple = rippleField(a);
+  const CalibratedModel table = fitCalibratedTable(a, up(4), sample(a, gr.nodes(), ripple), gr.lo, gr.hi, gr.steps);
+  Eigen::MatrixXd J(16, 4);  // rows: dP / d(p, ln g) / sigma
+  for (std::size_t k = 0; k < 16; ++k) {
+    const double P = std::exp(table.logPower(k, p)), s = sigma(k % 4, P), h = 1e-6;
+    for (int c = 0; c < 3; ++c) {
+      Vec3 up_ = p, dn = p;
+      up_[c] += h, dn[c] -= h;
+      J(Eigen::Index(k), c) = (std::exp(table.logPower(k, up_)) - std::exp(table.logPower(k, dn))) / (2 * h) / s;
+    }
+    J(Eigen::Index(k), 3) = P / s;
+  }
+  for (const bool unknown : {true, false}) {
+    const Eigen::MatrixXd Ju = unknown ? J : Eigen::MatrixXd(J.leftCols(3));
+    const Eigen::Matrix3d want = Eigen::FullPivLU<Eigen::MatrixXd>(Ju.transpose() * Ju).inverse().topLeftCorner<3, 3>();
+    const Crlb got = cramerRaoCalibrated(table, a, p, sigma, unknown);
+    ASSERT_TRUE(got.ok) << got.note;
+    EXPECT_LT((got.cov - want).norm(), 1e-5 * want.norm()) << unknown << "\n" << got.cov << "\n" << want;
+  }
+
+  const Crlb out = cramerRaoCalibrated(table, a, Vec3(0.0537, 0.0462, 0.07), sigma, true);
+  EXPECT_FALSE(out.ok);
+  EXPECT_TRUE(std::isnan(out.gdop));
+  EXPECT_NE(out.note.find("outside the calibrated box"), std::string::npos) << out.note;
+  EXPECT_TRUE(cramerRaoCalibrated(table, a, table.hi, sigma, true).ok) << "the box's corner is inside it";
 }

@@ -11,9 +11,11 @@
 // noise on each range sum, dimensionless): it does not depend on the gain and is given
 // whenever G is invertible, the CRLB whenever the Fisher matrix is (the rank test of
 // identifiability.h on its square-root form J / sigma).
+#include <functional>
 #include <optional>
 #include <string>
 
+#include "glint/localizer/calibrated.h"
 #include "glint/localizer/types.h"
 
 namespace glint::localizer {
@@ -27,5 +29,18 @@ struct Crlb {
 };
 
 Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, const NoiseModel& noise, bool gainUnknown);
+
+// A reading's standard error (W) at its mean power P (W), for the receiver of index r: a
+// sensor's own reading model (shot and read noise grow with the light and the ambient, per
+// receiver), where NoiseModel's rel and abs are one law for every pair.
+using SigmaOfReading = std::function<double(std::size_t r, double power)>;
+Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, const SigmaOfReading& sigma, bool gainUnknown);
+
+// The same bound against a calibrated model (calibrated.h) instead of eq. 1 or 2: the mean
+// readings are the model's powers P_er = g exp(L_er(p)) over the pairs it can use and the
+// array measures, at the calibration's level g = 1, so dP/dp = P grad L and dP/d(log g) = P.
+// The model is known inside its box only: outside it (beyond 1e-9 of its diagonal) there is
+// no bound, and the note says so. GDOP is the range sums', as above.
+Crlb cramerRaoCalibrated(const CalibratedModel& m, const Array& a, const Vec3& p, const SigmaOfReading& sigma, bool gainUnknown);
 
 }  // namespace glint::localizer

@@ -123,13 +123,18 @@ struct CrlbOptions {
   localizer::ForwardModel model = localizer::ForwardModel::Sum;
   double gain = 1.0;
   localizer::NoiseModel noise;
+  localizer::SigmaOfReading sigma;                         // set: it, not noise (sceneReadingSigma)
+  const localizer::CalibratedModel* calibrated = nullptr;  // set: the bound against it, not model and gain
   bool gainUnknown = true;
 };
+// The scene's [noise] as the CRLB's reading model: sceneNoiseSigma at the mean power with no
+// Monte Carlo error. `d` must outlive the function; it must have [noise].
+localizer::SigmaOfReading sceneReadingSigma(const scenes::SceneDesc& d);
 struct CrlbResult {
   std::vector<Vec3> positions;
   std::vector<localizer::Crlb> bounds;
 };
-// localizer::cramerRao at every position; a position on or below a planar array's plane
+// localizer::cramerRao (cramerRaoCalibrated with o.calibrated) at every position; a position on or below a planar array's plane
 // (ArrayPlane::onOrBehind) gets no bound and no GDOP, with the note saying so.
 CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& positions, const CrlbOptions& o);
 // crlb.csv: position,x,y,z,crlb_xx,crlb_xy,crlb_xz,crlb_yy,crlb_yz,crlb_zz,sqrt_trace,gdop
