@@ -88,6 +88,9 @@ Action addLocalize(CLI::App& app) {
     const studies::LocalizeResult r = studies::localizeSet(array, set, lo);
     // The stderr column is the error of the power column: it tests the fit of no other column.
     const bool fitTest = o->column == "power" || noise.given();
+    if (!fitTest && d.noise)
+      std::cerr << "note: the measured column is weighted by the stderr column, the power's Monte Carlo error; "
+                   "--noise scene weighs each reading by the scene's [noise]\n";
     for (const std::string& w : studies::localizeWarnings(array, lo.calibrated, r, fitTest)) std::cerr << "warning: " << w << "\n";
     for (const std::string& w : studies::statusNotes(r)) std::cerr << "note: " << w << "\n";
     studies::FileSet files;

@@ -598,6 +598,8 @@ TEST(CliLocalize, TheFitIsTestedOnTheColumnTheStderrDescribes) {
   const Result measured = glint({"localize", src("scenes/mouse4-lambert.toml"), "--measurements", csv, "--methods", "ml", "--column", "measured"});
   ASSERT_EQ(measured.code, 0) << measured.err;
   EXPECT_EQ(measured.err.find(misfit), std::string::npos) << measured.err;
+  EXPECT_CONTAINS(measured.err, "note: the measured column is weighted by the stderr column, the power's Monte Carlo error; "
+                                "--noise scene weighs each reading by the scene's [noise]");
   const Result noise = glint({"localize", src("scenes/mouse4-lambert.toml"), "--measurements", csv, "--methods", "ml", "--column", "measured",
                               "--noise", "rel=1e-6"});
   ASSERT_EQ(noise.code, 0) << noise.err;
