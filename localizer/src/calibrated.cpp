@@ -313,7 +313,7 @@ void setModelError(CalibratedModel& m, const CalibrationData& d, bool inSample, 
   for (std::size_t k = 0; k < pairs; ++k) {
     if (cnt[k] == 0) continue;
     const double c = double(cnt[k]);
-    const double cal = inSample || m.relError.empty() ? 0.0 : m.relError[k];
+    const double cal = inSample ? 0.0 : m.relErrorOf(k);
     m.modelError[k] = std::sqrt(std::max(0.0, dof * res2[k] / c - mc2[k] / c - cal * cal));
   }
 }
@@ -342,8 +342,8 @@ std::string calibratedModelJson(const CalibratedModel& m) {
   const std::size_t n = m.size();
   for (std::size_t k = 0; k < n * n; ++k) {
     ordered_json p = {{"emitter", m.names[k / n]}, {"receiver", m.names[k % n]}, {"usable", m.usable(k)},
-                      {"rel_stderr", m.relError.empty() ? 0.0 : m.relError[k]},
-                      {"rel_model_error", m.modelError.empty() ? 0.0 : m.modelError[k]}};
+                      {"rel_stderr", m.relErrorOf(k)},
+                      {"rel_model_error", m.modelErrorOf(k)}};
     if (m.usable(k)) {
       p["constant"] = m.constant[k];
       if (m.form == CalibratedModel::Form::Table) p["log_power_residual"] = m.table[k];
@@ -535,8 +535,8 @@ Estimate locateCalibrated(const CalibratedModel& model, const Array& a, const Me
       if (o.noise) rel = o.noise->sigma(P) / P;
       else if (std::isfinite(se) && se > 0) rel = se / P;
       else sigmaAssumed = true;
-      const double cal = model.relError.empty() ? 0.0 : model.relError[k];
-      const double mod = model.modelError.empty() ? 0.0 : model.modelError[k];
+      const double cal = model.relErrorOf(k);
+      const double mod = model.modelErrorOf(k);
       const double s2 = rel * rel + cal * cal;
       pr.obs.push_back({k, std::log(P), 1.0 / std::max(s2, 1e-24), 1.0 / std::max(s2 + mod * mod, 1e-24)});
     }

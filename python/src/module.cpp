@@ -508,7 +508,7 @@ void bindCalibration(py::module_& m) {
             Array out({py::ssize_t(n), py::ssize_t(n)});
             for (std::size_t k = 0; k < n * n; ++k)
               out.mutable_at(py::ssize_t(k / n), py::ssize_t(k % n)) =
-                  !c.model.usable(k) ? NAN : c.model.modelError.empty() ? 0.0 : c.model.modelError[k];
+                  !c.model.usable(k) ? NAN : c.model.modelErrorOf(k);
             return out;
           },
           "(N, N) [emitter, receiver]: each pair's relative error of the model that the Monte Carlo errors do not explain "

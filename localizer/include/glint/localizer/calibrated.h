@@ -49,6 +49,9 @@ struct CalibratedModel {
   std::string provenance;                     // free text: scene, seed, samples
 
   std::size_t size() const { return names.size(); }
+  // relError[pair] and modelError[pair], 0 where the model carries none.
+  double relErrorOf(std::size_t pair) const { return relError.empty() ? 0.0 : relError[pair]; }
+  double modelErrorOf(std::size_t pair) const { return modelError.empty() ? 0.0 : modelError[pair]; }
   bool usable(std::size_t pair) const;
   // L_er(p) = ln P_er(p) and its gradient in p (p clamped into the box first).
   double logPower(std::size_t pair, const Vec3& p, Vec3* grad = nullptr) const;
