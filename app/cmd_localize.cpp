@@ -127,21 +127,11 @@ Action addCrlb(CLI::App& app) {
   footer(*cmd, "glint crlb scenes/mouse4.toml --noise rel=0.01 --out crlb.csv", "docs/localizers.md");
   return [o]() {
     const scenes::SceneDesc d = o->scene.load();
-    const localizer::Array array = studies::arrayOf(d);
-    studies::CrlbOptions co;
-    const studies::NoiseChoice noise = studies::parseNoiseChoice("--noise", o->noise, d);
-    if (noise.model) co.noise = *noise.model;
-    else co.sigma = studies::sceneReadingSigma(d);
     std::optional<localizer::CalibratedModel> cal;
-    if (o->model == "sum" || o->model == "product") co.model = parseModel(o->model);
-    else if (std::filesystem::exists(o->model)) cal = studies::loadModelFor(o->model, array);
-    else throw InputError("--model " + o->model + ": expected sum, product or a calibrated model file (no such file)");
-    co.calibrated = cal ? &*cal : nullptr;
-    co.gainUnknown = o->gain.empty() ? !(cal && cal->gainKnown) : studies::parseGain("--gain", o->gain, false).unknown();
-    co.gain = d.simulation.gain;
+    const studies::CrlbOptions co = studies::crlbOptionsFor(d, o->noise, o->gain, o->model, cal);
     std::vector<Vec3> positions;
     for (std::size_t i = 0; i < d.positions.size(); ++i) positions.push_back(d.positions.at(i));
-    studies::writeFileAtomically(o->out, studies::crlbCsv(studies::crlbOver(array, positions, co)));
+    studies::writeFileAtomically(o->out, studies::crlbCsv(studies::crlbOver(studies::arrayOf(d), positions, co)));
     std::cout << "crlb: " << d.positions.size() << " positions -> " << o->out << "\n";
     return kExitOk;
   };

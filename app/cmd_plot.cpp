@@ -59,7 +59,7 @@ Action addPlot(CLI::App& app) {
   cmd->require_subcommand(1);
   struct Opts {
     SceneArgs scene;
-    std::string noise = "rel=0.01", gain = "unknown", crlbModel = "sum";
+    std::string noise = "rel=0.01", gain, crlbModel = "sum";
     std::string out, pair, slice, size = "1400x1050", point, dir, outDir, input = "raytrace", model = "sum", units, format = "png";
     int grid = 41, res = 64, threads = 0;
     std::size_t position = 0;
@@ -81,9 +81,10 @@ Action addPlot(CLI::App& app) {
     c->add_option("--slice", o->slice, "x=V, y=V or z=V in scene units (default: z at the middle of the gap sweep)");
     c->add_option("--grid", o->grid, "Cells per side (default 41)")->check(CLI::Range(2, 1000));
   }
-  cr->add_option("--noise", o->noise, "Gaussian noise on the powers: rel=X (sigma = X P, default rel=0.01) or abs=X (W)");
-  cr->add_option("--gain", o->gain, "unknown (default) or known");
-  cr->add_option("--model", o->crlbModel, "sum (default) or product");
+  cr->add_option("--noise", o->noise,
+                 "Gaussian noise on the powers: rel=X (sigma = X P, default rel=0.01), abs=X (W), or scene (the scene's [noise])");
+  cr->add_option("--gain", o->gain, "unknown or known (default unknown, or known for a model calibrated with --gain known)");
+  cr->add_option("--model", o->crlbModel, "sum (default), product, or a calibrated model file (glint calibrate)");
   for (auto* c : {in, ir}) addThreads(*c, o->threads);
   ir->add_option("--position", o->position, "Sweep position (default 0)")->check(atLeast(0));
   ir->add_option("--res", o->res, "Map resolution (default 64)")->check(CLI::Range(2, 1024));
@@ -135,12 +136,8 @@ Action addPlot(CLI::App& app) {
       studies::checkSweepIndex("--position", o->position, d);
       fig = irradianceMapPlot(d, o->position, o->res, o->threads, w, h);
     } else if (cr->parsed()) {
-      CrlbOptions co;
-      co.noise = parseNoise("--noise", o->noise);
-      co.gainUnknown = parseGain("--gain", o->gain, false).unknown();
-      if (o->crlbModel != "sum" && o->crlbModel != "product") throw InputError("--model " + o->crlbModel + ": expected sum or product");
-      co.model = o->crlbModel == "sum" ? localizer::ForwardModel::Sum : localizer::ForwardModel::Product;
-      co.gain = d.simulation.gain;
+      std::optional<localizer::CalibratedModel> cal;
+      const CrlbOptions co = crlbOptionsFor(d, o->noise, o->gain, o->crlbModel, cal);
       std::vector<std::string> warnings;
       fig = crlbMapPlot(d, sliceOf(d, o->slice, o->grid), co, w, h, &warnings);
       for (const std::string& x : warnings) std::cerr << "warning: plot crlb: " << x << "\n";

@@ -26,6 +26,12 @@ Eigen::RowVector3d rangeSumGradient(const Vec3& p, const Vec3& pe, const Vec3& p
   return ((p - pe).normalized() + (p - pr).normalized()).transpose();
 }
 
+// GDOP: the range sums' geometry alone, whatever the gain and the model.
+void setGdop(Crlb& c, const Eigen::MatrixXd& D) {
+  if (relativeSingularValue(D) >= kRankThreshold) c.gdop = std::sqrt((D.transpose() * D).inverse().trace());
+  else c.gdop = std::numeric_limits<double>::quiet_NaN(), c.note = "GDOP: the range sums do not fix the position here";
+}
+
 // The bound from the rows. The sigmas are taken in units of 2^ks, the power of two nearest
 // the largest (exact), so that 1 / sigma stays finite for any noise level (an abs noise of
 // 1e-320 W made it infinite).
@@ -47,9 +53,7 @@ Crlb boundOf(const Array& a, const Rows& w, bool gainUnknown) {
   const int k = big > 0 && std::isfinite(big) ? std::ilogb(big) : 0;
   J = J * std::ldexp(1.0, -k);
   Crlb c;
-  // GDOP: the range sums' geometry alone, whatever the gain.
-  if (relativeSingularValue(w.D) >= kRankThreshold) c.gdop = std::sqrt((w.D.transpose() * w.D).inverse().trace());
-  else c.gdop = std::numeric_limits<double>::quiet_NaN(), c.note = "GDOP: the range sums do not fix the position here";
+  setGdop(c, w.D);
   if (const double rs = relativeSingularValue(J); rs < kRankThreshold || !J.allFinite()) {
     const auto why = layoutSymmetry(a, gainUnknown);
     c.note = std::string("singular Fisher matrix: ") + (why ? *why : "the model's Jacobian is rank-deficient at this position");
@@ -107,8 +111,17 @@ Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, c
 
 Crlb cramerRaoCalibrated(const CalibratedModel& m, const Array& a, const Vec3& p, const SigmaOfReading& sigma, bool gainUnknown) {
   const std::size_t n = a.size();
-  if ((m.clamp(p) - p).norm() > 1e-9 * (m.hi - m.lo).norm())
-    return missing("outside the calibrated box, where the model is not known");
+  if ((m.clamp(p) - p).norm() > 1e-9 * (m.hi - m.lo).norm()) {
+    Eigen::MatrixXd D(Eigen::Index(a.pairCount()), 3);  // the measured pairs' range sums: GDOP is the geometry's
+    Eigen::Index row = 0;
+    for (std::size_t e = 0; e < n; ++e)
+      for (std::size_t r = 0; r < n; ++r)
+        if (a.measures(e, r)) D.row(row++) = rangeSumGradient(p, a.emitters[e], a.receivers[r]);
+    Crlb c;
+    setGdop(c, D);
+    c.note = "outside the calibrated box, where the model is not known";
+    return c;
+  }
   std::vector<std::size_t> pairs;
   for (std::size_t e = 0; e < n; ++e)
     for (std::size_t r = 0; r < n; ++r)

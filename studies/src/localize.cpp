@@ -5,6 +5,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <unordered_map>
 #include <charconv>
 #include <cmath>
@@ -299,6 +300,22 @@ std::string ellipsoidsCsv(const localizer::Array& a, const localizer::Measuremen
     if (!have && i == 0 && warning) *warning = hs.note;
   }
   return et.str();
+}
+
+CrlbOptions crlbOptionsFor(const scenes::SceneDesc& d, const std::string& noise, const std::string& gain, const std::string& model,
+                           std::optional<localizer::CalibratedModel>& cal) {
+  CrlbOptions co;
+  const NoiseChoice nc = parseNoiseChoice("--noise", noise, d);
+  if (nc.model) co.noise = *nc.model;
+  else co.sigma = sceneReadingSigma(d);
+  cal.reset();
+  if (const auto m = optics::parseIdealModel(model)) co.model = *m;
+  else if (std::filesystem::exists(model)) cal = loadModelFor(model, arrayOf(d));
+  else throw InputError("--model " + model + ": expected sum, product or a calibrated model file (no such file)");
+  co.calibrated = cal ? &*cal : nullptr;
+  co.gainUnknown = gain.empty() ? !(cal && cal->gainKnown) : parseGain("--gain", gain, false).unknown();
+  co.gain = d.simulation.gain;
+  return co;
 }
 
 CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& positions, const CrlbOptions& o) {

@@ -552,16 +552,19 @@ render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const Crl
     a.labels(std::string(1, char('x' + cells.hu)) + " (" + u + ")", std::string(1, char('x' + cells.hv)) + " (" + u + ")");
     const std::string& why = k == 0 ? m.sqrtTraceNote : m.gdopNote;
     const char* name = k == 0 ? "Cramer-Rao bound" : "GDOP";
-    a.title(!why.empty() ? std::string(name) + ": all singular"
+    const bool outside = why.rfind("outside the calibrated box", 0) == 0;
+    a.title(!why.empty() ? std::string(name) + (outside ? ": outside the calibrated box" : ": all singular")
                          : k == 0 ? "Cramer-Rao bound of the position" : "Geometric dilution of precision");
     if (!why.empty() && warnings) warnings->push_back(std::string("the ") + name + " is missing at every cell of the slice: " + why);
   }
   char t[240];
   char noise[64];
-  if (o.noise.rel > 0) std::snprintf(noise, sizeof noise, "noise %.3g P", o.noise.rel);
+  if (o.sigma) std::snprintf(noise, sizeof noise, "the scene's [noise]");
+  else if (o.noise.rel > 0) std::snprintf(noise, sizeof noise, "noise %.3g P", o.noise.rel);
   else std::snprintf(noise, sizeof noise, "noise %.3g W", o.noise.abs);
-  std::snprintf(t, sizeof t, "%s = %.4g %s: %s model, %s, gain %s (grey: singular)", std::string(1, s.axis).c_str(), s.level / unit,
-                u.c_str(), o.model == localizer::ForwardModel::Sum ? "sum" : "product", noise, o.gainUnknown ? "unknown" : "known");
+  const char* model = o.calibrated ? "calibrated" : o.model == localizer::ForwardModel::Sum ? "sum" : "product";
+  std::snprintf(t, sizeof t, "%s = %.4g %s: %s model, %s, gain %s (grey: %s)", std::string(1, s.axis).c_str(), s.level / unit, u.c_str(),
+                model, noise, o.gainUnknown ? "unknown" : "known", o.calibrated ? "singular or outside the calibrated box" : "singular");
   f.title(t);
   return f;
 }

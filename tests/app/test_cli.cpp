@@ -1189,6 +1189,17 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
                                   "--out", (out / "outside.csv").string()});
     ASSERT_EQ(outside.code, 0) << outside.err;
     EXPECT_CONTAINS(slurp(out / "outside.csv"), "outside the calibrated box, where the model is not known");
+    // The map draws the same bound inside the box and warns when a slice misses the box.
+    const Result map = glint({"plot", "crlb", src("scenes/mouse4-lambert.toml"), "--model", (out / "model.json").string(), "--noise",
+                              "scene", "--slice", "z=4", "--out", (out / "crlb.svg").string()});
+    ASSERT_EQ(map.code, 0) << map.err;
+    EXPECT_CONTAINS(slurp(out / "crlb.svg"), "calibrated model, the scene's [noise], gain unknown");
+    EXPECT_EQ(map.err.find("warning"), std::string::npos) << map.err;
+    const Result above = glint({"plot", "crlb", src("scenes/mouse4-lambert.toml"), "--model", (out / "model.json").string(), "--noise",
+                                "scene", "--slice", "z=9", "--out", (out / "above.png").string()});
+    ASSERT_EQ(above.code, 0) << above.err;
+    EXPECT_CONTAINS(above.err, "warning: plot crlb: the Cramer-Rao bound is missing at every cell of the slice: outside the calibrated box");
+    EXPECT_EQ(above.err.find("GDOP is missing"), std::string::npos) << "GDOP is the geometry's: " << above.err;
     const Result quiet = glint({"crlb", src("scenes/mouse4.toml"), "--noise", "scene", "--out", (out / "quiet.csv").string()});
     EXPECT_EQ(quiet.code, 2);
     EXPECT_CONTAINS(quiet.err, "mouse4.toml has no [noise] table");

@@ -485,7 +485,8 @@ TEST(Calibrated, CramerRaoBoundIsTheFisherBoundOfTheModelsPowers) {
 
   const Crlb out = cramerRaoCalibrated(table, a, Vec3(0.0537, 0.0462, 0.07), sigma, true);
   EXPECT_FALSE(out.ok);
-  EXPECT_TRUE(std::isnan(out.gdop));
+  EXPECT_NEAR(out.gdop, cramerRao(a, Vec3(0.0537, 0.0462, 0.07), ForwardModel::Sum, 1.0, NoiseModel{0.01, 0}, true).gdop, 1e-12)
+      << "GDOP is the geometry's, model or no model";
   EXPECT_NE(out.note.find("outside the calibrated box"), std::string::npos) << out.note;
   EXPECT_TRUE(cramerRaoCalibrated(table, a, table.hi, sigma, true).ok) << "the box's corner is inside it";
 }

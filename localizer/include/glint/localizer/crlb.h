@@ -40,7 +40,8 @@ Crlb cramerRao(const Array& a, const Vec3& p, ForwardModel model, double gain, c
 // readings are the model's powers P_er = g exp(L_er(p)) over the pairs it can use and the
 // array measures, at the calibration's level g = 1, so dP/dp = P grad L and dP/d(log g) = P.
 // The model is known inside its box only: outside it (beyond 1e-9 of its diagonal) there is
-// no bound, and the note says so. GDOP is the range sums', as above.
+// no bound (GDOP, the geometry's, is still given), and the note says so. GDOP is the range
+// sums' over the pairs the model can use, as above.
 Crlb cramerRaoCalibrated(const CalibratedModel& m, const Array& a, const Vec3& p, const SigmaOfReading& sigma, bool gainUnknown);
 
 }  // namespace glint::localizer

@@ -134,6 +134,13 @@ struct CrlbResult {
   std::vector<Vec3> positions;
   std::vector<localizer::Crlb> bounds;
 };
+// The CrlbOptions of `glint crlb` and `glint plot crlb` from their flags' text: `noise`
+// (rel=X, abs=X or scene), `gain` (unknown or known; empty: unknown, or known for a model
+// calibrated with the gain known), `model` (sum, product, or a calibrated model file, loaded
+// into `cal` and checked against the scene's array; the options point into `cal`), at the
+// scene's simulation.gain. InputError naming the flag.
+CrlbOptions crlbOptionsFor(const scenes::SceneDesc& d, const std::string& noise, const std::string& gain, const std::string& model,
+                           std::optional<localizer::CalibratedModel>& cal);
 // localizer::cramerRao (cramerRaoCalibrated with o.calibrated) at every position; a position on or below a planar array's plane
 // (ArrayPlane::onOrBehind) gets no bound and no GDOP, with the note saying so.
 CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& positions, const CrlbOptions& o);
