@@ -1,6 +1,6 @@
 // glint plot intensity SCENE --out FILE.png|.svg|.pdf [--pair E,R] [--slice z=V] [--grid N] [--size WxH]
 // glint plot irradiance SCENE --out FILE.png|.svg|.pdf [--position I] [--res N] [--size WxH]
-// glint plot crlb SCENE --out FILE.png|.svg|.pdf [--slice z=V] [--grid N] [--noise rel=X|abs=X] [--gain unknown|known] [--model sum|product]
+// glint plot crlb SCENE --out FILE.png|.svg|.pdf [--slice z=V] [--grid N] [--noise rel=X|abs=X|scene] [--gain unknown|known] [--model sum|product|MODEL.json]
 // glint plot layout SCENE --out FILE.png|.svg|.pdf [--point x,y,z] [--size WxH]
 // glint plot gap DIR [--out-dir DIR] [--format png|svg|pdf] [--input raytrace|ideal|noisy] [--model sum|product] [--units m|cm|mm]
 // glint plot pairs DIR [--out-dir DIR] [--format png|svg|pdf] [--model sum|product] [--units m|cm|mm]
