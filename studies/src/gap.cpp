@@ -16,6 +16,7 @@
 #include "glint/scenes/surface.h"
 #include "glint/studies/array.h"
 #include "glint/studies/files.h"
+#include "glint/studies/localize.h"
 #include "glint/studies/parallel.h"
 
 namespace glint::studies {
@@ -69,6 +70,12 @@ const GapEntry* GapResult::calibratedRaytrace() const {
   for (const auto& e : entries)
     if (e.input == "raytrace" && e.ok > 0 && e.model == "calibrated") c = &e;
   return c;
+}
+
+const GapEntry* GapResult::calibratedNoisy() const {
+  for (const auto& e : entries)
+    if (e.input == "noisy" && e.model == "calibrated") return &e;
+  return nullptr;
 }
 
 namespace {
@@ -277,6 +284,20 @@ void givenGains(const scenes::SceneDesc& d, const GainSetting& gain, GapResult& 
     }
 }
 
+// GapResult::noiseBound: the bound at every gap position, against the calibrated model (the
+// last of r.models) with the gain as the noisy input's calibrated localiser was told.
+std::vector<double> noiseBounds(const scenes::SceneDesc& d, const localizer::Array& a, const localizer::CalibratedModel& cal,
+                                const GapResult& r) {
+  const std::size_t in = std::size_t(std::find(r.inputs.begin(), r.inputs.end(), GapInput::Noisy) - r.inputs.begin());
+  CrlbOptions o;
+  o.calibrated = &cal;
+  o.sigma = sceneReadingSigma(d);
+  o.gainUnknown = !std::isfinite(r.givenGain[in * r.models.size() + r.models.size() - 1]);
+  std::vector<double> out;
+  for (const localizer::Crlb& c : crlbOver(a, r.positions, o).bounds) out.push_back(c.ok ? c.sqrtTrace : NAN);
+  return out;
+}
+
 }  // namespace
 
 GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* stream) {
@@ -361,6 +382,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
   }
   intensityGap(d, array, r);
   summarise(r, acc);
+  if (d.noise && cal) r.noiseBound = noiseBounds(d, array, *cal, r);
   r.complete = true;
   return r;
 }

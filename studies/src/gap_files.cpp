@@ -247,6 +247,17 @@ std::string gapSummaryJson(const GapResult& r) {
     js["calibrated_raytrace"] = {{"rms_m", cal->err.rms}, {"ok_fraction", double(cal->ok) / double(np)}};
     if (best) js["calibrated_improvement"] = best->err.rms / cal->err.rms;
   }
+  if (!r.noiseBound.empty()) {
+    std::vector<double> v;
+    for (const double b : r.noiseBound)
+      if (std::isfinite(b)) v.push_back(b);
+    const GapEntry* cn = r.calibratedNoisy();
+    js["noise_bound"] = {{"against", "the calibrated model"},
+                         {"noise", "the scene's [noise] at each mean power"},
+                         {"positions", v.size()},
+                         {"sqrt_trace_m", statsJson(GapStats::of(v))},
+                         {"calibrated_noisy_rms_m", cn && cn->ok ? orNull(cn->err.rms) : Json()}};
+  }
   Json pj = Json::array();
   const std::size_t n = r.sensors.size();
   for (std::size_t k = 0; k < n * n; ++k)
@@ -312,6 +323,18 @@ std::string gapSummaryMarkdown(const GapResult& r) {
     md << " Calibrated localiser: RMS " << mm(cal->err.rms) << " mm"
        << (best ? " (" + num(std::round(best->err.rms / cal->err.rms * 10) / 10) + "x lower)" : std::string()) << ".";
   md << "\n";
+  if (!r.noiseBound.empty()) {
+    std::vector<double> v;
+    for (const double b : r.noiseBound)
+      if (std::isfinite(b)) v.push_back(b);
+    const GapStats s = GapStats::of(v);
+    const GapEntry* cn = r.calibratedNoisy();
+    md << "\nCramer-Rao bound against the calibrated model at the scene's [noise] (`glint crlb --model MODEL --noise scene`): "
+       << "sqrt(trace) RMS " << mm(s.rms) << " mm, median " << mm(s.median) << " mm, max " << mm(s.max) << " mm over " << s.n
+       << " of " << np << " positions";
+    if (cn && cn->ok) md << "; the calibrated localiser on the noisy input: RMS " << mm(cn->err.rms) << " mm";
+    md << ".\n";
+  }
   return md.str();
 }
 

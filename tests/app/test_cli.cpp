@@ -1177,6 +1177,15 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
       m2.push_back(e.dot(C.ldlt().solve(e)));
     }
     ASSERT_EQ(m2.size(), 120u);
+    // The gap study's summary quotes the same bound.
+    double sum2 = 0;
+    for (std::size_t i = 1; i < bound.size(); ++i) sum2 += std::pow(std::stod(bound[i][10]), 2);
+    const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+    ASSERT_TRUE(summary.contains("noise_bound")) << "[noise] and a calibrated model";
+    EXPECT_EQ(summary["noise_bound"]["positions"], 120);
+    EXPECT_NEAR(summary["noise_bound"]["sqrt_trace_m"]["rms"].get<double>(), std::sqrt(sum2 / 120.0), 1e-12);
+    EXPECT_GT(summary["noise_bound"]["calibrated_noisy_rms_m"].get<double>(), 0.0);
+    EXPECT_CONTAINS(slurp(out / "summary.md"), "Cramer-Rao bound against the calibrated model at the scene's [noise]");
     std::sort(m2.begin(), m2.end());
     const double mean = std::accumulate(m2.begin(), m2.end(), 0.0) / double(m2.size()), median = 0.5 * (m2[59] + m2[60]);
     std::cout << "calibrated, noisy input: mean e^T C^-1 e " << mean << ", median " << median << " (chi^2_3: 3, 2.37)\n";

@@ -117,6 +117,10 @@ struct GapResult {
   std::string calibratedFile, calibratedForm, calibratedProvenance;
   Vec3 calibratedLo = Vec3::Zero(), calibratedHi = Vec3::Zero();  // its box (m)
   std::size_t atCalibrationNodes = 0;
+  // With [noise] and a calibrated model: per position, the sqrt(trace) of the Cramer-Rao bound
+  // against the model at the scene's [noise] (crlbOver with sceneReadingSigma; NaN where there
+  // is none), the gain known or not as the calibrated localiser was told; empty otherwise.
+  std::vector<double> noiseBound;
   double traceSeconds = 0;
   std::string journal;  // the traced blocks' journal, until the outputs are written
 
@@ -124,6 +128,7 @@ struct GapResult {
   // lowest RMS) and the calibrated entry there; nullptr when there is none.
   const GapEntry* bestIdealRaytrace() const;
   const GapEntry* calibratedRaytrace() const;
+  const GapEntry* calibratedNoisy() const;  // the calibrated entry on the noisy input (nullptr: none)
 };
 
 // Where a study's rows go as they are computed, chunk by chunk in position order, when they
