@@ -622,19 +622,12 @@ void bindCrlbLayout(py::module_& m) {
       "_crlb",
       [](const Scene& s, std::optional<Array> positions, const std::string& noise, std::optional<bool> gainUnknown, const std::string& model,
          const Calibration* cal) {
-        studies::CrlbOptions o;
         const studies::NoiseChoice nc = studies::parseNoiseChoice("noise", noise, *s.d);
-        if (nc.model) o.noise = *nc.model;
-        else o.sigma = studies::sceneReadingSigma(*s.d);
         const localizer::Array a = studies::arrayOf(*s.d);
         if (cal) studies::checkModelFor(cal->model, a, "model");
-        o.calibrated = cal ? &cal->model : nullptr;
-        // As glint crlb --gain: unknown by default, known for a model calibrated with the gain known.
-        o.gainUnknown = gainUnknown.value_or(!(cal && cal->model.gainKnown));
         const auto im = optics::parseIdealModel(model);
         if (!im) throw InputError("model: expected sum, product or a calibrated model (got \"" + model + "\")");
-        o.model = *im;
-        o.gain = s.d->simulation.gain;
+        const studies::CrlbOptions o = studies::crlbOptionsOf(*s.d, nc, gainUnknown, *im, cal ? &cal->model : nullptr);
         const studies::CrlbResult r = studies::crlbOver(a, positionsArg(positions, s.d->positions), o);
         const py::ssize_t np = py::ssize_t(r.positions.size());
         Array cov({np, py::ssize_t(3), py::ssize_t(3)}), st(np), gdop(np);

@@ -133,7 +133,7 @@ void localizeAt(const scenes::SceneDesc& d, const scenes::ObjectGeometry& geom, 
           P = r.power(Eigen::Index(i), Eigen::Index(k));
           s = r.stderr_(Eigen::Index(i), Eigen::Index(k));
           if (input == GapInput::Noisy) {  // weighted by its noise and the Monte Carlo error together
-            s = std::hypot(s, raytrace::noisySigma(d, k % n, P));
+            s = sceneNoiseSigma(d, k % n, P, s);
             P = raytrace::noisyReading(d, i, k / n, k % n, P);
           }
         }
@@ -289,10 +289,10 @@ void givenGains(const scenes::SceneDesc& d, const GainSetting& gain, GapResult& 
 std::vector<double> noiseBounds(const scenes::SceneDesc& d, const localizer::Array& a, const localizer::CalibratedModel& cal,
                                 const GapResult& r) {
   const std::size_t in = std::size_t(std::find(r.inputs.begin(), r.inputs.end(), GapInput::Noisy) - r.inputs.begin());
-  CrlbOptions o;
-  o.calibrated = &cal;
-  o.sigma = sceneReadingSigma(d);
-  o.gainUnknown = !std::isfinite(r.givenGain[in * r.models.size() + r.models.size() - 1]);
+  NoiseChoice scene;
+  scene.scene = true;
+  const CrlbOptions o = crlbOptionsOf(d, scene, !std::isfinite(r.givenGain[in * r.models.size() + r.models.size() - 1]),
+                                      localizer::ForwardModel::Sum, &cal);
   std::vector<double> out;
   for (const localizer::Crlb& c : crlbOver(a, r.positions, o).bounds) out.push_back(c.ok ? c.sqrtTrace : NAN);
   return out;

@@ -302,20 +302,28 @@ std::string ellipsoidsCsv(const localizer::Array& a, const localizer::Measuremen
   return et.str();
 }
 
-CrlbOptions crlbOptionsFor(const scenes::SceneDesc& d, const std::string& noise, const std::string& gain, const std::string& model,
-                           std::optional<localizer::CalibratedModel>& cal) {
+CrlbOptions crlbOptionsOf(const scenes::SceneDesc& d, const NoiseChoice& noise, std::optional<bool> gainUnknown,
+                          localizer::ForwardModel model, const localizer::CalibratedModel* cal) {
   CrlbOptions co;
-  const NoiseChoice nc = parseNoiseChoice("--noise", noise, d);
-  if (nc.model) co.noise = *nc.model;
+  if (noise.model) co.noise = *noise.model;
   else co.sigma = sceneReadingSigma(d);
-  cal.reset();
-  if (const auto m = optics::parseIdealModel(model)) co.model = *m;
-  else if (std::filesystem::exists(model)) cal = loadModelFor(model, arrayOf(d));
-  else throw InputError("--model " + model + ": expected sum, product or a calibrated model file (no such file)");
-  co.calibrated = cal ? &*cal : nullptr;
-  co.gainUnknown = gain.empty() ? !(cal && cal->gainKnown) : parseGain("--gain", gain, false).unknown();
+  co.model = model;
+  co.calibrated = cal;
+  co.gainUnknown = gainUnknown.value_or(!(cal && cal->gainKnown));
   co.gain = d.simulation.gain;
   return co;
+}
+
+CrlbOptions crlbOptionsFor(const scenes::SceneDesc& d, const std::string& noise, const std::string& gain, const std::string& model,
+                           std::optional<localizer::CalibratedModel>& cal) {
+  const NoiseChoice nc = parseNoiseChoice("--noise", noise, d);
+  cal.reset();
+  const auto ideal = optics::parseIdealModel(model);
+  if (!ideal && std::filesystem::exists(model)) cal = loadModelFor(model, arrayOf(d));
+  else if (!ideal) throw InputError("--model " + model + ": expected sum, product or a calibrated model file (no such file)");
+  std::optional<bool> unknown;
+  if (!gain.empty()) unknown = parseGain("--gain", gain, false).unknown();
+  return crlbOptionsOf(d, nc, unknown, ideal.value_or(localizer::ForwardModel::Sum), cal ? &*cal : nullptr);
 }
 
 CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& positions, const CrlbOptions& o) {

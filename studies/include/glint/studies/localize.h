@@ -29,8 +29,9 @@ struct NoiseChoice {
 NoiseChoice parseNoiseChoice(const std::string& flag, const std::string& text, const scenes::SceneDesc& d);
 
 // The standard error of a reading of receiver r under the scene's [noise]:
-// optics::NoiseModel::sigma (shot and read noise, the ADC step) evaluated at the reading
-// itself, the one value a real sensor's software has (a negative reading counts as 0), in
+// optics::NoiseModel::sigma (shot and read noise, the ADC step) evaluated at `reading`
+// (localize passes the reading itself, the one value a real sensor's software has; the gap
+// study, which knows it, the noise-free power; a negative value counts as 0), in
 // quadrature with the reading's own standard error `se` (a simulated power's Monte Carlo
 // error, which a noisy reading drawn around it carries too; NaN or 0: none).
 double sceneNoiseSigma(const scenes::SceneDesc& d, std::size_t r, double reading, double se);
@@ -141,6 +142,10 @@ struct CrlbResult {
 // scene's simulation.gain. InputError naming the flag.
 CrlbOptions crlbOptionsFor(const scenes::SceneDesc& d, const std::string& noise, const std::string& gain, const std::string& model,
                            std::optional<localizer::CalibratedModel>& cal);
+// The same from parsed values (Python's glint.crlb): gainUnknown unset is unknown, or known
+// for a model calibrated with the gain known; `model` is used when `cal` is null.
+CrlbOptions crlbOptionsOf(const scenes::SceneDesc& d, const NoiseChoice& noise, std::optional<bool> gainUnknown,
+                          localizer::ForwardModel model, const localizer::CalibratedModel* cal);
 // localizer::cramerRao (cramerRaoCalibrated with o.calibrated) at every position; a position on or below a planar array's plane
 // (ArrayPlane::onOrBehind) gets no bound and no GDOP, with the note saying so.
 CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& positions, const CrlbOptions& o);
