@@ -18,6 +18,7 @@
 #include "glint/scenes/build.h"
 #include "glint/studies/array.h"
 #include "glint/studies/files.h"
+#include "glint/studies/localize.h"
 #include "glint/studies/pictures.h"
 
 namespace glint::studies {
@@ -104,7 +105,74 @@ struct Pictures {
   std::string ext = ".png";  // the plots' file extension
   std::string overlayReadings;  // what the overlays' estimates were computed from
   std::string objectCaption;    // snapshot-object.png's
+  std::string precision;        // the precision section's paragraph
 };
+
+// The report's Cramer-Rao bound. With the scene's [noise] and the gap study's calibrated model
+// still readable and unchanged (its provenance the one summary.json records), the bound
+// against that model at the scene's noise, as `glint plot crlb --noise scene --model MODEL`
+// draws it, with its figures at the gap study's positions; otherwise the ideal sum model at
+// 1 % noise, gain unknown. Not copyable: options.calibrated points into cal.
+struct Precision {
+  std::optional<localizer::CalibratedModel> cal;
+  CrlbOptions options;
+  std::string html;
+  Precision() = default;
+  Precision(const Precision&) = delete;
+  Precision& operator=(const Precision&) = delete;
+};
+
+void idealPrecision(const scenes::SceneDesc& d, const std::string& why, Precision& p) {
+  p.options.noise.rel = 0.01;
+  p.options.gain = d.simulation.gain;
+  p.html = "<p>The Cramer-Rao bound of the position for the noise model glint assumes here: "
+           "independent Gaussian noise on every measured power with sigma = 1 % of the power, the gain unknown (the bound is the "
+           "position block of the inverse Fisher matrix of (p, ln g), localizer/crlb.h); and the geometric dilution of precision of the "
+           "range sums, which does not depend on the noise or the gain. Grey cells: singular (the layout cannot tell positions apart "
+           "there). <code>glint plot crlb</code> draws it for other noise levels and for a known gain." +
+           why + "</p>\n";
+}
+
+void choosePrecision(const scenes::SceneDesc& d, const GapResult& gap, Precision& p) {
+  if (!d.noise) return idealPrecision(d, "", p);
+  const std::string file = gap.calibratedFile;
+  if (file.empty())
+    return idealPrecision(d, " The scene's <code>[noise]</code> bounds a calibrated localiser's precision: with a study run by "
+                             "<code>glint gap --calibrated MODEL</code> in this folder's <code>gap/</code>, this section draws that bound.", p);
+  try {
+    p.cal = loadModelFor(file, arrayOf(d));
+  } catch (const std::exception& e) {
+    return idealPrecision(d, " The gap study's calibrated model could not be read, so its bound at the scene's <code>[noise]</code> "
+                             "is not drawn here: " + esc(e.what()) + ".", p);
+  }
+  if (p.cal->provenance != gap.calibratedProvenance) {
+    p.cal.reset();
+    return idealPrecision(d, " The gap study's calibrated model " + esc(file) + " has changed since the study ran (its provenance is "
+                             "not the one summary.json records), so its bound at the scene's <code>[noise]</code> is not drawn here.", p);
+  }
+  p.options = crlbOptionsOf(d, parseNoiseChoice("--noise", "scene", d), std::nullopt, localizer::ForwardModel::Sum, &*p.cal);
+  const CrlbResult at = crlbOver(arrayOf(d), gap.positions, p.options);
+  std::vector<double> v;
+  for (const auto& c : at.bounds)
+    if (c.ok && std::isfinite(c.sqrtTrace)) v.push_back(c.sqrtTrace);
+  std::ostringstream h;
+  h << "<p>The Cramer-Rao bound of the position against the gap study's calibrated model (<code>" << esc(file) << "</code>, "
+    << esc(gap.calibratedForm) << " form) at the scene's own <code>[noise]</code>: each power's sigma is the photodiode's reading "
+    << "model at that power (shot noise of the signal and the background, read noise, the ADC step; docs/physics.md), the gain "
+    << (p.options.gainUnknown ? "unknown" : "known") << " (localizer/crlb.h); the precision this board's physics and photodiodes allow. "
+    << "It is known inside the calibrated box only (grey cells: outside it, or singular). Beside it the geometric dilution of "
+    << "precision of the range sums, which does not depend on the noise or the gain.";
+  if (!v.empty()) {
+    const GapStats s = GapStats::of(v);
+    h << " At " << s.n << " of the gap study's " << gap.positions.size() << " positions: sqrt(trace) RMS " << mm(s.rms) << " mm, median "
+      << mm(s.median) << " mm, max " << mm(s.max) << " mm";
+    const GapEntry* cn = gap.calibratedNoisy();
+    if (cn && cn->ok) h << "; the calibrated localiser on the noisy input: RMS " << mm(cn->err.rms) << " mm";
+    h << ".";
+  }
+  h << " <code>glint crlb --model " << esc(file) << " --noise scene</code> writes it per position.</p>\n";
+  p.html = h.str();
+}
 
 // snapshot-object.png: the object from below, coloured by where the light of the default
 // pair that reaches its receiver last reflected (diffuse materials: the ray tracer's object
@@ -186,12 +254,12 @@ Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const G
     out.gapImages.push_back(stem);
   }
   for (const auto& [stem, fig] : pairPlots(pairs, "sum", unit, un)) writeFigure(stem, fig);
-  CrlbOptions co;
-  co.noise.rel = 0.01;
-  co.gain = d.simulation.gain;
+  Precision prec;
+  choosePrecision(d, gap, prec);
+  out.precision = prec.html;
   Slice cs = defaultSlice(d);
   cs.n = 25;
-  writeFigure("crlb", crlbMapPlot(d, cs, co, 1800, 820));
+  writeFigure("crlb", crlbMapPlot(d, cs, prec.options, 1800, 820));
   writeFigure("layout", layoutPlot({layoutPanelOf(d, pos, "sensor layout")}, unit, un, 1000, 900));
   return out;
 }
@@ -328,11 +396,7 @@ std::string reportPage(const scenes::SceneDesc& d, const GapResult& gap, const G
                                         : "Estimate minus truth at every position in top and side views, exaggerated per method "
                                           "(the scale in each panel's title).");
   }
-  h << "<h2 id=\"precision\">Precision</h2>\n<p>The Cramer-Rao bound of the position for the noise model glint assumes here: "
-       "independent Gaussian noise on every measured power with sigma = 1 % of the power, the gain unknown (the bound is the "
-       "position block of the inverse Fisher matrix of (p, ln g), localizer/crlb.h); and the geometric dilution of precision of the "
-       "range sums, which does not depend on the noise or the gain. Grey cells: singular (the layout cannot tell positions apart "
-       "there). <code>glint plot crlb</code> draws it for other noise levels and for a known gain.</p>\n";
+  h << "<h2 id=\"precision\">Precision</h2>\n" << pics.precision;
   fig("crlb" + pics.ext, "sqrt(trace CRLB) in mm (left) and GDOP (right) over the intensity maps' slice, sensors marked.");
   h << "<h2 id=\"layout\">Layout</h2>\n";
   fig("layout" + pics.ext, "Sensors, their triangles and circumcentres, and the intersection curves through the first sweep position "

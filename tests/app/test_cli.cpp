@@ -1185,7 +1185,38 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
     EXPECT_EQ(summary["noise_bound"]["positions"], 120);
     EXPECT_NEAR(summary["noise_bound"]["sqrt_trace_m"]["rms"].get<double>(), std::sqrt(sum2 / 120.0), 1e-12);
     EXPECT_GT(summary["noise_bound"]["calibrated_noisy_rms_m"].get<double>(), 0.0);
-    EXPECT_CONTAINS(slurp(out / "summary.md"), "Cramer-Rao bound against the calibrated model at the scene's [noise]");
+    const std::string md = slurp(out / "summary.md");
+    EXPECT_CONTAINS(md, "Cramer-Rao bound against the calibrated model at the scene's [noise]");
+    // glint report, reusing the study, draws the bound against its model at the scene's noise
+    // and quotes the same figures; a model changed since the study is not used.
+    const std::size_t at = md.find("sqrt(trace) RMS ");
+    ASSERT_NE(at, std::string::npos);
+    const std::string figures = md.substr(at, md.find(" over ", at) - at);  // "sqrt(trace) RMS .. mm, median .. mm, max .. mm"
+    auto report = [&](const std::string& name) {
+      const fs::path rep = scratch() / name;
+      fs::remove_all(rep);
+      fs::create_directories(rep / "gap");
+      for (const char* f : {"gap.csv", "gap.npy", "pairs.csv", "summary.json", "summary.md"}) fs::copy_file(out / f, rep / "gap" / f);
+      const Result r = glint({"report", src("scenes/mouse4-lambert.toml"), "--out", rep.string(), "--width", "200", "--set",
+                              "simulation.samples=5000"});
+      EXPECT_EQ(r.code, 0) << r.err;
+      EXPECT_CONTAINS(r.out, "reusing the gap study");
+      return slurp(rep / "report.html");
+    };
+    const std::string html = report("cal_report");
+    EXPECT_CONTAINS(html, "against the gap study's calibrated model");
+    EXPECT_CONTAINS(html, "At 120 of the gap study's 120 positions: " + figures + "; the calibrated localiser on the noisy input");
+    EXPECT_EQ(html.find("1 % of the power"), std::string::npos);
+    const std::string modelBytes = slurp(out / "model.json");
+    {
+      auto j = nlohmann::json::parse(modelBytes);
+      j["provenance"] = "another calibration";
+      std::ofstream(out / "model.json") << j.dump(1);
+    }
+    const std::string changed = report("cal_report_changed");
+    std::ofstream(out / "model.json", std::ios::binary) << modelBytes;
+    EXPECT_CONTAINS(changed, "has changed since the study ran");
+    EXPECT_CONTAINS(changed, "1 % of the power");
     std::sort(m2.begin(), m2.end());
     const double mean = std::accumulate(m2.begin(), m2.end(), 0.0) / double(m2.size()), median = 0.5 * (m2[59] + m2[60]);
     std::cout << "calibrated, noisy input: mean e^T C^-1 e " << mean << ", median " << median << " (chi^2_3: 3, 2.37)\n";
