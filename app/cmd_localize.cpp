@@ -129,6 +129,7 @@ Action addCrlb(CLI::App& app) {
     const scenes::SceneDesc d = o->scene.load();
     std::optional<localizer::CalibratedModel> cal;
     const studies::CrlbOptions co = studies::crlbOptionsFor(d, o->noise, o->gain, o->model, cal);
+    if (const std::string w = studies::crlbGainWarning(d, co); !w.empty()) std::cerr << "warning: crlb: " << w << "\n";
     std::vector<Vec3> positions;
     for (std::size_t i = 0; i < d.positions.size(); ++i) positions.push_back(d.positions.at(i));
     studies::writeFileAtomically(o->out, studies::crlbCsv(studies::crlbOver(studies::arrayOf(d), positions, co)));

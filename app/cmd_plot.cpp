@@ -138,6 +138,7 @@ Action addPlot(CLI::App& app) {
     } else if (cr->parsed()) {
       std::optional<localizer::CalibratedModel> cal;
       const CrlbOptions co = crlbOptionsFor(d, o->noise, o->gain, o->crlbModel, cal);
+      if (const std::string w = crlbGainWarning(d, co); !w.empty()) std::cerr << "warning: plot crlb: " << w << "\n";
       std::vector<std::string> warnings;
       fig = crlbMapPlot(d, sliceOf(d, o->slice, o->grid), co, w, h, &warnings);
       for (const std::string& x : warnings) std::cerr << "warning: plot crlb: " << x << "\n";

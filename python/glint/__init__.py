@@ -341,7 +341,11 @@ def crlb(scene: Scene, positions=None, noise: str = "rel=0.01", gain: Optional[s
             raise InputError(f"model {path}: expected sum, product or a calibrated model file (no such file)")
         cal, model = CalibratedModel.load(path), "sum"
     pos = None if positions is None else np.asarray(positions, dtype=np.float64)
-    return _core._crlb(scene._core, pos, noise, None if gain is None else gain == "unknown", model, cal)
+    r = _core._crlb(scene._core, pos, noise, None if gain is None else gain == "unknown", model, cal)
+    w = r.pop("_warning")
+    if w:
+        warnings.warn("crlb: " + w, RuntimeWarning, stacklevel=2)
+    return r
 
 
 def layout_analyze(scene: Scene, out: Union[str, os.PathLike, None] = None) -> dict:

@@ -646,6 +646,7 @@ void bindCrlbLayout(py::module_& m) {
         py::dict d;
         d["positions"] = vectors(r.positions), d["cov"] = cov, d["sqrt_trace"] = st, d["gdop"] = gdop, d["ok"] = ok;
         d["note"] = py::array(notes);
+        d["_warning"] = studies::crlbGainWarning(*s.d, o);
         return d;
       },
       py::arg("scene"), py::arg("positions"), py::arg("noise"), py::arg("gain_unknown"), py::arg("model"), py::arg("calibrated"));

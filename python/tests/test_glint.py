@@ -262,6 +262,13 @@ def test_crlb_against_a_calibrated_model_at_the_scenes_noise_equals_the_command_
     assert (known["sqrt_trace"][~outside] < c["sqrt_trace"][~outside]).all()
     with pytest.raises(glint.InputError, match=r"noise scene: .*mouse4.toml has no \[noise\] table"):
         glint.crlb(glint.Scene.load(MOUSE4), noise="scene")
+    # Against an ideal model at the default gain the scene's noise bounds no real board: a warning,
+    # as glint crlb prints; with the board's gain none.
+    with pytest.warns(RuntimeWarning, match=r"crlb: the scene's \[noise\] against the ideal sum model at simulation.gain = 1 W m\^2"):
+        glint.crlb(scene, noise="scene")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        glint.crlb(glint.Scene.load(LAMBERT, overrides=[grid, "simulation.gain=5e-11"]), noise="scene")
 
 
 @pytest.mark.parametrize("show", [[], ["estimates", "curves"]])

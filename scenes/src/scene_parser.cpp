@@ -996,6 +996,7 @@ struct Parser {
       r.positive(*n, "gain", s.gain);
       // P = g s^-2 with s within 1e-12 m and 2e6 m stays a finite, normal number.
       magnitude(r, *n, "gain", s.gain, 1e-200, 1e200, "W m^2");
+      s.gainGiven = true;
     }
     if (auto n = r.get("samples")) {
       s.samples = r.integer(*n, "samples");

@@ -1244,6 +1244,24 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
     EXPECT_EQ(quiet.code, 2);
     EXPECT_CONTAINS(quiet.err, "mouse4.toml has no [noise] table");
     EXPECT_FALSE(fs::exists(out / "quiet.csv"));
+    // Against an ideal model the scene's noise needs the board's gain: the default gain of 1 W m^2
+    // gives powers of tens of watts, so the command warns (and not with the gain set, or rel=).
+    const Result ideal = glint({"crlb", src("scenes/mouse4-lambert.toml"), "--noise", "scene", "--out", (out / "ideal.csv").string()});
+    EXPECT_EQ(ideal.code, 0) << ideal.err;
+    EXPECT_CONTAINS(ideal.err, "warning: crlb: the scene's [noise] against the ideal sum model at simulation.gain = 1 W m^2, the default");
+    EXPECT_CONTAINS(ideal.err, "the bound holds for no real board");
+    for (const auto& extra : {std::vector<std::string>{"--noise", "scene", "--set", "simulation.gain=5e-11"},
+                                                 std::vector<std::string>{"--noise", "rel=0.01"},
+                                                 std::vector<std::string>{"--noise", "scene", "--model", (out / "model.json").string()}}) {
+      std::vector<std::string> args = {"crlb", src("scenes/mouse4-lambert.toml"), "--out", (out / "ideal.csv").string()};
+      args.insert(args.end(), extra.begin(), extra.end());
+      const Result r = glint(args);
+      EXPECT_EQ(r.code, 0) << r.err;
+      EXPECT_EQ(r.err.find("warning"), std::string::npos) << extra[1] << ": " << r.err;
+    }
+    const Result plotIdeal = glint({"plot", "crlb", src("scenes/mouse4-lambert.toml"), "--noise", "scene", "--out", (out / "ideal.png").string()});
+    EXPECT_EQ(plotIdeal.code, 0) << plotIdeal.err;
+    EXPECT_CONTAINS(plotIdeal.err, "warning: plot crlb: the scene's [noise] against the ideal sum model at simulation.gain = 1 W m^2");
   }
   // A model of another layout, or no model at all, is an input error.
   const std::string model = (scratch() / "cal_mouse4-lambert" / "model.json").string();

@@ -164,6 +164,7 @@ struct SimulationDesc {
   // receivers' apertures, combined by multiple importance sampling; raytrace/transport.h).
   bool bidirectional = false;
   std::string estimatorWhere;  // "scene.toml:L:C: simulation.estimator" when the key is given
+  bool gainGiven = false;      // simulation.gain is in the file (or --set); else gain is the default 1
 };
 const char* samplerName(optics::SampleStream::Kind k);
 const char* estimatorName(bool bidirectional);

@@ -146,6 +146,11 @@ CrlbOptions crlbOptionsFor(const scenes::SceneDesc& d, const std::string& noise,
 // for a model calibrated with the gain known; `model` is used when `cal` is null.
 CrlbOptions crlbOptionsOf(const scenes::SceneDesc& d, const NoiseChoice& noise, std::optional<bool> gainUnknown,
                           localizer::ForwardModel model, const localizer::CalibratedModel* cal);
+// The bound of the scene's [noise] against an ideal model needs the board's gain: the model's
+// powers are gain * s^-2 and the noise is the photodiode's at those powers. With the gain the
+// scene's default (simulation.gain not given) a warning saying so, with the power and the
+// relative noise it implies at the first position; empty otherwise.
+std::string crlbGainWarning(const scenes::SceneDesc& d, const CrlbOptions& o);
 // localizer::cramerRao (cramerRaoCalibrated with o.calibrated) at every position; a position on or below a planar array's plane
 // (ArrayPlane::onOrBehind) gets no bound and no GDOP, with the note saying so.
 CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& positions, const CrlbOptions& o);
