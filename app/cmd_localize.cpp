@@ -62,6 +62,8 @@ Action addLocalize(CLI::App& app) {
     if (o->model == "sum" || o->model == "product") lo.options.model = parseModel(o->model);
     else if (std::filesystem::exists(o->model)) cal = studies::loadModelFor(o->model, array);
     else throw InputError("--model " + o->model + ": expected sum, product or a calibrated model file (no such file)");
+    if (cal)
+      if (const std::string w = studies::modelSceneWarning(*cal, d, o->model); !w.empty()) std::cerr << "warning: localize: " << w << "\n";
     std::optional<studies::GainSetting> gain;
     if (!o->gain.empty()) gain = studies::parseGain("--gain", o->gain);
     studies::applyGain(gain, d.simulation.gain, cal ? &*cal : nullptr, lo.options);
@@ -130,6 +132,8 @@ Action addCrlb(CLI::App& app) {
     std::optional<localizer::CalibratedModel> cal;
     const studies::CrlbOptions co = studies::crlbOptionsFor(d, o->noise, o->gain, o->model, cal);
     if (const std::string w = studies::crlbGainWarning(d, co); !w.empty()) std::cerr << "warning: crlb: " << w << "\n";
+    if (cal)
+      if (const std::string w = studies::modelSceneWarning(*cal, d, o->model); !w.empty()) std::cerr << "warning: crlb: " << w << "\n";
     std::vector<Vec3> positions;
     for (std::size_t i = 0; i < d.positions.size(); ++i) positions.push_back(d.positions.at(i));
     studies::writeFileAtomically(o->out, studies::crlbCsv(studies::crlbOver(studies::arrayOf(d), positions, co)));

@@ -12,6 +12,7 @@
 #include "cli.h"
 #include "commands.h"
 #include "glint/optics/error.h"
+#include "glint/studies/array.h"
 #include "glint/studies/files.h"
 #include "glint/studies/gap.h"
 #include "glint/studies/pictures.h"
@@ -139,6 +140,8 @@ Action addPlot(CLI::App& app) {
       std::optional<localizer::CalibratedModel> cal;
       const CrlbOptions co = crlbOptionsFor(d, o->noise, o->gain, o->crlbModel, cal);
       if (const std::string w = crlbGainWarning(d, co); !w.empty()) std::cerr << "warning: plot crlb: " << w << "\n";
+      if (cal)
+        if (const std::string w = studies::modelSceneWarning(*cal, d, o->crlbModel); !w.empty()) std::cerr << "warning: plot crlb: " << w << "\n";
       std::vector<std::string> warnings;
       fig = crlbMapPlot(d, sliceOf(d, o->slice, o->grid), co, w, h, &warnings);
       for (const std::string& x : warnings) std::cerr << "warning: plot crlb: " << x << "\n";

@@ -327,6 +327,7 @@ std::string calibratedModelJson(const CalibratedModel& m) {
   j["version"] = 1;
   j["form"] = m.form == CalibratedModel::Form::Table ? "table" : "parametric";
   j["provenance"] = m.provenance;
+  if (!m.sceneTables.empty()) j["scene_tables_sha256"] = m.sceneTables;
   j["gain"] = m.gainKnown ? "known" : "unknown";
   j["quantity"] = "ln of the power (W) of each emitter/receiver pair";
   auto v3 = [](const Vec3& v) { return ordered_json::array({v.x(), v.y(), v.z()}); };
@@ -387,6 +388,14 @@ CalibratedModel loadCalibratedModel(const std::string& path) {
   else if (form == "parametric") m.form = CalibratedModel::Form::Parametric;
   else fail("form", "must be \"table\" or \"parametric\"");
   if (j.contains("provenance") && j["provenance"].is_string()) m.provenance = j["provenance"];
+  if (j.contains("scene_tables_sha256")) {
+    const auto& t = j["scene_tables_sha256"];
+    if (!t.is_object()) fail("scene_tables_sha256", "must be an object of table names and sha256 texts");
+    for (const auto& [k, v] : t.items()) {
+      if (!v.is_string()) fail("scene_tables_sha256." + k, "must be a sha256 text");
+      m.sceneTables[k] = v.get<std::string>();
+    }
+  }
   if (j.contains("gain")) {
     if (j["gain"] == "known") m.gainKnown = true;
     else if (j["gain"] != "unknown") fail("gain", "must be \"known\" or \"unknown\"");

@@ -472,6 +472,8 @@ void bindLocalize(py::module_& m) {
         const studies::ArrayPlane plane(a);
         for (std::size_t k = 0; k < r.methods.size(); ++k) out.append(estimatesDict(r, k, plane, o.calibrated));
         std::vector<std::string> notices = studies::localizeWarnings(a, o.calibrated, r);
+        if (cal)
+          if (std::string w = studies::modelSceneWarning(cal->model, *s.d, "model"); !w.empty()) notices.insert(notices.begin(), std::move(w));
         if (std::string w = leftOutReadings(P, a.size()); !w.empty()) notices.insert(notices.begin(), std::move(w));
         return py::make_tuple(out, notices);
       },
@@ -646,7 +648,9 @@ void bindCrlbLayout(py::module_& m) {
         py::dict d;
         d["positions"] = vectors(r.positions), d["cov"] = cov, d["sqrt_trace"] = st, d["gdop"] = gdop, d["ok"] = ok;
         d["note"] = py::array(notes);
-        d["_warning"] = studies::crlbGainWarning(*s.d, o);
+        std::string w = studies::crlbGainWarning(*s.d, o);
+        if (cal && w.empty()) w = studies::modelSceneWarning(cal->model, *s.d, "model");
+        d["_warning"] = w;
         return d;
       },
       py::arg("scene"), py::arg("positions"), py::arg("noise"), py::arg("gain_unknown"), py::arg("model"), py::arg("calibrated"));

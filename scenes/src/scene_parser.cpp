@@ -1046,6 +1046,23 @@ struct Parser {
   std::string m_objectWhere, m_positionsWhere, m_positionsKey;
 };
 
+// SceneDesc::physicsTables of the table the parser reads.
+std::map<std::string, std::string> physicsTablesOf(const toml::table& root) {
+  static const std::set<std::string> notPhysics{"positions", "gap", "calibration", "noise", "readout"};
+  std::map<std::string, std::string> out;
+  for (const auto& [k, v] : root) {
+    const std::string key(k.str());
+    if (notPhysics.count(key)) continue;
+    toml::table one;
+    if (key == "simulation") continue;  // parseTable records its physics, the bounce limit, as parsed
+    one.insert(key, v);
+    std::ostringstream text;
+    text << toml::toml_formatter(one);
+    out[key] = text.str();
+  }
+  return out;
+}
+
 SceneDesc parseTable(toml::table& root, const std::string& path, const std::vector<std::string>& overrides) {
   for (const auto& o : overrides) applyOverride(root, o);
   Parser p;
@@ -1058,6 +1075,9 @@ SceneDesc parseTable(toml::table& root, const std::string& path, const std::vect
   ledger.check();
   p.out.path = path;
   p.out.overrides = overrides;
+  p.out.physicsTables = physicsTablesOf(root);
+  // The bounce limit as parsed: a default written out is the same physics.
+  p.out.physicsTables["simulation"] = "max_bounces = " + std::to_string(p.out.simulation.maxBounces) + "\n";
   return std::move(p.out);
 }
 

@@ -1,11 +1,13 @@
 #include "glint/studies/array.h"
 
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 
 #include "glint/optics/error.h"
 #include "glint/raytrace/sweep.h"
 #include "glint/scenes/build.h"
+#include "glint/studies/files.h"
 
 namespace glint::studies {
 
@@ -116,6 +118,31 @@ void checkModelFor(const localizer::CalibratedModel& m, const localizer::Array& 
     if ((m.emitters[i] - a.emitters[i]).norm() > 1e-6 || (m.receivers[i] - a.receivers[i]).norm() > 1e-6)
       throw InputError(label + ": sensors[" + std::to_string(i) + "]: " + a.names[i] +
                        " is not where the scene puts it (the model was calibrated for another layout)");
+}
+
+std::map<std::string, std::string> physicsDigest(const scenes::SceneDesc& d) {
+  std::map<std::string, std::string> out;
+  for (const auto& [table, text] : d.physicsTables) out[table] = sha256Hex(text);
+  return out;
+}
+
+std::string modelSceneWarning(const localizer::CalibratedModel& m, const scenes::SceneDesc& d, const std::string& label) {
+  if (m.sceneTables.empty()) return {};
+  const std::map<std::string, std::string> mine = physicsDigest(d);
+  std::vector<std::string> differ;
+  for (const auto& [table, sha] : mine) {
+    const auto it = m.sceneTables.find(table);
+    if (it == m.sceneTables.end() || it->second != sha) differ.push_back(table);
+  }
+  for (const auto& [table, sha] : m.sceneTables)
+    if (!mine.count(table)) differ.push_back(table);
+  if (differ.empty()) return {};
+  std::sort(differ.begin(), differ.end());
+  std::string names;
+  for (const auto& t : differ) names += (names.empty() ? "" : ", ") + t;
+  return label + " was calibrated on a scene whose " + names + (differ.size() > 1 ? " tables are" : " table is") + " not " + d.path +
+         "'s (compared as written, after --set): its powers are the calibration's light, not this scene's (glint calibrate this "
+         "scene for its own)";
 }
 
 namespace {

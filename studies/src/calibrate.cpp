@@ -79,6 +79,7 @@ CalibrationResult runCalibration(const scenes::SceneDesc& d, const CalibrateOpti
                        std::to_string(d.simulation.seed) + ", " + std::to_string(r.samples) + " samples, " +
                        std::to_string(nodes) + " positions" + (heldOut ? " + " + std::to_string(heldOut) + " held out" : std::string()) + ", streams from 2^32";
   r.model.gainKnown = o.gainKnown;
+  r.model.sceneTables = physicsDigest(d);
   for (std::size_t k = 0; k < a.size() * a.size(); ++k) r.usable += r.model.usable(k);
   const std::size_t need = o.gainKnown ? 3 : 4;  // the unknowns: the position, and the gain unless known
   if (r.usable < need)

@@ -354,6 +354,7 @@ GapResult runGap(const scenes::SceneDesc& d, const GapOptions& o, GapStream* str
     r.calibratedFile = o.calibratedFile;
     r.calibratedForm = o.calibrated->form == localizer::CalibratedModel::Form::Table ? "table" : "parametric";
     r.calibratedProvenance = o.calibrated->provenance;
+    r.calibratedScene = modelSceneWarning(*o.calibrated, d, o.calibratedFile.empty() ? "the calibrated model" : o.calibratedFile);
     r.calibratedLo = o.calibrated->lo, r.calibratedHi = o.calibrated->hi;
     r.atCalibrationNodes = calibrationNodes(*o.calibrated, r.positions);
   }
@@ -400,6 +401,7 @@ std::string inPlaneWarning(const GapResult& r) {
 
 std::vector<std::string> gapWarnings(const GapResult& r) {
   std::vector<std::string> out;
+  if (!r.calibratedScene.empty()) out.push_back(r.calibratedScene);
   if (std::string w = inPlaneWarning(r); !w.empty()) out.push_back(std::move(w));
   for (const auto& e : r.entries)
     if (e.onBoxFace)

@@ -222,6 +222,7 @@ std::string gapSummaryJson(const GapResult& r) {
                               {"form", r.calibratedForm},
                               {"provenance", r.calibratedProvenance},
                               {"gap_positions_at_calibration_nodes", r.atCalibrationNodes}};
+    if (!r.calibratedScene.empty()) js["calibrated_model"]["scene_differs"] = r.calibratedScene;
   }
   js["reference_points"] = "error: against the object's reference point; surface_error: against the surface point nearest "
                            "the estimate; glint_error: against the mean of the pairs' glint points (the surface points "
@@ -500,6 +501,7 @@ void readSummary(const std::string& path, GapResult& r) {
       const auto& c = j["calibrated_model"];
       r.calibratedFile = c.value("file", ""), r.calibratedForm = c.value("form", ""), r.calibratedProvenance = c.value("provenance", "");
       r.atCalibrationNodes = c.value("gap_positions_at_calibration_nodes", std::size_t(0));
+      r.calibratedScene = c.value("scene_differs", "");
     }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": not a glint gap summary (" + std::string(e.what()) + ")");

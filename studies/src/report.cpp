@@ -335,6 +335,7 @@ void warningsSection(std::ostringstream& h, const scenes::SceneDesc& d, const Ga
     item(gap.atCalibrationNodes ? "The calibrated model is judged at " + std::to_string(gap.atCalibrationNodes) +
                                       " of its own calibration positions: those are not held out"
                                 : "The calibrated model is judged on positions held out from its calibration");
+  if (!gap.calibratedScene.empty()) item("The calibrated model " + gap.calibratedScene.substr(gap.calibratedScene.find(" was calibrated")));
   if (!n) h << "<li>none</li>\n";
   h << "</ul>\n";
 }

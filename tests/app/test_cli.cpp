@@ -1266,6 +1266,25 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
   // A model of another layout, or no model at all, is an input error.
   const std::string model = (scratch() / "cal_mouse4-lambert" / "model.json").string();
   const fs::path sim = scratch() / "cal_mouse4-lambert" / "sim";
+  // A model calibrated on another light (here another material) is used, with a warning; the
+  // gap study records it in summary.json.
+  {
+    const Result other = glint({"localize", src("scenes/mouse4-lambert.toml"), "--set", "material.reflectance=0.3", "--measurements",
+                                (sim / "measurements.csv").string(), "--model", model, "--out", (scratch() / "x.csv").string()});
+    EXPECT_EQ(other.code, 0) << other.err;
+    EXPECT_CONTAINS(other.err, "warning: localize: " + model + " was calibrated on a scene whose material table is not");
+    const fs::path g = scratch() / "cal_other";
+    const Result og = glint({"gap", src("scenes/mouse4-lambert.toml"), "--set", "material.reflectance=0.3", "--set",
+                             "gap.grid={ min = [5.0, 5.0, 4.0], max = [5.0, 5.0, 4.0], steps = [1, 1, 1] }", "--set",
+                             "simulation.samples=2000", "--calibrated", model, "--out", g.string()});
+    EXPECT_EQ(og.code, 0) << og.err;
+    EXPECT_CONTAINS(og.err, "warning: gap: " + model + " was calibrated on a scene whose material table is not");
+    const auto js = nlohmann::json::parse(slurp(g / "summary.json"));
+    EXPECT_CONTAINS(js["calibrated_model"].value("scene_differs", ""), "whose material table is not");
+    const auto same = nlohmann::json::parse(slurp(scratch() / "cal_mouse4-lambert" / "summary.json"));
+    EXPECT_FALSE(same["calibrated_model"].contains("scene_differs")) << "calibrated on the study's own scene";
+    fs::remove(scratch() / "x.csv");
+  }
   const Result moved = glint({"localize", src("scenes/mouse4-lambert.toml"), "--set", "sensors[0].position=[3.0,2.5,0.0]",
                               "--measurements", (sim / "measurements.csv").string(), "--model", model, "--out", (scratch() / "x.csv").string()});
   EXPECT_EQ(moved.code, 2);

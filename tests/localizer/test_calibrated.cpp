@@ -336,6 +336,22 @@ TEST(Calibrated, FileRoundTripAndBadFiles) {
   EXPECT_FALSE(l.usable(3));
   const Vec3 p(0.051, 0.047, 0.033);
   for (std::size_t k : {0u, 5u, 15u}) EXPECT_EQ(l.logPower(k, p), c.logPower(k, p)) << "bit-identical after the round trip";
+  {  // the calibration's scene, table by table, round trips (and is an object of texts)
+    CalibratedModel r = c;
+    r.sceneTables = {{"object", "ab12"}, {"material", "cd34"}};
+    std::ofstream(path, std::ios::binary) << calibratedModelJson(r);
+    EXPECT_EQ(loadCalibratedModel(path).sceneTables, r.sceneTables);
+    EXPECT_TRUE(l.sceneTables.empty()) << "no record: none read";
+    std::string t = calibratedModelJson(r);
+    t.replace(t.find("\"ab12\""), 6, "12");
+    std::ofstream(path, std::ios::binary) << t;
+    try {
+      loadCalibratedModel(path);
+      ADD_FAILURE() << "no error for a number in scene_tables_sha256";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("scene_tables_sha256.object must be a sha256 text"), std::string::npos) << e.what();
+    }
+  }
   const std::string text = calibratedModelJson(c);
   auto bad = [&](const std::string& from, const std::string& to, const std::string& want) {
     std::string t = text;

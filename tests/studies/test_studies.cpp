@@ -1129,3 +1129,28 @@ TEST(Sweep, ANoisyReadingThatOverflowsIsAnInputError) {
         << e.what();
   }
 }
+
+TEST(CalibratedModel, RecordsTheSceneItsLightCameFromAndWarnsOfAnother) {
+  // glint calibrate records each physics table of its scene; a scene whose object, material or
+  // optics are written otherwise gets a warning naming those tables, and a change that does not
+  // touch a pair's power (samples, sweeps, noise, seed) none.
+  const std::string path = src("scenes/mouse4-lambert.toml");
+  const scenes::SceneDesc d = scenes::parseSceneFile(path);
+  localizer::CalibratedModel m;
+  m.sceneTables = studies::physicsDigest(d);
+  for (const char* t : {"object", "material", "emitter", "receiver", "sensors", "simulation", "units"}) EXPECT_TRUE(m.sceneTables.count(t)) << t;
+  for (const char* t : {"positions", "gap", "calibration", "noise"}) EXPECT_FALSE(m.sceneTables.count(t)) << t;
+  auto warning = [&](const std::vector<std::string>& sets) { return studies::modelSceneWarning(m, scenes::parseSceneFile(path, sets), "M"); };
+  EXPECT_EQ(warning({}), "");
+  EXPECT_EQ(warning({"simulation.samples=7", "simulation.seed=9", "calibration.samples=5", "noise.read_noise_e=1.0",
+                     "positions.grid={ min = [5.0, 5.0, 4.0], max = [5.0, 5.0, 4.0], steps = [1, 1, 1] }"}),
+            "");
+  EXPECT_EQ(warning({"simulation.max_bounces=4"}), "") << "the default written out";
+  const std::string w = warning({"object.radius=3.0", "material.reflectance=0.3"});
+  EXPECT_NE(w.find("M was calibrated on a scene whose material, object tables are not " + path + "'s"), std::string::npos) << w;
+  EXPECT_NE(warning({"emitter.exponent=2.0"}).find("whose emitter table is not"), std::string::npos);
+  EXPECT_NE(warning({"simulation.max_bounces=2"}).find("whose simulation table is not"), std::string::npos);
+  EXPECT_NE(warning({"board.size=[10.0, 10.0]"}).find("whose board table is not"), std::string::npos) << "a table the calibration had not";
+  // A model without the record (an older file, another tool): nothing to compare.
+  EXPECT_EQ(studies::modelSceneWarning(localizer::CalibratedModel{}, scenes::parseSceneFile(path, {"object.radius=3.0"}), "M"), "");
+}

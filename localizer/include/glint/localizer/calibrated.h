@@ -22,6 +22,7 @@
 // parametric law is fitted to the positive readings, and the table holds a floor (a tenth of
 // the pair's smallest positive power) where the pair saw nothing.
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,9 @@ struct CalibratedModel {
   // so the localiser takes g = 1 unless told another gain, instead of estimating it.
   bool gainKnown = false;
   std::string provenance;                     // free text: scene, seed, samples
+  // The scene the model was calibrated on, table by table (the studies' record of what holds
+  // the light's physics: table name -> sha256 of its text); the localiser does not read it.
+  std::map<std::string, std::string> sceneTables;
 
   std::size_t size() const { return names.size(); }
   // relError[pair] and modelError[pair], 0 where the model carries none.

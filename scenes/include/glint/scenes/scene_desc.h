@@ -6,6 +6,7 @@
 #include <memory>
 #include <cstdint>
 #include <optional>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -195,6 +196,12 @@ private:
 struct SceneDesc {
   std::string path;                   // the scene file as given (a label for scenes parsed from text)
   std::string source;                 // the scene file's bytes, as parsed (before overrides)
+  // The light's physics as the file gives it, after the overrides: each top-level key but the
+  // ones that do not change a pair's power ([positions], [gap], [calibration], [noise],
+  // [readout]; of [simulation] only the bounce limit counts, as parsed), as its canonical TOML
+  // text (keys sorted). Equal texts: the same sensors, parts, materials, board, cover and
+  // bounce limit (a mesh is named by its path, not its bytes; a default written out differs).
+  std::map<std::string, std::string> physicsTables;
   LengthUnit units = LengthUnit::Metre;
   // The elements: [[sensors]] first, then [[emitters]], then [[receivers]], in file order.
   std::vector<SensorDesc> sensors;

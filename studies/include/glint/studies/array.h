@@ -2,6 +2,7 @@
 // The localisers' view of a scene (localizer/ never sees a scene): its sensor array, the
 // sensors' normals, the best common gain of a position, the methods named on a command line.
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -66,6 +67,14 @@ std::vector<const localizer::Method*> chooseMethods(const std::string& flag, con
 localizer::CalibratedModel loadModelFor(const std::string& path, const localizer::Array& a);
 // The same check of a model in memory; `label` names it in the message.
 void checkModelFor(const localizer::CalibratedModel& m, const localizer::Array& a, const std::string& label);
+// The sha256 of each of the scene's physics tables (scenes::SceneDesc::physicsTables): what
+// glint calibrate records in the model (CalibratedModel::sceneTables).
+std::map<std::string, std::string> physicsDigest(const scenes::SceneDesc& d);
+// A model whose recorded scene differs from d in some physics table (an object, material,
+// optics or board other than the calibration's; the sensors' places are checkModelFor's): a
+// warning naming those tables, for the localiser assumes the calibration's light. Empty when
+// every table agrees or the model has no record (a file of an older glint or another tool).
+std::string modelSceneWarning(const localizer::CalibratedModel& m, const scenes::SceneDesc& d, const std::string& label);
 
 // The warnings of a scene (with those of checkClearance when the loader put them there) and
 // of building its object (the mesh's findings), in order.

@@ -115,6 +115,7 @@ struct GapResult {
   std::vector<GapEntry> entries;       // one per (input, model, method) that ran
   // The calibrated model, when given.
   std::string calibratedFile, calibratedForm, calibratedProvenance;
+  std::string calibratedScene;  // modelSceneWarning of the model against the study's scene ("": the same light)
   Vec3 calibratedLo = Vec3::Zero(), calibratedHi = Vec3::Zero();  // its box (m)
   std::size_t atCalibrationNodes = 0;
   // With [noise] and a calibrated model: per position, the sqrt(trace) of the Cramer-Rao bound
