@@ -427,6 +427,8 @@ SliceCells sliceCells(const scenes::SceneDesc& d, const Slice& s) {
   if (ps.isGrid()) top = std::max(top, ps.gridMax_m().z());
   if (!(top > 0)) top = 0.5 * std::max(rect.width, rect.height);
   lo.z() = 0.15 * top, hi.z() = 1.5 * top;
+  if (s.within)
+    for (const int a : {hu, hv}) lo[a] = s.within->first[a], hi[a] = s.within->second[a];
   std::vector<Vec3>& pts = c.pts;
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < n; ++i) {
@@ -504,7 +506,27 @@ render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int rec
   return f;
 }
 
-CrlbMaps crlbMaps(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o) {
+namespace {
+
+Slice crlbSlice(const scenes::SceneDesc& d, Slice s, const CrlbOptions& o) {
+  if (s.within || !o.calibrated) return s;
+  Vec3 lo = o.calibrated->lo, hi = o.calibrated->hi;
+  for (const auto& sd : d.sensors) {
+    lo = lo.cwiseMin(sd.emitterPosition()).cwiseMin(sd.receiverPosition());
+    hi = hi.cwiseMax(sd.emitterPosition()).cwiseMax(sd.receiverPosition());
+  }
+  // Up the slice: the box's heights alone (a side view shows the sensor plane below them anyway).
+  lo.z() = o.calibrated->lo.z(), hi.z() = o.calibrated->hi.z();
+  const Vec3 pad = 0.1 * (hi - lo);
+  s.within = std::make_pair(Vec3(lo - pad), Vec3(hi + pad));
+  s.within->first.z() = std::max(s.within->first.z(), 0.5 * lo.z());
+  return s;
+}
+
+}  // namespace
+
+CrlbMaps crlbMaps(const scenes::SceneDesc& d, const Slice& given, const CrlbOptions& o) {
+  const Slice s = crlbSlice(d, given, o);
   const SliceCells cells = sliceCells(d, s);
   CrlbMaps m;
   m.sqrtTrace = m.gdop = cells.g;
@@ -529,7 +551,9 @@ CrlbMaps crlbMaps(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions&
 render::Figure crlbMapPlot(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o, int width, int height,
                            std::vector<std::string>* warnings) {
   const CrlbMaps m = crlbMaps(d, s, o);
-  const SliceCells cells = sliceCells(d, Slice{s.axis, s.level, 2});  // the axes only
+  Slice axesOnly = crlbSlice(d, s, o);
+  axesOnly.n = 2;
+  const SliceCells cells = sliceCells(d, axesOnly);  // the axes only
   const double unit = scenes::toMetres(1.0, d.units);
   const std::string u = scenes::unitName(d.units);
   render::Figure f(width, height);

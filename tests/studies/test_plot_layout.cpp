@@ -85,7 +85,7 @@ TEST(PlotLayout, IntensityCrlbAndLayoutPlots) {
     }
   }
   const scenes::SceneDesc tri = scene("scenes/tri-1pd.toml");
-  studies::Slice side{'y', 0.05, 7};
+  studies::Slice side{'y', 0.05, 7, std::nullopt};
   const auto boxes = studies::crlbMapPlot(tri, side, {}, 1800, 820).textBoxes();
   EXPECT_EQ(std::count_if(boxes.begin(), boxes.end(), [](const auto& b) { return b.text == "  L2, L3"; }), 2) << "one per panel";
   // tri-1pd with the gain unknown: 3 pairs for 4 unknowns, no bound anywhere; the panel says so.

@@ -1154,3 +1154,59 @@ TEST(CalibratedModel, RecordsTheSceneItsLightCameFromAndWarnsOfAnother) {
   // A model without the record (an older file, another tool): nothing to compare.
   EXPECT_EQ(studies::modelSceneWarning(localizer::CalibratedModel{}, scenes::parseSceneFile(path, {"object.radius=3.0"}), "M"), "");
 }
+
+// Against a calibrated model the CRLB map spans the model's box and the sensors across, the
+// box's heights up, a tenth wider each way (the bound is known in the box only); a slice's own
+// extent wins. Its cells are cramerRaoCalibrated's bound at their centres.
+TEST(Pictures, CrlbMapsAgainstACalibratedModelSpanItsBoxAndTheSensors) {
+  const scenes::SceneDesc d = scenes::parseSceneFile(src("scenes/mouse4.toml"));
+  const localizer::Array a = studies::arrayOf(d);
+  const Vec3 lo(0.03, 0.03, 0.02), hi(0.08, 0.09, 0.06);
+  const std::array<int, 3> steps{6, 7, 5};
+  localizer::CalibrationData data;
+  for (int k = 0; k < steps[2]; ++k)
+    for (int j = 0; j < steps[1]; ++j)
+      for (int i = 0; i < steps[0]; ++i)
+        data.positions.push_back(lo + Vec3(i * (hi.x() - lo.x()) / (steps[0] - 1), j * (hi.y() - lo.y()) / (steps[1] - 1),
+                                           k * (hi.z() - lo.z()) / (steps[2] - 1)));
+  const std::size_t n = a.size();
+  data.power.resize(Eigen::Index(data.positions.size()), Eigen::Index(n * n));
+  for (std::size_t q = 0; q < data.positions.size(); ++q)
+    for (std::size_t k = 0; k < n * n; ++k) {
+      const Vec3& p = data.positions[q];
+      const double s = (p - a.emitters[k / n]).norm() + (p - a.receivers[k % n]).norm();
+      data.power(Eigen::Index(q), Eigen::Index(k)) = 1e-9 / (s * s);
+    }
+  data.stderr_ = 1e-3 * data.power;
+  const localizer::CalibratedModel m = localizer::fitCalibratedTable(a, studies::sensorNormals(d), data, lo, hi, steps);
+  studies::CrlbOptions o;
+  o.noise.rel = 0.01;
+  o.calibrated = &m;
+  studies::Slice sl = studies::defaultSlice(d);
+  sl.level = 0.04, sl.n = 20;
+  const studies::CrlbMaps maps = studies::crlbMaps(d, sl, o);
+  Vec3 xlo = lo, xhi = hi;
+  for (const auto& s : d.sensors) xlo = xlo.cwiseMin(s.position_m), xhi = xhi.cwiseMax(s.position_m);
+  const double unit = scenes::toMetres(1.0, d.units);
+  EXPECT_NEAR(maps.sqrtTrace.x0 * unit, xlo.x() - 0.1 * (xhi.x() - xlo.x()), 1e-12);
+  EXPECT_NEAR(maps.sqrtTrace.x1 * unit, xhi.x() + 0.1 * (xhi.x() - xlo.x()), 1e-12);
+  EXPECT_NEAR(maps.sqrtTrace.y0 * unit, xlo.y() - 0.1 * (xhi.y() - xlo.y()), 1e-12);
+  EXPECT_NEAR(maps.sqrtTrace.y1 * unit, xhi.y() + 0.1 * (xhi.y() - xlo.y()), 1e-12);
+  EXPECT_EQ(maps.gdop.x0, maps.sqrtTrace.x0);
+  std::size_t known = 0;
+  for (int c = 0; c < 400; ++c) {
+    const Vec3 p(maps.sqrtTrace.xc(c % 20) * unit, maps.sqrtTrace.yc(c / 20) * unit, 0.04);
+    const double v = maps.sqrtTrace.v[std::size_t(c)];
+    const bool inBox = (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
+    EXPECT_EQ(std::isfinite(v), inBox) << c;
+    if (!inBox) continue;
+    ++known;
+    const localizer::Crlb b = localizer::cramerRaoCalibrated(m, a, p, [](std::size_t, double P) { return 0.01 * P; }, true);
+    EXPECT_NEAR(v, b.sqrtTrace, 1e-12 * b.sqrtTrace) << c;
+  }
+  EXPECT_GT(known, 100u) << "a quarter of the map or more is the box";
+  sl.within = std::make_pair(Vec3(0.0, 0.0, 0.0), Vec3(0.2, 0.1, 0.0));
+  const studies::CrlbMaps own = studies::crlbMaps(d, sl, o);
+  EXPECT_NEAR(own.sqrtTrace.x1 * unit, 0.2, 1e-12);
+  EXPECT_NEAR(own.sqrtTrace.y1 * unit, 0.1, 1e-12);
+}

@@ -82,6 +82,9 @@ struct Slice {
   char axis = 'z';
   double level = 0;
   int n = 41;
+  // The cells' extent in the slice's two free axes (metres, the box's other axis ignored);
+  // unset: the sensor plane's rectangle across, 0.15x to 1.5x the sweep's height up.
+  std::optional<std::pair<Vec3, Vec3>> within;
 };
 std::optional<Slice> parseSlice(const std::string& text, scenes::LengthUnit unit);  // "z=3" in scene units
 Slice defaultSlice(const scenes::SceneDesc& d);
@@ -96,6 +99,8 @@ struct CrlbMaps {
   // Fisher matrix: 3 pairs for 4 unknowns"); empty when some cell has one.
   std::string sqrtTraceNote, gdopNote;
 };
+// Against a calibrated model, a slice without its own extent spans the model's box and the
+// sensors across and the box's heights up (where the bound is known), a tenth wider each way.
 CrlbMaps crlbMaps(const scenes::SceneDesc& d, const Slice& s, const CrlbOptions& o);
 // Both maps side by side, log colour scales, sensors marked.
 // A panel with no value at any cell says why across it, and the sentence is appended to
