@@ -4,6 +4,7 @@
 
 #include "cli.h"
 #include "commands.h"
+#include "glint/studies/localize.h"
 #include "glint/studies/parallel.h"
 #include "glint/studies/simulate.h"
 
@@ -62,6 +63,13 @@ Action addSimulate(CLI::App& app) {
     if (const std::string miss = studies::targetMissesSentence(d, s.misses, s.rows, so.targetRelError,
                                                                       so.samples.value_or(d.simulation.samples)); !miss.empty())
       std::cerr << "warning: simulate: " << miss << " (meta.json target_rel_error_missed)\n";
+    if (const auto ideal = scenes::idealModelOf(model))
+      if (const std::string g = studies::defaultGainSentence(d, *ideal == optics::IdealModel::Sum ? localizer::ForwardModel::Sum
+                                                                                                   : localizer::ForwardModel::Product);
+          !g.empty())
+        std::cerr << "warning: simulate: " << g << ": the measured column is the reading of no real board; set simulation.gain "
+                  << "(glint gap fits it per position: pairs.csv's gain_" << (*ideal == optics::IdealModel::Sum ? "sum" : "product")
+                  << " column)\n";
     if (const std::int64_t bad = s.budget.nonFiniteTotal(); bad > 0)
       std::cerr << "warning: simulate: " << bad << " Monte Carlo samples or deterministic terms met a NaN or an infinity; those values were dropped "
                 << "(meta.json non_finite_samples, per emitter)\n";

@@ -267,7 +267,7 @@ def test_crlb_against_a_calibrated_model_at_the_scenes_noise_equals_the_command_
         glint.crlb(glint.Scene.load(MOUSE4), noise="scene")
     # Against an ideal model at the default gain the scene's noise bounds no real board: a warning,
     # as glint crlb prints; with the board's gain none.
-    with pytest.warns(RuntimeWarning, match=r"crlb: the scene's \[noise\] against the ideal sum model at simulation.gain = 1 W m\^2"):
+    with pytest.warns(RuntimeWarning, match=r"crlb: the scene's \[noise\] on the ideal sum model at simulation.gain = 1 W m\^2"):
         glint.crlb(scene, noise="scene")
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -326,32 +326,40 @@ CrlbOptions crlbOptionsFor(const scenes::SceneDesc& d, const std::string& noise,
   return crlbOptionsOf(d, nc, unknown, ideal.value_or(localizer::ForwardModel::Sum), cal ? &*cal : nullptr);
 }
 
-std::string crlbGainWarning(const scenes::SceneDesc& d, const CrlbOptions& o) {
-  if (!o.sigma || o.calibrated || d.simulation.gainGiven || d.positions.size() == 0) return {};
+std::string defaultGainSentence(const scenes::SceneDesc& d, localizer::ForwardModel model) {
+  if (!d.noise || d.simulation.gainGiven || d.positions.size() == 0) return {};
   const localizer::Array a = arrayOf(d);
+  const localizer::SigmaOfReading sigma = sceneReadingSigma(d);
+  const double gain = d.simulation.gain;
   const Vec3 p = d.positions.at(0);
   std::vector<std::pair<double, double>> powers;  // (P, sigma / P) of every measured pair
   for (std::size_t e = 0; e < a.size(); ++e)
     for (std::size_t r = 0; r < a.size(); ++r) {
       if (!a.measures(e, r)) continue;
       const double de = (p - a.emitters[e]).norm(), dr = (p - a.receivers[r]).norm();
-      const double P = o.model == localizer::ForwardModel::Sum ? o.gain / ((de + dr) * (de + dr)) : o.gain / (de * de * dr * dr);
-      if (std::isfinite(P) && P > 0) powers.push_back({P, o.sigma(r, P) / P});
+      const double P = model == localizer::ForwardModel::Sum ? gain / ((de + dr) * (de + dr)) : gain / (de * de * dr * dr);
+      if (std::isfinite(P) && P > 0) powers.push_back({P, sigma(r, P) / P});
     }
   if (powers.empty()) return {};
   std::sort(powers.begin(), powers.end());
   const auto& [P, rel] = powers[powers.size() / 2];
-  const bool sum = o.model == localizer::ForwardModel::Sum;
+  const bool sum = model == localizer::ForwardModel::Sum;
   auto g3 = [](double v) {
     char b[32];
     std::snprintf(b, sizeof b, "%.3g", v);
     return std::string(b);
   };
-  return std::string("the scene's [noise] against the ideal ") + (sum ? "sum" : "product") +
-         " model at simulation.gain = 1 W m^" + (sum ? "2" : "4") +
-         ", the default, not a board's gain: its powers are about " + g3(P) + " W at the first position (median pair), where the "
-         "photodiode's noise is " + g3(rel) + " of the power: the bound holds for no real board. Set simulation.gain "
-         "(glint gap fits it per position: pairs.csv's gain_" + (sum ? "sum" : "product") +
+  return std::string("the scene's [noise] on the ideal ") + (sum ? "sum" : "product") + " model at simulation.gain = " + g3(gain) +
+         " W m^" + (sum ? "2" : "4") + ", the default, not a board's gain: its powers are about " + g3(P) +
+         " W at the first position (median pair), where the photodiode's noise is " + g3(rel) + " of the power";
+}
+
+std::string crlbGainWarning(const scenes::SceneDesc& d, const CrlbOptions& o) {
+  if (!o.sigma || o.calibrated) return {};
+  const std::string s = defaultGainSentence(d, o.model);
+  if (s.empty()) return {};
+  return s + ": the bound holds for no real board. Set simulation.gain (glint gap fits it per position: pairs.csv's gain_" +
+         (o.model == localizer::ForwardModel::Sum ? "sum" : "product") +
          " column) or bound a calibrated model (--model MODEL.json, glint calibrate)";
 }
 

@@ -1248,7 +1248,7 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
     // gives powers of tens of watts, so the command warns (and not with the gain set, or rel=).
     const Result ideal = glint({"crlb", src("scenes/mouse4-lambert.toml"), "--noise", "scene", "--out", (out / "ideal.csv").string()});
     EXPECT_EQ(ideal.code, 0) << ideal.err;
-    EXPECT_CONTAINS(ideal.err, "warning: crlb: the scene's [noise] against the ideal sum model at simulation.gain = 1 W m^2, the default");
+    EXPECT_CONTAINS(ideal.err, "warning: crlb: the scene's [noise] on the ideal sum model at simulation.gain = 1 W m^2, the default");
     EXPECT_CONTAINS(ideal.err, "the bound holds for no real board");
     for (const auto& extra : {std::vector<std::string>{"--noise", "scene", "--set", "simulation.gain=5e-11"},
                                                  std::vector<std::string>{"--noise", "rel=0.01"},
@@ -1261,7 +1261,20 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
     }
     const Result plotIdeal = glint({"plot", "crlb", src("scenes/mouse4-lambert.toml"), "--noise", "scene", "--out", (out / "ideal.png").string()});
     EXPECT_EQ(plotIdeal.code, 0) << plotIdeal.err;
-    EXPECT_CONTAINS(plotIdeal.err, "warning: plot crlb: the scene's [noise] against the ideal sum model at simulation.gain = 1 W m^2");
+    EXPECT_CONTAINS(plotIdeal.err, "warning: plot crlb: the scene's [noise] on the ideal sum model at simulation.gain = 1 W m^2");
+    // glint simulate's measured column of an ideal model is drawn at the same powers.
+    const Result simIdeal = glint({"simulate", src("scenes/mouse4-lambert.toml"), "--model", "ideal-sum", "--out", (out / "si").string()});
+    EXPECT_EQ(simIdeal.code, 0) << simIdeal.err;
+    EXPECT_CONTAINS(simIdeal.err, "warning: simulate: the scene's [noise] on the ideal sum model at simulation.gain = 1 W m^2, the default");
+    EXPECT_CONTAINS(simIdeal.err, "the measured column is the reading of no real board");
+    for (const auto& extra : {std::vector<std::string>{"--model", "ideal-sum", "--set", "simulation.gain=5e-11"},
+                              std::vector<std::string>{"--model", "raytrace", "--set", "simulation.samples=500"}}) {
+      std::vector<std::string> args = {"simulate", src("scenes/mouse4-lambert.toml"), "--out", (out / "si").string()};
+      args.insert(args.end(), extra.begin(), extra.end());
+      const Result r = glint(args);
+      EXPECT_EQ(r.code, 0) << r.err;
+      EXPECT_EQ(r.err.find("warning"), std::string::npos) << extra[1] << ": " << r.err;
+    }
   }
   // A model of another layout, or no model at all, is an input error.
   const std::string model = (scratch() / "cal_mouse4-lambert" / "model.json").string();

@@ -151,6 +151,10 @@ CrlbOptions crlbOptionsOf(const scenes::SceneDesc& d, const NoiseChoice& noise, 
 // scene's default (simulation.gain not given) a warning saying so, with the power and the
 // relative noise it implies at the first position; empty otherwise.
 std::string crlbGainWarning(const scenes::SceneDesc& d, const CrlbOptions& o);
+// The part of that warning that any use of the scene's [noise] on an ideal model's powers shares
+// (glint simulate's measured column too): the default gain, the median pair's power and its
+// relative noise at the first position; empty with the gain given or without [noise].
+std::string defaultGainSentence(const scenes::SceneDesc& d, localizer::ForwardModel model);
 // localizer::cramerRao (cramerRaoCalibrated with o.calibrated) at every position; a position on or below a planar array's plane
 // (ArrayPlane::onOrBehind) gets no bound and no GDOP, with the note saying so.
 CrlbResult crlbOver(const localizer::Array& a, const std::vector<Vec3>& positions, const CrlbOptions& o);
