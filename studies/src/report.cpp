@@ -106,10 +106,12 @@ struct Pictures {
   std::string overlayReadings;  // what the overlays' estimates were computed from
   std::string objectCaption;    // snapshot-object.png's
   std::string precision;        // the precision section's paragraph
+  std::string precisionCaption; // crlb's
 };
 
 // The report's Cramer-Rao bound. With the scene's [noise] and the gap study's calibrated model
-// still readable and unchanged (its provenance the one summary.json records), the bound
+// still readable, unchanged (its provenance the one summary.json records) and of this scene's
+// light (modelSceneWarning), the bound
 // against that model at the scene's noise, as `glint plot crlb --noise scene --model MODEL`
 // draws it, with its figures at the gap study's positions; otherwise the ideal sum model at
 // 1 % noise, gain unknown. Not copyable: options.calibrated points into cal.
@@ -149,6 +151,11 @@ void choosePrecision(const scenes::SceneDesc& d, const GapResult& gap, Precision
     p.cal.reset();
     return idealPrecision(d, " The gap study's calibrated model " + esc(file) + " has changed since the study ran (its provenance is "
                              "not the one summary.json records), so its bound at the scene's <code>[noise]</code> is not drawn here.", p);
+  }
+  if (const std::string w = modelSceneWarning(*p.cal, d, file); !w.empty()) {
+    p.cal.reset();
+    return idealPrecision(d, " The gap study's calibrated model is not of this scene's light, so its bound is not this board's and is "
+                             "not drawn here: " + esc(w) + ".", p);
   }
   p.options = crlbOptionsOf(d, parseNoiseChoice("--noise", "scene", d), std::nullopt, localizer::ForwardModel::Sum, &*p.cal);
   const CrlbResult at = crlbOver(arrayOf(d), gap.positions, p.options);
@@ -257,6 +264,9 @@ Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const G
   Precision prec;
   choosePrecision(d, gap, prec);
   out.precision = prec.html;
+  out.precisionCaption = prec.cal ? "sqrt(trace CRLB) in mm against the calibrated model (left) and GDOP (right) at the intensity maps' "
+                                    "height, over the calibrated box and the sensors, sensors marked."
+                                  : "sqrt(trace CRLB) in mm (left) and GDOP (right) over the intensity maps' slice, sensors marked.";
   Slice cs = defaultSlice(d);
   cs.n = 25;
   writeFigure("crlb", crlbMapPlot(d, cs, prec.options, 1800, 820));
@@ -335,7 +345,7 @@ void warningsSection(std::ostringstream& h, const scenes::SceneDesc& d, const Ga
     item(gap.atCalibrationNodes ? "The calibrated model is judged at " + std::to_string(gap.atCalibrationNodes) +
                                       " of its own calibration positions: those are not held out"
                                 : "The calibrated model is judged on positions held out from its calibration");
-  if (!gap.calibratedScene.empty()) item("The calibrated model " + gap.calibratedScene.substr(gap.calibratedScene.find(" was calibrated")));
+  if (!gap.calibratedScene.empty()) item("The calibrated localiser's model: " + gap.calibratedScene);
   if (!n) h << "<li>none</li>\n";
   h << "</ul>\n";
 }
@@ -398,7 +408,7 @@ std::string reportPage(const scenes::SceneDesc& d, const GapResult& gap, const G
                                           "(the scale in each panel's title).");
   }
   h << "<h2 id=\"precision\">Precision</h2>\n" << pics.precision;
-  fig("crlb" + pics.ext, "sqrt(trace CRLB) in mm (left) and GDOP (right) over the intensity maps' slice, sensors marked.");
+  fig("crlb" + pics.ext, pics.precisionCaption);
   h << "<h2 id=\"layout\">Layout</h2>\n";
   fig("layout" + pics.ext, "Sensors, their triangles and circumcentres, and the intersection curves through the first sweep position "
                     "projected on the sensor plane (000 Fig. 6, 10).");

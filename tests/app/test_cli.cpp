@@ -1294,6 +1294,20 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
     EXPECT_CONTAINS(og.err, "warning: gap: " + model + " was calibrated on a scene whose material table is not");
     const auto js = nlohmann::json::parse(slurp(g / "summary.json"));
     EXPECT_CONTAINS(js["calibrated_model"].value("scene_differs", ""), "whose material table is not");
+    // The report lists it, and draws no bound against a model of another light.
+    const fs::path rep = scratch() / "cal_other_report";
+    fs::remove_all(rep);
+    fs::create_directories(rep);
+    fs::copy(g, rep / "gap", fs::copy_options::recursive);
+    const Result rr = glint({"report", src("scenes/mouse4-lambert.toml"), "--set", "material.reflectance=0.3", "--set",
+                             "gap.grid={ min = [5.0, 5.0, 4.0], max = [5.0, 5.0, 4.0], steps = [1, 1, 1] }", "--set",
+                             "simulation.samples=2000", "--out", rep.string(), "--width", "200"});
+    EXPECT_EQ(rr.code, 0) << rr.err;
+    EXPECT_CONTAINS(rr.out, "reusing the gap study");
+    const std::string html = slurp(rep / "report.html");
+    EXPECT_CONTAINS(html, "<li>The calibrated localiser's model: ");
+    EXPECT_CONTAINS(html, "calibrated model is not of this scene's light");
+    EXPECT_CONTAINS(html, "1 % of the power");
     const auto same = nlohmann::json::parse(slurp(scratch() / "cal_mouse4-lambert" / "summary.json"));
     EXPECT_FALSE(same["calibrated_model"].contains("scene_differs")) << "calibrated on the study's own scene";
     fs::remove(scratch() / "x.csv");
