@@ -258,7 +258,7 @@ def test_crlb_against_a_calibrated_model_at_the_scenes_noise_equals_the_command_
     assert outside.sum() == 9 and not c["ok"][outside].any() and c["ok"][~outside].all()
     assert set(c["note"][outside]) == {"outside the calibrated box, where the model is not known"}
     # A model calibrated on another light: used, with a warning naming the table.
-    with pytest.warns(RuntimeWarning, match=r"crlb: model was calibrated on a scene whose material table is not"):
+    with pytest.warns(RuntimeWarning, match=r"crlb: model was calibrated on a scene whose material differs from"):
         glint.crlb(glint.Scene.load(LAMBERT, overrides=[grid, "material.reflectance=0.3"]), noise="scene", model=tmp_path / "model.json")
     # Known gain: a smaller bound (one unknown fewer), as the Schur complement says.
     known = glint.crlb(scene, noise="scene", model=tmp_path / "model.json", gain="known")

@@ -8,6 +8,7 @@
 #include "glint/raytrace/sweep.h"
 #include "glint/scenes/build.h"
 #include "glint/studies/files.h"
+#include "glint/studies/sweep.h"
 
 namespace glint::studies {
 
@@ -123,6 +124,7 @@ void checkModelFor(const localizer::CalibratedModel& m, const localizer::Array& 
 std::map<std::string, std::string> physicsDigest(const scenes::SceneDesc& d) {
   std::map<std::string, std::string> out;
   for (const auto& [table, text] : d.physicsTables) out[table] = sha256Hex(text);
+  out["files"] = sha256Hex(sceneFilesFingerprint(d));  // the meshes, BRDF tables and patterns it reads, by their bytes
   return out;
 }
 
@@ -139,10 +141,12 @@ std::string modelSceneWarning(const localizer::CalibratedModel& m, const scenes:
   if (differ.empty()) return {};
   std::sort(differ.begin(), differ.end());
   std::string names;
-  for (const auto& t : differ) names += (names.empty() ? "" : ", ") + t;
-  return label + " was calibrated on a scene whose " + names + (differ.size() > 1 ? " tables are" : " table is") + " not " + d.path +
-         "'s (compared as written, after --set): its powers are the calibration's light, not this scene's (glint calibrate this "
-         "scene for its own)";
+  for (const auto& t : differ)
+    names += (names.empty() ? "" : ", ") + (t == "files" ? std::string("files (meshes, BRDF tables, patterns)") : t);
+  const bool plural = differ.size() > 1 || differ.front() == "files";
+  return label + " was calibrated on a scene whose " + names + (plural ? " differ" : " differs") + " from " + d.path +
+         "'s (tables compared as written, after --set; files by their bytes): its powers are the calibration's light, not this "
+         "scene's (glint calibrate this scene for its own)";
 }
 
 namespace {

@@ -84,7 +84,11 @@ void Sweep::finish() {
 std::string sceneFingerprint(const scenes::SceneDesc& d) {
   std::string s = "scene " + sha256Hex(d.source) + " overrides";
   for (const auto& ov : d.overrides) s += " " + ov;
-  s += " mesh " + (scenes::isMesh(d.object.shape) ? sha256File(d.object.meshPath) : std::string("none"));
+  return s + sceneFilesFingerprint(d);
+}
+
+std::string sceneFilesFingerprint(const scenes::SceneDesc& d) {
+  std::string s = " mesh " + (scenes::isMesh(d.object.shape) ? sha256File(d.object.meshPath) : std::string("none"));
   // The files the scene reads besides itself: the fixed objects' meshes, measured BRDF tables.
   for (const auto& f : d.fixedObjects)
     if (scenes::isMesh(f.object.shape)) s += " fixed-mesh " + std::to_string(f.index) + " " + sha256File(f.object.meshPath);

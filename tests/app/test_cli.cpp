@@ -1285,15 +1285,15 @@ TEST(CliGap, CalibratedLocaliserBeatsTheIdealModelOnHeldOutPositions) {
     const Result other = glint({"localize", src("scenes/mouse4-lambert.toml"), "--set", "material.reflectance=0.3", "--measurements",
                                 (sim / "measurements.csv").string(), "--model", model, "--out", (scratch() / "x.csv").string()});
     EXPECT_EQ(other.code, 0) << other.err;
-    EXPECT_CONTAINS(other.err, "warning: localize: " + model + " was calibrated on a scene whose material table is not");
+    EXPECT_CONTAINS(other.err, "warning: localize: " + model + " was calibrated on a scene whose material differs from");
     const fs::path g = scratch() / "cal_other";
     const Result og = glint({"gap", src("scenes/mouse4-lambert.toml"), "--set", "material.reflectance=0.3", "--set",
                              "gap.grid={ min = [5.0, 5.0, 4.0], max = [5.0, 5.0, 4.0], steps = [1, 1, 1] }", "--set",
                              "simulation.samples=2000", "--calibrated", model, "--out", g.string()});
     EXPECT_EQ(og.code, 0) << og.err;
-    EXPECT_CONTAINS(og.err, "warning: gap: " + model + " was calibrated on a scene whose material table is not");
+    EXPECT_CONTAINS(og.err, "warning: gap: " + model + " was calibrated on a scene whose material differs from");
     const auto js = nlohmann::json::parse(slurp(g / "summary.json"));
-    EXPECT_CONTAINS(js["calibrated_model"].value("scene_differs", ""), "whose material table is not");
+    EXPECT_CONTAINS(js["calibrated_model"].value("scene_differs", ""), "whose material differs from");
     // The report lists it, and draws no bound against a model of another light.
     const fs::path rep = scratch() / "cal_other_report";
     fs::remove_all(rep);

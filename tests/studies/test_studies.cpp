@@ -1147,12 +1147,24 @@ TEST(CalibratedModel, RecordsTheSceneItsLightCameFromAndWarnsOfAnother) {
             "");
   EXPECT_EQ(warning({"simulation.max_bounces=4"}), "") << "the default written out";
   const std::string w = warning({"object.radius=3.0", "material.reflectance=0.3"});
-  EXPECT_NE(w.find("M was calibrated on a scene whose material, object tables are not " + path + "'s"), std::string::npos) << w;
-  EXPECT_NE(warning({"emitter.exponent=2.0"}).find("whose emitter table is not"), std::string::npos);
-  EXPECT_NE(warning({"simulation.max_bounces=2"}).find("whose simulation table is not"), std::string::npos);
-  EXPECT_NE(warning({"board.size=[10.0, 10.0]"}).find("whose board table is not"), std::string::npos) << "a table the calibration had not";
+  EXPECT_NE(w.find("M was calibrated on a scene whose material, object differ from " + path + "'s"), std::string::npos) << w;
+  EXPECT_NE(warning({"emitter.exponent=2.0"}).find("whose emitter differs from"), std::string::npos);
+  EXPECT_NE(warning({"simulation.max_bounces=2"}).find("whose simulation differs from"), std::string::npos);
+  EXPECT_NE(warning({"board.size=[10.0, 10.0]"}).find("whose board differs from"), std::string::npos) << "a table the calibration had not";
   // A model without the record (an older file, another tool): nothing to compare.
   EXPECT_EQ(studies::modelSceneWarning(localizer::CalibratedModel{}, scenes::parseSceneFile(path, {"object.radius=3.0"}), "M"), "");
+  // The files a scene reads count by their bytes: a mesh edited under the same name.
+  const fs::path dir = scratch("light_files");
+  fs::create_directories(dir / "meshes");
+  spit(dir / "scene.toml", slurp(src("scenes/ball-and-bezel.toml")));
+  spit(dir / "meshes" / "bezel.obj", slurp(src("scenes/meshes/bezel.obj")));
+  const std::string scene = (dir / "scene.toml").string();
+  localizer::CalibratedModel b;
+  b.sceneTables = studies::physicsDigest(scenes::parseSceneFile(scene));
+  EXPECT_EQ(studies::modelSceneWarning(b, scenes::parseSceneFile(scene), "M"), "");
+  spit(dir / "meshes" / "bezel.obj", slurp(src("scenes/meshes/bezel.obj")) + "# edited\n");
+  const std::string edited = studies::modelSceneWarning(b, scenes::parseSceneFile(scene), "M");
+  EXPECT_NE(edited.find("M was calibrated on a scene whose files (meshes, BRDF tables, patterns) differ from " + scene + "'s"), std::string::npos) << edited;
 }
 
 // Against a calibrated model the CRLB map spans the model's box and the sensors across, the

@@ -200,7 +200,7 @@ struct SceneDesc {
   // ones that do not change a pair's power ([positions], [gap], [calibration], [noise],
   // [readout]; of [simulation] only the bounce limit counts, as parsed), as its canonical TOML
   // text (keys sorted). Equal texts: the same sensors, parts, materials, board, cover and
-  // bounce limit (a mesh is named by its path, not its bytes; a default written out differs).
+  // bounce limit (files are named by their paths here; a default written out differs).
   std::map<std::string, std::string> physicsTables;
   LengthUnit units = LengthUnit::Metre;
   // The elements: [[sensors]] first, then [[emitters]], then [[receivers]], in file order.

@@ -67,8 +67,9 @@ std::vector<const localizer::Method*> chooseMethods(const std::string& flag, con
 localizer::CalibratedModel loadModelFor(const std::string& path, const localizer::Array& a);
 // The same check of a model in memory; `label` names it in the message.
 void checkModelFor(const localizer::CalibratedModel& m, const localizer::Array& a, const std::string& label);
-// The sha256 of each of the scene's physics tables (scenes::SceneDesc::physicsTables): what
-// glint calibrate records in the model (CalibratedModel::sceneTables).
+// The sha256 of each of the scene's physics tables (scenes::SceneDesc::physicsTables) and,
+// as "files", of the files it reads (sceneFilesFingerprint: meshes, BRDF tables, patterns, by
+// their bytes): what glint calibrate records in the model (CalibratedModel::sceneTables).
 std::map<std::string, std::string> physicsDigest(const scenes::SceneDesc& d);
 // A model whose recorded scene differs from d in some physics table (an object, material,
 // optics or board other than the calibration's; the sensors' places are checkModelFor's): a

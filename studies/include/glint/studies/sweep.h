@@ -74,6 +74,9 @@ private:
 // What a run's outputs depend on besides its options: the scene file's bytes, the --set
 // overrides and the bytes of the mesh file it loads ("scene SHA overrides ... mesh SHA").
 std::string sceneFingerprint(const scenes::SceneDesc& d);
+// Its part for the files the scene reads besides itself (meshes, measured BRDF tables,
+// datasheet patterns): " mesh SHA ..." (" mesh none" and nothing more when it reads none).
+std::string sceneFilesFingerprint(const scenes::SceneDesc& d);
 // A traced sweep's fingerprint: "KIND", the scene's, the seed, samples, bounces and glint's version.
 std::string runFingerprint(const std::string& kind, const scenes::SceneDesc& d, std::int64_t samples);
 
