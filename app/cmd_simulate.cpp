@@ -64,9 +64,7 @@ Action addSimulate(CLI::App& app) {
                                                                       so.samples.value_or(d.simulation.samples)); !miss.empty())
       std::cerr << "warning: simulate: " << miss << " (meta.json target_rel_error_missed)\n";
     if (const auto ideal = scenes::idealModelOf(model))
-      if (const std::string g = studies::defaultGainSentence(d, *ideal == optics::IdealModel::Sum ? localizer::ForwardModel::Sum
-                                                                                                   : localizer::ForwardModel::Product);
-          !g.empty())
+      if (const std::string g = studies::defaultGainSentence(d, *ideal); !g.empty())
         std::cerr << "warning: simulate: " << g << ": the measured column is the reading of no real board; set simulation.gain "
                   << "(glint gap fits it per position: pairs.csv's gain_" << (*ideal == optics::IdealModel::Sum ? "sum" : "product")
                   << " column)\n";

@@ -1048,13 +1048,13 @@ struct Parser {
 
 // SceneDesc::physicsTables of the table the parser reads.
 std::map<std::string, std::string> physicsTablesOf(const toml::table& root) {
-  static const std::set<std::string> notPhysics{"positions", "gap", "calibration", "noise", "readout"};
+  // [simulation]'s physics, the bounce limit, parseTable records as parsed.
+  static const std::set<std::string> notPhysics{"positions", "gap", "calibration", "noise", "readout", "simulation"};
   std::map<std::string, std::string> out;
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
     if (notPhysics.count(key)) continue;
     toml::table one;
-    if (key == "simulation") continue;  // parseTable records its physics, the bounce limit, as parsed
     one.insert(key, v);
     std::ostringstream text;
     text << toml::toml_formatter(one);

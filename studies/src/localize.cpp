@@ -328,16 +328,14 @@ CrlbOptions crlbOptionsFor(const scenes::SceneDesc& d, const std::string& noise,
 
 std::string defaultGainSentence(const scenes::SceneDesc& d, localizer::ForwardModel model) {
   if (!d.noise || d.simulation.gainGiven || d.positions.size() == 0) return {};
-  const localizer::Array a = arrayOf(d);
   const localizer::SigmaOfReading sigma = sceneReadingSigma(d);
   const double gain = d.simulation.gain;
   const Vec3 p = d.positions.at(0);
   std::vector<std::pair<double, double>> powers;  // (P, sigma / P) of every measured pair
-  for (std::size_t e = 0; e < a.size(); ++e)
-    for (std::size_t r = 0; r < a.size(); ++r) {
-      if (!a.measures(e, r)) continue;
-      const double de = (p - a.emitters[e]).norm(), dr = (p - a.receivers[r]).norm();
-      const double P = model == localizer::ForwardModel::Sum ? gain / ((de + dr) * (de + dr)) : gain / (de * de * dr * dr);
+  for (std::size_t e = 0; e < d.sensors.size(); ++e)
+    for (std::size_t r = 0; r < d.sensors.size(); ++r) {
+      if (!d.measured(e, r)) continue;
+      const double P = raytrace::idealPower(d, model, p, e, r);
       if (std::isfinite(P) && P > 0) powers.push_back({P, sigma(r, P) / P});
     }
   if (powers.empty()) return {};
