@@ -14,6 +14,7 @@
 // time per path, so replay / floor bounds the efficiency any scalar engine can print on it.
 // Before timing, the loop's powers are checked against the ray tracer's on the same scene
 // (within 5 combined standard errors on every pair): the floor does all the estimator's work.
+// `draws_ns_per_path` (BM_LambertSpherePathDraws) is the part of it the draws alone take.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -165,6 +166,33 @@ void BM_LambertSpherePathFloor(benchmark::State& state) {
   }
   state.counters["floor_ns_per_path"] = seconds / double(paths) * 1e9;
 }
+// The floor's draws alone: the 12 scrambled Sobol' dimensions of each path (2 for the cone,
+// 2 per receiver's aperture point, 2 for the continuation), in the same batches.
+void BM_LambertSpherePathDraws(benchmark::State& state) {
+  const FloorScene s = floorScene();
+  const std::int64_t samples = 50 * glint::raytrace::TraceOptions{}.batchSize, batchSize = glint::raytrace::TraceOptions{}.batchSize;
+  const std::size_t dims = 2 + 2 * s.desc.sensors.size() + 2;
+  std::int64_t paths = 0;
+  double seconds = 0, acc = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::size_t k = 0; k < s.desc.sensors.size(); ++k)
+      for (std::int64_t first = 0, b = 0; first < samples; first += batchSize, ++b) {
+        glint::optics::Rng rng(s.desc.simulation.seed, 0, k, std::uint64_t(b) + 1);
+        glint::optics::SampleStream u(rng, glint::optics::SampleStream::Kind::Sobol);
+        for (std::int64_t i = 0; i < std::min(batchSize, samples - first); ++i) {
+          u.startSample(std::uint32_t(i));
+          for (std::size_t d = 0; d < dims; ++d) acc += u.uniform();
+        }
+      }
+    benchmark::DoNotOptimize(acc);
+    paths += samples * std::int64_t(s.desc.sensors.size());
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  state.counters["draws_ns_per_path"] = seconds / double(paths) * 1e9;
+}
+
 BENCHMARK(BM_LambertSpherePathFloor)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LambertSpherePathDraws)->Unit(benchmark::kMillisecond);
 
 }  // namespace
