@@ -31,6 +31,20 @@ int farExponent(const Array& a, const Measurements& m) {
   return std::abs(k) > kFar ? k & ~1 : 0;
 }
 
+// What a colocatedOnly method's refusal advises: the general methods, hanebeck only where it
+// can run (an unknown gain needs readings of four or more emitters, hanebeck.cpp).
+std::string generalMethods(const Array& a, const Measurements& m, const Options& o) {
+  std::size_t emitting = 0;
+  for (std::size_t e = 0; e < a.size(); ++e) {
+    bool any = false;
+    for (std::size_t r = 0; r < a.size() && !any; ++r) any = m.usable(e, r);
+    emitting += any;
+  }
+  if (o.gain || emitting >= 4) return "use hanebeck or ml";
+  return "use ml (hanebeck needs readings of four or more emitters with the gain unknown; " + std::to_string(emitting) +
+         (emitting == 1 ? " has any)" : " have any)");
+}
+
 }  // namespace
 
 Estimate Method::locate(const Array& a, const Measurements& m, const Options& o) const {
@@ -41,17 +55,16 @@ Estimate Method::locate(const Array& a, const Measurements& m, const Options& o)
     if (single > 0)
       return Estimate::fail(Status::Unsupported, name + " is derived for co-located emitters and receivers (000's sensor); " +
                                                      std::to_string(single) + " of this array's " + std::to_string(a.size()) +
-                                                     " elements are a lone emitter or receiver: use hanebeck or ml");
+                                                     " elements are a lone emitter or receiver: " + generalMethods(a, m, o));
   }
   if (colocatedOnly) {
     double apart = 0;
     for (std::size_t i = 0; i < a.size(); ++i) apart = std::max(apart, (a.emitters[i] - a.receivers[i]).norm());
     if (apart > 0 && apart > 1e-9 * a.diameter()) {  // the diameter (O(N^2)) only for an array that has offsets
-      char buf[200];
+      char buf[320];
       std::snprintf(buf, sizeof buf,
-                    "%s is derived for co-located emitters and receivers (000's sensor); this array's are up to %.3g m apart: "
-                    "use hanebeck or ml",
-                    name.c_str(), apart);
+                    "%s is derived for co-located emitters and receivers (000's sensor); this array's are up to %.3g m apart: %s",
+                    name.c_str(), apart, generalMethods(a, m, o).c_str());
       return Estimate::fail(Status::Unsupported, buf);
     }
   }

@@ -168,6 +168,26 @@ TEST(SeparateParts, HanebeckUsesTheExactFoci) {
   }
 }
 
+// The co-located closed forms refuse a separate-part layout and name the methods that can run
+// on it: hanebeck only where it can (with one LED, only with the gain known), ml always.
+TEST(SeparateParts, ClosedFormsRefusingALayoutNameWhatCanRunOnIt) {
+  const localizer::Array a = studies::arrayOf(scenes::parseSceneFile(src("scenes/1led-4pd.toml")));
+  const localizer::Measurements m = idealReadings(a, kProbe[0], 1.0);
+  localizer::Options known;
+  known.gain = 1.0;
+  for (const char* cf : {"spheroid", "sphere", "trilateration", "selig"}) {
+    SCOPED_TRACE(cf);
+    const localizer::Estimate u = localizer::findMethod(cf)->locate(a, m, localizer::Options{});
+    EXPECT_EQ(u.status, localizer::Status::Unsupported);
+    EXPECT_NE(u.note.find("use ml (hanebeck needs readings of four or more emitters with the gain unknown; 1 has any)"), std::string::npos)
+        << u.note;
+    EXPECT_EQ(localizer::findMethod("hanebeck")->locate(a, m, localizer::Options{}).status, localizer::Status::Insufficient);
+    const localizer::Estimate k = localizer::findMethod(cf)->locate(a, m, known);
+    EXPECT_NE(k.note.find("use hanebeck or ml"), std::string::npos) << k.note;
+    EXPECT_EQ(localizer::findMethod("hanebeck")->locate(a, m, known).status, localizer::Status::Ok);
+  }
+}
+
 // On a mirror plane of the photodiode square through the lone LED (x = 0 or y = 0) the
 // mirrored photodiodes give two symmetric readings for three symmetric unknowns (the in-plane
 // coordinate, z and the gain): the Jacobian's relative singular value is 0 there, and ml says
