@@ -454,24 +454,13 @@ SliceCells sliceCells(const scenes::SceneDesc& d, const Slice& s) {
 
 }  // namespace
 
-render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
-                               int height) {
-  SliceCells cells = sliceCells(d, s);
+namespace {
+
+// The map of one pair on the slice's cells: g holds its values (NaN where no object can be).
+render::Figure intensityFigure(const scenes::SceneDesc& d, const SliceCells& cells, const render::Grid2& g, int emitter, int receiver,
+                               const Slice& s, int width, int height) {
   const int ax = cells.ax, hu = cells.hu, hv = cells.hv;
-  const std::vector<Vec3>& pts = cells.pts;
-  render::Grid2& g = cells.g;
   const double unit = scenes::toMetres(1.0, d.units);
-  const std::size_t N = d.sensors.size();
-  const std::size_t k = std::size_t(emitter) * N + std::size_t(receiver);
-  if (d.simulation.model == scenes::SimulationModel::Raytrace) {
-    const SweepPowers sp =
-        tracePositions(d, scenes::PositionSet::fromList(pts), optics::streams::kIntensityMapPositions, d.simulation.samples, threads);
-    for (std::size_t i = 0; i < pts.size(); ++i) g.v.push_back(cells.valueAt(i, sp.power(Eigen::Index(i), Eigen::Index(k))));
-  } else {
-    const optics::IdealModel model = *scenes::idealModelOf(d.simulation.model);
-    for (std::size_t i = 0; i < pts.size(); ++i)
-      g.v.push_back(cells.valueAt(i, raytrace::idealPower(d, model, pts[i], std::size_t(emitter), std::size_t(receiver))));
-  }
   double vmin = 1e300, vmax = 0;
   for (double v : g.v)
     if (v > 0 && std::isfinite(v)) vmin = std::min(vmin, v), vmax = std::max(vmax, v);  // a cell on a sensor is infinite
@@ -504,6 +493,38 @@ render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int rec
                 scenes::simulationModelName(d.simulation.model));
   a.title(t);
   return f;
+}
+
+}  // namespace
+
+std::vector<render::Figure> intensityMapPlots(const scenes::SceneDesc& d, const std::vector<std::pair<int, int>>& pairs, const Slice& s,
+                                              int threads, int width, int height) {
+  const SliceCells cells = sliceCells(d, s);
+  const std::size_t N = d.sensors.size();
+  std::optional<SweepPowers> sp;  // a ray-traced scene: every pair of every cell, traced once
+  std::optional<optics::IdealModel> model;
+  if (d.simulation.model == scenes::SimulationModel::Raytrace)
+    sp = tracePositions(d, scenes::PositionSet::fromList(cells.pts), optics::streams::kIntensityMapPositions, d.simulation.samples,
+                        threads);
+  else
+    model = *scenes::idealModelOf(d.simulation.model);
+  std::vector<render::Figure> out;
+  for (const auto& [emitter, receiver] : pairs) {
+    render::Grid2 g = cells.g;
+    const std::size_t k = std::size_t(emitter) * N + std::size_t(receiver);
+    for (std::size_t i = 0; i < cells.pts.size(); ++i) {
+      const double v = sp ? sp->power(Eigen::Index(i), Eigen::Index(k))
+                          : raytrace::idealPower(d, *model, cells.pts[i], std::size_t(emitter), std::size_t(receiver));
+      g.v.push_back(cells.valueAt(i, v));
+    }
+    out.push_back(intensityFigure(d, cells, g, emitter, receiver, s, width, height));
+  }
+  return out;
+}
+
+render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
+                               int height) {
+  return std::move(intensityMapPlots(d, {{emitter, receiver}}, s, threads, width, height).front());
 }
 
 namespace {

@@ -252,8 +252,10 @@ Pictures writePictures(const scenes::SceneDesc& d, const GapResult& gap, const G
       out.mapCaptions[std::size_t(i)] = std::string(i ? "the last" : "the first") + " measured pair, " +
                                         d.sensors[out.maps[std::size_t(i)].first].name + " -> " + d.sensors[out.maps[std::size_t(i)].second].name;
   }
-  writeFigure("intensity-cross", intensityMapPlot(dm, int(out.maps[0].first), int(out.maps[0].second), s, o.threads, 1200, 900));
-  writeFigure("intensity-self", intensityMapPlot(dm, int(out.maps[1].first), int(out.maps[1].second), s, o.threads, 1200, 900));
+  const auto maps = intensityMapPlots(dm, {{int(out.maps[0].first), int(out.maps[0].second)}, {int(out.maps[1].first), int(out.maps[1].second)}}, s,
+                                o.threads, 1200, 900);
+  writeFigure("intensity-cross", maps[0]);
+  writeFigure("intensity-self", maps[1]);
   out.overlayPair = d.sensors[std::size_t(req.emitter)].name + " -> " + d.sensors[std::size_t(req.receiver)].name;
   if (out.traced) writeFigure("irradiance", irradianceMapPlot(d, 0, 48, o.threads, 1400, 800));
   for (const auto& [stem, fig] : gapPlots(gap, "raytrace", "sum", unit, un)) {

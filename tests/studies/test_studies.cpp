@@ -610,6 +610,27 @@ TEST(Gap, PairsCsvReadsBackAndItsExponentIsTheLeastSquaresSlope) {
   }
 }
 
+// The maps of several pairs from one trace of the slice are each pair's own map, byte for
+// byte (the traced powers are a pure function of seed, position, emitter and sample), for a
+// ray-traced and an ideal scene.
+TEST(Pictures, IntensityMapsOfSeveralPairsAreEachPairsOwnMap) {
+  for (const char* model : {"raytrace", "ideal-product"}) {
+    SCOPED_TRACE(model);
+    const scenes::SceneDesc d = scenes::parseSceneFile(src("scenes/mouse4-lambert.toml"), {std::string("simulation.model=") + model,
+                                                                                           "simulation.samples=300"});
+    studies::Slice sl = studies::defaultSlice(d);
+    sl.n = 6;
+    const std::vector<std::pair<int, int>> pairs = {{0, 1}, {0, 0}, {2, 3}};
+    const auto maps = studies::intensityMapPlots(d, pairs, sl, 2, 320, 240);
+    ASSERT_EQ(maps.size(), pairs.size());
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      const std::string one = studies::intensityMapPlot(d, pairs[i].first, pairs[i].second, sl, 1, 320, 240).encode(render::PlotFormat::Svg);
+      EXPECT_EQ(maps[i].encode(render::PlotFormat::Svg), one) << pairs[i].first << " -> " << pairs[i].second;
+      if (i > 0) EXPECT_NE(maps[i].encode(render::PlotFormat::Svg), maps[0].encode(render::PlotFormat::Svg));
+    }
+  }
+}
+
 // The CRLB map's GDOP panel at three cells against GDOP from finite differences of the range
 // sums of every measured pair, written here; the map covers the intensity map's slice.
 TEST(Pictures, CrlbMapsGdopIsTheRangeSumsDilution) {

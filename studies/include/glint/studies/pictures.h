@@ -90,6 +90,10 @@ std::optional<Slice> parseSlice(const std::string& text, scenes::LengthUnit unit
 Slice defaultSlice(const scenes::SceneDesc& d);
 render::Figure intensityMapPlot(const scenes::SceneDesc& d, int emitter, int receiver, const Slice& s, int threads, int width,
                                int height);
+// The maps of several (emitter, receiver) pairs on one slice, each the figure intensityMapPlot
+// draws; a ray-traced scene's cells are traced once for all of them.
+std::vector<render::Figure> intensityMapPlots(const scenes::SceneDesc& d, const std::vector<std::pair<int, int>>& pairs, const Slice& s,
+                                              int threads, int width, int height);
 // The Cramer-Rao bound (sqrt of the trace, metres) and GDOP (localizer/crlb.h) at the cells
 // of the slice the intensity map uses; NaN where the Fisher matrix (or the range sums'
 // Jacobian) is singular.
