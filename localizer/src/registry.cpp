@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "glint/localizer/frame.h"
 #include "glint/localizer/identifiability.h"
 #include "glint/localizer/methods.h"
 
@@ -32,8 +33,12 @@ int farExponent(const Array& a, const Measurements& m) {
 }
 
 // What a colocatedOnly method's refusal advises: the general methods, hanebeck only where it
-// can run (an unknown gain needs readings of four or more emitters, hanebeck.cpp).
+// can run (a planar array, not collinear; an unknown gain needs readings of four or more
+// emitters: hanebeck.cpp).
 std::string generalMethods(const Array& a, const Measurements& m, const Options& o) {
+  const PlaneFrame frame = PlaneFrame::of(a);
+  if (!frame.planar) return "use ml (hanebeck needs a planar array)";
+  if (frame.collinear) return "use ml (hanebeck needs sensors that are not collinear)";
   std::size_t emitting = 0;
   for (std::size_t e = 0; e < a.size(); ++e) {
     bool any = false;

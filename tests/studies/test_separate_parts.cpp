@@ -186,6 +186,13 @@ TEST(SeparateParts, ClosedFormsRefusingALayoutNameWhatCanRunOnIt) {
     EXPECT_NE(k.note.find("use hanebeck or ml"), std::string::npos) << k.note;
     EXPECT_EQ(localizer::findMethod("hanebeck")->locate(a, m, known).status, localizer::Status::Ok);
   }
+  // A photodiode 5 mm above the others: hanebeck's planar array is gone, gain known or not.
+  const localizer::Array raised =
+      studies::arrayOf(scenes::parseSceneFile(src("scenes/1led-4pd.toml"), {"receivers[0].position=[2.0, 2.0, 0.5]"}));
+  const localizer::Measurements mr = idealReadings(raised, kProbe[0], 1.0);
+  const localizer::Estimate r = localizer::findMethod("sphere")->locate(raised, mr, known);
+  EXPECT_NE(r.note.find("use ml (hanebeck needs a planar array)"), std::string::npos) << r.note;
+  EXPECT_EQ(localizer::findMethod("hanebeck")->locate(raised, mr, known).status, localizer::Status::Degenerate);
 }
 
 // On a mirror plane of the photodiode square through the lone LED (x = 0 or y = 0) the

@@ -626,7 +626,9 @@ TEST(Pictures, IntensityMapsOfSeveralPairsAreEachPairsOwnMap) {
     for (std::size_t i = 0; i < pairs.size(); ++i) {
       const std::string one = studies::intensityMapPlot(d, pairs[i].first, pairs[i].second, sl, 1, 320, 240).encode(render::PlotFormat::Svg);
       EXPECT_EQ(maps[i].encode(render::PlotFormat::Svg), one) << pairs[i].first << " -> " << pairs[i].second;
-      if (i > 0) EXPECT_NE(maps[i].encode(render::PlotFormat::Svg), maps[0].encode(render::PlotFormat::Svg));
+      if (i > 0) {
+        EXPECT_NE(maps[i].encode(render::PlotFormat::Svg), maps[0].encode(render::PlotFormat::Svg));
+      }
     }
   }
 }
