@@ -17,6 +17,7 @@
 // `draws_ns_per_path` (BM_LambertSpherePathDraws) is the part of it the draws alone take.
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -166,14 +167,20 @@ void BM_LambertSpherePathFloor(benchmark::State& state) {
   }
   state.counters["floor_ns_per_path"] = seconds / double(paths) * 1e9;
 }
+
 // The floor's draws alone: the 12 scrambled Sobol' dimensions of each path (2 for the cone,
 // 2 per receiver's aperture point, 2 for the continuation), in the same batches.
 void BM_LambertSpherePathDraws(benchmark::State& state) {
   const FloorScene s = floorScene();
   const std::int64_t samples = 50 * glint::raytrace::TraceOptions{}.batchSize, batchSize = glint::raytrace::TraceOptions{}.batchSize;
-  const std::size_t dims = 2 + 2 * s.desc.sensors.size() + 2;
+  constexpr std::size_t kDims = 12;  // a constant, so that the sums below live in registers
+  if (2 + 2 * s.desc.sensors.size() + 2 != kDims) {
+    state.SkipWithError("the bench scene has four receivers");
+    return;
+  }
   std::int64_t paths = 0;
-  double seconds = 0, acc = 0;
+  double seconds = 0;
+  std::array<double, kDims> acc{};  // one sum per dimension: no chain of additions through a sample's draws
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     for (std::size_t k = 0; k < s.desc.sensors.size(); ++k)
@@ -182,10 +189,10 @@ void BM_LambertSpherePathDraws(benchmark::State& state) {
         glint::optics::SampleStream u(rng, glint::optics::SampleStream::Kind::Sobol);
         for (std::int64_t i = 0; i < std::min(batchSize, samples - first); ++i) {
           u.startSample(std::uint32_t(i));
-          for (std::size_t d = 0; d < dims; ++d) acc += u.uniform();
+          for (std::size_t d = 0; d < kDims; ++d) acc[d] += u.uniform();
         }
       }
-    benchmark::DoNotOptimize(acc);
+    for (double& a : acc) benchmark::DoNotOptimize(a);
     paths += samples * std::int64_t(s.desc.sensors.size());
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
