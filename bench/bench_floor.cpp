@@ -50,14 +50,17 @@ FloorScene floorScene() {
   return f;
 }
 
+// The tracer's batches (independently scrambled Sobol' points each) and 50 of them per emitter,
+// about glint bench trace's default 200000 samples.
+const std::int64_t kBatch = glint::raytrace::TraceOptions{}.batchSize, kSamples = 50 * kBatch;
+
 // The sums of one emitter's samples per receiver, and the batch means (the tracer's standard
-// error: the spread of independently scrambled batch means), batch-major.
+// error: the spread of the batch means), batch-major.
 struct FloorSums {
   std::vector<double> sum, batchMeans;
-  std::size_t batches = 0;
 };
 
-void floorPaths(const FloorScene& s, std::size_t k, std::int64_t samples, std::int64_t batchSize, FloorSums& out) {
+void floorPaths(const FloorScene& s, std::size_t k, FloorSums& out) {
   const auto& sensors = s.desc.sensors;
   const std::size_t n = sensors.size();
   const auto& em = sensors[k];
@@ -68,12 +71,12 @@ void floorPaths(const FloorScene& s, std::size_t k, std::int64_t samples, std::i
   std::vector<Frame> rxFrame;
   std::vector<double> rxRadius;
   for (const auto& r : sensors) rxFrame.emplace_back(r.normal), rxRadius.push_back(r.receiver.radius_m());
-  out.sum.assign(n, 0.0), out.batchMeans.clear(), out.batches = 0;
+  out.sum.assign(n, 0.0), out.batchMeans.clear();
   std::vector<double> batch(n);
-  for (std::int64_t first = 0, b = 0; first < samples; first += batchSize, ++b) {
+  for (std::int64_t first = 0, b = 0; first < kSamples; first += kBatch, ++b) {
     glint::optics::Rng rng(s.desc.simulation.seed, 0, k, std::uint64_t(b) + 1);
     glint::optics::SampleStream u(rng, glint::optics::SampleStream::Kind::Sobol);
-    const std::int64_t m = std::min(batchSize, samples - first);
+    const std::int64_t m = std::min(kBatch, kSamples - first);
     std::fill(batch.begin(), batch.end(), 0.0);
     for (std::int64_t i = 0; i < m; ++i) {
       u.startSample(std::uint32_t(i));
@@ -113,14 +116,13 @@ void floorPaths(const FloorScene& s, std::size_t k, std::int64_t samples, std::i
       }
     }
     for (std::size_t j = 0; j < n; ++j) out.sum[j] += batch[j], out.batchMeans.push_back(batch[j] / double(m));
-    ++out.batches;
   }
 }
 
 // The largest |floor - tracer| over the pairs in units of their combined standard error.
-double worstDeviation(const FloorScene& s, std::int64_t samples) {
+double worstDeviation(const FloorScene& s) {
   glint::raytrace::TraceOptions opt;
-  opt.samples = samples;
+  opt.samples = kSamples;
   opt.seed = s.desc.simulation.seed + 1;  // other draws than the floor's
   opt.maxBounces = int(s.desc.simulation.maxBounces);
   const glint::scenes::ObjectGeometry g = glint::scenes::buildObject(s.desc, 0);
@@ -130,12 +132,13 @@ double worstDeviation(const FloorScene& s, std::int64_t samples) {
   double worst = 0;
   FloorSums f;
   for (std::size_t k = 0; k < n; ++k) {
-    floorPaths(s, k, samples, opt.batchSize, f);
+    floorPaths(s, k, f);
+    const std::size_t batches = f.batchMeans.size() / n;
     for (std::size_t j = 0; j < n; ++j) {
-      // Equal batches (samples is a multiple of the batch size): the mean of the batch means.
-      const double B = double(f.batches), mean = f.sum[j] / double(samples);
+      // Equal batches (kSamples is a multiple of kBatch): the mean of the batch means.
+      const double B = double(batches), mean = f.sum[j] / double(kSamples);
       double ss = 0;
-      for (std::size_t b = 0; b < f.batches; ++b) ss += (f.batchMeans[b * n + j] - mean) * (f.batchMeans[b * n + j] - mean);
+      for (std::size_t b = 0; b < batches; ++b) ss += (f.batchMeans[b * n + j] - mean) * (f.batchMeans[b * n + j] - mean);
       const double se = std::sqrt(ss / (B - 1) / B), other = pp.pairs[k * n + j].stderr_W;
       const double dev = std::abs(mean - pp.pairs[k * n + j].power) / std::sqrt(se * se + other * other);
       worst = std::max(worst, std::isfinite(dev) ? dev : 1e300);
@@ -146,8 +149,7 @@ double worstDeviation(const FloorScene& s, std::int64_t samples) {
 
 void BM_LambertSpherePathFloor(benchmark::State& state) {
   const FloorScene s = floorScene();
-  const std::int64_t samples = 50 * glint::raytrace::TraceOptions{}.batchSize;  // about glint bench trace's default, 200000
-  const double worst = worstDeviation(s, samples);
+  const double worst = worstDeviation(s);
   state.counters["worst_pair_deviation_sigma"] = worst;
   if (!(worst < 5.0)) {
     state.SkipWithError(("the floor's powers are not the tracer's: " + std::to_string(worst) + " standard errors").c_str());
@@ -159,9 +161,9 @@ void BM_LambertSpherePathFloor(benchmark::State& state) {
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     for (std::size_t k = 0; k < s.desc.sensors.size(); ++k) {
-      floorPaths(s, k, samples, glint::raytrace::TraceOptions{}.batchSize, f);
+      floorPaths(s, k, f);
       benchmark::DoNotOptimize(f.sum.data());
-      paths += samples;
+      paths += kSamples;
     }
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
@@ -172,7 +174,6 @@ void BM_LambertSpherePathFloor(benchmark::State& state) {
 // 2 per receiver's aperture point, 2 for the continuation), in the same batches.
 void BM_LambertSpherePathDraws(benchmark::State& state) {
   const FloorScene s = floorScene();
-  const std::int64_t samples = 50 * glint::raytrace::TraceOptions{}.batchSize, batchSize = glint::raytrace::TraceOptions{}.batchSize;
   constexpr std::size_t kDims = 12;  // a constant, so that the sums below live in registers
   if (2 + 2 * s.desc.sensors.size() + 2 != kDims) {
     state.SkipWithError("the bench scene has four receivers");
@@ -184,16 +185,16 @@ void BM_LambertSpherePathDraws(benchmark::State& state) {
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     for (std::size_t k = 0; k < s.desc.sensors.size(); ++k)
-      for (std::int64_t first = 0, b = 0; first < samples; first += batchSize, ++b) {
+      for (std::int64_t first = 0, b = 0; first < kSamples; first += kBatch, ++b) {
         glint::optics::Rng rng(s.desc.simulation.seed, 0, k, std::uint64_t(b) + 1);
         glint::optics::SampleStream u(rng, glint::optics::SampleStream::Kind::Sobol);
-        for (std::int64_t i = 0; i < std::min(batchSize, samples - first); ++i) {
+        for (std::int64_t i = 0; i < std::min(kBatch, kSamples - first); ++i) {
           u.startSample(std::uint32_t(i));
           for (std::size_t d = 0; d < kDims; ++d) acc[d] += u.uniform();
         }
       }
     for (double& a : acc) benchmark::DoNotOptimize(a);
-    paths += samples * std::int64_t(s.desc.sensors.size());
+    paths += kSamples * std::int64_t(s.desc.sensors.size());
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   state.counters["draws_ns_per_path"] = seconds / double(paths) * 1e9;
